@@ -1,0 +1,59 @@
+"""The `rhino-lab` command: the app by default, headless subcommands for scripts.
+
+Global options (`--robot`, `--dh`, ...) come before the subcommand, the
+subcommand's own options after it. Negative numbers work as positional values
+(`rhino-lab fk 0 -30 45 90 0`) and `--` is honoured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from app.cli import kinematics_cmds, model_cmds
+from app.cli.context import CliContext, CliError
+
+# Each module adds its subcommands; a new feature adds a module here.
+COMMAND_MODULES = [kinematics_cmds, model_cmds]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="rhino-lab",
+        description="The Rhino XR-4 lab bench. With no command, opens the terminal app.",
+    )
+    parser.add_argument(
+        "--robot", metavar="FILE", help="robot config (TOML); default: the shipped XR-4"
+    )
+    parser.add_argument(
+        "--dh",
+        metavar="FILE",
+        help="a Robotica DH file to use in place of the config's table (no joint limits then)",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    subparsers.add_parser("app", help="open the terminal app (the default)")
+    for module in COMMAND_MODULES:
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    ctx = CliContext(args)
+    handler = getattr(args, "handler", None)
+    try:
+        if handler is None:
+            from app.main import run_app
+
+            return run_app(ctx)
+        return handler(args, ctx)
+    except CliError as exc:
+        return ctx.fail(str(exc))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

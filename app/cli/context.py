@@ -1,0 +1,52 @@
+"""What every subcommand shares: the loaded config, output and error reporting."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from functools import cached_property
+from typing import Any
+
+from rhino.config import RobotConfig, load_config, load_default_config
+from rhino.errors import RhinoError
+
+EXIT_FAILED = 2
+
+
+class CliError(Exception):
+    """A refused or failed action: exit status 2 and the message."""
+
+
+class CliContext:
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        self.json = bool(getattr(args, "json", False))
+
+    @cached_property
+    def config(self) -> RobotConfig:
+        """The active robot: `--robot FILE` or the XR-4, with `--dh FILE`'s table if given."""
+        try:
+            cfg = load_config(self.args.robot) if self.args.robot else load_default_config()
+            if self.args.dh:
+                from rhino.robotica import load_robotica, to_dh_table
+
+                cfg = cfg.with_dh(to_dh_table(load_robotica(self.args.dh)))
+        except RhinoError as exc:
+            raise CliError(str(exc)) from None
+        return cfg
+
+    def emit(self, payload: dict[str, Any], text: str) -> int:
+        """Print JSON (with --json) or text; exit status 0."""
+        if self.json:
+            print(json.dumps(payload))
+        else:
+            print(text)
+        return 0
+
+    def fail(self, message: str) -> int:
+        if self.json:
+            print(json.dumps({"error": message}))
+        else:
+            print(f"rhino-lab: {message}", file=sys.stderr)
+        return EXIT_FAILED

@@ -1,0 +1,169 @@
+"""Joint angles (deg) to encoder counts of motors B..F and back (lab 3).
+
+All encoders read 0 at hard home, where the joint angles are `home_deg`. The
+elbow and wrist motors sit on the shoulder link, so their encoders follow sums
+of joint angles (lab 3, step 6): for the XR-4,
+enc_E = k_E (t2 - t2_home), enc_D = k_D ((t2 + t3) - (t2 + t3)_home), and so on.
+
+Worked example with the shipped XR-4 (k_E = -8.7 counts/deg, t2_home = 125):
+t2 = 0 gives enc_E = -8.7 * (0 - 125) = 1087.5, rounded to 1088.
+
+>>> from rhino.config import load_default_config
+>>> cfg = load_default_config()
+>>> angles_to_counts(cfg, [0.0, 0.0, 0.0, 0.0, 0.0])["E"]
+1088
+>>> [round(a, 6) for a in counts_to_angles(cfg, {"B": 0, "C": 0, "D": 0, "E": 0, "F": 0})]
+[0.0, 125.0, -125.0, 0.0, 0.0]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from rhino.errors import AngleRangeError, JointLimitError
+
+if TYPE_CHECKING:
+    from rhino.config import MotorConfig, RobotConfig
+
+JOINT_MOTORS = ("B", "C", "D", "E", "F")
+
+# The lab's input ranges (lab 3, 3.3.1); theta5 is unconstrained.
+LAB_RANGES_DEG: tuple[tuple[float, float] | None, ...] = (
+    (-180.0, 180.0),
+    (-180.0, 180.0),
+    (-180.0, 180.0),
+    (-90.0, 270.0),
+    None,
+)
+
+
+def coupling_matrix(motors: Mapping[str, MotorConfig]) -> npt.NDArray[np.float64]:
+    """Rows B..F, columns joints 1..5: 1 where the encoder follows that joint.
+
+    Raises ValueError if the encoders cannot be solved back into joint angles.
+    """
+    m = np.zeros((5, 5))
+    for row, letter in enumerate(JOINT_MOTORS):
+        for joint in motors[letter].follows:
+            m[row, joint - 1] = 1.0
+    if abs(np.linalg.det(m)) < 1e-9:
+        raise ValueError(
+            "the `follows` lists do not determine every joint angle "
+            "(each joint must be recoverable from the five encoders)"
+        )
+    return m
+
+
+@dataclass(frozen=True)
+class EncoderModel:
+    """counts = K (M theta - M theta_home), theta = M^-1 (counts / K) + theta_home."""
+
+    gain: npt.NDArray[np.float64]  # (5,) counts per deg, B..F
+    coupling: npt.NDArray[np.float64]  # (5, 5)
+    inverse: npt.NDArray[np.float64]  # (5, 5)
+    home_deg: npt.NDArray[np.float64]  # (5,)
+    home_sums_deg: npt.NDArray[np.float64]  # (5,) M theta_home
+
+
+@lru_cache(maxsize=32)
+def encoder_model(config: RobotConfig) -> EncoderModel:
+    m = coupling_matrix(config.motors)
+    home = np.array(config.home_deg, dtype=float)
+    return EncoderModel(
+        gain=np.array([config.motors[x].counts_per_deg for x in JOINT_MOTORS]),
+        coupling=m,
+        inverse=np.linalg.inv(m),
+        home_deg=home,
+        home_sums_deg=m @ home,
+    )
+
+
+def angles_to_counts(config: RobotConfig, angles_deg: Sequence[float]) -> dict[str, int]:
+    """Encoder counts B..F (rounded to whole counts) for joint angles theta1..theta5."""
+    model = encoder_model(config)
+    raw = model.gain * (model.coupling @ np.asarray(angles_deg, dtype=float) - model.home_sums_deg)
+    return {letter: int(round(float(v))) for letter, v in zip(JOINT_MOTORS, raw, strict=True)}
+
+
+def angles_to_counts_batch(config: RobotConfig, angles_deg: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """(N, 5) angles to (N, 5) counts, columns B..F."""
+    model = encoder_model(config)
+    a = np.asarray(angles_deg, dtype=float)
+    raw = (a @ model.coupling.T - model.home_sums_deg) * model.gain
+    return np.rint(raw).astype(np.int64)
+
+
+def counts_to_angles(config: RobotConfig, counts: Mapping[str, float]) -> list[float]:
+    """Joint angles theta1..theta5 (deg) for encoder counts of motors B..F."""
+    model = encoder_model(config)
+    c = np.array([float(counts[x]) for x in JOINT_MOTORS])
+    angles = model.inverse @ (c / model.gain + model.home_sums_deg)
+    return [float(v) for v in angles]
+
+
+def _format_range(low: float, high: float) -> str:
+    return f"[{low:g}, {high:g}]"
+
+
+def lab_range_problems(angles_deg: Sequence[float]) -> list[str]:
+    """Messages for every angle outside the lab's input ranges (empty if none)."""
+    problems = []
+    for i, (value, bounds) in enumerate(zip(angles_deg, LAB_RANGES_DEG, strict=True)):
+        if not math.isfinite(value):
+            problems.append(f"theta{i + 1} = {value} is not a finite number")
+        elif bounds is not None and not bounds[0] <= value <= bounds[1]:
+            problems.append(
+                f"theta{i + 1} = {value:g} deg is outside the lab's input range "
+                f"{_format_range(*bounds)} deg"
+            )
+    return problems
+
+
+def check_lab_ranges(angles_deg: Sequence[float]) -> None:
+    """Raise AngleRangeError naming each joint outside the lab's input ranges."""
+    if len(angles_deg) != 5:
+        raise AngleRangeError(f"expected 5 joint angles theta1..theta5, got {len(angles_deg)}")
+    t1, t2, t3, t4, t5 = angles_deg
+    # Fast path (FK's hot loop): chained comparisons are False for NaN too.
+    if (
+        -180.0 <= t1 <= 180.0
+        and -180.0 <= t2 <= 180.0
+        and -180.0 <= t3 <= 180.0
+        and -90.0 <= t4 <= 270.0
+        and math.isfinite(t5)
+    ):
+        return
+    problems = lab_range_problems(angles_deg)
+    if problems:
+        raise AngleRangeError("; ".join(problems))
+
+
+def joint_limit_problems(config: RobotConfig, angles_deg: Sequence[float]) -> list[str]:
+    """Messages for every joint outside the robot's limits (empty if none, or no limits)."""
+    if config.limits_deg is None:
+        return []
+    if all(low <= v <= high for v, (low, high) in zip(angles_deg, config.limits_deg, strict=True)):
+        return []
+    problems = []
+    for i, (value, (low, high)) in enumerate(zip(angles_deg, config.limits_deg, strict=True)):
+        if value < low or value > high:
+            beyond = low - value if value < low else value - high
+            problems.append(
+                f"theta{i + 1} = {value:.2f} deg is {beyond:.2f} deg beyond the joint limit "
+                f"{_format_range(low, high)} deg"
+            )
+    return problems
+
+
+def check_joint_limits(config: RobotConfig, angles_deg: Sequence[float]) -> None:
+    """Raise JointLimitError naming each joint outside the configured limits."""
+    problems = joint_limit_problems(config, angles_deg)
+    if problems:
+        raise JointLimitError("; ".join(problems))

@@ -1,0 +1,30 @@
+"""Writing files so that a crash or a bad input never leaves half a file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def write_text_atomically(path: str | Path, text: str) -> None:
+    """Write to a temporary file beside `path`, fsync it, then rename it over `path`.
+
+    Either the old file or the complete new one is there afterwards, never a part.
+
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "demo.txt"
+    >>> write_text_atomically(p, "hello\\n"); p.read_text()
+    'hello\\n'
+    """
+    target = Path(path).resolve()
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

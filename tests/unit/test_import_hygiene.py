@@ -1,0 +1,26 @@
+"""Only app/ may import textual or rich: the domain packages stay plain Python."""
+
+import json
+import subprocess
+import sys
+
+
+def test_domain_packages_do_not_import_textual_or_rich():
+    code = (
+        "import json, sys, pkgutil, importlib\n"
+        "import rhino, vision, recordings\n"
+        "for pkg in (rhino, vision, recordings):\n"
+        "    for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + '.'):\n"
+        "        if m.name in ('rhino.symbolic',):\n"
+        "            continue\n"
+        "        importlib.import_module(m.name)\n"
+        "print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in ('textual', 'rich'))))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == []
+
+
+def test_sympy_is_not_loaded_by_the_kinematics():
+    code = "import sys, rhino.arm, rhino.kinematics, rhino.robotica; print('sympy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
