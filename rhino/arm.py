@@ -44,15 +44,38 @@ class WorldPose:
     limit_warnings: tuple[str, ...]
 
 
-@dataclass(frozen=True)
 class IKResult:
-    """All solutions for a target, and the chosen one (front elbow-up, within limits).
+    """The chosen solution (front elbow-up, within limits) and, on demand, all of them.
 
-    `Arm.within_limits` tells which of the other solutions respect the limits.
+    Immutable. `solutions` is solved when first read: most callers only move to
+    the chosen one, and the back solutions are half the work. A slotted class,
+    not a dataclass, because IK is a hot path (10 us budget). `Arm.within_limits`
+    tells which of the other solutions respect the limits.
     """
 
-    solutions: tuple[IKSolution, ...]
-    solution: IKSolution
+    __slots__ = ("_solution", "_geometry", "_target_base", "_solutions")
+
+    def __init__(
+        self, solution: IKSolution, geometry: ArmGeometry,
+        target_base: tuple[float, float, float, float, float],
+    ) -> None:
+        self._solution = solution
+        self._geometry = geometry
+        self._target_base = target_base
+        self._solutions: tuple[IKSolution, ...] | None = None
+
+    @property
+    def solution(self) -> IKSolution:
+        return self._solution
+
+    @property
+    def solutions(self) -> tuple[IKSolution, ...]:
+        if self._solutions is None:
+            self._solutions = ik_solutions(self._geometry, *self._target_base)
+        return self._solutions
+
+    def __repr__(self) -> str:
+        return f"IKResult(solution={self._solution!r})"
 
 
 class Arm:
@@ -60,6 +83,7 @@ class Arm:
         self.config = config
         self.geometry = ArmGeometry.from_table(config.dh)
         self._base = config.base_origin_cm
+        self._limits = config.limits_deg
 
     # ------------------------------------------------------------ frames
     def world_to_base(self, xyz_world_cm: Sequence[float]) -> tuple[float, float, float]:
@@ -104,7 +128,8 @@ class Arm:
         that are within them).
         """
         bx, by, bz = self._base
-        solutions = ik_solutions(self.geometry, x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
+        target = (x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
+        solutions = ik_solutions(self.geometry, *target, include_back=False)
         chosen = solutions[0]
         if chosen.label != PREFERRED_SOLUTION:
             others = ", ".join(s.label for s in solutions)
@@ -112,20 +137,20 @@ class Arm:
                 f"the front solutions cannot reach ({x_cm:g}, {y_cm:g}, {z_cm:g}) cm; only {others} can"
             )
         if not self.within_limits(chosen.angles_deg):
+            solutions = ik_solutions(self.geometry, *target)
             fine = [s.label for s in solutions if self.within_limits(s.angles_deg)]
             hint = f" (within limits: {', '.join(fine)}; see all solutions)" if fine else ""
             problems = joint_limit_problems(self.config, chosen.angles_deg)
             raise JointLimitError(f"{chosen.label}: " + "; ".join(problems) + hint)
-        return IKResult(solutions, chosen)
+        return IKResult(chosen, self.geometry, target)
 
     def within_limits(self, angles_deg: Sequence[float]) -> bool:
-        limits = self.config.limits_deg
+        limits = self._limits
         if limits is None:
             return True
-        for value, (low, high) in zip(angles_deg, limits, strict=True):
-            if value < low or value > high:
-                return False
-        return True
+        t1, t2, t3, t4, t5 = angles_deg
+        (l1, h1), (l2, h2), (l3, h3), (l4, h4), (l5, h5) = limits
+        return l1 <= t1 <= h1 and l2 <= t2 <= h2 and l3 <= t3 <= h3 and l4 <= t4 <= h4 and l5 <= t5 <= h5
 
     def limit_problems(self, angles_deg: Sequence[float]) -> list[str]:
         """Messages naming each joint beyond its limit, and by how much."""

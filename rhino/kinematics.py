@@ -60,6 +60,19 @@ class ArmGeometry:
     offsets_rad: tuple[float, float, float, float, float]
     offsets_deg: tuple[float, float, float, float, float]
 
+    @property
+    def constants(self) -> tuple[float, ...]:
+        """The IK's numbers in one tuple (one attribute access on the hot path)."""
+        return self._constants
+
+    def __post_init__(self) -> None:
+        a2, a3 = self.a2_cm, self.a3_cm
+        o = self.offsets_deg
+        object.__setattr__(self, "_constants", (
+            self.s1, self.s4, self.a1_cm, self.d1_cm, a2, a3, self.a4_cm, self.d5_cm,
+            a2 * a2 + a3 * a3, 2.0 * a2 * a3, o[0], o[1], o[2], o[3],
+        ))
+
     @staticmethod
     def from_table(table: DHTable) -> ArmGeometry:
         """Check the table is a Rhino-shaped arm; DHError says what does not fit."""
@@ -178,30 +191,14 @@ def fk(g: ArmGeometry, angles_deg: Sequence[float]) -> ToolPose:
     approach_h = -s4 * s1 * c234
     rho = g.a1_cm + g.a2_cm * c2 + g.a3_cm * c23 + g.a4_cm * c234 + g.d5_cm * approach_rho
     h = g.d1_cm + s1 * (g.a2_cm * s2 + g.a3_cm * s23 + g.a4_cm * s234) + g.d5_cm * approach_h
-    away = -1.0 if rho < -AXIS_TOLERANCE_CM else 1.0
+    away = -1.0 if rho < 0.0 else 1.0
     pitch = _wrap_pitch(math.atan2(away * approach_rho, -approach_h) * _RAD)
     return ToolPose((rho * math.cos(t1), rho * math.sin(t1), h), pitch, float(q5))
 
 
-def ik_solutions(
-    g: ArmGeometry, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float
-) -> tuple[IKSolution, ...]:
-    """Every joint solution for a base-frame target, front solutions first.
-
-    Raises OnBaseAxisError on the waist axis and UnreachableError (saying by how
-    much) when neither the front nor the back reach can get there. Never NaN.
-
-    Elbow-up means the elbow lies above the shoulder-wrist line. In the planar
-    (u, v) frame the elbow of branch sign(theta3) = e lies on the clockwise side
-    of that line, so the up branch is e = -s1 * sign(line_rho).
-    """
-    if not (
-        math.isfinite(x_cm)
-        and math.isfinite(y_cm)
-        and math.isfinite(z_cm)
-        and math.isfinite(pitch_deg)
-        and math.isfinite(roll_deg)
-    ):
+def _check_target(x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float) -> float:
+    """The target's distance from the waist axis; raises on NaN/inf or on the axis."""
+    if not math.isfinite(x_cm + y_cm + z_cm + pitch_deg + roll_deg):
         raise UnreachableError(
             f"target ({x_cm}, {y_cm}, {z_cm}) cm, pitch {pitch_deg}, roll {roll_deg} deg "
             "has a value that is not a finite number"
@@ -212,63 +209,86 @@ def ik_solutions(
             f"target ({x_cm:g}, {y_cm:g}) cm lies on the waist axis, where theta1 is undefined; "
             "move it off the axis"
         )
+    return radial
+
+
+def _side_solutions(
+    g: ArmGeometry, side: float, radial: float, psi_deg: float, z_cm: float,
+    sp: float, cp: float, roll: float, out: list[IKSolution],
+) -> float:
+    """Append the two elbow solutions of one side (+1 front, -1 back).
+
+    Returns 0 when solved, else the signed shortfall in cm (> 0: beyond reach,
+    < 0: too close to the shoulder).
+
+    Elbow-up means the elbow lies above the shoulder-wrist line. In the planar
+    (u, v) frame the elbow of branch sign(theta3) = e lies on the clockwise side
+    of that line, so the up branch is e = -s1 * sign(u).
+    """
+    s1, s4, a1, d1, a2, a3, a4, d5, sum_sq, two_a2a3, o1, o2, o3, o4 = g.constants
+    # The approach axis is (side * sp, -cp) in (rho, h): tilted away from the base.
+    s234 = s4 * side * sp
+    c234 = s4 * s1 * cp
+    u = side * (radial - d5 * sp) - a4 * c234 - a1
+    v = s1 * (z_cm + d5 * cp - s1 * a4 * s234 - d1)
+    reach_sq = u * u + v * v
+    cos3 = (reach_sq - sum_sq) / two_a2a3
+    if cos3 > 1.0 + _REACH_EPS:
+        return math.sqrt(reach_sq) - (a2 + a3)
+    if cos3 < -1.0 - _REACH_EPS:
+        return math.sqrt(reach_sq) - abs(a2 - a3) - 1e-300  # strictly negative
+    cos3 = 1.0 if cos3 > 1.0 else (-1.0 if cos3 < -1.0 else cos3)
+    base3_deg = math.acos(cos3) * _RAD
+    sin3 = math.sqrt(1.0 - cos3 * cos3)
+    up = -s1 if u >= -1e-12 else s1
+    p234_deg = math.atan2(s234, c234) * _RAD
+    atan_uv_deg = math.atan2(v, u) * _RAD
+    q1 = (psi_deg if side > 0 else psi_deg + 180.0) - o1
+    if not -180.0 < q1 <= 180.0:
+        q1 = _wrap180(q1)
+    name = "front" if side > 0 else "back"
+    for elbow, label in ((up, " elbow-up"), (-up, " elbow-down")):
+        p2_deg = atan_uv_deg - math.atan2(a3 * elbow * sin3, a2 + a3 * cos3) * _RAD
+        p3_deg = elbow * base3_deg
+        # Wrap only when needed: the calls cost more than the comparisons.
+        q2 = p2_deg - o2
+        if not -180.0 < q2 <= 180.0:
+            q2 = _wrap180(q2)
+        q3 = p3_deg - o3
+        if not -180.0 < q3 <= 180.0:
+            q3 = _wrap180(q3)
+        q4 = p234_deg - p2_deg - p3_deg - o4
+        if not -90.0 < q4 <= 270.0:
+            q4 = _wrap_pitch(q4)
+        out.append(IKSolution((q1, q2, q3, q4, roll), name + label))
+    return 0.0
+
+
+def ik_solutions(
+    g: ArmGeometry, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float,
+    include_back: bool = True,
+) -> tuple[IKSolution, ...]:
+    """Every joint solution for a base-frame target, front solutions first.
+
+    Raises OnBaseAxisError on the waist axis and UnreachableError (saying by how
+    much) when neither the front nor the back reach can get there. Never NaN.
+    `include_back=False` solves the front side only (half the work).
+    """
+    radial = _check_target(x_cm, y_cm, z_cm, pitch_deg, roll_deg)
     psi_deg = math.atan2(y_cm, x_cm) * _RAD
     pitch = pitch_deg * _DEG
     sp, cp = math.sin(pitch), math.cos(pitch)
-    s1, s4 = g.s1, g.s4
-    a2, a3, a1, d1, a4, d5 = g.a2_cm, g.a3_cm, g.a1_cm, g.d1_cm, g.a4_cm, g.d5_cm
-    o1, o2, o3, o4, _ = g.offsets_deg
-    sum_sq = a2 * a2 + a3 * a3
-    two_a2a3 = 2.0 * a2 * a3
-    c234 = s4 * s1 * cp
     roll = float(roll_deg)
     out: list[IKSolution] = []
-    shortfall: list[float] = []
-    for side in (1.0, -1.0):
-        # The approach axis is (side * sp, -cp) in (rho, h): away from the base.
-        s234 = s4 * side * sp
-        wrist_rho = side * (radial - d5 * sp) - a4 * c234
-        wrist_h = z_cm + d5 * cp - s1 * a4 * s234
-        v = s1 * (wrist_h - d1)
-        u = wrist_rho - a1
-        reach_sq = u * u + v * v
-        cos3 = (reach_sq - sum_sq) / two_a2a3
-        if cos3 > 1.0 + _REACH_EPS or cos3 < -1.0 - _REACH_EPS:
-            reach = math.sqrt(reach_sq)
-            shortfall.append(reach - (a2 + a3) if cos3 > 1.0 else reach - abs(a2 - a3))
-            continue
-        if cos3 > 1.0:
-            cos3 = 1.0
-        elif cos3 < -1.0:
-            cos3 = -1.0
-        base3 = math.acos(cos3)
-        sin3 = math.sqrt(1.0 - cos3 * cos3)
-        up = -s1 if (u > 1e-12 or (abs(u) <= 1e-12 and side > 0)) else s1
-        p234_deg = math.atan2(s234, c234) * _RAD
-        atan_uv = math.atan2(v, u)
-        q1 = (psi_deg if side > 0 else psi_deg + 180.0) - o1
-        q1 = q1 - 360.0 if q1 > 180.0 else (q1 + 360.0 if q1 <= -180.0 else q1)
-        name = "front" if side > 0 else "back"
-        for elbow, label in ((up, " elbow-up"), (-up, " elbow-down")):
-            p2_deg = (atan_uv - math.atan2(a3 * elbow * sin3, a2 + a3 * cos3)) * _RAD
-            p3_deg = elbow * base3 * _RAD
-            # Wrap only when needed: the calls cost more than the comparisons.
-            q2 = p2_deg - o2
-            if not -180.0 < q2 <= 180.0:
-                q2 = _wrap180(q2)
-            q3 = p3_deg - o3
-            if not -180.0 < q3 <= 180.0:
-                q3 = _wrap180(q3)
-            q4 = p234_deg - p2_deg - p3_deg - o4
-            if not -90.0 < q4 <= 270.0:
-                q4 = _wrap_pitch(q4)
-            out.append(IKSolution((q1, q2, q3, q4, roll), name + label))
+    front = _side_solutions(g, 1.0, radial, psi_deg, z_cm, sp, cp, roll, out)
+    if include_back or not out:
+        back = _side_solutions(g, -1.0, radial, psi_deg, z_cm, sp, cp, roll, out)
     if not out:
-        beyond = min(shortfall)
         where = f"target ({x_cm:.2f}, {y_cm:.2f}, {z_cm:.2f}) cm at pitch {pitch_deg:g} deg is "
+        beyond = min(front, back)
         if beyond > 0:
             raise UnreachableError(where + f"{beyond:.2f} cm beyond reach")
-        raise UnreachableError(where + f"{-max(shortfall):.2f} cm too close to the shoulder to reach")
+        raise UnreachableError(where + f"{-max(front, back):.2f} cm too close to the shoulder to reach")
     return tuple(out)
 
 
@@ -292,7 +312,7 @@ def fk_batch(g: ArmGeometry, angles_deg: npt.ArrayLike) -> tuple[np.ndarray, np.
     rho += g.d5_cm * approach_rho
     h = g.s1 * (g.a2_cm * np.sin(p2) + g.a3_cm * np.sin(p23) + g.a4_cm * s234)
     h += g.d1_cm + g.d5_cm * approach_h
-    away = np.where(rho < -AXIS_TOLERANCE_CM, -1.0, 1.0)
+    away = np.where(rho < 0.0, -1.0, 1.0)
     pitch = np.arctan2(away * approach_rho, -approach_h) * _RAD
     pitch = np.where(pitch <= -90.0, pitch + 360.0, pitch)
     positions = np.empty((q.shape[0], 3))
@@ -332,18 +352,12 @@ def ik_batch(g: ArmGeometry, targets: npt.ArrayLike) -> tuple[np.ndarray, np.nda
     cos3 = (u * u + v * v - (a2 * a2 + a3 * a3)) / (2.0 * a2 * a3)
     finite = np.isfinite(t).all(axis=1)
     reachable = (np.abs(cos3) <= 1.0 + _REACH_EPS) & (radial >= AXIS_TOLERANCE_CM) & finite
-    base3 = np.arccos(np.clip(np.where(reachable, cos3, 0.0), -1.0, 1.0))
-    atan_uv = np.arctan2(v, u)
-    # Elbow-up is the branch with the elbow above the shoulder-wrist line; for
-    # either branch sign the test reduces to the sign of s1 * line_rho-direction.
-    line_rho = wrist_rho - g.a1_cm
-    direction = np.where(np.abs(line_rho) > 1e-12, line_rho, 1.0)
-    p3_plus = base3
-    p2_plus = atan_uv - np.arctan2(a3 * np.sin(p3_plus), a2 + a3 * np.cos(p3_plus))
-    cross_plus = line_rho * (s1 * a2 * np.sin(p2_plus)) - (wrist_h - g.d1_cm) * (a2 * np.cos(p2_plus))
-    plus_is_up = cross_plus * direction >= 0.0
-    p3 = np.where(plus_is_up, p3_plus, -base3)
-    p2 = np.where(plus_is_up, p2_plus, atan_uv - np.arctan2(a3 * np.sin(-base3), a2 + a3 * np.cos(base3)))
+    cos3 = np.clip(np.where(reachable, cos3, 0.0), -1.0, 1.0)
+    # Elbow-up branch sign, as in `ik_solutions`: -s1 * sign(u).
+    up = np.where(u >= -1e-12, -s1, s1)
+    p3 = up * np.arccos(cos3)
+    sin3 = up * np.sqrt(1.0 - cos3 * cos3)
+    p2 = np.arctan2(v, u) - np.arctan2(a3 * sin3, a2 + a3 * cos3)
     out = np.empty_like(t)
     out[:, 0] = _wrap180_array((np.arctan2(y, x) - o[0]) * _RAD)
     out[:, 1] = _wrap180_array((p2 - o[1]) * _RAD)
