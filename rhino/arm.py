@@ -169,3 +169,12 @@ class Arm:
 
     def angles(self, counts: dict[str, float]) -> list[float]:
         return counts_to_angles(self.config, counts)
+
+
+def frame_origins_world(arm: Arm, angles_deg: Sequence[float]) -> np.ndarray:
+    """Origins of frames 0..5 in the world frame (6, 3) cm: base, shoulder, elbow,
+    wrist, wrist offset, tool. What an arm drawing connects with lines."""
+    from rhino.dh import chain_transforms
+
+    points = [np.zeros(3)] + [t[:3, 3] for t in chain_transforms(arm.config.dh, angles_deg)]
+    return np.array(points) + np.asarray(arm.config.base_origin_cm)

@@ -99,6 +99,8 @@ def run_fk(args: argparse.Namespace, ctx: CliContext) -> int:
         lines.append("d_5^0 =")
         lines += [f"  {axis} = {e}" for axis, e in zip("xyz", sym.position_text(), strict=True)]
         lines.append("  with " + ", ".join(f"{k} = {v:g} cm" for k, v in sym.values.items()))
+        lines.append("d_5^0 in LaTeX:")
+        lines += [f"  {axis} = {e}" for axis, e in zip("xyz", sym.position_latex(), strict=True)]
     return ctx.emit(payload, "\n".join(lines))
 
 

@@ -1,0 +1,1 @@
+"""Widgets of the rhino-lab app; each shows one piece of data."""
