@@ -1,0 +1,88 @@
+"""The key map, in one place: the pendant's bindings and the help screen read it."""
+
+from __future__ import annotations
+
+# Motor -> (key for +counts, key for -counts): one column of the keyboard each.
+JOG_KEYS: dict[str, tuple[str, str]] = {
+    "F": ("a", "z"),
+    "E": ("s", "x"),
+    "D": ("d", "c"),
+    "C": ("f", "v"),
+    "B": ("g", "b"),
+}
+GRIP_OPEN_KEY = "h"
+GRIP_CLOSE_KEY = "n"
+SLOW_KEY = "t"
+HARD_HOME_KEY = "H"
+SOFT_HOME_KEY = "S"
+LEARN_KEY = "l"
+STORE_KEY = "enter"
+PLAY_KEY = "p"
+PAUSE_KEY = "space"
+STEP_KEY = "full_stop"
+STOP_PROGRAM_KEY = "escape"
+
+# Cartesian jog: key -> (axis, sign). Steps: 1 cm (0.2 cm slow), 5 deg pitch (1 slow).
+CARTESIAN_KEYS: dict[str, tuple[str, int]] = {
+    "right": ("x", +1),
+    "left": ("x", -1),
+    "up": ("y", +1),
+    "down": ("y", -1),
+    "pageup": ("z", +1),
+    "pagedown": ("z", -1),
+    "right_square_bracket": ("pitch", +1),
+    "left_square_bracket": ("pitch", -1),
+}
+
+ESTOP_KEY = "ctrl+e"
+ESTOP_CLEAR_KEY = "ctrl+r"
+
+KEYMAP_MARKDOWN = f"""
+# rhino-lab keys
+
+## Anywhere
+| key | action |
+| --- | --- |
+| `ctrl+e` | **E-STOP**: halt every motor now (also stops a running program) |
+| `ctrl+r` | clear the e-stop |
+| `F1` .. `F5` | Pendant, Kinematics, Vision, Hanoi, Log panes |
+| `?` | this help (escape closes it) |
+| `ctrl+p` | command palette: every action by name |
+| `tab` / `shift+tab` | move the focus |
+| `ctrl+q` | quit (the recording is finished and its path printed) |
+
+## Pendant (lab 1)
+| key | action |
+| --- | --- |
+{chr(10).join(f"| `{p}` / `{m}` | jog motor {motor} + / - |" for motor, (p, m) in JOG_KEYS.items())}
+| `{GRIP_OPEN_KEY}` / `{GRIP_CLOSE_KEY}` | gripper open / close |
+| `{SLOW_KEY}` | slow mode on/off: 1 count a press instead of 10 (SHIFT + Slow) |
+| hold a key | jogs continuously (key repeat) |
+| `{HARD_HOME_KEY}` (shift+h) | Go Hard Home: limit switches, counts zeroed |
+| `{SOFT_HOME_KEY}` (shift+s) | Go Soft Home: every encoder back to 0 |
+| `{LEARN_KEY}` | learn mode on/off |
+| `enter` | in learn mode: store the current counts as a step |
+| `{PLAY_KEY}` | play the program (from the top, or resume) |
+| `space` | pause / resume |
+| `.` | single step: run the next step, then pause |
+| `escape` | stop the program |
+| arrows | Cartesian jog: x (left/right), y (up/down) in the world frame |
+| `pageup` / `pagedown` | Cartesian jog: z up / down |
+| `[` / `]` | pitch - / + |
+
+In learn mode the gripper keys and soft home are stored as steps of their own.
+
+## Program list (when it has the focus)
+| key | action |
+| --- | --- |
+| `up` / `down` | choose a step |
+| `delete` | delete the step |
+| `ctrl+up` / `ctrl+down` | move the step up / down |
+| `r` | re-teach: replace the step with the current counts |
+| `i` | insert the current counts before the step |
+
+## Kinematics (labs 3 and 4)
+Type angles or a target; results update as you type. A message beside the
+fields says what is wrong; nothing is sent until the input is valid.
+`Move` sends the arm there (joint limits are checked by the controller layer).
+"""

@@ -1,0 +1,273 @@
+"""The Kinematics pane (labs 3 and 4): FK from five angles, IK from a point.
+
+Nothing here moves the arm itself: Move posts `MoveToAngles` up to the app,
+which sends it through the controller layer (where joint limits are enforced).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from textual import on, work
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.message import Message
+from textual.widgets import Button, DataTable, Input, Label, Static
+
+from rhino.arm import Arm
+from rhino.dh import link_transforms, tool_transform
+from rhino.encoders import LAB_RANGES_DEG
+from rhino.errors import RhinoError
+from rhino.files import write_text_atomically
+from rhino.report import Comparison, compare, comparison_csv
+
+FK_DEFAULTS = ("0", "90", "-90", "0", "0")
+IK_FIELDS = (("x", "x (cm)", "30"), ("y", "y (cm)", "11"), ("z", "z (cm)", "5"),
+             ("pitch", "pitch (deg)", "0"), ("roll", "roll (deg)", "0"))
+
+
+@dataclass
+class MoveToAngles(Message):
+    """Ask the app to move the arm to these joint angles."""
+
+    angles_deg: tuple[float, ...]
+    source: str
+
+
+def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None) -> float:
+    """A finite number within bounds, or ValueError with a message for the field."""
+    try:
+        value = float(text.strip())
+    except ValueError:
+        raise ValueError(f"{name}: '{text}' is not a number") from None
+    if not np.isfinite(value):
+        raise ValueError(f"{name}: expected a finite number")
+    if bounds is not None and not bounds[0] <= value <= bounds[1]:
+        raise ValueError(f"{name} = {value:g} is outside [{bounds[0]:g}, {bounds[1]:g}]")
+    return value
+
+
+def matrix_text(m: np.ndarray) -> str:
+    return "\n".join(" ".join(f"{v:8.3f}" for v in row) for row in m)
+
+
+class FKPanel(Vertical):
+    """Five angles in; A_i, T_0^5, d_5^0 (numeric and symbolic), counts out."""
+
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.arm = arm
+        self.angles_deg: tuple[float, ...] | None = None
+        self.report_rows: list[Comparison] = []
+
+    def compose(self) -> ComposeResult:
+        yield Label("Forward kinematics: theta1..theta5 (deg)", classes="section-title")
+        with Horizontal(classes="inputs"):
+            for i, default in enumerate(FK_DEFAULTS, start=1):
+                yield Input(default, placeholder=f"theta{i}", id=f"fk-t{i}", classes="angle")
+            yield Button("Move", id="fk-move", variant="primary")
+        yield Static("", id="fk-error", classes="error")
+        yield Static("", id="fk-result")
+        yield Static("", id="fk-counts")
+        yield Static("", id="fk-matrices", classes="matrices")
+        yield Static("symbolic d_5^0: computing...", id="fk-symbolic")
+        yield Label("Measured position r (world, cm) for the lab 3 report", classes="section-title")
+        with Horizontal(classes="inputs"):
+            for axis in "xyz":
+                yield Input(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
+            yield Button("Add", id="fk-add")
+            yield Input("lab3-report.csv", id="fk-csv-path", classes="path")
+            yield Button("Export CSV", id="fk-export")
+        yield Static("", id="fk-report-error", classes="error")
+        yield DataTable(id="fk-report", cursor_type="row")
+
+    def on_mount(self) -> None:
+        table = self.query_one("#fk-report", DataTable)
+        table.add_columns("theta (deg)", "measured r (cm)", "predicted d (cm)", "error (cm)")
+        self.recompute()
+        self.compute_symbolic()
+
+    @work(thread=True, exclusive=True, group="symbolic")
+    def compute_symbolic(self) -> None:
+        """sympy takes seconds: off the UI thread, result posted back."""
+        from rhino.symbolic import symbolic_fk
+
+        sym = symbolic_fk(self.arm.config.dh)
+        lines = ["symbolic d_5^0:"] + [f"  {a} = {e}" for a, e in zip("xyz", sym.position_text(), strict=True)]
+        lines.append("  " + ", ".join(f"{k} = {v:g}" for k, v in sym.values.items()))
+        self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, "\n".join(lines))
+
+    def read_angles(self) -> tuple[float, ...]:
+        values = []
+        for i in range(1, 6):
+            text = self.query_one(f"#fk-t{i}", Input).value
+            values.append(parse_number(text, f"theta{i}", LAB_RANGES_DEG[i - 1]))
+        return tuple(values)
+
+    @on(Input.Changed, ".angle")
+    def _changed(self, event: Input.Changed) -> None:
+        if event.input.id and event.input.id.startswith("fk-t"):
+            self.recompute()
+
+    def recompute(self) -> None:
+        error = self.query_one("#fk-error", Static)
+        try:
+            angles = self.read_angles()
+            pose = self.arm.fk(angles)
+        except (ValueError, RhinoError) as exc:
+            self.angles_deg = None
+            error.update(str(exc))
+            return
+        self.angles_deg = angles
+        error.update("; ".join(f"warning: {w}" for w in pose.limit_warnings))
+        x, y, z = pose.position_world_cm
+        bx, by, bz = pose.position_base_cm
+        self.query_one("#fk-result", Static).update(
+            f"d_5^0 (base)  ({bx:8.3f}, {by:8.3f}, {bz:8.3f}) cm\n"
+            f"tool (world)  ({x:8.3f}, {y:8.3f}, {z:8.3f}) cm   pitch {pose.pitch_deg:7.2f}  roll {pose.roll_deg:7.2f} deg"
+        )
+        counts = self.arm.counts(angles)
+        self.query_one("#fk-counts", Static).update(
+            "encoders      " + "  ".join(f"{m}={n}" for m, n in counts.items())
+        )
+        mats = link_transforms(self.arm.config.dh, angles)
+        blocks = [f"A{i}\n{matrix_text(m)}" for i, m in enumerate(mats, start=1)]
+        blocks.append(f"T_0^5\n{matrix_text(tool_transform(self.arm.config.dh, angles))}")
+        self.query_one("#fk-matrices", Static).update("\n".join(blocks))
+
+    @on(Button.Pressed, "#fk-move")
+    def _move(self) -> None:
+        self.recompute()
+        if self.angles_deg is None:
+            self.app.bell()
+            return
+        self.post_message(MoveToAngles(self.angles_deg, "fk"))
+
+    @on(Button.Pressed, "#fk-add")
+    def _add(self) -> None:
+        error = self.query_one("#fk-report-error", Static)
+        try:
+            angles = self.read_angles()
+            measured = tuple(
+                parse_number(self.query_one(f"#fk-r{a}", Input).value, f"r_{a}") for a in "xyz"
+            )
+            predicted = self.arm.fk(angles).position_world_cm
+        except (ValueError, RhinoError) as exc:
+            error.update(str(exc))
+            return
+        error.update("")
+        row = compare(angles, measured, predicted)
+        self.report_rows.append(row)
+        self.query_one("#fk-report", DataTable).add_row(
+            ", ".join(f"{a:g}" for a in row.angles_deg),
+            ", ".join(f"{v:.2f}" for v in row.measured_cm),
+            ", ".join(f"{v:.2f}" for v in row.predicted_cm),
+            f"{row.error_cm:.3f}",
+        )
+
+    @on(Button.Pressed, "#fk-export")
+    def _export(self) -> None:
+        error = self.query_one("#fk-report-error", Static)
+        path = Path(self.query_one("#fk-csv-path", Input).value.strip() or "lab3-report.csv")
+        if not self.report_rows:
+            error.update("nothing to export yet: add a measured position first")
+            return
+        if not path.expanduser().resolve().parent.is_dir():
+            error.update(f"{path}: the folder {path.parent} does not exist")
+            return
+        try:
+            write_text_atomically(path.expanduser(), comparison_csv(self.report_rows))
+        except OSError as exc:
+            error.update(f"{path}: cannot write: {exc.strerror or exc}")
+            return
+        error.update(f"exported {len(self.report_rows)} rows to {path}")
+
+
+class IKPanel(Vertical):
+    """A world point with pitch and roll in; every solution out, front elbow-up marked."""
+
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.arm = arm
+        self.solutions: list[tuple[float, ...]] = []
+
+    def compose(self) -> ComposeResult:
+        yield Label("Inverse kinematics: world x, y, z (cm), pitch, roll (deg)", classes="section-title")
+        with Horizontal(classes="inputs"):
+            for key, name, default in IK_FIELDS:
+                yield Input(default, placeholder=name, id=f"ik-{key}", classes="angle")
+            yield Button("Move", id="ik-move", variant="primary")
+        yield Static("", id="ik-error", classes="error")
+        yield DataTable(id="ik-solutions", cursor_type="row")
+
+    def on_mount(self) -> None:
+        table = self.query_one("#ik-solutions", DataTable)
+        table.add_columns("", "solution", "theta1", "theta2", "theta3", "theta4", "theta5", "limits")
+        self.recompute()
+
+    @on(Input.Changed, ".angle")
+    def _changed(self, event: Input.Changed) -> None:
+        if event.input.id and event.input.id.startswith("ik-"):
+            self.recompute()
+
+    def read_target(self) -> tuple[float, ...]:
+        values = []
+        for key, name, _ in IK_FIELDS:
+            bounds = (-90.0, 270.0) if key == "pitch" else None
+            values.append(parse_number(self.query_one(f"#ik-{key}", Input).value, name.split()[0], bounds))
+        return tuple(values)
+
+    def recompute(self) -> None:
+        error = self.query_one("#ik-error", Static)
+        table = self.query_one("#ik-solutions", DataTable)
+        table.clear()
+        self.solutions = []
+        try:
+            target = self.read_target()
+            solutions = self.arm.ik_all(*target)
+        except (ValueError, RhinoError) as exc:
+            error.update(str(exc))
+            return
+        chosen_row = 0
+        for row, s in enumerate(solutions):
+            problems = self.arm.limit_problems(s.angles_deg)
+            preferred = s.label == "front elbow-up"
+            if preferred:
+                chosen_row = row
+            table.add_row(
+                "★" if preferred else "",
+                s.label,
+                *(f"{a:8.2f}" for a in s.angles_deg),
+                "ok" if not problems else "outside: " + "; ".join(p.split(" is ")[0] for p in problems),
+            )
+            self.solutions.append(s.angles_deg)
+        table.move_cursor(row=chosen_row)
+        chosen_problems = self.arm.limit_problems(solutions[chosen_row].angles_deg)
+        error.update("front elbow-up is outside the joint limits: " + "; ".join(chosen_problems)
+                     if chosen_problems else "")
+
+    @on(Button.Pressed, "#ik-move")
+    def _move(self) -> None:
+        self.recompute()
+        table = self.query_one("#ik-solutions", DataTable)
+        if not self.solutions:
+            self.app.bell()
+            return
+        angles = self.solutions[table.cursor_row]
+        problems = self.arm.limit_problems(angles)
+        if problems:
+            self.query_one("#ik-error", Static).update("not sent: " + "; ".join(problems))
+            return
+        self.post_message(MoveToAngles(angles, "ik"))
+
+
+class KinematicsPane(VerticalScroll):
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.arm = arm
+
+    def compose(self) -> ComposeResult:
+        yield FKPanel(self.arm, id="fk-panel")
+        yield IKPanel(self.arm, id="ik-panel")

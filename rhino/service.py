@@ -1,0 +1,304 @@
+"""`RobotService`: one thread that owns the controller for the app.
+
+Actions (jog, move, grip, home) queue up and run one at a time; between them
+the thread polls the controller's status. Every status and every outcome goes
+to the listeners (the app turns them into messages; the recorder gets them
+from the bus). `estop()` works from any thread at once: it empties the queue,
+halts every motor and refuses further actions until `clear_estop()`.
+
+>>> from rhino.config import load_default_config
+>>> from rhino.controller import open_controller
+>>> cfg = load_default_config()
+>>> svc = RobotService(open_controller("rhinosim://?clock=fast", "mark4", cfg), cfg, poll_s=0.01)
+>>> svc.start(); svc.jog("F", 10).result(timeout=5); svc.snapshot().status.counts["F"]
+10
+>>> svc.close()
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+
+from rhino.arm import Arm, WorldPose
+from rhino.config import MOTOR_LETTERS, RobotConfig
+from rhino.controller import Controller, ControllerStatus
+from rhino.encoders import JOINT_MOTORS, angles_to_counts, counts_to_angles
+from rhino.errors import RhinoError
+
+
+class EStopActive(RhinoError):
+    """An action was asked for while the e-stop is on."""
+
+
+@dataclass(frozen=True)
+class RobotSnapshot:
+    """The robot as the app shows it: reported status, derived pose, targets, truth."""
+
+    time_ns: int
+    status: ControllerStatus
+    targets: dict[str, int]
+    angles_deg: tuple[float, ...]
+    pose: WorldPose | None
+    estopped: bool
+    busy: str | None
+    truth: object | None = None  # rhino.sim.GroundTruth on the simulator
+
+
+@dataclass(frozen=True)
+class ActionEvent:
+    """An action started, finished or failed (`error` set)."""
+
+    name: str
+    phase: str  # "started" | "done" | "failed"
+    error: str | None = None
+    error_type: str | None = None
+
+
+@dataclass
+class _Action:
+    name: str
+    run: Callable[[Controller], None]
+    future: Future = field(default_factory=Future)
+    targets: dict[str, int] | None = None
+    jog: tuple[str, int] | None = None
+
+
+class RobotService:
+    def __init__(
+        self,
+        controller: Controller,
+        config: RobotConfig,
+        poll_s: float = 0.1,
+        clock_ns: Callable[[], int] = time.monotonic_ns,
+    ) -> None:
+        self.controller = controller
+        self.config = config
+        self.arm = Arm(config)
+        self.poll_s = poll_s
+        self.clock_ns = clock_ns
+        self._queue: queue.Queue[_Action | None] = queue.Queue()
+        self._pending_jogs: dict[str, _Action] = {}
+        self._pending_lock = threading.Lock()
+        self._listeners: list[Callable[[object], None]] = []
+        self._estop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._closing = threading.Event()
+        self._busy: str | None = None
+        self._targets: dict[str, int] = {}
+        self._snapshot: RobotSnapshot | None = None
+
+    # ------------------------------------------------------------ listeners
+    def add_listener(self, callback: Callable[[object], None]) -> None:
+        """`callback(event)` gets RobotSnapshot and ActionEvent objects, on the service thread."""
+        self._listeners.append(callback)
+
+    def _emit(self, event: object) -> None:
+        for callback in list(self._listeners):
+            try:
+                callback(event)
+            except Exception:  # noqa: BLE001 - a broken listener must not stop the robot thread
+                pass
+
+    # ------------------------------------------------------------ lifecycle
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="robot-service", daemon=True)
+            self._thread.start()
+
+    def close(self) -> None:
+        self._closing.set()
+        self._queue.put(None)
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+        self.controller.close()
+
+    # ------------------------------------------------------------ e-stop
+    @property
+    def estopped(self) -> bool:
+        return self._estop.is_set()
+
+    def estop(self) -> None:
+        """Halt every motor now and refuse actions until cleared. Any thread."""
+        self._estop.set()
+        self._drain(EStopActive("cancelled by the e-stop"))
+        try:
+            self.controller.stop()
+        except RhinoError as exc:
+            self._emit(ActionEvent("e-stop", "failed", str(exc), type(exc).__name__))
+        self._emit(ActionEvent("e-stop", "done"))
+        self._publish_snapshot(poll=False)
+
+    def clear_estop(self) -> None:
+        self._estop.clear()
+        self._emit(ActionEvent("e-stop cleared", "done"))
+        self._publish_snapshot(poll=False)
+
+    def _drain(self, exc: Exception) -> None:
+        with self._pending_lock:
+            self._pending_jogs.clear()
+        while True:
+            try:
+                action = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            if action is not None and not action.future.done():
+                action.future.set_exception(exc)
+
+    # ------------------------------------------------------------ actions
+    def submit(
+        self, name: str, run: Callable[[Controller], None], targets: Mapping[str, int] | None = None
+    ) -> Future:
+        """Queue an action; its Future fails with the controller's error, or EStopActive."""
+        action = _Action(name, run, targets=dict(targets) if targets else None)
+        if self._estop.is_set():
+            action.future.set_exception(EStopActive(f"{name} refused: the e-stop is on (clear it first)"))
+            return action.future
+        self._queue.put(action)
+        return action.future
+
+    def jog(self, motor: str, counts: int) -> Future:
+        """Jog one motor; jogs of a motor not yet started merge (a held key does not pile up)."""
+        if motor not in MOTOR_LETTERS:
+            future: Future = Future()
+            future.set_exception(RhinoError(f'unknown motor "{motor}": expected one of A..F'))
+            return future
+        with self._pending_lock:
+            pending = self._pending_jogs.get(motor)
+            if pending is not None and pending.jog is not None:
+                total = pending.jog[1] + counts
+                pending.jog = (motor, total)
+                pending.name = f"jog {motor} {total:+d}"
+                return pending.future
+            action = _Action(f"jog {motor} {counts:+d}", lambda c: None, jog=(motor, counts))
+            if self._estop.is_set():
+                action.future.set_exception(EStopActive("jog refused: the e-stop is on (clear it first)"))
+                return action.future
+            self._pending_jogs[motor] = action
+        self._queue.put(action)
+        return action.future
+
+    def move_to(self, targets: Mapping[str, int]) -> Future:
+        t = dict(targets)
+        text = " ".join(f"{m}={n}" for m, n in t.items())
+        return self.submit(f"move {text}", lambda c: c.move_to(t), targets=t)
+
+    def move_to_angles(self, angles_deg: Sequence[float]) -> Future:
+        counts = angles_to_counts(self.config, angles_deg)
+        return self.move_to(counts)
+
+    def grip(self) -> Future:
+        g = self.config.gripper
+        return self.submit("close gripper", lambda c: c.grip(), targets={g.motor: g.closed_counts})
+
+    def ungrip(self) -> Future:
+        g = self.config.gripper
+        return self.submit("open gripper", lambda c: c.ungrip(), targets={g.motor: g.open_counts})
+
+    def hard_home(self) -> Future:
+        return self.submit("hard home", lambda c: c.hard_home(), targets={m: 0 for m in MOTOR_LETTERS})
+
+    def soft_home(self) -> Future:
+        return self.submit("soft home", lambda c: c.soft_home(), targets={m: 0 for m in MOTOR_LETTERS})
+
+    def stop_motion(self) -> None:
+        """Halt the current motion (not an e-stop: later actions still run)."""
+        self._drain(RhinoError("cancelled by stop"))
+        try:
+            self.controller.stop()
+        except RhinoError as exc:
+            self._emit(ActionEvent("stop", "failed", str(exc), type(exc).__name__))
+
+    # ------------------------------------------------------------ state
+    def snapshot(self) -> RobotSnapshot:
+        if self._snapshot is None:
+            self._publish_snapshot(poll=True)
+        assert self._snapshot is not None
+        return self._snapshot
+
+    def _truth(self):
+        sim = self.controller.simulator
+        return sim.ground_truth() if sim is not None else None
+
+    def _publish_snapshot(self, poll: bool) -> None:
+        status = None
+        if poll or self._snapshot is None:
+            try:
+                status = self.controller.status()
+            except RhinoError as exc:
+                self._emit(ActionEvent("status", "failed", str(exc), type(exc).__name__))
+        if status is None:
+            if self._snapshot is None:
+                counts = {m: 0 for m in MOTOR_LETTERS}
+                status = ControllerStatus(counts=counts, error="no status yet")
+            else:
+                status = self._snapshot.status
+        angles = tuple(counts_to_angles(self.config, {m: status.counts[m] for m in JOINT_MOTORS}))
+        try:
+            pose = self.arm.fk(angles)
+        except RhinoError:
+            pose = None
+        targets = {m: self._targets.get(m, status.counts[m]) for m in MOTOR_LETTERS}
+        snap = RobotSnapshot(
+            time_ns=self.clock_ns(),
+            status=status,
+            targets=targets,
+            angles_deg=angles,
+            pose=pose,
+            estopped=self._estop.is_set(),
+            busy=self._busy,
+            truth=self._truth(),
+        )
+        self._snapshot = snap
+        self._emit(snap)
+
+    def _run(self) -> None:
+        self._publish_snapshot(poll=True)
+        while not self._closing.is_set():
+            try:
+                action = self._queue.get(timeout=self.poll_s)
+            except queue.Empty:
+                self._publish_snapshot(poll=True)
+                continue
+            if action is None:
+                break
+            if action.jog is not None:
+                with self._pending_lock:
+                    if self._pending_jogs.get(action.jog[0]) is action:
+                        del self._pending_jogs[action.jog[0]]
+                motor, counts = action.jog
+                action.run = lambda c, m=motor, n=counts: c.jog(m, n)
+                base = self._snapshot.status.counts[motor] if self._snapshot else 0
+                action.targets = {motor: base + counts}
+            self._execute(action)
+
+    def _execute(self, action: _Action) -> None:
+        if action.future.done():
+            return
+        if self._estop.is_set():
+            action.future.set_exception(EStopActive(f"{action.name} refused: the e-stop is on"))
+            return
+        if action.targets:
+            self._targets.update(action.targets)
+        self._busy = action.name
+        self._emit(ActionEvent(action.name, "started"))
+        self._publish_snapshot(poll=False)
+        try:
+            action.run(self.controller)
+        except RhinoError as exc:
+            self._busy = None
+            self._emit(ActionEvent(action.name, "failed", str(exc), type(exc).__name__))
+            action.future.set_exception(exc)
+        except Exception as exc:  # noqa: BLE001 - report anything; the thread must live on
+            self._busy = None
+            self._emit(ActionEvent(action.name, "failed", f"{type(exc).__name__}: {exc}", type(exc).__name__))
+            action.future.set_exception(exc)
+        else:
+            self._busy = None
+            self._emit(ActionEvent(action.name, "done"))
+            action.future.set_result(None)
+        self._publish_snapshot(poll=True)
