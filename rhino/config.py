@@ -19,6 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from rhino.config_sections import ControllerConfig, SceneConfig, SimConfig
 from rhino.dh import DHRow, DHTable
 from rhino.errors import ConfigError
 
@@ -65,6 +66,9 @@ class RobotConfig:
     gripper: GripperConfig
     base_origin_cm: tuple[float, float, float]
     raw_text: str = field(default="", repr=False, compare=False)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)
 
     def with_dh(self, table: DHTable) -> RobotConfig:
         """The same robot with another DH table and no joint limits.
@@ -81,6 +85,9 @@ class RobotConfig:
             gripper=self.gripper,
             base_origin_cm=self.base_origin_cm,
             raw_text=self.raw_text,
+            controller=self.controller,
+            sim=self.sim,
+            scene=self.scene,
         )
 
 
@@ -220,6 +227,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
         if motors[letter].speed_counts_per_s <= 0:
             raise r.fail(f"{path}.speed_counts_per_s", "a positive number", m["speed_counts_per_s"])
 
+    from rhino.config_sections import parse_controller, parse_scene, parse_sim
     from rhino.encoders import coupling_matrix  # the check lives with the maths
 
     try:
@@ -250,6 +258,9 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
         gripper=gripper,
         base_origin_cm=(base_origin[0], base_origin[1], base_origin[2]),
         raw_text=text,
+        controller=parse_controller(r, data),
+        sim=parse_sim(r, data),
+        scene=parse_scene(r, data),
     )
 
 

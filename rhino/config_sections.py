@@ -1,0 +1,174 @@
+"""The optional config sections: [controller], [sim] and [scene].
+
+Each has defaults, so an older robot file without them still loads; a value
+that is there but wrong is an error naming the file and key, like the rest of
+`rhino.config`.
+
+>>> from rhino.config import load_default_config
+>>> cfg = load_default_config()
+>>> cfg.controller.mark4_count_scale, cfg.controller.chunk_max_counts
+(4, 95)
+>>> cfg.scene.block_size_cm, len(cfg.scene.tower_bases_world_cm)
+(3.8, 3)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rhino.config import _Reader
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """What the drivers need beyond the motors.
+
+    Counts at the `Controller` API are config counts (the units of
+    `counts_per_deg`, Mark III counts); the Mark IV reads `mark4_count_scale`
+    times as many on the wire.
+    """
+
+    mark4_count_scale: int = 4
+    chunk_max_counts: int = 95
+    reply_timeout_s: float = 0.5
+    query_retries: int = 3
+    # No progress for this much time on the line (characters x character time) is a stall.
+    stall_line_s: float = 0.25
+    # Limit switches must read the same this many times in a row before the host believes them.
+    switch_confirm_reads: int = 2
+    # Hard home gives up on a motor after this many counts of search.
+    home_search_counts: int = 3000
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The simulated Rhino's physics beyond the motors' speeds."""
+
+    # A blocked joint's motor keeps turning (its clutch slips) this far before it stalls.
+    slip_counts: float = 40.0
+    # A limit switch reads closed within this many counts of the true hard home.
+    switch_halfwidth_counts: float = 5.0
+    gripper_max_opening_cm: float = 5.0
+    # Motion is integrated in steps of at most this much time.
+    step_s: float = 0.004
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """The default world: a Hanoi tower at base 1, a few single blocks (world cm)."""
+
+    block_size_cm: float = 3.8
+    peg_diameter_cm: float = 1.2
+    peg_height_cm: float = 2.0
+    tower_bases_world_cm: tuple[tuple[float, float], ...] = ((41.0, -4.0), (44.0, 11.0), (41.0, 26.0))
+    tower_start_base: int = 1
+    single_blocks_world_cm: tuple[tuple[float, float], ...] = ((30.0, -8.0), (28.0, 30.0))
+    # A tower block set down farther than this from every base is off the bases.
+    base_tolerance_cm: float = 1.5
+    tower_colours: tuple[str, ...] = ("red", "green", "blue")
+    single_colours: tuple[str, ...] = ("yellow", "orange", "purple", "white")
+
+
+def _positive(r: _Reader, table: dict, key: str, path: str, default: float) -> float:
+    if key not in table:
+        return default
+    value = r.number(table, key, path)
+    if value <= 0:
+        raise r.fail(path, "a positive number", table[key])
+    return value
+
+
+def _positive_int(r: _Reader, table: dict, key: str, path: str, default: int) -> int:
+    if key not in table:
+        return default
+    value = r.integer(table, key, path)
+    if value <= 0:
+        raise r.fail(path, "a positive whole number", table[key])
+    return value
+
+
+def _table(r: _Reader, data: dict, key: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise r.fail(key, "a table", value)
+    return value
+
+
+def _points(r: _Reader, table: dict, key: str, path: str, default, count: int | None):
+    if key not in table:
+        return default
+    raw = table[key]
+    expected = "a list of [x, y] pairs of numbers (world cm)"
+    if count is not None:
+        expected = f"a list of {count} [x, y] pairs of numbers (world cm)"
+    ok = isinstance(raw, list) and (count is None or len(raw) == count)
+    ok = ok and all(
+        isinstance(p, list)
+        and len(p) == 2
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
+        for p in raw
+    )
+    if not ok:
+        raise r.fail(path, expected, raw)
+    return tuple((float(p[0]), float(p[1])) for p in raw)
+
+
+def parse_controller(r: _Reader, data: dict) -> ControllerConfig:
+    t = _table(r, data, "controller")
+    d = ControllerConfig()
+    return ControllerConfig(
+        mark4_count_scale=_positive_int(r, t, "mark4_count_scale", "controller.mark4_count_scale", d.mark4_count_scale),
+        chunk_max_counts=_positive_int(r, t, "chunk_max_counts", "controller.chunk_max_counts", d.chunk_max_counts),
+        reply_timeout_s=_positive(r, t, "reply_timeout_s", "controller.reply_timeout_s", d.reply_timeout_s),
+        query_retries=_positive_int(r, t, "query_retries", "controller.query_retries", d.query_retries),
+        stall_line_s=_positive(r, t, "stall_line_s", "controller.stall_line_s", d.stall_line_s),
+        switch_confirm_reads=_positive_int(
+            r, t, "switch_confirm_reads", "controller.switch_confirm_reads", d.switch_confirm_reads
+        ),
+        home_search_counts=_positive_int(
+            r, t, "home_search_counts", "controller.home_search_counts", d.home_search_counts
+        ),
+    )
+
+
+def parse_sim(r: _Reader, data: dict) -> SimConfig:
+    t = _table(r, data, "sim")
+    d = SimConfig()
+    return SimConfig(
+        slip_counts=_positive(r, t, "slip_counts", "sim.slip_counts", d.slip_counts),
+        switch_halfwidth_counts=_positive(
+            r, t, "switch_halfwidth_counts", "sim.switch_halfwidth_counts", d.switch_halfwidth_counts
+        ),
+        gripper_max_opening_cm=_positive(
+            r, t, "gripper_max_opening_cm", "sim.gripper_max_opening_cm", d.gripper_max_opening_cm
+        ),
+        step_s=_positive(r, t, "step_s", "sim.step_s", d.step_s),
+    )
+
+
+def parse_scene(r: _Reader, data: dict) -> SceneConfig:
+    t = _table(r, data, "scene")
+    d = SceneConfig()
+    start = d.tower_start_base
+    if "tower_start_base" in t:
+        start = r.integer(t, "tower_start_base", "scene.tower_start_base")
+        if start not in (1, 2, 3):
+            raise r.fail("scene.tower_start_base", "1, 2 or 3", t["tower_start_base"])
+    scene = SceneConfig(
+        block_size_cm=_positive(r, t, "block_size_cm", "scene.block_size_cm", d.block_size_cm),
+        peg_diameter_cm=_positive(r, t, "peg_diameter_cm", "scene.peg_diameter_cm", d.peg_diameter_cm),
+        peg_height_cm=_positive(r, t, "peg_height_cm", "scene.peg_height_cm", d.peg_height_cm),
+        tower_bases_world_cm=_points(
+            r, t, "tower_bases_world_cm", "scene.tower_bases_world_cm", d.tower_bases_world_cm, 3
+        ),
+        tower_start_base=start,
+        single_blocks_world_cm=_points(
+            r, t, "single_blocks_world_cm", "scene.single_blocks_world_cm", d.single_blocks_world_cm, None
+        ),
+        base_tolerance_cm=_positive(r, t, "base_tolerance_cm", "scene.base_tolerance_cm", d.base_tolerance_cm),
+    )
+    if scene.peg_diameter_cm >= scene.block_size_cm:
+        raise r.fail("scene.peg_diameter_cm", "a number smaller than scene.block_size_cm", scene.peg_diameter_cm)
+    return scene

@@ -1,0 +1,117 @@
+"""Serial drivers for the Rhino's Mark III and Mark IV controllers.
+
+>>> from rhino.config import load_default_config
+>>> arm = open_controller("rhinosim://?clock=fast", "mark4", load_default_config())
+>>> arm.move_to({"F": 100}); arm.status().counts["F"]
+100
+>>> arm.close()
+
+`open_controller(url, protocol, config)` opens any pyserial URL (a device
+path, `socket://`, `rfc2217://`, `loop://`, `rhinosim://`) at 9600 baud 7E2
+and returns a connected `Controller`. Importing this package registers the
+`rhinosim://` handler (the module itself loads only when such a URL is opened).
+"""
+
+from __future__ import annotations
+
+import serial
+
+from rhino.config import RobotConfig
+from rhino.controller.base import Controller, ControllerStatus, limit_problems
+from rhino.controller.errors import (
+    ControllerError,
+    DeviceLost,
+    LimitRefused,
+    MotorStalled,
+    ProtocolError,
+    Timeout,
+)
+
+HANDLER_PACKAGE = "rhino.sim.urlhandlers"
+if HANDLER_PACKAGE not in serial.protocol_handler_packages:
+    serial.protocol_handler_packages.append(HANDLER_PACKAGE)
+
+PROTOCOLS = ("mark3", "mark4")
+DEFAULT_SIM_URL = "rhinosim://?protocol={protocol}&clock={clock}"
+
+
+def controller_class(protocol: str) -> type[Controller]:
+    if protocol == "mark3":
+        from rhino.controller.mark3 import Mark3Controller
+
+        return Mark3Controller
+    if protocol == "mark4":
+        from rhino.controller.mark4 import Mark4Controller
+
+        return Mark4Controller
+    raise ControllerError(f'unknown controller protocol "{protocol}": expected mark3 or mark4')
+
+
+def open_port(url: str, protocol: str, config: RobotConfig):
+    """The pyserial port at 9600 baud, 7 data bits, even parity, 2 stop bits."""
+    if url.startswith("rhinosim://"):
+        url = _ensure_simulator(_with_protocol(url, protocol), config)
+    try:
+        return serial.serial_for_url(
+            url,
+            baudrate=9600,
+            bytesize=serial.SEVENBITS,
+            parity=serial.PARITY_EVEN,
+            stopbits=serial.STOPBITS_TWO,
+            timeout=config.controller.reply_timeout_s,
+            write_timeout=2.0,
+        )
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise DeviceLost(f"cannot open the controller port {url}: {exc}") from None
+
+
+def open_controller(url: str, protocol: str, config: RobotConfig) -> Controller:
+    """Open the port and connect; the caller closes it (or reconnects by calling again)."""
+    cls = controller_class(protocol)
+    port = open_port(url, protocol, config)
+    controller = cls(port, config)
+    try:
+        controller.connect()
+    except BaseException:
+        controller.close()
+        raise
+    return controller
+
+
+def _with_protocol(url: str, protocol: str) -> str:
+    from urllib.parse import parse_qsl, urlencode, urlsplit, urlunsplit
+
+    parts = urlsplit(url)
+    query = dict(parse_qsl(parts.query, keep_blank_values=True))
+    query["protocol"] = protocol
+    return urlunsplit(parts._replace(query=urlencode(query)))
+
+
+def _ensure_simulator(url: str, config: RobotConfig) -> str:
+    """The URL of a simulator running this config (made now if the URL names none yet)."""
+    from urllib.parse import parse_qsl, urlsplit, urlunsplit
+
+    from rhino.sim import create_simulator, get_simulator
+
+    parts = urlsplit(url)
+    if parts.netloc and get_simulator(parts.netloc) is not None:
+        return url
+    clock = dict(parse_qsl(parts.query)).get("clock", "real")
+    sim = create_simulator(config, name=parts.netloc or None, clock=clock if clock in ("real", "fast") else "real")
+    return urlunsplit(parts._replace(netloc=sim.name))
+
+
+__all__ = [
+    "Controller",
+    "ControllerError",
+    "ControllerStatus",
+    "DeviceLost",
+    "LimitRefused",
+    "MotorStalled",
+    "ProtocolError",
+    "Timeout",
+    "controller_class",
+    "limit_problems",
+    "open_controller",
+    "open_port",
+]

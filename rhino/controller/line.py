@@ -1,0 +1,119 @@
+"""A serial port seen as command/reply exchanges, with line-time accounting.
+
+`SerialLine` sends one command, reads a fixed-size or CR-ended reply, maps
+port failures to `DeviceLost`, and counts the characters that crossed the
+line: `line_time_s` (characters x character time) is the least time that
+has passed, so a stall judged on it is never judged too early.
+
+>>> import serial
+>>> port = serial.serial_for_url("loop://", timeout=0.05)
+>>> line = SerialLine(port)
+>>> line.exchange_fixed(b"Z\\r", 2)   # loop:// echoes: the reply is the command
+b'Z\\r'
+>>> round(line.line_time_s * 1000, 2)   # 4 characters at 9600 baud 8N1
+4.17
+"""
+
+from __future__ import annotations
+
+import time
+
+import serial
+
+from rhino.controller.errors import DeviceLost, Timeout
+
+CR = b"\r"
+
+
+def _char_s(port) -> float:
+    try:
+        bits = 1 + int(port.bytesize) + (0 if port.parity == serial.PARITY_NONE else 1) + float(port.stopbits)
+        return bits / float(port.baudrate)
+    except (AttributeError, TypeError, ValueError, ZeroDivisionError):
+        return 11 / 9600
+
+
+class SerialLine:
+    def __init__(self, port, reply_timeout_s: float = 0.5) -> None:
+        self.port = port
+        self.reply_timeout_s = reply_timeout_s
+        self.char_s = _char_s(port)
+        self.chars = 0
+        self.exchanges = 0
+
+    @property
+    def line_time_s(self) -> float:
+        return self.chars * self.char_s
+
+    def _lost(self, exc: Exception) -> DeviceLost:
+        name = getattr(self.port, "port", None) or "the port"
+        return DeviceLost(f"lost the controller on {name}: {exc}")
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.port.write(data)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise self._lost(exc) from None
+        self.chars += len(data)
+
+    def read(self, size: int) -> bytes:
+        try:
+            data = self.port.read(size)
+        except (serial.SerialException, OSError, TypeError, ValueError) as exc:
+            raise self._lost(exc) from None
+        self.chars += len(data)
+        return data
+
+    def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
+        """Send a command; read exactly `reply_size` bytes or raise Timeout."""
+        self.exchanges += 1
+        self.write(command)
+        raw = self.read(reply_size)
+        if len(raw) < reply_size:
+            raise Timeout(f"no complete answer to {command!r} within {self.reply_timeout_s:g} s", raw)
+        return raw
+
+    def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
+        """Send a command; read up to and including CR, or raise Timeout."""
+        self.exchanges += 1
+        self.write(command)
+        raw = bytearray()
+        deadline = time.monotonic() + max(self.reply_timeout_s, 0.0) * 2
+        while len(raw) < max_size:
+            chunk = self.read(1)
+            if not chunk:
+                break
+            raw += chunk
+            if chunk == CR:
+                return bytes(raw)
+            if time.monotonic() > deadline:
+                break
+        raise Timeout(f"no CR-ended answer to {command!r} within {self.reply_timeout_s:g} s", bytes(raw))
+
+    def send(self, command: bytes) -> None:
+        """A command that gets no answer (Mark III moves)."""
+        self.exchanges += 1
+        self.write(command)
+
+    def resync(self) -> None:
+        """After a bad exchange: end any half line at the device, drop stray input.
+
+        The lone CR only ever completes a line the device already holds.
+        """
+        self.write(CR)
+        old = self.port.timeout
+        try:
+            self.port.timeout = 10 * self.char_s
+            while self.read(64):
+                pass
+        except DeviceLost:
+            raise
+        finally:
+            try:
+                self.port.timeout = old
+            except (serial.SerialException, OSError, ValueError):
+                pass
+        try:
+            self.port.reset_input_buffer()
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise self._lost(exc) from None

@@ -1,0 +1,166 @@
+"""The Mark IV driver: absolute targets, the controller counts and homes itself.
+
+Every command the driver sends is idempotent (`PD` absolute targets, start,
+stop, grip, home), so after a garbled or missing answer it may be sent again;
+`PR` (relative) is never retried. Counts on the wire are
+`mark4_count_scale` x config counts.
+
+>>> import serial, rhino.sim
+>>> from rhino.config import load_default_config
+>>> port = serial.serial_for_url("rhinosim://?protocol=mark4&clock=fast", timeout=0.5)
+>>> arm = Mark4Controller(port, load_default_config()); arm.connect()
+>>> arm.move_to({"E": 200, "D": -150}); arm.read_counts()["E"], arm.read_counts()["D"]
+(200, -150)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+from rhino.config import MOTOR_LETTERS, RobotConfig
+from rhino.controller.base import Controller, ControllerStatus
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Timeout
+from rhino.controller.line import SerialLine
+from rhino.controller.mark4_protocol import (
+    STALL_BASE,
+    bitmask_letters,
+    command,
+    error_text,
+    parse_bitmask,
+    parse_decimal,
+)
+
+# Line time allowed for homing (the arm may have far to go at a few hundred counts/s).
+_HOMING_LINE_S = 120.0
+
+
+class Mark4Controller(Controller):
+    protocol = "mark4"
+
+    def __init__(self, port, config: RobotConfig) -> None:
+        super().__init__(port, config)
+        self.line = SerialLine(port, config.controller.reply_timeout_s)
+        self.scale = config.controller.mark4_count_scale
+        self.stalled: set[str] = set()
+        speeds = [config.motors[m].speed_counts_per_s for m in config.motors]
+        self.slowest_counts_per_s = min([*speeds, config.gripper.speed_counts_per_s])
+
+    # ------------------------------------------------------------ exchanges
+    def _exchange(self, cmd: bytes, parse: Callable[[bytes, bytes], int], retry: bool) -> int:
+        last: Exception | None = None
+        tries = self.config.controller.query_retries + 1 if retry else 1
+        for _ in range(tries):
+            try:
+                return parse(self.line.exchange_line(cmd), cmd)
+            except (ProtocolError, Timeout) as exc:
+                self.note_fault(str(exc))
+                last = exc
+                self.line.resync()
+        assert last is not None
+        raise last
+
+    def _query(self, cmd: bytes, parse: Callable[[bytes, bytes], int] = parse_decimal) -> int:
+        return self._exchange(cmd, parse, retry=True)
+
+    def _act(self, cmd: bytes) -> None:
+        """An idempotent action; its answer must be 0."""
+        code = self._exchange(cmd, parse_decimal, retry=not cmd.startswith(b"PR"))
+        if code != 0:
+            raise ControllerError(f"the controller refused {cmd!r}: {error_text(code)} (code {code})")
+
+    def _position(self, m: str) -> int:
+        return int(round(self._query(command("PA", m)) / self.scale))
+
+    def _moving(self) -> tuple[str, ...]:
+        return bitmask_letters(self._query(command("SA"), parse_bitmask))
+
+    # ------------------------------------------------------------ interface
+    def connect(self) -> None:
+        with self.action():
+            self.line.resync()
+            self._query(command("SE"))
+
+    def read_counts(self) -> dict[str, int]:
+        with self.lock:
+            return {m: self._position(m) for m in MOTOR_LETTERS}
+
+    def status(self) -> ControllerStatus:
+        with self.lock:
+            counts = self.read_counts()
+            moving = self._moving()
+            open_mask = self._query(command("RL"), parse_bitmask)
+            code = self._query(command("SE"))
+            device_error = error_text(code) if code not in (0, 3) else None
+            return ControllerStatus(
+                counts=counts,
+                moving=moving,
+                stalled=tuple(sorted(self.stalled)),
+                limit_switches={m: not (open_mask >> i & 1) for i, m in enumerate(MOTOR_LETTERS)},
+                error=self.last_error or device_error,
+            )
+
+    def move_to(self, targets: Mapping[str, int]) -> None:
+        with self.action():
+            self.guard(targets)
+            self._go(targets, lambda: [self._act(command("PD", m, t * self.scale)) for m, t in targets.items()]
+                     + [self._act(command("MI"))])
+
+    def _gripper(self, counts: int) -> None:
+        with self.action():
+            g = self.config.gripper
+            self.guard({g.motor: counts})
+            self.stalled.discard(g.motor)
+            self._act(command("GC" if counts == g.closed_counts else "GO"))
+            self._wait(abs(g.closed_counts - g.open_counts) / g.speed_counts_per_s)
+
+    def hard_home(self) -> None:
+        with self.action():
+            self._act(command("HH"))
+            self._wait(_HOMING_LINE_S)
+            code = self._query(command("SE"))
+            if STALL_BASE <= code < STALL_BASE + 6:
+                m = MOTOR_LETTERS[code - STALL_BASE]
+                raise MotorStalled((m,), f"hard home: motor {m} stalled before its limit switch")
+            self.stalled.clear()
+
+    def soft_home(self) -> None:
+        with self.action():
+            self._go({m: 0 for m in MOTOR_LETTERS}, lambda: self._act(command("HG")))
+
+    def stop(self) -> None:
+        self.stop_requested.set()
+        if self.lock.acquire(blocking=False):
+            try:
+                self._act(command("MA"))
+                self.stop_requested.clear()
+            finally:
+                self.lock.release()
+
+    # ------------------------------------------------------------ motion
+    def _go(self, targets: Mapping[str, int], start: Callable[[], object]) -> None:
+        current = self.read_counts()
+        for m in targets:
+            self.stalled.discard(m)
+        longest = max((abs(t - current[m]) for m, t in targets.items()), default=0)
+        start()
+        if not self._wait(longest / self.slowest_counts_per_s):
+            return  # stopped
+        reached = self.read_counts()
+        short = tuple(m for m, t in targets.items() if abs(reached[m] - t) > 1)
+        if short:
+            self.stalled.update(short)
+            names = ", ".join(f"{m} at {reached[m]} (target {targets[m]})" for m in short)
+            raise MotorStalled(short, f"motor {names} counts stalled short of the target (a collision?)")
+
+    def _wait(self, expected_s: float) -> bool:
+        """Poll SA until nothing moves; False if stopped. Bounded by line time."""
+        budget_s = self.line.line_time_s + 3 * expected_s + 5.0
+        while True:
+            if self.stop_requested.is_set():
+                self._act(command("MA"))
+                self.stop_requested.clear()
+                return False
+            if not self._moving():
+                return True
+            if self.line.line_time_s > budget_s:
+                raise Timeout(f"the motors are still moving after {budget_s:.0f} s of polling", b"")

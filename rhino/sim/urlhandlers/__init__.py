@@ -1,0 +1,1 @@
+"""pyserial protocol handlers of rhino-lab (found through `serial.protocol_handler_packages`)."""
