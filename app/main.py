@@ -1,24 +1,90 @@
-"""Starting the terminal app: one `make_app()` for the CLI and the tests."""
+"""Starting the terminal app: one `make_app()` for the CLI and the tests.
+
+Everything the app drives is made here and passed in: the robot config, the
+controller (the simulator unless a port is given) and the settings.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rhino.config import RobotConfig
 
 if TYPE_CHECKING:
     from app.cli.context import CliContext
-    from app.tui import RhinoLabApp
+    from app.rhino_app import RhinoLabApp
+    from rhino.controller import Controller
 
 
-def make_app(config: RobotConfig) -> RhinoLabApp:
-    """The app for a robot config; everything it drives is passed in here."""
-    from app.tui import RhinoLabApp
+@dataclass(frozen=True)
+class AppSettings:
+    """How the app reaches its robot and where it records."""
 
-    return RhinoLabApp(config=config)
+    port_url: str | None = None  # None: the built-in simulator
+    protocol: str = "mark3"
+    sim_clock: str = "real"
+    record_dir: Path | None = None  # None: the user data folder
+    record: bool = True
+    poll_s: float = 0.1
+
+    @property
+    def robot_label(self) -> str:
+        if self.port_url is None or self.port_url.startswith("rhinosim://"):
+            return f"simulator ({self.protocol})"
+        return f"{self.port_url} ({self.protocol})"
+
+
+def controller_url(settings: AppSettings) -> str:
+    from rhino.controller import DEFAULT_SIM_URL
+
+    if settings.port_url:
+        return settings.port_url
+    return DEFAULT_SIM_URL.format(protocol=settings.protocol, clock=settings.sim_clock)
+
+
+def open_robot(config: RobotConfig, settings: AppSettings) -> Controller:
+    from rhino.controller import open_controller
+
+    return open_controller(controller_url(settings), settings.protocol, config)
+
+
+def make_app(
+    config: RobotConfig,
+    settings: AppSettings | None = None,
+    controller: Controller | None = None,
+) -> RhinoLabApp:
+    """The app for a robot config; opens the controller unless one is given."""
+    from app.rhino_app import RhinoLabApp
+
+    settings = settings or AppSettings()
+    controller = controller or open_robot(config, settings)
+    return RhinoLabApp(config=config, settings=settings, controller=controller)
+
+
+def settings_from_args(ctx: CliContext) -> AppSettings:
+    args = ctx.args
+    record_dir = getattr(args, "record_dir", None)
+    return AppSettings(
+        port_url=getattr(args, "port", None),
+        protocol=getattr(args, "protocol", None) or "mark3",
+        sim_clock=getattr(args, "sim_clock", None) or "real",
+        record_dir=Path(record_dir) if record_dir else None,
+        record=not getattr(args, "no_record", False),
+    )
 
 
 def run_app(ctx: CliContext) -> int:
-    app = make_app(ctx.config)
+    from app.cli.context import CliError
+    from rhino.errors import RhinoError
+
+    settings = settings_from_args(ctx)
+    try:
+        app = make_app(ctx.config, settings)
+    except RhinoError as exc:
+        raise CliError(f"cannot open the robot at {controller_url(settings)}: {exc}") from None
     app.run()
+    if app.exit_message:
+        print(app.exit_message)
     return app.return_code or 0

@@ -224,9 +224,8 @@ class RobotService:
         sim = self.controller.simulator
         return sim.ground_truth() if sim is not None else None
 
-    def _publish_snapshot(self, poll: bool) -> None:
-        status = None
-        if poll or self._snapshot is None:
+    def _publish_snapshot(self, poll: bool, status: ControllerStatus | None = None) -> None:
+        if status is None and (poll or self._snapshot is None):
             try:
                 status = self.controller.status()
             except RhinoError as exc:
@@ -287,18 +286,41 @@ class RobotService:
         self._busy = action.name
         self._emit(ActionEvent(action.name, "started"))
         self._publish_snapshot(poll=False)
+        watching = threading.Event()
+        watcher = threading.Thread(target=self._watch, args=(watching,), name="robot-watch", daemon=True)
+        watcher.start()
+        outcome: Exception | None = None
         try:
             action.run(self.controller)
-        except RhinoError as exc:
-            self._busy = None
-            self._emit(ActionEvent(action.name, "failed", str(exc), type(exc).__name__))
-            action.future.set_exception(exc)
         except Exception as exc:  # noqa: BLE001 - report anything; the thread must live on
-            self._busy = None
-            self._emit(ActionEvent(action.name, "failed", f"{type(exc).__name__}: {exc}", type(exc).__name__))
-            action.future.set_exception(exc)
-        else:
-            self._busy = None
+            outcome = exc
+        watching.set()
+        watcher.join()
+        self._busy = None
+        # The snapshot first, so a caller woken by the future sees the new state.
+        self._publish_snapshot(poll=True)
+        if outcome is None:
             self._emit(ActionEvent(action.name, "done"))
             action.future.set_result(None)
-        self._publish_snapshot(poll=True)
+        else:
+            text = str(outcome) if isinstance(outcome, RhinoError) else f"{type(outcome).__name__}: {outcome}"
+            self._emit(ActionEvent(action.name, "failed", text, type(outcome).__name__))
+            action.future.set_exception(outcome)
+
+    def _watch(self, done: threading.Event) -> None:
+        """While an action blocks the controller, keep the views moving.
+
+        Counts come from `controller.live_counts()` where the driver tracks them
+        during a move (Mark III does); the simulator's truth is always fresh.
+        """
+        while not done.wait(self.poll_s):
+            live = self.controller.live_counts()
+            if live is not None and self._snapshot is not None:
+                old = self._snapshot.status
+                status = ControllerStatus(
+                    counts=live, moving=old.moving, stalled=old.stalled,
+                    limit_switches=old.limit_switches, error=old.error,
+                )
+                self._publish_snapshot(poll=False, status=status)
+            else:
+                self._publish_snapshot(poll=False)

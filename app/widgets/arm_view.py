@@ -6,12 +6,26 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from rich.color import Color, ColorParseError
 from rich.text import Text
 from textual.reactive import reactive
 from textual.widget import Widget
 
 from app.widgets.canvas import BrailleCanvas
 from rhino.arm import Arm, frame_origins_world
+
+
+_COLOUR_NAMES = {"orange": "dark_orange", "purple": "medium_purple", "pink": "hot_pink", "brown": "orange4"}
+
+
+def terminal_colour(name: str) -> str:
+    """A colour rich can draw: the name itself, a close one, or white."""
+    candidate = _COLOUR_NAMES.get(name.lower(), name.lower())
+    try:
+        Color.parse(candidate)
+    except ColorParseError:
+        return "white"
+    return candidate
 
 
 @dataclass(frozen=True)
@@ -98,7 +112,7 @@ class ArmView(Widget):
             h, v = plane(centre)
             half = block.size_cm / 2 * project.scale
             off_plane = abs(float(np.cross(direction, centre[:2] - self._base[:2])))
-            style = block.colour if off_plane < 6.0 else "grey35"
+            style = terminal_colour(block.colour) if off_plane < 6.0 else "grey35"
             canvas.rect(h - half, v - half, h + half, v + half, style)
         if scene.true_angles_deg is not None:
             self._draw_links(canvas, plane, scene.true_angles_deg, "grey42")
@@ -132,9 +146,10 @@ class ArmView(Widget):
         for block in scene.blocks:
             h, v = top(np.array([block.x_cm, block.y_cm, 0.0]))
             half = block.size_cm / 2 * project.scale
-            canvas.rect(h - half, v - half, h + half, v + half, block.colour, fill=True)
+            colour = terminal_colour(block.colour)
+            canvas.rect(h - half, v - half, h + half, v + half, colour, fill=True)
             if block.label:
-                canvas.label(h, v, block.label, "bold black on " + block.colour)
+                canvas.label(h, v, block.label, "bold black on " + colour)
         if scene.true_angles_deg is not None:
             self._draw_links(canvas, top, scene.true_angles_deg, "grey42")
         self._draw_links(canvas, top, scene.angles_deg, "bold bright_white", scene.gripper_closed)

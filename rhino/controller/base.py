@@ -182,6 +182,10 @@ class Controller(abc.ABC):
     @abc.abstractmethod
     def status(self) -> ControllerStatus: ...
 
+    def live_counts(self) -> dict[str, int] | None:
+        """Counts during a move, without waiting for it (None where the driver cannot tell)."""
+        return None
+
     def guard(self, targets: Mapping[str, int]) -> None:
         """Refuse, before anything is sent, targets beyond the joint limits."""
         check_motor_letters(targets)

@@ -121,6 +121,10 @@ class Mark3Controller(Controller):
     def read_counts(self) -> dict[str, int]:
         return dict(self.counts)
 
+    def live_counts(self) -> dict[str, int] | None:
+        # The host keeps the counts itself and updates them chunk by chunk.
+        return dict(self.counts)
+
     def status(self) -> ControllerStatus:
         with self.lock:
             moving = tuple(m for m in MOTOR_LETTERS if self._steps(m) > 0 and m not in self.stalled)

@@ -1,0 +1,307 @@
+"""The Pendant pane (lab 1): readouts, keyboard jogging, learn mode and programs.
+
+The pane holds no robot: it posts requests up (`PendantRequest`) and the app
+sends them to the robot service. Snapshots come down as the `snapshot`
+attribute; each readout widget shows one piece of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.message import Message
+from textual.reactive import reactive
+from textual.widgets import DataTable, ProgressBar, Static
+
+from app import keymap
+from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
+from rhino.arm import Arm
+from rhino.config import MOTOR_LETTERS
+from rhino.player import PlayerState
+from rhino.program import Program
+from rhino.service import RobotSnapshot
+
+NORMAL_JOG_COUNTS = 10
+SLOW_JOG_COUNTS = 1
+CARTESIAN_STEP_CM = (1.0, 0.2)  # normal, slow
+PITCH_STEP_DEG = (5.0, 1.0)
+
+
+@dataclass
+class PendantRequest(Message):
+    """Something the user asked of the robot: `action` and its arguments."""
+
+    action: str  # jog | grip | ungrip | hard_home | soft_home | cartesian | store | play | ...
+    motor: str = ""
+    counts: int = 0
+    axis: str = ""
+    amount: float = 0.0
+
+
+class MotorTable(DataTable):
+    """Motors A-F: counts, target, state, limit switch."""
+
+    snapshot: reactive[RobotSnapshot | None] = reactive(None, always_update=True)
+
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(cursor_type="none", zebra_stripes=True, **kwargs)
+        self.arm = arm
+        self.can_focus = False
+
+    def on_mount(self) -> None:
+        self.add_column("motor", key="motor")
+        self.add_column("drives", key="drives")
+        self.add_column("counts", key="counts", width=7)
+        self.add_column("target", key="target", width=7)
+        self.add_column("state", key="state", width=8)
+        self.add_column("limit sw", key="limit", width=8)
+        cfg = self.arm.config
+        for m in MOTOR_LETTERS:
+            drives = "gripper" if m == cfg.gripper.motor else cfg.motors[m].drives if m in cfg.motors else ""
+            self.add_row(m, drives, "-", "-", "-", "-", key=m)
+
+    def watch_snapshot(self, snap: RobotSnapshot | None) -> None:
+        if snap is None or not self.is_mounted:
+            return
+        s = snap.status
+        for m in MOTOR_LETTERS:
+            state = "stalled" if m in s.stalled else "moving" if m in s.moving else "idle"
+            switch = s.limit_switches.get(m)
+            self.update_cell(m, "counts", str(s.counts[m]))
+            self.update_cell(m, "target", str(snap.targets.get(m, s.counts[m])))
+            self.update_cell(m, "state", state)
+            self.update_cell(m, "limit", "-" if switch is None else ("closed" if switch else "open"))
+
+
+class JointReadout(Static):
+    """theta1..theta5 from the reported counts."""
+
+    snapshot: reactive[RobotSnapshot | None] = reactive(None, always_update=True)
+
+    def render(self) -> str:
+        if self.snapshot is None:
+            return "joints   waiting for the controller..."
+        return "joints  " + " ".join(
+            f"θ{i} {a:.2f}" for i, a in enumerate(self.snapshot.angles_deg, start=1)
+        ) + " deg"
+
+
+class ToolReadout(Static):
+    """Tool position (world cm), pitch and roll."""
+
+    snapshot: reactive[RobotSnapshot | None] = reactive(None, always_update=True)
+
+    def render(self) -> str:
+        snap = self.snapshot
+        if snap is None or snap.pose is None:
+            return "tool     -"
+        x, y, z = snap.pose.position_world_cm
+        return (f"tool    x {x:.2f} y {y:.2f} z {z:.2f} cm  "
+                f"pitch {snap.pose.pitch_deg:.2f} roll {snap.pose.roll_deg:.2f} deg")
+
+
+class ModeLine(Static):
+    """Jog step, learn mode, what the robot is doing."""
+
+    slow = reactive(False)
+    learning = reactive(False)
+    busy: reactive[str | None] = reactive(None)
+
+    def render(self) -> str:
+        step = SLOW_JOG_COUNTS if self.slow else NORMAL_JOG_COUNTS
+        mode = "SLOW" if self.slow else "normal"
+        learn = "[b reverse] LEARN [/]" if self.learning else "learn off"
+        doing = f"  busy: {self.busy}" if self.busy else "  idle"
+        return f"jog {step} count{'s' if step > 1 else ''} a press ({mode})   {learn}{doing}"
+
+
+class KeyHints(Static):
+    """The jog key pairs, as on the pendant."""
+
+    def render(self) -> str:
+        pairs = "  ".join(f"{m}: {p}/{n}" for m, (p, n) in keymap.JOG_KEYS.items())
+        return (
+            f"jog +/-  {pairs}  grip {keymap.GRIP_OPEN_KEY}/{keymap.GRIP_CLOSE_KEY}\n"
+            f"slow {keymap.SLOW_KEY}  hard/soft home H/S  learn l  store enter  play p\n"
+            "pause space  step .  stop esc  xyz arrows pgup/pgdn  pitch [ ]  help ?"
+        )
+
+
+class CartesianMessage(Static):
+    """The last Cartesian jog's reach error, inline."""
+
+
+class ProgramList(DataTable):
+    """The program's steps; editing keys act on the selected step."""
+
+    BINDINGS = [
+        Binding("delete", "delete_step", "Delete step"),
+        Binding("ctrl+up", "move_step(-1)", "Step up"),
+        Binding("ctrl+down", "move_step(1)", "Step down"),
+        Binding("r", "reteach", "Re-teach"),
+        Binding("i", "insert", "Insert here"),
+    ]
+
+    @dataclass
+    class Edit(Message):
+        action: str  # delete | move | reteach | insert
+        index: int
+        offset: int = 0
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(cursor_type="row", **kwargs)
+
+    def on_mount(self) -> None:
+        self.add_column("#", key="n", width=3)
+        self.add_column("step", key="step")
+
+    def show(self, program: Program, current: int | None) -> None:
+        row = self.cursor_row
+        self.clear()
+        for i, step in enumerate(program.steps):
+            mark = "▶" if current == i else ""
+            self.add_row(f"{mark}{i + 1}", step.describe())
+        if program.steps:
+            self.move_cursor(row=min(row, len(program.steps) - 1))
+
+    def _edit(self, action: str, offset: int = 0) -> None:
+        if self.row_count:
+            self.post_message(self.Edit(action, self.cursor_row, offset))
+
+    def action_delete_step(self) -> None:
+        self._edit("delete")
+
+    def action_move_step(self, offset: int) -> None:
+        self._edit("move", offset)
+
+    def action_reteach(self) -> None:
+        self._edit("reteach")
+
+    def action_insert(self) -> None:
+        if self.row_count:
+            self._edit("insert")
+        else:
+            self.post_message(self.Edit("insert", 0))
+
+
+class ProgramStatus(Static):
+    """Program name, steps and the player's state."""
+
+
+def jog_bindings() -> list[Binding]:
+    out = []
+    for motor, (plus, minus) in keymap.JOG_KEYS.items():
+        out.append(Binding(plus, f"jog('{motor}', 1)", f"{motor}+", show=False))
+        out.append(Binding(minus, f"jog('{motor}', -1)", f"{motor}-", show=False))
+    for key, (axis, sign) in keymap.CARTESIAN_KEYS.items():
+        out.append(Binding(key, f"cartesian('{axis}', {sign})", f"{axis}{'+' if sign > 0 else '-'}", show=False))
+    return out
+
+
+class PendantPane(Horizontal):
+    BINDINGS = [
+        *jog_bindings(),
+        Binding(keymap.GRIP_OPEN_KEY, "request('ungrip')", "Open", show=False),
+        Binding(keymap.GRIP_CLOSE_KEY, "request('grip')", "Close", show=False),
+        Binding(keymap.SLOW_KEY, "toggle_slow", "Slow", show=False),
+        Binding(keymap.HARD_HOME_KEY, "request('hard_home')", "Hard home"),
+        Binding(keymap.SOFT_HOME_KEY, "request('soft_home')", "Soft home"),
+        Binding(keymap.LEARN_KEY, "toggle_learn", "Learn"),
+        Binding(keymap.STORE_KEY, "request('store')", "Store step", show=False),
+        Binding(keymap.PLAY_KEY, "request('play')", "Play"),
+        Binding(keymap.PAUSE_KEY, "request('pause')", "Pause", show=False),
+        Binding(keymap.STEP_KEY, "request('step')", "Step", show=False),
+        Binding(keymap.STOP_PROGRAM_KEY, "request('stop')", "Stop prog", show=False),
+    ]
+
+    slow = reactive(False)
+    learning = reactive(False)
+
+    can_focus = True
+
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.arm = arm
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="pendant-left"):
+            yield MotorTable(self.arm, id="motor-table")
+            yield JointReadout(id="joint-readout")
+            yield ToolReadout(id="tool-readout")
+            yield ModeLine(id="mode-line")
+            yield CartesianMessage("", id="cartesian-message", classes="error")
+            yield KeyHints(id="key-hints")
+            yield ProgramStatus("program: (empty)  learn with l, then enter", id="program-status")
+            yield ProgressBar(id="program-progress", show_eta=False)
+            yield ProgramList(id="program-list")
+        with Vertical(id="pendant-right"):
+            yield ArmView(self.arm, "side", id="side-view")
+            yield ArmView(self.arm, "top", id="top-view")
+
+    # -------------------------------------------------- attributes down
+    def show_snapshot(self, snap: RobotSnapshot) -> None:
+        self.query_one(MotorTable).snapshot = snap
+        self.query_one(JointReadout).snapshot = snap
+        self.query_one(ToolReadout).snapshot = snap
+        self.query_one(ModeLine).busy = snap.busy
+        scene = scene_from_snapshot(snap)
+        self.query_one("#side-view", ArmView).scene = scene
+        self.query_one("#top-view", ArmView).scene = scene
+
+    def show_program(self, program: Program, player: PlayerState | None) -> None:
+        current = player.index if player is not None and player.state in ("running", "paused") else None
+        self.query_one(ProgramList).show(program, current)
+        status = f"program: {program.name}  ({len(program.steps)} steps)"
+        if player is not None:
+            status += f"   {player.state}: {player.message}"
+        self.query_one(ProgramStatus).update(status)
+        bar = self.query_one(ProgressBar)
+        bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)
+
+    def show_cartesian_error(self, text: str) -> None:
+        self.query_one(CartesianMessage).update(text)
+
+    def watch_slow(self, slow: bool) -> None:
+        self.query_one(ModeLine).slow = slow
+
+    def watch_learning(self, learning: bool) -> None:
+        self.query_one(ModeLine).learning = learning
+
+    # -------------------------------------------------- actions -> messages up
+    def action_jog(self, motor: str, sign: int) -> None:
+        counts = sign * (SLOW_JOG_COUNTS if self.slow else NORMAL_JOG_COUNTS)
+        self.post_message(PendantRequest("jog", motor=motor, counts=counts))
+
+    def action_cartesian(self, axis: str, sign: int) -> None:
+        steps = PITCH_STEP_DEG if axis == "pitch" else CARTESIAN_STEP_CM
+        amount = sign * steps[1 if self.slow else 0]
+        self.post_message(PendantRequest("cartesian", axis=axis, amount=amount))
+
+    def action_request(self, action: str) -> None:
+        self.post_message(PendantRequest(action))
+
+    def action_toggle_slow(self) -> None:
+        self.slow = not self.slow
+
+    def action_toggle_learn(self) -> None:
+        self.learning = not self.learning
+
+
+def scene_from_snapshot(snap: RobotSnapshot) -> ArmScene:
+    truth = snap.truth
+    blocks: tuple[BlockDrawing, ...] = ()
+    true_angles = None
+    closed = False
+    if truth is not None:
+        blocks = tuple(
+            BlockDrawing(*b.position_world_cm, b.size_cm, b.colour,
+                         str(b.lab_number) if b.lab_number is not None else "")
+            for b in truth.blocks
+        )
+        if any(abs(a - b) > 0.5 for a, b in zip(truth.true_angles_deg, snap.angles_deg, strict=True)):
+            true_angles = tuple(truth.true_angles_deg)
+        closed = truth.held_block is not None
+    return ArmScene(tuple(snap.angles_deg), true_angles, blocks, closed)

@@ -1,0 +1,157 @@
+"""The rhino-lab app shell: header, panes, e-stop, log, help and the palette.
+
+Threads never touch widgets: the robot service's events arrive as messages
+(`post_message` is thread-safe) and the handlers here pass them down.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from textual import on
+from textual.app import App, ComposeResult
+from textual.binding import Binding
+from textual.message import Message
+from textual.widgets import Footer, RichLog, Static, TabbedContent, TabPane
+
+from app import keymap
+from app.commands import RhinoCommands
+from app.main import AppSettings
+from app.panes.kinematics import KinematicsPane, MoveToAngles
+from app.panes.pendant import PendantPane, PendantRequest, ProgramList
+from app.robot_actions import RobotActions
+from app.screens.help import HelpScreen
+from app.widgets.header import SessionHeader
+from rhino.config import RobotConfig
+from rhino.controller import Controller
+from rhino.service import ActionEvent, RobotSnapshot
+
+PANES = ("pendant", "kinematics", "log")
+
+
+@dataclass
+class RobotUpdate(Message):
+    """A snapshot from the robot service thread."""
+
+    snapshot: RobotSnapshot
+
+
+@dataclass
+class RobotEvent(Message):
+    """An action event from the robot service thread."""
+
+    event: ActionEvent
+
+
+class RhinoLabApp(RobotActions, App[None]):
+    CSS_PATH = "rhino_app.tcss"
+    TITLE = "rhino-lab"
+    COMMANDS = App.COMMANDS | {RhinoCommands}
+    BINDINGS = [
+        Binding(keymap.ESTOP_KEY, "estop", "E-STOP", priority=True),
+        Binding(keymap.ESTOP_CLEAR_KEY, "clear_estop", "Clear e-stop", priority=True),
+        Binding("question_mark", "help", "Help"),
+        Binding("f1", "show_pane('pendant')", "Pendant", show=False),
+        Binding("f2", "show_pane('kinematics')", "Kinematics", show=False),
+        Binding("f5", "show_pane('log')", "Log", show=False),
+        Binding("ctrl+q", "quit", "Quit", priority=True),
+    ]
+
+    def __init__(self, config: RobotConfig, settings: AppSettings, controller: Controller) -> None:
+        super().__init__()
+        self.config = config
+        self.settings = settings
+        self.exit_message = ""
+        self.init_robot(controller)
+        self.init_program()
+
+    # ------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        yield SessionHeader(self.settings.robot_label, id="session-header")
+        yield Static(
+            f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
+            id="estop-banner",
+        )
+        with TabbedContent(id="panes", initial="pendant"):
+            with TabPane("Pendant [F1]", id="pendant"):
+                yield PendantPane(self.arm, id="pendant-pane")
+            with TabPane("Kinematics [F2]", id="kinematics"):
+                yield KinematicsPane(self.arm, id="kinematics-pane")
+            with TabPane("Log [F5]", id="log"):
+                yield RichLog(id="log-pane", markup=True, wrap=True, max_lines=5000)
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.query_one("#estop-banner").display = False
+        self.query_one(PendantPane).focus()
+        self.start_robot()
+        self.show_program()
+        self.log_line(f"connected to {self.settings.robot_label}")
+
+    def on_unmount(self) -> None:
+        self.stop_robot()
+
+    # ------------------------------------------------------------ messages from threads
+    def robot_listener(self, event: object) -> None:
+        """Runs on the service thread: turn events into messages."""
+        if isinstance(event, RobotSnapshot):
+            self.post_message(RobotUpdate(event))
+        elif isinstance(event, ActionEvent):
+            self.post_message(RobotEvent(event))
+
+    def on_robot_update(self, message: RobotUpdate) -> None:
+        snap = message.snapshot
+        self.latest = snap
+        self.query_one(PendantPane).show_snapshot(snap)
+        self.query_one(SessionHeader).estopped = snap.estopped
+        self.query_one("#estop-banner").display = snap.estopped
+
+    def on_robot_event(self, message: RobotEvent) -> None:
+        event = message.event
+        if event.phase == "failed":
+            kind = event.error_type or "error"
+            self.log_line(f"[red]{event.name} failed ({kind}): {event.error}[/]")
+            self.notify(f"{event.name}: {event.error}", title=kind, severity="error", timeout=8)
+        elif event.phase == "done" and not event.name.startswith("jog"):
+            self.log_line(f"{event.name}: done")
+
+    def log_line(self, text: str) -> None:
+        self.query_one("#log-pane", RichLog).write(text)
+
+    # ------------------------------------------------------------ pane requests
+    @on(PendantRequest)
+    def _pendant_request(self, message: PendantRequest) -> None:
+        self.handle_pendant(message)
+
+    @on(ProgramList.Edit)
+    def _program_edit(self, message: ProgramList.Edit) -> None:
+        self.edit_program(message.action, message.index, message.offset)
+
+    @on(MoveToAngles)
+    def _move_to_angles(self, message: MoveToAngles) -> None:
+        self.move_to_angles(message.angles_deg, message.source)
+
+    # ------------------------------------------------------------ app actions
+    def action_help(self) -> None:
+        self.push_screen(HelpScreen())
+
+    def action_show_pane(self, pane: str) -> None:
+        self.query_one(TabbedContent).active = pane
+        self.focus_pane(pane)
+
+    @on(TabbedContent.TabActivated)
+    def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
+        self.focus_pane(event.pane.id or "")
+
+    def focus_pane(self, pane: str) -> None:
+        """Give the pane the keys: the pendant itself, or the first field elsewhere."""
+        if pane == "pendant":
+            self.query_one(PendantPane).focus()
+        elif pane == "kinematics":
+            self.query_one("#fk-t1").focus()
+
+    def action_estop(self) -> None:
+        self.estop()
+
+    def action_clear_estop(self) -> None:
+        self.clear_estop()

@@ -1,0 +1,230 @@
+"""What the app does with the robot: the glue between panes and the robot service.
+
+A mixin of `RhinoLabApp`, kept apart so the shell file stays about layout and
+messages. Every action goes through `RobotService`; refusals and failures come
+back as events and show as notifications and log lines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from app.panes.pendant import PendantPane, PendantRequest
+from rhino.arm import Arm
+from rhino.controller import Controller
+from rhino.encoders import JOINT_MOTORS
+from rhino.errors import RhinoError
+from rhino.player import PlayerState, ProgramPlayer
+from rhino.program import Program, Step, load_program, save_program
+from rhino.service import RobotService, RobotSnapshot
+
+
+class RobotActions:
+    """Mixed into the App: needs `config`, `settings`, `notify`, `log_line`, `query_one`."""
+
+    def init_robot(self, controller: Controller) -> None:
+        self.arm = Arm(self.config)
+        self.controller = controller
+        self.service = RobotService(controller, self.config, poll_s=self.settings.poll_s)
+        self.service.add_listener(self.robot_listener)
+        self.latest: RobotSnapshot | None = None
+
+    def init_program(self) -> None:
+        self.program = Program("untitled")
+        self.program_path: Path | None = None
+        self.player: ProgramPlayer | None = None
+        self.player_state: PlayerState | None = None
+
+    def start_robot(self) -> None:
+        self.service.start()
+
+    def stop_robot(self) -> None:
+        if self.player is not None:
+            self.player.stop()
+        self.service.close()
+
+    # ------------------------------------------------------------ helpers
+    def current_counts(self) -> dict[str, int] | None:
+        snap = self.latest or self.service.snapshot()
+        return dict(snap.status.counts) if snap else None
+
+    def show_program(self) -> None:
+        self.query_one(PendantPane).show_program(self.program, self.player_state)
+
+    # ------------------------------------------------------------ e-stop
+    def estop(self) -> None:
+        if self.player is not None:
+            self.player.stop()
+        self.service.estop()
+        self.log_line("[b red]E-STOP[/]: every motor halted")
+        self.notify("E-STOP: every motor halted", severity="error", timeout=5)
+
+    def clear_estop(self) -> None:
+        if self.service.estopped:
+            self.service.clear_estop()
+            self.log_line("e-stop cleared")
+            self.notify("e-stop cleared")
+
+    # ------------------------------------------------------------ pendant
+    def handle_pendant(self, request: PendantRequest) -> None:
+        pane = self.query_one(PendantPane)
+        action = request.action
+        if action == "jog":
+            self.service.jog(request.motor, request.counts)
+        elif action in ("grip", "ungrip", "soft_home"):
+            getattr(self.service, action)()
+            if pane.learning:
+                step = {"grip": Step.grip, "ungrip": Step.ungrip, "soft_home": Step.soft_home}[action]()
+                self.add_step(step)
+        elif action == "hard_home":
+            self.service.hard_home()
+            if pane.learning:
+                self.notify("hard home is not a program step (as on the pendant); soft home is")
+        elif action == "store":
+            if not pane.learning:
+                self.notify(f"learn mode is off: press {'l'} first, then enter to store a step")
+                return
+            counts = self.current_counts()
+            if counts is not None:
+                self.add_step(Step.move({m: counts[m] for m in JOINT_MOTORS}))
+        elif action == "cartesian":
+            self.cartesian_jog(request.axis, request.amount)
+        elif action in ("play", "pause", "step", "stop"):
+            self.player_control(action)
+
+    def add_step(self, step: Step) -> None:
+        self.program = self.program.append(step)
+        self.log_line(f"stored step {len(self.program.steps)}: {step.describe()}")
+        self.show_program()
+
+    def edit_program(self, action: str, index: int, offset: int = 0) -> None:
+        counts = self.current_counts() or {}
+        here = Step.move({m: counts[m] for m in JOINT_MOTORS if m in counts})
+        try:
+            if action == "delete":
+                self.program = self.program.delete(index)
+            elif action == "move":
+                self.program = self.program.move_step(index, offset)
+            elif action == "reteach":
+                self.program = self.program.replace_step(index, here)
+            elif action == "insert":
+                self.program = self.program.insert(index, here)
+        except RhinoError as exc:
+            self.notify(str(exc), severity="warning")
+            return
+        self.show_program()
+
+    def cartesian_jog(self, axis: str, amount: float) -> None:
+        pane = self.query_one(PendantPane)
+        snap = self.latest
+        if snap is None or snap.pose is None:
+            pane.show_cartesian_error("no pose yet")
+            return
+        x, y, z = snap.pose.position_world_cm
+        pitch, roll = snap.pose.pitch_deg, snap.pose.roll_deg
+        if axis == "x":
+            x += amount
+        elif axis == "y":
+            y += amount
+        elif axis == "z":
+            z += amount
+        else:
+            pitch += amount
+        try:
+            result = self.arm.ik(x, y, z, pitch, roll)
+        except RhinoError as exc:
+            pane.show_cartesian_error(f"cartesian {axis} {amount:+g}: not sent: {exc}")
+            return
+        pane.show_cartesian_error("")
+        self.service.move_to_angles(result.solution.angles_deg)
+
+    def move_to_angles(self, angles_deg: Sequence[float], source: str) -> None:
+        self.log_line(f"{source}: move to theta = ({', '.join(f'{a:.2f}' for a in angles_deg)})")
+        self.service.move_to_angles(angles_deg)
+
+    # ------------------------------------------------------------ programs
+    def player_control(self, action: str) -> None:
+        if action == "play":
+            if not self.program.steps:
+                self.notify("the program is empty: learn some steps first (l, then enter)")
+                return
+            if self.player is None or self.player.state.state in ("done", "stopped", "failed"):
+                self.player = ProgramPlayer(self.service, self.program, self._player_changed)
+            self.player.play()
+        elif self.player is None:
+            if action == "step" and self.program.steps:
+                self.player = ProgramPlayer(self.service, self.program, self._player_changed)
+                self.player.step()
+            return
+        elif action == "pause":
+            if self.player.state.state == "paused":
+                self.player.resume()
+            else:
+                self.player.pause()
+        elif action == "step":
+            if self.player.state.state in ("done", "stopped", "failed"):
+                self.player = ProgramPlayer(self.service, self.program, self._player_changed)
+            self.player.step()
+        elif action == "stop":
+            self.player.stop()
+
+    def _player_changed(self, state: PlayerState) -> None:
+        """On the player's thread: hand over to the UI thread."""
+        self.call_from_thread(self._show_player_state, state)
+
+    def _show_player_state(self, state: PlayerState) -> None:
+        self.player_state = state
+        self.show_program()
+        if state.state in ("done", "stopped", "failed"):
+            self.log_line(f"program {state.program_name}: {state.message}")
+            if state.state == "failed":
+                self.notify(state.message, severity="error", timeout=8)
+
+    def load_program_file(self, path_text: str) -> None:
+        path = Path(path_text).expanduser()
+        try:
+            program = load_program(path)
+        except RhinoError as exc:
+            self.notify(f"{exc}. Nothing was changed.", severity="error", timeout=10)
+            self.log_line(f"[red]load failed: {exc}[/]")
+            return
+        self.program, self.program_path, self.player, self.player_state = program, path, None, None
+        self.log_line(f"loaded {path} ({len(program.steps)} steps)")
+        self.show_program()
+
+    def save_program_file(self, path_text: str) -> None:
+        path = Path(path_text).expanduser()
+        try:
+            save_program(self.program, path)
+        except RhinoError as exc:
+            self.notify(str(exc), severity="error", timeout=10)
+            return
+        self.program_path = path
+        self.log_line(f"saved {path} ({len(self.program.steps)} steps)")
+        self.notify(f"saved {path}")
+
+    def new_program(self) -> None:
+        self.program, self.player, self.player_state = Program("untitled"), None, None
+        self.show_program()
+
+    # ------------------------------------------------------------ connection
+    def connect_port(self, url: str, protocol: str) -> None:
+        from dataclasses import replace
+
+        from app.main import open_robot
+
+        settings = replace(self.settings, port_url=url or None, protocol=protocol)
+        try:
+            controller = open_robot(self.config, settings)
+        except RhinoError as exc:
+            self.notify(f"cannot connect to {url}: {exc}", severity="error", timeout=10)
+            self.log_line(f"[red]connect to {url} failed: {exc}[/]")
+            return
+        self.stop_robot()
+        self.settings = settings
+        self.init_robot(controller)
+        self.start_robot()
+        self.query_one("#session-header").robot_label = settings.robot_label
+        self.show_program()
+        self.log_line(f"connected to {settings.robot_label}")
