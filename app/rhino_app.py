@@ -6,6 +6,7 @@ Threads never touch widgets: the robot service's events arrive as messages
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from textual import on
@@ -27,6 +28,8 @@ from rhino.controller import Controller
 from rhino.service import ActionEvent, RobotSnapshot
 
 PANES = ("pendant", "kinematics", "log")
+# Snapshots arrive at the poll rate; the screen is redrawn at most this often.
+REFRESH_S = 0.05
 
 
 @dataclass
@@ -62,6 +65,11 @@ class RhinoLabApp(RobotActions, App[None]):
         self.config = config
         self.settings = settings
         self.exit_message = ""
+        self._refresh_timer = None
+        self._last_refresh_s = 0.0
+        self._shown: RobotSnapshot | None = None
+        self._posted: RobotSnapshot | None = None
+        self.log_lines: list[str] = []
         self.init_robot(controller)
         self.init_program()
 
@@ -95,16 +103,35 @@ class RhinoLabApp(RobotActions, App[None]):
     def robot_listener(self, event: object) -> None:
         """Runs on the service thread: turn events into messages."""
         if isinstance(event, RobotSnapshot):
-            self.post_message(RobotUpdate(event))
+            # Only changes: an idle robot posts nothing, so an idle app stays idle.
+            if not event.same_state(self._posted):
+                self._posted = event
+                self.post_message(RobotUpdate(event))
         elif isinstance(event, ActionEvent):
             self.post_message(RobotEvent(event))
 
     def on_robot_update(self, message: RobotUpdate) -> None:
-        snap = message.snapshot
-        self.latest = snap
-        self.query_one(PendantPane).show_snapshot(snap)
-        self.query_one(SessionHeader).estopped = snap.estopped
-        self.query_one("#estop-banner").display = snap.estopped
+        """Keep the newest snapshot; redraw at most every REFRESH_S (they come faster)."""
+        self.latest = message.snapshot
+        if self._refresh_timer is not None:
+            return
+        wait_s = self._last_refresh_s + REFRESH_S - time.monotonic()
+        if wait_s <= 0:
+            self.refresh_views()
+        else:
+            self._refresh_timer = self.set_timer(wait_s, self.refresh_views)
+
+    def refresh_views(self) -> None:
+        self._refresh_timer = None
+        self._last_refresh_s = time.monotonic()
+        snap = self.latest
+        if snap is None or snap is self._shown or not self.is_running:
+            return
+        self._shown = snap
+        main = self.screen_stack[0]
+        main.query_one(PendantPane).show_snapshot(snap)
+        main.query_one(SessionHeader).estopped = snap.estopped
+        main.query_one("#estop-banner").display = snap.estopped
 
     def on_robot_event(self, message: RobotEvent) -> None:
         event = message.event
@@ -116,7 +143,8 @@ class RhinoLabApp(RobotActions, App[None]):
             self.log_line(f"{event.name}: done")
 
     def log_line(self, text: str) -> None:
-        self.query_one("#log-pane", RichLog).write(text)
+        self.log_lines.append(text)
+        self.screen_stack[0].query_one("#log-pane", RichLog).write(text)
 
     # ------------------------------------------------------------ pane requests
     @on(PendantRequest)

@@ -48,6 +48,21 @@ class RobotSnapshot:
     busy: str | None
     truth: object | None = None  # rhino.sim.GroundTruth on the simulator
 
+    def same_state(self, other: RobotSnapshot | None) -> bool:
+        """Equal but for the time: nothing a view shows has changed."""
+        if other is None:
+            return False
+        if (self.status, self.targets, self.estopped, self.busy) != (
+            other.status, other.targets, other.estopped, other.busy
+        ):
+            return False
+        a, b = self.truth, other.truth
+        if a is None or b is None:
+            return a is b
+        return (a.true_angles_deg, a.blocks, a.held_block, len(a.collisions), len(a.violations)) == (
+            b.true_angles_deg, b.blocks, b.held_block, len(b.collisions), len(b.violations)
+        )
+
 
 @dataclass(frozen=True)
 class ActionEvent:

@@ -49,6 +49,16 @@ def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None
     return value
 
 
+def symbolic_text(table) -> str:
+    """d_5^0 in Robotica's compact notation (run in a worker process)."""
+    from rhino.symbolic import symbolic_fk
+
+    sym = symbolic_fk(table)
+    lines = ["symbolic d_5^0:"] + [f"  {a} = {e}" for a, e in zip("xyz", sym.position_text(), strict=True)]
+    lines.append("  " + ", ".join(f"{k} = {v:g}" for k, v in sym.values.items()))
+    return "\n".join(lines)
+
+
 def matrix_text(m: np.ndarray) -> str:
     return "\n".join(" ".join(f"{v:8.3f}" for v in row) for row in m)
 
@@ -87,17 +97,27 @@ class FKPanel(Vertical):
         table = self.query_one("#fk-report", DataTable)
         table.add_columns("theta (deg)", "measured r (cm)", "predicted d (cm)", "error (cm)")
         self.recompute()
-        self.compute_symbolic()
+        self._symbolic_started = False
+
+    def on_show(self) -> None:
+        # sympy takes seconds: start it the first time the pane is seen, not at start-up.
+        if not self._symbolic_started:
+            self._symbolic_started = True
+            self.compute_symbolic()
 
     @work(thread=True, exclusive=True, group="symbolic")
     def compute_symbolic(self) -> None:
-        """sympy takes seconds: off the UI thread, result posted back."""
-        from rhino.symbolic import symbolic_fk
+        """In a separate process, so sympy's seconds of pure Python do not hold the
+        GIL against the UI; this thread only waits and posts the result back."""
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-        sym = symbolic_fk(self.arm.config.dh)
-        lines = ["symbolic d_5^0:"] + [f"  {a} = {e}" for a, e in zip("xyz", sym.position_text(), strict=True)]
-        lines.append("  " + ", ".join(f"{k} = {v:g}" for k, v in sym.values.items()))
-        self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, "\n".join(lines))
+        try:
+            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+                text = pool.submit(symbolic_text, self.arm.config.dh).result(timeout=120)
+        except Exception as exc:  # noqa: BLE001 - the pane shows why, the app goes on
+            text = f"symbolic d_5^0: not available ({type(exc).__name__}: {exc})"
+        self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, text)
 
     def read_angles(self) -> tuple[float, ...]:
         values = []
@@ -263,11 +283,37 @@ class IKPanel(Vertical):
         self.post_message(MoveToAngles(angles, "ik"))
 
 
+class ModelSummary(Static):
+    """The active robot model: DH table, limits, encoders."""
+
+    def __init__(self, arm: Arm, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.arm = arm
+
+    def render(self) -> str:
+        cfg = self.arm.config
+        lines = [f"{cfg.name} ({cfg.source})   A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)",
+                 "joint   a cm   alpha deg    d cm   offset deg   limits deg       motor  counts/deg"]
+        limits = cfg.limits_deg or [None] * cfg.dh.dof
+        by_joint = {max(m.follows): m for m in cfg.motors.values()}
+        for i, (row, lim) in enumerate(zip(cfg.dh.rows, limits, strict=True), start=1):
+            lim_text = f"[{lim[0]:g}, {lim[1]:g}]" if lim else "lab ranges"
+            m = by_joint.get(i)
+            motor = f"{m.letter} {m.drives}" if m else ""
+            k = f"{m.counts_per_deg:g}" if m else ""
+            lines.append(f"{i:5} {row.a_cm:7.2f} {row.alpha_deg:10.1f} {row.d_cm:7.2f} "
+                         f"{row.theta_offset_deg:11.1f}   {lim_text:16} {motor:15} {k}")
+        lines.append("hard home theta = (" + ", ".join(f"{a:g}" for a in cfg.home_deg) + ") deg, "
+                     f"base at world ({', '.join(f'{v:g}' for v in cfg.base_origin_cm)}) cm")
+        return "\n".join(lines)
+
+
 class KinematicsPane(VerticalScroll):
     def __init__(self, arm: Arm, **kwargs) -> None:
         super().__init__(**kwargs)
         self.arm = arm
 
     def compose(self) -> ComposeResult:
+        yield ModelSummary(self.arm, id="model-summary")
         yield FKPanel(self.arm, id="fk-panel")
         yield IKPanel(self.arm, id="ik-panel")

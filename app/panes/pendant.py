@@ -18,7 +18,7 @@ from textual.widgets import DataTable, ProgressBar, Static
 
 from app import keymap
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
-from rhino.arm import Arm
+from rhino.arm import Arm, WorldPose
 from rhino.config import MOTOR_LETTERS
 from rhino.player import PlayerState
 from rhino.program import Program
@@ -50,6 +50,7 @@ class MotorTable(DataTable):
         super().__init__(cursor_type="none", zebra_stripes=True, **kwargs)
         self.arm = arm
         self.can_focus = False
+        self._shown: dict[str, tuple[str, ...]] = {}
 
     def on_mount(self) -> None:
         self.add_column("motor", key="motor")
@@ -70,37 +71,44 @@ class MotorTable(DataTable):
         for m in MOTOR_LETTERS:
             state = "stalled" if m in s.stalled else "moving" if m in s.moving else "idle"
             switch = s.limit_switches.get(m)
-            self.update_cell(m, "counts", str(s.counts[m]))
-            self.update_cell(m, "target", str(snap.targets.get(m, s.counts[m])))
-            self.update_cell(m, "state", state)
-            self.update_cell(m, "limit", "-" if switch is None else ("closed" if switch else "open"))
+            row = (
+                str(s.counts[m]),
+                str(snap.targets.get(m, s.counts[m])),
+                state,
+                "-" if switch is None else ("closed" if switch else "open"),
+            )
+            if self._shown.get(m) == row:
+                continue  # redraw only what changed
+            self._shown[m] = row
+            for key, value in zip(("counts", "target", "state", "limit"), row, strict=True):
+                self.update_cell(m, key, value)
 
 
 class JointReadout(Static):
     """theta1..theta5 from the reported counts."""
 
-    snapshot: reactive[RobotSnapshot | None] = reactive(None, always_update=True)
+    angles_deg: reactive[tuple[float, ...] | None] = reactive(None)
 
     def render(self) -> str:
-        if self.snapshot is None:
+        if self.angles_deg is None:
             return "joints   waiting for the controller..."
         return "joints  " + " ".join(
-            f"θ{i} {a:.2f}" for i, a in enumerate(self.snapshot.angles_deg, start=1)
+            f"θ{i} {a:.2f}" for i, a in enumerate(self.angles_deg, start=1)
         ) + " deg"
 
 
 class ToolReadout(Static):
     """Tool position (world cm), pitch and roll."""
 
-    snapshot: reactive[RobotSnapshot | None] = reactive(None, always_update=True)
+    pose: reactive[WorldPose | None] = reactive(None)
 
     def render(self) -> str:
-        snap = self.snapshot
-        if snap is None or snap.pose is None:
+        pose = self.pose
+        if pose is None:
             return "tool     -"
-        x, y, z = snap.pose.position_world_cm
+        x, y, z = pose.position_world_cm
         return (f"tool    x {x:.2f} y {y:.2f} z {z:.2f} cm  "
-                f"pitch {snap.pose.pitch_deg:.2f} roll {snap.pose.roll_deg:.2f} deg")
+                f"pitch {pose.pitch_deg:.2f} roll {pose.roll_deg:.2f} deg")
 
 
 class ModeLine(Static):
@@ -244,10 +252,11 @@ class PendantPane(Horizontal):
     # -------------------------------------------------- attributes down
     def show_snapshot(self, snap: RobotSnapshot) -> None:
         self.query_one(MotorTable).snapshot = snap
-        self.query_one(JointReadout).snapshot = snap
-        self.query_one(ToolReadout).snapshot = snap
+        self.query_one(JointReadout).angles_deg = snap.angles_deg
+        self.query_one(ToolReadout).pose = snap.pose
         self.query_one(ModeLine).busy = snap.busy
         scene = scene_from_snapshot(snap)
+        # ArmScene compares by value: an unchanged scene is not redrawn.
         self.query_one("#side-view", ArmView).scene = scene
         self.query_one("#top-view", ArmView).scene = scene
 

@@ -111,7 +111,8 @@ class ArmView(Widget):
             centre = np.array([block.x_cm, block.y_cm, block.z_cm])
             h, v = plane(centre)
             half = block.size_cm / 2 * project.scale
-            off_plane = abs(float(np.cross(direction, centre[:2] - self._base[:2])))
+            rel = centre[:2] - self._base[:2]
+            off_plane = abs(float(direction[0] * rel[1] - direction[1] * rel[0]))
             style = terminal_colour(block.colour) if off_plane < 6.0 else "grey35"
             canvas.rect(h - half, v - half, h + half, v + half, style)
         if scene.true_angles_deg is not None:
