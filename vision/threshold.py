@@ -1,0 +1,151 @@
+"""Grayscale, histogram and Otsu's threshold (manual lab 5.4.1, SH&V 11.3).
+
+Objects are dark, the background light: a pixel with grey value z is part of
+an object when z <= z_t. The thresholded image is drawn as the manual does,
+objects black (0) and background white (255).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.errors import VisionError
+
+GrayImage = NDArray[np.uint8]
+"""(rows, cols) uint8, 0 = black, 255 = white."""
+BgrImage = NDArray[np.uint8]
+"""(rows, cols, 3) uint8 in OpenCV's blue, green, red order."""
+ObjectMask = NDArray[np.bool_]
+"""(rows, cols) bool, True where the pixel belongs to an object."""
+
+# Relative tolerance under which two between-class variances count as equal:
+# a flat stretch of the curve (an empty gap in the histogram) then resolves to
+# its lowest grey level, as cv2.threshold(..., THRESH_OTSU) does.
+_TIE_RTOL = 1e-9
+
+
+def check_image(image: np.ndarray, what: str = "image") -> None:
+    """Refuse what the pipeline cannot work on, with a message saying why.
+
+    >>> check_image(np.zeros((0, 4), np.uint8))
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: image is empty (0x4 pixels)
+    """
+    if not isinstance(image, np.ndarray):
+        raise VisionError(f"{what} is not an image array (got {type(image).__name__})")
+    if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (1, 3, 4)):
+        raise VisionError(f"{what} has shape {image.shape}; expected rows x cols (x 1, 3 or 4)")
+    if image.shape[0] == 0 or image.shape[1] == 0:
+        raise VisionError(f"{what} is empty ({image.shape[0]}x{image.shape[1]} pixels)")
+    if image.dtype != np.uint8:
+        raise VisionError(f"{what} has pixel type {image.dtype}; expected uint8")
+
+
+def to_grayscale(image: np.ndarray) -> GrayImage:
+    """Grey values with OpenCV's weights (0.299 R + 0.587 G + 0.114 B); a grey image passes.
+
+    >>> to_grayscale(np.array([[[255, 0, 0]]], np.uint8))  # pure blue
+    array([[29]], dtype=uint8)
+    """
+    check_image(image)
+    if image.ndim == 2:
+        return image
+    if image.shape[2] == 1:
+        return image[:, :, 0]
+    code = cv2.COLOR_BGRA2GRAY if image.shape[2] == 4 else cv2.COLOR_BGR2GRAY
+    return cv2.cvtColor(image, code)
+
+
+def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
+    """H[z] = how many pixels have grey value z, for z in 0..255 (manual 5.4.1 step 4).
+
+    >>> gray_histogram(np.array([[0, 0, 7]], np.uint8))[[0, 7]]
+    array([2, 1])
+    """
+    check_image(gray, "grey image")
+    # calcHist is several times faster than np.bincount on a full frame.
+    hist = cv2.calcHist([np.ascontiguousarray(gray)], [0], None, [256], [0, 256])
+    return hist.ravel().astype(np.int64)
+
+
+def between_class_variance(hist: NDArray[np.integer]) -> NDArray[np.float64]:
+    """sigma_B^2(z) for every candidate threshold z; NaN where q0(z) is 0 or 1.
+
+    The book's recursion, q0(z+1) = q0(z) + P(z+1) and
+    mu0(z+1) = (q0 mu0 + (z+1) P(z+1)) / q0(z+1), is a running sum, so it is
+    computed with cumulative sums. Minimising the within-group variance
+    sigma_W^2 = sigma^2 - sigma_B^2 is maximising
+    sigma_B^2 = q0 (1 - q0) (mu0 - mu1)^2. Where q0 is 0 (nothing at or below
+    z) or 1 (nothing above) one group is empty: no split, and no division.
+
+    >>> v = between_class_variance(np.array([1, 0, 1] + [0] * 253))
+    >>> float(v[0]), float(v[1]), bool(np.isnan(v[2]))
+    (1.0, 1.0, True)
+    """
+    hist = np.asarray(hist, dtype=np.float64)
+    if hist.shape != (256,) or hist.min() < 0:
+        raise VisionError("a histogram has 256 non-negative counts")
+    total = hist.sum()
+    if total <= 0:
+        return np.full(256, np.nan)
+    p = hist / total
+    z = np.arange(256, dtype=np.float64)
+    q0 = np.cumsum(p)
+    m0 = np.cumsum(z * p)  # q0 * mu0
+    mu = m0[-1]
+    q1 = 1.0 - q0
+    # Round-off leaves q1 at 1e-17 instead of 0 after the last value: count
+    # the pixels instead, which is exact.
+    count0 = np.cumsum(hist)
+    valid = (count0 > 0) & (count0 < total)
+    out = np.full(256, np.nan)
+    q0v, q1v, m0v = q0[valid], q1[valid], m0[valid]
+    mu0 = m0v / q0v
+    mu1 = (mu - m0v) / q1v
+    out[valid] = q0v * q1v * (mu0 - mu1) ** 2
+    return out
+
+
+def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
+    """The grey level z_t that best splits the histogram; None when it cannot be split.
+
+    None means fewer than two grey values occur (a blank or single-valued
+    image): there is no background/object split to find. Equal maxima (a gap
+    with no pixels between two modes) resolve to the lowest z, like OpenCV.
+
+    >>> hist = np.zeros(256, np.int64); hist[[20, 200]] = [30, 70]
+    >>> otsu_threshold(hist)
+    20
+    >>> hist[20] = 0; print(otsu_threshold(hist))
+    None
+    """
+    var_b = between_class_variance(hist)
+    if np.all(np.isnan(var_b)):
+        return None
+    best = np.nanmax(var_b)
+    near = np.flatnonzero(var_b >= best * (1.0 - _TIE_RTOL))
+    return int(near[0])
+
+
+def object_mask(gray: GrayImage, threshold: int | None) -> ObjectMask:
+    """True where z <= threshold (an object); all False when the threshold is None.
+
+    >>> object_mask(np.array([[10, 128, 129]], np.uint8), 128)
+    array([[ True,  True, False]])
+    """
+    if threshold is None:
+        return np.zeros(gray.shape, np.bool_)
+    return gray <= threshold
+
+
+def binarize(mask: ObjectMask) -> GrayImage:
+    """The manual's thresholded image: objects black (0), background white (255).
+
+    >>> binarize(np.array([[True, False]]))
+    array([[  0, 255]], dtype=uint8)
+    """
+    # cv2.compare writes 255 where the mask is 0 (background) in one SIMD pass.
+    return cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ)
