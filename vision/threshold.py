@@ -20,9 +20,8 @@ BgrImage = NDArray[np.uint8]
 ObjectMask = NDArray[np.bool_]
 """(rows, cols) bool, True where the pixel belongs to an object."""
 
-# Relative tolerance under which two between-class variances count as equal:
-# a flat stretch of the curve (an empty gap in the histogram) then resolves to
-# its lowest grey level, as cv2.threshold(..., THRESH_OTSU) does.
+# Relative tolerance under which two between-class variances count as equal
+# (the curve is flat across an empty gap of the histogram, up to round-off).
 _TIE_RTOL = 1e-9
 
 
@@ -113,12 +112,16 @@ def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
     """The grey level z_t that best splits the histogram; None when it cannot be split.
 
     None means fewer than two grey values occur (a blank or single-valued
-    image): there is no background/object split to find. Equal maxima (a gap
-    with no pixels between two modes) resolve to the lowest z, like OpenCV.
+    image): there is no background/object split to find.
+
+    Every z in an empty gap of the histogram gives the same split, so the
+    maximum is often a plateau. OpenCV returns its lowest z; here the middle
+    of the plateau is returned, which splits this image identically and is
+    the most robust choice for the next frame, whose values wander a little.
 
     >>> hist = np.zeros(256, np.int64); hist[[20, 200]] = [30, 70]
-    >>> otsu_threshold(hist)
-    20
+    >>> otsu_threshold(hist)  # any of 20..199 splits alike; the middle
+    109
     >>> hist[20] = 0; print(otsu_threshold(hist))
     None
     """
@@ -126,8 +129,11 @@ def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
     if np.all(np.isnan(var_b)):
         return None
     best = np.nanmax(var_b)
-    near = np.flatnonzero(var_b >= best * (1.0 - _TIE_RTOL))
-    return int(near[0])
+    near = var_b >= best * (1.0 - _TIE_RTOL)  # NaN compares False
+    first = int(np.argmax(near))
+    after = np.flatnonzero(~near[first:])
+    last = first + (int(after[0]) - 1 if after.size else 255 - first)
+    return (first + last) // 2
 
 
 def object_mask(gray: GrayImage, threshold: int | None) -> ObjectMask:

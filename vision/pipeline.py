@@ -1,0 +1,308 @@
+"""The whole lab 5/6 pipeline on one frame, and the state a live view keeps between frames.
+
+    frame -> grayscale -> histogram (over the ROI) -> Otsu threshold
+          -> object mask (+ colour-aware pixels) -> 4-connected labeling
+          -> noise elimination -> object table, colours, crosshairs
+
+`analyze` is a pure function of the frame, the parameters and the colour
+memory of the previous frame; `VisionPipeline` keeps those two for a live
+camera. A `VisionResult` holds everything a view shows: the four images,
+the histogram and threshold, the object table, and answers "what object is
+at (row, col)".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.color_mode import MIN_CHROMA_DISTANCE, color_object_mask
+from vision.colors import ColorMemory, assign_colors
+from vision.errors import VisionError
+from vision.labeling import ENGINES, Components, Engine, label_components
+from vision.objects import VisionObject, auto_min_area, object_table, significant
+from vision.render import annotate, objects_image
+from vision.teaching import LabelingTrace, labeling_walkthrough
+from vision.threshold import (
+    BgrImage,
+    GrayImage,
+    ObjectMask,
+    binarize,
+    check_image,
+    gray_histogram,
+    object_mask,
+    otsu_threshold,
+    to_grayscale,
+)
+
+RoiRC = tuple[int, int, int, int]
+"""(r0, c0, r1, c1), inclusive: rows r0..r1 and cols c0..c1."""
+
+
+@dataclass(frozen=True)
+class VisionParams:
+    """How to process a frame.
+
+    - engine: "opencv" (cv2.connectedComponentsWithStats) or "numpy" (the lab's
+      two-pass algorithm, vectorized); same objects either way.
+    - min_area_px: noise threshold in pixels; None chooses it automatically.
+    - roi_rc: only this (inclusive) rectangle is searched; None = the frame.
+    - color_mode: also find light-coloured blocks (see vision.color_mode).
+    - fixed_threshold: a grey threshold set by hand instead of Otsu's.
+    """
+
+    engine: Engine = "opencv"
+    min_area_px: int | None = None
+    roi_rc: RoiRC | None = None
+    color_mode: bool = False
+    fixed_threshold: int | None = None
+    min_chroma_distance: float = MIN_CHROMA_DISTANCE
+
+    def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise VisionError(f"unknown engine {self.engine!r}; expected one of {', '.join(ENGINES)}")
+        if self.min_area_px is not None and self.min_area_px < 1:
+            raise VisionError(f"the noise threshold is a pixel count >= 1, not {self.min_area_px}")
+        if self.fixed_threshold is not None and not 0 <= self.fixed_threshold <= 255:
+            raise VisionError(f"a grey threshold is 0..255, not {self.fixed_threshold}")
+
+
+def resolve_roi(roi_rc: RoiRC | None, shape: tuple[int, ...]) -> RoiRC:
+    """The ROI clipped to the frame; the whole frame for None. Refuses an empty one.
+
+    >>> resolve_roi((10, -5, 900, 100), (480, 640))
+    (10, 0, 479, 100)
+    >>> resolve_roi(None, (480, 640))
+    (0, 0, 479, 639)
+    """
+    rows, cols = shape[0], shape[1]
+    if roi_rc is None:
+        return (0, 0, rows - 1, cols - 1)
+    r0, c0, r1, c1 = (int(v) for v in roi_rc)
+    if r0 > r1 or c0 > c1:
+        raise VisionError(f"region of interest {roi_rc}: needs r0 <= r1 and c0 <= c1")
+    clipped = (max(r0, 0), max(c0, 0), min(r1, rows - 1), min(c1, cols - 1))
+    if clipped[0] > clipped[2] or clipped[1] > clipped[3]:
+        raise VisionError(f"region of interest {roi_rc} lies outside the {rows}x{cols} image")
+    return clipped
+
+
+@dataclass(frozen=True, eq=False)
+class VisionResult:
+    """Everything one frame gave. Images are full-frame, (row, col) indexed.
+
+    The four views of the lab: `color` (the frame), `gray`, `thresholded`
+    (objects black on white) and `objects_view` (each significant object in
+    its colour, crosshairs over the centroids).
+    """
+
+    params: VisionParams
+    color: BgrImage
+    gray: GrayImage
+    histogram: NDArray[np.int64]  # over the ROI
+    threshold: int | None  # objects are z <= threshold; None: nothing to split
+    mask: ObjectMask
+    thresholded: GrayImage
+    roi_rc: RoiRC
+    components: Components  # of the ROI crop, before noise elimination
+    min_area_px: int
+    min_area_auto: bool
+    objects: tuple[VisionObject, ...]
+    objects_view: BgrImage
+    color_memory: ColorMemory  # pass to the next frame for stable colours
+    previous_memory: ColorMemory = field(repr=False)
+    _labels: NDArray[np.int32] | None = field(default=None, repr=False)
+
+    def __repr__(self) -> str:
+        rows, cols = self.gray.shape
+        return (
+            f"VisionResult({rows}x{cols}, threshold={self.threshold}, "
+            f"objects={self.object_count}, noise={self.noise_count}, min_area_px={self.min_area_px})"
+        )
+
+    @property
+    def object_count(self) -> int:
+        """The number of significant objects (lab 5.4.2 step 4)."""
+        return len(self.objects)
+
+    @property
+    def noise_count(self) -> int:
+        """Objects dropped as noise."""
+        return self.components.count - len(self.objects)
+
+    @property
+    def labels(self) -> NDArray[np.int32]:
+        """Full-frame label image of all components (0 background), before noise elimination."""
+        if self._labels is not None:
+            return self._labels
+        return _full_frame_labels(self.components.labels, self.roi_rc, self.gray.shape)
+
+    def views(self) -> dict[str, np.ndarray]:
+        """The lab's four windows by name: color, gray, thresholded, objects."""
+        return {
+            "color": self.color,
+            "gray": self.gray,
+            "thresholded": self.thresholded,
+            "objects": self.objects_view,
+        }
+
+    def object_at(self, row: int, col: int) -> VisionObject | None:
+        """The significant object covering pixel (row, col), or None (background, noise, outside)."""
+        r0, c0, r1, c1 = self.roi_rc
+        if not (r0 <= row <= r1 and c0 <= col <= c1):
+            return None
+        label = int(self.components.labels[row - r0, col - c0])
+        if label == 0:
+            return None
+        return next((obj for obj in self.objects if obj.label == label), None)
+
+    def with_min_area(self, min_area_px: int | None) -> VisionResult:
+        """The same frame with another noise threshold (None: automatic); no relabeling."""
+        params = replace(self.params, min_area_px=min_area_px)
+        return _finish(
+            params, self.color, self.gray, self.histogram, self.threshold, self.mask,
+            self.thresholded, self.roi_rc, self.components, self.previous_memory,
+        )
+
+    def walkthrough(self, roi_rc: RoiRC) -> LabelingTrace:
+        """The two-pass labeling, step by step, on a small crop of this frame's mask."""
+        r0, c0, r1, c1 = resolve_roi(roi_rc, self.mask.shape)
+        return labeling_walkthrough(self.mask[r0 : r1 + 1, c0 : c1 + 1], (r0, c0))
+
+    def annotated(self) -> BgrImage:
+        """The frame with each object's box, id and a crosshair over its centroid."""
+        return annotate(self.color, self.objects)
+
+    def to_json(self) -> dict[str, Any]:
+        """The CLI's JSON: threshold, object count, objects largest first."""
+        return {
+            "threshold": self.threshold,
+            "object_count": self.object_count,
+            "objects": [obj.to_json() for obj in self.objects],
+        }
+
+
+def _full_frame_labels(crop: NDArray[np.int32], roi_rc: RoiRC, shape: tuple[int, ...]):
+    r0, c0, r1, c1 = roi_rc
+    if (r0, c0, r1 + 1, c1 + 1) == (0, 0, shape[0], shape[1]):
+        return crop
+    full = np.zeros(shape[:2], np.int32)
+    full[r0 : r1 + 1, c0 : c1 + 1] = crop
+    return full
+
+
+def analyze(
+    image: np.ndarray, params: VisionParams | None = None, memory: ColorMemory | None = None
+) -> VisionResult:
+    """Run the pipeline on one BGR (or grey) frame.
+
+    >>> img = np.full((40, 60, 3), 230, np.uint8); img[10:20, 5:25] = 30
+    >>> res = analyze(img)
+    >>> res.threshold, res.object_count, res.objects[0].centroid_rc, res.objects[0].bbox_rc
+    (30, 1, (14.5, 14.5), (10, 5, 19, 24))
+    """
+    params = params or VisionParams()
+    check_image(image, "frame")
+    gray = to_grayscale(image)
+    roi = resolve_roi(params.roi_rc, gray.shape)
+    r0, c0, r1, c1 = roi
+    full = roi == (0, 0, gray.shape[0] - 1, gray.shape[1] - 1)
+    gray_roi = gray if full else gray[r0 : r1 + 1, c0 : c1 + 1]
+    hist = gray_histogram(gray_roi)
+    threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
+    mask_roi = object_mask(gray_roi, threshold)
+    if params.color_mode and image.ndim == 3 and image.shape[2] >= 3:
+        color_roi = image[:, :, :3] if full else image[r0 : r1 + 1, c0 : c1 + 1, :3]
+        mask_roi = color_object_mask(
+            np.ascontiguousarray(color_roi), mask_roi, params.min_chroma_distance
+        )
+    if full:
+        mask = mask_roi
+    else:
+        mask = np.zeros(gray.shape, np.bool_)
+        mask[r0 : r1 + 1, c0 : c1 + 1] = mask_roi
+    components = label_components(np.ascontiguousarray(mask_roi), params.engine)
+    color = image if image.ndim == 3 else to_bgr(image)
+    return _finish(
+        params, color, gray, hist, threshold, mask, binarize(mask), roi, components,
+        memory or ColorMemory(),
+    )
+
+
+def to_bgr(gray: GrayImage) -> BgrImage:
+    """A grey frame as a 3-channel one, for the colour view."""
+    return np.repeat(gray[:, :, None], 3, axis=2)
+
+
+def _finish(
+    params: VisionParams,
+    color: BgrImage,
+    gray: GrayImage,
+    hist: NDArray[np.int64],
+    threshold: int | None,
+    mask: ObjectMask,
+    thresholded: GrayImage,
+    roi: RoiRC,
+    components: Components,
+    memory: ColorMemory,
+) -> VisionResult:
+    """Noise elimination, colours and the objects view: the part a new noise threshold redoes."""
+    r0, c0, r1, c1 = roi
+    auto = params.min_area_px is None
+    min_area = (
+        auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))
+        if auto
+        else int(params.min_area_px)
+    )
+    keep = significant(components, min_area)
+    offset = np.array([r0, c0], np.float64)
+    colors, new_memory = assign_colors(components.centroid_rc[keep] + offset, memory)
+    objects = object_table(components, keep, colors, (r0, c0))
+    labels = _full_frame_labels(components.labels, roi, gray.shape)
+    view = objects_image(labels, objects, components.count)
+    return VisionResult(
+        params=params, color=color, gray=gray, histogram=hist, threshold=threshold, mask=mask,
+        thresholded=thresholded, roi_rc=roi, components=components, min_area_px=min_area,
+        min_area_auto=auto, objects=objects, objects_view=view, color_memory=new_memory,
+        previous_memory=memory, _labels=labels,
+    )
+
+
+class VisionPipeline:
+    """The live state of a vision view: parameters and the last frame's colour memory.
+
+    >>> pipe = VisionPipeline(VisionParams(min_area_px=5))
+    >>> img = np.full((30, 30), 220, np.uint8); img[5:10, 5:10] = 10
+    >>> pipe.process(img).object_count
+    1
+    >>> _ = pipe.set_min_area(50); pipe.process(img).object_count
+    0
+    """
+
+    def __init__(self, params: VisionParams | None = None) -> None:
+        self.params = params or VisionParams()
+        self.memory = ColorMemory()
+        self.last: VisionResult | None = None
+
+    def process(self, image: np.ndarray) -> VisionResult:
+        """Analyze a frame, keeping colours stable with the previous one."""
+        result = analyze(image, self.params, self.memory)
+        self.memory = result.color_memory
+        self.last = result
+        return result
+
+    def set_params(self, **changes: Any) -> None:
+        """Change parameters (engine, roi_rc, color_mode, ...) for the next frames."""
+        self.params = replace(self.params, **changes)
+
+    def set_min_area(self, min_area_px: int | None) -> VisionResult | None:
+        """A new noise threshold (None: automatic); returns the last frame redone with it."""
+        self.set_params(min_area_px=min_area_px)
+        if self.last is None:
+            return None
+        self.last = self.last.with_min_area(min_area_px)
+        self.memory = self.last.color_memory
+        return self.last

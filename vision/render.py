@@ -1,0 +1,76 @@
+"""Drawing: the associated-objects view, crosshairs over centroids, the annotated frame."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from vision.labeling import LabelImage
+from vision.objects import VisionObject
+from vision.threshold import BgrImage
+
+WHITE_BGR = (255, 255, 255)
+CROSSHAIR_BGR = (0, 0, 0)
+
+
+def crosshair_half_px(shape: tuple[int, ...]) -> int:
+    """Half the crosshair's arm length: 1/80 of the image's diagonal, at least 4 px.
+
+    >>> crosshair_half_px((480, 640))
+    10
+    """
+    return max(4, round(float(np.hypot(shape[0], shape[1])) / 80))
+
+
+def objects_image(
+    labels: LabelImage, objects: Sequence[VisionObject], n_labels: int, crosshairs: bool = True
+) -> BgrImage:
+    """Each significant object in its colour on white (noise is background), with crosshairs.
+
+    >>> obj = VisionObject(1, 1, 2, (0.0, 0.5), (0, 0, 0, 1), (0, 0, 255))
+    >>> objects_image(np.array([[1, 1, 2]], np.int32), [obj], 2, crosshairs=False)[0].tolist()
+    [[0, 0, 255], [0, 0, 255], [255, 255, 255]]
+    """
+    # One 32-bit lookup per pixel (B, G, R, pad), then drop the pad byte: about
+    # ten times faster than indexing a (n, 3) palette.
+    lut = np.full((n_labels + 1, 4), 255, np.uint8)
+    for obj in objects:
+        lut[obj.label, :3] = obj.color_bgr
+    lut32 = lut.view(np.uint32).ravel()
+    bgra = np.take(lut32, labels).view(np.uint8).reshape(labels.shape + (4,))
+    image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+    if crosshairs:
+        draw_crosshairs(image, objects)
+    return image
+
+
+def draw_crosshairs(
+    image: BgrImage, objects: Sequence[VisionObject], color_bgr: tuple[int, int, int] = CROSSHAIR_BGR
+) -> BgrImage:
+    """Draw a + over each centroid, in place (manual lab 6.4.1 step 4); returns the image."""
+    half = crosshair_half_px(image.shape)
+    for obj in objects:
+        r, c = round(obj.centroid_rc[0]), round(obj.centroid_rc[1])
+        # OpenCV's drawing takes points as (x, y) = (col, row).
+        cv2.line(image, (c - half, r), (c + half, r), color_bgr, 1)
+        cv2.line(image, (c, r - half), (c, r + half), color_bgr, 1)
+    return image
+
+
+def annotate(color_bgr: BgrImage, objects: Sequence[VisionObject]) -> BgrImage:
+    """A copy of the camera frame with each object's box (in its colour), crosshair and id."""
+    image = np.array(color_bgr, copy=True)
+    if image.ndim == 2:
+        image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    scale = max(0.35, image.shape[0] / 1200)
+    for obj in objects:
+        r0, c0, r1, c1 = obj.bbox_rc
+        cv2.rectangle(image, (c0, r0), (c1, r1), obj.color_bgr, 1)
+        cv2.putText(
+            image, str(obj.id), (c0, max(r0 - 3, 10)), cv2.FONT_HERSHEY_SIMPLEX, scale,
+            obj.color_bgr, 1, cv2.LINE_AA,
+        )
+    draw_crosshairs(image, objects, (0, 0, 255))
+    return image

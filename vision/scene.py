@@ -1,0 +1,202 @@
+"""A description of what the camera over the table sees, for the synthetic camera.
+
+Frozen dataclasses, filled by hand (see `default_scene`) or, later, from the
+simulated Rhino's world. World coordinates are the robot's world frame in cm
+(z up, the table at z = 0); the camera looks straight down.
+
+The camera follows appendix C.3 of the manual:
+
+    r = beta * x_c + O_r        [x_c]   [cos th  -sin th] [x_w]   [T_x]
+    c = beta * y_c + O_c        [y_c] = [sin th   cos th] [y_w] + [T_y]
+
+so rows grow with x_c and columns with y_c. Knowing these six numbers is what
+lets calibration (lab 6.4.2) be checked against the truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+Bgr = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The six parameters of appendix C.3 plus the image size.
+
+    >>> cam = CameraModel.looking_at(30.0, 0.0, theta_deg=0.0)
+    >>> cam.world_to_image(30.0, 0.0), cam.world_to_image(31.0, 0.0)
+    ((240.0, 320.0), (254.0, 320.0))
+    >>> [round(v, 9) for v in cam.image_to_world(254.0, 320.0)]
+    [31.0, 0.0]
+    """
+
+    rows_px: int = 480
+    cols_px: int = 640
+    origin_row_px: float = 240.0  # O_r, the principal point
+    origin_col_px: float = 320.0  # O_c
+    beta_px_per_cm: float = 14.0
+    theta_deg: float = 0.0
+    tx_cm: float = 0.0  # origin of the world frame in the camera frame
+    ty_cm: float = 0.0
+
+    @classmethod
+    def looking_at(
+        cls,
+        x_cm: float,
+        y_cm: float,
+        beta_px_per_cm: float = 14.0,
+        theta_deg: float = 0.0,
+        rows_px: int = 480,
+        cols_px: int = 640,
+    ) -> CameraModel:
+        """A camera whose image centre (O_r, O_c) = (rows/2, cols/2) sees world point (x, y)."""
+        th = math.radians(theta_deg)
+        # The point maps to (x_c, y_c) = (0, 0): T = -Rz(theta) [x, y].
+        tx = -(math.cos(th) * x_cm - math.sin(th) * y_cm)
+        ty = -(math.sin(th) * x_cm + math.cos(th) * y_cm)
+        return cls(rows_px, cols_px, rows_px / 2, cols_px / 2, beta_px_per_cm, theta_deg, tx, ty)
+
+    def world_to_image(self, x_cm, y_cm):
+        """(row, col) in pixels of world point(s) (x_w, y_w) on the table (floats or arrays)."""
+        th = math.radians(self.theta_deg)
+        xc = math.cos(th) * x_cm - math.sin(th) * y_cm + self.tx_cm
+        yc = math.sin(th) * x_cm + math.cos(th) * y_cm + self.ty_cm
+        return (
+            self.beta_px_per_cm * xc + self.origin_row_px,
+            self.beta_px_per_cm * yc + self.origin_col_px,
+        )
+
+    def image_to_world(self, row, col):
+        """World (x_w, y_w) in cm of pixel(s) (row, col): the inverse of world_to_image."""
+        th = math.radians(self.theta_deg)
+        xc = (row - self.origin_row_px) / self.beta_px_per_cm - self.tx_cm
+        yc = (col - self.origin_col_px) / self.beta_px_per_cm - self.ty_cm
+        return (math.cos(th) * xc + math.sin(th) * yc, -math.sin(th) * xc + math.cos(th) * yc)
+
+    def resized(self, rows_px: int, cols_px: int) -> CameraModel:
+        """The same view of the table at another resolution (beta and O scale with the width).
+
+        >>> CameraModel().resized(960, 1280).beta_px_per_cm
+        28.0
+        """
+        scale = cols_px / self.cols_px
+        return replace(
+            self,
+            rows_px=rows_px,
+            cols_px=cols_px,
+            origin_row_px=self.origin_row_px * rows_px / self.rows_px,
+            origin_col_px=self.origin_col_px * scale,
+            beta_px_per_cm=self.beta_px_per_cm * scale,
+        )
+
+
+@dataclass(frozen=True)
+class Block:
+    """A square block seen from above, centred at (x, y), with its wooden peg in the middle."""
+
+    x_cm: float
+    y_cm: float
+    color_bgr: Bgr
+    size_cm: float = 3.2
+    yaw_deg: float = 0.0
+    peg: bool = True
+    peg_diameter_cm: float = 0.95
+
+
+@dataclass(frozen=True)
+class Gripper:
+    """The gripper seen from above when it is over the table: a dark body and two fingers."""
+
+    x_cm: float
+    y_cm: float
+    roll_deg: float = 0.0
+    opening_cm: float = 3.5
+    body_cm: tuple[float, float] = (2.5, 6.0)  # across, along the fingers' axis
+    color_bgr: Bgr = (70, 70, 75)
+
+
+@dataclass(frozen=True)
+class Pegboard:
+    """The white pegboard: a grid of dark holes, one at (hole_x0, hole_y0)."""
+
+    x_min_cm: float = 5.0
+    x_max_cm: float = 55.0
+    y_min_cm: float = -35.0
+    y_max_cm: float = 35.0
+    pitch_cm: float = 2.54
+    hole_diameter_cm: float = 0.64
+    hole_x0_cm: float = 5.0 + 1.27
+    hole_y0_cm: float = 1.27
+    color_bgr: Bgr = (236, 238, 240)
+    hole_color_bgr: Bgr = (45, 42, 40)
+
+    def hole_cm(self, i: int, j: int) -> tuple[float, float]:
+        """World (x, y) of hole (i, j) of the grid, counted from hole (hole_x0, hole_y0).
+
+        >>> Pegboard().hole_cm(2, -1)
+        (11.35, -1.27)
+        """
+        return (
+            round(self.hole_x0_cm + i * self.pitch_cm, 6),
+            round(self.hole_y0_cm + j * self.pitch_cm, 6),
+        )
+
+
+TABLE_BGR: Bgr = (80, 100, 125)
+PEG_BGR: Bgr = (120, 170, 205)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything the synthetic camera draws.
+
+    `light_falloff` dims the image linearly from the top-left corner (1.0)
+    to the bottom-right (1 - falloff); `noise_sigma` is the sensor's Gaussian
+    noise in grey levels.
+    """
+
+    camera: CameraModel = CameraModel()
+    board: Pegboard = Pegboard()
+    blocks: tuple[Block, ...] = ()
+    gripper: Gripper | None = None
+    table_bgr: Bgr = TABLE_BGR
+    light_falloff: float = 0.12
+    noise_sigma: float = 2.0
+
+    def block_centroids_rc(self) -> list[tuple[float, float]]:
+        """Where each block's centre (its peg) lands in the image: the centroid to expect."""
+        return [tuple(float(v) for v in self.camera.world_to_image(b.x_cm, b.y_cm))
+                for b in self.blocks]
+
+
+# Light-coloured blocks: their grey value is within a few levels of the board's.
+PALE_YELLOW_BGR: Bgr = (150, 235, 250)
+LIGHT_PINK_BGR: Bgr = (215, 200, 250)
+
+
+def default_scene(rows_px: int = 480, cols_px: int = 640) -> Scene:
+    """Six blocks on the pegboard, two of them light-coloured, seen at 640x480 by default.
+
+    Each block's peg stands in a hole of the board, as in the lab, so the
+    neighbouring holes stay clear of the block's edges.
+
+    >>> s = default_scene(); len(s.blocks), s.camera.rows_px, s.gripper is None
+    (6, 480, True)
+    """
+    camera = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=14.0, theta_deg=3.0)
+    if (rows_px, cols_px) != (camera.rows_px, camera.cols_px):
+        camera = camera.resized(rows_px, cols_px)
+    hole = Pegboard().hole_cm
+    blocks = (
+        Block(*hole(7, -4), (120, 40, 15)),  # dark blue
+        Block(*hole(11, 3), (35, 30, 160)),  # red
+        Block(*hole(13, -2), (30, 90, 15), yaw_deg=20.0),  # green, turned
+        Block(*hole(5, 4), (45, 45, 45)),  # black
+        Block(*hole(8, 6), PALE_YELLOW_BGR),
+        Block(*hole(12, -7), LIGHT_PINK_BGR),
+    )
+    return Scene(camera=camera, blocks=blocks)

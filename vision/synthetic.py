@@ -1,0 +1,135 @@
+"""Drawing a `Scene` as the overhead camera would see it: board, holes, blocks, gripper.
+
+The static picture (everything but the sensor noise) is drawn once per scene
+and cached, so a 10 Hz synthetic camera only pays for the noise. Pixels are
+painted where their centre falls inside a shape (no anti-aliasing), which
+keeps the expected centroids exact.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.scene import PEG_BGR, Block, CameraModel, Gripper, Scene
+from vision.threshold import BgrImage
+
+
+@lru_cache(maxsize=4)
+def _pixel_world_cm(camera: CameraModel) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    rows, cols = np.mgrid[0 : camera.rows_px, 0 : camera.cols_px].astype(np.float64)
+    x, y = camera.image_to_world(rows, cols)
+    x.setflags(write=False)
+    y.setflags(write=False)
+    return x, y
+
+
+def _window(camera: CameraModel, x_cm: float, y_cm: float, radius_cm: float):
+    """The (row, col) slices of the image that can contain a disc around (x, y)."""
+    r, c = camera.world_to_image(x_cm, y_cm)
+    half = radius_cm * camera.beta_px_per_cm + 2
+    r0, r1 = max(0, int(r - half)), min(camera.rows_px, int(r + half) + 1)
+    c0, c1 = max(0, int(c - half)), min(camera.cols_px, int(c + half) + 1)
+    if r0 >= r1 or c0 >= c1:
+        return None
+    return slice(r0, r1), slice(c0, c1)
+
+
+def _paint_rect(image, x, y, center_cm, size_cm, angle_deg, color, camera) -> None:
+    """Paint a rectangle (size along, across) rotated by angle about its centre."""
+    cx, cy = center_cm
+    win = _window(camera, cx, cy, math.hypot(*size_cm) / 2)
+    if win is None:
+        return
+    wx, wy = x[win] - cx, y[win] - cy
+    a = math.radians(angle_deg)
+    u = math.cos(a) * wx + math.sin(a) * wy
+    v = -math.sin(a) * wx + math.cos(a) * wy
+    inside = (np.abs(u) <= size_cm[0] / 2) & (np.abs(v) <= size_cm[1] / 2)
+    image[win][inside] = color
+
+
+def _paint_disc(image, x, y, center_cm, radius_cm, color, camera) -> None:
+    win = _window(camera, center_cm[0], center_cm[1], radius_cm)
+    if win is None:
+        return
+    inside = np.hypot(x[win] - center_cm[0], y[win] - center_cm[1]) <= radius_cm
+    image[win][inside] = color
+
+
+def _paint_block(image, x, y, block: Block, camera: CameraModel) -> None:
+    center = (block.x_cm, block.y_cm)
+    _paint_rect(image, x, y, center, (block.size_cm, block.size_cm), block.yaw_deg,
+                block.color_bgr, camera)
+    if block.peg:
+        _paint_disc(image, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, camera)
+
+
+def _paint_gripper(image, x, y, g: Gripper, camera: CameraModel) -> None:
+    across, along = g.body_cm
+    _paint_rect(image, x, y, (g.x_cm, g.y_cm), (along, across), g.roll_deg, g.color_bgr, camera)
+    # The fingers stand out either side of the body, across the opening.
+    a = math.radians(g.roll_deg)
+    for side in (-1, 1):
+        off = side * (g.opening_cm / 2 + 0.4)
+        fx = g.x_cm - math.sin(a) * off
+        fy = g.y_cm + math.cos(a) * off
+        _paint_rect(image, x, y, (fx, fy), (along * 0.4, 0.8), g.roll_deg, (40, 40, 45), camera)
+
+
+@lru_cache(maxsize=4)
+def render_static(scene: Scene) -> BgrImage:
+    """The scene without sensor noise (read-only, cached per scene).
+
+    >>> from vision.scene import default_scene
+    >>> render_static(default_scene()).shape
+    (480, 640, 3)
+    """
+    camera, board = scene.camera, scene.board
+    x, y = _pixel_world_cm(camera)
+    image = np.empty((camera.rows_px, camera.cols_px, 3), np.uint8)
+    image[:] = scene.table_bgr
+    on_board = (x >= board.x_min_cm) & (x <= board.x_max_cm) & (y >= board.y_min_cm) & (
+        y <= board.y_max_cm
+    )
+    image[on_board] = board.color_bgr
+    # Distance to the nearest hole centre of the grid.
+    hx = x - board.hole_x0_cm
+    hy = y - board.hole_y0_cm
+    dx = hx - board.pitch_cm * np.round(hx / board.pitch_cm)
+    dy = hy - board.pitch_cm * np.round(hy / board.pitch_cm)
+    holes = on_board & (dx * dx + dy * dy <= (board.hole_diameter_cm / 2) ** 2)
+    image[holes] = board.hole_color_bgr
+    for block in scene.blocks:
+        _paint_block(image, x, y, block, camera)
+    if scene.gripper is not None:
+        _paint_gripper(image, x, y, scene.gripper, camera)
+    if scene.light_falloff:
+        rows, cols = camera.rows_px, camera.cols_px
+        gain = 1.0 - scene.light_falloff * (
+            np.arange(rows)[:, None] / (2 * rows) + np.arange(cols)[None, :] / (2 * cols)
+        )
+        image = np.clip(image * gain[:, :, None], 0, 255).astype(np.uint8)
+    image.setflags(write=False)
+    return image
+
+
+def render_scene(scene: Scene, rng: np.random.Generator | None = None) -> BgrImage:
+    """One camera frame of the scene: the static picture plus fresh sensor noise.
+
+    >>> from vision.scene import default_scene
+    >>> frame = render_scene(default_scene(), np.random.default_rng(0))
+    >>> frame.shape, frame.dtype
+    ((480, 640, 3), dtype('uint8'))
+    """
+    static = render_static(scene)
+    if scene.noise_sigma <= 0:
+        return static.copy()
+    rng = rng or np.random.default_rng()
+    noise = rng.standard_normal(static.shape, dtype=np.float32)
+    noise *= scene.noise_sigma
+    noise += static
+    return np.clip(noise, 0, 255, out=noise).astype(np.uint8)
