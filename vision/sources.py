@@ -1,0 +1,329 @@
+"""Camera sources: the synthetic camera, a real camera, a folder of images, a video, a recording.
+
+Every source hands out `Frame`s through `read()`, which returns None at the
+end of a finite source. A missing camera or an unreadable file raises
+`VisionError` with a message naming it, so the caller shows the message and
+keeps running. `frame_message` gives a frame in the shape of
+foxglove.CompressedImage, which is how frames travel on the bus and into the
+recording.
+"""
+
+from __future__ import annotations
+
+import base64
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from vision.errors import VisionError
+from vision.scene import Scene, default_scene
+from vision.synthetic import render_scene
+from vision.threshold import BgrImage
+
+# FFmpeg (inside OpenCV) prints its own complaints about a broken video to the
+# terminal; our VisionError says it instead. Read when the first video opens.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mkv", ".mov", ".webm", ".mjpg", ".mjpeg")
+SYNTHETIC_RATE_HZ = 10.0  # the lab camera's rate (appendix C.1.1)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One camera image (BGR) with its time (ns, on the session clock) and origin."""
+
+    image: BgrImage
+    t_ns: int
+    index: int
+    source: str
+
+
+class FrameSource(Protocol):
+    """What the app reads frames from."""
+
+    description: str
+
+    def read(self) -> Frame | None: ...
+
+    def close(self) -> None: ...
+
+
+def _now_ns() -> int:
+    return time.monotonic_ns()
+
+
+@contextmanager
+def _quiet_opencv() -> Iterator[None]:
+    """Silence OpenCV's own warnings while opening a capture: they would land on the
+    terminal (and over the app's screen); our VisionError says what went wrong instead."""
+    logging = getattr(getattr(cv2, "utils", None), "logging", None)
+    if logging is None:
+        yield
+        return
+    level = logging.getLogLevel()
+    logging.setLogLevel(logging.LOG_LEVEL_ERROR)
+    try:
+        yield
+    finally:
+        logging.setLogLevel(level)
+
+
+def load_image(path: str | Path) -> BgrImage:
+    """Read an image file as BGR; VisionError (naming the file) if it cannot be.
+
+    >>> load_image("/no/such.png")
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: /no/such.png: no such file
+    """
+    path = Path(path)
+    if not path.exists():
+        raise VisionError(f"{path}: no such file")
+    if path.is_dir():
+        raise VisionError(f"{path}: is a folder, not an image")
+    try:
+        data = np.fromfile(path, np.uint8)
+    except OSError as exc:
+        raise VisionError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if data.size == 0:
+        raise VisionError(f"{path}: the file is empty")
+    # imdecode (not imread) so that OpenCV prints no warning of its own.
+    image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+    if image is None or image.size == 0:
+        raise VisionError(f"{path}: not an image OpenCV can read (PNG, JPEG, BMP, TIFF, ...)")
+    return image
+
+
+class SyntheticCamera:
+    """The simulated world's overhead camera: renders a scene with fresh noise each frame.
+
+    `scene` is a Scene or a callable returning the current one (the simulator's
+    world, later). Frames are stamped on `clock_ns` (monotonic by default).
+
+    >>> cam = SyntheticCamera(seed=1)
+    >>> f = cam.read(); f.image.shape, f.index
+    ((480, 640, 3), 0)
+    """
+
+    def __init__(
+        self,
+        scene: Scene | Callable[[], Scene] | None = None,
+        seed: int | None = None,
+        rate_hz: float = SYNTHETIC_RATE_HZ,
+        clock_ns: Callable[[], int] = _now_ns,
+    ) -> None:
+        self._scene = scene if scene is not None else default_scene()
+        self._rng = np.random.default_rng(seed)
+        self.rate_hz = rate_hz
+        self._clock_ns = clock_ns
+        self._index = 0
+        self.description = "synthetic camera"
+
+    @property
+    def scene(self) -> Scene:
+        return self._scene() if callable(self._scene) else self._scene
+
+    def set_scene(self, scene: Scene | Callable[[], Scene]) -> None:
+        self._scene = scene
+
+    def read(self) -> Frame:
+        frame = Frame(render_scene(self.scene, self._rng), self._clock_ns(), self._index,
+                      self.description)
+        self._index += 1
+        return frame
+
+    def close(self) -> None:
+        pass
+
+
+class _CaptureSource:
+    """Shared by the device camera and the video file: a cv2.VideoCapture."""
+
+    def __init__(self, capture: cv2.VideoCapture, description: str, clock_ns) -> None:
+        self._capture = capture
+        self.description = description
+        self._clock_ns = clock_ns
+        self._index = 0
+
+    def _grab(self) -> BgrImage | None:
+        ok, image = self._capture.read()
+        if not ok or image is None or image.size == 0:
+            return None
+        return image
+
+    def close(self) -> None:
+        self._capture.release()
+
+
+class DeviceCamera(_CaptureSource):
+    """A real camera through cv2.VideoCapture: an index (0, 1, ...) or a device path."""
+
+    def __init__(self, device: int | str = 0, clock_ns: Callable[[], int] = _now_ns) -> None:
+        if isinstance(device, str) and not device.isdigit() and not Path(device).exists():
+            raise VisionError(f"camera {device}: no such device")
+        target = int(device) if isinstance(device, str) and device.isdigit() else device
+        with _quiet_opencv():
+            capture = cv2.VideoCapture(target)
+            opened = capture.isOpened()
+        if not opened:
+            capture.release()
+            raise VisionError(
+                f"camera {device}: cannot be opened (is it plugged in, and not in use "
+                "by another program?)"
+            )
+        super().__init__(capture, f"camera {device}", clock_ns)
+
+    def read(self) -> Frame:
+        image = self._grab()
+        if image is None:
+            raise VisionError(f"{self.description}: gave no frame (disconnected?)")
+        frame = Frame(image, self._clock_ns(), self._index, self.description)
+        self._index += 1
+        return frame
+
+
+class VideoFileSource(_CaptureSource):
+    """The frames of a video file, timed by their position in the video."""
+
+    def __init__(self, path: str | Path) -> None:
+        path = Path(path)
+        if not path.is_file():
+            raise VisionError(f"{path}: no such video file")
+        with _quiet_opencv():
+            capture = cv2.VideoCapture(str(path))
+            opened = capture.isOpened()
+        if not opened:
+            capture.release()
+            raise VisionError(f"{path}: not a video OpenCV can read")
+        super().__init__(capture, str(path), _now_ns)
+
+    def read(self) -> Frame | None:
+        t_ms = self._capture.get(cv2.CAP_PROP_POS_MSEC)
+        image = self._grab()
+        if image is None:
+            return None
+        frame = Frame(image, int(t_ms * 1e6), self._index, self.description)
+        self._index += 1
+        return frame
+
+
+class ImageFolderSource:
+    """The images of a folder in name order, one frame each, `period_ns` apart."""
+
+    def __init__(self, folder: str | Path, period_ns: int = int(1e9 / SYNTHETIC_RATE_HZ)) -> None:
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise VisionError(f"{folder}: no such folder")
+        self.files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not self.files:
+            raise VisionError(f"{folder}: no images ({', '.join(IMAGE_SUFFIXES)})")
+        self.description = str(folder)
+        self._period_ns = period_ns
+        self._index = 0
+
+    def read(self) -> Frame | None:
+        """The next image; an unreadable one raises VisionError, and the next read goes on."""
+        if self._index >= len(self.files):
+            return None
+        index = self._index
+        self._index += 1
+        image = load_image(self.files[index])
+        return Frame(image, index * self._period_ns, index, str(self.files[index]))
+
+    def close(self) -> None:
+        pass
+
+
+class RecordedFrameSource:
+    """Frames from a recording: (t_ns, encoded image bytes) pairs, decoded as read.
+
+    The recording reader (recordings/) supplies the pairs, so this package
+    needs no knowledge of the file format.
+    """
+
+    def __init__(self, messages: Iterable[tuple[int, bytes]], description: str = "recording"):
+        self._messages: Iterator[tuple[int, bytes]] = iter(messages)
+        self.description = description
+        self._index = 0
+
+    def read(self) -> Frame | None:
+        item = next(self._messages, None)
+        if item is None:
+            return None
+        t_ns, data = item
+        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        index = self._index
+        self._index += 1
+        if image is None:
+            raise VisionError(f"{self.description}: frame {index} is not a readable image")
+        return Frame(image, int(t_ns), index, self.description)
+
+    def close(self) -> None:
+        pass
+
+
+def open_source(spec: str, seed: int | None = None) -> FrameSource:
+    """A source from a name: "synthetic", a camera index or /dev/video path, a folder, a video.
+
+    >>> open_source("synthetic").description
+    'synthetic camera'
+    >>> open_source("/no/such/thing")
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: /no/such/thing: no camera, folder, image or video of that name
+    """
+    if spec == "synthetic":
+        return SyntheticCamera(seed=seed)
+    if spec.isdigit() or spec.startswith("/dev/"):
+        return DeviceCamera(spec)
+    path = Path(spec)
+    if path.is_dir():
+        return ImageFolderSource(path)
+    if path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
+        image = load_image(path)
+        return RecordedFrameSource([(0, cv2.imencode(".png", image)[1].tobytes())], str(path))
+    if path.is_file():
+        return VideoFileSource(path)
+    raise VisionError(f"{spec}: no camera, folder, image or video of that name")
+
+
+def encode_frame(frame: Frame, fmt: str = "jpeg", quality: int = 90) -> bytes:
+    """The frame compressed as "jpeg" or "png" bytes.
+
+    >>> img = np.zeros((2, 2, 3), np.uint8)
+    >>> encode_frame(Frame(img, 0, 0, "t"), "png")[:4]
+    b'\\x89PNG'
+    """
+    if fmt == "jpeg":
+        ok, data = cv2.imencode(".jpg", frame.image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    elif fmt == "png":
+        ok, data = cv2.imencode(".png", frame.image)
+    else:
+        raise VisionError(f"unknown image format {fmt!r}; expected jpeg or png")
+    if not ok:
+        raise VisionError(f"could not encode frame {frame.index} as {fmt}")
+    return data.tobytes()
+
+
+def frame_message(frame: Frame, frame_id: str = "camera", fmt: str = "jpeg") -> dict:
+    """The frame as a foxglove.CompressedImage message (JSON encoding: data in base64).
+
+    >>> m = frame_message(Frame(np.zeros((2, 2, 3), np.uint8), 1_500_000_000, 0, "t"))
+    >>> m["timestamp"], m["format"]
+    ({'sec': 1, 'nsec': 500000000}, 'jpeg')
+    """
+    sec, nsec = divmod(int(frame.t_ns), 1_000_000_000)
+    return {
+        "timestamp": {"sec": sec, "nsec": nsec},
+        "frame_id": frame_id,
+        "data": base64.b64encode(encode_frame(frame, fmt)).decode("ascii"),
+        "format": fmt,
+    }
