@@ -206,10 +206,11 @@ class VideoFileSource(_CaptureSource):
         super().__init__(capture, str(path), _now_ns)
 
     def read(self) -> Frame | None:
-        t_ms = self._capture.get(cv2.CAP_PROP_POS_MSEC)
         image = self._grab()
         if image is None:
             return None
+        # After a read, the position is the time stamp of the frame just decoded.
+        t_ms = self._capture.get(cv2.CAP_PROP_POS_MSEC)
         frame = Frame(image, int(t_ms * 1e6), self._index, self.description)
         self._index += 1
         return frame
