@@ -11,11 +11,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from app.cli import kinematics_cmds, model_cmds
+from app.cli import kinematics_cmds, model_cmds, vision_cmds
 from app.cli.context import CliContext, CliError
 
 # Each module adds its subcommands; a new feature adds a module here.
-COMMAND_MODULES = [kinematics_cmds, model_cmds]
+COMMAND_MODULES = [kinematics_cmds, model_cmds, vision_cmds]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,121 @@
+"""`rhino-lab vision IMAGE`: the lab 5/6 pipeline on one image file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+
+from app.cli.context import CliContext, CliError
+from rhino.errors import RhinoError
+
+
+def _roi(text: str) -> tuple[int, int, int, int]:
+    parts = text.split(",")
+    try:
+        values = tuple(int(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 4:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected R0,C0,R1,C1 (four integers, inclusive pixel rows and cols)"
+        )
+    return values  # type: ignore[return-value]
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a pixel count >= 1")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    vision = subparsers.add_parser(
+        "vision",
+        help="find the objects in an image: Otsu threshold, labeling, centroids",
+        description="Lab 5 and 6 on one image: grayscale, histogram, Otsu's threshold (objects "
+        "are the pixels at or below it), 4-connected two-pass labeling, noise elimination, "
+        "centroids (row, col) and bounding boxes (inclusive), largest object first.",
+    )
+    vision.add_argument("IMAGE", help="an image file (PNG, JPEG, BMP, TIFF, ...)")
+    vision.add_argument(
+        "--min-area", type=_positive, metavar="N",
+        help="drop objects under N pixels as noise (default: chosen automatically)",
+    )
+    vision.add_argument(
+        "--roi", type=_roi, metavar="R0,C0,R1,C1",
+        help="search only rows R0..R1 and cols C0..C1 (inclusive), e.g. the table",
+    )
+    vision.add_argument(
+        "--color", action="store_true",
+        help="also find light-coloured blocks a grey threshold loses against a white board",
+    )
+    vision.add_argument(
+        "--engine", choices=("numpy", "opencv"), default="opencv",
+        help="labeling engine: the lab's two-pass algorithm in numpy, or OpenCV's (default)",
+    )
+    vision.add_argument(
+        "--out", metavar="FILE",
+        help="write the image annotated with boxes, ids and crosshairs (PNG, JPEG, ...)",
+    )
+    vision.add_argument("--json", action="store_true", help="print one JSON object")
+    vision.set_defaults(handler=run_vision)
+
+
+def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
+    from vision.pipeline import VisionParams, analyze
+    from vision.sources import load_image
+
+    try:
+        image = load_image(args.IMAGE)
+        params = VisionParams(
+            engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi, color_mode=args.color
+        )
+        result = analyze(image, params)
+    except RhinoError as exc:
+        raise CliError(str(exc)) from None
+    if args.out:
+        _write_image(Path(args.out), result.annotated())
+    rows, cols = result.gray.shape
+    lines = [
+        f"{args.IMAGE}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
+        f" cols {result.roi_rc[1]}..{result.roi_rc[3]}"
+        + (", colour-aware" if args.color else ""),
+        "threshold: "
+        + ("none (a single grey value: nothing to separate)" if result.threshold is None
+           else f"{result.threshold} (objects are grey values <= {result.threshold})"),
+        f"objects: {result.object_count} "
+        f"(noise: {result.noise_count} under {result.min_area_px} px"
+        + (", chosen automatically)" if result.min_area_auto else ")"),
+    ]
+    if result.objects:
+        lines.append("  id   area_px   centroid (row, col)    bbox (r0, c0, r1, c1)")
+        for obj in result.objects:
+            r, c = obj.centroid_rc
+            lines.append(
+                f"{obj.id:4}  {obj.area_px:8}   ({r:8.2f}, {c:8.2f})    {obj.bbox_rc}"
+            )
+    if args.out:
+        lines.append(f"wrote {args.out}")
+    return ctx.emit(result.to_json(), "\n".join(lines))
+
+
+def _write_image(target: Path, image) -> None:
+    if not target.resolve().parent.is_dir():
+        raise CliError(f"{target}: the folder {target.parent} does not exist")
+    suffix = target.suffix.lower() or ".png"
+    try:
+        ok, data = cv2.imencode(suffix, image)
+    except cv2.error:
+        ok = False
+    if not ok:
+        raise CliError(f"{target}: cannot write that image format; use .png or .jpg")
+    try:
+        target.write_bytes(data.tobytes())
+    except OSError as exc:
+        raise CliError(f"{target}: cannot write: {exc.strerror or exc}") from None
