@@ -202,7 +202,7 @@ def analyze(
     >>> img = np.full((40, 60, 3), 230, np.uint8); img[10:20, 5:25] = 30
     >>> res = analyze(img)
     >>> res.threshold, res.object_count, res.objects[0].centroid_rc, res.objects[0].bbox_rc
-    (30, 1, (14.5, 14.5), (10, 5, 19, 24))
+    (129, 1, (14.5, 14.5), (10, 5, 19, 24))
     """
     params = params or VisionParams()
     check_image(image, "frame")
