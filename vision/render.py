@@ -33,13 +33,27 @@ def objects_image(
     >>> objects_image(np.array([[1, 1, 2]], np.int32), [obj], 2, crosshairs=False)[0].tolist()
     [[0, 0, 255], [0, 0, 255], [255, 255, 255]]
     """
-    # One 32-bit lookup per pixel (B, G, R, pad), then drop the pad byte: about
-    # ten times faster than indexing a (n, 3) palette.
-    lut = np.full((n_labels + 1, 4), 255, np.uint8)
-    for obj in objects:
-        lut[obj.label, :3] = obj.color_bgr
-    lut32 = lut.view(np.uint32).ravel()
-    bgra = np.take(lut32, labels).view(np.uint8).reshape(labels.shape + (4,))
+    rows, cols = labels.shape
+    boxes_px = sum((o.bbox_rc[2] - o.bbox_rc[0] + 1) * (o.bbox_rc[3] - o.bbox_rc[1] + 1)
+                   for o in objects)
+    # Pixels as 32-bit words (B, G, R, pad): one scalar store per pixel is far
+    # faster than storing a 3-vector, and cvtColor drops the pad at the end.
+    if boxes_px <= rows * cols // 2:
+        # Significant objects are few and small: paint each inside its own box.
+        bgra = np.full((rows, cols, 4), 255, np.uint8)
+        words = bgra.view(np.uint32)[:, :, 0]
+        for obj in objects:
+            r0, c0, r1, c1 = obj.bbox_rc
+            word = np.array(obj.color_bgr + (255,), np.uint8).view(np.uint32)[0]
+            words[r0 : r1 + 1, c0 : c1 + 1][labels[r0 : r1 + 1, c0 : c1 + 1] == obj.label] = word
+    else:
+        # Large objects: one lookup per pixel of the whole frame.
+        lut = np.full((n_labels + 1, 4), 255, np.uint8)
+        for obj in objects:
+            lut[obj.label, :3] = obj.color_bgr
+        bgra = np.take(lut.view(np.uint32).ravel(), labels).view(np.uint8).reshape(
+            labels.shape + (4,)
+        )
     image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
     if crosshairs:
         draw_crosshairs(image, objects)

@@ -1,0 +1,145 @@
+"""Vision speed, side by side in one run, at 640x480 and 1920x1080, on one thread.
+
+Each contender starts from the same BGR frame of the synthetic camera (the
+default scene: six blocks on a pegboard, about 240 holes, noise) and ends
+with the objects and their centroids:
+
+- bare OpenCV: cvtColor, threshold with THRESH_OTSU, connectedComponentsWithStats
+  (connectivity 4) and the area filter; nothing else.
+- our pipeline, OpenCV engine: the same plus our histogram and Otsu, the
+  thresholded view, automatic noise threshold, object table, stable colours
+  and the coloured objects view with crosshairs. Goal <= 1.25x bare OpenCV.
+- our pipeline, numpy engine (the lab's two-pass algorithm): goal <= 2x.
+- scikit-image (bench extra): threshold_otsu + label + regionprops (area,
+  centroid, bbox of every region), and its fastest route, label + bincount
+  statistics. Both are given OpenCV's grey image, so they skip the colour step.
+
+`make test` runs each once (--benchmark-disable); `make bench` measures, prints
+the ratios and checks the goals.
+"""
+
+import timeit
+
+import cv2
+import numpy as np
+import pytest
+
+from vision.pipeline import VisionParams, analyze
+from vision.scene import default_scene
+from vision.synthetic import render_scene
+
+cv2.setNumThreads(1)
+
+SIZES = {"640x480": (480, 640), "1920x1080": (1080, 1920)}
+_FRAMES: dict[str, np.ndarray] = {}
+
+
+def _frame(size: str) -> np.ndarray:
+    if size not in _FRAMES:
+        _FRAMES[size] = render_scene(default_scene(*SIZES[size]), np.random.default_rng(0))
+    return _FRAMES[size]
+
+
+def _min_area(frame: np.ndarray) -> int:
+    return analyze(frame).min_area_px
+
+
+def bare_opencv(frame: np.ndarray, min_area_px: int):
+    gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+    _, objects = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY_INV | cv2.THRESH_OTSU)
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(
+        objects, connectivity=4, ltype=cv2.CV_32S
+    )
+    keep = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= min_area_px) + 1
+    return labels, stats[keep], centroids[keep]
+
+
+def ours(frame: np.ndarray, engine: str):
+    return analyze(frame, VisionParams(engine=engine))
+
+
+def skimage_regionprops(gray: np.ndarray, min_area_px: int):
+    from skimage.filters import threshold_otsu
+    from skimage.measure import label, regionprops
+
+    t = threshold_otsu(gray)
+    labels = label(gray <= t, connectivity=1)
+    return [(r.area, r.centroid, r.bbox) for r in regionprops(labels) if r.area >= min_area_px]
+
+
+def skimage_bincount(gray: np.ndarray, min_area_px: int):
+    from skimage.filters import threshold_otsu
+    from skimage.measure import label
+
+    t = threshold_otsu(gray)
+    labels = label(gray <= t, connectivity=1).ravel()
+    area = np.bincount(labels)
+    rows, cols = np.divmod(np.arange(labels.size), gray.shape[1])
+    sum_r = np.bincount(labels, weights=rows)
+    sum_c = np.bincount(labels, weights=cols)
+    keep = np.flatnonzero(area[1:] >= min_area_px) + 1
+    return area[keep], sum_r[keep] / area[keep], sum_c[keep] / area[keep]
+
+
+def _best_s(fn, number: int) -> float:
+    """Best of 7: the timing least disturbed by the rest of the machine."""
+    return min(timeit.repeat(fn, number=number, repeat=7)) / number
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_bare_opencv(benchmark, size):
+    frame = _frame(size)
+    labels, stats, _ = benchmark(bare_opencv, frame, _min_area(frame))
+    assert labels.shape == frame.shape[:2] and len(stats) >= 4
+
+
+@pytest.mark.parametrize("engine", ["opencv", "numpy"])
+@pytest.mark.parametrize("size", SIZES)
+def test_our_pipeline(benchmark, size, engine):
+    frame = _frame(size)
+    result = benchmark(ours, frame, engine)
+    _, stats, _ = bare_opencv(frame, result.min_area_px)
+    assert result.object_count == len(stats)
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_skimage_regionprops(benchmark, size):
+    pytest.importorskip("skimage", reason="bench extra not installed (make bench)")
+    frame = _frame(size)
+    gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+    regions = benchmark(skimage_regionprops, gray, _min_area(frame))
+    assert len(regions) == analyze(frame).object_count
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_ratios(benchmark, size, request):
+    """All contenders timed in turn on the same frame; prints the ratios and checks the goals."""
+    frame = _frame(size)
+    gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+    min_area = _min_area(frame)
+    benchmark(bare_opencv, frame, min_area)
+    if benchmark.disabled:
+        return
+    number = 20 if size == "640x480" else 4
+    bare = _best_s(lambda: bare_opencv(frame, min_area), number)
+    ours_cv = _best_s(lambda: ours(frame, "opencv"), number)
+    ours_np = _best_s(lambda: ours(frame, "numpy"), number)
+    line = (
+        f"{size}: bare OpenCV {bare * 1e3:.2f} ms | ours+opencv {ours_cv * 1e3:.2f} ms "
+        f"({ours_cv / bare:.2f}x) | ours+numpy {ours_np * 1e3:.2f} ms ({ours_np / bare:.2f}x)"
+    )
+    try:
+        import skimage  # noqa: F401
+    except ImportError:
+        line += " | scikit-image not installed"
+    else:
+        sk_props = _best_s(lambda: skimage_regionprops(gray, min_area), number)
+        sk_fast = _best_s(lambda: skimage_bincount(gray, min_area), number)
+        line += (
+            f" | skimage regionprops {sk_props * 1e3:.2f} ms ({sk_props / bare:.2f}x)"
+            f" | skimage label+bincount {sk_fast * 1e3:.2f} ms ({sk_fast / bare:.2f}x)"
+        )
+    with request.config.pluginmanager.getplugin("capturemanager").global_and_fixture_disabled():
+        print(f"\n[bench] {line}")
+    assert ours_cv / bare <= 1.25, line
+    assert ours_np / bare <= 2.0, line
