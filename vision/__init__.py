@@ -1,0 +1,78 @@
+"""Images for the Rhino lab (manual labs 5 and 6, appendix C): plain Python, numpy and OpenCV.
+
+Nothing here imports textual or rich; vision may import rhino, never app or
+recordings. Image coordinates are (row, col) everywhere.
+
+Modules, in pipeline order:
+
+- threshold: grayscale, 256-bin histogram, Otsu's threshold, object mask, binarize
+- color_mode: the colour-aware mask for light-coloured blocks on a white board
+- labeling: 4-connected labeling, numpy (the lab's two passes) and OpenCV engines
+- teaching: the two raster scans on a small crop, step by step (figures 5.3, 5.4)
+- objects: noise elimination (by hand or automatic) and the object table
+- colors: a unique colour per object, stable from frame to frame
+- render: the associated-objects view, crosshairs, the annotated frame
+- pipeline: `analyze` (one frame) and `VisionPipeline` (a live view's state)
+- scene, synthetic: what the overhead camera sees, and drawing it
+- sources: synthetic camera, real camera, image folder, video file, recording
+
+Example:
+
+>>> from vision import VisionParams, analyze, default_scene, render_scene
+>>> result = analyze(render_scene(default_scene()), VisionParams(color_mode=True))
+>>> result.object_count
+6
+"""
+
+from vision.colors import ColorMemory
+from vision.errors import VisionError
+from vision.labeling import Components, label_components, same_partition
+from vision.objects import VisionObject
+from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
+from vision.scene import Block, CameraModel, Gripper, Pegboard, Scene, default_scene
+from vision.sources import (
+    DeviceCamera,
+    Frame,
+    FrameSource,
+    ImageFolderSource,
+    RecordedFrameSource,
+    SyntheticCamera,
+    VideoFileSource,
+    frame_message,
+    load_image,
+    open_source,
+)
+from vision.synthetic import render_scene
+from vision.teaching import LabelingTrace, labeling_walkthrough
+
+__all__ = [
+    "Block",
+    "CameraModel",
+    "ColorMemory",
+    "Components",
+    "DeviceCamera",
+    "Frame",
+    "FrameSource",
+    "Gripper",
+    "ImageFolderSource",
+    "LabelingTrace",
+    "Pegboard",
+    "RecordedFrameSource",
+    "Scene",
+    "SyntheticCamera",
+    "VideoFileSource",
+    "VisionError",
+    "VisionObject",
+    "VisionParams",
+    "VisionPipeline",
+    "VisionResult",
+    "analyze",
+    "default_scene",
+    "frame_message",
+    "label_components",
+    "labeling_walkthrough",
+    "load_image",
+    "open_source",
+    "render_scene",
+    "same_partition",
+]

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -206,6 +207,10 @@ def analyze(
     """
     params = params or VisionParams()
     check_image(image, "frame")
+    if image.ndim == 3 and image.shape[2] == 4:
+        image = cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
+    elif image.ndim == 3 and image.shape[2] == 1:
+        image = image[:, :, 0]
     gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
     r0, c0, r1, c1 = roi
@@ -214,8 +219,8 @@ def analyze(
     hist = gray_histogram(gray_roi)
     threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
     mask_roi = object_mask(gray_roi, threshold)
-    if params.color_mode and image.ndim == 3 and image.shape[2] >= 3:
-        color_roi = image[:, :, :3] if full else image[r0 : r1 + 1, c0 : c1 + 1, :3]
+    if params.color_mode and image.ndim == 3:
+        color_roi = image if full else image[r0 : r1 + 1, c0 : c1 + 1]
         mask_roi = color_object_mask(
             np.ascontiguousarray(color_roi), mask_roi, params.min_chroma_distance
         )

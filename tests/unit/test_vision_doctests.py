@@ -8,7 +8,7 @@ import pytest
 
 import vision
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(vision.__path__, "vision."))
+MODULES = ["vision"] + sorted(m.name for m in pkgutil.iter_modules(vision.__path__, "vision."))
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -218,3 +218,13 @@ def test_pipeline_keeps_parameters_and_redoes_the_last_frame():
     assert redone is pipe.last and redone.object_count == 4
     pipe.set_params(engine="numpy", roi_rc=(0, 0, 40, 60))
     assert pipe.process(_drawn()).object_count == 1
+
+
+def test_grey_and_four_channel_frames_work_like_colour_ones():
+    bgr = _drawn()
+    expected = analyze(bgr, VisionParams(min_area_px=1)).to_json()
+    gray = bgr[:, :, 0].copy()
+    bgra = np.dstack([bgr, np.full(bgr.shape[:2], 255, np.uint8)])
+    for frame in (gray, gray[:, :, None], bgra):
+        res = analyze(frame, VisionParams(min_area_px=1))
+        assert res.to_json() == expected and res.color.shape == bgr.shape
