@@ -36,25 +36,26 @@ def objects_image(
     rows, cols = labels.shape
     boxes_px = sum((o.bbox_rc[2] - o.bbox_rc[0] + 1) * (o.bbox_rc[3] - o.bbox_rc[1] + 1)
                    for o in objects)
-    # Pixels as 32-bit words (B, G, R, pad): one scalar store per pixel is far
-    # faster than storing a 3-vector, and cvtColor drops the pad at the end.
     if boxes_px <= rows * cols // 2:
-        # Significant objects are few and small: paint each inside its own box.
-        bgra = np.full((rows, cols, 4), 255, np.uint8)
-        words = bgra.view(np.uint32)[:, :, 0]
+        # Significant objects are few and small: paint each inside its own box,
+        # one channel at a time (a scalar store is much faster than a 3-vector).
+        image = np.full((rows, cols, 3), 255, np.uint8)
         for obj in objects:
             r0, c0, r1, c1 = obj.bbox_rc
-            word = np.array(obj.color_bgr + (255,), np.uint8).view(np.uint32)[0]
-            words[r0 : r1 + 1, c0 : c1 + 1][labels[r0 : r1 + 1, c0 : c1 + 1] == obj.label] = word
+            inside = labels[r0 : r1 + 1, c0 : c1 + 1] == obj.label
+            window = image[r0 : r1 + 1, c0 : c1 + 1]
+            for channel, value in enumerate(obj.color_bgr):
+                window[:, :, channel][inside] = value
     else:
-        # Large objects: one lookup per pixel of the whole frame.
+        # Large objects: one 32-bit lookup per pixel (B, G, R, pad) over the
+        # whole frame, then cvtColor drops the pad byte.
         lut = np.full((n_labels + 1, 4), 255, np.uint8)
         for obj in objects:
             lut[obj.label, :3] = obj.color_bgr
         bgra = np.take(lut.view(np.uint32).ravel(), labels).view(np.uint8).reshape(
             labels.shape + (4,)
         )
-    image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+        image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
     if crosshairs:
         draw_crosshairs(image, objects)
     return image

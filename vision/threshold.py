@@ -23,6 +23,7 @@ ObjectMask = NDArray[np.bool_]
 # Relative tolerance under which two between-class variances count as equal
 # (the curve is flat across an empty gap of the histogram, up to round-off).
 _TIE_RTOL = 1e-9
+_LEVELS = np.arange(256, dtype=np.float64)
 
 
 def check_image(image: np.ndarray, what: str = "image") -> None:
@@ -88,24 +89,20 @@ def between_class_variance(hist: NDArray[np.integer]) -> NDArray[np.float64]:
     if hist.shape != (256,) or hist.min() < 0:
         raise VisionError("a histogram has 256 non-negative counts")
     total = hist.sum()
-    if total <= 0:
-        return np.full(256, np.nan)
-    p = hist / total
-    z = np.arange(256, dtype=np.float64)
-    q0 = np.cumsum(p)
-    m0 = np.cumsum(z * p)  # q0 * mu0
-    mu = m0[-1]
-    q1 = 1.0 - q0
-    # Round-off leaves q1 at 1e-17 instead of 0 after the last value: count
-    # the pixels instead, which is exact.
+    # Counts, not probabilities, for the test: q0 = count0 / total is exactly 0
+    # below the first grey value and exactly 1 from the last one on.
     count0 = np.cumsum(hist)
     valid = (count0 > 0) & (count0 < total)
-    out = np.full(256, np.nan)
-    q0v, q1v, m0v = q0[valid], q1[valid], m0[valid]
-    mu0 = m0v / q0v
-    mu1 = (mu - m0v) / q1v
-    out[valid] = q0v * q1v * (mu0 - mu1) ** 2
-    return out
+    if not valid.any():
+        return np.full(256, np.nan)
+    m0 = np.cumsum(_LEVELS * hist)  # N q0 mu0
+    count1 = total - count0
+    # Divide only where both groups have pixels: no 0/0 to clean up after.
+    mu0 = np.divide(m0, count0, out=np.zeros(256), where=valid)
+    mu1 = np.divide(m0[-1] - m0, count1, out=np.zeros(256), where=valid)
+    var_b = (count0 / total) * (count1 / total) * (mu0 - mu1) ** 2
+    var_b[~valid] = np.nan
+    return var_b
 
 
 def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
