@@ -18,10 +18,11 @@ Modules, in pipeline order:
 
 Example:
 
+>>> import numpy as np
 >>> from vision import VisionParams, analyze, default_scene, render_scene
->>> result = analyze(render_scene(default_scene()), VisionParams(color_mode=True))
->>> result.object_count
-6
+>>> frame = render_scene(default_scene(), np.random.default_rng(0))
+>>> analyze(frame).object_count, analyze(frame, VisionParams(color_mode=True)).object_count
+(4, 6)
 """
 
 from vision.colors import ColorMemory

@@ -16,7 +16,8 @@ from numpy.typing import NDArray
 from vision.labeling import Components
 
 # An object this large a fraction of the searched area is never called noise
-# by the automatic split (so a view with blocks only keeps all of them).
+# by the automatic split (so a view of blocks only keeps all of them); at
+# 640x480 that is 307 px, a block of 3.2 cm seen at 14 px/cm is about 2000.
 AUTO_KEEP_FRACTION = 0.001
 
 
@@ -78,13 +79,28 @@ def split_sizes(area_px: NDArray[np.integer]) -> int:
 
 
 def auto_min_area(area_px: NDArray[np.integer], searched_px: int) -> int:
-    """The automatic noise threshold: `split_sizes`, but never above AUTO_KEEP_FRACTION.
+    """The automatic noise threshold in pixels.
 
-    >>> auto_min_area(np.array([20, 25, 30, 900, 1100]), 640 * 480)
+    Noise is the lower group of `split_sizes`. Two rules use the size of the
+    searched area A: an object of AUTO_KEEP_FRACTION * A pixels or more is
+    never noise, and when even the upper group's typical (median) object is
+    smaller than that, the whole view is noise (a pegboard with no block on it).
+
+    >>> auto_min_area(np.array([20, 25, 30, 900, 1100]), 640 * 480)  # holes and blocks
     307
+    >>> auto_min_area(np.array([30, 63, 63, 64, 5]), 640 * 480)  # holes only: all noise
+    307
+    >>> auto_min_area(np.array([400, 1600, 1700]), 640 * 480) <= 400  # blocks only: keep all
+    True
     """
     keep_above = max(1, int(AUTO_KEEP_FRACTION * searched_px))
-    return min(split_sizes(area_px), keep_above) if len(area_px) else 1
+    areas = np.asarray(area_px)
+    if areas.size == 0:
+        return 1
+    split = split_sizes(areas)
+    if np.median(areas[areas >= split]) < keep_above:
+        return keep_above
+    return min(split, keep_above)
 
 
 def significant(components: Components, min_area_px: int) -> NDArray[np.int64]:

@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from vision.errors import VisionError
 from vision.labeling import ENGINES, label_components, resolve_equivalences, same_partition
@@ -158,3 +161,13 @@ def test_walkthrough_refuses_large_or_empty_crops():
     assert 64 * 64 == MAX_CROP_PX
     with pytest.raises(VisionError):
         labeling_walkthrough(np.ones((0, 3), bool))
+
+
+@settings(max_examples=150, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(1, 24), st.integers(1, 24))))
+def test_engines_and_walkthrough_agree_on_any_small_mask(mask):
+    a = label_components(mask, "numpy")
+    b = label_components(mask, "opencv")
+    assert same_partition(a.labels, b.labels) and a.count == b.count
+    assert np.array_equal(np.sort(a.area_px), np.sort(b.area_px))
+    assert same_partition(labeling_walkthrough(mask).second_pass, a.labels)

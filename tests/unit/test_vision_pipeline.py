@@ -1,5 +1,7 @@
 """The whole pipeline on drawn and synthetic images: objects, noise, ROI, colour mode, views."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -150,8 +152,10 @@ def test_sizes_split_holes_from_blocks():
     holes[:30] = np.arange(5, 35)  # holes cut by the edge of the view
     blocks = np.array([1860, 1870, 2100, 2200])
     assert split_sizes(np.concatenate([holes, blocks])) == 1860
-    # Objects of 0.1% of the searched area or more are never noise.
+    # Objects of 0.1% of the searched area or more are never noise...
     assert auto_min_area(np.array([400, 1600]), 640 * 480) == 307
+    # ...and a view of small things only is all noise.
+    assert auto_min_area(holes, 640 * 480) == 307
     assert auto_min_area(np.array([], np.int64), 100) == 1 and split_sizes(np.array([9])) == 1
 
 
@@ -228,3 +232,12 @@ def test_grey_and_four_channel_frames_work_like_colour_ones():
     for frame in (gray, gray[:, :, None], bgra):
         res = analyze(frame, VisionParams(min_area_px=1))
         assert res.to_json() == expected and res.color.shape == bgr.shape
+
+
+def test_automatic_noise_threshold_on_an_empty_board_and_on_blocks_only():
+    scene = default_scene()
+    empty = analyze(render_scene(replace(scene, blocks=()), np.random.default_rng(0)))
+    assert empty.components.count > 200 and empty.object_count == 0  # holes only
+    no_holes = replace(scene, board=replace(scene.board, hole_diameter_cm=0.0))
+    blocks_only = analyze(render_scene(no_holes, np.random.default_rng(0)))
+    assert blocks_only.object_count == 4 and blocks_only.noise_count == 0
