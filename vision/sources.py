@@ -107,6 +107,8 @@ class SyntheticCamera:
 
     `scene` is a Scene or a callable returning the current one (the simulator's
     world, later). Frames are stamped on `clock_ns` (monotonic by default).
+    `read()` renders at once; the caller paces it at `rate_hz` (a timer in the
+    app), so tests never sleep.
 
     >>> cam = SyntheticCamera(seed=1)
     >>> f = cam.read(); f.image.shape, f.index

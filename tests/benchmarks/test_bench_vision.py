@@ -112,7 +112,7 @@ def test_skimage_regionprops(benchmark, size):
 
 
 @pytest.mark.parametrize("size", SIZES)
-def test_ratios(benchmark, size, request):
+def test_ratios(benchmark, size, capsys):
     """All contenders timed in turn on the same frame; prints the ratios and checks the goals."""
     frame = _frame(size)
     gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
@@ -139,7 +139,7 @@ def test_ratios(benchmark, size, request):
             f" | skimage regionprops {sk_props * 1e3:.2f} ms ({sk_props / bare:.2f}x)"
             f" | skimage label+bincount {sk_fast * 1e3:.2f} ms ({sk_fast / bare:.2f}x)"
         )
-    with request.config.pluginmanager.getplugin("capturemanager").global_and_fixture_disabled():
+    with capsys.disabled():
         print(f"\n[bench] {line}")
     assert ours_cv / bare <= 1.25, line
     assert ours_np / bare <= 2.0, line
