@@ -35,6 +35,9 @@ from vision.threshold import ObjectMask
 Engine = Literal["numpy", "opencv"]
 ENGINES: tuple[Engine, ...] = ("numpy", "opencv")
 
+_TOP_LEFT_TOP_LEFT = [cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT]
+_HEIGHT_WIDTH = [cv2.CC_STAT_HEIGHT, cv2.CC_STAT_WIDTH]
+
 LabelImage = NDArray[np.int32]
 """(rows, cols) int32: 0 background, 1..n the object each pixel belongs to."""
 
@@ -90,12 +93,9 @@ def label_opencv(mask: ObjectMask) -> Components:
         np.ascontiguousarray(mask).view(np.uint8), connectivity=4, ltype=cv2.CV_32S
     )
     stats = stats[1:]
-    left = stats[:, cv2.CC_STAT_LEFT]
-    top = stats[:, cv2.CC_STAT_TOP]
-    bbox = np.stack(
-        [top, left, top + stats[:, cv2.CC_STAT_HEIGHT] - 1, left + stats[:, cv2.CC_STAT_WIDTH] - 1],
-        axis=1,
-    ).astype(np.int32)
+    # (top, left, top + height - 1, left + width - 1): inclusive (r0, c0, r1, c1).
+    bbox = stats[:, _TOP_LEFT_TOP_LEFT]
+    bbox[:, 2:] += stats[:, _HEIGHT_WIDTH] - 1
     # OpenCV gives centroids as (x, y) = (col, row).
     centroid_rc = np.ascontiguousarray(centroids[1:, ::-1], dtype=np.float64)
     return Components(labels, stats[:, cv2.CC_STAT_AREA].astype(np.int64), centroid_rc, bbox)

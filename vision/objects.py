@@ -63,10 +63,17 @@ def split_sizes(area_px: NDArray[np.integer]) -> int:
     >>> split_sizes(np.array([50, 50]))
     1
     """
-    values = np.sort(np.log2(np.asarray(area_px, np.float64)))
-    if values.size < 2 or values[0] == values[-1]:
-        return 1
-    n = values.size
+    sizes = np.sort(np.asarray(area_px))
+    first = _split_index(sizes)
+    return int(sizes[first]) if first else 1
+
+
+def _split_index(sorted_sizes: NDArray[np.integer]) -> int:
+    """Index of the first size of the upper group (0 when there is no split)."""
+    n = sorted_sizes.size
+    if n < 2 or sorted_sizes[0] == sorted_sizes[-1]:
+        return 0
+    values = np.log2(sorted_sizes.astype(np.float64))
     k = np.arange(1, n)  # split: values[:k] | values[k:]
     csum = np.cumsum(values)
     mean_low = csum[:-1] / k
@@ -74,8 +81,7 @@ def split_sizes(area_px: NDArray[np.integer]) -> int:
     var_b = (k / n) * (1 - k / n) * (mean_high - mean_low) ** 2
     # Only split between distinct sizes; equal maxima resolve to the lowest.
     var_b[values[1:] == values[:-1]] = -1.0
-    best = int(np.flatnonzero(var_b >= var_b.max() * (1 - 1e-12))[0])
-    return int(round(2 ** values[best + 1]))
+    return int(np.argmax(var_b >= var_b.max() * (1 - 1e-12))) + 1
 
 
 def auto_min_area(area_px: NDArray[np.integer], searched_px: int) -> int:
@@ -94,13 +100,14 @@ def auto_min_area(area_px: NDArray[np.integer], searched_px: int) -> int:
     True
     """
     keep_above = max(1, int(AUTO_KEEP_FRACTION * searched_px))
-    areas = np.asarray(area_px)
-    if areas.size == 0:
+    sizes = np.sort(np.asarray(area_px))
+    if sizes.size == 0:
         return 1
-    split = split_sizes(areas)
-    if np.median(areas[areas >= split]) < keep_above:
+    first = _split_index(sizes)
+    upper_median = sizes[first + (sizes.size - first) // 2]
+    if upper_median < keep_above:
         return keep_above
-    return min(split, keep_above)
+    return min(int(sizes[first]) if first else 1, keep_above)
 
 
 def significant(components: Components, min_area_px: int) -> NDArray[np.int64]:

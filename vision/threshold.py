@@ -66,8 +66,9 @@ def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
     array([2, 1])
     """
     check_image(gray, "grey image")
-    # calcHist is several times faster than np.bincount on a full frame.
-    hist = cv2.calcHist([np.ascontiguousarray(gray)], [0], None, [256], [0, 256])
+    # calcHist is several times faster than np.bincount on a full frame, and
+    # faster still on the pixels as one long row.
+    hist = cv2.calcHist([np.ascontiguousarray(gray).reshape(1, -1)], [0], None, [256], [0, 256])
     return hist.ravel().astype(np.int64)
 
 
@@ -85,24 +86,29 @@ def between_class_variance(hist: NDArray[np.integer]) -> NDArray[np.float64]:
     >>> float(v[0]), float(v[1]), bool(np.isnan(v[2]))
     (1.0, 1.0, True)
     """
+    var_b, valid = _between_class(hist)
+    var_b[~valid] = np.nan
+    return var_b
+
+
+def _between_class(hist: NDArray[np.integer]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """sigma_B^2 (0 where there is no split) and where a split exists."""
     hist = np.asarray(hist, dtype=np.float64)
     if hist.shape != (256,) or hist.min() < 0:
         raise VisionError("a histogram has 256 non-negative counts")
-    total = hist.sum()
-    # Counts, not probabilities, for the test: q0 = count0 / total is exactly 0
-    # below the first grey value and exactly 1 from the last one on.
+    # Pixel counts, not probabilities, decide where a group is empty: they
+    # are exact, where q0 = 1 - 1e-17 would pass for a split.
     count0 = np.cumsum(hist)
-    valid = (count0 > 0) & (count0 < total)
-    if not valid.any():
-        return np.full(256, np.nan)
-    m0 = np.cumsum(_LEVELS * hist)  # N q0 mu0
+    total = count0[-1]
     count1 = total - count0
-    # Divide only where both groups have pixels: no 0/0 to clean up after.
-    mu0 = np.divide(m0, count0, out=np.zeros(256), where=valid)
-    mu1 = np.divide(m0[-1] - m0, count1, out=np.zeros(256), where=valid)
-    var_b = (count0 / total) * (count1 / total) * (mu0 - mu1) ** 2
-    var_b[~valid] = np.nan
-    return var_b
+    valid = (count0 > 0) & (count1 > 0)
+    m0 = np.cumsum(_LEVELS * hist)  # N q0 mu0
+    # q0 q1 (mu0 - mu1)^2 with mu0 = m0 / count0, mu1 = (M - m0) / count1 is
+    # (N m0 - M count0)^2 / (N^2 count0 count1): one division, done only
+    # where both groups have pixels.
+    num = (total * m0 - m0[-1] * count0) ** 2
+    var_b = np.divide(num, (total * total) * count0 * count1, out=np.zeros(256), where=valid)
+    return var_b, valid
 
 
 def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
@@ -122,11 +128,12 @@ def otsu_threshold(hist: NDArray[np.integer]) -> int | None:
     >>> hist[20] = 0; print(otsu_threshold(hist))
     None
     """
-    var_b = between_class_variance(hist)
-    if np.all(np.isnan(var_b)):
+    var_b, valid = _between_class(hist)
+    if not valid.any():
         return None
-    best = np.nanmax(var_b)
-    near = var_b >= best * (1.0 - _TIE_RTOL)  # NaN compares False
+    # Where both groups have pixels their means differ, so sigma_B^2 > 0 and
+    # the 0 left where there is no split never comes near the maximum.
+    near = var_b >= var_b.max() * (1.0 - _TIE_RTOL)
     first = int(np.argmax(near))
     after = np.flatnonzero(~near[first:])
     last = first + (int(after[0]) - 1 if after.size else 255 - first)

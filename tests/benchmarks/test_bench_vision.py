@@ -81,9 +81,17 @@ def skimage_bincount(gray: np.ndarray, min_area_px: int):
     return area[keep], sum_r[keep] / area[keep], sum_c[keep] / area[keep]
 
 
-def _best_s(fn, number: int) -> float:
-    """Best of 7: the timing least disturbed by the rest of the machine."""
-    return min(timeit.repeat(fn, number=number, repeat=7)) / number
+def _interleaved_best_s(contenders: dict, number: int, rounds: int = 15) -> dict[str, float]:
+    """Per-call time of each contender, best of `rounds`, taken in turn round by round.
+
+    Taking turns spreads any load from the rest of the machine over all
+    contenders alike, and the best round is the least disturbed one.
+    """
+    best = dict.fromkeys(contenders, float("inf"))
+    for _ in range(rounds):
+        for name, fn in contenders.items():
+            best[name] = min(best[name], timeit.timeit(fn, number=number) / number)
+    return best
 
 
 @pytest.mark.parametrize("size", SIZES)
@@ -120,25 +128,33 @@ def test_ratios(benchmark, size, capsys):
     benchmark(bare_opencv, frame, min_area)
     if benchmark.disabled:
         return
-    number = 20 if size == "640x480" else 4
-    bare = _best_s(lambda: bare_opencv(frame, min_area), number)
-    ours_cv = _best_s(lambda: ours(frame, "opencv"), number)
-    ours_np = _best_s(lambda: ours(frame, "numpy"), number)
+    number = 10 if size == "640x480" else 2
+    contenders = {
+        "bare": lambda: bare_opencv(frame, min_area),
+        "ours_cv": lambda: ours(frame, "opencv"),
+        "ours_np": lambda: ours(frame, "numpy"),
+    }
+    try:
+        import skimage  # noqa: F401
+    except ImportError:
+        have_skimage = False
+    else:
+        have_skimage = True
+        contenders["sk_props"] = lambda: skimage_regionprops(gray, min_area)
+        contenders["sk_fast"] = lambda: skimage_bincount(gray, min_area)
+    t = _interleaved_best_s(contenders, number)
+    bare, ours_cv, ours_np = t["bare"], t["ours_cv"], t["ours_np"]
     line = (
         f"{size}: bare OpenCV {bare * 1e3:.2f} ms | ours+opencv {ours_cv * 1e3:.2f} ms "
         f"({ours_cv / bare:.2f}x) | ours+numpy {ours_np * 1e3:.2f} ms ({ours_np / bare:.2f}x)"
     )
-    try:
-        import skimage  # noqa: F401
-    except ImportError:
-        line += " | scikit-image not installed"
-    else:
-        sk_props = _best_s(lambda: skimage_regionprops(gray, min_area), number)
-        sk_fast = _best_s(lambda: skimage_bincount(gray, min_area), number)
+    if have_skimage:
         line += (
-            f" | skimage regionprops {sk_props * 1e3:.2f} ms ({sk_props / bare:.2f}x)"
-            f" | skimage label+bincount {sk_fast * 1e3:.2f} ms ({sk_fast / bare:.2f}x)"
+            f" | skimage regionprops {t['sk_props'] * 1e3:.2f} ms ({t['sk_props'] / bare:.2f}x)"
+            f" | skimage label+bincount {t['sk_fast'] * 1e3:.2f} ms ({t['sk_fast'] / bare:.2f}x)"
         )
+    else:
+        line += " | scikit-image not installed"
     with capsys.disabled():
         print(f"\n[bench] {line}")
     assert ours_cv / bare <= 1.25, line
