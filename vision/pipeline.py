@@ -113,9 +113,9 @@ class VisionResult:
     min_area_auto: bool
     objects: tuple[VisionObject, ...]
     objects_view: BgrImage
+    labels: NDArray[np.int32]  # full frame, all components (0 background), before noise elimination
     color_memory: ColorMemory  # pass to the next frame for stable colours
     previous_memory: ColorMemory = field(repr=False)
-    _labels: NDArray[np.int32] | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         rows, cols = self.gray.shape
@@ -133,13 +133,6 @@ class VisionResult:
     def noise_count(self) -> int:
         """Objects dropped as noise."""
         return self.components.count - len(self.objects)
-
-    @property
-    def labels(self) -> NDArray[np.int32]:
-        """Full-frame label image of all components (0 background), before noise elimination."""
-        if self._labels is not None:
-            return self._labels
-        return _full_frame_labels(self.components.labels, self.roi_rc, self.gray.shape)
 
     def views(self) -> dict[str, np.ndarray]:
         """The lab's four windows by name: color, gray, thresholded, objects."""
@@ -186,7 +179,10 @@ class VisionResult:
         }
 
 
-def _full_frame_labels(crop: NDArray[np.int32], roi_rc: RoiRC, shape: tuple[int, ...]):
+def _full_frame_labels(
+    crop: NDArray[np.int32], roi_rc: RoiRC, shape: tuple[int, ...]
+) -> NDArray[np.int32]:
+    """The ROI's label image placed in a full frame of zeros (no copy for a whole-frame ROI)."""
     r0, c0, r1, c1 = roi_rc
     if (r0, c0, r1 + 1, c1 + 1) == (0, 0, shape[0], shape[1]):
         return crop
@@ -271,8 +267,8 @@ def _finish(
     return VisionResult(
         params=params, color=color, gray=gray, histogram=hist, threshold=threshold, mask=mask,
         thresholded=thresholded, roi_rc=roi, components=components, min_area_px=min_area,
-        min_area_auto=auto, objects=objects, objects_view=view, color_memory=new_memory,
-        previous_memory=memory, _labels=labels,
+        min_area_auto=auto, objects=objects, objects_view=view, labels=labels,
+        color_memory=new_memory, previous_memory=memory,
     )
 
 
