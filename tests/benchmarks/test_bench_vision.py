@@ -159,3 +159,24 @@ def test_ratios(benchmark, size, capsys):
         print(f"\n[bench] {line}")
     assert ours_cv / bare <= 1.25, line
     assert ours_np / bare <= 2.0, line
+
+
+def test_labeling_worst_case_dense_noise(benchmark, capsys):
+    """No goal: the engines alone on a 1920x1080 mask of random noise (half the pixels set).
+
+    Hundreds of thousands of runs and equivalences: the numpy engine's worst
+    case, printed so the figures above are not read as the whole story.
+    """
+    from vision.labeling import label_numpy, label_opencv, same_partition
+
+    mask = np.random.default_rng(0).random((1080, 1920)) < 0.5
+    ours_np = benchmark(label_numpy, mask)
+    if benchmark.disabled:
+        return
+    cv = label_opencv(mask)
+    assert same_partition(ours_np.labels, cv.labels)
+    t = _interleaved_best_s({"np": lambda: label_numpy(mask), "cv": lambda: label_opencv(mask)},
+                            number=1, rounds=5)
+    with capsys.disabled():
+        print(f"\n[bench] dense noise 1920x1080, labeling only: numpy {t['np'] * 1e3:.1f} ms | "
+              f"OpenCV {t['cv'] * 1e3:.1f} ms ({t['np'] / t['cv']:.1f}x)")
