@@ -1,0 +1,327 @@
+"""Bus messages <-> JSON message bytes, in Foxglove's conventions.
+
+`encode` turns a `rhino.messages` value into the JSON that a recording
+stores (metres, radians, quaternions, `{sec, nsec}`, base64 bytes for the
+`foxglove.*` schemas; the lab's unit-named fields for `rhino.*`); `decode`
+is its inverse, so replay publishes the same types the live app does.
+
+>>> from rhino.messages import JointStates
+>>> data = encode("foxglove.JointStates", JointStates.from_angles_deg([0, 90, 0, 0, 0]), 1_500_000_000)
+>>> json.loads(data)["joints"][1]["position"] == math.pi / 2
+True
+>>> decode("foxglove.JointStates", data).angles_deg
+(0.0, 90.0, 0.0, 0.0, 0.0)
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from recordings.errors import RecordingError
+from recordings.images import decode_image, encode_image
+from rhino.messages import (
+    LOG_LEVELS,
+    CameraFrame,
+    CameraIntrinsics,
+    ControllerCommand,
+    DetectedObject,
+    EncoderState,
+    FrameTransform,
+    FrameTransforms,
+    JointState,
+    JointStates,
+    LogLine,
+    MotorStatus,
+    PendantEvent,
+    ProgramRun,
+    SimBlock,
+    SimWorld,
+    TableCalibration,
+    ToolPose,
+    VisionObjects,
+)
+
+CM_PER_M = 100.0
+
+
+class DecodeError(RecordingError):
+    """A message's bytes do not match its schema (another writer's file, or damage)."""
+
+
+@dataclass(frozen=True)
+class ImageOptions:
+    """How camera frames are stored: JPEG at `jpeg_quality` (1-100), PNG when captured."""
+
+    jpeg_quality: int = 80
+    png_compression: int = 3
+
+
+DEFAULT_IMAGES = ImageOptions()
+
+
+def stamp(log_time_ns: int) -> dict[str, int]:
+    """ns -> Foxglove's `{sec, nsec}`.
+
+    >>> stamp(1_500_000_001)
+    {'sec': 1, 'nsec': 500000001}
+    """
+    sec, nsec = divmod(int(log_time_ns), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def _m(v_cm: tuple[float, ...]) -> dict[str, float]:
+    return {"x": v_cm[0] / CM_PER_M, "y": v_cm[1] / CM_PER_M, "z": v_cm[2] / CM_PER_M}
+
+
+def _cm(v: dict[str, float]) -> tuple[float, float, float]:
+    return (float(v["x"]) * CM_PER_M, float(v["y"]) * CM_PER_M, float(v["z"]) * CM_PER_M)
+
+
+def _q(q: tuple[float, ...]) -> dict[str, float]:
+    return {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}
+
+
+def _unq(q: dict[str, float]) -> tuple[float, float, float, float]:
+    return (float(q["x"]), float(q["y"]), float(q["z"]), float(q["w"]))
+
+
+def _floats(v: Any) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
+
+
+# --------------------------------------------------------------- per schema
+def _joint_states(m: JointStates, t: dict) -> dict:
+    joints = []
+    for j in m.joints:
+        d: dict[str, Any] = {"name": j.name, "position": math.radians(j.angle_deg)}
+        if j.velocity_deg_s is not None:
+            d["velocity"] = math.radians(j.velocity_deg_s)
+        joints.append(d)
+    return {"timestamp": t, "joints": joints}
+
+
+def _joint_states_back(d: dict) -> JointStates:
+    return JointStates(
+        tuple(
+            JointState(
+                str(j["name"]),
+                math.degrees(float(j.get("position", 0.0))),
+                math.degrees(float(j["velocity"])) if "velocity" in j else None,
+            )
+            for j in d["joints"]
+        )
+    )
+
+
+def _tf(m: FrameTransforms, t: dict) -> dict:
+    return {
+        "transforms": [
+            {
+                "timestamp": t,
+                "parent_frame_id": f.parent_frame,
+                "child_frame_id": f.child_frame,
+                "translation": _m(f.translation_cm),
+                "rotation": _q(f.rotation_xyzw),
+            }
+            for f in m.transforms
+        ]
+    }
+
+
+def _tf_back(d: dict) -> FrameTransforms:
+    return FrameTransforms(
+        tuple(
+            FrameTransform(
+                str(f["parent_frame_id"]), str(f["child_frame_id"]), _cm(f["translation"]), _unq(f["rotation"])
+            )
+            for f in d["transforms"]
+        )
+    )
+
+
+def _pose(m: ToolPose, t: dict) -> dict:
+    return {
+        "timestamp": t,
+        "frame_id": m.frame,
+        "pose": {"position": _m(m.position_cm), "orientation": _q(m.rotation_xyzw)},
+        "pitch_rad": math.radians(m.pitch_deg),
+        "roll_rad": math.radians(m.roll_deg),
+    }
+
+
+def _pose_back(d: dict) -> ToolPose:
+    return ToolPose(
+        _cm(d["pose"]["position"]),
+        _unq(d["pose"]["orientation"]),
+        math.degrees(float(d.get("pitch_rad", 0.0))),
+        math.degrees(float(d.get("roll_rad", 0.0))),
+        str(d.get("frame_id", "")),
+    )
+
+
+def _log(m: LogLine, t: dict) -> dict:
+    level = LOG_LEVELS.index(m.level) if m.level in LOG_LEVELS else 0
+    return {"timestamp": t, "level": level, "message": m.text, "name": m.name, "file": m.file, "line": m.line}
+
+
+def _log_back(d: dict) -> LogLine:
+    level = int(d.get("level", 0))
+    return LogLine(
+        str(d["message"]),
+        LOG_LEVELS[level] if 0 <= level < len(LOG_LEVELS) else "unknown",
+        str(d.get("name", "")),
+        str(d.get("file", "")),
+        int(d.get("line", 0)),
+    )
+
+
+def _intrinsics(m: CameraIntrinsics, t: dict) -> dict:
+    p = list(m.p) if m.p else [*m.k[0:3], 0.0, *m.k[3:6], 0.0, *m.k[6:9], 0.0]
+    return {
+        "timestamp": t, "frame_id": m.frame_id, "width": m.width, "height": m.height,
+        "distortion_model": m.distortion_model, "D": list(m.d), "K": list(m.k), "R": list(m.r), "P": p,
+    }
+
+
+def _intrinsics_back(d: dict) -> CameraIntrinsics:
+    return CameraIntrinsics(
+        int(d["width"]), int(d["height"]), _floats(d["K"]), _floats(d.get("D", ())),
+        str(d.get("distortion_model", "")), _floats(d.get("R", ())), _floats(d.get("P", ())),
+        str(d.get("frame_id", "")),
+    )
+
+
+def _encoders(m: EncoderState, t: dict) -> dict:
+    return {"timestamp": t, "motors": [vars(mm).copy() for mm in m.motors]}
+
+
+def _encoders_back(d: dict) -> EncoderState:
+    return EncoderState(tuple(MotorStatus(**mm) for mm in d["motors"]))
+
+
+def _sim(m: SimWorld, t: dict) -> dict:
+    return {
+        "timestamp": t,
+        "true_angles_deg": list(m.true_angles_deg),
+        "tool_position_cm": list(m.tool_position_cm),
+        "tool_pitch_deg": m.tool_pitch_deg,
+        "tool_roll_deg": m.tool_roll_deg,
+        "gripper_closed": m.gripper_closed,
+        "blocks": [
+            {"block_id": b.block_id, "position_cm": list(b.position_cm), "colour": b.colour, "held": b.held}
+            for b in m.blocks
+        ],
+        "collisions": list(m.collisions),
+        "violations": list(m.violations),
+    }
+
+
+def _sim_back(d: dict) -> SimWorld:
+    return SimWorld(
+        _floats(d["true_angles_deg"]),
+        _floats(d["tool_position_cm"]),  # type: ignore[arg-type]
+        float(d["tool_pitch_deg"]),
+        float(d["tool_roll_deg"]),
+        bool(d["gripper_closed"]),
+        tuple(
+            SimBlock(str(b["block_id"]), _floats(b["position_cm"]), str(b["colour"]), bool(b["held"]))  # type: ignore[arg-type]
+            for b in d["blocks"]
+        ),
+        tuple(str(c) for c in d["collisions"]),
+        tuple(str(v) for v in d["violations"]),
+    )
+
+
+def _vision(m: VisionObjects, t: dict) -> dict:
+    objs = []
+    for o in m.objects:
+        od = vars(o).copy()
+        od["world_xy_cm"] = list(o.world_xy_cm) if o.world_xy_cm is not None else None
+        objs.append(od)
+    return {"timestamp": t, "threshold": m.threshold, "objects": objs}
+
+
+def _vision_back(d: dict) -> VisionObjects:
+    objs = []
+    for o in d["objects"]:
+        xy = o.get("world_xy_cm")
+        objs.append(
+            DetectedObject(
+                int(o["label"]), float(o["centroid_row"]), float(o["centroid_col"]), int(o["area_px"]),
+                str(o.get("colour", "")), _floats(xy) if xy is not None else None,  # type: ignore[arg-type]
+            )
+        )
+    return VisionObjects(tuple(objs), d.get("threshold"))
+
+
+def _flat(cls: type) -> tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]:
+    """For flat dataclasses of strings and numbers: the fields as they are."""
+
+    def to_json(m: Any, t: dict) -> dict:
+        return {"timestamp": t, **vars(m)}
+
+    def from_json(d: dict) -> Any:
+        return cls(**{k: v for k, v in d.items() if k != "timestamp"})
+
+    return to_json, from_json
+
+
+_CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = {
+    "foxglove.JointStates": (_joint_states, _joint_states_back),
+    "foxglove.FrameTransforms": (_tf, _tf_back),
+    "foxglove.PoseInFrame": (_pose, _pose_back),
+    "foxglove.Log": (_log, _log_back),
+    "foxglove.CameraCalibration": (_intrinsics, _intrinsics_back),
+    "rhino.EncoderState": (_encoders, _encoders_back),
+    "rhino.SimWorld": (_sim, _sim_back),
+    "rhino.VisionObjects": (_vision, _vision_back),
+    "rhino.ControllerCommand": _flat(ControllerCommand),
+    "rhino.PendantEvent": _flat(PendantEvent),
+    "rhino.ProgramRun": _flat(ProgramRun),
+    "rhino.TableCalibration": _flat(TableCalibration),
+}
+
+IMAGE_SCHEMA = "foxglove.CompressedImage"
+
+
+def known_schema(name: str) -> bool:
+    return name in _CODECS or name == IMAGE_SCHEMA
+
+
+def to_json(schema_name: str, message: Any, log_time_ns: int, images: ImageOptions = DEFAULT_IMAGES) -> dict:
+    """The JSON object stored for `message` (before serialisation)."""
+    t = stamp(log_time_ns)
+    if schema_name == IMAGE_SCHEMA:
+        frame: CameraFrame = message
+        fmt = "png" if frame.captured else "jpeg"
+        data = encode_image(frame.image_bgr, fmt, images.jpeg_quality, images.png_compression)
+        return {"timestamp": t, "frame_id": frame.frame_id, "format": fmt,
+                "data": base64.b64encode(data).decode("ascii")}
+    return _CODECS[schema_name][0](message, t)
+
+
+def encode(schema_name: str, message: Any, log_time_ns: int, images: ImageOptions = DEFAULT_IMAGES) -> bytes:
+    """The message bytes (compact JSON, UTF-8)."""
+    return json.dumps(to_json(schema_name, message, log_time_ns, images), separators=(",", ":")).encode()
+
+
+def decode(schema_name: str, data: bytes) -> Any:
+    """The bus message back from its bytes; raises DecodeError if they do not fit."""
+    try:
+        d = json.loads(data)
+        if schema_name == IMAGE_SCHEMA:
+            return CameraFrame(
+                decode_image(base64.b64decode(d["data"], validate=True)),
+                str(d.get("frame_id", "")),
+                captured=d.get("format") == "png",
+            )
+        return _CODECS[schema_name][1](d)
+    except RecordingError:
+        raise
+    except (ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        raise DecodeError(f"a {schema_name} message does not match its schema: {exc!r}") from None

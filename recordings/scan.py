@@ -1,0 +1,206 @@
+"""Reading MCAP records defensively: never trust a length field.
+
+Every record is `opcode (1 byte) | length (8 bytes LE) | body`. A length
+that runs past the end of the file (truncation) or a body that does not
+parse (damage) ends the scan with a reason instead of an exception, and no
+allocation is ever larger than the file itself, so a bad file cannot cause
+a MemoryError or a hang. The parsing of each body is the mcap library's.
+
+>>> import io
+>>> s = RecordScanner(io.BytesIO(MAGIC + b"\\x01"), start=8, end=9)
+>>> list(s), s.stop_reason
+([], 'truncated record header at byte 8')
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import IO, Any
+
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+from recordings.errors import RecordingError
+
+MAGIC = b"\x89MCAP0\r\n"
+RECORD_HEADER = 9
+FOOTER_RECORD = RECORD_HEADER + 8 + 8 + 4
+# A chunk that claims more than this is damage, not data: refuse before allocating.
+MAX_CHUNK_UNCOMPRESSED = 1 << 30
+
+_PARSERS: dict[int, Any] = {
+    Opcode.HEADER: Header,
+    Opcode.FOOTER: Footer,
+    Opcode.SCHEMA: Schema,
+    Opcode.CHANNEL: Channel,
+    Opcode.CHUNK: Chunk,
+    Opcode.MESSAGE_INDEX: MessageIndex,
+    Opcode.CHUNK_INDEX: ChunkIndex,
+    Opcode.ATTACHMENT: Attachment,
+    Opcode.ATTACHMENT_INDEX: AttachmentIndex,
+    Opcode.STATISTICS: Statistics,
+    Opcode.METADATA: Metadata,
+    Opcode.METADATA_INDEX: MetadataIndex,
+    Opcode.SUMMARY_OFFSET: SummaryOffset,
+    Opcode.DATA_END: DataEnd,
+}
+
+
+class BadRecord(RecordingError):
+    """A record body that does not parse."""
+
+
+def parse_record(opcode: int, body: bytes) -> Any | None:
+    """The mcap record object for `body`, None for an unknown opcode (skipped, per the spec)."""
+    if opcode == Opcode.MESSAGE:
+        parser = Message
+    else:
+        parser = _PARSERS.get(opcode)
+        if parser is None:
+            return None
+    stream = ReadDataStream(io.BytesIO(body))
+    try:
+        if parser is Message:
+            record = Message.read(stream, len(body))
+        else:
+            record = parser.read(stream)
+    except Exception as exc:  # the library raises EndOfFile, struct.error, UnicodeError...
+        raise BadRecord(f"a damaged {Opcode(opcode).name} record ({type(exc).__name__})") from None
+    if stream.count > len(body):
+        raise BadRecord(f"a damaged {Opcode(opcode).name} record (fields overrun its length)")
+    return record
+
+
+@dataclass(frozen=True)
+class RawRecord:
+    offset: int
+    opcode: int
+    body: bytes
+
+
+class RecordScanner:
+    """Iterate the records of `stream` between byte offsets `start` and `end`.
+
+    Stops at the end, at a Footer (which it yields), at a record that
+    does not fit, or at a body that does not parse; `stop_reason` and
+    `stop_offset` tell which and where ("" for a clean end).
+    """
+
+    def __init__(self, stream: IO[bytes], start: int, end: int) -> None:
+        self.stream = stream
+        self.start = start
+        self.end = end
+        self.stop_reason = ""
+        self.stop_offset = start
+        self.saw_footer = False
+
+    def __iter__(self) -> Iterator[RawRecord]:
+        pos = self.start
+        self.stream.seek(pos)
+        while pos < self.end:
+            head = self.stream.read(RECORD_HEADER) if self.end - pos >= RECORD_HEADER else b""
+            if len(head) < RECORD_HEADER:
+                self.stop_reason = f"truncated record header at byte {pos}"
+                break
+            opcode, length = struct.unpack("<BQ", head)
+            if length > self.end - pos - RECORD_HEADER:
+                self.stop_reason = (
+                    f"truncated {_opname(opcode)} record at byte {pos} "
+                    f"(needs {length} bytes, {self.end - pos - RECORD_HEADER} left)"
+                )
+                break
+            body = self.stream.read(length)
+            if len(body) < length:
+                self.stop_reason = f"short read at byte {pos}"
+                break
+            self.stop_offset = pos
+            yield RawRecord(pos, opcode, body)
+            pos += RECORD_HEADER + length
+            self.stop_offset = pos
+            if opcode == Opcode.FOOTER:
+                self.saw_footer = True
+                break
+        self.stop_offset = min(pos, self.end)
+
+
+def _opname(opcode: int) -> str:
+    try:
+        return Opcode(opcode).name
+    except ValueError:
+        return f"unknown (opcode 0x{opcode:02x})"
+
+
+def chunk_data(chunk: Chunk, validate_crc: bool = True) -> bytes:
+    """The chunk's records, decompressed and CRC-checked (raises BadRecord)."""
+    if chunk.uncompressed_size > MAX_CHUNK_UNCOMPRESSED:
+        raise BadRecord(f"a chunk claims {chunk.uncompressed_size} bytes uncompressed")
+    try:
+        if chunk.compression == "":
+            data = chunk.data
+        elif chunk.compression == "zstd":
+            import zstandard
+
+            data = zstandard.ZstdDecompressor().decompress(
+                chunk.data, max_output_size=max(chunk.uncompressed_size, 1)
+            )
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(chunk.data)
+        else:
+            raise RecordingError(f"chunks compressed with {chunk.compression!r} are not supported")
+    except RecordingError:
+        raise
+    except Exception as exc:  # zstd.ZstdError, lz4's RuntimeError, ...
+        raise BadRecord(f"a {chunk.compression} chunk that does not decompress ({exc})") from None
+    if len(data) != chunk.uncompressed_size:
+        raise BadRecord(f"a chunk of {len(data)} bytes that claims {chunk.uncompressed_size}")
+    if validate_crc and chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise BadRecord("a chunk whose CRC does not match")
+    return data
+
+
+def chunk_records(chunk: Chunk, validate_crc: bool = True) -> list[Any]:
+    """The Schema, Channel and Message records inside a chunk, in order."""
+    data = chunk_data(chunk, validate_crc)
+    inner = RecordScanner(io.BytesIO(data), 0, len(data))
+    out = []
+    for raw in inner:
+        if raw.opcode in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE):
+            out.append(parse_record(raw.opcode, raw.body))
+    if inner.stop_reason:
+        raise BadRecord(f"a chunk with a damaged record inside ({inner.stop_reason})")
+    return out
+
+
+def check_magic(stream: IO[bytes], size: int, name: str) -> None:
+    """Raise a RecordingError that says what the file is if it does not start like MCAP."""
+    if size == 0:
+        raise RecordingError(f"{name}: empty file (0 bytes), not a recording")
+    stream.seek(0)
+    head = stream.read(len(MAGIC))
+    if head != MAGIC:
+        raise RecordingError(
+            f"{name}: not an MCAP file ({size} bytes; it does not start with the MCAP magic)"
+        )

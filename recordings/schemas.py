@@ -1,0 +1,270 @@
+"""JSON schemas of every recorded topic, keyed by schema name.
+
+`foxglove.*` schemas follow Foxglove's published field definitions (so its
+panels recognise them): times as `{sec, nsec}`, lengths in metres, angles in
+radians, rotations as quaternions, bytes as base64 strings. `rhino.*`
+schemas are ours; their fields keep the lab's units and say so in the name
+(`counts`, `angle_deg`, `position_cm`), so a reader needs no conversion table.
+
+Joint states use `foxglove.JointStates` (timestamp + `joints[]` of name,
+position, velocity, effort), the schema Foxglove defines for joint
+positions, rather than ROS's `sensor_msgs/JointState`, which has no JSON form.
+
+>>> SCHEMAS["foxglove.Log"]["properties"]["level"]["minimum"]
+0
+>>> sorted(SCHEMAS) == sorted(set(SCHEMAS))
+True
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+_TIME: dict[str, Any] = {
+    "type": "object",
+    "title": "time",
+    "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+    },
+    "required": ["sec", "nsec"],
+}
+_NUMBER = {"type": "number"}
+_STRING = {"type": "string"}
+_BOOL = {"type": "boolean"}
+_INT = {"type": "integer"}
+_UINT = {"type": "integer", "minimum": 0}
+
+
+def _vec(*names: str, title: str) -> dict[str, Any]:
+    return {
+        "type": "object",
+        "title": title,
+        "properties": {n: _NUMBER for n in names},
+        "required": list(names),
+    }
+
+
+_VECTOR3 = _vec("x", "y", "z", title="foxglove.Vector3")
+_QUATERNION = _vec("x", "y", "z", "w", title="foxglove.Quaternion")
+
+
+def _numbers(length: int | None = None) -> dict[str, Any]:
+    out: dict[str, Any] = {"type": "array", "items": _NUMBER}
+    if length is not None:
+        out["minItems"] = out["maxItems"] = length
+    return out
+
+
+def _obj(title: str, description: str, props: dict[str, Any], optional: tuple[str, ...] = ()) -> dict[str, Any]:
+    return {
+        "title": title,
+        "description": description,
+        "type": "object",
+        "properties": props,
+        "required": [k for k in props if k not in optional],
+    }
+
+
+_FRAME_TRANSFORM = _obj(
+    "foxglove.FrameTransform",
+    "A transform between two reference frames in 3D space",
+    {
+        "timestamp": _TIME,
+        "parent_frame_id": _STRING,
+        "child_frame_id": _STRING,
+        "translation": _VECTOR3,
+        "rotation": _QUATERNION,
+    },
+)
+
+SCHEMAS: dict[str, dict[str, Any]] = {
+    "foxglove.JointStates": _obj(
+        "foxglove.JointStates",
+        "The state of a set of joints at a given time (radians)",
+        {
+            "timestamp": _TIME,
+            "joints": {
+                "type": "array",
+                "items": _obj(
+                    "foxglove.JointState",
+                    "The state of a single joint",
+                    {"name": _STRING, "position": _NUMBER, "velocity": _NUMBER, "effort": _NUMBER},
+                    optional=("position", "velocity", "effort"),
+                ),
+            },
+        },
+    ),
+    "foxglove.FrameTransforms": _obj(
+        "foxglove.FrameTransforms",
+        "An array of FrameTransform messages",
+        {"transforms": {"type": "array", "items": _FRAME_TRANSFORM}},
+    ),
+    "foxglove.PoseInFrame": _obj(
+        "foxglove.PoseInFrame",
+        "A timestamped pose in a named frame; pitch_rad and roll_rad are the lab's tool angles",
+        {
+            "timestamp": _TIME,
+            "frame_id": _STRING,
+            "pose": _obj(
+                "foxglove.Pose",
+                "A position and orientation in 3D space",
+                {"position": _VECTOR3, "orientation": _QUATERNION},
+            ),
+            "pitch_rad": _NUMBER,
+            "roll_rad": _NUMBER,
+        },
+        optional=("pitch_rad", "roll_rad"),
+    ),
+    "foxglove.CompressedImage": _obj(
+        "foxglove.CompressedImage",
+        "A compressed image",
+        {
+            "timestamp": _TIME,
+            "frame_id": _STRING,
+            "data": {"type": "string", "contentEncoding": "base64"},
+            "format": {"type": "string", "enum": ["jpeg", "png", "webp", "avif"]},
+        },
+    ),
+    "foxglove.CameraCalibration": _obj(
+        "foxglove.CameraCalibration",
+        "Camera calibration parameters",
+        {
+            "timestamp": _TIME,
+            "frame_id": _STRING,
+            "width": _UINT,
+            "height": _UINT,
+            "distortion_model": _STRING,
+            "D": _numbers(),
+            "K": _numbers(9),
+            "R": _numbers(9),
+            "P": _numbers(12),
+        },
+    ),
+    "foxglove.Log": _obj(
+        "foxglove.Log",
+        "A log message",
+        {
+            "timestamp": _TIME,
+            "level": {"type": "integer", "minimum": 0, "maximum": 5,
+                      "description": "0 unknown, 1 debug, 2 info, 3 warning, 4 error, 5 fatal"},
+            "message": _STRING,
+            "name": _STRING,
+            "file": _STRING,
+            "line": _UINT,
+        },
+    ),
+    "rhino.EncoderState": _obj(
+        "rhino.EncoderState",
+        "Encoder counts and status of the controller's motors A-F",
+        {
+            "timestamp": _TIME,
+            "motors": {
+                "type": "array",
+                "items": _obj(
+                    "rhino.MotorStatus",
+                    "One motor",
+                    {
+                        "letter": {"type": "string", "pattern": "^[A-H]$"},
+                        "counts": _INT,
+                        "moving": _BOOL,
+                        "stalled": _BOOL,
+                        "limit_switch_closed": _BOOL,
+                        "error": _STRING,
+                    },
+                ),
+            },
+        },
+    ),
+    "rhino.ControllerCommand": _obj(
+        "rhino.ControllerCommand",
+        "One command sent to the controller (without its CR) and the reply",
+        {"timestamp": _TIME, "text": _STRING, "reply": _STRING, "source": _STRING, "protocol": _STRING},
+    ),
+    "rhino.PendantEvent": _obj(
+        "rhino.PendantEvent",
+        "A teach-pendant key event",
+        {
+            "timestamp": _TIME,
+            "key": _STRING,
+            "action": {"type": "string", "enum": ["press", "release", "repeat"]},
+            "command": _STRING,
+        },
+    ),
+    "rhino.ProgramRun": _obj(
+        "rhino.ProgramRun",
+        "Progress of a program run",
+        {
+            "timestamp": _TIME,
+            "program": _STRING,
+            "event": {"type": "string", "enum": ["start", "step", "end", "abort", "error"]},
+            "step_index": _UINT,
+            "step_count": _UINT,
+            "detail": _STRING,
+        },
+    ),
+    "rhino.SimWorld": _obj(
+        "rhino.SimWorld",
+        "The simulator's ground truth (cm, deg, world frame)",
+        {
+            "timestamp": _TIME,
+            "true_angles_deg": _numbers(),
+            "tool_position_cm": _numbers(3),
+            "tool_pitch_deg": _NUMBER,
+            "tool_roll_deg": _NUMBER,
+            "gripper_closed": _BOOL,
+            "blocks": {
+                "type": "array",
+                "items": _obj(
+                    "rhino.SimBlock",
+                    "A block on the table",
+                    {"block_id": _STRING, "position_cm": _numbers(3), "colour": _STRING, "held": _BOOL},
+                ),
+            },
+            "collisions": {"type": "array", "items": _STRING},
+            "violations": {"type": "array", "items": _STRING},
+        },
+    ),
+    "rhino.VisionObjects": _obj(
+        "rhino.VisionObjects",
+        "Objects found in one frame: centroid (row, col), area (px), world xy (cm) once calibrated",
+        {
+            "timestamp": _TIME,
+            "threshold": {"type": ["integer", "null"]},
+            "objects": {
+                "type": "array",
+                "items": _obj(
+                    "rhino.DetectedObject",
+                    "One labelled object",
+                    {
+                        "label": _INT,
+                        "centroid_row": _NUMBER,
+                        "centroid_col": _NUMBER,
+                        "area_px": _UINT,
+                        "colour": _STRING,
+                        "world_xy_cm": {"oneOf": [_numbers(2), {"type": "null"}]},
+                    },
+                ),
+            },
+        },
+    ),
+    "rhino.TableCalibration": _obj(
+        "rhino.TableCalibration",
+        "Lab 6 pixel -> table calibration (manual C.3)",
+        {
+            "timestamp": _TIME,
+            "o_row": _NUMBER,
+            "o_col": _NUMBER,
+            "beta_px_per_cm": _NUMBER,
+            "theta_deg": _NUMBER,
+            "tx_cm": _NUMBER,
+            "ty_cm": _NUMBER,
+        },
+    ),
+}
+
+
+def schema_bytes(name: str) -> bytes:
+    """The schema as stored in the MCAP Schema record (encoding "jsonschema")."""
+    return json.dumps(SCHEMAS[name], separators=(",", ":"), sort_keys=True).encode()

@@ -1,0 +1,158 @@
+"""Starting and stopping the recording of one session: what the app and the CLI call.
+
+`start_session_recording(record_dir, bus, config, info)` recovers any
+unfinished recording left in the folder by a crash, then records every
+message of the bus into `record_dir/rhino-YYYYmmdd-HHMMSS.mcap`. With
+`record_dir=None` (`--no-record`) it records nothing. `stop()` returns the
+final path (None when nothing was recorded).
+
+>>> import tempfile, pathlib
+>>> from rhino.bus import Bus
+>>> from rhino.config import load_default_config
+>>> folder = pathlib.Path(tempfile.mkdtemp())
+>>> rec = start_session_recording(folder, Bus(), load_default_config(), SessionInfo(protocol="sim"))
+>>> rec.path.parent == folder, rec.stop().suffix
+(True, '.mcap')
+>>> start_session_recording(None, Bus(), load_default_config(), SessionInfo()).stop() is None
+True
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+
+from recordings.codec import DEFAULT_IMAGES, ImageOptions
+from recordings.errors import RecordingError
+from recordings.recorder import Attachment, Recorder, part_path
+from recordings.recovery import RecoveryResult, recover_folder
+from rhino.bus import Bus
+from rhino.config import RobotConfig, default_config_text
+
+APP_NAME = "rhino-lab"
+
+
+def app_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(APP_NAME)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def default_record_dir() -> Path:
+    """The per-user data folder (platformdirs), e.g. ~/.local/share/rhino-lab/recordings."""
+    from platformdirs import user_data_path
+
+    return user_data_path(APP_NAME, appauthor=False) / "recordings"
+
+
+@dataclass(frozen=True)
+class SessionInfo:
+    """What the session's Metadata record says: protocol (mark3, mark4, sim) and port."""
+
+    protocol: str = ""
+    port: str = ""
+    command: str = ""
+    extra: dict[str, str] = field(default_factory=dict)
+
+    def metadata(self, config: RobotConfig) -> dict[str, str]:
+        out = {
+            "app": APP_NAME,
+            "app_version": app_version(),
+            "robot": config.name,
+            "robot_config": config.source,
+            "protocol": self.protocol,
+            "port": self.port,
+            "command": self.command,
+            "started": datetime.now().astimezone().isoformat(timespec="seconds"),
+        }
+        out.update({str(k): str(v) for k, v in self.extra.items()})
+        return out
+
+
+def new_recording_path(folder: Path, now: float | None = None) -> Path:
+    """A fresh `rhino-YYYYmmdd-HHMMSS[-N].mcap` in `folder` (neither it nor its .part exists)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
+    for i in range(1, 1000):
+        name = f"rhino-{stamp}.mcap" if i == 1 else f"rhino-{stamp}-{i}.mcap"
+        p = folder / name
+        if not p.exists() and not part_path(p).exists():
+            return p
+    raise RecordingError(f"{folder}: no free recording name for {stamp}")
+
+
+class SessionRecording:
+    """A running (or disabled) session recording; `stop()` once at the end."""
+
+    def __init__(
+        self,
+        recorder: Recorder | None,
+        recovered: tuple[RecoveryResult, ...] = (),
+        problems: tuple[str, ...] = (),
+    ) -> None:
+        self.recorder = recorder
+        self.recovered = recovered
+        self.problems = problems
+        self._final: Path | None = None
+        self._stopped = False
+
+    @property
+    def active(self) -> bool:
+        return self.recorder is not None and not self._stopped
+
+    @property
+    def path(self) -> Path | None:
+        """Where the finished file will be (the app shows it); None when not recording."""
+        return self.recorder.path if self.recorder is not None else None
+
+    def stop(self) -> Path | None:
+        """Finish the file and return its path; later calls return the same path."""
+        if not self._stopped:
+            self._stopped = True
+            if self.recorder is not None:
+                self._final = self.recorder.stop()
+        return self._final
+
+
+def start_session_recording(
+    record_dir: Path | str | None,
+    bus: Bus,
+    config: RobotConfig,
+    info: SessionInfo,
+    *,
+    images: ImageOptions = DEFAULT_IMAGES,
+    recover: bool = True,
+) -> SessionRecording:
+    """Record every message on `bus` into a new file in `record_dir` (None: record nothing).
+
+    First recovers the folder's stale `.part` files (the results are in
+    `.recovered`, failures in `.problems`). The session Metadata record has
+    app version, robot, protocol and port; the robot config (TOML) is
+    attached as `robot.toml`. Raises RecordingError if the file cannot be made.
+    """
+    if record_dir is None:
+        return SessionRecording(None)
+    folder = Path(record_dir).expanduser()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordingError(f"{folder}: cannot create the recordings folder: {exc.strerror or exc}") from None
+    recovered: tuple[RecoveryResult, ...] = ()
+    problems: tuple[str, ...] = ()
+    if recover:
+        results, issues = recover_folder(folder)
+        recovered, problems = tuple(results), tuple(issues)
+    toml = (config.raw_text or default_config_text()).encode()
+    recorder = Recorder(
+        new_recording_path(folder),
+        metadata=info.metadata(config),
+        attachments=(Attachment("robot.toml", "application/toml", toml),),
+        images=images,
+        library=f"{APP_NAME} {app_version()}",
+    )
+    recorder.start(bus)
+    return SessionRecording(recorder, recovered, problems)

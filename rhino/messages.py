@@ -1,0 +1,284 @@
+"""The typed messages that travel on the topic bus, in the lab's units.
+
+Every message is a frozen dataclass with unit-named fields (cm, deg, counts,
+pixels as row/col). None carries a timestamp: the bus stamps each publication
+with `log_time_ns`. The conversion to Foxglove's conventions (metres, radians,
+quaternions, `{sec, nsec}`, base64) happens in `recordings/`, never here.
+
+>>> m = MotorStatus("F", counts=120, moving=True)
+>>> state = EncoderState(motors=(m,))
+>>> state.motor("F").counts
+120
+>>> JointStates.from_angles_deg([0, 90, -90, 0, 0]).angles_deg
+(0.0, 90.0, -90.0, 0.0, 0.0)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5")
+
+
+# ------------------------------------------------------------------ controller
+@dataclass(frozen=True)
+class MotorStatus:
+    """One controller motor (A-F): encoder counts and what the controller reports.
+
+    `limit_switch_closed` is True when the motor's hard-home switch is pressed;
+    `error` is the controller's error text for this motor, "" when none.
+    """
+
+    letter: str
+    counts: int
+    moving: bool = False
+    stalled: bool = False
+    limit_switch_closed: bool = False
+    error: str = ""
+
+
+@dataclass(frozen=True)
+class EncoderState:
+    """`/rhino/encoders`: counts and status of every motor, as the host knows them."""
+
+    motors: tuple[MotorStatus, ...]
+
+    def motor(self, letter: str) -> MotorStatus:
+        for m in self.motors:
+            if m.letter == letter:
+                return m
+        raise KeyError(f"no motor {letter!r} in this state (have {[m.letter for m in self.motors]})")
+
+
+@dataclass(frozen=True)
+class ControllerCommand:
+    """`/rhino/command`: one command line sent to the controller and its answer.
+
+    `text` is the command without the trailing CR (`"F+95"`, `"PD,3,120"`);
+    `reply` is what the controller answered ("" for none); `source` says who
+    sent it (pendant, program, hanoi, pick_place, cli, ...).
+    """
+
+    text: str
+    reply: str = ""
+    source: str = ""
+    protocol: str = ""
+
+
+@dataclass(frozen=True)
+class PendantEvent:
+    """`/rhino/pendant`: a teach-pendant key: `action` is "press", "release" or "repeat".
+
+    `command` names what the key does (`"jog F+"`, `"grip close"`, `"soft home"`).
+    """
+
+    key: str
+    action: str = "press"
+    command: str = ""
+
+
+@dataclass(frozen=True)
+class ProgramRun:
+    """`/rhino/program`: a program's progress: `event` is start, step, end, abort or error."""
+
+    program: str
+    event: str
+    step_index: int = 0
+    step_count: int = 0
+    detail: str = ""
+
+
+# ---------------------------------------------------------------- kinematics
+@dataclass(frozen=True)
+class JointState:
+    name: str
+    angle_deg: float
+    velocity_deg_s: float | None = None
+
+
+@dataclass(frozen=True)
+class JointStates:
+    """`/robot/joint_states`: joint angles (deg) of the five revolute joints."""
+
+    joints: tuple[JointState, ...]
+
+    @classmethod
+    def from_angles_deg(
+        cls, angles_deg: Sequence[float], names: Sequence[str] = JOINT_NAMES
+    ) -> JointStates:
+        return cls(tuple(JointState(n, float(a)) for n, a in zip(names, angles_deg, strict=True)))
+
+    @property
+    def angles_deg(self) -> tuple[float, ...]:
+        return tuple(j.angle_deg for j in self.joints)
+
+
+@dataclass(frozen=True)
+class FrameTransform:
+    """The pose of `child_frame` in `parent_frame`: translation (cm) and unit quaternion."""
+
+    parent_frame: str
+    child_frame: str
+    translation_cm: tuple[float, float, float]
+    rotation_xyzw: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class FrameTransforms:
+    """`/tf`: the chain world -> base -> link1 ... link5 (see `rhino.frames`)."""
+
+    transforms: tuple[FrameTransform, ...]
+
+
+@dataclass(frozen=True)
+class ToolPose:
+    """`/robot/tool_pose`: where the gripper is, in `frame` (normally "world")."""
+
+    position_cm: tuple[float, float, float]
+    rotation_xyzw: tuple[float, float, float, float]
+    pitch_deg: float
+    roll_deg: float
+    frame: str = "world"
+
+
+# ----------------------------------------------------------------- simulator
+@dataclass(frozen=True)
+class SimBlock:
+    """A block on the simulated table: centre (cm, world frame), colour name, held or not."""
+
+    block_id: str
+    position_cm: tuple[float, float, float]
+    colour: str
+    held: bool = False
+
+
+@dataclass(frozen=True)
+class SimWorld:
+    """`/sim/world`: the simulator's ground truth, which no controller can read.
+
+    `true_angles_deg` differ from what the encoders imply after a stall (lab 1);
+    `collisions` and `violations` describe what happened since the last state.
+    """
+
+    true_angles_deg: tuple[float, ...]
+    tool_position_cm: tuple[float, float, float]
+    tool_pitch_deg: float
+    tool_roll_deg: float
+    gripper_closed: bool = False
+    blocks: tuple[SimBlock, ...] = ()
+    collisions: tuple[str, ...] = ()
+    violations: tuple[str, ...] = ()
+
+
+# -------------------------------------------------------------------- vision
+@dataclass(frozen=True, eq=False)
+class CameraFrame:
+    """`/camera/image/compressed`: one camera image, BGR uint8 of shape (rows, cols, 3).
+
+    The recorder compresses it: JPEG by default, PNG (lossless) when
+    `captured` is True, i.e. the user took it on purpose (calibration).
+    Compared by value of the pixels, so the array must not be changed after
+    publishing.
+    """
+
+    image_bgr: np.ndarray = field(repr=False)
+    frame_id: str = "camera"
+    captured: bool = False
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, CameraFrame):
+            return NotImplemented
+        return (
+            self.frame_id == other.frame_id
+            and self.captured == other.captured
+            and self.image_bgr.shape == other.image_bgr.shape
+            and bool(np.array_equal(self.image_bgr, other.image_bgr))
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class DetectedObject:
+    """One labelled object: centroid (row, col), area (px) and, once calibrated, world xy (cm)."""
+
+    label: int
+    centroid_row: float
+    centroid_col: float
+    area_px: int
+    colour: str = ""
+    world_xy_cm: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class VisionObjects:
+    """`/vision/objects`: what the lab 5/6 pipeline found in one frame."""
+
+    objects: tuple[DetectedObject, ...]
+    threshold: int | None = None
+
+
+@dataclass(frozen=True)
+class TableCalibration:
+    """`/vision/table_calibration`: lab 6's pixel -> table mapping (manual C.3).
+
+    (o_row, o_col) the principal point, beta the scale (px per cm), theta the
+    rotation between world and camera frames, (tx, ty) the world origin in the
+    camera frame.
+    """
+
+    o_row: float
+    o_col: float
+    beta_px_per_cm: float
+    theta_deg: float
+    tx_cm: float
+    ty_cm: float
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """`/camera/calibration`: pinhole intrinsics, OpenCV's model (foxglove.CameraCalibration).
+
+    `k` is the 3x3 matrix, `r` 3x3 and `p` 3x4, all row-major; `d` the distortion.
+    """
+
+    width: int
+    height: int
+    k: tuple[float, ...]
+    d: tuple[float, ...] = ()
+    distortion_model: str = "plumb_bob"
+    r: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    p: tuple[float, ...] = ()
+    frame_id: str = "camera"
+
+
+# ----------------------------------------------------------------------- log
+LOG_LEVELS = ("unknown", "debug", "info", "warning", "error", "fatal")
+
+
+@dataclass(frozen=True)
+class LogLine:
+    """`/log`: one log line; `level` is one of LOG_LEVELS."""
+
+    text: str
+    level: str = "info"
+    name: str = "rhino-lab"
+    file: str = ""
+    line: int = 0
+
+
+def as_plain(message: Any) -> Any:
+    """A message as plain dicts, lists and numbers (for tests and `cat`)."""
+    from dataclasses import fields, is_dataclass
+
+    if is_dataclass(message) and not isinstance(message, type):
+        return {f.name: as_plain(getattr(message, f.name)) for f in fields(message)}
+    if isinstance(message, tuple | list):
+        return [as_plain(v) for v in message]
+    if isinstance(message, np.ndarray):
+        return message.tolist()
+    return message
