@@ -1,0 +1,230 @@
+"""`rhino-lab info|cat|recover FILE`, and session recording for robot commands.
+
+`info` prints what `mcap info` does (duration, topics with counts and
+schemas, compression, chunks); `cat` prints messages as JSON lines in
+log-time order; `recover` turns an unfinished recording into an indexed
+file. All three work on any MCAP file. `record_session` is what a command
+that talks to a robot wraps itself in: it honours `--record-dir` and
+`--no-record` and prints the path on exit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import contextlib
+import json
+import sys
+from collections.abc import Iterator
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from app.cli.context import CliContext, CliError
+
+if TYPE_CHECKING:
+    from recordings.reader import RawMessage, Recording, RecordingSummary
+    from recordings.session import SessionRecording
+    from rhino.bus import Bus
+
+
+def add_global_options(parser: argparse.ArgumentParser) -> None:
+    """`--record-dir DIR` and `--no-record`, given before the command like `--robot`."""
+    parser.add_argument(
+        "--record-dir",
+        metavar="DIR",
+        help="where session recordings go (default: the user data folder, see `info --help`)",
+    )
+    parser.add_argument(
+        "--no-record", action="store_true", help="do not record this session"
+    )
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    info = subparsers.add_parser(
+        "info",
+        help="summarise a recording (any MCAP file)",
+        description="Recordings go to --record-dir DIR, by default the user data folder "
+        "(platformdirs), e.g. ~/.local/share/rhino-lab/recordings on Linux.",
+    )
+    info.add_argument("FILE")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(handler=run_info)
+
+    cat = subparsers.add_parser("cat", help="print a recording's messages as JSON lines")
+    cat.add_argument("FILE")
+    cat.add_argument(
+        "--topic", action="append", metavar="T", help="only this topic (may be given more than once)"
+    )
+    cat.set_defaults(handler=run_cat)
+
+    recover = subparsers.add_parser("recover", help="make an unfinished recording whole again")
+    recover.add_argument("FILE")
+    recover.add_argument("-o", "--output", metavar="OUT", help="where to write (default: beside FILE)")
+    recover.set_defaults(handler=run_recover)
+
+
+# ---------------------------------------------------------------- recording
+def record_dir_from_args(args: argparse.Namespace) -> Path | None:
+    """The folder to record into, or None with `--no-record`."""
+    from recordings.session import default_record_dir
+
+    if getattr(args, "no_record", False):
+        return None
+    given = getattr(args, "record_dir", None)
+    return Path(given).expanduser() if given else default_record_dir()
+
+
+@contextlib.contextmanager
+def record_session(
+    ctx: CliContext, bus: Bus, *, protocol: str, port: str, command: str = ""
+) -> Iterator[SessionRecording]:
+    """Record `bus` for the duration of a `with` block; print the path when it ends.
+
+    The path goes to stderr so that a command's JSON on stdout stays clean.
+    """
+    from recordings.errors import RecordingError
+    from recordings.session import SessionInfo, start_session_recording
+
+    try:
+        session = start_session_recording(
+            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command)
+        )
+    except RecordingError as exc:
+        raise CliError(str(exc)) from None
+    for result in session.recovered:
+        print(f"rhino-lab: {result.describe()}", file=sys.stderr)
+    for problem in session.problems:
+        print(f"rhino-lab: could not recover: {problem}", file=sys.stderr)
+    try:
+        yield session
+    finally:
+        try:
+            path = session.stop()
+        except RecordingError as exc:
+            print(f"rhino-lab: {exc}", file=sys.stderr)
+        else:
+            if path is not None:
+                print(f"rhino-lab: recorded this session in {path}", file=sys.stderr)
+
+
+# --------------------------------------------------------------------- info
+def _open(path: str) -> Recording:
+    from recordings.errors import RecordingError
+    from recordings.reader import Recording
+
+    try:
+        return Recording.open(path)
+    except RecordingError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _time_text(ns: int) -> str:
+    when = datetime.fromtimestamp(ns / 1e9, tz=UTC)
+    return f"{when.isoformat(timespec='milliseconds')} ({ns / 1e9:.9f})"
+
+
+def info_payload(s: RecordingSummary) -> dict:
+    return {
+        "duration_s": s.duration_s,
+        "message_count": s.message_count,
+        "topics": {t: {"count": ts.count, "schema": ts.schema_name} for t, ts in s.topics.items()},
+        "chunk_count": s.chunk_count,
+        "compression": s.compression,
+        "finished": s.finished,
+        "problem": s.problem,
+    }
+
+
+def info_text(path: str, s: RecordingSummary) -> str:
+    lines = [
+        f"file:        {path}",
+        f"library:     {s.library or '(none)'}",
+        f"messages:    {s.message_count}",
+        f"duration:    {s.duration_s:.3f} s",
+    ]
+    if s.message_count:
+        lines += [f"start:       {_time_text(s.start_ns)}", f"end:         {_time_text(s.end_ns)}"]
+    comp = ", ".join(f"{name}: {n}" for name, n in sorted(s.compression.items())) or "no chunks"
+    lines += [f"compression: {comp}", f"chunks:      {s.chunk_count}", f"topics:      {len(s.topics)}"]
+    if s.topics:
+        width = max(len(t) for t in s.topics)
+        count_width = max(len(str(ts.count)) for ts in s.topics.values())
+        for topic, ts in s.topics.items():
+            schema = ts.schema_name or "(no schema)"
+            lines.append(f"  {topic:<{width}}  {ts.count:>{count_width}} msgs  {schema}  [{ts.message_encoding}]")
+    lines.append(f"attachments: {s.attachment_count}")
+    lines.append(f"metadata:    {s.metadata_count}")
+    if s.finished:
+        lines.append("state:       finished" + (", indexed" if s.indexed else ", no index (read by a scan)"))
+    else:
+        why = s.problem or "no footer"
+        lines.append(f"state:       unfinished ({why}); `rhino-lab recover {path}` makes it whole")
+    return "\n".join(lines)
+
+
+def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
+    with _open(args.FILE) as rec:
+        return ctx.emit(info_payload(rec.summary), info_text(args.FILE, rec.summary))
+
+
+# ---------------------------------------------------------------------- cat
+def message_json(m: RawMessage) -> dict:
+    out = {"topic": m.topic, "log_time_ns": m.log_time_ns, "publish_time_ns": m.publish_time_ns,
+           "sequence": m.sequence, "schema": m.schema_name}
+    if m.message_encoding == "json":
+        try:
+            out["data"] = json.loads(m.data)
+            return out
+        except ValueError:
+            pass
+    out["encoding"] = m.message_encoding
+    out["data_base64"] = base64.b64encode(m.data).decode("ascii")
+    return out
+
+
+def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
+    from recordings.errors import RecordingError
+
+    with _open(args.FILE) as rec:
+        if args.topic:
+            unknown = sorted(set(args.topic) - set(rec.summary.topics))
+            if unknown:
+                raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {', '.join(rec.summary.topics)}")
+        try:
+            for m in rec.iter_messages(args.topic):
+                sys.stdout.write(json.dumps(message_json(m), separators=(",", ":")) + "\n")
+        except RecordingError as exc:
+            sys.stdout.flush()
+            raise CliError(f"stopped: {exc}") from None
+        except BrokenPipeError:  # `rhino-lab cat f | head`
+            with contextlib.suppress(OSError):
+                sys.stdout.close()
+            return 0
+        if rec.summary.problem:
+            print(f"rhino-lab: {args.FILE}: the rest is unreadable: {rec.summary.problem}", file=sys.stderr)
+    return 0
+
+
+# ------------------------------------------------------------------ recover
+def run_recover(args: argparse.Namespace, ctx: CliContext) -> int:
+    from recordings.errors import RecordingError
+    from recordings.recovery import is_finished, recover_file
+
+    source = Path(args.FILE)
+    if not source.is_file():
+        raise CliError(f"{source}: no such file")
+    if is_finished(source):
+        return ctx.emit({"recovered": False, "file": str(source)},
+                        f"{source} is a finished recording: nothing to recover")
+    try:
+        result = recover_file(source, args.output)
+    except RecordingError as exc:
+        raise CliError(str(exc)) from None
+    s = result.salvage
+    payload = {"recovered": True, "file": str(source), "output": str(result.output),
+               "messages": s.messages, "lost": s.stop_reason, "source_removed": result.source_removed}
+    text = result.describe()
+    if not result.source_removed:
+        text += f"\n{source} is kept"
+    return ctx.emit(payload, text)

@@ -1,0 +1,121 @@
+"""One realistic message for every topic of the catalog, and helpers to compare them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rhino.bus import (
+    CAMERA_CALIBRATION,
+    CAMERA_IMAGE,
+    COMMAND,
+    ENCODERS,
+    JOINT_STATES,
+    LOG,
+    PENDANT,
+    PROGRAM,
+    SIM_WORLD,
+    TABLE_CALIBRATION,
+    TF,
+    TOOL_POSE,
+    VISION_OBJECTS,
+)
+from rhino.config import load_default_config
+from rhino.frames import link_frames, tool_pose
+from rhino.messages import (
+    CameraFrame,
+    CameraIntrinsics,
+    ControllerCommand,
+    DetectedObject,
+    EncoderState,
+    JointState,
+    JointStates,
+    LogLine,
+    MotorStatus,
+    PendantEvent,
+    ProgramRun,
+    SimBlock,
+    SimWorld,
+    TableCalibration,
+    VisionObjects,
+    as_plain,
+)
+
+ANGLES_DEG = [10.0, 90.0, -90.0, 30.0, 45.0]
+
+
+def scene_image(rows: int = 480, cols: int = 640, seed: int = 0, noise: float = 4.0) -> np.ndarray:
+    """A table-top camera view: grey table, three coloured blocks, a little sensor noise."""
+    rng = np.random.default_rng(seed)
+    img = np.full((rows, cols, 3), (150, 160, 165), np.float32)
+    row_grad = np.linspace(-12, 12, rows, dtype=np.float32)[:, None, None]
+    img += row_grad
+    for (r, c), colour in zip([(120, 150), (260, 380), (330, 200)], [(40, 40, 200), (50, 170, 60), (190, 90, 40)], strict=True):
+        img[r : r + 60, c : c + 60] = colour
+        img[r + 26 : r + 34, c + 26 : c + 34] = (90, 70, 50)  # the peg
+    img += rng.normal(0, noise, img.shape).astype(np.float32)
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def sample_messages() -> dict[str, object]:
+    cfg = load_default_config()
+    return {
+        ENCODERS: EncoderState(
+            tuple(
+                MotorStatus(letter, counts, moving=(letter == "F"), stalled=(letter == "D"),
+                            limit_switch_closed=(letter == "B"), error=("E7" if letter == "C" else ""))
+                for letter, counts in zip("ABCDEF", (0, -12, 340, -870, 1200, 44), strict=True)
+            )
+        ),
+        JOINT_STATES: JointStates(
+            tuple(JointState(f"joint{i}", a, velocity_deg_s=(5.0 if i == 2 else None))
+                  for i, a in enumerate(ANGLES_DEG, start=1))
+        ),
+        TF: link_frames(cfg, ANGLES_DEG),
+        TOOL_POSE: tool_pose(cfg, ANGLES_DEG, pitch_deg=30.0, roll_deg=45.0),
+        COMMAND: ControllerCommand("F+95", reply="", source="pendant", protocol="mark3"),
+        PENDANT: PendantEvent("f", "press", "jog F+"),
+        PROGRAM: ProgramRun("hanoi", "step", 3, 7, "disk 1 from A to C"),
+        SIM_WORLD: SimWorld(
+            tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, True,
+            (SimBlock("b1", (30.0, 10.0, 2.5), "red", held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green")),
+            ("gripper touched block b2",), ("joint 2 beyond its limit",),
+        ),
+        CAMERA_IMAGE: CameraFrame(scene_image(120, 160), "camera", captured=True),
+        CAMERA_CALIBRATION: CameraIntrinsics(
+            640, 480, (600.0, 0.0, 320.0, 0.0, 600.0, 240.0, 0.0, 0.0, 1.0), (0.01, -0.02, 0.0, 0.0, 0.0),
+            p=(600.0, 0.0, 320.0, 0.0, 0.0, 600.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+        ),
+        VISION_OBJECTS: VisionObjects(
+            (DetectedObject(1, 150.5, 180.25, 3600, "red", (30.1, 9.8)), DetectedObject(2, 290.0, 410.0, 3500)),
+            threshold=97,
+        ),
+        TABLE_CALIBRATION: TableCalibration(240.0, 320.0, 7.5, 1.5, 12.0, -4.0),
+        LOG: LogLine("soft home reached", "warning", "controller", "rhino/controller/mark3.py", 120),
+    }
+
+
+def assert_same(a: object, b: object, path: str = "message") -> None:
+    """Equal, with floats compared to 1e-9 (degrees become radians and back)."""
+    if isinstance(a, CameraFrame) or isinstance(b, CameraFrame):
+        assert a == b, path
+        return
+    pa, pb = as_plain(a), as_plain(b)
+    _compare(pa, pb, path)
+    assert type(a) is type(b), path
+
+
+def _compare(a: object, b: object, path: str) -> None:
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), f"{path}: {a} != {b}"
+        for k in a:
+            _compare(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), f"{path}: {a} != {b}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _compare(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and not isinstance(b, bool):
+        assert isinstance(b, int | float) and math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), f"{path}: {a} != {b}"
+    else:
+        assert a == b and type(a) is type(b), f"{path}: {a!r} != {b!r}"

@@ -1,0 +1,196 @@
+"""The recorder on real files: .part while writing, flush cadence, metadata, kill -9, recovery at start."""
+
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+from mcap.reader import make_reader
+
+from recordings.errors import RecordingError
+from recordings.reader import Recording
+from recordings.recorder import Recorder
+from recordings.recovery import stale_parts
+from recordings.session import SessionInfo, new_recording_path, start_session_recording
+from rhino.bus import JOINT_STATES, LOG, Bus
+from rhino.messages import JointStates, LogLine
+
+
+def wait_for(predicate, timeout_s=5.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_part_file_while_recording_then_renamed(tmp_path):
+    bus = Bus()
+    rec = Recorder(tmp_path / "a.mcap")
+    rec.start(bus)
+    assert (tmp_path / "a.mcap.part").exists() and not (tmp_path / "a.mcap").exists()
+    bus.publish(LOG, LogLine("x"))
+    assert rec.stop() == tmp_path / "a.mcap"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]
+    assert rec.written == 1
+
+
+def test_refuses_to_overwrite_an_existing_recording(tmp_path):
+    (tmp_path / "a.mcap").write_bytes(b"precious")
+    with pytest.raises(RecordingError, match="exists already"):
+        Recorder(tmp_path / "a.mcap").start(Bus())
+    assert (tmp_path / "a.mcap").read_bytes() == b"precious"
+
+
+def test_flushes_about_every_interval_so_the_part_file_is_readable(tmp_path):
+    bus = Bus()
+    rec = Recorder(tmp_path / "a.mcap", flush_interval_s=0.1)
+    rec.start(bus)
+    for i in range(5):
+        bus.publish(LOG, LogLine(str(i)))
+    assert wait_for(lambda: rec.flushes >= 1)
+    with Recording.open(rec.part_path) as part:  # the unfinished file, read by a scan
+        assert not part.summary.finished
+        assert [json.loads(m.data)["message"] for m in part.iter_messages()] == ["0", "1", "2", "3", "4"]
+    rec.stop()
+
+
+def test_no_flush_while_idle(tmp_path):
+    rec = Recorder(tmp_path / "a.mcap", flush_interval_s=0.02)
+    rec.start(Bus())
+    time.sleep(0.15)
+    assert rec.flushes == 0
+    rec.stop()
+
+
+def test_session_metadata_and_config_attachment(tmp_path, config):
+    bus = Bus()
+    session = start_session_recording(tmp_path, bus, config, SessionInfo("mark3", "/dev/ttyUSB0", "pendant"))
+    bus.publish(JOINT_STATES, JointStates.from_angles_deg([0, 90, -90, 0, 0]))
+    path = session.stop()
+    assert session.stop() == path and not session.active
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        (meta,) = list(reader.iter_metadata())
+        (att,) = list(reader.iter_attachments())
+    assert meta.name == "session"
+    assert meta.metadata["robot"] == "Rhino XR-4"
+    assert meta.metadata["protocol"] == "mark3" and meta.metadata["port"] == "/dev/ttyUSB0"
+    assert meta.metadata["app_version"] and meta.metadata["app"] == "rhino-lab"
+    assert att.name == "robot.toml" and att.media_type == "application/toml"
+    assert b'name = "Rhino XR-4"' in att.data
+
+
+def test_no_record_dir_records_nothing(tmp_path, config):
+    session = start_session_recording(None, Bus(), config, SessionInfo())
+    assert not session.active and session.path is None and session.stop() is None
+
+
+def test_new_names_do_not_collide(tmp_path):
+    first = new_recording_path(tmp_path, now=0)
+    first.with_name(first.name + ".part").write_bytes(b"")
+    second = new_recording_path(tmp_path, now=0)
+    assert first != second and second.name.endswith("-2.mcap")
+
+
+def crash_snapshot(tmp_path, name, messages):
+    """What a crash leaves: the .part bytes after a flush, while the recorder still runs."""
+    bus = Bus()
+    live = Recorder(tmp_path / "live" / "x.mcap", flush_interval_s=0.05)
+    live.start(bus)
+    for i in range(messages):
+        bus.publish(LOG, LogLine(str(i)))
+    assert wait_for(lambda: live.flushes >= 1)
+    target = tmp_path / name
+    shutil.copyfile(live.part_path, target)
+    live.stop()
+    return target
+
+
+def test_stale_part_is_recovered_at_start_and_the_live_one_is_left_alone(tmp_path, config):
+    stale = crash_snapshot(tmp_path, "rhino-old.mcap.part", 7)
+    bus = Bus()
+    session = start_session_recording(tmp_path, bus, config, SessionInfo("sim"))
+    assert [r.output.name for r in session.recovered] == ["rhino-old.mcap"]
+    assert not stale.exists()
+    with Recording.open(tmp_path / "rhino-old.mcap") as rec:
+        assert rec.summary.topics[LOG].count == 7 and rec.summary.finished
+    # A second session while the first is recording must not touch the first's .part.
+    assert stale_parts(tmp_path) == []
+    other = start_session_recording(tmp_path, Bus(), config, SessionInfo("sim"))
+    assert other.recovered == () and session.recorder.part_path.exists()
+    other.stop()
+    session.stop()
+
+
+def test_unreadable_stale_part_is_moved_aside(tmp_path, config):
+    (tmp_path / "junk.mcap.part").write_bytes(b"")
+    session = start_session_recording(tmp_path, Bus(), config, SessionInfo())
+    assert "empty file" in session.problems[0]
+    assert (tmp_path / "junk.mcap.part.unreadable").exists()
+    session.stop()
+
+
+CHILD = textwrap.dedent(
+    """
+    import sys, time
+    from pathlib import Path
+    from rhino.bus import Bus, LOG
+    from rhino.config import load_default_config
+    from rhino.messages import LogLine
+    from recordings.session import SessionInfo, start_session_recording
+
+    bus = Bus()
+    session = start_session_recording(Path(sys.argv[1]), bus, load_default_config(), SessionInfo("sim"))
+    print("part", session.recorder.part_path, flush=True)
+    i = 0
+    while True:
+        bus.publish(LOG, LogLine(str(i)))
+        print(i, time.monotonic(), flush=True)
+        i += 1
+        time.sleep(0.01)
+    """
+)
+
+
+def test_kill_9_loses_at_most_about_one_second(tmp_path):
+    from recordings.recovery import recover_file
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(tmp_path)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        first = proc.stdout.readline().split()
+        assert first[0] == "part", first
+        part = tmp_path / os.path.basename(first[1])
+        published = {}
+        start = None
+        # Anywhere between two flushes, so the bound is tested, not one lucky phase.
+        kill_after_s = 2.0 + random.random()
+        for line in proc.stdout:
+            i, t = line.split()
+            published[int(i)] = float(t)
+            start = start or float(t)
+            if float(t) - start > kill_after_s:
+                break
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert part.exists() and not part.with_suffix("").exists()
+    result = recover_file(part)
+    with Recording.open(result.output) as rec:
+        got = [int(json.loads(m.data)["message"]) for m in rec.iter_messages()]
+    assert got == list(range(len(got))), "the recovered messages are a prefix of what was published"
+    last_seen = max(published)
+    kept = got[-1]
+    lost_s = published[last_seen] - published[min(kept, last_seen)]
+    print(f"kill -9: kept {kept} of {last_seen}, lost {lost_s:.2f} s")
+    assert lost_s <= 1.5, f"lost {lost_s:.2f} s of messages (kept up to {kept}, published {last_seen})"
