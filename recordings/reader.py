@@ -24,6 +24,8 @@ import heapq
 import io
 import itertools
 import os
+import struct
+import zlib
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -41,6 +43,7 @@ from recordings.scan import (
     RecordScanner,
     check_magic,
     chunk_records,
+    opname,
     parse_record,
 )
 
@@ -166,11 +169,20 @@ class Recording:
             return None
         if not (len(MAGIC) < footer.summary_start < footer_at):
             return None
+        self._stream.seek(footer.summary_start)
+        summary_bytes = self._stream.read(footer_at - footer.summary_start)
+        if footer.summary_crc != 0:
+            crc = zlib.crc32(summary_bytes)
+            crc = zlib.crc32(
+                struct.pack("<BQQQ", Opcode.FOOTER, 20, footer.summary_start, footer.summary_offset_start), crc
+            )
+            if crc != footer.summary_crc:
+                return None  # a damaged summary: the scan rebuilds it from the data
         stats: Statistics | None = None
         chunk_indexes: list[ChunkIndex] = []
         n_attach = n_meta = 0
         extra_offsets: list[int] = []
-        summary_scan = RecordScanner(self._stream, footer.summary_start, footer_at)
+        summary_scan = RecordScanner(io.BytesIO(summary_bytes), 0, len(summary_bytes))
         try:
             for raw in summary_scan:
                 rec = parse_record(raw.opcode, raw.body)
@@ -253,15 +265,15 @@ class Recording:
         scanner = RecordScanner(self._stream, len(MAGIC), self.size)
         saw_header = False
         for raw in scanner:
+            if not saw_header and raw.opcode != Opcode.HEADER:
+                problem = f"the first record is {opname(raw.opcode)}, not a Header"
+                break
             try:
                 rec = parse_record(raw.opcode, raw.body)
             except BadRecord as exc:
                 problem = f"{exc} at byte {raw.offset}"
                 break
             if not saw_header:
-                if raw.opcode != Opcode.HEADER:
-                    problem = f"the first record is {type(rec).__name__}, not a Header"
-                    break
                 saw_header = True
                 library = rec.library
                 continue
@@ -316,8 +328,8 @@ class Recording:
                 start_ns = lo if start_ns is None else min(start_ns, lo)
                 end_ns = hi if end_ns is None else max(end_ns, hi)
         close_run()
-        if not saw_header and not problem:
-            problem = scanner.stop_reason or "no Header record"
+        if not saw_header:
+            problem = problem or scanner.stop_reason or "no Header record"
             raise RecordingError(f"{self.name}: an MCAP file with nothing readable in it ({problem})")
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason

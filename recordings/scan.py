@@ -86,7 +86,8 @@ def parse_record(opcode: int, body: bytes) -> Any | None:
         else:
             record = parser.read(stream)
     except Exception as exc:  # the library raises EndOfFile, struct.error, UnicodeError...
-        raise BadRecord(f"a damaged {Opcode(opcode).name} record ({type(exc).__name__})") from None
+        detail = "its fields run past its end" if type(exc).__name__ in ("EndOfFile", "error") else str(exc)
+        raise BadRecord(f"a damaged {Opcode(opcode).name} record ({detail})") from None
     if stream.count > len(body):
         raise BadRecord(f"a damaged {Opcode(opcode).name} record (fields overrun its length)")
     return record
@@ -126,7 +127,7 @@ class RecordScanner:
             opcode, length = struct.unpack("<BQ", head)
             if length > self.end - pos - RECORD_HEADER:
                 self.stop_reason = (
-                    f"truncated {_opname(opcode)} record at byte {pos} "
+                    f"truncated {opname(opcode)} record at byte {pos} "
                     f"(needs {length} bytes, {self.end - pos - RECORD_HEADER} left)"
                 )
                 break
@@ -144,7 +145,7 @@ class RecordScanner:
         self.stop_offset = min(pos, self.end)
 
 
-def _opname(opcode: int) -> str:
+def opname(opcode: int) -> str:
     try:
         return Opcode(opcode).name
     except ValueError:
