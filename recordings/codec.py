@@ -57,7 +57,7 @@ class DecodeError(RecordingError):
 class ImageOptions:
     """How camera frames are stored: JPEG at `jpeg_quality` (1-100), PNG when captured."""
 
-    jpeg_quality: int = 80
+    jpeg_quality: int = 75
     png_compression: int = 3
 
 

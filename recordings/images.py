@@ -17,7 +17,7 @@ import numpy as np
 from recordings.errors import RecordingError
 
 
-def encode_image(image_bgr: np.ndarray, fmt: str, jpeg_quality: int = 80, png_compression: int = 3) -> bytes:
+def encode_image(image_bgr: np.ndarray, fmt: str, jpeg_quality: int = 75, png_compression: int = 3) -> bytes:
     """BGR (or grey) uint8 pixels to JPEG or PNG bytes."""
     import cv2
 
