@@ -197,11 +197,11 @@ def _intrinsics_back(d: dict) -> CameraIntrinsics:
 
 
 def _encoders(m: EncoderState, t: dict) -> dict:
-    return {"timestamp": t, "motors": [vars(mm).copy() for mm in m.motors]}
+    return {"timestamp": t, "error": m.error, "motors": [vars(mm).copy() for mm in m.motors]}
 
 
 def _encoders_back(d: dict) -> EncoderState:
-    return EncoderState(tuple(MotorStatus(**mm) for mm in d["motors"]))
+    return EncoderState(tuple(MotorStatus(**mm) for mm in d["motors"]), str(d.get("error", "")))
 
 
 def _sim(m: SimWorld, t: dict) -> dict:
@@ -211,9 +211,11 @@ def _sim(m: SimWorld, t: dict) -> dict:
         "tool_position_cm": list(m.tool_position_cm),
         "tool_pitch_deg": m.tool_pitch_deg,
         "tool_roll_deg": m.tool_roll_deg,
-        "gripper_closed": m.gripper_closed,
+        "gripper_opening_cm": m.gripper_opening_cm,
+        "held_block": m.held_block,
         "blocks": [
-            {"block_id": b.block_id, "position_cm": list(b.position_cm), "colour": b.colour, "held": b.held}
+            {"block_id": b.block_id, "position_cm": list(b.position_cm), "colour": b.colour,
+             "size_cm": b.size_cm, "held": b.held}
             for b in m.blocks
         ],
         "collisions": list(m.collisions),
@@ -227,9 +229,11 @@ def _sim_back(d: dict) -> SimWorld:
         _floats(d["tool_position_cm"]),  # type: ignore[arg-type]
         float(d["tool_pitch_deg"]),
         float(d["tool_roll_deg"]),
-        bool(d["gripper_closed"]),
+        float(d["gripper_opening_cm"]),
+        str(d["held_block"]),
         tuple(
-            SimBlock(str(b["block_id"]), _floats(b["position_cm"]), str(b["colour"]), bool(b["held"]))  # type: ignore[arg-type]
+            SimBlock(str(b["block_id"]), _floats(b["position_cm"]), str(b["colour"]),  # type: ignore[arg-type]
+                     float(b["size_cm"]), bool(b["held"]))
             for b in d["blocks"]
         ),
         tuple(str(c) for c in d["collisions"]),

@@ -160,6 +160,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         "Encoder counts and status of the controller's motors A-F",
         {
             "timestamp": _TIME,
+            "error": _STRING,
             "motors": {
                 "type": "array",
                 "items": _obj(
@@ -213,13 +214,15 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "tool_position_cm": _numbers(3),
             "tool_pitch_deg": _NUMBER,
             "tool_roll_deg": _NUMBER,
-            "gripper_closed": _BOOL,
+            "gripper_opening_cm": _NUMBER,
+            "held_block": _STRING,
             "blocks": {
                 "type": "array",
                 "items": _obj(
                     "rhino.SimBlock",
                     "A block on the table",
-                    {"block_id": _STRING, "position_cm": _numbers(3), "colour": _STRING, "held": _BOOL},
+                    {"block_id": _STRING, "position_cm": _numbers(3), "colour": _STRING,
+                     "size_cm": _NUMBER, "held": _BOOL},
                 ),
             },
             "collisions": {"type": "array", "items": _STRING},

@@ -43,15 +43,44 @@ class MotorStatus:
 
 @dataclass(frozen=True)
 class EncoderState:
-    """`/rhino/encoders`: counts and status of every motor, as the host knows them."""
+    """`/rhino/encoders`: counts and status of every motor, as the host knows them.
+
+    `error` is the controller's own error report ("" for none); a motor's
+    `error` is one that the controller pins on that motor.
+    """
 
     motors: tuple[MotorStatus, ...]
+    error: str = ""
 
     def motor(self, letter: str) -> MotorStatus:
         for m in self.motors:
             if m.letter == letter:
                 return m
         raise KeyError(f"no motor {letter!r} in this state (have {[m.letter for m in self.motors]})")
+
+    @classmethod
+    def from_status(cls, status: Any, letters: Sequence[str] = "ABCDEF") -> EncoderState:
+        """From a controller status: `counts` (dict), `moving` and `stalled` (letters),
+        `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors.
+
+        >>> from types import SimpleNamespace as NS
+        >>> s = NS(counts={"A": 0, "F": 12}, moving=("F",), stalled=(), limit_switches={"A": True}, error=None)
+        >>> [(m.letter, m.counts, m.moving, m.limit_switch_closed) for m in EncoderState.from_status(s, "AF").motors]
+        [('A', 0, False, True), ('F', 12, True, False)]
+        """
+        return cls(
+            tuple(
+                MotorStatus(
+                    letter,
+                    int(status.counts.get(letter, 0)),
+                    moving=letter in status.moving,
+                    stalled=letter in status.stalled,
+                    limit_switch_closed=bool(status.limit_switches.get(letter, False)),
+                )
+                for letter in letters
+            ),
+            error=status.error or "",
+        )
 
 
 @dataclass(frozen=True)
@@ -148,11 +177,12 @@ class ToolPose:
 # ----------------------------------------------------------------- simulator
 @dataclass(frozen=True)
 class SimBlock:
-    """A block on the simulated table: centre (cm, world frame), colour name, held or not."""
+    """A block on the simulated table: centre (cm, world frame), colour name, size, held or not."""
 
     block_id: str
     position_cm: tuple[float, float, float]
     colour: str
+    size_cm: float = 0.0
     held: bool = False
 
 
@@ -161,17 +191,43 @@ class SimWorld:
     """`/sim/world`: the simulator's ground truth, which no controller can read.
 
     `true_angles_deg` differ from what the encoders imply after a stall (lab 1);
-    `collisions` and `violations` describe what happened since the last state.
+    `collisions` and `violations` describe what happened, one sentence each.
     """
 
     true_angles_deg: tuple[float, ...]
     tool_position_cm: tuple[float, float, float]
     tool_pitch_deg: float
     tool_roll_deg: float
-    gripper_closed: bool = False
+    gripper_opening_cm: float = 0.0
+    held_block: str = ""
     blocks: tuple[SimBlock, ...] = ()
     collisions: tuple[str, ...] = ()
     violations: tuple[str, ...] = ()
+
+    @classmethod
+    def from_truth(cls, truth: Any) -> SimWorld:
+        """From the simulator's ground truth object (attributes as named below).
+
+        Reads `true_angles_deg`, `tool_position_world_cm`, `pitch_deg`, `roll_deg`,
+        `gripper_opening_cm`, `held_block`, `blocks` (each with `block_id`,
+        `position_world_cm`, `colour`, `size_cm`, `held`), `collisions` (each
+        with `motor`, `obstacle`) and `violations` (each with `message`).
+        """
+        return cls(
+            tuple(float(a) for a in truth.true_angles_deg),
+            tuple(float(v) for v in truth.tool_position_world_cm),  # type: ignore[arg-type]
+            float(truth.pitch_deg),
+            float(truth.roll_deg),
+            float(truth.gripper_opening_cm),
+            truth.held_block or "",
+            tuple(
+                SimBlock(b.block_id, tuple(float(v) for v in b.position_world_cm), b.colour,  # type: ignore[arg-type]
+                         float(b.size_cm), bool(b.held))
+                for b in truth.blocks
+            ),
+            tuple(f"motor {c.motor} hit {c.obstacle}" for c in truth.collisions),
+            tuple(str(v.message) for v in truth.violations),
+        )
 
 
 # -------------------------------------------------------------------- vision

@@ -66,7 +66,8 @@ def sample_messages() -> dict[str, object]:
                 MotorStatus(letter, counts, moving=(letter == "F"), stalled=(letter == "D"),
                             limit_switch_closed=(letter == "B"), error=("E7" if letter == "C" else ""))
                 for letter, counts in zip("ABCDEF", (0, -12, 340, -870, 1200, 44), strict=True)
-            )
+            ),
+            error="motor D stalled",
         ),
         JOINT_STATES: JointStates(
             tuple(JointState(f"joint{i}", a, velocity_deg_s=(5.0 if i == 2 else None))
@@ -78,9 +79,9 @@ def sample_messages() -> dict[str, object]:
         PENDANT: PendantEvent("f", "press", "jog F+"),
         PROGRAM: ProgramRun("hanoi", "step", 3, 7, "disk 1 from A to C"),
         SIM_WORLD: SimWorld(
-            tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, True,
-            (SimBlock("b1", (30.0, 10.0, 2.5), "red", held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green")),
-            ("gripper touched block b2",), ("joint 2 beyond its limit",),
+            tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, 2.5, "b1",
+            (SimBlock("b1", (30.0, 10.0, 2.5), "red", 5.0, held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green", 5.0)),
+            ("motor D hit table",), ("rule 2: a larger disk on a smaller one",),
         ),
         CAMERA_IMAGE: CameraFrame(scene_image(120, 160), "camera", captured=True),
         CAMERA_CALIBRATION: CameraIntrinsics(
