@@ -130,6 +130,8 @@ class Recording:
     @classmethod
     def open(cls, path: str | Path) -> Recording:
         p = Path(path)
+        if p.exists() and not p.is_file():
+            raise RecordingError(f"{p}: not a regular file")
         try:
             f = open(p, "rb")  # noqa: SIM115 - closed by Recording.close
         except OSError as exc:

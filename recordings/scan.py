@@ -200,8 +200,13 @@ def check_magic(stream: IO[bytes], size: int, name: str) -> None:
     if size == 0:
         raise RecordingError(f"{name}: empty file (0 bytes), not a recording")
     stream.seek(0)
-    head = stream.read(len(MAGIC))
-    if head != MAGIC:
+    head = stream.read(len(MAGIC) + 1)
+    if head[: len(MAGIC)] != MAGIC:
         raise RecordingError(
             f"{name}: not an MCAP file ({size} bytes; it does not start with the MCAP magic)"
+        )
+    if len(head) > len(MAGIC) and head[len(MAGIC)] != Opcode.HEADER:
+        raise RecordingError(
+            f"{name}: damaged from the start: the MCAP magic is followed by "
+            f"{opname(head[len(MAGIC)])}, not a Header record"
         )

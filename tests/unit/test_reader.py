@@ -156,6 +156,14 @@ def test_a_damaged_indexed_file_falls_back_to_a_scan():
     assert not rec.summary.indexed and rec.summary.message_count == len(TIMES)
 
 
-def test_open_names_a_missing_file(tmp_path):
+def test_open_names_a_missing_file_and_a_folder(tmp_path):
     with pytest.raises(RecordingError, match="cannot open"):
         Recording.open(tmp_path / "none.mcap")
+    with pytest.raises(RecordingError, match="not a regular file"):
+        Recording.open(tmp_path)
+
+
+def test_magic_followed_by_random_bytes_is_named():
+    data = b"\x89MCAP0\r\n" + b"\x6e" + os.urandom(3000)
+    with pytest.raises(RecordingError, match="damaged from the start.*not a Header"):
+        Recording(io.BytesIO(data), name="r.mcap")
