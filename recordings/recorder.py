@@ -181,6 +181,13 @@ class Recorder:
 
     # ------------------------------------------------------------- thread
     def _run(self) -> None:
+        try:
+            self._loop()
+        except Exception as exc:  # the writer's state is unknown now: keep the .part for recovery
+            self.error = f"the recorder stopped: {exc!r}"
+            _log.exception("recorder thread failed")
+
+    def _loop(self) -> None:
         next_flush = self.clock_s() + self.flush_interval_s
         dirty = False
         while True:
@@ -225,7 +232,7 @@ class Recorder:
         assert self._writer is not None
         try:
             data = encode(self._schema_name(env.topic), env.message, env.log_time_ns, self.images)
-        except Exception:
+        except Exception:  # one bad message must not end the recording
             self.failed_encodes += 1
             _log.exception("cannot encode a message on %s", env.topic)
             return

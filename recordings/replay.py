@@ -42,6 +42,7 @@ from rhino.bus import Bus, BusError, Envelope
 
 _log = logging.getLogger(__name__)
 MIN_RATE, MAX_RATE = 0.1, 10.0
+_BATCH = 500  # messages taken per lock hold, so controls stay responsive during catch-up
 
 
 class ReplayClock:
@@ -58,8 +59,12 @@ class ReplayClock:
         self.topics = tuple(topics) if topics is not None else None
         self.start_ns = recording.summary.start_ns
         self.end_ns = recording.summary.end_ns
+        # State under _lock; messages are published outside it (a subscriber may
+        # wait on the UI thread, which may be calling pause()), in order under _publishing.
         self._lock = threading.RLock()
+        self._publishing = threading.Lock()
         self._wake = threading.Condition(self._lock)
+        self._generation = 0
         self._rate = 1.0
         self._playing = False
         self._position_ns = self.start_ns
@@ -102,7 +107,11 @@ class ReplayClock:
             self._position_ns = t
             self._anchor_log_ns = t
             self._anchor_wall_s = time.monotonic()
-            self._wake.notify_all()
+            self._changed()
+
+    def _changed(self) -> None:
+        self._generation += 1
+        self._wake.notify_all()
 
     def seek_offset_s(self, offset_s: float) -> None:
         """Seek to `offset_s` seconds after the first message."""
@@ -118,7 +127,7 @@ class ReplayClock:
                 self._anchor_log_ns = self._due_ns(now)
                 self._anchor_wall_s = now
             self._rate = float(rate)
-            self._wake.notify_all()
+            self._changed()
 
     def play(self, now_s: float | None = None) -> None:
         with self._lock:
@@ -126,7 +135,7 @@ class ReplayClock:
                 self._playing = True
                 self._anchor_wall_s = time.monotonic() if now_s is None else now_s
                 self._anchor_log_ns = self._position_ns
-            self._wake.notify_all()
+            self._changed()
 
     def pause(self, now_s: float | None = None) -> None:
         with self._lock:
@@ -134,19 +143,24 @@ class ReplayClock:
                 now = time.monotonic() if now_s is None else now_s
                 self._position_ns = max(self._position_ns, min(self._due_ns(now), self._next_time()))
                 self._playing = False
-            self._wake.notify_all()
+            self._changed()
 
     def step(self) -> Envelope | None:
         """Pause and publish the next message; None at the end of the recording."""
-        with self._lock:
-            self._playing = False
-            env = None
-            while env is None:
-                msg = self._take()
+        with self._publishing:
+            with self._lock:
+                self._playing = False
+                self._changed()
+            while True:
+                with self._lock:
+                    msg = self._take()
+                    if msg is not None:
+                        self._position_ns = msg.log_time_ns
                 if msg is None:
                     return None
                 env = self._publish(msg)
-            return env
+                if env is not None:
+                    return env
 
     # ------------------------------------------------------------ timing
     def _due_ns(self, now_s: float) -> int:
@@ -161,20 +175,34 @@ class ReplayClock:
 
         Returns None when paused or at the end.
         """
+        with self._publishing:
+            while True:
+                batch, wake_at, more = self._collect_due(now_s)
+                for raw in batch:
+                    self._publish(raw)
+                if not more:
+                    return wake_at
+
+    def _collect_due(self, now_s: float | None) -> tuple[list[RawMessage], float | None, bool]:
+        """Take up to _BATCH due messages: (messages, next wake time, more are due)."""
         with self._lock:
             if not self._playing:
-                return None
+                return [], None, False
             now = time.monotonic() if now_s is None else now_s
             due = self._due_ns(now)
-            while True:
+            batch: list[RawMessage] = []
+            while len(batch) < _BATCH:
                 nxt = self._peek()
                 if nxt is None:
                     self._playing = False
-                    return None
+                    return batch, None, False
                 if nxt.log_time_ns > due:
                     self._position_ns = max(self._position_ns, due)
-                    return self._anchor_wall_s + (nxt.log_time_ns - self._anchor_log_ns) / (self._rate * 1e9)
-                self._publish(self._take())  # type: ignore[arg-type]
+                    wake_at = self._anchor_wall_s + (nxt.log_time_ns - self._anchor_log_ns) / (self._rate * 1e9)
+                    return batch, wake_at, False
+                batch.append(self._take())  # type: ignore[arg-type]
+                self._position_ns = nxt.log_time_ns
+            return batch, None, True
 
     # ------------------------------------------------------------ thread
     def start(self) -> None:
@@ -186,22 +214,30 @@ class ReplayClock:
     def close(self) -> None:
         with self._lock:
             self._closing = True
-            self._wake.notify_all()
+            self._changed()
         if self._thread is not None:
             self._thread.join()
             self._thread = None
 
     def _run(self) -> None:
-        with self._lock:
-            while not self._closing:
-                try:
-                    wake_at = self.advance()
-                except RecordingError as exc:
-                    _log.error("replay stopped: %s", exc)
+        while True:
+            with self._lock:
+                if self._closing:
+                    return
+                generation = self._generation
+            try:
+                wake_at = self.advance()
+            except RecordingError as exc:
+                _log.error("replay stopped: %s", exc)
+                with self._lock:
                     self._playing = False
-                    wake_at = None
-                timeout = None if wake_at is None else max(0.0, wake_at - time.monotonic())
-                self._wake.wait(timeout=timeout if timeout is None else min(timeout, 0.5))
+                wake_at = None
+            with self._lock:
+                if self._closing:
+                    return
+                if self._generation == generation:  # nothing changed while publishing
+                    timeout = None if wake_at is None else max(0.0, wake_at - time.monotonic())
+                    self._wake.wait(timeout)
 
     # --------------------------------------------------------- messages
     def _peek(self) -> RawMessage | None:
@@ -217,7 +253,6 @@ class ReplayClock:
         return msg
 
     def _publish(self, raw: RawMessage) -> Envelope | None:
-        self._position_ns = raw.log_time_ns
         if raw.message_encoding != "json" or not known_schema(raw.schema_name):
             self.skipped += 1
             return None

@@ -194,3 +194,27 @@ def test_kill_9_loses_at_most_about_one_second(tmp_path):
     lost_s = published[last_seen] - published[min(kept, last_seen)]
     print(f"kill -9: kept {kept} of {last_seen}, lost {lost_s:.2f} s")
     assert lost_s <= 1.5, f"lost {lost_s:.2f} s of messages (kept up to {kept}, published {last_seen})"
+
+
+def test_a_message_that_cannot_be_encoded_is_counted_not_fatal(tmp_path):
+    from rhino.bus import Envelope
+
+    rec = Recorder(tmp_path / "a.mcap")
+    rec.start(None)
+    rec.put(Envelope("/not/in/the/catalog", LogLine("x"), 1))
+    rec.put(Envelope(LOG, "not a LogLine", 2))
+    rec.put(Envelope(LOG, LogLine("fine"), 3))
+    path = rec.stop()
+    assert rec.failed_encodes == 2 and rec.written == 1
+    with Recording.open(path) as r:
+        assert r.summary.message_count == 1
+
+
+def test_full_queue_drops_and_counts(tmp_path):
+    from rhino.bus import Envelope
+
+    rec = Recorder(tmp_path / "a.mcap", queue_limit=3)
+    # Not started: nothing drains the queue, so the fourth put is dropped.
+    for i in range(4):
+        rec.put(Envelope(LOG, LogLine(str(i)), i))
+    assert rec.dropped == 1

@@ -169,3 +169,29 @@ def test_thread_plays_in_real_time_at_the_rate():
         span = arrivals[-1] - arrivals[0]
     assert len(arrivals) == 11
     assert 0.08 <= span <= 0.5, f"1 s of recording at 10x took {span:.3f} s"
+
+
+def test_a_subscriber_waiting_on_another_thread_that_pauses_does_not_deadlock():
+    """Like a UI subscriber that hands each message to its own thread and waits for it."""
+    clock, got = replay()
+    finished_in_time = []
+
+    def ui_round_trip(env):
+        if len(finished_in_time) == 0:
+            worker = threading.Thread(target=clock.pause)
+            worker.start()
+            worker.join(timeout=2.0)
+            finished_in_time.append(not worker.is_alive())
+
+    clock.bus.subscribe(JOINT_STATES, ui_round_trip)
+    clock.set_rate(10.0)
+    clock.start()
+    try:
+        clock.play()
+        deadline = time.monotonic() + 3.0
+        while not finished_in_time and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        clock.close()
+    assert finished_in_time == [True]
+    assert not clock.playing
