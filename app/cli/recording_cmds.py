@@ -152,7 +152,10 @@ def info_text(path: str, s: RecordingSummary) -> str:
         count_width = max(len(str(ts.count)) for ts in s.topics.values())
         for topic, ts in s.topics.items():
             schema = ts.schema_name or "(no schema)"
-            lines.append(f"  {topic:<{width}}  {ts.count:>{count_width}} msgs  {schema}  [{ts.message_encoding}]")
+            rate = f"({ts.count / s.duration_s:.2f} Hz)" if s.duration_s > 0 and ts.count > 1 else ""
+            lines.append(
+                f"  {topic:<{width}}  {ts.count:>{count_width}} msgs {rate:>12}  {schema}  [{ts.message_encoding}]"
+            )
     lines.append(f"attachments: {s.attachment_count}")
     lines.append(f"metadata:    {s.metadata_count}")
     if s.finished:
