@@ -98,15 +98,18 @@ class ReplayClock:
             return self._peek() is None
 
     # --------------------------------------------------------- controls
-    def seek(self, log_time_ns: int) -> None:
-        """Continue from the first message at or after `log_time_ns` (clamped to the file)."""
+    def seek(self, log_time_ns: int, now_s: float | None = None) -> None:
+        """Continue from the first message at or after `log_time_ns` (clamped to the file).
+
+        While playing, play goes on from there; `now_s` is the wall time of the seek.
+        """
         with self._lock:
             t = min(max(int(log_time_ns), self.start_ns), max(self.end_ns, self.start_ns))
             self._iter = self.recording.iter_messages(self.topics, start_ns=t)
             self._next = None
             self._position_ns = t
             self._anchor_log_ns = t
-            self._anchor_wall_s = time.monotonic()
+            self._anchor_wall_s = time.monotonic() if now_s is None else now_s
             self._changed()
 
     def _changed(self) -> None:

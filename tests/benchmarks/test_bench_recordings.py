@@ -152,8 +152,9 @@ def test_replay_throughput(benchmark, hour_file, capsys):
     runs = []
 
     def replay_one_minute():
-        clock.seek(T0 + 600 * S + len(runs) * 60 * S)
-        clock.set_rate(10.0)
+        clock.pause(now_s=0.0)
+        clock.seek(T0 + 600 * S + len(runs) * 60 * S, now_s=0.0)
+        clock.set_rate(10.0, now_s=0.0)
         before = count[0]
         start = time.perf_counter()
         clock.play(now_s=0.0)

@@ -119,9 +119,11 @@ def test_seek_while_playing_keeps_playing_from_there():
     clock, got = replay()
     clock.play(now_s=0.0)
     clock.advance(now_s=0.0)
-    clock.seek(T0 + 8 * S // 10)
-    clock.advance()
-    assert angles(got)[-1] == 8 and clock.playing
+    clock.seek(T0 + 5 * S // 10, now_s=50.0)
+    clock.advance(now_s=50.0)
+    assert angles(got) == [0, 5] and clock.playing
+    clock.advance(now_s=50.21)
+    assert angles(got) == [0, 5, 6, 7]
 
 
 def test_unknown_topics_and_undecodable_messages_are_skipped():
