@@ -168,7 +168,10 @@ def chunk_data(chunk: Chunk, validate_crc: bool = True) -> bytes:
         elif chunk.compression == "lz4":
             import lz4.frame
 
-            data = lz4.frame.decompress(chunk.data)
+            # Bounded by the size the chunk claims, whatever the frame header says.
+            data = lz4.frame.LZ4FrameDecompressor().decompress(
+                chunk.data, max_length=max(chunk.uncompressed_size, 1)
+            )
         else:
             raise RecordingError(f"chunks compressed with {chunk.compression!r} are not supported")
     except RecordingError:
