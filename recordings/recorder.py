@@ -74,9 +74,9 @@ def lock_file(f: IO[bytes]) -> bool:
 class Recorder:
     """Records every message published on a bus into `path` (via `path.mcap.part`).
 
-    `flush_interval_s` is the most a crash can lose; `queue_limit` bounds the
-    memory a stalled disk can take (messages beyond it are dropped and
-    counted in `dropped`). `clock_s` paces the flushes (tests pass a fake one).
+    `flush_interval_s` is the most a crash can lose; `queue_limit` (messages)
+    and `queue_bytes_limit` (camera pixels waiting) bound the memory a stalled
+    disk can take: messages beyond them are dropped and counted in `dropped`. `clock_s` paces the flushes (tests pass a fake one).
     """
 
     def __init__(
@@ -88,6 +88,7 @@ class Recorder:
         images: ImageOptions = DEFAULT_IMAGES,
         flush_interval_s: float = 1.0,
         queue_limit: int = 20_000,
+        queue_bytes_limit: int = 256 * 2**20,
         clock_s: Callable[[], float] = time.monotonic,
         library: str = "rhino-lab",
     ) -> None:
@@ -100,6 +101,9 @@ class Recorder:
         self.clock_s = clock_s
         self.library = library
         self._queue: queue.Queue = queue.Queue(maxsize=queue_limit)
+        self.queue_bytes_limit = queue_bytes_limit
+        self._queued_bytes = 0
+        self._bytes_lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._sub: Subscription | None = None
         self._bus: Bus | None = None
@@ -143,10 +147,18 @@ class Recorder:
 
     def put(self, env: Envelope) -> None:
         """Queue one envelope (called in the publisher's thread; never blocks)."""
+        size = _pixel_bytes(env)
+        with self._bytes_lock:
+            if size and self._queued_bytes + size > self.queue_bytes_limit:
+                self.dropped += 1
+                return
+            self._queued_bytes += size
         try:
             self._queue.put_nowait(env)
         except queue.Full:
-            self.dropped += 1
+            with self._bytes_lock:
+                self._queued_bytes -= size
+                self.dropped += 1
 
     def stop(self) -> Path:
         """Write everything queued, finish the file, rename it to `path`; returns `path`.
@@ -175,7 +187,10 @@ class Recorder:
             self._file = None
         if self.error:
             raise RecordingError(f"{self.part_path}: {self.error}; run `rhino-lab recover` on it")
-        os.replace(self.part_path, self.path)
+        try:
+            os.replace(self.part_path, self.path)
+        except OSError as exc:
+            raise RecordingError(f"{self.part_path}: cannot rename to {self.path.name}: {exc.strerror or exc}") from None
         _fsync_dir(self.path.parent)
         return self.path
 
@@ -198,9 +213,14 @@ class Recorder:
                 item = None
             if item is _STOP:
                 return
-            if item is not None and not self.error:
-                self._write(item)
-                dirty = True
+            if item is not None:
+                if not self.error:
+                    self._write(item)
+                    dirty = True
+                size = _pixel_bytes(item)
+                if size:
+                    with self._bytes_lock:
+                        self._queued_bytes -= size
             if self.clock_s() >= next_flush:
                 if dirty and not self.error:
                     self._flush()
@@ -255,6 +275,12 @@ class Recorder:
         assert self._file is not None
         self._file.flush()
         os.fsync(self._file.fileno())
+
+
+def _pixel_bytes(env: Envelope) -> int:
+    """The memory a queued camera frame holds (0 for every other message)."""
+    image = getattr(env.message, "image_bgr", None)
+    return int(image.nbytes) if image is not None else 0
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -202,6 +202,9 @@ def recover_file(source: str | Path, output: str | Path | None = None) -> Recove
         src = open(src_path, "rb")  # noqa: SIM115
     except OSError as exc:
         raise RecordingError(f"{src_path}: cannot open: {exc.strerror or exc}") from None
+    if not lock_file(src):
+        src.close()
+        raise RecordingError(f"{src_path}: a running session is still writing it; stop that session first")
     try:
         try:
             with open(tmp_path, "wb") as dst:

@@ -218,3 +218,27 @@ def test_full_queue_drops_and_counts(tmp_path):
     for i in range(4):
         rec.put(Envelope(LOG, LogLine(str(i)), i))
     assert rec.dropped == 1
+
+
+def test_queued_camera_pixels_are_bounded(tmp_path):
+    import numpy as np
+
+    from rhino.bus import CAMERA_IMAGE, Envelope
+    from rhino.messages import CameraFrame
+
+    frame = CameraFrame(np.zeros((100, 100, 3), np.uint8))  # 30 000 bytes
+    rec = Recorder(tmp_path / "a.mcap", queue_bytes_limit=100_000)
+    for i in range(5):  # not started: nothing drains
+        rec.put(Envelope(CAMERA_IMAGE, frame, i))
+    rec.put(Envelope(LOG, LogLine("small messages still fit"), 9))
+    assert rec.dropped == 2 and rec._queue.qsize() == 4
+
+
+def test_recover_refuses_a_part_that_a_live_session_writes(tmp_path):
+    from recordings.recovery import recover_file
+
+    rec = Recorder(tmp_path / "live.mcap")
+    rec.start(Bus())
+    with pytest.raises(RecordingError, match="still writing it"):
+        recover_file(rec.part_path)
+    assert rec.stop() == tmp_path / "live.mcap"
