@@ -61,6 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     recover = subparsers.add_parser("recover", help="make an unfinished recording whole again")
     recover.add_argument("FILE")
     recover.add_argument("-o", "--output", metavar="OUT", help="where to write (default: beside FILE)")
+    recover.add_argument("--json", action="store_true", help="print one JSON object")
     recover.set_defaults(handler=run_recover)
 
 

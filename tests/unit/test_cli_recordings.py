@@ -101,6 +101,17 @@ def test_recover_a_truncated_part(capsys, tmp_path, recording):
     assert code == 0 and "nothing to recover" in out
 
 
+def test_recover_json(capsys, tmp_path, recording):
+    part = tmp_path / "c.mcap.part"
+    part.write_bytes(recording.read_bytes()[:-300])
+    code, out, _ = run(capsys, "recover", "--json", str(part))
+    payload = json.loads(out)
+    assert code == 0 and payload["recovered"] and payload["messages"] == 4
+    assert payload["output"] == str(tmp_path / "c.mcap") and payload["source_removed"]
+    code, out, _ = run(capsys, "recover", "--json", str(tmp_path / "c.mcap"))
+    assert json.loads(out) == {"recovered": False, "file": str(tmp_path / "c.mcap")}
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [(b"", "empty file"), (bytes(range(256)) * 8, "not an MCAP file"), (b"\x89MCAP0\r\n", "nothing")],
