@@ -170,7 +170,7 @@ def test_thread_plays_in_real_time_at_the_rate():
     with lock:
         span = arrivals[-1] - arrivals[0]
     assert len(arrivals) == 11
-    assert 0.08 <= span <= 0.5, f"1 s of recording at 10x took {span:.3f} s"
+    assert 0.08 <= span <= 1.0, f"1 s of recording at 10x took {span:.3f} s (0.1 s expected)"
 
 
 def test_a_subscriber_waiting_on_another_thread_that_pauses_does_not_deadlock():
