@@ -78,3 +78,27 @@ def test_quaternion_of_a_half_turn_is_well_defined():
     q = rotation_to_quaternion_xyzw([[-1, 0, 0], [0, -1, 0], [0, 0, 1]])
     assert q == pytest.approx((0.0, 0.0, 1.0, 0.0))
     assert sum(v * v for v in q) == pytest.approx(1.0)
+
+
+def test_publish_robot_state_puts_one_snapshot_on_every_robot_topic(config, arm):
+    from rhino.bus import Bus
+    from rhino.robot_topics import publish_robot_state
+
+    angles = (10.0, 45.0, -30.0, 60.0, 90.0)
+    fk = arm.fk(angles)
+    status = NS(counts={m: i for i, m in enumerate("ABCDEF")}, moving=("F",), stalled=(),
+                limit_switches={}, error=None)
+    truth = NS(true_angles_deg=angles, tool_position_world_cm=fk.position_world_cm, pitch_deg=fk.pitch_deg,
+               roll_deg=fk.roll_deg, gripper_opening_cm=2.0, held_block="b1", blocks=(), collisions=(),
+               violations=())
+    bus = Bus(clock_ns=lambda: 77)
+    envs = publish_robot_state(bus, config, NS(status=status, angles_deg=angles, pose=fk, truth=truth))
+    by_topic = {e.topic: e for e in envs}
+    assert set(by_topic) == {"/rhino/encoders", "/robot/joint_states", "/tf", "/robot/tool_pose", "/sim/world"}
+    assert {e.log_time_ns for e in envs} == {77}
+    assert by_topic["/rhino/encoders"].message.motor("F").moving
+    assert by_topic["/robot/joint_states"].message.angles_deg == angles
+    assert by_topic["/robot/tool_pose"].message.position_cm == pytest.approx(fk.position_world_cm)
+    assert by_topic["/sim/world"].message.held_block == "b1"
+    envs = publish_robot_state(bus, config, NS(status=status, angles_deg=angles, pose=None, truth=None), 5)
+    assert [e.topic for e in envs] == ["/rhino/encoders", "/robot/joint_states", "/tf"]

@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 MODULES = [
-    "rhino.bus", "rhino.messages", "rhino.frames",
+    "rhino.bus", "rhino.messages", "rhino.frames", "rhino.robot_topics",
     "recordings.schemas", "recordings.codec", "recordings.images", "recordings.scan",
     "recordings.reader", "recordings.recorder", "recordings.recovery", "recordings.session",
     "recordings.replay",
