@@ -328,7 +328,11 @@ class LogLine:
 
 
 def as_plain(message: Any) -> Any:
-    """A message as plain dicts, lists and numbers (for tests and `cat`)."""
+    """A message as plain dicts, lists and numbers (for comparing and printing).
+
+    >>> as_plain(JointStates.from_angles_deg([1, 2], names=("a", "b")))["joints"][1]
+    {'name': 'b', 'angle_deg': 2.0, 'velocity_deg_s': None}
+    """
     from dataclasses import fields, is_dataclass
 
     if is_dataclass(message) and not isinstance(message, type):
