@@ -22,6 +22,7 @@ from app.panes.kinematics import KinematicsPane, MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.robot_actions import RobotActions
 from app.screens.help import HelpScreen
+from app.session import SessionBus
 from app.widgets.header import SessionHeader
 from rhino.config import RobotConfig
 from rhino.controller import Controller
@@ -70,6 +71,7 @@ class RhinoLabApp(RobotActions, App[None]):
         self._shown: RobotSnapshot | None = None
         self._posted: RobotSnapshot | None = None
         self.log_lines: list[str] = []
+        self.session = SessionBus(config, settings.protocol)
         self.init_robot(controller)
         self.init_program()
 
@@ -92,12 +94,37 @@ class RhinoLabApp(RobotActions, App[None]):
     def on_mount(self) -> None:
         self.query_one("#estop-banner").display = False
         self.query_one(PendantPane).focus()
+        if self.settings.record:
+            self.start_recording()
         self.start_robot()
         self.show_program()
         self.log_line(f"connected to {self.settings.robot_label}")
 
     def on_unmount(self) -> None:
         self.stop_robot()
+        self.stop_recording()
+
+    # ------------------------------------------------------------ recording
+    def start_recording(self) -> None:
+        if self.session.recording_path is not None:
+            self.notify(f"already recording into {self.session.recording_path}")
+            return
+        for note in self.session.start_recording(self.settings.record_dir, self.settings.port_url or "simulator"):
+            self.log_line(note)
+            self.notify(note, severity="warning" if note.startswith(("not", "could")) else "information")
+        path = self.session.recording_path
+        self.query_one(SessionHeader).recording = str(path) if path else "not recording"
+        if path:
+            self.log_line(f"recording this session into {path}")
+
+    def stop_recording(self) -> None:
+        path = self.session.stop_recording()
+        if path is not None:
+            self.exit_message = f"rhino-lab: recorded this session in {path}"
+            self.log_line(f"recording finished: {path}")
+            if self.is_running:
+                self.query_one(SessionHeader).recording = f"stopped ({path.name})"
+                self.notify(f"recording saved: {path}")
 
     # ------------------------------------------------------------ messages from threads
     def robot_listener(self, event: object) -> None:
@@ -142,9 +169,11 @@ class RhinoLabApp(RobotActions, App[None]):
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{event.name}: done")
 
-    def log_line(self, text: str) -> None:
+    def log_line(self, text: str, level: str = "info") -> None:
         self.log_lines.append(text)
-        self.screen_stack[0].query_one("#log-pane", RichLog).write(text)
+        self.session.log(text, level)
+        if self.screen_stack:  # empty while the app shuts down
+            self.screen_stack[0].query_one("#log-pane", RichLog).write(text)
 
     # ------------------------------------------------------------ pane requests
     @on(PendantRequest)

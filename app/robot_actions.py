@@ -20,6 +20,14 @@ from rhino.program import Program, Step, load_program, save_program
 from rhino.service import RobotService, RobotSnapshot
 
 
+def describe_request(request: PendantRequest) -> str:
+    if request.action == "jog":
+        return f"jog {request.motor} {request.counts:+d}"
+    if request.action == "cartesian":
+        return f"cartesian {request.axis} {request.amount:+g}"
+    return request.action.replace("_", " ")
+
+
 class RobotActions:
     """Mixed into the App: needs `config`, `settings`, `notify`, `log_line`, `query_one`."""
 
@@ -28,6 +36,10 @@ class RobotActions:
         self.controller = controller
         self.service = RobotService(controller, self.config, poll_s=self.settings.poll_s)
         self.service.add_listener(self.robot_listener)
+        self.service.add_listener(self.session.robot_event)
+        line = getattr(controller, "line", None)
+        if line is not None:
+            line.on_exchange = self.session.command
         self.latest: RobotSnapshot | None = None
 
     def init_program(self) -> None:
@@ -70,6 +82,7 @@ class RobotActions:
     def handle_pendant(self, request: PendantRequest) -> None:
         pane = self.query_one(PendantPane)
         action = request.action
+        self.session.pendant(action, describe_request(request))
         if action == "jog":
             self.service.jog(request.motor, request.counts)
         elif action in ("grip", "ungrip", "soft_home"):
@@ -175,6 +188,7 @@ class RobotActions:
 
     def _show_player_state(self, state: PlayerState) -> None:
         self.player_state = state
+        self.session.program(state)
         self.show_program()
         if state.state in ("done", "stopped", "failed"):
             self.log_line(f"program {state.program_name}: {state.message}")

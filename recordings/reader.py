@@ -322,7 +322,9 @@ class Recording:
                     n_attach += 1
                 elif raw.opcode == Opcode.METADATA:
                     n_meta += 1
-                elif raw.opcode in (Opcode.DATA_END, Opcode.FOOTER):
+                elif raw.opcode == Opcode.FOOTER:
+                    # Only the Footer marks a finished file: a cut just after
+                    # DataEnd still loses the summary section.
                     finished = True
             if times:
                 n_messages += len(times)
@@ -335,6 +337,8 @@ class Recording:
             raise RecordingError(f"{self.name}: an MCAP file with nothing readable in it ({problem})")
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason
+        if not problem and not finished:
+            problem = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
         if problem:
             finished = False
         by_topic: dict[str, int] = {c.topic: 0 for c in self._channels.values()}

@@ -17,6 +17,7 @@ b'Z\\r'
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import serial
 
@@ -40,6 +41,12 @@ class SerialLine:
         self.char_s = _char_s(port)
         self.chars = 0
         self.exchanges = 0
+        # Told of every command and its reply (b"" for none), e.g. to record them.
+        self.on_exchange: Callable[[bytes, bytes], None] | None = None
+
+    def _told(self, command: bytes, reply: bytes) -> None:
+        if self.on_exchange is not None:
+            self.on_exchange(command, reply)
 
     @property
     def line_time_s(self) -> float:
@@ -69,6 +76,7 @@ class SerialLine:
         self.exchanges += 1
         self.write(command)
         raw = self.read(reply_size)
+        self._told(command, raw)
         if len(raw) < reply_size:
             raise Timeout(f"no complete answer to {command!r} within {self.reply_timeout_s:g} s", raw)
         return raw
@@ -85,15 +93,18 @@ class SerialLine:
                 break
             raw += chunk
             if chunk == CR:
+                self._told(command, bytes(raw))
                 return bytes(raw)
             if time.monotonic() > deadline:
                 break
+        self._told(command, bytes(raw))
         raise Timeout(f"no CR-ended answer to {command!r} within {self.reply_timeout_s:g} s", bytes(raw))
 
     def send(self, command: bytes) -> None:
         """A command that gets no answer (Mark III moves)."""
         self.exchanges += 1
         self.write(command)
+        self._told(command, b"")
 
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.

@@ -14,6 +14,7 @@ def make_test_app(config):
     def factory(**settings):
         settings.setdefault("sim_clock", "fast")
         settings.setdefault("poll_s", 0.02)
+        settings.setdefault("record", False)
         app = make_app(config, AppSettings(**settings))
         apps.append(app)
         return app

@@ -24,3 +24,27 @@ async def test_help_screen_lists_the_key_map(make_test_app, wait_for):
         await pilot.press("escape")
         await pilot.pause()
         assert app.screen.__class__.__name__ != "HelpScreen"
+
+
+async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_app, wait_for, tmp_path):
+    from recordings.reader import Recording
+
+    app = make_test_app(record=True, record_dir=tmp_path)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        header = str(app.query_one("#session-header").render())
+        assert str(tmp_path) in header
+        await pilot.press("a", "a")
+        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 20)
+        await pilot.pause(0.2)
+        await pilot.press("ctrl+q")
+    files = list(tmp_path.glob("*.mcap"))
+    assert len(files) == 1
+    assert app.exit_message == f"rhino-lab: recorded this session in {files[0]}"
+    with Recording.open(files[0]) as rec:
+        topics = rec.summary.topics
+        for topic in ("/rhino/encoders", "/robot/joint_states", "/tf", "/rhino/command", "/rhino/pendant",
+                      "/sim/world", "/log"):
+            assert topics[topic].count > 0, topic
+        pendant = [m for m in rec.iter_messages(["/rhino/pendant"])]
+        assert len(pendant) == 2

@@ -1,0 +1,93 @@
+"""The app's session: its topic bus and the recording of everything on it.
+
+`SessionBus` is what the app's parts publish through: robot snapshots (on the
+robot service's thread), every command on the serial line, pendant events,
+program runs and log lines. The recorder subscribes to the whole bus.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from recordings.errors import RecordingError
+from recordings.session import SessionInfo, SessionRecording, default_record_dir, start_session_recording
+from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
+from rhino.config import RobotConfig
+from rhino.messages import ControllerCommand, LogLine, PendantEvent, ProgramRun
+from rhino.player import PlayerState
+from rhino.robot_topics import publish_robot_state
+from rhino.service import ActionEvent, RobotSnapshot
+
+_MARKUP = re.compile(r"\[/?[a-z ]*\]")
+
+
+def _text(raw: bytes) -> str:
+    return raw.decode("ascii", "backslashreplace").rstrip("\r")
+
+
+class SessionBus:
+    def __init__(self, config: RobotConfig, protocol: str, bus: Bus | None = None) -> None:
+        self.bus = bus or Bus()
+        self.config = config
+        self.protocol = protocol
+        self.command_source = "pendant"
+        self.recording: SessionRecording | None = None
+        self._last_snapshot: RobotSnapshot | None = None
+
+    # ------------------------------------------------------------ publishers
+    def robot_event(self, event: object) -> None:
+        """A robot service listener (its thread): snapshots that changed, failures."""
+        if isinstance(event, RobotSnapshot):
+            if event.same_state(self._last_snapshot):
+                return
+            self._last_snapshot = event
+            publish_robot_state(self.bus, self.config, event)
+        elif isinstance(event, ActionEvent) and event.phase == "failed":
+            self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")
+
+    def command(self, command: bytes, reply: bytes) -> None:
+        """Every exchange on the serial line (the controller's thread)."""
+        self.bus.publish(
+            COMMAND, ControllerCommand(_text(command), _text(reply), self.command_source, self.protocol)
+        )
+
+    def pendant(self, key: str, command: str) -> None:
+        self.bus.publish(PENDANT, PendantEvent(key=key, action="press", command=command))
+
+    def program(self, state: PlayerState) -> None:
+        event = {"running": "step", "done": "end", "stopped": "abort", "failed": "error",
+                 "paused": "pause"}.get(state.state, state.state)
+        self.bus.publish(
+            PROGRAM, ProgramRun(state.program_name, event, state.index, state.total, state.message)
+        )
+
+    def log(self, text: str, level: str = "info") -> None:
+        self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level))
+
+    # ------------------------------------------------------------ recording
+    def start_recording(self, record_dir: Path | None, port: str) -> list[str]:
+        """Start recording into `record_dir` (None: the user data folder); returns notices."""
+        folder = record_dir or default_record_dir()
+        try:
+            self.recording = start_session_recording(
+                folder, self.bus, self.config, SessionInfo(self.protocol, port, "app")
+            )
+        except RecordingError as exc:
+            self.recording = None
+            return [f"not recording: {exc}"]
+        notes = [result.describe() for result in self.recording.recovered]
+        notes += [f"could not recover: {problem}" for problem in self.recording.problems]
+        return notes
+
+    @property
+    def recording_path(self) -> Path | None:
+        if self.recording is None or not self.recording.active:
+            return None
+        return self.recording.path
+
+    def stop_recording(self) -> Path | None:
+        if self.recording is None:
+            return None
+        recording, self.recording = self.recording, None
+        return recording.stop()
