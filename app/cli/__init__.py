@@ -11,11 +11,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from app.cli import kinematics_cmds, model_cmds
+from app.cli import controller_cmds, kinematics_cmds, model_cmds
 from app.cli.context import CliContext, CliError
 
 # Each module adds its subcommands; a new feature adds a module here.
-COMMAND_MODULES = [kinematics_cmds, model_cmds]
+COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="a Robotica DH file to use in place of the config's table (no joint limits then)",
     )
+    controller_cmds.add_global_options(parser)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.add_parser("app", help="open the terminal app (the default)")
     for module in COMMAND_MODULES:

@@ -69,8 +69,9 @@ def limit_problems(config: RobotConfig, current: Mapping[str, int], targets: Map
     for joint, (value, (lo, hi)) in enumerate(zip(angles, config.limits_deg, strict=True), start=1):
         if lo <= value <= hi:
             continue
-        # Name the motor that moves this joint: the first moved motor following it.
-        culprits = [m for m in moved if joint in config.motors[m].follows] or moved
+        # Name the motor that drives this joint (its encoder's last joint), else one that moved it.
+        drivers = [m for m in moved if max(config.motors[m].follows) == joint]
+        culprits = drivers or [m for m in moved if joint in config.motors[m].follows] or moved
         m = culprits[0]
         beyond = lo - value if value < lo else value - hi
         if abs(before[joint - 1] - value) < 1e-9 and not (lo <= before[joint - 1] <= hi):

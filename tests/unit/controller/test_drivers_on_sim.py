@@ -1,0 +1,133 @@
+"""Both drivers against the simulated Rhino through rhinosim:// (virtual clock)."""
+
+import threading
+
+import pytest
+
+from rhino.config import MOTOR_LETTERS
+from rhino.controller import DeviceLost, LimitRefused, MotorStalled, open_controller
+
+
+def test_move_reaches_the_counts_and_the_true_pose(controller, sim, arm):
+    target = {"B": 30, "C": -50, "D": -300, "E": 400, "F": -120}
+    controller.move_to(target)
+    truth = sim.ground_truth()
+    assert controller.read_counts() == {"A": 0, **target}
+    for m, n in target.items():
+        assert truth.true_counts[m] == pytest.approx(n, abs=1)
+    expected = arm.angles(target)
+    assert truth.true_angles_deg == pytest.approx(expected, abs=0.2)
+
+
+def test_jog_moves_one_motor_by_n(controller):
+    controller.move_to({"F": 50})
+    controller.jog("F", -20)
+    controller.jog("D", -7)
+    counts = controller.read_counts()
+    assert counts["F"] == 30 and counts["D"] == -7
+
+
+def test_status_json_shape(controller):
+    payload = controller.status().to_json()
+    assert set(payload) == {"counts", "moving", "stalled", "limit_switches", "error"}
+    assert list(payload["counts"]) == list(MOTOR_LETTERS)
+    assert payload["limit_switches"] == {m: True for m in MOTOR_LETTERS}  # at hard home
+    assert payload["error"] is None and payload["moving"] == [] and payload["stalled"] == []
+
+
+def test_grip_closes_and_ungrip_opens(controller, sim, config):
+    controller.grip()
+    assert controller.read_counts()["A"] == config.gripper.closed_counts
+    assert sim.ground_truth().gripper_opening_cm == pytest.approx(0.0, abs=0.05)
+    controller.ungrip()
+    assert sim.ground_truth().gripper_opening_cm == pytest.approx(config.sim.gripper_max_opening_cm, abs=0.05)
+
+
+def _peg_counts(arm, block, scene, lift_cm=0.0):
+    x, y, z = block.position_world_cm
+    grip_z = z + scene.block_size_cm + scene.peg_height_cm / 2 + lift_cm
+    return arm.counts(arm.ik(x, y, grip_z, 0, 0).solution.angles_deg)
+
+
+def test_pick_a_block_by_its_peg_and_drop_it_on_another(controller, sim, arm, config):
+    blocks = {b.block_id: b for b in sim.ground_truth().blocks}
+    single, other = blocks["single1"], blocks["single2"]
+    controller.move_to(_peg_counts(arm, single, config.scene, lift_cm=6))
+    controller.move_to(_peg_counts(arm, single, config.scene))
+    controller.grip()
+    assert sim.ground_truth().held_block == "single1"
+    controller.move_to(_peg_counts(arm, single, config.scene, lift_cm=8))
+    above_other = _peg_counts(arm, other, config.scene, lift_cm=config.scene.block_size_cm + 1)
+    controller.move_to(above_other)
+    controller.ungrip()
+    truth = sim.ground_truth()
+    dropped = {b.block_id: b for b in truth.blocks}["single1"]
+    assert truth.held_block is None
+    assert dropped.position_world_cm[2] == pytest.approx(config.scene.block_size_cm)
+    assert dropped.position_world_cm[:2] == pytest.approx(other.position_world_cm[:2], abs=0.2)
+
+
+def test_a_target_beyond_a_limit_never_reaches_the_wire(controller, sim):
+    sent_before = sim.link.chars_sent
+    with pytest.raises(LimitRefused, match=r"motor E \(shoulder\).*theta2.*\[-35, 135\]"):
+        controller.move_to({"E": -400})
+    with pytest.raises(LimitRefused, match="gripper"):
+        controller.move_to({"A": 50})
+    # Mark IV reads positions for the guard; nothing that moves was sent.
+    assert sim.ground_truth().true_counts == {m: 0 for m in MOTOR_LETTERS}
+    if controller.protocol == "mark3":
+        assert sim.link.chars_sent == sent_before
+
+
+def test_stop_from_another_thread_halts_every_motor(config):
+    from rhino.sim import create_simulator, forget_simulator
+
+    for protocol in ("mark3", "mark4"):
+        sim = create_simulator(config, clock="fast")
+        c = open_controller(sim.url(protocol), protocol, config)
+        # A stop that lands before the move starts is cleared by it; request it mid-move.
+        original = c.line.exchange_line if protocol == "mark4" else c.line.exchange_fixed
+        calls = {"n": 0}
+
+        def counting(*args, _orig=original, _c=c, **kwargs):
+            calls["n"] += 1
+            if calls["n"] == 40:
+                threading.Thread(target=_c.stop).start()
+                threading.Event().wait(0.05)
+            return _orig(*args, **kwargs)
+
+        if protocol == "mark4":
+            c.line.exchange_line = counting
+        else:
+            c.line.exchange_fixed = counting
+        c.move_to({"F": 600, "E": 600})
+        truth = sim.ground_truth()
+        assert truth.moving == ()
+        assert 0 < truth.true_counts["F"] < 600
+        assert c.read_counts()["F"] == pytest.approx(truth.true_counts["F"], abs=1)
+        c.close()
+        forget_simulator(sim.name)
+
+
+def test_a_lost_device_is_a_typed_error_and_reconnect_works(sim, protocol, config):
+    c = open_controller(sim.url(protocol), protocol, config)
+    c.move_to({"F": 40})
+    sim.disconnect()
+    with pytest.raises(DeviceLost, match="disconnected"):
+        c.move_to({"F": 80})
+    sim.reconnect()
+    again = open_controller(sim.url(protocol), protocol, config)
+    if protocol == "mark4":
+        assert again.read_counts()["F"] == 40  # the controller kept its counts
+    again.close()
+
+
+def test_move_into_the_table_stalls(controller, sim, arm):
+    controller.move_to(arm.counts(arm.ik(30, 11, 5, 0, 0).solution.angles_deg))
+    with pytest.raises(MotorStalled) as info:
+        controller.move_to(arm.counts(arm.ik(30, 11, -4, 0, 0).solution.angles_deg))
+    truth = sim.ground_truth()
+    assert truth.collisions and truth.collisions[-1].obstacle == "the table"
+    assert truth.tool_position_world_cm[2] >= -0.01
+    assert set(info.value.motors) <= {"D", "E", "C"}
+    assert controller.status().stalled == tuple(sorted(info.value.motors))

@@ -1,0 +1,81 @@
+"""Both drivers against recorded byte exchanges: what they send and what they make of it."""
+
+import pytest
+from scripted_port import ScriptedPort
+
+from rhino.controller.errors import DeviceLost, ProtocolError
+from rhino.controller.mark3 import Mark3Controller
+from rhino.controller.mark4 import Mark4Controller
+
+MARK3_CONNECT = [(b"Q\r", b""), (b"A?\r", b" ")]
+
+
+def test_mark3_move_is_a_chunk_then_polls(config):
+    port = ScriptedPort(
+        MARK3_CONNECT + [(b"F+10\r", b""), (b"F?\r", b"*"), (b"F?\r", b"%"), (b"F?\r", b" ")]
+    )
+    arm = Mark3Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": 10})
+    assert arm.read_counts()["F"] == 10
+    assert port.script == []
+
+
+def test_mark3_garbled_poll_is_retried_and_logged(config):
+    port = ScriptedPort(
+        MARK3_CONNECT
+        + [(b"F-4\r", b""), (b"F?\r", b"\x00"), (b"\r", b""), (b"F?\r", b"!"), (b"F?\r", b" ")]
+    )
+    arm = Mark3Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": -4})
+    assert arm.read_counts()["F"] == -4
+    assert len(arm.fault_log) == 1 and "\\x00" in arm.fault_log[0]
+
+
+def test_mark3_chunk_not_taken_is_reported_not_resent(config):
+    port = ScriptedPort(MARK3_CONNECT + [(b"F+60\r", b""), (b"F?\r", b" ")])
+    arm = Mark3Controller(port, config)
+    arm.connect()
+    with pytest.raises(ProtocolError, match="did not take the move"):
+        arm.move_to({"F": 60})
+    assert port.written.count(b"F+60\r") == 1
+    assert arm.read_counts()["F"] == 0
+    assert "did not take" in arm.last_error
+
+
+def _pa(counts):
+    return [(f"PA,{m}\r".encode(), f"{counts.get(m, 0) * 4}\r".encode()) for m in "ABCDEF"]
+
+
+def test_mark4_move_sets_target_starts_and_waits(config):
+    script = (
+        [(b"\r", b""), (b"SE\r", b"0\r")]
+        + _pa({})  # the limit guard reads where the arm is
+        + _pa({})
+        + [(b"PD,F,40\r", b"0\r"), (b"MI\r", b"0\r"), (b"SA\r", b"32\r"), (b"SA\r", b"0\r")]
+        + _pa({"F": 10})
+    )
+    port = ScriptedPort(script)
+    arm = Mark4Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": 10})
+    assert port.script == []
+
+
+def test_mark4_refused_action_says_why(config):
+    script = [(b"\r", b""), (b"SE\r", b"0\r")] + _pa({}) + _pa({}) + [(b"PD,F,40\r", b"4\r")]
+    arm = Mark4Controller(ScriptedPort(script), config)
+    arm.connect()
+    with pytest.raises(Exception, match="busy with hard home"):
+        arm.move_to({"F": 10})
+
+
+def test_a_port_that_fails_is_device_lost(config):
+    class Unplugged(ScriptedPort):
+        def write(self, data):
+            raise OSError(5, "Input/output error")
+
+    arm = Mark3Controller(Unplugged([]), config)
+    with pytest.raises(DeviceLost, match="Input/output error"):
+        arm.connect()
