@@ -40,10 +40,17 @@ class SerialLine:
         self.char_s = _char_s(port)
         self.chars = 0
         self.exchanges = 0
+        self.waited_s = 0.0
 
     @property
     def line_time_s(self) -> float:
+        """Characters x character time: the least time the traffic took."""
         return self.chars * self.char_s
+
+    @property
+    def elapsed_s(self) -> float:
+        """Line time plus the read timeouts that ran out: time that surely passed."""
+        return self.line_time_s + self.waited_s
 
     def _lost(self, exc: Exception) -> DeviceLost:
         name = getattr(self.port, "port", None) or "the port"
@@ -62,6 +69,8 @@ class SerialLine:
         except (serial.SerialException, OSError, TypeError, ValueError) as exc:
             raise self._lost(exc) from None
         self.chars += len(data)
+        if len(data) < size:
+            self.waited_s += float(self.port.timeout or 0.0)
         return data
 
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
@@ -98,12 +107,14 @@ class SerialLine:
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.
 
-        The lone CR only ever completes a line the device already holds.
+        The lone CR only ever completes a line the device already holds. Input
+        is drained until the line has been quiet for a reply timeout, so a late
+        answer cannot be taken for the next one.
         """
         self.write(CR)
         old = self.port.timeout
         try:
-            self.port.timeout = 10 * self.char_s
+            self.port.timeout = self.reply_timeout_s
             while self.read(64):
                 pass
         except DeviceLost:

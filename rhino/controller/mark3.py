@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
@@ -45,6 +45,8 @@ from rhino.controller.mark3_protocol import (
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
 # A chunk is "not taken" only if it could not have finished this fast even at 1.5x speed.
 _SPEED_MARGIN = 1.5
+# ...and is sent again only if it could not have finished even at 3x speed.
+_PROOF_MARGIN = 3.0
 # A stall also needs this many polls without progress (a single slow answer is not one).
 _STALL_POLLS = 8
 
@@ -60,7 +62,7 @@ class _Motion:
     sent_line_s: float = 0.0
     idle_line_s: float = 0.0
     idle_polls: int = 0
-    history: list = field(default_factory=list)
+    resends: int = 0
 
 
 class Mark3Controller(Controller):
@@ -194,11 +196,16 @@ class Mark3Controller(Controller):
             message = f"motor {names} counts stalled short of the target (a collision?)"
             raise self.failed(MotorStalled(tuple(stalled_now), message))
 
+    def _send_move(self, m: str, n: int) -> None:
+        # The extra CR ends the line even if the first one was spoiled: then the
+        # poll that follows stands alone and shows the move was not taken.
+        self.line.send(move_command(m, n) + b"\r")
+
     def _send_chunk(self, m: str, mo: _Motion, n: int) -> None:
-        self.line.send(move_command(m, n))
+        self._send_move(m, n)
         mo.chunk, mo.fresh, mo.last = n, True, abs(n)
-        mo.sent_real_s, mo.sent_line_s = time.monotonic(), self.line.line_time_s
-        mo.idle_line_s, mo.idle_polls = self.line.line_time_s, 0
+        mo.sent_real_s, mo.sent_line_s = time.monotonic(), self.line.elapsed_s
+        mo.idle_line_s, mo.idle_polls = self.line.elapsed_s, 0
 
     def _poll(self, m: str, mo: _Motion, active: dict) -> str:
         r = self._steps(m)
@@ -209,28 +216,36 @@ class Mark3Controller(Controller):
             raise self._fault(ProtocolError(f"motor {m} reports {r} steps to go, more than the {mo.last} before", bytes([r + 32])))
         if mo.fresh:
             mo.fresh = False
-            elapsed = max(time.monotonic() - mo.sent_real_s, self.line.line_time_s - mo.sent_line_s)
+            elapsed = max(time.monotonic() - mo.sent_real_s, self.line.elapsed_s - mo.sent_line_s)
             if r == 0 and n / (self.speeds[m] * _SPEED_MARGIN) > elapsed:
+                sent = move_command(m, mo.chunk)
+                proof = n / (self.speeds[m] * _PROOF_MARGIN) > elapsed
+                if proof and mo.resends < self.config.controller.query_retries:
+                    # Not a blind re-send: the chunk could not have run in so short a time.
+                    self.note_fault(f"motor {m} did not take the move {sent!r}; sent again")
+                    mo.resends += 1
+                    self._send_chunk(m, mo, mo.chunk)
+                    return "moving"
                 self._halt({k: v for k, v in active.items() if k != m})
                 raise self._fault(
                     ProtocolError(
-                        f"motor {m} did not take the move {move_command(m, mo.chunk)!r} "
-                        "(it reports 0 steps to go at once); not re-sent",
+                        f"motor {m} did not take the move {sent!r} (it reports 0 steps to go at once); "
+                        "not re-sent",
                         b" ",
                     )
                 )
         self.counts[m] = mo.base + sign * (n - r)
         if r < mo.last:
-            mo.last, mo.idle_line_s, mo.idle_polls = r, self.line.line_time_s, 0
+            mo.last, mo.idle_line_s, mo.idle_polls = r, self.line.elapsed_s, 0
         else:
             mo.idle_polls += 1
         if r == 0:
             mo.base += mo.chunk
             mo.chunk = 0
             return "done"
-        stalled = self.line.line_time_s - mo.idle_line_s >= self.config.controller.stall_line_s
+        stalled = self.line.elapsed_s - mo.idle_line_s >= self.config.controller.stall_line_s
         if stalled and mo.idle_polls >= _STALL_POLLS:
-            self._cancel(m, -sign * r)
+            self._cancel_stalled(m, r, sign)
             mo.chunks.clear()
             return "stalled"
         return "moving"
@@ -239,24 +254,54 @@ class Mark3Controller(Controller):
         self.note_fault(str(exc))
         return self.failed(exc)
 
-    def _cancel(self, m: str, counter: int) -> None:
-        """Empty a motor's steps to go by sending their opposite (the only way on a Mark III)."""
-        if counter:
-            self.line.send(move_command(m, counter))
+    def _settle(self, m: str) -> None:
         for _ in range(200):
             if self._steps(m) == 0:
                 return
-        raise ControllerError(f"motor {m} does not settle after a stop")
+        raise self.failed(ControllerError(f"motor {m} does not settle after a stop"))
+
+    def _cancel_stalled(self, m: str, r: int, sign: int) -> None:
+        """Empty a stalled motor's steps to go by sending their opposite (the Mark III's only way).
+
+        A stalled motor's steps to go stand still, so an unchanged reading after
+        the counter-move proves it was not taken; only then is a fresh one sent.
+        """
+        for _ in range(self.config.controller.query_retries + 1):
+            self._send_move(m, -sign * r)
+            now = self._steps(m)
+            if now != r:
+                self._settle(m)
+                return
+            self.note_fault(f"motor {m} did not take the counter-move {move_command(m, -sign * r)!r}")
+        raise self.failed(ControllerError(f"motor {m} does not take a stop"))
 
     def _halt(self, active: Mapping[str, _Motion]) -> None:
-        """Stop every motor in flight where it was when last asked; counts stay exact."""
+        """Stop every motor in flight where it was when last asked; counts stay exact.
+
+        The counter-move takes the motor back to where it was at the reading.
+        A few steps to go are simply let run (a counter-move that small cannot
+        be told taken from not taken).
+        """
         for m, mo in active.items():
             if mo.chunk == 0:
                 continue
-            r = self._steps(m)
             sign = 1 if mo.chunk > 0 else -1
-            self.counts[m] = mo.base + sign * (abs(mo.chunk) - r)
-            self._cancel(m, -sign * r)
+            n = abs(mo.chunk)
+            for _ in range(self.config.controller.query_retries + 1):
+                r = self._steps(m)
+                self.counts[m] = mo.base + sign * (n - r)
+                if r < 8:
+                    self._settle(m)
+                    self.counts[m] = mo.base + mo.chunk
+                    break
+                self._send_move(m, -sign * r)
+                after = self._steps(m)
+                if after <= max(3, r // 2):
+                    self._settle(m)
+                    break
+                self.note_fault(f"motor {m} did not take the stop {move_command(m, -sign * r)!r}; asking again")
+            else:
+                raise self.failed(ControllerError(f"motor {m} does not take a stop"))
             mo.chunk = 0
             mo.chunks.clear()
 

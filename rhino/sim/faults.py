@@ -1,5 +1,6 @@
 """Fault injection on the simulated serial line: drop, corrupt or delay bytes; unplug.
 
+A delayed byte holds up the line: it and everything after it come late.
 A corrupted byte has one of its 7 data bits flipped. On a 7E2 line the
 receiver's parity check catches a single flipped bit: the simulated
 controller sees a parity error, and the host reads a NUL in its place (what a

@@ -90,8 +90,9 @@ class SimLink:
                 kind = self.faults.decide("to_device", byte, arrival)
                 if kind == "drop":
                     continue
-                if kind == "delay":
+                if kind == "delay":  # the line holds: this byte and all after it come late
                     arrival += int(self.faults.delay_s * NS_PER_S)
+                    self._tx_free_ns = arrival
                 heapq.heappush(self._incoming, (arrival, next(self._seq), byte & 0x7F, kind != "corrupt"))
 
     def read(self, size: int, timeout_s: float | None) -> bytes:
@@ -163,4 +164,5 @@ class SimLink:
                     out = 0  # the host's tty reports a parity error as NUL
                 if kind == "delay":
                     available += int(self.faults.delay_s * NS_PER_S)
+                    self._rx_free_ns = available
                 heapq.heappush(self._outgoing, (available, next(self._seq), out))

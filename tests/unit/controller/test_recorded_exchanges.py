@@ -12,7 +12,7 @@ MARK3_CONNECT = [(b"Q\r", b""), (b"A?\r", b" ")]
 
 def test_mark3_move_is_a_chunk_then_polls(config):
     port = ScriptedPort(
-        MARK3_CONNECT + [(b"F+10\r", b""), (b"F?\r", b"*"), (b"F?\r", b"%"), (b"F?\r", b" ")]
+        MARK3_CONNECT + [(b"F+10\r\r", b""), (b"F?\r", b"*"), (b"F?\r", b"%"), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
     arm.connect()
@@ -24,7 +24,7 @@ def test_mark3_move_is_a_chunk_then_polls(config):
 def test_mark3_garbled_poll_is_retried_and_logged(config):
     port = ScriptedPort(
         MARK3_CONNECT
-        + [(b"F-4\r", b""), (b"F?\r", b"\x00"), (b"\r", b""), (b"F?\r", b"!"), (b"F?\r", b" ")]
+        + [(b"F-4\r\r", b""), (b"F?\r", b"\x00"), (b"\r", b""), (b"F?\r", b"!"), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
     arm.connect()
@@ -33,13 +33,26 @@ def test_mark3_garbled_poll_is_retried_and_logged(config):
     assert len(arm.fault_log) == 1 and "\\x00" in arm.fault_log[0]
 
 
-def test_mark3_chunk_not_taken_is_reported_not_resent(config):
-    port = ScriptedPort(MARK3_CONNECT + [(b"F+60\r", b""), (b"F?\r", b" ")])
+def test_mark3_chunk_not_taken_is_sent_again_only_on_proof(config):
+    # 0 steps to go a few ms after a 60-count chunk: it cannot have run, so it was lost.
+    port = ScriptedPort(
+        MARK3_CONNECT
+        + [(b"F+60\r\r", b""), (b"F?\r", b" "), (b"F+60\r\r", b""), (b"F?\r", b"["), (b"F?\r", b" ")]
+    )
+    arm = Mark3Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": 60})
+    assert arm.read_counts()["F"] == 60
+    assert any("did not take" in f for f in arm.fault_log)
+
+
+def test_mark3_gives_up_on_a_chunk_that_is_never_taken(config):
+    lost = [(b"F+60\r\r", b""), (b"F?\r", b" ")]
+    port = ScriptedPort(MARK3_CONNECT + lost * (config.controller.query_retries + 1))
     arm = Mark3Controller(port, config)
     arm.connect()
     with pytest.raises(ProtocolError, match="did not take the move"):
         arm.move_to({"F": 60})
-    assert port.written.count(b"F+60\r") == 1
     assert arm.read_counts()["F"] == 0
     assert "did not take" in arm.last_error
 
