@@ -104,6 +104,12 @@ class SerialLine:
         self.exchanges += 1
         self.write(command)
 
+    def discard_input(self) -> None:
+        try:
+            self.port.reset_input_buffer()
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise self._lost(exc) from None
+
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.
 
@@ -112,19 +118,6 @@ class SerialLine:
         answer cannot be taken for the next one.
         """
         self.write(CR)
-        old = self.port.timeout
-        try:
-            self.port.timeout = self.reply_timeout_s
-            while self.read(64):
-                pass
-        except DeviceLost:
-            raise
-        finally:
-            try:
-                self.port.timeout = old
-            except (serial.SerialException, OSError, ValueError):
-                pass
-        try:
-            self.port.reset_input_buffer()
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise self._lost(exc) from None
+        while self.read(64):  # the port's timeout is the reply timeout
+            pass
+        self.discard_input()

@@ -77,7 +77,9 @@ class Mark4Controller(Controller):
     # ------------------------------------------------------------ interface
     def connect(self) -> None:
         with self.action():
-            self.line.resync()
+            # End any half line a previous session left; a stale answer is retried away.
+            self.line.write(b"\r")
+            self.line.discard_input()
             self._query(command("SE"))
 
     def read_counts(self) -> dict[str, int]:
