@@ -31,6 +31,13 @@ HANDLER_PACKAGE = "rhino.sim.urlhandlers"
 if HANDLER_PACKAGE not in serial.protocol_handler_packages:
     serial.protocol_handler_packages.append(HANDLER_PACKAGE)
 
+try:  # pyserial lets a refused tcsetattr through as termios.error
+    import termios
+
+    _TERMIOS_ERRORS: tuple[type[Exception], ...] = (termios.error,)
+except ImportError:  # pragma: no cover - not POSIX
+    _TERMIOS_ERRORS = ()
+
 PROTOCOLS = ("mark3", "mark4")
 DEFAULT_SIM_URL = "rhinosim://?protocol={protocol}&clock={clock}"
 
@@ -61,7 +68,7 @@ def open_port(url: str, protocol: str, config: RobotConfig):
             timeout=config.controller.reply_timeout_s,
             write_timeout=2.0,
         )
-    except (serial.SerialException, OSError, ValueError) as exc:
+    except (serial.SerialException, OSError, ValueError, *_TERMIOS_ERRORS) as exc:
         raise DeviceLost(f"cannot open the controller port {url}: {exc}") from None
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import select
+import termios
 import threading
 import tty
 
@@ -51,6 +52,20 @@ class PtyServer:
             return _IDLE_WAIT_S
         return max(0.0, min(_IDLE_WAIT_S, (upcoming - self.simulator.clock.now_ns()) / NS_PER_S))
 
+    def _let_the_next_client_in(self) -> None:
+        """Clear the 2-stop-bit flag a client left on the pty.
+
+        The Linux pty forces CS8 without parity; with CSTOPB also set, the next
+        client's request for 7E2 is refused (EINVAL). A pty ignores all of it anyway.
+        """
+        try:
+            attrs = termios.tcgetattr(self._slave_fd)
+            if attrs[2] & termios.CSTOPB:
+                attrs[2] &= ~termios.CSTOPB
+                termios.tcsetattr(self._slave_fd, termios.TCSANOW, attrs)
+        except (termios.error, OSError):
+            pass
+
     def serve_forever(self) -> None:
         """Serve until `stop_event` is set (or KeyboardInterrupt)."""
         try:
@@ -63,6 +78,8 @@ class PtyServer:
                         data = b""
                     if data:
                         self.link.write(data)
+                else:
+                    self._let_the_next_client_in()
                 self._deliver()
         finally:
             self.close()

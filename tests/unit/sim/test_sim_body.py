@@ -1,0 +1,77 @@
+"""The simulated body on its own: speeds, switches, Mark IV homing, the gripper."""
+
+import pytest
+
+from rhino.sim.clock import VirtualClock
+from rhino.sim.robot import SimulatedRhino
+from rhino.sim.servers import Mark3Server, Mark4Server
+
+
+def feed(server, text):
+    out = b""
+    for c in text:
+        out += server.receive(c)
+    return out
+
+
+@pytest.fixture
+def body(config):
+    return SimulatedRhino(config, VirtualClock())
+
+
+def test_motors_move_at_their_configured_speed(body, config):
+    body.add_relative("E", 260)
+    body.advance_to_ns(500_000_000)
+    assert body.position("E") == pytest.approx(config.motors["E"].speed_counts_per_s * 0.5)
+
+
+def test_limit_switches_close_only_near_true_home(body, config):
+    assert body.switch_closed("D")
+    body.add_relative("D", 40)
+    body.advance_to_ns(1_000_000_000)
+    assert not body.switch_closed("D")
+
+
+def test_mark3_server_bytes(body):
+    s = Mark3Server(body)
+    assert feed(s, b"I\r") == bytes([64])  # all closed at home
+    assert feed(s, b"D+90\r") == b""
+    assert feed(s, b"D?\r") == bytes([32 + 90])
+    assert feed(s, b"D+96\r") == b""  # beyond one command: ignored
+    assert feed(s, b"Q\r") == b""
+    assert feed(s, b"D?\r") == b" "
+    assert feed(s, b"nonsense\r") == b""
+
+
+def test_mark4_server_bytes(body, config):
+    s = Mark4Server(body)
+    assert feed(s, b"PD,F,400\r") == b"0\r"
+    assert feed(s, b"SA\r") == b"0\r"  # a target alone does not start
+    assert feed(s, b"MI\r") == b"0\r"
+    assert feed(s, b"SA\r") == b"32\r"
+    assert feed(s, b"XX\r") == b"1\r"
+    assert feed(s, b"PD,Z,1\r") == b"2\r"
+    assert feed(s, b"PA,Z\r") == b""  # a query with a bad argument: no answer
+    assert feed(s, b"SE\r") == b"2\r"
+    body.advance_to_ns(2_000_000_000)
+    assert feed(s, b"PA,F\r") == b"400\r"  # 100 config counts x 4
+    assert feed(s, b"RL\r") == b"32\r"  # F's switch open
+
+
+def test_mark4_hard_home_zeroes_after_a_slip(body):
+    s = Mark4Server(body)
+    # As a collision leaves it: the link at 100 counts, the encoder 30 ahead.
+    body.motors["E"].encoder, body.motors["E"].true = 130.0, 100.0
+    assert feed(s, b"HH\r") == b"0\r"
+    assert feed(s, b"MI\r") == b"4\r"  # busy homing
+    body.advance_to_ns(10_000_000_000)
+    assert feed(s, b"SA\r") == b"0\r"
+    truth = body.ground_truth()
+    assert truth.encoder_counts["E"] == 0 and truth.true_counts["E"] == 0
+
+
+def test_gripper_opening_follows_motor_a(body, config):
+    assert body.ground_truth().gripper_opening_cm == pytest.approx(config.sim.gripper_max_opening_cm)
+    body.add_relative("A", config.gripper.closed_counts)
+    body.advance_to_ns(5_000_000_000)
+    assert body.ground_truth().gripper_opening_cm == pytest.approx(0.0)
