@@ -74,19 +74,19 @@ def symbolic_fk(table: DHTable) -> SymbolicFK:
     q = sp.symbols(f"q1:{n + 1}", real=True)
     values: dict[str, float] = {}
     transform = sp.eye(4)
-    for i, row in enumerate(table.rows, start=1):
-        def length(name: str, value: float) -> sp.Expr:
-            if value == 0:
-                return sp.Integer(0)
-            values[f"{name}{i}"] = value
-            return sp.Symbol(f"{name}{i}", real=True)
+    def length(name: str, value: float) -> sp.Expr:
+        if value == 0:
+            return sp.Integer(0)
+        values[name] = value
+        return sp.Symbol(name, real=True)
 
-        a = length("a", row.a_cm)
+    for i, row in enumerate(table.rows, start=1):
+        a = length(f"a{i}", row.a_cm)
         if row.joint_type == "prismatic":
-            d = length("d", row.d_cm) + q[i - 1]
+            d = length(f"d{i}", row.d_cm) + q[i - 1]
             theta = _exact_angle(row.theta_offset_deg)
         else:
-            d = length("d", row.d_cm)
+            d = length(f"d{i}", row.d_cm)
             theta = q[i - 1] + _exact_angle(row.theta_offset_deg)
         transform = transform * _link(a, _exact_angle(row.alpha_deg), d, theta)
     simplified = transform.applyfunc(lambda e: sp.trigsimp(sp.expand(e)))
