@@ -123,6 +123,11 @@ class Mark3Controller(Controller):
     def read_counts(self) -> dict[str, int]:
         return dict(self.counts)
 
+    def poll_steps(self) -> dict[str, int]:
+        """Steps still to go of all six motors (one `m?` each): the polling loop's unit."""
+        with self.lock:
+            return {m: self._steps(m) for m in MOTOR_LETTERS}
+
     def status(self) -> ControllerStatus:
         with self.lock:
             moving = tuple(m for m in MOTOR_LETTERS if self._steps(m) > 0 and m not in self.stalled)

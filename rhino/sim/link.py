@@ -109,8 +109,7 @@ class SimLink:
                     out.append(heapq.heappop(self._outgoing)[2])
                 if len(out) >= size or now >= deadline:
                     return bytes(out)
-                upcoming = [q[0][0] for q in (self._outgoing, self._incoming) if q]
-                next_ns = min(upcoming) if upcoming else math.inf
+                next_ns = self._next_wake_ns()
             self.clock.wait_until_ns(int(min(next_ns, deadline)))
             self._check()
 
@@ -127,6 +126,20 @@ class SimLink:
             self._process_until(now)
             self._outgoing = [e for e in self._outgoing if e[0] > now]
             heapq.heapify(self._outgoing)
+
+    def _next_wake_ns(self) -> float:
+        """The next moment something can reach the host: a reply byte, or a CR at the device.
+
+        Only a CR makes the controller act, so the characters before it need no wake-up
+        of their own (one sleep per command instead of one per character).
+        """
+        upcoming = [self._outgoing[0][0]] if self._outgoing else []
+        crs = [t for t, _, byte, _ in self._incoming if byte == 0x0D]
+        if crs:
+            upcoming.append(min(crs))
+        elif self._incoming:
+            upcoming.append(max(t for t, _, _, _ in self._incoming))
+        return min(upcoming) if upcoming else math.inf
 
     def next_event_ns(self) -> int | None:
         """When the next character arrives at either end (None: the line is quiet)."""

@@ -89,7 +89,7 @@ def test_stop_from_another_thread_halts_every_motor(config):
         original = c.line.exchange_line if protocol == "mark4" else c.line.exchange_fixed
         calls = {"n": 0}
 
-        def counting(*args, _orig=original, _c=c, **kwargs):
+        def counting(*args, _orig=original, _c=c, calls=calls, **kwargs):
             calls["n"] += 1
             if calls["n"] == 40:
                 threading.Thread(target=_c.stop).start()
