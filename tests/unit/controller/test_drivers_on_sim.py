@@ -68,15 +68,19 @@ def test_pick_a_block_by_its_peg_and_drop_it_on_another(controller, sim, arm, co
 
 
 def test_a_target_beyond_a_limit_never_reaches_the_wire(controller, sim):
-    sent_before = sim.link.chars_sent
+    written = []
+    real_write = controller.port.write
+    controller.port.write = lambda data: written.append(bytes(data)) or real_write(data)
     with pytest.raises(LimitRefused, match=r"motor E \(shoulder\).*theta2.*\[-35, 135\]"):
         controller.move_to({"E": -400})
     with pytest.raises(LimitRefused, match="gripper"):
         controller.move_to({"A": 50})
-    # Mark IV reads positions for the guard; nothing that moves was sent.
+    with pytest.raises(LimitRefused, match="theta2"):
+        controller.jog("E", -300)
+    # Only read-back queries went out (the Mark IV guard reads positions): no move, no start.
+    assert all(w.startswith(b"PA,") for w in written), written
     assert sim.ground_truth().true_counts == {m: 0 for m in MOTOR_LETTERS}
-    if controller.protocol == "mark3":
-        assert sim.link.chars_sent == sent_before
+    assert "nothing sent" in controller.status().error
 
 
 def test_stop_from_another_thread_halts_every_motor(config):
