@@ -135,6 +135,27 @@ class Controller(abc.ABC):
     def connect(self) -> None:
         """Reset or greet the controller; raises if it does not answer."""
 
+    def reconnect(self) -> None:
+        """Open the same port again after a DeviceLost and greet the controller.
+
+        A Mark III host keeps its counts; if the line was lost mid-move they may
+        be off, so hard home before trusting them.
+        """
+        from rhino.controller import open_port
+        from rhino.controller.line import SerialLine
+
+        url = getattr(self.port, "port", None)
+        if not url:
+            raise RhinoError("this controller's port has no name to reopen")
+        self.close()
+        self.port = open_port(url, self.protocol, self.config)
+        self.line = SerialLine(self.port, self.config.controller.reply_timeout_s)
+        self.greet()
+
+    def greet(self) -> None:
+        """The exchange that proves a controller answers (after connect or a reconnect)."""
+        self.connect()
+
     def close(self) -> None:
         try:
             self.port.close()

@@ -115,10 +115,14 @@ class Mark3Controller(Controller):
 
     # ------------------------------------------------------------ interface
     def connect(self) -> None:
+        """Reset the controller; the host's counts start at 0 (the arm at hard home)."""
+        self.greet()
+        self.counts = {m: 0 for m in MOTOR_LETTERS}
+
+    def greet(self) -> None:
         with self.action():
             self.line.send(RESET)
             self._steps("A")  # proves something answers like a Mark III
-            self.counts = {m: 0 for m in MOTOR_LETTERS}
 
     def read_counts(self) -> dict[str, int]:
         return dict(self.counts)

@@ -120,10 +120,11 @@ def test_a_lost_device_is_a_typed_error_and_reconnect_works(sim, protocol, confi
     with pytest.raises(DeviceLost, match="disconnected"):
         c.move_to({"F": 80})
     sim.reconnect()
-    again = open_controller(sim.url(protocol), protocol, config)
-    if protocol == "mark4":
-        assert again.read_counts()["F"] == 40  # the controller kept its counts
-    again.close()
+    c.reconnect()
+    assert c.read_counts()["F"] == 40  # Mark IV: the controller's counts; Mark III: the host's
+    c.move_to({"F": 0})
+    assert sim.ground_truth().true_counts["F"] == 0
+    c.close()
 
 
 def test_move_into_the_table_stalls(controller, sim, arm):

@@ -1,6 +1,8 @@
 """The simulated body on its own: speeds, switches, Mark IV homing, the gripper."""
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from rhino.sim.clock import VirtualClock
 from rhino.sim.robot import SimulatedRhino
@@ -75,3 +77,18 @@ def test_gripper_opening_follows_motor_a(body, config):
     body.add_relative("A", config.gripper.closed_counts)
     body.advance_to_ns(5_000_000_000)
     assert body.ground_truth().gripper_opening_cm == pytest.approx(0.0)
+
+
+@given(st.lists(st.tuples(st.binary(max_size=8), st.booleans()), max_size=12))
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_fuzz_the_firmware_answers_only_bytes(config, chunks):
+    """Any bytes, spoiled or not, give well-formed answers or none; nothing raises."""
+    body = SimulatedRhino(config, VirtualClock())
+    for server in (Mark3Server(body), Mark4Server(body)):
+        for data, ok in chunks:
+            for c in data + b"\r":
+                out = server.receive(c & 0x7F, ok)
+                if isinstance(server, Mark3Server):
+                    assert len(out) <= 1
+                else:
+                    assert out == b"" or (out.endswith(b"\r") and int(out[:-1]) is not None)
