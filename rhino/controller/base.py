@@ -104,6 +104,10 @@ class Controller(abc.ABC):
         self.stop_requested = threading.Event()
         self.fault_log: list[str] = []
         self.last_error: str | None = None
+        # What the last exchanges showed, for a display that must not wait for a move.
+        self.known_counts: dict[str, int] = {m: 0 for m in MOTOR_LETTERS}
+        self.known_moving: tuple[str, ...] = ()
+        self.known_stalled: tuple[str, ...] = ()
 
     @property
     def simulator(self):
@@ -203,6 +207,16 @@ class Controller(abc.ABC):
 
     @abc.abstractmethod
     def status(self) -> ControllerStatus: ...
+
+    def snapshot(self) -> ControllerStatus:
+        """The status as last seen, without touching the line (safe during a move)."""
+        return ControllerStatus(
+            counts=dict(self.known_counts),
+            moving=self.known_moving,
+            stalled=self.known_stalled,
+            limit_switches={},
+            error=self.last_error,
+        )
 
     def guard(self, targets: Mapping[str, int]) -> None:
         """Refuse, before anything is sent, targets beyond the joint limits."""

@@ -72,7 +72,7 @@ class Mark3Controller(Controller):
         super().__init__(port, config)
         c = config.controller
         self.line = SerialLine(port, c.reply_timeout_s)
-        self.counts = {m: 0 for m in MOTOR_LETTERS}
+        self.counts = self.known_counts  # the host's counts are the live ones
         self.stalled: set[str] = set()
         self.max_chunk = min(c.chunk_max_counts, 95)
         speeds = {m: config.motors[m].speed_counts_per_s for m in config.motors}
@@ -117,7 +117,7 @@ class Mark3Controller(Controller):
     def connect(self) -> None:
         """Reset the controller; the host's counts start at 0 (the arm at hard home)."""
         self.greet()
-        self.counts = {m: 0 for m in MOTOR_LETTERS}
+        self.counts.update({m: 0 for m in MOTOR_LETTERS})
 
     def greet(self) -> None:
         with self.action():
@@ -180,7 +180,20 @@ class Mark3Controller(Controller):
         for m in active:
             self.stalled.discard(m)
         stalled_now: list[str] = []
+        try:
+            self._drive(active, stalled_now, stall_ok)
+        finally:
+            self.known_moving = ()
+            self.known_stalled = tuple(sorted(self.stalled | set(stalled_now)))
+        if stalled_now:
+            self.stalled.update(stalled_now)
+            names = ", ".join(f"{m} at {self.counts[m]}" for m in stalled_now)
+            message = f"motor {names} counts stalled short of the target (a collision?)"
+            raise self.failed(MotorStalled(tuple(stalled_now), message))
+
+    def _drive(self, active: dict, stalled_now: list[str], stall_ok) -> None:
         while active:
+            self.known_moving = tuple(sorted(active))
             if self.stop_requested.is_set():
                 self._halt(active)
                 self.stop_requested.clear()
@@ -199,11 +212,6 @@ class Mark3Controller(Controller):
                     del active[m]
                     if m not in stall_ok:
                         stalled_now.append(m)
-        if stalled_now:
-            self.stalled.update(stalled_now)
-            names = ", ".join(f"{m} at {self.counts[m]}" for m in stalled_now)
-            message = f"motor {names} counts stalled short of the target (a collision?)"
-            raise self.failed(MotorStalled(tuple(stalled_now), message))
 
     def _send_move(self, m: str, n: int) -> None:
         # The extra CR ends the line even if the first one was spoiled: then the

@@ -69,10 +69,13 @@ class Mark4Controller(Controller):
             raise ControllerError(f"the controller refused {cmd!r}: {error_text(code)} (code {code})")
 
     def _position(self, m: str) -> int:
-        return int(round(self._query(command("PA", m)) / self.scale))
+        counts = int(round(self._query(command("PA", m)) / self.scale))
+        self.known_counts[m] = counts
+        return counts
 
     def _moving(self) -> tuple[str, ...]:
-        return bitmask_letters(self._query(command("SA"), parse_bitmask))
+        self.known_moving = bitmask_letters(self._query(command("SA"), parse_bitmask))
+        return self.known_moving
 
     # ------------------------------------------------------------ interface
     def connect(self) -> None:
@@ -149,6 +152,7 @@ class Mark4Controller(Controller):
             return  # stopped
         reached = self.read_counts()
         short = tuple(m for m, t in targets.items() if abs(reached[m] - t) > 1)
+        self.known_stalled = tuple(sorted(self.stalled | set(short)))
         if short:
             self.stalled.update(short)
             names = ", ".join(f"{m} at {reached[m]} (target {targets[m]})" for m in short)
@@ -162,7 +166,10 @@ class Mark4Controller(Controller):
                 self._act(command("MA"))
                 self.stop_requested.clear()
                 return False
-            if not self._moving():
+            moving = self._moving()
+            if not moving:
                 return True
+            for m in moving:  # keeps `snapshot()` live for a display
+                self._position(m)
             if self.line.line_time_s > budget_s:
                 raise Timeout(f"the motors are still moving after {budget_s:.0f} s of polling", b"")

@@ -136,3 +136,20 @@ def test_move_into_the_table_stalls(controller, sim, arm):
     assert truth.tool_position_world_cm[2] >= -0.01
     assert set(info.value.motors) <= {"D", "E", "C"}
     assert controller.status().stalled == tuple(sorted(info.value.motors))
+
+
+def test_snapshot_shows_a_move_in_progress_without_the_line(controller):
+    seen = []
+    name = "exchange_line" if controller.protocol == "mark4" else "exchange_fixed"
+    original = getattr(controller.line, name)
+
+    def spying(*args, **kwargs):
+        if len(seen) < 200:
+            seen.append(controller.snapshot())
+        return original(*args, **kwargs)
+
+    setattr(controller.line, name, spying)
+    controller.move_to({"F": 300})
+    mid = [s for s in seen if "F" in s.moving and 0 < s.counts["F"] < 300]
+    assert mid, "a snapshot taken during the move shows F moving part way"
+    assert controller.snapshot().moving == () and controller.snapshot().counts["F"] == 300
