@@ -107,8 +107,13 @@ class Mark4Controller(Controller):
     def move_to(self, targets: Mapping[str, int]) -> None:
         with self.action():
             self.guard(targets)
-            self._go(targets, lambda: [self._act(command("PD", m, t * self.scale)) for m, t in targets.items()]
-                     + [self._act(command("MI"))])
+            self._go(targets, lambda: self._start(targets))
+
+    def _start(self, targets: Mapping[str, int]) -> None:
+        for m, t in targets.items():
+            self._act(command("PD", m, t * self.scale))
+        # One motor: start just that one (`MS`), so a target left on another stays put.
+        self._act(command("MS", next(iter(targets))) if len(targets) == 1 else command("MI"))
 
     def _gripper(self, counts: int) -> None:
         with self.action():

@@ -66,7 +66,7 @@ def test_mark4_move_sets_target_starts_and_waits(config):
         [(b"\r", b""), (b"SE\r", b"0\r")]
         + _pa({})  # the limit guard reads where the arm is
         + _pa({})
-        + [(b"PD,F,40\r", b"0\r"), (b"MI\r", b"0\r"), (b"SA\r", b"32\r"), (b"PA,F\r", b"20\r")]
+        + [(b"PD,F,40\r", b"0\r"), (b"MS,F\r", b"0\r"), (b"SA\r", b"32\r"), (b"PA,F\r", b"20\r")]
         + [(b"SA\r", b"0\r")]
         + _pa({"F": 10})
     )
