@@ -5,7 +5,7 @@ import pytest
 from rhino.controller import ControllerError, open_controller
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1, 2, 3])
 def test_one_percent_corruption_moves_right_or_reports(sim, protocol, config, seed):
     c = open_controller(sim.url(protocol), protocol, config)
     sim.inject_faults(corrupt_fraction=0.01, seed=seed)
@@ -28,9 +28,12 @@ def test_one_percent_corruption_moves_right_or_reports(sim, protocol, config, se
             assert truth.true_counts[m] == pytest.approx(n, abs=1), f"{m} moved wrongly"
         reported += len(c.fault_log) - before_faults
     injected = sim.faults.injected
-    assert injected, "the test must actually inject faults"
-    # Each corrupted byte spoils one exchange; a driver that shrugged one off would fall short.
-    assert len(c.fault_log) >= len(injected) * 0.8
+    assert len(injected) >= 5, "the test must actually inject faults"
+    # Every fault is reported. Faults within one recovery (a resync waits a reply
+    # timeout, 0.5 s) spoil the same exchange, so they count once.
+    times = [f.time_ns for f in injected]
+    episodes = sum(1 for i, t in enumerate(times) if i == 0 or t - times[i - 1] > 600_000_000)
+    assert len(c.fault_log) >= episodes
     c.close()
 
 
