@@ -141,6 +141,8 @@ class Mark4Server(_LineServer):
             return self._query(name, args)
         if r.homing and name not in ("MA", "MM"):
             return ERROR_BUSY_HOMING
+        if name in ("MI", "MS", "HH", "HG", "GC", "GO"):
+            r.error_code = 0  # the last error is that of the last motion
         self._act(name, args)
         return 0
 
@@ -164,7 +166,6 @@ class Mark4Server(_LineServer):
         elif name == "PR":
             r.set_target(args[0], r.motors[args[0]].target + int(args[1]) / self.scale)
         elif name == "MI":
-            r.error_code = 0
             r.start()
         elif name == "MS":
             r.start((args[0],))
@@ -175,7 +176,6 @@ class Mark4Server(_LineServer):
         elif name == "HH":
             r.begin_hard_home()
         elif name == "HG":
-            r.error_code = 0
             r.soft_home()
         elif name in ("GC", "GO"):
             r.set_target(g.motor, g.closed_counts if name == "GC" else g.open_counts)
