@@ -20,7 +20,7 @@ import time
 
 import serial
 
-from rhino.controller.errors import DeviceLost, Timeout
+from rhino.controller.errors import DeviceLost, ProtocolError, Timeout
 
 CR = b"\r"
 
@@ -73,9 +73,20 @@ class SerialLine:
             self.waited_s += float(self.port.timeout or 0.0)
         return data
 
+    def _no_strays(self, command: bytes) -> None:
+        """Bytes waiting before a query are no answer to it: show them, do not misread them."""
+        try:
+            waiting = self.port.in_waiting
+        except (serial.SerialException, OSError, ValueError, AttributeError):
+            return
+        if waiting:
+            raw = self.read(waiting)
+            raise ProtocolError(f"unexpected bytes from the controller before {command!r}", raw)
+
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
         """Send a command; read exactly `reply_size` bytes or raise Timeout."""
         self.exchanges += 1
+        self._no_strays(command)
         self.write(command)
         raw = self.read(reply_size)
         if len(raw) < reply_size:
@@ -85,6 +96,7 @@ class SerialLine:
     def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
         """Send a command; read up to and including CR, or raise Timeout."""
         self.exchanges += 1
+        self._no_strays(command)
         self.write(command)
         raw = bytearray()
         deadline = time.monotonic() + max(self.reply_timeout_s, 0.0) * 2

@@ -325,9 +325,9 @@ class Mark3Controller(Controller):
     # ------------------------------------------------------------ hard home
     def _home_motor(self, m: str) -> None:
         if self._switch_open(m):
-            legs = [-self.counts[m]] if self.counts[m] else []
+            limit = self._search_span(m)
+            legs = [-self.counts[m]] if 0 < abs(self.counts[m]) <= limit else []
             amplitude, searched, direction = 100, 0, 1
-            limit = self.config.controller.home_search_counts
             while searched < limit:
                 legs.append(direction * amplitude)
                 searched += amplitude
@@ -348,6 +348,21 @@ class Mark3Controller(Controller):
         self._step_until(m, +1, want_open=True)
         high = self.counts[m] - 1
         self._run({m: (low + high) // 2 - self.counts[m]})
+
+    def _search_span(self, m: str) -> int:
+        """How far to look for a switch: the joint's travel in counts, at most `home_search_counts`.
+
+        The counts are not trusted before hard home, so the joint limits cannot be
+        applied to the search itself; bounding it by the travel keeps it sane.
+        """
+        cap = self.config.controller.home_search_counts
+        g = self.config.gripper
+        if m == g.motor:
+            return min(cap, abs(g.closed_counts - g.open_counts) + 20)
+        motor = self.config.motors[m]
+        limits = self.config.limits_deg
+        travel_deg = 360.0 if limits is None else limits[max(motor.follows) - 1][1] - limits[max(motor.follows) - 1][0]
+        return min(cap, int(travel_deg * abs(motor.counts_per_deg)))
 
     def _step_until(self, m: str, step: int, want_open: bool) -> None:
         for _ in range(100):

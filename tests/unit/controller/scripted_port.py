@@ -31,6 +31,10 @@ class ScriptedPort:
         del self.pending[:size]
         return out
 
+    @property
+    def in_waiting(self):
+        return len(self.pending)
+
     def reset_input_buffer(self):
         self.pending.clear()
 

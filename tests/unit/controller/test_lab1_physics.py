@@ -34,3 +34,25 @@ def test_hard_home_from_an_unknown_pose(controller, sim):
     truth = sim.ground_truth()
     assert all(abs(truth.true_counts[m]) <= 1 for m in "ABCDEF")
     assert controller.read_counts() == {m: 0 for m in "ABCDEF"}
+
+
+def test_mark3_hard_home_gives_up_within_the_joints_travel(sim, config):
+    from rhino.controller import ControllerError, open_controller
+
+    c = open_controller(sim.url("mark3"), "mark3", config)
+    f = sim.rhino.motors["F"]
+    f.encoder = f.true = 1300.0  # far from where the host believes it is (0)
+    excursions = []
+    original = sim.rhino.add_relative
+
+    def watch(letter, counts):
+        original(letter, counts)
+        if letter == "F":
+            excursions.append(abs(sim.rhino.motors["F"].target - 1300.0))
+
+    sim.rhino.add_relative = watch
+    with pytest.raises(ControllerError, match="limit switch of motor F was not found"):
+        c.hard_home()
+    span = 320 * config.motors["F"].counts_per_deg
+    assert max(excursions) <= span
+    c.close()

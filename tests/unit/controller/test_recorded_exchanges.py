@@ -33,6 +33,19 @@ def test_mark3_garbled_poll_is_retried_and_logged(config):
     assert len(arm.fault_log) == 1 and "\\x00" in arm.fault_log[0]
 
 
+def test_unexpected_bytes_are_shown_not_misread(config):
+    # A stray byte after an answer would be read as the next answer; it is caught instead.
+    port = ScriptedPort(
+        MARK3_CONNECT
+        + [(b"F-4\r\r", b""), (b"F?\r", b"!!"), (b"\r", b""), (b"F?\r", b" ")]
+    )
+    arm = Mark3Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": -4})
+    assert arm.read_counts()["F"] == -4
+    assert any("unexpected bytes" in f and "b'!'" in f for f in arm.fault_log)
+
+
 def test_mark3_chunk_not_taken_is_sent_again_only_on_proof(config):
     # 0 steps to go a few ms after a 60-count chunk: it cannot have run, so it was lost.
     port = ScriptedPort(
