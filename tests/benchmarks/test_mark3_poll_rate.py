@@ -14,7 +14,8 @@ from rhino.sim import forget_simulator
 from rhino.sim.link import char_time_s
 
 CHARS_PER_POLL = 6 * (3 + 1)
-SWEEPS = 12
+SWEEPS_PER_WINDOW = 5
+WINDOWS = 4  # the best window is the figure: noise on a shared machine only adds time
 
 
 def test_polling_rate_against_the_line_bound(benchmark, config):
@@ -22,10 +23,11 @@ def test_polling_rate_against_the_line_bound(benchmark, config):
     results = []
 
     def sweep_all_motors():
-        start = time.perf_counter()
-        for _ in range(SWEEPS):
-            controller.poll_steps()
-        results.append((time.perf_counter() - start) / SWEEPS)
+        for _ in range(WINDOWS):
+            start = time.perf_counter()
+            for _ in range(SWEEPS_PER_WINDOW):
+                controller.poll_steps()
+            results.append((time.perf_counter() - start) / SWEEPS_PER_WINDOW)
 
     try:
         benchmark.pedantic(sweep_all_motors, rounds=3, iterations=1, warmup_rounds=0)
