@@ -24,6 +24,7 @@ from rhino.controller.errors import (
     LimitRefused,
     MotorStalled,
     ProtocolError,
+    Stopped,
     Timeout,
 )
 
@@ -116,6 +117,7 @@ __all__ = [
     "LimitRefused",
     "MotorStalled",
     "ProtocolError",
+    "Stopped",
     "Timeout",
     "controller_class",
     "limit_problems",

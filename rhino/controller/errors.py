@@ -43,3 +43,7 @@ class MotorStalled(ControllerError):
     def __init__(self, motors: tuple[str, ...], message: str) -> None:
         self.motors = motors
         super().__init__(message)
+
+
+class Stopped(ControllerError):
+    """`stop()` halted the motors before the action finished (a sequence should end here)."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Timeout
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
 from rhino.controller.line import SerialLine
 from rhino.controller.mark3_protocol import (
     RESET,
@@ -197,7 +197,7 @@ class Mark3Controller(Controller):
             if self.stop_requested.is_set():
                 self._halt(active)
                 self.stop_requested.clear()
-                return
+                raise Stopped("stopped: every motor halted where it was")
             for m, mo in list(active.items()):
                 if mo.chunk == 0:
                     if not mo.chunks:
@@ -377,6 +377,10 @@ class Mark3Controller(Controller):
             mo = _Motion(deque(), self.counts[m])
             self._send_chunk(m, mo, n)
             while mo.chunk:
+                if self.stop_requested.is_set():
+                    self._halt({m: mo})
+                    self.stop_requested.clear()
+                    raise Stopped(f"stopped: hard home interrupted at motor {m}")
                 if not self._switch_open(m):
                     self._halt({m: mo})
                     return True

@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Timeout
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
 from rhino.controller.line import SerialLine
 from rhino.controller.mark4_protocol import (
     STALL_BASE,
@@ -153,8 +153,7 @@ class Mark4Controller(Controller):
             self.stalled.discard(m)
         longest = max((abs(t - current[m]) for m, t in targets.items()), default=0)
         start()
-        if not self._wait(longest / self.slowest_counts_per_s):
-            return  # stopped
+        self._wait(longest / self.slowest_counts_per_s)
         reached = self.read_counts()
         short = tuple(m for m, t in targets.items() if abs(reached[m] - t) > 1)
         self.known_stalled = tuple(sorted(self.stalled | set(short)))
@@ -163,17 +162,17 @@ class Mark4Controller(Controller):
             names = ", ".join(f"{m} at {reached[m]} (target {targets[m]})" for m in short)
             raise MotorStalled(short, f"motor {names} counts stalled short of the target (a collision?)")
 
-    def _wait(self, expected_s: float) -> bool:
-        """Poll SA until nothing moves; False if stopped. Bounded by line time."""
+    def _wait(self, expected_s: float) -> None:
+        """Poll SA until nothing moves; raises Stopped after `stop()`. Bounded by line time."""
         budget_s = self.line.line_time_s + 3 * expected_s + 5.0
         while True:
             if self.stop_requested.is_set():
                 self._act(command("MA"))
                 self.stop_requested.clear()
-                return False
+                raise Stopped("stopped: every motor halted where it was")
             moving = self._moving()
             if not moving:
-                return True
+                return
             for m in moving:  # keeps `snapshot()` live for a display
                 self._position(m)
             if self.line.line_time_s > budget_s:

@@ -5,7 +5,7 @@ import threading
 import pytest
 
 from rhino.config import MOTOR_LETTERS
-from rhino.controller import DeviceLost, LimitRefused, MotorStalled, open_controller
+from rhino.controller import DeviceLost, LimitRefused, MotorStalled, Stopped, open_controller
 
 
 def test_move_reaches_the_counts_and_the_true_pose(controller, sim, arm):
@@ -104,7 +104,8 @@ def test_stop_from_another_thread_halts_every_motor(config):
             c.line.exchange_line = counting
         else:
             c.line.exchange_fixed = counting
-        c.move_to({"F": 600, "E": 600})
+        with pytest.raises(Stopped):
+            c.move_to({"F": 600, "E": 600})
         truth = sim.ground_truth()
         assert truth.moving == ()
         assert 0 < truth.true_counts["F"] < 600
