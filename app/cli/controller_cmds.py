@@ -169,6 +169,14 @@ def run_sim(args: argparse.Namespace, ctx: CliContext) -> int:
         file=sys.stderr,
         flush=True,
     )
+    import signal
+
+    def finish(signum, frame) -> None:
+        server.stop_event.set()
+
+    # Explicit handlers: a background job may have inherited SIGINT ignored.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, finish)
     try:
         server.serve_forever()
     except KeyboardInterrupt:
