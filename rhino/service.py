@@ -325,17 +325,9 @@ class RobotService:
     def _watch(self, done: threading.Event) -> None:
         """While an action blocks the controller, keep the views moving.
 
-        Counts come from `controller.live_counts()` where the driver tracks them
-        during a move (Mark III does); the simulator's truth is always fresh.
+        `controller.snapshot()` is the last-seen status, kept current by the
+        driver during a move without using the line; the simulator's truth is
+        always fresh.
         """
         while not done.wait(self.poll_s):
-            live = self.controller.live_counts()
-            if live is not None and self._snapshot is not None:
-                old = self._snapshot.status
-                status = ControllerStatus(
-                    counts=live, moving=old.moving, stalled=old.stalled,
-                    limit_switches=old.limit_switches, error=old.error,
-                )
-                self._publish_snapshot(poll=False, status=status)
-            else:
-                self._publish_snapshot(poll=False)
+            self._publish_snapshot(poll=False, status=self.controller.snapshot())

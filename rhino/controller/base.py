@@ -69,8 +69,9 @@ def limit_problems(config: RobotConfig, current: Mapping[str, int], targets: Map
     for joint, (value, (lo, hi)) in enumerate(zip(angles, config.limits_deg, strict=True), start=1):
         if lo <= value <= hi:
             continue
-        # Name the motor that moves this joint: the first moved motor following it.
-        culprits = [m for m in moved if joint in config.motors[m].follows] or moved
+        # Name the motor that drives this joint (its encoder's last joint), else one that moved it.
+        drivers = [m for m in moved if max(config.motors[m].follows) == joint]
+        culprits = drivers or [m for m in moved if joint in config.motors[m].follows] or moved
         m = culprits[0]
         beyond = lo - value if value < lo else value - hi
         if abs(before[joint - 1] - value) < 1e-9 and not (lo <= before[joint - 1] <= hi):
@@ -103,6 +104,10 @@ class Controller(abc.ABC):
         self.stop_requested = threading.Event()
         self.fault_log: list[str] = []
         self.last_error: str | None = None
+        # What the last exchanges showed, for a display that must not wait for a move.
+        self.known_counts: dict[str, int] = {m: 0 for m in MOTOR_LETTERS}
+        self.known_moving: tuple[str, ...] = ()
+        self.known_stalled: tuple[str, ...] = ()
 
     @property
     def simulator(self):
@@ -133,6 +138,27 @@ class Controller(abc.ABC):
     @abc.abstractmethod
     def connect(self) -> None:
         """Reset or greet the controller; raises if it does not answer."""
+
+    def reconnect(self) -> None:
+        """Open the same port again after a DeviceLost and greet the controller.
+
+        A Mark III host keeps its counts; if the line was lost mid-move they may
+        be off, so hard home before trusting them.
+        """
+        from rhino.controller import open_port
+        from rhino.controller.line import SerialLine
+
+        url = getattr(self.port, "port", None)
+        if not url:
+            raise RhinoError("this controller's port has no name to reopen")
+        self.close()
+        self.port = open_port(url, self.protocol, self.config)
+        self.line = SerialLine(self.port, self.config.controller.reply_timeout_s)
+        self.greet()
+
+    def greet(self) -> None:
+        """The exchange that proves a controller answers (after connect or a reconnect)."""
+        self.connect()
 
     def close(self) -> None:
         try:
@@ -182,9 +208,15 @@ class Controller(abc.ABC):
     @abc.abstractmethod
     def status(self) -> ControllerStatus: ...
 
-    def live_counts(self) -> dict[str, int] | None:
-        """Counts during a move, without waiting for it (None where the driver cannot tell)."""
-        return None
+    def snapshot(self) -> ControllerStatus:
+        """The status as last seen, without touching the line (safe during a move)."""
+        return ControllerStatus(
+            counts=dict(self.known_counts),
+            moving=self.known_moving,
+            stalled=self.known_stalled,
+            limit_switches={},
+            error=self.last_error,
+        )
 
     def guard(self, targets: Mapping[str, int]) -> None:
         """Refuse, before anything is sent, targets beyond the joint limits."""

@@ -21,7 +21,7 @@ from collections.abc import Callable
 
 import serial
 
-from rhino.controller.errors import DeviceLost, Timeout
+from rhino.controller.errors import DeviceLost, ProtocolError, Timeout
 
 CR = b"\r"
 
@@ -41,6 +41,7 @@ class SerialLine:
         self.char_s = _char_s(port)
         self.chars = 0
         self.exchanges = 0
+        self.waited_s = 0.0
         # Told of every command and its reply (b"" for none), e.g. to record them.
         self.on_exchange: Callable[[bytes, bytes], None] | None = None
 
@@ -50,7 +51,13 @@ class SerialLine:
 
     @property
     def line_time_s(self) -> float:
+        """Characters x character time: the least time the traffic took."""
         return self.chars * self.char_s
+
+    @property
+    def elapsed_s(self) -> float:
+        """Line time plus the read timeouts that ran out: time that surely passed."""
+        return self.line_time_s + self.waited_s
 
     def _lost(self, exc: Exception) -> DeviceLost:
         name = getattr(self.port, "port", None) or "the port"
@@ -69,11 +76,24 @@ class SerialLine:
         except (serial.SerialException, OSError, TypeError, ValueError) as exc:
             raise self._lost(exc) from None
         self.chars += len(data)
+        if len(data) < size:
+            self.waited_s += float(self.port.timeout or 0.0)
         return data
+
+    def _no_strays(self, command: bytes) -> None:
+        """Bytes waiting before a query are no answer to it: show them, do not misread them."""
+        try:
+            waiting = self.port.in_waiting
+        except (serial.SerialException, OSError, ValueError, AttributeError):
+            return
+        if waiting:
+            raw = self.read(waiting)
+            raise ProtocolError(f"unexpected bytes from the controller before {command!r}", raw)
 
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
         """Send a command; read exactly `reply_size` bytes or raise Timeout."""
         self.exchanges += 1
+        self._no_strays(command)
         self.write(command)
         raw = self.read(reply_size)
         self._told(command, raw)
@@ -84,6 +104,7 @@ class SerialLine:
     def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
         """Send a command; read up to and including CR, or raise Timeout."""
         self.exchanges += 1
+        self._no_strays(command)
         self.write(command)
         raw = bytearray()
         deadline = time.monotonic() + max(self.reply_timeout_s, 0.0) * 2
@@ -106,25 +127,20 @@ class SerialLine:
         self.write(command)
         self._told(command, b"")
 
-    def resync(self) -> None:
-        """After a bad exchange: end any half line at the device, drop stray input.
-
-        The lone CR only ever completes a line the device already holds.
-        """
-        self.write(CR)
-        old = self.port.timeout
-        try:
-            self.port.timeout = 10 * self.char_s
-            while self.read(64):
-                pass
-        except DeviceLost:
-            raise
-        finally:
-            try:
-                self.port.timeout = old
-            except (serial.SerialException, OSError, ValueError):
-                pass
+    def discard_input(self) -> None:
         try:
             self.port.reset_input_buffer()
         except (serial.SerialException, OSError, ValueError) as exc:
             raise self._lost(exc) from None
+
+    def resync(self) -> None:
+        """After a bad exchange: end any half line at the device, drop stray input.
+
+        The lone CR only ever completes a line the device already holds. Input
+        is drained until the line has been quiet for a reply timeout, so a late
+        answer cannot be taken for the next one.
+        """
+        self.write(CR)
+        while self.read(64):  # the port's timeout is the reply timeout
+            pass
+        self.discard_input()

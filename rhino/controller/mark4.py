@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Timeout
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
 from rhino.controller.line import SerialLine
 from rhino.controller.mark4_protocol import (
     STALL_BASE,
@@ -69,15 +69,20 @@ class Mark4Controller(Controller):
             raise ControllerError(f"the controller refused {cmd!r}: {error_text(code)} (code {code})")
 
     def _position(self, m: str) -> int:
-        return int(round(self._query(command("PA", m)) / self.scale))
+        counts = int(round(self._query(command("PA", m)) / self.scale))
+        self.known_counts[m] = counts
+        return counts
 
     def _moving(self) -> tuple[str, ...]:
-        return bitmask_letters(self._query(command("SA"), parse_bitmask))
+        self.known_moving = bitmask_letters(self._query(command("SA"), parse_bitmask))
+        return self.known_moving
 
     # ------------------------------------------------------------ interface
     def connect(self) -> None:
         with self.action():
-            self.line.resync()
+            # End any half line a previous session left; a stale answer is retried away.
+            self.line.write(b"\r")
+            self.line.discard_input()
             self._query(command("SE"))
 
     def read_counts(self) -> dict[str, int]:
@@ -102,8 +107,13 @@ class Mark4Controller(Controller):
     def move_to(self, targets: Mapping[str, int]) -> None:
         with self.action():
             self.guard(targets)
-            self._go(targets, lambda: [self._act(command("PD", m, t * self.scale)) for m, t in targets.items()]
-                     + [self._act(command("MI"))])
+            self._go(targets, lambda: self._start(targets))
+
+    def _start(self, targets: Mapping[str, int]) -> None:
+        for m, t in targets.items():
+            self._act(command("PD", m, t * self.scale))
+        # One motor: start just that one (`MS`), so a target left on another stays put.
+        self._act(command("MS", next(iter(targets))) if len(targets) == 1 else command("MI"))
 
     def _gripper(self, counts: int) -> None:
         with self.action():
@@ -143,24 +153,27 @@ class Mark4Controller(Controller):
             self.stalled.discard(m)
         longest = max((abs(t - current[m]) for m, t in targets.items()), default=0)
         start()
-        if not self._wait(longest / self.slowest_counts_per_s):
-            return  # stopped
+        self._wait(longest / self.slowest_counts_per_s)
         reached = self.read_counts()
         short = tuple(m for m, t in targets.items() if abs(reached[m] - t) > 1)
+        self.known_stalled = tuple(sorted(self.stalled | set(short)))
         if short:
             self.stalled.update(short)
             names = ", ".join(f"{m} at {reached[m]} (target {targets[m]})" for m in short)
             raise MotorStalled(short, f"motor {names} counts stalled short of the target (a collision?)")
 
-    def _wait(self, expected_s: float) -> bool:
-        """Poll SA until nothing moves; False if stopped. Bounded by line time."""
+    def _wait(self, expected_s: float) -> None:
+        """Poll SA until nothing moves; raises Stopped after `stop()`. Bounded by line time."""
         budget_s = self.line.line_time_s + 3 * expected_s + 5.0
         while True:
             if self.stop_requested.is_set():
                 self._act(command("MA"))
                 self.stop_requested.clear()
-                return False
-            if not self._moving():
-                return True
+                raise Stopped("stopped: every motor halted where it was")
+            moving = self._moving()
+            if not moving:
+                return
+            for m in moving:  # keeps `snapshot()` live for a display
+                self._position(m)
             if self.line.line_time_s > budget_s:
                 raise Timeout(f"the motors are still moving after {budget_s:.0f} s of polling", b"")
