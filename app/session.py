@@ -11,7 +11,12 @@ import re
 from pathlib import Path
 
 from recordings.errors import RecordingError
-from recordings.session import SessionInfo, SessionRecording, default_record_dir, start_session_recording
+from recordings.session import (
+    SessionInfo,
+    SessionRecording,
+    default_record_dir,
+    start_session_recording,
+)
 from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.config import RobotConfig
 from rhino.messages import ControllerCommand, LogLine, PendantEvent, ProgramRun
