@@ -45,7 +45,7 @@ KEYMAP_MARKDOWN = f"""
 | --- | --- |
 | `ctrl+e` | **E-STOP**: halt every motor now (also stops a running program) |
 | `ctrl+r` | clear the e-stop |
-| `F1` .. `F5` | Pendant, Kinematics, Vision, Hanoi, Log panes |
+| `F1`, `F2`, ... | the panes, in tab order (the number is on each tab) |
 | `?` | this help (escape closes it) |
 | `ctrl+p` | command palette: every action by name |
 | `tab` / `shift+tab` | move the focus |

@@ -18,8 +18,9 @@ from textual.widgets import Footer, RichLog, Static, TabbedContent, TabPane
 from app import keymap
 from app.commands import RhinoCommands
 from app.main import AppSettings
-from app.panes.kinematics import KinematicsPane, MoveToAngles
+from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
+from app.panes.registry import PANES
 from app.robot_actions import RobotActions
 from app.screens.help import HelpScreen
 from app.session import SessionBus
@@ -28,7 +29,6 @@ from rhino.config import RobotConfig
 from rhino.controller import Controller
 from rhino.service import ActionEvent, RobotSnapshot
 
-PANES = ("pendant", "kinematics", "log")
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.05
 
@@ -55,9 +55,7 @@ class RhinoLabApp(RobotActions, App[None]):
         Binding(keymap.ESTOP_KEY, "estop", "E-STOP", priority=True),
         Binding(keymap.ESTOP_CLEAR_KEY, "clear_estop", "Clear e-stop", priority=True),
         Binding("question_mark", "help", "Help"),
-        Binding("f1", "show_pane('pendant')", "Pendant", show=False),
-        Binding("f2", "show_pane('kinematics')", "Kinematics", show=False),
-        Binding("f5", "show_pane('log')", "Log", show=False),
+        *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
@@ -82,13 +80,10 @@ class RhinoLabApp(RobotActions, App[None]):
             f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
             id="estop-banner",
         )
-        with TabbedContent(id="panes", initial="pendant"):
-            with TabPane("Pendant [F1]", id="pendant"):
-                yield PendantPane(self.arm, id="pendant-pane")
-            with TabPane("Kinematics [F2]", id="kinematics"):
-                yield KinematicsPane(self.arm, id="kinematics-pane")
-            with TabPane("Log [F5]", id="log"):
-                yield RichLog(id="log-pane", markup=True, wrap=True, max_lines=5000)
+        with TabbedContent(id="panes", initial=PANES[0].pane_id):
+            for number, spec in enumerate(PANES, start=1):
+                with TabPane(f"{spec.title} [F{number}]", id=spec.pane_id):
+                    yield spec.factory(self)
         yield Footer()
 
     def on_mount(self) -> None:
@@ -156,7 +151,10 @@ class RhinoLabApp(RobotActions, App[None]):
             return
         self._shown = snap
         main = self.screen_stack[0]
-        main.query_one(PendantPane).show_snapshot(snap)
+        for pane in main.query_one(TabbedContent).query(TabPane):
+            for widget in pane.children:
+                if hasattr(widget, "show_snapshot"):
+                    widget.show_snapshot(snap)
         main.query_one(SessionHeader).estopped = snap.estopped
         main.query_one("#estop-banner").display = snap.estopped
 
@@ -196,17 +194,22 @@ class RhinoLabApp(RobotActions, App[None]):
         self.query_one(TabbedContent).active = pane
         self.focus_pane(pane)
 
+    def action_show_pane_number(self, number: int) -> None:
+        if 1 <= number <= len(PANES):
+            self.action_show_pane(PANES[number - 1].pane_id)
+
     @on(TabbedContent.TabActivated)
     def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
         self.focus_pane(event.pane.id or "")
 
     def focus_pane(self, pane: str) -> None:
-        """Give the pane the keys: the pendant itself, or the first field elsewhere."""
-        if pane == "pendant":
-            self.query_one(PendantPane).focus()
-        elif pane == "kinematics":
-            self.query_one("#fk-t1").focus()
-
+        """Give the pane the keys: its chosen field, or the pane itself."""
+        spec = next((p for p in PANES if p.pane_id == pane), None)
+        if spec is None:
+            return
+        target = self.query_one(spec.focus) if spec.focus else self.query_one(f"#{pane}").children[0]
+        if target.focusable:
+            target.focus()
     def action_estop(self) -> None:
         self.estop()
 
