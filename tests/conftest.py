@@ -12,3 +12,9 @@ def config():
 @pytest.fixture(scope="session")
 def arm(config):
     return Arm(config)
+
+
+@pytest.fixture(autouse=True)
+def _user_data_in_tmp(tmp_path_factory, monkeypatch):
+    """Commands record into the user data folder by default: keep it inside the test's tmp."""
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path_factory.mktemp("xdg-data")))

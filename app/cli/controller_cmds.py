@@ -85,25 +85,43 @@ def _port_url(args: argparse.Namespace) -> str:
 
 
 def _act(ctx: CliContext, what: str, action) -> int:
+    """Open the controller, do `action`, print the status; the session is recorded."""
+    from app.cli.recording_cmds import record_session
+    from rhino.bus import COMMAND, ENCODERS, LOG, Bus
     from rhino.controller import open_controller
+    from rhino.messages import ControllerCommand, EncoderState, LogLine
 
     args = ctx.args
-    try:
-        controller = open_controller(_port_url(args), args.protocol, ctx.config)
-    except RhinoError as exc:
-        raise CliError(str(exc)) from None
-    try:
-        if action is not None:
-            try:
-                action(controller)
-            except RhinoError as exc:
-                raise CliError(f"{what}: {exc}") from None
+    url = _port_url(args)
+    bus = Bus()
+    with record_session(ctx, bus, protocol=args.protocol, port=url, command=what):
         try:
-            status = controller.status()
+            controller = open_controller(url, args.protocol, ctx.config)
         except RhinoError as exc:
-            raise CliError(f"status: {exc}") from None
-    finally:
-        controller.close()
+            bus.publish(LOG, LogLine(f"cannot open {url}: {exc}", "error"))
+            raise CliError(str(exc)) from None
+
+        def on_exchange(command: bytes, reply: bytes) -> None:
+            text = command.decode("ascii", "backslashreplace").rstrip("\r")
+            answer = reply.decode("ascii", "backslashreplace").rstrip("\r")
+            bus.publish(COMMAND, ControllerCommand(text, answer, "cli", args.protocol))
+
+        controller.line.on_exchange = on_exchange
+        try:
+            if action is not None:
+                try:
+                    action(controller)
+                except RhinoError as exc:
+                    bus.publish(LOG, LogLine(f"{what}: {exc}", "error"))
+                    raise CliError(f"{what}: {exc}") from None
+            try:
+                status = controller.status()
+            except RhinoError as exc:
+                raise CliError(f"status: {exc}") from None
+            bus.publish(ENCODERS, EncoderState.from_status(status, MOTOR_LETTERS))
+            bus.publish(LOG, LogLine(f"{what}: done"))
+        finally:
+            controller.close()
     return ctx.emit(status.to_json(), _status_text(status, what))
 
 
