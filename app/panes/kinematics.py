@@ -29,6 +29,13 @@ IK_FIELDS = (("x", "x (cm)", "30"), ("y", "y (cm)", "11"), ("z", "z (cm)", "5"),
 
 
 @dataclass
+class FKMatrices(Message):
+    """The A_i and T_0^5 of the FK entry, for the matrix column to show."""
+
+    text: str
+
+
+@dataclass
 class MoveToAngles(Message):
     """Ask the app to move the arm to these joint angles."""
 
@@ -60,7 +67,8 @@ def symbolic_text(table) -> str:
 
 
 def matrix_text(m: np.ndarray) -> str:
-    return "\n".join(" ".join(f"{v:8.3f}" for v in row) for row in m)
+    # + 0.0 turns -0.0 into 0.0, so rounding noise does not show as "-0.000".
+    return "\n".join(" ".join(f"{round(float(v), 3) + 0.0:8.3f}" for v in row) for row in m)
 
 
 class FKPanel(Vertical):
@@ -81,7 +89,6 @@ class FKPanel(Vertical):
         yield Static("", id="fk-error", classes="error")
         yield Static("", id="fk-result")
         yield Static("", id="fk-counts")
-        yield Static("", id="fk-matrices", classes="matrices")
         yield Static("symbolic d_5^0: computing...", id="fk-symbolic")
         yield Label("Measured position r (world, cm) for the lab 3 report", classes="section-title")
         with Horizontal(classes="inputs"):
@@ -109,13 +116,25 @@ class FKPanel(Vertical):
     def compute_symbolic(self) -> None:
         """In a separate process, so sympy's seconds of pure Python do not hold the
         GIL against the UI; this thread only waits and posts the result back."""
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        import subprocess
+        import sys
 
+        from rhino.robotica import from_dh_table, write_robotica
+
+        code = (
+            "import sys; from app.panes.kinematics import symbolic_text; "
+            "from rhino.robotica import parse_robotica, to_dh_table; "
+            "print(symbolic_text(to_dh_table(parse_robotica(sys.stdin.read()))))"
+        )
         try:
-            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                text = pool.submit(symbolic_text, self.arm.config.dh).result(timeout=120)
-        except Exception as exc:  # noqa: BLE001 - the pane shows why, the app goes on
+            done = subprocess.run(
+                [sys.executable, "-c", code], input=write_robotica(from_dh_table(self.arm.config.dh)),
+                capture_output=True, text=True, timeout=120, check=False,
+            )
+            text = done.stdout.strip() if done.returncode == 0 else (
+                "symbolic d_5^0: not available: " + (done.stderr.strip().splitlines() or ["?"])[-1]
+            )
+        except (OSError, subprocess.SubprocessError) as exc:
             text = f"symbolic d_5^0: not available ({type(exc).__name__}: {exc})"
         self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, text)
 
@@ -145,8 +164,8 @@ class FKPanel(Vertical):
         x, y, z = pose.position_world_cm
         bx, by, bz = pose.position_base_cm
         self.query_one("#fk-result", Static).update(
-            f"d_5^0 (base)  ({bx:8.3f}, {by:8.3f}, {bz:8.3f}) cm\n"
-            f"tool (world)  ({x:8.3f}, {y:8.3f}, {z:8.3f}) cm   pitch {pose.pitch_deg:7.2f}  roll {pose.roll_deg:7.2f} deg"
+            f"d_5^0 (base)  ({bx:.3f}, {by:.3f}, {bz:.3f}) cm\n"
+            f"tool (world)  ({x:.3f}, {y:.3f}, {z:.3f}) cm  pitch {pose.pitch_deg:.2f}  roll {pose.roll_deg:.2f} deg"
         )
         counts = self.arm.counts(angles)
         self.query_one("#fk-counts", Static).update(
@@ -155,7 +174,7 @@ class FKPanel(Vertical):
         mats = link_transforms(self.arm.config.dh, angles)
         blocks = [f"A{i}\n{matrix_text(m)}" for i, m in enumerate(mats, start=1)]
         blocks.append(f"T_0^5\n{matrix_text(tool_transform(self.arm.config.dh, angles))}")
-        self.query_one("#fk-matrices", Static).update("\n".join(blocks))
+        self.post_message(FKMatrices("\n".join(blocks)))
 
     @on(Button.Pressed, "#fk-move")
     def _move(self) -> None:
@@ -224,7 +243,7 @@ class IKPanel(Vertical):
 
     def on_mount(self) -> None:
         table = self.query_one("#ik-solutions", DataTable)
-        table.add_columns("", "solution", "theta1", "theta2", "theta3", "theta4", "theta5", "limits")
+        table.add_columns("", "solution", "θ1", "θ2", "θ3", "θ4", "θ5", "limits")
         self.recompute()
 
     @on(Input.Changed, ".angle")
@@ -259,8 +278,8 @@ class IKPanel(Vertical):
             table.add_row(
                 "★" if preferred else "",
                 s.label,
-                *(f"{a:8.2f}" for a in s.angles_deg),
-                "ok" if not problems else "outside: " + "; ".join(p.split(" is ")[0] for p in problems),
+                *(f"{a:.2f}" for a in s.angles_deg),
+                "ok" if not problems else "beyond " + " ".join(p.split(" = ")[0].replace("theta", "θ") for p in problems),
             )
             self.solutions.append(s.angles_deg)
         table.move_cursor(row=chosen_row)
@@ -292,28 +311,33 @@ class ModelSummary(Static):
 
     def render(self) -> str:
         cfg = self.arm.config
-        lines = [f"{cfg.name} ({cfg.source})   A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)",
-                 "joint   a cm   alpha deg    d cm   offset deg   limits deg       motor  counts/deg"]
+        lines = [f"{cfg.name} ({cfg.source})", "DH: A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)",
+                 " i    a cm  alpha    d cm  limits deg"]
         limits = cfg.limits_deg or [None] * cfg.dh.dof
-        by_joint = {max(m.follows): m for m in cfg.motors.values()}
         for i, (row, lim) in enumerate(zip(cfg.dh.rows, limits, strict=True), start=1):
             lim_text = f"[{lim[0]:g}, {lim[1]:g}]" if lim else "lab ranges"
-            m = by_joint.get(i)
-            motor = f"{m.letter} {m.drives}" if m else ""
-            k = f"{m.counts_per_deg:g}" if m else ""
-            lines.append(f"{i:5} {row.a_cm:7.2f} {row.alpha_deg:10.1f} {row.d_cm:7.2f} "
-                         f"{row.theta_offset_deg:11.1f}   {lim_text:16} {motor:15} {k}")
-        lines.append("hard home theta = (" + ", ".join(f"{a:g}" for a in cfg.home_deg) + ") deg, "
-                     f"base at world ({', '.join(f'{v:g}' for v in cfg.base_origin_cm)}) cm")
+            lines.append(f"{i:2} {row.a_cm:7.2f} {row.alpha_deg:6.0f} {row.d_cm:7.2f}  {lim_text}")
+        lines.append("motor  drives        counts/deg")
+        for m in cfg.motors.values():
+            lines.append(f"  {m.letter}    {m.drives:13} {m.counts_per_deg:g}")
+        lines.append("hard home theta = (" + ", ".join(f"{a:g}" for a in cfg.home_deg) + ") deg")
+        lines.append("base at world (" + ", ".join(f"{v:g}" for v in cfg.base_origin_cm) + ") cm")
         return "\n".join(lines)
 
 
-class KinematicsPane(VerticalScroll):
+class KinematicsPane(Vertical):
     def __init__(self, arm: Arm, **kwargs) -> None:
         super().__init__(**kwargs)
         self.arm = arm
 
     def compose(self) -> ComposeResult:
-        yield ModelSummary(self.arm, id="model-summary")
-        yield FKPanel(self.arm, id="fk-panel")
-        yield IKPanel(self.arm, id="ik-panel")
+        with Horizontal(id="kinematics-columns"):
+            with Vertical(id="kinematics-left"):
+                yield FKPanel(self.arm, id="fk-panel")
+                yield IKPanel(self.arm, id="ik-panel")
+            with VerticalScroll(id="kinematics-right"):
+                yield Static("", id="fk-matrices", classes="matrices")
+                yield ModelSummary(self.arm, id="model-summary")
+
+    def on_fkmatrices(self, message: FKMatrices) -> None:
+        self.query_one("#fk-matrices", Static).update(message.text)
