@@ -1,0 +1,64 @@
+"""The look of each pane at 120x40, pinned (pytest-textual-snapshot).
+
+Run `pytest tests/snapshots --snapshot-update` after an intended change of look,
+and review the SVGs in tests/snapshots/__snapshots__/.
+"""
+
+import asyncio
+
+import pytest
+
+from app.main import AppSettings, make_app
+
+
+@pytest.fixture
+def app(config):
+    return make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
+
+
+async def _settle(pilot, predicate=lambda: True, timeout_s: float = 20.0) -> None:
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout_s
+    while loop.time() < deadline:
+        await pilot.pause(0.05)
+        if pilot.app.latest is not None and predicate():
+            break
+    await pilot.pause(0.3)
+
+
+def test_pendant_pane(snap_compare, app):
+    async def run_before(pilot):
+        await _settle(pilot)
+        await pilot.press("a", "a", "s")
+        await _settle(pilot, lambda: pilot.app.latest.status.counts["E"] == 10)
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_kinematics_pane(snap_compare, app):
+    async def run_before(pilot):
+        await _settle(pilot)
+        await pilot.press("f2")
+        await _settle(pilot, lambda: "computing" not in str(pilot.app.query_one("#fk-symbolic").render()))
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_log_pane(snap_compare, app):
+    async def run_before(pilot):
+        await _settle(pilot)
+        await pilot.press("h")  # open the gripper: a logged action
+        await _settle(pilot)
+        await pilot.press("f3")
+        await _settle(pilot)
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_help_screen(snap_compare, app):
+    async def run_before(pilot):
+        await _settle(pilot)
+        await pilot.press("question_mark")
+        await pilot.pause(0.3)
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
