@@ -30,7 +30,7 @@ from rhino.controller import Controller
 from rhino.service import ActionEvent, RobotSnapshot
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
-REFRESH_S = 0.05
+REFRESH_S = 0.02
 
 
 @dataclass
