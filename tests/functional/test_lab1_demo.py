@@ -1,0 +1,79 @@
+"""Lab 1's demo on the simulator: teach a program that starts and ends at hard
+home and stacks one block on another, save it, and play it on a fresh arm."""
+
+from rhino.program import load_program
+
+
+def block(app, block_id):
+    truth = app.controller.simulator.ground_truth()
+    return next(b for b in truth.blocks if b.block_id == block_id)
+
+
+async def test_teach_and_play_the_lab1_stacking_program(make_test_app, wait_for, tmp_path):
+    program_file = tmp_path / "lab1.toml"
+    # The single blocks of the default scene: single1 at (30, -8), single2 at (28, 30).
+    waypoints = [
+        ("move", (30, -8, 12)), ("move", (30, -8, 4.8)), ("grip", None), ("move", (30, -8, 14)),
+        ("move", (28, 30, 14)), ("move", (28, 30, 8.8)), ("ungrip", None), ("move", (28, 30, 14)),
+    ]
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        await pilot.press("H")  # Go Hard Home before teaching, as on the pendant
+        await wait_for(pilot, lambda: app.latest.busy is None and not app.latest.status.moving, what="home")
+        await pilot.press("l")
+        for kind, where in waypoints:
+            if kind == "move":
+                counts = app.arm.counts(app.arm.ik(*where, 0, 0).solution.angles_deg)
+                app.service.move_to(counts)  # as jogging would, but in one go
+                await wait_for(pilot, lambda c=counts: all(app.latest.status.counts[m] == n for m, n in c.items()),
+                               what=f"arm at {where}")
+                await pilot.press("enter")
+            else:
+                await pilot.press("n" if kind == "grip" else "h")
+                await wait_for(pilot, lambda: app.latest.busy is None)
+        await pilot.press("S")  # the last step: Go Soft Home
+        await wait_for(pilot, lambda: app.latest.busy is None and app.latest.status.counts["E"] == 0)
+        assert len(app.program.steps) == len(waypoints) + 1
+        assert app.program.steps[-1].kind == "soft_home"
+        app.save_program_file(str(program_file))
+    assert load_program(program_file).steps == app.program.steps
+
+    # A fresh arm and world: load the program and play it.
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        assert block(app, "single1").position_world_cm[:2] == (30.0, -8.0)
+        app.load_program_file(str(program_file))
+        await pilot.press("H")
+        await wait_for(pilot, lambda: app.latest.busy is None)
+        await pilot.press("p")
+        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "done",
+                       timeout_s=20, what="program done")
+        moved, under = block(app, "single1"), block(app, "single2")
+        assert abs(moved.position_world_cm[0] - under.position_world_cm[0]) < 1.0
+        assert abs(moved.position_world_cm[1] - under.position_world_cm[1]) < 1.0
+        assert moved.position_world_cm[2] == under.position_world_cm[2] + under.size_cm
+        assert app.latest.status.counts == {m: 0 for m in "ABCDEF"}  # ended at home
+        # The arm view draws the stacked block.
+        await pilot.pause(0.2)
+        scene = app.query_one("#top-view").scene
+        drawn = [b for b in scene.blocks if abs(b.x_cm - 28) < 1 and abs(b.y_cm - 30) < 1]
+        assert len(drawn) == 2
+
+
+async def test_a_malformed_program_file_opens_with_a_message_and_nothing_is_lost(make_test_app, wait_for, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[[step]]\nkind = "fly"\n')
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        await pilot.press("l", "a", "enter")
+        await wait_for(pilot, lambda: len(app.program.steps) == 1)
+        before = app.program
+        app.load_program_file(str(bad))
+        await pilot.pause()
+        assert app.program == before
+        assert any("step 1: kind: expected one of move, grip, ungrip, soft_home" in n.message
+                   for n in app._notifications)
+    assert bad.read_text() == 'name = "x"\n[[step]]\nkind = "fly"\n'
