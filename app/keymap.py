@@ -81,6 +81,16 @@ In learn mode the gripper keys and soft home are stored as steps of their own.
 | `r` | re-teach: replace the step with the current counts |
 | `i` | insert the current counts before the step |
 
+## Replay (`rhino-lab replay FILE`)
+| key | action |
+| --- | --- |
+| `ctrl+t` | play / pause |
+| `<` / `>` | slower / faster (0.1x to 10x) |
+| `ctrl+left` / `ctrl+right` | 5 s back / forward |
+| `ctrl+n` | one message (pauses) |
+
+The panes show the recorded robot; nothing is sent to a robot.
+
 ## Kinematics (labs 3 and 4)
 Type angles or a target; results update as you type. A message beside the
 fields says what is wrong; nothing is sent until the input is valid.

@@ -54,13 +54,18 @@ def make_app(
     config: RobotConfig,
     settings: AppSettings | None = None,
     controller: Controller | None = None,
+    replay: Path | None = None,
 ) -> RhinoLabApp:
-    """The app for a robot config; opens the controller unless one is given."""
+    """The app for a robot config; opens the controller unless one is given.
+
+    With `replay`, the app shows that recording instead of a robot.
+    """
     from app.rhino_app import RhinoLabApp
 
     settings = settings or AppSettings()
-    controller = controller or open_robot(config, settings)
-    return RhinoLabApp(config=config, settings=settings, controller=controller)
+    if replay is None:
+        controller = controller or open_robot(config, settings)
+    return RhinoLabApp(config=config, settings=settings, controller=controller, replay_path=replay)
 
 
 def settings_from_args(ctx: CliContext) -> AppSettings:
@@ -75,13 +80,16 @@ def settings_from_args(ctx: CliContext) -> AppSettings:
     )
 
 
-def run_app(ctx: CliContext) -> int:
+def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     from app.cli.context import CliError
+    from recordings.errors import RecordingError
     from rhino.errors import RhinoError
 
     settings = settings_from_args(ctx)
     try:
-        app = make_app(ctx.config, settings)
+        app = make_app(ctx.config, settings, replay=replay)
+    except RecordingError as exc:
+        raise CliError(f"cannot replay: {exc}") from None
     except RhinoError as exc:
         raise CliError(f"cannot open the robot at {controller_url(settings)}: {exc}") from None
     app.run()

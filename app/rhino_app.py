@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 from textual import on
 from textual.app import App, ComposeResult
@@ -57,9 +58,18 @@ class RhinoLabApp(RobotActions, App[None]):
         Binding("question_mark", "help", "Help"),
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+q", "quit", "Quit", priority=True),
+        Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
+        Binding("less_than_sign", "replay('slower')", "Replay slower", show=False),
+        Binding("greater_than_sign", "replay('faster')", "Replay faster", show=False),
+        Binding("ctrl+left", "replay('back')", "Replay -5 s", show=False),
+        Binding("ctrl+right", "replay('forward')", "Replay +5 s", show=False),
+        Binding("ctrl+n", "replay('step')", "Replay step", show=False),
     ]
 
-    def __init__(self, config: RobotConfig, settings: AppSettings, controller: Controller) -> None:
+    def __init__(
+        self, config: RobotConfig, settings: AppSettings, controller: Controller | None,
+        replay_path: Path | None = None,
+    ) -> None:
         super().__init__()
         self.config = config
         self.settings = settings
@@ -70,12 +80,13 @@ class RhinoLabApp(RobotActions, App[None]):
         self._posted: RobotSnapshot | None = None
         self.log_lines: list[str] = []
         self.session = SessionBus(config, settings.protocol)
-        self.init_robot(controller)
+        self.init_robot(controller, replay_path)
         self.init_program()
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
-        yield SessionHeader(self.settings.robot_label, id="session-header")
+        label = self.replay.position_text() if self.replay else self.settings.robot_label
+        yield SessionHeader(label, id="session-header")
         yield Static(
             f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
             id="estop-banner",
@@ -89,8 +100,10 @@ class RhinoLabApp(RobotActions, App[None]):
     def on_mount(self) -> None:
         self.query_one("#estop-banner").display = False
         self.query_one(PendantPane).focus()
-        if self.settings.record:
+        if self.settings.record and self.replay is None:
             self.start_recording()
+        if self.replay is not None:
+            self.set_interval(0.25, self._show_replay_position)
         self.start_robot()
         self.show_program()
         self.log_line(f"connected to {self.settings.robot_label}")
@@ -98,6 +111,30 @@ class RhinoLabApp(RobotActions, App[None]):
     def on_unmount(self) -> None:
         self.stop_robot()
         self.stop_recording()
+
+    # ------------------------------------------------------------ replay
+    def _show_replay_position(self) -> None:
+        if self.replay is not None:
+            self.query_one(SessionHeader).robot_label = self.replay.position_text()
+
+    def action_replay(self, what: str) -> None:
+        """Replay controls; in a live session they say how to replay."""
+        if self.replay is None:
+            self.notify("replay controls work when replaying: rhino-lab replay FILE")
+            return
+        if what == "toggle":
+            self.replay.toggle_play()
+        elif what == "slower":
+            self.replay.change_rate(-1)
+        elif what == "faster":
+            self.replay.change_rate(+1)
+        elif what == "back":
+            self.replay.seek_by(-5.0)
+        elif what == "forward":
+            self.replay.seek_by(+5.0)
+        elif what == "step":
+            self.replay.step()
+        self._show_replay_position()
 
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:

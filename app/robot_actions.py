@@ -31,15 +31,24 @@ def describe_request(request: PendantRequest) -> str:
 class RobotActions:
     """Mixed into the App: needs `config`, `settings`, `notify`, `log_line`, `query_one`."""
 
-    def init_robot(self, controller: Controller) -> None:
+    def init_robot(self, controller: Controller | None, replay_path: Path | None = None) -> None:
+        """A live robot (the controller), or a recording replayed in its place."""
         self.arm = Arm(self.config)
         self.controller = controller
-        self.service = RobotService(controller, self.config, poll_s=self.settings.poll_s)
-        self.service.add_listener(self.robot_listener)
-        self.service.add_listener(self.session.robot_event)
-        line = getattr(controller, "line", None)
-        if line is not None:
-            line.on_exchange = self.session.command
+        self.replay = None
+        if replay_path is not None:
+            from app.replay import ReplayService
+
+            self.replay = self.service = ReplayService(replay_path, self.config, self.session.bus)
+            # No bus listener here: the snapshots come from the bus already.
+            self.service.add_listener(self.robot_listener)
+        else:
+            self.service = RobotService(controller, self.config, poll_s=self.settings.poll_s)
+            self.service.add_listener(self.robot_listener)
+            self.service.add_listener(self.session.robot_event)
+            line = getattr(controller, "line", None)
+            if line is not None:
+                line.on_exchange = self.session.command
         self.latest: RobotSnapshot | None = None
 
     def init_program(self) -> None:
@@ -69,6 +78,9 @@ class RobotActions:
         if self.player is not None:
             self.player.stop()
         self.service.estop()
+        if self.replay is not None:
+            self.notify("replay paused (e-stop)")
+            return
         self.log_line("[b red]E-STOP[/]: every motor halted")
         self.notify("E-STOP: every motor halted", severity="error", timeout=5)
 

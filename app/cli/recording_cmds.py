@@ -64,6 +64,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     recover.add_argument("--json", action="store_true", help="print one JSON object")
     recover.set_defaults(handler=run_recover)
 
+    replay = subparsers.add_parser(
+        "replay",
+        help="open the app on a recorded session instead of a robot",
+        description="Replays FILE in the app with its recorded timing: the views show what the "
+        "robot did. Keys: ctrl+t play/pause, < > slower/faster (0.1x-10x), ctrl+left/right "
+        "5 s back/forward, ctrl+n one message. Nothing is sent to a robot.",
+    )
+    replay.add_argument("FILE", help="an MCAP recording (rhino-lab's, or any with its topics)")
+    replay.set_defaults(handler=run_replay)
+
 
 # ---------------------------------------------------------------- recording
 def record_dir_from_args(args: argparse.Namespace) -> Path | None:
@@ -232,3 +242,12 @@ def run_recover(args: argparse.Namespace, ctx: CliContext) -> int:
     if not result.source_removed:
         text += f"\n{source} is kept"
     return ctx.emit(payload, text)
+
+
+def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.main import run_app
+
+    path = Path(args.FILE)
+    if not path.is_file():
+        raise CliError(f"{path}: no such recording (expected an .mcap file)")
+    return run_app(ctx, replay=path)

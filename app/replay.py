@@ -1,0 +1,203 @@
+"""Replaying a recorded session in the app.
+
+`ReplayService` stands where the `RobotService` stands in a live session: the
+app's views get the same `RobotSnapshot`s, rebuilt from what the replay clock
+publishes on the bus (`/rhino/encoders`, `/sim/world`), so a view cannot tell
+replay from live. Robot actions are refused: nothing is sent to a robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass
+from pathlib import Path
+
+from recordings.reader import Recording
+from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
+from rhino.arm import Arm
+from rhino.bus import ENCODERS, SIM_WORLD, Bus, Envelope
+from rhino.config import MOTOR_LETTERS, RobotConfig
+from rhino.controller import ControllerStatus
+from rhino.encoders import JOINT_MOTORS, counts_to_angles
+from rhino.errors import RhinoError
+from rhino.messages import EncoderState, SimWorld
+from rhino.service import ActionEvent, RobotSnapshot
+
+RATES = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
+
+
+class ReplayOnly(RhinoError):
+    """A robot action asked for while replaying a recording."""
+
+
+@dataclass(frozen=True)
+class ReplayBlock:
+    """A recorded block, with the attributes the views read off the simulator's."""
+
+    block_id: str
+    position_world_cm: tuple[float, float, float]
+    colour: str
+    size_cm: float
+    held: bool
+    lab_number: int | None
+    is_tower_block: bool
+
+
+@dataclass(frozen=True)
+class ReplayTruth:
+    """The recorded `/sim/world`, shaped like the simulator's ground truth."""
+
+    true_angles_deg: tuple[float, ...]
+    tool_position_world_cm: tuple[float, float, float]
+    blocks: tuple[ReplayBlock, ...]
+    held_block: str | None
+    collisions: tuple[str, ...]
+    violations: tuple[str, ...]
+
+    @staticmethod
+    def from_message(world: SimWorld) -> ReplayTruth:
+        def number(block_id: str) -> int | None:
+            digits = "".join(ch for ch in block_id if ch.isdigit())
+            return int(digits) if block_id.startswith("tower") and digits else None
+
+        blocks = tuple(
+            ReplayBlock(b.block_id, b.position_cm, b.colour, b.size_cm, b.held, number(b.block_id),
+                        b.block_id.startswith("tower"))
+            for b in world.blocks
+        )
+        return ReplayTruth(world.true_angles_deg, world.tool_position_cm, blocks,
+                           world.held_block or None, world.collisions, world.violations)
+
+
+def status_from_message(state: EncoderState) -> ControllerStatus:
+    return ControllerStatus(
+        counts={m.letter: m.counts for m in state.motors},
+        moving=tuple(m.letter for m in state.motors if m.moving),
+        stalled=tuple(m.letter for m in state.motors if m.stalled),
+        limit_switches={m.letter: m.limit_switch_closed for m in state.motors},
+        error=state.error or None,
+    )
+
+
+class ReplayService:
+    """The robot service's surface, fed by a recording instead of a controller."""
+
+    def __init__(self, path: str | Path, config: RobotConfig, bus: Bus) -> None:
+        self.path = Path(path)
+        self.config = config
+        self.arm = Arm(config)
+        self.bus = bus
+        self.recording = Recording.open(self.path)  # RecordingError on a bad file
+        self.clock = ReplayClock(self.recording, bus)
+        self._listeners: list[Callable[[object], None]] = []
+        self._status: ControllerStatus | None = None
+        self._truth: ReplayTruth | None = None
+        self._snapshot: RobotSnapshot | None = None
+        self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
+        self.estopped = False
+
+    # ------------------------------------------------------------ bus -> snapshots
+    def _on_encoders(self, envelope: Envelope) -> None:
+        self._status = status_from_message(envelope.message)
+        self._emit_snapshot(envelope.log_time_ns)
+
+    def _on_world(self, envelope: Envelope) -> None:
+        self._truth = ReplayTruth.from_message(envelope.message)
+        self._emit_snapshot(envelope.log_time_ns)
+
+    def _emit_snapshot(self, log_time_ns: int) -> None:
+        status = self._status or ControllerStatus(counts={m: 0 for m in MOTOR_LETTERS}, error="no encoder state yet")
+        angles = tuple(counts_to_angles(self.config, {m: status.counts.get(m, 0) for m in JOINT_MOTORS}))
+        try:
+            pose = self.arm.fk(angles)
+        except RhinoError:
+            pose = None
+        snap = RobotSnapshot(log_time_ns, status, dict(status.counts), angles, pose, False, None, self._truth)
+        self._snapshot = snap
+        for callback in list(self._listeners):
+            callback(snap)
+
+    # ------------------------------------------------------------ the service surface
+    def add_listener(self, callback: Callable[[object], None]) -> None:
+        self._listeners.append(callback)
+
+    def start(self) -> None:
+        self.clock.start()
+        self.clock.play()
+
+    def close(self) -> None:
+        self.clock.close()
+        for sub in self._subscriptions:
+            sub.close()
+        self.recording.close()
+
+    def snapshot(self) -> RobotSnapshot | None:
+        return self._snapshot
+
+    def _refuse(self, what: str) -> Future:
+        future: Future = Future()
+        error = ReplayOnly(f"{what}: replaying {self.path.name}; nothing is sent to a robot")
+        for callback in list(self._listeners):
+            callback(ActionEvent(what, "failed", str(error), "ReplayOnly"))
+        future.set_exception(error)
+        return future
+
+    def jog(self, motor: str, counts: int) -> Future:
+        return self._refuse(f"jog {motor} {counts:+d}")
+
+    def move_to(self, targets: Mapping[str, int]) -> Future:
+        return self._refuse("move")
+
+    def move_to_angles(self, angles_deg: Sequence[float]) -> Future:
+        return self._refuse("move")
+
+    def grip(self) -> Future:
+        return self._refuse("close gripper")
+
+    def ungrip(self) -> Future:
+        return self._refuse("open gripper")
+
+    def hard_home(self) -> Future:
+        return self._refuse("hard home")
+
+    def soft_home(self) -> Future:
+        return self._refuse("soft home")
+
+    def estop(self) -> None:
+        """In replay the e-stop pauses the replay: nothing moves anyway."""
+        self.clock.pause()
+
+    def clear_estop(self) -> None:
+        pass
+
+    def stop_motion(self) -> None:
+        self.clock.pause()
+
+    # ------------------------------------------------------------ replay controls
+    def toggle_play(self) -> None:
+        if self.clock.playing:
+            self.clock.pause()
+        else:
+            self.clock.play()
+
+    def change_rate(self, direction: int) -> float:
+        current = self.clock.rate
+        index = min(range(len(RATES)), key=lambda i: abs(RATES[i] - current))
+        rate = RATES[max(0, min(len(RATES) - 1, index + direction))]
+        self.clock.set_rate(min(MAX_RATE, max(MIN_RATE, rate)))
+        return rate
+
+    def seek_by(self, seconds: float) -> None:
+        self.clock.seek(self.clock.position_ns + int(seconds * 1e9))
+
+    def step(self) -> None:
+        self.clock.pause()
+        self.clock.step()
+
+    def position_text(self) -> str:
+        c = self.clock
+        done_s = (c.position_ns - c.start_ns) / 1e9
+        total_s = (c.end_ns - c.start_ns) / 1e9
+        state = "playing" if c.playing else ("at the end" if c.finished else "paused")
+        return f"replay {self.path.name}  {done_s:6.1f} / {total_s:.1f} s  {c.rate:g}x  {state}"

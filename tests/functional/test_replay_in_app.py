@@ -1,0 +1,41 @@
+"""A recorded session opens in the app and plays back into the same views."""
+
+from app.main import AppSettings, make_app
+
+
+async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path, config):
+    live = make_test_app(record=True, record_dir=tmp_path)
+    async with live.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: live.latest is not None)
+        await pilot.press("a", "a", "a")
+        await wait_for(pilot, lambda: live.latest.status.counts["F"] == 30)
+        await pilot.pause(0.3)
+        await pilot.press("ctrl+q")
+    (path,) = tmp_path.glob("*.mcap")
+
+    app = make_app(config, AppSettings(record=False), replay=path)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None and app.latest.status.counts["F"] == 30,
+                       timeout_s=10, what="the recorded jogs replayed")
+        assert app.query_one("#motor-table").get_cell("F", "counts") == "30"
+        assert "replay" in str(app.query_one("#session-header").render())
+        assert app.latest.truth is not None and app.latest.truth.blocks
+        # Robot actions are refused: nothing is sent.
+        await pilot.press("a")
+        await wait_for(pilot, lambda: any(n.title == "ReplayOnly" for n in app._notifications))
+        await pilot.press("ctrl+t")  # pause
+        assert not app.replay.clock.playing
+        await pilot.press("greater_than_sign")
+        assert app.replay.clock.rate == 2.0
+    assert not list(tmp_path.glob("*.part"))
+
+
+async def test_replaying_a_broken_file_is_refused_with_a_message(tmp_path, capsys):
+    from app.cli import main
+
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not an mcap file at all")
+    assert main(["replay", str(bad)]) == 2
+    assert "cannot replay" in capsys.readouterr().err
+    assert main(["replay", str(tmp_path / "missing.mcap")]) == 2
+    assert "no such recording" in capsys.readouterr().err
