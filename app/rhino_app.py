@@ -93,7 +93,7 @@ class RhinoLabApp(RobotActions, App[None]):
         )
         with TabbedContent(id="panes", initial=PANES[0].pane_id):
             for number, spec in enumerate(PANES, start=1):
-                with TabPane(f"{spec.title} [F{number}]", id=spec.pane_id):
+                with TabPane(f"{spec.title} (F{number})", id=spec.pane_id):
                     yield spec.factory(self)
         yield Footer()
 

@@ -93,15 +93,15 @@ class ArmView(Widget):
 
     # ------------------------------------------------------------ side view
     def _draw_side(self, canvas: BrailleCanvas, scene: ArmScene) -> None:
-        project = _Projection(canvas, (-40.0, 75.0), (-3.0, 78.0))
+        project = _Projection(canvas, (-30.0, 65.0), (-3.0, 72.0))
         t1 = math.radians(scene.angles_deg[0])
         direction = np.array([math.cos(t1), math.sin(t1)])
 
         def plane(p: np.ndarray) -> tuple[float, float]:
             return project(float((p[:2] - self._base[:2]) @ direction), float(p[2]))
 
-        x0, y0 = project(-40.0, 0.0)
-        x1, _ = project(75.0, 0.0)
+        x0, y0 = project(-30.0, 0.0)
+        x1, _ = project(65.0, 0.0)
         canvas.line(x0, y0, x1, y0, "grey50")  # the table
         bx, by = project(-4.0, 0.0)
         bx1, by1 = project(4.0, 8.0)
@@ -131,7 +131,7 @@ class ArmView(Widget):
     # ------------------------------------------------------------- top view
     def _draw_top(self, canvas: BrailleCanvas, scene: ArmScene) -> None:
         bx, by = float(self._base[0]), float(self._base[1])
-        project = _Projection(canvas, (bx - 45.0, bx + 75.0), (by - 60.0, by + 60.0))
+        project = _Projection(canvas, (bx - 20.0, bx + 50.0), (by - 35.0, by + 35.0))
 
         def top(p: np.ndarray) -> tuple[float, float]:
             # World x to the right, world y up the screen.
