@@ -50,6 +50,7 @@ def _actions(app) -> list[tuple[str, str, Callable[[], None]]]:
         ("Play the program", "p", partial(app.player_control, "play")),
         ("Stop the program", "escape", partial(app.player_control, "stop")),
         ("Connect to a port", "serial device, socket:// or rhinosim://", ask_connect),
+        ("Reconnect to the controller", "after a lost port", lambda: app.service.reconnect()),
         ("Start recording", "a new MCAP file", app.start_recording),
         ("Stop recording", "finish the MCAP file", app.stop_recording),
         ("Help: the key map", "?", app.action_help),

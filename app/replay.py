@@ -164,6 +164,9 @@ class ReplayService:
     def soft_home(self) -> Future:
         return self._refuse("soft home")
 
+    def reconnect(self) -> Future:
+        return self._refuse("reconnect")
+
     def estop(self) -> None:
         """In replay the e-stop pauses the replay: nothing moves anyway."""
         self.clock.pause()

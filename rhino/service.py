@@ -106,6 +106,7 @@ class RobotService:
         self._busy: str | None = None
         self._targets: dict[str, int] = {}
         self._snapshot: RobotSnapshot | None = None
+        self._poll_error: str | None = None
 
     # ------------------------------------------------------------ listeners
     def add_listener(self, callback: Callable[[object], None]) -> None:
@@ -220,6 +221,10 @@ class RobotService:
     def soft_home(self) -> Future:
         return self.submit("soft home", lambda c: c.soft_home(), targets={m: 0 for m in MOTOR_LETTERS})
 
+    def reconnect(self) -> Future:
+        """Open the controller's port again (after a lost device) and greet it."""
+        return self.submit("reconnect", lambda c: c.reconnect())
+
     def stop_motion(self) -> None:
         """Halt the current motion (not an e-stop: later actions still run)."""
         self._drain(RhinoError("cancelled by stop"))
@@ -244,7 +249,14 @@ class RobotService:
             try:
                 status = self.controller.status()
             except RhinoError as exc:
-                self._emit(ActionEvent("status", "failed", str(exc), type(exc).__name__))
+                # Polls repeat: report a failure when it starts or changes, not every poll.
+                if str(exc) != self._poll_error:
+                    self._poll_error = str(exc)
+                    self._emit(ActionEvent("status", "failed", str(exc), type(exc).__name__))
+            else:
+                if self._poll_error is not None:
+                    self._poll_error = None
+                    self._emit(ActionEvent("status", "done"))
         if status is None:
             if self._snapshot is None:
                 counts = {m: 0 for m in MOTOR_LETTERS}

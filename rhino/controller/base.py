@@ -152,8 +152,10 @@ class Controller(abc.ABC):
         if not url:
             raise RhinoError("this controller's port has no name to reopen")
         self.close()
+        listener = self.line.on_exchange  # whoever records the commands keeps doing so
         self.port = open_port(url, self.protocol, self.config)
         self.line = SerialLine(self.port, self.config.controller.reply_timeout_s)
+        self.line.on_exchange = listener
         self.greet()
 
     def greet(self) -> None:

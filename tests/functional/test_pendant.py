@@ -125,3 +125,86 @@ async def test_cartesian_jog_moves_the_tool_and_reports_reach_errors(make_test_a
             await pilot.press("pageup")
         await wait_for(pilot, lambda: "beyond reach" in str(app.query_one("#cartesian-message").render()),
                        what="reach error")
+
+
+async def test_program_list_editing_keys(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        await pilot.press("l")
+        for key in ("a", "s", "d"):
+            await pilot.press(key)
+            await wait_for(pilot, lambda: app.latest.busy is None and not app.latest.status.moving)
+            await pilot.press("enter")
+        await wait_for(pilot, lambda: len(app.program.steps) == 3)
+        first, second, third = app.program.steps
+        app.query_one("#program-list").focus()
+        await pilot.press("down")  # select step 2
+        await pilot.press("ctrl+up")  # move it up
+        assert app.program.steps == (second, first, third)
+        await pilot.press("delete")
+        assert len(app.program.steps) == 2
+        await pilot.press("g")  # jog B: the current counts change
+        await wait_for(pilot, lambda: app.latest.status.counts["B"] == 10)
+        await pilot.press("r")  # re-teach the selected step with the current counts
+        assert dict(app.program.steps[app.query_one("#program-list").cursor_row].counts)["B"] == 10
+        await pilot.press("i")  # insert the current counts before it
+        assert len(app.program.steps) == 3
+
+
+async def test_pause_resume_and_single_step(make_test_app, wait_for):
+    from rhino.program import Program, Step
+
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        app.program = Program("three", (Step.move({"F": 10}), Step.move({"F": 20}), Step.move({"F": 30})))
+        await pilot.press("full_stop")  # one step, then pause
+        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "paused")
+        assert app.latest.status.counts["F"] == 10 and app.player_state.index == 1
+        await pilot.press("full_stop")
+        await wait_for(pilot, lambda: app.player_state.index == 2 and app.player_state.state == "paused")
+        await pilot.press("space")  # resume to the end
+        await wait_for(pilot, lambda: app.player_state.state == "done")
+        assert app.latest.status.counts["F"] == 30
+        assert app.query_one("#program-progress").progress == 3
+
+
+async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_app, wait_for):
+    app = make_test_app(poll_s=0.05)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        app.controller.simulator.disconnect()
+        await wait_for(pilot, lambda: any(n.title == "DeviceLost" for n in app._notifications), what="lost port")
+        await pilot.pause(0.5)  # polls go on failing: one notice, not one per poll
+        assert sum(1 for n in app._notifications if n.title == "DeviceLost") == 1
+        assert app.is_running
+
+
+async def test_the_true_pose_is_drawn_when_it_differs_after_a_collision(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        assert app.query_one("#side-view").scene.true_angles_deg is None
+        cfg = app.config
+        app.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
+        app.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
+        await wait_for(pilot, lambda: app.latest.truth.collisions and app.latest.busy is None)
+        await pilot.press("S")  # soft home keeps the offset (lab 1, step 7)
+        await wait_for(pilot, lambda: app.latest.busy is None and app.latest.status.counts["E"] == 0)
+        await pilot.pause(0.1)
+        assert app.query_one("#side-view").scene.true_angles_deg is not None
+
+
+async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, wait_for):
+    app = make_test_app(poll_s=0.05)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        sim = app.controller.simulator
+        sim.disconnect()
+        await wait_for(pilot, lambda: any(n.title == "DeviceLost" for n in app._notifications))
+        sim.reconnect()
+        app.service.reconnect()
+        await wait_for(pilot, lambda: any("reconnect: done" in line for line in app.log_lines), what="reconnected")
+        await pilot.press("a")
+        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 10, what="jog after reconnect")
