@@ -16,12 +16,16 @@ from __future__ import annotations
 import abc
 import contextlib
 import threading
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
+from rhino.controller.errors import ProtocolError, Timeout
 from rhino.encoders import JOINT_MOTORS, counts_to_angles
 from rhino.errors import RhinoError
+
+T = TypeVar("T")
 
 # Which joint each motor's encoder is read as, for messages (the joint it drives last).
 _JOINT_NAMES = {1: "theta1", 2: "theta2", 3: "theta3", 4: "theta4", 5: "theta5"}
@@ -117,6 +121,21 @@ class Controller(abc.ABC):
     def note_fault(self, message: str) -> None:
         """Every fault seen on the line is logged, recovered or not."""
         self.fault_log.append(message)
+
+    def exchange_with_retries(self, exchange: Callable[[], T], tries: int) -> T:
+        """Run one query exchange up to `tries` times: a garbled or late answer is
+        logged, the line resynchronised and the query asked again. Only for
+        exchanges that are safe to repeat (queries, absolute targets)."""
+        last: Exception | None = None
+        for _ in range(max(1, tries)):
+            try:
+                return exchange()
+            except (ProtocolError, Timeout) as exc:
+                self.note_fault(str(exc))
+                last = exc
+                self.line.resync()
+        assert last is not None
+        raise last
 
     def failed(self, exc: Exception) -> Exception:
         """An action failed: its reason is the status's error until an action succeeds."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped
 from rhino.controller.line import SerialLine
 from rhino.controller.mark3_protocol import (
     RESET,
@@ -81,16 +81,9 @@ class Mark3Controller(Controller):
 
     # ------------------------------------------------------------ queries
     def _query(self, command: bytes, parse: Callable[[bytes], object]):
-        last: Exception | None = None
-        for _ in range(self.config.controller.query_retries + 1):
-            try:
-                return parse(self.line.exchange_fixed(command, 1))
-            except (ProtocolError, Timeout) as exc:
-                self.note_fault(str(exc))
-                last = exc
-                self.line.resync()
-        assert last is not None
-        raise last
+        return self.exchange_with_retries(
+            lambda: parse(self.line.exchange_fixed(command, 1)), self.config.controller.query_retries + 1
+        )
 
     def _steps(self, motor: str) -> int:
         return self._query(steps_query(motor), lambda raw: parse_steps(raw, motor))

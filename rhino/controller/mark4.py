@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
+from rhino.controller.errors import ControllerError, MotorStalled, Stopped, Timeout
 from rhino.controller.line import SerialLine
 from rhino.controller.mark4_protocol import (
     STALL_BASE,
@@ -47,17 +47,8 @@ class Mark4Controller(Controller):
 
     # ------------------------------------------------------------ exchanges
     def _exchange(self, cmd: bytes, parse: Callable[[bytes, bytes], int], retry: bool) -> int:
-        last: Exception | None = None
         tries = self.config.controller.query_retries + 1 if retry else 1
-        for _ in range(tries):
-            try:
-                return parse(self.line.exchange_line(cmd), cmd)
-            except (ProtocolError, Timeout) as exc:
-                self.note_fault(str(exc))
-                last = exc
-                self.line.resync()
-        assert last is not None
-        raise last
+        return self.exchange_with_retries(lambda: parse(self.line.exchange_line(cmd), cmd), tries)
 
     def _query(self, cmd: bytes, parse: Callable[[bytes, bytes], int] = parse_decimal) -> int:
         return self._exchange(cmd, parse, retry=True)

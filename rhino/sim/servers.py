@@ -28,6 +28,7 @@ Mark IV (answers are one decimal line ending in CR; counts are
 
 from __future__ import annotations
 
+import abc
 import re
 
 from rhino.config import MOTOR_LETTERS
@@ -46,7 +47,7 @@ _MARK3_MOVE = re.compile(rb"([A-F])([+-])(\d{1,2})")
 _MARK4 = re.compile(rb"([A-Z]{2})((?:,[^,]*)*)")
 
 
-class _LineServer:
+class _LineServer(abc.ABC):
     """Collects a command line; `handle` answers it."""
 
     def __init__(self, rhino: SimulatedRhino) -> None:
@@ -72,8 +73,9 @@ class _LineServer:
         with self.rhino.lock:
             return self.handle(line, spoiled)
 
-    def handle(self, line: bytes, spoiled: bool) -> bytes:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def handle(self, line: bytes, spoiled: bool) -> bytes:
+        """The answer to one complete command line (b"" for none)."""
 
 
 class Mark3Server(_LineServer):

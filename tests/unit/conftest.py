@@ -1,3 +1,6 @@
+"""Fixtures shared by the controller and simulator tests: a fast simulator and a
+connected controller of each protocol."""
+
 import pytest
 
 from rhino.controller import open_controller
