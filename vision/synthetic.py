@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.scene import PEG_BGR, Block, CameraModel, Gripper, Scene
+from vision.scene import PEG_BGR, Block, CameraModel, Gripper, Pegboard, Scene
 from vision.threshold import BgrImage
 
 
@@ -38,7 +38,18 @@ def _window(camera: CameraModel, x_cm: float, y_cm: float, radius_cm: float):
     return slice(r0, r1), slice(c0, c1)
 
 
-def _paint_rect(image, x, y, center_cm, size_cm, angle_deg, color, camera) -> None:
+def _paint(image, gain, win, inside, color) -> None:
+    """Paint `color`, dimmed by the lighting gain, where `inside` holds in window `win`."""
+    target = image[win]
+    if gain is None:
+        target[inside] = color
+    else:
+        # The same float64 product and truncation as lighting the whole frame at once.
+        lit = gain[win][inside][:, None] * np.asarray(color, np.float64)
+        target[inside] = np.clip(lit, 0, 255).astype(np.uint8)
+
+
+def _paint_rect(image, gain, x, y, center_cm, size_cm, angle_deg, color, camera) -> None:
     """Paint a rectangle (size along, across) rotated by angle about its centre."""
     cx, cy = center_cm
     win = _window(camera, cx, cy, math.hypot(*size_cm) / 2)
@@ -49,49 +60,64 @@ def _paint_rect(image, x, y, center_cm, size_cm, angle_deg, color, camera) -> No
     u = math.cos(a) * wx + math.sin(a) * wy
     v = -math.sin(a) * wx + math.cos(a) * wy
     inside = (np.abs(u) <= size_cm[0] / 2) & (np.abs(v) <= size_cm[1] / 2)
-    image[win][inside] = color
+    _paint(image, gain, win, inside, color)
 
 
-def _paint_disc(image, x, y, center_cm, radius_cm, color, camera) -> None:
+def _paint_disc(image, gain, x, y, center_cm, radius_cm, color, camera) -> None:
     win = _window(camera, center_cm[0], center_cm[1], radius_cm)
     if win is None:
         return
     inside = np.hypot(x[win] - center_cm[0], y[win] - center_cm[1]) <= radius_cm
-    image[win][inside] = color
+    _paint(image, gain, win, inside, color)
 
 
-def _paint_block(image, x, y, block: Block, camera: CameraModel) -> None:
+def _paint_block(image, gain, x, y, block: Block, camera: CameraModel) -> None:
     center = (block.x_cm, block.y_cm)
-    _paint_rect(image, x, y, center, (block.size_cm, block.size_cm), block.yaw_deg,
+    _paint_rect(image, gain, x, y, center, (block.size_cm, block.size_cm), block.yaw_deg,
                 block.color_bgr, camera)
     if block.peg:
-        _paint_disc(image, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, camera)
+        _paint_disc(image, gain, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, camera)
 
 
-def _paint_gripper(image, x, y, g: Gripper, camera: CameraModel) -> None:
+def _paint_gripper(image, gain, x, y, g: Gripper, camera: CameraModel) -> None:
     across, along = g.body_cm
-    _paint_rect(image, x, y, (g.x_cm, g.y_cm), (along, across), g.roll_deg, g.color_bgr, camera)
+    _paint_rect(image, gain, x, y, (g.x_cm, g.y_cm), (along, across), g.roll_deg, g.color_bgr,
+                camera)
     # The fingers stand out either side of the body, across the opening.
     a = math.radians(g.roll_deg)
     for side in (-1, 1):
         off = side * (g.opening_cm / 2 + 0.4)
         fx = g.x_cm - math.sin(a) * off
         fy = g.y_cm + math.cos(a) * off
-        _paint_rect(image, x, y, (fx, fy), (along * 0.4, 0.8), g.roll_deg, (40, 40, 45), camera)
+        _paint_rect(image, gain, x, y, (fx, fy), (along * 0.4, 0.8), g.roll_deg, (40, 40, 45),
+                    camera)
 
 
 @lru_cache(maxsize=4)
-def render_static(scene: Scene) -> BgrImage:
-    """The scene without sensor noise (read-only, cached per scene).
+def _light_gain(camera: CameraModel, falloff: float) -> NDArray[np.float64] | None:
+    """The lighting gradient per pixel: 1.0 at the top-left corner, 1 - falloff at the other."""
+    if not falloff:
+        return None
+    rows, cols = camera.rows_px, camera.cols_px
+    gain = 1.0 - falloff * (
+        np.arange(rows)[:, None] / (2 * rows) + np.arange(cols)[None, :] / (2 * cols)
+    )
+    gain.setflags(write=False)
+    return gain
 
-    >>> from vision.scene import default_scene
-    >>> render_static(default_scene()).shape
-    (480, 640, 3)
+
+@lru_cache(maxsize=4)
+def _lit_board(
+    camera: CameraModel, board: Pegboard, table_bgr: tuple[int, int, int], falloff: float
+) -> BgrImage:
+    """Table, board and holes under the lighting gradient: what no block changes (cached).
+
+    A moving arm changes the scene every frame; only the blocks and the gripper
+    are painted again, so a live synthetic camera stays cheap.
     """
-    camera, board = scene.camera, scene.board
     x, y = _pixel_world_cm(camera)
     image = np.empty((camera.rows_px, camera.cols_px, 3), np.uint8)
-    image[:] = scene.table_bgr
+    image[:] = table_bgr
     on_board = (x >= board.x_min_cm) & (x <= board.x_max_cm) & (y >= board.y_min_cm) & (
         y <= board.y_max_cm
     )
@@ -103,16 +129,29 @@ def render_static(scene: Scene) -> BgrImage:
     dy = hy - board.pitch_cm * np.round(hy / board.pitch_cm)
     holes = on_board & (dx * dx + dy * dy <= (board.hole_diameter_cm / 2) ** 2)
     image[holes] = board.hole_color_bgr
-    for block in scene.blocks:
-        _paint_block(image, x, y, block, camera)
-    if scene.gripper is not None:
-        _paint_gripper(image, x, y, scene.gripper, camera)
-    if scene.light_falloff:
-        rows, cols = camera.rows_px, camera.cols_px
-        gain = 1.0 - scene.light_falloff * (
-            np.arange(rows)[:, None] / (2 * rows) + np.arange(cols)[None, :] / (2 * cols)
-        )
+    gain = _light_gain(camera, falloff)
+    if gain is not None:
         image = np.clip(image * gain[:, :, None], 0, 255).astype(np.uint8)
+    image.setflags(write=False)
+    return image
+
+
+@lru_cache(maxsize=4)
+def render_static(scene: Scene) -> BgrImage:
+    """The scene without sensor noise (read-only, cached per scene).
+
+    >>> from vision.scene import default_scene
+    >>> render_static(default_scene()).shape
+    (480, 640, 3)
+    """
+    camera = scene.camera
+    x, y = _pixel_world_cm(camera)
+    image = _lit_board(camera, scene.board, scene.table_bgr, scene.light_falloff).copy()
+    gain = _light_gain(camera, scene.light_falloff)
+    for block in scene.blocks:
+        _paint_block(image, gain, x, y, block, camera)
+    if scene.gripper is not None:
+        _paint_gripper(image, gain, x, y, scene.gripper, camera)
     image.setflags(write=False)
     return image
 
