@@ -14,6 +14,7 @@ Modules, in pipeline order:
 - render: the associated-objects view, crosshairs, the annotated frame
 - pipeline: `analyze` (one frame) and `VisionPipeline` (a live view's state)
 - scene, synthetic: what the overhead camera sees, and drawing it
+- sim_view: the simulator's ground truth as a scene (the live synthetic camera)
 - sources: synthetic camera, real camera, image folder, video file, recording
 
 Example:
@@ -31,6 +32,7 @@ from vision.labeling import Components, label_components, same_partition
 from vision.objects import VisionObject
 from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
 from vision.scene import Block, CameraModel, Gripper, Pegboard, Scene, default_scene
+from vision.sim_view import SimulatedView, board_roi_rc, scene_from_truth, table_camera
 from vision.sources import (
     DeviceCamera,
     Frame,
@@ -60,6 +62,7 @@ __all__ = [
     "Pegboard",
     "RecordedFrameSource",
     "Scene",
+    "SimulatedView",
     "SyntheticCamera",
     "VideoFileSource",
     "VisionError",
@@ -68,6 +71,7 @@ __all__ = [
     "VisionPipeline",
     "VisionResult",
     "analyze",
+    "board_roi_rc",
     "default_scene",
     "frame_message",
     "label_components",
@@ -76,4 +80,6 @@ __all__ = [
     "open_source",
     "render_scene",
     "same_partition",
+    "scene_from_truth",
+    "table_camera",
 ]
