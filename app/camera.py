@@ -252,3 +252,62 @@ class CameraWorker:
             self._pipeline.memory = result.color_memory
             self._pipeline.last = result
         return result
+
+
+def recording_source(path: str) -> FrameSource:
+    """The camera frames of a recording (.mcap), decoded as they are read."""
+    import base64
+    import json
+
+    from recordings.reader import open_recording
+    from rhino.bus import CAMERA_IMAGE
+    from vision.errors import VisionError
+    from vision.sources import RecordedFrameSource
+
+    recording = open_recording(path)
+    topic = recording.summary.topics.get(CAMERA_IMAGE)
+    if topic is None or topic.count == 0:
+        recording.close()
+        raise VisionError(f"{path}: the recording has no camera frames ({CAMERA_IMAGE})")
+
+    def frames():
+        try:
+            for message in recording.iter_messages([CAMERA_IMAGE]):
+                try:
+                    data = base64.b64decode(json.loads(message.data)["data"])
+                except (ValueError, KeyError, TypeError):
+                    data = b""  # RecordedFrameSource says which frame is unreadable
+                yield message.log_time_ns, data
+        finally:
+            recording.close()
+
+    return RecordedFrameSource(frames(), f"recording {path}")
+
+
+@dataclass(frozen=True)
+class CameraPlan:
+    """How the app's camera starts: what opens the source, its name, the board's ROI if known."""
+
+    open: Callable[[], FrameSource]
+    description: str
+    board_roi_rc: tuple[int, int, int, int] | None = None
+
+
+def camera_plan(spec: str, simulator, config) -> CameraPlan:
+    """The camera for `--camera SPEC`: "synthetic" is the simulator's world (or, on a real
+    robot, the default scene); anything else is a device, folder, image, video or .mcap."""
+    from vision.scene import default_scene
+    from vision.sim_view import SimulatedView, board_roi_rc
+    from vision.sources import SyntheticCamera, open_source
+
+    if spec == "synthetic":
+        if simulator is not None:
+            view = SimulatedView(simulator, config)
+            return CameraPlan(lambda: SyntheticCamera(view.scene), "synthetic camera (simulator)",
+                              view.board_roi_rc())
+        scene = default_scene()
+        return CameraPlan(lambda: SyntheticCamera(scene), "synthetic camera (demo scene)",
+                          board_roi_rc(scene))
+    if spec.lower().endswith(".mcap"):
+        return CameraPlan(lambda: recording_source(spec), f"recording {spec}")
+    return CameraPlan(lambda: open_source(spec), spec)

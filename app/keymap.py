@@ -34,6 +34,14 @@ CARTESIAN_KEYS: dict[str, tuple[str, int]] = {
     "left_square_bracket": ("pitch", -1),
 }
 
+# Vision pane (labs 5 and 6).
+VISION_MORE_KEY = "plus,equals_sign"  # + (or = without shift): raise the noise threshold
+VISION_LESS_KEY = "minus"
+VISION_AUTO_KEY = "a"
+VISION_ROI_KEY = "r"
+VISION_COLOR_KEY = "c"
+VISION_WALK_KEY = "w"
+
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
 
@@ -80,6 +88,18 @@ In learn mode the gripper keys and soft home are stored as steps of their own.
 | `ctrl+up` / `ctrl+down` | move the step up / down |
 | `r` | re-teach: replace the step with the current counts |
 | `i` | insert the current counts before the step |
+
+## Vision (labs 5 and 6)
+| key | action |
+| --- | --- |
+| `+` (or `=`) / `-` | noise threshold up / down (x1.5): fewer / more objects |
+| `{VISION_AUTO_KEY}` | noise threshold chosen automatically (split of the object sizes) |
+| `{VISION_ROI_KEY}` | region of interest on/off: search only the pegboard, not the table around it |
+| `{VISION_COLOR_KEY}` | colour mode on/off: also find light blocks a grey threshold loses |
+| `{VISION_WALK_KEY}` | labeling walk-through of a crop (scan one, equivalences, scan two) / back to the views |
+| click a view | the pixel's (row, col) in the full image and the object there; it also chooses the walk-through crop |
+
+The noise field takes a pixel count or `auto` (enter applies it).
 
 ## Kinematics (labs 3 and 4)
 Type angles or a target; results update as you type. A message beside the

@@ -28,6 +28,9 @@ class AppSettings:
     record_dir: Path | None = None  # None: the user data folder
     record: bool = True
     poll_s: float = 0.1
+    # The Vision pane's camera: "synthetic" (the simulator's world), a device
+    # index or path, an image folder, an image, a video, a recording; "off": none.
+    camera: str = "synthetic"
 
     @property
     def robot_label(self) -> str:
@@ -72,6 +75,7 @@ def settings_from_args(ctx: CliContext) -> AppSettings:
         sim_clock=getattr(args, "sim_clock", None) or "real",
         record_dir=Path(record_dir) if record_dir else None,
         record=not getattr(args, "no_record", False),
+        camera=getattr(args, "camera", None) or "synthetic",
     )
 
 

@@ -24,6 +24,7 @@ from app.panes.registry import PANES
 from app.robot_actions import RobotActions
 from app.screens.help import HelpScreen
 from app.session import SessionBus
+from app.vision_actions import VisionActions
 from app.widgets.header import SessionHeader
 from rhino.config import RobotConfig
 from rhino.controller import Controller
@@ -47,7 +48,7 @@ class RobotEvent(Message):
     event: ActionEvent
 
 
-class RhinoLabApp(RobotActions, App[None]):
+class RhinoLabApp(RobotActions, VisionActions, App[None]):
     CSS_PATH = "rhino_app.tcss"
     TITLE = "rhino-lab"
     COMMANDS = App.COMMANDS | {RhinoCommands}
@@ -92,10 +93,12 @@ class RhinoLabApp(RobotActions, App[None]):
         if self.settings.record:
             self.start_recording()
         self.start_robot()
+        self.start_camera()
         self.show_program()
         self.log_line(f"connected to {self.settings.robot_label}")
 
     def on_unmount(self) -> None:
+        self.stop_camera()
         self.stop_robot()
         self.stop_recording()
 

@@ -33,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     recording_cmds.add_global_options(parser)
     controller_cmds.add_global_options(parser)
+    vision_cmds.add_global_options(parser)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.add_parser("app", help="open the terminal app (the default)")
     for module in COMMAND_MODULES:

@@ -34,6 +34,17 @@ def _positive(text: str) -> int:
     return value
 
 
+def add_global_options(parser: argparse.ArgumentParser) -> None:
+    """`--camera SOURCE`, given before the command like `--robot`."""
+    parser.add_argument(
+        "--camera",
+        metavar="SOURCE",
+        help="the Vision pane's camera: synthetic (the simulator's, default), a device index "
+        "or /dev/video path, an image folder, an image, a video file, a recording (.mcap), "
+        "or off",
+    )
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     vision = subparsers.add_parser(
         "vision",

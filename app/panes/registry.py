@@ -37,6 +37,12 @@ def _kinematics(app: RhinoLabApp) -> Widget:
     return KinematicsPane(app.arm, id="kinematics-pane")
 
 
+def _vision(app: RhinoLabApp) -> Widget:
+    from app.panes.vision import VisionPane
+
+    return VisionPane(id="vision-pane")
+
+
 def _log(app: RhinoLabApp) -> Widget:
     from textual.widgets import RichLog
 
@@ -46,5 +52,6 @@ def _log(app: RhinoLabApp) -> Widget:
 PANES: list[PaneSpec] = [
     PaneSpec("pendant", "Pendant", _pendant),
     PaneSpec("kinematics", "Kinematics", _kinematics, focus="#fk-t1"),
+    PaneSpec("vision", "Vision", _vision),
     PaneSpec("log", "Log", _log),
 ]
