@@ -158,7 +158,7 @@ class VisionPane(Horizontal):
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(result.min_area_px)
         self._update_table(result)
-        if self.query_one(ContentSwitcher).current == "vision-walk":
+        if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk":
             self._update_walkthrough()
 
     def _update_status(self) -> None:
@@ -277,7 +277,7 @@ class VisionPane(Horizontal):
         self._update_status()
 
     def action_toggle_walkthrough(self) -> None:
-        switcher = self.query_one(ContentSwitcher)
+        switcher = self.query_one("#vision-switcher", ContentSwitcher)
         if switcher.current == "vision-walk":
             switcher.current = "vision-views"
         else:
