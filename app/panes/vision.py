@@ -26,6 +26,9 @@ from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
          ("objects", "associated objects"))
+# The walk-through crop: two scans of 18 columns side by side fit the 80 columns
+# left of the side panel in a 120-column terminal.
+CROP_ROWS, CROP_COLS = 16, 18
 MIN_AREA_STEP = 1.5  # + and - multiply / divide the noise threshold by this
 
 
@@ -165,18 +168,19 @@ class VisionPane(Horizontal):
         r = self.result
         roi = "off"
         if self.roi_on and r is not None:
-            roi = f"rows {r.roi_rc[0]}..{r.roi_rc[2]} cols {r.roi_rc[1]}..{r.roi_rc[3]}"
+            roi = f"rows {r.roi_rc[0]}-{r.roi_rc[2]}, cols {r.roi_rc[1]}-{r.roi_rc[3]}"
         elif self.roi_on:
             roi = "on"
         lines = [f"[b]{self.source}[/]"]
         if r is not None:
             rows, cols = r.gray.shape
-            t = "none" if r.threshold is None else f"{r.threshold} (objects z <= {r.threshold})"
-            noise = f"{r.min_area_px} px" + (" (auto)" if r.min_area_auto else "")
-            lines.append(f"{rows}x{cols}  threshold {t}")
-            lines.append(f"[b]objects {r.object_count}[/]  noise dropped {r.noise_count} "
-                         f"under {noise}")
-        lines.append(f"ROI {roi}  colour mode {'on' if self.color_mode else 'off'}")
+            t = "none" if r.threshold is None else f"z <= {r.threshold}"
+            auto = " auto" if r.min_area_auto else ""
+            lines.append(f"{cols}x{rows} px, threshold {t}")
+            lines.append(f"[b reverse] objects {r.object_count} [/]")
+            lines.append(f"noise: {r.noise_count} under {r.min_area_px} px{auto}")
+        lines.append(f"ROI {roi}")
+        lines.append(f"colour mode {'on' if self.color_mode else 'off'}")
         self.query_one("#vision-status", Static).update("\n".join(lines))
 
     def _update_table(self, result: VisionResult) -> None:
@@ -194,13 +198,14 @@ class VisionPane(Horizontal):
             out.update("no frame yet")
             return
         if self.crop_center_rc is not None:
-            crop = crop_around(self.crop_center_rc, r.gray.shape)
+            crop = crop_around(self.crop_center_rc, r.gray.shape, CROP_ROWS, CROP_COLS)
         elif r.objects:
             # Through the peg hole of the largest object: two arms join below it,
             # the equivalence case of the lab's first scan.
-            crop = crop_around(r.objects[0].centroid_rc, r.gray.shape, above=4)
+            crop = crop_around(r.objects[0].centroid_rc, r.gray.shape, CROP_ROWS, CROP_COLS, above=4)
         else:
-            crop = crop_around((r.gray.shape[0] / 2, r.gray.shape[1] / 2), r.gray.shape)
+            crop = crop_around((r.gray.shape[0] / 2, r.gray.shape[1] / 2), r.gray.shape,
+                               CROP_ROWS, CROP_COLS)
         try:
             text = walkthrough_text(r.walkthrough(crop))
         except RhinoError as exc:

@@ -62,6 +62,10 @@ def histogram_text(hist: np.ndarray, threshold: int | None, width: int, height: 
     return text
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def _bgr_style(bgr: tuple[int, int, int]) -> str:
     return f"rgb({bgr[2]},{bgr[1]},{bgr[0]})"
 
@@ -96,9 +100,9 @@ def walkthrough_text(trace: LabelingTrace, max_equivalences: int = 12) -> Text:
     rows, cols = trace.first_pass.shape
     text = Text()
     text.append(
-        f"crop rows {r0}..{r0 + rows - 1}, cols {c0}..{c0 + cols - 1}: "
-        f"{trace.provisional_count} provisional labels, {len(trace.equivalences)} equivalences, "
-        f"{len(set(trace.root_of[1:].tolist()))} objects\n",
+        f"crop rows {r0}-{r0 + rows - 1}, cols {c0}-{c0 + cols - 1}: "
+        f"{trace.provisional_count} labels, {len(trace.equivalences)} equivalences, "
+        f"{_count(len(set(trace.root_of[1:].tolist())), 'object')}\n",
         "bold",
     )
     first = _label_grid(
