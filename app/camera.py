@@ -25,7 +25,7 @@ from rhino.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
 from rhino.errors import RhinoError
 from rhino.messages import CameraFrame, DetectedObject, VisionObjects
 from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
-from vision.sources import SYNTHETIC_RATE_HZ, Frame, FrameSource
+from vision.sources import SYNTHETIC_RATE_HZ, Frame, FrameSource, ImageFolderSource
 
 NO_CAMERA = ("off", "none")
 
@@ -196,7 +196,7 @@ class CameraWorker:
                 frame = source.read()
             except RhinoError as exc:
                 self._problem(str(exc))
-                if source.__class__.__name__ != "ImageFolderSource":
+                if not isinstance(source, ImageFolderSource):
                     return  # a camera that stopped giving frames: nothing more to read
                 self._stop.wait(self.period_s)  # a bad image in a folder: go on with the next
                 continue

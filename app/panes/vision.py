@@ -219,6 +219,7 @@ class VisionPane(Horizontal):
     @on(ImageView.Clicked)
     def _clicked(self, message: ImageView.Clicked) -> None:
         message.stop()
+        self.focus()  # the pane's keys work after a click
         r = self.result
         if r is None:
             return
