@@ -62,6 +62,9 @@ async def test_the_pane_finds_the_blocks_of_the_simulated_world(make_test_app, w
         assert len(matching(vp.result, expected["yellow"])) == 1
         assert "colour mode on" in str(app.query_one("#vision-status", Static).render())
         # The four views hold the lab's four images of the same frame.
+        # The pane's keys are in the footer while it has the focus.
+        shown = {b.binding.description for b in app.screen.active_bindings.values() if b.binding.show}
+        assert {"Noise +", "Noise -", "Auto noise", "ROI", "Colour mode", "Walk-through"} <= shown
         views = {v.view: v.image for v in app.query(ImageView)}
         assert views["gray"].ndim == 2 and views["color"].shape == (480, 640, 3)
         assert set(np.unique(views["thresholded"]).tolist()) <= {0, 255}

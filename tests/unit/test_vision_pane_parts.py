@@ -152,3 +152,14 @@ def test_vision_message_lists_the_objects_with_their_colours():
     (obj,) = msg.objects
     assert (obj.label, obj.area_px, obj.centroid_row, obj.centroid_col) == (1, 200, 14.5, 14.5)
     assert obj.colour.startswith("#") and len(obj.colour) == 7 and msg.threshold == 129
+
+
+def test_every_key_of_the_pane_is_on_the_help_screen():
+    from app import keymap
+    from app.panes.vision import VisionPane
+
+    help_text = keymap.KEYMAP_MARKDOWN.split("## Vision")[1].split("\n## ")[0]
+    for binding in VisionPane.BINDINGS:
+        first = binding.key.split(",")[0]
+        shown = {"plus": "+", "minus": "-"}.get(first, first)
+        assert f"`{shown}`" in help_text, binding.key
