@@ -171,6 +171,8 @@ class CameraWorker:
         self.description = source.description
         try:
             self._loop(source)
+        except Exception as exc:  # noqa: BLE001 - a bug or an odd frame: say so, the app goes on
+            self._problem(f"the camera stopped: {type(exc).__name__}: {exc}")
         finally:
             source.close()
             self.running = False

@@ -29,7 +29,10 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 # The walk-through crop: two scans of 18 columns side by side fit the 80 columns
 # left of the side panel in a 120-column terminal.
 CROP_ROWS, CROP_COLS = 16, 18
-MIN_AREA_STEP = 1.5  # + and - multiply / divide the noise threshold by this
+MIN_AREA_STEP = 1.5
+# The largest objects only: with the noise threshold at 1 px every pegboard hole
+# is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
+MAX_TABLE_ROWS = 30  # + and - multiply / divide the noise threshold by this
 
 
 @dataclass
@@ -186,10 +189,13 @@ class VisionPane(Horizontal):
     def _update_table(self, result: VisionResult) -> None:
         table = self.query_one("#vision-objects", DataTable)
         table.clear()
-        for obj in result.objects:
+        for obj in result.objects[:MAX_TABLE_ROWS]:
             r, c = obj.centroid_rc
             table.add_row(str(obj.id), _swatch(obj.color_bgr), str(obj.area_px),
                           f"{r:.1f}", f"{c:.1f}")
+        hidden = result.object_count - MAX_TABLE_ROWS
+        if hidden > 0:
+            table.add_row("", "", f"+{hidden} more", "", "")
 
     def _update_walkthrough(self) -> None:
         out = self.query_one("#vision-walk-text", Static)

@@ -163,3 +163,18 @@ def test_every_key_of_the_pane_is_on_the_help_screen():
         first = binding.key.split(",")[0]
         shown = {"plus": "+", "minus": "-"}.get(first, first)
         assert f"`{shown}`" in help_text, binding.key
+
+
+def test_a_frame_the_pipeline_cannot_take_is_reported_and_the_next_one_goes_on(tmp_path):
+    # An empty (0-byte) image in a folder: the source says which file, the worker goes on.
+    cv2.imwrite(str(tmp_path / "a.png"), np.full((20, 30, 3), 200, np.uint8))
+    (tmp_path / "b.png").write_bytes(b"")
+    cv2.imwrite(str(tmp_path / "c.png"), np.full((20, 30, 3), 200, np.uint8))
+    delivered, problems = threading.Semaphore(0), []
+    worker = CameraWorker(lambda: ImageFolderSource(tmp_path), None, delivered.release,
+                          problems.append, rate_hz=100.0)
+    worker.start()
+    assert delivered.acquire(timeout=5) and delivered.acquire(timeout=5)
+    worker.stop()
+    assert worker.stats().produced == 2
+    assert problems[0] == f"{tmp_path / 'b.png'}: the file is empty"
