@@ -231,6 +231,8 @@ class VisionPane(Horizontal):
             return
         row, col = message.row, message.col
         self.crop_center_rc = (row, col)
+        for view in self.query(ImageView):
+            view.set_marker((row, col))
         obj = r.object_at(row, col)
         title = dict(VIEWS)[message.view]
         what = (f"object {obj.id} {_swatch(obj.color_bgr)} {obj.area_px} px, centroid "

@@ -27,6 +27,7 @@ from textual.widget import Widget
 HALF_BLOCK = "▀"
 _STYLE_CACHE_LIMIT = 50_000
 _styles: dict[tuple[int, ...], Style] = {}
+MARKER_STYLE = Style(color="rgb(255,0,255)", bgcolor="rgb(0,0,0)", bold=True)
 
 
 @dataclass(frozen=True)
@@ -172,10 +173,15 @@ class ImageView(Widget):
         self._strips: list[Strip] | None = None
         self._fit: Fit | None = None
         self.renders = 0  # how many times the strips were built (a test and bench figure)
+        self.marker_rc: tuple[int, int] | None = None  # a pixel marked with a cross (the last click)
 
     def set_image(self, image: np.ndarray | None) -> None:
         self.image = image
         self._strips = None
+        self.refresh()
+
+    def set_marker(self, marker_rc: tuple[int, int] | None) -> None:
+        self.marker_rc = marker_rc
         self.refresh()
 
     def on_resize(self, event: events.Resize) -> None:
@@ -204,9 +210,16 @@ class ImageView(Widget):
     def render_line(self, y: int) -> Strip:
         if self._strips is None:
             self._strips = self.build_strips()
-        if 0 <= y < len(self._strips):
-            return self._strips[y]
-        return Strip.blank(self.size.width)
+        if not 0 <= y < len(self._strips):
+            return Strip.blank(self.size.width)
+        strip = self._strips[y]
+        fit = self._fit
+        if self.marker_rc is not None and fit is not None:
+            mx, my = pixel_to_cell(fit, *self.marker_rc)
+            if my == y:
+                mark = Strip([Segment("╋", MARKER_STYLE)], 1)
+                strip = Strip.join([strip.crop(0, mx), mark, strip.crop(mx + 1, strip.cell_length)])
+        return strip
 
     def on_click(self, event: events.Click) -> None:
         fit = self.fit

@@ -125,6 +125,9 @@ async def test_a_click_reports_the_pixel_and_the_object_under_it(make_test_app, 
         await pilot.click("#view-objects", offset=(cell[0] + 1, cell[1] + 1))  # +1: the border
         await pilot.pause()
         assert f"(row {row}, col {col}): object {obj.id} " in vp.last_click
+        # Every view marks the pixel, on the cell that was clicked.
+        assert all(v.marker_rc == (row, col) for v in app.query(ImageView))
+        assert view.render_line(cell[1]).text[cell[0]] == "╋"
         # A corner of the colour view is the table, outside the ROI: background.
         await pilot.click("#view-color", offset=(1 + fit.x0, 1 + fit.y0))
         await pilot.pause()
