@@ -25,6 +25,7 @@ from app.panes.registry import PANES
 from app.robot_actions import RobotActions
 from app.screens.help import HelpScreen
 from app.session import SessionBus
+from app.vision_actions import VisionActions
 from app.widgets.header import SessionHeader
 from rhino.config import RobotConfig
 from rhino.controller import Controller
@@ -48,7 +49,7 @@ class RobotEvent(Message):
     event: ActionEvent
 
 
-class RhinoLabApp(RobotActions, App[None]):
+class RhinoLabApp(RobotActions, VisionActions, App[None]):
     CSS_PATH = "rhino_app.tcss"
     TITLE = "rhino-lab"
     COMMANDS = App.COMMANDS | {RhinoCommands}
@@ -105,10 +106,12 @@ class RhinoLabApp(RobotActions, App[None]):
         if self.replay is not None:
             self.set_interval(0.25, self._show_replay_position)
         self.start_robot()
+        self.start_camera()
         self.show_program()
         self.log_line(f"connected to {self.settings.robot_label}")
 
     def on_unmount(self) -> None:
+        self.stop_camera()
         self.stop_robot()
         self.stop_recording()
 
