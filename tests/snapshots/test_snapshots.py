@@ -49,7 +49,7 @@ def test_log_pane(snap_compare, app):
         await _settle(pilot)
         await pilot.press("h")  # open the gripper: a logged action
         await _settle(pilot)
-        await pilot.press("f3")
+        pilot.app.action_show_pane("log")
         await _settle(pilot)
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
