@@ -64,6 +64,8 @@ class SceneConfig:
     peg_height_cm: float = 2.0
     tower_bases_world_cm: tuple[tuple[float, float], ...] = ((41.0, -4.0), (44.0, 11.0), (41.0, 26.0))
     tower_start_base: int = 1
+    # How many blocks the tower has (lab 2: three).
+    tower_block_count: int = 3
     single_blocks_world_cm: tuple[tuple[float, float], ...] = ((30.0, -8.0), (28.0, 30.0))
     # A tower block set down farther than this from every base is off the bases.
     base_tolerance_cm: float = 1.5
@@ -164,6 +166,9 @@ def parse_scene(r: _Reader, data: dict) -> SceneConfig:
             r, t, "tower_bases_world_cm", "scene.tower_bases_world_cm", d.tower_bases_world_cm, 3
         ),
         tower_start_base=start,
+        tower_block_count=_positive_int(
+            r, t, "tower_block_count", "scene.tower_block_count", d.tower_block_count
+        ),
         single_blocks_world_cm=_points(
             r, t, "single_blocks_world_cm", "scene.single_blocks_world_cm", d.single_blocks_world_cm, None
         ),

@@ -78,11 +78,11 @@ class World:
 
     @classmethod
     def from_scene(cls, scene: SceneConfig) -> World:
-        """Three tower blocks stacked at the start base (1 on top), then the single blocks."""
+        """The tower blocks stacked at the start base (1 on top), then the single blocks."""
         s = scene.block_size_cm
         bx, by = scene.tower_bases_world_cm[scene.tower_start_base - 1]
         blocks = []
-        for level, number in enumerate((3, 2, 1)):
+        for level, number in enumerate(range(scene.tower_block_count, 0, -1)):
             colour = scene.tower_colours[(number - 1) % len(scene.tower_colours)]
             blocks.append(_Block(f"tower{number}", bx, by, level * s, colour, number))
         for i, (x, y) in enumerate(scene.single_blocks_world_cm):

@@ -1,0 +1,294 @@
+"""Where the three tower bases are: taught with the pendant, or computed through IK.
+
+A base is either taught, as lab 2 step 4 records it (the encoder counts B..F
+with the gripper on the peg of the bottom, middle and top block of a tower
+standing there; optionally a clear position `above`), or computed from world
+coordinates (x, y cm) through IK. `resolve_positions` turns the bases into
+every encoder target a run needs, before anything moves, so an unreachable
+base is refused with no motion sent.
+
+Heights (world cm, table z = 0): the gripper closes on the middle of a peg, so
+a block at level k (1 = on the table) is gripped at
+z = (k - 1) * block + block + peg / 2; it is released 0.5 cm higher (it drops
+onto the block below); the clear height keeps a carried block 3 cm above a
+tower of n - 1 blocks.
+
+Saved as TOML, atomically:
+
+    pitch_deg = 0.0
+    roll_deg = 0.0
+    [base1]
+    x_cm = 41.0
+    y_cm = -4.0
+    [base2]
+    bottom = { B = 0, C = -12, D = -310, E = 420, F = 170 }
+    middle = { ... }
+    top = { ... }
+
+>>> from rhino.config import load_default_config
+>>> cfg = load_default_config()
+>>> bases = default_bases(cfg.scene)
+>>> parse_bases(bases_to_toml(bases)) == bases
+True
+>>> pos = resolve_positions(bases, cfg, 3)
+>>> sorted(pos.grip[0][0])        # base 1, bottom level: counts of the five joint motors
+['B', 'C', 'D', 'E', 'F']
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from rhino.arm import Arm
+from rhino.config import RobotConfig
+from rhino.config_sections import SceneConfig
+from rhino.encoders import JOINT_MOTORS
+from rhino.errors import RhinoError
+from rhino.files import write_text_atomically
+from rhino.hanoi import HanoiError
+
+LEVEL_NAMES = ("bottom", "middle", "top")
+RELEASE_LIFT_CM = 0.5
+CLEARANCE_CM = 3.0
+
+Counts = tuple[tuple[str, int], ...]
+
+
+def _counts(mapping: Mapping[str, int]) -> Counts:
+    return tuple((m, int(mapping[m])) for m in JOINT_MOTORS)
+
+
+@dataclass(frozen=True)
+class TaughtBase:
+    """Encoder counts with the gripper on the pegs of the bottom, middle and top blocks."""
+
+    levels: tuple[Counts, ...]
+    above: Counts | None = None
+
+    @staticmethod
+    def of(levels: list[Mapping[str, int]], above: Mapping[str, int] | None = None) -> TaughtBase:
+        return TaughtBase(tuple(_counts(c) for c in levels), _counts(above) if above else None)
+
+
+@dataclass(frozen=True)
+class ComputedBase:
+    """A base at world (x, y) cm; its targets come from IK."""
+
+    x_cm: float
+    y_cm: float
+
+
+@dataclass(frozen=True)
+class TowerBases:
+    bases: tuple[TaughtBase | ComputedBase, TaughtBase | ComputedBase, TaughtBase | ComputedBase]
+    pitch_deg: float = 0.0  # for computed bases: 0 = gripper pointing down
+    roll_deg: float = 0.0
+    source: str = "the scene's tower bases"
+
+    def __eq__(self, other: object) -> bool:  # the source is where it came from, not what it is
+        return isinstance(other, TowerBases) and (self.bases, self.pitch_deg, self.roll_deg) == (
+            other.bases, other.pitch_deg, other.roll_deg)
+
+    def __hash__(self) -> int:
+        return hash((self.bases, self.pitch_deg, self.roll_deg))
+
+    def with_taught(self, base: int, level: int, counts: Mapping[str, int]) -> TowerBases:
+        """These bases with one level of `base` (1..3) taught (level 1 = bottom .. 3 = top).
+
+        A computed base becomes a taught one; its other levels start as copies
+        of this one until they are taught too.
+        """
+        if base not in (1, 2, 3) or level not in (1, 2, 3):
+            raise HanoiError(f"teach: expected base 1..3 and level 1..3, got base {base!r}, level {level!r}")
+        old = self.bases[base - 1]
+        levels = list(old.levels) if isinstance(old, TaughtBase) else [_counts(counts)] * 3
+        levels[level - 1] = _counts(counts)
+        above = old.above if isinstance(old, TaughtBase) else None
+        out = list(self.bases)
+        out[base - 1] = TaughtBase(tuple(levels), above)
+        return TowerBases(tuple(out), self.pitch_deg, self.roll_deg, self.source)  # type: ignore[arg-type]
+
+
+def default_bases(scene: SceneConfig) -> TowerBases:
+    """The simulator's bases (the scene's world coordinates), computed through IK."""
+    return TowerBases(tuple(ComputedBase(x, y) for x, y in scene.tower_bases_world_cm))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class HanoiPositions:
+    """Every target of a run, in encoder counts B..F, indexed [base - 1][level - 1]."""
+
+    grip: tuple[tuple[dict[str, int], ...], ...]
+    place: tuple[tuple[dict[str, int], ...], ...]
+    clear: tuple[dict[str, int], ...]
+
+
+def grip_height_cm(scene: SceneConfig, level: int) -> float:
+    """Tool height that grips a block at `level` (1 = on the table) by the middle of its peg.
+
+    >>> from rhino.config_sections import SceneConfig
+    >>> round(grip_height_cm(SceneConfig(), 2), 2)   # 3.8 + 3.8 + 1.0
+    8.6
+    """
+    return (level - 1) * scene.block_size_cm + scene.block_size_cm + scene.peg_height_cm / 2
+
+
+def _ik_counts(arm: Arm, xyz: tuple[float, float, float], pitch: float, roll: float, what: str) -> dict[str, int]:
+    try:
+        angles = arm.ik(*xyz, pitch, roll).solution.angles_deg
+    except RhinoError as exc:
+        x, y, z = xyz
+        raise HanoiError(f"{what} at ({x:.1f}, {y:.1f}, {z:.1f}) cm cannot be reached: {exc}") from None
+    counts = arm.counts(angles)
+    return {m: counts[m] for m in JOINT_MOTORS}
+
+
+def resolve_positions(bases: TowerBases, config: RobotConfig, block_count: int) -> HanoiPositions:
+    """All targets for a run of `block_count` blocks; HanoiError names the base and level that fail."""
+    arm = Arm(config)
+    scene = config.scene
+    grip, place, clear = [], [], []
+    for number, base in enumerate(bases.bases, start=1):
+        if isinstance(base, ComputedBase):
+            xy = (base.x_cm, base.y_cm)
+            p, r = bases.pitch_deg, bases.roll_deg
+            g = tuple(_ik_counts(arm, (*xy, grip_height_cm(scene, k)), p, r, f"base {number} level {k}")
+                      for k in range(1, block_count + 1))
+            pl = tuple(
+                _ik_counts(arm, (*xy, grip_height_cm(scene, k) + RELEASE_LIFT_CM), p, r, f"base {number} level {k}")
+                for k in range(1, block_count + 1))
+            z_clear = grip_height_cm(scene, 1) + (block_count - 1) * scene.block_size_cm + CLEARANCE_CM
+            c = _ik_counts(arm, (*xy, z_clear), p, r, f"above base {number}")
+        else:
+            if block_count > len(base.levels):
+                raise HanoiError(
+                    f"base {number} has {len(base.levels)} taught levels ({', '.join(LEVEL_NAMES)}); "
+                    f"{block_count} blocks need {block_count}: use computed bases or fewer blocks"
+                )
+            g = tuple(dict(c) for c in base.levels[:block_count])
+            pl = g
+            if base.above is not None:
+                c = dict(base.above)
+            else:
+                # No taught clear position: straight up from the taught bottom level.
+                pose = arm.fk(arm.angles(dict(base.levels[0])))
+                x, y, z = pose.position_world_cm
+                z_clear = z + (block_count - 1) * scene.block_size_cm + CLEARANCE_CM
+                c = _ik_counts(arm, (x, y, z_clear), pose.pitch_deg, pose.roll_deg,
+                               f"above base {number} (teach `above` for this base)")
+        grip.append(g)
+        place.append(pl)
+        clear.append(c)
+    return HanoiPositions(tuple(grip), tuple(place), tuple(clear))
+
+
+# ---------------------------------------------------------------- files
+def _counts_toml(counts: Counts) -> str:
+    return "{ " + ", ".join(f"{m} = {n}" for m, n in counts) + " }"
+
+
+def bases_to_toml(bases: TowerBases) -> str:
+    lines = [
+        "# rhino-lab Tower of Hanoi bases (lab 2). Each [baseN] is either computed,",
+        "# x_cm and y_cm (world cm, through IK), or taught: the encoder counts B..F with",
+        "# the gripper on the peg of the bottom, middle and top block (optional: above).",
+        f"pitch_deg = {bases.pitch_deg!r}",
+        f"roll_deg = {bases.roll_deg!r}",
+    ]
+    for number, base in enumerate(bases.bases, start=1):
+        lines += ["", f"[base{number}]"]
+        if isinstance(base, ComputedBase):
+            lines += [f"x_cm = {base.x_cm!r}", f"y_cm = {base.y_cm!r}"]
+        else:
+            lines += [f"{name} = {_counts_toml(c)}" for name, c in zip(LEVEL_NAMES, base.levels, strict=True)]
+            if base.above is not None:
+                lines.append(f"above = {_counts_toml(base.above)}")
+    return "\n".join(lines) + "\n"
+
+
+def _number(value: object, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise HanoiError(f"{where}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _parse_counts(value: object, where: str) -> Counts:
+    expected = "a table of whole counts for B, C, D, E and F, like { B = 0, C = 10, D = -20, E = 30, F = 5 }"
+    if not isinstance(value, dict):
+        raise HanoiError(f"{where}: expected {expected}, got {value!r}")
+    missing = [m for m in JOINT_MOTORS if m not in value]
+    extra = [k for k in value if k not in JOINT_MOTORS]
+    if missing or extra:
+        what = f"missing {', '.join(missing)}" if missing else f"unknown {', '.join(extra)}"
+        raise HanoiError(f"{where}: {what}: expected {expected}")
+    for m in JOINT_MOTORS:
+        n = value[m]
+        if isinstance(n, bool) or not isinstance(n, int):
+            raise HanoiError(f"{where}.{m}: expected a whole number of counts, got {n!r}")
+    return _counts(value)
+
+
+def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
+    """Read tower bases; an error names the file, the key and what was expected."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise HanoiError(f"{source}: not valid TOML: {exc}") from None
+    pitch = _number(data.get("pitch_deg", 0.0), f"{source}: pitch_deg")
+    roll = _number(data.get("roll_deg", 0.0), f"{source}: roll_deg")
+    unknown = sorted(k for k in data if k not in ("pitch_deg", "roll_deg", "base1", "base2", "base3"))
+    if unknown:
+        raise HanoiError(f"{source}: unknown key {', '.join(unknown)}: expected [base1], [base2], [base3], "
+                         "pitch_deg, roll_deg")
+    bases = []
+    for number in (1, 2, 3):
+        key = f"base{number}"
+        where = f"{source}: {key}"
+        table = data.get(key)
+        if not isinstance(table, dict):
+            raise HanoiError(f"{where}: expected a [{key}] table with x_cm and y_cm, or bottom, middle and top "
+                             f"counts; got {table!r}")
+        if "x_cm" in table or "y_cm" in table:
+            extra = sorted(set(table) - {"x_cm", "y_cm"})
+            if extra:
+                raise HanoiError(f"{where}: a computed base takes only x_cm and y_cm, not {', '.join(extra)}")
+            if "x_cm" not in table or "y_cm" not in table:
+                raise HanoiError(f"{where}: a computed base needs both x_cm and y_cm (world cm)")
+            bases.append(ComputedBase(_number(table["x_cm"], f"{where}.x_cm"), _number(table["y_cm"], f"{where}.y_cm")))
+            continue
+        extra = sorted(set(table) - {*LEVEL_NAMES, "above"})
+        if extra:
+            raise HanoiError(f"{where}: unknown key {', '.join(extra)}: expected bottom, middle, top, above")
+        missing = [name for name in LEVEL_NAMES if name not in table]
+        if missing:
+            raise HanoiError(f"{where}: missing {', '.join(missing)}: a taught base needs the bottom, middle and "
+                             "top counts (or x_cm and y_cm for a computed one)")
+        levels = tuple(_parse_counts(table[name], f"{where}.{name}") for name in LEVEL_NAMES)
+        above = _parse_counts(table["above"], f"{where}.above") if "above" in table else None
+        bases.append(TaughtBase(levels, above))
+    return TowerBases(tuple(bases), pitch, roll, source)  # type: ignore[arg-type]
+
+
+def load_bases(path: str | Path) -> TowerBases:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise HanoiError(f"{p}: cannot read the tower bases: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise HanoiError(f"{p.name}: not a text file (expected TOML tower bases)") from None
+    return parse_bases(text, str(p))
+
+
+def save_bases(bases: TowerBases, path: str | Path) -> None:
+    """Save atomically: the old file stays whole until the new one is complete."""
+    p = Path(path)
+    if not p.resolve().parent.is_dir():
+        raise HanoiError(f"{p}: the folder {p.parent} does not exist")
+    try:
+        write_text_atomically(p, bases_to_toml(bases))
+    except OSError as exc:
+        raise HanoiError(f"{p}: cannot write the tower bases: {exc.strerror or exc}") from None
