@@ -11,11 +11,18 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from app.cli import controller_cmds, kinematics_cmds, model_cmds, recording_cmds, vision_cmds
+from app.cli import (
+    controller_cmds,
+    hanoi_cmds,
+    kinematics_cmds,
+    model_cmds,
+    recording_cmds,
+    vision_cmds,
+)
 from app.cli.context import CliContext, CliError
 
 # Each module adds its subcommands; a new feature adds a module here.
-COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, vision_cmds, recording_cmds]
+COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,129 @@
+"""`rhino-lab hanoi --from A --to B [--blocks N] [--bases FILE] [--json]`: lab 2, headless.
+
+Without `--port` a fresh simulated Rhino is the robot, with the tower of N
+blocks standing at the start base; its tower bases are the scene's, computed
+through IK. On a real robot give `--bases FILE` (bases taught with the pendant,
+or world coordinates). Exits 0 only when the tower stands at the destination
+(on the simulator: as its world shows it; on a robot: every move was made).
+The session is recorded like the other robot commands; Ctrl-C stops the arm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+
+from app.cli.context import CliContext, CliError
+from rhino.errors import RhinoError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "hanoi",
+        help="move a Tower of Hanoi from one base to another (lab 2)",
+        description="Moves the tower of blocks (1 on top) from base --from to base --to, obeying lab 2's "
+        "rules. On the simulator (the default) it needs no set-up.",
+    )
+    p.add_argument("--from", dest="start", type=int, required=True, metavar="BASE", help="start base: 1, 2 or 3")
+    p.add_argument("--to", dest="destination", type=int, required=True, metavar="BASE",
+                   help="destination base: 1, 2 or 3 (not the start)")
+    p.add_argument("--blocks", type=int, default=3, metavar="N", help="how many blocks (default 3)")
+    p.add_argument("--bases", metavar="FILE",
+                   help="tower bases (TOML: taught counts or world x, y); default: the simulator's scene")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=run_hanoi)
+
+
+def _payload(state, truth, scene) -> dict:
+    from rhino.hanoi import towers_from_blocks
+
+    if truth is not None:
+        towers, _ = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
+        violations = [v.message for v in truth.violations]
+    else:
+        towers, violations = state.towers, []
+    return {"moves": state.moves_done, "violations": violations, "final_towers": [list(t) for t in towers]}
+
+
+def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.cli.controller_cmds import _port_url
+    from app.cli.recording_cmds import record_session
+    from app.session import SessionBus
+    from rhino.controller import open_controller
+    from rhino.hanoi import check_request
+    from rhino.hanoi_bases import default_bases, load_bases, resolve_positions
+    from rhino.hanoi_runner import HanoiRunner
+    from rhino.service import RobotService
+    from rhino.sim import create_simulator, forget_simulator
+
+    try:
+        check_request(args.blocks, args.start, args.destination)
+    except RhinoError as exc:
+        raise CliError(f"hanoi: {exc}") from None
+    config = ctx.config
+    own_sim = None
+    if args.port is None:
+        # A fresh simulator whose tower stands where this run starts.
+        scene = replace(config.scene, tower_start_base=args.start, tower_block_count=args.blocks)
+        config = replace(config, scene=scene)
+        own_sim = create_simulator(config, clock=args.sim_clock)
+        url = own_sim.url(args.protocol)
+    elif not args.port.startswith("rhinosim://") and args.bases is None:
+        raise CliError("hanoi: on a real robot give --bases FILE (tower bases taught with the pendant, or their "
+                       "world x, y); the default bases are the simulator's scene")
+    else:
+        url = _port_url(args)
+    try:
+        bases = load_bases(args.bases) if args.bases else default_bases(config.scene)
+        positions = resolve_positions(bases, config, args.blocks)
+        controller = open_controller(url, args.protocol, config)
+    except RhinoError as exc:
+        if own_sim is not None:
+            forget_simulator(own_sim.name)
+        raise CliError(f"hanoi: {exc}; nothing was moved") from None
+    session = SessionBus(config, args.protocol)
+    session.command_source = "hanoi"
+    line = getattr(controller, "line", None)
+    if line is not None:
+        line.on_exchange = session.command
+    service = RobotService(controller, config, poll_s=0.05)
+    service.add_listener(session.robot_event)
+    from rhino.bus import PROGRAM
+
+    def on_state(state) -> None:
+        session.bus.publish(PROGRAM, state.program_run())
+        if not ctx.json and state.phase in ("start", "approach", "soft home", ""):
+            print(f"hanoi: {state.message}", file=sys.stderr, flush=True)
+
+    command = f"hanoi --from {args.start} --to {args.destination} --blocks {args.blocks}"
+    try:
+        with record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
+                            command=command):
+            service.start()
+            runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
+            runner.start()
+            try:
+                state = runner.wait()
+            except KeyboardInterrupt:
+                runner.stop()
+                state = runner.wait(timeout=10)
+            truth = controller.simulator.ground_truth() if controller.simulator is not None else None
+    finally:
+        service.close()
+        if own_sim is not None:
+            forget_simulator(own_sim.name)
+    payload = _payload(state, truth, config.scene)
+    if state.state != "done":
+        payload["error"] = state.message
+        if ctx.json:
+            ctx.emit(payload, "")
+        else:
+            print(f"rhino-lab: hanoi: {state.message}", file=sys.stderr)
+        return 130 if state.state == "stopped" else 2
+    text = "\n".join([
+        state.message,
+        *(f"base {i}: {' '.join(map(str, t)) or '(empty)'}" for i, t in enumerate(payload["final_towers"], 1)),
+        "(each tower bottom to top; block 1 was the top of the starting tower)",
+    ])
+    return ctx.emit(payload, text)
