@@ -37,6 +37,12 @@ def _kinematics(app: RhinoLabApp) -> Widget:
     return KinematicsPane(app.arm, id="kinematics-pane")
 
 
+def _hanoi(app: RhinoLabApp) -> Widget:
+    from app.panes.hanoi import HanoiPane
+
+    return HanoiPane(app, id="hanoi-pane")
+
+
 def _log(app: RhinoLabApp) -> Widget:
     from textual.widgets import RichLog
 
@@ -46,5 +52,6 @@ def _log(app: RhinoLabApp) -> Widget:
 PANES: list[PaneSpec] = [
     PaneSpec("pendant", "Pendant", _pendant),
     PaneSpec("kinematics", "Kinematics", _kinematics, focus="#fk-t1"),
+    PaneSpec("hanoi", "Hanoi", _hanoi, focus="#hanoi-from"),
     PaneSpec("log", "Log", _log),
 ]
