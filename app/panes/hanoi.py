@@ -24,7 +24,14 @@ from rhino.bus import PROGRAM
 from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
 from rhino.hanoi import HanoiMove, Towers, check_request, initial_towers, solve, towers_from_blocks
-from rhino.hanoi_bases import LEVEL_NAMES, TowerBases, default_bases, load_bases, resolve_positions, save_bases
+from rhino.hanoi_bases import (
+    LEVEL_NAMES,
+    TowerBases,
+    default_bases,
+    load_bases,
+    resolve_positions,
+    save_bases,
+)
 from rhino.hanoi_runner import HanoiRunner, HanoiRunState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
@@ -126,6 +133,8 @@ class HanoiPane(Vertical):
 
     def show_state(self, state: HanoiRunState) -> None:
         """A runner state, on the UI thread."""
+        if not self.is_mounted:
+            return
         self.run_state = state
         prefix = "" if state.message.startswith(state.state) else f"{state.state}: "
         self.query_one("#hanoi-status", Static).update(prefix + state.message)
@@ -256,7 +265,12 @@ class HanoiPane(Vertical):
     def _state_from_thread(self, state: HanoiRunState) -> None:
         """On the runner's thread: record it, then hand over to the UI thread."""
         self.rhino.session.bus.publish(PROGRAM, state.program_run())
-        self.rhino.call_from_thread(self.show_state, state)
+        if not self.rhino.is_running:
+            return  # the app is closing: nothing left to show it on
+        try:
+            self.rhino.call_from_thread(self.show_state, state)
+        except Exception:  # noqa: BLE001 - a pane gone mid-run must not end the robot's run
+            pass
 
     @on(Button.Pressed, "#hanoi-pause")
     def pause(self) -> None:

@@ -33,6 +33,7 @@ def test_shipped_file_sets_the_mark4_scale_and_three_bases(config):
         ("sim", 'slip_counts = "x"', 'xr4.toml: sim.slip_counts: expected a number, got "x"'),
         ("scene", "tower_bases_world_cm = [[1, 2]]", "xr4.toml: scene.tower_bases_world_cm: expected a list of 3 [x, y] pairs"),
         ("scene", "tower_start_base = 4", "xr4.toml: scene.tower_start_base: expected 1, 2 or 3, got 4"),
+        ("scene", "tower_block_count = 0", "xr4.toml: scene.tower_block_count: expected a positive whole number, got 0"),
         ("scene", "peg_diameter_cm = 9.0", "xr4.toml: scene.peg_diameter_cm: expected a number smaller than scene.block_size_cm"),
     ],
 )
@@ -47,3 +48,12 @@ def test_a_section_that_is_not_a_table():
     text = 'sim = "fast"\n' + _without_sections(default_config_text())
     with pytest.raises(ConfigError, match='xr4.toml: sim: expected a table, got "fast"'):
         parse_config(text, "xr4.toml")
+
+
+def test_the_tower_has_as_many_blocks_as_the_scene_says():
+    from rhino.sim.world import World
+
+    cfg = parse_config(_without_sections(default_config_text()) + "\n[scene]\ntower_block_count = 5\n", "x.toml")
+    tower = World.from_scene(cfg.scene).tower_blocks()
+    assert [(b.lab_number, round(b.position_world_cm[2], 1)) for b in tower] == [
+        (1, 15.2), (2, 11.4), (3, 7.6), (4, 3.8), (5, 0.0)]

@@ -1,0 +1,66 @@
+"""The Hanoi pane on the simulator: the lab's prompt, a run, the towers and the move list."""
+
+from textual.widgets import Select
+
+from app.panes.hanoi import HanoiPane
+
+
+def text_of(app, selector):
+    return str(app.query_one(selector).render())
+
+
+async def open_pane(app, pilot, wait_for):
+    await wait_for(pilot, lambda: app.latest is not None, what="first snapshot")
+    await pilot.press("f3")
+    pane = app.query_one(HanoiPane)
+    await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
+    return pane
+
+
+async def test_the_same_base_twice_is_refused_inline_and_nothing_moves(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(150, 45)) as pilot:
+        pane = await open_pane(app, pilot, wait_for)
+        app.query_one("#hanoi-to", Select).value = 1
+        await pilot.pause(0.05)
+        assert "both base 1: choose two different bases" in text_of(app, "#hanoi-message")
+        assert app.query_one("#hanoi-moves").row_count == 0
+        await pilot.click("#hanoi-run")
+        await pilot.pause(0.2)
+        assert pane.runner is None
+        assert "not started" in text_of(app, "#hanoi-message")
+        assert all(v == 0 for v in app.controller.simulator.ground_truth().true_counts.values())
+        # A start where the simulator's tower is not: refused too, saying where it is.
+        app.query_one("#hanoi-from", Select).value = 2
+        await pilot.pause(0.05)
+        await pilot.click("#hanoi-run")
+        await pilot.pause(0.1)
+        assert pane.runner is None
+        assert "it stands at base 1: 3 blocks" in text_of(app, "#hanoi-message")
+
+
+async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(150, 45)) as pilot:
+        pane = await open_pane(app, pilot, wait_for)
+        moves = app.query_one("#hanoi-moves")
+        assert moves.row_count == 7  # the plan for base 1 -> base 3, before the run
+        seen_marks = set()
+
+        def progressed():
+            state = pane.run_state
+            if state is not None and state.moves_done < state.total:
+                seen_marks.add(moves.get_cell(str(state.moves_done + 1), "n"))
+            return state is not None and state.finished
+
+        await pilot.click("#hanoi-run")
+        await wait_for(pilot, progressed, timeout_s=30, what="the run to end")
+        assert pane.run_state.state == "done", pane.run_state.message
+        assert any(mark.startswith("▶") for mark in seen_marks)  # the current move was marked
+        assert "done: 7 moves, the tower stands at base 3" in text_of(app, "#hanoi-status")
+        assert app.query_one("#hanoi-progress").percentage == 1.0
+        await wait_for(pilot, lambda: pane.sim_towers == ((), (), (3, 2, 1)), what="towers redrawn")
+        drawing = text_of(app, "#hanoi-towers")
+        assert drawing.splitlines()[0].index("[ 1 ]") > 36  # block 1 is drawn over base 3
+        assert "simulator's world" in drawing
+        assert any("hanoi: done" in line for line in app.log_lines)
