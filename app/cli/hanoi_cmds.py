@@ -11,7 +11,9 @@ The session is recorded like the other robot commands; Ctrl-C stops the arm.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from dataclasses import replace
 
 from app.cli.context import CliContext, CliError
@@ -44,6 +46,19 @@ def _payload(state, truth, scene) -> dict:
     else:
         towers, violations = state.towers, []
     return {"moves": state.moves_done, "violations": violations, "final_towers": [list(t) for t in towers]}
+
+
+def _stop_on_signals(runner) -> dict:
+    """Ctrl-C or SIGTERM stops the arm and lets the recording finish; returns the old handlers.
+
+    Explicit handlers: a background job may have inherited SIGINT ignored.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        previous[signum] = signal.signal(signum, lambda n, f: runner.stop())
+    return previous
 
 
 def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
@@ -102,12 +117,16 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
                             command=command):
             service.start()
             runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
+            previous = _stop_on_signals(runner)
             runner.start()
             try:
                 state = runner.wait()
             except KeyboardInterrupt:
                 runner.stop()
                 state = runner.wait(timeout=10)
+            finally:
+                for signum, handler in previous.items():
+                    signal.signal(signum, handler)
             truth = controller.simulator.ground_truth() if controller.simulator is not None else None
     finally:
         service.close()
