@@ -86,7 +86,7 @@ class TowerBases:
     bases: tuple[TaughtBase | ComputedBase, TaughtBase | ComputedBase, TaughtBase | ComputedBase]
     pitch_deg: float = 0.0  # for computed bases: 0 = gripper pointing down
     roll_deg: float = 0.0
-    source: str = "the scene's tower bases"
+    source: str = "the simulator's scene, through IK"
 
     def __eq__(self, other: object) -> bool:  # the source is where it came from, not what it is
         return isinstance(other, TowerBases) and (self.bases, self.pitch_deg, self.roll_deg) == (

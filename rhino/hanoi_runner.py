@@ -175,6 +175,8 @@ class HanoiRunner:
                 return "the grip closed on nothing: no block is held"
             if held.lab_number != move.block:
                 return f"the gripper holds {held.block_id}, not block {move.block}"
+        if phase == "release" and truth.held_block is not None:
+            return f"the gripper opened but still holds {truth.held_block}"
         if len(truth.violations) > violations_before:
             return truth.violations[-1].message
         return None

@@ -36,6 +36,7 @@ from rhino.hanoi_runner import HanoiRunner, HanoiRunState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
 COLUMN_WIDTH = 24
+PANE_MAX_BLOCKS = 10
 
 
 def draw_towers(towers: Towers, held: int | None = None, height: int | None = None) -> str:
@@ -76,6 +77,7 @@ class HanoiPane(Vertical):
         self.plan: tuple[HanoiMove, ...] = ()
         self.sim_towers: Towers | None = None
         self.held_block: int | None = None
+        self._marked: int | None = None
 
     def compose(self) -> ComposeResult:
         yield Label("Tower of Hanoi (lab 2): move the tower from one base to another", classes="section-title")
@@ -165,20 +167,27 @@ class HanoiPane(Vertical):
     def _show_plan(self) -> None:
         table = self.query_one("#hanoi-moves", DataTable)
         table.clear()
+        self._marked = None
         for move in self.plan:
             table.add_row(str(move.number), move.describe().split(": ", 1)[1], key=str(move.number))
         self._mark_current()
         self._show_towers()
 
     def _mark_current(self) -> None:
+        """▶ on the move running (or next, when paused); only the rows that change are touched."""
         table = self.query_one("#hanoi-moves", DataTable)
         state = self.run_state
         current = state.moves_done + 1 if state is not None and not state.finished else None
-        for move in self.plan:
-            mark = "▶" if move.number == current else ""
-            table.update_cell(str(move.number), "n", f"{mark}{move.number}")
-        if current is not None and current <= len(self.plan):
+        if current is not None and current > len(self.plan):
+            current = None  # all moves made: soft home
+        if current == self._marked:
+            return
+        if self._marked is not None and self._marked <= table.row_count:
+            table.update_cell(str(self._marked), "n", str(self._marked))
+        if current is not None:
+            table.update_cell(str(current), "n", f"▶{current}")
             table.move_cursor(row=current - 1)
+        self._marked = current
 
     def _bases_text(self) -> str:
         kinds = ", ".join(
@@ -204,6 +213,9 @@ class HanoiPane(Vertical):
         except ValueError:
             raise ValueError(f"blocks: '{text}' is not a whole number (expected 1 or more, e.g. 3)") from None
         check_request(n, int(start), int(dest))
+        if n > PANE_MAX_BLOCKS:
+            raise ValueError(f"blocks: the pane lists at most {PANE_MAX_BLOCKS} blocks' moves "
+                             f"({2**PANE_MAX_BLOCKS - 1}); for {n} use `rhino-lab hanoi --blocks {n}`")
         return n, int(start), int(dest)
 
     @on(Select.Changed)
@@ -225,7 +237,7 @@ class HanoiPane(Vertical):
             self.plan = ()
         else:
             self.show_message("")
-            self.plan = solve(n, start, dest) if n <= 10 else ()
+            self.plan = solve(n, start, dest)
         self.run_state = None
         self._show_plan()
 

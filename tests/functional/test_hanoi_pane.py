@@ -64,3 +64,33 @@ async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wa
         assert drawing.splitlines()[0].index("[ 1 ]") > 36  # block 1 is drawn over base 3
         assert "simulator's world" in drawing
         assert any("hanoi: done" in line for line in app.log_lines)
+
+
+async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tmp_path):
+    from textual.widgets import Input
+
+    from rhino.hanoi_bases import TaughtBase, load_bases
+
+    app = make_test_app()
+    async with app.run_test(size=(150, 45)) as pilot:
+        pane = await open_pane(app, pilot, wait_for)
+        app.service.move_to({"B": 0, "C": 10, "D": -20, "E": 30, "F": 40}).result(timeout=10)
+        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 40, what="the arm at the taught place")
+        app.query_one("#hanoi-teach-base", Select).value = 2
+        app.query_one("#hanoi-teach-level", Select).value = 3  # top
+        await pilot.pause(0.05)
+        await pilot.click("#hanoi-teach")
+        taught = pane.bases.bases[1]
+        assert isinstance(taught, TaughtBase)
+        assert dict(taught.levels[2]) == {"B": 0, "C": 10, "D": -20, "E": 30, "F": 40}
+        assert "base 2: taught" in text_of(app, "#hanoi-bases")
+        path = tmp_path / "bases.toml"
+        app.query_one("#hanoi-bases-path", Input).value = str(path)
+        await pilot.click("#hanoi-save")
+        assert load_bases(path) == pane.bases
+        bad = tmp_path / "bad.toml"
+        bad.write_text("[base1]\nbottom = 3\n")
+        app.query_one("#hanoi-bases-path", Input).value = str(bad)
+        await pilot.click("#hanoi-load")
+        assert "The bases are unchanged" in text_of(app, "#hanoi-message")
+        assert pane.bases.bases[1] == taught
