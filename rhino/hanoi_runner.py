@@ -159,9 +159,9 @@ class HanoiRunner:
             ("grip", svc.grip),
             ("lift", lambda: svc.move_to(p.clear[src])),
             ("carry", lambda: svc.move_to(p.clear[dst])),
-            ("descend", lambda: svc.move_to(p.place[dst][dst_level - 1])),
+            ("descend to place", lambda: svc.move_to(p.place[dst][dst_level - 1])),
             ("release", svc.ungrip),
-            ("lift", lambda: svc.move_to(p.clear[dst])),
+            ("lift away", lambda: svc.move_to(p.clear[dst])),
         ]
 
     def _check_sim(self, move: HanoiMove, phase: str, violations_before: int) -> str | None:
