@@ -108,7 +108,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
 
     def on_state(state) -> None:
         session.bus.publish(PROGRAM, state.program_run())
-        if not ctx.json and state.phase in ("start", "approach", "soft home", ""):
+        if not ctx.json and state.state == "running" and state.phase in ("start", "approach", "soft home"):
             print(f"hanoi: {state.message}", file=sys.stderr, flush=True)
 
     command = f"hanoi --from {args.start} --to {args.destination} --blocks {args.blocks}"

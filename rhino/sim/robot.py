@@ -336,7 +336,10 @@ class SimulatedRhino:
             if block is not None:
                 block.held = True
                 self.held = block
-                self._held_offset = (block.x_cm - x, block.y_cm - y, block.z_cm - z)
+                # Closing fingers centre the peg between them: the block slides under the tool.
+                # (Keeping the offset let it wander a little further with every carry.)
+                self._held_offset = (0.0, 0.0, block.z_cm - z)
+                block.x_cm, block.y_cm = x, y
                 m.moving = False
                 m.stalled = True  # the fingers stop on the peg; not an error
                 return {k: v for k, v in deltas.items() if k != letter}
