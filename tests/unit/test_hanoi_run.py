@@ -157,3 +157,24 @@ def test_a_stop_in_the_middle_leaves_the_robot_and_the_recording_sane(rig, tmp_p
         events = [json.loads(m.data)["event"] for m in rec.iter_messages([PROGRAM])]
     assert events[0] == "start" and events[-1] == "abort"
     assert not list(tmp_path.glob("*.part"))
+
+
+def test_closing_fingers_centre_the_peg_so_blocks_do_not_wander(rig, arm):
+    sim, service, cfg = rig()
+    x, y = cfg.scene.tower_bases_world_cm[0]
+    z = 2 * cfg.scene.block_size_cm + cfg.scene.block_size_cm + cfg.scene.peg_height_cm / 2
+
+    def at(xw, yw, zw):
+        counts = arm.counts(arm.ik(xw, yw, zw, 0, 0).solution.angles_deg)
+        return {m: counts[m] for m in "BCDEF"}
+
+    service.ungrip().result(timeout=10)
+    service.move_to(at(x + 0.8, y, z + 5)).result(timeout=10)
+    service.move_to(at(x + 0.8, y, z)).result(timeout=10)  # 0.8 cm off the peg's axis: still grips
+    service.grip().result(timeout=10)
+    service.move_to(at(x + 0.8, y, z + 5)).result(timeout=10)
+    truth = sim.ground_truth()
+    block = next(b for b in truth.blocks if b.held)
+    tool = truth.tool_position_world_cm
+    assert block.lab_number == 1
+    assert abs(block.position_world_cm[0] - tool[0]) < 1e-6 and abs(block.position_world_cm[1] - tool[1]) < 1e-6
