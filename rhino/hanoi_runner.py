@@ -250,7 +250,9 @@ class HanoiRunner:
         self._set("done", "", f"done: {total} moves, the tower stands at base {self.destination_base}")
 
     def _end_with(self, error: Exception, where: str) -> None:
-        if self._stop.is_set():
+        if self.service.estopped:
+            self._set("stopped", self._phase, f"stopped by the e-stop in {where}")
+        elif self._stop.is_set():
             self._set("stopped", self._phase, f"stopped in {where}")
         else:
             self._set("failed", self._phase, f"{where} failed: {error}")

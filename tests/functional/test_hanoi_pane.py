@@ -94,3 +94,29 @@ async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tm
         await pilot.click("#hanoi-load")
         assert "The bases are unchanged" in text_of(app, "#hanoi-message")
         assert pane.bases.bases[1] == taught
+
+
+async def test_pause_resume_and_stop_buttons(make_test_app, wait_for):
+    # The real clock, so that a motion lasts long enough to pause in.
+    app = make_test_app(sim_clock="real", poll_s=0.05)
+    async with app.run_test(size=(150, 45)) as pilot:
+        pane = await open_pane(app, pilot, wait_for)
+        await pilot.click("#hanoi-pause")
+        assert "nothing to pause" in text_of(app, "#hanoi-message")
+        await pilot.click("#hanoi-run")
+        await wait_for(pilot, lambda: pane.run_state is not None and pane.run_state.phase == "approach",
+                       what="the first approach")
+        await pilot.click("#hanoi-pause")
+        await wait_for(pilot, lambda: pane.run_state.state == "paused", timeout_s=10, what="paused")
+        assert "paused in move 1 of 7" in text_of(app, "#hanoi-status")
+        sim = app.controller.simulator
+        assert sim.ground_truth().moving == ()
+        await pilot.click("#hanoi-resume")
+        await wait_for(pilot, lambda: pane.run_state.state == "running", what="running again")
+        await pilot.click("#hanoi-stop")
+        await wait_for(pilot, lambda: pane.run_state.state == "stopped", what="stopped")
+        assert "stopped in move 1 of 7" in text_of(app, "#hanoi-status")
+        await pilot.pause(0.2)
+        first = sim.ground_truth().true_counts
+        await pilot.pause(0.3)
+        assert sim.ground_truth().true_counts == first  # nothing moves any more

@@ -178,3 +178,19 @@ def test_closing_fingers_centre_the_peg_so_blocks_do_not_wander(rig, arm):
     tool = truth.tool_position_world_cm
     assert block.lab_number == 1
     assert abs(block.position_world_cm[0] - tool[0]) < 1e-6 and abs(block.position_world_cm[1] - tool[1]) < 1e-6
+
+
+def test_the_e_stop_ends_the_run_as_stopped_and_nothing_more_is_sent(rig):
+    sim, service, cfg = rig()
+
+    def on_state(state):
+        if state.moves_done == 1 and state.phase == "grip":
+            threading.Thread(target=service.estop).start()
+
+    runner = HanoiRunner(service, resolve_positions(default_bases(cfg.scene), cfg, 3), 3, 1, 3, on_state)
+    runner.start()
+    state = runner.wait(timeout=30)
+    assert state.state == "stopped"
+    assert state.message.startswith("stopped by the e-stop in move 2 of 7")
+    sim.run_for(5.0)
+    assert sim.ground_truth().moving == ()
