@@ -125,6 +125,9 @@ class HanoiPane(Vertical):
     def show_snapshot(self, snap) -> None:
         truth = snap.truth
         if truth is None:
+            if self.sim_towers is not None:  # now on a real robot: the plan shows the towers
+                self.sim_towers = self.held_block = None
+                self._show_towers()
             return
         scene = self.rhino.config.scene
         towers, _ = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
