@@ -43,6 +43,12 @@ def _vision(app: RhinoLabApp) -> Widget:
     return VisionPane(id="vision-pane")
 
 
+def _hanoi(app: RhinoLabApp) -> Widget:
+    from app.panes.hanoi import HanoiPane
+
+    return HanoiPane(app, id="hanoi-pane")
+
+
 def _log(app: RhinoLabApp) -> Widget:
     from textual.widgets import RichLog
 
@@ -53,5 +59,6 @@ PANES: list[PaneSpec] = [
     PaneSpec("pendant", "Pendant", _pendant),
     PaneSpec("kinematics", "Kinematics", _kinematics, focus="#fk-t1"),
     PaneSpec("vision", "Vision", _vision),
+    PaneSpec("hanoi", "Hanoi", _hanoi, focus="#hanoi-from"),
     PaneSpec("log", "Log", _log),
 ]
