@@ -117,8 +117,22 @@ class CameraWorker:
         self._redo = False
         self._thread: threading.Thread | None = None
         self.running = False
+        # Cleared while nobody looks at the camera: reading and analysing frames at
+        # 10 Hz costs about a fifth of a core, which an idle app should not spend.
+        self._active = threading.Event()
+        self._active.set()
 
     # ------------------------------------------------------------ UI side
+    def pause(self) -> None:
+        """Stop reading frames (they are neither shown nor recorded) until `resume()`."""
+        self._active.clear()
+
+    def resume(self) -> None:
+        self._active.set()
+
+    @property
+    def active(self) -> bool:
+        return self._active.is_set()
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, name="camera", daemon=True)
         self.running = True
@@ -127,6 +141,7 @@ class CameraWorker:
     def stop(self, timeout_s: float = 2.0) -> None:
         self._stop.set()
         self._wake.set()
+        self._active.set()
         if self._thread is not None:
             self._thread.join(timeout_s)
 
@@ -182,6 +197,10 @@ class CameraWorker:
         last: Frame | None = None
         ended = False
         while not self._stop.is_set():
+            if not self._active.is_set():
+                self._active.wait()
+                next_s = time.monotonic()  # a pause is not a run of missed ticks
+                continue
             if ended:
                 # A finished source (one image, the end of a video) is redone when
                 # the parameters change, so the pane still answers the controls.

@@ -22,7 +22,7 @@ from app.main import AppSettings
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.robot_actions import RobotActions
+from app.robot_actions import PlayerUpdate, RobotActions
 from app.screens.help import HelpScreen
 from app.session import SessionBus
 from app.vision_actions import VisionActions
@@ -218,6 +218,10 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
     def _pendant_request(self, message: PendantRequest) -> None:
         self.handle_pendant(message)
 
+    @on(PlayerUpdate)
+    def _player_update(self, message: PlayerUpdate) -> None:
+        self._show_player_state(message.state)
+
     @on(ProgramList.Edit)
     def _program_edit(self, message: ProgramList.Edit) -> None:
         self.edit_program(message.action, message.index, message.offset)
@@ -241,6 +245,7 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
     @on(TabbedContent.TabActivated)
     def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
         self.focus_pane(event.pane.id or "")
+        self.follow_camera_to_pane(event.pane.id or "")
 
     def focus_pane(self, pane: str) -> None:
         """Give the pane the keys: its chosen field, or the pane itself."""

@@ -8,7 +8,10 @@ back as events and show as notifications and log lines.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+
+from textual.message import Message
 
 from app.panes.pendant import PendantPane, PendantRequest
 from rhino.arm import Arm
@@ -26,6 +29,13 @@ def describe_request(request: PendantRequest) -> str:
     if request.action == "cartesian":
         return f"cartesian {request.axis} {request.amount:+g}"
     return request.action.replace("_", " ")
+
+
+@dataclass
+class PlayerUpdate(Message):
+    """The program player's state changed."""
+
+    state: PlayerState
 
 
 class RobotActions:
@@ -195,8 +205,8 @@ class RobotActions:
             self.player.stop()
 
     def _player_changed(self, state: PlayerState) -> None:
-        """On the player's thread: hand over to the UI thread."""
-        self.call_from_thread(self._show_player_state, state)
+        """From the player's thread, or the UI thread (pause): a message, safe from both."""
+        self.post_message(PlayerUpdate(state))
 
     def _show_player_state(self, state: PlayerState) -> None:
         self.player_state = state

@@ -50,7 +50,17 @@ class VisionActions:
             params=VisionParams(roi_rc=plan.board_roi_rc if roi_on else None),
         )
         pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
+        self.follow_camera_to_pane(self.query_one("#panes").active)
         self.camera.start()
+
+    def follow_camera_to_pane(self, pane_id: str) -> None:
+        """The camera runs while the Vision pane is shown, and rests otherwise."""
+        if self.camera is None:
+            return
+        if pane_id == "vision":
+            self.camera.resume()
+        else:
+            self.camera.pause()
 
     def stop_camera(self) -> None:
         if self.camera is not None:

@@ -12,12 +12,14 @@ The runner works on its own thread; its states come back through
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from rich.text import Text
 from textual import on
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
+from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, ProgressBar, Select, Static
 
 from rhino.bus import PROGRAM
@@ -63,6 +65,11 @@ def draw_towers(towers: Towers, held: int | None = None, height: int | None = No
     if held is not None:
         lines.append(f"held by the gripper: block {held}")
     return "\n".join(lines)
+
+
+@dataclass
+class HanoiStateChanged(Message):
+    state: HanoiRunState
 
 
 class HanoiPane(Vertical):
@@ -282,10 +289,11 @@ class HanoiPane(Vertical):
         self.rhino.session.bus.publish(PROGRAM, state.program_run())
         if not self.rhino.is_running:
             return  # the app is closing: nothing left to show it on
-        try:
-            self.rhino.call_from_thread(self.show_state, state)
-        except Exception:  # noqa: BLE001 - a pane gone mid-run must not end the robot's run
-            pass
+        # A message, not call_from_thread: pause() calls back on the UI thread itself.
+        self.post_message(HanoiStateChanged(state))
+
+    def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
+        self.show_state(message.state)
 
     @on(Button.Pressed, "#hanoi-pause")
     def pause(self) -> None:

@@ -11,7 +11,7 @@ def text_of(app, selector):
 
 async def open_pane(app, pilot, wait_for):
     await wait_for(pilot, lambda: app.latest is not None, what="first snapshot")
-    await pilot.press("f3")
+    app.action_show_pane("hanoi")
     pane = app.query_one(HanoiPane)
     await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
     return pane

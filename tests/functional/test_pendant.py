@@ -1,5 +1,7 @@
 """The Pendant pane on the simulator: jogging, learn mode, play, e-stop, stalls."""
 
+from textual import events
+
 from app import keymap
 from app.panes.pendant import PendantPane
 from rhino.encoders import angles_to_counts
@@ -208,3 +210,21 @@ async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, 
         await wait_for(pilot, lambda: any("reconnect: done" in line for line in app.log_lines), what="reconnected")
         await pilot.press("a")
         await wait_for(pilot, lambda: app.latest.status.counts["F"] == 10, what="jog after reconnect")
+
+
+async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
+    """Pause from the UI thread calls the player's callback on the UI thread itself."""
+    from rhino.program import Program, Step
+
+    app = make_test_app(sim_clock="real", poll_s=0.05)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        app.program = Program("slow", (Step.move({"F": 200}), Step.move({"F": 0})))
+        await pilot.press("p")
+        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "running")
+        # Posted as a terminal delivers it: Pilot.press would wait for an idle app.
+        app.post_message(events.Key("space", " "))
+        await wait_for(pilot, lambda: app.player_state.state == "paused", timeout_s=8, what="paused")
+        assert app.is_running
+        app.post_message(events.Key("escape", None))
+        await wait_for(pilot, lambda: app.player_state.state == "stopped", what="stopped")

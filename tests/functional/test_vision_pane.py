@@ -218,3 +218,18 @@ async def test_an_image_folder_plays_then_stays_on_its_last_frame(make_test_app,
         await pilot.press("r")  # ROI: a margin of 1/16 left out; both squares are inside
         await wait_for(pilot, lambda: vp.result.params.roi_rc == (7, 10, 112, 149), what="ROI")
         assert vp.result.object_count == 2
+
+
+async def test_the_camera_rests_while_the_vision_pane_is_hidden(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.camera is not None)
+        assert not app.camera.active  # the app opens on the Pendant pane
+        app.action_show_pane("vision")
+        await wait_for(pilot, lambda: app.camera.stats().produced >= 3, what="frames while shown")
+        app.action_show_pane("pendant")
+        await pilot.pause(0.2)
+        resting = app.camera.stats().produced
+        await pilot.pause(0.5)
+        assert not app.camera.active
+        assert app.camera.stats().produced <= resting + 1
