@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
+from pathlib import Path
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
 
@@ -14,14 +15,14 @@ def _actions(app) -> list[tuple[str, str, Callable[[], None]]]:
     def ask_load() -> None:
         default = str(app.program_path or "program.toml")
         app.push_screen(
-            PromptScreen("Load a program (TOML)", [("file", default)], "Load"),
-            lambda v: v and app.load_program_file(v[0]),
+            PromptScreen(f"Load a program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Load"),
+            lambda v: v and app.unless_unsaved(lambda: app.load_program_file(v[0]), "Load another program"),
         )
 
     def ask_save() -> None:
         default = str(app.program_path or "program.toml")
         app.push_screen(
-            PromptScreen("Save the program (TOML, written atomically)", [("file", default)], "Save"),
+            PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save"),
             lambda v: v and app.save_program_file(v[0]),
         )
 

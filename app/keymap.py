@@ -78,7 +78,14 @@ KEYMAP_MARKDOWN = f"""
 | `pageup` / `pagedown` | Cartesian jog: z up / down |
 | `[` / `]` | pitch - / + |
 
-In learn mode the gripper keys and soft home are stored as steps of their own.
+In learn mode, enter stores what you did last, as on the pendant: after a jog,
+the current counts; after a gripper key or soft home, that action as a step of
+its own (the manual: "Go Soft Home, ENTER"). Enter while the arm moves stores
+nothing: wait for it to stop.
+
+Motor letters follow the XR-4's vendor wiring in the robot config (E shoulder,
+D elbow, C wrist pitch); the manual's lab 3 example calls the shoulder motor D.
+Save, load and start programs from the command palette (ctrl+p).
 
 ## Program list (when it has the focus)
 | key | action |
@@ -115,4 +122,10 @@ The noise field takes a pixel count or `auto` (enter applies it).
 Type angles or a target; results update as you type. A message beside the
 fields says what is wrong; nothing is sent until the input is valid.
 `Move` sends the arm there (joint limits are checked by the controller layer).
+Type a measured position r and press `Add` to grow the lab 3 report table;
+`Export CSV` writes it (to the path in the field, relative to where you
+started rhino-lab).
+
+## Log (the last pane)
+Every action, refusal and error with its time; the same lines are recorded.
 """

@@ -7,6 +7,7 @@ Threads never touch widgets: the robot service's events arrive as messages
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.message import Message
-from textual.widgets import Footer, RichLog, Static, TabbedContent, TabPane
+from textual.widgets import Footer, RichLog, Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.commands import RhinoCommands
@@ -33,6 +34,18 @@ from rhino.service import ActionEvent, RobotSnapshot
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
+NOTICE_REPEAT_S = 3.0
+# Notification titles a student can read (the log keeps the error's type).
+ERROR_TITLES = {
+    "MotorStalled": "Motor stalled",
+    "LimitRefused": "Refused: joint limit",
+    "DeviceLost": "Controller lost",
+    "ProtocolError": "Garbled reply",
+    "Timeout": "No answer",
+    "EStopActive": "E-stop is on",
+    "ReplayOnly": "Replay: no robot",
+    "Stopped": "Stopped",
+}
 
 
 @dataclass
@@ -80,6 +93,9 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
         self._shown: RobotSnapshot | None = None
         self._posted: RobotSnapshot | None = None
         self.log_lines: list[str] = []
+        self.log_stamp: Callable[[], str] = lambda: time.strftime("%H:%M:%S")
+        self._last_notice: tuple[str, str] | None = None
+        self._last_notice_s = 0.0
         self.session = SessionBus(config, settings.protocol)
         self.init_robot(controller, replay_path)
         self.init_program()
@@ -100,6 +116,8 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
 
     def on_mount(self) -> None:
         self.query_one("#estop-banner").display = False
+        # The tab bar takes no focus: F-keys switch panes, and Tab stays inside a pane.
+        self.query_one(TabbedContent).query_one(Tabs).can_focus = False
         self.query_one(PendantPane).focus()
         if self.settings.record and self.replay is None:
             self.start_recording()
@@ -202,16 +220,29 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
         event = message.event
         if event.phase == "failed":
             kind = event.error_type or "error"
+            text = f"{event.name}: {event.error}"
+            if kind == "MotorStalled":
+                text += f". The counts may now be off: Go Hard Home ({keymap.HARD_HOME_KEY}) to recalibrate (lab 1, step 7)."
             self.log_line(f"[red]{event.name} failed ({kind}): {event.error}[/]")
-            self.notify(f"{event.name}: {event.error}", title=kind, severity="error", timeout=8)
+            self.notify_once(text, title=ERROR_TITLES.get(kind, kind), severity="error", timeout=8)
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{event.name}: done")
+
+    def notify_once(self, text: str, title: str, severity: str = "information", timeout: float = 5) -> None:
+        """A notice, unless the same one went up in the last few seconds (a held key
+        refused while the e-stop is on would otherwise stack a pile of them)."""
+        now = time.monotonic()
+        if self._last_notice == (text, title) and now - self._last_notice_s < NOTICE_REPEAT_S:
+            return
+        self._last_notice, self._last_notice_s = (text, title), now
+        self.notify(text, title=title, severity=severity, timeout=timeout)
 
     def log_line(self, text: str, level: str = "info") -> None:
         self.log_lines.append(text)
         self.session.log(text, level)
         if self.screen_stack:  # empty while the app shuts down
-            self.screen_stack[0].query_one("#log-pane", RichLog).write(text)
+            stamp = self.log_stamp()
+            self.screen_stack[0].query_one("#log-pane", RichLog).write(f"[dim]{stamp}[/] {text}")
 
     # ------------------------------------------------------------ pane requests
     @on(PendantRequest)
@@ -231,6 +262,10 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
         self.move_to_angles(message.angles_deg, message.source)
 
     # ------------------------------------------------------------ app actions
+    async def action_quit(self) -> None:
+        """Quit; unsaved program steps are asked about first."""
+        self.unless_unsaved(self.exit, "Quit")
+
     def action_help(self) -> None:
         self.push_screen(HelpScreen())
 

@@ -8,7 +8,7 @@ back as events and show as notifications and log lines.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from textual.message import Message
@@ -62,7 +62,8 @@ class RobotActions:
         self.latest: RobotSnapshot | None = None
 
     def init_program(self) -> None:
-        self.program = Program("untitled")
+        self.saved_program = self.program = Program("untitled")
+        self.pending_step: str | None = None  # a gripper action or soft home, for enter to store
         self.program_path: Path | None = None
         self.player: ProgramPlayer | None = None
         self.player_state: PlayerState | None = None
@@ -106,32 +107,64 @@ class RobotActions:
         action = request.action
         self.session.pendant(action, describe_request(request))
         if action == "jog":
+            self.pending_step = None
             self.service.jog(request.motor, request.counts)
         elif action in ("grip", "ungrip", "soft_home"):
+            # As on the pendant: the action, then ENTER stores it as a step of its own.
+            self.pending_step = action
             getattr(self.service, action)()
-            if pane.learning:
-                step = {"grip": Step.grip, "ungrip": Step.ungrip, "soft_home": Step.soft_home}[action]()
-                self.add_step(step)
         elif action == "hard_home":
+            self.pending_step = None
             self.service.hard_home()
             if pane.learning:
                 self.notify("hard home is not a program step (as on the pendant); soft home is")
         elif action == "store":
-            if not pane.learning:
-                self.notify(f"learn mode is off: press {'l'} first, then enter to store a step")
-                return
-            counts = self.current_counts()
-            if counts is not None:
-                self.add_step(Step.move({m: counts[m] for m in JOINT_MOTORS}))
+            self.store_step(pane.learning)
         elif action == "cartesian":
+            self.pending_step = None
             self.cartesian_jog(request.axis, request.amount)
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
+
+    def store_step(self, learning: bool) -> None:
+        """Enter in learn mode: store what was done last (a gripper action or soft home),
+        or else the current counts."""
+        if not learning:
+            self.notify("learn mode is off: press l first, then enter to store a step")
+            return
+        if self.pending_step is not None:
+            kind, self.pending_step = self.pending_step, None
+            self.add_step(Step(kind))
+            return
+        snap = self.latest
+        if snap is not None and (snap.busy or snap.status.moving):
+            self.notify("the arm is still moving: wait for it to stop, then press enter (nothing stored)",
+                        severity="warning")
+            return
+        counts = self.current_counts()
+        if counts is not None:
+            self.add_step(Step.move({m: counts[m] for m in JOINT_MOTORS}))
 
     def add_step(self, step: Step) -> None:
         self.program = self.program.append(step)
         self.log_line(f"stored step {len(self.program.steps)}: {step.describe()}")
         self.show_program()
+
+    @property
+    def program_unsaved(self) -> bool:
+        """Steps that would be lost: the program differs from the last one saved or loaded."""
+        return bool(self.program.steps) and self.program != self.saved_program
+
+    def unless_unsaved(self, then, what: str) -> None:
+        """Run `then()` now, or after the user agrees to lose the unsaved steps."""
+        if not self.program_unsaved:
+            then()
+            return
+        from app.screens.confirm import ConfirmScreen
+
+        question = (f"The program has {len(self.program.steps)} unsaved steps. {what} anyway? "
+                    "(Save it first with the command palette, ctrl+p.)")
+        self.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
 
     def edit_program(self, action: str, index: int, offset: int = 0) -> None:
         counts = self.current_counts() or {}
@@ -148,6 +181,7 @@ class RobotActions:
         except RhinoError as exc:
             self.notify(str(exc), severity="warning")
             return
+        self.log_line(f"program: {action} step {index + 1}")
         self.show_program()
 
     def cartesian_jog(self, axis: str, amount: float) -> None:
@@ -226,23 +260,32 @@ class RobotActions:
             self.log_line(f"[red]load failed: {exc}[/]")
             return
         self.program, self.program_path, self.player, self.player_state = program, path, None, None
+        self.saved_program = program
         self.log_line(f"loaded {path} ({len(program.steps)} steps)")
         self.show_program()
 
     def save_program_file(self, path_text: str) -> None:
         path = Path(path_text).expanduser()
+        # An untitled program takes its name from the file it is saved as.
+        named = self.program if self.program.name != "untitled" else replace(self.program, name=path.stem)
         try:
-            save_program(self.program, path)
+            save_program(named, path)
         except RhinoError as exc:
             self.notify(str(exc), severity="error", timeout=10)
             return
+        self.program = self.saved_program = named
         self.program_path = path
+        self.show_program()
         self.log_line(f"saved {path} ({len(self.program.steps)} steps)")
         self.notify(f"saved {path}")
 
     def new_program(self) -> None:
-        self.program, self.player, self.player_state = Program("untitled"), None, None
-        self.show_program()
+        def forget() -> None:
+            self.program, self.player, self.player_state = Program("untitled"), None, None
+            self.saved_program, self.program_path = self.program, None
+            self.show_program()
+
+        self.unless_unsaved(forget, "Start a new program")
 
     # ------------------------------------------------------------ connection
     def connect_port(self, url: str, protocol: str) -> None:

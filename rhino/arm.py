@@ -14,6 +14,7 @@ A thin class over the pure functions of `rhino.kinematics` and
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -27,10 +28,16 @@ from rhino.encoders import (
     counts_to_angles,
     joint_limit_problems,
 )
-from rhino.errors import JointLimitError
+from rhino.errors import AngleRangeError, JointLimitError, UnreachableError
 from rhino.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
 
 PREFERRED_SOLUTION = "front elbow-up"
+
+
+def _in_world(message: str, xyz_world_cm: Sequence[float]) -> str:
+    """The kinematics speak in the base frame; the user gave world coordinates."""
+    x, y, z = xyz_world_cm
+    return re.sub(r"^target \([^)]*\) cm", f"target ({x:.2f}, {y:.2f}, {z:.2f}) cm (world)", message)
 
 
 @dataclass(frozen=True)
@@ -114,9 +121,29 @@ class Arm:
     def ik_all(
         self, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float
     ) -> tuple[IKSolution, ...]:
-        """Every solution for a world-frame target (limits not applied)."""
+        """Every solution for a world-frame target (limits not applied).
+
+        Refuses targets below the table (world z < 0) and pitches outside the
+        lab's range (-90, 270]; messages give the world coordinates.
+        """
+        self.check_target(x_cm, y_cm, z_cm, pitch_deg)
         bx, by, bz = self._base
-        return ik_solutions(self.geometry, x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
+        try:
+            return ik_solutions(self.geometry, x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
+        except UnreachableError as exc:
+            raise type(exc)(_in_world(str(exc), (x_cm, y_cm, z_cm))) from None
+
+    @staticmethod
+    def check_target(x_cm: float, y_cm: float, z_cm: float, pitch_deg: float) -> None:
+        if z_cm < 0.0:
+            raise UnreachableError(
+                f"target z = {z_cm:g} cm is below the table (the table top is z = 0 in the world frame)"
+            )
+        if not -90.0 < pitch_deg <= 270.0:
+            raise AngleRangeError(
+                f"pitch = {pitch_deg:g} deg is outside the lab's range (-90, 270] deg "
+                "(0 = gripper down, 180 = up, positive = tilted away from the base)"
+            )
 
     def ik(
         self, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float
@@ -127,9 +154,13 @@ class Arm:
         front elbow-up solution is outside the joint limits (naming the others
         that are within them).
         """
+        self.check_target(x_cm, y_cm, z_cm, pitch_deg)
         bx, by, bz = self._base
         target = (x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
-        solutions = ik_solutions(self.geometry, *target, include_back=False)
+        try:
+            solutions = ik_solutions(self.geometry, *target, include_back=False)
+        except UnreachableError as exc:
+            raise type(exc)(_in_world(str(exc), (x_cm, y_cm, z_cm))) from None
         chosen = solutions[0]
         if chosen.label != PREFERRED_SOLUTION:
             others = ", ".join(s.label for s in solutions)

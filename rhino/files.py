@@ -7,6 +7,15 @@ import tempfile
 from pathlib import Path
 
 
+def _mode_for(target: Path) -> int:
+    try:
+        return target.stat().st_mode & 0o777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_text_atomically(path: str | Path, text: str) -> None:
     """Write to a temporary file beside `path`, fsync it, then rename it over `path`.
 
@@ -24,6 +33,9 @@ def write_text_atomically(path: str | Path, text: str) -> None:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
+        # mkstemp makes the file private; give it the mode a plain open() would,
+        # or keep the mode of the file it replaces.
+        os.chmod(tmp, _mode_for(target))
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

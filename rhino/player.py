@@ -158,6 +158,6 @@ class ProgramPlayer:
                     self._run_allowed.clear()
                     if self._index < len(steps):
                         self._set("paused", f"stepped: next is step {self._index + 1}")
-            self._set("done", f"done: {len(steps)} steps")
+            self._set("done", f"done: all {len(steps)} steps played")
         finally:
             self._finished.set()

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 from rhino.arm import Arm, WorldPose
 from rhino.config import MOTOR_LETTERS, RobotConfig
-from rhino.controller import Controller, ControllerStatus
+from rhino.controller import Controller, ControllerStatus, LimitRefused
 from rhino.encoders import JOINT_MOTORS, angles_to_counts, counts_to_angles
 from rhino.errors import RhinoError
 
@@ -172,9 +172,14 @@ class RobotService:
         """Queue an action; its Future fails with the controller's error, or EStopActive."""
         action = _Action(name, run, targets=dict(targets) if targets else None)
         if self._estop.is_set():
-            action.future.set_exception(EStopActive(f"{name} refused: the e-stop is on (clear it first)"))
-            return action.future
+            return self._refused(action, f"{name} refused: the e-stop is on (clear it first)")
         self._queue.put(action)
+        return action.future
+
+    def _refused(self, action: _Action, message: str) -> Future:
+        error = EStopActive(message)
+        self._emit(ActionEvent(action.name, "failed", message, "EStopActive"))
+        action.future.set_exception(error)
         return action.future
 
     def jog(self, motor: str, counts: int) -> Future:
@@ -192,8 +197,7 @@ class RobotService:
                 return pending.future
             action = _Action(f"jog {motor} {counts:+d}", lambda c: None, jog=(motor, counts))
             if self._estop.is_set():
-                action.future.set_exception(EStopActive("jog refused: the e-stop is on (clear it first)"))
-                return action.future
+                return self._refused(action, f"jog {motor} refused: the e-stop is on (clear it first)")
             self._pending_jogs[motor] = action
         self._queue.put(action)
         return action.future
@@ -308,6 +312,7 @@ class RobotService:
         if self._estop.is_set():
             action.future.set_exception(EStopActive(f"{action.name} refused: the e-stop is on"))
             return
+        targets_before = dict(self._targets)
         if action.targets:
             self._targets.update(action.targets)
         self._busy = action.name
@@ -324,6 +329,8 @@ class RobotService:
         watching.set()
         watcher.join()
         self._busy = None
+        if isinstance(outcome, LimitRefused):
+            self._targets = targets_before  # nothing was sent: the old targets stand
         # The snapshot first, so a caller woken by the future sees the new state.
         self._publish_snapshot(poll=True)
         if outcome is None:

@@ -25,6 +25,15 @@ from app.cli.context import CliContext, CliError
 COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rhino-lab")
+    except PackageNotFoundError:
+        return "(not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rhino-lab",
@@ -41,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     recording_cmds.add_global_options(parser)
     controller_cmds.add_global_options(parser)
     vision_cmds.add_global_options(parser)
+    parser.add_argument("--version", action="version", version=f"rhino-lab {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.add_parser("app", help="open the terminal app (the default)")
     for module in COMMAND_MODULES:
@@ -63,6 +73,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return ctx.fail(str(exc))
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        # The reader went away (`rhino-lab cat FILE | head`): stop quietly.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -99,7 +99,7 @@ def _act(ctx: CliContext, what: str, action) -> int:
             controller = open_controller(url, args.protocol, ctx.config)
         except RhinoError as exc:
             bus.publish(LOG, LogLine(f"cannot open {url}: {exc}", "error"))
-            raise CliError(str(exc)) from None
+            raise CliError(str(exc) + _protocol_hint(exc, args.protocol)) from None
 
         def on_exchange(command: bytes, reply: bytes) -> None:
             text = command.decode("ascii", "backslashreplace").rstrip("\r")
@@ -117,12 +117,23 @@ def _act(ctx: CliContext, what: str, action) -> int:
             try:
                 status = controller.status()
             except RhinoError as exc:
-                raise CliError(f"status: {exc}") from None
+                raise CliError(f"status: {exc}{_protocol_hint(exc, args.protocol)}") from None
             bus.publish(ENCODERS, EncoderState.from_status(status, MOTOR_LETTERS))
             bus.publish(LOG, LogLine(f"{what}: done"))
         finally:
             controller.close()
     return ctx.emit(status.to_json(), _status_text(status, what))
+
+
+def _protocol_hint(exc: Exception, protocol: str) -> str:
+    """Answers that make no sense often mean the other controller: say how to pick it."""
+    from rhino.controller import ProtocolError, Timeout
+
+    if not isinstance(exc, ProtocolError | Timeout):
+        return ""
+    other = "mark4" if protocol == "mark3" else "mark3"
+    name = {"mark3": "Mark III", "mark4": "Mark IV"}[other]
+    return f" (if the controller is a {name}, say --protocol {other})"
 
 
 def _status_text(status, what: str) -> str:

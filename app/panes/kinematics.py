@@ -149,6 +149,8 @@ class FKPanel(Vertical):
     def _changed(self, event: Input.Changed) -> None:
         if event.input.id and event.input.id.startswith("fk-t"):
             self.recompute()
+        elif event.input.id and event.input.id.startswith("fk-r"):
+            self.query_one("#fk-report-error", Static).update("")
 
     def recompute(self) -> None:
         error = self.query_one("#fk-error", Static)
@@ -158,6 +160,9 @@ class FKPanel(Vertical):
         except (ValueError, RhinoError) as exc:
             self.angles_deg = None
             error.update(str(exc))
+            # Old results would look current: say there are none.
+            self.query_one("#fk-result", Static).update("(no result: fix the angles above)")
+            self.query_one("#fk-counts", Static).update("")
             return
         self.angles_deg = angles
         error.update("; ".join(f"warning: {w}" for w in pose.limit_warnings))
@@ -183,6 +188,9 @@ class FKPanel(Vertical):
             self.app.bell()
             return
         self.post_message(MoveToAngles(self.angles_deg, "fk"))
+        self.query_one("#fk-error", Static).update(
+            "sent: move to θ = (" + ", ".join(f"{a:g}" for a in self.angles_deg) + ")"
+        )
 
     @on(Button.Pressed, "#fk-add")
     def _add(self) -> None:
@@ -300,6 +308,9 @@ class IKPanel(Vertical):
             self.query_one("#ik-error", Static).update("not sent: " + "; ".join(problems))
             return
         self.post_message(MoveToAngles(angles, "ik"))
+        self.query_one("#ik-error", Static).update(
+            "sent: move to θ = (" + ", ".join(f"{a:.2f}" for a in angles) + ")"
+        )
 
 
 class ModelSummary(Static):
@@ -332,7 +343,7 @@ class KinematicsPane(Vertical):
 
     def compose(self) -> ComposeResult:
         with Horizontal(id="kinematics-columns"):
-            with Vertical(id="kinematics-left"):
+            with VerticalScroll(id="kinematics-left"):
                 yield FKPanel(self.arm, id="fk-panel")
                 yield IKPanel(self.arm, id="ik-panel")
             with VerticalScroll(id="kinematics-right"):

@@ -58,7 +58,7 @@ class MotorTable(DataTable):
         self.add_column("counts", key="counts", width=7)
         self.add_column("target", key="target", width=7)
         self.add_column("state", key="state", width=8)
-        self.add_column("limit sw", key="limit", width=8)
+        self.add_column("home sw", key="limit", width=8)
         cfg = self.arm.config
         for m in MOTOR_LETTERS:
             drives = "gripper" if m == cfg.gripper.motor else cfg.motors[m].drives if m in cfg.motors else ""
@@ -68,20 +68,37 @@ class MotorTable(DataTable):
         if snap is None or not self.is_mounted:
             return
         s = snap.status
+        g = self.arm.config.gripper
         for m in MOTOR_LETTERS:
             state = "stalled" if m in s.stalled else "moving" if m in s.moving else "idle"
+            if m == g.motor and state == "idle":
+                state = gripper_state(s.counts[m], g.open_counts, g.closed_counts)
             switch = s.limit_switches.get(m)
             row = (
                 str(s.counts[m]),
                 str(snap.targets.get(m, s.counts[m])),
                 state,
-                "-" if switch is None else ("closed" if switch else "open"),
+                "-" if switch is None else ("pressed" if switch else "free"),
             )
             if self._shown.get(m) == row:
                 continue  # redraw only what changed
             self._shown[m] = row
             for key, value in zip(("counts", "target", "state", "limit"), row, strict=True):
                 self.update_cell(m, key, value)
+
+
+def gripper_state(counts: int, open_counts: int, closed_counts: int) -> str:
+    """The gripper in words: "open", "closed" (or on a peg), or "part open".
+
+    >>> gripper_state(0, 0, -120), gripper_state(-120, 0, -120), gripper_state(-60, 0, -120)
+    ('open', 'closed', 'part open')
+    """
+    span = abs(closed_counts - open_counts) or 1
+    if abs(counts - open_counts) <= 0.1 * span:
+        return "open"
+    if abs(counts - closed_counts) <= 0.1 * span:
+        return "closed"
+    return "part open"
 
 
 class JointReadout(Static):
@@ -120,10 +137,10 @@ class ModeLine(Static):
 
     def render(self) -> str:
         step = SLOW_JOG_COUNTS if self.slow else NORMAL_JOG_COUNTS
-        mode = "SLOW" if self.slow else "normal"
+        mode = "[b reverse] SLOW [/]" if self.slow else "normal"
         learn = "[b reverse] LEARN [/]" if self.learning else "learn off"
-        doing = f"  busy: {self.busy}" if self.busy else "  idle"
-        return f"jog {step} count{'s' if step > 1 else ''} a press ({mode})   {learn}{doing}"
+        doing = f"doing: {self.busy}" if self.busy else "idle"
+        return f"jog {step}/press {mode}  {learn}  {doing}"
 
 
 class KeyHints(Static):
@@ -147,10 +164,14 @@ class ProgramList(DataTable):
 
     BINDINGS = [
         Binding("delete", "delete_step", "Delete step"),
-        Binding("ctrl+up", "move_step(-1)", "Step up"),
-        Binding("ctrl+down", "move_step(1)", "Step down"),
+        Binding("ctrl+up", "move_step(-1)", "Step up", show=False),
+        Binding("ctrl+down", "move_step(1)", "Step down", show=False),
         Binding("r", "reteach", "Re-teach"),
-        Binding("i", "insert", "Insert here"),
+        Binding("i", "insert", "Insert", show=False),
+        Binding("home", "first_row", "First", show=False),
+        Binding("end", "last_row", "Last", show=False),
+        # Enter stores a step here too, as it does on the pane (a DataTable would select).
+        Binding("enter", "store", "Store step", show=False),
     ]
 
     @dataclass
@@ -166,8 +187,11 @@ class ProgramList(DataTable):
         self.add_column("#", key="n", width=3)
         self.add_column("step", key="step")
 
+    follow_row: int | None = None
+
     def show(self, program: Program, current: int | None) -> None:
-        row = self.cursor_row
+        row = self.cursor_row if self.follow_row is None else self.follow_row
+        self.follow_row = None
         self.clear()
         for i, step in enumerate(program.steps):
             mark = "▶" if current == i else ""
@@ -184,6 +208,19 @@ class ProgramList(DataTable):
 
     def action_move_step(self, offset: int) -> None:
         self._edit("move", offset)
+        # The selection follows the step it moved.
+        self.follow_row = max(0, min(self.row_count - 1, self.cursor_row + offset))
+
+    def action_first_row(self) -> None:
+        if self.row_count:
+            self.move_cursor(row=0)
+
+    def action_last_row(self) -> None:
+        if self.row_count:
+            self.move_cursor(row=self.row_count - 1)
+
+    def action_store(self) -> None:
+        self.post_message(PendantRequest("store"))
 
     def action_reteach(self) -> None:
         self._edit("reteach")
@@ -216,7 +253,7 @@ class PendantPane(Horizontal):
         Binding(keymap.GRIP_CLOSE_KEY, "request('grip')", "Close", show=False),
         Binding(keymap.SLOW_KEY, "toggle_slow", "Slow", show=False),
         Binding(keymap.HARD_HOME_KEY, "request('hard_home')", "Hard home"),
-        Binding(keymap.SOFT_HOME_KEY, "request('soft_home')", "Soft home"),
+        Binding(keymap.SOFT_HOME_KEY, "request('soft_home')", "Soft home", show=False),
         Binding(keymap.LEARN_KEY, "toggle_learn", "Learn"),
         Binding(keymap.STORE_KEY, "request('store')", "Store step", show=False),
         Binding(keymap.PLAY_KEY, "request('play')", "Play"),
@@ -264,8 +301,7 @@ class PendantPane(Horizontal):
         current = player.index if player is not None and player.state in ("running", "paused") else None
         self.query_one(ProgramList).show(program, current)
         status = f"program: {program.name}  ({len(program.steps)} steps)"
-        if player is not None:
-            status += f"   {player.state}: {player.message}"
+        status += "\n" + (player.message if player is not None else "not running: p plays, . steps")
         self.query_one(ProgramStatus).update(status)
         bar = self.query_one(ProgressBar)
         bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)

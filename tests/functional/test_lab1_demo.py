@@ -32,8 +32,10 @@ async def test_teach_and_play_the_lab1_stacking_program(make_test_app, wait_for,
             else:
                 await pilot.press("n" if kind == "grip" else "h")
                 await wait_for(pilot, lambda: app.latest.busy is None)
-        await pilot.press("S")  # the last step: Go Soft Home
+                await pilot.press("enter")  # the gripper action, stored as its own step
+        await pilot.press("S")  # the last step: Go Soft Home, ENTER
         await wait_for(pilot, lambda: app.latest.busy is None and app.latest.status.counts["E"] == 0)
+        await pilot.press("enter")
         assert len(app.program.steps) == len(waypoints) + 1
         assert app.program.steps[-1].kind == "soft_home"
         app.save_program_file(str(program_file))

@@ -54,7 +54,8 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
         # Go elsewhere, then play: the simulator ends at the last step's counts.
         await pilot.press("S")
         await wait_for(pilot, lambda: counts(app)["D"] == 0 and counts(app)["F"] == 0, what="soft home")
-        assert len(app.program.steps) == 4  # soft home in learn mode is a step too
+        await pilot.press("enter")  # "Go Soft Home, ENTER": soft home is a step of its own
+        assert len(app.program.steps) == 4 and app.program.steps[-1].kind == "soft_home"
         await pilot.press("l")  # learn off
         app.edit_program("delete", 3)
         await pilot.press("p")
@@ -86,10 +87,12 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
         assert sim.ground_truth().true_counts["F"] == first  # nothing moves any more
         assert 0 < first < 400
         assert app.query_one("#estop-banner").display
-        # Actions are refused until the e-stop is cleared.
-        await pilot.press("a")
+        # Actions are refused until the e-stop is cleared, and the refusal says so (once).
+        await pilot.press("a", "a", "a")
         await pilot.pause(0.3)
         assert sim.ground_truth().true_counts["F"] == first
+        refusals = [n for n in app._notifications if n.title == "E-stop is on"]
+        assert len(refusals) == 1 and "clear it first" in refusals[0].message
         await pilot.press("ctrl+r")
         await wait_for(pilot, lambda: not app.query_one("#estop-banner").display, what="banner gone")
 
@@ -103,7 +106,8 @@ async def test_a_stall_shows_a_notification_and_the_app_keeps_running(make_test_
         app.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
         await wait_for(pilot, lambda: any("stalled" in n.message for n in app._notifications), what="stall notice")
         assert app.is_running
-        assert any(n.title == "MotorStalled" and n.severity == "error" for n in app._notifications)
+        assert any(n.title == "Motor stalled" and n.severity == "error" and "Go Hard Home" in n.message
+                   for n in app._notifications)
         log_text = "\n".join(app.log_lines)
         assert "stalled" in log_text
         # Still usable: a jog works.
@@ -177,9 +181,9 @@ async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None)
         app.controller.simulator.disconnect()
-        await wait_for(pilot, lambda: any(n.title == "DeviceLost" for n in app._notifications), what="lost port")
+        await wait_for(pilot, lambda: any(n.title == "Controller lost" for n in app._notifications), what="lost port")
         await pilot.pause(0.5)  # polls go on failing: one notice, not one per poll
-        assert sum(1 for n in app._notifications if n.title == "DeviceLost") == 1
+        assert sum(1 for n in app._notifications if n.title == "Controller lost") == 1
         assert app.is_running
 
 
@@ -204,7 +208,7 @@ async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, 
         await wait_for(pilot, lambda: app.latest is not None)
         sim = app.controller.simulator
         sim.disconnect()
-        await wait_for(pilot, lambda: any(n.title == "DeviceLost" for n in app._notifications))
+        await wait_for(pilot, lambda: any(n.title == "Controller lost" for n in app._notifications))
         sim.reconnect()
         app.service.reconnect()
         await wait_for(pilot, lambda: any("reconnect: done" in line for line in app.log_lines), what="reconnected")

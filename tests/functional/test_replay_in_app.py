@@ -22,7 +22,7 @@ async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path,
         assert app.latest.truth is not None and app.latest.truth.blocks
         # Robot actions are refused: nothing is sent.
         await pilot.press("a")
-        await wait_for(pilot, lambda: any(n.title == "ReplayOnly" for n in app._notifications))
+        await wait_for(pilot, lambda: any(n.title == "Replay: no robot" for n in app._notifications))
         await pilot.press("ctrl+t")  # pause
         assert not app.replay.clock.playing
         await pilot.press("greater_than_sign")

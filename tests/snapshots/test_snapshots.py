@@ -13,10 +13,16 @@ from app.main import AppSettings, make_app
 
 @pytest.fixture
 def app(config):
-    return make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
+    app.log_stamp = lambda: "12:00:00"  # the log's times would change the picture
+    return app
 
 
 async def _settle(pilot, predicate=lambda: True, timeout_s: float = 20.0) -> None:
+    from textual.widgets import Input
+
+    for field in pilot.app.query(Input):
+        field.cursor_blink = False  # a blinking cursor is a different picture half the time
     loop = asyncio.get_running_loop()
     deadline = loop.time() + timeout_s
     while loop.time() < deadline:

@@ -122,3 +122,22 @@ def test_a_custom_config_changes_the_model(tmp_path):
     cfg = load_config(path)
     assert cfg.dh.rows[1].a_cm == 20.0
     assert cfg.source == "mine.toml"
+
+
+def test_atomic_writes_get_a_normal_file_mode(tmp_path):
+    import os
+    import stat
+
+    from rhino.files import write_text_atomically
+
+    old = os.umask(0o022)
+    try:
+        write_text_atomically(tmp_path / "new.txt", "x")
+        assert stat.S_IMODE((tmp_path / "new.txt").stat().st_mode) == 0o644
+        (tmp_path / "kept.txt").write_text("old")
+        os.chmod(tmp_path / "kept.txt", 0o600)
+        write_text_atomically(tmp_path / "kept.txt", "new")
+        assert stat.S_IMODE((tmp_path / "kept.txt").stat().st_mode) == 0o600
+        assert (tmp_path / "kept.txt").read_text() == "new"
+    finally:
+        os.umask(old)

@@ -131,7 +131,7 @@ def test_a_lost_device_is_a_typed_error_and_reconnect_works(sim, protocol, confi
 def test_move_into_the_table_stalls(controller, sim, arm):
     controller.move_to(arm.counts(arm.ik(30, 11, 5, 0, 0).solution.angles_deg))
     with pytest.raises(MotorStalled) as info:
-        controller.move_to(arm.counts(arm.ik(30, 11, -4, 0, 0).solution.angles_deg))
+        controller.move_to(below_the_table_counts(arm))
     truth = sim.ground_truth()
     assert truth.collisions and truth.collisions[-1].obstacle == "the table"
     assert truth.tool_position_world_cm[2] >= -0.01
@@ -154,3 +154,10 @@ def test_snapshot_shows_a_move_in_progress_without_the_line(controller):
     mid = [s for s in seen if "F" in s.moving and 0 < s.counts["F"] < 300]
     assert mid, "a snapshot taken during the move shows F moving part way"
     assert controller.snapshot().moving == () and controller.snapshot().counts["F"] == 300
+
+
+def below_the_table_counts(arm):
+    """Counts for a point 4 cm into the table: `Arm.ik` refuses it, the bare solver does not."""
+    from rhino.kinematics import ik_solutions
+
+    return arm.counts(ik_solutions(arm.geometry, *arm.world_to_base((30, 11, -4)), 0, 0)[0].angles_deg)

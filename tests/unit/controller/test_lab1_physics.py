@@ -8,7 +8,7 @@ def test_table_collision_then_soft_home_then_hard_home(controller, sim, arm):
 
     controller.move_to(arm.counts(arm.ik(30, 11, 5, 0, 0).solution.angles_deg))
     with pytest.raises(MotorStalled):
-        controller.move_to(arm.counts(arm.ik(30, 11, -4, 0, 0).solution.angles_deg))
+        controller.move_to(below_the_table_counts(arm))
     assert max(abs(v) for v in sim.ground_truth().slip_counts.values()) >= 20
 
     controller.soft_home()
@@ -56,3 +56,10 @@ def test_mark3_hard_home_gives_up_within_the_joints_travel(sim, config):
     span = 320 * config.motors["F"].counts_per_deg
     assert max(excursions) <= span
     c.close()
+
+
+def below_the_table_counts(arm):
+    """Counts for a point 4 cm into the table: `Arm.ik` refuses it, the bare solver does not."""
+    from rhino.kinematics import ik_solutions
+
+    return arm.counts(ik_solutions(arm.geometry, *arm.world_to_base((30, 11, -4)), 0, 0)[0].angles_deg)
