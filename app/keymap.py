@@ -41,6 +41,7 @@ VISION_AUTO_KEY = "a"
 VISION_ROI_KEY = "r"
 VISION_COLOR_KEY = "c"
 VISION_WALK_KEY = "w"
+VISION_FINE_KEY = "f"
 
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
@@ -113,6 +114,7 @@ The panes show the recorded robot; nothing is sent to a robot.
 | `{VISION_AUTO_KEY}` | noise threshold chosen automatically (split of the object sizes) |
 | `{VISION_ROI_KEY}` | region of interest on/off: search only the pegboard, not the table around it |
 | `{VISION_COLOR_KEY}` | colour mode on/off: also find light blocks a grey threshold loses |
+| `{VISION_FINE_KEY}` | finer views: Braille dots, 2 x 4 a cell (where the terminal's font has them), or half blocks |
 | `{VISION_WALK_KEY}` | labeling walk-through of a crop (scan one, equivalences, scan two) / back to the views |
 | click a view | the pixel's (row, col) in the full image and the object there; it also chooses the walk-through crop |
 

@@ -90,6 +90,7 @@ class VisionPane(Horizontal):
         Binding(keymap.VISION_ROI_KEY, "toggle_roi", "ROI"),
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
+        Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
     ]
 
     can_focus = True
@@ -289,6 +290,13 @@ class VisionPane(Horizontal):
         self.color_mode = not self.color_mode
         self.post_message(VisionControl({"color_mode": self.color_mode}))
         self._update_status()
+
+    def action_toggle_fine(self) -> None:
+        """Braille dots (four times the detail) or half blocks, for all four views."""
+        views = list(self.query(ImageView))
+        fine = not views[0].fine if views else False
+        for view in views:
+            view.set_fine(fine)
 
     def action_toggle_walkthrough(self) -> None:
         switcher = self.query_one("#vision-switcher", ContentSwitcher)

@@ -1,4 +1,5 @@
-"""An image in the terminal: half-block cells, two pixels a cell (▀: top in fg, bottom in bg).
+"""An image in the terminal: half-block cells, two pixels a cell (▀: top in fg, bottom in bg),
+or, finer where the terminal's font has them, Braille cells of 2 x 4 dots.
 
 The image is scaled to fit the widget (aspect kept, as large as fits) with
 OpenCV's area averaging, and turned into one rich `Strip` per terminal row;
@@ -155,6 +156,58 @@ def half_block_strips(image: np.ndarray, fit: Fit, total_width: int) -> list[Str
     return strips
 
 
+# Bit of each Braille dot (row 0..3, col 0..1) in a cell, per the Unicode Braille block.
+_BRAILLE_BITS = np.array([[0x01, 0x08], [0x02, 0x10], [0x04, 0x20], [0x40, 0x80]], dtype=np.int64)
+
+
+def braille_strips(image: np.ndarray, fit: Fit, total_width: int) -> list[Strip]:
+    """Like `half_block_strips`, at four times the detail: 2 x 4 dots a cell.
+
+    Each cell splits its eight dots by brightness: the brighter ones are drawn
+    as Braille dots in their mean colour, the rest is the background in theirs.
+    Sharp edges (the thresholded and labeled views) come out much finer.
+
+    >>> img = np.zeros((8, 4), np.uint8); img[:, 0::2] = 255  # every other column white
+    >>> strips = braille_strips(img, fit_image(8, 4, 2, 2), 2)
+    >>> strips[0].text   # the left column of dots lit in each cell
+    '⡇⡇'
+    """
+    rows_dots, cols_dots = 2 * fit.height_px, 2 * fit.width
+    small = cv2.resize(image, (cols_dots, rows_dots), interpolation=cv2.INTER_AREA)
+    if small.ndim == 2:
+        small = np.repeat(small[:, :, None], 3, axis=2)
+    elif small.shape[2] == 4:
+        small = small[:, :, :3]
+    cells_h = (rows_dots + 3) // 4
+    if rows_dots % 4:
+        small = np.concatenate([small, np.repeat(small[-1:], 4 - rows_dots % 4, axis=0)], axis=0)
+    rgb = small[:, :, ::-1].astype(np.float32)
+    blocks = rgb.reshape(cells_h, 4, fit.width, 2, 3).transpose(0, 2, 1, 3, 4)  # (h, w, 4, 2, 3)
+    lum = blocks.mean(axis=4)
+    lit = lum > lum.mean(axis=(2, 3), keepdims=True)
+    bits = (lit * _BRAILLE_BITS).sum(axis=(2, 3))
+    n_lit = lit.sum(axis=(2, 3))[..., None]
+    total = blocks.sum(axis=(2, 3))
+    lit_sum = (blocks * lit[..., None]).sum(axis=(2, 3))
+    fg = np.where(n_lit > 0, lit_sum / np.maximum(n_lit, 1), 0)
+    bg = np.where(n_lit < 8, (total - lit_sum) / np.maximum(8 - n_lit, 1), fg)
+    colours = (np.concatenate([fg, bg], axis=2).astype(np.uint8) & 0xFC).tolist()
+    chars = bits.tolist()
+    blank = Segment(" " * total_width)
+    left = Segment(" " * fit.x0) if fit.x0 else None
+    right_w = total_width - fit.x0 - fit.width
+    right = Segment(" " * right_w) if right_w > 0 else None
+    strips = [Strip([blank], total_width)] * fit.y0
+    for char_row, colour_row in zip(chars, colours, strict=True):
+        segments = [left] if left else []
+        for bits_cell, colour in zip(char_row, colour_row, strict=True):
+            segments.append(Segment(chr(0x2800 + bits_cell), _style(tuple(colour))))
+        if right:
+            segments.append(right)
+        strips.append(Strip(segments, total_width))
+    return strips
+
+
 class ImageView(Widget):
     """One of the lab's windows: an image, drawn in half blocks, that reports clicks."""
 
@@ -174,6 +227,12 @@ class ImageView(Widget):
         self._fit: Fit | None = None
         self.renders = 0  # how many times the strips were built (a test and bench figure)
         self.marker_rc: tuple[int, int] | None = None  # a pixel marked with a cross (the last click)
+        self.fine = False  # Braille dots (finer) instead of half blocks
+
+    def set_fine(self, fine: bool) -> None:
+        self.fine = fine
+        self._strips = None
+        self.refresh()
 
     def set_image(self, image: np.ndarray | None) -> None:
         self.image = image
@@ -205,6 +264,8 @@ class ImageView(Widget):
                 strips[height // 2] = Strip([Segment(text, Style(dim=True))], width)
             return strips
         self.renders += 1
+        if self.fine:
+            return braille_strips(self.image, fit, width)
         return half_block_strips(self.image, fit, width)
 
     def render_line(self, y: int) -> Strip:

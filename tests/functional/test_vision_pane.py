@@ -233,3 +233,21 @@ async def test_the_camera_rests_while_the_vision_pane_is_hidden(make_test_app, w
         await pilot.pause(0.5)
         assert not app.camera.active
         assert app.camera.stats().produced <= resting + 1
+
+
+async def test_finer_views_draw_braille_dots(make_test_app, wait_for):
+    from app.widgets.image_view import ImageView
+
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        app.action_show_pane("vision")
+        view = app.query_one("#view-thresholded", ImageView)
+        await wait_for(pilot, lambda: view.image is not None, what="a frame")
+        await pilot.press("f")
+        await pilot.pause(0.3)
+        assert all(v.fine for v in app.query(ImageView))
+        text = "".join(strip.text for strip in view.build_strips())
+        assert any(0x2800 < ord(ch) <= 0x28FF for ch in text)
+        await pilot.press("f")
+        await pilot.pause(0.1)
+        assert "▀" in "".join(strip.text for strip in view.build_strips())
