@@ -240,6 +240,7 @@ async def test_finer_views_draw_braille_dots(make_test_app, wait_for):
 
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
         app.action_show_pane("vision")
         view = app.query_one("#view-thresholded", ImageView)
         await wait_for(pilot, lambda: view.image is not None, what="a frame")
