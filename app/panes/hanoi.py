@@ -103,7 +103,7 @@ class HanoiPane(Vertical):
             yield Button("Stop", id="hanoi-stop", variant="error")
         yield Static("", id="hanoi-message", classes="error")
         yield Static("idle", id="hanoi-status")
-        yield ProgressBar(id="hanoi-progress", show_eta=False)
+        yield ProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
         with Horizontal(id="hanoi-body"):
             yield Static("", id="hanoi-towers", markup=False)
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)

@@ -68,3 +68,12 @@ def test_help_screen(snap_compare, app):
         await pilot.pause(0.3)
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_hanoi_pane(snap_compare, app):
+    async def run_before(pilot):
+        await _settle(pilot)
+        pilot.app.action_show_pane("hanoi")
+        await _settle(pilot, lambda: pilot.app.query_one("#hanoi-moves").row_count == 7)
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
