@@ -90,6 +90,7 @@ async def _run_app_for(config, seconds: float, out: dict) -> None:
         pane = app.query_one(VisionPane)
         while pane.result is None:
             await pilot.pause(0.02)
+        await pilot.pause(1.0)  # warm up: the first frames fill the renderer's caches
         start = app.camera.stats()
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
@@ -103,7 +104,8 @@ async def _run_app_for(config, seconds: float, out: dict) -> None:
 def test_the_app_drops_no_frame_at_10hz(benchmark, config, report):
     out: dict = {}
     # One round: the figures are the counts, not the time the run took.
-    benchmark.pedantic(lambda: asyncio.run(_run_app_for(config, 3.0, out)), rounds=1, iterations=1)
+    seconds = 1.0 if benchmark.disabled else 5.0
+    benchmark.pedantic(lambda: asyncio.run(_run_app_for(config, seconds, out)), rounds=1, iterations=1)
     start, end, elapsed = out["start"], out["end"], out["elapsed"]
     read = end.produced - start.produced
     shown = end.taken - start.taken
@@ -116,6 +118,8 @@ def test_the_app_drops_no_frame_at_10hz(benchmark, config, report):
         f"pipeline {end.process_ms_mean:.1f} ms mean, {end.process_ms_max:.1f} ms max"
     )
     assert dropped == 0
+    if benchmark.disabled:
+        return  # a one-second smoke run: the schedule figures need the real run
     assert late <= 0.05 * expected
     assert read >= int(expected * 0.9)
     assert shown >= read - 1  # the last may still be on its way

@@ -18,7 +18,7 @@ SWEEPS_PER_WINDOW = 5
 WINDOWS = 4  # the best window is the figure: noise on a shared machine only adds time
 
 
-def test_polling_rate_against_the_line_bound(benchmark, config):
+def test_polling_rate_against_the_line_bound(benchmark, config, report):
     controller = open_controller("rhinosim://?clock=real", "mark3", config)
     results = []
 
@@ -40,6 +40,6 @@ def test_polling_rate_against_the_line_bound(benchmark, config):
     benchmark.extra_info.update(
         {"bound_polls_per_s": 1 / bound_s, "achieved_polls_per_s": 1 / achieved_s, "fraction_of_bound": fraction}
     )
-    print(f"\nsix-motor polls: {1 / achieved_s:.2f}/s achieved, bound {1 / bound_s:.2f}/s: {fraction:.1%}")
+    report(f"six-motor polls: {1 / achieved_s:.2f}/s achieved, bound {1 / bound_s:.2f}/s: {fraction:.1%} of the line rate")
     assert fraction >= 0.90, f"polling reached {fraction:.1%} of the line-rate bound (goal 90 %)"
     assert fraction <= 1.0 + 1e-3, "faster than the line allows: the emulation lost its timing"
