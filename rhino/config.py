@@ -22,6 +22,7 @@ from typing import Any
 from rhino.config_sections import ControllerConfig, SceneConfig, SimConfig
 from rhino.dh import DHRow, DHTable
 from rhino.errors import ConfigError
+from rhino.files import read_text_file
 
 MOTOR_LETTERS = ("A", "B", "C", "D", "E", "F")
 JOINT_MOTORS = ("B", "C", "D", "E", "F")
@@ -266,14 +267,8 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
 
 def load_config(path: str | Path) -> RobotConfig:
     """Load a robot config file; a missing or bad file raises ConfigError."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read the robot config: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{p.name}: not a text file (expected TOML)") from None
-    return parse_config(text, p.name)
+    text = read_text_file(path, "the robot config", "TOML", ConfigError)
+    return parse_config(text, Path(path).name)
 
 
 def default_config_text() -> str:

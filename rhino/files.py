@@ -40,3 +40,30 @@ def write_text_atomically(path: str | Path, text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def read_text_file(path: str | Path, what: str, expected: str, error: type[Exception]) -> str:
+    """The text of a file, or `error` saying what could not be read and what was expected.
+
+    >>> read_text_file("/no/such/file.toml", "the program", "a TOML program", ValueError)
+    Traceback (most recent call last):
+    ValueError: /no/such/file.toml: cannot read the program: No such file or directory
+    """
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise error(f"{p.name}: not a text file (expected {expected})") from None
+
+
+def save_text_file(path: str | Path, text: str, what: str, error: type[Exception]) -> None:
+    """`write_text_atomically`, with a missing folder or a failed write raised as `error`."""
+    p = Path(path)
+    if not p.resolve().parent.is_dir():
+        raise error(f"{p}: the folder {p.parent} does not exist")
+    try:
+        write_text_atomically(p, text)
+    except OSError as exc:
+        raise error(f"{p}: cannot write {what}: {exc.strerror or exc}") from None

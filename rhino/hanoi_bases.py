@@ -47,7 +47,7 @@ from rhino.config import RobotConfig
 from rhino.config_sections import SceneConfig
 from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
-from rhino.files import write_text_atomically
+from rhino.files import read_text_file, save_text_file
 from rhino.hanoi import HanoiError
 
 LEVEL_NAMES = ("bottom", "middle", "top")
@@ -273,22 +273,10 @@ def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
 
 
 def load_bases(path: str | Path) -> TowerBases:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise HanoiError(f"{p}: cannot read the tower bases: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise HanoiError(f"{p.name}: not a text file (expected TOML tower bases)") from None
-    return parse_bases(text, str(p))
+    text = read_text_file(path, "the tower bases", "TOML tower bases", HanoiError)
+    return parse_bases(text, str(path))
 
 
 def save_bases(bases: TowerBases, path: str | Path) -> None:
     """Save atomically: the old file stays whole until the new one is complete."""
-    p = Path(path)
-    if not p.resolve().parent.is_dir():
-        raise HanoiError(f"{p}: the folder {p.parent} does not exist")
-    try:
-        write_text_atomically(p, bases_to_toml(bases))
-    except OSError as exc:
-        raise HanoiError(f"{p}: cannot write the tower bases: {exc.strerror or exc}") from None
+    save_text_file(path, bases_to_toml(bases), "the tower bases", HanoiError)

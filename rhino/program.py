@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from rhino.errors import RhinoError
-from rhino.files import write_text_atomically
+from rhino.files import read_text_file, save_text_file
 
 STEP_KINDS = ("move", "grip", "ungrip", "soft_home")
 MOVE_MOTORS = ("B", "C", "D", "E", "F")
@@ -163,22 +163,10 @@ def parse_program(text: str, source: str = "<program>") -> Program:
 
 
 def load_program(path: str | Path) -> Program:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProgramError(f"{p}: cannot read the program: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ProgramError(f"{p.name}: not a text file (expected a TOML program)") from None
-    return parse_program(text, p.name)
+    text = read_text_file(path, "the program", "a TOML program", ProgramError)
+    return parse_program(text, Path(path).name)
 
 
 def save_program(program: Program, path: str | Path) -> None:
     """Save atomically: the old file stays whole until the new one is complete."""
-    p = Path(path)
-    if not p.resolve().parent.is_dir():
-        raise ProgramError(f"{p}: the folder {p.parent} does not exist")
-    try:
-        write_text_atomically(p, program_to_toml(program))
-    except OSError as exc:
-        raise ProgramError(f"{p}: cannot write the program: {exc.strerror or exc}") from None
+    save_text_file(path, program_to_toml(program), "the program", ProgramError)

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from rhino.dh import DHRow, DHTable
 from rhino.errors import RoboticaError
+from rhino.files import read_text_file
 
 _FIELDS = ("joint", "a", "alpha", "d", "theta")
 _ANGLE_FIELDS = ("alpha", "theta")
@@ -261,14 +262,8 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
 
 
 def load_robotica(path: str | Path) -> RoboticaFile:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RoboticaError(f"{p}: cannot read the DH file: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise RoboticaError(f"{p.name}: not a text file (expected a Robotica DH file)") from None
-    return parse_robotica(text, p.name)
+    text = read_text_file(path, "the DH file", "a Robotica DH file", RoboticaError)
+    return parse_robotica(text, Path(path).name)
 
 
 def to_dh_table(f: RoboticaFile) -> DHTable:
