@@ -125,7 +125,7 @@ class Serial(SerialBase):
         self._link().discard_input()
 
     def reset_output_buffer(self) -> None:
-        pass  # bytes on the simulated line are already on their way
+        """Nothing to drop: bytes written to the simulated line are already on their way."""
 
     def flush(self) -> None:
         pass
