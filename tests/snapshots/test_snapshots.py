@@ -57,6 +57,7 @@ def test_log_pane(snap_compare, app):
         await _settle(pilot)
         pilot.app.action_show_pane("log")
         await _settle(pilot)
+        await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
 
@@ -75,5 +76,6 @@ def test_hanoi_pane(snap_compare, app):
         await _settle(pilot)
         pilot.app.action_show_pane("hanoi")
         await _settle(pilot, lambda: pilot.app.query_one("#hanoi-moves").row_count == 7)
+        await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
