@@ -46,11 +46,18 @@ async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wa
         moves = app.query_one("#hanoi-moves")
         assert moves.row_count == 7  # the plan for base 1 -> base 3, before the run
         seen_marks = set()
+        show_state = pane.show_state
+
+        def spy(state):
+            # Each state as the pane shows it: sampling on a timer can miss a fast run.
+            show_state(state)
+            if state.moves_done < state.total:
+                seen_marks.add(moves.get_cell(str(state.moves_done + 1), "n"))
+
+        pane.show_state = spy
 
         def progressed():
             state = pane.run_state
-            if state is not None and state.moves_done < state.total:
-                seen_marks.add(moves.get_cell(str(state.moves_done + 1), "n"))
             return state is not None and state.finished
 
         await pilot.click("#hanoi-run")
