@@ -28,7 +28,7 @@ async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_ap
         await wait_for(pilot, lambda: counts(app)["F"] == before + 3, what="slow jog")
         # The readout shows it.
         table = app.query_one("#motor-table")
-        assert table.get_cell("F", "counts") == str(before + 3)
+        await wait_for(pilot, lambda: table.get_cell("F", "counts") == str(before + 3), what="the readout")
 
 
 async def test_learn_three_steps_and_play_them(make_test_app, wait_for):

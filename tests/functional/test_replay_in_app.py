@@ -17,7 +17,9 @@ async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path,
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None and app.latest.status.counts["F"] == 30,
                        timeout_s=10, what="the recorded jogs replayed")
-        assert app.query_one("#motor-table").get_cell("F", "counts") == "30"
+        # The screen follows within a redraw period.
+        await wait_for(pilot, lambda: app.query_one("#motor-table").get_cell("F", "counts") == "30",
+                       what="the readout")
         assert "replay" in str(app.query_one("#session-header").render())
         assert app.latest.truth is not None and app.latest.truth.blocks
         # Robot actions are refused: nothing is sent.
