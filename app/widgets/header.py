@@ -19,11 +19,11 @@ class SessionHeader(Widget):
     def render(self) -> Text:
         out = Text()
         out.append(" rhino-lab ", style="bold reverse")
-        out.append(f"  robot: {self.robot_label}", style="bold")
-        out.append(f"   rec: {self.recording}")
-        out.append("   ")
+        out.append(f"  robot: {self.robot_label}  ", style="bold")
+        # The e-stop state before the (long) recording path, so it is never cut off.
         if self.estopped:
             out.append(" E-STOP ", style="bold white on red")
         else:
             out.append(" motors enabled ", style="black on green")
+        out.append(f"   rec: {self.recording}")
         return out
