@@ -162,7 +162,8 @@ class RobotActions:
             return
         from app.screens.confirm import ConfirmScreen
 
-        question = (f"The program has {len(self.program.steps)} unsaved steps. {what} anyway? "
+        n = len(self.program.steps)
+        question = (f"The program has {n} unsaved step{'s' if n != 1 else ''}. {what} anyway? "
                     "(Save it first with the command palette, ctrl+p.)")
         self.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
 

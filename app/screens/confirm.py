@@ -11,6 +11,7 @@ from textual.widgets import Button, Label
 
 
 class ConfirmScreen(ModalScreen[bool]):
+    AUTO_FOCUS = "#confirm-no"  # enter keeps the work; losing it takes a deliberate y
     BINDINGS = [
         Binding("y", "answer(True)", "Yes"),
         Binding("n,escape", "answer(False)", "No"),

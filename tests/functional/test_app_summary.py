@@ -48,3 +48,22 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
             assert topics[topic].count > 0, topic
         pendant = [m for m in rec.iter_messages(["/rhino/pendant"])]
         assert len(pendant) == 2
+
+
+async def test_quit_with_unsaved_steps_asks_first(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.latest is not None)
+        await pilot.press("l", "enter")
+        await wait_for(pilot, lambda: len(app.program.steps) == 1)
+        await pilot.press("ctrl+q")
+        await pilot.pause(0.2)
+        assert app.screen.__class__.__name__ == "ConfirmScreen"
+        await pilot.press("enter")  # the default answer keeps the work
+        await pilot.pause(0.2)
+        assert app.is_running and len(app.program.steps) == 1
+        await pilot.press("ctrl+q")
+        await pilot.pause(0.2)
+        await pilot.press("y")
+        await pilot.pause(0.2)
+    assert app.return_code == 0
