@@ -26,7 +26,8 @@ async def test_teach_and_play_the_lab1_stacking_program(make_test_app, wait_for,
             if kind == "move":
                 counts = app.arm.counts(app.arm.ik(*where, 0, 0).solution.angles_deg)
                 app.service.move_to(counts)  # as jogging would, but in one go
-                await wait_for(pilot, lambda c=counts: all(app.latest.status.counts[m] == n for m, n in c.items()),
+                await wait_for(pilot, lambda c=counts: app.latest.busy is None
+                               and all(app.latest.status.counts[m] == n for m, n in c.items()),
                                what=f"arm at {where}")
                 await pilot.press("enter")
             else:
@@ -70,7 +71,7 @@ async def test_a_malformed_program_file_opens_with_a_message_and_nothing_is_lost
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None)
-        await pilot.press("l", "a", "enter")
+        await pilot.press("l", "enter")  # one step: the counts at home
         await wait_for(pilot, lambda: len(app.program.steps) == 1)
         before = app.program
         app.load_program_file(str(bad))

@@ -36,14 +36,15 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None)
         await pilot.press("l")  # learn mode
+        # Enter stores nothing while the arm moves: wait for it to be still, as a student would.
         await pilot.press("a", "a", "a")  # F +30
-        await wait_for(pilot, lambda: counts(app)["F"] == 30)
+        await wait_for(pilot, lambda: counts(app)["F"] == 30 and app.latest.busy is None)
         await pilot.press("enter")
         await pilot.press("x", "x")  # E -20
-        await wait_for(pilot, lambda: counts(app)["E"] == -20)
+        await wait_for(pilot, lambda: counts(app)["E"] == -20 and app.latest.busy is None)
         await pilot.press("enter")
         await pilot.press("d")  # D +10
-        await wait_for(pilot, lambda: counts(app)["D"] == 10)
+        await wait_for(pilot, lambda: counts(app)["D"] == 10 and app.latest.busy is None)
         await pilot.press("enter")
         assert [s.describe() for s in app.program.steps] == [
             "move B=0 C=0 D=0 E=0 F=30",
@@ -138,9 +139,9 @@ async def test_program_list_editing_keys(make_test_app, wait_for):
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None)
         await pilot.press("l")
-        for key in ("a", "s", "d"):
+        for key, motor in (("a", "F"), ("s", "E"), ("d", "D")):
             await pilot.press(key)
-            await wait_for(pilot, lambda: app.latest.busy is None and not app.latest.status.moving)
+            await wait_for(pilot, lambda m=motor: counts(app)[m] == 10 and app.latest.busy is None)
             await pilot.press("enter")
         await wait_for(pilot, lambda: len(app.program.steps) == 3)
         first, second, third = app.program.steps
