@@ -39,12 +39,21 @@ class AppSettings:
         return f"{self.port_url} ({self.protocol})"
 
 
-def controller_url(settings: AppSettings) -> str:
-    from rhino.controller import DEFAULT_SIM_URL
+def robot_url(port_url: str | None, sim_clock: str) -> str:
+    """The port to open: `port_url`, or the simulator; a simulator gets the clock asked
+    for unless its URL names one (the protocol is added when it is opened).
 
-    if settings.port_url:
-        return settings.port_url
-    return DEFAULT_SIM_URL.format(protocol=settings.protocol, clock=settings.sim_clock)
+    >>> robot_url(None, "fast"), robot_url("rhinosim://lab?protocol=mark4", "real")
+    ('rhinosim://?clock=fast', 'rhinosim://lab?protocol=mark4&clock=real')
+    """
+    url = port_url or "rhinosim://"
+    if url.startswith("rhinosim://") and "clock=" not in url:
+        url += ("&" if "?" in url else "?") + f"clock={sim_clock}"
+    return url
+
+
+def controller_url(settings: AppSettings) -> str:
+    return robot_url(settings.port_url, settings.sim_clock)
 
 
 def open_robot(config: RobotConfig, settings: AppSettings) -> Controller:

@@ -91,7 +91,6 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
         self._refresh_timer = None
         self._last_refresh_s = 0.0
         self._shown: RobotSnapshot | None = None
-        self._posted: RobotSnapshot | None = None
         self.log_lines: list[str] = []
         self.log_stamp: Callable[[], str] = lambda: time.strftime("%H:%M:%S")
         self._last_notice: tuple[str, str] | None = None
@@ -183,10 +182,7 @@ class RhinoLabApp(RobotActions, VisionActions, App[None]):
     def robot_listener(self, event: object) -> None:
         """Runs on the service thread: turn events into messages."""
         if isinstance(event, RobotSnapshot):
-            # Only changes: an idle robot posts nothing, so an idle app stays idle.
-            if not event.same_state(self._posted):
-                self._posted = event
-                self.post_message(RobotUpdate(event))
+            self.post_message(RobotUpdate(event))  # the service sends only changes
         elif isinstance(event, ActionEvent):
             self.post_message(RobotEvent(event))
 

@@ -27,10 +27,6 @@ from rhino.service import ActionEvent, RobotSnapshot
 _MARKUP = re.compile(r"\[/?[a-z ]*\]")
 
 
-def _text(raw: bytes) -> str:
-    return raw.decode("ascii", "backslashreplace").rstrip("\r")
-
-
 class SessionBus:
     def __init__(self, config: RobotConfig, protocol: str, bus: Bus | None = None) -> None:
         self.bus = bus or Bus()
@@ -38,24 +34,18 @@ class SessionBus:
         self.protocol = protocol
         self.command_source = "pendant"
         self.recording: SessionRecording | None = None
-        self._last_snapshot: RobotSnapshot | None = None
 
     # ------------------------------------------------------------ publishers
     def robot_event(self, event: object) -> None:
         """A robot service listener (its thread): snapshots that changed, failures."""
         if isinstance(event, RobotSnapshot):
-            if event.same_state(self._last_snapshot):
-                return
-            self._last_snapshot = event
             publish_robot_state(self.bus, self.config, event)
         elif isinstance(event, ActionEvent) and event.phase == "failed":
             self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")
 
     def command(self, command: bytes, reply: bytes) -> None:
         """Every exchange on the serial line (the controller's thread)."""
-        self.bus.publish(
-            COMMAND, ControllerCommand(_text(command), _text(reply), self.command_source, self.protocol)
-        )
+        self.bus.publish(COMMAND, ControllerCommand.from_exchange(command, reply, self.command_source, self.protocol))
 
     def pendant(self, key: str, command: str) -> None:
         self.bus.publish(PENDANT, PendantEvent(key=key, action="press", command=command))

@@ -97,6 +97,18 @@ class ControllerCommand:
     source: str = ""
     protocol: str = ""
 
+    @classmethod
+    def from_exchange(cls, command: bytes, reply: bytes, source: str, protocol: str) -> ControllerCommand:
+        """From the bytes on the line, without their CR.
+
+        >>> ControllerCommand.from_exchange(b"PA,6\\r", b"120\\r", "cli", "mark4").text
+        'PA,6'
+        """
+        def text(raw: bytes) -> str:
+            return raw.decode("ascii", "backslashreplace").rstrip("\r")
+
+        return cls(text(command), text(reply), source, protocol)
+
 
 @dataclass(frozen=True)
 class PendantEvent:

@@ -110,7 +110,8 @@ class RobotService:
 
     # ------------------------------------------------------------ listeners
     def add_listener(self, callback: Callable[[object], None]) -> None:
-        """`callback(event)` gets RobotSnapshot and ActionEvent objects, on the service thread."""
+        """`callback(event)` gets RobotSnapshot (when the state changed) and ActionEvent
+        objects, on the service thread."""
         self._listeners.append(callback)
 
     def _emit(self, event: object) -> None:
@@ -283,8 +284,10 @@ class RobotService:
             busy=self._busy,
             truth=self._truth(),
         )
-        self._snapshot = snap
-        self._emit(snap)
+        previous, self._snapshot = self._snapshot, snap
+        # Polls repeat the same state: listeners hear only of changes (an idle robot is quiet).
+        if not snap.same_state(previous):
+            self._emit(snap)
 
     def _run(self) -> None:
         self._publish_snapshot(poll=True)

@@ -78,10 +78,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _port_url(args: argparse.Namespace) -> str:
-    url = args.port or "rhinosim://"
-    if url.startswith("rhinosim://") and "clock=" not in url:
-        url += ("&" if "?" in url else "?") + f"clock={args.sim_clock}"
-    return url
+    from app.main import robot_url
+
+    return robot_url(args.port, args.sim_clock)
 
 
 def _act(ctx: CliContext, what: str, action) -> int:
@@ -102,9 +101,7 @@ def _act(ctx: CliContext, what: str, action) -> int:
             raise CliError(str(exc) + _protocol_hint(exc, args.protocol)) from None
 
         def on_exchange(command: bytes, reply: bytes) -> None:
-            text = command.decode("ascii", "backslashreplace").rstrip("\r")
-            answer = reply.decode("ascii", "backslashreplace").rstrip("\r")
-            bus.publish(COMMAND, ControllerCommand(text, answer, "cli", args.protocol))
+            bus.publish(COMMAND, ControllerCommand.from_exchange(command, reply, "cli", args.protocol))
 
         controller.line.on_exchange = on_exchange
         try:

@@ -40,7 +40,6 @@ except ImportError:  # pragma: no cover - not POSIX
     _TERMIOS_ERRORS = ()
 
 PROTOCOLS = ("mark3", "mark4")
-DEFAULT_SIM_URL = "rhinosim://?protocol={protocol}&clock={clock}"
 
 
 def controller_class(protocol: str) -> type[Controller]:
