@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.config import RobotConfig
+from rhino.dh import chain_transforms
 from rhino.encoders import (
     angles_to_counts,
     check_lab_ranges,
@@ -205,7 +206,5 @@ class Arm:
 def frame_origins_world(arm: Arm, angles_deg: Sequence[float]) -> np.ndarray:
     """Origins of frames 0..5 in the world frame (6, 3) cm: base, shoulder, elbow,
     wrist, wrist offset, tool. What an arm drawing connects with lines."""
-    from rhino.dh import chain_transforms
-
     points = [np.zeros(3)] + [t[:3, 3] for t in chain_transforms(arm.config.dh, angles_deg)]
     return np.array(points) + np.asarray(arm.config.base_origin_cm)
