@@ -8,8 +8,10 @@ subcommand's own options after it. Negative numbers work as positional values
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from app.cli import (
     controller_cmds,
@@ -19,7 +21,7 @@ from app.cli import (
     recording_cmds,
     vision_cmds,
 )
-from app.cli.context import CliContext, CliError
+from app.cli.context import EXIT_FAILED, CliContext, CliError
 
 # Each module adds its subcommands; a new feature adds a module here.
 COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
@@ -34,8 +36,41 @@ def _version() -> str:
         return "(not installed)"
 
 
+class UsageError(Exception):
+    """The command line does not parse: argparse's message and the usage of the command."""
+
+    def __init__(self, message: str, usage: str) -> None:
+        super().__init__(message)
+        self.usage = usage
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises UsageError instead of printing usage and exiting.
+
+    Subparsers are built with the same class, so every level reports through
+    `main`, which can answer in JSON when `--json` is on the line.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message}", self.format_usage().strip())
+
+
+def wants_json(argv: Sequence[str]) -> bool:
+    """True when `--json` stands anywhere among the options (before a `--`).
+
+    >>> wants_json(["fk", "--json", "0"]), wants_json(["fk", "--", "--json"])
+    (True, False)
+    """
+    for arg in argv:
+        if arg == "--":
+            return False
+        if arg == "--json":
+            return True
+    return False
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="rhino-lab",
         description="The Rhino XR-4 lab bench. With no command, opens the terminal app.",
     )
@@ -59,8 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        return usage_failed(exc, json_output=wants_json(argv))
     ctx = CliContext(args)
     handler = getattr(args, "handler", None)
     try:
@@ -81,5 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+def usage_failed(exc: UsageError, *, json_output: bool) -> int:
+    """Report a command line that does not parse: JSON with `--json`, else usage and message."""
+    if json_output:
+        print(json.dumps({"error": str(exc), "usage": exc.usage}))
+    else:
+        print(f"{exc.usage}\n{exc}", file=sys.stderr)
+    return EXIT_FAILED
