@@ -1,0 +1,39 @@
+"""A command line that does not parse: argparse's message, in JSON when --json is on the line."""
+
+import json
+
+import pytest
+
+from app.cli import main
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["fk", "--json", "0", "0", "0"], "required: T4, T5"),
+        (["ik", "--json", "x", "0", "0", "0", "0"], "invalid float value: 'x'"),
+        (["--json", "nosuchcommand"], "invalid choice: 'nosuchcommand'"),
+        (["status", "--json", "--bogus"], "unrecognized arguments: --bogus"),
+    ],
+)
+def test_usage_errors_with_json_are_one_json_object(capsys, argv, says):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert says in data["error"]
+    assert data["usage"].startswith("usage: rhino-lab")
+    assert err == ""
+
+
+def test_usage_error_without_json_shows_the_commands_usage_and_the_message(capsys):
+    assert main(["fk", "0", "0", "0"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.splitlines()[0].startswith("usage: rhino-lab fk")
+    assert "required: T4, T5" in err
+
+
+def test_json_after_a_double_dash_is_a_value_not_the_option(capsys):
+    assert main(["fk", "0", "0", "0", "--", "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "invalid float value: '--json'" in err
