@@ -248,7 +248,7 @@ class RobotActions:
         self.session.program(state)
         self.show_program()
         if state.state in ("done", "stopped", "failed"):
-            self.log_line(f"program {state.program_name}: {state.message}")
+            self.log_line(f"program {state.name}: {state.message}")
             if state.state == "failed":
                 self.notify(state.message, severity="error", timeout=8)
 

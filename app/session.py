@@ -19,9 +19,9 @@ from recordings.session import (
 )
 from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.config import RobotConfig
-from rhino.messages import ControllerCommand, LogLine, PendantEvent, ProgramRun
-from rhino.player import PlayerState
+from rhino.messages import ControllerCommand, LogLine, PendantEvent
 from rhino.robot_topics import publish_robot_state
+from rhino.run import RunProgress
 from rhino.service import ActionEvent, RobotSnapshot
 
 _MARKUP = re.compile(r"\[/?[a-z ]*\]")
@@ -50,12 +50,9 @@ class SessionBus:
     def pendant(self, key: str, command: str) -> None:
         self.bus.publish(PENDANT, PendantEvent(key=key, action="press", command=command))
 
-    def program(self, state: PlayerState) -> None:
-        event = {"running": "step", "done": "end", "stopped": "abort", "failed": "error",
-                 "paused": "pause"}.get(state.state, state.state)
-        self.bus.publish(
-            PROGRAM, ProgramRun(state.program_name, event, state.index, state.total, state.message)
-        )
+    def program(self, state: RunProgress) -> None:
+        """A program, Hanoi or pick-and-place run's progress, as `/rhino/program`."""
+        self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info") -> None:
         self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level))

@@ -224,7 +224,9 @@ async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
     app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.latest is not None)
-        app.program = Program("slow", (Step.move({"F": 200}), Step.move({"F": 0})))
+        # Pause holds before the next step: enough steps that one is still to come
+        # however late the key arrives on a loaded machine.
+        app.program = Program("slow", tuple(Step.move({"F": 200 * (i % 2)}) for i in range(1, 9)))
         await pilot.press("p")
         await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "running")
         # Posted as a terminal delivers it: Pilot.press would wait for an idle app.
