@@ -8,21 +8,19 @@ replay from live. Robot actions are refused: nothing is sent to a robot.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 
 from recordings.reader import Recording
 from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
-from rhino.arm import Arm
 from rhino.bus import ENCODERS, SIM_WORLD, Bus, Envelope
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import ControllerStatus
-from rhino.encoders import JOINT_MOTORS, counts_to_angles
 from rhino.errors import RhinoError
 from rhino.messages import EncoderState, SimWorld
-from rhino.service import ActionEvent, RobotSnapshot
+from rhino.snapshots import ActionEvent, Listener, RobotSnapshot, SnapshotPublisher
 
 RATES = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
 
@@ -86,16 +84,14 @@ class ReplayService:
     def __init__(self, path: str | Path, config: RobotConfig, bus: Bus) -> None:
         self.path = Path(path)
         self.config = config
-        self.arm = Arm(config)
+        self.publisher = SnapshotPublisher(config)
+        self.arm = self.publisher.arm
         self.bus = bus
         self.recording = Recording.open(self.path)  # RecordingError on a bad file
         self.clock = ReplayClock(self.recording, bus)
-        self._listeners: list[Callable[[object], None]] = []
         self._status: ControllerStatus | None = None
         self._truth: ReplayTruth | None = None
-        self._snapshot: RobotSnapshot | None = None
         self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
-        self.estopped = False
 
     # ------------------------------------------------------------ bus -> snapshots
     def _on_encoders(self, envelope: Envelope) -> None:
@@ -108,19 +104,11 @@ class ReplayService:
 
     def _emit_snapshot(self, log_time_ns: int) -> None:
         status = self._status or ControllerStatus(counts={m: 0 for m in MOTOR_LETTERS}, error="no encoder state yet")
-        angles = tuple(counts_to_angles(self.config, {m: status.counts.get(m, 0) for m in JOINT_MOTORS}))
-        try:
-            pose = self.arm.fk(angles)
-        except RhinoError:
-            pose = None
-        snap = RobotSnapshot(log_time_ns, status, dict(status.counts), angles, pose, False, None, self._truth)
-        self._snapshot = snap
-        for callback in list(self._listeners):
-            callback(snap)
+        self.publisher.publish(log_time_ns, status, estopped=False, truth=self._truth)
 
     # ------------------------------------------------------------ the service surface
-    def add_listener(self, callback: Callable[[object], None]) -> None:
-        self._listeners.append(callback)
+    def add_listener(self, callback: Listener) -> None:
+        self.publisher.add_listener(callback)
 
     def start(self) -> None:
         self.clock.start()
@@ -133,13 +121,17 @@ class ReplayService:
         self.recording.close()
 
     def snapshot(self) -> RobotSnapshot | None:
-        return self._snapshot
+        return self.publisher.latest
+
+    @property
+    def estopped(self) -> bool:
+        """A replay has no e-stop of its own: its e-stop key pauses the replay."""
+        return False
 
     def _refuse(self, what: str) -> Future:
         future: Future = Future()
         error = ReplayOnly(f"{what}: replaying {self.path.name}; nothing is sent to a robot")
-        for callback in list(self._listeners):
-            callback(ActionEvent(what, "failed", str(error), "ReplayOnly"))
+        self.publisher.emit(ActionEvent(what, "failed", str(error), "ReplayOnly"))
         future.set_exception(error)
         return future
 

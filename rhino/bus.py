@@ -21,7 +21,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,6 +87,26 @@ TOPICS: tuple[Topic, ...] = (
     Topic(TABLE_CALIBRATION, TableCalibration, "rhino.TableCalibration", "pixel -> table calibration (lab 6)"),
     Topic(LOG, LogLine, "foxglove.Log", "log lines"),
 )
+
+
+def deliver(callbacks: Sequence[Callable[[Any], None]], event: Any, what: str) -> int:
+    """Call each callback with `event`; one that raises is logged and the rest still run.
+
+    The one policy for listeners and subscribers: returns how many failed.
+
+    >>> def broken(e): raise ValueError(e)
+    >>> got = []
+    >>> deliver([broken, got.append], 7, "a test listener"), got
+    (1, [7])
+    """
+    failed = 0
+    for callback in callbacks:
+        try:
+            callback(event)
+        except Exception:
+            failed += 1
+            _log.exception("%s failed", what)
+    return failed
 
 
 class BusError(Exception):
@@ -184,12 +204,7 @@ class Bus:
         with self._lock:
             self._latest[topic] = env
             targets = self._subs.get(topic, ()) + self._all
-        for sub in targets:
-            try:
-                sub.callback(env)
-            except Exception:
-                self.callback_errors += 1
-                _log.exception("subscriber of %s failed", topic)
+        self.callback_errors += deliver([sub.callback for sub in targets], env, f"subscriber of {topic}")
         return env
 
     # ----------------------------------------------------------- subscribe

@@ -24,54 +24,15 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 
-from rhino.arm import Arm, WorldPose
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import Controller, ControllerStatus, LimitRefused
-from rhino.encoders import JOINT_MOTORS, angles_to_counts, counts_to_angles
+from rhino.encoders import angles_to_counts
 from rhino.errors import RhinoError
+from rhino.snapshots import ActionEvent, RobotSnapshot, SnapshotPublisher
 
 
 class EStopActive(RhinoError):
     """An action was asked for while the e-stop is on."""
-
-
-@dataclass(frozen=True)
-class RobotSnapshot:
-    """The robot as the app shows it: reported status, derived pose, targets, truth."""
-
-    time_ns: int
-    status: ControllerStatus
-    targets: dict[str, int]
-    angles_deg: tuple[float, ...]
-    pose: WorldPose | None
-    estopped: bool
-    busy: str | None
-    truth: object | None = None  # rhino.sim.GroundTruth on the simulator
-
-    def same_state(self, other: RobotSnapshot | None) -> bool:
-        """Equal but for the time: nothing a view shows has changed."""
-        if other is None:
-            return False
-        if (self.status, self.targets, self.estopped, self.busy) != (
-            other.status, other.targets, other.estopped, other.busy
-        ):
-            return False
-        a, b = self.truth, other.truth
-        if a is None or b is None:
-            return a is b
-        return (a.true_angles_deg, a.blocks, a.held_block, len(a.collisions), len(a.violations)) == (
-            b.true_angles_deg, b.blocks, b.held_block, len(b.collisions), len(b.violations)
-        )
-
-
-@dataclass(frozen=True)
-class ActionEvent:
-    """An action started, finished or failed (`error` set)."""
-
-    name: str
-    phase: str  # "started" | "done" | "failed"
-    error: str | None = None
-    error_type: str | None = None
 
 
 @dataclass
@@ -93,33 +54,32 @@ class RobotService:
     ) -> None:
         self.controller = controller
         self.config = config
-        self.arm = Arm(config)
+        self.publisher = SnapshotPublisher(config)
+        self.arm = self.publisher.arm
         self.poll_s = poll_s
         self.clock_ns = clock_ns
         self._queue: queue.Queue[_Action | None] = queue.Queue()
         self._pending_jogs: dict[str, _Action] = {}
         self._pending_lock = threading.Lock()
-        self._listeners: list[Callable[[object], None]] = []
         self._estop = threading.Event()
         self._thread: threading.Thread | None = None
         self._closing = threading.Event()
         self._busy: str | None = None
         self._targets: dict[str, int] = {}
-        self._snapshot: RobotSnapshot | None = None
         self._poll_error: str | None = None
 
     # ------------------------------------------------------------ listeners
     def add_listener(self, callback: Callable[[object], None]) -> None:
         """`callback(event)` gets RobotSnapshot (when the state changed) and ActionEvent
-        objects, on the service thread."""
-        self._listeners.append(callback)
+        objects, on the service thread. One that raises is logged; the robot thread goes on."""
+        self.publisher.add_listener(callback)
 
     def _emit(self, event: object) -> None:
-        for callback in list(self._listeners):
-            try:
-                callback(event)
-            except Exception:  # noqa: BLE001 - a broken listener must not stop the robot thread
-                pass
+        self.publisher.emit(event)
+
+    @property
+    def _snapshot(self) -> RobotSnapshot | None:
+        return self.publisher.latest
 
     # ------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -264,30 +224,13 @@ class RobotService:
                     self._emit(ActionEvent("status", "done"))
         if status is None:
             if self._snapshot is None:
-                counts = {m: 0 for m in MOTOR_LETTERS}
-                status = ControllerStatus(counts=counts, error="no status yet")
+                status = ControllerStatus(counts={m: 0 for m in MOTOR_LETTERS}, error="no status yet")
             else:
                 status = self._snapshot.status
-        angles = tuple(counts_to_angles(self.config, {m: status.counts[m] for m in JOINT_MOTORS}))
-        try:
-            pose = self.arm.fk(angles)
-        except RhinoError:
-            pose = None
-        targets = {m: self._targets.get(m, status.counts[m]) for m in MOTOR_LETTERS}
-        snap = RobotSnapshot(
-            time_ns=self.clock_ns(),
-            status=status,
-            targets=targets,
-            angles_deg=angles,
-            pose=pose,
-            estopped=self._estop.is_set(),
-            busy=self._busy,
-            truth=self._truth(),
+        self.publisher.publish(
+            self.clock_ns(), status, estopped=self._estop.is_set(), targets=self._targets,
+            busy=self._busy, truth=self._truth(),
         )
-        previous, self._snapshot = self._snapshot, snap
-        # Polls repeat the same state: listeners hear only of changes (an idle robot is quiet).
-        if not snap.same_state(previous):
-            self._emit(snap)
 
     def _run(self) -> None:
         self._publish_snapshot(poll=True)

@@ -160,3 +160,34 @@ def test_session_clock_is_monotonic_and_near_unix_time():
     bus = Bus()
     a, b = bus.clock_ns(), bus.clock_ns()
     assert b >= a and abs(a - time.time_ns()) < 5 * 10**9
+
+
+def test_a_failing_robot_listener_is_logged_and_counted_like_a_bus_subscriber(caplog):
+    from rhino.config import load_default_config
+    from rhino.controller import ControllerStatus
+    from rhino.snapshots import SnapshotPublisher
+
+    pub = SnapshotPublisher(load_default_config())
+    heard = []
+
+    def broken(event):
+        raise RuntimeError("listener bug")
+
+    pub.add_listener(broken)
+    pub.add_listener(heard.append)
+    pub.publish(1, ControllerStatus(counts={m: 0 for m in "ABCDEF"}), estopped=False)
+    assert len(heard) == 1 and pub.listener_errors == 1
+    assert "a robot listener failed" in caplog.text and "listener bug" in caplog.text
+
+
+def test_the_live_service_and_the_replay_both_satisfy_the_robot_link():
+    import inspect
+
+    from app.replay import ReplayService
+    from rhino.service import RobotService
+    from rhino.snapshots import RobotLink
+
+    wanted = {n for n, _ in inspect.getmembers(RobotLink) if not n.startswith("_")} - {"config", "arm"}
+    for cls in (RobotService, ReplayService):
+        missing = {n for n in wanted if not hasattr(cls, n)}
+        assert not missing, f"{cls.__name__} lacks {missing}"
