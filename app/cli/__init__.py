@@ -69,11 +69,8 @@ def wants_json(argv: Sequence[str]) -> bool:
     return False
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="rhino-lab",
-        description="The Rhino XR-4 lab bench. With no command, opens the terminal app.",
-    )
+def add_global_options(parser: argparse.ArgumentParser | _SuppressedDefaults) -> None:
+    """The options every command takes, before or after the command's name."""
     parser.add_argument(
         "--robot", metavar="FILE", help="robot config (TOML); default: the shipped XR-4"
     )
@@ -85,12 +82,48 @@ def build_parser() -> argparse.ArgumentParser:
     recording_cmds.add_global_options(parser)
     controller_cmds.add_global_options(parser)
     vision_cmds.add_global_options(parser)
+
+
+class _SuppressedDefaults:
+    """Adds options to a command's parser with no defaults of their own.
+
+    Given after the command, a global option overrides the value given
+    before it (or the top-level default); not given, it leaves that alone.
+    """
+
+    def __init__(self, group: argparse._ArgumentGroup) -> None:
+        self.group = group
+
+    def add_argument(self, *names: str, **kwargs):
+        kwargs["default"] = argparse.SUPPRESS
+        return self.group.add_argument(*names, **kwargs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="rhino-lab",
+        description="The Rhino XR-4 lab bench. With no command, opens the terminal app. "
+        "Global options may come before or after the command.",
+    )
+    add_global_options(parser)
     parser.add_argument("--version", action="version", version=f"rhino-lab {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.add_parser("app", help="open the terminal app (the default)")
     for module in COMMAND_MODULES:
         module.register(subparsers)
+    for command in _leaf_parsers(parser):
+        add_global_options(_SuppressedDefaults(command.add_argument_group("global options")))
     return parser
+
+
+def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """The parsers that end a command line (`fk`, `dh show`, ...), below `parser`."""
+    leaves = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                leaves += _leaf_parsers(sub) or [sub]
+    return leaves
 
 
 def main(argv: Sequence[str] | None = None) -> int:

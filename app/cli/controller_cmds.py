@@ -72,8 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="serve the simulated Rhino on a pseudo-terminal",
         description="Prints the tty path on its first line and serves until interrupted (Ctrl-C).",
     )
-    p.add_argument("--protocol", dest="sim_protocol", choices=("mark3", "mark4"), help="default: the global --protocol")
-    p.add_argument("--pty", action="store_true", help="serve on a pseudo-terminal (the only way for now)")
+    p.add_argument("--pty", action="store_true", help="serve on a pseudo-terminal (the default, and for now the only way)")
     p.set_defaults(handler=run_sim)
 
 
@@ -180,14 +179,12 @@ def run_home(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_sim(args: argparse.Namespace, ctx: CliContext) -> int:
-    if not args.pty:
-        raise CliError("sim: say --pty (the simulator is served on a pseudo-terminal)")
     if sys.platform == "win32":
         raise CliError("sim --pty: pseudo-terminals need a POSIX system")
     from rhino.sim import create_simulator
     from rhino.sim.pty_server import PtyServer
 
-    protocol = args.sim_protocol or args.protocol
+    protocol = args.protocol
     server = PtyServer(create_simulator(ctx.config, name="pty", clock=args.sim_clock), protocol)
     print(server.path, flush=True)
     print(

@@ -20,7 +20,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     dh = subparsers.add_parser("dh", help="the DH table: show it or export it for Robotica")
     dh_sub = dh.add_subparsers(dest="dh_command", metavar="ACTION", required=True)
     dh_show = dh_sub.add_parser("show", help="print the active DH table")
-    dh_show.add_argument("--dh", dest="dh_local", metavar="FILE", help="a Robotica file to show instead")
     dh_show.add_argument("--json", action="store_true", help="print one JSON object")
     dh_show.set_defaults(handler=run_dh_show)
     export = dh_sub.add_parser("export", help="write the active table as a Robotica file")
@@ -40,8 +39,6 @@ def run_config_show(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_dh_show(args: argparse.Namespace, ctx: CliContext) -> int:
-    if args.dh_local:
-        args.dh = args.dh_local
     table = ctx.config.dh
     rows = [
         {
