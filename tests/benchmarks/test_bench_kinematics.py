@@ -33,28 +33,47 @@ def batch_inputs():
     return _batch_inputs()
 
 
-def test_single_fk(benchmark):
+SINGLE_GOAL_S = 10e-6
+BATCH_GOAL_S = 0.5
+
+
+def _assert_median_within(benchmark, goal_s: float, report, what: str) -> None:
+    """The goal, on the measured median (`make bench`; nothing is measured under --benchmark-disable)."""
+    if benchmark.disabled:
+        return
+    median_s = benchmark.stats.stats.median
+    scale, unit = (1e3, "ms") if goal_s >= 1e-3 else (1e6, "us")
+    line = f"{what}: median {median_s * scale:.2f} {unit} (goal {goal_s * scale:g} {unit})"
+    report(line)
+    assert median_s <= goal_s, line
+
+
+def test_single_fk(benchmark, report):
     pose = benchmark(ARM.fk, Q)
     assert pose.position_world_cm == pytest.approx(POSE.position_world_cm)
+    _assert_median_within(benchmark, SINGLE_GOAL_S, report, "single FK")
 
 
-def test_single_ik(benchmark):
+def test_single_ik(benchmark, report):
     result = benchmark(ARM.ik, *TARGET)
     assert result.solution.angles_deg == pytest.approx(Q)
+    _assert_median_within(benchmark, SINGLE_GOAL_S, report, "single IK")
 
 
-def test_batched_fk_1e6(benchmark, batch_inputs):
+def test_batched_fk_1e6(benchmark, batch_inputs, report):
     q, targets = batch_inputs
     positions, pitch, _ = benchmark.pedantic(ARM.fk_batch, args=(q,), rounds=3, iterations=1)
     assert positions == pytest.approx(targets[:, :3])
+    _assert_median_within(benchmark, BATCH_GOAL_S, report, "batched FK of 10^6")
 
 
-def test_batched_ik_1e6(benchmark, batch_inputs):
+def test_batched_ik_1e6(benchmark, batch_inputs, report):
     q, targets = batch_inputs
     angles, ok = benchmark.pedantic(ARM.ik_batch, args=(targets,), rounds=3, iterations=1)
     assert ok.mean() > 0.9
     back, _, _ = ARM.fk_batch(angles[ok])
     assert np.abs(back - targets[ok, :3]).max() < 1e-6
+    _assert_median_within(benchmark, BATCH_GOAL_S, report, "batched IK of 10^6")
 
 
 def _per_call_s(fn, *args, number=2000):
