@@ -67,3 +67,15 @@ async def test_quit_with_unsaved_steps_asks_first(make_test_app, wait_for):
         await pilot.press("y")
         await pilot.pause(0.2)
     assert app.return_code == 0
+
+
+async def test_the_header_keeps_the_recording_file_name_visible_at_120_columns(make_test_app, wait_for):
+    app = make_test_app()
+    deep = "/srv/lab/" + "/".join(f"folder-{i:02d}" for i in range(12)) + "/rhino-20261216-161404.mcap"
+    async with app.run_test(size=(120, 40)) as pilot:
+        header = app.query_one("#session-header")
+        header.recording = deep
+        await pilot.pause()
+        shown = str(header.render())
+        assert len(shown) <= 120
+        assert shown.rstrip().endswith("rhino-20261216-161404.mcap") and "E-STOP" not in shown
