@@ -36,6 +36,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, ChunkIndex, Footer, Message, Schema, Statistics
 
 from recordings.errors import RecordingError
+from recordings.paths import open_recording_file
 from recordings.scan import (
     FOOTER_RECORD,
     MAGIC,
@@ -47,6 +48,8 @@ from recordings.scan import (
     parse_record,
 )
 
+# The problem of a file that simply stops (a crash, or a session still recording).
+NO_FOOTER = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
 # Consecutive messages outside chunks are grouped into blocks of about this size.
 _RUN_BYTES = 1 << 20
 
@@ -130,12 +133,7 @@ class Recording:
     @classmethod
     def open(cls, path: str | Path) -> Recording:
         p = Path(path)
-        if p.exists() and not p.is_file():
-            raise RecordingError(f"{p}: not a regular file")
-        try:
-            f = open(p, "rb")  # noqa: SIM115 - closed by Recording.close
-        except OSError as exc:
-            raise RecordingError(f"{p}: cannot open: {exc.strerror or exc}") from None
+        f = open_recording_file(p)  # a regular file, or a RecordingError that says what it is
         try:
             return cls(f, str(p), close=True)
         except BaseException:
@@ -338,7 +336,7 @@ class Recording:
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason
         if not problem and not finished:
-            problem = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
+            problem = NO_FOOTER
         if problem:
             finished = False
         by_topic: dict[str, int] = {c.topic: 0 for c in self._channels.values()}

@@ -71,6 +71,22 @@ def lock_file(f: IO[bytes]) -> bool:
     return True
 
 
+def is_being_recorded(path: str | Path) -> bool:
+    """True if a running recorder holds `path` (its exclusive lock); False where locks are not available."""
+    if fcntl is None:  # pragma: no cover
+        return False
+    from recordings.paths import open_recording_file
+
+    try:
+        with open_recording_file(path) as f:  # never blocks, even on a FIFO
+            fcntl.flock(f.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except (OSError, RecordingError):
+        return False
+    return False
+
+
 class Recorder:
     """Records every message published on a bus into `path` (via `path.mcap.part`).
 
@@ -191,7 +207,7 @@ class Recorder:
             os.replace(self.part_path, self.path)
         except OSError as exc:
             raise RecordingError(f"{self.part_path}: cannot rename to {self.path.name}: {exc.strerror or exc}") from None
-        _fsync_dir(self.path.parent)
+        fsync_dir(self.path.parent)
         return self.path
 
     # ------------------------------------------------------------- thread
@@ -283,7 +299,7 @@ def _pixel_bytes(env: Envelope) -> int:
     return int(image.nbytes) if image is not None else 0
 
 
-def _fsync_dir(folder: Path) -> None:
+def fsync_dir(folder: Path) -> None:
     """Make a rename durable (a no-op where directories cannot be opened)."""
     with contextlib.suppress(OSError):
         fd = os.open(folder, os.O_RDONLY)

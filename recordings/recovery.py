@@ -1,10 +1,12 @@
 """Recovering an unfinished recording: a linear scan into a new, indexed MCAP file.
 
-Every complete record before the first truncated or damaged one is copied
-(schemas, channels, messages, metadata, attachments) through the mcap
-`Writer`, which writes a fresh index and summary. The new file is fsync'ed
-and read back whole before the original is removed; a file that is not
-`NAME.mcap.part` is never removed.
+Every complete record is copied (schemas, channels, messages, metadata,
+attachments) through the mcap `Writer`, which writes a fresh index and
+summary. A damaged chunk whose length is sound is skipped; the messages of
+a chunk cut by the end of the file that still decode whole are kept. The
+new file never replaces an existing one without `force`, and is fsync'ed
+and read back whole before the original is removed; the original is
+removed only if it is `NAME.mcap.part` and nothing readable in it is lost.
 
 >>> import io
 >>> from mcap.writer import Writer
@@ -21,7 +23,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
@@ -30,13 +32,17 @@ from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
 from recordings.errors import NotRecoverableError, RecordingError
+from recordings.paths import check_output_path, open_recording_file
 from recordings.reader import Recording
-from recordings.recorder import PART_SUFFIX, lock_file
+from recordings.recorder import PART_SUFFIX, fsync_dir, lock_file
 from recordings.scan import (
     MAGIC,
     BadRecord,
+    RawRecord,
     RecordScanner,
     check_magic,
+    chunk_prefix,
+    chunk_prefix_records,
     chunk_records,
     parse_record,
 )
@@ -44,7 +50,12 @@ from recordings.scan import (
 
 @dataclass(frozen=True)
 class Salvage:
-    """What a scan copied, and why it stopped ("" = the file ended cleanly)."""
+    """What a scan copied, and why it stopped ("" = the file ended cleanly).
+
+    `skipped` lists damaged chunks that were passed over (the file went on
+    after them); `cut_messages` is how many messages came out of a chunk cut
+    by the end of the file (or by a length that runs past it).
+    """
 
     messages: int
     schemas: int
@@ -54,6 +65,13 @@ class Salvage:
     stop_reason: str
     bytes_used: int
     library: str = ""
+    skipped: tuple[str, ...] = ()
+    cut_messages: int = 0
+
+    @property
+    def lost(self) -> str:
+        """Everything that was not copied, in words ("" if nothing)."""
+        return "; ".join([*(f"skipped {s}" for s in self.skipped), *([self.stop_reason] if self.stop_reason else [])])
 
 
 @dataclass(frozen=True)
@@ -62,25 +80,34 @@ class RecoveryResult:
     output: Path
     salvage: Salvage
     source_removed: bool
+    kept_because: str = ""  # why the source stays ("" when removed)
 
     def describe(self) -> str:
         s = self.salvage
         text = f"recovered {s.messages} messages from {self.source} into {self.output}"
-        if s.stop_reason:
-            text += f" (the rest was lost: {s.stop_reason})"
+        if s.lost:
+            text += f" (the rest was lost: {s.lost})"
+        if self.source_removed:
+            text += f"; removed {self.source.name}: the new file holds every message that could be read from it"
+        else:
+            text += f"; {self.source} is kept ({self.kept_because})"
         return text
 
 
 class _Copier:
-    """Re-registers schemas and channels (ids may change) and copies records to a Writer."""
+    """Re-registers schemas and channels (ids may change) and copies records to a Writer.
+
+    Once a damaged chunk was skipped, a later message on a channel that
+    chunk defined is dropped (counted in `orphans`) instead of ending the copy.
+    """
 
     def __init__(self, writer: Writer) -> None:
         self.w = writer
         self.schema_ids: dict[int, int] = {0: 0}
         self.channel_ids: dict[int, int] = {}
-        self.pending_channels: dict[int, Channel] = {}
-        self.schemas: dict[int, Schema] = {}
         self.counts = {"messages": 0, "attachments": 0, "metadata": 0}
+        self.lenient = False
+        self.orphans = 0
 
     def add(self, rec: object) -> None:
         if isinstance(rec, Schema):
@@ -94,6 +121,9 @@ class _Copier:
         elif isinstance(rec, Message):
             cid = self.channel_ids.get(rec.channel_id)
             if cid is None:
+                if self.lenient:
+                    self.orphans += 1
+                    return
                 raise BadRecord(f"a message on channel {rec.channel_id}, never defined")
             self.w.add_message(cid, rec.log_time, rec.data, rec.publish_time, rec.sequence)
             self.counts["messages"] += 1
@@ -105,11 +135,29 @@ class _Copier:
             self.counts["metadata"] += 1
 
 
+def _copy_cut_chunk(copier: _Copier, cut: RawRecord, size: int) -> tuple[int, str]:
+    """Copy what decodes whole from a chunk cut by the end of the file: (messages, why it stopped)."""
+    before = copier.counts["messages"]
+    try:
+        for rec in chunk_prefix_records(chunk_prefix(cut.body)):
+            copier.add(rec)
+        note = ""
+    except BadRecord as exc:
+        note = f"; then {exc}"
+    n = copier.counts["messages"] - before
+    return n, (
+        f"the last chunk (at byte {cut.offset}) was cut at byte {size}: {n} messages of it recovered "
+        f"(a cut chunk has no CRC to check them against){note}"
+    )
+
+
 def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Salvage:
     """Copy every readable record of `src` into a new indexed MCAP on `dst`.
 
-    Raises NotRecoverableError for an empty or non-MCAP source, or one
-    without a readable Header.
+    A damaged chunk whose record length is sound is skipped and the copy goes
+    on after it; a chunk cut by the end of the file gives the messages that
+    decode whole from what is left of it. Raises NotRecoverableError for an
+    empty or non-MCAP source, or one without a readable Header.
     """
     src.seek(0, os.SEEK_END)
     size = src.tell()
@@ -117,7 +165,7 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
         check_magic(src, size, name)
     except RecordingError as exc:
         raise NotRecoverableError(str(exc)) from None
-    scanner = RecordScanner(src, len(MAGIC), size)
+    scanner = RecordScanner(src, len(MAGIC), size, keep_cut_chunk=True)
     records = iter(scanner)
     first = next(records, None)
     if first is None or first.opcode != Opcode.HEADER:
@@ -131,6 +179,7 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
     writer.start(profile="", library=library or "rhino-lab recover")
     copier = _Copier(writer)
     stop = ""
+    skipped: list[str] = []
     used = scanner.stop_offset
     for raw in records:
         if raw.opcode in (Opcode.DATA_END, Opcode.FOOTER):
@@ -138,7 +187,13 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
         try:
             rec = parse_record(raw.opcode, raw.body)
             if isinstance(rec, Chunk):
-                inner = chunk_records(rec)  # the whole chunk or none of it
+                try:
+                    inner = chunk_records(rec)  # the whole chunk or none of it
+                except BadRecord as exc:
+                    # Its length was sound, so the next record starts where it ends.
+                    skipped.append(f"{exc} at byte {raw.offset}")
+                    copier.lenient = True
+                    inner = []
                 for r in inner:
                     copier.add(r)
             elif rec is not None:
@@ -147,11 +202,18 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
             stop = f"{exc} at byte {raw.offset}"
             break
         used = raw.offset + 9 + len(raw.body)
-    if not stop and scanner.stop_reason:
+    cut_messages = 0
+    if not stop and scanner.cut_chunk is not None:
+        cut_messages, stop = _copy_cut_chunk(copier, scanner.cut_chunk, size)
+    elif not stop and scanner.stop_reason:
         stop = scanner.stop_reason
+    if copier.orphans:
+        skipped.append(f"{copier.orphans} messages on channels that only a skipped chunk defined")
     if not any(copier.counts.values()) and len(copier.schema_ids) == 1:
-        why = f" ({stop})" if stop else ""
-        raise NotRecoverableError(f"{name}: nothing to recover: the file holds only an MCAP header{why}")
+        why = "; ".join([*skipped, *([stop] if stop else [])])
+        raise NotRecoverableError(
+            f"{name}: nothing to recover: the file holds only an MCAP header" + (f" ({why})" if why else "")
+        )
     writer.finish()
     return Salvage(
         messages=copier.counts["messages"],
@@ -162,6 +224,8 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
         stop_reason=stop,
         bytes_used=used,
         library=library,
+        skipped=tuple(skipped),
+        cut_messages=cut_messages,
     )
 
 
@@ -188,47 +252,112 @@ def recovered_name(source: Path) -> Path:
     raise RecordingError(f"{source}: no free name for the recovered file")
 
 
-def recover_file(source: str | Path, output: str | Path | None = None) -> RecoveryResult:
-    """Scan `source` into a new indexed file, verify it, then drop `source` if it is a `.part`.
+def recover_file(source: str | Path, output: str | Path | None = None, *, force: bool = False) -> RecoveryResult:
+    """Scan `source` into a new indexed file, verify it, then drop `source` if that loses nothing.
 
-    The new file is written as `OUTPUT.tmp`, fsync'ed, read back whole with
-    our reader (every chunk decompressed, counts compared), and only then
-    renamed; `source` survives any failure on the way.
+    `output` defaults to a free name beside `source`. An existing `output`
+    is refused unless `force`; a directory, a device or `source` itself (by
+    any name) is always refused. The new file is written under a temporary
+    name, fsync'ed, read back whole (every chunk decompressed, counts
+    compared) and only then put in place. `source` is removed only if it is
+    a `.part`, and the new file holds at least one message and at least as
+    many as our reader finds in `source`, and no damaged chunk was skipped.
     """
     src_path = Path(source)
-    out_path = Path(output) if output is not None else recovered_name(src_path)
-    tmp_path = out_path.with_name(out_path.name + ".tmp")
+    src = open_recording_file(src_path)
     try:
-        src = open(src_path, "rb")  # noqa: SIM115
-    except OSError as exc:
-        raise RecordingError(f"{src_path}: cannot open: {exc.strerror or exc}") from None
-    if not lock_file(src):
-        src.close()
-        raise RecordingError(f"{src_path}: a running session is still writing it; stop that session first")
-    try:
+        out_path = Path(output) if output is not None else recovered_name(src_path)
+        check_output_path(out_path, src_path, force=force)
+        if not lock_file(src):
+            raise RecordingError(f"{src_path}: a running session is still writing it; stop that session first")
+        tmp_path, dst = _create_temp(out_path)
         try:
-            with open(tmp_path, "wb") as dst:
-                salvage = salvage_stream(src, dst, str(src_path))
-                dst.flush()
-                os.fsync(dst.fileno())
-        except OSError as exc:
-            raise RecordingError(f"{tmp_path}: cannot write: {exc.strerror or exc}") from None
-        _verify(tmp_path, salvage)
-        os.replace(tmp_path, out_path)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
+            try:
+                with dst:
+                    salvage = salvage_stream(src, dst, str(src_path))
+                    dst.flush()
+                    os.fsync(dst.fileno())
+            except OSError as exc:
+                raise RecordingError(
+                    f"{out_path}: cannot write the recovered file: {exc.strerror or exc}; {src_path} is kept"
+                ) from None
+            read_back = _verify(tmp_path, salvage)
+            _put_in_place(tmp_path, out_path, src_path, force=force)
+        except BaseException:
+            tmp_path.unlink(missing_ok=True)
+            raise
+        readable = _readable_messages(src)
     finally:
         src.close()
-    removed = False
-    if src_path.name.endswith(PART_SUFFIX):
-        src_path.unlink()
-        removed = True
-    return RecoveryResult(src_path, out_path, salvage, removed)
+    kept = _why_keep(src_path, salvage, read_back, readable)
+    if not kept:
+        try:
+            src_path.unlink()
+        except OSError as exc:
+            kept = f"cannot remove it: {exc.strerror or exc}"
+    return RecoveryResult(src_path, out_path, salvage, not kept, kept)
 
 
-def _verify(path: Path, salvage: Salvage) -> None:
-    """Read the new file back whole; raise if it does not hold what was copied."""
+def _why_keep(source: Path, salvage: Salvage, read_back: int, readable: int) -> str:
+    """Why `source` must stay after a recovery ("" if it may go)."""
+    if not source.name.endswith(PART_SUFFIX):
+        return f"only a {PART_SUFFIX} file is removed after recovery"
+    if read_back == 0:
+        return "no message was recovered from it"
+    if read_back < readable:
+        return f"the new file holds {read_back} messages, fewer than the {readable} readable in it"
+    if salvage.skipped:
+        return "damaged parts were skipped; other tools may read more of it"
+    return ""
+
+
+def _create_temp(out_path: Path) -> tuple[Path, IO[bytes]]:
+    """A new, exclusive file beside `out_path` to write into (never an existing one)."""
+    for i in range(100):
+        tmp = out_path.with_name(f"{out_path.name}.tmp" if i == 0 else f"{out_path.name}.tmp-{i}")
+        try:
+            return tmp, open(tmp, "xb")  # noqa: SIM115 - closed by the caller
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            raise RecordingError(
+                f"{out_path}: cannot write the recovered file there: {exc.strerror or exc}"
+            ) from None
+    raise RecordingError(f"{out_path}: no free temporary name beside it")
+
+
+def _put_in_place(tmp: Path, out: Path, source: Path, *, force: bool) -> None:
+    """Rename `tmp` to `out`; without `force` never over a file that appeared meanwhile."""
+    check_output_path(out, source, force=force)  # again: the scan took a while
+    try:
+        if force:
+            os.replace(tmp, out)
+        else:
+            try:
+                os.link(tmp, out)  # fails if `out` exists: no window to clobber it
+            except FileExistsError:
+                raise RecordingError(f"{out}: exists already; choose another name, or add --force") from None
+            except OSError:  # a file system without hard links
+                if os.path.lexists(out):
+                    raise RecordingError(f"{out}: exists already; choose another name, or add --force") from None
+                os.replace(tmp, out)
+            else:
+                tmp.unlink()
+    except OSError as exc:
+        raise RecordingError(f"{out}: cannot put the recovered file there: {exc.strerror or exc}") from None
+    fsync_dir(out.parent)
+
+
+def _readable_messages(src: IO[bytes]) -> int:
+    """How many messages our reader finds in the source (0 if it reads none)."""
+    try:
+        return Recording(src, "source").summary.message_count
+    except RecordingError:
+        return 0
+
+
+def _verify(path: Path, salvage: Salvage) -> int:
+    """Read the new file back whole; its message count, or raise if it does not hold what was copied."""
     with Recording.open(path) as rec:
         s = rec.summary
         if not s.indexed or s.problem:
@@ -236,6 +365,7 @@ def _verify(path: Path, salvage: Salvage) -> None:
         n = sum(1 for _ in rec.iter_messages())
     if n != salvage.messages or s.message_count != salvage.messages:
         raise RecordingError(f"{path}: wrote {salvage.messages} messages but read back {n}")
+    return n
 
 
 def stale_parts(folder: Path, *, min_age_s: float = 5.0) -> list[Path]:
@@ -268,24 +398,47 @@ def _has_flock() -> bool:
 
 
 def recover_folder(folder: Path) -> tuple[list[RecoveryResult], list[str]]:
-    """Recover every stale `.part` in `folder`: (results, problems), never raising."""
+    """Recover every stale `.part` in `folder`: (results, problems), never raising.
+
+    The rules are `recover_file`'s. A `.part` that must be kept is renamed
+    (`.part.kept`, or `.part.unreadable` if nothing in it could be read) so
+    that the next start does not recover it again; nothing is removed.
+    """
     results, problems = [], []
     if not folder.is_dir():
         return results, problems
     for p in stale_parts(folder):
         try:
-            results.append(recover_file(p))
+            result = recover_file(p)
         except NotRecoverableError as exc:
-            # Nothing in it to lose: move it aside so that every start does not retry it.
-            aside = p.with_name(p.name + ".unreadable")
-            try:
-                os.replace(p, aside)
-                problems.append(f"{exc}; moved to {aside.name}")
-            except OSError:
-                problems.append(str(exc))
+            aside = _move_aside(p, ".unreadable")
+            problems.append(f"{exc}; moved to {aside.name}" if aside else str(exc))
+            continue
         except RecordingError as exc:
             problems.append(str(exc))
+            continue
+        if not result.source_removed:
+            aside = _move_aside(p, ".kept")
+            if aside:
+                why = f"{result.kept_because}; renamed {aside.name} so that the next start leaves it alone"
+                result = replace(result, kept_because=why)
+        results.append(result)
     return results, problems
+
+
+def _move_aside(path: Path, suffix: str) -> Path | None:
+    """Rename `path` to `path + suffix` (never over an existing file); None if it cannot."""
+    aside = path.with_name(path.name + suffix)
+    try:
+        os.link(path, aside)
+    except OSError:
+        return None
+    try:
+        path.unlink()
+    except OSError:
+        aside.unlink(missing_ok=True)
+        return None
+    return aside
 
 
 __all__ = [

@@ -105,16 +105,21 @@ class RecordScanner:
 
     Stops at the end, at a Footer (which it yields), at a record that
     does not fit, or at a body that does not parse; `stop_reason` and
-    `stop_offset` tell which and where ("" for a clean end).
+    `stop_offset` tell which and where ("" for a clean end). With
+    `keep_cut_chunk`, a Chunk record cut by `end` is kept in `cut_chunk`
+    (offset, opcode and the body bytes there are) for `chunk_prefix`.
     """
 
-    def __init__(self, stream: IO[bytes], start: int, end: int) -> None:
+    def __init__(self, stream: IO[bytes], start: int, end: int, *, keep_cut_chunk: bool = False) -> None:
         self.stream = stream
+        self.keep_cut_chunk = keep_cut_chunk
         self.start = start
         self.end = end
         self.stop_reason = ""
         self.stop_offset = start
         self.saw_footer = False
+        # A Chunk record whose length runs past `end`: what of its body there is.
+        self.cut_chunk: RawRecord | None = None
 
     def __iter__(self) -> Iterator[RawRecord]:
         pos = self.start
@@ -130,6 +135,8 @@ class RecordScanner:
                     f"truncated {opname(opcode)} record at byte {pos} "
                     f"(needs {length} bytes, {self.end - pos - RECORD_HEADER} left)"
                 )
+                if opcode == Opcode.CHUNK and self.keep_cut_chunk:  # never more than the file holds
+                    self.cut_chunk = RawRecord(pos, opcode, self.stream.read(self.end - pos - RECORD_HEADER))
                 break
             body = self.stream.read(length)
             if len(body) < length:
@@ -195,6 +202,81 @@ def chunk_records(chunk: Chunk, validate_crc: bool = True) -> list[Any]:
             out.append(parse_record(raw.opcode, raw.body))
     if inner.stop_reason:
         raise BadRecord(f"a chunk with a damaged record inside ({inner.stop_reason})")
+    return out
+
+
+_CHUNK_FIXED = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, compression length
+
+
+def chunk_prefix(body: bytes) -> Chunk:
+    """The Chunk of a cut record body: its fixed fields, and `data` = what is left of its records.
+
+    Raises BadRecord if the cut falls inside the fixed fields.
+
+    >>> body = struct.pack("<QQQII", 1, 2, 10, 0, 0) + struct.pack("<Q", 10) + b"abc"
+    >>> c = chunk_prefix(body); (c.uncompressed_size, c.compression, c.data)
+    (10, '', b'abc')
+    """
+    if len(body) < _CHUNK_FIXED.size:
+        raise BadRecord("a cut CHUNK record (the cut is inside its header fields)")
+    start_ns, end_ns, size, crc, name_len = _CHUNK_FIXED.unpack_from(body)
+    at = _CHUNK_FIXED.size + name_len
+    if len(body) < at + 8:
+        raise BadRecord("a cut CHUNK record (the cut is inside its header fields)")
+    try:
+        compression = body[_CHUNK_FIXED.size : at].decode()
+    except UnicodeError:
+        raise BadRecord("a damaged CHUNK record (its compression name is not text)") from None
+    (records_len,) = struct.unpack_from("<Q", body, at)
+    return Chunk(compression, body[at + 8 : at + 8 + records_len], end_ns, start_ns, crc, size)
+
+
+def decompress_prefix(chunk: Chunk) -> bytes:
+    """What the chunk's compressed bytes decode to, however few there are (at most its claimed size).
+
+    zstd and lz4 decode a cut frame block by block, so the blocks before the
+    cut come out whole; a decoding error ends the output where it happens.
+    """
+    limit = min(chunk.uncompressed_size, MAX_CHUNK_UNCOMPRESSED)
+    if chunk.compression == "":
+        return chunk.data[:limit]
+    out = bytearray()
+    try:
+        if chunk.compression == "zstd":
+            import zstandard
+
+            reader = zstandard.ZstdDecompressor().stream_reader(io.BytesIO(chunk.data))
+            while len(out) < limit:
+                piece = reader.read(min(1 << 16, limit - len(out)))
+                if not piece:
+                    break
+                out += piece
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            out += lz4.frame.LZ4FrameDecompressor().decompress(chunk.data, max_length=max(limit, 1))
+        else:
+            raise RecordingError(f"chunks compressed with {chunk.compression!r} are not supported")
+    except RecordingError:
+        raise
+    except Exception:  # noqa: S110 - the output so far is what the prefix holds
+        pass
+    return bytes(out[:limit])
+
+
+def chunk_prefix_records(chunk: Chunk) -> list[Any]:
+    """The Schema, Channel and Message records that decode whole from a cut chunk, in order.
+
+    A prefix has no CRC to check against: what decodes is taken as it is.
+    """
+    data = decompress_prefix(chunk)
+    out = []
+    for raw in RecordScanner(io.BytesIO(data), 0, len(data)):
+        if raw.opcode in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE):
+            try:
+                out.append(parse_record(raw.opcode, raw.body))
+            except BadRecord:
+                break
     return out
 
 

@@ -60,7 +60,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     recover = subparsers.add_parser("recover", help="make an unfinished recording whole again")
     recover.add_argument("FILE")
-    recover.add_argument("-o", "--output", metavar="OUT", help="where to write (default: beside FILE)")
+    recover.add_argument(
+        "-o", "--output", metavar="OUT",
+        help="where to write (default: a free name beside FILE); never an existing file without --force",
+    )
+    recover.add_argument("--force", action="store_true", help="overwrite OUT if it exists (never FILE itself)")
     recover.add_argument("--json", action="store_true", help="print one JSON object")
     recover.set_defaults(handler=run_recover)
 
@@ -147,7 +151,7 @@ def info_payload(s: RecordingSummary) -> dict:
     }
 
 
-def info_text(path: str, s: RecordingSummary) -> str:
+def info_text(path: str, s: RecordingSummary, live: bool = False) -> str:
     lines = [
         f"file:        {path}",
         f"library:     {s.library or '(none)'}",
@@ -169,7 +173,9 @@ def info_text(path: str, s: RecordingSummary) -> str:
             )
     lines.append(f"attachments: {s.attachment_count}")
     lines.append(f"metadata:    {s.metadata_count}")
-    if s.finished:
+    if live:
+        lines.append("state:       being recorded by a running session (this is what is on disk so far)")
+    elif s.finished:
         lines.append("state:       finished" + (", indexed" if s.indexed else ", no index (read by a scan)"))
     else:
         why = s.problem or "no footer"
@@ -178,8 +184,12 @@ def info_text(path: str, s: RecordingSummary) -> str:
 
 
 def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
+    from recordings.recorder import is_being_recorded
+
     with _open(args.FILE) as rec:
-        return ctx.emit(info_payload(rec.summary), info_text(args.FILE, rec.summary))
+        live = is_being_recorded(args.FILE)
+        return ctx.emit({**info_payload(rec.summary), "being_recorded": live},
+                        info_text(args.FILE, rec.summary, live))
 
 
 # ---------------------------------------------------------------------- cat
@@ -199,6 +209,7 @@ def message_json(m: RawMessage) -> dict:
 
 def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.errors import RecordingError
+    from recordings.recorder import is_being_recorded
 
     with _open(args.FILE) as rec:
         if args.topic:
@@ -215,7 +226,10 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             with contextlib.suppress(OSError):
                 sys.stdout.close()
             return 0
-        if rec.summary.problem:
+        if is_being_recorded(args.FILE):
+            print(f"rhino-lab: {args.FILE}: a running session is still recording it; "
+                  "these are the messages on disk so far", file=sys.stderr)
+        elif rec.summary.problem:
             print(f"rhino-lab: {args.FILE}: the rest is unreadable: {rec.summary.problem}", file=sys.stderr)
     return 0
 
@@ -223,31 +237,51 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
 # ------------------------------------------------------------------ recover
 def run_recover(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.errors import RecordingError
+    from recordings.paths import open_recording_file
     from recordings.recovery import is_finished, recover_file
 
     source = Path(args.FILE)
-    if not source.is_file():
-        raise CliError(f"{source}: no such file")
-    if is_finished(source):
-        return ctx.emit({"recovered": False, "file": str(source)},
-                        f"{source} is a finished recording: nothing to recover")
     try:
-        result = recover_file(source, args.output)
+        open_recording_file(source).close()  # a FIFO or a device is refused before anything reads it
+        if is_finished(source):
+            return ctx.emit({"recovered": False, "file": str(source)},
+                            f"{source} is a finished recording: nothing to recover")
+        result = recover_file(source, args.output, force=args.force)
     except RecordingError as exc:
         raise CliError(str(exc)) from None
     s = result.salvage
     payload = {"recovered": True, "file": str(source), "output": str(result.output),
-               "messages": s.messages, "lost": s.stop_reason, "source_removed": result.source_removed}
-    text = result.describe()
-    if not result.source_removed:
-        text += f"\n{source} is kept"
-    return ctx.emit(payload, text)
+               "messages": s.messages, "lost": s.lost, "source_removed": result.source_removed,
+               "kept_because": result.kept_because}
+    return ctx.emit(payload, result.describe())
+
+
+def replay_refusal(path: str, s: RecordingSummary) -> str:
+    """Why `path` cannot be replayed ("" if it can).
+
+    An unfinished file is refused even if part of it reads: `recover` makes
+    it whole (and indexed, so seeking is quick) without losing its source.
+    """
+    from recordings.reader import NO_FOOTER
+    from recordings.recorder import is_being_recorded
+
+    if s.message_count == 0:
+        what = "only an MCAP header" if not s.topics and not s.chunk_count else "no readable message"
+        damage = f"; {s.problem}" if s.problem and s.problem != NO_FOOTER else ""
+        return f"{path}: holds no messages ({what}{damage}); nothing to replay"
+    if is_being_recorded(path):
+        return f"{path}: a running session is still recording it; replay it once that session has ended"
+    if not s.finished:
+        return (f"{path}: unfinished recording ({s.message_count} readable messages; {s.problem}); "
+                f"`rhino-lab recover {path}` makes it whole, then replay the recovered file")
+    return ""
 
 
 def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.main import run_app
 
-    path = Path(args.FILE)
-    if not path.is_file():
-        raise CliError(f"{path}: no such recording (expected an .mcap file)")
-    return run_app(ctx, replay=path)
+    with _open(args.FILE) as rec:  # a FIFO, a device or a broken file is refused here
+        refusal = replay_refusal(args.FILE, rec.summary)
+    if refusal:
+        raise CliError(refusal)
+    return run_app(ctx, replay=Path(args.FILE))
