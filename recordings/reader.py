@@ -41,8 +41,11 @@ from recordings.scan import (
     FOOTER_RECORD,
     MAGIC,
     BadRecord,
+    RawRecord,
     RecordScanner,
     check_magic,
+    chunk_prefix,
+    chunk_prefix_records,
     chunk_records,
     opname,
     parse_record,
@@ -104,6 +107,7 @@ class _Block:
     end_ns: int
     offset: int
     length: int
+    partial: bool = False  # a chunk cut by the end of the file: only its whole messages count
 
 
 class Recording:
@@ -262,8 +266,9 @@ class Recording:
                 self._blocks.append(_Block(run[0], run[1], run[2], run[3] - run[2]))
                 run.clear()
 
-        scanner = RecordScanner(self._stream, len(MAGIC), self.size)
+        scanner = RecordScanner(self._stream, len(MAGIC), self.size, keep_cut_chunk=True)
         saw_header = False
+        skipped: list[str] = []
         for raw in scanner:
             if not saw_header and raw.opcode != Opcode.HEADER:
                 problem = f"the first record is {opname(raw.opcode)}, not a Header"
@@ -295,20 +300,11 @@ class Recording:
                 try:
                     inner = chunk_records(rec)
                 except BadRecord as exc:
-                    problem = f"{exc} at byte {raw.offset}"
-                    break
-                times = []
-                for r in inner:
-                    if isinstance(r, Schema):
-                        self._schemas[r.id] = r
-                    elif isinstance(r, Channel):
-                        self._channels[r.id] = r
-                    elif isinstance(r, Message):
-                        counts[r.channel_id] += 1
-                        times.append(r.log_time)
+                    # Its length is sound, so the next record starts where it ends: read on.
+                    skipped.append(f"skipped {exc} at byte {raw.offset}")
+                    continue
+                times = self._index_chunk(inner, counts, raw.offset, 9 + len(raw.body))
                 compression[rec.compression or "none"] += 1
-                if times:
-                    self._blocks.append(_Block(min(times), max(times), raw.offset, 9 + len(raw.body)))
             else:
                 times = []
                 close_run()
@@ -333,10 +329,25 @@ class Recording:
         if not saw_header:
             problem = problem or scanner.stop_reason or "no Header record"
             raise RecordingError(f"{self.name}: an MCAP file with nothing readable in it ({problem})")
+        cut = scanner.cut_chunk
+        if not problem and cut is not None:
+            try:
+                chunk = chunk_prefix(cut.body)
+                times = self._index_chunk(chunk_prefix_records(chunk), counts, cut.offset, 9 + len(cut.body), True)
+                compression[chunk.compression or "none"] += 1
+            except BadRecord:
+                times = []
+            if times:
+                n_messages += len(times)
+                start_ns = min(times) if start_ns is None else min(start_ns, *times)
+                end_ns = max(times) if end_ns is None else max(end_ns, *times)
+            problem = (f"the last chunk (at byte {cut.offset}) was cut at byte {self.size}: "
+                       f"{len(times)} messages of it readable")
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason
         if not problem and not finished:
             problem = NO_FOOTER
+        problem = "; ".join([*skipped, *([problem] if problem else [])])
         if problem:
             finished = False
         by_topic: dict[str, int] = {c.topic: 0 for c in self._channels.values()}
@@ -356,6 +367,26 @@ class Recording:
             problem=problem,
             library=library,
         )
+
+    def _index_chunk(
+        self, inner: list[Any], counts: Counter[int], offset: int, length: int, partial: bool = False
+    ) -> list[int]:
+        """Learn a chunk's schemas and channels, count its messages, add its block: its log times.
+
+        A message on a channel never defined (a skipped chunk held it) is not counted; `_load` drops it too.
+        """
+        times = []
+        for r in inner:
+            if isinstance(r, Schema):
+                self._schemas[r.id] = r
+            elif isinstance(r, Channel):
+                self._channels[r.id] = r
+            elif isinstance(r, Message) and r.channel_id in self._channels:
+                counts[r.channel_id] += 1
+                times.append(r.log_time)
+        if times:
+            self._blocks.append(_Block(min(times), max(times), offset, length, partial))
+        return times
 
     def _topic_summaries(self, counts: dict[str, int]) -> dict[str, TopicSummary]:
         out = {}
@@ -401,14 +432,21 @@ class Recording:
         data = self._stream.read(block.length)
         out = []
         try:
-            for raw in RecordScanner(io.BytesIO(data), 0, len(data)):
-                if raw.opcode == Opcode.CHUNK:
+            if block.partial:
+                raws = [RawRecord(block.offset, Opcode.CHUNK, data[9:])]
+            else:
+                raws = RecordScanner(io.BytesIO(data), 0, len(data))
+            for raw in raws:
+                if block.partial:
+                    records = chunk_prefix_records(chunk_prefix(raw.body))
+                elif raw.opcode == Opcode.CHUNK:
                     records = chunk_records(parse_record(raw.opcode, raw.body))
                 else:
                     records = [parse_record(raw.opcode, raw.body)]
                 for rec in records:
                     if isinstance(rec, Message):
-                        out.append(self._raw(rec))
+                        if rec.channel_id in self._channels or not self.summary.problem:
+                            out.append(self._raw(rec))
                     elif isinstance(rec, Schema):
                         self._schemas.setdefault(rec.id, rec)
                     elif isinstance(rec, Channel):

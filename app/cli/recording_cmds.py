@@ -265,12 +265,12 @@ def replay_refusal(path: str, s: RecordingSummary) -> str:
     from recordings.reader import NO_FOOTER
     from recordings.recorder import is_being_recorded
 
+    if is_being_recorded(path):
+        return f"{path}: a running session is still recording it; replay it once that session has ended"
     if s.message_count == 0:
         what = "only an MCAP header" if not s.topics and not s.chunk_count else "no readable message"
         damage = f"; {s.problem}" if s.problem and s.problem != NO_FOOTER else ""
         return f"{path}: holds no messages ({what}{damage}); nothing to replay"
-    if is_being_recorded(path):
-        return f"{path}: a running session is still recording it; replay it once that session has ended"
     if not s.finished:
         return (f"{path}: unfinished recording ({s.message_count} readable messages; {s.problem}); "
                 f"`rhino-lab recover {path}` makes it whole, then replay the recovered file")

@@ -96,7 +96,8 @@ def test_recover_file_keeps_the_original_until_the_copy_reads_back(tmp_path, sam
     result = recover_file(part)
     assert result.output == tmp_path / "s.mcap" and result.source_removed and not part.exists()
     assert is_finished(result.output)
-    assert result.salvage.stop_reason.startswith("truncated")
+    stop = result.salvage.stop_reason
+    assert stop.startswith("truncated") or f"was cut at byte {len(sample_recording) * 2 // 3}" in stop
 
 
 def test_a_file_that_is_not_a_part_is_kept(tmp_path, sample_recording):
