@@ -130,6 +130,7 @@ class Recording:
         self._attachments: list[Any] | None = None
         self._blocks: list[_Block] = []
         self._extra_offsets: list[int] | None = None  # metadata/attachment records, from the index
+        self.damage: list[str] = []  # blocks that did not read while iterating (what was skipped)
         self.summary = self._open_indexed() or self._open_by_scan()
         self._blocks.sort()
         self._block_starts = [b.start_ns for b in self._blocks]
@@ -347,7 +348,7 @@ class Recording:
             problem = scanner.stop_reason
         if not problem and not finished:
             problem = NO_FOOTER
-        problem = "; ".join([*skipped, *([problem] if problem else [])])
+        problem = "; ".join([*scanner.repairs, *skipped, *([problem] if problem else [])])
         if problem:
             finished = False
         by_topic: dict[str, int] = {c.topic: 0 for c in self._channels.values()}
@@ -428,14 +429,20 @@ class Recording:
             yield heapq.heappop(heap)[3]
 
     def _load(self, block: _Block) -> list[RawMessage]:
+        """The messages of one block; a damaged block gives what was read before the damage.
+
+        The damage is noted once in `damage` (the index may point at a chunk
+        that does not read): one bad chunk must not hide every later message.
+        """
         self._stream.seek(block.offset)
         data = self._stream.read(block.length)
         out = []
+        scanner = None
         try:
             if block.partial:
-                raws = [RawRecord(block.offset, Opcode.CHUNK, data[9:])]
+                raws: Iterable[RawRecord] = [RawRecord(block.offset, Opcode.CHUNK, data[9:])]
             else:
-                raws = RecordScanner(io.BytesIO(data), 0, len(data))
+                raws = scanner = RecordScanner(io.BytesIO(data), 0, len(data), keep_cut_chunk=True)
             for raw in raws:
                 if block.partial:
                     records = chunk_prefix_records(chunk_prefix(raw.body))
@@ -451,8 +458,12 @@ class Recording:
                         self._schemas.setdefault(rec.id, rec)
                     elif isinstance(rec, Channel):
                         self._channels.setdefault(rec.id, rec)
+            if scanner is not None and scanner.stop_reason:
+                raise BadRecord(scanner.stop_reason)
         except BadRecord as exc:
-            raise RecordingError(f"{self.name}: {exc} at byte {block.offset}") from None
+            note = f"skipped {exc} at byte {block.offset}"
+            if note not in self.damage:
+                self.damage.append(note)
         return out
 
     def _raw(self, m: Message) -> RawMessage:

@@ -53,7 +53,7 @@ class Salvage:
     """What a scan copied, and why it stopped ("" = the file ended cleanly).
 
     `skipped` lists damaged chunks that were passed over (the file went on
-    after them); `cut_messages` is how many messages came out of a chunk cut
+    after them), `repaired` chunk lengths read from the chunk's own fields; `cut_messages` is how many messages came out of a chunk cut
     by the end of the file (or by a length that runs past it).
     """
 
@@ -67,11 +67,12 @@ class Salvage:
     library: str = ""
     skipped: tuple[str, ...] = ()
     cut_messages: int = 0
+    repaired: tuple[str, ...] = ()  # damaged chunk lengths read by the chunk's own fields
 
     @property
     def lost(self) -> str:
         """Everything that was not copied, in words ("" if nothing)."""
-        return "; ".join([*(f"skipped {s}" for s in self.skipped), *([self.stop_reason] if self.stop_reason else [])])
+        return "; ".join([*self.skipped, *([self.stop_reason] if self.stop_reason else [])])
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,8 @@ class RecoveryResult:
     def describe(self) -> str:
         s = self.salvage
         text = f"recovered {s.messages} messages from {self.source} into {self.output}"
+        if s.repaired:
+            text += f" (repaired: {'; '.join(s.repaired)})"
         if s.lost:
             text += f" (the rest was lost: {s.lost})"
         if self.source_removed:
@@ -191,7 +194,7 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
                     inner = chunk_records(rec)  # the whole chunk or none of it
                 except BadRecord as exc:
                     # Its length was sound, so the next record starts where it ends.
-                    skipped.append(f"{exc} at byte {raw.offset}")
+                    skipped.append(f"skipped {exc} at byte {raw.offset}")
                     copier.lenient = True
                     inner = []
                 for r in inner:
@@ -208,7 +211,7 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
     elif not stop and scanner.stop_reason:
         stop = scanner.stop_reason
     if copier.orphans:
-        skipped.append(f"{copier.orphans} messages on channels that only a skipped chunk defined")
+        skipped.append(f"skipped {copier.orphans} messages on channels that only a skipped chunk defined")
     if not any(copier.counts.values()) and len(copier.schema_ids) == 1:
         why = "; ".join([*skipped, *([stop] if stop else [])])
         raise NotRecoverableError(
@@ -226,14 +229,18 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
         library=library,
         skipped=tuple(skipped),
         cut_messages=cut_messages,
+        repaired=tuple(scanner.repairs),
     )
 
 
 def is_finished(path: Path) -> bool:
-    """True if `path` is a whole MCAP file with its summary (nothing to recover)."""
+    """True if `path` is a whole MCAP file with its summary and every message reads (nothing to recover)."""
     try:
         with Recording.open(path) as rec:
-            return rec.summary.indexed and not rec.summary.problem
+            if not rec.summary.indexed or rec.summary.problem:
+                return False
+            n = sum(1 for _ in rec.iter_messages())  # the index may point at a damaged chunk
+            return not rec.damage and n == rec.summary.message_count
     except RecordingError:
         return False
 
@@ -306,8 +313,8 @@ def _why_keep(source: Path, salvage: Salvage, read_back: int, readable: int) -> 
         return "no message was recovered from it"
     if read_back < readable:
         return f"the new file holds {read_back} messages, fewer than the {readable} readable in it"
-    if salvage.skipped:
-        return "damaged parts were skipped; other tools may read more of it"
+    if salvage.skipped or salvage.repaired:
+        return "damaged parts were skipped or repaired; other tools may read more of it"
     return ""
 
 
@@ -363,6 +370,8 @@ def _verify(path: Path, salvage: Salvage) -> int:
         if not s.indexed or s.problem:
             raise RecordingError(f"{path}: the recovered file does not read back ({s.problem})")
         n = sum(1 for _ in rec.iter_messages())
+        if rec.damage:
+            raise RecordingError(f"{path}: the recovered file does not read back ({'; '.join(rec.damage)})")
     if n != salvage.messages or s.message_count != salvage.messages:
         raise RecordingError(f"{path}: wrote {salvage.messages} messages but read back {n}")
     return n

@@ -15,6 +15,7 @@ a MemoryError or a hang. The parsing of each body is the mcap library's.
 from __future__ import annotations
 
 import io
+import os
 import struct
 import zlib
 from collections.abc import Iterator
@@ -107,7 +108,10 @@ class RecordScanner:
     does not fit, or at a body that does not parse; `stop_reason` and
     `stop_offset` tell which and where ("" for a clean end). With
     `keep_cut_chunk`, a Chunk record cut by `end` is kept in `cut_chunk`
-    (offset, opcode and the body bytes there are) for `chunk_prefix`.
+    (offset, opcode and the body bytes there are) for `chunk_prefix`; and a
+    Chunk whose length field runs past `end` while its own fields (records
+    length) end inside the file is read by those fields (noted in `repairs`),
+    so that a damaged length does not hide the rest of the file.
     """
 
     def __init__(self, stream: IO[bytes], start: int, end: int, *, keep_cut_chunk: bool = False) -> None:
@@ -120,6 +124,7 @@ class RecordScanner:
         self.saw_footer = False
         # A Chunk record whose length runs past `end`: what of its body there is.
         self.cut_chunk: RawRecord | None = None
+        self.repairs: list[str] = []  # chunk lengths taken from the chunk's fields instead
 
     def __iter__(self) -> Iterator[RawRecord]:
         pos = self.start
@@ -130,7 +135,17 @@ class RecordScanner:
                 self.stop_reason = f"truncated record header at byte {pos}"
                 break
             opcode, length = struct.unpack("<BQ", head)
-            if length > self.end - pos - RECORD_HEADER:
+            left = self.end - pos - RECORD_HEADER
+            if length > left and opcode == Opcode.CHUNK and self.keep_cut_chunk:
+                real = _chunk_length_from_fields(self.stream, left)
+                if real is not None:  # a damaged length: the chunk's own fields say where it ends
+                    self.repairs.append(
+                        f"the CHUNK record at byte {pos} claims {length} bytes but its fields say {real}: "
+                        f"read on from byte {pos + RECORD_HEADER + real}"
+                    )
+                    length = real
+                self.stream.seek(pos + RECORD_HEADER)
+            if length > left:
                 self.stop_reason = (
                     f"truncated {opname(opcode)} record at byte {pos} "
                     f"(needs {length} bytes, {self.end - pos - RECORD_HEADER} left)"
@@ -150,6 +165,20 @@ class RecordScanner:
                 self.saw_footer = True
                 break
         self.stop_offset = min(pos, self.end)
+
+
+def _chunk_length_from_fields(stream: IO[bytes], left: int) -> int | None:
+    """The body length a Chunk's own fields give (stream at its body), None if that runs past `left`."""
+    fixed = stream.read(min(left, _CHUNK_FIXED.size))
+    if len(fixed) < _CHUNK_FIXED.size:
+        return None
+    name_len = _CHUNK_FIXED.unpack(fixed)[4]
+    if _CHUNK_FIXED.size + name_len + 8 > left:
+        return None
+    stream.seek(name_len, os.SEEK_CUR)
+    (records_len,) = struct.unpack("<Q", stream.read(8))
+    real = _CHUNK_FIXED.size + name_len + 8 + records_len
+    return real if real <= left else None
 
 
 def opname(opcode: int) -> str:

@@ -226,6 +226,8 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             with contextlib.suppress(OSError):
                 sys.stdout.close()
             return 0
+        if rec.damage:
+            raise CliError(f"{args.FILE}: {'; '.join(rec.damage)}; every other message was printed")
         if is_being_recorded(args.FILE):
             print(f"rhino-lab: {args.FILE}: a running session is still recording it; "
                   "these are the messages on disk so far", file=sys.stderr)

@@ -320,3 +320,46 @@ def test_a_fifo_a_directory_or_a_device_is_refused_at_once(capsys, tmp_path, com
         assert not t.is_alive(), f"{command} {path} blocks"
         _, err = capsys.readouterr()
         assert result["code"] == 2 and message in err and "empty" not in err
+
+
+# ------------------------------------------------------------------ damaged lengths and chunks
+def chunked(n=300, chunk_size=2000) -> bytes:
+    buf = io.BytesIO()
+    w = Writer(buf, compression=CompressionType.ZSTD, chunk_size=chunk_size)
+    w.start()
+    cid = w.register_channel("/a", "json", w.register_schema("s", "jsonschema", b"{}"))
+    for i in range(n):
+        w.add_message(cid, i, b'{"i": %d}' % i, i)
+    w.finish()
+    return buf.getvalue()
+
+
+def test_a_huge_chunk_length_does_not_hide_the_rest_of_the_file(capsys, tmp_path):
+    data = bytearray(chunked())
+    with Recording(io.BytesIO(bytes(data))) as rec:
+        first = rec._blocks[0]
+    struct.pack_into("<Q", data, first.offset + 1, 2**62)
+    indexed = tmp_path / "i.mcap"
+    indexed.write_bytes(bytes(data))
+    code, out, _ = run(capsys, "cat", indexed)
+    assert code == 0 and len(out.splitlines()) == 300
+    part = tmp_path / "u.mcap.part"
+    part.write_bytes(bytes(data[:-200]))
+    result = recover_file(part)
+    assert result.salvage.messages == 300 and "claims 4611686018427387904 bytes" in result.describe()
+    assert part.exists() and "repaired" in result.kept_because
+
+
+def test_cat_reads_past_a_damaged_chunk_of_an_indexed_file_and_says_so(capsys, tmp_path):
+    data = bytearray(chunked())
+    with Recording(io.BytesIO(bytes(data))) as rec:
+        middle = rec._blocks[len(rec._blocks) // 2]
+    data[middle.offset + middle.length - 5] ^= 0xFF
+    path = tmp_path / "d.mcap"
+    path.write_bytes(bytes(data))
+    code, out, err = run(capsys, "cat", path)
+    lines = out.splitlines()
+    assert code == 2 and "every other message was printed" in err and "skipped a zstd chunk" in err
+    assert 250 < len(lines) < 300 and '"i":299' in lines[-1]
+    code, out, _ = run(capsys, "recover", path)
+    assert code == 0 and "nothing to recover" not in out and path.exists()
