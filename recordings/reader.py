@@ -334,16 +334,17 @@ class Recording:
         if not problem and cut is not None:
             try:
                 chunk = chunk_prefix(cut.body)
+            except BadRecord as exc:
+                problem = f"{scanner.stop_reason}; {exc}"
+            else:
                 times = self._index_chunk(chunk_prefix_records(chunk), counts, cut.offset, 9 + len(cut.body), True)
                 compression[chunk.compression or "none"] += 1
-            except BadRecord:
-                times = []
-            if times:
-                n_messages += len(times)
-                start_ns = min(times) if start_ns is None else min(start_ns, *times)
-                end_ns = max(times) if end_ns is None else max(end_ns, *times)
-            problem = (f"the last chunk (at byte {cut.offset}) was cut at byte {self.size}: "
-                       f"{len(times)} messages of it readable")
+                if times:
+                    n_messages += len(times)
+                    start_ns = min(times) if start_ns is None else min(start_ns, *times)
+                    end_ns = max(times) if end_ns is None else max(end_ns, *times)
+                problem = (f"the last chunk (at byte {cut.offset}) was cut at byte {self.size}: "
+                           f"{len(times)} messages of it readable")
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason
         if not problem and not finished:
