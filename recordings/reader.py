@@ -36,17 +36,23 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, ChunkIndex, Footer, Message, Schema, Statistics
 
 from recordings.errors import RecordingError
+from recordings.paths import open_recording_file
 from recordings.scan import (
     FOOTER_RECORD,
     MAGIC,
     BadRecord,
+    RawRecord,
     RecordScanner,
     check_magic,
+    chunk_prefix,
+    chunk_prefix_records,
     chunk_records,
     opname,
     parse_record,
 )
 
+# The problem of a file that simply stops (a crash, or a session still recording).
+NO_FOOTER = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
 # Consecutive messages outside chunks are grouped into blocks of about this size.
 _RUN_BYTES = 1 << 20
 
@@ -101,6 +107,7 @@ class _Block:
     end_ns: int
     offset: int
     length: int
+    partial: bool = False  # a chunk cut by the end of the file: only its whole messages count
 
 
 class Recording:
@@ -123,6 +130,7 @@ class Recording:
         self._attachments: list[Any] | None = None
         self._blocks: list[_Block] = []
         self._extra_offsets: list[int] | None = None  # metadata/attachment records, from the index
+        self.damage: list[str] = []  # blocks that did not read while iterating (what was skipped)
         self.summary = self._open_indexed() or self._open_by_scan()
         self._blocks.sort()
         self._block_starts = [b.start_ns for b in self._blocks]
@@ -130,12 +138,7 @@ class Recording:
     @classmethod
     def open(cls, path: str | Path) -> Recording:
         p = Path(path)
-        if p.exists() and not p.is_file():
-            raise RecordingError(f"{p}: not a regular file")
-        try:
-            f = open(p, "rb")  # noqa: SIM115 - closed by Recording.close
-        except OSError as exc:
-            raise RecordingError(f"{p}: cannot open: {exc.strerror or exc}") from None
+        f = open_recording_file(p)  # a regular file, or a RecordingError that says what it is
         try:
             return cls(f, str(p), close=True)
         except BaseException:
@@ -264,8 +267,9 @@ class Recording:
                 self._blocks.append(_Block(run[0], run[1], run[2], run[3] - run[2]))
                 run.clear()
 
-        scanner = RecordScanner(self._stream, len(MAGIC), self.size)
+        scanner = RecordScanner(self._stream, len(MAGIC), self.size, keep_cut_chunk=True)
         saw_header = False
+        skipped: list[str] = []
         for raw in scanner:
             if not saw_header and raw.opcode != Opcode.HEADER:
                 problem = f"the first record is {opname(raw.opcode)}, not a Header"
@@ -297,20 +301,11 @@ class Recording:
                 try:
                     inner = chunk_records(rec)
                 except BadRecord as exc:
-                    problem = f"{exc} at byte {raw.offset}"
-                    break
-                times = []
-                for r in inner:
-                    if isinstance(r, Schema):
-                        self._schemas[r.id] = r
-                    elif isinstance(r, Channel):
-                        self._channels[r.id] = r
-                    elif isinstance(r, Message):
-                        counts[r.channel_id] += 1
-                        times.append(r.log_time)
+                    # Its length is sound, so the next record starts where it ends: read on.
+                    skipped.append(f"skipped {exc} at byte {raw.offset}")
+                    continue
+                times = self._index_chunk(inner, counts, raw.offset, 9 + len(raw.body))
                 compression[rec.compression or "none"] += 1
-                if times:
-                    self._blocks.append(_Block(min(times), max(times), raw.offset, 9 + len(raw.body)))
             else:
                 times = []
                 close_run()
@@ -335,10 +330,26 @@ class Recording:
         if not saw_header:
             problem = problem or scanner.stop_reason or "no Header record"
             raise RecordingError(f"{self.name}: an MCAP file with nothing readable in it ({problem})")
+        cut = scanner.cut_chunk
+        if not problem and cut is not None:
+            try:
+                chunk = chunk_prefix(cut.body)
+            except BadRecord as exc:
+                problem = f"{scanner.stop_reason}; {exc}"
+            else:
+                times = self._index_chunk(chunk_prefix_records(chunk), counts, cut.offset, 9 + len(cut.body), True)
+                compression[chunk.compression or "none"] += 1
+                if times:
+                    n_messages += len(times)
+                    start_ns = min(times) if start_ns is None else min(start_ns, *times)
+                    end_ns = max(times) if end_ns is None else max(end_ns, *times)
+                problem = (f"the last chunk (at byte {cut.offset}) was cut at byte {self.size}: "
+                           f"{len(times)} messages of it readable")
         if not problem and scanner.stop_reason:
             problem = scanner.stop_reason
         if not problem and not finished:
-            problem = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
+            problem = NO_FOOTER
+        problem = "; ".join([*scanner.repairs, *skipped, *([problem] if problem else [])])
         if problem:
             finished = False
         by_topic: dict[str, int] = {c.topic: 0 for c in self._channels.values()}
@@ -358,6 +369,26 @@ class Recording:
             problem=problem,
             library=library,
         )
+
+    def _index_chunk(
+        self, inner: list[Any], counts: Counter[int], offset: int, length: int, partial: bool = False
+    ) -> list[int]:
+        """Learn a chunk's schemas and channels, count its messages, add its block: its log times.
+
+        A message on a channel never defined (a skipped chunk held it) is not counted; `_load` drops it too.
+        """
+        times = []
+        for r in inner:
+            if isinstance(r, Schema):
+                self._schemas[r.id] = r
+            elif isinstance(r, Channel):
+                self._channels[r.id] = r
+            elif isinstance(r, Message) and r.channel_id in self._channels:
+                counts[r.channel_id] += 1
+                times.append(r.log_time)
+        if times:
+            self._blocks.append(_Block(min(times), max(times), offset, length, partial))
+        return times
 
     def _topic_summaries(self, counts: dict[str, int]) -> dict[str, TopicSummary]:
         out = {}
@@ -399,24 +430,41 @@ class Recording:
             yield heapq.heappop(heap)[3]
 
     def _load(self, block: _Block) -> list[RawMessage]:
+        """The messages of one block; a damaged block gives what was read before the damage.
+
+        The damage is noted once in `damage` (the index may point at a chunk
+        that does not read): one bad chunk must not hide every later message.
+        """
         self._stream.seek(block.offset)
         data = self._stream.read(block.length)
         out = []
+        scanner = None
         try:
-            for raw in RecordScanner(io.BytesIO(data), 0, len(data)):
-                if raw.opcode == Opcode.CHUNK:
+            if block.partial:
+                raws: Iterable[RawRecord] = [RawRecord(block.offset, Opcode.CHUNK, data[9:])]
+            else:
+                raws = scanner = RecordScanner(io.BytesIO(data), 0, len(data), keep_cut_chunk=True)
+            for raw in raws:
+                if block.partial:
+                    records = chunk_prefix_records(chunk_prefix(raw.body))
+                elif raw.opcode == Opcode.CHUNK:
                     records = chunk_records(parse_record(raw.opcode, raw.body))
                 else:
                     records = [parse_record(raw.opcode, raw.body)]
                 for rec in records:
                     if isinstance(rec, Message):
-                        out.append(self._raw(rec))
+                        if rec.channel_id in self._channels or not self.summary.problem:
+                            out.append(self._raw(rec))
                     elif isinstance(rec, Schema):
                         self._schemas.setdefault(rec.id, rec)
                     elif isinstance(rec, Channel):
                         self._channels.setdefault(rec.id, rec)
+            if scanner is not None and scanner.stop_reason:
+                raise BadRecord(scanner.stop_reason)
         except BadRecord as exc:
-            raise RecordingError(f"{self.name}: {exc} at byte {block.offset}") from None
+            note = f"skipped {exc} at byte {block.offset}"
+            if note not in self.damage:
+                self.damage.append(note)
         return out
 
     def _raw(self, m: Message) -> RawMessage:
