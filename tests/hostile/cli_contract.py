@@ -24,6 +24,7 @@ import hashlib
 import json
 import os
 import re
+import stat
 import struct
 import subprocess
 import sys
@@ -111,12 +112,39 @@ def _mcap_files(folder: Path) -> None:
     (folder / "cut.mcap.part").write_bytes(data[: len(data) // 2])
 
 
+# Device nodes of our own, so that a regression overwrites these and not /dev/full or /dev/zero.
+DEVICES = {"full_device": (1, 7), "zero_device": (1, 5)}
+
+
+def _devices(folder: Path) -> None:
+    """`full_device` and `zero_device` as character devices where we may make them (root),
+    else as links to the system's (nothing writes through them then: see `kinds`)."""
+    for name, (major, minor) in DEVICES.items():
+        try:
+            os.mknod(folder / name, 0o666 | stat.S_IFCHR, os.makedev(major, minor))
+        except (PermissionError, AttributeError):
+            os.symlink(f"/dev/{name.split('_')[0]}", folder / name)
+
+
+def kinds(folder: Path) -> dict[str, str]:
+    """Relative path -> the kind of every entry that is no regular file (fifo, device, dir)."""
+    out = {}
+    for root, dirs, files in os.walk(folder):
+        for name in dirs + files:
+            p = Path(root) / name
+            mode = os.lstat(p).st_mode
+            if not stat.S_ISREG(mode):
+                out[str(p.relative_to(folder))] = stat.filemode(mode)[0]
+    return out
+
+
 def make_hostile_folder(folder: Path) -> Path:
     """Every kind of bad input file the cases refer to as `{d}/NAME`."""
     import numpy as np
 
     folder.mkdir(parents=True, exist_ok=True)
     os.mkfifo(folder / "fifo")
+    _devices(folder)
     (folder / "adir").mkdir()
     (folder / "empty.txt").write_bytes(b"")
     (folder / "noise.bin").write_bytes(np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8).tobytes())
@@ -194,7 +222,8 @@ def _json_problems(stdout: str, returncode: int) -> list[str]:
 
 
 def contract_problems(
-    out: Outcome, before: dict[str, str], after: dict[str, str], record_files: list[str] | None = None
+    out: Outcome, before: dict[str, str], after: dict[str, str], record_files: list[str] | None = None,
+    kinds_before: dict[str, str] | None = None, kinds_after: dict[str, str] | None = None,
 ) -> list[str]:
     """What `out` broke of the contract (empty: kept it)."""
     problems = []
@@ -222,6 +251,9 @@ def contract_problems(
                 problems.append(f"{name} was removed")
         elif after[name] != digest:
             problems.append(f"{name} was changed")
+    for name, kind in (kinds_before or {}).items():
+        if (kinds_after or {}).get(name) != kind:
+            problems.append(f"{name} (a {kind!r} entry) was replaced or removed")
     for name in after:
         if name not in before and (name.endswith(".tmp") or name.endswith(".part")):
             problems.append(f"{name} was left behind")
@@ -236,11 +268,11 @@ def check_case(argv: list[str], workdir: Path) -> list[str]:
     folder = make_hostile_folder(workdir / "files")
     record_dir = workdir / "recordings"
     record_dir.mkdir()
-    before = snapshot(folder)
+    before, kinds_before = snapshot(folder), kinds(folder)
     out = run_case(argv, folder, record_dir)
-    after = snapshot(folder)
+    after, kinds_after = snapshot(folder), kinds(folder)
     recorded = sorted(p.name for p in record_dir.iterdir())
-    problems = contract_problems(out, before, after, recorded)
+    problems = contract_problems(out, before, after, recorded, kinds_before, kinds_after)
     if problems:
         problems.append(
             f"(rhino-lab {' '.join(out.argv)} -> {out.returncode}; stdout {out.stdout[-300:]!r}; "

@@ -25,11 +25,11 @@ CASES: list[tuple[list[str], str]] = [
     (["recover", "{d}/cut.mcap.part", "-o", "{d}/cut.mcap.part"], "output is the source"),
     (["recover", "{d}/cut.mcap.part", "-o", "{d}/whole.mcap"], "output exists"),
     (["recover", "{d}/cut.mcap.part", "-o", "{d}/adir"], "output is a directory"),
-    (["recover", "{d}/cut.mcap.part", "-o", "/dev/full", "--json"], "output is a device"),
+    (["recover", "{d}/cut.mcap.part", "-o", "{d}/full_device", "--json"], "output is a device"),
     (["recover", "{d}/header_only.mcap"], "nothing to recover"),
     (["recover", "{d}/fifo"], "a FIFO"),
     (["info", "{d}/fifo", "--json"], "a FIFO"),
-    (["cat", "/dev/zero"], "a character device"),
+    (["cat", "{d}/zero_device"], "a character device"),
     (["info", "{d}/noise.bin"], "not MCAP"),
     (["replay", "{d}/header_only.mcap"], "replay of an empty recording"),
     (["replay", "{d}/noise.bin"], "replay of noise"),
@@ -48,7 +48,7 @@ CASES: list[tuple[list[str], str]] = [
     (["--dh", "{d}/four_dh.txt", "fk", "0", "0", "0", "0", "0"], "a table of four joints"),
     (["--dh", "{d}/bom_dh.txt", "fk", "--json", "0", "90", "-90", "0", "0"], "a byte-order mark"),
     (["--dh", "{d}/fifo", "fk", "0", "0", "0", "0", "0"], "a DH FIFO"),
-    (["--robot", "/dev/zero", "config", "show"], "a config device"),
+    (["--robot", "{d}/zero_device", "config", "show"], "a config device"),
     (["--robot", "{d}/adir", "config", "show"], "a config directory"),
     # messages that do not help
     (["fk", "--json", "0", "0", "0"], "argument error with --json"),
@@ -61,7 +61,7 @@ CASES: list[tuple[list[str], str]] = [
     (["--port", "{d}/noise.bin", "status", "--json"], "a regular file as a port"),
     (["--port", "{d}/fifo", "status"], "a FIFO as a port"),
     (["vision", "{d}/fifo"], "vision on a FIFO"),
-    (["vision", "/dev/zero", "--json"], "vision on a device"),
+    (["vision", "{d}/zero_device", "--json"], "vision on a device"),
     (["vision", "{d}/adir"], "vision on a directory"),
     (["vision", "{d}/huge_header.png", "--json"], "an image too large for OpenCV"),
     (["vision", "{d}/big_header.png"], "an image of 20000 x 20000"),
@@ -96,7 +96,7 @@ def test_every_named_hostile_case_keeps_the_contract(tmp_path):
 # ------------------------------------------------------------------ generated
 HOSTILE_NUMBERS = ["nan", "-inf", "1e999", "1e300", "-1e-320", "0x10", "1_0", "", " ", "--", "-0",
                    "9" * 60, "½", "1,5", "12abc", "-999999"]
-HOSTILE_FILES = ["{d}/fifo", "{d}/adir", "{d}/empty.txt", "{d}/noise.bin", "/dev/zero", "{d}/missing",
+HOSTILE_FILES = ["{d}/fifo", "{d}/adir", "{d}/empty.txt", "{d}/noise.bin", "{d}/zero_device", "{d}/missing",
                  "{d}/cut.mcap.part", "{d}/header_only.mcap", "{d}/huge_header.png", "{d}/inf_dh.txt",
                  "{d}/nan_a.toml", "{d}/grip_b.toml", "{d}/bom_dh.txt"]
 NOT_RECORDINGS = [f for f in HOSTILE_FILES if not f.endswith(".part")]
