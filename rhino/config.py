@@ -267,7 +267,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
 
 def load_config(path: str | Path) -> RobotConfig:
     """Load a robot config file; a missing or bad file raises ConfigError."""
-    text = read_text_file(path, "the robot config", "TOML", ConfigError)
+    text = read_text_file(path, "the robot config", "a TOML robot config", ConfigError)
     return parse_config(text, Path(path).name)
 
 

@@ -1,10 +1,164 @@
-"""Writing files so that a crash or a bad input never leaves half a file."""
+"""Reading input files without hanging, and writing files so that a crash never leaves half a file.
+
+Every input file the CLI and the app read (configs, DH files, programs, tower
+bases, images, videos) is opened by `open_input_file`: regular files only
+(a FIFO's open() would block forever, /dev/zero would never end), at most
+`max_bytes`, with one message per kind of refusal.
+"""
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
+from typing import BinaryIO
+
+KIB = 1024
+MIB = 1024 * KIB
+GIB = 1024 * MIB
+TEXT_FILE_MAX_BYTES = 4 * MIB
+"""Configs, DH files, programs, tower bases: a few kB each; 4 MiB is tens of thousands of steps."""
+
+_NOT_A_FILE = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
+
+
+def format_bytes(n_bytes: int) -> str:
+    """A size for a message, in the largest binary unit that keeps it >= 1.
+
+    >>> format_bytes(512), format_bytes(4 * MIB), format_bytes(1536 * KIB), format_bytes(3 * GIB)
+    ('512 bytes', '4 MiB', '1.5 MiB', '3 GiB')
+    """
+    for unit, size in (("GiB", GIB), ("MiB", MIB), ("KiB", KIB)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.1f}".removesuffix(".0") + f" {unit}"
+    return f"{n_bytes} bytes"
+
+
+def _check_stat(
+    p: Path, st: os.stat_result, what: str, expected: str, error: type[Exception], max_bytes: int
+) -> None:
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _NOT_A_FILE if test(st.st_mode)), "not a plain file")
+        raise error(f"{p}: {kind}, not a file (expected {expected})")
+    if st.st_size > max_bytes:
+        raise error(
+            f"{p}: {format_bytes(st.st_size)} is too large for {what} "
+            f"(limit {format_bytes(max_bytes)})"
+        )
+
+
+def check_input_file(
+    path: str | Path, what: str, expected: str, error: type[Exception], max_bytes: int
+) -> os.stat_result:
+    """Refuse (as `error`) a missing file, anything but a regular file, or one over `max_bytes`.
+
+    Looks with os.stat only, so it never blocks; `open_input_file` checks again after opening.
+
+    >>> check_input_file("/dev/zero", "the image", "an image file", ValueError, MIB)
+    Traceback (most recent call last):
+    ValueError: /dev/zero: a character device, not a file (expected an image file)
+    >>> check_input_file("/", "the program", "a TOML program", ValueError, MIB)
+    Traceback (most recent call last):
+    ValueError: /: a folder, not a file (expected a TOML program)
+    """
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL byte in the name
+        raise error(f"{p!r}: not a valid file name") from None
+    _check_stat(p, st, what, expected, error, max_bytes)
+    return st
+
+
+def open_input_file(
+    path: str | Path, what: str, expected: str, error: type[Exception], max_bytes: int
+) -> BinaryIO:
+    """The file opened for reading (binary), after the checks of `check_input_file`.
+
+    The file is opened non-blocking and checked again on the open descriptor, so
+    a FIFO put in its place between the two looks cannot hang the open.
+
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.txt"; _ = p.write_bytes(b"abc")
+    >>> with open_input_file(p, "the note", "a note", ValueError, 10) as f: f.read()
+    b'abc'
+    >>> open_input_file(p, "the note", "a note", ValueError, 2)
+    Traceback (most recent call last):
+    ValueError: ...a.txt: 3 bytes is too large for the note (limit 2 bytes)
+    """
+    p = Path(path)
+    check_input_file(p, what, expected, error, max_bytes)
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
+    try:
+        _check_stat(p, os.fstat(fd), what, expected, error, max_bytes)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_input_bytes(
+    path: str | Path, what: str, expected: str, error: type[Exception], max_bytes: int
+) -> bytes:
+    """The bytes of an input file (see `open_input_file`), never more than `max_bytes`.
+
+    >>> read_input_bytes("/no/such/image.png", "the image", "an image file", ValueError, MIB)
+    Traceback (most recent call last):
+    ValueError: /no/such/image.png: cannot read the image: No such file or directory
+    """
+    p = Path(path)
+    with open_input_file(p, what, expected, error, max_bytes) as f:
+        try:
+            data = f.read(max_bytes + 1)
+        except OSError as exc:
+            raise error(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:  # it grew after the check
+        raise error(f"{p}: too large for {what} (limit {format_bytes(max_bytes)})")
+    return data
+
+
+def read_text_file(
+    path: str | Path,
+    what: str,
+    expected: str,
+    error: type[Exception],
+    max_bytes: int = TEXT_FILE_MAX_BYTES,
+) -> str:
+    """The text of a file (UTF-8, a leading byte-order mark dropped, newlines as "\\n"),
+    or `error` saying what could not be read and what was expected.
+
+    >>> read_text_file("/no/such/file.toml", "the program", "a TOML program", ValueError)
+    Traceback (most recent call last):
+    ValueError: /no/such/file.toml: cannot read the program: No such file or directory
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "bom.txt"; _ = p.write_bytes(b"\\xef\\xbb\\xbfDOF=5\\r\\n")
+    >>> read_text_file(p, "the DH file", "a Robotica DH file", ValueError)
+    'DOF=5\\n'
+    """
+    p = Path(path)
+    data = read_input_bytes(p, what, expected, error, max_bytes)
+    try:
+        # A NUL is valid UTF-8 but never in a text file: a binary file that happens to decode.
+        if b"\0" in data:
+            raise UnicodeDecodeError("utf-8", data, 0, 1, "NUL byte")
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{p.name}: not a text file (expected {expected})") from None
+    # Editors on Windows start UTF-8 files with a byte-order mark and end lines with \r\n.
+    return text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
 
 
 def _mode_for(target: Path) -> int:
@@ -16,21 +170,21 @@ def _mode_for(target: Path) -> int:
         return 0o666 & ~umask
 
 
-def write_text_atomically(path: str | Path, text: str) -> None:
+def write_bytes_atomically(path: str | Path, data: bytes) -> None:
     """Write to a temporary file beside `path`, fsync it, then rename it over `path`.
 
     Either the old file or the complete new one is there afterwards, never a part.
 
     >>> import tempfile, pathlib
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "demo.txt"
-    >>> write_text_atomically(p, "hello\\n"); p.read_text()
+    >>> write_bytes_atomically(p, b"hello\\n"); p.read_text()
     'hello\\n'
     """
     target = Path(path).resolve()
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         # mkstemp makes the file private; give it the mode a plain open() would,
@@ -42,28 +196,22 @@ def write_text_atomically(path: str | Path, text: str) -> None:
         raise
 
 
-def read_text_file(path: str | Path, what: str, expected: str, error: type[Exception]) -> str:
-    """The text of a file, or `error` saying what could not be read and what was expected.
-
-    >>> read_text_file("/no/such/file.toml", "the program", "a TOML program", ValueError)
-    Traceback (most recent call last):
-    ValueError: /no/such/file.toml: cannot read the program: No such file or directory
-    """
-    p = Path(path)
-    try:
-        return p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise error(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise error(f"{p.name}: not a text file (expected {expected})") from None
+def write_text_atomically(path: str | Path, text: str) -> None:
+    """`write_bytes_atomically` of the text in UTF-8."""
+    write_bytes_atomically(path, text.encode("utf-8"))
 
 
 def save_text_file(path: str | Path, text: str, what: str, error: type[Exception]) -> None:
     """`write_text_atomically`, with a missing folder or a failed write raised as `error`."""
+    save_bytes_file(path, text.encode("utf-8"), what, error)
+
+
+def save_bytes_file(path: str | Path, data: bytes, what: str, error: type[Exception]) -> None:
+    """`write_bytes_atomically`, with a missing folder or a failed write raised as `error`."""
     p = Path(path)
     if not p.resolve().parent.is_dir():
         raise error(f"{p}: the folder {p.parent} does not exist")
     try:
-        write_text_atomically(p, text)
+        write_bytes_atomically(p, data)
     except OSError as exc:
         raise error(f"{p}: cannot write {what}: {exc.strerror or exc}") from None

@@ -273,7 +273,7 @@ def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
 
 
 def load_bases(path: str | Path) -> TowerBases:
-    text = read_text_file(path, "the tower bases", "TOML tower bases", HanoiError)
+    text = read_text_file(path, "the tower bases", "a TOML tower bases file", HanoiError)
     return parse_bases(text, str(path))
 
 
