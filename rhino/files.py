@@ -41,11 +41,23 @@ def format_bytes(n_bytes: int) -> str:
     return f"{n_bytes} bytes"
 
 
+def non_file_kind(st_mode: int) -> str | None:
+    """What a path that is not a regular file is ("a folder", ...); None for a regular file.
+
+    >>> import os
+    >>> non_file_kind(os.stat("/").st_mode), non_file_kind(os.stat(__file__).st_mode)
+    ('a folder', None)
+    """
+    if stat.S_ISREG(st_mode):
+        return None
+    return next((name for test, name in _NOT_A_FILE if test(st_mode)), "a special file")
+
+
 def _check_stat(
     p: Path, st: os.stat_result, what: str, expected: str, error: type[Exception], max_bytes: int
 ) -> None:
-    if not stat.S_ISREG(st.st_mode):
-        kind = next((name for test, name in _NOT_A_FILE if test(st.st_mode)), "not a plain file")
+    kind = non_file_kind(st.st_mode)
+    if kind is not None:
         raise error(f"{p}: {kind}, not a file (expected {expected})")
     if st.st_size > max_bytes:
         raise error(

@@ -26,6 +26,8 @@ Example:
 (4, 6)
 """
 
+# First, before any module imports cv2: it sets OpenCV's image size limits.
+import vision.image_header  # noqa: F401
 from vision.colors import ColorMemory
 from vision.errors import VisionError
 from vision.labeling import Components, label_components, same_partition

@@ -91,6 +91,30 @@ def resolve_roi(roi_rc: RoiRC | None, shape: tuple[int, ...]) -> RoiRC:
     return clipped
 
 
+def check_roi(roi_rc: RoiRC, shape: tuple[int, ...]) -> RoiRC:
+    """The ROI if it lies wholly inside the frame; VisionError naming the valid range if not.
+
+    For an ROI typed by a user, who should hear that it misses the image rather
+    than have it clipped (`resolve_roi`) behind their back.
+
+    >>> check_roi((0, 0, 479, 639), (480, 640))
+    (0, 0, 479, 639)
+    >>> check_roi((-10, 0, 100, 100), (480, 640))
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: region of interest -10,0,100,100 is not inside the image (480 rows, 640 cols): expected R0,C0,R1,C1 with 0 <= R0 <= R1 <= 479 and 0 <= C0 <= C1 <= 639 (rows then cols, inclusive)
+    """
+    rows, cols = shape[0], shape[1]
+    r0, c0, r1, c1 = (int(v) for v in roi_rc)
+    if not (0 <= r0 <= r1 < rows and 0 <= c0 <= c1 < cols):
+        raise VisionError(
+            f"region of interest {r0},{c0},{r1},{c1} is not inside the image ({rows} rows, "
+            f"{cols} cols): expected R0,C0,R1,C1 with 0 <= R0 <= R1 <= {rows - 1} and "
+            f"0 <= C0 <= C1 <= {cols - 1} (rows then cols, inclusive)"
+        )
+    return (r0, c0, r1, c1)
+
+
 @dataclass(frozen=True, eq=False)
 class VisionResult:
     """Everything one frame gave. Images are full-frame, (row, col) indexed.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import os
+import stat
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -22,7 +23,9 @@ from typing import Protocol
 import cv2
 import numpy as np
 
+from rhino.files import GIB, MIB, check_input_file, open_input_file, read_input_bytes
 from vision.errors import VisionError
+from vision.image_header import MAX_IMAGE_SIDE_PX, check_image_bytes
 from vision.scene import Scene, default_scene
 from vision.synthetic import render_scene
 from vision.threshold import BgrImage
@@ -34,6 +37,8 @@ os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mkv", ".mov", ".webm", ".mjpg", ".mjpeg")
 SYNTHETIC_RATE_HZ = 10.0  # the lab camera's rate (appendix C.1.1)
+IMAGE_FILE_MAX_BYTES = 256 * MIB  # an 8192 x 8192 BMP is 192 MiB; a camera's PNG a few MiB
+VIDEO_FILE_MAX_BYTES = 64 * GIB  # frames are decoded one at a time: only a sanity bound
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,27 +84,58 @@ def _quiet_opencv() -> Iterator[None]:
 def load_image(path: str | Path) -> BgrImage:
     """Read an image file as BGR; VisionError (naming the file) if it cannot be.
 
+    Regular files only, at most IMAGE_FILE_MAX_BYTES, and no larger than any
+    camera (checked from the header, before decoding).
+
     >>> load_image("/no/such.png")
     Traceback (most recent call last):
     ...
-    vision.errors.VisionError: /no/such.png: no such file
+    vision.errors.VisionError: /no/such.png: cannot read the image: No such file or directory
+    >>> load_image("/dev/zero")
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: /dev/zero: a character device, not a file (expected an image file)
     """
-    path = Path(path)
-    if not path.exists():
-        raise VisionError(f"{path}: no such file")
-    if path.is_dir():
-        raise VisionError(f"{path}: is a folder, not an image")
+    data = read_input_bytes(path, "the image", "an image file", VisionError, IMAGE_FILE_MAX_BYTES)
+    if not data:
+        raise VisionError(f"{path}: the file is empty (expected an image file)")
+    return decode_image(data, str(path))
+
+
+def decode_image(data: bytes, name: str) -> BgrImage:
+    """Encoded image bytes as a BGR image; VisionError naming `name` if they are not one.
+
+    >>> decode_image(cv2.imencode(".png", np.zeros((2, 3), np.uint8))[1].tobytes(), "x").shape
+    (2, 3, 3)
+    >>> decode_image(b"", "frame 3")
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: frame 3: no image data
+    """
+    if not data:
+        raise VisionError(f"{name}: no image data")
+    check_image_bytes(data, name)
     try:
-        data = np.fromfile(path, np.uint8)
-    except OSError as exc:
-        raise VisionError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    if data.size == 0:
-        raise VisionError(f"{path}: the file is empty")
-    # imdecode (not imread) so that OpenCV prints no warning of its own.
-    image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+        # imdecode (not imread) so that OpenCV prints no warning of its own.
+        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+    except cv2.error as exc:
+        if "CV_IO_MAX_IMAGE" in str(exc):  # a format whose header we do not read
+            raise VisionError(
+                f"{name}: larger than any camera this lab uses "
+                f"(limit {MAX_IMAGE_SIDE_PX} x {MAX_IMAGE_SIDE_PX} px)"
+            ) from None
+        image = None
     if image is None or image.size == 0:
-        raise VisionError(f"{path}: not an image OpenCV can read (PNG, JPEG, BMP, TIFF, ...)")
+        raise VisionError(f"{name}: not an image OpenCV can read (PNG, JPEG, BMP, TIFF, ...)")
     return image
+
+
+def _check_frame_size(width_px: float, height_px: float, name: str) -> None:
+    if width_px > MAX_IMAGE_SIDE_PX or height_px > MAX_IMAGE_SIDE_PX:
+        raise VisionError(
+            f"{name}: {int(width_px)} x {int(height_px)} px frames are larger than any camera "
+            f"this lab uses (limit {MAX_IMAGE_SIDE_PX} x {MAX_IMAGE_SIDE_PX})"
+        )
 
 
 class SyntheticCamera:
@@ -159,6 +195,7 @@ class _CaptureSource:
         ok, image = self._capture.read()
         if not ok or image is None or image.size == 0:
             return None
+        _check_frame_size(image.shape[1], image.shape[0], self.description)
         return image
 
     def close(self) -> None:
@@ -169,8 +206,13 @@ class DeviceCamera(_CaptureSource):
     """A real camera through cv2.VideoCapture: an index (0, 1, ...) or a device path."""
 
     def __init__(self, device: int | str = 0, clock_ns: Callable[[], int] = _now_ns) -> None:
-        if isinstance(device, str) and not device.isdigit() and not Path(device).exists():
-            raise VisionError(f"camera {device}: no such device")
+        if isinstance(device, str) and not device.isdigit():
+            try:
+                mode = os.stat(device).st_mode
+            except OSError:
+                raise VisionError(f"camera {device}: no such device") from None
+            if not stat.S_ISCHR(mode):  # a FIFO or a file would block or never be a camera
+                raise VisionError(f"camera {device}: not a camera device (expected /dev/videoN)")
         target = int(device) if isinstance(device, str) and device.isdigit() else device
         with _quiet_opencv():
             capture = cv2.VideoCapture(target)
@@ -197,19 +239,30 @@ class VideoFileSource(_CaptureSource):
 
     def __init__(self, path: str | Path) -> None:
         path = Path(path)
-        if not path.is_file():
-            raise VisionError(f"{path}: no such video file")
-        with _quiet_opencv():
-            capture = cv2.VideoCapture(str(path))
-            opened = capture.isOpened()
+        with open_input_file(path, "the video", "a video file", VisionError, VIDEO_FILE_MAX_BYTES) as f:
+            # OpenCV opens the file again by name: hand it the file already checked
+            # (on Linux), so nothing swapped in meanwhile (a FIFO) can hang it.
+            fd_path = Path(f"/proc/self/fd/{f.fileno()}")
+            with _quiet_opencv():
+                capture = cv2.VideoCapture(str(fd_path if fd_path.exists() else path))
+                opened = capture.isOpened()
         if not opened:
             capture.release()
             raise VisionError(f"{path}: not a video OpenCV can read")
+        try:
+            _check_frame_size(capture.get(cv2.CAP_PROP_FRAME_WIDTH),
+                              capture.get(cv2.CAP_PROP_FRAME_HEIGHT), str(path))
+        except VisionError:
+            capture.release()
+            raise
         super().__init__(capture, str(path), _now_ns)
 
     def read(self) -> Frame | None:
         image = self._grab()
         if image is None:
+            if self._index == 0:
+                raise VisionError(f"{self.description}: no frame could be decoded "
+                                  "(a corrupt or empty video?)")
             return None
         # After a read, the position is the time stamp of the frame just decoded.
         t_ms = self._capture.get(cv2.CAP_PROP_POS_MSEC)
@@ -225,7 +278,10 @@ class ImageFolderSource:
         folder = Path(folder)
         if not folder.is_dir():
             raise VisionError(f"{folder}: no such folder")
-        self.files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        try:
+            self.files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        except OSError as exc:
+            raise VisionError(f"{folder}: cannot list the folder: {exc.strerror or exc}") from None
         if not self.files:
             raise VisionError(f"{folder}: no images ({', '.join(IMAGE_SUFFIXES)})")
         self.description = str(folder)
@@ -245,6 +301,21 @@ class ImageFolderSource:
         pass
 
 
+class SingleImageSource:
+    """One image file: one frame, then the end."""
+
+    def __init__(self, path: str | Path) -> None:
+        self._image: BgrImage | None = load_image(path)
+        self.description = str(path)
+
+    def read(self) -> Frame | None:
+        image, self._image = self._image, None
+        return None if image is None else Frame(image, 0, 0, self.description)
+
+    def close(self) -> None:
+        self._image = None
+
+
 class RecordedFrameSource:
     """Frames from a recording: (t_ns, encoded image bytes) pairs, decoded as read.
 
@@ -262,11 +333,9 @@ class RecordedFrameSource:
         if item is None:
             return None
         t_ns, data = item
-        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
         index = self._index
         self._index += 1
-        if image is None:
-            raise VisionError(f"{self.description}: frame {index} is not a readable image")
+        image = decode_image(data, f"{self.description}: frame {index}")
         return Frame(image, int(t_ns), index, self.description)
 
     def close(self) -> None:
@@ -285,17 +354,24 @@ def open_source(spec: str, seed: int | None = None) -> FrameSource:
     """
     if spec == "synthetic":
         return SyntheticCamera(seed=seed)
-    if spec.isdigit() or spec.startswith("/dev/"):
+    if spec.isdigit():
         return DeviceCamera(spec)
-    path = Path(spec)
-    if path.is_dir():
-        return ImageFolderSource(path)
-    if path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
-        image = load_image(path)
-        return RecordedFrameSource([(0, cv2.imencode(".png", image)[1].tobytes())], str(path))
-    if path.is_file():
-        return VideoFileSource(path)
-    raise VisionError(f"{spec}: no camera, folder, image or video of that name")
+    try:
+        mode = os.stat(spec).st_mode
+    except (OSError, ValueError):
+        if spec.startswith("/dev/"):
+            return DeviceCamera(spec)  # says "no such device"
+        raise VisionError(f"{spec}: no camera, folder, image or video of that name") from None
+    if stat.S_ISCHR(mode):
+        return DeviceCamera(spec)
+    if stat.S_ISDIR(mode):
+        return ImageFolderSource(spec)
+    if Path(spec).suffix.lower() in IMAGE_SUFFIXES:
+        return SingleImageSource(spec)
+    # A video file, or refused with the message every input file gets (a FIFO, a socket).
+    check_input_file(spec, "the video", "a camera, a folder, an image or a video file",
+                     VisionError, VIDEO_FILE_MAX_BYTES)
+    return VideoFileSource(spec)
 
 
 def encode_frame(frame: Frame, fmt: str = "jpeg", quality: int = 90) -> bytes:

@@ -58,9 +58,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _attach_negative_values(argv: Sequence[str]) -> list[str]:
+    """`--roi -10,0,9,9` as `--roi=-10,0,9,9`, for the options that allow it: argparse
+    would take "-10,0,9,9" (not a plain number) for an unknown option.
+
+    >>> _attach_negative_values(["vision", "a.png", "--roi", "-1,0,5,5", "--", "--roi", "-x"])
+    ['vision', 'a.png', '--roi=-1,0,5,5', '--', '--roi', '-x']
+    """
+    options = {opt for module in COMMAND_MODULES for opt in getattr(module, "NEGATIVE_VALUE_OPTIONS", ())}
+    out: list[str] = []
+    for i, token in enumerate(argv):
+        if token == "--":
+            return out + list(argv[i:])
+        if out and out[-1] in options and token[:1] == "-" and token[1:2].isdigit():
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_attach_negative_values(sys.argv[1:] if argv is None else argv))
     ctx = CliContext(args)
     handler = getattr(args, "handler", None)
     try:

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
-
-import cv2
 
 from app.cli.context import CliContext, CliError
 from rhino.errors import RhinoError
+
+NEGATIVE_VALUE_OPTIONS = ("--roi",)
+"""Options whose value may start with "-" (`--roi -10,0,99,99`); see app.cli.main."""
 
 
 def _roi(text: str) -> tuple[int, int, int, int]:
@@ -20,6 +22,12 @@ def _roi(text: str) -> tuple[int, int, int, int]:
     if len(values) != 4:
         raise argparse.ArgumentTypeError(
             f"{text!r}: expected R0,C0,R1,C1 (four integers, inclusive pixel rows and cols)"
+        )
+    r0, c0, r1, c1 = values
+    if r0 > r1 or c0 > c1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected R0,C0,R1,C1 with R0 <= R1 and C0 <= C1 "
+            "(first row, first col, last row, last col; inclusive)"
         )
     return values  # type: ignore[return-value]
 
@@ -74,24 +82,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", metavar="FILE",
         help="write the image annotated with boxes, ids and crosshairs (PNG, JPEG, ...)",
     )
+    vision.add_argument(
+        "--force", action="store_true", help="let --out replace a file that exists (never IMAGE)"
+    )
     vision.add_argument("--json", action="store_true", help="print one JSON object")
     vision.set_defaults(handler=run_vision)
 
 
 def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
-    from vision.pipeline import VisionParams, analyze
+    from vision.pipeline import VisionParams, analyze, check_roi
     from vision.sources import load_image
 
+    out = _check_out(Path(args.out), Path(args.IMAGE), args.force) if args.out else None
     try:
         image = load_image(args.IMAGE)
+        if args.roi is not None:
+            check_roi(args.roi, image.shape)
         params = VisionParams(
             engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi, color_mode=args.color
         )
         result = analyze(image, params)
     except RhinoError as exc:
         raise CliError(str(exc)) from None
-    if args.out:
-        _write_image(Path(args.out), result.annotated())
+    if out is not None:
+        _write_image(out, result.annotated())
     rows, cols = result.gray.shape
     lines = [
         f"{args.IMAGE}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
@@ -116,17 +130,43 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
     return ctx.emit(result.to_json(), "\n".join(lines))
 
 
-def _write_image(target: Path, image) -> None:
+def _check_out(target: Path, image_path: Path, force: bool) -> Path:
+    """Refuse, before any work, an --out that would lose a file or cannot be written."""
+    import cv2
+
+    from rhino.files import non_file_kind
+
+    if not cv2.haveImageWriter("x" + (target.suffix.lower() or ".png")):
+        raise CliError(f"{target}: cannot write that image format; use .png or .jpg")
     if not target.resolve().parent.is_dir():
         raise CliError(f"{target}: the folder {target.parent} does not exist")
-    suffix = target.suffix.lower() or ".png"
     try:
-        ok, data = cv2.imencode(suffix, image)
-    except cv2.error:
-        ok = False
-    if not ok:
-        raise CliError(f"{target}: cannot write that image format; use .png or .jpg")
-    try:
-        target.write_bytes(data.tobytes())
+        st = os.stat(target)
+    except FileNotFoundError:
+        return target
     except OSError as exc:
         raise CliError(f"{target}: cannot write: {exc.strerror or exc}") from None
+    kind = non_file_kind(st.st_mode)
+    if kind is not None:
+        raise CliError(f"{target}: {kind}, not a file (cannot write the annotated image there)")
+    try:
+        same = os.path.samefile(target, image_path)
+    except OSError:
+        same = False
+    if same:
+        raise CliError(f"{target}: that is the input image; --out needs another file name")
+    if not force:
+        raise CliError(f"{target}: already exists; give --force to replace it")
+    return target
+
+
+def _write_image(target: Path, image) -> None:
+    import cv2
+
+    from rhino.files import save_bytes_file
+
+    ok, data = cv2.imencode(target.suffix.lower() or ".png", image)
+    if not ok:
+        raise CliError(f"{target}: cannot encode the annotated image in that format")
+    # Atomic: a failed write (a full disk) leaves no half image and any old file whole.
+    save_bytes_file(target, data.tobytes(), "the annotated image", CliError)

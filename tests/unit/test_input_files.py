@@ -2,9 +2,9 @@
 
 import os
 import socket
-import threading
 
 import pytest
+from no_hang import call_within
 
 from rhino import files
 from rhino.config import load_config
@@ -22,27 +22,10 @@ from rhino.program import load_program
 from rhino.robotica import load_robotica
 
 
-def _within(seconds, fn, *args):
-    """fn(*args) on a thread; fails (instead of hanging the suite) if it blocks."""
-    outcome = {}
-
-    def run():
-        try:
-            outcome["value"] = fn(*args)
-        except Exception as exc:  # noqa: BLE001 - handed to the test
-            outcome["error"] = exc
-
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    thread.join(seconds)
-    assert not thread.is_alive(), f"{fn.__name__} blocked for {seconds} s"
-    return outcome
-
-
 def test_a_fifo_is_refused_at_once_not_opened(tmp_path):
     fifo = tmp_path / "prog.toml"
     os.mkfifo(fifo)
-    outcome = _within(5, read_text_file, fifo, "the program", "a TOML program", ValueError)
+    outcome = call_within(5, read_text_file, fifo, "the program", "a TOML program", ValueError)
     assert str(outcome["error"]) == f"{fifo}: a named pipe (FIFO), not a file (expected a TOML program)"
 
 
@@ -50,7 +33,7 @@ def test_a_fifo_swapped_in_after_the_check_is_caught_on_the_open_descriptor(tmp_
     fifo = tmp_path / "img.png"
     os.mkfifo(fifo)
     monkeypatch.setattr(files, "check_input_file", lambda *a, **k: None)  # lose the race
-    outcome = _within(5, open_input_file, fifo, "the image", "an image file", ValueError, MIB)
+    outcome = call_within(5, open_input_file, fifo, "the image", "an image file", ValueError, MIB)
     assert "a named pipe (FIFO), not a file" in str(outcome["error"])
 
 
@@ -108,7 +91,7 @@ def test_binary_data_is_not_text_even_when_it_decodes(tmp_path):
 def test_every_text_loader_refuses_fifos_devices_and_huge_files(tmp_path, load, expected):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
-    outcome = _within(5, load, fifo)
+    outcome = call_within(5, load, fifo)
     assert isinstance(outcome["error"], RhinoError)
     assert f"not a file (expected {expected})" in str(outcome["error"])
     with pytest.raises(RhinoError, match="/dev/zero: a character device, not a file"):

@@ -63,7 +63,7 @@ def test_unreadable_file_exits_2_with_a_message(tmp_path, capsys):
     assert main(["vision", str(broken)]) == 2
     assert "not an image" in capsys.readouterr().err
     code, data = _json(capsys, "vision", str(tmp_path / "missing.jpg"), "--json")
-    assert code == 2 and "no such file" in data["error"]
+    assert code == 2 and "No such file" in data["error"]
 
 
 def test_bad_options_are_refused(scene_png, tmp_path, capsys):
@@ -74,6 +74,6 @@ def test_bad_options_are_refused(scene_png, tmp_path, capsys):
         main(["vision", str(scene_png), "--min-area", "0"])
     capsys.readouterr()
     assert main(["vision", str(scene_png), "--roi", "900,900,950,950"]) == 2
-    assert "outside" in capsys.readouterr().err
+    assert "is not inside the image (480 rows, 640 cols)" in capsys.readouterr().err
     assert main(["vision", str(scene_png), "--out", str(tmp_path / "no" / "x.png")]) == 2
     assert "does not exist" in capsys.readouterr().err

@@ -85,7 +85,7 @@ def test_synthetic_camera_frames_count_up_and_follow_the_scene():
 
 
 def test_load_image_reports_each_kind_of_bad_file(tmp_path):
-    with pytest.raises(VisionError, match="no such file"):
+    with pytest.raises(VisionError, match="No such file"):
         load_image(tmp_path / "missing.png")
     with pytest.raises(VisionError, match="folder"):
         load_image(tmp_path)
