@@ -218,8 +218,8 @@ def check_image_bytes(data: bytes, name: str) -> ImageHeader | None:
             f"{name}: {w} x {h} px is larger than any camera this lab uses "
             f"(limit {MAX_IMAGE_SIDE_PX} x {MAX_IMAGE_SIDE_PX})"
         )
-    if header.truncated:
-        raise VisionError(f"{name}: truncated: the {header.format} file ends before its image does")
     if w == 0 or h == 0:
         raise VisionError(f"{name}: a {w} x {h} px image has no pixels")
+    if header.truncated:
+        raise VisionError(f"{name}: truncated: the {header.format} file ends before its image does")
     return header
