@@ -177,4 +177,4 @@ def test_a_frame_the_pipeline_cannot_take_is_reported_and_the_next_one_goes_on(t
     assert delivered.acquire(timeout=5) and delivered.acquire(timeout=5)
     worker.stop()
     assert worker.stats().produced == 2
-    assert problems[0] == f"{tmp_path / 'b.png'}: the file is empty"
+    assert problems[0] == f"{tmp_path / 'b.png'}: the file is empty (expected an image file)"
