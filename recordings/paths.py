@@ -1,80 +1,36 @@
 """Which paths a recording may be read from or written to: regular files only.
 
-A FIFO, a device or a directory is refused before anything reads or writes
-it: reading a FIFO blocks, `/dev/zero` never ends, and replacing `/dev/full`
-by a file (as root) breaks the system. Opening is non-blocking, and the
-kind is checked on the open file (fstat), so a path swapped in between
-cannot slip past.
+Reading goes through the project's one input-file opener
+(`rhino.files.open_input_file`: a FIFO, a device or a directory is refused
+before anything reads it, and again on the open descriptor). Writing a
+recovered file is checked here: replacing `/dev/full` by a file (as root)
+would break the system, and writing over the source would lose it.
 
-(The lead may merge this with the input-file helper of rhino/files.py.)
-
->>> file_kind(0o100644), file_kind(0o020666), file_kind(0o010600)
-('regular file', 'character device', 'FIFO')
 >>> import tempfile
 >>> try:
 ...     open_recording_file(tempfile.gettempdir())
 ... except RecordingError as exc:
 ...     print(str(exc).split(": ", 1)[1])
-is a directory, not a recording file
+a folder, not a file (expected an MCAP recording)
 """
 
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
-import stat
 from pathlib import Path
 from typing import BinaryIO
 
 from recordings.errors import RecordingError
+from rhino.files import GIB, non_file_kind, open_input_file
 
-_KINDS = (
-    (stat.S_ISREG, "regular file"),
-    (stat.S_ISDIR, "directory"),
-    (stat.S_ISFIFO, "FIFO"),
-    (stat.S_ISCHR, "character device"),
-    (stat.S_ISBLK, "block device"),
-    (stat.S_ISSOCK, "socket"),
-    (stat.S_ISLNK, "symbolic link"),
-)
-
-
-def file_kind(mode: int) -> str:
-    """What `st_mode` says the path is, in words."""
-    for test, name in _KINDS:
-        if test(mode):
-            return name
-    return "special file"
+# Larger than any session (about 1.2 GB an hour) a lab records.
+RECORDING_MAX_BYTES = 1024 * GIB
 
 
 def open_recording_file(path: str | Path) -> BinaryIO:
-    """Open `path` for reading; RecordingError unless it is an existing regular file.
-
-    Never blocks: a FIFO is opened with O_NONBLOCK and refused by its fstat.
-    """
-    p = Path(path)
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(p, flags)
-    except OSError as exc:
-        if exc.errno == errno.ENOENT:
-            raise RecordingError(f"{p}: no such file") from None
-        with contextlib.suppress(OSError):
-            kind = file_kind(os.stat(p).st_mode)
-            if kind != "regular file":  # a socket cannot be opened at all
-                raise RecordingError(f"{p}: is a {kind}, not a recording file") from None
-        raise RecordingError(f"{p}: cannot open: {exc.strerror or exc}") from None
-    try:
-        kind = file_kind(os.fstat(fd).st_mode)
-        if kind != "regular file":
-            raise RecordingError(f"{p}: is a {kind}, not a recording file")
-        if hasattr(os, "set_blocking"):
-            os.set_blocking(fd, True)
-        return os.fdopen(fd, "rb")
-    except BaseException:
-        os.close(fd)
-        raise
+    """Open `path` for reading; RecordingError unless it is an existing regular file. Never blocks."""
+    return open_input_file(path, "the recording", "an MCAP recording", RecordingError, RECORDING_MAX_BYTES)
 
 
 def check_output_path(output: Path, source: Path | None = None, *, force: bool = False) -> None:
@@ -93,7 +49,7 @@ def check_output_path(output: Path, source: Path | None = None, *, force: bool =
                 )
     parent = output.parent
     if not parent.is_dir():
-        what = "no such folder" if not os.path.lexists(parent) else f"is a {file_kind(os.stat(parent).st_mode)}"
+        what = "no such folder" if not os.path.lexists(parent) else f"is {non_file_kind(os.stat(parent).st_mode)}"
         raise RecordingError(f"{parent}: {what}; the recovered file cannot go to {output}")
     try:
         st = os.stat(output)
@@ -105,8 +61,8 @@ def check_output_path(output: Path, source: Path | None = None, *, force: bool =
         return
     except OSError as exc:
         raise RecordingError(f"{output}: cannot write there: {exc.strerror or exc}") from None
-    kind = file_kind(st.st_mode)
-    if kind != "regular file":
-        raise RecordingError(f"{output}: is a {kind}, not a file; give the path of a new .mcap file")
+    kind = non_file_kind(st.st_mode)
+    if kind is not None:
+        raise RecordingError(f"{output}: is {kind}, not a file; give the path of a new .mcap file")
     if not force:
         raise RecordingError(f"{output}: exists already; choose another name, or add --force to overwrite it")

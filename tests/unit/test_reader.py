@@ -157,9 +157,9 @@ def test_a_damaged_indexed_file_falls_back_to_a_scan():
 
 
 def test_open_names_a_missing_file_and_a_folder(tmp_path):
-    with pytest.raises(RecordingError, match="none.mcap: no such file"):
+    with pytest.raises(RecordingError, match="none.mcap: cannot read the recording: No such file or directory"):
         Recording.open(tmp_path / "none.mcap")
-    with pytest.raises(RecordingError, match="is a directory, not a recording file"):
+    with pytest.raises(RecordingError, match="a folder, not a file"):
         Recording.open(tmp_path)
 
 

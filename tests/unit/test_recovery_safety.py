@@ -191,12 +191,12 @@ def test_the_default_name_never_replaces_a_file(capsys, part, tmp_path):
 @pytest.mark.parametrize("kind", ["directory", "fifo", "device", "no-folder"])
 def test_recover_into_a_directory_a_fifo_or_a_device_is_refused(capsys, part, tmp_path, kind):
     if kind == "directory":
-        target, message = tmp_path, "is a directory"
+        target, message = tmp_path, "is a folder, not a file"
     elif kind == "fifo":
-        target, message = tmp_path / "pipe", "is a FIFO"
+        target, message = tmp_path / "pipe", "is a named pipe (FIFO), not a file"
         os.mkfifo(target)
     elif kind == "device":
-        target, message = "/dev/null", "is a character device"
+        target, message = "/dev/null", "is a character device, not a file"
     else:
         target, message = tmp_path / "nowhere" / "x.mcap", "no such folder"
     code, out, err = run(capsys, "recover", part, "-o", target, "--force")
@@ -305,8 +305,9 @@ def test_replay_refuses_a_header_only_or_unfinished_file_and_opens_no_app(capsys
 def not_files(tmp_path):
     fifo = tmp_path / "pipe.mcap"
     os.mkfifo(fifo)
-    return [(fifo, "is a FIFO, not a recording file"), (tmp_path, "is a directory, not a recording file"),
-            ("/dev/null", "is a character device, not a recording file")]
+    return [(fifo, "a named pipe (FIFO), not a file (expected an MCAP recording)"),
+            (tmp_path, "a folder, not a file (expected an MCAP recording)"),
+            ("/dev/null", "a character device, not a file (expected an MCAP recording)")]
 
 
 @pytest.mark.parametrize("command", ["info", "cat", "recover", "replay"])
