@@ -13,7 +13,9 @@ at (row, col)".
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import cv2
@@ -121,7 +123,9 @@ class VisionResult:
 
     The four views of the lab: `color` (the frame), `gray`, `thresholded`
     (objects black on white) and `objects_view` (each significant object in
-    its colour, crosshairs over the centroids).
+    its colour, crosshairs over the centroids). The last two, and the
+    full-frame `labels`, are drawn the first time they are asked for: a
+    camera frame whose views nobody shows costs only its analysis.
     """
 
     params: VisionParams
@@ -130,14 +134,11 @@ class VisionResult:
     histogram: NDArray[np.int64]  # over the ROI
     threshold: int | None  # objects are z <= threshold; None: nothing to split
     mask: ObjectMask
-    thresholded: GrayImage
     roi_rc: RoiRC
     components: Components  # of the ROI crop, before noise elimination
     min_area_px: int
     min_area_auto: bool
     objects: tuple[VisionObject, ...]
-    objects_view: BgrImage
-    labels: NDArray[np.int32]  # full frame, all components (0 background), before noise elimination
     color_memory: ColorMemory  # pass to the next frame for stable colours
     previous_memory: ColorMemory = field(repr=False)
 
@@ -147,6 +148,21 @@ class VisionResult:
             f"VisionResult({rows}x{cols}, threshold={self.threshold}, "
             f"objects={self.object_count}, noise={self.noise_count}, min_area_px={self.min_area_px})"
         )
+
+    @cached_property
+    def thresholded(self) -> GrayImage:
+        """The manual's thresholded image: objects black on white."""
+        return binarize(self.mask)
+
+    @cached_property
+    def labels(self) -> NDArray[np.int32]:
+        """Full frame, all components (0 background), before noise elimination."""
+        return _full_frame_labels(self.components.labels, self.roi_rc, self.gray.shape)
+
+    @cached_property
+    def objects_view(self) -> BgrImage:
+        """Each significant object in its colour on white, crosshairs over the centroids."""
+        return objects_image(self.labels, self.objects, self.components.count)
 
     @property
     def object_count(self) -> int:
@@ -158,14 +174,9 @@ class VisionResult:
         """Objects dropped as noise."""
         return self.components.count - len(self.objects)
 
-    def views(self) -> dict[str, np.ndarray]:
-        """The lab's four windows by name: color, gray, thresholded, objects."""
-        return {
-            "color": self.color,
-            "gray": self.gray,
-            "thresholded": self.thresholded,
-            "objects": self.objects_view,
-        }
+    def views(self) -> Mapping[str, np.ndarray]:
+        """The lab's four windows by name: color, gray, thresholded, objects (each drawn when read)."""
+        return _Views(self)
 
     def object_at(self, row: int, col: int) -> VisionObject | None:
         """The significant object covering pixel (row, col), or None (background, noise, outside)."""
@@ -182,7 +193,7 @@ class VisionResult:
         params = replace(self.params, min_area_px=min_area_px)
         return _finish(
             params, self.color, self.gray, self.histogram, self.threshold, self.mask,
-            self.thresholded, self.roi_rc, self.components, self.previous_memory,
+            self.roi_rc, self.components, self.previous_memory,
         )
 
     def walkthrough(self, roi_rc: RoiRC) -> LabelingTrace:
@@ -201,6 +212,24 @@ class VisionResult:
             "object_count": self.object_count,
             "objects": [obj.to_json() for obj in self.objects],
         }
+
+
+class _Views(Mapping[str, np.ndarray]):
+    """The four views of a result, each drawn the first time it is read."""
+
+    _ATTRIBUTES = {"color": "color", "gray": "gray", "thresholded": "thresholded", "objects": "objects_view"}
+
+    def __init__(self, result: VisionResult) -> None:
+        self._result = result
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return getattr(self._result, self._ATTRIBUTES[name])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._ATTRIBUTES)
+
+    def __len__(self) -> int:
+        return len(self._ATTRIBUTES)
 
 
 def _full_frame_labels(
@@ -251,10 +280,7 @@ def analyze(
         mask[r0 : r1 + 1, c0 : c1 + 1] = mask_roi
     components = label_components(np.ascontiguousarray(mask_roi), params.engine)
     color = image if image.ndim == 3 else to_bgr(image)
-    return _finish(
-        params, color, gray, hist, threshold, mask, binarize(mask), roi, components,
-        memory or ColorMemory(),
-    )
+    return _finish(params, color, gray, hist, threshold, mask, roi, components, memory or ColorMemory())
 
 
 def to_bgr(gray: GrayImage) -> BgrImage:
@@ -269,12 +295,11 @@ def _finish(
     hist: NDArray[np.int64],
     threshold: int | None,
     mask: ObjectMask,
-    thresholded: GrayImage,
     roi: RoiRC,
     components: Components,
     memory: ColorMemory,
 ) -> VisionResult:
-    """Noise elimination, colours and the objects view: the part a new noise threshold redoes."""
+    """Noise elimination and colours: the part a new noise threshold redoes."""
     r0, c0, r1, c1 = roi
     auto = params.min_area_px is None
     min_area = (
@@ -286,13 +311,10 @@ def _finish(
     offset = np.array([r0, c0], np.float64)
     colors, new_memory = assign_colors(components.centroid_rc[keep] + offset, memory)
     objects = object_table(components, keep, colors, (r0, c0))
-    labels = _full_frame_labels(components.labels, roi, gray.shape)
-    view = objects_image(labels, objects, components.count)
     return VisionResult(
         params=params, color=color, gray=gray, histogram=hist, threshold=threshold, mask=mask,
-        thresholded=thresholded, roi_rc=roi, components=components, min_area_px=min_area,
-        min_area_auto=auto, objects=objects, objects_view=view, labels=labels,
-        color_memory=new_memory, previous_memory=memory,
+        roi_rc=roi, components=components, min_area_px=min_area, min_area_auto=auto,
+        objects=objects, color_memory=new_memory, previous_memory=memory,
     )
 
 

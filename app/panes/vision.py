@@ -154,9 +154,8 @@ class VisionPane(Horizontal):
         """A new frame's result (or the same frame with a new noise threshold)."""
         self.result = result
         self.shown_count += 1
-        views = result.views()
-        for view, _ in VIEWS:
-            self.query_one(f"#view-{view}", ImageView).set_image(views[view])
+        if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
+            self._show_views(result)
         self._update_status()
         self.query_one("#vision-histogram", Static).update(
             histogram_text(result.histogram, result.threshold, 36, 5)
@@ -167,6 +166,12 @@ class VisionPane(Horizontal):
         self._update_table(result)
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk":
             self._update_walkthrough()
+
+    def _show_views(self, result: VisionResult) -> None:
+        """The four images; a view is drawn (by the pipeline) only when it is shown."""
+        views = result.views()
+        for view, _ in VIEWS:
+            self.query_one(f"#view-{view}", ImageView).set_image(views[view])
 
     def _update_status(self) -> None:
         r = self.result
@@ -302,6 +307,8 @@ class VisionPane(Horizontal):
         switcher = self.query_one("#vision-switcher", ContentSwitcher)
         if switcher.current == "vision-walk":
             switcher.current = "vision-views"
+            if self.result is not None:
+                self._show_views(self.result)
         else:
             switcher.current = "vision-walk"
             self._update_walkthrough()

@@ -1,8 +1,11 @@
 """Vision speed, side by side in one run, at 640x480 and 1920x1080, on one thread.
 
-Each contender starts from the same BGR frame of the synthetic camera (the
-default scene: six blocks on a pegboard, about 240 holes, noise) and ends
-with the objects and their centroids:
+Each contender starts from the same BGR frame and ends with the objects and
+their centroids. The frames: the synthetic camera's default scene (six blocks
+on a pegboard, about 240 holes, noise) at 640x480 and 1920x1080, and a dense
+pegboard at 640x480 (about 700 holes beside six blocks, under a lighting
+gradient), which is what a real photograph of the lab table looks like to the
+labeling: hundreds of small components, nearly all of them noise.
 
 - bare OpenCV: cvtColor, threshold with THRESH_OTSU, connectedComponentsWithStats
   (connectivity 4) and the area filter; nothing else.
@@ -30,13 +33,32 @@ from vision.synthetic import render_scene
 
 cv2.setNumThreads(1)
 
-SIZES = {"640x480": (480, 640), "1920x1080": (1080, 1920)}
+SIZES = {"640x480": (480, 640), "1920x1080": (1080, 1920), "pegboard 640x480": (480, 640)}
 _FRAMES: dict[str, np.ndarray] = {}
+BLOCKS_RC_BGR = [((60, 80), (40, 40, 200)), ((200, 300), (30, 110, 40)), ((320, 120), (190, 90, 40)),
+                 ((100, 450), (30, 30, 30)), ((350, 500), (20, 80, 160)), ((250, 40), (140, 40, 140))]
+
+
+def pegboard_frame(rows: int = 480, cols: int = 640, pitch_px: int = 20, seed: int = 0) -> np.ndarray:
+    """A light board drilled every `pitch_px` (holes of 5x5 px), six 44 px blocks, a gradient, noise."""
+    rng = np.random.default_rng(seed)
+    image = np.full((rows, cols, 3), (170, 175, 180), np.float32)
+    image += np.linspace(-15, 15, cols, dtype=np.float32)[None, :, None]
+    for r in range(8, rows - 8, pitch_px):
+        for c in range(8, cols - 8, pitch_px):
+            image[r : r + 5, c : c + 5] = (60, 55, 50)
+    for (r, c), bgr in BLOCKS_RC_BGR:
+        image[r : r + 44, c : c + 44] = bgr
+    image += rng.normal(0, 4, image.shape).astype(np.float32)
+    return np.clip(image, 0, 255).astype(np.uint8)
 
 
 def _frame(size: str) -> np.ndarray:
     if size not in _FRAMES:
-        _FRAMES[size] = render_scene(default_scene(*SIZES[size]), np.random.default_rng(0))
+        if size.startswith("pegboard"):
+            _FRAMES[size] = pegboard_frame(*SIZES[size])
+        else:
+            _FRAMES[size] = render_scene(default_scene(*SIZES[size]), np.random.default_rng(0))
     return _FRAMES[size]
 
 
@@ -94,6 +116,12 @@ def _interleaved_best_s(contenders: dict, number: int, rounds: int = 15) -> dict
     return best
 
 
+def test_the_pegboard_frame_is_hundreds_of_holes_and_six_blocks():
+    result = analyze(_frame("pegboard 640x480"))
+    assert result.components.count > 700
+    assert result.object_count == len(BLOCKS_RC_BGR)
+
+
 @pytest.mark.parametrize("size", SIZES)
 def test_bare_opencv(benchmark, size):
     frame = _frame(size)
@@ -128,7 +156,7 @@ def test_ratios(benchmark, size, capsys):
     benchmark(bare_opencv, frame, min_area)
     if benchmark.disabled:
         return
-    number = 10 if size == "640x480" else 2
+    number = 2 if size == "1920x1080" else 10
     contenders = {
         "bare": lambda: bare_opencv(frame, min_area),
         "ours_cv": lambda: ours(frame, "opencv"),

@@ -69,11 +69,8 @@ def test_unreadable_file_exits_2_with_a_message(tmp_path, capsys):
 
 
 def test_bad_options_are_refused(scene_png, tmp_path, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["vision", str(scene_png), "--roi", "1,2,3"])
-    assert exc.value.code == 2
-    with pytest.raises(SystemExit):
-        main(["vision", str(scene_png), "--min-area", "0"])
+    assert main(["vision", str(scene_png), "--roi", "1,2,3"]) == 2
+    assert main(["vision", str(scene_png), "--min-area", "0"]) == 2
     capsys.readouterr()
     assert main(["vision", str(scene_png), "--roi", "900,900,950,950"]) == 2
     assert "is not inside the image (480 rows, 640 cols)" in capsys.readouterr().err
@@ -92,9 +89,7 @@ def test_roi_takes_a_negative_first_value_and_refuses_one_outside_the_image(scen
         assert err.startswith("rhino-lab: region of interest ") and expected in err, err
     code, data = _json(capsys, "vision", str(scene_png), "--json", "--roi", "0,0,479,639")
     assert code == 0 and data["object_count"] == 4  # the whole image is inside
-    with pytest.raises(SystemExit) as exc:
-        main(["vision", str(scene_png), "--roi", "5,0,3,10"])
-    assert exc.value.code == 2
+    assert main(["vision", str(scene_png), "--roi", "5,0,3,10"]) == 2
     assert "expected R0,C0,R1,C1 with R0 <= R1 and C0 <= C1" in capsys.readouterr().err
 
 
