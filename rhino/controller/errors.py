@@ -1,12 +1,24 @@
-"""Typed errors of the serial controllers. Bad bytes are shown as they came.
+"""Typed errors of the serial controllers. Bad bytes are shown as they came, cut short.
 
 >>> str(ProtocolError("the F? answer is not a step count", b"\\x00"))
 "the F? answer is not a step count (raw bytes: b'\\\\x00')"
+>>> show_bytes(b"x" * 100)
+"b'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx'... (the first 40 of 100 bytes)"
 """
 
 from __future__ import annotations
 
 from rhino.errors import JointLimitError, RhinoError
+
+# Bytes shown in a message: enough to recognise noise, short enough to read.
+SHOWN_BYTES = 40
+
+
+def show_bytes(raw: bytes, limit: int = SHOWN_BYTES) -> str:
+    """`raw` repr'd, only its first `limit` bytes when it is longer (with the count)."""
+    if len(raw) <= limit:
+        return repr(bytes(raw))
+    return f"{bytes(raw[:limit])!r}... (the first {limit} of {len(raw)} bytes)"
 
 
 class ControllerError(RhinoError):
@@ -18,7 +30,7 @@ class ProtocolError(ControllerError):
 
     def __init__(self, message: str, raw: bytes = b"") -> None:
         self.raw = bytes(raw)
-        super().__init__(f"{message} (raw bytes: {self.raw!r})")
+        super().__init__(f"{message} (raw bytes: {show_bytes(self.raw)})")
 
 
 class Timeout(ControllerError):
@@ -26,7 +38,7 @@ class Timeout(ControllerError):
 
     def __init__(self, message: str, raw: bytes = b"") -> None:
         self.raw = bytes(raw)
-        super().__init__(f"{message} (raw bytes so far: {self.raw!r})")
+        super().__init__(f"{message} (raw bytes so far: {show_bytes(self.raw)})")
 
 
 class DeviceLost(ControllerError):

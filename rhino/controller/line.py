@@ -24,6 +24,10 @@ import serial
 from rhino.controller.errors import DeviceLost, ProtocolError, Timeout
 
 CR = b"\r"
+# A resync gives up on a line that is not quiet after this many bytes or reply timeouts:
+# late answers are a few bytes; more is noise (a wrong baud rate, a wrong device).
+DRAIN_MAX_BYTES = 1024
+DRAIN_TIMEOUTS = 3
 
 
 def _char_s(port) -> float:
@@ -42,6 +46,7 @@ class SerialLine:
         self.chars = 0
         self.exchanges = 0
         self.waited_s = 0.0
+        self.last_command = b""
         # Told of every command and its reply (b"" for none), e.g. to record them.
         self.on_exchange: Callable[[bytes, bytes], None] | None = None
 
@@ -87,12 +92,13 @@ class SerialLine:
         except (serial.SerialException, OSError, ValueError, AttributeError):
             return
         if waiting:
-            raw = self.read(waiting)
+            raw = self.read(min(int(waiting), DRAIN_MAX_BYTES))
             raise ProtocolError(f"unexpected bytes from the controller before {command!r}", raw)
 
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
         """Send a command; read exactly `reply_size` bytes or raise Timeout."""
         self.exchanges += 1
+        self.last_command = command
         self._no_strays(command)
         self.write(command)
         raw = self.read(reply_size)
@@ -102,8 +108,13 @@ class SerialLine:
         return raw
 
     def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
-        """Send a command; read up to and including CR, or raise Timeout."""
+        """Send a command; read up to and including CR, or raise Timeout.
+
+        Bounded by bytes (`max_size`) and by time (twice the reply timeout), so a
+        peer that trickles or floods cannot hold the line.
+        """
         self.exchanges += 1
+        self.last_command = command
         self._no_strays(command)
         self.write(command)
         raw = bytearray()
@@ -119,28 +130,58 @@ class SerialLine:
             if time.monotonic() > deadline:
                 break
         self._told(command, bytes(raw))
+        if len(raw) >= max_size:
+            raise ProtocolError(f"the answer to {command!r} runs past {max_size} bytes without a CR", bytes(raw))
         raise Timeout(f"no CR-ended answer to {command!r} within {self.reply_timeout_s:g} s", bytes(raw))
 
     def send(self, command: bytes) -> None:
         """A command that gets no answer (Mark III moves)."""
         self.exchanges += 1
+        self.last_command = command
         self.write(command)
         self._told(command, b"")
 
     def discard_input(self) -> None:
-        try:
-            self.port.reset_input_buffer()
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise self._lost(exc) from None
+        """Drop the input waiting now, at most `DRAIN_MAX_BYTES` of it.
+
+        Not pyserial's `reset_input_buffer`: on a socket:// port it reads for as
+        long as bytes keep coming, so a flooding peer would hold it for ever.
+        """
+        dropped = 0
+        while dropped < DRAIN_MAX_BYTES:
+            try:
+                waiting = int(self.port.in_waiting)
+            except (serial.SerialException, OSError, ValueError) as exc:
+                raise self._lost(exc) from None
+            if waiting <= 0:
+                return
+            chunk = self.read(min(waiting, DRAIN_MAX_BYTES - dropped))
+            if not chunk:
+                return
+            dropped += len(chunk)
 
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.
 
         The lone CR only ever completes a line the device already holds. Input
         is drained until the line has been quiet for a reply timeout, so a late
-        answer cannot be taken for the next one.
+        answer cannot be taken for the next one. A line that does not go quiet
+        within `DRAIN_TIMEOUTS` reply timeouts or `DRAIN_MAX_BYTES` is noise:
+        ProtocolError, showing what came.
         """
         self.write(CR)
-        while self.read(64):  # the port's timeout is the reply timeout
-            pass
+        budget_s = max(self.reply_timeout_s, 0.05) * DRAIN_TIMEOUTS
+        deadline = time.monotonic() + budget_s
+        noise = bytearray()
+        while chunk := self.read(64):  # the port's timeout is the reply timeout
+            noise += chunk
+            flooded = len(noise) >= DRAIN_MAX_BYTES
+            if flooded or time.monotonic() > deadline:
+                what = f" to {self.last_command!r}" if self.last_command else ""
+                how = "without a pause" if flooded else f"and kept coming for {budget_s:g} s"
+                raise ProtocolError(
+                    f"no reply{what} within {self.reply_timeout_s:g} s: {len(noise)} bytes of noise arrived "
+                    f"{how} (is it a Rhino controller, at 9600 baud 7E2?)",
+                    bytes(noise),
+                )
         self.discard_input()
