@@ -84,42 +84,85 @@ def _port_url(args: argparse.Namespace) -> str:
 
 
 def _act(ctx: CliContext, what: str, action) -> int:
-    """Open the controller, do `action`, print the status; the session is recorded."""
+    """Open the controller, do `action`, print the status; the session is recorded.
+
+    SIGINT, SIGTERM and SIGHUP stop the arm and finish the recording (app.cli.signals).
+    """
     from app.cli.recording_cmds import record_session
+    from app.cli.signals import Interrupted, SignalStop
     from rhino.bus import COMMAND, ENCODERS, LOG, Bus
-    from rhino.controller import open_controller
+    from rhino.controller import Stopped, open_controller
     from rhino.messages import ControllerCommand, EncoderState, LogLine
 
     args = ctx.args
     url = _port_url(args)
     bus = Bus()
-    with record_session(ctx, bus, protocol=args.protocol, port=url, command=what):
+    opened: list = []
+    watch = SignalStop(lambda: [c.stop_requested.set() for c in opened])
+    with watch, record_session(ctx, bus, protocol=args.protocol, port=url, command=what):
         try:
             controller = open_controller(url, args.protocol, ctx.config)
         except RhinoError as exc:
             bus.publish(LOG, LogLine(f"cannot open {url}: {exc}", "error"))
             raise CliError(str(exc) + _protocol_hint(exc, args.protocol)) from None
+        except Interrupted as exc:
+            return _signalled(ctx, bus, what, exc.signum, "before anything moved")
+        opened.append(controller)
 
         def on_exchange(command: bytes, reply: bytes) -> None:
             bus.publish(COMMAND, ControllerCommand.from_exchange(command, reply, "cli", args.protocol))
 
         controller.line.on_exchange = on_exchange
         try:
+            if watch.signum is not None:
+                return _signalled(ctx, bus, what, watch.signum, "before anything moved")
             if action is not None:
                 try:
                     action(controller)
+                except Interrupted as exc:
+                    _stop_quietly(controller)
+                    return _signalled(ctx, bus, what, exc.signum, "a stop was sent; the arm may not have halted")
                 except RhinoError as exc:
+                    if watch.signum is not None:
+                        how = "every motor halted where it was" if isinstance(exc, Stopped) else str(exc)
+                        return _signalled(ctx, bus, what, watch.signum, f"stopped the arm ({how})")
                     bus.publish(LOG, LogLine(f"{what}: {exc}", "error"))
                     raise CliError(f"{what}: {exc}") from None
+                if watch.signum is not None:
+                    return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
             try:
                 status = controller.status()
             except RhinoError as exc:
                 raise CliError(f"status: {exc}{_protocol_hint(exc, args.protocol)}") from None
             bus.publish(ENCODERS, EncoderState.from_status(status, MOTOR_LETTERS))
             bus.publish(LOG, LogLine(f"{what}: done"))
+            if watch.signum is not None:  # it came during the status read: the action was done
+                return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
         finally:
             controller.close()
     return ctx.emit(status.to_json(), _status_text(status, what))
+
+
+def _signalled(ctx: CliContext, bus, what: str, signum: int, outcome: str) -> int:
+    """Say which signal ended `what` and how the arm was left; 128 + signo."""
+    from app.cli.signals import exit_status, say, signal_name
+    from rhino.bus import LOG
+    from rhino.messages import LogLine
+
+    message = f"{what}: {signal_name(signum)}: {outcome}"
+    bus.publish(LOG, LogLine(message, "error"))
+    if ctx.json:
+        ctx.fail(message)
+    else:
+        say(message)
+    return exit_status(signum)
+
+
+def _stop_quietly(controller) -> None:
+    try:
+        controller.stop()
+    except RhinoError:
+        pass
 
 
 def _protocol_hint(exc: Exception, protocol: str) -> str:
