@@ -5,15 +5,14 @@ blocks standing at the start base; its tower bases are the scene's, computed
 through IK. On a real robot give `--bases FILE` (bases taught with the pendant,
 or world coordinates). Exits 0 only when the tower stands at the destination
 (on the simulator: as its world shows it; on a robot: every move was made).
-The session is recorded like the other robot commands; Ctrl-C stops the arm.
+The session is recorded like the other robot commands; Ctrl-C, SIGTERM or
+SIGHUP stops the arm, finishes the recording and exits 128 + the signal number.
 """
 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
 from dataclasses import replace
 
 from app.cli.context import CliContext, CliError
@@ -48,22 +47,10 @@ def _payload(state, truth, scene) -> dict:
     return {"moves": state.moves_done, "violations": violations, "final_towers": [list(t) for t in towers]}
 
 
-def _stop_on_signals(runner) -> dict:
-    """Ctrl-C or SIGTERM stops the arm and lets the recording finish; returns the old handlers.
-
-    Explicit handlers: a background job may have inherited SIGINT ignored.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    previous = {}
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        previous[signum] = signal.signal(signum, lambda n, f: runner.stop())
-    return previous
-
-
 def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.recording_cmds import record_session
+    from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.session import SessionBus
     from rhino.controller import open_controller
     from rhino.hanoi import check_request
@@ -109,30 +96,44 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     def on_state(state) -> None:
         session.bus.publish(PROGRAM, state.program_run())
         if not ctx.json and state.state == "running" and state.phase in ("start", "approach", "soft home"):
-            print(f"hanoi: {state.message}", file=sys.stderr, flush=True)
+            try:
+                print(f"hanoi: {state.message}", file=sys.stderr, flush=True)
+            except (OSError, ValueError):  # the terminal went away (SIGHUP): the run stops on its own
+                pass
 
     command = f"hanoi --from {args.start} --to {args.destination} --blocks {args.blocks}"
+    runners: list = []
+    watch = SignalStop(lambda: [r.stop() for r in runners])
     try:
-        with record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
-                            command=command):
+        with watch, record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
+                                   command=command):
             service.start()
             runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
-            previous = _stop_on_signals(runner)
-            runner.start()
-            try:
-                state = runner.wait()
-            except KeyboardInterrupt:
-                runner.stop()
-                state = runner.wait(timeout=10)
-            finally:
-                for signum, handler in previous.items():
-                    signal.signal(signum, handler)
+            runners.append(runner)
+            if watch.signum is None:
+                runner.start()
+                try:
+                    state = runner.wait()
+                except Interrupted:
+                    runner.stop()
+                    state = runner.wait(timeout=10)
+            else:
+                state = runner.state
             truth = controller.simulator.ground_truth() if controller.simulator is not None else None
     finally:
         service.close()
         if own_sim is not None:
             forget_simulator(own_sim.name)
     payload = _payload(state, truth, config.scene)
+    if watch.signum is not None and state.state != "done":
+        how = {"stopped": "stopped the arm", "idle": "before anything moved"}.get(
+            state.state, "the arm may still be moving")
+        payload["error"] = f"hanoi: {watch.name}: {how} ({state.message})"
+        if ctx.json:
+            ctx.emit(payload, "")
+        else:
+            say(payload["error"])
+        return exit_status(watch.signum)
     if state.state != "done":
         payload["error"] = state.message
         if ctx.json:
