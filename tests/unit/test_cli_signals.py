@@ -62,10 +62,10 @@ def test_a_signal_during_hanoi_stops_the_arm_and_finishes_the_recording(tmp_path
         proc.kill()
     err = "".join(before) + rest
     assert code == 128 + signum, err
-    assert "Traceback" not in err
+    assert "Traceback" not in err, err
     name = signal.Signals(signum).name
-    assert f"rhino-lab: hanoi: {name}: stopped the arm" in err
-    assert "recorded this session in" in err
+    assert f"rhino-lab: hanoi: {name}: stopped the arm" in err, err
+    assert "recorded this session in" in err, err
     _finished_recording(tmp_path)
 
 
