@@ -105,6 +105,9 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
         raise CliError(f"cannot replay: {exc}") from None
     except RhinoError as exc:
         raise CliError(f"cannot open the robot at {controller_url(settings)}: {exc}") from None
+    from app.cli.signals import exit_app_on_signals
+
+    exit_app_on_signals(app)  # SIGTERM/SIGHUP quit as q does: the arm stopped, the recording finished
     app.run()
     if app.exit_message:
         print(app.exit_message)

@@ -78,8 +78,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _port_url(args: argparse.Namespace) -> str:
+    """The port to open; a bad `--port` is refused here, before anything is recorded or opened."""
     from app.main import robot_url
+    from rhino.controller import check_port_url
 
+    if args.port is not None:
+        try:
+            check_port_url(args.port, args.protocol)
+        except RhinoError as exc:
+            raise CliError(str(exc)) from None
     return robot_url(args.port, args.sim_clock)
 
 

@@ -75,7 +75,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         raise CliError("hanoi: on a real robot give --bases FILE (tower bases taught with the pendant, or their "
                        "world x, y); the default bases are the simulator's scene")
     else:
-        url = _port_url(args)
+        url = _port_url(args)  # a bad --port is refused before anything is opened
     try:
         bases = load_bases(args.bases) if args.bases else default_bases(config.scene)
         positions = resolve_positions(bases, config, args.blocks)

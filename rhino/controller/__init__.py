@@ -27,6 +27,7 @@ from rhino.controller.errors import (
     Stopped,
     Timeout,
 )
+from rhino.controller.ports import PortUrlError, check_port_url, describe_open_error
 
 HANDLER_PACKAGE = "rhino.sim.urlhandlers"
 if HANDLER_PACKAGE not in serial.protocol_handler_packages:
@@ -55,7 +56,12 @@ def controller_class(protocol: str) -> type[Controller]:
 
 
 def open_port(url: str, protocol: str, config: RobotConfig):
-    """The pyserial port at 9600 baud, 7 data bits, even parity, 2 stop bits."""
+    """The pyserial port at 9600 baud, 7 data bits, even parity, 2 stop bits.
+
+    The URL is checked first (`rhino.controller.ports`): a bad one raises
+    PortUrlError saying what a valid one looks like, and nothing is opened.
+    """
+    check_port_url(url, protocol)
     if url.startswith("rhinosim://"):
         url = _ensure_simulator(_with_protocol(url, protocol), config)
     try:
@@ -68,8 +74,8 @@ def open_port(url: str, protocol: str, config: RobotConfig):
             timeout=config.controller.reply_timeout_s,
             write_timeout=2.0,
         )
-    except (serial.SerialException, OSError, ValueError, *_TERMIOS_ERRORS) as exc:
-        raise DeviceLost(f"cannot open the controller port {url}: {exc}") from None
+    except (serial.SerialException, OSError, ValueError, KeyError, *_TERMIOS_ERRORS) as exc:
+        raise DeviceLost(describe_open_error(url, exc)) from None
 
 
 def open_controller(url: str, protocol: str, config: RobotConfig) -> Controller:
@@ -115,11 +121,13 @@ __all__ = [
     "DeviceLost",
     "LimitRefused",
     "MotorStalled",
+    "PortUrlError",
     "ProtocolError",
     "Stopped",
     "Timeout",
     "controller_class",
     "limit_problems",
     "open_controller",
+    "check_port_url",
     "open_port",
 ]

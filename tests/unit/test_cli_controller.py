@@ -60,7 +60,7 @@ def test_jog_grip_ungrip_and_home(capsys):
 
 def test_a_port_that_does_not_exist(capsys):
     code, _, err = run(capsys, "--port", "/dev/does-not-exist", "status")
-    assert code == 2 and "cannot open the controller port /dev/does-not-exist" in err
+    assert code == 2 and "/dev/does-not-exist: no such device (is the controller plugged in" in err
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="pseudo-terminals are POSIX")

@@ -18,6 +18,7 @@ True
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from urllib.parse import parse_qs, urlsplit
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
@@ -26,6 +27,58 @@ from rhino.sim.link import LineDisconnected, SimLink, char_time_s
 from rhino.sim.simulator import Simulator, create_simulator, get_simulator
 
 _PARITY = {"N": "N", "E": "E", "O": "O", "M": "M", "S": "S"}
+
+
+KNOWN_OPTIONS = ("protocol", "clock", "drop", "corrupt", "delay", "delay_ms", "seed")
+FORM = "rhinosim://[NAME][?protocol=mark3|mark4&clock=real|fast]"
+
+
+@dataclass(frozen=True)
+class UrlOptions:
+    name: str | None
+    protocol: str
+    clock: str
+    protocol_given: bool
+    faults: dict = field(default_factory=dict)  # FaultInjector.configure's fractions; {} for none
+    seed: int | None = None
+
+
+def parse_url(url: str) -> UrlOptions:
+    """The options of a `rhinosim://` URL; ValueError says what is wrong and what is expected.
+
+    >>> parse_url("rhinosim://lab?clock=fast").clock
+    'fast'
+    >>> parse_url("rhinosim://?protocol=mark9")
+    Traceback (most recent call last):
+    ValueError: rhinosim://?protocol=mark9: protocol must be "mark3" or "mark4", got "mark9"
+    """
+    parts = urlsplit(url)
+    if parts.scheme != "rhinosim":
+        raise ValueError(f"expected {FORM}, got {url!r}")
+    query = {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
+    unknown = sorted(set(query) - set(KNOWN_OPTIONS))
+    if unknown:
+        raise ValueError(f"{url}: unknown option {unknown[0]!r} (known: {', '.join(sorted(KNOWN_OPTIONS))})")
+    protocol = query.get("protocol", "mark3")
+    if protocol not in ("mark3", "mark4"):
+        raise ValueError(f'{url}: protocol must be "mark3" or "mark4", got "{protocol}"')
+    clock = query.get("clock", "real")
+    if clock not in ("real", "fast"):
+        raise ValueError(f'{url}: clock must be "real" or "fast", got "{clock}"')
+    try:
+        fractions = {
+            "drop_fraction": float(query.get("drop", 0)),
+            "corrupt_fraction": float(query.get("corrupt", 0)),
+            "delay_fraction": float(query.get("delay", 0)),
+        }
+        delay_s = float(query.get("delay_ms", 50)) / 1000.0
+        seed = int(query["seed"]) if "seed" in query else None
+    except ValueError:
+        raise ValueError(f"{url}: drop, corrupt, delay and delay_ms are numbers, seed a whole number") from None
+    if not all(0.0 <= v <= 1.0 for v in fractions.values()) or not 0.0 <= delay_s < 3600:
+        raise ValueError(f"{url}: drop, corrupt and delay must be between 0 and 1, delay_ms at least 0")
+    faults = {**fractions, "delay_s": delay_s} if any(fractions.values()) or seed is not None else {}
+    return UrlOptions(parts.netloc or None, protocol, clock, "protocol" in query, faults, seed)
 
 
 class Serial(SerialBase):
@@ -55,40 +108,19 @@ class Serial(SerialBase):
             self.link.char_ns = int(self._char_s() * 1e9)
 
     def _from_url(self, url: str) -> tuple[Simulator, str]:
-        parts = urlsplit(url)
-        if parts.scheme != "rhinosim":
-            raise SerialException(f'expected a URL "rhinosim://[NAME]?protocol=mark3", got {url!r}')
         try:
-            query = {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
+            options = parse_url(url)
         except ValueError as exc:
-            raise SerialException(f"{url}: {exc}") from None
-        known = {"protocol", "clock", "drop", "corrupt", "delay", "delay_ms", "seed"}
-        unknown = sorted(set(query) - known)
-        if unknown:
-            raise SerialException(f"{url}: unknown option {unknown[0]!r} (known: {', '.join(sorted(known))})")
-        protocol = query.get("protocol", "mark3")
-        if protocol not in ("mark3", "mark4"):
-            raise SerialException(f'{url}: protocol must be "mark3" or "mark4", got "{protocol}"')
-        clock = query.get("clock", "real")
-        if clock not in ("real", "fast"):
-            raise SerialException(f'{url}: clock must be "real" or "fast", got "{clock}"')
-        name = parts.netloc or None
-        sim = get_simulator(name) if name else None
+            raise SerialException(str(exc)) from None
+        sim = get_simulator(options.name) if options.name else None
         if sim is None:
-            sim = create_simulator(name=name, clock=clock)
-        try:
-            faults = {
-                "drop_fraction": float(query.get("drop", 0)),
-                "corrupt_fraction": float(query.get("corrupt", 0)),
-                "delay_fraction": float(query.get("delay", 0)),
-                "delay_s": float(query.get("delay_ms", 50)) / 1000.0,
-            }
-            seed = int(query["seed"]) if "seed" in query else None
-            if any(v for k, v in faults.items() if k != "delay_s") or seed is not None:
-                sim.faults.configure(**faults, seed=seed)
-        except ValueError as exc:
-            raise SerialException(f"{url}: {exc}") from None
-        return sim, protocol
+            sim = create_simulator(name=options.name, clock=options.clock)
+        if options.faults:
+            try:
+                sim.faults.configure(**options.faults, seed=options.seed)
+            except ValueError as exc:
+                raise SerialException(f"{url}: {exc}") from None
+        return sim, options.protocol
 
     def close(self) -> None:
         if self.link is not None:
