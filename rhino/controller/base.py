@@ -27,6 +27,10 @@ from rhino.errors import RhinoError
 
 T = TypeVar("T")
 
+# No Rhino motor travels this far (the XR-4's waist: ~1200 counts a turn). A target
+# or a reading beyond it is a typo or a garbled line, not a place to go.
+MAX_COUNTS = 100_000
+
 # Which joint each motor's encoder is read as, for messages (the joint it drives last).
 _JOINT_NAMES = {1: "theta1", 2: "theta2", 3: "theta3", 4: "theta4", 5: "theta5"}
 
@@ -94,6 +98,11 @@ def check_motor_letters(targets: Mapping[str, int]) -> None:
             raise RhinoError(f'unknown motor "{m}": expected one of A, B, C, D, E, F')
         if isinstance(n, bool) or not isinstance(n, int):
             raise RhinoError(f"motor {m}: expected a whole number of counts, got {n!r}")
+        if abs(n) > MAX_COUNTS:
+            raise RhinoError(
+                f"refused, nothing sent: motor {m} to {n} counts is beyond any motor's travel "
+                f"(at most {MAX_COUNTS} counts either way)"
+            )
 
 
 class Controller(abc.ABC):

@@ -18,8 +18,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
-from rhino.controller.base import Controller, ControllerStatus
-from rhino.controller.errors import ControllerError, MotorStalled, Stopped, Timeout
+from rhino.controller.base import MAX_COUNTS, Controller, ControllerStatus
+from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped, Timeout
 from rhino.controller.line import SerialLine
 from rhino.controller.mark4_protocol import (
     STALL_BASE,
@@ -60,9 +60,20 @@ class Mark4Controller(Controller):
             raise ControllerError(f"the controller refused {cmd!r}: {error_text(code)} (code {code})")
 
     def _position(self, m: str) -> int:
-        counts = int(round(self._query(command("PA", m)) / self.scale))
+        counts = int(round(self._query(command("PA", m), self._parse_position) / self.scale))
         self.known_counts[m] = counts
         return counts
+
+    def _parse_position(self, raw: bytes, sent: bytes) -> int:
+        """A position of valid form but beyond any travel is a garbled answer (and is asked again)."""
+        value = parse_decimal(raw, sent)
+        if abs(value) > MAX_COUNTS * self.scale:
+            raise ProtocolError(
+                f"the answer to {sent!r} is {value}, beyond any motor's travel "
+                f"({MAX_COUNTS * self.scale} at most)",
+                raw,
+            )
+        return value
 
     def _moving(self) -> tuple[str, ...]:
         self.known_moving = bitmask_letters(self._query(command("SA"), parse_bitmask))

@@ -100,3 +100,25 @@ def test_a_controller_error_is_what_the_cli_catches(config):
     with NoisyPeer(flood(b"\r")) as peer:
         out = bounded(lambda: _open_and(peer.url, "mark4", config, lambda c: c.status()))
     assert isinstance(out["error"], ControllerError)
+
+
+def test_a_position_beyond_any_travel_is_a_protocol_error(config):
+    # Valid form (7 digits and CR), absurd value: not believed, not shown as the arm's place.
+    with NoisyPeer(answer(b"9999999\r")) as peer:
+        out = bounded(lambda: _open_and(peer.url, "mark4", quick(config), lambda c: c.read_counts()))
+    assert isinstance(out["error"], ProtocolError)
+    assert "is 9999999, beyond any motor's travel" in str(out["error"])
+
+
+def test_a_huge_jog_is_refused_even_without_joint_limits(sim, protocol, config):
+    from rhino.errors import RhinoError
+
+    free = replace(config, limits_deg=None)  # as with --dh FILE: no joint limits to refuse it
+    c = open_controller(sim.url(protocol), protocol, free)
+    try:
+        out = bounded(lambda: c.jog("F", 10**12), deadline_s=5)
+        assert isinstance(out["error"], RhinoError)
+        assert "beyond any motor's travel" in str(out["error"]) and "nothing sent" in str(out["error"])
+        assert c.read_counts()["F"] == 0
+    finally:
+        c.close()
