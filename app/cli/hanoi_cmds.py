@@ -47,6 +47,16 @@ def _payload(state, truth, scene) -> dict:
     return {"moves": state.moves_done, "violations": violations, "final_towers": [list(t) for t in towers]}
 
 
+def _wait_interruptibly(runner):
+    """The runner's final state. Waited for in short steps: a signal the kernel hands to
+    another thread runs its Python handler only when the main thread wakes."""
+    from rhino.hanoi_runner import FINISHED
+
+    while (state := runner.wait(timeout=0.1)).state not in FINISHED:
+        pass
+    return state
+
+
 def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.recording_cmds import record_session
@@ -113,7 +123,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
             if watch.signum is None:
                 runner.start()
                 try:
-                    state = runner.wait()
+                    state = _wait_interruptibly(runner)
                 except Interrupted:
                     runner.stop()
                     state = runner.wait(timeout=10)
@@ -126,8 +136,9 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
             forget_simulator(own_sim.name)
     payload = _payload(state, truth, config.scene)
     if watch.signum is not None and state.state != "done":
-        how = {"stopped": "stopped the arm", "idle": "before anything moved"}.get(
-            state.state, "the arm may still be moving")
+        # A finished run sends nothing more, and its motion was halted by the stop.
+        how = {"idle": "before anything moved", "running": "the arm may still be moving",
+               "paused": "the arm may still be moving"}.get(state.state, "stopped the arm")
         payload["error"] = f"hanoi: {watch.name}: {how} ({state.message})"
         if ctx.json:
             ctx.emit(payload, "")
