@@ -13,6 +13,7 @@ A `RobotConfig` is loaded from TOML; the XR-4 file ships with the package.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -23,6 +24,16 @@ from rhino.config_sections import ControllerConfig, SceneConfig, SimConfig
 from rhino.dh import DHRow, DHTable
 from rhino.errors import ConfigError
 from rhino.files import read_text_file
+from rhino.numbers import (
+    ANGLE_DEG,
+    COUNTS,
+    COUNTS_PER_DEG,
+    LENGTH_CM,
+    MAX_FILE_CHARS,
+    SPEED_COUNTS_PER_S,
+    Range,
+    short,
+)
 
 MOTOR_LETTERS = ("A", "B", "C", "D", "E", "F")
 JOINT_MOTORS = ("B", "C", "D", "E", "F")
@@ -75,7 +86,14 @@ class RobotConfig:
         """The same robot with another DH table and no joint limits.
 
         A Robotica file carries no limits, so only the lab's input ranges apply.
+        The motors follow joints 1..5, so the table must have 5 joints.
         """
+        if table.dof != self.dh.dof:
+            raise ConfigError(
+                f"{table.source}: DOF={table.dof}, but {self.name} has {self.dh.dof} joints "
+                f"(motors {', '.join(self.motors)}); a DH table that replaces its own needs "
+                f"DOF={self.dh.dof}"
+            )
         return RobotConfig(
             name=self.name,
             source=f"{self.source} + {table.source}",
@@ -99,7 +117,7 @@ class _Reader:
         self.file_name = file_name
 
     def fail(self, key: str, expected: str, got: Any) -> ConfigError:
-        shown = f'"{got}"' if isinstance(got, str) else repr(got)
+        shown = f'"{got}"' if isinstance(got, str) else short(got) if isinstance(got, int | float) else repr(got)
         if got is _MISSING:
             shown = "nothing (the key is missing)"
         return ConfigError(f"{self.file_name}: {key}: expected {expected}, got {shown}")
@@ -111,16 +129,32 @@ class _Reader:
             raise self.fail(path, _EXPECTED.get(key, "a value"), _MISSING)
         return table[key]
 
-    def number(self, table: dict, key: str, path: str) -> float:
+    def only(self, table: Any, path: str, allowed: tuple[str, ...]) -> None:
+        """Refuse keys the reader does not know: a typo would silently mean a default."""
+        if not isinstance(table, dict):
+            raise self.fail(path, "a table", table)
+        unknown = [k for k in table if k not in allowed]
+        if unknown:
+            raise ConfigError(
+                f"{self.file_name}: {path}.{unknown[0]}: unknown key; expected one of {', '.join(allowed)}"
+            )
+
+    def number(self, table: dict, key: str, path: str, bounds: Range | None = None) -> float:
+        """A finite number (TOML allows nan and inf), within `bounds` if given."""
         value = self.get(table, key, path)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(path, "a number", value)
+            raise self.fail(path, bounds.describe() if bounds else "a number", value)
+        if not math.isfinite(value) or (bounds is not None and not bounds.contains(value)):
+            raise self.fail(path, bounds.describe() if bounds else "a finite number", value)
         return float(value)
 
-    def integer(self, table: dict, key: str, path: str) -> int:
+    def integer(self, table: dict, key: str, path: str, bounds: Range | None = None) -> int:
         value = self.get(table, key, path)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(path, "a whole number", value)
+        if bounds is not None and not bounds.contains(value):
+            unit = f" {bounds.unit}" if bounds.unit else ""
+            raise self.fail(path, f"a whole number from {short(bounds.low)} to {short(bounds.high)}{unit}", value)
         return value
 
     def text(self, table: dict, key: str, path: str) -> str:
@@ -129,15 +163,12 @@ class _Reader:
             raise self.fail(path, "a string", value)
         return value
 
-    def numbers(self, table: dict, key: str, path: str, length: int) -> tuple[float, ...]:
+    def numbers(self, table: dict, key: str, path: str, length: int, bounds: Range) -> tuple[float, ...]:
         value = self.get(table, key, path)
         expected = f"a list of {length} numbers"
         if not isinstance(value, list) or len(value) != length:
             raise self.fail(path, expected, value)
-        for item in value:
-            if isinstance(item, bool) or not isinstance(item, int | float):
-                raise self.fail(path, expected, value)
-        return tuple(float(v) for v in value)
+        return tuple(self.number(dict(enumerate(value)), i, f"{path}[{i}]", bounds) for i in range(length))
 
 
 _MISSING = object()
@@ -151,82 +182,167 @@ _EXPECTED = {
     "home_deg": "a list of 5 numbers",
     "base_origin_cm": "a list of 3 numbers",
 }
+_TOP_KEYS = ("name", "dh", "joints", "motors", "gripper", "world", "controller", "sim", "scene")
+_DH_KEYS = ("a_cm", "alpha_deg", "d_cm", "theta_offset_deg")
+_MOTOR_KEYS = ("drives", "follows", "counts_per_deg", "speed_counts_per_s")
+_GRIPPER_KEYS = ("motor", "open_counts", "closed_counts", "speed_counts_per_s")
+# The gripper's motor: every other letter drives a joint (the vendor's wiring).
+GRIPPER_MOTORS = tuple(m for m in MOTOR_LETTERS if m not in JOINT_MOTORS)
 
 
-def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
-    """Parse a robot config from TOML text; errors name the file and key."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file_name}: not valid TOML: {exc}") from None
-    r = _Reader(file_name)
-
-    name = r.text(data, "name", "name")
-
+def _parse_dh(r: _Reader, data: dict, file_name: str) -> DHTable:
     rows_raw = r.get(data, "dh", "dh")
     if not isinstance(rows_raw, list) or len(rows_raw) != JOINT_COUNT:
-        raise r.fail("dh", f"{JOINT_COUNT} [[dh]] rows", rows_raw)
+        shown = f"{len(rows_raw)} rows" if isinstance(rows_raw, list) else rows_raw
+        raise r.fail("dh", f"{JOINT_COUNT} [[dh]] rows (one a joint)", shown)
     rows = []
     for index, row in enumerate(rows_raw):
         path = f"dh[{index}]"
+        r.only(row, path, _DH_KEYS)
         offset = 0.0
-        if isinstance(row, dict) and "theta_offset_deg" in row:
-            offset = r.number(row, "theta_offset_deg", f"{path}.theta_offset_deg")
+        if "theta_offset_deg" in row:
+            offset = r.number(row, "theta_offset_deg", f"{path}.theta_offset_deg", ANGLE_DEG)
         rows.append(
             DHRow(
-                a_cm=r.number(row, "a_cm", f"{path}.a_cm"),
-                alpha_deg=r.number(row, "alpha_deg", f"{path}.alpha_deg"),
-                d_cm=r.number(row, "d_cm", f"{path}.d_cm"),
+                a_cm=r.number(row, "a_cm", f"{path}.a_cm", LENGTH_CM),
+                alpha_deg=r.number(row, "alpha_deg", f"{path}.alpha_deg", ANGLE_DEG),
+                d_cm=r.number(row, "d_cm", f"{path}.d_cm", LENGTH_CM),
                 theta_offset_deg=offset,
             )
         )
-    dh = DHTable(rows=tuple(rows), source=file_name)
+    return DHTable(rows=tuple(rows), source=file_name)
 
+
+def _parse_joints(r: _Reader, data: dict):
     joints = r.get(data, "joints", "joints")
-    home_deg = r.numbers(joints, "home_deg", "joints.home_deg", JOINT_COUNT)
-    limits_deg = None
-    if "limits_deg" in joints:
-        limits_raw = joints["limits_deg"]
-        expected = "5 pairs [low, high] of numbers with low < high"
-        if not isinstance(limits_raw, list) or len(limits_raw) != JOINT_COUNT:
-            raise r.fail("joints.limits_deg", expected, limits_raw)
-        limits = []
-        for pair in limits_raw:
-            ok = (
-                isinstance(pair, list)
-                and len(pair) == 2
-                and all(isinstance(v, int | float) and not isinstance(v, bool) for v in pair)
-                and pair[0] < pair[1]
+    r.only(joints, "joints", ("home_deg", "limits_deg"))
+    home_deg = r.numbers(joints, "home_deg", "joints.home_deg", JOINT_COUNT, ANGLE_DEG)
+    if "limits_deg" not in joints:
+        return home_deg, None
+    limits_raw = joints["limits_deg"]
+    expected = f"{JOINT_COUNT} pairs [low, high] of numbers with low < high"
+    if not isinstance(limits_raw, list) or len(limits_raw) != JOINT_COUNT:
+        raise r.fail("joints.limits_deg", expected, limits_raw)
+    limits = []
+    for i, pair in enumerate(limits_raw):
+        path = f"joints.limits_deg[{i}]"
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise r.fail(path, "a pair [low, high] of numbers", pair)
+        low = r.number(dict(enumerate(pair)), 0, f"{path}[0]", ANGLE_DEG)
+        high = r.number(dict(enumerate(pair)), 1, f"{path}[1]", ANGLE_DEG)
+        if not low < high:
+            raise r.fail(path, "a pair [low, high] with low < high", pair)
+        limits.append((low, high))
+    for i, (home, (low, high)) in enumerate(zip(home_deg, limits, strict=True)):
+        if not low <= home <= high:
+            raise ConfigError(
+                f"{r.file_name}: joints.home_deg[{i}] = {short(home)} deg is outside "
+                f"joints.limits_deg[{i}] = [{short(low)}, {short(high)}] deg; the hard home "
+                "must be a pose the arm can be in"
             )
-            if not ok:
-                raise r.fail("joints.limits_deg", expected, pair)
-            limits.append((float(pair[0]), float(pair[1])))
-        limits_deg = tuple(limits)
+    return home_deg, tuple(limits)
 
+
+def _parse_motors(r: _Reader, data: dict) -> dict[str, MotorConfig]:
     motors_raw = r.get(data, "motors", "motors")
+    if not isinstance(motors_raw, dict):
+        raise r.fail("motors", "a table", motors_raw)
+    for letter in motors_raw:
+        if letter not in JOINT_MOTORS:
+            role = " (it drives the gripper: see [gripper])" if letter in GRIPPER_MOTORS else ""
+            raise ConfigError(
+                f"{r.file_name}: motors.{letter}: not a joint motor{role}; "
+                f"expected [motors.X] for X in {', '.join(JOINT_MOTORS)}, each once"
+            )
     motors = {}
+    drives_seen: dict[str, str] = {}
     for letter in JOINT_MOTORS:
         path = f"motors.{letter}"
         m = r.get(motors_raw, letter, path)
+        r.only(m, path, _MOTOR_KEYS)
         follows_raw = r.get(m, "follows", f"{path}.follows")
         valid = (
             isinstance(follows_raw, list)
             and follows_raw
             and all(isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 5 for j in follows_raw)
+            and len(set(follows_raw)) == len(follows_raw)
         )
         if not valid:
-            raise r.fail(f"{path}.follows", "a list of joint numbers 1-5", follows_raw)
+            raise r.fail(f"{path}.follows", "a list of different joint numbers 1-5", follows_raw)
+        drives = r.text(m, "drives", f"{path}.drives")
+        if not drives.strip():
+            raise r.fail(f"{path}.drives", "the name of the joint it drives", drives)
+        if drives.strip().lower() in drives_seen:
+            other = drives_seen[drives.strip().lower()]
+            raise ConfigError(
+                f'{r.file_name}: motors.{other}.drives and {path}.drives are both "{drives}"; '
+                "each motor drives its own joint"
+            )
+        drives_seen[drives.strip().lower()] = letter
         motors[letter] = MotorConfig(
             letter=letter,
-            drives=r.text(m, "drives", f"{path}.drives"),
+            drives=drives,
             follows=tuple(follows_raw),
-            counts_per_deg=r.number(m, "counts_per_deg", f"{path}.counts_per_deg"),
-            speed_counts_per_s=r.number(m, "speed_counts_per_s", f"{path}.speed_counts_per_s"),
+            counts_per_deg=r.number(m, "counts_per_deg", f"{path}.counts_per_deg", COUNTS_PER_DEG),
+            speed_counts_per_s=r.number(
+                m, "speed_counts_per_s", f"{path}.speed_counts_per_s", SPEED_COUNTS_PER_S
+            ),
         )
-        if motors[letter].counts_per_deg == 0:
-            raise r.fail(f"{path}.counts_per_deg", "a non-zero number", 0)
-        if motors[letter].speed_counts_per_s <= 0:
-            raise r.fail(f"{path}.speed_counts_per_s", "a positive number", m["speed_counts_per_s"])
+    return motors
+
+
+def _parse_gripper(r: _Reader, data: dict, motors: dict[str, MotorConfig]) -> GripperConfig:
+    g = r.get(data, "gripper", "gripper")
+    r.only(g, "gripper", _GRIPPER_KEYS)
+    motor = r.text(g, "motor", "gripper.motor")
+    if motor in motors:
+        raise ConfigError(
+            f'{r.file_name}: gripper.motor = "{motor}" is a joint motor (motors.{motor}.drives = '
+            f'"{motors[motor].drives}"); a motor has one role: expected '
+            + " or ".join(f'"{m}"' for m in GRIPPER_MOTORS)
+        )
+    if motor not in GRIPPER_MOTORS:
+        raise r.fail("gripper.motor", "the gripper's motor letter " + " or ".join(f'"{m}"' for m in GRIPPER_MOTORS), motor)
+    gripper = GripperConfig(
+        motor=motor,
+        open_counts=r.integer(g, "open_counts", "gripper.open_counts", COUNTS),
+        closed_counts=r.integer(g, "closed_counts", "gripper.closed_counts", COUNTS),
+        speed_counts_per_s=r.number(g, "speed_counts_per_s", "gripper.speed_counts_per_s", SPEED_COUNTS_PER_S),
+    )
+    if gripper.open_counts == gripper.closed_counts:
+        raise ConfigError(
+            f"{r.file_name}: gripper.open_counts and gripper.closed_counts are both "
+            f"{gripper.open_counts}; expected two different positions"
+        )
+    return gripper
+
+
+def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
+    """Parse a robot config from TOML text; errors name the file and key.
+
+    Every number must be finite and within the ranges of `rhino.numbers`:
+
+    >>> bad = default_config_text().replace("d_cm = 26.04", "d_cm = inf")
+    >>> parse_config(bad, "bad.toml")
+    Traceback (most recent call last):
+    rhino.errors.ConfigError: bad.toml: dh[0].d_cm: expected a length from -1000 to 1000 cm, got inf
+    """
+    if len(text) > MAX_FILE_CHARS:
+        raise ConfigError(
+            f"{file_name}: {len(text)} characters is too large for a robot config "
+            f"(at most {MAX_FILE_CHARS}; the XR-4's is about 4000)"
+        )
+    try:
+        data = tomllib.loads(text.removeprefix("\ufeff"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{file_name}: not valid TOML: {exc}") from None
+    r = _Reader(file_name)
+    r.only(data, "(top level)", _TOP_KEYS)
+
+    name = r.text(data, "name", "name")
+    dh = _parse_dh(r, data, file_name)
+    home_deg, limits_deg = _parse_joints(r, data)
+    motors = _parse_motors(r, data)
 
     from rhino.config_sections import parse_controller, parse_scene, parse_sim
     from rhino.encoders import coupling_matrix  # the check lives with the maths
@@ -236,18 +352,11 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
     except ValueError as exc:
         raise ConfigError(f"{file_name}: motors: {exc}") from None
 
-    g = r.get(data, "gripper", "gripper")
-    gripper = GripperConfig(
-        motor=r.text(g, "motor", "gripper.motor"),
-        open_counts=r.integer(g, "open_counts", "gripper.open_counts"),
-        closed_counts=r.integer(g, "closed_counts", "gripper.closed_counts"),
-        speed_counts_per_s=r.number(g, "speed_counts_per_s", "gripper.speed_counts_per_s"),
-    )
-    if gripper.motor not in MOTOR_LETTERS:
-        raise r.fail("gripper.motor", "a motor letter A-F", gripper.motor)
+    gripper = _parse_gripper(r, data, motors)
 
     world = r.get(data, "world", "world")
-    base_origin = r.numbers(world, "base_origin_cm", "world.base_origin_cm", 3)
+    r.only(world, "world", ("base_origin_cm",))
+    base_origin = r.numbers(world, "base_origin_cm", "world.base_origin_cm", 3, LENGTH_CM)
 
     return RobotConfig(
         name=name,

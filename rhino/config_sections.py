@@ -17,6 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from rhino.hanoi import MAX_BLOCKS
+from rhino.numbers import COUNTS, LENGTH_CM, POSITIVE_LENGTH_CM, Range
+
 if TYPE_CHECKING:
     from rhino.config import _Reader
 
@@ -73,28 +76,29 @@ class SceneConfig:
     single_colours: tuple[str, ...] = ("yellow", "orange", "purple", "white")
 
 
-def _positive(r: _Reader, table: dict, key: str, path: str, default: float) -> float:
+# Upper bounds: a reply timeout of 1e9 s would be a hang, a tower of 1000 blocks
+# 2**1000 moves. Lengths and counts use the ranges every reader shares.
+_SECONDS = Range(0.0, 60.0, "s", "a time", low_open=True)
+_STEP_S = Range(0.0, 1.0, "s", "a time step", low_open=True)
+_POSITIVE_COUNTS = Range(0.0, COUNTS.high, "counts", "a count", low_open=True)
+_FEW = 100  # retries, confirming reads, the Mark IV's count scale
+
+
+def _positive(r: _Reader, table: dict, key: str, path: str, default: float, bounds: Range) -> float:
     if key not in table:
         return default
-    value = r.number(table, key, path)
-    if value <= 0:
-        raise r.fail(path, "a positive number", table[key])
-    return value
+    return r.number(table, key, path, bounds)
 
 
-def _positive_int(r: _Reader, table: dict, key: str, path: str, default: int) -> int:
+def _positive_int(r: _Reader, table: dict, key: str, path: str, default: int, high: int = _FEW) -> int:
     if key not in table:
         return default
-    value = r.integer(table, key, path)
-    if value <= 0:
-        raise r.fail(path, "a positive whole number", table[key])
-    return value
+    return r.integer(table, key, path, Range(1, high))
 
 
-def _table(r: _Reader, data: dict, key: str) -> dict:
+def _table(r: _Reader, data: dict, key: str, allowed: tuple[str, ...]) -> dict:
     value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise r.fail(key, "a table", value)
+    r.only(value, key, allowed)
     return value
 
 
@@ -106,73 +110,77 @@ def _points(r: _Reader, table: dict, key: str, path: str, default, count: int | 
     if count is not None:
         expected = f"a list of {count} [x, y] pairs of numbers (world cm)"
     ok = isinstance(raw, list) and (count is None or len(raw) == count)
-    ok = ok and all(
-        isinstance(p, list)
-        and len(p) == 2
-        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
-        for p in raw
-    )
+    ok = ok and all(isinstance(p, list) and len(p) == 2 for p in raw)
     if not ok:
         raise r.fail(path, expected, raw)
-    return tuple((float(p[0]), float(p[1])) for p in raw)
+    return tuple(
+        (r.number(dict(enumerate(p)), 0, f"{path}[{i}][0]", LENGTH_CM),
+         r.number(dict(enumerate(p)), 1, f"{path}[{i}][1]", LENGTH_CM))
+        for i, p in enumerate(raw)
+    )
 
 
 def parse_controller(r: _Reader, data: dict) -> ControllerConfig:
-    t = _table(r, data, "controller")
     d = ControllerConfig()
+    t = _table(r, data, "controller", tuple(d.__dataclass_fields__))
     return ControllerConfig(
         mark4_count_scale=_positive_int(r, t, "mark4_count_scale", "controller.mark4_count_scale", d.mark4_count_scale),
-        chunk_max_counts=_positive_int(r, t, "chunk_max_counts", "controller.chunk_max_counts", d.chunk_max_counts),
-        reply_timeout_s=_positive(r, t, "reply_timeout_s", "controller.reply_timeout_s", d.reply_timeout_s),
+        chunk_max_counts=_positive_int(
+            r, t, "chunk_max_counts", "controller.chunk_max_counts", d.chunk_max_counts, int(COUNTS.high)
+        ),
+        reply_timeout_s=_positive(r, t, "reply_timeout_s", "controller.reply_timeout_s", d.reply_timeout_s, _SECONDS),
         query_retries=_positive_int(r, t, "query_retries", "controller.query_retries", d.query_retries),
-        stall_line_s=_positive(r, t, "stall_line_s", "controller.stall_line_s", d.stall_line_s),
+        stall_line_s=_positive(r, t, "stall_line_s", "controller.stall_line_s", d.stall_line_s, _SECONDS),
         switch_confirm_reads=_positive_int(
             r, t, "switch_confirm_reads", "controller.switch_confirm_reads", d.switch_confirm_reads
         ),
         home_search_counts=_positive_int(
-            r, t, "home_search_counts", "controller.home_search_counts", d.home_search_counts
+            r, t, "home_search_counts", "controller.home_search_counts", d.home_search_counts, int(COUNTS.high)
         ),
     )
 
 
 def parse_sim(r: _Reader, data: dict) -> SimConfig:
-    t = _table(r, data, "sim")
     d = SimConfig()
+    t = _table(r, data, "sim", tuple(d.__dataclass_fields__))
     return SimConfig(
-        slip_counts=_positive(r, t, "slip_counts", "sim.slip_counts", d.slip_counts),
+        slip_counts=_positive(r, t, "slip_counts", "sim.slip_counts", d.slip_counts, _POSITIVE_COUNTS),
         switch_halfwidth_counts=_positive(
-            r, t, "switch_halfwidth_counts", "sim.switch_halfwidth_counts", d.switch_halfwidth_counts
+            r, t, "switch_halfwidth_counts", "sim.switch_halfwidth_counts", d.switch_halfwidth_counts,
+            _POSITIVE_COUNTS,
         ),
         gripper_max_opening_cm=_positive(
-            r, t, "gripper_max_opening_cm", "sim.gripper_max_opening_cm", d.gripper_max_opening_cm
+            r, t, "gripper_max_opening_cm", "sim.gripper_max_opening_cm", d.gripper_max_opening_cm,
+            POSITIVE_LENGTH_CM,
         ),
-        step_s=_positive(r, t, "step_s", "sim.step_s", d.step_s),
+        step_s=_positive(r, t, "step_s", "sim.step_s", d.step_s, _STEP_S),
     )
 
 
 def parse_scene(r: _Reader, data: dict) -> SceneConfig:
-    t = _table(r, data, "scene")
     d = SceneConfig()
+    t = _table(r, data, "scene", tuple(k for k in d.__dataclass_fields__ if not k.endswith("colours")))
     start = d.tower_start_base
     if "tower_start_base" in t:
         start = r.integer(t, "tower_start_base", "scene.tower_start_base")
         if start not in (1, 2, 3):
             raise r.fail("scene.tower_start_base", "1, 2 or 3", t["tower_start_base"])
     scene = SceneConfig(
-        block_size_cm=_positive(r, t, "block_size_cm", "scene.block_size_cm", d.block_size_cm),
-        peg_diameter_cm=_positive(r, t, "peg_diameter_cm", "scene.peg_diameter_cm", d.peg_diameter_cm),
-        peg_height_cm=_positive(r, t, "peg_height_cm", "scene.peg_height_cm", d.peg_height_cm),
+        block_size_cm=_positive(r, t, "block_size_cm", "scene.block_size_cm", d.block_size_cm, POSITIVE_LENGTH_CM),
+        peg_diameter_cm=_positive(r, t, "peg_diameter_cm", "scene.peg_diameter_cm", d.peg_diameter_cm, POSITIVE_LENGTH_CM),
+        peg_height_cm=_positive(r, t, "peg_height_cm", "scene.peg_height_cm", d.peg_height_cm, POSITIVE_LENGTH_CM),
         tower_bases_world_cm=_points(
             r, t, "tower_bases_world_cm", "scene.tower_bases_world_cm", d.tower_bases_world_cm, 3
         ),
         tower_start_base=start,
         tower_block_count=_positive_int(
-            r, t, "tower_block_count", "scene.tower_block_count", d.tower_block_count
+            r, t, "tower_block_count", "scene.tower_block_count", d.tower_block_count, MAX_BLOCKS
         ),
         single_blocks_world_cm=_points(
             r, t, "single_blocks_world_cm", "scene.single_blocks_world_cm", d.single_blocks_world_cm, None
         ),
-        base_tolerance_cm=_positive(r, t, "base_tolerance_cm", "scene.base_tolerance_cm", d.base_tolerance_cm),
+        base_tolerance_cm=_positive(r, t, "base_tolerance_cm", "scene.base_tolerance_cm", d.base_tolerance_cm,
+                                    POSITIVE_LENGTH_CM),
     )
     if scene.peg_diameter_cm >= scene.block_size_cm:
         raise r.fail("scene.peg_diameter_cm", "a number smaller than scene.block_size_cm", scene.peg_diameter_cm)

@@ -21,18 +21,21 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from rhino.dh import DHRow, DHTable
 from rhino.errors import RoboticaError
 from rhino.files import read_text_file
+from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS, short
 
 _FIELDS = ("joint", "a", "alpha", "d", "theta")
 _ANGLE_FIELDS = ("alpha", "theta")
-_KEY = re.compile(r"^(joint|alpha|theta|a|d)(\d+)$")
-_TOKEN = re.compile(r"\s*(?:(\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?|([A-Za-z_][A-Za-z_0-9]*)|(.))")
-_NUMBER = re.compile(r"(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+_KEY = re.compile(r"^(joint|alpha|theta|a|d)(\d+)$", re.ASCII)
+_TOKEN = re.compile(r"\s*(?:(\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?|([A-Za-z_][A-Za-z_0-9]*)|(.))", re.ASCII)
+_NUMBER = re.compile(r"(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?", re.ASCII)
+# More joints than any lab arm; also keeps int() away from thousand-digit numbers.
+MAX_DOF = 20
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,12 @@ class RoboticaJoint:
     alpha: DHValue
     d: DHValue
     theta: DHValue
+    # Where each entry was read ("a" -> line number), for messages; empty if built in code.
+    lines: dict[str, int] = field(default_factory=dict, compare=False, repr=False)
+
+    def where(self, name: str, index: int, source: str) -> str:
+        line = self.lines.get(name)
+        return f"{source}: line {line}: {name}{index}" if line else f"{source}: {name}{index}"
 
 
 @dataclass(frozen=True)
@@ -124,6 +133,15 @@ class _ValueParser:
         return RoboticaError(f"{self.where}: {why}; expected {expected}")
 
     def parse(self) -> DHValue:
+        value = self._parse()
+        bounds = ANGLE_DEG if self.angle else LENGTH_CM
+        if not bounds.contains(value.constant):
+            why = "not a finite number" if not math.isfinite(value.constant) else (
+                f"{short(value.constant)} {bounds.unit} is out of range")
+            raise RoboticaError(f"{self.where}: {why}; expected {bounds.describe()}")
+        return value
+
+    def _parse(self) -> DHValue:
         if not self.tokens:
             raise self.fail("no value after '='")
         constant = 0.0
@@ -204,9 +222,17 @@ class _ValueParser:
 
 
 def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
-    """Parse a Robotica file; errors name the line and what was expected."""
-    lines = text.splitlines()
+    """Parse a Robotica file; errors name the line and what was expected.
+
+    A leading byte-order mark (Notepad writes one) is not part of `DOF=n`.
+    """
+    if len(text) > MAX_FILE_CHARS:
+        raise RoboticaError(
+            f"{source}: {len(text)} characters is too large for a DH file (at most {MAX_FILE_CHARS})"
+        )
+    lines = text.removeprefix("\ufeff").splitlines()
     dof = None
+    dof_line = 0
     values: dict[tuple[str, int], tuple[str, int]] = {}
     seen_joint = False
     for number, raw in enumerate(lines, start=1):
@@ -218,10 +244,14 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
             m = re.fullmatch(r"DOF\s*=\s*(\S+)", line)
             if not m:
                 raise RoboticaError(f"{where}: expected the first line to be DOF=n (n joints)")
-            if not m.group(1).isdigit() or int(m.group(1)) < 1:
-                raise RoboticaError(f"{where}: expected DOF to be a whole number of joints, at least 1")
-            dof = int(m.group(1))
+            count = m.group(1)
+            if not re.fullmatch(r"[0-9]{1,3}", count) or not 1 <= int(count) <= MAX_DOF:
+                raise RoboticaError(f"{where}: expected DOF to be a whole number of joints from 1 to {MAX_DOF}")
+            dof = int(count)
+            dof_line = number
             continue
+        if re.match(r"DOF\s*=", line):
+            raise RoboticaError(f"{where}: DOF is given twice (first on line {dof_line})")
         key, eq, value = line.partition("=")
         key = key.strip()
         m = _KEY.fullmatch(key)
@@ -231,14 +261,16 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
             raise RoboticaError(
                 f"{where}: expected `name = value` with name one of jointN, aN, alphaN, dN, thetaN"
             )
-        field, index = m.group(1), int(m.group(2))
+        name, digits = m.group(1), m.group(2)
+        index = int(digits) if len(digits) <= 3 else MAX_DOF + 1
         seen_joint = True
         if not 1 <= index <= dof:
-            raise RoboticaError(f"{where}: joint {index} is outside 1..{dof} (DOF={dof})")
-        if (field, index) in values:
-            first = values[(field, index)][1]
+            shown = digits if len(digits) <= 6 else digits[:6] + "..."
+            raise RoboticaError(f"{where}: joint {shown} is outside 1..{dof} (DOF={dof})")
+        if (name, index) in values:
+            first = values[(name, index)][1]
             raise RoboticaError(f"{where}: {key} is given twice (first on line {first})")
-        values[(field, index)] = (value.strip(), number)
+        values[(name, index)] = (value.strip(), number)
     if dof is None:
         raise RoboticaError(f"{source}: empty file; expected DOF=n and a DH table")
     joints = []
@@ -257,7 +289,8 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
             text_value, line_no = values[(f, i)]
             where = f"{source}: line {line_no}: {f}{i} = {text_value!r}"
             parsed[f] = _ValueParser(text_value, where, f in _ANGLE_FIELDS).parse()
-        joints.append(RoboticaJoint(joint_type=kind, **parsed))
+        line_of = {f: values[(f, i)][1] for f in _FIELDS}
+        joints.append(RoboticaJoint(joint_type=kind, **parsed, lines=line_of))
     return RoboticaFile(dof=dof, joints=tuple(joints), source=source)
 
 
@@ -267,25 +300,39 @@ def load_robotica(path: str | Path) -> RoboticaFile:
 
 
 def to_dh_table(f: RoboticaFile) -> DHTable:
-    """A numeric table: every entry a number except the joint variable."""
+    """A numeric table: every entry a number except the joint variable.
+
+    A symbol other than the joint variable (`a2 = L2`) has no value: a Robotica
+    file cannot define one, so it is refused, naming its line.
+    """
     rows = []
+    variables: dict[str, str] = {}
     for i, j in enumerate(f.joints, start=1):
         variable = "theta" if j.joint_type == "revolute" else "d"
         for name in ("a", "alpha", "d", "theta"):
             value: DHValue = getattr(j, name)
+            where = j.where(name, i, f.source)
+            shown = value.text(name in _ANGLE_FIELDS)
             if name == variable:
                 if value.symbol is None:
                     raise RoboticaError(
-                        f"{f.source}: joint {i} is {j.joint_type}, so {name}{i} must be its joint "
-                        f"variable (such as q{i}), not the constant {value.text(name in _ANGLE_FIELDS)}"
+                        f"{where}: joint {i} is {j.joint_type}, so {name}{i} must be its joint "
+                        f"variable (such as q{i}), not the constant {shown}"
                     )
                 if value.symbol_sign < 0:
-                    raise RoboticaError(f"{f.source}: {name}{i} = -{value.symbol}: expected +{value.symbol}")
+                    raise RoboticaError(f"{where} = -{value.symbol}: expected +{value.symbol}")
+                if value.symbol in variables:
+                    raise RoboticaError(
+                        f"{where} = {shown}: {value.symbol} is already the variable of "
+                        f"{variables[value.symbol]}; each joint needs its own (such as q{i})"
+                    )
+                variables[value.symbol] = f"joint {i}"
             elif value.symbol is not None:
                 unit = "deg" if name in _ANGLE_FIELDS else "cm"
                 raise RoboticaError(
-                    f"{f.source}: {name}{i} = {value.text(name in _ANGLE_FIELDS)} is a symbol; "
-                    f"give a number ({unit}) to compute with this table"
+                    f"{where} = {shown}: the symbol {value.symbol} is never given a value "
+                    f"(only joint{i}'s variable, {variable}{i}, may be a symbol); give {name}{i} "
+                    f"as a number ({unit}) to compute with this table"
                 )
         if j.joint_type == "revolute":
             row = DHRow(a_cm=j.a.constant, alpha_deg=j.alpha.constant, d_cm=j.d.constant,

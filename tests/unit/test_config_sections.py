@@ -29,11 +29,11 @@ def test_shipped_file_sets_the_mark4_scale_and_three_bases(config):
     "section, line, message",
     [
         ("controller", 'mark4_count_scale = "abc"', 'xr4.toml: controller.mark4_count_scale: expected a whole number, got "abc"'),
-        ("controller", "reply_timeout_s = -1", "xr4.toml: controller.reply_timeout_s: expected a positive number, got -1"),
-        ("sim", 'slip_counts = "x"', 'xr4.toml: sim.slip_counts: expected a number, got "x"'),
+        ("controller", "reply_timeout_s = -1", "xr4.toml: controller.reply_timeout_s: expected a time greater than 0 and at most 60 s, got -1"),
+        ("sim", 'slip_counts = "x"', 'xr4.toml: sim.slip_counts: expected a count greater than 0 and at most 1000000 counts, got "x"'),
         ("scene", "tower_bases_world_cm = [[1, 2]]", "xr4.toml: scene.tower_bases_world_cm: expected a list of 3 [x, y] pairs"),
         ("scene", "tower_start_base = 4", "xr4.toml: scene.tower_start_base: expected 1, 2 or 3, got 4"),
-        ("scene", "tower_block_count = 0", "xr4.toml: scene.tower_block_count: expected a positive whole number, got 0"),
+        ("scene", "tower_block_count = 0", "xr4.toml: scene.tower_block_count: expected a whole number from 1 to 20, got 0"),
         ("scene", "peg_diameter_cm = 9.0", "xr4.toml: scene.peg_diameter_cm: expected a number smaller than scene.block_size_cm"),
     ],
 )

@@ -87,7 +87,8 @@ def _bad(text_old: str, text_new: str) -> str:
         (
             "counts_per_deg = -8.7",
             'counts_per_deg = "abc"',
-            'xr4.toml: motors.E.counts_per_deg: expected a number, got "abc"',
+            'xr4.toml: motors.E.counts_per_deg: expected a non-zero number with 0.001 <= |value| <= 1000 '
+            'counts/deg, got "abc"',
         ),
         ("home_deg = [0.0, 125.0, -125.0, 0.0, 0.0]", "home_deg = [0.0, 125.0]",
          "xr4.toml: joints.home_deg: expected a list of 5 numbers, got [0.0, 125.0]"),
@@ -95,7 +96,7 @@ def _bad(text_old: str, text_new: str) -> str:
          "xr4.toml: motors: the `follows` lists do not determine every joint angle"),
         ("base_origin_cm = [11.0, 11.0, 0.0]", "base_origin_cm = 3",
          "xr4.toml: world.base_origin_cm: expected a list of 3 numbers, got 3"),
-        ("d_cm = 16.83", "d_cm = true", "xr4.toml: dh[4].d_cm: expected a number, got True"),
+        ("d_cm = 16.83", "d_cm = true", "xr4.toml: dh[4].d_cm: expected a length from -1000 to 1000 cm, got True"),
         ('name = "Rhino XR-4"', 'name = "Rhino XR-4', "xr4.toml: not valid TOML"),
     ],
 )

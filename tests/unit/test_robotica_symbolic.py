@@ -100,7 +100,7 @@ def test_malformed_lines_name_the_line_and_what_was_expected(text, message):
 
 
 def test_symbolic_lengths_cannot_be_computed_with():
-    with pytest.raises(RoboticaError, match="a1 = a1 is a symbol; give a number"):
+    with pytest.raises(RoboticaError, match="line 4: a1 = a1: the symbol a1 is never given a value .*give a1 as a number"):
         to_dh_table(parse_robotica(APPENDIX_A5, "example.txt"))
 
 

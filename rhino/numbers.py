@@ -1,0 +1,117 @@
+"""The ranges a user-given number must lie in, and how messages show numbers.
+
+One place for the bounds that the robot-config reader, the Robotica reader,
+the kinematics and the command line check, so a file or an argument that is
+not a finite, sensible number is refused when it is read, never computed with.
+
+>>> LENGTH_CM.contains(22.86), LENGTH_CM.contains(float("inf"))
+(True, False)
+>>> LENGTH_CM.describe()
+'a length from -1000 to 1000 cm'
+>>> short(1e300), short(22.86), short(-0.0)
+('1e+300', '22.86', '0')
+>>> fixed(942.3412), fixed(1e300)
+('942.34', '1e+300')
+>>> parse_decimal("-12.5", "theta2")
+-12.5
+>>> parse_decimal("0x10", "theta1")
+Traceback (most recent call last):
+ValueError: theta1: '0x10' is not a number; expected a decimal number such as 45, -12.5 or 1.5e2
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+# Plain decimal notation only: no "nan", "inf", "1_000", "0x10", or non-ASCII digits
+# (Python's float() takes all of those).
+_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
+
+
+def short(value: float) -> str:
+    """A number in at most 6 significant digits (`1e+300`, not 301 digits); -0 shows as 0."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, int) and abs(value) < 10**15:
+        return str(value)
+    return f"{float(value) + 0.0:.6g}"
+
+
+def fixed(value: float, decimals: int = 2) -> str:
+    """`decimals` places for everyday magnitudes, `short` for huge or non-finite ones."""
+    if not math.isfinite(value) or abs(value) >= 1e6:
+        return short(value)
+    return f"{value + 0.0:.{decimals}f}"
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval of finite numbers, optionally excluding small magnitudes.
+
+    `min_magnitude` > 0 refuses values near zero (a gain of 0 divides by zero);
+    `low_open` makes the low end exclusive (positive numbers: low = 0).
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+    what: str = "a number"
+    low_open: bool = False
+    min_magnitude: float = 0.0
+
+    def contains(self, value: float) -> bool:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            return False
+        if self.low_open and value <= self.low:
+            return False
+        return self.low <= value <= self.high and abs(value) >= self.min_magnitude
+
+    def describe(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        if self.min_magnitude > 0:
+            return (f"{self.what} with {short(self.min_magnitude)} <= |value| <= "
+                    f"{short(max(-self.low, self.high))}{unit}")
+        if self.low_open:
+            return f"{self.what} greater than {short(self.low)} and at most {short(self.high)}{unit}"
+        return f"{self.what} from {short(self.low)} to {short(self.high)}{unit}"
+
+
+# Lengths: DH a and d, world offsets, scene sizes, IK targets. The Rhino reaches
+# about 70 cm; 10 m leaves room for any lab bench and none for a typo of 1e999.
+LENGTH_LIMIT_CM = 1000.0
+LENGTH_CM = Range(-LENGTH_LIMIT_CM, LENGTH_LIMIT_CM, "cm", "a length")
+POSITIVE_LENGTH_CM = Range(0.0, LENGTH_LIMIT_CM, "cm", "a length", low_open=True)
+# Angles: DH alpha and theta offsets, joint limits, hard home, theta5, roll: ten turns.
+ANGLE_LIMIT_DEG = 3600.0
+ANGLE_DEG = Range(-ANGLE_LIMIT_DEG, ANGLE_LIMIT_DEG, "deg", "an angle")
+# Encoder gains: the sign is the sense of rotation; zero cannot be inverted.
+COUNTS_PER_DEG = Range(-1000.0, 1000.0, "counts/deg", "a non-zero number", min_magnitude=1e-3)
+# Motor speeds.
+SPEED_COUNTS_PER_S = Range(0.0, 100_000.0, "counts/s", "a speed", low_open=True)
+# Encoder positions written in a config (gripper open/closed, home search).
+COUNTS = Range(-1_000_000, 1_000_000, "counts", "a count")
+# A robot config or a DH table is a few kB; more is not one.
+MAX_FILE_CHARS = 1_000_000
+
+
+def parse_decimal(text: str, name: str) -> float:
+    """A finite number written in plain decimal notation, or ValueError naming `name`.
+
+    -0 reads as 0 (so it never shows as "-0.0").
+
+    >>> parse_decimal("1e999", "x")
+    Traceback (most recent call last):
+    ValueError: x: 1e999 is too large to be a number here; expected a decimal number such as 45, -12.5 or 1.5e2
+    """
+    stripped = text.strip()
+    expected = "expected a decimal number such as 45, -12.5 or 1.5e2"
+    if len(stripped) > 40:
+        raise ValueError(f"{name}: '{stripped[:20]}...' ({len(stripped)} characters) is not a number; {expected}")
+    if not _DECIMAL.fullmatch(stripped):
+        raise ValueError(f"{name}: '{stripped}' is not a number; {expected}")
+    value = float(stripped)
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: {stripped} is too large to be a number here; {expected}")
+    return value + 0.0
