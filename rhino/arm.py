@@ -22,15 +22,16 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.config import RobotConfig
-from rhino.dh import chain_transforms
+from rhino.dh import chain_transforms, tool_transform
 from rhino.encoders import (
     angles_to_counts,
     check_lab_ranges,
     counts_to_angles,
     joint_limit_problems,
 )
-from rhino.errors import AngleRangeError, JointLimitError, UnreachableError
+from rhino.errors import AngleRangeError, DHError, JointLimitError, UnreachableError
 from rhino.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
+from rhino.numbers import ANGLE_DEG, LENGTH_CM, fixed, short
 
 PREFERRED_SOLUTION = "front elbow-up"
 
@@ -38,7 +39,7 @@ PREFERRED_SOLUTION = "front elbow-up"
 def _in_world(message: str, xyz_world_cm: Sequence[float]) -> str:
     """The kinematics speak in the base frame; the user gave world coordinates."""
     x, y, z = xyz_world_cm
-    return re.sub(r"^target \([^)]*\) cm", f"target ({x:.2f}, {y:.2f}, {z:.2f}) cm (world)", message)
+    return re.sub(r"^target \([^)]*\) cm", f"target ({fixed(x)}, {fixed(y)}, {fixed(z)}) cm (world)", message)
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,7 @@ class Arm:
         Refuses targets below the table (world z < 0) and pitches outside the
         lab's range (-90, 270]; messages give the world coordinates.
         """
-        self.check_target(x_cm, y_cm, z_cm, pitch_deg)
+        self.check_target(x_cm, y_cm, z_cm, pitch_deg, roll_deg)
         bx, by, bz = self._base
         try:
             return ik_solutions(self.geometry, x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
@@ -135,16 +136,25 @@ class Arm:
             raise type(exc)(_in_world(str(exc), (x_cm, y_cm, z_cm))) from None
 
     @staticmethod
-    def check_target(x_cm: float, y_cm: float, z_cm: float, pitch_deg: float) -> None:
+    def check_target(
+        x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float = 0.0
+    ) -> None:
+        """Refuse a target with a coordinate that is not a sensible finite number,
+        below the table, or at a pitch outside the lab's range."""
+        for name, value in (("x", x_cm), ("y", y_cm), ("z", z_cm)):
+            if problem := LENGTH_CM.problem(f"target {name}", value):
+                raise UnreachableError(problem)
         if z_cm < 0.0:
             raise UnreachableError(
-                f"target z = {z_cm:g} cm is below the table (the table top is z = 0 in the world frame)"
+                f"target z = {short(z_cm)} cm is below the table (the table top is z = 0 in the world frame)"
             )
         if not -90.0 < pitch_deg <= 270.0:
             raise AngleRangeError(
-                f"pitch = {pitch_deg:g} deg is outside the lab's range (-90, 270] deg "
+                f"pitch = {short(pitch_deg)} deg is outside the lab's range (-90, 270] deg "
                 "(0 = gripper down, 180 = up, positive = tilted away from the base)"
             )
+        if problem := ANGLE_DEG.problem("roll", roll_deg):
+            raise AngleRangeError(problem)
 
     def ik(
         self, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float
@@ -155,7 +165,7 @@ class Arm:
         front elbow-up solution is outside the joint limits (naming the others
         that are within them).
         """
-        self.check_target(x_cm, y_cm, z_cm, pitch_deg)
+        self.check_target(x_cm, y_cm, z_cm, pitch_deg, roll_deg)
         bx, by, bz = self._base
         target = (x_cm - bx, y_cm - by, z_cm - bz, pitch_deg, roll_deg)
         try:
@@ -166,7 +176,8 @@ class Arm:
         if chosen.label != PREFERRED_SOLUTION:
             others = ", ".join(s.label for s in solutions)
             raise JointLimitError(
-                f"the front solutions cannot reach ({x_cm:g}, {y_cm:g}, {z_cm:g}) cm; only {others} can"
+                f"the front solutions cannot reach ({short(x_cm)}, {short(y_cm)}, {short(z_cm)}) cm; "
+                f"only {others} can"
             )
         if not self.within_limits(chosen.angles_deg):
             solutions = ik_solutions(self.geometry, *target)
@@ -208,3 +219,45 @@ def frame_origins_world(arm: Arm, angles_deg: Sequence[float]) -> np.ndarray:
     wrist, wrist offset, tool. What an arm drawing connects with lines."""
     points = [np.zeros(3)] + [t[:3, 3] for t in chain_transforms(arm.config.dh, angles_deg)]
     return np.array(points) + np.asarray(arm.config.base_origin_cm)
+
+
+@dataclass(frozen=True)
+class TablePose:
+    """Forward kinematics of any DH table: the tool position in both frames.
+
+    FK is a product of matrices, so it works for every table. Pitch and roll as
+    the lab defines them (figure 4.1) need a Rhino-shaped arm (`ArmGeometry`);
+    for another table they are None and `note` says why.
+    """
+
+    position_base_cm: tuple[float, float, float]
+    position_world_cm: tuple[float, float, float]
+    pitch_deg: float | None
+    roll_deg: float | None
+    limit_warnings: tuple[str, ...]
+    note: str = ""
+
+
+def table_fk(config: RobotConfig, angles_deg: Sequence[float]) -> TablePose:
+    """FK for angles in the lab's input ranges, for any table of the config.
+
+    >>> from rhino.config import load_default_config
+    >>> from rhino.dh import DHRow, DHTable
+    >>> cfg = load_default_config()
+    >>> flat = DHTable(tuple(DHRow(a_cm=10.0, alpha_deg=0.0, d_cm=0.0) for _ in range(5)), "flat")
+    >>> pose = table_fk(cfg.with_dh(flat), [0, 0, 0, 0, 0])
+    >>> [round(v, 6) for v in pose.position_base_cm], pose.pitch_deg
+    ([50.0, 0.0, 0.0], None)
+    """
+    check_lab_ranges(angles_deg)
+    warnings = tuple(joint_limit_problems(config, angles_deg))
+    try:
+        arm = Arm(config)
+    except DHError as exc:
+        base = tool_transform(config.dh, angles_deg)[:3, 3]
+        bx, by, bz = config.base_origin_cm
+        x, y, z = (float(v) for v in base)
+        note = f"not defined for this table: the lab defines them for a Rhino-shaped arm only; {exc}"
+        return TablePose((x, y, z), (x + bx, y + by, z + bz), None, None, warnings, note)
+    pose = arm.fk(angles_deg)
+    return TablePose(pose.position_base_cm, pose.position_world_cm, pose.pitch_deg, pose.roll_deg, warnings)

@@ -28,19 +28,21 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.errors import AngleRangeError, JointLimitError
+from rhino.numbers import ANGLE_LIMIT_DEG, fixed, short
 
 if TYPE_CHECKING:
     from rhino.config import MotorConfig, RobotConfig
 
 JOINT_MOTORS = ("B", "C", "D", "E", "F")
 
-# The lab's input ranges (lab 3, 3.3.1); theta5 is unconstrained.
-LAB_RANGES_DEG: tuple[tuple[float, float] | None, ...] = (
+# The lab's input ranges (lab 3, 3.3.1). theta5 (the roll) is free, within the
+# ten turns every angle is held to (so counts stay finite numbers).
+LAB_RANGES_DEG: tuple[tuple[float, float], ...] = (
     (-180.0, 180.0),
     (-180.0, 180.0),
     (-180.0, 180.0),
     (-90.0, 270.0),
-    None,
+    (-ANGLE_LIMIT_DEG, ANGLE_LIMIT_DEG),
 )
 
 
@@ -89,7 +91,13 @@ def angles_to_counts(config: RobotConfig, angles_deg: Sequence[float]) -> dict[s
     """Encoder counts B..F (rounded to whole counts) for joint angles theta1..theta5."""
     model = encoder_model(config)
     raw = model.gain * (model.coupling @ np.asarray(angles_deg, dtype=float) - model.home_sums_deg)
-    return {letter: int(round(float(v))) for letter, v in zip(JOINT_MOTORS, raw, strict=True)}
+    try:
+        return {letter: int(round(float(v))) for letter, v in zip(JOINT_MOTORS, raw, strict=True)}
+    except (ValueError, OverflowError):  # NaN or inf: only from angles no check refused
+        raise AngleRangeError(
+            "joint angles (" + ", ".join(short(float(a)) for a in angles_deg) + ") deg have no encoder "
+            "counts: expected finite angles"
+        ) from None
 
 
 def angles_to_counts_batch(config: RobotConfig, angles_deg: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -109,7 +117,7 @@ def counts_to_angles(config: RobotConfig, counts: Mapping[str, float]) -> list[f
 
 
 def _format_range(low: float, high: float) -> str:
-    return f"[{low:g}, {high:g}]"
+    return f"[{short(low)}, {short(high)}]"
 
 
 def lab_range_problems(angles_deg: Sequence[float]) -> list[str]:
@@ -117,10 +125,10 @@ def lab_range_problems(angles_deg: Sequence[float]) -> list[str]:
     problems = []
     for i, (value, bounds) in enumerate(zip(angles_deg, LAB_RANGES_DEG, strict=True)):
         if not math.isfinite(value):
-            problems.append(f"theta{i + 1} = {value} is not a finite number")
-        elif bounds is not None and not bounds[0] <= value <= bounds[1]:
+            problems.append(f"theta{i + 1} = {short(value)} is not a finite number")
+        elif not bounds[0] <= value <= bounds[1]:
             problems.append(
-                f"theta{i + 1} = {value:g} deg is outside the lab's input range "
+                f"theta{i + 1} = {short(value)} deg is outside the lab's input range "
                 f"{_format_range(*bounds)} deg"
             )
     return problems
@@ -137,7 +145,7 @@ def check_lab_ranges(angles_deg: Sequence[float]) -> None:
         and -180.0 <= t2 <= 180.0
         and -180.0 <= t3 <= 180.0
         and -90.0 <= t4 <= 270.0
-        and math.isfinite(t5)
+        and -ANGLE_LIMIT_DEG <= t5 <= ANGLE_LIMIT_DEG
     ):
         return
     problems = lab_range_problems(angles_deg)
@@ -156,7 +164,7 @@ def joint_limit_problems(config: RobotConfig, angles_deg: Sequence[float]) -> li
         if value < low or value > high:
             beyond = low - value if value < low else value - high
             problems.append(
-                f"theta{i + 1} = {value:.2f} deg is {beyond:.2f} deg beyond the joint limit "
+                f"theta{i + 1} = {fixed(value)} deg is {fixed(beyond)} deg beyond the joint limit "
                 f"{_format_range(low, high)} deg"
             )
     return problems

@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from rhino.dh import DHTable
 from rhino.errors import DHError, OnBaseAxisError, UnreachableError
+from rhino.numbers import fixed, short
 
 _DEG = math.pi / 180.0
 _RAD = 180.0 / math.pi
@@ -94,7 +95,7 @@ class ArmGeometry:
             if is_angle(alpha, -90.0):
                 return -1.0
             raise DHError(
-                f"{where}: cannot solve in closed form: alpha{i} = {alpha:g} deg, "
+                f"{where}: cannot solve in closed form: alpha{i} = {short(alpha)} deg, "
                 "expected +90 or -90 (a waist and a wrist axis at right angles to the arm plane)"
             )
 
@@ -103,24 +104,24 @@ class ArmGeometry:
         for i in (2, 3, 5):
             if not is_angle(r[i - 1].alpha_deg, 0.0):
                 raise DHError(
-                    f"{where}: cannot solve in closed form: alpha{i} = {r[i - 1].alpha_deg:g} deg, "
+                    f"{where}: cannot solve in closed form: alpha{i} = {short(r[i - 1].alpha_deg)} deg, "
                     "expected 0 (parallel shoulder, elbow and roll axes)"
                 )
         for i in (2, 3, 4):
             if abs(r[i - 1].d_cm) > 1e-12:
                 raise DHError(
-                    f"{where}: cannot solve in closed form: d{i} = {r[i - 1].d_cm:g} cm offsets the "
+                    f"{where}: cannot solve in closed form: d{i} = {short(r[i - 1].d_cm)} cm offsets the "
                     "arm out of its plane; expected d2 = d3 = d4 = 0"
                 )
         if abs(r[4].a_cm) > 1e-12:
             raise DHError(
-                f"{where}: cannot solve in closed form: a5 = {r[4].a_cm:g} cm puts the tool off the "
+                f"{where}: cannot solve in closed form: a5 = {short(r[4].a_cm)} cm puts the tool off the "
                 "roll axis, so its position would depend on the roll; expected a5 = 0"
             )
         for i in (2, 3):
             if r[i - 1].a_cm <= 0:
                 raise DHError(
-                    f"{where}: cannot solve in closed form: a{i} = {r[i - 1].a_cm:g} cm; "
+                    f"{where}: cannot solve in closed form: a{i} = {short(r[i - 1].a_cm)} cm; "
                     "the upper arm and forearm need positive lengths"
                 )
         return ArmGeometry(
@@ -200,13 +201,14 @@ def _check_target(x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_
     """The target's distance from the waist axis; raises on NaN/inf or on the axis."""
     if not math.isfinite(x_cm + y_cm + z_cm + pitch_deg + roll_deg):
         raise UnreachableError(
-            f"target ({x_cm}, {y_cm}, {z_cm}) cm, pitch {pitch_deg}, roll {roll_deg} deg "
+            f"target ({short(x_cm)}, {short(y_cm)}, {short(z_cm)}) cm, pitch {short(pitch_deg)}, "
+            f"roll {short(roll_deg)} deg "
             "has a value that is not a finite number"
         )
     radial = math.sqrt(x_cm * x_cm + y_cm * y_cm)
     if radial < AXIS_TOLERANCE_CM:
         raise OnBaseAxisError(
-            f"target ({x_cm:g}, {y_cm:g}) cm lies on the waist axis, where theta1 is undefined; "
+            f"target ({short(x_cm)}, {short(y_cm)}) cm lies on the waist axis, where theta1 is undefined; "
             "move it off the axis"
         )
     return radial
@@ -284,11 +286,11 @@ def ik_solutions(
     if include_back or not out:
         back = _side_solutions(g, -1.0, radial, psi_deg, z_cm, sp, cp, roll, out)
     if not out:
-        where = f"target ({x_cm:.2f}, {y_cm:.2f}, {z_cm:.2f}) cm at pitch {pitch_deg:g} deg is "
+        where = f"target ({fixed(x_cm)}, {fixed(y_cm)}, {fixed(z_cm)}) cm at pitch {short(pitch_deg)} deg is "
         beyond = min(front, back)
         if beyond > 0:
-            raise UnreachableError(where + f"{beyond:.2f} cm beyond reach")
-        raise UnreachableError(where + f"{-max(front, back):.2f} cm too close to the shoulder to reach")
+            raise UnreachableError(where + f"{fixed(beyond)} cm beyond reach")
+        raise UnreachableError(where + f"{fixed(-max(front, back))} cm too close to the shoulder to reach")
     return tuple(out)
 
 

@@ -68,6 +68,26 @@ class Range:
             return False
         return self.low <= value <= self.high and abs(value) >= self.min_magnitude
 
+    def reason(self, value: float) -> str:
+        """"" if `value` is in range, else why not, in a few words."""
+        if self.contains(value):
+            return ""
+        if isinstance(value, int | float) and not isinstance(value, bool) and not math.isfinite(value):
+            return f"{short(value)} is not a finite number"
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{short(value)}{unit} is out of range"
+
+    def problem(self, name: str, value: float) -> str:
+        """"" if `value` is in range, else a message naming `name`, the value and the range.
+
+        >>> ANGLE_DEG.problem("roll", float("nan"))
+        'roll = nan is not a finite number; expected an angle from -3600 to 3600 deg'
+        >>> LENGTH_CM.problem("x", 1e300)
+        'x = 1e+300 cm is out of range; expected a length from -1000 to 1000 cm'
+        """
+        why = self.reason(value)
+        return f"{name} = {why}; expected {self.describe()}" if why else ""
+
     def describe(self) -> str:
         unit = f" {self.unit}" if self.unit else ""
         if self.min_magnitude > 0:
@@ -110,7 +130,8 @@ def parse_decimal(text: str, name: str) -> float:
     if len(stripped) > 40:
         raise ValueError(f"{name}: '{stripped[:20]}...' ({len(stripped)} characters) is not a number; {expected}")
     if not _DECIMAL.fullmatch(stripped):
-        raise ValueError(f"{name}: '{stripped}' is not a number; {expected}")
+        finite = stripped.lower().lstrip("+-") not in ("inf", "infinity", "nan")
+        raise ValueError(f"{name}: '{stripped}' is not a {'' if finite else 'finite '}number; {expected}")
     value = float(stripped)
     if not math.isfinite(value):
         raise ValueError(f"{name}: {stripped} is too large to be a number here; {expected}")

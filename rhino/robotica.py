@@ -27,7 +27,7 @@ from pathlib import Path
 from rhino.dh import DHRow, DHTable
 from rhino.errors import RoboticaError
 from rhino.files import read_text_file
-from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS, short
+from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS
 
 _FIELDS = ("joint", "a", "alpha", "d", "theta")
 _ANGLE_FIELDS = ("alpha", "theta")
@@ -135,9 +135,7 @@ class _ValueParser:
     def parse(self) -> DHValue:
         value = self._parse()
         bounds = ANGLE_DEG if self.angle else LENGTH_CM
-        if not bounds.contains(value.constant):
-            why = "not a finite number" if not math.isfinite(value.constant) else (
-                f"{short(value.constant)} {bounds.unit} is out of range")
+        if why := bounds.reason(value.constant):
             raise RoboticaError(f"{self.where}: {why}; expected {bounds.describe()}")
         return value
 

@@ -18,6 +18,22 @@ class CliError(Exception):
     """A refused or failed action: exit status 2 and the message."""
 
 
+def json_text(payload: Any) -> str:
+    """Strict JSON: NaN or Infinity (which `json.dumps` writes by default, and no
+    JSON reader takes) raise CliError instead. Every --json output goes through here.
+
+    >>> json_text({"x": 1.5})
+    '{"x": 1.5}'
+    >>> json_text({"x": float("nan")})
+    Traceback (most recent call last):
+    app.cli.context.CliError: internal error: a result is not a finite number (nothing printed)
+    """
+    try:
+        return json.dumps(payload, allow_nan=False)
+    except ValueError:
+        raise CliError("internal error: a result is not a finite number (nothing printed)") from None
+
+
 class CliContext:
     def __init__(self, args: argparse.Namespace) -> None:
         self.args = args
@@ -39,14 +55,14 @@ class CliContext:
     def emit(self, payload: dict[str, Any], text: str) -> int:
         """Print JSON (with --json) or text; exit status 0."""
         if self.json:
-            print(json.dumps(payload))
+            print(json_text(payload))
         else:
             print(text)
         return 0
 
     def fail(self, message: str) -> int:
         if self.json:
-            print(json.dumps({"error": message}))
+            print(json_text({"error": message}))
         else:
             print(f"rhino-lab: {message}", file=sys.stderr)
         return EXIT_FAILED

@@ -3,15 +3,34 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 import numpy as np
 
 from app.cli.context import CliContext, CliError
-from rhino.arm import Arm
+from rhino.arm import Arm, table_fk
 from rhino.dh import link_transforms, tool_transform
+from rhino.encoders import angles_to_counts
 from rhino.errors import RhinoError
+from rhino.numbers import parse_decimal, short
 
 _JOINTS = ("T1", "T2", "T3", "T4", "T5")
+_TARGET = (("X", "x (cm)"), ("Y", "y (cm)"), ("Z", "z (cm)"), ("PITCH", "pitch (deg)"), ("ROLL", "roll (deg)"))
+# How messages name the positionals: as the lab does.
+_NAMES = {"T1": "theta1", "T2": "theta2", "T3": "theta3", "T4": "theta4", "T5": "theta5",
+          "X": "x", "Y": "y", "Z": "z", "PITCH": "pitch", "ROLL": "roll"}
+# Anything that starts like a negative number is a value, not an option, so that
+# `-1e5`, `-inf` or `-0x10` reach `parse_decimal` and its message (argparse on
+# Python 3.11 knows only -12 and -1.5 as numbers).
+_NEGATIVE_VALUE = re.compile(r"^-(?:[0-9.]|inf|nan)", re.IGNORECASE)
+
+
+def _numbers(args: argparse.Namespace, names: tuple[str, ...]) -> list[float]:
+    """The positional numbers, read strictly (plain decimals, finite), or CliError."""
+    try:
+        return [parse_decimal(getattr(args, name), _NAMES[name]) for name in names]
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -20,10 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="forward kinematics: joint angles (deg) to tool position, pitch, roll, counts",
         description="Tool position (cm) in the base and world frames, pitch and roll, and "
         "encoder counts B..F for joint angles theta1..theta5 in degrees. Ranges: theta1..3 in "
-        "[-180, 180], theta4 in [-90, 270], theta5 free.",
+        "[-180, 180], theta4 in [-90, 270], theta5 free (within +-3600). Any 5-joint DH table "
+        "works; pitch and roll need a Rhino-shaped one.",
     )
+    fk._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
     for name in _JOINTS:
-        fk.add_argument(name, type=float, help=f"theta{name[1]} (deg)")
+        fk.add_argument(name, help=f"theta{name[1]} (deg)")
     fk.add_argument("--matrices", action="store_true", help="also print each A_i and T_0^5")
     fk.add_argument("--symbolic", action="store_true", help="also print d_5^0 as expressions")
     fk.add_argument("--json", action="store_true", help="print one JSON object")
@@ -36,9 +57,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(deg). Pitch: 0 = gripper down, 180 = up, positive = tilted away from the base. "
         "Prints the front elbow-up solution; --all lists every solution.",
     )
-    for name, text in (("X", "x (cm)"), ("Y", "y (cm)"), ("Z", "z (cm)"),
-                       ("PITCH", "pitch (deg)"), ("ROLL", "roll (deg)")):
-        ik.add_argument(name, type=float, help=text)
+    ik._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
+    for name, text in _TARGET:
+        ik.add_argument(name, help=text)
     ik.add_argument("--all", action="store_true", help="list every solution with its labels")
     ik.add_argument("--json", action="store_true", help="print one JSON object")
     ik.set_defaults(handler=run_ik)
@@ -57,11 +78,11 @@ def _matrix_text(m: np.ndarray) -> str:
 
 
 def run_fk(args: argparse.Namespace, ctx: CliContext) -> int:
-    angles = [args.T1, args.T2, args.T3, args.T4, args.T5]
+    angles = _numbers(args, _JOINTS)
     try:
-        arm = Arm(ctx.config)
-        pose = arm.fk(angles)
-        counts = arm.counts(angles)
+        # Any table: FK is a product of matrices; only pitch and roll need the Rhino's shape.
+        pose = table_fk(ctx.config, angles)
+        counts = angles_to_counts(ctx.config, angles)
     except RhinoError as exc:
         raise CliError(str(exc)) from None
     payload: dict = {
@@ -72,11 +93,17 @@ def run_fk(args: argparse.Namespace, ctx: CliContext) -> int:
         "encoders": counts,
         "warnings": list(pose.limit_warnings),
     }
+    if pose.note:
+        payload["note"] = pose.note
+    if pose.pitch_deg is None or pose.roll_deg is None:
+        pitch_roll = f"pitch, roll         {pose.note}"
+    else:
+        pitch_roll = f"pitch, roll         {pose.pitch_deg:.3f}, {pose.roll_deg:.3f} deg"
     lines = [
-        f"angles (deg)        {', '.join(f'{a:g}' for a in angles)}",
+        f"angles (deg)        {', '.join(short(a) for a in angles)}",
         f"tool, base frame    {_fmt3(pose.position_base_cm)} cm",
         f"tool, world frame   {_fmt3(pose.position_world_cm)} cm",
-        f"pitch, roll         {pose.pitch_deg:.3f}, {pose.roll_deg:.3f} deg",
+        pitch_roll,
         f"encoders            {_counts_text(counts)}",
     ]
     lines += [f"warning: {w} (a move there would be refused)" for w in pose.limit_warnings]
@@ -105,7 +132,7 @@ def run_fk(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_ik(args: argparse.Namespace, ctx: CliContext) -> int:
-    target = (args.X, args.Y, args.Z, args.PITCH, args.ROLL)
+    target = tuple(_numbers(args, tuple(name for name, _ in _TARGET)))
     try:
         arm = Arm(ctx.config)
         if args.all:
@@ -128,7 +155,8 @@ def run_ik(args: argparse.Namespace, ctx: CliContext) -> int:
     payload = {"solution": entry(chosen), "solutions": [entry(s) for s in solutions]}
     angles = ", ".join(f"{a:.3f}" for a in chosen.angles_deg)
     lines = [
-        f"target (world)   ({args.X:g}, {args.Y:g}, {args.Z:g}) cm, pitch {args.PITCH:g}, roll {args.ROLL:g} deg",
+        f"target (world)   ({', '.join(short(v) for v in target[:3])}) cm, pitch {short(target[3])}, "
+        f"roll {short(target[4])} deg",
         f"{chosen.label:16} theta = ({angles}) deg",
         f"encoders         {_counts_text(arm.counts(chosen.angles_deg))}",
     ]

@@ -40,9 +40,17 @@ def run_config_show(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_dh_show(args: argparse.Namespace, ctx: CliContext) -> int:
-    if args.dh_local:
-        args.dh = args.dh_local
-    table = ctx.config.dh
+    path = args.dh_local or args.dh
+    if path:
+        # Only shown, not used as the robot's: a table of any DOF will do.
+        from rhino.robotica import load_robotica, to_dh_table
+
+        try:
+            table = to_dh_table(load_robotica(path))
+        except RhinoError as exc:
+            raise CliError(str(exc)) from None
+    else:
+        table = ctx.config.dh
     rows = [
         {
             "joint": i,

@@ -60,7 +60,7 @@ def test_batch_counts_agree_with_single(config):
 
 
 def test_lab_ranges_are_checked_with_joint_value_and_range():
-    check_lab_ranges([180, -180, 0, 270, 9999])
+    check_lab_ranges([180, -180, 0, 270, 3600])  # theta5 is free within ten turns
     with pytest.raises(AngleRangeError, match=r"theta4 = 271 deg is outside the lab's input range \[-90, 270\]"):
         check_lab_ranges([0, 0, 0, 271, 0])
     with pytest.raises(AngleRangeError, match=r"theta1 = -181 deg .*; theta3 = 200 deg"):
