@@ -32,6 +32,7 @@ from rhino.numbers import (
     MAX_FILE_CHARS,
     SPEED_COUNTS_PER_S,
     Range,
+    clip,
     short,
 )
 
@@ -117,7 +118,10 @@ class _Reader:
         self.file_name = file_name
 
     def fail(self, key: str, expected: str, got: Any) -> ConfigError:
-        shown = f'"{got}"' if isinstance(got, str) else short(got) if isinstance(got, int | float) else repr(got)
+        if isinstance(got, str):
+            shown = f'"{clip(got)}"'
+        else:
+            shown = short(got) if isinstance(got, int | float) else clip(repr(got))
         if got is _MISSING:
             shown = "nothing (the key is missing)"
         return ConfigError(f"{self.file_name}: {key}: expected {expected}, got {shown}")

@@ -46,6 +46,15 @@ def fixed(value: float, decimals: int = 2) -> str:
     return f"{value + 0.0:.{decimals}f}"
 
 
+def clip(text: str, limit: int = 60) -> str:
+    """A user's text as a message quotes it: at most `limit` characters.
+
+    >>> clip("1" * 500)
+    '111111111111111111111111111111111111111111111111111111111... (500 characters)'
+    """
+    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
+
+
 @dataclass(frozen=True)
 class Range:
     """A closed interval of finite numbers, optionally excluding small magnitudes.
@@ -123,16 +132,14 @@ def parse_decimal(text: str, name: str) -> float:
 
     >>> parse_decimal("1e999", "x")
     Traceback (most recent call last):
-    ValueError: x: 1e999 is too large to be a number here; expected a decimal number such as 45, -12.5 or 1.5e2
+    ValueError: x: '1e999' is too large to be a number here; expected a decimal number such as 45, -12.5 or 1.5e2
     """
     stripped = text.strip()
     expected = "expected a decimal number such as 45, -12.5 or 1.5e2"
-    if len(stripped) > 40:
-        raise ValueError(f"{name}: '{stripped[:20]}...' ({len(stripped)} characters) is not a number; {expected}")
-    if not _DECIMAL.fullmatch(stripped):
+    if len(stripped) > 40 or not _DECIMAL.fullmatch(stripped):
         finite = stripped.lower().lstrip("+-") not in ("inf", "infinity", "nan")
-        raise ValueError(f"{name}: '{stripped}' is not a {'' if finite else 'finite '}number; {expected}")
+        raise ValueError(f"{name}: '{clip(stripped)}' is not a {'' if finite else 'finite '}number; {expected}")
     value = float(stripped)
     if not math.isfinite(value):
-        raise ValueError(f"{name}: {stripped} is too large to be a number here; {expected}")
+        raise ValueError(f"{name}: '{stripped}' is too large to be a number here; {expected}")
     return value + 0.0

@@ -27,7 +27,7 @@ from pathlib import Path
 from rhino.dh import DHRow, DHTable
 from rhino.errors import RoboticaError
 from rhino.files import read_text_file
-from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS
+from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS, clip
 
 _FIELDS = ("joint", "a", "alpha", "d", "theta")
 _ANGLE_FIELDS = ("alpha", "theta")
@@ -235,7 +235,7 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
     seen_joint = False
     for number, raw in enumerate(lines, start=1):
         line = raw.strip()
-        where = f"{source}: line {number}: {line!r}"
+        where = f"{source}: line {number}: {clip(line)!r}"
         if not line:
             continue
         if dof is None:
@@ -280,12 +280,12 @@ def parse_robotica(text: str, source: str = "<robotica>") -> RoboticaFile:
         kind = kind_text.lower()
         if kind not in ("revolute", "prismatic"):
             raise RoboticaError(
-                f"{source}: line {kind_line}: joint{i} = {kind_text!r}: expected revolute or prismatic"
+                f"{source}: line {kind_line}: joint{i} = {clip(kind_text)!r}: expected revolute or prismatic"
             )
         parsed = {}
         for f in _FIELDS[1:]:
             text_value, line_no = values[(f, i)]
-            where = f"{source}: line {line_no}: {f}{i} = {text_value!r}"
+            where = f"{source}: line {line_no}: {f}{i} = {clip(text_value)!r}"
             parsed[f] = _ValueParser(text_value, where, f in _ANGLE_FIELDS).parse()
         line_of = {f: values[(f, i)][1] for f in _FIELDS}
         joints.append(RoboticaJoint(joint_type=kind, **parsed, lines=line_of))
