@@ -21,6 +21,7 @@ from rhino.dh import link_transforms, tool_transform
 from rhino.encoders import LAB_RANGES_DEG
 from rhino.errors import RhinoError
 from rhino.files import write_text_atomically
+from rhino.numbers import parse_decimal, short
 from rhino.report import Comparison, compare, comparison_csv
 
 FK_DEFAULTS = ("0", "90", "-90", "0", "0")
@@ -44,15 +45,13 @@ class MoveToAngles(Message):
 
 
 def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None) -> float:
-    """A finite number within bounds, or ValueError with a message for the field."""
-    try:
-        value = float(text.strip())
-    except ValueError:
-        raise ValueError(f"{name}: '{text}' is not a number") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{name}: expected a finite number")
+    """A finite number within bounds, or ValueError with a message for the field.
+
+    Read as the command line reads it (`rhino.numbers.parse_decimal`): no nan, inf, 1_000 or hex.
+    """
+    value = parse_decimal(text, name)
     if bounds is not None and not bounds[0] <= value <= bounds[1]:
-        raise ValueError(f"{name} = {value:g} is outside [{bounds[0]:g}, {bounds[1]:g}]")
+        raise ValueError(f"{name} = {short(value)} is outside [{short(bounds[0])}, {short(bounds[1])}]")
     return value
 
 
