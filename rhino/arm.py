@@ -31,7 +31,7 @@ from rhino.encoders import (
 )
 from rhino.errors import AngleRangeError, DHError, JointLimitError, UnreachableError
 from rhino.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
-from rhino.numbers import ANGLE_DEG, LENGTH_CM, fixed, short
+from rhino.numbers import ANGLE_DEG, ANGLE_LIMIT_DEG, LENGTH_CM, LENGTH_LIMIT_CM, fixed, short
 
 PREFERRED_SOLUTION = "front elbow-up"
 
@@ -141,9 +141,12 @@ class Arm:
     ) -> None:
         """Refuse a target with a coordinate that is not a sensible finite number,
         below the table, or at a pitch outside the lab's range."""
-        for name, value in (("x", x_cm), ("y", y_cm), ("z", z_cm)):
-            if problem := LENGTH_CM.problem(f"target {name}", value):
-                raise UnreachableError(problem)
+        # Chained comparisons first (IK is a hot path); they are False for NaN too.
+        length, angle = LENGTH_LIMIT_CM, ANGLE_LIMIT_DEG
+        if not (-length <= x_cm <= length and -length <= y_cm <= length and -length <= z_cm <= length):
+            for name, value in (("x", x_cm), ("y", y_cm), ("z", z_cm)):
+                if problem := LENGTH_CM.problem(f"target {name}", value):
+                    raise UnreachableError(problem)
         if z_cm < 0.0:
             raise UnreachableError(
                 f"target z = {short(z_cm)} cm is below the table (the table top is z = 0 in the world frame)"
@@ -153,8 +156,8 @@ class Arm:
                 f"pitch = {short(pitch_deg)} deg is outside the lab's range (-90, 270] deg "
                 "(0 = gripper down, 180 = up, positive = tilted away from the base)"
             )
-        if problem := ANGLE_DEG.problem("roll", roll_deg):
-            raise AngleRangeError(problem)
+        if not -angle <= roll_deg <= angle:
+            raise AngleRangeError(ANGLE_DEG.problem("roll", roll_deg))
 
     def ik(
         self, x_cm: float, y_cm: float, z_cm: float, pitch_deg: float, roll_deg: float
