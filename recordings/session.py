@@ -28,19 +28,9 @@ from recordings.codec import DEFAULT_IMAGES, ImageOptions
 from recordings.errors import RecordingError
 from recordings.recorder import Attachment, Recorder, part_path
 from recordings.recovery import RecoveryResult, recover_folder
+from rhino.about import APP_NAME, app_version
 from rhino.bus import Bus
 from rhino.config import RobotConfig, default_config_text
-
-APP_NAME = "rhino-lab"
-
-
-def app_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(APP_NAME)
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def default_record_dir() -> Path:

@@ -28,6 +28,7 @@ from rhino.encoders import (
     check_lab_ranges,
     counts_to_angles,
     joint_limit_problems,
+    within_limits,
 )
 from rhino.errors import AngleRangeError, DHError, JointLimitError, UnreachableError
 from rhino.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
@@ -191,12 +192,7 @@ class Arm:
         return IKResult(chosen, self.geometry, target)
 
     def within_limits(self, angles_deg: Sequence[float]) -> bool:
-        limits = self._limits
-        if limits is None:
-            return True
-        t1, t2, t3, t4, t5 = angles_deg
-        (l1, h1), (l2, h2), (l3, h3), (l4, h4), (l5, h5) = limits
-        return l1 <= t1 <= h1 and l2 <= t2 <= h2 and l3 <= t3 <= h3 and l4 <= t4 <= h4 and l5 <= t5 <= h5
+        return within_limits(self._limits, angles_deg)
 
     def limit_problems(self, angles_deg: Sequence[float]) -> list[str]:
         """Messages naming each joint beyond its limit, and by how much."""

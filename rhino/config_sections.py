@@ -24,6 +24,10 @@ if TYPE_CHECKING:
     from rhino.config import _Reader
 
 
+# The controllers rhino-lab speaks to (rhino.controller has a driver for each).
+PROTOCOLS = ("mark3", "mark4")
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """What the drivers need beyond the motors.

@@ -153,21 +153,49 @@ def check_lab_ranges(angles_deg: Sequence[float]) -> None:
         raise AngleRangeError("; ".join(problems))
 
 
+@dataclass(frozen=True)
+class LimitBreach:
+    """A joint (1-based) at `angle_deg`, outside [low_deg, high_deg]."""
+
+    joint: int
+    angle_deg: float
+    low_deg: float
+    high_deg: float
+
+    @property
+    def beyond_deg(self) -> float:
+        return self.low_deg - self.angle_deg if self.angle_deg < self.low_deg else self.angle_deg - self.high_deg
+
+
+def within_limits(limits_deg: Sequence[tuple[float, float]] | None, angles_deg: Sequence[float]) -> bool:
+    """True when every joint is inside its limits (or there are none): the one check, kept fast.
+
+    >>> within_limits([(-10, 10)] * 5, [0, 0, 0, 0, 10]), within_limits([(-10, 10)] * 5, [0, 0, 11, 0, 0])
+    (True, False)
+    """
+    if limits_deg is None:
+        return True
+    return all(low <= v <= high for v, (low, high) in zip(angles_deg, limits_deg, strict=True))
+
+
+def limit_breaches(limits_deg: Sequence[tuple[float, float]] | None, angles_deg: Sequence[float]) -> list[LimitBreach]:
+    """Every joint outside its limits (empty if none, or no limits)."""
+    if within_limits(limits_deg, angles_deg):
+        return []
+    return [
+        LimitBreach(i, value, low, high)
+        for i, (value, (low, high)) in enumerate(zip(angles_deg, limits_deg, strict=True), start=1)
+        if value < low or value > high
+    ]
+
+
 def joint_limit_problems(config: RobotConfig, angles_deg: Sequence[float]) -> list[str]:
     """Messages for every joint outside the robot's limits (empty if none, or no limits)."""
-    if config.limits_deg is None:
-        return []
-    if all(low <= v <= high for v, (low, high) in zip(angles_deg, config.limits_deg, strict=True)):
-        return []
-    problems = []
-    for i, (value, (low, high)) in enumerate(zip(angles_deg, config.limits_deg, strict=True)):
-        if value < low or value > high:
-            beyond = low - value if value < low else value - high
-            problems.append(
-                f"theta{i + 1} = {fixed(value)} deg is {fixed(beyond)} deg beyond the joint limit "
-                f"{_format_range(low, high)} deg"
-            )
-    return problems
+    return [
+        f"theta{b.joint} = {fixed(b.angle_deg)} deg is {fixed(b.beyond_deg)} deg beyond the joint limit "
+        f"{_format_range(b.low_deg, b.high_deg)} deg"
+        for b in limit_breaches(config.limits_deg, angles_deg)
+    ]
 
 
 def check_joint_limits(config: RobotConfig, angles_deg: Sequence[float]) -> None:

@@ -43,7 +43,6 @@ from vision.sources import (
     RecordedFrameSource,
     SyntheticCamera,
     VideoFileSource,
-    frame_message,
     load_image,
     open_source,
 )
@@ -75,7 +74,6 @@ __all__ = [
     "analyze",
     "board_roi_rc",
     "default_scene",
-    "frame_message",
     "label_components",
     "labeling_walkthrough",
     "load_image",

@@ -3,14 +3,12 @@
 Every source hands out `Frame`s through `read()`, which returns None at the
 end of a finite source. A missing camera or an unreadable file raises
 `VisionError` with a message naming it, so the caller shows the message and
-keeps running. `frame_message` gives a frame in the shape of
-foxglove.CompressedImage, which is how frames travel on the bus and into the
-recording.
+keeps running. (Frames go on the bus as `rhino.messages.CameraFrame`; the
+recording encodes them as foxglove.CompressedImage.)
 """
 
 from __future__ import annotations
 
-import base64
 import os
 import stat
 import time
@@ -372,37 +370,3 @@ def open_source(spec: str, seed: int | None = None) -> FrameSource:
     check_input_file(spec, "the video", "a camera, a folder, an image or a video file",
                      VisionError, VIDEO_FILE_MAX_BYTES)
     return VideoFileSource(spec)
-
-
-def encode_frame(frame: Frame, fmt: str = "jpeg", quality: int = 90) -> bytes:
-    """The frame compressed as "jpeg" or "png" bytes.
-
-    >>> img = np.zeros((2, 2, 3), np.uint8)
-    >>> encode_frame(Frame(img, 0, 0, "t"), "png")[:4]
-    b'\\x89PNG'
-    """
-    if fmt == "jpeg":
-        ok, data = cv2.imencode(".jpg", frame.image, [cv2.IMWRITE_JPEG_QUALITY, quality])
-    elif fmt == "png":
-        ok, data = cv2.imencode(".png", frame.image)
-    else:
-        raise VisionError(f"unknown image format {fmt!r}; expected jpeg or png")
-    if not ok:
-        raise VisionError(f"could not encode frame {frame.index} as {fmt}")
-    return data.tobytes()
-
-
-def frame_message(frame: Frame, frame_id: str = "camera", fmt: str = "jpeg") -> dict:
-    """The frame as a foxglove.CompressedImage message (JSON encoding: data in base64).
-
-    >>> m = frame_message(Frame(np.zeros((2, 2, 3), np.uint8), 1_500_000_000, 0, "t"))
-    >>> m["timestamp"], m["format"]
-    ({'sec': 1, 'nsec': 500000000}, 'jpeg')
-    """
-    sec, nsec = divmod(int(frame.t_ns), 1_000_000_000)
-    return {
-        "timestamp": {"sec": sec, "nsec": nsec},
-        "frame_id": frame_id,
-        "data": base64.b64encode(encode_frame(frame, fmt)).decode("ascii"),
-        "format": fmt,
-    }

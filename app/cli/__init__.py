@@ -22,18 +22,10 @@ from app.cli import (
     vision_cmds,
 )
 from app.cli.context import EXIT_FAILED, CliContext, CliError
+from rhino.about import APP_NAME, app_version
 
 # Each module adds its subcommands; a new feature adds a module here.
 COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
-
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("rhino-lab")
-    except PackageNotFoundError:
-        return "(not installed)"
 
 
 class UsageError(Exception):
@@ -106,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Global options may come before or after the command.",
     )
     add_global_options(parser)
-    parser.add_argument("--version", action="version", version=f"rhino-lab {_version()}")
+    parser.add_argument("--version", action="version", version=f"{APP_NAME} {app_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.add_parser("app", help="open the terminal app (the default)")
     for module in COMMAND_MODULES:

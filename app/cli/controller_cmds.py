@@ -13,6 +13,7 @@ import sys
 
 from app.cli.context import CliContext, CliError
 from rhino.config import MOTOR_LETTERS
+from rhino.config_sections import PROTOCOLS
 from rhino.errors import RhinoError
 
 
@@ -25,7 +26,7 @@ def add_global_options(parser: argparse.ArgumentParser) -> None:
         "default: the simulated Rhino",
     )
     parser.add_argument(
-        "--protocol", choices=("mark3", "mark4"), default="mark3", help="the controller's protocol (default mark3)"
+        "--protocol", choices=PROTOCOLS, default=PROTOCOLS[0], help=f"the controller's protocol (default {PROTOCOLS[0]})"
     )
     parser.add_argument(
         "--sim-clock",

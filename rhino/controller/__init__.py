@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import serial
 
+import rhino.sim.urlhandlers  # noqa: E402, F401 - registers rhinosim:// with pyserial
 from rhino.config import RobotConfig
+from rhino.config_sections import PROTOCOLS
 from rhino.controller.base import Controller, ControllerStatus, limit_problems
 from rhino.controller.errors import (
     ControllerError,
@@ -27,11 +29,8 @@ from rhino.controller.errors import (
     Stopped,
     Timeout,
 )
+from rhino.controller.line import SERIAL_SETTINGS
 from rhino.controller.ports import PortUrlError, check_port_url, describe_open_error
-
-HANDLER_PACKAGE = "rhino.sim.urlhandlers"
-if HANDLER_PACKAGE not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append(HANDLER_PACKAGE)
 
 try:  # pyserial lets a refused tcsetattr through as termios.error
     import termios
@@ -40,7 +39,6 @@ try:  # pyserial lets a refused tcsetattr through as termios.error
 except ImportError:  # pragma: no cover - not POSIX
     _TERMIOS_ERRORS = ()
 
-PROTOCOLS = ("mark3", "mark4")
 
 
 def controller_class(protocol: str) -> type[Controller]:
@@ -52,11 +50,11 @@ def controller_class(protocol: str) -> type[Controller]:
         from rhino.controller.mark4 import Mark4Controller
 
         return Mark4Controller
-    raise ControllerError(f'unknown controller protocol "{protocol}": expected mark3 or mark4')
+    raise ControllerError(f'unknown controller protocol "{protocol}": expected {" or ".join(PROTOCOLS)}')
 
 
 def open_port(url: str, protocol: str, config: RobotConfig):
-    """The pyserial port at 9600 baud, 7 data bits, even parity, 2 stop bits.
+    """The pyserial port with the controllers' line settings (`SERIAL_SETTINGS`: 9600 7E2).
 
     The URL is checked first (`rhino.controller.ports`): a bad one raises
     PortUrlError saying what a valid one looks like, and nothing is opened.
@@ -67,10 +65,7 @@ def open_port(url: str, protocol: str, config: RobotConfig):
     try:
         return serial.serial_for_url(
             url,
-            baudrate=9600,
-            bytesize=serial.SEVENBITS,
-            parity=serial.PARITY_EVEN,
-            stopbits=serial.STOPBITS_TWO,
+            **SERIAL_SETTINGS,
             timeout=config.controller.reply_timeout_s,
             write_timeout=2.0,
         )

@@ -22,7 +22,7 @@ from typing import TypeVar
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.errors import ProtocolError, Timeout
-from rhino.encoders import JOINT_MOTORS, counts_to_angles
+from rhino.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 from rhino.errors import RhinoError
 
 T = TypeVar("T")
@@ -74,20 +74,18 @@ def limit_problems(config: RobotConfig, current: Mapping[str, int], targets: Map
     angles = counts_to_angles(config, counts)
     before = counts_to_angles(config, {m: current[m] for m in JOINT_MOTORS})
     moved = [m for m in JOINT_MOTORS if m in targets]
-    for joint, (value, (lo, hi)) in enumerate(zip(angles, config.limits_deg, strict=True), start=1):
-        if lo <= value <= hi:
-            continue
+    for b in limit_breaches(config.limits_deg, angles):
+        joint, value = b.joint, b.angle_deg
         # Name the motor that drives this joint (its encoder's last joint), else one that moved it.
         drivers = [m for m in moved if max(config.motors[m].follows) == joint]
         culprits = drivers or [m for m in moved if joint in config.motors[m].follows] or moved
         m = culprits[0]
-        beyond = lo - value if value < lo else value - hi
-        if abs(before[joint - 1] - value) < 1e-9 and not (lo <= before[joint - 1] <= hi):
+        if abs(before[joint - 1] - value) < 1e-9 and not (b.low_deg <= before[joint - 1] <= b.high_deg):
             continue  # already out there and not made worse: a move back in stays allowed
         problems.append(
             f"motor {m} ({config.motors[m].drives}) to {counts[m]} counts: "
-            f"{_JOINT_NAMES[joint]} = {value:.2f} deg is {beyond:.2f} deg beyond the joint limit "
-            f"[{lo:g}, {hi:g}] deg"
+            f"{_JOINT_NAMES[joint]} = {value:.2f} deg is {b.beyond_deg:.2f} deg beyond the joint limit "
+            f"[{b.low_deg:g}, {b.high_deg:g}] deg"
         )
     return problems
 

@@ -29,6 +29,9 @@ CR = b"\r"
 DRAIN_MAX_BYTES = 1024
 DRAIN_TIMEOUTS = 3
 
+# The Rhino controllers' serial line (both Mark III and Mark IV): 9600 baud 7E2.
+SERIAL_SETTINGS = {"baudrate": 9600, "bytesize": 7, "parity": "E", "stopbits": 2}
+
 
 def _char_s(port) -> float:
     try:

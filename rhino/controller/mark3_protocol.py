@@ -19,10 +19,6 @@ from __future__ import annotations
 from rhino.config import MOTOR_LETTERS
 from rhino.controller.errors import ProtocolError, Timeout
 
-BAUDRATE = 9600
-BYTESIZE = 7
-PARITY = "E"
-STOPBITS = 2
 MAX_CHUNK_COUNTS = 95
 RESET = b"Q\r"
 SWITCH_GROUPS = {"I": MOTOR_LETTERS[:3], "J": MOTOR_LETTERS[3:]}

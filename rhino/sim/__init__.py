@@ -15,8 +15,7 @@ Public API:
 
 from __future__ import annotations
 
-import serial
-
+import rhino.sim.urlhandlers  # noqa: E402, F401 - registers rhinosim:// with pyserial
 from rhino.sim.faults import FaultInjector, InjectedFault
 from rhino.sim.robot import CollisionEvent, GroundTruth, SimulatedRhino
 from rhino.sim.simulator import (
@@ -27,10 +26,6 @@ from rhino.sim.simulator import (
     running_simulators,
 )
 from rhino.sim.world import BlockState, HanoiViolation
-
-HANDLER_PACKAGE = "rhino.sim.urlhandlers"
-if HANDLER_PACKAGE not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append(HANDLER_PACKAGE)
 
 __all__ = [
     "BlockState",

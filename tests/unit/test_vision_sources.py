@@ -1,7 +1,5 @@
 """The scene's camera model, the synthetic camera and the other frame sources."""
 
-import base64
-import json
 
 import cv2
 import numpy as np
@@ -13,12 +11,10 @@ from vision.errors import VisionError
 from vision.scene import Block, CameraModel, Pegboard, Scene, default_scene
 from vision.sources import (
     DeviceCamera,
-    Frame,
     ImageFolderSource,
     RecordedFrameSource,
     SyntheticCamera,
     VideoFileSource,
-    frame_message,
     load_image,
     open_source,
 )
@@ -172,13 +168,3 @@ def test_open_source_by_name(tmp_path):
         open_source(str(tmp_path / "nothing"))
 
 
-def test_frame_message_is_a_foxglove_compressed_image():
-    img = np.random.default_rng(0).integers(0, 256, (10, 12, 3), dtype=np.uint8)
-    msg = frame_message(Frame(img, 3_000_000_123, 4, "synthetic camera"), fmt="png")
-    assert set(msg) == {"timestamp", "frame_id", "data", "format"}
-    assert msg["timestamp"] == {"sec": 3, "nsec": 123} and msg["format"] == "png"
-    decoded = cv2.imdecode(np.frombuffer(base64.b64decode(msg["data"]), np.uint8), cv2.IMREAD_COLOR)
-    assert np.array_equal(decoded, img)
-    json.dumps(msg)
-    with pytest.raises(VisionError):
-        frame_message(Frame(img, 0, 0, "x"), fmt="gif")

@@ -23,6 +23,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from rhino.config_sections import PROTOCOLS
 from rhino.sim.link import LineDisconnected, SimLink, char_time_s
 from rhino.sim.simulator import Simulator, create_simulator, get_simulator
 
@@ -60,7 +61,7 @@ def parse_url(url: str) -> UrlOptions:
     if unknown:
         raise ValueError(f"{url}: unknown option {unknown[0]!r} (known: {', '.join(sorted(KNOWN_OPTIONS))})")
     protocol = query.get("protocol", "mark3")
-    if protocol not in ("mark3", "mark4"):
+    if protocol not in PROTOCOLS:
         raise ValueError(f'{url}: protocol must be "mark3" or "mark4", got "{protocol}"')
     clock = query.get("clock", "real")
     if clock not in ("real", "fast"):
