@@ -9,6 +9,7 @@ Rhino is the robot (a fresh one for each command: use `sim --pty` and
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
 from app.cli.context import CliContext, CliError
@@ -97,9 +98,9 @@ def _act(ctx: CliContext, what: str, action) -> int:
     """
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop
-    from rhino.bus import COMMAND, ENCODERS, LOG, Bus
+    from rhino.bus import COMMAND, LOG, Bus
     from rhino.controller import Stopped, open_controller
-    from rhino.messages import ControllerCommand, EncoderState, LogLine
+    from rhino.messages import ControllerCommand, LogLine
 
     args = ctx.args
     url = _port_url(args)
@@ -120,12 +121,15 @@ def _act(ctx: CliContext, what: str, action) -> int:
             bus.publish(COMMAND, ControllerCommand.from_exchange(command, reply, "cli", args.protocol))
 
         controller.line.on_exchange = on_exchange
+        states = _StateRecorder(bus, ctx.config, controller)
         try:
             if watch.signum is not None:
                 return _signalled(ctx, bus, what, watch.signum, "before anything moved")
             if action is not None:
+                states.record(controller.snapshot())
                 try:
-                    action(controller)
+                    with states.while_moving():
+                        action(controller)
                 except Interrupted as exc:
                     _stop_quietly(controller)
                     return _signalled(ctx, bus, what, exc.signum, "a stop was sent; the arm may not have halted")
@@ -141,13 +145,59 @@ def _act(ctx: CliContext, what: str, action) -> int:
                 status = controller.status()
             except RhinoError as exc:
                 raise CliError(f"status: {exc}{_protocol_hint(exc, args.protocol)}") from None
-            bus.publish(ENCODERS, EncoderState.from_status(status, MOTOR_LETTERS))
+            states.record(status)
             bus.publish(LOG, LogLine(f"{what}: done"))
             if watch.signum is not None:  # it came during the status read: the action was done
                 return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
         finally:
             controller.close()
-    return ctx.emit(status.to_json(), _status_text(status, what))
+    payload = status.to_json()
+    payload["counts_source"] = "controller" if controller.reports_counts else "host"
+    text = _status_text(status, what)
+    if not controller.reports_counts:
+        text += "\n" + HOST_COUNTS_NOTE
+    return ctx.emit(payload, text)
+
+
+class _StateRecorder:
+    """Records the arm as the app does: encoders, joint states, /tf, tool pose (and the
+    simulator's world), from the controller's status; during a motion at 10 Hz."""
+
+    PERIOD_S = 0.1
+
+    def __init__(self, bus, config, controller) -> None:
+        from rhino.robot_topics import publish_robot_state
+        from rhino.snapshots import RobotSnapshot, SnapshotPublisher
+
+        self.bus, self.controller = bus, controller
+        self.publisher = SnapshotPublisher(config)
+        self.publisher.add_listener(
+            lambda snap: publish_robot_state(bus, config, snap) if isinstance(snap, RobotSnapshot) else None
+        )
+
+    def record(self, status) -> None:
+        sim = getattr(self.controller, "simulator", None)
+        truth = sim.ground_truth() if sim is not None else None
+        self.publisher.publish(self.bus.clock_ns(), status, estopped=False, truth=truth)
+
+    @contextlib.contextmanager
+    def while_moving(self):
+        """The controller's last-seen status (no line traffic) every PERIOD_S until the block ends."""
+        import threading
+
+        done = threading.Event()
+
+        def watch() -> None:
+            while not done.wait(self.PERIOD_S):
+                self.record(self.controller.snapshot())
+
+        thread = threading.Thread(target=watch, name="cli-state-recorder", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            done.set()
+            thread.join()
 
 
 def _signalled(ctx: CliContext, bus, what: str, signum: int, outcome: str) -> int:
@@ -181,6 +231,12 @@ def _protocol_hint(exc: Exception, protocol: str) -> str:
     other = "mark4" if protocol == "mark3" else "mark3"
     name = {"mark3": "Mark III", "mark4": "Mark IV"}[other]
     return f" (if the controller is a {name}, say --protocol {other})"
+
+
+HOST_COUNTS_NOTE = (
+    "note      a Mark III reports no positions: these counts are the host's, kept by this command "
+    "since it connected (at 0 then, wherever the arm was); home first, or use one session (the app)"
+)
 
 
 def _status_text(status, what: str) -> str:

@@ -107,6 +107,9 @@ class Controller(abc.ABC):
     """A Rhino controller on a serial line (Mark III or Mark IV)."""
 
     protocol: str = ""
+    # Whether the controller reports positions (Mark IV) or the host counts the
+    # steps it sent since it connected (Mark III: no read-back of positions).
+    reports_counts: bool = True
 
     def __init__(self, port, config: RobotConfig) -> None:
         self.port = port

@@ -67,6 +67,7 @@ class _Motion:
 
 class Mark3Controller(Controller):
     protocol = "mark3"
+    reports_counts = False
 
     def __init__(self, port, config: RobotConfig) -> None:
         super().__init__(port, config)

@@ -29,6 +29,7 @@ def test_status_json(capsys, protocol):
         "stalled": [],
         "limit_switches": {m: True for m in "ABCDEF"},
         "error": None,
+        "counts_source": "host" if protocol == "mark3" else "controller",
     }
 
 
@@ -84,3 +85,12 @@ def test_sim_pty_prints_the_tty_and_serves_another_process():
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+@pytest.mark.parametrize(("protocol", "source"), [("mark3", "host"), ("mark4", "controller")])
+def test_status_says_whose_counts_they_are(capsys, protocol, source):
+    assert main(["--no-record", "--sim-clock", "fast", "--protocol", protocol, "status", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["counts_source"] == source
+    assert main(["--no-record", "--sim-clock", "fast", "--protocol", protocol, "status"]) == 0
+    text = capsys.readouterr().out
+    assert ("a Mark III reports no positions: these counts are the host's" in text) == (protocol == "mark3")
