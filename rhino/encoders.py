@@ -27,13 +27,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from rhino.config.motors import JOINT_MOTORS
 from rhino.errors import AngleRangeError, JointLimitError
 from rhino.numbers import ANGLE_LIMIT_DEG, fixed, short
 
 if TYPE_CHECKING:
     from rhino.config import MotorConfig, RobotConfig
 
-JOINT_MOTORS = ("B", "C", "D", "E", "F")
 
 # The lab's input ranges (lab 3, 3.3.1). theta5 (the roll) is free, within the
 # ten turns every angle is held to (so counts stay finite numbers).

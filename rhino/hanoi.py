@@ -20,10 +20,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from rhino.errors import RhinoError
+from rhino.numbers import MAX_BLOCKS
 
 BASES = (1, 2, 3)
 # 2^20 - 1 moves is already days of robot time; more is surely a typo.
-MAX_BLOCKS = 20
 
 Towers = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]
 

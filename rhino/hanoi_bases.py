@@ -44,7 +44,7 @@ from pathlib import Path
 
 from rhino.arm import Arm
 from rhino.config import RobotConfig
-from rhino.config_sections import SceneConfig
+from rhino.config.sections import SceneConfig
 from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
 from rhino.files import read_text_file, save_text_file
@@ -129,7 +129,7 @@ class HanoiPositions:
 def grip_height_cm(scene: SceneConfig, level: int) -> float:
     """Tool height that grips a block at `level` (1 = on the table) by the middle of its peg.
 
-    >>> from rhino.config_sections import SceneConfig
+    >>> from rhino.config.sections import SceneConfig
     >>> round(grip_height_cm(SceneConfig(), 2), 2)   # 3.8 + 3.8 + 1.0
     8.6
     """

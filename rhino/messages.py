@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from rhino.config.motors import MOTOR_LETTERS
+
 JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5")
 
 
@@ -59,7 +61,7 @@ class EncoderState:
         raise KeyError(f"no motor {letter!r} in this state (have {[m.letter for m in self.motors]})")
 
     @classmethod
-    def from_status(cls, status: Any, letters: Sequence[str] = "ABCDEF") -> EncoderState:
+    def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS) -> EncoderState:
         """From a controller status: `counts` (dict), `moving` and `stalled` (letters),
         `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors.
 

@@ -29,6 +29,9 @@ from dataclasses import dataclass
 # (Python's float() takes all of those).
 _DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 
+# The most blocks a Tower of Hanoi run takes (2^20 - 1 moves is already days of arm time).
+MAX_BLOCKS = 20
+
 
 def short(value: float) -> str:
     """A number in at most 6 significant digits (`1e+300`, not 301 digits); -0 shows as 0."""

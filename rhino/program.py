@@ -25,11 +25,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from rhino.config.motors import JOINT_MOTORS
 from rhino.errors import RhinoError
 from rhino.files import read_text_file, save_text_file
 
 STEP_KINDS = ("move", "grip", "ungrip", "soft_home")
-MOVE_MOTORS = ("B", "C", "D", "E", "F")
 
 
 class ProgramError(RhinoError):
@@ -45,7 +45,7 @@ class Step:
 
     @staticmethod
     def move(counts: Mapping[str, int]) -> Step:
-        return Step("move", tuple((m, int(counts[m])) for m in MOVE_MOTORS if m in counts))
+        return Step("move", tuple((m, int(counts[m])) for m in JOINT_MOTORS if m in counts))
 
     @staticmethod
     def grip() -> Step:
@@ -154,7 +154,7 @@ def parse_program(text: str, source: str = "<program>") -> Program:
         if not isinstance(counts, dict) or not counts:
             raise ProgramError(f"{where}: counts: expected a table like {{ B = 0, C = 10 }}, got {counts!r}")
         for motor, value in counts.items():
-            if motor not in MOVE_MOTORS:
+            if motor not in JOINT_MOTORS:
                 raise ProgramError(f"{where}: counts.{motor}: expected a motor letter B..F")
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ProgramError(f"{where}: counts.{motor}: expected a whole number of counts, got {value!r}")

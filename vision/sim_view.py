@@ -30,7 +30,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 
-from rhino.config_sections import SceneConfig
+from rhino.config.sections import SceneConfig
 from vision.scene import (
     LIGHT_PINK_BGR,
     PALE_YELLOW_BGR,

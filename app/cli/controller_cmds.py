@@ -13,8 +13,7 @@ import contextlib
 import sys
 
 from app.cli.context import CliContext, CliError
-from rhino.config import MOTOR_LETTERS
-from rhino.config_sections import PROTOCOLS
+from rhino.config import JOINT_MOTORS, MOTOR_LETTERS, PROTOCOLS
 from rhino.errors import RhinoError
 
 
@@ -46,7 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run_status)
 
     p = subparsers.add_parser("move", help="move motors B..F to absolute counts")
-    for letter in ("B", "C", "D", "E", "F"):
+    for letter in JOINT_MOTORS:
         p.add_argument(letter, type=int, help=f"motor {letter} target (counts)")
     json_flag(p)
     p.set_defaults(handler=run_move)
@@ -260,7 +259,7 @@ def run_status(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_move(args: argparse.Namespace, ctx: CliContext) -> int:
-    targets = {m: getattr(args, m) for m in ("B", "C", "D", "E", "F")}
+    targets = {m: getattr(args, m) for m in JOINT_MOTORS}
     return _act(ctx, "move", lambda c: c.move_to(targets))
 
 

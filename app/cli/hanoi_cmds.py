@@ -50,9 +50,8 @@ def _payload(state, truth, scene) -> dict:
 def _wait_interruptibly(runner):
     """The runner's final state. Waited for in short steps: a signal the kernel hands to
     another thread runs its Python handler only when the main thread wakes."""
-    from rhino.hanoi_runner import FINISHED
 
-    while (state := runner.wait(timeout=0.1)).state not in FINISHED:
+    while not (state := runner.wait(timeout=0.1)).finished:
         pass
     return state
 

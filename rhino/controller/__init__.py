@@ -18,7 +18,7 @@ import serial
 
 import rhino.sim.urlhandlers  # noqa: E402, F401 - registers rhinosim:// with pyserial
 from rhino.config import RobotConfig
-from rhino.config_sections import PROTOCOLS
+from rhino.config.sections import PROTOCOLS
 from rhino.controller.base import Controller, ControllerStatus, limit_problems
 from rhino.controller.errors import (
     ControllerError,

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from rhino.config_sections import SceneConfig
+from rhino.config.sections import SceneConfig
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from app.cli import main
     ("argv", "says"),
     [
         (["fk", "--json", "0", "0", "0"], "required: T4, T5"),
-        (["ik", "--json", "x", "0", "0", "0", "0"], "invalid float value: 'x'"),
+        (["ik", "--json", "0", "0"], "required: Z, PITCH, ROLL"),
         (["--json", "nosuchcommand"], "invalid choice: 'nosuchcommand'"),
         (["status", "--json", "--bogus"], "unrecognized arguments: --bogus"),
     ],
@@ -34,6 +34,6 @@ def test_usage_error_without_json_shows_the_commands_usage_and_the_message(capsy
 
 
 def test_json_after_a_double_dash_is_a_value_not_the_option(capsys):
-    assert main(["fk", "0", "0", "0", "--", "--json"]) == 2
+    assert main(["fk", "0", "0", "0", "0", "--", "--json"]) == 2
     out, err = capsys.readouterr()
-    assert out == "" and "invalid float value: '--json'" in err
+    assert out == "" and "'--json' is not a number" in err

@@ -3,7 +3,7 @@
 import pytest
 
 from rhino.config import default_config_text, parse_config
-from rhino.config_sections import ControllerConfig, SceneConfig, SimConfig
+from rhino.config.sections import ControllerConfig, SceneConfig, SimConfig
 from rhino.errors import ConfigError
 
 

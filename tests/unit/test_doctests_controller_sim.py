@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 MODULES = [
-    "rhino.config_sections",
+    "rhino.config.sections",
     "rhino.controller",
     "rhino.controller.base",
     "rhino.controller.errors",

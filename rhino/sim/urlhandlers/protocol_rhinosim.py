@@ -23,7 +23,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
-from rhino.config_sections import PROTOCOLS
+from rhino.config.sections import PROTOCOLS
 from rhino.sim.link import LineDisconnected, SimLink, char_time_s
 from rhino.sim.simulator import Simulator, create_simulator, get_simulator
 

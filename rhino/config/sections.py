@@ -15,14 +15,9 @@ that is there but wrong is an error naming the file and key, like the rest of
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-from rhino.hanoi import MAX_BLOCKS
-from rhino.numbers import COUNTS, LENGTH_CM, POSITIVE_LENGTH_CM, Range
-
-if TYPE_CHECKING:
-    from rhino.config import _Reader
-
+from rhino.config.reader import TomlReader
+from rhino.numbers import COUNTS, LENGTH_CM, MAX_BLOCKS, POSITIVE_LENGTH_CM, Range
 
 # The controllers rhino-lab speaks to (rhino.controller has a driver for each).
 PROTOCOLS = ("mark3", "mark4")
@@ -88,25 +83,25 @@ _POSITIVE_COUNTS = Range(0.0, COUNTS.high, "counts", "a count", low_open=True)
 _FEW = 100  # retries, confirming reads, the Mark IV's count scale
 
 
-def _positive(r: _Reader, table: dict, key: str, path: str, default: float, bounds: Range) -> float:
+def _positive(r: TomlReader, table: dict, key: str, path: str, default: float, bounds: Range) -> float:
     if key not in table:
         return default
     return r.number(table, key, path, bounds)
 
 
-def _positive_int(r: _Reader, table: dict, key: str, path: str, default: int, high: int = _FEW) -> int:
+def _positive_int(r: TomlReader, table: dict, key: str, path: str, default: int, high: int = _FEW) -> int:
     if key not in table:
         return default
     return r.integer(table, key, path, Range(1, high))
 
 
-def _table(r: _Reader, data: dict, key: str, allowed: tuple[str, ...]) -> dict:
+def _table(r: TomlReader, data: dict, key: str, allowed: tuple[str, ...]) -> dict:
     value = data.get(key, {})
     r.only(value, key, allowed)
     return value
 
 
-def _points(r: _Reader, table: dict, key: str, path: str, default, count: int | None):
+def _points(r: TomlReader, table: dict, key: str, path: str, default, count: int | None):
     if key not in table:
         return default
     raw = table[key]
@@ -124,7 +119,7 @@ def _points(r: _Reader, table: dict, key: str, path: str, default, count: int | 
     )
 
 
-def parse_controller(r: _Reader, data: dict) -> ControllerConfig:
+def parse_controller(r: TomlReader, data: dict) -> ControllerConfig:
     d = ControllerConfig()
     t = _table(r, data, "controller", tuple(d.__dataclass_fields__))
     return ControllerConfig(
@@ -144,7 +139,7 @@ def parse_controller(r: _Reader, data: dict) -> ControllerConfig:
     )
 
 
-def parse_sim(r: _Reader, data: dict) -> SimConfig:
+def parse_sim(r: TomlReader, data: dict) -> SimConfig:
     d = SimConfig()
     t = _table(r, data, "sim", tuple(d.__dataclass_fields__))
     return SimConfig(
@@ -161,7 +156,7 @@ def parse_sim(r: _Reader, data: dict) -> SimConfig:
     )
 
 
-def parse_scene(r: _Reader, data: dict) -> SceneConfig:
+def parse_scene(r: TomlReader, data: dict) -> SceneConfig:
     d = SceneConfig()
     t = _table(r, data, "scene", tuple(k for k in d.__dataclass_fields__ if not k.endswith("colours")))
     start = d.tower_start_base

@@ -13,14 +13,14 @@ A `RobotConfig` is loaded from TOML; the XR-4 file ships with the package.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
-from rhino.config_sections import ControllerConfig, SceneConfig, SimConfig
+from rhino.config.motors import GRIPPER_MOTORS, JOINT_COUNT, JOINT_MOTORS
+from rhino.config.reader import TomlReader
+from rhino.config.sections import ControllerConfig, SceneConfig, SimConfig
 from rhino.dh import DHRow, DHTable
 from rhino.errors import ConfigError
 from rhino.files import read_text_file
@@ -31,14 +31,8 @@ from rhino.numbers import (
     LENGTH_CM,
     MAX_FILE_CHARS,
     SPEED_COUNTS_PER_S,
-    Range,
-    clip,
     short,
 )
-
-MOTOR_LETTERS = ("A", "B", "C", "D", "E", "F")
-JOINT_MOTORS = ("B", "C", "D", "E", "F")
-JOINT_COUNT = 5
 
 
 @dataclass(frozen=True)
@@ -111,90 +105,13 @@ class RobotConfig:
         )
 
 
-class _Reader:
-    """Pulls typed values out of parsed TOML, naming file and key on error."""
-
-    def __init__(self, file_name: str) -> None:
-        self.file_name = file_name
-
-    def fail(self, key: str, expected: str, got: Any) -> ConfigError:
-        if isinstance(got, str):
-            shown = f'"{clip(got)}"'
-        else:
-            shown = short(got) if isinstance(got, int | float) else clip(repr(got))
-        if got is _MISSING:
-            shown = "nothing (the key is missing)"
-        return ConfigError(f"{self.file_name}: {key}: expected {expected}, got {shown}")
-
-    def get(self, table: dict, key: str, path: str) -> Any:
-        if not isinstance(table, dict):
-            raise self.fail(path.rsplit(".", 1)[0], "a table", table)
-        if key not in table:
-            raise self.fail(path, _EXPECTED.get(key, "a value"), _MISSING)
-        return table[key]
-
-    def only(self, table: Any, path: str, allowed: tuple[str, ...]) -> None:
-        """Refuse keys the reader does not know: a typo would silently mean a default."""
-        if not isinstance(table, dict):
-            raise self.fail(path, "a table", table)
-        unknown = [k for k in table if k not in allowed]
-        if unknown:
-            raise ConfigError(
-                f"{self.file_name}: {path}.{unknown[0]}: unknown key; expected one of {', '.join(allowed)}"
-            )
-
-    def number(self, table: dict, key: str, path: str, bounds: Range | None = None) -> float:
-        """A finite number (TOML allows nan and inf), within `bounds` if given."""
-        value = self.get(table, key, path)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(path, bounds.describe() if bounds else "a number", value)
-        if not math.isfinite(value) or (bounds is not None and not bounds.contains(value)):
-            raise self.fail(path, bounds.describe() if bounds else "a finite number", value)
-        return float(value)
-
-    def integer(self, table: dict, key: str, path: str, bounds: Range | None = None) -> int:
-        value = self.get(table, key, path)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(path, "a whole number", value)
-        if bounds is not None and not bounds.contains(value):
-            unit = f" {bounds.unit}" if bounds.unit else ""
-            raise self.fail(path, f"a whole number from {short(bounds.low)} to {short(bounds.high)}{unit}", value)
-        return value
-
-    def text(self, table: dict, key: str, path: str) -> str:
-        value = self.get(table, key, path)
-        if not isinstance(value, str):
-            raise self.fail(path, "a string", value)
-        return value
-
-    def numbers(self, table: dict, key: str, path: str, length: int, bounds: Range) -> tuple[float, ...]:
-        value = self.get(table, key, path)
-        expected = f"a list of {length} numbers"
-        if not isinstance(value, list) or len(value) != length:
-            raise self.fail(path, expected, value)
-        return tuple(self.number(dict(enumerate(value)), i, f"{path}[{i}]", bounds) for i in range(length))
-
-
-_MISSING = object()
-_EXPECTED = {
-    "a_cm": "a number",
-    "alpha_deg": "a number",
-    "d_cm": "a number",
-    "counts_per_deg": "a number",
-    "speed_counts_per_s": "a number",
-    "follows": "a list of joint numbers 1-5",
-    "home_deg": "a list of 5 numbers",
-    "base_origin_cm": "a list of 3 numbers",
-}
 _TOP_KEYS = ("name", "dh", "joints", "motors", "gripper", "world", "controller", "sim", "scene")
 _DH_KEYS = ("a_cm", "alpha_deg", "d_cm", "theta_offset_deg")
 _MOTOR_KEYS = ("drives", "follows", "counts_per_deg", "speed_counts_per_s")
 _GRIPPER_KEYS = ("motor", "open_counts", "closed_counts", "speed_counts_per_s")
-# The gripper's motor: every other letter drives a joint (the vendor's wiring).
-GRIPPER_MOTORS = tuple(m for m in MOTOR_LETTERS if m not in JOINT_MOTORS)
 
 
-def _parse_dh(r: _Reader, data: dict, file_name: str) -> DHTable:
+def _parse_dh(r: TomlReader, data: dict, file_name: str) -> DHTable:
     rows_raw = r.get(data, "dh", "dh")
     if not isinstance(rows_raw, list) or len(rows_raw) != JOINT_COUNT:
         shown = f"{len(rows_raw)} rows" if isinstance(rows_raw, list) else rows_raw
@@ -217,7 +134,7 @@ def _parse_dh(r: _Reader, data: dict, file_name: str) -> DHTable:
     return DHTable(rows=tuple(rows), source=file_name)
 
 
-def _parse_joints(r: _Reader, data: dict):
+def _parse_joints(r: TomlReader, data: dict):
     joints = r.get(data, "joints", "joints")
     r.only(joints, "joints", ("home_deg", "limits_deg"))
     home_deg = r.numbers(joints, "home_deg", "joints.home_deg", JOINT_COUNT, ANGLE_DEG)
@@ -247,7 +164,7 @@ def _parse_joints(r: _Reader, data: dict):
     return home_deg, tuple(limits)
 
 
-def _parse_motors(r: _Reader, data: dict) -> dict[str, MotorConfig]:
+def _parse_motors(r: TomlReader, data: dict) -> dict[str, MotorConfig]:
     motors_raw = r.get(data, "motors", "motors")
     if not isinstance(motors_raw, dict):
         raise r.fail("motors", "a table", motors_raw)
@@ -295,7 +212,7 @@ def _parse_motors(r: _Reader, data: dict) -> dict[str, MotorConfig]:
     return motors
 
 
-def _parse_gripper(r: _Reader, data: dict, motors: dict[str, MotorConfig]) -> GripperConfig:
+def _parse_gripper(r: TomlReader, data: dict, motors: dict[str, MotorConfig]) -> GripperConfig:
     g = r.get(data, "gripper", "gripper")
     r.only(g, "gripper", _GRIPPER_KEYS)
     motor = r.text(g, "motor", "gripper.motor")
@@ -340,7 +257,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
         data = tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{file_name}: not valid TOML: {exc}") from None
-    r = _Reader(file_name)
+    r = TomlReader(file_name)
     r.only(data, "(top level)", _TOP_KEYS)
 
     name = r.text(data, "name", "name")
@@ -348,7 +265,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
     home_deg, limits_deg = _parse_joints(r, data)
     motors = _parse_motors(r, data)
 
-    from rhino.config_sections import parse_controller, parse_scene, parse_sim
+    from rhino.config.sections import parse_controller, parse_scene, parse_sim
     from rhino.encoders import coupling_matrix  # the check lives with the maths
 
     try:
