@@ -49,12 +49,21 @@ def fixed(value: float, decimals: int = 2) -> str:
     return f"{value + 0.0:.{decimals}f}"
 
 
+_DIGIT_RUN = re.compile(r"\d{13,}")
+
+
 def clip(text: str, limit: int = 60) -> str:
-    """A user's text as a message quotes it: at most `limit` characters.
+    """A user's text as a message quotes it: at most `limit` characters, no endless digits.
+
+    A run of digits is cut to its first ten (a number hundreds of digits long
+    says nothing more for them).
 
     >>> clip("1" * 500)
-    '111111111111111111111111111111111111111111111111111111111... (500 characters)'
+    '1111111111...(500 digits)'
+    >>> clip("x" * 80)
+    'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (80 characters)'
     """
+    text = _DIGIT_RUN.sub(lambda m: f"{m.group()[:10]}...({len(m.group())} digits)", text)
     return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
 
 

@@ -170,5 +170,6 @@ def usage_failed(exc: UsageError, *, json_output: bool) -> int:
     if json_output:
         print(json.dumps({"error": str(exc), "usage": exc.usage}))
     else:
-        print(f"{exc.usage}\n{exc}", file=sys.stderr)
+        command = str(exc).split(":", 1)[0]  # "rhino-lab fk"
+        print(f"{exc}\n(`{command} --help` shows the usage)", file=sys.stderr)
     return EXIT_FAILED

@@ -25,12 +25,12 @@ def test_usage_errors_with_json_are_one_json_object(capsys, argv, says):
     assert err == ""
 
 
-def test_usage_error_without_json_shows_the_commands_usage_and_the_message(capsys):
+def test_usage_error_without_json_is_the_message_and_where_the_usage_is(capsys):
     assert main(["fk", "0", "0", "0"]) == 2
     out, err = capsys.readouterr()
     assert out == ""
-    assert err.splitlines()[0].startswith("usage: rhino-lab fk")
-    assert "required: T4, T5" in err
+    assert err.splitlines() == ["rhino-lab fk: the following arguments are required: T4, T5",
+                                "(`rhino-lab fk --help` shows the usage)"]
 
 
 def test_json_after_a_double_dash_is_a_value_not_the_option(capsys):
