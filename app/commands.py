@@ -1,4 +1,8 @@
-"""The command palette: every action of the app by name."""
+"""The command palette: every action of the app by name.
+
+The actions are the main screen's (and its robot link's); the palette works
+over any screen, so the provider finds the main screen through the app.
+"""
 
 from __future__ import annotations
 
@@ -8,67 +12,76 @@ from pathlib import Path
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
 
+from app.screens.help import HelpScreen
+from app.screens.main import MainScreen
 from app.screens.prompt import PromptScreen
 
 
-def _actions(app) -> list[tuple[str, str, Callable[[], None]]]:
+def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
+    app = screen.app
+    robot, programs = screen.robot, screen.programs
+
     def ask_load() -> None:
-        default = str(app.program_path or "program.toml")
+        default = str(programs.path or "program.toml")
         app.push_screen(
             PromptScreen(f"Load a program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Load"),
-            lambda v: v and app.unless_unsaved(lambda: app.load_program_file(v[0]), "Load another program"),
+            lambda v: v and screen.unless_unsaved(lambda: screen.load_program_file(v[0]), "Load another program"),
         )
 
     def ask_save() -> None:
-        default = str(app.program_path or "program.toml")
+        default = str(programs.path or "program.toml")
         app.push_screen(
             PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save"),
-            lambda v: v and app.save_program_file(v[0]),
+            lambda v: v and screen.save_program_file(v[0]),
         )
 
     def ask_connect() -> None:
         app.push_screen(
             PromptScreen(
                 "Connect to a controller",
-                [("port URL (/dev/ttyUSB0, socket://host:port, rhinosim://)", app.settings.port_url or "rhinosim://"),
-                 ("protocol (mark3 or mark4)", app.settings.protocol)],
+                [("port URL (/dev/ttyUSB0, socket://host:port, rhinosim://)", robot.settings.port_url or "rhinosim://"),
+                 ("protocol (mark3 or mark4)", robot.settings.protocol)],
                 "Connect",
             ),
-            lambda v: v and app.connect_port(v[0].strip(), v[1].strip()),
+            lambda v: v and screen.connect_port(v[0].strip(), v[1].strip()),
         )
 
-    svc = app.service
-    out = [
-        ("E-stop: halt every motor", "ctrl+e", app.estop),
-        ("Clear the e-stop", "ctrl+r", app.clear_estop),
-        ("Go hard home", "limit switches, counts zeroed", lambda: app.service.hard_home()),
-        ("Go soft home", "every encoder to 0", lambda: app.service.soft_home()),
-        ("Close the gripper (grip)", "", lambda: app.service.grip()),
-        ("Open the gripper (ungrip)", "", lambda: app.service.ungrip()),
+    # The service is looked up when the command runs: a connect replaces it.
+    return [
+        ("E-stop: halt every motor", "ctrl+e", screen.estop),
+        ("Clear the e-stop", "ctrl+r", screen.clear_estop),
+        ("Go hard home", "limit switches, counts zeroed", lambda: robot.service.hard_home()),
+        ("Go soft home", "every encoder to 0", lambda: robot.service.soft_home()),
+        ("Close the gripper (grip)", "", lambda: robot.service.grip()),
+        ("Open the gripper (ungrip)", "", lambda: robot.service.ungrip()),
         ("Load a program", "TOML file", ask_load),
         ("Save the program", "TOML file, atomic", ask_save),
-        ("New program", "forget the steps", app.new_program),
-        ("Play the program", "p", partial(app.player_control, "play")),
-        ("Stop the program", "escape", partial(app.player_control, "stop")),
+        ("New program", "forget the steps", screen.new_program),
+        ("Play the program", "p", partial(screen.player_control, "play")),
+        ("Stop the program", "escape", partial(screen.player_control, "stop")),
         ("Connect to a port", "serial device, socket:// or rhinosim://", ask_connect),
-        ("Reconnect to the controller", "after a lost port", lambda: app.service.reconnect()),
-        ("Start recording", "a new MCAP file", app.start_recording),
-        ("Stop recording", "finish the MCAP file", app.stop_recording),
-        ("Help: the key map", "?", app.action_help),
+        ("Reconnect to the controller", "after a lost port", lambda: robot.service.reconnect()),
+        ("Start recording", "a new MCAP file", screen.start_recording),
+        ("Stop recording", "finish the MCAP file", screen.stop_recording),
+        ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
     ]
-    del svc
-    out += getattr(app, "extra_commands", lambda: [])()
-    return out
 
 
 class RhinoCommands(Provider):
+    def _main_screen(self) -> MainScreen | None:
+        return next((s for s in self.app.screen_stack if isinstance(s, MainScreen)), None)
+
+    def _commands(self) -> list[tuple[str, str, Callable[[], object]]]:
+        screen = self._main_screen()
+        return _actions(screen) if screen is not None else []
+
     async def discover(self) -> Hits:
-        for name, help_text, callback in _actions(self.app):
+        for name, help_text, callback in self._commands():
             yield DiscoveryHit(name, callback, help=help_text)
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)
-        for name, help_text, callback in _actions(self.app):
+        for name, help_text, callback in self._commands():
             score = matcher.match(name)
             if score > 0:
                 yield Hit(score, matcher.highlight(name), callback, help=help_text)

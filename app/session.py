@@ -2,7 +2,7 @@
 
 `SessionBus` is what the app's parts publish through: robot snapshots (on the
 robot service's thread), every command on the serial line, pendant events,
-program runs and log lines. The recorder subscribes to the whole bus.
+program and Hanoi runs and log lines. The recorder subscribes to the whole bus.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from recordings.session import (
 )
 from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.config import RobotConfig
+from rhino.hanoi_runner import HanoiRunState
 from rhino.messages import ControllerCommand, LogLine, PendantEvent, ProgramRun
 from rhino.player import PlayerState
 from rhino.robot_topics import publish_robot_state
@@ -56,6 +57,10 @@ class SessionBus:
         self.bus.publish(
             PROGRAM, ProgramRun(state.program_name, event, state.index, state.total, state.message)
         )
+
+    def hanoi(self, state: HanoiRunState) -> None:
+        """A Tower of Hanoi run's state (the runner's thread)."""
+        self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info") -> None:
         self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level))

@@ -104,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler = getattr(args, "handler", None)
     try:
         if handler is None:
-            from app.main import run_app
+            from app.cli.app_cmd import run_app
 
             return run_app(ctx)
         return handler(args, ctx)

@@ -78,7 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _port_url(args: argparse.Namespace) -> str:
-    from app.main import robot_url
+    from app.settings import robot_url
 
     return robot_url(args.port, args.sim_clock)
 

@@ -245,7 +245,7 @@ def run_recover(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
-    from app.main import run_app
+    from app.cli.app_cmd import run_app
 
     path = Path(args.FILE)
     if not path.is_file():

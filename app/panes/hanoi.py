@@ -6,8 +6,10 @@ on a real robot, from the plan (the moves made so far). The move list marks
 the current move. Tower bases are the scene's (computed through IK) until a
 file is loaded or a level is taught here at the arm's current counts.
 
-The runner works on its own thread; its states come back through
-`app.call_from_thread`, and only then touch widgets.
+The pane runs nothing itself: Run, Pause, Resume, Stop and Teach post
+messages up (`HanoiPane.Run`, ...), and the main screen does the work through
+the robot link. The run's states come back down through `show_state()`, on
+the UI thread.
 """
 
 from __future__ import annotations
@@ -22,23 +24,26 @@ from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, ProgressBar, Select, Static
 
-from rhino.bus import PROGRAM
+from app.panes.base import Pane, PaneLog
+from rhino.config import RobotConfig
 from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
 from rhino.hanoi import HanoiMove, Towers, check_request, initial_towers, solve, towers_from_blocks
 from rhino.hanoi_bases import (
     LEVEL_NAMES,
+    HanoiPositions,
     TowerBases,
     default_bases,
     load_bases,
     resolve_positions,
     save_bases,
 )
-from rhino.hanoi_runner import HanoiRunner, HanoiRunState
+from rhino.hanoi_runner import HanoiRunState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
 COLUMN_WIDTH = 24
 PANE_MAX_BLOCKS = 10
+RUN_IS_ON = "a run is on: stop it (or let it finish) first"
 
 
 def draw_towers(towers: Towers, held: int | None = None, height: int | None = None) -> str:
@@ -67,19 +72,35 @@ def draw_towers(towers: Towers, held: int | None = None, height: int | None = No
     return "\n".join(lines)
 
 
-@dataclass
-class HanoiStateChanged(Message):
-    state: HanoiRunState
-
-
-class HanoiPane(Vertical):
+class HanoiPane(Vertical, Pane):
     """Start/destination, blocks, Run/Pause/Resume/Stop, progress, towers, moves, bases."""
 
-    def __init__(self, app, **kwargs) -> None:
+    @dataclass
+    class Run(Message):
+        """Start a run: `blocks` from base `start` to base `dest`, at these arm positions."""
+
+        positions: HanoiPositions
+        blocks: int
+        start: int
+        dest: int
+
+    @dataclass
+    class Control(Message):
+        """Pause, resume or stop the run."""
+
+        action: str  # pause | resume | stop
+
+    @dataclass
+    class Teach(Message):
+        """Teach the arm's current counts as this base's level (lab 2 step 4)."""
+
+        base: int
+        level: int
+
+    def __init__(self, config: RobotConfig, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.rhino = app
-        self.bases: TowerBases = default_bases(app.config.scene)
-        self.runner: HanoiRunner | None = None
+        self.config = config
+        self.bases: TowerBases = default_bases(config.scene)
         self.run_state: HanoiRunState | None = None
         self.plan: tuple[HanoiMove, ...] = ()
         self.sim_towers: Towers | None = None
@@ -90,13 +111,13 @@ class HanoiPane(Vertical):
         yield Label("Tower of Hanoi (lab 2): move the tower from one base to another", classes="section-title")
         with Horizontal(classes="inputs"):
             yield Label("from", classes="field-label")
-            yield Select(BASE_OPTIONS, value=self.rhino.config.scene.tower_start_base, allow_blank=False,
+            yield Select(BASE_OPTIONS, value=self.config.scene.tower_start_base, allow_blank=False,
                          id="hanoi-from", classes="base-select")
             yield Label("to", classes="field-label")
-            yield Select(BASE_OPTIONS, value=3 if self.rhino.config.scene.tower_start_base != 3 else 1,
+            yield Select(BASE_OPTIONS, value=3 if self.config.scene.tower_start_base != 3 else 1,
                          allow_blank=False, id="hanoi-to", classes="base-select")
             yield Label("blocks", classes="field-label")
-            yield Input(str(self.rhino.config.scene.tower_block_count), id="hanoi-blocks", classes="angle")
+            yield Input(str(self.config.scene.tower_block_count), id="hanoi-blocks", classes="angle")
             yield Button("Run", id="hanoi-run", variant="primary")
             yield Button("Pause", id="hanoi-pause")
             yield Button("Resume", id="hanoi-resume")
@@ -124,10 +145,6 @@ class HanoiPane(Vertical):
         table.add_column("move", key="move")
         self._preview()
 
-    def on_unmount(self) -> None:
-        if self.runner is not None and not self.runner.state.finished:
-            self.runner.stop()
-
     # -------------------------------------------------- attributes down
     def show_snapshot(self, snap) -> None:
         truth = snap.truth
@@ -136,12 +153,19 @@ class HanoiPane(Vertical):
                 self.sim_towers = self.held_block = None
                 self._show_towers()
             return
-        scene = self.rhino.config.scene
+        scene = self.config.scene
         towers, _ = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
         held = next((b.lab_number for b in truth.blocks if b.held), None)
         if (towers, held) != (self.sim_towers, self.held_block):
             self.sim_towers, self.held_block = towers, held
             self._show_towers()
+
+    def show_run(self, plan: tuple[HanoiMove, ...], state: HanoiRunState) -> None:
+        """A run has started: its moves and first state."""
+        self.show_message("")
+        self.plan = plan
+        self.run_state = state
+        self._show_plan()
 
     def show_state(self, state: HanoiRunState) -> None:
         """A runner state, on the UI thread."""
@@ -155,8 +179,6 @@ class HanoiPane(Vertical):
         self._show_towers()
         if state.state == "failed":
             self.show_message(state.message)
-        if state.finished:
-            self.rhino.log_line(f"hanoi: {state.message}")
 
     def show_message(self, text: str) -> None:
         self.query_one("#hanoi-message", Static).update(text)
@@ -252,27 +274,25 @@ class HanoiPane(Vertical):
         self._show_plan()
 
     # -------------------------------------------------- buttons
+    @property
+    def running(self) -> bool:
+        return self.run_state is not None and not self.run_state.finished
+
     @on(Button.Pressed, "#hanoi-run")
     def run(self) -> None:
-        if self.runner is not None and not self.runner.state.finished:
-            self.show_message("a run is on: stop it (or let it finish) first")
+        if self.running:
+            self.show_message(RUN_IS_ON)
             return
         try:
             n, start, dest = self.read_request()
             problem = self._sim_tower_problem(n, start)
             if problem:
                 raise ValueError(problem)
-            positions = resolve_positions(self.bases, self.rhino.config, n)
+            positions = resolve_positions(self.bases, self.config, n)
         except (RhinoError, ValueError) as exc:
             self.show_message(f"not started: {exc}")
             return
-        self.show_message("")
-        self.runner = HanoiRunner(self.rhino.service, positions, n, start, dest, self._state_from_thread)
-        self.plan = self.runner.plan
-        self.run_state = self.runner.state
-        self._show_plan()
-        self.rhino.log_line(f"hanoi: {len(self.plan)} moves, {n} blocks from base {start} to base {dest}")
-        self.runner.start()
+        self.post_message(self.Run(positions, n, start, dest))
 
     def _sim_tower_problem(self, n: int, start: int) -> str:
         if self.sim_towers is None:
@@ -284,37 +304,17 @@ class HanoiPane(Vertical):
         return (f"the simulator's tower is not {n} blocks at base {start} (it stands at {stands}): "
                 "choose the base and block count it has")
 
-    def _state_from_thread(self, state: HanoiRunState) -> None:
-        """On the runner's thread: record it, then hand over to the UI thread."""
-        self.rhino.session.bus.publish(PROGRAM, state.program_run())
-        if not self.rhino.is_running:
-            return  # the app is closing: nothing left to show it on
-        # A message, not call_from_thread: pause() calls back on the UI thread itself.
-        self.post_message(HanoiStateChanged(state))
-
-    def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
-        self.show_state(message.state)
-
     @on(Button.Pressed, "#hanoi-pause")
     def pause(self) -> None:
-        if self.runner is None or self.runner.state.state != "running":
-            self.show_message("nothing to pause: no run is on")
-            return
-        self.runner.pause()
+        self.post_message(self.Control("pause"))
 
     @on(Button.Pressed, "#hanoi-resume")
     def resume(self) -> None:
-        if self.runner is None or self.runner.state.state != "paused":
-            self.show_message("nothing to resume: no run is paused")
-            return
-        self.runner.resume()
+        self.post_message(self.Control("resume"))
 
     @on(Button.Pressed, "#hanoi-stop")
     def stop(self) -> None:
-        if self.runner is None or self.runner.state.finished:
-            self.show_message("nothing to stop: no run is on")
-            return
-        self.runner.stop()
+        self.post_message(self.Control("stop"))
 
     @on(Button.Pressed, "#hanoi-load")
     def load(self) -> None:
@@ -326,7 +326,7 @@ class HanoiPane(Vertical):
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
-        self.rhino.log_line(f"hanoi: tower bases loaded from {path}")
+        self.post_message(PaneLog(f"hanoi: tower bases loaded from {path}"))
 
     @on(Button.Pressed, "#hanoi-save")
     def save(self) -> None:
@@ -340,21 +340,21 @@ class HanoiPane(Vertical):
             self.show_message(str(exc))
             return
         self.show_message("")
-        self.rhino.notify(f"tower bases saved: {text}")
+        self.notify(f"tower bases saved: {text}")
 
     @on(Button.Pressed, "#hanoi-teach")
     def teach(self) -> None:
-        """Lab 2 step 4: the arm's counts now become this base's level."""
-        snap = self.rhino.latest
-        if snap is None:
-            self.show_message("teach: no counts from the controller yet")
-            return
+        """Lab 2 step 4: ask for the arm's counts now to become this base's level."""
         base = int(self.query_one("#hanoi-teach-base", Select).value)
         level = int(self.query_one("#hanoi-teach-level", Select).value)
-        counts = {m: snap.status.counts[m] for m in JOINT_MOTORS}
+        self.post_message(self.Teach(base, level))
+
+    def teach_at(self, base: int, level: int, arm_counts: dict[str, int]) -> None:
+        """The answer to `Teach`: the arm's counts (all motors)."""
+        counts = {m: arm_counts[m] for m in JOINT_MOTORS}
         self.bases = self.bases.with_taught(base, level, counts)
         self.bases = TowerBases(self.bases.bases, self.bases.pitch_deg, self.bases.roll_deg, "taught here")
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
-        self.rhino.log_line(f"hanoi: taught base {base} {LEVEL_NAMES[level - 1]}: "
-                            + " ".join(f"{m}={n}" for m, n in counts.items()))
+        self.post_message(PaneLog(f"hanoi: taught base {base} {LEVEL_NAMES[level - 1]}: "
+                                  + " ".join(f"{m}={n}" for m, n in counts.items())))

@@ -16,6 +16,7 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
 
+from app.panes.base import Pane
 from rhino.arm import Arm
 from rhino.dh import link_transforms, tool_transform
 from rhino.encoders import LAB_RANGES_DEG
@@ -336,7 +337,7 @@ class ModelSummary(Static):
         return "\n".join(lines)
 
 
-class KinematicsPane(Vertical):
+class KinematicsPane(Vertical, Pane):
     def __init__(self, arm: Arm, **kwargs) -> None:
         super().__init__(**kwargs)
         self.arm = arm

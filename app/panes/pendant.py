@@ -1,7 +1,7 @@
 """The Pendant pane (lab 1): readouts, keyboard jogging, learn mode and programs.
 
-The pane holds no robot: it posts requests up (`PendantRequest`) and the app
-sends them to the robot service. Snapshots come down as the `snapshot`
+The pane holds no robot: it posts requests up (`PendantRequest`) and the main
+screen sends them to the robot service. Snapshots come down as the `snapshot`
 attribute; each readout widget shows one piece of it.
 """
 
@@ -17,6 +17,7 @@ from textual.reactive import reactive
 from textual.widgets import DataTable, ProgressBar, Static
 
 from app import keymap
+from app.panes.base import Pane
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
 from rhino.arm import Arm, WorldPose
 from rhino.config import MOTOR_LETTERS
@@ -39,6 +40,18 @@ class PendantRequest(Message):
     counts: int = 0
     axis: str = ""
     amount: float = 0.0
+
+    def describe(self) -> str:
+        """In words, for the recording.
+
+        >>> PendantRequest("jog", motor="F", counts=-10).describe(), PendantRequest("soft_home").describe()
+        ('jog F -10', 'soft home')
+        """
+        if self.action == "jog":
+            return f"jog {self.motor} {self.counts:+d}"
+        if self.action == "cartesian":
+            return f"cartesian {self.axis} {self.amount:+g}"
+        return self.action.replace("_", " ")
 
 
 class MotorTable(DataTable):
@@ -246,7 +259,7 @@ def jog_bindings() -> list[Binding]:
     return out
 
 
-class PendantPane(Horizontal):
+class PendantPane(Horizontal, Pane):
     BINDINGS = [
         *jog_bindings(),
         Binding(keymap.GRIP_OPEN_KEY, "request('ungrip')", "Open", show=False),

@@ -19,6 +19,7 @@ from textual.message import Message
 from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 
 from app import keymap
+from app.panes.base import Pane
 from app.widgets.image_view import ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
@@ -80,7 +81,7 @@ def _swatch(bgr: tuple[int, int, int]) -> str:
     return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
 
 
-class VisionPane(Horizontal):
+class VisionPane(Horizontal, Pane):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
     BINDINGS = [
@@ -106,6 +107,10 @@ class VisionPane(Horizontal):
         self.crop_center_rc: tuple[float, float] | None = None
         self.last_click: str = ""
         self.stats_line = ""
+        # The noise threshold chosen here (None: automatic), once one is: a frame the
+        # camera processed before it had the new value is shown with it all the same.
+        self.min_area_chosen = False
+        self.min_area_px: int | None = None
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):
@@ -152,6 +157,8 @@ class VisionPane(Horizontal):
 
     def show_result(self, result: VisionResult) -> None:
         """A new frame's result (or the same frame with a new noise threshold)."""
+        if self.min_area_chosen and result.params.min_area_px != self.min_area_px:
+            result = result.with_min_area(self.min_area_px)  # no flicker back to the old count
         self.result = result
         self.shown_count += 1
         views = result.views()
@@ -253,6 +260,7 @@ class VisionPane(Horizontal):
         self.apply_min_area(value)
 
     def apply_min_area(self, value: int | None) -> None:
+        self.min_area_chosen, self.min_area_px = True, value
         self.post_message(VisionControl({"min_area_px": value}))
         if self.result is not None:
             self.show_result(self.result.with_min_area(value))

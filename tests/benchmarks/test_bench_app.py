@@ -17,7 +17,8 @@ from textual import events
 from textual.app import App
 from textual.widgets import Static
 
-from app.main import AppSettings, make_app
+from app.main import make_app
+from app.settings import AppSettings
 
 
 def _cpu_s() -> float:
@@ -64,7 +65,8 @@ START_SCRIPT = textwrap.dedent(
     import time
     t0 = time.perf_counter()
     import asyncio
-    from app.main import AppSettings, make_app
+    from app.main import make_app
+    from app.settings import AppSettings
     from rhino.config import load_default_config
 
     async def main():

@@ -81,8 +81,9 @@ def test_one_frame_fits_the_10hz_period(benchmark, report, live_camera, terminal
 
 
 async def _run_app_for(config, seconds: float, out: dict) -> None:
-    from app.main import AppSettings, make_app
+    from app.main import make_app
     from app.panes.vision import VisionPane
+    from app.settings import AppSettings
 
     app = make_app(config, AppSettings(sim_clock="fast", record=False, poll_s=0.05))
     async with app.run_test(size=(120, 40)) as pilot:
@@ -91,12 +92,12 @@ async def _run_app_for(config, seconds: float, out: dict) -> None:
         while pane.result is None:
             await pilot.pause(0.02)
         await pilot.pause(1.0)  # warm up: the first frames fill the renderer's caches
-        start = app.camera.stats()
+        start = app.main_screen.camera.stats()
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
             await pilot.pause(0.05)
         await pilot.pause(0.2)  # let the last result be drawn
-        end = app.camera.stats()
+        end = app.main_screen.camera.stats()
         elapsed = time.monotonic() - t0
     out.update(start=start, end=end, elapsed=elapsed)
 

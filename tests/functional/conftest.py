@@ -4,7 +4,8 @@ import asyncio
 
 import pytest
 
-from app.main import AppSettings, make_app
+from app.main import make_app
+from app.settings import AppSettings
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@
 async def test_app_shows_the_model_and_quits(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         header = str(app.query_one("#session-header").render())
         assert "simulator (mark3)" in header and "motors enabled" in header
         await pilot.press("f2")
@@ -31,11 +31,11 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
 
     app = make_test_app(record=True, record_dir=tmp_path)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         header = str(app.query_one("#session-header").render())
         assert str(tmp_path) in header
         await pilot.press("a", "a")
-        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 20)
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 20)
         await pilot.pause(0.2)
         await pilot.press("ctrl+q")
     files = list(tmp_path.glob("*.mcap"))
@@ -53,15 +53,15 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
 async def test_quit_with_unsaved_steps_asks_first(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l", "enter")
-        await wait_for(pilot, lambda: len(app.program.steps) == 1)
+        await wait_for(pilot, lambda: len(app.programs.program.steps) == 1)
         await pilot.press("ctrl+q")
         await pilot.pause(0.2)
         assert app.screen.__class__.__name__ == "ConfirmScreen"
         await pilot.press("enter")  # the default answer keeps the work
         await pilot.pause(0.2)
-        assert app.is_running and len(app.program.steps) == 1
+        assert app.is_running and len(app.programs.program.steps) == 1
         await pilot.press("ctrl+q")
         await pilot.pause(0.2)
         await pilot.press("y")

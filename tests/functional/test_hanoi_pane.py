@@ -10,8 +10,8 @@ def text_of(app, selector):
 
 
 async def open_pane(app, pilot, wait_for):
-    await wait_for(pilot, lambda: app.latest is not None, what="first snapshot")
-    app.action_show_pane("hanoi")
+    await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+    app.main_screen.action_show_pane("hanoi")
     pane = app.query_one(HanoiPane)
     await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
     return pane
@@ -20,22 +20,22 @@ async def open_pane(app, pilot, wait_for):
 async def test_the_same_base_twice_is_refused_inline_and_nothing_moves(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(150, 45)) as pilot:
-        pane = await open_pane(app, pilot, wait_for)
+        await open_pane(app, pilot, wait_for)
         app.query_one("#hanoi-to", Select).value = 1
         await pilot.pause(0.05)
         assert "both base 1: choose two different bases" in text_of(app, "#hanoi-message")
         assert app.query_one("#hanoi-moves").row_count == 0
         await pilot.click("#hanoi-run")
         await pilot.pause(0.2)
-        assert pane.runner is None
+        assert app.robot.hanoi is None  # no run was started
         assert "not started" in text_of(app, "#hanoi-message")
-        assert all(v == 0 for v in app.controller.simulator.ground_truth().true_counts.values())
+        assert all(v == 0 for v in app.robot.controller.simulator.ground_truth().true_counts.values())
         # A start where the simulator's tower is not: refused too, saying where it is.
         app.query_one("#hanoi-from", Select).value = 2
         await pilot.pause(0.05)
         await pilot.click("#hanoi-run")
         await pilot.pause(0.1)
-        assert pane.runner is None
+        assert app.robot.hanoi is None  # no run was started
         assert "it stands at base 1: 3 blocks" in text_of(app, "#hanoi-message")
 
 
@@ -70,7 +70,7 @@ async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wa
         drawing = text_of(app, "#hanoi-towers")
         assert drawing.splitlines()[0].index("[ 1 ]") > 36  # block 1 is drawn over base 3
         assert "simulator's world" in drawing
-        assert any("hanoi: done" in line for line in app.log_lines)
+        assert any("hanoi: done" in line for line in app.activity.lines)
 
 
 async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tmp_path):
@@ -81,8 +81,8 @@ async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tm
     app = make_test_app()
     async with app.run_test(size=(150, 45)) as pilot:
         pane = await open_pane(app, pilot, wait_for)
-        app.service.move_to({"B": 0, "C": 10, "D": -20, "E": 30, "F": 40}).result(timeout=10)
-        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 40, what="the arm at the taught place")
+        app.robot.service.move_to({"B": 0, "C": 10, "D": -20, "E": 30, "F": 40}).result(timeout=10)
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 40, what="the arm at the taught place")
         app.query_one("#hanoi-teach-base", Select).value = 2
         app.query_one("#hanoi-teach-level", Select).value = 3  # top
         await pilot.pause(0.05)
@@ -116,7 +116,7 @@ async def test_pause_resume_and_stop_buttons(make_test_app, wait_for):
         await pilot.click("#hanoi-pause")
         await wait_for(pilot, lambda: pane.run_state.state == "paused", timeout_s=10, what="paused")
         assert "paused in move 1 of 7" in text_of(app, "#hanoi-status")
-        sim = app.controller.simulator
+        sim = app.robot.controller.simulator
         assert sim.ground_truth().moving == ()
         await pilot.click("#hanoi-resume")
         await wait_for(pilot, lambda: pane.run_state.state == "running", what="running again")

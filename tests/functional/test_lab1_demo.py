@@ -5,7 +5,7 @@ from rhino.program import load_program
 
 
 def block(app, block_id):
-    truth = app.controller.simulator.ground_truth()
+    truth = app.robot.controller.simulator.ground_truth()
     return next(b for b in truth.blocks if b.block_id == block_id)
 
 
@@ -18,46 +18,46 @@ async def test_teach_and_play_the_lab1_stacking_program(make_test_app, wait_for,
     ]
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("H")  # Go Hard Home before teaching, as on the pendant
-        await wait_for(pilot, lambda: app.latest.busy is None and not app.latest.status.moving, what="home")
+        await wait_for(pilot, lambda: app.robot.latest.busy is None and not app.robot.latest.status.moving, what="home")
         await pilot.press("l")
         for kind, where in waypoints:
             if kind == "move":
-                counts = app.arm.counts(app.arm.ik(*where, 0, 0).solution.angles_deg)
-                app.service.move_to(counts)  # as jogging would, but in one go
-                await wait_for(pilot, lambda c=counts: app.latest.busy is None
-                               and all(app.latest.status.counts[m] == n for m, n in c.items()),
+                counts = app.robot.arm.counts(app.robot.arm.ik(*where, 0, 0).solution.angles_deg)
+                app.robot.service.move_to(counts)  # as jogging would, but in one go
+                await wait_for(pilot, lambda c=counts: app.robot.latest.busy is None
+                               and all(app.robot.latest.status.counts[m] == n for m, n in c.items()),
                                what=f"arm at {where}")
                 await pilot.press("enter")
             else:
                 await pilot.press("n" if kind == "grip" else "h")
-                await wait_for(pilot, lambda: app.latest.busy is None)
+                await wait_for(pilot, lambda: app.robot.latest.busy is None)
                 await pilot.press("enter")  # the gripper action, stored as its own step
         await pilot.press("S")  # the last step: Go Soft Home, ENTER
-        await wait_for(pilot, lambda: app.latest.busy is None and app.latest.status.counts["E"] == 0)
+        await wait_for(pilot, lambda: app.robot.latest.busy is None and app.robot.latest.status.counts["E"] == 0)
         await pilot.press("enter")
-        assert len(app.program.steps) == len(waypoints) + 1
-        assert app.program.steps[-1].kind == "soft_home"
-        app.save_program_file(str(program_file))
-    assert load_program(program_file).steps == app.program.steps
+        assert len(app.programs.program.steps) == len(waypoints) + 1
+        assert app.programs.program.steps[-1].kind == "soft_home"
+        app.main_screen.save_program_file(str(program_file))
+    assert load_program(program_file).steps == app.programs.program.steps
 
     # A fresh arm and world: load the program and play it.
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         assert block(app, "single1").position_world_cm[:2] == (30.0, -8.0)
-        app.load_program_file(str(program_file))
+        app.main_screen.load_program_file(str(program_file))
         await pilot.press("H")
-        await wait_for(pilot, lambda: app.latest.busy is None)
+        await wait_for(pilot, lambda: app.robot.latest.busy is None)
         await pilot.press("p")
-        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "done",
+        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "done",
                        timeout_s=20, what="program done")
         moved, under = block(app, "single1"), block(app, "single2")
         assert abs(moved.position_world_cm[0] - under.position_world_cm[0]) < 1.0
         assert abs(moved.position_world_cm[1] - under.position_world_cm[1]) < 1.0
         assert moved.position_world_cm[2] == under.position_world_cm[2] + under.size_cm
-        assert app.latest.status.counts == {m: 0 for m in "ABCDEF"}  # ended at home
+        assert app.robot.latest.status.counts == {m: 0 for m in "ABCDEF"}  # ended at home
         # The arm view draws the stacked block.
         await pilot.pause(0.2)
         scene = app.query_one("#top-view").scene
@@ -70,13 +70,13 @@ async def test_a_malformed_program_file_opens_with_a_message_and_nothing_is_lost
     bad.write_text('name = "x"\n[[step]]\nkind = "fly"\n')
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l", "enter")  # one step: the counts at home
-        await wait_for(pilot, lambda: len(app.program.steps) == 1)
-        before = app.program
-        app.load_program_file(str(bad))
+        await wait_for(pilot, lambda: len(app.programs.program.steps) == 1)
+        before = app.programs.program
+        app.main_screen.load_program_file(str(bad))
         await pilot.pause()
-        assert app.program == before
+        assert app.programs.program == before
         assert any("step 1: kind: expected one of move, grip, ungrip, soft_home" in n.message
                    for n in app._notifications)
     assert bad.read_text() == 'name = "x"\n[[step]]\nkind = "fly"\n'

@@ -8,13 +8,13 @@ from rhino.encoders import angles_to_counts
 
 
 def counts(app):
-    return app.latest.status.counts if app.latest else None
+    return app.robot.latest.status.counts if app.robot.latest else None
 
 
 async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None, what="first snapshot")
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
         for motor, (plus, minus) in keymap.JOG_KEYS.items():
             before = counts(app)[motor]
             await pilot.press(plus)
@@ -34,19 +34,19 @@ async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_ap
 async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l")  # learn mode
         # Enter stores nothing while the arm moves: wait for it to be still, as a student would.
         await pilot.press("a", "a", "a")  # F +30
-        await wait_for(pilot, lambda: counts(app)["F"] == 30 and app.latest.busy is None)
+        await wait_for(pilot, lambda: counts(app)["F"] == 30 and app.robot.latest.busy is None)
         await pilot.press("enter")
         await pilot.press("x", "x")  # E -20
-        await wait_for(pilot, lambda: counts(app)["E"] == -20 and app.latest.busy is None)
+        await wait_for(pilot, lambda: counts(app)["E"] == -20 and app.robot.latest.busy is None)
         await pilot.press("enter")
         await pilot.press("d")  # D +10
-        await wait_for(pilot, lambda: counts(app)["D"] == 10 and app.latest.busy is None)
+        await wait_for(pilot, lambda: counts(app)["D"] == 10 and app.robot.latest.busy is None)
         await pilot.press("enter")
-        assert [s.describe() for s in app.program.steps] == [
+        assert [s.describe() for s in app.programs.program.steps] == [
             "move B=0 C=0 D=0 E=0 F=30",
             "move B=0 C=0 D=0 E=-20 F=30",
             "move B=0 C=0 D=10 E=-20 F=30",
@@ -56,13 +56,13 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
         await pilot.press("S")
         await wait_for(pilot, lambda: counts(app)["D"] == 0 and counts(app)["F"] == 0, what="soft home")
         await pilot.press("enter")  # "Go Soft Home, ENTER": soft home is a step of its own
-        assert len(app.program.steps) == 4 and app.program.steps[-1].kind == "soft_home"
+        assert len(app.programs.program.steps) == 4 and app.programs.program.steps[-1].kind == "soft_home"
         await pilot.press("l")  # learn off
-        app.edit_program("delete", 3)
+        app.main_screen.edit_program("delete", 3)
         await pilot.press("p")
-        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "done",
+        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "done",
                        what="program done")
-        truth = app.controller.simulator.ground_truth()
+        truth = app.robot.controller.simulator.ground_truth()
         assert truth.encoder_counts["F"] == 30
         assert truth.encoder_counts["E"] == -20
         assert truth.encoder_counts["D"] == 10
@@ -72,16 +72,16 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
 async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
     app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         from rhino.program import Program, Step
 
-        app.program = Program("long", (Step.move({"F": 400}), Step.move({"F": 0})))
+        app.programs.program = Program("long", (Step.move({"F": 400}), Step.move({"F": 0})))
         await pilot.press("p")
-        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "running")
+        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
         await pilot.pause(0.4)
         await pilot.press("ctrl+e")
-        await wait_for(pilot, lambda: app.player_state.state == "stopped", what="player stopped")
-        sim = app.controller.simulator
+        await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="player stopped")
+        sim = app.robot.controller.simulator
         await pilot.pause(0.3)
         first = sim.ground_truth().true_counts["F"]
         await pilot.pause(0.3)
@@ -101,32 +101,32 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
 async def test_a_stall_shows_a_notification_and_the_app_keeps_running(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         cfg = app.config
-        app.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
-        app.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
+        app.robot.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
+        app.robot.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
         await wait_for(pilot, lambda: any("stalled" in n.message for n in app._notifications), what="stall notice")
         assert app.is_running
         assert any(n.title == "Motor stalled" and n.severity == "error" and "Go Hard Home" in n.message
                    for n in app._notifications)
-        log_text = "\n".join(app.log_lines)
+        log_text = "\n".join(app.activity.lines)
         assert "stalled" in log_text
         # Still usable: a jog works.
         before = counts(app)["F"]
         await pilot.press("a")
         await wait_for(pilot, lambda: counts(app)["F"] == before + 10)
-        truth = app.controller.simulator.ground_truth()
+        truth = app.robot.controller.simulator.ground_truth()
         assert truth.collisions
 
 
 async def test_cartesian_jog_moves_the_tool_and_reports_reach_errors(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        x0, y0, z0 = app.latest.pose.position_world_cm
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        x0, y0, z0 = app.robot.latest.pose.position_world_cm
         await pilot.press("right")
-        await wait_for(pilot, lambda: app.latest.pose.position_world_cm[0] > x0 + 0.5, what="x +1 cm")
-        x1, y1, z1 = app.latest.pose.position_world_cm
+        await wait_for(pilot, lambda: app.robot.latest.pose.position_world_cm[0] > x0 + 0.5, what="x +1 cm")
+        x1, y1, z1 = app.robot.latest.pose.position_world_cm
         assert abs(x1 - (x0 + 1.0)) < 0.2 and abs(z1 - z0) < 0.2  # counts quantize the pose
         for _ in range(40):
             await pilot.press("pageup")
@@ -137,26 +137,26 @@ async def test_cartesian_jog_moves_the_tool_and_reports_reach_errors(make_test_a
 async def test_program_list_editing_keys(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l")
         for key, motor in (("a", "F"), ("s", "E"), ("d", "D")):
             await pilot.press(key)
-            await wait_for(pilot, lambda m=motor: counts(app)[m] == 10 and app.latest.busy is None)
+            await wait_for(pilot, lambda m=motor: counts(app)[m] == 10 and app.robot.latest.busy is None)
             await pilot.press("enter")
-        await wait_for(pilot, lambda: len(app.program.steps) == 3)
-        first, second, third = app.program.steps
+        await wait_for(pilot, lambda: len(app.programs.program.steps) == 3)
+        first, second, third = app.programs.program.steps
         app.query_one("#program-list").focus()
         await pilot.press("down")  # select step 2
         await pilot.press("ctrl+up")  # move it up
-        assert app.program.steps == (second, first, third)
+        assert app.programs.program.steps == (second, first, third)
         await pilot.press("delete")
-        assert len(app.program.steps) == 2
+        assert len(app.programs.program.steps) == 2
         await pilot.press("g")  # jog B: the current counts change
-        await wait_for(pilot, lambda: app.latest.status.counts["B"] == 10)
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["B"] == 10)
         await pilot.press("r")  # re-teach the selected step with the current counts
-        assert dict(app.program.steps[app.query_one("#program-list").cursor_row].counts)["B"] == 10
+        assert dict(app.programs.program.steps[app.query_one("#program-list").cursor_row].counts)["B"] == 10
         await pilot.press("i")  # insert the current counts before it
-        assert len(app.program.steps) == 3
+        assert len(app.programs.program.steps) == 3
 
 
 async def test_pause_resume_and_single_step(make_test_app, wait_for):
@@ -164,24 +164,24 @@ async def test_pause_resume_and_single_step(make_test_app, wait_for):
 
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        app.program = Program("three", (Step.move({"F": 10}), Step.move({"F": 20}), Step.move({"F": 30})))
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        app.programs.program = Program("three", (Step.move({"F": 10}), Step.move({"F": 20}), Step.move({"F": 30})))
         await pilot.press("full_stop")  # one step, then pause
-        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "paused")
-        assert app.latest.status.counts["F"] == 10 and app.player_state.index == 1
+        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "paused")
+        assert app.robot.latest.status.counts["F"] == 10 and app.programs.player_state.index == 1
         await pilot.press("full_stop")
-        await wait_for(pilot, lambda: app.player_state.index == 2 and app.player_state.state == "paused")
+        await wait_for(pilot, lambda: app.programs.player_state.index == 2 and app.programs.player_state.state == "paused")
         await pilot.press("space")  # resume to the end
-        await wait_for(pilot, lambda: app.player_state.state == "done")
-        assert app.latest.status.counts["F"] == 30
+        await wait_for(pilot, lambda: app.programs.player_state.state == "done")
+        assert app.robot.latest.status.counts["F"] == 30
         assert app.query_one("#program-progress").progress == 3
 
 
 async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_app, wait_for):
     app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        app.controller.simulator.disconnect()
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        app.robot.controller.simulator.disconnect()
         await wait_for(pilot, lambda: any(n.title == "Controller lost" for n in app._notifications), what="lost port")
         await pilot.pause(0.5)  # polls go on failing: one notice, not one per poll
         assert sum(1 for n in app._notifications if n.title == "Controller lost") == 1
@@ -191,14 +191,14 @@ async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_
 async def test_the_true_pose_is_drawn_when_it_differs_after_a_collision(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         assert app.query_one("#side-view").scene.true_angles_deg is None
         cfg = app.config
-        app.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
-        app.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
-        await wait_for(pilot, lambda: app.latest.truth.collisions and app.latest.busy is None)
+        app.robot.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
+        app.robot.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
+        await wait_for(pilot, lambda: app.robot.latest.truth.collisions and app.robot.latest.busy is None)
         await pilot.press("S")  # soft home keeps the offset (lab 1, step 7)
-        await wait_for(pilot, lambda: app.latest.busy is None and app.latest.status.counts["E"] == 0)
+        await wait_for(pilot, lambda: app.robot.latest.busy is None and app.robot.latest.status.counts["E"] == 0)
         await pilot.pause(0.1)
         assert app.query_one("#side-view").scene.true_angles_deg is not None
 
@@ -206,15 +206,15 @@ async def test_the_true_pose_is_drawn_when_it_differs_after_a_collision(make_tes
 async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, wait_for):
     app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        sim = app.controller.simulator
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        sim = app.robot.controller.simulator
         sim.disconnect()
         await wait_for(pilot, lambda: any(n.title == "Controller lost" for n in app._notifications))
         sim.reconnect()
-        app.service.reconnect()
-        await wait_for(pilot, lambda: any("reconnect: done" in line for line in app.log_lines), what="reconnected")
+        app.robot.service.reconnect()
+        await wait_for(pilot, lambda: any("reconnect: done" in line for line in app.activity.lines), what="reconnected")
         await pilot.press("a")
-        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 10, what="jog after reconnect")
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 10, what="jog after reconnect")
 
 
 async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
@@ -223,13 +223,13 @@ async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
 
     app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        app.program = Program("slow", (Step.move({"F": 200}), Step.move({"F": 0})))
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        app.programs.program = Program("slow", (Step.move({"F": 200}), Step.move({"F": 0})))
         await pilot.press("p")
-        await wait_for(pilot, lambda: app.player_state is not None and app.player_state.state == "running")
+        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
         # Posted as a terminal delivers it: Pilot.press would wait for an idle app.
         app.post_message(events.Key("space", " "))
-        await wait_for(pilot, lambda: app.player_state.state == "paused", timeout_s=8, what="paused")
+        await wait_for(pilot, lambda: app.programs.player_state.state == "paused", timeout_s=8, what="paused")
         assert app.is_running
         app.post_message(events.Key("escape", None))
-        await wait_for(pilot, lambda: app.player_state.state == "stopped", what="stopped")
+        await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="stopped")

@@ -1,34 +1,35 @@
 """A recorded session opens in the app and plays back into the same views."""
 
-from app.main import AppSettings, make_app
+from app.main import make_app
+from app.settings import AppSettings
 
 
 async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path, config):
     live = make_test_app(record=True, record_dir=tmp_path)
     async with live.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: live.latest is not None)
+        await wait_for(pilot, lambda: live.robot.latest is not None)
         await pilot.press("a", "a", "a")
-        await wait_for(pilot, lambda: live.latest.status.counts["F"] == 30)
+        await wait_for(pilot, lambda: live.robot.latest.status.counts["F"] == 30)
         await pilot.pause(0.3)
         await pilot.press("ctrl+q")
     (path,) = tmp_path.glob("*.mcap")
 
     app = make_app(config, AppSettings(record=False), replay=path)
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None and app.latest.status.counts["F"] == 30,
+        await wait_for(pilot, lambda: app.robot.latest is not None and app.robot.latest.status.counts["F"] == 30,
                        timeout_s=10, what="the recorded jogs replayed")
         # The screen follows within a redraw period.
         await wait_for(pilot, lambda: app.query_one("#motor-table").get_cell("F", "counts") == "30",
                        what="the readout")
         assert "replay" in str(app.query_one("#session-header").render())
-        assert app.latest.truth is not None and app.latest.truth.blocks
+        assert app.robot.latest.truth is not None and app.robot.latest.truth.blocks
         # Robot actions are refused: nothing is sent.
         await pilot.press("a")
         await wait_for(pilot, lambda: any(n.title == "Replay: no robot" for n in app._notifications))
         await pilot.press("ctrl+t")  # pause
-        assert not app.replay.clock.playing
+        assert not app.robot.replay.clock.playing
         await pilot.press("greater_than_sign")
-        assert app.replay.clock.rate == 2.0
+        assert app.robot.replay.clock.rate == 2.0
     assert not list(tmp_path.glob("*.part"))
 
 

@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 from textual.widgets import ContentSwitcher, DataTable, Static
 
+from app.camera import camera_plan
 from app.panes.vision import VisionPane
 from app.widgets.image_view import ImageView, cell_to_pixel, pixel_to_cell
 from recordings.reader import open_recording
 from rhino.bus import CAMERA_IMAGE, VISION_OBJECTS
+from vision.pipeline import analyze
 from vision.sim_view import SimulatedView
 
 
@@ -24,7 +26,7 @@ async def open_vision(app, pilot, wait_for):
 
 def expected_centroids(app):
     """Where the truth says each visible block's peg is in the image, by colour."""
-    sim = app.controller.simulator
+    sim = app.robot.controller.simulator
     view = SimulatedView(sim, app.config)
     truth = sim.ground_truth()
     tops = {}
@@ -70,6 +72,24 @@ async def test_the_pane_finds_the_blocks_of_the_simulated_world(make_test_app, w
         assert set(np.unique(views["thresholded"]).tolist()) <= {0, 255}
 
 
+async def test_a_frame_processed_before_a_new_noise_threshold_is_shown_with_it(make_test_app, wait_for):
+    # The camera thread may deliver a frame it processed with the old threshold
+    # after the user typed a new one: the count must not flick back.
+    app = make_test_app(camera="off")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.press("f3")
+        vp = pane(app)
+        camera = camera_plan("synthetic", app.robot.controller.simulator, app.config).open()
+        stale = analyze(camera.read().image)
+        camera.close()
+        areas = sorted(o.area_px for o in stale.objects)
+        cut = (areas[0] + areas[1]) // 2
+        vp.apply_min_area(cut)
+        vp.show_result(stale)
+        assert vp.result.params.min_area_px == cut
+        assert vp.result.object_count == stale.object_count - 1
+
+
 async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
@@ -81,6 +101,7 @@ async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_
         # Between the smallest object and the next: one fewer object.
         cut = (areas[0] + areas[1]) // 2
         field.focus()
+        await pilot.pause()  # focus is applied later: a frame meanwhile would rewrite the field
         field.value = str(cut)
         await pilot.press("enter")
         assert vp.result.object_count == auto.object_count - 1  # at once, on the shown frame
@@ -88,6 +109,7 @@ async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_
         assert vp.result.object_count == auto.object_count - 1
         # 1 px: every pegboard hole is an object too.
         field.focus()
+        await pilot.pause()
         field.value = "1"
         await pilot.press("enter")
         assert vp.result.object_count > auto.object_count + 50
@@ -98,6 +120,7 @@ async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_
         assert vp.result.min_area_auto and vp.result.object_count == auto.object_count
         # A bad value is refused with a message; nothing changes.
         field.focus()
+        await pilot.pause()
         field.value = "-5"
         await pilot.press("enter")
         assert "not a pixel count" in str(app.query_one("#vision-problem", Static).render())
@@ -178,9 +201,9 @@ async def test_a_bad_camera_source_gives_a_message_and_the_app_goes_on(
         assert pane(app).result is None
         # The rest of the app still works: jog a motor on the pendant.
         await pilot.press("f1")
-        await wait_for(pilot, lambda: app.latest is not None)
+        await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("a")
-        await wait_for(pilot, lambda: app.latest.status.counts["F"] == 10, what="jog")
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 10, what="jog")
 
 
 async def test_frames_and_objects_reach_the_bus_and_the_recording(make_test_app, wait_for, tmp_path):
@@ -191,7 +214,7 @@ async def test_frames_and_objects_reach_the_bus_and_the_recording(make_test_app,
     async with app.run_test(size=(120, 40)) as pilot:
         await open_vision(app, pilot, wait_for)
         await wait_for(pilot, lambda: len(objects) >= 3, what="three frames on the bus")
-        stats = app.camera.stats()
+        stats = app.main_screen.camera.stats()
         assert frames[0].image_bgr.shape == (480, 640, 3)
         assert len(objects[0].objects) == pane(app).result.object_count
         assert stats.processed >= 3 and stats.produced == stats.processed
@@ -223,16 +246,16 @@ async def test_an_image_folder_plays_then_stays_on_its_last_frame(make_test_app,
 async def test_the_camera_rests_while_the_vision_pane_is_hidden(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.camera is not None)
-        assert not app.camera.active  # the app opens on the Pendant pane
-        app.action_show_pane("vision")
-        await wait_for(pilot, lambda: app.camera.stats().produced >= 3, what="frames while shown")
-        app.action_show_pane("pendant")
+        await wait_for(pilot, lambda: app.main_screen.camera is not None)
+        assert not app.main_screen.camera.active  # the app opens on the Pendant pane
+        app.main_screen.action_show_pane("vision")
+        await wait_for(pilot, lambda: app.main_screen.camera.stats().produced >= 3, what="frames while shown")
+        app.main_screen.action_show_pane("pendant")
         await pilot.pause(0.2)
-        resting = app.camera.stats().produced
+        resting = app.main_screen.camera.stats().produced
         await pilot.pause(0.5)
-        assert not app.camera.active
-        assert app.camera.stats().produced <= resting + 1
+        assert not app.main_screen.camera.active
+        assert app.main_screen.camera.stats().produced <= resting + 1
 
 
 async def test_finer_views_draw_braille_dots(make_test_app, wait_for):
@@ -240,8 +263,8 @@ async def test_finer_views_draw_braille_dots(make_test_app, wait_for):
 
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        await wait_for(pilot, lambda: app.latest is not None)
-        app.action_show_pane("vision")
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        app.main_screen.action_show_pane("vision")
         view = app.query_one("#view-thresholded", ImageView)
         await wait_for(pilot, lambda: view.image is not None, what="a frame")
         await pilot.press("f")

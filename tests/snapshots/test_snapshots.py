@@ -8,13 +8,14 @@ import asyncio
 
 import pytest
 
-from app.main import AppSettings, make_app
+from app.main import make_app
+from app.settings import AppSettings
 
 
 @pytest.fixture
 def app(config):
     app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
-    app.log_stamp = lambda: "12:00:00"  # the log's times would change the picture
+    app.activity.stamp = lambda: "12:00:00"  # the log's times would change the picture
     return app
 
 
@@ -27,7 +28,7 @@ async def _settle(pilot, predicate=lambda: True, timeout_s: float = 20.0) -> Non
     deadline = loop.time() + timeout_s
     while loop.time() < deadline:
         await pilot.pause(0.05)
-        if pilot.app.latest is not None and predicate():
+        if pilot.app.robot.latest is not None and predicate():
             break
     await pilot.pause(0.3)
 
@@ -36,7 +37,7 @@ def test_pendant_pane(snap_compare, app):
     async def run_before(pilot):
         await _settle(pilot)
         await pilot.press("a", "a", "s")
-        await _settle(pilot, lambda: pilot.app.latest.status.counts["E"] == 10)
+        await _settle(pilot, lambda: pilot.app.robot.latest.status.counts["E"] == 10)
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
 
@@ -55,7 +56,7 @@ def test_log_pane(snap_compare, app):
         await _settle(pilot)
         await pilot.press("h")  # open the gripper: a logged action
         await _settle(pilot)
-        pilot.app.action_show_pane("log")
+        pilot.app.main_screen.action_show_pane("log")
         await _settle(pilot)
         await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 
@@ -74,7 +75,7 @@ def test_help_screen(snap_compare, app):
 def test_hanoi_pane(snap_compare, app):
     async def run_before(pilot):
         await _settle(pilot)
-        pilot.app.action_show_pane("hanoi")
+        pilot.app.main_screen.action_show_pane("hanoi")
         await _settle(pilot, lambda: pilot.app.query_one("#hanoi-moves").row_count == 7)
         await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 

@@ -1,8 +1,9 @@
 """`--camera SOURCE`: a global option that reaches the app's settings."""
 
 from app.cli import build_parser
+from app.cli.app_cmd import settings_from_args
 from app.cli.context import CliContext
-from app.main import AppSettings, settings_from_args
+from app.settings import AppSettings
 
 
 def settings(argv):

@@ -1,0 +1,44 @@
+"""`rhino-lab` (or `rhino-lab app`) and `rhino-lab replay FILE`: the terminal app.
+
+The command line becomes `AppSettings` here; `app.main.make_app` builds the
+app from them (imported when the app is run, so the headless commands never
+load textual).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from app.cli.context import CliContext, CliError
+from app.settings import AppSettings
+
+
+def settings_from_args(ctx: CliContext) -> AppSettings:
+    args = ctx.args
+    record_dir = getattr(args, "record_dir", None)
+    return AppSettings(
+        port_url=getattr(args, "port", None),
+        protocol=getattr(args, "protocol", None) or "mark3",
+        sim_clock=getattr(args, "sim_clock", None) or "real",
+        record_dir=Path(record_dir) if record_dir else None,
+        record=not getattr(args, "no_record", False),
+        camera=getattr(args, "camera", None) or "synthetic",
+    )
+
+
+def run_app(ctx: CliContext, replay: Path | None = None) -> int:
+    from app.main import make_app
+    from recordings.errors import RecordingError
+    from rhino.errors import RhinoError
+
+    settings = settings_from_args(ctx)
+    try:
+        app = make_app(ctx.config, settings, replay=replay)
+    except RecordingError as exc:
+        raise CliError(f"cannot replay: {exc}") from None
+    except RhinoError as exc:
+        raise CliError(f"cannot open the robot at {settings.controller_url}: {exc}") from None
+    app.run()
+    if app.exit_message:
+        print(app.exit_message)
+    return app.return_code or 0

@@ -1,0 +1,38 @@
+"""What every pane of the main screen is: attributes come down, messages go up.
+
+The main screen calls `show_snapshot` on every `Pane` with each robot
+snapshot it draws (on the UI thread); a pane asks for work by posting a
+message, which bubbles up to the main screen, never by reaching into the app.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from textual.message import Message
+from textual.widget import Widget
+from textual.widgets import RichLog
+
+from rhino.service import RobotSnapshot
+
+
+class Pane(Widget):
+    """The panes' base: `class X(Vertical, Pane)`. Pane goes after the layout class,
+    because Textual takes a widget's default CSS along its first base only."""
+
+    def show_snapshot(self, snapshot: RobotSnapshot) -> None:
+        """A new robot snapshot; a pane that shows the robot draws its part of it."""
+
+
+@dataclass
+class PaneLog(Message):
+    """A line for the session log (the Log pane and the recording)."""
+
+    text: str
+
+
+class LogPane(RichLog, Pane):
+    """The session log: every action, refusal and error with its time."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(markup=True, wrap=True, max_lines=5000, **kwargs)

@@ -1,0 +1,494 @@
+"""The main screen: the header, the panes, the footer; redraw and routing.
+
+Attributes go down, messages come up. The screen holds the plain objects the
+app made (the robot link, the program session, the log) and hands the panes
+what they show (`show_snapshot`, `show_program`, ...). Panes post requests
+(`PendantRequest`, `MoveToAngles`, `HanoiPane.Run`, ...); the handlers here do
+the work through the robot link and the program session.
+
+Threads never touch widgets: the robot service, the program player, the
+Hanoi runner and the camera post messages to this screen
+(`app/screens/messages.py`), and the handlers run on the UI thread.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from textual import on
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.screen import Screen
+from textual.timer import Timer
+from textual.widgets import Footer, Static, TabbedContent, TabPane, Tabs
+
+from app import keymap
+from app.activity_log import ActivityLog
+from app.camera import NO_CAMERA, CameraWorker, camera_plan
+from app.panes.base import LogPane, Pane, PaneLog
+from app.panes.hanoi import RUN_IS_ON, HanoiPane
+from app.panes.kinematics import MoveToAngles
+from app.panes.pendant import PendantPane, PendantRequest, ProgramList
+from app.panes.registry import PANES
+from app.panes.vision import VisionControl, VisionPane
+from app.program_session import ProgramSession
+from app.robot_link import RobotLink, failure_notice
+from app.screens.confirm import ConfirmScreen
+from app.screens.messages import (
+    CameraProblem,
+    CameraUpdate,
+    HanoiStateChanged,
+    PlayerUpdate,
+    RecordingFinished,
+    RobotEvent,
+    RobotUpdate,
+)
+from app.widgets.header import SessionHeader
+from rhino.errors import RhinoError
+from rhino.hanoi_runner import HanoiRunState
+from rhino.player import PlayerState
+from rhino.service import ActionEvent, RobotSnapshot
+from vision.pipeline import VisionParams
+
+# Snapshots arrive at the poll rate; the screen is redrawn at most this often.
+REFRESH_S = 0.02
+NOTICE_REPEAT_S = 3.0
+
+class MainScreen(Screen[None]):
+    BINDINGS = [
+        *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
+        Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
+        Binding("less_than_sign", "replay('slower')", "Replay slower", show=False),
+        Binding("greater_than_sign", "replay('faster')", "Replay faster", show=False),
+        Binding("ctrl+left", "replay('back')", "Replay -5 s", show=False),
+        Binding("ctrl+right", "replay('forward')", "Replay +5 s", show=False),
+        Binding("ctrl+n", "replay('step')", "Replay step", show=False),
+    ]
+
+    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog) -> None:
+        super().__init__()
+        self.robot = robot
+        self.programs = programs
+        self.activity = activity
+        self.session = robot.session
+        self.panes: list[Pane] = []  # in tab order, as composed
+        self.camera: CameraWorker | None = None
+        self._refresh_timer: Timer | None = None
+        self._last_refresh_s = 0.0
+        self._shown: RobotSnapshot | None = None
+        self._last_notice: tuple[str, str] | None = None
+        self._last_notice_s = 0.0
+
+    # ------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        yield SessionHeader(self.robot.label, id="session-header")
+        yield Static(
+            f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
+            id="estop-banner",
+        )
+        with TabbedContent(id="panes", initial=PANES[0].pane_id):
+            for number, spec in enumerate(PANES, start=1):
+                with TabPane(f"{spec.title} (F{number})", id=spec.pane_id):
+                    pane = spec.factory(self.robot.arm)
+                    self.panes.append(pane)
+                    yield pane
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.query_one("#estop-banner").display = False
+        # The tab bar takes no focus: F-keys switch panes, and Tab stays inside a pane.
+        self.query_one(TabbedContent).query_one(Tabs).can_focus = False
+        self.query_one(PendantPane).focus()
+        settings = self.robot.settings
+        if settings.record and self.robot.replay is None:
+            self.start_recording()
+        if self.robot.replay is not None:
+            self.set_interval(0.25, self._show_robot_label)
+        self.robot.add_listener(self._robot_listener)
+        self.robot.start()
+        self.start_camera()
+        self.show_program()
+        self.log_line(f"connected to {settings.robot_label}")
+
+    def on_unmount(self) -> None:
+        if self.camera is not None:
+            self.camera.stop()
+
+    def _show_robot_label(self) -> None:
+        self.query_one(SessionHeader).robot_label = self.robot.label
+
+    # ------------------------------------------------------------ panes
+    def action_show_pane(self, pane: str) -> None:
+        self.query_one(TabbedContent).active = pane
+        self.focus_pane(pane)
+
+    def action_show_pane_number(self, number: int) -> None:
+        if 1 <= number <= len(PANES):
+            self.action_show_pane(PANES[number - 1].pane_id)
+
+    @on(TabbedContent.TabActivated)
+    def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
+        self.focus_pane(event.pane.id or "")
+        self._follow_camera_to_pane(event.pane.id or "")
+
+    def focus_pane(self, pane: str) -> None:
+        """Give the pane the keys: its chosen field, or the pane itself."""
+        spec = next((p for p in PANES if p.pane_id == pane), None)
+        if spec is None:
+            return
+        target = self.query_one(spec.focus) if spec.focus else self.query_one(f"#{pane}").children[0]
+        if target.focusable:
+            target.focus()
+
+    # ------------------------------------------------------------ the robot's thread -> redraw
+    def _robot_listener(self, event: object) -> None:
+        """Runs on the service thread: turn events into messages."""
+        if isinstance(event, RobotSnapshot):
+            self.post_message(RobotUpdate(event))  # the service sends only changes
+        elif isinstance(event, ActionEvent):
+            self.post_message(RobotEvent(event))
+
+    def on_robot_update(self, message: RobotUpdate) -> None:
+        """Keep the newest snapshot; redraw at most every REFRESH_S (they come faster)."""
+        self.robot.latest = message.snapshot
+        if self._refresh_timer is not None:
+            return
+        wait_s = self._last_refresh_s + REFRESH_S - time.monotonic()
+        if wait_s <= 0:
+            self.refresh_views()
+        else:
+            self._refresh_timer = self.set_timer(wait_s, self.refresh_views)
+
+    def refresh_views(self) -> None:
+        self._refresh_timer = None
+        self._last_refresh_s = time.monotonic()
+        snap = self.robot.latest
+        if snap is None or snap is self._shown or not self.is_running:
+            return
+        self._shown = snap
+        for pane in self.panes:
+            pane.show_snapshot(snap)
+        self.query_one(SessionHeader).estopped = snap.estopped
+        self.query_one("#estop-banner").display = snap.estopped
+
+    def on_robot_event(self, message: RobotEvent) -> None:
+        event = message.event
+        if event.phase == "failed":
+            title, text = failure_notice(event)
+            self.log_line(f"[red]{event.name} failed ({event.error_type or 'error'}): {event.error}[/]")
+            self.notify_once(text, title=title, severity="error", timeout=8)
+        elif event.phase == "done" and not event.name.startswith("jog"):
+            self.log_line(f"{event.name}: done")
+
+    # ------------------------------------------------------------ notices and the log
+    def notify_once(self, text: str, title: str, severity: str = "information", timeout: float = 5) -> None:
+        """A notice, unless the same one went up in the last few seconds (a held key
+        refused while the e-stop is on would otherwise stack a pile of them)."""
+        now = time.monotonic()
+        if self._last_notice == (text, title) and now - self._last_notice_s < NOTICE_REPEAT_S:
+            return
+        self._last_notice, self._last_notice_s = (text, title), now
+        self.notify(text, title=title, severity=severity, timeout=timeout)
+
+    def log_line(self, text: str, level: str = "info") -> None:
+        line = self.activity.add(text, level)
+        if self.is_running:  # not while the app shuts down
+            self.query_one(LogPane).write(line)
+
+    @on(PaneLog)
+    def _pane_log(self, message: PaneLog) -> None:
+        self.log_line(message.text)
+
+    # ------------------------------------------------------------ e-stop
+    def estop(self) -> None:
+        self.programs.stop_player()
+        self.robot.service.estop()
+        if self.robot.replay is not None:
+            self.notify("replay paused (e-stop)")
+            return
+        self.log_line("[b red]E-STOP[/]: every motor halted")
+        self.notify("E-STOP: every motor halted", severity="error", timeout=5)
+
+    def clear_estop(self) -> None:
+        if self.robot.service.estopped:
+            self.robot.service.clear_estop()
+            self.log_line("e-stop cleared")
+            self.notify("e-stop cleared")
+
+    # ------------------------------------------------------------ replay
+    def action_replay(self, what: str) -> None:
+        """Replay controls; in a live session they say how to replay."""
+        replay = self.robot.replay
+        if replay is None:
+            self.notify("replay controls work when replaying: rhino-lab replay FILE")
+            return
+        if what == "toggle":
+            replay.toggle_play()
+        elif what == "slower":
+            replay.change_rate(-1)
+        elif what == "faster":
+            replay.change_rate(+1)
+        elif what == "back":
+            replay.seek_by(-5.0)
+        elif what == "forward":
+            replay.seek_by(+5.0)
+        elif what == "step":
+            replay.step()
+        self._show_robot_label()
+
+    # ------------------------------------------------------------ recording
+    def start_recording(self) -> None:
+        if self.session.recording_path is not None:
+            self.notify(f"already recording into {self.session.recording_path}")
+            return
+        settings = self.robot.settings
+        for note in self.session.start_recording(settings.record_dir, settings.port_url or "simulator"):
+            self.log_line(note)
+            self.notify(note, severity="warning" if note.startswith(("not", "could")) else "information")
+        path = self.session.recording_path
+        self.query_one(SessionHeader).recording = str(path) if path else "not recording"
+        if path:
+            self.log_line(f"recording this session into {path}")
+
+    def stop_recording(self) -> None:
+        path = self.session.stop_recording()
+        if path is not None:
+            self.post_message(RecordingFinished(path))
+            self.log_line(f"recording finished: {path}")
+            self.query_one(SessionHeader).recording = f"stopped ({path.name})"
+            self.notify(f"recording saved: {path}")
+
+    # ------------------------------------------------------------ connection
+    def connect_port(self, url: str, protocol: str) -> None:
+        self.programs.stop_player()
+        try:
+            self.robot.connect(url, protocol)
+        except RhinoError as exc:
+            self.notify(f"cannot connect to {url}: {exc}", severity="error", timeout=10)
+            self.log_line(f"[red]connect to {url} failed: {exc}[/]")
+            return
+        self._show_robot_label()
+        self.show_program()
+        self.log_line(f"connected to {self.robot.settings.robot_label}")
+
+
+    # ------------------------------------------------------------ the pendant and the program (lab 1)
+    def show_program(self) -> None:
+        self.query_one(PendantPane).show_program(self.programs.program, self.programs.player_state)
+
+    @on(PendantRequest)
+    def handle_pendant(self, request: PendantRequest) -> None:
+        action, service = request.action, self.robot.service
+        self.session.pendant(action, request.describe())
+        if action == "jog":
+            self.programs.note_action(None)
+            service.jog(request.motor, request.counts)
+        elif action in ("grip", "ungrip", "soft_home"):
+            # As on the pendant: the action, then ENTER stores it as a step of its own.
+            self.programs.note_action(action)
+            getattr(service, action)()
+        elif action == "hard_home":
+            self.programs.note_action(None)
+            service.hard_home()
+            if self.query_one(PendantPane).learning:
+                self.notify("hard home is not a program step (as on the pendant); soft home is")
+        elif action == "store":
+            self.store_step()
+        elif action == "cartesian":
+            self.programs.note_action(None)
+            problem = self.robot.cartesian_jog(request.axis, request.amount)
+            self.query_one(PendantPane).show_cartesian_error(problem)
+        elif action in ("play", "pause", "step", "stop"):
+            self.player_control(action)
+
+    def store_step(self) -> None:
+        """Enter in learn mode: store what was done last (a gripper action or soft home),
+        or else the current counts, once the arm is still."""
+        if not self.query_one(PendantPane).learning:
+            self.notify("learn mode is off: press l first, then enter to store a step")
+            return
+        if self.programs.pending_step is None and self.robot.moving:
+            self.notify("the arm is still moving: wait for it to stop, then press enter (nothing stored)",
+                        severity="warning")
+            return
+        step = self.programs.store(self.robot.current_counts())
+        if step is not None:
+            self.log_line(f"stored step {len(self.programs.program.steps)}: {step.describe()}")
+            self.show_program()
+
+    @on(ProgramList.Edit)
+    def _program_edit(self, message: ProgramList.Edit) -> None:
+        self.edit_program(message.action, message.index, message.offset)
+
+    def edit_program(self, action: str, index: int, offset: int = 0) -> None:
+        try:
+            self.programs.edit(action, index, offset, self.robot.current_counts() or {})
+        except RhinoError as exc:
+            self.notify(str(exc), severity="warning")
+            return
+        self.log_line(f"program: {action} step {index + 1}")
+        self.show_program()
+
+    def unless_unsaved(self, then: Callable[[], object], what: str) -> None:
+        """Run `then()` now, or after the user agrees to lose the unsaved steps."""
+        if not self.programs.unsaved:
+            then()
+            return
+        n = len(self.programs.program.steps)
+        question = (f"The program has {n} unsaved step{'s' if n != 1 else ''}. {what} anyway? "
+                    "(Save it first with the command palette, ctrl+p.)")
+        self.app.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
+
+    def player_control(self, action: str) -> None:
+        def changed(state: PlayerState) -> None:
+            """From the player's thread, or the UI thread (pause): a message, safe from both."""
+            self.post_message(PlayerUpdate(state))
+
+        notice = self.programs.control(action, self.robot.service, changed)
+        if notice:
+            self.notify(notice)
+
+    @on(PlayerUpdate)
+    def show_player_state(self, message: PlayerUpdate) -> None:
+        state = message.state
+        self.programs.player_state = state
+        self.session.program(state)
+        self.show_program()
+        if state.state in ("done", "stopped", "failed"):
+            self.log_line(f"program {state.program_name}: {state.message}")
+            if state.state == "failed":
+                self.notify(state.message, severity="error", timeout=8)
+
+    def load_program_file(self, path_text: str) -> None:
+        path = Path(path_text).expanduser()
+        try:
+            program = self.programs.load(path)
+        except RhinoError as exc:
+            self.notify(f"{exc}. Nothing was changed.", severity="error", timeout=10)
+            self.log_line(f"[red]load failed: {exc}[/]")
+            return
+        self.log_line(f"loaded {path} ({len(program.steps)} steps)")
+        self.show_program()
+
+    def save_program_file(self, path_text: str) -> None:
+        path = Path(path_text).expanduser()
+        try:
+            program = self.programs.save(path)
+        except RhinoError as exc:
+            self.notify(str(exc), severity="error", timeout=10)
+            return
+        self.show_program()
+        self.log_line(f"saved {path} ({len(program.steps)} steps)")
+        self.notify(f"saved {path}")
+
+    def new_program(self) -> None:
+        def forget() -> None:
+            self.programs.forget()
+            self.show_program()
+
+        self.unless_unsaved(forget, "Start a new program")
+
+    # ------------------------------------------------------------ kinematics (labs 3 and 4)
+    @on(MoveToAngles)
+    def _move_to_angles(self, message: MoveToAngles) -> None:
+        angles = ", ".join(f"{a:.2f}" for a in message.angles_deg)
+        self.log_line(f"{message.source}: move to theta = ({angles})")
+        self.robot.move_to_angles(message.angles_deg)
+
+    # ------------------------------------------------------------ Hanoi (lab 2)
+    @on(HanoiPane.Run)
+    def _hanoi_run(self, message: HanoiPane.Run) -> None:
+        pane = self.query_one(HanoiPane)
+        if self.robot.hanoi_running:
+            pane.show_message(RUN_IS_ON)
+            return
+        runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
+                                        self._hanoi_state_from_thread)
+        pane.show_run(runner.plan, runner.state)
+        self.log_line(f"hanoi: {len(runner.plan)} moves, {message.blocks} blocks "
+                      f"from base {message.start} to base {message.dest}")
+        runner.start()
+
+    def _hanoi_state_from_thread(self, state: HanoiRunState) -> None:
+        """On the runner's thread: record it, then hand over to the UI thread."""
+        self.session.hanoi(state)
+        # A message, not call_from_thread: pause() calls back on the UI thread itself.
+        # (After the screen closed it is dropped: nothing left to show it on.)
+        self.post_message(HanoiStateChanged(state))
+
+    def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
+        state = message.state
+        self.query_one(HanoiPane).show_state(state)
+        if state.finished:
+            self.log_line(f"hanoi: {state.message}")
+
+    @on(HanoiPane.Control)
+    def _hanoi_control(self, message: HanoiPane.Control) -> None:
+        problem = self.robot.hanoi_control(message.action)
+        if problem:
+            self.query_one(HanoiPane).show_message(problem)
+
+    @on(HanoiPane.Teach)
+    def _hanoi_teach(self, message: HanoiPane.Teach) -> None:
+        pane = self.query_one(HanoiPane)
+        snap = self.robot.latest
+        if snap is None:
+            pane.show_message("teach: no counts from the controller yet")
+            return
+        pane.teach_at(message.base, message.level, dict(snap.status.counts))
+
+    # ------------------------------------------------------------ the camera (labs 5 and 6)
+    def start_camera(self) -> None:
+        pane = self.query_one(VisionPane)
+        spec = self.robot.settings.camera
+        if spec in NO_CAMERA:
+            pane.set_source("no camera", None, False, False)
+            pane.show_problem("the camera is off (--camera off)")
+            return
+        plan = camera_plan(spec, getattr(self.robot.controller, "simulator", None), self.robot.config)
+        roi_on = plan.board_roi_rc is not None
+        self.camera = CameraWorker(
+            plan.open,
+            self.session.bus,
+            deliver=lambda: self.post_message(CameraUpdate()),
+            problem=lambda text: self.post_message(CameraProblem(text)),
+            params=VisionParams(roi_rc=plan.board_roi_rc if roi_on else None),
+        )
+        pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
+        self._follow_camera_to_pane(self.query_one(TabbedContent).active)
+        self.camera.start()
+
+    def _follow_camera_to_pane(self, pane_id: str) -> None:
+        """The camera runs while the Vision pane is shown, and rests otherwise."""
+        if self.camera is None:
+            return
+        if pane_id == "vision":
+            self.camera.resume()
+        else:
+            self.camera.pause()
+
+    def on_camera_update(self, message: CameraUpdate) -> None:
+        if self.camera is None or not self.is_running:
+            return
+        item = self.camera.take()
+        if item is None:
+            return  # an earlier message already took it
+        pane = self.query_one(VisionPane)
+        pane.show_result(item.result)
+        pane.show_stats(self.camera.stats().describe())
+
+    def on_camera_problem(self, message: CameraProblem) -> None:
+        text = message.text
+        if not self.is_running:
+            return
+        self.query_one(VisionPane).show_problem(text)
+        failed = text.startswith("no camera") or self.camera is None or not self.camera.running
+        self.log_line(f"camera: {text}", "warning")
+        self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
+
+    @on(VisionControl)
+    def _vision_control(self, message: VisionControl) -> None:
+        if self.camera is not None:
+            self.camera.set_params(**message.changes)
