@@ -2,7 +2,7 @@
 
 `SessionBus` is what the app's parts publish through: robot snapshots (on the
 robot service's thread), every command on the serial line, pendant events,
-program runs and log lines. The recorder subscribes to the whole bus.
+program and Hanoi runs and log lines. The recorder subscribes to the whole bus.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from recordings.session import (
 )
 from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.config import RobotConfig
+from rhino.hanoi_runner import HanoiRunState
 from rhino.messages import ControllerCommand, LogLine, PendantEvent
 from rhino.robot_topics import publish_robot_state
 from rhino.run import RunProgress
@@ -50,8 +51,8 @@ class SessionBus:
     def pendant(self, key: str, command: str) -> None:
         self.bus.publish(PENDANT, PendantEvent(key=key, action="press", command=command))
 
-    def program(self, state: RunProgress) -> None:
-        """A program, Hanoi or pick-and-place run's progress, as `/rhino/program`."""
+    def program(self, state: RunProgress | HanoiRunState) -> None:
+        """A program, Hanoi or pick-and-place run's progress, as `/rhino/program` (any thread)."""
         self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info") -> None:

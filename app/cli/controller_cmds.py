@@ -79,7 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _port_url(args: argparse.Namespace) -> str:
     """The port to open; a bad `--port` is refused here, before anything is recorded or opened."""
-    from app.main import robot_url
+    from app.settings import robot_url
     from rhino.controller import check_port_url
 
     if args.port is not None:

@@ -280,7 +280,7 @@ def replay_refusal(path: str, s: RecordingSummary) -> str:
 
 
 def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
-    from app.main import run_app
+    from app.cli.app_cmd import run_app
 
     with _open(args.FILE) as rec:  # a FIFO, a device or a broken file is refused here
         refusal = replay_refusal(args.FILE, rec.summary)

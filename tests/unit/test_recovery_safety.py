@@ -279,7 +279,7 @@ def test_a_live_recording_is_neither_recovered_nor_replayed(capsys, tmp_path, mo
         assert code == 2 and "still writing it" in err
         code, out, _ = run(capsys, "info", live)
         assert code == 0 and "being recorded by a running session" in out
-        monkeypatch.setattr("app.main.run_app", lambda *a, **k: pytest.fail("the app was opened"))
+        monkeypatch.setattr("app.cli.app_cmd.run_app", lambda *a, **k: pytest.fail("the app was opened"))
         code, out, err = run(capsys, "replay", live)
         assert code == 2 and "still recording it" in err
         code, out, err = run(capsys, "cat", live)
@@ -290,7 +290,7 @@ def test_a_live_recording_is_neither_recovered_nor_replayed(capsys, tmp_path, mo
 
 # ------------------------------------------------------------------ replay
 def test_replay_refuses_a_header_only_or_unfinished_file_and_opens_no_app(capsys, tmp_path, part, monkeypatch):
-    monkeypatch.setattr("app.main.run_app", lambda *a, **k: pytest.fail("the app was opened"))
+    monkeypatch.setattr("app.cli.app_cmd.run_app", lambda *a, **k: pytest.fail("the app was opened"))
     empty = tmp_path / "e.mcap"
     w = Writer(str(empty))
     w.start()
@@ -312,7 +312,7 @@ def not_files(tmp_path):
 
 @pytest.mark.parametrize("command", ["info", "cat", "recover", "replay"])
 def test_a_fifo_a_directory_or_a_device_is_refused_at_once(capsys, tmp_path, command, monkeypatch):
-    monkeypatch.setattr("app.main.run_app", lambda *a, **k: pytest.fail("the app was opened"))
+    monkeypatch.setattr("app.cli.app_cmd.run_app", lambda *a, **k: pytest.fail("the app was opened"))
     for path, message in not_files(tmp_path):
         result = {}
         t = threading.Thread(target=lambda p=path, r=result: r.update(code=main([command, str(p)])), daemon=True)
