@@ -33,7 +33,10 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         header = str(app.query_one("#session-header").render())
-        assert str(tmp_path) in header
+        (part,) = tmp_path.glob("*.mcap.part")
+        name = part.name.removesuffix(".part")
+        assert header.rstrip().endswith(name)  # the name always shows; the folders as room allows
+        assert any(str(tmp_path / name) in line for line in app.activity.lines)  # the whole path in the log
         await pilot.press("a", "a")
         await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 20)
         await pilot.pause(0.2)

@@ -1,6 +1,6 @@
 """The Hanoi pane on the simulator: the lab's prompt, a run, the towers and the move list."""
 
-from textual.widgets import Select
+from textual.widgets import Button, Select
 
 from app.panes.hanoi import HanoiPane
 
@@ -120,7 +120,9 @@ async def test_pause_resume_and_stop_buttons(make_test_app, wait_for):
         assert sim.ground_truth().moving == ()
         await pilot.click("#hanoi-resume")
         await wait_for(pilot, lambda: pane.run_state.state == "running", what="running again")
-        await pilot.click("#hanoi-stop")
+        # Pressed as a terminal delivers it: Pilot.click waits for an idle app, which a moving arm
+        # never is, so on a loaded machine the click would land moves later.
+        app.query_one("#hanoi-stop", Button).press()
         await wait_for(pilot, lambda: pane.run_state.state == "stopped", what="stopped")
         assert "stopped in move 1 of 7" in text_of(app, "#hanoi-status")
         await pilot.pause(0.2)

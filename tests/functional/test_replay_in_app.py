@@ -39,6 +39,6 @@ async def test_replaying_a_broken_file_is_refused_with_a_message(tmp_path, capsy
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"not an mcap file at all")
     assert main(["replay", str(bad)]) == 2
-    assert "cannot replay" in capsys.readouterr().err
+    assert "bad.mcap: not an MCAP file" in capsys.readouterr().err
     assert main(["replay", str(tmp_path / "missing.mcap")]) == 2
-    assert "no such recording" in capsys.readouterr().err
+    assert "missing.mcap: cannot read the recording: No such file or directory" in capsys.readouterr().err
