@@ -21,9 +21,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from rhino.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
 from rhino.errors import RhinoError
-from rhino.messages import CameraFrame, DetectedObject, VisionObjects
+from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
+from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
 from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
 from vision.sources import SYNTHETIC_RATE_HZ, Frame, FrameSource, ImageFolderSource
 
@@ -281,7 +281,7 @@ def recording_source(path: str) -> FrameSource:
     import json
 
     from recordings.reader import open_recording
-    from rhino.bus import CAMERA_IMAGE
+    from rhino.topics.bus import CAMERA_IMAGE
     from vision.errors import VisionError
     from vision.sources import RecordedFrameSource
 

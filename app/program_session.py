@@ -18,10 +18,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
 
-from rhino.encoders import JOINT_MOTORS
-from rhino.player import PlayerState, ProgramPlayer
-from rhino.program import Program, Step, load_program, save_program
-from rhino.service import RobotService
+from rhino.model.encoders import JOINT_MOTORS
+from rhino.tasks.player import PlayerState, ProgramPlayer
+from rhino.tasks.program import Program, Step, load_program, save_program
+from rhino.tasks.service import RobotService
 
 FINISHED = ("done", "stopped", "failed")
 

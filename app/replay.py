@@ -15,12 +15,12 @@ from pathlib import Path
 
 from recordings.reader import Recording
 from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
-from rhino.bus import ENCODERS, SIM_WORLD, Bus, Envelope
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import ControllerStatus
 from rhino.errors import RhinoError
-from rhino.messages import EncoderState, SimWorld
-from rhino.snapshots import ActionEvent, Listener, RobotSnapshot, SnapshotPublisher
+from rhino.tasks.snapshots import ActionEvent, Listener, RobotSnapshot, SnapshotPublisher
+from rhino.topics.bus import ENCODERS, SIM_WORLD, Bus, Envelope
+from rhino.topics.messages import EncoderState, SimWorld
 
 RATES = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
 

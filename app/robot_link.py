@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING
 from app.keymap import HARD_HOME_KEY
 from app.session import SessionBus
 from app.settings import AppSettings, open_robot
-from rhino.arm import Arm
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 from rhino.errors import RhinoError
-from rhino.hanoi_bases import HanoiPositions
-from rhino.hanoi_runner import HanoiRunner, HanoiRunState
-from rhino.service import ActionEvent, RobotService, RobotSnapshot
+from rhino.model.arm import Arm
+from rhino.tasks.hanoi_bases import HanoiPositions
+from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
+from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 
 if TYPE_CHECKING:
     from app.replay import ReplayService

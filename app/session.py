@@ -17,13 +17,13 @@ from recordings.session import (
     default_record_dir,
     start_session_recording,
 )
-from rhino.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.config import RobotConfig
-from rhino.hanoi_runner import HanoiRunState
-from rhino.messages import ControllerCommand, LogLine, PendantEvent
-from rhino.robot_topics import publish_robot_state
-from rhino.run import RunProgress
-from rhino.service import ActionEvent, RobotSnapshot
+from rhino.tasks.hanoi_runner import HanoiRunState
+from rhino.tasks.run import RunProgress
+from rhino.tasks.service import ActionEvent, RobotSnapshot
+from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
+from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent
+from rhino.topics.robot_state import publish_robot_state
 
 _MARKUP = re.compile(r"\[/?[a-z ]*\]")
 

@@ -1,11 +1,11 @@
 """Bus messages <-> JSON message bytes, in Foxglove's conventions.
 
-`encode` turns a `rhino.messages` value into the JSON that a recording
+`encode` turns a `rhino.topics.messages` value into the JSON that a recording
 stores (metres, radians, quaternions, `{sec, nsec}`, base64 bytes for the
 `foxglove.*` schemas; the lab's unit-named fields for `rhino.*`); `decode`
 is its inverse, so replay publishes the same types the live app does.
 
->>> from rhino.messages import JointStates
+>>> from rhino.topics.messages import JointStates
 >>> data = encode("foxglove.JointStates", JointStates.from_angles_deg([0, 90, 0, 0, 0]), 1_500_000_000)
 >>> json.loads(data)["joints"][1]["position"] == math.pi / 2
 True
@@ -24,7 +24,7 @@ from typing import Any
 
 from recordings.errors import RecordingError
 from recordings.images import decode_image, encode_image
-from rhino.messages import (
+from rhino.topics.messages import (
     LOG_LEVELS,
     CameraFrame,
     CameraIntrinsics,

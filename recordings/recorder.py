@@ -7,8 +7,8 @@ closed, written and fsync'ed, so a crash loses at most that second; `stop()`
 writes the summary and renames the file to `NAME.mcap`.
 
 >>> import tempfile, pathlib
->>> from rhino.bus import Bus, LOG
->>> from rhino.messages import LogLine
+>>> from rhino.topics.bus import Bus, LOG
+>>> from rhino.topics.messages import LogLine
 >>> bus = Bus()
 >>> rec = Recorder(pathlib.Path(tempfile.mkdtemp()) / "demo.mcap", metadata={"robot": "demo"})
 >>> rec.start(bus)
@@ -35,7 +35,7 @@ from mcap.writer import CompressionType, Writer
 from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.errors import RecordingError
 from recordings.schemas import SCHEMAS, schema_bytes
-from rhino.bus import TOPICS, Bus, Envelope, Subscription
+from rhino.topics.bus import TOPICS, Bus, Envelope, Subscription
 
 try:
     import fcntl

@@ -1,7 +1,7 @@
 """The replay clock: publish a recording onto a bus with its recorded timing.
 
 Seek to a time, play at 0.1x-10x, pause, step one message. Each message is
-decoded back to its `rhino.messages` type and published with its recorded
+decoded back to its `rhino.topics.messages` type and published with its recorded
 `log_time_ns`, spaced in wall time as it was recorded (divided by the
 rate), so a subscriber cannot tell replay from live.
 
@@ -12,8 +12,8 @@ their own times, so they never sleep.
 >>> import io
 >>> from mcap.writer import Writer
 >>> from recordings.codec import encode
->>> from rhino.bus import Bus, LOG
->>> from rhino.messages import LogLine
+>>> from rhino.topics.bus import Bus, LOG
+>>> from rhino.topics.messages import LogLine
 >>> buf = io.BytesIO(); w = Writer(buf); w.start()
 >>> cid = w.register_channel(LOG, "json", w.register_schema("foxglove.Log", "jsonschema", b"{}"))
 >>> for t in (0, 10**9): w.add_message(cid, t, encode("foxglove.Log", LogLine(f"t={t/1e9}"), t), t)
@@ -38,7 +38,7 @@ from collections.abc import Iterable, Iterator
 from recordings.codec import DecodeError, decode, known_schema
 from recordings.errors import RecordingError
 from recordings.reader import RawMessage, Recording
-from rhino.bus import Bus, BusError, Envelope
+from rhino.topics.bus import Bus, BusError, Envelope
 
 _log = logging.getLogger(__name__)
 MIN_RATE, MAX_RATE = 0.1, 10.0

@@ -7,7 +7,7 @@ message of the bus into `record_dir/rhino-YYYYmmdd-HHMMSS.mcap`. With
 final path (None when nothing was recorded).
 
 >>> import tempfile, pathlib
->>> from rhino.bus import Bus
+>>> from rhino.topics.bus import Bus
 >>> from rhino.config import load_default_config
 >>> folder = pathlib.Path(tempfile.mkdtemp())
 >>> rec = start_session_recording(folder, Bus(), load_default_config(), SessionInfo(protocol="sim"))
@@ -29,8 +29,8 @@ from recordings.errors import RecordingError
 from recordings.recorder import Attachment, Recorder, part_path
 from recordings.recovery import RecoveryResult, recover_folder
 from rhino.about import APP_NAME, app_version
-from rhino.bus import Bus
 from rhino.config import RobotConfig, default_config_text
+from rhino.topics.bus import Bus
 
 
 def default_record_dir() -> Path:

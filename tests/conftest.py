@@ -1,7 +1,7 @@
 import pytest
 
-from rhino.arm import Arm
 from rhino.config import load_default_config
+from rhino.model.arm import Arm
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 
-from rhino.bus import (
+from rhino.config import load_default_config
+from rhino.model.frames import link_frames, tool_pose
+from rhino.topics.bus import (
     CAMERA_CALIBRATION,
     CAMERA_IMAGE,
     COMMAND,
@@ -21,9 +23,7 @@ from rhino.bus import (
     TOOL_POSE,
     VISION_OBJECTS,
 )
-from rhino.config import load_default_config
-from rhino.frames import link_frames, tool_pose
-from rhino.messages import (
+from rhino.topics.messages import (
     CameraFrame,
     CameraIntrinsics,
     ControllerCommand,

@@ -45,7 +45,7 @@ class CliContext:
         try:
             cfg = load_config(self.args.robot) if self.args.robot else load_default_config()
             if self.args.dh:
-                from rhino.robotica import load_robotica, to_dh_table
+                from rhino.model.robotica import load_robotica, to_dh_table
 
                 cfg = cfg.with_dh(to_dh_table(load_robotica(self.args.dh)))
         except RhinoError as exc:

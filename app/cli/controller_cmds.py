@@ -97,9 +97,9 @@ def _act(ctx: CliContext, what: str, action) -> int:
     """
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop
-    from rhino.bus import COMMAND, LOG, Bus
     from rhino.controller import Stopped, open_controller
-    from rhino.messages import ControllerCommand, LogLine
+    from rhino.topics.bus import COMMAND, LOG, Bus
+    from rhino.topics.messages import ControllerCommand, LogLine
 
     args = ctx.args
     url = _port_url(args)
@@ -165,8 +165,8 @@ class _StateRecorder:
     PERIOD_S = 0.1
 
     def __init__(self, bus, config, controller) -> None:
-        from rhino.robot_topics import publish_robot_state
-        from rhino.snapshots import RobotSnapshot, SnapshotPublisher
+        from rhino.tasks.snapshots import RobotSnapshot, SnapshotPublisher
+        from rhino.topics.robot_state import publish_robot_state
 
         self.bus, self.controller = bus, controller
         self.publisher = SnapshotPublisher(config)
@@ -202,8 +202,8 @@ class _StateRecorder:
 def _signalled(ctx: CliContext, bus, what: str, signum: int, outcome: str) -> int:
     """Say which signal ended `what` and how the arm was left; 128 + signo."""
     from app.cli.signals import exit_status, say, signal_name
-    from rhino.bus import LOG
-    from rhino.messages import LogLine
+    from rhino.topics.bus import LOG
+    from rhino.topics.messages import LogLine
 
     message = f"{what}: {signal_name(signum)}: {outcome}"
     bus.publish(LOG, LogLine(message, "error"))

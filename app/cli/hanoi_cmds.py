@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _payload(state, truth, scene) -> dict:
-    from rhino.hanoi import towers_from_blocks
+    from rhino.tasks.hanoi import towers_from_blocks
 
     if truth is not None:
         towers, _ = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
@@ -62,11 +62,11 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.session import SessionBus
     from rhino.controller import open_controller
-    from rhino.hanoi import check_request
-    from rhino.hanoi_bases import default_bases, load_bases, resolve_positions
-    from rhino.hanoi_runner import HanoiRunner
-    from rhino.service import RobotService
     from rhino.sim import create_simulator, forget_simulator
+    from rhino.tasks.hanoi import check_request
+    from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions
+    from rhino.tasks.hanoi_runner import HanoiRunner
+    from rhino.tasks.service import RobotService
 
     try:
         check_request(args.blocks, args.start, args.destination)
@@ -100,7 +100,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         line.on_exchange = session.command
     service = RobotService(controller, config, poll_s=0.05)
     service.add_listener(session.robot_event)
-    from rhino.bus import PROGRAM
+    from rhino.topics.bus import PROGRAM
 
     def on_state(state) -> None:
         session.bus.publish(PROGRAM, state.program_run())

@@ -8,10 +8,10 @@ import re
 import numpy as np
 
 from app.cli.context import CliContext, CliError
-from rhino.arm import Arm, table_fk
-from rhino.dh import link_transforms, tool_transform
-from rhino.encoders import angles_to_counts
 from rhino.errors import RhinoError
+from rhino.model.arm import Arm, table_fk
+from rhino.model.dh import link_transforms, tool_transform
+from rhino.model.encoders import angles_to_counts
 from rhino.numbers import parse_decimal, short
 
 _JOINTS = ("T1", "T2", "T3", "T4", "T5")
@@ -115,7 +115,7 @@ def run_fk(args: argparse.Namespace, ctx: CliContext) -> int:
             lines += [f"A{i} =", _matrix_text(m)]
         lines += ["T_0^5 =", _matrix_text(tool_transform(ctx.config.dh, angles))]
     if args.symbolic:
-        from rhino.symbolic import symbolic_fk
+        from rhino.model.symbolic import symbolic_fk
 
         sym = symbolic_fk(ctx.config.dh)
         payload["symbolic"] = {

@@ -42,7 +42,7 @@ def run_dh_show(args: argparse.Namespace, ctx: CliContext) -> int:
     path = args.dh
     if path:
         # Only shown, not used as the robot's: a table of any DOF will do.
-        from rhino.robotica import load_robotica, to_dh_table
+        from rhino.model.robotica import load_robotica, to_dh_table
 
         try:
             table = to_dh_table(load_robotica(path))
@@ -73,7 +73,7 @@ def run_dh_show(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_dh_export(args: argparse.Namespace, ctx: CliContext) -> int:
-    from rhino.robotica import from_dh_table, write_robotica
+    from rhino.model.robotica import from_dh_table, write_robotica
 
     target = Path(args.FILE)
     if not target.resolve().parent.is_dir():

@@ -25,7 +25,7 @@ from app.cli.context import CliContext, CliError
 if TYPE_CHECKING:
     from recordings.reader import RawMessage, Recording, RecordingSummary
     from recordings.session import SessionRecording
-    from rhino.bus import Bus
+    from rhino.topics.bus import Bus
 
 
 def add_global_options(parser: argparse.ArgumentParser) -> None:

@@ -13,7 +13,7 @@ from textual.message import Message
 from textual.widget import Widget
 from textual.widgets import RichLog
 
-from rhino.service import RobotSnapshot
+from rhino.tasks.service import RobotSnapshot
 
 
 class Pane(Widget):

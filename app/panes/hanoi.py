@@ -26,10 +26,17 @@ from textual.widgets import Button, DataTable, Input, Label, ProgressBar, Select
 
 from app.panes.base import Pane, PaneLog
 from rhino.config import RobotConfig
-from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
-from rhino.hanoi import HanoiMove, Towers, check_request, initial_towers, solve, towers_from_blocks
-from rhino.hanoi_bases import (
+from rhino.model.encoders import JOINT_MOTORS
+from rhino.tasks.hanoi import (
+    HanoiMove,
+    Towers,
+    check_request,
+    initial_towers,
+    solve,
+    towers_from_blocks,
+)
+from rhino.tasks.hanoi_bases import (
     LEVEL_NAMES,
     HanoiPositions,
     TowerBases,
@@ -38,7 +45,7 @@ from rhino.hanoi_bases import (
     resolve_positions,
     save_bases,
 )
-from rhino.hanoi_runner import HanoiRunState
+from rhino.tasks.hanoi_runner import HanoiRunState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
 COLUMN_WIDTH = 24

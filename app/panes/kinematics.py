@@ -17,13 +17,13 @@ from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
 
 from app.panes.base import Pane
-from rhino.arm import Arm
-from rhino.dh import link_transforms, tool_transform
-from rhino.encoders import LAB_RANGES_DEG
 from rhino.errors import RhinoError
 from rhino.files import write_text_atomically
+from rhino.model.arm import Arm
+from rhino.model.dh import link_transforms, tool_transform
+from rhino.model.encoders import LAB_RANGES_DEG
+from rhino.model.report import Comparison, compare, comparison_csv
 from rhino.numbers import parse_decimal, short
-from rhino.report import Comparison, compare, comparison_csv
 
 FK_DEFAULTS = ("0", "90", "-90", "0", "0")
 IK_FIELDS = (("x", "x (cm)", "30"), ("y", "y (cm)", "11"), ("z", "z (cm)", "5"),
@@ -58,7 +58,7 @@ def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None
 
 def symbolic_text(table) -> str:
     """d_5^0 in Robotica's compact notation (run in a worker process)."""
-    from rhino.symbolic import symbolic_fk
+    from rhino.model.symbolic import symbolic_fk
 
     sym = symbolic_fk(table)
     lines = ["symbolic d_5^0:"] + [f"  {a} = {e}" for a, e in zip("xyz", sym.position_text(), strict=True)]
@@ -119,11 +119,11 @@ class FKPanel(Vertical):
         import subprocess
         import sys
 
-        from rhino.robotica import from_dh_table, write_robotica
+        from rhino.model.robotica import from_dh_table, write_robotica
 
         code = (
             "import sys; from app.panes.kinematics import symbolic_text; "
-            "from rhino.robotica import parse_robotica, to_dh_table; "
+            "from rhino.model.robotica import parse_robotica, to_dh_table; "
             "print(symbolic_text(to_dh_table(parse_robotica(sys.stdin.read()))))"
         )
         try:

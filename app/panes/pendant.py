@@ -19,11 +19,11 @@ from textual.widgets import DataTable, ProgressBar, Static
 from app import keymap
 from app.panes.base import Pane
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
-from rhino.arm import Arm, WorldPose
 from rhino.config import MOTOR_LETTERS
-from rhino.player import PlayerState
-from rhino.program import Program
-from rhino.service import RobotSnapshot
+from rhino.model.arm import Arm, WorldPose
+from rhino.tasks.player import PlayerState
+from rhino.tasks.program import Program
+from rhino.tasks.service import RobotSnapshot
 
 NORMAL_JOG_COUNTS = 10
 SLOW_JOG_COUNTS = 1

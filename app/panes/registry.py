@@ -15,7 +15,7 @@ from app.panes.hanoi import HanoiPane
 from app.panes.kinematics import KinematicsPane
 from app.panes.pendant import PendantPane
 from app.panes.vision import VisionPane
-from rhino.arm import Arm
+from rhino.model.arm import Arm
 
 
 @dataclass(frozen=True)

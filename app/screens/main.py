@@ -47,9 +47,9 @@ from app.screens.messages import (
 )
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
-from rhino.hanoi_runner import HanoiRunState
-from rhino.player import PlayerState
-from rhino.service import ActionEvent, RobotSnapshot
+from rhino.tasks.hanoi_runner import HanoiRunState
+from rhino.tasks.player import PlayerState
+from rhino.tasks.service import ActionEvent, RobotSnapshot
 from vision.pipeline import VisionParams
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.

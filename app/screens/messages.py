@@ -11,9 +11,9 @@ from pathlib import Path
 
 from textual.message import Message
 
-from rhino.hanoi_runner import HanoiRunState
-from rhino.player import PlayerState
-from rhino.service import ActionEvent, RobotSnapshot
+from rhino.tasks.hanoi_runner import HanoiRunState
+from rhino.tasks.player import PlayerState
+from rhino.tasks.service import ActionEvent, RobotSnapshot
 
 
 @dataclass

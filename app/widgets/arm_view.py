@@ -12,7 +12,7 @@ from textual.reactive import reactive
 from textual.widget import Widget
 
 from app.widgets.canvas import BrailleCanvas
-from rhino.arm import Arm, frame_origins_world
+from rhino.model.arm import Arm, frame_origins_world
 
 _COLOUR_NAMES = {"orange": "dark_orange", "purple": "medium_purple", "pink": "hot_pink", "brown": "orange4"}
 

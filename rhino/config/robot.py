@@ -21,9 +21,9 @@ from pathlib import Path
 from rhino.config.motors import GRIPPER_MOTORS, JOINT_COUNT, JOINT_MOTORS
 from rhino.config.reader import TomlReader
 from rhino.config.sections import ControllerConfig, SceneConfig, SimConfig
-from rhino.dh import DHRow, DHTable
 from rhino.errors import ConfigError
 from rhino.files import read_text_file
+from rhino.model.dh import DHRow, DHTable
 from rhino.numbers import (
     ANGLE_DEG,
     COUNTS,
@@ -266,7 +266,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
     motors = _parse_motors(r, data)
 
     from rhino.config.sections import parse_controller, parse_scene, parse_sim
-    from rhino.encoders import coupling_matrix  # the check lives with the maths
+    from rhino.model.encoders import coupling_matrix  # the check lives with the maths
 
     try:
         coupling_matrix(motors)

@@ -22,8 +22,8 @@ from typing import TypeVar
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.errors import ProtocolError, Timeout
-from rhino.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 from rhino.errors import RhinoError
+from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 
 T = TypeVar("T")
 

@@ -26,8 +26,8 @@ import threading
 from dataclasses import dataclass, field
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
-from rhino.encoders import JOINT_MOTORS, encoder_model
-from rhino.kinematics import ArmGeometry, fk
+from rhino.model.encoders import JOINT_MOTORS, encoder_model
+from rhino.model.kinematics import ArmGeometry, fk
 from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
 from rhino.sim.world import BlockState, HanoiViolation, World, _Block
 

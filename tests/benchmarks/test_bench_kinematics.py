@@ -10,8 +10,8 @@ import timeit
 import numpy as np
 import pytest
 
-from rhino.arm import Arm
 from rhino.config import load_default_config
+from rhino.model.arm import Arm
 
 ARM = Arm(load_default_config())
 Q = (10.0, 40.0, -90.0, 30.0, 5.0)

@@ -24,8 +24,8 @@ from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.replay import ReplayClock
 from recordings.schemas import schema_bytes
-from rhino.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus, Envelope
-from rhino.messages import CameraFrame, JointStates, LogLine
+from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus, Envelope
+from rhino.topics.messages import CameraFrame, JointStates, LogLine
 
 S = 1_000_000_000
 T0 = 1_765_000_000 * S

@@ -76,7 +76,7 @@ async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wa
 async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tmp_path):
     from textual.widgets import Input
 
-    from rhino.hanoi_bases import TaughtBase, load_bases
+    from rhino.tasks.hanoi_bases import TaughtBase, load_bases
 
     app = make_test_app()
     async with app.run_test(size=(150, 45)) as pilot:

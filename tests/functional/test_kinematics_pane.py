@@ -2,7 +2,7 @@
 
 import pytest
 
-from rhino.encoders import angles_to_counts
+from rhino.model.encoders import angles_to_counts
 
 
 async def set_fields(pilot, app, values: dict[str, str]):

@@ -1,7 +1,7 @@
 """Lab 1's demo on the simulator: teach a program that starts and ends at hard
 home and stacks one block on another, save it, and play it on a fresh arm."""
 
-from rhino.program import load_program
+from rhino.tasks.program import load_program
 
 
 def block(app, block_id):

@@ -4,7 +4,7 @@ from textual import events
 
 from app import keymap
 from app.panes.pendant import PendantPane
-from rhino.encoders import angles_to_counts
+from rhino.model.encoders import angles_to_counts
 
 
 def counts(app):
@@ -73,7 +73,7 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
     app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
-        from rhino.program import Program, Step
+        from rhino.tasks.program import Program, Step
 
         app.programs.program = Program("long", (Step.move({"F": 400}), Step.move({"F": 0})))
         await pilot.press("p")
@@ -160,7 +160,7 @@ async def test_program_list_editing_keys(make_test_app, wait_for):
 
 
 async def test_pause_resume_and_single_step(make_test_app, wait_for):
-    from rhino.program import Program, Step
+    from rhino.tasks.program import Program, Step
 
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
@@ -219,7 +219,7 @@ async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, 
 
 async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
     """Pause from the UI thread calls the player's callback on the UI thread itself."""
-    from rhino.program import Program, Step
+    from rhino.tasks.program import Program, Step
 
     app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:

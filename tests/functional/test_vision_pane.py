@@ -9,7 +9,7 @@ from app.camera import camera_plan
 from app.panes.vision import VisionPane
 from app.widgets.image_view import ImageView, cell_to_pixel, pixel_to_cell
 from recordings.reader import open_recording
-from rhino.bus import CAMERA_IMAGE, VISION_OBJECTS
+from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS
 from vision.pipeline import analyze
 from vision.sim_view import SimulatedView
 

@@ -103,7 +103,7 @@ def _mcap_files(folder: Path) -> None:
         w.start()
         sid = w.register_schema("foxglove.Log", "jsonschema", schema_bytes("foxglove.Log"))
         cid = w.register_channel("/log", "json", sid)
-        from rhino.messages import LogLine
+        from rhino.topics.messages import LogLine
 
         for i in range(200):
             w.add_message(cid, i * 1000, encode("foxglove.Log", LogLine(1, f"line {i}", "test"), i * 1000), i * 1000)

@@ -4,8 +4,8 @@ import threading
 
 import pytest
 
-from rhino.bus import LOG, TOOL_POSE, TOPICS, Bus, BusError, Envelope, Topic
-from rhino.messages import ControllerCommand, LogLine
+from rhino.topics.bus import LOG, TOOL_POSE, TOPICS, Bus, BusError, Envelope, Topic
+from rhino.topics.messages import ControllerCommand, LogLine
 
 
 def make_bus():
@@ -165,7 +165,7 @@ def test_session_clock_is_monotonic_and_near_unix_time():
 def test_a_failing_robot_listener_is_logged_and_counted_like_a_bus_subscriber(caplog):
     from rhino.config import load_default_config
     from rhino.controller import ControllerStatus
-    from rhino.snapshots import SnapshotPublisher
+    from rhino.tasks.snapshots import SnapshotPublisher
 
     pub = SnapshotPublisher(load_default_config())
     heard = []
@@ -184,8 +184,8 @@ def test_the_live_service_and_the_replay_both_satisfy_the_robot_link():
     import inspect
 
     from app.replay import ReplayService
-    from rhino.service import RobotService
-    from rhino.snapshots import RobotLink
+    from rhino.tasks.service import RobotService
+    from rhino.tasks.snapshots import RobotLink
 
     wanted = {n for n, _ in inspect.getmembers(RobotLink) if not n.startswith("_")} - {"config", "arm"}
     for cls in (RobotService, ReplayService):

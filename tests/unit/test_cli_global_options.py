@@ -6,7 +6,7 @@ import pytest
 
 from app.cli import build_parser, main
 from rhino.config import load_default_config
-from rhino.robotica import from_dh_table, write_robotica
+from rhino.model.robotica import from_dh_table, write_robotica
 
 # Every global option with a value to give it, and the attribute it sets.
 GLOBALS = [

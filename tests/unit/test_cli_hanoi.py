@@ -4,7 +4,7 @@ import json
 
 from app.cli import main
 from recordings.reader import Recording
-from rhino.hanoi_bases import default_bases, save_bases
+from rhino.tasks.hanoi_bases import default_bases, save_bases
 
 FAST = ["--sim-clock", "fast"]
 

@@ -8,10 +8,10 @@ import pytest
 from app.cli import main
 from recordings.codec import decode
 from recordings.reader import Recording
-from rhino.arm import Arm
 from rhino.config import load_default_config
-from rhino.encoders import counts_to_angles
-from rhino.frames import link_frames
+from rhino.model.arm import Arm
+from rhino.model.encoders import counts_to_angles
+from rhino.model.frames import link_frames
 
 
 @pytest.mark.parametrize("protocol", ["mark3", "mark4"])

@@ -11,8 +11,8 @@ from app.cli.context import CliContext
 from app.cli.recording_cmds import record_dir_from_args, record_session
 from recordings.recorder import Recorder
 from recordings.session import default_record_dir
-from rhino.bus import JOINT_STATES, LOG, Bus
-from rhino.messages import JointStates, LogLine
+from rhino.topics.bus import JOINT_STATES, LOG, Bus
+from rhino.topics.messages import JointStates, LogLine
 
 
 @pytest.fixture

@@ -5,14 +5,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rhino.config import default_config_text, load_config, parse_config
-from rhino.encoders import (
+from rhino.errors import AngleRangeError, ConfigError, JointLimitError
+from rhino.model.encoders import (
     angles_to_counts,
     angles_to_counts_batch,
     check_joint_limits,
     check_lab_ranges,
     counts_to_angles,
 )
-from rhino.errors import AngleRangeError, ConfigError, JointLimitError
 
 
 def test_hard_home_is_zero_counts(config):

@@ -4,7 +4,7 @@ import itertools
 
 import pytest
 
-from rhino.hanoi import (
+from rhino.tasks.hanoi import (
     HanoiError,
     HanoiMove,
     apply_move,
@@ -12,7 +12,7 @@ from rhino.hanoi import (
     solve,
     towers_after,
 )
-from rhino.hanoi_bases import (
+from rhino.tasks.hanoi_bases import (
     ComputedBase,
     TaughtBase,
     TowerBases,

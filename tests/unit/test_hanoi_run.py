@@ -11,13 +11,13 @@ import pytest
 from app.session import SessionBus
 from recordings.reader import Recording
 from recordings.session import SessionInfo, start_session_recording
-from rhino.bus import PROGRAM
 from rhino.controller import open_controller
-from rhino.hanoi import towers_from_blocks
-from rhino.hanoi_bases import ComputedBase, TowerBases, default_bases, resolve_positions
-from rhino.hanoi_runner import HanoiRunner
-from rhino.service import RobotService
 from rhino.sim import create_simulator, forget_simulator
+from rhino.tasks.hanoi import towers_from_blocks
+from rhino.tasks.hanoi_bases import ComputedBase, TowerBases, default_bases, resolve_positions
+from rhino.tasks.hanoi_runner import HanoiRunner
+from rhino.tasks.service import RobotService
+from rhino.topics.bus import PROGRAM
 
 
 @pytest.fixture

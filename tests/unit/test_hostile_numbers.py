@@ -8,13 +8,13 @@ import pytest
 
 from app.cli import main
 from app.cli.context import CliError, json_text
-from rhino.arm import table_fk
 from rhino.config import default_config_text, load_default_config, parse_config
-from rhino.dh import tool_transform
-from rhino.encoders import angles_to_counts
 from rhino.errors import AngleRangeError, ConfigError, RoboticaError
+from rhino.model.arm import table_fk
+from rhino.model.dh import tool_transform
+from rhino.model.encoders import angles_to_counts
+from rhino.model.robotica import from_dh_table, parse_robotica, to_dh_table, write_robotica
 from rhino.numbers import MAX_FILE_CHARS, fixed, parse_decimal, short
-from rhino.robotica import from_dh_table, parse_robotica, to_dh_table, write_robotica
 
 XR4_DH = write_robotica(from_dh_table(load_default_config().dh))
 

@@ -11,7 +11,7 @@ def test_domain_packages_do_not_import_textual_or_rich():
         "import rhino, vision, recordings\n"
         "for pkg in (rhino, vision, recordings):\n"
         "    for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + '.'):\n"
-        "        if m.name in ('rhino.symbolic',):\n"
+        "        if m.name in ('rhino.model.symbolic',):\n"
         "            continue\n"
         "        importlib.import_module(m.name)\n"
         "print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in ('textual', 'rich'))))\n"
@@ -21,6 +21,6 @@ def test_domain_packages_do_not_import_textual_or_rich():
 
 
 def test_sympy_is_not_loaded_by_the_kinematics():
-    code = "import sys, rhino.arm, rhino.kinematics, rhino.robotica; print('sympy' in sys.modules)"
+    code = "import sys, rhino.model.arm, rhino.model.kinematics, rhino.model.robotica; print('sympy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -17,9 +17,9 @@ from rhino.files import (
     read_input_bytes,
     read_text_file,
 )
-from rhino.hanoi_bases import load_bases
-from rhino.program import load_program
-from rhino.robotica import load_robotica
+from rhino.model.robotica import load_robotica
+from rhino.tasks.hanoi_bases import load_bases
+from rhino.tasks.program import load_program
 
 
 def test_a_fifo_is_refused_at_once_not_opened(tmp_path):

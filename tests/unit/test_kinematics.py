@@ -8,9 +8,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rhino.config import load_default_config
-from rhino.dh import DHRow, DHTable, geometric_jacobian, tool_position_cm, tool_transform
 from rhino.errors import DHError, JointLimitError, OnBaseAxisError, UnreachableError
-from rhino.kinematics import ArmGeometry, fk, fk_batch, ik_batch, ik_solutions
+from rhino.model.dh import DHRow, DHTable, geometric_jacobian, tool_position_cm, tool_transform
+from rhino.model.kinematics import ArmGeometry, fk, fk_batch, ik_batch, ik_solutions
 
 D1, A2, A3, A4, D5 = 26.04, 22.86, 22.86, 0.95, 16.83
 

@@ -5,9 +5,9 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from rhino.dh import chain_transforms
-from rhino.frames import link_frames, rotation_to_quaternion_xyzw, tool_pose
-from rhino.messages import EncoderState, JointStates, SimWorld
+from rhino.model.dh import chain_transforms
+from rhino.model.frames import link_frames, rotation_to_quaternion_xyzw, tool_pose
+from rhino.topics.messages import EncoderState, JointStates, SimWorld
 
 
 def test_encoder_state_from_a_controller_status():
@@ -81,8 +81,8 @@ def test_quaternion_of_a_half_turn_is_well_defined():
 
 
 def test_publish_robot_state_puts_one_snapshot_on_every_robot_topic(config, arm):
-    from rhino.bus import Bus
-    from rhino.robot_topics import publish_robot_state
+    from rhino.topics.bus import Bus
+    from rhino.topics.robot_state import publish_robot_state
 
     angles = (10.0, 45.0, -30.0, 60.0, 90.0)
     fk = arm.fk(angles)

@@ -18,8 +18,8 @@ from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.recovery import stale_parts
 from recordings.session import SessionInfo, new_recording_path, start_session_recording
-from rhino.bus import JOINT_STATES, LOG, Bus
-from rhino.messages import JointStates, LogLine
+from rhino.topics.bus import JOINT_STATES, LOG, Bus
+from rhino.topics.messages import JointStates, LogLine
 
 
 def wait_for(predicate, timeout_s=5.0):
@@ -142,9 +142,9 @@ CHILD = textwrap.dedent(
     """
     import sys, time
     from pathlib import Path
-    from rhino.bus import Bus, LOG
+    from rhino.topics.bus import Bus, LOG
     from rhino.config import load_default_config
-    from rhino.messages import LogLine
+    from rhino.topics.messages import LogLine
     from recordings.session import SessionInfo, start_session_recording
 
     bus = Bus()
@@ -197,7 +197,7 @@ def test_kill_9_loses_at_most_about_one_second(tmp_path):
 
 
 def test_a_message_that_cannot_be_encoded_is_counted_not_fatal(tmp_path):
-    from rhino.bus import Envelope
+    from rhino.topics.bus import Envelope
 
     rec = Recorder(tmp_path / "a.mcap")
     rec.start(None)
@@ -211,7 +211,7 @@ def test_a_message_that_cannot_be_encoded_is_counted_not_fatal(tmp_path):
 
 
 def test_full_queue_drops_and_counts(tmp_path):
-    from rhino.bus import Envelope
+    from rhino.topics.bus import Envelope
 
     rec = Recorder(tmp_path / "a.mcap", queue_limit=3)
     # Not started: nothing drains the queue, so the fourth put is dropped.
@@ -223,8 +223,8 @@ def test_full_queue_drops_and_counts(tmp_path):
 def test_queued_camera_pixels_are_bounded(tmp_path):
     import numpy as np
 
-    from rhino.bus import CAMERA_IMAGE, Envelope
-    from rhino.messages import CameraFrame
+    from rhino.topics.bus import CAMERA_IMAGE, Envelope
+    from rhino.topics.messages import CameraFrame
 
     frame = CameraFrame(np.zeros((100, 100, 3), np.uint8))  # 30 000 bytes
     rec = Recorder(tmp_path / "a.mcap", queue_bytes_limit=100_000)

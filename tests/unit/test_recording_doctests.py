@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 MODULES = [
-    "rhino.bus", "rhino.messages", "rhino.frames", "rhino.robot_topics",
+    "rhino.topics.bus", "rhino.topics.messages", "rhino.model.frames", "rhino.topics.robot_state",
     "recordings.schemas", "recordings.codec", "recordings.images", "recordings.scan",
     "recordings.reader", "recordings.recorder", "recordings.recovery", "recordings.session",
     "recordings.replay",

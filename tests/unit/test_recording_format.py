@@ -15,10 +15,10 @@ from recordings.codec import DecodeError, ImageOptions, decode, encode, to_json
 from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.schemas import SCHEMAS
-from rhino.bus import TOPICS, Bus
 from rhino.config import load_default_config
-from rhino.frames import link_frames, rotation_to_quaternion_xyzw
-from rhino.messages import CameraFrame, JointStates, LogLine
+from rhino.model.frames import link_frames, rotation_to_quaternion_xyzw
+from rhino.topics.bus import TOPICS, Bus
+from rhino.topics.messages import CameraFrame, JointStates, LogLine
 
 T0 = 1_765_000_000_123_456_789
 SCHEMA_OF = {t.name: t.schema_name for t in TOPICS}
@@ -110,7 +110,7 @@ def test_foxglove_conventions_radians_metres_quaternions_and_times():
 
 def test_chained_transforms_reach_the_tool_position():
     """Composing the /tf chain gives the FK tool position: what Foxglove's 3D panel draws."""
-    from rhino.arm import Arm
+    from rhino.model.arm import Arm
 
     cfg = load_default_config()
     tf = link_frames(cfg, ANGLES_DEG)

@@ -12,7 +12,7 @@ from recordings.errors import RecordingError
 from recordings.reader import Recording
 from recordings.recovery import salvage_stream
 from recordings.schemas import schema_bytes
-from rhino.bus import TOPICS
+from rhino.topics.bus import TOPICS
 
 SCHEMA_OF = {t.name: t.schema_name for t in TOPICS}
 

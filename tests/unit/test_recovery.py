@@ -12,7 +12,7 @@ from recordings.errors import NotRecoverableError, RecordingError
 from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.recovery import is_finished, recover_file, recovered_name, salvage_stream
-from rhino.bus import Bus
+from rhino.topics.bus import Bus
 
 
 @pytest.fixture(scope="module")

@@ -16,8 +16,8 @@ from recordings.errors import RecordingError
 from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.recovery import recover_file, recover_folder, salvage_stream
-from rhino.bus import JOINT_STATES, Bus
-from rhino.messages import JointStates
+from rhino.topics.bus import JOINT_STATES, Bus
+from rhino.topics.messages import JointStates
 
 
 def big_chunk_recording(folder, batches=200) -> bytes:

@@ -14,8 +14,8 @@ from recordings.reader import Recording
 from recordings.recorder import Recorder
 from recordings.replay import ReplayClock
 from recordings.schemas import schema_bytes
-from rhino.bus import JOINT_STATES, LOG, TOPICS, Bus
-from rhino.messages import JointStates, LogLine
+from rhino.topics.bus import JOINT_STATES, LOG, TOPICS, Bus
+from rhino.topics.messages import JointStates, LogLine
 
 S = 1_000_000_000
 T0 = 1_700_000_000 * S

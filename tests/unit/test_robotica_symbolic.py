@@ -4,7 +4,7 @@ import pytest
 
 from rhino.config import load_default_config
 from rhino.errors import RoboticaError
-from rhino.robotica import from_dh_table, parse_robotica, to_dh_table, write_robotica
+from rhino.model.robotica import from_dh_table, parse_robotica, to_dh_table, write_robotica
 
 APPENDIX_A5 = """DOF=3
 The Denavit-Hartenberg table:
@@ -115,7 +115,7 @@ def test_write_then_read_gives_the_same_table():
 
 
 def test_symbolic_fk_in_compact_notation():
-    from rhino.symbolic import symbolic_fk
+    from rhino.model.symbolic import symbolic_fk
 
     sym = symbolic_fk(load_default_config().dh)
     x, y, z = sym.position_text()
@@ -130,7 +130,7 @@ def test_symbolic_fk_in_compact_notation():
 def test_symbolic_fk_evaluates_to_the_numeric_fk(arm):
     import sympy as sp
 
-    from rhino.symbolic import symbolic_fk
+    from rhino.model.symbolic import symbolic_fk
 
     sym = symbolic_fk(load_default_config().dh)
     q = [10.0, 40.0, -80.0, 20.0, 5.0]

@@ -16,7 +16,7 @@ from app.widgets.image_view import (
     pixel_to_cell,
 )
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
-from rhino.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
+from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
 from vision.pipeline import analyze
 from vision.sources import ImageFolderSource
 from vision.teaching import labeling_walkthrough

@@ -158,6 +158,6 @@ def test_snapshot_shows_a_move_in_progress_without_the_line(controller):
 
 def below_the_table_counts(arm):
     """Counts for a point 4 cm into the table: `Arm.ik` refuses it, the bare solver does not."""
-    from rhino.kinematics import ik_solutions
+    from rhino.model.kinematics import ik_solutions
 
     return arm.counts(ik_solutions(arm.geometry, *arm.world_to_base((30, 11, -4)), 0, 0)[0].angles_deg)

@@ -60,6 +60,6 @@ def test_mark3_hard_home_gives_up_within_the_joints_travel(sim, config):
 
 def below_the_table_counts(arm):
     """Counts for a point 4 cm into the table: `Arm.ik` refuses it, the bare solver does not."""
-    from rhino.kinematics import ik_solutions
+    from rhino.model.kinematics import ik_solutions
 
     return arm.counts(ik_solutions(arm.geometry, *arm.world_to_base((30, 11, -4)), 0, 0)[0].angles_deg)

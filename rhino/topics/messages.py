@@ -172,7 +172,7 @@ class FrameTransform:
 
 @dataclass(frozen=True)
 class FrameTransforms:
-    """`/tf`: the chain world -> base -> link1 ... link5 (see `rhino.frames`)."""
+    """`/tf`: the chain world -> base -> link1 ... link5 (see `rhino.model.frames`)."""
 
     transforms: tuple[FrameTransform, ...]
 

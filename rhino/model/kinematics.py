@@ -34,8 +34,8 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from rhino.dh import DHTable
 from rhino.errors import DHError, OnBaseAxisError, UnreachableError
+from rhino.model.dh import DHTable
 from rhino.numbers import fixed, short
 
 _DEG = math.pi / 180.0

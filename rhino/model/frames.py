@@ -21,8 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.config import RobotConfig
-from rhino.dh import link_transforms
-from rhino.messages import FrameTransform, FrameTransforms, ToolPose
+from rhino.model.dh import link_transforms
+from rhino.topics.messages import FrameTransform, FrameTransforms, ToolPose
 
 WORLD_FRAME = "world"
 BASE_FRAME = "base"

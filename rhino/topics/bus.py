@@ -1,7 +1,7 @@
 """The topic bus: typed, thread-safe publish/subscribe inside one process.
 
 The app's stand-in for ROS topics (manual appendix B): producers publish
-typed messages (`rhino.messages`) on named topics, subscribers get an
+typed messages (`rhino.topics.messages`) on named topics, subscribers get an
 `Envelope` (topic, message, log_time_ns) in the publisher's thread. The
 recorder subscribes to everything; replay publishes from a file, so a
 subscriber cannot tell live from replay.
@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rhino.messages import (
+from rhino.topics.messages import (
     CameraFrame,
     CameraIntrinsics,
     ControllerCommand,

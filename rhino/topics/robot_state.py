@@ -7,7 +7,7 @@ and `truth` (None, or the simulator's ground truth, see `SimWorld.from_truth`),
 so the controller side needs no bus code of its own.
 
 >>> from types import SimpleNamespace as NS
->>> from rhino.bus import Bus
+>>> from rhino.topics.bus import Bus
 >>> from rhino.config import load_default_config
 >>> bus = Bus()
 >>> status = NS(counts={m: 0 for m in "ABCDEF"}, moving=(), stalled=(), limit_switches={}, error=None)
@@ -20,10 +20,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from rhino.bus import ENCODERS, JOINT_STATES, SIM_WORLD, TF, TOOL_POSE, Bus, Envelope
 from rhino.config import MOTOR_LETTERS, RobotConfig
-from rhino.frames import link_frames, tool_pose
-from rhino.messages import EncoderState, JointStates, SimWorld
+from rhino.model.frames import link_frames, tool_pose
+from rhino.topics.bus import ENCODERS, JOINT_STATES, SIM_WORLD, TF, TOOL_POSE, Bus, Envelope
+from rhino.topics.messages import EncoderState, JointStates, SimWorld
 
 
 def publish_robot_state(bus: Bus, config: RobotConfig, snapshot: Any, log_time_ns: int | None = None) -> list[Envelope]:

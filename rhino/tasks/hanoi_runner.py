@@ -1,6 +1,6 @@
 """`HanoiRunner`: carries out a Tower of Hanoi plan on the `RobotService`.
 
-A Hanoi run is a plan for the run engine (`rhino.run`) with one unit a move:
+A Hanoi run is a plan for the run engine (`rhino.tasks.run`) with one unit a move:
 approach above the source, descend, grip, lift, carry above the destination,
 descend, release, lift; the gripper opened first and soft home at the end.
 Pause (after the current motion), resume and stop (halts the motion now;
@@ -11,8 +11,8 @@ with a message naming the move and why.
 
 >>> from rhino.config import load_default_config
 >>> from rhino.controller import open_controller
->>> from rhino.hanoi_bases import default_bases, resolve_positions
->>> from rhino.service import RobotService
+>>> from rhino.tasks.hanoi_bases import default_bases, resolve_positions
+>>> from rhino.tasks.service import RobotService
 >>> cfg = load_default_config()
 >>> svc = RobotService(open_controller("rhinosim://?clock=fast", "mark3", cfg), cfg, poll_s=0.01)
 >>> svc.start()
@@ -27,7 +27,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from rhino.hanoi import (
+from rhino.tasks.hanoi import (
     HanoiMove,
     Towers,
     apply_move,
@@ -36,10 +36,10 @@ from rhino.hanoi import (
     solve,
     towers_from_blocks,
 )
-from rhino.hanoi_bases import HanoiPositions
-from rhino.messages import ProgramRun
-from rhino.run import Action, Runner, RunProgress, RunState, Unit
-from rhino.service import RobotService
+from rhino.tasks.hanoi_bases import HanoiPositions
+from rhino.tasks.run import Action, Runner, RunProgress, RunState, Unit
+from rhino.tasks.service import RobotService
+from rhino.topics.messages import ProgramRun
 
 PROGRAM_NAME = "hanoi"
 

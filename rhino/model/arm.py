@@ -1,7 +1,7 @@
 """`Arm`: the kinematics of one configured robot, in world and base frames.
 
-A thin class over the pure functions of `rhino.kinematics` and
-`rhino.encoders`: it binds a `RobotConfig` (DH table, limits, world offset).
+A thin class over the pure functions of `rhino.model.kinematics` and
+`rhino.model.encoders`: it binds a `RobotConfig` (DH table, limits, world offset).
 
 >>> from rhino.config import load_default_config
 >>> arm = Arm(load_default_config())
@@ -22,16 +22,16 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.config import RobotConfig
-from rhino.dh import chain_transforms, tool_transform
-from rhino.encoders import (
+from rhino.errors import AngleRangeError, DHError, JointLimitError, UnreachableError
+from rhino.model.dh import chain_transforms, tool_transform
+from rhino.model.encoders import (
     angles_to_counts,
     check_lab_ranges,
     counts_to_angles,
     joint_limit_problems,
     within_limits,
 )
-from rhino.errors import AngleRangeError, DHError, JointLimitError, UnreachableError
-from rhino.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
+from rhino.model.kinematics import ArmGeometry, IKSolution, fk, fk_batch, ik_batch, ik_solutions
 from rhino.numbers import ANGLE_DEG, ANGLE_LIMIT_DEG, LENGTH_CM, LENGTH_LIMIT_CM, fixed, short
 
 PREFERRED_SOLUTION = "front elbow-up"
@@ -241,7 +241,7 @@ def table_fk(config: RobotConfig, angles_deg: Sequence[float]) -> TablePose:
     """FK for angles in the lab's input ranges, for any table of the config.
 
     >>> from rhino.config import load_default_config
-    >>> from rhino.dh import DHRow, DHTable
+    >>> from rhino.model.dh import DHRow, DHTable
     >>> cfg = load_default_config()
     >>> flat = DHTable(tuple(DHRow(a_cm=10.0, alpha_deg=0.0, d_cm=0.0) for _ in range(5)), "flat")
     >>> pose = table_fk(cfg.with_dh(flat), [0, 0, 0, 0, 0])

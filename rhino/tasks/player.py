@@ -1,14 +1,14 @@
 """`ProgramPlayer`: plays a teach-pendant program through the `RobotService`.
 
 Play, pause, resume, stop and single-step (run the next step, then pause)
-come from the run engine (`rhino.run`); a program is a plan with one unit a
+come from the run engine (`rhino.tasks.run`); a program is a plan with one unit a
 step. Progress goes to a callback as `PlayerState` (`RunProgress`: step
 index, of how many, state), on the player's thread.
 
 >>> from rhino.config import load_default_config
 >>> from rhino.controller import open_controller
->>> from rhino.program import Program, Step
->>> from rhino.service import RobotService
+>>> from rhino.tasks.program import Program, Step
+>>> from rhino.tasks.service import RobotService
 >>> cfg = load_default_config()
 >>> svc = RobotService(open_controller("rhinosim://?clock=fast", "mark4", cfg), cfg, poll_s=0.01)
 >>> svc.start()
@@ -25,9 +25,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 
-from rhino.program import Program, Step
-from rhino.run import Action, Runner, RunProgress, SimplePlan, Unit
-from rhino.service import RobotService
+from rhino.tasks.program import Program, Step
+from rhino.tasks.run import Action, Runner, RunProgress, SimplePlan, Unit
+from rhino.tasks.service import RobotService
 
 # A program run's state is the engine's; `program_name` is its `name`.
 PlayerState = RunProgress

@@ -4,7 +4,7 @@ Imported only when asked for (sympy takes a while to load). Non-zero link
 lengths become symbols named as Robotica would (d1, a2, ...); `values` maps
 them to the table's numbers. Simplification takes a few seconds.
 
->>> from rhino.dh import DHRow, DHTable
+>>> from rhino.model.dh import DHRow, DHTable
 >>> planar = DHTable(rows=(DHRow(2.0, 0.0, 0.0), DHRow(1.0, 0.0, 0.0)))
 >>> fk = symbolic_fk(planar)
 >>> fk.position_text()
@@ -18,7 +18,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from rhino.dh import DHTable
+from rhino.model.dh import DHTable
 
 
 @dataclass(frozen=True)

@@ -24,9 +24,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rhino.dh import DHRow, DHTable
 from rhino.errors import RoboticaError
 from rhino.files import read_text_file
+from rhino.model.dh import DHRow, DHTable
 from rhino.numbers import ANGLE_DEG, LENGTH_CM, MAX_FILE_CHARS, clip
 
 _FIELDS = ("joint", "a", "alpha", "d", "theta")

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Protocol
 
-from rhino.messages import ProgramRun
+from rhino.topics.messages import ProgramRun
 
 
 class RunState(StrEnum):
@@ -158,7 +158,7 @@ class Runner:
 
     def __init__(
         self,
-        service,  # rhino.service.RobotService, or anything with estopped and stop_motion()
+        service,  # rhino.tasks.service.RobotService, or anything with estopped and stop_motion()
         plan: RunPlan,
         on_progress: Callable[[RunProgress], None] | None = None,
         ready_message: str = "",

@@ -42,13 +42,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from rhino.arm import Arm
 from rhino.config import RobotConfig
 from rhino.config.sections import SceneConfig
-from rhino.encoders import JOINT_MOTORS
 from rhino.errors import RhinoError
 from rhino.files import read_text_file, save_text_file
-from rhino.hanoi import HanoiError
+from rhino.model.arm import Arm
+from rhino.model.encoders import JOINT_MOTORS
+from rhino.tasks.hanoi import HanoiError
 
 LEVEL_NAMES = ("bottom", "middle", "top")
 RELEASE_LIFT_CM = 0.5

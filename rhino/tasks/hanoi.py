@@ -51,7 +51,7 @@ def check_request(block_count: int, start_base: int, destination_base: int) -> N
     >>> check_request(3, 2, 2)
     Traceback (most recent call last):
     ...
-    rhino.hanoi.HanoiError: the start and the destination are both base 2: choose two different bases
+    rhino.tasks.hanoi.HanoiError: the start and the destination are both base 2: choose two different bases
     """
     if isinstance(block_count, bool) or not isinstance(block_count, int) or not 1 <= block_count <= MAX_BLOCKS:
         raise HanoiError(f"blocks: expected a whole number from 1 to {MAX_BLOCKS}, got {block_count!r}")
@@ -111,7 +111,7 @@ def apply_move(towers: Towers, move: HanoiMove) -> Towers:
     >>> apply_move(((2, 1), (), ()), HanoiMove(1, 2, 1, 2))
     Traceback (most recent call last):
     ...
-    rhino.hanoi.HanoiError: move 1: block 2 is not on top of base 1 (the top block there is 1)
+    rhino.tasks.hanoi.HanoiError: move 1: block 2 is not on top of base 1 (the top block there is 1)
     """
     if move.from_base not in BASES or move.to_base not in BASES:
         raise HanoiError(f"move {move.number}: blocks may touch the table only at bases 1, 2 and 3")

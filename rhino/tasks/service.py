@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import Controller, ControllerStatus, LimitRefused
-from rhino.encoders import angles_to_counts
 from rhino.errors import RhinoError
-from rhino.snapshots import ActionEvent, RobotSnapshot, SnapshotPublisher
+from rhino.model.encoders import angles_to_counts
+from rhino.tasks.snapshots import ActionEvent, RobotSnapshot, SnapshotPublisher
 
 
 class EStopActive(RhinoError):

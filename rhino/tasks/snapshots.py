@@ -24,12 +24,12 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Protocol
 
-from rhino.arm import Arm, WorldPose
-from rhino.bus import deliver
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import ControllerStatus
-from rhino.encoders import JOINT_MOTORS, counts_to_angles
 from rhino.errors import RhinoError
+from rhino.model.arm import Arm, WorldPose
+from rhino.model.encoders import JOINT_MOTORS, counts_to_angles
+from rhino.topics.bus import deliver
 
 
 @dataclass(frozen=True)
