@@ -52,9 +52,11 @@ def robot_url(port_url: str | None, sim_clock: str) -> str:
     >>> robot_url(None, "fast"), robot_url("rhinosim://lab?protocol=mark4", "real")
     ('rhinosim://?clock=fast', 'rhinosim://lab?protocol=mark4&clock=real')
     """
-    url = port_url or "rhinosim://"
-    if url.startswith("rhinosim://") and "clock=" not in url:
-        url += ("&" if "?" in url else "?") + f"clock={sim_clock}"
+    url = "rhinosim://" if port_url is None else port_url
+    if url.startswith("rhinosim://"):
+        from rhino.sim.urlhandlers.protocol_rhinosim import with_options
+
+        url = with_options(url, replace=False, clock=sim_clock)
     return url
 
 

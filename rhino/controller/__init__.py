@@ -61,7 +61,9 @@ def open_port(url: str, protocol: str, config: RobotConfig):
     """
     check_port_url(url, protocol)
     if url.startswith("rhinosim://"):
-        url = _ensure_simulator(_with_protocol(url, protocol), config)
+        from rhino.sim.urlhandlers.protocol_rhinosim import with_options
+
+        url = _ensure_simulator(with_options(url, protocol=protocol), config)
     try:
         return serial.serial_for_url(
             url,
@@ -86,27 +88,17 @@ def open_controller(url: str, protocol: str, config: RobotConfig) -> Controller:
     return controller
 
 
-def _with_protocol(url: str, protocol: str) -> str:
-    from urllib.parse import parse_qsl, urlencode, urlsplit, urlunsplit
-
-    parts = urlsplit(url)
-    query = dict(parse_qsl(parts.query, keep_blank_values=True))
-    query["protocol"] = protocol
-    return urlunsplit(parts._replace(query=urlencode(query)))
-
-
 def _ensure_simulator(url: str, config: RobotConfig) -> str:
     """The URL of a simulator running this config (made now if the URL names none yet)."""
-    from urllib.parse import parse_qsl, urlsplit, urlunsplit
-
     from rhino.sim import create_simulator, get_simulator
+    from rhino.sim.urlhandlers.protocol_rhinosim import parse_url
 
-    parts = urlsplit(url)
-    if parts.netloc and get_simulator(parts.netloc) is not None:
+    options = parse_url(url)  # checked already by check_port_url
+    if options.name and get_simulator(options.name) is not None:
         return url
-    clock = dict(parse_qsl(parts.query)).get("clock", "real")
-    sim = create_simulator(config, name=parts.netloc or None, clock=clock if clock in ("real", "fast") else "real")
-    return urlunsplit(parts._replace(netloc=sim.name))
+    sim = create_simulator(config, name=options.name, clock=options.clock)
+    _, _, query = url.partition("?")
+    return f"rhinosim://{sim.name}" + (f"?{query}" if query else "")
 
 
 __all__ = [

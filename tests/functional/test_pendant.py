@@ -79,7 +79,8 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
         await pilot.press("p")
         await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
         await pilot.pause(0.4)
-        await pilot.press("ctrl+e")
+        # Posted as a terminal delivers it: Pilot.press would wait for an idle app (the move's end).
+        app.post_message(events.Key("ctrl+e", None))
         await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="player stopped")
         sim = app.robot.controller.simulator
         await pilot.pause(0.3)

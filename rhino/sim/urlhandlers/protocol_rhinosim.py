@@ -19,7 +19,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import parse_qs, parse_qsl, urlencode, urlsplit
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
@@ -42,6 +42,25 @@ class UrlOptions:
     protocol_given: bool
     faults: dict = field(default_factory=dict)  # FaultInjector.configure's fractions; {} for none
     seed: int | None = None
+
+
+def with_options(url: str, *, replace: bool = True, **options: str) -> str:
+    """`url` with query options set; with `replace=False` only those it does not give already.
+
+    >>> with_options("rhinosim://lab?clock=fast", protocol="mark4")
+    'rhinosim://lab?clock=fast&protocol=mark4'
+    >>> with_options("rhinosim://lab?clock=fast", replace=False, clock="real")
+    'rhinosim://lab?clock=fast'
+    >>> with_options("rhinosim://", clock="fast")
+    'rhinosim://?clock=fast'
+    """
+    base, _, query_text = url.partition("?")
+    query = dict(parse_qsl(query_text, keep_blank_values=True))
+    for key, value in options.items():
+        if replace or key not in query:
+            query[key] = value
+    # Not urlunsplit: it would write "rhinosim://?..." with no name as "rhinosim:?...".
+    return f"{base}?{urlencode(query)}" if query else base
 
 
 def parse_url(url: str) -> UrlOptions:
