@@ -32,7 +32,7 @@ lint: $(STAMP_DEV)
 
 test: $(STAMP_DEV)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules app rhino vision recordings tests --ignore=tests/benchmarks --ignore=app/cli/__main__.py
+	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2 --dist worksteal --doctest-modules app rhino vision recordings tests --ignore=tests/benchmarks --ignore=app/cli/__main__.py
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/benchmarks --benchmark-disable
 
 bench: $(STAMP_BENCH)

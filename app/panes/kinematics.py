@@ -105,6 +105,8 @@ class FKPanel(Vertical):
         table.add_columns("theta (deg)", "measured r (cm)", "predicted d (cm)", "error (cm)")
         self.recompute()
         self._symbolic_started = False
+        self._symbolic_process = None
+        self._closing = False
 
     def on_show(self) -> None:
         # sympy takes seconds: start it the first time the pane is seen, not at start-up.
@@ -126,17 +128,30 @@ class FKPanel(Vertical):
             "from rhino.model.robotica import parse_robotica, to_dh_table; "
             "print(symbolic_text(to_dh_table(parse_robotica(sys.stdin.read()))))"
         )
+        if self._closing:
+            return
         try:
-            done = subprocess.run(
-                [sys.executable, "-c", code], input=write_robotica(from_dh_table(self.arm.config.dh)),
-                capture_output=True, text=True, timeout=120, check=False,
+            proc = subprocess.Popen(
+                [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, text=True,
             )
-            text = done.stdout.strip() if done.returncode == 0 else (
-                "symbolic d_5^0: not available: " + (done.stderr.strip().splitlines() or ["?"])[-1]
+            self._symbolic_process = proc
+            out, err = proc.communicate(write_robotica(from_dh_table(self.arm.config.dh)), timeout=120)
+            text = out.strip() if proc.returncode == 0 else (
+                "symbolic d_5^0: not available: " + (err.strip().splitlines() or ["?"])[-1]
             )
         except (OSError, subprocess.SubprocessError) as exc:
             text = f"symbolic d_5^0: not available ({type(exc).__name__}: {exc})"
+        if self._closing:
+            return  # the app is closing: the process was ended, nothing to show
         self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, text)
+
+    def on_unmount(self) -> None:
+        """Closing the app does not wait for sympy: its process is ended."""
+        self._closing = True
+        proc = self._symbolic_process
+        if proc is not None and proc.poll() is None:
+            proc.kill()
 
     def read_angles(self) -> tuple[float, ...]:
         values = []
