@@ -75,11 +75,12 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
         await wait_for(pilot, lambda: app.robot.latest is not None)
         from rhino.tasks.program import Program, Step
 
-        app.programs.program = Program("long", (Step.move({"F": 400}), Step.move({"F": 0})))
-        await pilot.press("p")
+        app.programs.program = Program("long", (Step.move({"F": 600}), Step.move({"F": 0})))
+        # Keys posted as a terminal delivers them: Pilot.press waits for an idle app, which a
+        # moving arm is not, so on a loaded machine the press would return after the move.
+        app.post_message(events.Key("p", "p"))
         await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
         await pilot.pause(0.4)
-        # Posted as a terminal delivers it: Pilot.press would wait for an idle app (the move's end).
         app.post_message(events.Key("ctrl+e", None))
         await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="player stopped")
         sim = app.robot.controller.simulator
@@ -87,7 +88,7 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
         first = sim.ground_truth().true_counts["F"]
         await pilot.pause(0.3)
         assert sim.ground_truth().true_counts["F"] == first  # nothing moves any more
-        assert 0 < first < 400
+        assert 0 < first < 600
         assert app.query_one("#estop-banner").display
         # Actions are refused until the e-stop is cleared, and the refusal says so (once).
         await pilot.press("a", "a", "a")
