@@ -175,6 +175,11 @@ def within_limits(limits_deg: Sequence[tuple[float, float]] | None, angles_deg: 
     """
     if limits_deg is None:
         return True
+    if len(angles_deg) == 5 == len(limits_deg):
+        # Unrolled: IK checks every solution on its 10 us budget, and a generator costs ~2 us.
+        t1, t2, t3, t4, t5 = angles_deg
+        (l1, h1), (l2, h2), (l3, h3), (l4, h4), (l5, h5) = limits_deg
+        return l1 <= t1 <= h1 and l2 <= t2 <= h2 and l3 <= t3 <= h3 and l4 <= t4 <= h4 and l5 <= t5 <= h5
     return all(low <= v <= high for v, (low, high) in zip(angles_deg, limits_deg, strict=True))
 
 
