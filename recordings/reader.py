@@ -28,7 +28,7 @@ import struct
 import zlib
 from collections import Counter
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
@@ -50,53 +50,12 @@ from recordings.scan import (
     opname,
     parse_record,
 )
+from recordings.summary import RawMessage, RecordingSummary, TopicSummary
 
 # The problem of a file that simply stops (a crash, or a session still recording).
 NO_FOOTER = "the file ends without a Footer: it was not finished (rhino-lab recover FILE)"
 # Consecutive messages outside chunks are grouped into blocks of about this size.
 _RUN_BYTES = 1 << 20
-
-
-@dataclass(frozen=True)
-class TopicSummary:
-    count: int
-    schema_name: str
-    message_encoding: str
-
-
-@dataclass(frozen=True)
-class RecordingSummary:
-    """What `rhino-lab info` shows; `problem` is "" for a whole, finished file."""
-
-    start_ns: int
-    end_ns: int
-    message_count: int
-    topics: dict[str, TopicSummary]
-    chunk_count: int
-    compression: dict[str, int]
-    indexed: bool
-    finished: bool
-    attachment_count: int
-    metadata_count: int
-    problem: str = ""
-    library: str = ""
-
-    @property
-    def duration_s(self) -> float:
-        return (self.end_ns - self.start_ns) / 1e9 if self.message_count else 0.0
-
-
-@dataclass(frozen=True)
-class RawMessage:
-    """One message as stored: topic, schema name, encoding, times (ns) and bytes."""
-
-    topic: str
-    schema_name: str
-    message_encoding: str
-    log_time_ns: int
-    publish_time_ns: int
-    sequence: int
-    data: bytes = field(repr=False)
 
 
 @dataclass(frozen=True, order=True)
