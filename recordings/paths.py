@@ -16,13 +16,11 @@ a folder, not a file (expected an MCAP recording)
 
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 from typing import BinaryIO
 
 from recordings.errors import RecordingError
-from rhino.files import GIB, non_file_kind, open_input_file
+from rhino.files import GIB, open_input_file, output_conflict
 
 # Larger than any session (about 1.2 GB an hour) a lab records.
 RECORDING_MAX_BYTES = 1024 * GIB
@@ -41,28 +39,20 @@ def check_output_path(output: Path, source: Path | None = None, *, force: bool =
     it), and an existing file unless `force`. A dangling symlink counts as
     existing: writing there would replace the link.
     """
-    if source is not None:
-        with contextlib.suppress(OSError):
-            if os.path.samefile(output, source):
-                raise RecordingError(
-                    f"{output}: is the file being recovered ({source}); write the recovered copy elsewhere"
-                )
-    parent = output.parent
-    if not parent.is_dir():
-        what = "no such folder" if not os.path.lexists(parent) else f"is {non_file_kind(os.stat(parent).st_mode)}"
-        raise RecordingError(f"{parent}: {what}; the recovered file cannot go to {output}")
-    try:
-        st = os.stat(output)
-    except FileNotFoundError:
-        if os.path.islink(output) and not force:
-            raise RecordingError(
-                f"{output}: exists already (a broken symbolic link); choose another name, or add --force"
-            ) from None
+    conflict = output_conflict(output, source)
+    if conflict is None:
         return
-    except OSError as exc:
-        raise RecordingError(f"{output}: cannot write there: {exc.strerror or exc}") from None
-    kind = non_file_kind(st.st_mode)
-    if kind is not None:
-        raise RecordingError(f"{output}: is {kind}, not a file; give the path of a new .mcap file")
-    if not force:
-        raise RecordingError(f"{output}: exists already; choose another name, or add --force to overwrite it")
+    reason, detail = conflict
+    if reason == "source":
+        raise RecordingError(f"{output}: is the file being recovered ({source}); write the recovered copy elsewhere")
+    if reason == "folder":
+        raise RecordingError(f"{output.parent}: {detail}; the recovered file cannot go to {output}")
+    if reason == "unreadable":
+        raise RecordingError(f"{output}: cannot write there: {detail}")
+    if reason == "non-file":
+        raise RecordingError(f"{output}: is {detail}, not a file; give the path of a new .mcap file")
+    if force:
+        return
+    if reason == "broken-link":
+        raise RecordingError(f"{output}: exists already (a broken symbolic link); choose another name, or add --force")
+    raise RecordingError(f"{output}: exists already; choose another name, or add --force to overwrite it")

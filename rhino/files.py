@@ -173,6 +173,41 @@ def read_text_file(
     return text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
 
 
+def output_conflict(output: str | Path, source: str | Path | None = None) -> tuple[str, str] | None:
+    """Why writing a new file at `output` would lose something, or None when it is free.
+
+    The one check behind every "write a new file" option (`recover -o`, `vision --out`);
+    each caller words the refusal. Returns (reason, detail), reason one of:
+    "source" (`output` is `source` under any name: a symlink or hard link),
+    "folder" (the folder is missing or no folder; detail says which),
+    "unreadable" (stat failed; detail is the reason), "non-file" (detail: the kind),
+    "broken-link" and "exists" (a regular file, or a dangling symlink, is there).
+
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()); f = d / "a.txt"; _ = f.write_text("x")
+    >>> output_conflict(d / "new.txt"), output_conflict(f), output_conflict(f, f), output_conflict(d)[0]
+    (None, ('exists', ''), ('source', ''), 'non-file')
+    """
+    out = Path(output)
+    if source is not None:
+        try:
+            if os.path.samefile(out, source):
+                return ("source", "")
+        except OSError:
+            pass
+    parent = out.parent
+    if not parent.is_dir():
+        return ("folder", "no such folder" if not os.path.lexists(parent) else f"is {non_file_kind(os.stat(parent).st_mode)}")
+    try:
+        st = os.stat(out)
+    except FileNotFoundError:
+        return ("broken-link", "") if os.path.islink(out) else None
+    except OSError as exc:
+        return ("unreadable", str(exc.strerror or exc))
+    kind = non_file_kind(st.st_mode)
+    return ("non-file", kind) if kind is not None else ("exists", "")
+
+
 def _mode_for(target: Path) -> int:
     try:
         return target.stat().st_mode & 0o777

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError
@@ -134,26 +133,21 @@ def _check_out(target: Path, image_path: Path, force: bool) -> Path:
     """Refuse, before any work, an --out that would lose a file or cannot be written."""
     import cv2
 
-    from rhino.files import non_file_kind
+    from rhino.files import output_conflict
 
     if not cv2.haveImageWriter("x" + (target.suffix.lower() or ".png")):
         raise CliError(f"{target}: cannot write that image format; use .png or .jpg")
-    if not target.resolve().parent.is_dir():
-        raise CliError(f"{target}: the folder {target.parent} does not exist")
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
+    conflict = output_conflict(target, image_path)
+    if conflict is None:
         return target
-    except OSError as exc:
-        raise CliError(f"{target}: cannot write: {exc.strerror or exc}") from None
-    kind = non_file_kind(st.st_mode)
-    if kind is not None:
-        raise CliError(f"{target}: {kind}, not a file (cannot write the annotated image there)")
-    try:
-        same = os.path.samefile(target, image_path)
-    except OSError:
-        same = False
-    if same:
+    reason, detail = conflict
+    if reason == "folder":
+        raise CliError(f"{target}: the folder {target.parent} does not exist")
+    if reason == "unreadable":
+        raise CliError(f"{target}: cannot write: {detail}")
+    if reason == "non-file":
+        raise CliError(f"{target}: {detail}, not a file (cannot write the annotated image there)")
+    if reason == "source":
         raise CliError(f"{target}: that is the input image; --out needs another file name")
     if not force:
         raise CliError(f"{target}: already exists; give --force to replace it")
