@@ -86,7 +86,8 @@ def test_recorder_cpu_and_one_hour_size(benchmark, tmp_path, minute_envelopes, c
     figure(capsys, "recorder", f"{100 * cpu_fraction:.2f}% of one core at 10 Hz camera + 100 Hz joints; "
            f"one minute = {size / 1e6:.1f} MB -> one hour ~ {hour_bytes / 1e9:.2f} GB")
     assert hour_bytes < TWO_GB
-    assert cpu_fraction < 0.05
+    if not benchmark.disabled:  # a CPU goal is measured in `make bench`, not on make test's busy pass
+        assert cpu_fraction < 0.05
 
 
 @pytest.fixture(scope="session")
