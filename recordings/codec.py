@@ -38,6 +38,8 @@ from rhino.topics.messages import (
     LogLine,
     MotorStatus,
     PendantEvent,
+    PickPlaceOutcome,
+    PickPlaceRequest,
     ProgramRun,
     SimBlock,
     SimWorld,
@@ -263,6 +265,32 @@ def _vision_back(d: dict) -> VisionObjects:
     return VisionObjects(tuple(objs), d.get("threshold"))
 
 
+def _pick_place(m: PickPlaceRequest, t: dict) -> dict:
+    return {"timestamp": t, **vars(m), "occupied_world_cm": [list(p) for p in m.occupied_world_cm]}
+
+
+def _pick_place_back(d: dict) -> PickPlaceRequest:
+    oid = d.get("object_id")
+    return PickPlaceRequest(
+        str(d["kind"]), float(d["x_cm"]), float(d["y_cm"]), float(d["row"]), float(d["col"]),
+        None if oid is None else int(oid),
+        tuple(_floats(p) for p in d.get("occupied_world_cm", ())),  # type: ignore[misc]
+        int(d.get("level", 1)),
+    )
+
+
+def _outcome(m: PickPlaceOutcome, t: dict) -> dict:
+    final = list(m.final_world_cm) if m.final_world_cm is not None else None
+    return {"timestamp": t, **vars(m), "final_world_cm": final}
+
+
+def _outcome_back(d: dict) -> PickPlaceOutcome:
+    final = d.get("final_world_cm")
+    return PickPlaceOutcome(str(d["kind"]), bool(d["accepted"]), str(d["message"]),
+                            _floats(final) if final is not None else None,  # type: ignore[arg-type]
+                            str(d.get("state", "")))
+
+
 def _flat(cls: type) -> tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]:
     """For flat dataclasses of strings and numbers: the fields as they are."""
 
@@ -288,6 +316,8 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "rhino.PendantEvent": _flat(PendantEvent),
     "rhino.ProgramRun": _flat(ProgramRun),
     "rhino.TableCalibration": _flat(TableCalibration),
+    "rhino.PickPlaceRequest": (_pick_place, _pick_place_back),
+    "rhino.PickPlaceOutcome": (_outcome, _outcome_back),
 }
 
 IMAGE_SCHEMA = "foxglove.CompressedImage"

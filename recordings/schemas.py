@@ -265,6 +265,33 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "ty_cm": _NUMBER,
         },
     ),
+    "rhino.PickPlaceRequest": _obj(
+        "rhino.PickPlaceRequest",
+        "A click on the camera view as a world point on the block-top plane: pick or place (lab 6.4.3)",
+        {
+            "timestamp": _TIME,
+            "kind": {"type": "string", "enum": ["pick", "place"]},
+            "x_cm": _NUMBER,
+            "y_cm": _NUMBER,
+            "row": _NUMBER,
+            "col": _NUMBER,
+            "object_id": {"type": ["integer", "null"]},
+            "occupied_world_cm": {"type": "array", "items": _numbers(2)},
+            "level": _UINT,
+        },
+    ),
+    "rhino.PickPlaceOutcome": _obj(
+        "rhino.PickPlaceOutcome",
+        "What became of a pick or place request (world cm)",
+        {
+            "timestamp": _TIME,
+            "kind": {"type": "string", "enum": ["pick", "place"]},
+            "accepted": _BOOL,
+            "message": _STRING,
+            "final_world_cm": {"oneOf": [_numbers(3), {"type": "null"}]},
+            "state": {"type": "string", "enum": ["refused", "started", "done", "failed", "stopped"]},
+        },
+    ),
 }
 
 

@@ -16,6 +16,8 @@ from rhino.topics.bus import (
     JOINT_STATES,
     LOG,
     PENDANT,
+    PICK_PLACE_OUTCOME,
+    PICK_PLACE_REQUEST,
     PROGRAM,
     SIM_WORLD,
     TABLE_CALIBRATION,
@@ -34,6 +36,8 @@ from rhino.topics.messages import (
     LogLine,
     MotorStatus,
     PendantEvent,
+    PickPlaceOutcome,
+    PickPlaceRequest,
     ProgramRun,
     SimBlock,
     SimWorld,
@@ -93,6 +97,10 @@ def sample_messages() -> dict[str, object]:
             threshold=97,
         ),
         TABLE_CALIBRATION: TableCalibration(240.0, 320.0, 7.5, 1.5, 12.0, -4.0),
+        PICK_PLACE_REQUEST: PickPlaceRequest("place", 35.5, 12.25, 300.0, 410.5, None,
+                                             ((30.0, -8.0), (41.0, -4.0)), 1),
+        PICK_PLACE_OUTCOME: PickPlaceOutcome("place", True, "placed at (35.5, 12.25) cm", (35.48, 12.3, 0.0),
+                                             "done"),
         LOG: LogLine("soft home reached", "warning", "controller", "rhino/controller/mark3.py", 120),
     }
 

@@ -136,6 +136,26 @@ def grip_height_cm(scene: SceneConfig, level: int) -> float:
     return (level - 1) * scene.block_size_cm + scene.block_size_cm + scene.peg_height_cm / 2
 
 
+def clear_height_cm(scene: SceneConfig, stack_blocks: int) -> float:
+    """Tool height that carries a gripped block `CLEARANCE_CM` above a stack of `stack_blocks`.
+
+    >>> from rhino.config.sections import SceneConfig
+    >>> round(clear_height_cm(SceneConfig(), 2), 2)   # 4.8 (grip on the table) + 2 * 3.8 + 3.0
+    15.4
+    """
+    return grip_height_cm(scene, 1) + stack_blocks * scene.block_size_cm + CLEARANCE_CM
+
+
+def place_height_cm(scene: SceneConfig, level: int) -> float:
+    """Tool height that releases a block at `level`: a little above its grip height (it drops).
+
+    >>> from rhino.config.sections import SceneConfig
+    >>> round(place_height_cm(SceneConfig(), 1), 2)   # 4.8 + 0.5
+    5.3
+    """
+    return grip_height_cm(scene, level) + RELEASE_LIFT_CM
+
+
 def _ik_counts(arm: Arm, xyz: tuple[float, float, float], pitch: float, roll: float, what: str) -> dict[str, int]:
     try:
         angles = arm.ik(*xyz, pitch, roll).solution.angles_deg
@@ -158,9 +178,9 @@ def resolve_positions(bases: TowerBases, config: RobotConfig, block_count: int) 
             g = tuple(_ik_counts(arm, (*xy, grip_height_cm(scene, k)), p, r, f"base {number} level {k}")
                       for k in range(1, block_count + 1))
             pl = tuple(
-                _ik_counts(arm, (*xy, grip_height_cm(scene, k) + RELEASE_LIFT_CM), p, r, f"base {number} level {k}")
+                _ik_counts(arm, (*xy, place_height_cm(scene, k)), p, r, f"base {number} level {k}")
                 for k in range(1, block_count + 1))
-            z_clear = grip_height_cm(scene, 1) + (block_count - 1) * scene.block_size_cm + CLEARANCE_CM
+            z_clear = clear_height_cm(scene, block_count - 1)
             c = _ik_counts(arm, (*xy, z_clear), p, r, f"above base {number}")
         else:
             if block_count > len(base.levels):

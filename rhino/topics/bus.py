@@ -34,6 +34,8 @@ from rhino.topics.messages import (
     JointStates,
     LogLine,
     PendantEvent,
+    PickPlaceOutcome,
+    PickPlaceRequest,
     ProgramRun,
     SimWorld,
     TableCalibration,
@@ -71,6 +73,8 @@ CAMERA_CALIBRATION = "/camera/calibration"
 VISION_OBJECTS = "/vision/objects"
 TABLE_CALIBRATION = "/vision/table_calibration"
 LOG = "/log"
+PICK_PLACE_REQUEST = "/vision/pick_place"
+PICK_PLACE_OUTCOME = "/rhino/pick_place"
 
 TOPICS: tuple[Topic, ...] = (
     Topic(ENCODERS, EncoderState, "rhino.EncoderState", "controller counts and motor status A-F"),
@@ -86,6 +90,10 @@ TOPICS: tuple[Topic, ...] = (
     Topic(VISION_OBJECTS, VisionObjects, "rhino.VisionObjects", "objects found in a frame (labs 5-6)"),
     Topic(TABLE_CALIBRATION, TableCalibration, "rhino.TableCalibration", "pixel -> table calibration (lab 6)"),
     Topic(LOG, LogLine, "foxglove.Log", "log lines"),
+    Topic(PICK_PLACE_REQUEST, PickPlaceRequest, "rhino.PickPlaceRequest",
+          "a click as a world point: pick or place there (lab 6.4.3)"),
+    Topic(PICK_PLACE_OUTCOME, PickPlaceOutcome, "rhino.PickPlaceOutcome",
+          "what became of each pick or place request"),
 )
 
 

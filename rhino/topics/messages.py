@@ -326,6 +326,58 @@ class CameraIntrinsics:
     frame_id: str = "camera"
 
 
+# ----------------------------------------------------------- pick and place
+PICK_PLACE_KINDS = ("pick", "place")
+PICK_PLACE_STATES = ("refused", "started", "done", "failed", "stopped")
+
+
+@dataclass(frozen=True)
+class PickPlaceRequest:
+    """`/vision/pick_place`: a click on the camera view as a world point (lab 6.4.3 step 1).
+
+    `kind` is "pick" (left click: grip the block there) or "place" (right
+    click: set the held block down there). (x_cm, y_cm) is the world point on
+    the block-top plane (all blocks have the same height, assumption 2) under
+    the clicked pixel (row, col). `object_id` is the vision object clicked
+    (None: the click hit no object); `occupied_world_cm` are the world centres
+    of the other blocks in view, so a place spot on or beside one is refused.
+    `level` is the picked block's level in a stack (1 = on the table), for
+    a scene that breaks assumption 2 (the simulator's Hanoi tower).
+
+    >>> PickPlaceRequest("pick", 30.0, -8.0, 250.5, 180.0, object_id=2).level
+    1
+    """
+
+    kind: str
+    x_cm: float
+    y_cm: float
+    row: float
+    col: float
+    object_id: int | None = None
+    occupied_world_cm: tuple[tuple[float, float], ...] = ()
+    level: int = 1
+
+
+@dataclass(frozen=True)
+class PickPlaceOutcome:
+    """`/rhino/pick_place`: what became of a request, as the motion side reports it.
+
+    `state`: "refused" (nothing moved; `message` says why), "started", then
+    "done", "failed" or "stopped". `accepted` is False only for a refusal.
+    `final_world_cm` is where the block ended (the simulator's truth after a
+    place or pick; None on a real robot or before the end).
+
+    >>> PickPlaceOutcome("place", False, "a block stands there", state="refused").final_world_cm is None
+    True
+    """
+
+    kind: str
+    accepted: bool
+    message: str
+    final_world_cm: tuple[float, float, float] | None = None
+    state: str = ""
+
+
 # ----------------------------------------------------------------------- log
 LOG_LEVELS = ("unknown", "debug", "info", "warning", "error", "fatal")
 

@@ -1,0 +1,467 @@
+"""Pick and place (lab 6.3.3, 6.4.3): a click's world point becomes a run of the arm.
+
+The vision side publishes a `PickPlaceRequest` (a world point on the
+block-top plane) on `/vision/pick_place` (step 1); a `PickPlace` subscribes
+to that topic (step 2), checks the request and runs it on the run engine
+(`rhino.tasks.run`: pause, stop, progress), and publishes each outcome on
+`/rhino/pick_place`, so a recording shows every request and what became of it.
+
+- Pick (left click on a block, step 3): open the gripper, move above the
+  block's peg, descend, grip (the middle of the peg), lift, and return to an
+  intermediate position with the block: the home pose, gripper still closed.
+- Place (right click on a free spot, step 4): move above the spot, descend,
+  set the block down on the table (released a little above its grip
+  height, as Hanoi does), lift, soft home.
+
+Heights are Hanoi's (`rhino.tasks.hanoi_bases`): the same grip, release and
+clearance rules, over the tallest stack the scene can hold. IK is front
+elbow-up with the gripper pointing down (pitch 0 in this project). Every
+target is solved before anything moves, so an unreachable point is refused
+with nothing sent. The checks are pure functions: `check_request`,
+`check_pick`, `check_place`, `check_reach`; each returns the reason or None.
+
+>>> from rhino.config import load_default_config
+>>> cfg = load_default_config()
+>>> pick = PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=None)
+>>> check_pick(pick, holding=False, busy=None, estopped=False)
+'pick refused: no object at pixel (250.0, 180.0): click on a block'
+>>> place = PickPlaceRequest("place", 34.0, 3.0, 0.0, 0.0, occupied_world_cm=((39.0, 3.0),))
+>>> check_place(place, holding=True, busy=None, estopped=False, block_size_cm=3.8)
+'place refused: (34.00, 3.00) cm is 5.00 cm from the block at (39.00, 3.00) cm: a place spot must be at least 7.60 cm (two block widths) from every other block'
+>>> check_reach(cfg, PickPlaceRequest("place", 90.0, 0.0, 0.0, 0.0))
+'place refused: the arm cannot reach (90.00, 0.00) cm above the spot (z = 19.20 cm): target (90.00, 0.00, 19.20) cm (world) at pitch 0 deg is 33.72 cm beyond reach'
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+
+from rhino.config import RobotConfig
+from rhino.config.sections import SceneConfig
+from rhino.errors import RhinoError
+from rhino.model.arm import Arm
+from rhino.model.encoders import JOINT_MOTORS
+from rhino.numbers import fixed
+from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
+from rhino.tasks.run import Action, Runner, RunProgress, RunState, Unit
+from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, PROGRAM, Bus, Envelope
+from rhino.topics.messages import PICK_PLACE_KINDS, PickPlaceOutcome, PickPlaceRequest
+
+PITCH_DOWN_DEG = 0.0  # this project's pitch: 0 = gripper pointing down (ARCHITECTURE.md)
+ROLL_DEG = 0.0
+PLACE_SPACING_BLOCKS = 2.0  # centre to centre: the gap between two blocks is at least a block width
+MAX_LEVEL = 20
+
+
+class PickPlaceError(RhinoError):
+    """A pick or place that cannot be done; the message says why (nothing moved)."""
+
+
+def _xy(x_cm: float, y_cm: float) -> str:
+    return f"({fixed(x_cm)}, {fixed(y_cm)}) cm"
+
+
+# ---------------------------------------------------------------- the checks (pure)
+def check_request(req: PickPlaceRequest) -> str | None:
+    """What is malformed in a request (kind, numbers, level), or None.
+
+    >>> check_request(PickPlaceRequest("throw", 1.0, 2.0, 0.0, 0.0))
+    "refused: kind 'throw': expected pick or place"
+    >>> check_request(PickPlaceRequest("pick", float("nan"), 2.0, 0.0, 0.0, object_id=1))
+    'pick refused: x_cm = nan is not a finite number'
+    """
+    if req.kind not in PICK_PLACE_KINDS:
+        return f"refused: kind {req.kind!r}: expected pick or place"
+    for name in ("x_cm", "y_cm", "row", "col"):
+        value = getattr(req, name)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            return f"{req.kind} refused: {name} = {value!r} is not a finite number"
+    for x, y in req.occupied_world_cm:
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return f"{req.kind} refused: an occupied spot ({x!r}, {y!r}) is not a finite point"
+    if isinstance(req.level, bool) or not isinstance(req.level, int) or not 1 <= req.level <= MAX_LEVEL:
+        return f"{req.kind} refused: level {req.level!r}: expected a whole number 1..{MAX_LEVEL} (1 = on the table)"
+    return None
+
+
+def _common(kind: str, busy: str | None, estopped: bool) -> str | None:
+    if estopped:
+        return f"{kind} refused: the e-stop is on (clear it first); nothing moved"
+    if busy:
+        return f"{kind} refused: {busy} is running on the arm (stop it or let it finish); nothing moved"
+    return None
+
+
+def check_pick(req: PickPlaceRequest, *, holding: bool, busy: str | None, estopped: bool) -> str | None:
+    """Why this pick must not start, or None. `busy` names another run on the arm.
+
+    >>> req = PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=2)
+    >>> check_pick(req, holding=True, busy=None, estopped=False)
+    'pick refused: the gripper already holds a block: place it first (right click a free spot)'
+    >>> check_pick(req, holding=False, busy="Hanoi", estopped=False)
+    'pick refused: Hanoi is running on the arm (stop it or let it finish); nothing moved'
+    >>> check_pick(req, holding=False, busy=None, estopped=False) is None
+    True
+    """
+    if (problem := _common("pick", busy, estopped)) is not None:
+        return problem
+    if holding:
+        return "pick refused: the gripper already holds a block: place it first (right click a free spot)"
+    if req.object_id is None:
+        return f"pick refused: no object at pixel ({fixed(req.row, 1)}, {fixed(req.col, 1)}): click on a block"
+    return None
+
+
+def place_conflict(x_cm: float, y_cm: float, occupied_world_cm: Sequence[tuple[float, float]],
+                   block_size_cm: float) -> tuple[float, tuple[float, float]] | None:
+    """The nearest other block too close to a place spot: (distance cm, its centre), or None.
+
+    >>> place_conflict(30.0, 0.0, [(40.0, 0.0), (33.0, 0.0)], 3.8)
+    (3.0, (33.0, 0.0))
+    >>> place_conflict(30.0, 0.0, [(40.0, 0.0)], 3.8) is None
+    True
+    """
+    keep = PLACE_SPACING_BLOCKS * block_size_cm
+    near = [(math.hypot(x_cm - ox, y_cm - oy), (ox, oy)) for ox, oy in occupied_world_cm]
+    near = [n for n in near if n[0] < keep]
+    return min(near) if near else None
+
+
+def check_place(req: PickPlaceRequest, *, holding: bool, busy: str | None, estopped: bool,
+                block_size_cm: float) -> str | None:
+    """Why this place must not start, or None: nothing held, or the spot on or beside a block.
+
+    >>> req = PickPlaceRequest("place", 34.0, 3.0, 0.0, 0.0)
+    >>> check_place(req, holding=False, busy=None, estopped=False, block_size_cm=3.8)
+    'place refused: no block is held: pick one first (left click on a block)'
+    >>> check_place(req, holding=True, busy=None, estopped=True, block_size_cm=3.8)
+    'place refused: the e-stop is on (clear it first); nothing moved'
+    """
+    if (problem := _common("place", busy, estopped)) is not None:
+        return problem
+    if not holding:
+        return "place refused: no block is held: pick one first (left click on a block)"
+    conflict = place_conflict(req.x_cm, req.y_cm, req.occupied_world_cm, block_size_cm)
+    if conflict is not None:
+        distance, (ox, oy) = conflict
+        what = "on" if distance < block_size_cm else f"{fixed(distance)} cm from"
+        return (f"place refused: {_xy(req.x_cm, req.y_cm)} is {what} the block at {_xy(ox, oy)}: a place spot "
+                f"must be at least {fixed(PLACE_SPACING_BLOCKS * block_size_cm)} cm (two block widths) "
+                "from every other block")
+    return None
+
+
+# ---------------------------------------------------------------- the targets
+def scene_for(config: RobotConfig, block_top_cm: float | None) -> SceneConfig:
+    """The scene's heights, with the blocks' height from a calibration's block-top plane if given."""
+    if block_top_cm is None:
+        return config.scene
+    return replace(config.scene, block_size_cm=float(block_top_cm))
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Encoder targets (B..F) of one request, solved before anything moves."""
+
+    above: dict[str, int]  # clear height over the spot
+    at: dict[str, int]  # grip height (pick) or release height (place)
+    heights_cm: tuple[float, float]  # (above, at), world z of the tool
+
+
+def targets_for(config: RobotConfig, req: PickPlaceRequest, block_top_cm: float | None = None,
+                arm: Arm | None = None) -> Targets:
+    """IK of the request's two heights over (x, y); PickPlaceError says which one fails and why.
+
+    >>> from rhino.config import load_default_config
+    >>> t = targets_for(load_default_config(), PickPlaceRequest("pick", 30.0, -8.0, 0, 0, 1))
+    >>> [round(z, 2) for z in t.heights_cm]   # over a stack of 3 blocks; the middle of the peg
+    [19.2, 4.8]
+    """
+    scene = scene_for(config, block_top_cm)
+    arm = arm or Arm(config)
+    stack = max(scene.tower_block_count, req.level)
+    z_above = clear_height_cm(scene, stack)
+    z_at = grip_height_cm(scene, req.level) if req.kind == "pick" else place_height_cm(scene, 1)
+    counts = []
+    for z, what in ((z_above, "above the spot"), (z_at, "at the block" if req.kind == "pick" else "on the table")):
+        try:
+            angles = arm.ik(req.x_cm, req.y_cm, z, PITCH_DOWN_DEG, ROLL_DEG).solution.angles_deg
+        except RhinoError as exc:
+            raise PickPlaceError(
+                f"{req.kind} refused: the arm cannot reach {_xy(req.x_cm, req.y_cm)} {what} (z = {fixed(z)} cm): {exc}"
+            ) from None
+        c = arm.counts(angles)
+        counts.append({m: c[m] for m in JOINT_MOTORS})
+    return Targets(counts[0], counts[1], (z_above, z_at))
+
+
+def check_reach(config: RobotConfig, req: PickPlaceRequest, block_top_cm: float | None = None) -> str | None:
+    """Why the arm cannot reach the request's point (out of reach, below the table), or None.
+
+    >>> from rhino.config import load_default_config
+    >>> cfg = load_default_config()
+    >>> check_reach(cfg, PickPlaceRequest("place", 34.0, 3.0, 0, 0)) is None
+    True
+    >>> "below the table" in check_reach(cfg, PickPlaceRequest("place", 34.0, 3.0, 0, 0), block_top_cm=-12.0)
+    True
+    """
+    try:
+        targets_for(config, req, block_top_cm)
+    except PickPlaceError as exc:
+        return str(exc)
+    return None
+
+
+HOME_POSE: Mapping[str, int] = {m: 0 for m in JOINT_MOTORS}  # every joint motor at 0: the home pose
+
+
+# ---------------------------------------------------------------- the plan
+class PickPlacePlan:
+    """One request as a run-engine plan: one unit, its phases the actions; checked on the simulator."""
+
+    def __init__(self, service, req: PickPlaceRequest, targets: Targets, on_phase: Callable[[str], None]) -> None:
+        self.service = service
+        self.req = req
+        self.targets = targets
+        self.name = req.kind
+        self.simulator = getattr(service.controller, "simulator", None)
+        self._on_phase = on_phase
+        self._collisions_seen = 0
+        where = _xy(req.x_cm, req.y_cm)
+        label = (f"pick object {req.object_id} at {where}" if req.kind == "pick" else f"place at {where}")
+        self.units: Sequence[Unit] = [Unit(label, self._actions)]
+
+    def _truth(self):
+        return self.simulator.ground_truth() if self.simulator is not None else None
+
+    def check_start(self) -> str | None:
+        truth = self._truth()
+        if truth is not None:
+            self._collisions_seen = len(truth.collisions)
+        return None
+
+    def start_message(self) -> str:
+        return f"starting: {self.units[0].label}"
+
+    def opening(self) -> Sequence[Action]:
+        if self.req.kind == "pick":
+            return [Action("open gripper", self.service.ungrip, "before the pick (opening the gripper)")]
+        return ()
+
+    def _actions(self) -> list[Action]:
+        svc, t = self.service, self.targets
+        if self.req.kind == "pick":
+            return [
+                Action("approach", lambda: svc.move_to(t.above)),
+                Action("descend", lambda: svc.move_to(t.at)),
+                Action("grip", svc.grip),
+                Action("lift", lambda: svc.move_to(t.above)),
+                Action("to the intermediate position", lambda: svc.move_to(HOME_POSE)),
+            ]
+        return [
+            Action("approach", lambda: svc.move_to(t.above)),
+            Action("descend", lambda: svc.move_to(t.at)),
+            Action("release", svc.ungrip),
+            Action("lift", lambda: svc.move_to(t.above)),
+        ]
+
+    def check(self, unit: int, phase: str) -> str | None:
+        self._on_phase(phase)
+        truth = self._truth()
+        if truth is None:
+            return None
+        if phase == "grip" and truth.held_block is None:
+            return f"the grip closed on nothing: no block is held at {_xy(self.req.x_cm, self.req.y_cm)}"
+        if phase == "release" and truth.held_block is not None:
+            return f"the gripper opened but still holds {truth.held_block}"
+        if len(truth.collisions) > self._collisions_seen:
+            c = truth.collisions[-1]
+            return f"motor {c.motor} hit {c.obstacle}"
+        return None
+
+    def unit_done(self, unit: int) -> None:
+        pass
+
+    def closing(self) -> Sequence[Action]:
+        if self.req.kind == "place":
+            return [Action("soft home", self.service.soft_home, "after the place: soft home")]
+        return ()
+
+    def check_end(self) -> str | None:
+        return None
+
+    def done_message(self) -> str:
+        if self.req.kind == "pick":
+            return f"picked object {self.req.object_id}: holding it at the intermediate position"
+        return f"placed at {_xy(self.req.x_cm, self.req.y_cm)}; soft home"
+
+    def close(self) -> None:
+        pass
+
+
+_FINAL = {RunState.DONE: "done", RunState.FAILED: "failed", RunState.STOPPED: "stopped"}
+
+
+class PickPlace:
+    """The motion side of lab 6.4.3: subscribes to `/vision/pick_place`, runs each request.
+
+    `busy()` (optional) names another run on the arm (a program, Hanoi) or
+    returns None; `on_progress(RunProgress)` is called on the runner's thread.
+    Each request's outcome ("refused" or "started", then "done", "failed" or
+    "stopped") is published on `/rhino/pick_place` and returned by `request`
+    and `wait`; the run's progress goes on `/rhino/program` as programs do.
+    """
+
+    def __init__(
+        self,
+        service,  # rhino.tasks.service.RobotService
+        config: RobotConfig,
+        bus: Bus | None = None,
+        block_top_cm: float | None = None,
+        *,
+        busy: Callable[[], str | None] | None = None,
+        on_progress: Callable[[RunProgress], None] | None = None,
+        subscribe: bool = True,
+    ) -> None:
+        self.service = service
+        self.config = config
+        self.bus = bus
+        self.block_top_cm = block_top_cm
+        self.busy = busy
+        self.on_progress = on_progress
+        self.arm = Arm(config)
+        self.runner: Runner | None = None
+        self.last_outcome: PickPlaceOutcome | None = None
+        self.release_world_cm: tuple[float, float, float] | None = None  # FK of the counts at the last release
+        self._request: PickPlaceRequest | None = None
+        self._held_id: str | None = None  # the simulator's block the last pick took
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._done.set()
+        simulator = getattr(service.controller, "simulator", None)
+        self._holding = bool(simulator is not None and simulator.ground_truth().held_block)
+        self._subscription = bus.subscribe(PICK_PLACE_REQUEST, self._on_request) if bus and subscribe else None
+
+    # ------------------------------------------------------------ state
+    @property
+    def holding(self) -> bool:
+        """Whether the gripper holds a block (the simulator's truth; else what the runs did)."""
+        return self._holding
+
+    @property
+    def running(self) -> bool:
+        return self.runner is not None and not self.runner.progress.finished
+
+    @property
+    def block_size_cm(self) -> float:
+        return scene_for(self.config, self.block_top_cm).block_size_cm
+
+    def refusal(self, req: PickPlaceRequest) -> str | None:
+        """Every check, in order; the reason, or None when the request may run."""
+        problem = check_request(req)
+        if problem is not None:
+            return problem
+        busy = self.busy() if self.busy is not None else None
+        if busy is None and self.running:
+            busy = f"the {self._request.kind if self._request else 'last'} request"
+        estopped = bool(self.service.estopped)
+        if req.kind == "pick":
+            problem = check_pick(req, holding=self.holding, busy=busy, estopped=estopped)
+        else:
+            problem = check_place(req, holding=self.holding, busy=busy, estopped=estopped,
+                                  block_size_cm=self.block_size_cm)
+        return problem or check_reach(self.config, req, self.block_top_cm)
+
+    # ------------------------------------------------------------ requests
+    def _on_request(self, envelope: Envelope) -> None:
+        self.request(envelope.message)
+
+    def request(self, req: PickPlaceRequest) -> PickPlaceOutcome:
+        """Refuse the request (nothing moves), or start it; returns that first outcome."""
+        with self._lock:
+            problem = self.refusal(req)
+            if problem is not None:
+                return self._publish(PickPlaceOutcome(req.kind, False, problem, state="refused"))
+            targets = targets_for(self.config, req, self.block_top_cm, self.arm)
+            self._request = req
+            self._done.clear()
+            plan = PickPlacePlan(self.service, req, targets, self._phase_done)
+            self.runner = Runner(self.service, plan, self._progressed, ready_message=f"ready: {plan.units[0].label}")
+            started = self._publish(PickPlaceOutcome(req.kind, True, plan.start_message(), state="started"))
+            self.runner.play()
+            return started
+
+    def wait(self, timeout: float | None = None) -> PickPlaceOutcome | None:
+        """The last request's final outcome (None if it has not ended within `timeout`)."""
+        if not self._done.wait(timeout):
+            return None
+        return self.last_outcome
+
+    def pause(self) -> None:
+        if self.runner is not None:
+            self.runner.pause()
+
+    def resume(self) -> None:
+        if self.runner is not None:
+            self.runner.resume()
+
+    def stop(self) -> None:
+        """Stop the running request now (the motion is halted, nothing more is sent)."""
+        if self.runner is not None:
+            self.runner.stop()
+
+    def close(self) -> None:
+        if self._subscription is not None:
+            self._subscription.close()
+            self._subscription = None
+
+    # ------------------------------------------------------------ on the runner's thread
+    def _phase_done(self, phase: str) -> None:
+        if phase == "grip":
+            self._holding = True
+        elif phase == "descend" and self._request is not None and self._request.kind == "place":
+            counts = self.service.snapshot().status.counts
+            self.release_world_cm = self.arm.fk(self.arm.angles(dict(counts))).position_world_cm
+        elif phase == "release":
+            self._holding = False
+
+    def _progressed(self, progress: RunProgress) -> None:
+        if self.bus is not None:
+            self.bus.publish(PROGRAM, progress.program_run())
+        if self.on_progress is not None:
+            self.on_progress(progress)
+        if progress.finished and self._request is not None:
+            req = self._request
+            final = None
+            simulator = getattr(self.service.controller, "simulator", None)
+            if simulator is not None:
+                truth = simulator.ground_truth()
+                self._holding = truth.held_block is not None
+                if req.kind == "pick":
+                    self._held_id = truth.held_block
+                final = _final_position(truth, req, self._held_id)
+            ok = progress.state is RunState.DONE
+            self._publish(PickPlaceOutcome(req.kind, ok, progress.message, final, _FINAL[progress.state]))
+            self._done.set()
+
+    def _publish(self, outcome: PickPlaceOutcome) -> PickPlaceOutcome:
+        self.last_outcome = outcome
+        if self.bus is not None:
+            self.bus.publish(PICK_PLACE_OUTCOME, outcome)
+        return outcome
+
+
+def _final_position(truth, req: PickPlaceRequest, block_id: str | None) -> tuple[float, float, float] | None:
+    """Where the simulator's block that this request moved is: the held one after a pick, else `block_id`."""
+    wanted = truth.held_block if req.kind == "pick" else block_id
+    block = next((b for b in truth.blocks if b.block_id == wanted), None) if wanted else None
+    return tuple(float(v) for v in block.position_world_cm) if block else None  # type: ignore[return-value]
+
+
+__all__ = [
+    "HOME_POSE", "PITCH_DOWN_DEG", "PickPlace", "PickPlaceError", "PickPlacePlan", "Targets", "check_pick",
+    "check_place", "check_reach", "check_request", "place_conflict", "targets_for",
+]
