@@ -194,14 +194,17 @@ def scene_from_truth(
 class SimulatedView:
     """The live scene of a simulator: `scene()` reads its ground truth now.
 
-    Pass `view.scene` to `SyntheticCamera` as the scene callable.
+    Pass `view.scene` to `SyntheticCamera` as the scene callable. `theta_deg`
+    turns the camera about the vertical (the automatic calibration's tests
+    turn it by 10-30 degrees).
     """
 
-    def __init__(self, simulator, config, rows_px: int = 480, cols_px: int = 640) -> None:
+    def __init__(self, simulator, config, rows_px: int = 480, cols_px: int = 640,
+                 theta_deg: float = SIM_THETA_DEG) -> None:
         self._simulator = simulator
         self._base_xy = tuple(config.base_origin_cm[:2])
         self._peg_cm = config.scene.peg_diameter_cm
-        self.camera = table_camera(config.scene, rows_px, cols_px)
+        self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=theta_deg)
         self.base = Scene(camera=self.camera, board=table_board(config.scene))
 
     def scene(self) -> Scene:
