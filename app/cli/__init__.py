@@ -18,14 +18,17 @@ from app.cli import (
     hanoi_cmds,
     kinematics_cmds,
     model_cmds,
+    pick_place_cmds,
     recording_cmds,
+    sim_cmds,
     vision_cmds,
 )
 from app.cli.context import EXIT_FAILED, CliContext, CliError
 from rhino.about import APP_NAME, app_version
 
 # Each module adds its subcommands; a new feature adds a module here.
-COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
+COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, sim_cmds, hanoi_cmds, vision_cmds, pick_place_cmds,
+                   recording_cmds]
 
 
 class UsageError(Exception):
@@ -109,12 +112,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
-    """The parsers that end a command line (`fk`, `dh show`, ...), below `parser`."""
+    """The parsers that end a command line (`fk`, `dh show`, ...), below `parser`.
+
+    A command with a handler of its own and subcommands (`sim`, `sim scene`) is both.
+    """
     leaves = []
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             for sub in dict.fromkeys(action.choices.values()):
-                leaves += _leaf_parsers(sub) or [sub]
+                below = _leaf_parsers(sub)
+                leaves += below + [sub] if below and sub.get_default("handler") else below or [sub]
     return leaves
 
 

@@ -60,7 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "are the pixels at or below it), 4-connected two-pass labeling, noise elimination, "
         "centroids (row, col) and bounding boxes (inclusive), largest object first.",
     )
-    vision.add_argument("IMAGE", help="an image file (PNG, JPEG, BMP, TIFF, ...)")
+    vision.add_argument("IMAGE", nargs="?",
+                        help="an image file (PNG, JPEG, BMP, TIFF, ...); without it, `--camera synthetic` "
+                        "gives one frame of the simulator's camera (the world at its start)")
     vision.add_argument(
         "--min-area", type=_positive, metavar="N",
         help="drop objects under N pixels as noise (default: chosen automatically)",
@@ -92,13 +94,14 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
     from vision.pipeline import VisionParams, analyze, check_roi
     from vision.sources import load_image
 
-    out = _check_out(Path(args.out), Path(args.IMAGE), args.force) if args.out else None
+    source, image, roi = _frame(args, ctx)
+    out = _check_out(Path(args.out), Path(source), args.force) if args.out else None
     try:
-        image = load_image(args.IMAGE)
+        image = load_image(args.IMAGE) if image is None else image
         if args.roi is not None:
             check_roi(args.roi, image.shape)
         params = VisionParams(
-            engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi, color_mode=args.color
+            engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi or roi, color_mode=args.color
         )
         result = analyze(image, params)
     except RhinoError as exc:
@@ -107,7 +110,7 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         _write_image(out, result.annotated())
     rows, cols = result.gray.shape
     lines = [
-        f"{args.IMAGE}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
+        f"{source}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
         f" cols {result.roi_rc[1]}..{result.roi_rc[3]}"
         + (", colour-aware" if args.color else ""),
         "threshold: "
@@ -127,6 +130,20 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
     if args.out:
         lines.append(f"wrote {args.out}")
     return ctx.emit(result.to_json(), "\n".join(lines))
+
+
+def _frame(args: argparse.Namespace, ctx: CliContext):
+    """(name, image or None, default ROI): IMAGE, or one frame of `--camera synthetic` (the board's ROI)."""
+    if args.IMAGE is not None:
+        return args.IMAGE, None, None
+    camera = getattr(args, "camera", None)
+    if camera != "synthetic":
+        raise CliError("vision: give an IMAGE file, or `--camera synthetic` for one frame of the simulator's "
+                       "camera" + (f" (--camera {camera} is for the app)" if camera else ""))
+    from app.cli.sim_cmds import synthetic_frame
+
+    image, view = synthetic_frame(ctx.config)
+    return "synthetic camera (simulator)", image, view.board_roi_rc()
 
 
 def _check_out(target: Path, image_path: Path, force: bool) -> Path:

@@ -1,0 +1,90 @@
+"""`rhino-lab sim scene [--json]`: the simulated world's truth, to check a calibration against.
+
+Prints every block of a fresh simulator (its id and the centre of its bottom
+face, world cm) and the synthetic camera's six parameters (appendix C.3) and
+image size. `sim` itself (`sim --pty`) lives in controller_cmds; this adds
+`scene` below it. Also the one frame of the synthetic camera that `vision`
+and `pick-place` read when no image is given (`synthetic_frame`).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from app.cli.context import CliContext
+
+FRAME_SEED = 0  # the one frame's sensor noise: the same every run
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    sim = subparsers.choices["sim"]  # made by controller_cmds (sim --pty)
+    below = sim.add_subparsers(dest="sim_command", metavar="WHAT")
+    p = below.add_parser(
+        "scene",
+        help="the simulated world's truth: blocks (world cm) and the synthetic camera's parameters",
+        description="Where every block of a fresh simulator stands (the centre of its bottom face, world "
+        "cm) and the synthetic camera's calibration (appendix C.3: beta, theta, T_x, T_y, the principal "
+        "point, the image size), so a calibration can be checked against the truth.",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=run_scene)
+
+
+def simulated_view(config, simulator):
+    from vision.sim_view import SimulatedView
+
+    return SimulatedView(simulator, config)
+
+
+def synthetic_frame(config, simulator=None):
+    """(image, view): one frame of the synthetic camera over `simulator` (a fresh one at its start)."""
+    from rhino.sim import create_simulator, forget_simulator
+    from vision.sources import SyntheticCamera
+
+    own = simulator is None
+    sim = create_simulator(config, clock="fast") if own else simulator
+    try:
+        view = simulated_view(config, sim)
+        image = SyntheticCamera(view.scene, seed=FRAME_SEED).read().image
+    finally:
+        if own:
+            forget_simulator(sim.name)
+    return image, view
+
+
+def scene_payload(truth, camera) -> dict:
+    """The JSON of `sim scene`: blocks (id, world_cm) and the camera (appendix C.3 names)."""
+    return {
+        "blocks": [{"id": b.block_id, "world_cm": [round(float(v), 6) for v in b.position_world_cm]}
+                   for b in truth.blocks],
+        "camera": {
+            "beta_px_per_cm": camera.beta_px_per_cm,
+            "theta_deg": camera.theta_deg,
+            "tx_cm": round(camera.tx_cm, 6),
+            "ty_cm": round(camera.ty_cm, 6),
+            "origin_rc": [camera.origin_row_px, camera.origin_col_px],
+            "rows_px": camera.rows_px,
+            "cols_px": camera.cols_px,
+        },
+    }
+
+
+def run_scene(args: argparse.Namespace, ctx: CliContext) -> int:
+    from rhino.sim import create_simulator, forget_simulator
+
+    sim = create_simulator(ctx.config, clock="fast")
+    try:
+        payload = scene_payload(sim.ground_truth(), simulated_view(ctx.config, sim).camera)
+    finally:
+        forget_simulator(sim.name)
+    cam = payload["camera"]
+    lines = ["blocks (centre of the bottom face, world cm):"]
+    lines += [f"  {b['id']:10} ({b['world_cm'][0]:7.2f}, {b['world_cm'][1]:7.2f}, {b['world_cm'][2]:6.2f})"
+              for b in payload["blocks"]]
+    lines += [
+        f"camera: {cam['rows_px']}x{cam['cols_px']} pixels, looking straight down (appendix C.3)",
+        f"  beta = {cam['beta_px_per_cm']} px/cm, theta = {cam['theta_deg']} deg, "
+        f"T_x = {cam['tx_cm']:.4f} cm, T_y = {cam['ty_cm']:.4f} cm, "
+        f"(O_r, O_c) = ({cam['origin_rc'][0]}, {cam['origin_rc'][1]})",
+    ]
+    return ctx.emit(payload, "\n".join(lines))
