@@ -42,6 +42,7 @@ from rhino.topics.messages import (
     SimBlock,
     SimWorld,
     TableCalibration,
+    TableHomography,
     ToolPose,
     VisionObjects,
 )
@@ -196,6 +197,14 @@ def _intrinsics_back(d: dict) -> CameraIntrinsics:
     )
 
 
+def _homography(m: TableHomography, t: dict) -> dict:
+    return {"timestamp": t, "h": list(m.h), "rms_cm": m.rms_cm, "block_top_cm": m.block_top_cm}
+
+
+def _homography_back(d: dict) -> TableHomography:
+    return TableHomography(_floats(d["h"]), float(d.get("rms_cm", 0.0)), float(d.get("block_top_cm", 0.0)))
+
+
 def _encoders(m: EncoderState, t: dict) -> dict:
     return {"timestamp": t, "error": m.error, "motors": [vars(mm).copy() for mm in m.motors]}
 
@@ -288,6 +297,7 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "rhino.PendantEvent": _flat(PendantEvent),
     "rhino.ProgramRun": _flat(ProgramRun),
     "rhino.TableCalibration": _flat(TableCalibration),
+    "rhino.TableHomography": (_homography, _homography_back),
 }
 
 IMAGE_SCHEMA = "foxglove.CompressedImage"

@@ -265,6 +265,16 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "ty_cm": _NUMBER,
         },
     ),
+    "rhino.TableHomography": _obj(
+        "rhino.TableHomography",
+        "Lab 6 pixel -> table homography: [x_w, y_w, 1] ~ H [row, col, 1], cm on the block-top plane",
+        {
+            "timestamp": _TIME,
+            "h": _numbers(9),
+            "rms_cm": _NUMBER,
+            "block_top_cm": _NUMBER,
+        },
+    ),
 }
 
 

@@ -19,6 +19,7 @@ from rhino.topics.bus import (
     PROGRAM,
     SIM_WORLD,
     TABLE_CALIBRATION,
+    TABLE_HOMOGRAPHY,
     TF,
     TOOL_POSE,
     VISION_OBJECTS,
@@ -38,6 +39,7 @@ from rhino.topics.messages import (
     SimBlock,
     SimWorld,
     TableCalibration,
+    TableHomography,
     VisionObjects,
     as_plain,
 )
@@ -93,6 +95,7 @@ def sample_messages() -> dict[str, object]:
             threshold=97,
         ),
         TABLE_CALIBRATION: TableCalibration(240.0, 320.0, 7.5, 1.5, 12.0, -4.0),
+        TABLE_HOMOGRAPHY: TableHomography((0.07, 0.004, -14.2, -0.004, 0.07, -21.9, 1e-5, -2e-6, 1.0), 0.12, 3.8),
         LOG: LogLine("soft home reached", "warning", "controller", "rhino/controller/mark3.py", 120),
     }
 

@@ -37,6 +37,7 @@ from rhino.topics.messages import (
     ProgramRun,
     SimWorld,
     TableCalibration,
+    TableHomography,
     ToolPose,
     VisionObjects,
 )
@@ -70,6 +71,7 @@ CAMERA_IMAGE = "/camera/image/compressed"
 CAMERA_CALIBRATION = "/camera/calibration"
 VISION_OBJECTS = "/vision/objects"
 TABLE_CALIBRATION = "/vision/table_calibration"
+TABLE_HOMOGRAPHY = "/vision/table_homography"
 LOG = "/log"
 
 TOPICS: tuple[Topic, ...] = (
@@ -85,6 +87,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(CAMERA_CALIBRATION, CameraIntrinsics, "foxglove.CameraCalibration", "camera intrinsics"),
     Topic(VISION_OBJECTS, VisionObjects, "rhino.VisionObjects", "objects found in a frame (labs 5-6)"),
     Topic(TABLE_CALIBRATION, TableCalibration, "rhino.TableCalibration", "pixel -> table calibration (lab 6)"),
+    Topic(TABLE_HOMOGRAPHY, TableHomography, "rhino.TableHomography", "pixel -> table homography (lab 6)"),
     Topic(LOG, LogLine, "foxglove.Log", "log lines"),
 )
 

@@ -310,6 +310,19 @@ class TableCalibration:
 
 
 @dataclass(frozen=True)
+class TableHomography:
+    """`/vision/table_homography`: a pixel -> table homography, when the lab model does not fit.
+
+    `h` is the 3x3 matrix, row-major, with [x_w, y_w, 1] ~ H [row, col, 1] (cm
+    on the plane at `block_top_cm`); `rms_cm` the RMS residual of its points.
+    """
+
+    h: tuple[float, ...]
+    rms_cm: float = 0.0
+    block_top_cm: float = 0.0
+
+
+@dataclass(frozen=True)
 class CameraIntrinsics:
     """`/camera/calibration`: pinhole intrinsics, OpenCV's model (foxglove.CameraCalibration).
 
