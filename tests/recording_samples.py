@@ -16,6 +16,8 @@ from rhino.topics.bus import (
     JOINT_STATES,
     LOG,
     PENDANT,
+    PICK_PLACE_OUTCOME,
+    PICK_PLACE_REQUEST,
     PROGRAM,
     SIM_WORLD,
     TABLE_CALIBRATION,
@@ -35,6 +37,8 @@ from rhino.topics.messages import (
     LogLine,
     MotorStatus,
     PendantEvent,
+    PickPlaceOutcome,
+    PickPlaceRequest,
     ProgramRun,
     SimBlock,
     SimWorld,
@@ -96,6 +100,10 @@ def sample_messages() -> dict[str, object]:
         ),
         TABLE_CALIBRATION: TableCalibration(240.0, 320.0, 7.5, 1.5, 12.0, -4.0),
         TABLE_HOMOGRAPHY: TableHomography((0.07, 0.004, -14.2, -0.004, 0.07, -21.9, 1e-5, -2e-6, 1.0), 0.12, 3.8),
+        PICK_PLACE_REQUEST: PickPlaceRequest("place", 35.5, 12.25, 300.0, 410.5, None,
+                                             ((30.0, -8.0), (41.0, -4.0)), 1),
+        PICK_PLACE_OUTCOME: PickPlaceOutcome("place", True, "placed at (35.5, 12.25) cm", (35.48, 12.3, 0.0),
+                                             "done"),
         LOG: LogLine("soft home reached", "warning", "controller", "rhino/controller/mark3.py", 120),
     }
 
