@@ -21,6 +21,7 @@ from rhino.topics.bus import (
     PROGRAM,
     SIM_WORLD,
     TABLE_CALIBRATION,
+    TABLE_HOMOGRAPHY,
     TF,
     TOOL_POSE,
     VISION_OBJECTS,
@@ -42,6 +43,7 @@ from rhino.topics.messages import (
     SimBlock,
     SimWorld,
     TableCalibration,
+    TableHomography,
     VisionObjects,
     as_plain,
 )
@@ -97,6 +99,7 @@ def sample_messages() -> dict[str, object]:
             threshold=97,
         ),
         TABLE_CALIBRATION: TableCalibration(240.0, 320.0, 7.5, 1.5, 12.0, -4.0),
+        TABLE_HOMOGRAPHY: TableHomography((0.07, 0.004, -14.2, -0.004, 0.07, -21.9, 1e-5, -2e-6, 1.0), 0.12, 3.8),
         PICK_PLACE_REQUEST: PickPlaceRequest("place", 35.5, 12.25, 300.0, 410.5, None,
                                              ((30.0, -8.0), (41.0, -4.0)), 1),
         PICK_PLACE_OUTCOME: PickPlaceOutcome("place", True, "placed at (35.5, 12.25) cm", (35.48, 12.3, 0.0),
