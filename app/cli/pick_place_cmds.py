@@ -99,6 +99,20 @@ def _object_under(result, rc: tuple[float, float]):
     return min(inside, key=lambda o: math.hypot(o.centroid_rc[0] - r, o.centroid_rc[1] - c)) if inside else None
 
 
+def _footprint_cm2(cal, obj) -> float:
+    """An object's area on the block-top plane (cm^2), through the calibration's local scale."""
+    r, c = obj.centroid_rc
+    x0, y0 = _world(cal, (r, c))
+    x1, y1 = _world(cal, (r + 1.0, c))
+    x2, y2 = _world(cal, (r, c + 1.0))
+    return obj.area_px * abs((x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0))
+
+
+def _is_block(cal, obj) -> bool:
+    """A block's top, not the gripper seen from above or a speck: at least half a block's face."""
+    return _footprint_cm2(cal, obj) >= 0.5 * cal.block_top_cm ** 2
+
+
 def _world(cal, rc) -> tuple[float, float]:
     x, y = cal.image_to_world(float(rc[0]), float(rc[1]))
     return (float(x), float(y))
@@ -136,7 +150,12 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         _inside("the --pick", args.pick, image.shape)
         _inside("the --place", args.place, image.shape)
         target = _object_under(result, args.pick)
-        others = [o for o in result.objects if target is None or o.id != target.id]
+        blocks = [o for o in result.objects if _is_block(cal, o)]
+        if target is not None and not _is_block(cal, target):
+            raise CliError(f"pick-place: pick refused: the object at pixel ({args.pick[0]:g}, {args.pick[1]:g}) is "
+                           f"not a block ({_footprint_cm2(cal, target):.1f} cm^2 seen from above; a block's top is "
+                           f"{cal.block_top_cm ** 2:.1f} cm^2; the gripper shows too); nothing was moved")
+        others = [o for o in blocks if target is None or o.id != target.id]
         occupied = tuple(_world(cal, o.centroid_rc) for o in others)
         pick_rc = target.centroid_rc if target is not None else args.pick
         pick_xy = _world(cal, pick_rc)
