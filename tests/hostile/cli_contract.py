@@ -162,7 +162,22 @@ def make_hostile_folder(folder: Path) -> Path:
     (folder / "big_header.png").write_bytes(_png_header_only(20000, 20000))
     (folder / "program.toml").write_text("not = [valid\n")
     _mcap_files(folder)
+    _calibration(folder)
     return folder
+
+
+def _calibration(folder: Path) -> None:
+    """`calibration.toml`: the simulator's camera exactly (pick-place cases need a good one)."""
+    from rhino.config import load_default_config
+    from vision.calibration.file import new_calibration, save_calibration
+    from vision.calibration.world import fit_lab_model
+    from vision.sim_view import table_camera
+
+    camera = table_camera(load_default_config().scene)
+    world = [(30.0, -8.0), (41.0, -4.0), (28.0, 30.0), (35.0, 11.0)]
+    pixels = [tuple(float(v) for v in camera.world_to_image(x, y)) for x, y in world]
+    fit = fit_lab_model(pixels, world, camera.rows_px, camera.cols_px)
+    save_calibration(new_calibration(fit, camera.rows_px, camera.cols_px, 3.8), folder / "calibration.toml")
 
 
 def snapshot(folder: Path) -> dict[str, str]:
