@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from app.cli import (
+    calibrate_cmds,
     controller_cmds,
     hanoi_cmds,
     kinematics_cmds,
@@ -25,7 +26,9 @@ from app.cli.context import EXIT_FAILED, CliContext, CliError
 from rhino.about import APP_NAME, app_version
 
 # Each module adds its subcommands; a new feature adds a module here.
-COMMAND_MODULES = [kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, recording_cmds]
+COMMAND_MODULES = [
+    kinematics_cmds, model_cmds, controller_cmds, hanoi_cmds, vision_cmds, calibrate_cmds, recording_cmds,
+]
 
 
 class UsageError(Exception):

@@ -58,6 +58,9 @@ COLLINEAR_TOLERANCE = 1e-3
 # this fraction of the lab's and the gain is at least LAB_FAILS_GAIN_CM.
 LAB_FAILS_RATIO = 0.5
 LAB_FAILS_GAIN_CM = 0.2
+# WorldFit.worst_stands_out: the worst residual is a suspect, not noise.
+STANDS_OUT_CM = 0.3
+STANDS_OUT_RATIO = 3.0
 
 Points = Sequence[Sequence[float]]
 
@@ -95,6 +98,17 @@ class WorldFit:
     def _h(self) -> np.ndarray:
         return np.asarray(self.homography, dtype=float).reshape(3, 3)
 
+    @property
+    def worst_stands_out(self) -> bool:
+        """True when the worst point is off by more than 0.3 cm and 3 times the others' RMS:
+        most likely a mistyped or mismeasured coordinate rather than noise."""
+        res = np.asarray(self.residuals_cm)
+        if res.size < 3:
+            return False
+        worst = res[self.worst_index]
+        others = np.delete(res, self.worst_index)
+        return bool(worst > STANDS_OUT_CM and worst > STANDS_OUT_RATIO * np.sqrt(np.mean(others**2)))
+
     def with_residuals(self) -> WorldFit:
         """The same map with residuals, RMS and worst point recomputed from its points."""
         return _finish(self.model, self.camera, self.homography, self.pixels_rc, self.world_cm)
@@ -120,13 +134,17 @@ def _apply_homography(h: np.ndarray, a, b) -> tuple:
     return (float(u), float(v)) if scalar else (u, v)
 
 
-def check_correspondences(pixels_rc: Points, world_cm: Points, needed: int, model: str) -> tuple[np.ndarray, np.ndarray]:
+def check_correspondences(
+    pixels_rc: Points, world_cm: Points, needed: int, model: str, labels: Sequence[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The points as two (N, 2) float arrays, or CalibrationError saying what is wrong.
+
+    `labels` name the points in messages ("line 3" for a CSV file); "point 1"... by default.
 
     >>> check_correspondences([(1, 2), (1, 2)], [(0, 0), (1, 0)], 2, "the lab model")
     Traceback (most recent call last):
     ...
-    vision.calibration.errors.CalibrationError: points 1 and 2 have the same pixel (row 1, col 2): each point needs its own block position; move one block and measure again
+    vision.calibration.errors.CalibrationError: point 1 and point 2 have the same pixel (row 1, col 2): each point needs its own block position; move one block and measure again
     """
     try:
         p = np.asarray(pixels_rc, dtype=float)
@@ -142,6 +160,7 @@ def check_correspondences(pixels_rc: Points, world_cm: Points, needed: int, mode
         raise CalibrationError(
             f"{len(p)} pixels but {len(w)} world points: each pixel (row, col) needs its world point (x_cm, y_cm)"
         )
+    names = _labels(labels, len(p))
     if len(p) < needed:
         raise CalibrationError(
             f"{len(p)} point{'s' if len(p) != 1 else ''} given; {model} needs at least {needed} "
@@ -151,16 +170,22 @@ def check_correspondences(pixels_rc: Points, world_cm: Points, needed: int, mode
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         if bad.size:
             raise CalibrationError(
-                f"point {bad[0] + 1}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
+                f"{names[bad[0]]}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
             )
     for name, arr, shown in (("pixel", p, "row {:g}, col {:g}"), ("world point", w, "x {:g} cm, y {:g} cm")):
         i, j = _first_duplicate(arr)
         if i >= 0:
             raise CalibrationError(
-                f"points {i + 1} and {j + 1} have the same {name} ({shown.format(*arr[i])}): each point needs "
+                f"{names[i]} and {names[j]} have the same {name} ({shown.format(*arr[i])}): each point needs "
                 f"its own block position; move one block and measure again"
             )
     return p, w
+
+
+def _labels(labels: Sequence[str] | None, n: int) -> list[str]:
+    if labels is not None and len(labels) == n:
+        return [str(x) for x in labels]
+    return [f"point {i + 1}" for i in range(n)]
 
 
 def _first_duplicate(arr: np.ndarray) -> tuple[int, int]:
@@ -195,7 +220,9 @@ def _finish(model, camera, homography, pixels, world) -> WorldFit:
     )
 
 
-def fit_lab_model(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int) -> WorldFit:
+def fit_lab_model(
+    pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int, labels: Sequence[str] | None = None
+) -> WorldFit:
     """Least-squares beta, theta, T_x, T_y of the lab model from N >= 2 correspondences.
 
     (O_r, O_c) = (rows/2, cols/2), as lab 6.4.2 step 3 says. The inverse map of
@@ -213,7 +240,7 @@ def fit_lab_model(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: in
     vision.calibration.errors.CalibrationError: 1 point given; the lab model needs at least 2 (a pixel and its measured world point each)
     """
     check_image_size(rows_px, cols_px)
-    p, w = check_correspondences(pixels_rc, world_cm, LAB_MIN_POINTS, "the lab model")
+    p, w = check_correspondences(pixels_rc, world_cm, LAB_MIN_POINTS, "the lab model", labels)
     o_r, o_c = rows_px / 2, cols_px / 2
     dr, dc = p[:, 0] - o_r, p[:, 1] - o_c
     n = len(p)
@@ -258,7 +285,8 @@ def _spread_ratio(points: np.ndarray) -> float:
     return float(s[1] / s[0]) if s[0] > 0 else 0.0
 
 
-def _check_not_collinear(p: np.ndarray, w: np.ndarray) -> None:
+def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | None) -> None:
+    names = _labels(labels, len(p))
     for name, arr in (("pixels", p), ("world points", w)):
         if _spread_ratio(arr) < COLLINEAR_TOLERANCE:
             raise CalibrationError(
@@ -269,9 +297,9 @@ def _check_not_collinear(p: np.ndarray, w: np.ndarray) -> None:
             for skip in range(4):
                 trio = np.delete(arr, skip, axis=0)
                 if _spread_ratio(trio) < COLLINEAR_TOLERANCE:
-                    nums = ", ".join(str(i + 1) for i in range(4) if i != skip)
+                    trio_names = ", ".join(names[i] for i in range(4) if i != skip)
                     raise CalibrationError(
-                        f"{name} of points {nums} lie on one line: with 4 points a homography needs no 3 "
+                        f"the {name} of {trio_names} lie on one line: with 4 points a homography needs no 3 "
                         f"on a line; move one of them or add more points"
                     )
 
@@ -284,7 +312,7 @@ def _normaliser(points: np.ndarray) -> np.ndarray:
     return np.array([[s, 0, -s * centre[0]], [0, s, -s * centre[1]], [0, 0, 1.0]])
 
 
-def fit_homography(pixels_rc: Points, world_cm: Points) -> WorldFit:
+def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | None = None) -> WorldFit:
     """The homography [x_w, y_w, 1] ~ H [row, col, 1] from N >= 4 points (normalised DLT).
 
     Refuses points all on one line, and with exactly 4 points any 3 on a line.
@@ -296,10 +324,10 @@ def fit_homography(pixels_rc: Points, world_cm: Points) -> WorldFit:
     >>> fit_homography(px[:3] + [(250, 300)], [(0, 0), (0, 40), (30, 0), (15, 20)])
     Traceback (most recent call last):
     ...
-    vision.calibration.errors.CalibrationError: pixels of points 2, 3, 4 lie on one line: with 4 points a homography needs no 3 on a line; move one of them or add more points
+    vision.calibration.errors.CalibrationError: the pixels of point 2, point 3, point 4 lie on one line: with 4 points a homography needs no 3 on a line; move one of them or add more points
     """
-    p, w = check_correspondences(pixels_rc, world_cm, HOMOGRAPHY_MIN_POINTS, "a homography")
-    _check_not_collinear(p, w)
+    p, w = check_correspondences(pixels_rc, world_cm, HOMOGRAPHY_MIN_POINTS, "a homography", labels)
+    _check_not_collinear(p, w, labels)
     tp, tw = _normaliser(p), _normaliser(w)
     pn = p @ tp[:2, :2].T + tp[:2, 2]
     wn = w @ tw[:2, :2].T + tw[:2, 2]
@@ -322,7 +350,9 @@ def fit_homography(pixels_rc: Points, world_cm: Points) -> WorldFit:
     return _finish("homography", None, tuple(float(v) + 0.0 for v in h.reshape(-1)), p, w)
 
 
-def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int) -> ModelComparison:
+def compare_models(
+    pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int, labels: Sequence[str] | None = None
+) -> ModelComparison:
     """The lab model and (with 4 or more points) the homography, and a one-line verdict.
 
     The lab's assumptions fail when the homography fits much better: its RMS
@@ -336,7 +366,7 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
     >>> cmp.lab_assumptions_hold, cmp.verdict
     (True, 'the lab model fits (RMS 0.00 cm, homography 0.00 cm): its assumptions hold for these points')
     """
-    lab = fit_lab_model(pixels_rc, world_cm, rows_px, cols_px)
+    lab = fit_lab_model(pixels_rc, world_cm, rows_px, cols_px, labels)
     n = len(lab.pixels_rc)
     if n < HOMOGRAPHY_MIN_POINTS:
         return ModelComparison(
@@ -345,7 +375,7 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
             f"{HOMOGRAPHY_MIN_POINTS} points, {n} given",
         )
     try:
-        hom = fit_homography(pixels_rc, world_cm)
+        hom = fit_homography(pixels_rc, world_cm, labels)
     except CalibrationError as exc:
         return ModelComparison(lab, None, True, f"lab model only (RMS {fixed(lab.rms_cm)} cm): {exc}")
     both = f"RMS {fixed(lab.rms_cm)} cm, homography {fixed(hom.rms_cm)} cm"
@@ -366,5 +396,5 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
     return ModelComparison(
         lab, hom, True,
         f"both models fit alike ({both}): the error is in the points, not the lab's assumptions; "
-        f"check point {lab.worst_index + 1}, the worst",
+        f"check {_labels(labels, n)[lab.worst_index]}, the worst",
     )
