@@ -84,6 +84,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     vision.add_argument(
         "--force", action="store_true", help="let --out replace a file that exists (never IMAGE)"
     )
+    vision.add_argument(
+        "--calibration", metavar="FILE",
+        help="a calibration file (rhino-lab calibrate world --out): adds each centroid's world (x, y) in cm",
+    )
     vision.add_argument("--json", action="store_true", help="print one JSON object")
     vision.set_defaults(handler=run_vision)
 
@@ -93,6 +97,7 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
     from vision.sources import load_image
 
     out = _check_out(Path(args.out), Path(args.IMAGE), args.force) if args.out else None
+    calibration = _load_calibration(args.calibration) if args.calibration else None
     try:
         image = load_image(args.IMAGE)
         if args.roi is not None:
@@ -103,9 +108,14 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         result = analyze(image, params)
     except RhinoError as exc:
         raise CliError(str(exc)) from None
+    world = _world_points(calibration, result, args.calibration) if calibration is not None else None
     if out is not None:
         _write_image(out, result.annotated())
     rows, cols = result.gray.shape
+    payload = result.to_json()
+    if world is not None:
+        for obj, xy in zip(payload["objects"], world, strict=True):
+            obj["world_cm"] = xy
     lines = [
         f"{args.IMAGE}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
         f" cols {result.roi_rc[1]}..{result.roi_rc[3]}"
@@ -118,15 +128,46 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         + (", chosen automatically)" if result.min_area_auto else ")"),
     ]
     if result.objects:
-        lines.append("  id   area_px   centroid (row, col)    bbox (r0, c0, r1, c1)")
-        for obj in result.objects:
+        lines.append("  id   area_px   centroid (row, col)    bbox (r0, c0, r1, c1)"
+                     + ("    world (x, y) cm" if world is not None else ""))
+        for i, obj in enumerate(result.objects):
             r, c = obj.centroid_rc
             lines.append(
                 f"{obj.id:4}  {obj.area_px:8}   ({r:8.2f}, {c:8.2f})    {obj.bbox_rc}"
+                + (f"    ({world[i][0]:7.2f}, {world[i][1]:7.2f})" if world is not None else "")
             )
+    if calibration is not None:
+        lines.append(f"world: {args.calibration}, on the blocks' top plane (z = {calibration.block_top_cm:g} cm)")
     if args.out:
         lines.append(f"wrote {args.out}")
-    return ctx.emit(result.to_json(), "\n".join(lines))
+    return ctx.emit(payload, "\n".join(lines))
+
+
+def _load_calibration(path: str):
+    from vision.calibration.file import load_calibration
+
+    try:
+        cal = load_calibration(path)
+    except RhinoError as exc:
+        raise CliError(str(exc)) from None
+    if cal.world is None:
+        raise CliError(f"{path}: has no pixel -> world model; make one with rhino-lab calibrate world --out FILE")
+    return cal
+
+
+def _world_points(cal, result, path: str) -> list[list[float]]:
+    """Each object's centroid in world cm (one vectorised map), if the image is the calibrated size."""
+    import numpy as np
+
+    rows, cols = result.gray.shape
+    if (rows, cols) != (cal.rows_px, cal.cols_px):
+        raise CliError(
+            f"{path}: made for {cal.cols_px}x{cal.rows_px} images, this one is {cols}x{rows}; "
+            f"calibrate at this size (rhino-lab calibrate world --image-size {cols}x{rows})"
+        )
+    rc = np.array([obj.centroid_rc for obj in result.objects], dtype=float).reshape(-1, 2)
+    xs, ys = cal.image_to_world(rc[:, 0], rc[:, 1])
+    return [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)]
 
 
 def _check_out(target: Path, image_path: Path, force: bool) -> Path:
