@@ -19,7 +19,7 @@ Both map the plane the points were measured on: the blocks' top (assumption 2).
 >>> fit = fit_lab_model(pixels, world, 480, 640)
 >>> round(fit.camera.beta_px_per_cm, 6), round(fit.camera.theta_deg, 6), fit.rms_cm < 1e-9
 (14.0, 20.0, True)
->>> [round(v, 6) for v in fit.image_to_world(240.0, 320.0)]
+>>> [round(v, 6) + 0.0 for v in fit.image_to_world(240.0, 320.0)]
 [30.0, 0.0]
 """
 
@@ -29,6 +29,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from rhino.numbers import fixed
@@ -111,7 +112,9 @@ class WorldFit:
 
     def with_residuals(self) -> WorldFit:
         """The same map with residuals, RMS and worst point recomputed from its points."""
-        return _finish(self.model, self.camera, self.homography, self.pixels_rc, self.world_cm)
+        p = np.asarray(self.pixels_rc, dtype=float).reshape(-1, 2)
+        w = np.asarray(self.world_cm, dtype=float).reshape(-1, 2)
+        return _finish(self.model, self.camera, self.homography, p, w)
 
 
 @dataclass(frozen=True)
@@ -160,21 +163,23 @@ def check_correspondences(
         raise CalibrationError(
             f"{len(p)} pixels but {len(w)} world points: each pixel (row, col) needs its world point (x_cm, y_cm)"
         )
-    names = _labels(labels, len(p))
     if len(p) < needed:
         raise CalibrationError(
             f"{len(p)} point{'s' if len(p) != 1 else ''} given; {model} needs at least {needed} "
             f"(a pixel and its measured world point each)"
         )
     for name, arr in (("pixel", p), ("world point", w)):
+        if np.isfinite(arr).all():
+            continue
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         if bad.size:
             raise CalibrationError(
-                f"{names[bad[0]]}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
+                f"{_labels(labels, len(p))[bad[0]]}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
             )
     for name, arr, shown in (("pixel", p, "row {:g}, col {:g}"), ("world point", w, "x {:g} cm, y {:g} cm")):
         i, j = _first_duplicate(arr)
         if i >= 0:
+            names = _labels(labels, len(p))
             raise CalibrationError(
                 f"{names[i]} and {names[j]} have the same {name} ({shown.format(*arr[i])}): each point needs "
                 f"its own block position; move one block and measure again"
@@ -190,6 +195,10 @@ def _labels(labels: Sequence[str] | None, n: int) -> list[str]:
 
 def _first_duplicate(arr: np.ndarray) -> tuple[int, int]:
     """Indices (i < j) of the first two equal rows, or (-1, -1)."""
+    # Fast path: each row as one complex number, sorted; equal neighbours mean a duplicate.
+    z = np.sort(np.ascontiguousarray(arr, dtype=float).view(np.complex128).ravel())
+    if not (z[1:] == z[:-1]).any():
+        return (-1, -1)
     order = np.lexsort((arr[:, 1], arr[:, 0]))
     s = arr[order]
     same = np.flatnonzero((s[1:] == s[:-1]).all(axis=1))
@@ -200,22 +209,21 @@ def _first_duplicate(arr: np.ndarray) -> tuple[int, int]:
     return (int(hits[0]), int(hits[1]))
 
 
-def _finish(model, camera, homography, pixels, world) -> WorldFit:
-    p = np.asarray(pixels, dtype=float).reshape(-1, 2)
-    w = np.asarray(world, dtype=float).reshape(-1, 2)
+def _finish(model, camera, homography, p: np.ndarray, w: np.ndarray) -> WorldFit:
+    """The fit with its residuals; `p`, `w` are (N, 2) float arrays."""
     if camera is not None:
         x, y = camera.image_to_world(p[:, 0], p[:, 1])
     else:
         x, y = _apply_homography(np.asarray(homography, dtype=float).reshape(3, 3), p[:, 0], p[:, 1])
-    res = np.hypot(np.asarray(x) - w[:, 0], np.asarray(y) - w[:, 1])
+    res = np.hypot(x - w[:, 0], y - w[:, 1])
     return WorldFit(
         model=model,
         camera=camera,
         homography=homography,
-        pixels_rc=tuple((float(r), float(c)) for r, c in p),
-        world_cm=tuple((float(a), float(b)) for a, b in w),
-        residuals_cm=tuple(float(v) for v in res),
-        rms_cm=float(np.sqrt(np.mean(res**2))) if res.size else 0.0,
+        pixels_rc=tuple(map(tuple, p.tolist())),
+        world_cm=tuple(map(tuple, w.tolist())),
+        residuals_cm=tuple(res.tolist()),
+        rms_cm=math.sqrt(float(res @ res) / res.size) if res.size else 0.0,
         worst_index=int(np.argmax(res)) if res.size else 0,
     )
 
@@ -242,15 +250,19 @@ def fit_lab_model(
     check_image_size(rows_px, cols_px)
     p, w = check_correspondences(pixels_rc, world_cm, LAB_MIN_POINTS, "the lab model", labels)
     o_r, o_c = rows_px / 2, cols_px / 2
-    dr, dc = p[:, 0] - o_r, p[:, 1] - o_c
     n = len(p)
-    a_mat = np.zeros((2 * n, 4))
-    # x_w = a dr + b dc + u ;  y_w = -b dr + a dc + v
-    a_mat[0::2] = np.column_stack((dr, dc, np.ones(n), np.zeros(n)))
-    a_mat[1::2] = np.column_stack((dc, -dr, np.zeros(n), np.ones(n)))
-    rhs = w.reshape(-1)
-    solution, *_ = np.linalg.lstsq(a_mat, rhs, rcond=None)
-    a, b, u, v = (float(t) for t in solution)
+    # x_w = a dr + b dc + u,  y_w = -b dr + a dc + v  (dr = r - O_r, dc = c - O_c). About the
+    # centroids the normal equations decouple: a S = sum(dr x + dc y), b S = sum(dc x - dr y),
+    # S = sum(dr^2 + dc^2): the closed form of this least squares.
+    mean_p, mean_w = p.sum(axis=0) / n, w.sum(axis=0) / n
+    dr, dc = (p - mean_p).T
+    x, y = (w - mean_w).T
+    s = float(dr @ dr + dc @ dc)
+    a = float(dr @ x + dc @ y) / s
+    b = float(dc @ x - dr @ y) / s
+    mr, mc = float(mean_p[0]) - o_r, float(mean_p[1]) - o_c
+    u = float(mean_w[0]) - a * mr - b * mc
+    v = float(mean_w[1]) + b * mr - a * mc
     scale = math.hypot(a, b)  # 1 / beta
     if not scale > 0 or not math.isfinite(scale):
         raise CalibrationError("the points do not fix a scale: the pixels and world points must each be distinct")
@@ -279,14 +291,18 @@ def check_image_size(rows_px: int, cols_px: int) -> None:
 
 
 def _spread_ratio(points: np.ndarray) -> float:
-    """Spread across the best line over the spread along it (0: on one line)."""
-    centred = points - points.mean(axis=0)
-    s = np.linalg.svd(centred, compute_uv=False)
-    return float(s[1] / s[0]) if s[0] > 0 else 0.0
+    """Spread across the best line over the spread along it (0: on one line).
+
+    The square root of the 2x2 scatter matrix's eigenvalue ratio, in closed form.
+    """
+    a, b = (points - points.sum(axis=0) / len(points)).T
+    sxx, syy, sxy = float(a @ a), float(b @ b), float(a @ b)
+    half_gap = math.hypot((sxx - syy) / 2, sxy)
+    big, small = (sxx + syy) / 2 + half_gap, max((sxx + syy) / 2 - half_gap, 0.0)
+    return math.sqrt(small / big) if big > 0 else 0.0
 
 
 def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | None) -> None:
-    names = _labels(labels, len(p))
     for name, arr in (("pixels", p), ("world points", w)):
         if _spread_ratio(arr) < COLLINEAR_TOLERANCE:
             raise CalibrationError(
@@ -297,6 +313,7 @@ def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | N
             for skip in range(4):
                 trio = np.delete(arr, skip, axis=0)
                 if _spread_ratio(trio) < COLLINEAR_TOLERANCE:
+                    names = _labels(labels, len(p))
                     trio_names = ", ".join(names[i] for i in range(4) if i != skip)
                     raise CalibrationError(
                         f"the {name} of {trio_names} lie on one line: with 4 points a homography needs no 3 "
@@ -304,22 +321,14 @@ def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | N
                     )
 
 
-def _normaliser(points: np.ndarray) -> np.ndarray:
-    """Hartley's normalisation: centroid to 0, mean distance sqrt(2)."""
-    centre = points.mean(axis=0)
-    dist = np.sqrt(((points - centre) ** 2).sum(axis=1)).mean()
-    s = math.sqrt(2) / dist
-    return np.array([[s, 0, -s * centre[0]], [0, s, -s * centre[1]], [0, 0, 1.0]])
-
-
 def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | None = None) -> WorldFit:
-    """The homography [x_w, y_w, 1] ~ H [row, col, 1] from N >= 4 points (normalised DLT).
+    """The homography [x_w, y_w, 1] ~ H [row, col, 1] from N >= 4 points (cv2.findHomography, method 0).
 
     Refuses points all on one line, and with exactly 4 points any 3 on a line.
 
     >>> px = [(100, 100), (100, 500), (400, 100), (400, 500)]
     >>> fit = fit_homography(px, [(0, 0), (0, 40), (30, 0), (30, 40)])
-    >>> [round(v, 6) for v in fit.image_to_world(250, 300)], fit.rms_cm < 1e-9
+    >>> [round(v, 6) + 0.0 for v in fit.image_to_world(250, 300)], fit.rms_cm < 1e-9
     ([15.0, 20.0], True)
     >>> fit_homography(px[:3] + [(250, 300)], [(0, 0), (0, 40), (30, 0), (15, 20)])
     Traceback (most recent call last):
@@ -328,21 +337,11 @@ def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | 
     """
     p, w = check_correspondences(pixels_rc, world_cm, HOMOGRAPHY_MIN_POINTS, "a homography", labels)
     _check_not_collinear(p, w, labels)
-    tp, tw = _normaliser(p), _normaliser(w)
-    pn = p @ tp[:2, :2].T + tp[:2, 2]
-    wn = w @ tw[:2, :2].T + tw[:2, 2]
-    n = len(p)
-    one, zero = np.ones(n), np.zeros(n)
-    r, c = pn[:, 0], pn[:, 1]
-    x, y = wn[:, 0], wn[:, 1]
-    a_mat = np.empty((2 * n, 9))
-    a_mat[0::2] = np.column_stack((r, c, one, zero, zero, zero, -x * r, -x * c, -x))
-    a_mat[1::2] = np.column_stack((zero, zero, zero, r, c, one, -y * r, -y * c, -y))
-    _, s, vt = np.linalg.svd(a_mat)
-    if s[-2] < 1e-9 * s[0]:
+    # OpenCV's least squares over all points (method 0: no RANSAC), refined by
+    # Levenberg-Marquardt on the residuals in world cm, the ones reported.
+    h, _ = cv2.findHomography(p, w, 0)
+    if h is None or not np.isfinite(h).all():
         raise CalibrationError("the points do not fix a homography: spread at least 4 of them over the table")
-    hn = vt[-1].reshape(3, 3)
-    h = np.linalg.inv(tw) @ hn @ tp
     if abs(h[2, 2]) > 1e-12 * np.abs(h).max():
         h = h / h[2, 2]
     else:
