@@ -202,8 +202,11 @@ def world_text(fit, labels, rows: int, cols: int, block_top_cm: float, verdict: 
             f"  {labels[i]:>9}  {r:8.2f} {cc:8.2f}  {x:8.2f} {y:8.2f}  {float(xs[i]):8.2f} {float(ys[i]):8.2f}  "
             f"{fit.residuals_cm[i]:6.3f} cm{mark}"
         )
-    worst = fit.residuals_cm[fit.worst_index]
-    lines.append(f"RMS {fit.rms_cm:.3f} cm; worst {labels[fit.worst_index]}: {worst:.3f} cm"
-                 + ("; it stands out: check its coordinates" if fit.worst_stands_out else ""))
+    worst = fit.worst_point()
+    line = f"RMS {fit.rms_cm:.3f} cm; worst {labels[fit.worst_index]}: {fit.residuals_cm[fit.worst_index]:.3f} cm"
+    if worst is not None and worst.stands_out:
+        line += (f"; it stands out: fitted without it, the others agree to {worst.others_rms_cm:.3f} cm RMS "
+                 f"and it is {worst.off_others_cm:.2f} cm off: check its coordinates")
+    lines.append(line)
     lines.append(f"models: {verdict}")
     return "\n".join(lines)

@@ -42,6 +42,7 @@ __all__ = [
     "LAB_MIN_POINTS",
     "HOMOGRAPHY_MIN_POINTS",
     "WorldFit",
+    "WorstPoint",
     "ModelComparison",
     "fit_lab_model",
     "fit_homography",
@@ -59,7 +60,8 @@ COLLINEAR_TOLERANCE = 1e-3
 # this fraction of the lab's and the gain is at least LAB_FAILS_GAIN_CM.
 LAB_FAILS_RATIO = 0.5
 LAB_FAILS_GAIN_CM = 0.2
-# WorldFit.worst_stands_out: the worst residual is a suspect, not noise.
+# WorldFit.worst_point: off the others' fit by this much, and this many times their RMS,
+# the worst point is a suspect, not noise.
 STANDS_OUT_CM = 0.3
 STANDS_OUT_RATIO = 3.0
 
@@ -99,22 +101,49 @@ class WorldFit:
     def _h(self) -> np.ndarray:
         return np.asarray(self.homography, dtype=float).reshape(3, 3)
 
-    @property
-    def worst_stands_out(self) -> bool:
-        """True when the worst point is off by more than 0.3 cm and 3 times the others' RMS:
-        most likely a mistyped or mismeasured coordinate rather than noise."""
-        res = np.asarray(self.residuals_cm)
-        if res.size < 3:
-            return False
-        worst = res[self.worst_index]
-        others = np.delete(res, self.worst_index)
-        return bool(worst > STANDS_OUT_CM and worst > STANDS_OUT_RATIO * np.sqrt(np.mean(others**2)))
+    def worst_point(self) -> WorstPoint | None:
+        """The worst point judged against the others: the fit refitted without it.
+
+        A mistyped coordinate pulls a least-squares fit towards itself, so its own
+        residual understates it; fitted without it, the others agree to their noise
+        and it lies far off. None when too few points remain to judge (the lab
+        model needs 4 points, a homography 6).
+        """
+        n = len(self.pixels_rc)
+        needed = (LAB_MIN_POINTS if self.camera is not None else HOMOGRAPHY_MIN_POINTS) + 2
+        if n < needed:
+            return None
+        i = self.worst_index
+        p = np.delete(np.asarray(self.pixels_rc, dtype=float), i, axis=0)
+        w = np.delete(np.asarray(self.world_cm, dtype=float), i, axis=0)
+        try:
+            if self.camera is not None:
+                others = fit_lab_model(p, w, self.camera.rows_px, self.camera.cols_px)
+            else:
+                others = fit_homography(p, w)
+        except CalibrationError:
+            return None
+        x, y = others.image_to_world(*self.pixels_rc[i])
+        alone = math.hypot(x - self.world_cm[i][0], y - self.world_cm[i][1])
+        stands_out = alone > STANDS_OUT_CM and alone > STANDS_OUT_RATIO * others.rms_cm
+        return WorstPoint(i, self.residuals_cm[i], alone, others.rms_cm, stands_out)
 
     def with_residuals(self) -> WorldFit:
         """The same map with residuals, RMS and worst point recomputed from its points."""
         p = np.asarray(self.pixels_rc, dtype=float).reshape(-1, 2)
         w = np.asarray(self.world_cm, dtype=float).reshape(-1, 2)
         return _finish(self.model, self.camera, self.homography, p, w)
+
+
+@dataclass(frozen=True)
+class WorstPoint:
+    """The worst point of a fit, and how far off it is from the fit of all the others."""
+
+    index: int
+    residual_cm: float  # in the fit of all points
+    off_others_cm: float  # from the fit of the other points
+    others_rms_cm: float  # how well the others agree among themselves
+    stands_out: bool  # most likely a mistyped or mismeasured coordinate, not noise
 
 
 @dataclass(frozen=True)
