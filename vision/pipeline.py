@@ -1,6 +1,6 @@
 """The whole lab 5/6 pipeline on one frame, and the state a live view keeps between frames.
 
-    frame -> grayscale -> histogram (over the ROI) -> Otsu threshold
+    frame -> (undistort) -> grayscale -> histogram (over the ROI) -> Otsu threshold
           -> object mask (+ colour-aware pixels) -> 4-connected labeling
           -> noise elimination -> object table, colours, crosshairs
 
@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.calibration.intrinsics import Intrinsics, undistort
 from vision.color_mode import MIN_CHROMA_DISTANCE, color_object_mask
 from vision.colors import ColorMemory, assign_colors
 from vision.errors import VisionError
@@ -55,6 +56,8 @@ class VisionParams:
     - roi_rc: only this (inclusive) rectangle is searched; None = the frame.
     - color_mode: also find light-coloured blocks (see vision.color_mode).
     - fixed_threshold: a grey threshold set by hand instead of Otsu's.
+    - undistort: the camera's intrinsics: frames are undistorted before anything else (the
+      remap tables are cached per calibration); None leaves them as the lens made them.
     """
 
     engine: Engine = "opencv"
@@ -63,6 +66,7 @@ class VisionParams:
     color_mode: bool = False
     fixed_threshold: int | None = None
     min_chroma_distance: float = MIN_CHROMA_DISTANCE
+    undistort: Intrinsics | None = None
 
     def __post_init__(self) -> None:
         if self.engine not in ENGINES:
@@ -71,6 +75,9 @@ class VisionParams:
             raise VisionError(f"the noise threshold is a pixel count >= 1, not {self.min_area_px}")
         if self.fixed_threshold is not None and not 0 <= self.fixed_threshold <= 255:
             raise VisionError(f"a grey threshold is 0..255, not {self.fixed_threshold}")
+        if self.undistort is not None and not isinstance(self.undistort, Intrinsics):
+            raise VisionError(f"undistort takes the camera's Intrinsics or None, not "
+                              f"{type(self.undistort).__name__}")
 
 
 def resolve_roi(roi_rc: RoiRC | None, shape: tuple[int, ...]) -> RoiRC:
@@ -260,6 +267,8 @@ def analyze(
         image = cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
     elif image.ndim == 3 and image.shape[2] == 1:
         image = image[:, :, 0]
+    if params.undistort is not None:
+        image = undistort(image, params.undistort)
     gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
     r0, c0, r1, c1 = roi

@@ -2,7 +2,8 @@
 
 Frozen dataclasses, filled by hand (see `default_scene`) or, later, from the
 simulated Rhino's world. World coordinates are the robot's world frame in cm
-(z up, the table at z = 0); the camera looks straight down.
+(z up, the table at z = 0); the camera looks straight down, unless a `Lens`
+tilts it or bends its rays (vision.projection draws through it).
 
 The camera follows appendix C.3 of the manual:
 
@@ -93,6 +94,33 @@ class CameraModel:
 
 
 @dataclass(frozen=True)
+class Lens:
+    """The real camera behind the lab model: how far it is, how it is tilted, its lens distortion.
+
+    The camera looks at the point of the block-top plane that the lab model
+    puts at the principal point (O_r, O_c), from `height_cm` away (its height
+    when it looks straight down), its optical axis tilted `tilt_deg` from the
+    vertical about an axis in the plane at `tilt_axis_deg` from the image's row
+    axis (x_c). Its focal length is beta * height_cm, so at the image centre
+    it sees the table at the lab model's scale. `distortion` is OpenCV's
+    k1, k2, p1, p2, k3. The default is the ideal camera of appendix C.3.
+
+    >>> Lens().ideal, Lens(tilt_deg=10.0).ideal
+    (True, False)
+    """
+
+    height_cm: float = 100.0
+    tilt_deg: float = 0.0
+    tilt_axis_deg: float = 0.0
+    distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def ideal(self) -> bool:
+        """Straight down and undistorted: exactly the lab model (appendix C.3)."""
+        return self.tilt_deg == 0 and not any(self.distortion)
+
+
+@dataclass(frozen=True)
 class Block:
     """A square block seen from above, centred at (x, y), with its wooden peg in the middle."""
 
@@ -164,11 +192,17 @@ class Scene:
     table_bgr: Bgr = TABLE_BGR
     light_falloff: float = 0.12
     noise_sigma: float = 2.0
+    lens: Lens = Lens()
 
     def block_centroids_rc(self) -> list[tuple[float, float]]:
-        """Where each block's centre (its peg) lands in the image: the centroid to expect."""
-        return [tuple(float(v) for v in self.camera.world_to_image(b.x_cm, b.y_cm))
-                for b in self.blocks]
+        """Where each block's centre (its peg) lands in the image: the centroid to expect.
+
+        (Through a tilted or distorted lens that is where the peg is seen, near the centroid.)
+        """
+        from vision.projection import Projection  # projection builds on this module
+
+        view = Projection(self.camera, self.lens)
+        return [tuple(float(v) for v in view.world_to_image(b.x_cm, b.y_cm)) for b in self.blocks]
 
 
 # Light-coloured blocks: their grey value is within a few levels of the board's.

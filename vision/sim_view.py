@@ -30,7 +30,9 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 
-from rhino.config.sections import SceneConfig
+from rhino.config.sections import CameraConfig, SceneConfig
+from vision.calibration.intrinsics import Intrinsics
+from vision.projection import Projection
 from vision.scene import (
     LIGHT_PINK_BGR,
     PALE_YELLOW_BGR,
@@ -38,6 +40,7 @@ from vision.scene import (
     Block,
     CameraModel,
     Gripper,
+    Lens,
     Pegboard,
     Scene,
 )
@@ -57,7 +60,7 @@ COLOUR_BGR: dict[str, Bgr] = {
 }
 UNKNOWN_BGR: Bgr = (128, 128, 128)
 
-SIM_THETA_DEG = 2.0  # a small, known tilt of the camera about the vertical
+SIM_THETA_DEG = CameraConfig().theta_deg  # a small, known turn of the camera about the vertical
 SIM_MARGIN_CM = 6.0  # camera: view this far beyond the blocks and bases, on every side
 BOARD_MARGIN_CM = 3.5  # the pegboard reaches this far beyond them: the table shows around it
 
@@ -134,6 +137,20 @@ def table_board(scene: SceneConfig, margin_cm: float = BOARD_MARGIN_CM) -> Pegbo
     )
 
 
+def table_lens(camera: CameraConfig) -> Lens:
+    """The simulated camera's lens and tilt, from the [camera] section of the config.
+
+    >>> table_lens(CameraConfig()).ideal
+    True
+    """
+    return Lens(
+        height_cm=camera.height_cm,
+        tilt_deg=camera.tilt_deg,
+        tilt_axis_deg=camera.tilt_axis_deg,
+        distortion=tuple(float(v) for v in camera.distortion),
+    )
+
+
 def gripper_from_truth(truth, base_xy_cm: Sequence[float] = (0.0, 0.0)) -> GripperTruth:
     """The gripper part of a simulator GroundTruth.
 
@@ -188,21 +205,32 @@ def scene_from_truth(
         table_bgr=template.table_bgr,
         light_falloff=template.light_falloff,
         noise_sigma=template.noise_sigma,
+        lens=template.lens,
     )
 
 
 class SimulatedView:
     """The live scene of a simulator: `scene()` reads its ground truth now.
 
-    Pass `view.scene` to `SyntheticCamera` as the scene callable.
+    Pass `view.scene` to `SyntheticCamera` as the scene callable. `camera` is
+    the lab model (appendix C.3) that calibration should find; `projection`
+    the camera as it draws, with the lens and tilt of the config's [camera]
+    section; `intrinsics` its true camera matrix and distortion.
     """
 
     def __init__(self, simulator, config, rows_px: int = 480, cols_px: int = 640) -> None:
         self._simulator = simulator
         self._base_xy = tuple(config.base_origin_cm[:2])
         self._peg_cm = config.scene.peg_diameter_cm
-        self.camera = table_camera(config.scene, rows_px, cols_px)
-        self.base = Scene(camera=self.camera, board=table_board(config.scene))
+        camera_config = getattr(config, "camera", CameraConfig())
+        self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=camera_config.theta_deg)
+        self.projection = Projection(self.camera, table_lens(camera_config))
+        self.base = Scene(camera=self.camera, board=table_board(config.scene), lens=self.projection.lens)
+
+    @property
+    def intrinsics(self) -> Intrinsics:
+        """The true camera matrix and distortion of the simulated camera (what calibration should find)."""
+        return self.projection.intrinsics()
 
     def scene(self) -> Scene:
         truth = self._simulator.ground_truth()
@@ -229,8 +257,9 @@ def board_roi_rc(scene: Scene) -> tuple[int, int, int, int]:
     (97, 46, 383, 594)
     """
     cam, board = scene.camera, scene.board
+    view = Projection(cam, scene.lens)
     corners = [
-        cam.world_to_image(x, y)
+        view.world_to_image(x, y)
         for x in (board.x_min_cm, board.x_max_cm)
         for y in (board.y_min_cm, board.y_max_cm)
     ]

@@ -1,5 +1,9 @@
 """Drawing a `Scene` as the overhead camera would see it: board, holes, blocks, gripper.
 
+Each pixel shows what lies under its centre on the block-top plane, found
+through the scene's lens (vision.projection): the lab model's straight-down
+camera by default, or a tilted camera with lens distortion.
+
 The static picture (everything but the sensor noise) is drawn once per scene
 and cached, so a 10 Hz synthetic camera only pays for the noise. Pixels are
 painted where their centre falls inside a shape (no anti-aliasing), which
@@ -14,25 +18,27 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.projection import Projection, pixel_world_cm
 from vision.scene import PEG_BGR, Block, CameraModel, Gripper, Pegboard, Scene
 from vision.threshold import BgrImage
 
 
-@lru_cache(maxsize=4)
-def _pixel_world_cm(camera: CameraModel) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    rows, cols = np.mgrid[0 : camera.rows_px, 0 : camera.cols_px].astype(np.float64)
-    x, y = camera.image_to_world(rows, cols)
-    x.setflags(write=False)
-    y.setflags(write=False)
-    return x, y
-
-
-def _window(camera: CameraModel, x_cm: float, y_cm: float, radius_cm: float):
+def _window(view: Projection, x_cm: float, y_cm: float, radius_cm: float):
     """The (row, col) slices of the image that can contain a disc around (x, y)."""
-    r, c = camera.world_to_image(x_cm, y_cm)
-    half = radius_cm * camera.beta_px_per_cm + 2
-    r0, r1 = max(0, int(r - half)), min(camera.rows_px, int(r + half) + 1)
-    c0, c1 = max(0, int(c - half)), min(camera.cols_px, int(c + half) + 1)
+    if view.ideal:
+        camera = view.camera
+        r, c = camera.world_to_image(x_cm, y_cm)
+        half = radius_cm * camera.beta_px_per_cm + 2
+        r0, r1 = max(0, int(r - half)), min(camera.rows_px, int(r + half) + 1)
+        c0, c1 = max(0, int(c - half)), min(camera.cols_px, int(c + half) + 1)
+    else:
+        # Through a tilted, distorted lens: the box around the disc's outline, seen.
+        a = np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
+        rows, cols = view.world_to_image(x_cm + radius_cm * np.cos(a), y_cm + radius_cm * np.sin(a))
+        if not (np.isfinite(rows).all() and np.isfinite(cols).all()):
+            return None
+        r0, r1 = max(0, int(rows.min()) - 2), min(view.rows_px, int(rows.max()) + 3)
+        c0, c1 = max(0, int(cols.min()) - 2), min(view.cols_px, int(cols.max()) + 3)
     if r0 >= r1 or c0 >= c1:
         return None
     return slice(r0, r1), slice(c0, c1)
@@ -49,10 +55,10 @@ def _paint(image, gain, win, inside, color) -> None:
         target[inside] = np.clip(lit, 0, 255).astype(np.uint8)
 
 
-def _paint_rect(image, gain, x, y, center_cm, size_cm, angle_deg, color, camera) -> None:
+def _paint_rect(image, gain, x, y, center_cm, size_cm, angle_deg, color, view) -> None:
     """Paint a rectangle (size along, across) rotated by angle about its centre."""
     cx, cy = center_cm
-    win = _window(camera, cx, cy, math.hypot(*size_cm) / 2)
+    win = _window(view, cx, cy, math.hypot(*size_cm) / 2)
     if win is None:
         return
     wx, wy = x[win] - cx, y[win] - cy
@@ -63,26 +69,26 @@ def _paint_rect(image, gain, x, y, center_cm, size_cm, angle_deg, color, camera)
     _paint(image, gain, win, inside, color)
 
 
-def _paint_disc(image, gain, x, y, center_cm, radius_cm, color, camera) -> None:
-    win = _window(camera, center_cm[0], center_cm[1], radius_cm)
+def _paint_disc(image, gain, x, y, center_cm, radius_cm, color, view) -> None:
+    win = _window(view, center_cm[0], center_cm[1], radius_cm)
     if win is None:
         return
     inside = np.hypot(x[win] - center_cm[0], y[win] - center_cm[1]) <= radius_cm
     _paint(image, gain, win, inside, color)
 
 
-def _paint_block(image, gain, x, y, block: Block, camera: CameraModel) -> None:
+def _paint_block(image, gain, x, y, block: Block, view: Projection) -> None:
     center = (block.x_cm, block.y_cm)
     _paint_rect(image, gain, x, y, center, (block.size_cm, block.size_cm), block.yaw_deg,
-                block.color_bgr, camera)
+                block.color_bgr, view)
     if block.peg:
-        _paint_disc(image, gain, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, camera)
+        _paint_disc(image, gain, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, view)
 
 
-def _paint_gripper(image, gain, x, y, g: Gripper, camera: CameraModel) -> None:
+def _paint_gripper(image, gain, x, y, g: Gripper, view: Projection) -> None:
     across, along = g.body_cm
     _paint_rect(image, gain, x, y, (g.x_cm, g.y_cm), (along, across), g.roll_deg, g.color_bgr,
-                camera)
+                view)
     # The fingers stand out either side of the body, across the opening.
     a = math.radians(g.roll_deg)
     for side in (-1, 1):
@@ -90,7 +96,7 @@ def _paint_gripper(image, gain, x, y, g: Gripper, camera: CameraModel) -> None:
         fx = g.x_cm - math.sin(a) * off
         fy = g.y_cm + math.cos(a) * off
         _paint_rect(image, gain, x, y, (fx, fy), (along * 0.4, 0.8), g.roll_deg, (40, 40, 45),
-                    camera)
+                    view)
 
 
 @lru_cache(maxsize=4)
@@ -108,14 +114,15 @@ def _light_gain(camera: CameraModel, falloff: float) -> NDArray[np.float64] | No
 
 @lru_cache(maxsize=4)
 def _lit_board(
-    camera: CameraModel, board: Pegboard, table_bgr: tuple[int, int, int], falloff: float
+    view: Projection, board: Pegboard, table_bgr: tuple[int, int, int], falloff: float
 ) -> BgrImage:
     """Table, board and holes under the lighting gradient: what no block changes (cached).
 
     A moving arm changes the scene every frame; only the blocks and the gripper
     are painted again, so a live synthetic camera stays cheap.
     """
-    x, y = _pixel_world_cm(camera)
+    camera = view.camera
+    x, y = pixel_world_cm(view)
     image = np.empty((camera.rows_px, camera.cols_px, 3), np.uint8)
     image[:] = table_bgr
     on_board = (x >= board.x_min_cm) & (x <= board.x_max_cm) & (y >= board.y_min_cm) & (
@@ -144,14 +151,14 @@ def render_static(scene: Scene) -> BgrImage:
     >>> render_static(default_scene()).shape
     (480, 640, 3)
     """
-    camera = scene.camera
-    x, y = _pixel_world_cm(camera)
-    image = _lit_board(camera, scene.board, scene.table_bgr, scene.light_falloff).copy()
-    gain = _light_gain(camera, scene.light_falloff)
+    view = Projection(scene.camera, scene.lens)
+    x, y = pixel_world_cm(view)
+    image = _lit_board(view, scene.board, scene.table_bgr, scene.light_falloff).copy()
+    gain = _light_gain(scene.camera, scene.light_falloff)
     for block in scene.blocks:
-        _paint_block(image, gain, x, y, block, camera)
+        _paint_block(image, gain, x, y, block, view)
     if scene.gripper is not None:
-        _paint_gripper(image, gain, x, y, scene.gripper, camera)
+        _paint_gripper(image, gain, x, y, scene.gripper, view)
     image.setflags(write=False)
     return image
 

@@ -23,10 +23,11 @@ from rhino.config.robot import (
     load_default_config,
     parse_config,
 )
-from rhino.config.sections import PROTOCOLS, ControllerConfig, SceneConfig, SimConfig
+from rhino.config.sections import PROTOCOLS, CameraConfig, ControllerConfig, SceneConfig, SimConfig
 
 __all__ = [
-    "GRIPPER_MOTORS", "JOINT_COUNT", "JOINT_MOTORS", "MOTOR_LETTERS", "PROTOCOLS", "ControllerConfig",
+    "GRIPPER_MOTORS", "JOINT_COUNT", "JOINT_MOTORS", "MOTOR_LETTERS", "PROTOCOLS", "CameraConfig",
+    "ControllerConfig",
     "GripperConfig", "MotorConfig", "RobotConfig", "SceneConfig", "SimConfig", "TomlReader",
     "default_config_text", "load_config", "load_default_config", "parse_config",
 ]

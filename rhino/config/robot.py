@@ -20,7 +20,7 @@ from pathlib import Path
 
 from rhino.config.motors import GRIPPER_MOTORS, JOINT_COUNT, JOINT_MOTORS
 from rhino.config.reader import TomlReader
-from rhino.config.sections import ControllerConfig, SceneConfig, SimConfig
+from rhino.config.sections import CameraConfig, ControllerConfig, SceneConfig, SimConfig
 from rhino.errors import ConfigError
 from rhino.files import read_text_file
 from rhino.model.dh import DHRow, DHTable
@@ -76,6 +76,7 @@ class RobotConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
 
     def with_dh(self, table: DHTable) -> RobotConfig:
         """The same robot with another DH table and no joint limits.
@@ -105,7 +106,7 @@ class RobotConfig:
         )
 
 
-_TOP_KEYS = ("name", "dh", "joints", "motors", "gripper", "world", "controller", "sim", "scene")
+_TOP_KEYS = ("name", "dh", "joints", "motors", "gripper", "world", "controller", "sim", "scene", "camera")
 _DH_KEYS = ("a_cm", "alpha_deg", "d_cm", "theta_offset_deg")
 _MOTOR_KEYS = ("drives", "follows", "counts_per_deg", "speed_counts_per_s")
 _GRIPPER_KEYS = ("motor", "open_counts", "closed_counts", "speed_counts_per_s")
@@ -265,7 +266,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
     home_deg, limits_deg = _parse_joints(r, data)
     motors = _parse_motors(r, data)
 
-    from rhino.config.sections import parse_controller, parse_scene, parse_sim
+    from rhino.config.sections import parse_camera, parse_controller, parse_scene, parse_sim
     from rhino.model.encoders import coupling_matrix  # the check lives with the maths
 
     try:
@@ -292,6 +293,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
         controller=parse_controller(r, data),
         sim=parse_sim(r, data),
         scene=parse_scene(r, data),
+        camera=parse_camera(r, data),
     )
 
 

@@ -1,4 +1,4 @@
-"""The optional config sections: [controller], [sim] and [scene].
+"""The optional config sections: [controller], [sim], [scene] and [camera].
 
 Each has defaults, so an older robot file without them still loads; a value
 that is there but wrong is an error naming the file and key, like the rest of
@@ -10,6 +10,8 @@ that is there but wrong is an error naming the file and key, like the rest of
 (4, 95)
 >>> cfg.scene.block_size_cm, len(cfg.scene.tower_bases_world_cm)
 (3.8, 3)
+>>> cfg.camera.tilt_deg, cfg.camera.distortion
+(0.0, (0.0, 0.0, 0.0, 0.0, 0.0))
 """
 
 from __future__ import annotations
@@ -75,12 +77,37 @@ class SceneConfig:
     single_colours: tuple[str, ...] = ("yellow", "orange", "purple", "white")
 
 
+@dataclass(frozen=True)
+class CameraConfig:
+    """The simulated overhead camera beyond its lab model (vision.scene.Lens draws it).
+
+    By default it looks straight down through an ideal lens, as appendix C.3
+    assumes. `theta_deg` turns it about the vertical (the lab model's theta);
+    `tilt_deg` tilts its optical axis from the vertical about an axis in the
+    table at `tilt_axis_deg` from the image's row axis, turning about the point
+    it looks at; `height_cm` is its distance from that point (its height above
+    the block tops when straight); `distortion` is OpenCV's k1, k2, p1, p2, k3.
+    """
+
+    height_cm: float = 100.0
+    theta_deg: float = 2.0
+    tilt_deg: float = 0.0
+    tilt_axis_deg: float = 0.0
+    distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 # Upper bounds: a reply timeout of 1e9 s would be a hang, a tower of 1000 blocks
 # 2**1000 moves. Lengths and counts use the ranges every reader shares.
 _SECONDS = Range(0.0, 60.0, "s", "a time", low_open=True)
 _STEP_S = Range(0.0, 1.0, "s", "a time step", low_open=True)
 _POSITIVE_COUNTS = Range(0.0, COUNTS.high, "counts", "a count", low_open=True)
 _FEW = 100  # retries, confirming reads, the Mark IV's count scale
+# A camera over a lab table: 10 cm to 10 m away, tilted less than 60 degrees (more sees the
+# horizon), turned at most half a turn; distortion coefficients of real lenses are well within 5.
+_CAMERA_HEIGHT_CM = Range(10.0, LENGTH_CM.high, "cm", "a height")
+_TILT_DEG = Range(-60.0, 60.0, "deg", "a tilt")
+_TURN_DEG = Range(-180.0, 180.0, "deg", "an angle")
+_DISTORTION = Range(-5.0, 5.0, "", "a distortion coefficient")
 
 
 def _positive(r: TomlReader, table: dict, key: str, path: str, default: float, bounds: Range) -> float:
@@ -184,3 +211,18 @@ def parse_scene(r: TomlReader, data: dict) -> SceneConfig:
     if scene.peg_diameter_cm >= scene.block_size_cm:
         raise r.fail("scene.peg_diameter_cm", "a number smaller than scene.block_size_cm", scene.peg_diameter_cm)
     return scene
+
+
+def parse_camera(r: TomlReader, data: dict) -> CameraConfig:
+    d = CameraConfig()
+    t = _table(r, data, "camera", tuple(d.__dataclass_fields__))
+    distortion = d.distortion
+    if "distortion" in t:
+        distortion = r.numbers(t, "distortion", "camera.distortion", 5, _DISTORTION)
+    return CameraConfig(
+        height_cm=_positive(r, t, "height_cm", "camera.height_cm", d.height_cm, _CAMERA_HEIGHT_CM),
+        theta_deg=_positive(r, t, "theta_deg", "camera.theta_deg", d.theta_deg, _TURN_DEG),
+        tilt_deg=_positive(r, t, "tilt_deg", "camera.tilt_deg", d.tilt_deg, _TILT_DEG),
+        tilt_axis_deg=_positive(r, t, "tilt_axis_deg", "camera.tilt_axis_deg", d.tilt_axis_deg, _TURN_DEG),
+        distortion=distortion,
+    )
