@@ -140,7 +140,8 @@ class SyntheticCamera:
     """The simulated world's overhead camera: renders a scene with fresh noise each frame.
 
     `scene` is a Scene or a callable returning the current one (the simulator's
-    world, later). Frames are stamped on `clock_ns` (monotonic by default).
+    world), or anything else that draws itself with `render(rng)`, such as the
+    intrinsics wizard's `vision.calibration.chessboard.ChessboardScene`. Frames are stamped on `clock_ns` (monotonic by default).
     `read()` renders at once; the caller paces it at `rate_hz` (a timer in the
     app), so tests never sleep.
 
@@ -171,8 +172,9 @@ class SyntheticCamera:
         self._scene = scene
 
     def read(self) -> Frame:
-        frame = Frame(render_scene(self.scene, self._rng), self._clock_ns(), self._index,
-                      self.description)
+        scene = self.scene
+        image = scene.render(self._rng) if hasattr(scene, "render") else render_scene(scene, self._rng)
+        frame = Frame(image, self._clock_ns(), self._index, self.description)
         self._index += 1
         return frame
 
