@@ -75,6 +75,14 @@ CASES: list[tuple[list[str], str]] = [
     (["hanoi", "--from", "1", "--to", "1"], "the same base twice"),
     (["hanoi", "--from", "1", "--to", "3", "--blocks", "0", "--json"], "no blocks"),
     (["hanoi", "--from", "1", "--to", "3", "--bases", "{d}/program.toml"], "bases that do not parse"),
+    # calibrate camera (issue 12)
+    (["calibrate", "camera", "{d}/good_dh.txt"], "a text file as a chessboard photo"),
+    (["calibrate", "camera", "{d}/noise.png", "{d}/fifo", "{d}/adir", "{d}/huge_header.png", "--json"],
+     "nothing but bad images"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--board", "1x6"], "a board of one column"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--square-mm", "-3", "--json"], "a negative square"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--square-mm", "1e999"], "an infinite square"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--out", "{d}/adir"], "--out a directory"),
 ]
 
 

@@ -180,7 +180,7 @@ def test_the_calibration_message_round_trips():
     "kwargs, message",
     [
         ({"camera_matrix": (1.0,) * 8}, "8 camera-matrix and 5 distortion numbers"),
-        ({"distortion": (0.0,) * 4}, "9 camera-matrix and 4 distortion numbers"),
+        ({"distortion": (0.0,) * 3}, "9 camera-matrix and 3 distortion numbers"),
         ({"camera_matrix": (float("inf"),) + (0.0,) * 8}, "must be finite"),
         ({"camera_matrix": (-5.0, 0, 1, 0, 5.0, 1, 0, 0, 1)}, "focal lengths fx = -5"),
     ],

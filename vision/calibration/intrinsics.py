@@ -55,6 +55,7 @@ _BOARD = re.compile(r"\s*(\d{1,3})\s*[xX]\s*(\d{1,3})\s*", re.ASCII)
 SUBPIX_WINDOW = (5, 5)
 SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.1)
 NO_DISTORTION = (0.0, 0.0, 0.0, 0.0, 0.0)
+DISTORTION_LENGTHS = (4, 5, 8, 12, 14)  # the coefficient counts OpenCV's distortion models take
 SAME_POSE_PX = 1.0  # views whose corners all lie this close to another view's show the same pose
 
 CornerSet = NDArray[np.float32]
@@ -147,10 +148,11 @@ class Intrinsics:
     rms_px: float = 0.0
 
     def __post_init__(self) -> None:
-        if len(self.camera_matrix) != 9 or len(self.distortion) != 5:
+        if len(self.camera_matrix) != 9 or len(self.distortion) not in DISTORTION_LENGTHS:
             raise CalibrationError(
                 f"intrinsics: {len(self.camera_matrix)} camera-matrix and {len(self.distortion)} distortion "
-                "numbers; expected 9 (3x3, row-major) and 5 (k1, k2, p1, p2, k3)"
+                "numbers; expected 9 (3x3, row-major) and 5 (k1, k2, p1, p2, k3; OpenCV also takes 4, 8, "
+                "12 or 14)"
             )
         if not all(math.isfinite(v) for v in (*self.camera_matrix, *self.distortion)):
             raise CalibrationError("intrinsics: the camera matrix and distortion must be finite numbers")
@@ -194,7 +196,8 @@ class Intrinsics:
         return np.array(self.distortion, np.float64)
 
     def to_message(self, frame_id: str = "camera") -> CameraIntrinsics:
-        """The `/camera/calibration` message (foxglove.CameraCalibration, plumb_bob).
+        """The `/camera/calibration` message (foxglove.CameraCalibration: plumb_bob, or
+        rational_polynomial for more than five coefficients).
 
         The frames are undistorted in place with the same matrix, so P = [K | 0] and R = I.
 
@@ -204,20 +207,21 @@ class Intrinsics:
         """
         k = tuple(float(v) for v in self.camera_matrix)
         p = (*k[0:3], 0.0, *k[3:6], 0.0, *k[6:9], 0.0)
+        model = "plumb_bob" if len(self.distortion) <= 5 else "rational_polynomial"
         return CameraIntrinsics(width=self.cols_px, height=self.rows_px, k=k, d=tuple(self.distortion),
-                                p=p, frame_id=frame_id)
+                                distortion_model=model, p=p, frame_id=frame_id)
 
     @classmethod
     def from_message(cls, message: CameraIntrinsics, rms_px: float = 0.0) -> Intrinsics:
-        """The inverse of `to_message` (plumb_bob only).
+        """The inverse of `to_message`.
 
         >>> cam = Intrinsics.pinhole(400.0, 640, 480, (-0.2, 0.05, 0.0, 0.0, 0.0))
         >>> Intrinsics.from_message(cam.to_message()) == cam
         True
         """
-        if message.distortion_model != "plumb_bob":
+        if message.distortion_model not in ("plumb_bob", "rational_polynomial"):
             raise CalibrationError(f"intrinsics: distortion model {clip(message.distortion_model)!r}; "
-                                   "expected plumb_bob (k1, k2, p1, p2, k3)")
+                                   "expected plumb_bob (k1, k2, p1, p2, k3) or rational_polynomial")
         return cls(message.width, message.height, tuple(message.k), tuple(message.d), rms_px)
 
 
@@ -351,7 +355,7 @@ def calibrate_intrinsics(
     except cv2.error as exc:
         raise CalibrationError(f"calibration failed: {str(exc).strip().splitlines()[-1]}; use views of "
                                "the board in different poses") from None
-    numbers = (*matrix.ravel(), *dist.ravel()[:5])
+    numbers = (*matrix.ravel(), *dist.ravel())
     if not all(math.isfinite(v) for v in numbers) or matrix[0, 0] <= 0 or matrix[1, 1] <= 0:
         raise CalibrationError("calibration found no camera that fits these views; use views of the board "
                                "in different poses (tilted by 20 degrees or more)")
