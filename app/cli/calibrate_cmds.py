@@ -12,6 +12,7 @@ import argparse
 import re
 from pathlib import Path
 
+from app.cli.calibrate_camera import add_camera_parser
 from app.cli.context import CliContext, CliError
 from rhino.errors import RhinoError
 
@@ -47,17 +48,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "calibrate",
         help="lab 6's calibrations: pixels -> world on the table, the camera's intrinsics",
         description="Lab 6 calibrations. `world`: the lab's model (appendix C.3) or a homography "
-        "from measured (row, col) <-> (x_cm, y_cm) pairs.",
+        "from measured (row, col) <-> (x_cm, y_cm) pairs; `camera`: the lens (camera matrix and "
+        "distortion) from chessboard photographs.",
     )
     sub = calibrate.add_subparsers(dest="calibrate_command", metavar="WHAT", required=True)
     _register_world(sub)
-    # `calibrate camera` (the intrinsics) lives in app/cli/calibrate_camera.py, another part of
-    # issue 12: its `add_camera_parser(sub)` adds it to this group once that module is in the tree.
-    import importlib
-    import importlib.util
-
-    if importlib.util.find_spec("app.cli.calibrate_camera") is not None:
-        importlib.import_module("app.cli.calibrate_camera").add_camera_parser(sub)
+    add_camera_parser(sub)
 
 
 def _register_world(sub: argparse._SubParsersAction) -> None:
