@@ -215,15 +215,19 @@ class SimulatedView:
     Pass `view.scene` to `SyntheticCamera` as the scene callable. `camera` is
     the lab model (appendix C.3) that calibration should find; `projection`
     the camera as it draws, with the lens and tilt of the config's [camera]
-    section; `intrinsics` its true camera matrix and distortion.
+    section; `intrinsics` its true camera matrix and distortion. `theta_deg`
+    (default: the config's) turns the camera about the vertical (the automatic
+    calibration's tests turn it by 10-30 degrees).
     """
 
-    def __init__(self, simulator, config, rows_px: int = 480, cols_px: int = 640) -> None:
+    def __init__(self, simulator, config, rows_px: int = 480, cols_px: int = 640,
+                 theta_deg: float | None = None) -> None:
         self._simulator = simulator
         self._base_xy = tuple(config.base_origin_cm[:2])
         self._peg_cm = config.scene.peg_diameter_cm
         camera_config = getattr(config, "camera", CameraConfig())
-        self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=camera_config.theta_deg)
+        theta = camera_config.theta_deg if theta_deg is None else theta_deg
+        self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=theta)
         self.projection = Projection(self.camera, table_lens(camera_config))
         self.base = Scene(camera=self.camera, board=table_board(config.scene), lens=self.projection.lens)
 
