@@ -42,6 +42,23 @@ def image_size(text: str) -> tuple[int, int]:
     )
 
 
+def height_cm(text: str) -> float:
+    """A height in cm for --block-top-cm: a plain decimal from 0 to the length limit.
+
+    >>> height_cm("3.8"), height_cm("0")
+    (3.8, 0.0)
+    """
+    from rhino.numbers import LENGTH_LIMIT_CM, parse_decimal
+
+    try:
+        value = parse_decimal(text, "--block-top-cm")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--block-top-cm: ")) from None
+    if not 0.0 <= value <= LENGTH_LIMIT_CM:
+        raise argparse.ArgumentTypeError(f"{value:g} cm: expected a height from 0 to {LENGTH_LIMIT_CM:g} cm")
+    return value
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     calibrate = subparsers.add_parser(
         "calibrate",
@@ -79,7 +96,7 @@ def _register_world(sub: argparse._SubParsersAction) -> None:
         help="the lab's model (needs 2 points; default) or a homography (needs 4, camera at any tilt)",
     )
     world.add_argument(
-        "--block-top-cm", type=float, metavar="Z",
+        "--block-top-cm", type=height_cm, metavar="Z",
         help="the height of the plane the points were measured on (default: the config's block size, "
         "the blocks' top: assumption 2)",
     )
@@ -122,7 +139,6 @@ def _kept_intrinsics(target: Path, rows_px: int, cols_px: int):
 
 
 def run_world(args: argparse.Namespace, ctx: CliContext) -> int:
-    from rhino.numbers import LENGTH_LIMIT_CM
     from vision.calibration.file import new_calibration, save_calibration
     from vision.calibration.pairs import read_pairs_csv
     from vision.calibration.world import compare_models, fit_homography
@@ -133,8 +149,6 @@ def run_world(args: argparse.Namespace, ctx: CliContext) -> int:
     if out is not None:
         _check_out(out, pairs_path, args.force)
     top = args.block_top_cm if args.block_top_cm is not None else ctx.config.scene.block_size_cm
-    if not 0.0 <= top <= LENGTH_LIMIT_CM:
-        raise CliError(f"--block-top-cm {top:g}: expected a height from 0 to {LENGTH_LIMIT_CM:g} cm")
     try:
         pairs = read_pairs_csv(pairs_path)
     except RhinoError as exc:

@@ -161,6 +161,15 @@ def make_hostile_folder(folder: Path) -> Path:
     (folder / "huge_header.png").write_bytes(_png_header_only(50000, 50000))
     (folder / "big_header.png").write_bytes(_png_header_only(20000, 20000))
     (folder / "program.toml").write_text("not = [valid\n")
+    good_pairs = "row,col,x_cm,y_cm\n240,320,30,0\n240,460,30,10\n380,320,40,0\n380,460,40,10\n300,400,35,5\n"
+    (folder / "pairs.csv").write_text(good_pairs)
+    (folder / "pairs_bad_number.csv").write_text(good_pairs.replace("30,10", "3O,10", 1))
+    (folder / "pairs_huge_number.csv").write_text(good_pairs.replace("30,10", "1" + "0" * 400 + ",10", 1))
+    (folder / "pairs_no_y.csv").write_text("row,col,x_cm\n240,320,30\n240,460,30\n")
+    (folder / "pairs_same.csv").write_text("row,col,x_cm,y_cm\n240,320,30,0\n240,320,31,0\n")
+    (folder / "pairs_one.csv").write_text("row,col,x_cm,y_cm\n240,320,30,0\n")
+    (folder / "pairs_line.csv").write_text("row,col,x_cm,y_cm\n" + "".join(f"{100 + 10 * i},{50 + 20 * i},{i},{2 * i + 1}\n" for i in range(5)))
+    (folder / "calibration.toml").write_text("format = 1\n")
     _mcap_files(folder)
     return folder
 

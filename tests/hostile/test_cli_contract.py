@@ -75,6 +75,23 @@ CASES: list[tuple[list[str], str]] = [
     (["hanoi", "--from", "1", "--to", "1"], "the same base twice"),
     (["hanoi", "--from", "1", "--to", "3", "--blocks", "0", "--json"], "no blocks"),
     (["hanoi", "--from", "1", "--to", "3", "--bases", "{d}/program.toml"], "bases that do not parse"),
+    # lab 6 calibration (issue 12)
+    (["calibrate", "world", "--pairs", "{d}/pairs_bad_number.csv"], "a pairs CSV with a bad number"),
+    (["calibrate", "world", "--pairs", "{d}/pairs_huge_number.csv", "--json"], "a 400-digit coordinate"),
+    (["calibrate", "world", "--pairs", "{d}/pairs_no_y.csv", "--json"], "a pairs CSV without y_cm"),
+    (["calibrate", "world", "--pairs", "{d}/pairs_same.csv"], "two identical pixels"),
+    (["calibrate", "world", "--pairs", "{d}/pairs_one.csv", "--json"], "fewer than 2 points"),
+    (["calibrate", "world", "--pairs", "{d}/pairs_line.csv", "--model", "homography"], "collinear points"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--image-size", "0x480"], "an image size of 0x480"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--image-size", "640x480x3", "--json"], "a bad image size"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--out", "{d}/calibration.toml"], "an --out that exists"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--out", "{d}/pairs.csv", "--force"], "--out is the pairs"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--out", "{d}/adir", "--json"], "--out is a directory"),
+    (["calibrate", "world", "--pairs", "{d}/fifo"], "pairs from a FIFO"),
+    (["calibrate", "world", "--pairs", "{d}/noise.bin", "--json"], "pairs from noise"),
+    (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--block-top-cm", "nan"], "a NaN block top"),
+    (["vision", "{d}/noise.png", "--calibration", "{d}/calibration.toml", "--json"], "a calibration missing keys"),
+    (["vision", "{d}/noise.png", "--calibration", "{d}/fifo"], "a calibration FIFO"),
 ]
 
 

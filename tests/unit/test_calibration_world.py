@@ -157,3 +157,11 @@ def test_five_points_with_three_on_a_line_still_fit():
     world = [(0.0, 0.0), (0.0, 20.0), (0.0, 40.0), (30.0, 0.0), (30.0, 40.0)]
     fit = fit_homography(_tilted(world), world)
     assert fit.rms_cm < 1e-4
+
+
+def test_swapped_world_coordinates_are_called_mirrored_not_a_tilted_camera():
+    cam = CameraModel.looking_at(30.0, 0.0, theta_deg=8.0)
+    swapped = [(y, x) for x, y in GRID]
+    cmp = compare_models(_pixels(cam, GRID), swapped, 480, 640)
+    assert not cmp.lab_assumptions_hold
+    assert "mirrored" in cmp.verdict and "swapped" in cmp.verdict

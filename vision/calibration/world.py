@@ -414,6 +414,16 @@ def compare_models(
             f"add points to compare the models",
         )
     if hom.rms_cm < LAB_FAILS_RATIO * lab.rms_cm and lab.rms_cm - hom.rms_cm >= LAB_FAILS_GAIN_CM:
+        # A homography also fits a mirror image, which no camera makes: a swapped or negated
+        # coordinate (the lab's rows grow with x_c, columns with y_c).
+        mirrored = np.asarray(lab.world_cm) * (1.0, -1.0)
+        flipped = fit_lab_model(lab.pixels_rc, mirrored, rows_px, cols_px)
+        if flipped.rms_cm < LAB_FAILS_RATIO * lab.rms_cm and flipped.rms_cm < hom.rms_cm + LAB_FAILS_GAIN_CM:
+            return ModelComparison(
+                lab, hom, False,
+                f"the points look mirrored (lab {both}, mirrored {fixed(flipped.rms_cm)} cm): x_cm and y_cm "
+                f"swapped, or one of them negated? Rows grow with x_c, columns with y_c (appendix C.3)",
+            )
         return ModelComparison(
             lab, hom, False,
             f"the lab's assumptions fail (lab {both}): the camera does not look straight down or its "
