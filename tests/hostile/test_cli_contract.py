@@ -92,6 +92,14 @@ CASES: list[tuple[list[str], str]] = [
     (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--block-top-cm", "nan"], "a NaN block top"),
     (["vision", "{d}/noise.png", "--calibration", "{d}/calibration.toml", "--json"], "a calibration missing keys"),
     (["vision", "{d}/noise.png", "--calibration", "{d}/fifo"], "a calibration FIFO"),
+    # calibrate camera (issue 12)
+    (["calibrate", "camera", "{d}/good_dh.txt"], "a text file as a chessboard photo"),
+    (["calibrate", "camera", "{d}/noise.png", "{d}/fifo", "{d}/adir", "{d}/huge_header.png", "--json"],
+     "nothing but bad images"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--board", "1x6"], "a board of one column"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--square-mm", "-3", "--json"], "a negative square"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--square-mm", "1e999"], "an infinite square"),
+    (["calibrate", "camera", "{d}/good_dh.txt", "--out", "{d}/adir"], "--out a directory"),
 ]
 
 
