@@ -319,21 +319,27 @@ def check_image_size(rows_px: int, cols_px: int) -> None:
             )
 
 
-def _spread_ratio(points: np.ndarray) -> float:
+def _spread_ratio(sxx: float, syy: float, sxy: float) -> float:
     """Spread across the best line over the spread along it (0: on one line).
 
-    The square root of the 2x2 scatter matrix's eigenvalue ratio, in closed form.
+    The square root of the eigenvalue ratio of the scatter matrix [[sxx, sxy], [sxy, syy]].
     """
-    a, b = (points - points.sum(axis=0) / len(points)).T
-    sxx, syy, sxy = float(a @ a), float(b @ b), float(a @ b)
     half_gap = math.hypot((sxx - syy) / 2, sxy)
     big, small = (sxx + syy) / 2 + half_gap, max((sxx + syy) / 2 - half_gap, 0.0)
     return math.sqrt(small / big) if big > 0 else 0.0
 
 
+def _spreads(p: np.ndarray, w: np.ndarray) -> tuple[float, float]:
+    """`_spread_ratio` of the pixels and of the world points, from one 4x4 scatter matrix."""
+    both = np.concatenate((p, w), axis=1)
+    centred = both - both.sum(axis=0) / len(both)
+    s = (centred.T @ centred).tolist()
+    return _spread_ratio(s[0][0], s[1][1], s[0][1]), _spread_ratio(s[2][2], s[3][3], s[2][3])
+
+
 def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | None) -> None:
-    for name, arr in (("pixels", p), ("world points", w)):
-        if _spread_ratio(arr) < COLLINEAR_TOLERANCE:
+    for name, arr, spread in zip(("pixels", "world points"), (p, w), _spreads(p, w), strict=True):
+        if spread < COLLINEAR_TOLERANCE:
             raise CalibrationError(
                 f"all {len(arr)} {name} lie on one line: a homography needs points spread over the "
                 f"table (at least 4, no 3 of 4 on a line); add blocks off that line"
@@ -341,7 +347,7 @@ def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | N
         if len(arr) == HOMOGRAPHY_MIN_POINTS:
             for skip in range(4):
                 trio = np.delete(arr, skip, axis=0)
-                if _spread_ratio(trio) < COLLINEAR_TOLERANCE:
+                if _spreads(trio, trio)[0] < COLLINEAR_TOLERANCE:
                     names = _labels(labels, len(p))
                     trio_names = ", ".join(names[i] for i in range(4) if i != skip)
                     raise CalibrationError(
