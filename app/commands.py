@@ -12,6 +12,7 @@ from pathlib import Path
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
 
+from app import keymap
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.prompt import PromptScreen
@@ -63,6 +64,10 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Reconnect to the controller", "after a lost port", lambda: robot.service.reconnect()),
         ("Start recording", "a new MCAP file", screen.start_recording),
         ("Stop recording", "finish the MCAP file", screen.stop_recording),
+        ("Calibrate the camera to the table (world wizard, lab 6.4.2)", keymap.WORLD_WIZARD_KEY,
+         partial(screen.action_open_wizard, "world")),
+        ("Calibrate the lens (intrinsics wizard, chessboard)", keymap.INTRINSICS_WIZARD_KEY,
+         partial(screen.action_open_wizard, "intrinsics")),
         ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
     ]
 

@@ -43,6 +43,24 @@ VISION_COLOR_KEY = "c"
 VISION_WALK_KEY = "w"
 VISION_FINE_KEY = "f"
 
+# The calibration wizards (lab 6), opened from the main screen or the command palette.
+WORLD_WIZARD_KEY = "ctrl+l"
+INTRINSICS_WIZARD_KEY = "ctrl+b"
+# Inside them. The world wizard keeps the pendant's jog keys (a/z ... g/b, h/n, t), so its
+# own keys stay off them.
+WIZARD_NEXT_KEY = "pagedown"
+WIZARD_BACK_KEY = "pageup"
+WIZARD_SAVE_KEY = "ctrl+s"
+WIZARD_NEW_FRAME_KEY = "u"
+WIZARD_ADD_POINT_KEY = "i"
+WIZARD_RULER_KEY = "r"
+WIZARD_MODEL_KEY = "o"
+WIZARD_AUTO_KEY = "A"
+CAPTURE_KEY = "space"
+CALIBRATE_KEY = "k"
+DROP_VIEW_KEY = "x"
+NEXT_POSE_KEY = "m"
+
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
 
@@ -119,6 +137,23 @@ The panes show the recorded robot; nothing is sent to a robot.
 | click a view | the pixel's (row, col) in the full image and the object there; it also chooses the walk-through crop |
 
 The noise field takes a pixel count or `auto` (enter applies it).
+
+## Calibration wizards (lab 6)
+| key | action |
+| --- | --- |
+| `{WORLD_WIZARD_KEY}` | world calibration wizard: pixels to the table (lab 6.4.2, appendix C.3) |
+| `{INTRINSICS_WIZARD_KEY}` | lens calibration wizard: camera matrix and distortion from a chessboard |
+
+In the world wizard: `{WIZARD_BACK_KEY}` / `{WIZARD_NEXT_KEY}` step back / on; `1` / `2` choose the
+table's block as block 1 / 2 (enter or a click fills the next); `{WIZARD_NEW_FRAME_KEY}` a new camera frame;
+in step 6 `{WIZARD_ADD_POINT_KEY}` (or enter in y_w) adds the typed point, `{WIZARD_RULER_KEY}` the robot as the ruler (the
+gripper's x, y from FK), `delete` removes a point, `{WIZARD_MODEL_KEY}` the model to save, `{WIZARD_AUTO_KEY}` the automatic
+calibration (escape stops it); `{WIZARD_SAVE_KEY}` saves; escape closes. The pendant's jog, grip and slow
+keys work in the wizard too.
+
+In the lens wizard: `{CAPTURE_KEY}` captures a view (PNG), `{NEXT_POSE_KEY}` the simulator's next board pose,
+`{CALIBRATE_KEY}` computes the camera matrix and distortion, `{DROP_VIEW_KEY}` drops the chosen view and refits,
+`{WIZARD_SAVE_KEY}` saves; escape closes.
 
 ## Kinematics (labs 3 and 4)
 Type angles or a target; results update as you type. A message beside the

@@ -37,6 +37,7 @@ from app.program_session import ProgramSession
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import (
+    CalibrationChanged,
     CameraProblem,
     CameraUpdate,
     HanoiStateChanged,
@@ -65,6 +66,8 @@ class MainScreen(Screen[None]):
         Binding("ctrl+left", "replay('back')", "Replay -5 s", show=False),
         Binding("ctrl+right", "replay('forward')", "Replay +5 s", show=False),
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
+        Binding(keymap.WORLD_WIZARD_KEY, "open_wizard('world')", "World calibration", show=False),
+        Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
     ]
 
     def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog) -> None:
@@ -487,6 +490,21 @@ class MainScreen(Screen[None]):
         failed = text.startswith("no camera") or self.camera is None or not self.camera.running
         self.log_line(f"camera: {text}", "warning")
         self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
+
+    # ------------------------------------------------------------ the calibration wizards (lab 6)
+    def action_open_wizard(self, which: str) -> None:
+        """Push a wizard over this screen; the camera runs while it is open."""
+        if which == "world":
+            from app.screens.world_wizard import WorldWizard as wizard
+        else:
+            from app.screens.intrinsics_wizard import IntrinsicsWizard as wizard
+        if self.camera is not None:
+            self.camera.resume()
+        self.app.push_screen(wizard(self), lambda _: self._follow_camera_to_pane(
+            self.query_one(TabbedContent).active))
+
+    def on_calibration_changed(self, message: CalibrationChanged) -> None:
+        self.log_line(f"calibration saved: {message.path}")
 
     @on(VisionControl)
     def _vision_control(self, message: VisionControl) -> None:

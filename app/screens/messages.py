@@ -61,3 +61,11 @@ class PlayerUpdate(Message):
     """The program player's state changed (its thread, or the UI thread for pause)."""
 
     state: PlayerState
+
+
+@dataclass
+class CalibrationChanged(Message):
+    """A wizard saved a calibration into `path`: the main screen puts it in use (and publishes it)."""
+
+    calibration: object  # vision.calibration.file.Calibration
+    path: Path

@@ -1,0 +1,124 @@
+"""The world wizard's automatic calibration: the arm moves a block, the camera finds it, the fit runs.
+
+`AutoRun` starts `vision.calibration.auto.AutoCalibration` on a worker thread
+(the arm's moves block for seconds). The thread never touches a widget: its
+progress and its end are messages posted to the wizard (`post_message` is
+thread-safe). `stop()` (escape in the wizard, or the e-stop) halts the arm.
+The camera frames it looks at come from the bus, each one newer than the move.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+from textual.message import Message
+
+from rhino.errors import RhinoError
+from rhino.topics.bus import CAMERA_IMAGE, Bus
+
+FRAME_TIMEOUT_S = 3.0
+
+
+@dataclass
+class AutoProgress(Message):
+    text: str
+
+
+@dataclass
+class AutoDone(Message):
+    fit: object | None  # WorldFit
+    problem: str = ""
+
+
+def next_frame(bus: Bus, timeout_s: float = FRAME_TIMEOUT_S):
+    """The first camera frame published after this call (any thread but the camera's)."""
+    from vision.errors import VisionError
+
+    got: list = []
+    arrived = threading.Event()
+
+    def on_frame(envelope) -> None:
+        if not got:
+            got.append(envelope.message.image_bgr)
+            arrived.set()
+
+    with bus.subscribe(CAMERA_IMAGE, on_frame):
+        if not arrived.wait(timeout_s):
+            raise VisionError(f"no camera frame in {timeout_s:g} s: is the camera on (--camera)?")
+    return got[0]
+
+
+class AutoRun:
+    """One automatic calibration at a time, for a wizard (see the module docstring)."""
+
+    def __init__(self, wizard) -> None:
+        self.wizard = wizard
+        self._calibration = None
+        self._thread: threading.Thread | None = None
+        self._stopped = threading.Event()
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def problem(self) -> str | None:
+        """Why it cannot start now, or None."""
+        main = self.wizard.main
+        if self.running:
+            return "the automatic calibration is already running (escape stops it)"
+        if main.robot.replay is not None:
+            return "a replay cannot move the arm: the automatic calibration needs the robot"
+        if main.robot.service.estopped:
+            return "the e-stop is on: clear it (ctrl+r) first"
+        if getattr(main, "pick_place", None) is None:
+            return "pick and place is not available in this session"
+        if main.camera is None:
+            return "the camera is off (--camera off): the automatic calibration needs it"
+        if self.wizard.frame is None:
+            return "no camera frame yet"
+        return None
+
+    def start(self) -> None:
+        problem = self.problem()
+        if problem:
+            self.wizard.notify(f"automatic calibration: {problem}", severity="warning")
+            return
+        self._stopped.clear()
+        self._thread = threading.Thread(target=self._run, name="auto-calibration", daemon=True)
+        self._thread.start()
+        self.wizard.post_message(AutoProgress("automatic calibration: starting (escape stops)"))
+
+    def stop(self) -> None:
+        self._stopped.set()
+        if self._calibration is not None:
+            self._calibration.stop()
+
+    def _run(self) -> None:
+        from vision.calibration.auto import (
+            AutoCalibration,
+            MovedBlockLocator,
+            default_points_world_cm,
+            vision_centroids,
+        )
+
+        wizard = self.wizard
+        main = wizard.main
+        scene = main.robot.config.scene
+        bus = main.session.bus
+        start = tuple(scene.single_blocks_world_cm[0])
+        occupied = [tuple(p) for p in (*scene.tower_bases_world_cm, *scene.single_blocks_world_cm[1:])]
+        try:
+            locate = MovedBlockLocator(vision_centroids(lambda: next_frame(bus)))
+            self._calibration = AutoCalibration(
+                main.pick_place, locate, start, default_points_world_cm(), wizard.frame.rows_px,
+                wizard.frame.cols_px, occupied_world_cm=occupied,
+                on_progress=lambda p: wizard.post_message(AutoProgress(f"automatic calibration: {p.message}")),
+            )
+            if self._stopped.is_set():
+                raise RhinoError("stopped before the arm moved")
+            result = self._calibration.run()
+        except (RhinoError, OSError) as exc:
+            wizard.post_message(AutoDone(None, str(exc)))
+            return
+        wizard.post_message(AutoDone(result.fit))

@@ -1,0 +1,565 @@
+"""The world calibration wizard (lab 6.4.2): pixels to the table, step by step, then beyond the lab.
+
+Steps (pageup / pagedown, or the buttons): 1 the model of appendix C.3 and
+its principal point; 2 beta from two blocks a ruler distance apart; 3 theta
+from two blocks on a line parallel to the world y axis; 4 T_x, T_y from two
+blocks' measured world coordinates; 5 the inverse equations x_w(r, c),
+y_w(r, c) with the numbers; 6 beyond the lab: any N >= 2 correspondences
+(typed, or the robot as the ruler), the least-squares fit with every residual,
+the homography (N >= 4), both compared; the automatic calibration on the robot.
+
+The wizard works on one held camera frame (`u` takes a new one): the table of
+objects does not move while blocks are chosen, and the gripper held over a
+block (the robot as the ruler) does not hide it. The pendant's jog keys work
+here too (they call the Pendant pane's own actions). Save (ctrl+s) writes the
+calibration file and posts `CalibrationChanged` to the main screen.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from textual import on
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.message import Message
+from textual.screen import Screen
+from textual.widgets import Button, ContentSwitcher, DataTable, Footer, Input, Static
+
+from app import keymap
+from app.screens.wizard_common import PENDANT_BINDINGS, FrameFeed, HeldFrame, PendantKeys, draw_marks, save_calibration_flow
+from app.screens.world_model import STEPS, PAIR_STEPS, Fits, Pick, Point, fit_points, fit_text, model_text
+from app.screens.world_auto import AutoDone, AutoProgress, AutoRun
+from app.widgets.image_view import ImageView
+from rhino.numbers import fixed, parse_decimal
+from vision.calibration.errors import CalibrationError
+from vision.calibration.lab_steps import (
+    beta_step,
+    inverse_equations,
+    lab_model_from_steps,
+    origin_step,
+    theta_step,
+    translation_step,
+)
+from vision.calibration.world import HOMOGRAPHY_MIN_POINTS, WorldFit, compare_models, fit_homography, fit_lab_model
+from vision.scene import CameraModel
+
+if TYPE_CHECKING:
+    from app.screens.main import MainScreen
+
+class WorldWizard(PendantKeys, Screen[None]):
+    """See the module docstring."""
+
+    CSS_PATH = "world_wizard.tcss"
+    BINDINGS = [
+        Binding(keymap.WIZARD_NEXT_KEY, "step(1)", "Next step", priority=True),
+        Binding(keymap.WIZARD_BACK_KEY, "step(-1)", "Back", priority=True),
+        Binding("1", "choose(0)", "Block 1", show=False),
+        Binding("2", "choose(1)", "Block 2", show=False),
+        Binding(keymap.WIZARD_NEW_FRAME_KEY, "new_frame", "New frame"),
+        Binding(keymap.WIZARD_ADD_POINT_KEY, "add_point", "Add point", show=False),
+        Binding(keymap.WIZARD_RULER_KEY, "ruler", "Robot ruler", show=False),
+        Binding("delete", "remove_point", "Remove point", show=False),
+        Binding(keymap.WIZARD_MODEL_KEY, "toggle_model", "Model to save", show=False),
+        Binding(keymap.WIZARD_AUTO_KEY, "auto", "Auto calibration", show=False),
+        Binding(keymap.WIZARD_SAVE_KEY, "save", "Save"),
+        Binding("escape", "close", "Close / stop"),
+        *PENDANT_BINDINGS,
+    ]
+
+    class FrameArrived(Message):
+        """The camera thread has a new frame for the wizard (take it from the feed)."""
+
+    def __init__(self, main: MainScreen) -> None:
+        super().__init__()
+        self.main = main
+        self.block_top_cm = main.robot.config.scene.block_size_cm
+        self.frame: HeldFrame | None = None
+        self.feed: FrameFeed | None = None
+        self.step_index = 0
+        self.pairs: dict[str, list[Pick | None]] = {s: [None, None] for s in PAIR_STEPS}
+        self.next_slot: dict[str, int] = dict.fromkeys(PAIR_STEPS, 0)
+        self.results: dict[str, object] = {}  # step -> LabStep
+        self.steps_camera: CameraModel | None = None
+        self.translation_points: tuple[tuple, tuple] = ((), ())
+        self.points: list[Point] = []
+        self.fits = Fits()
+        self.save_model = "steps"  # steps | lab | homography
+        self.auto = AutoRun(self)
+
+    # ------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        yield Static("", id="wizard-title")
+        with Horizontal(id="wizard-body"):
+            with Vertical(id="wizard-left"):
+                with ContentSwitcher(id="wizard-steps", initial="step-model"):
+                    with VerticalScroll(id="step-model"):
+                        yield Static("", id="model-text")
+                    with Vertical(id="step-beta"):
+                        yield Static(
+                            "Two blocks on the table, a measured distance apart. Choose them in the table\n"
+                            "(1 and 2, or enter / click on a row), then type the distance between their\n"
+                            "centres as the ruler gives it.", classes="step-help")
+                        yield Static("", id="beta-pair", classes="pair")
+                        yield Input(placeholder="ruler distance between the centres, cm", id="beta-distance")
+                        yield Static("", id="beta-equation", classes="equation")
+                    with Vertical(id="step-theta"):
+                        yield Static(
+                            "Two blocks on a line parallel to the world y axis (figure 6.1). The camera's\n"
+                            "axes are turned by θ, so the line runs slanted across the image (figure 6.2).\n"
+                            "Choose them in the table (1 and 2).", classes="step-help")
+                        yield Static("", id="theta-pair", classes="pair")
+                        yield Static("", id="theta-equation", classes="equation")
+                    with Vertical(id="step-translation"):
+                        yield Static(
+                            "Measure the world coordinates of two blocks' centres (from the robot's base\n"
+                            "frame). Choose the blocks (1 and 2), type x_w and y_w of each; the two model\n"
+                            "equations, with β and θ known, give T_x and T_y.", classes="step-help")
+                        yield Static("", id="translation-pair", classes="pair")
+                        with Horizontal(classes="inputs"):
+                            yield Input(placeholder="x_w 1 (cm)", id="t-x1")
+                            yield Input(placeholder="y_w 1 (cm)", id="t-y1")
+                            yield Input(placeholder="x_w 2 (cm)", id="t-x2")
+                            yield Input(placeholder="y_w 2 (cm)", id="t-y2")
+                        yield Static("", id="translation-equation", classes="equation")
+                    with VerticalScroll(id="step-inverse"):
+                        yield Static("", id="inverse-text")
+                    with Vertical(id="step-fit"):
+                        yield Static(
+                            "Any number of blocks: choose one in the table, type its world x, y (enter\n"
+                            f"adds it, or {keymap.WIZARD_ADD_POINT_KEY}), or jog the gripper over its peg and press "
+                            f"{keymap.WIZARD_RULER_KEY}: the robot is the ruler.\n"
+                            f"delete removes a point; {keymap.WIZARD_AUTO_KEY} calibrates automatically "
+                            "on the robot (escape stops).", classes="step-help")
+                        with Horizontal(classes="inputs"):
+                            yield Input(placeholder="x_w (cm)", id="fit-x")
+                            yield Input(placeholder="y_w (cm)", id="fit-y")
+                        yield DataTable(id="fit-points", cursor_type="row", zebra_stripes=True)
+                        yield Static("", id="fit-result", classes="equation")
+                yield Static("", id="wizard-save")
+                with Horizontal(id="wizard-buttons"):
+                    yield Button("Back (pgup)", id="wizard-back")
+                    yield Button("Next (pgdn)", id="wizard-next", variant="primary")
+                    yield Button("Save (ctrl+s)", id="wizard-save-button", variant="success")
+            with Vertical(id="wizard-right"):
+                yield ImageView("wizard", "held frame (u: new frame)", id="wizard-image")
+                yield DataTable(id="wizard-objects", cursor_type="row", zebra_stripes=True)
+                yield Static("", id="wizard-status")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        objects = self.query_one("#wizard-objects", DataTable)
+        for key, label in (("id", "id"), ("row", "row"), ("col", "col"), ("area", "area px"),
+                           ("world", "x_w, y_w cm")):
+            objects.add_column(label, key=key)
+        points = self.query_one("#fit-points", DataTable)
+        for key, label in (("n", "#"), ("obj", "obj"), ("rc", "row, col"), ("xy", "x_w, y_w cm"),
+                           ("src", "from"), ("lab", "lab res cm"), ("hom", "H res cm")):
+            points.add_column(label, key=key)
+        self.feed = FrameFeed(self.main.session.bus, lambda: self.post_message(self.FrameArrived()))
+        self.show_step(0)
+        self.query_one("#wizard-status", Static).update("waiting for a camera frame...")
+        objects.focus()
+
+    def on_unmount(self) -> None:
+        self.auto.stop()
+        if self.feed is not None:
+            self.feed.close()
+
+    # ------------------------------------------------------------ frames
+    def on_world_wizard_frame_arrived(self, message: FrameArrived) -> None:
+        if self.feed is None:
+            return
+        held = self.feed.take()
+        if held is not None and (self.frame is None or self._want_frame):
+            self.hold_frame(held)
+
+    _want_frame = False
+
+    def action_new_frame(self) -> None:
+        self._want_frame = True
+        self.query_one("#wizard-status", Static).update("taking a new frame...")
+
+    def hold_frame(self, held: HeldFrame) -> None:
+        """Work on this frame (the camera's newest, or one a test gives)."""
+        self._want_frame = False
+        self.frame = held
+        table = self.query_one("#wizard-objects", DataTable)
+        table.clear()
+        for obj in held.objects:
+            table.add_row(str(obj.label), fixed(obj.centroid_row, 1), fixed(obj.centroid_col, 1),
+                          str(obj.area_px), "", key=str(obj.label))
+        self.query_one("#wizard-status", Static).update(
+            f"{len(held.objects)} objects in the held frame ({held.cols_px}x{held.rows_px}); u takes a new one")
+        self.query_one("#model-text", Static).update(model_text(held.rows_px, held.cols_px, self.block_top_cm))
+        self.recompute()
+
+    # ------------------------------------------------------------ navigation
+    @property
+    def step(self) -> str:
+        return STEPS[self.step_index][0]
+
+    def show_step(self, index: int) -> None:
+        self.step_index = max(0, min(len(STEPS) - 1, index))
+        name, title = STEPS[self.step_index]
+        self.query_one("#wizard-steps", ContentSwitcher).current = f"step-{name}"
+        self.query_one("#wizard-title", Static).update(
+            f"[b]World calibration[/] (lab 6.4.2)   step {self.step_index + 1} of {len(STEPS)}: {title}")
+        self.query_one("#wizard-back", Button).disabled = self.step_index == 0
+        self.query_one("#wizard-next", Button).disabled = self.step_index == len(STEPS) - 1
+        self.draw_image()
+
+    def action_step(self, offset: int) -> None:
+        self.show_step(self.step_index + offset)
+
+    @on(Button.Pressed, "#wizard-back")
+    def _back(self) -> None:
+        self.action_step(-1)
+
+    @on(Button.Pressed, "#wizard-next")
+    def _next(self) -> None:
+        self.action_step(1)
+
+    @on(Button.Pressed, "#wizard-save-button")
+    def _save_button(self) -> None:
+        self.action_save()
+
+    def action_close(self) -> None:
+        if self.auto.running:
+            self.auto.stop()
+            return
+        self.dismiss(None)
+
+    # ------------------------------------------------------------ choosing blocks
+    def selected_object(self):
+        table = self.query_one("#wizard-objects", DataTable)
+        if self.frame is None or not table.row_count:
+            return None
+        return self.frame.objects[table.cursor_row] if table.cursor_row < len(self.frame.objects) else None
+
+    def action_choose(self, slot: int) -> None:
+        obj = self.selected_object()
+        if obj is None:
+            self.notify("no object to choose: the held frame has none (u takes a new frame)", severity="warning")
+            return
+        if self.step not in PAIR_STEPS:
+            self.notify("blocks 1 and 2 are chosen in steps 2 to 4 (beta, theta, T)", severity="warning")
+            return
+        self.pairs[self.step][slot] = Pick(obj.label, obj.centroid_row, obj.centroid_col)
+        self.next_slot[self.step] = 1 - slot
+        self.recompute()
+
+    @on(DataTable.RowSelected, "#wizard-objects")
+    def _object_selected(self, event: DataTable.RowSelected) -> None:
+        """Enter or a click on a row: the block fills the next of the step's two slots."""
+        if self.step in PAIR_STEPS:
+            self.action_choose(self.next_slot[self.step])
+        elif self.step == "fit":
+            self.query_one("#fit-x", Input).focus()
+
+    # ------------------------------------------------------------ the lab's steps
+    @on(Input.Changed)
+    def _input_changed(self, event: Input.Changed) -> None:
+        if event.input.id in ("beta-distance", "t-x1", "t-y1", "t-x2", "t-y2"):
+            self.recompute()
+
+    def _pair(self, step: str) -> tuple[Pick, Pick] | str:
+        """The step's two blocks, or what is missing."""
+        a, b = self.pairs[step]
+        if self.frame is None:
+            return "waiting for a camera frame"
+        if a is None or b is None:
+            return f"choose block {1 if a is None else 2} in the table (key {1 if a is None else 2})"
+        if a.label == b.label or (a.row, a.col) == (b.row, b.col):
+            return f"blocks 1 and 2 are the same block ({a.describe()}): choose two different blocks"
+        return a, b
+
+    def _pair_line(self, step: str) -> str:
+        a, b = self.pairs[step]
+        return f"block 1: {a.describe() if a else '-'}    block 2: {b.describe() if b else '-'}"
+
+    def _number(self, field_id: str, name: str) -> float | str:
+        text = self.query_one(f"#{field_id}", Input).value
+        if not text.strip():
+            return f"type {name}"
+        try:
+            return parse_decimal(text, name)
+        except ValueError as exc:
+            return str(exc)
+
+    def recompute(self) -> None:
+        """Every step from its inputs (each depends only on the ones before it)."""
+        for step in PAIR_STEPS:
+            self.query_one(f"#{step}-pair", Static).update(self._pair_line(step))
+        self._show_result("beta", self._beta())
+        self._show_result("theta", self._theta())
+        self._show_result("translation", self._translation())
+        self._update_inverse()
+        self._update_fit()
+
+    def _show_result(self, step: str, outcome) -> None:
+        widget = self.query_one(f"#{step}-equation", Static)
+        if isinstance(outcome, str):
+            self.results.pop(step, None)
+            widget.update(f"[red]{outcome}[/]" if outcome else "")
+            return
+        self.results[step] = outcome
+        widget.update(outcome.equation)
+
+    def _beta(self):
+        pair = self._pair("beta")
+        distance = self._number("beta-distance", "the distance between the centres (cm)")
+        if isinstance(pair, str):
+            return pair
+        if isinstance(distance, str):
+            return distance
+        try:
+            return beta_step((pair[0].row, pair[0].col), (pair[1].row, pair[1].col), distance)
+        except CalibrationError as exc:
+            return str(exc)
+
+    def _theta(self):
+        pair = self._pair("theta")
+        if isinstance(pair, str):
+            return pair
+        try:
+            return theta_step((pair[0].row, pair[0].col), (pair[1].row, pair[1].col))
+        except CalibrationError as exc:
+            return str(exc)
+
+    def _translation(self):
+        pair = self._pair("translation")
+        if isinstance(pair, str):
+            return pair
+        if "beta" not in self.results or "theta" not in self.results:
+            return "β and θ first (steps 2 and 3)"
+        world = []
+        for i in (1, 2):
+            x = self._number(f"t-x{i}", f"x_w of block {i} (cm)")
+            y = self._number(f"t-y{i}", f"y_w of block {i} (cm)")
+            for v in (x, y):
+                if isinstance(v, str):
+                    return v
+            world.append((x, y))
+        beta = self.results["beta"].values["beta_px_per_cm"]
+        theta = self.results["theta"].values["theta_deg"]
+        origin = (self.frame.rows_px / 2, self.frame.cols_px / 2)
+        pixels = [(p.row, p.col) for p in pair]
+        self.translation_points = (tuple(pixels), tuple(world))
+        try:
+            return translation_step(beta, theta, origin, pixels, world)
+        except CalibrationError as exc:
+            return str(exc)
+
+    def _update_inverse(self) -> None:
+        widget = self.query_one("#inverse-text", Static)
+        missing = [name for name, step in (("β", "beta"), ("θ", "theta"), ("T", "translation"))
+                   if step not in self.results]
+        if missing or self.frame is None:
+            self.steps_camera = None
+            widget.update(f"[red]{', '.join(missing) or 'a frame'} first (steps 2 to 4)[/]")
+            return
+        self.steps_camera = lab_model_from_steps(self.results["beta"], self.results["theta"],
+                                                 self.results["translation"], self.frame.rows_px, self.frame.cols_px)
+        x_eq, y_eq = inverse_equations(self.steps_camera)
+        widget.update(
+            "[b]Solved for the world point[/] (x_c = (r - O_r)/β, y_c = (c - O_c)/β, then Rz(-θ)):\n\n"
+            f"{x_eq}\n\n{y_eq}\n\n"
+            "These go in onMouse() (lab 6.4.2 step 7); the objects table shows each block's x_w, y_w.")
+
+    # ------------------------------------------------------------ beyond the lab
+    def _typed_point(self) -> tuple[float, float] | str:
+        x = self._number("fit-x", "x_w (cm)")
+        y = self._number("fit-y", "y_w (cm)")
+        for v in (x, y):
+            if isinstance(v, str):
+                return v
+        return x, y
+
+    @on(Input.Submitted, "#fit-x")
+    def _x_submitted(self) -> None:
+        self.query_one("#fit-y", Input).focus()
+
+    @on(Input.Submitted, "#fit-y")
+    def _y_submitted(self) -> None:
+        self.action_add_point()
+
+    def _add(self, x_cm: float, y_cm: float, source: str) -> None:
+        obj = self.selected_object()
+        if obj is None:
+            self.notify("choose a block in the objects table first", severity="warning")
+            return
+        same = next((i for i, p in enumerate(self.points) if p.label == obj.label
+                     and (p.row, p.col) == (obj.centroid_row, obj.centroid_col)), None)
+        point = Point(obj.label, obj.centroid_row, obj.centroid_col, x_cm, y_cm, source)
+        if same is not None:
+            self.points[same] = point  # measured again: the new world point replaces the old
+        else:
+            self.points.append(point)
+        self._update_fit()
+
+    def action_add_point(self) -> None:
+        if self.step != "fit":
+            self.show_step(len(STEPS) - 1)
+            return
+        typed = self._typed_point()
+        if isinstance(typed, str):
+            self.query_one("#fit-result", Static).update(f"[red]{typed}[/]")
+            return
+        self._add(*typed, "typed")
+        self.query_one("#fit-x", Input).value = ""
+        self.query_one("#fit-y", Input).value = ""
+        self.query_one("#wizard-objects", DataTable).focus()
+
+    def action_ruler(self) -> None:
+        """The robot as the ruler: the tool's world (x, y) from FK of the current counts."""
+        if self.step != "fit":
+            self.show_step(len(STEPS) - 1)
+        snap = self.main.robot.latest
+        if snap is None or snap.pose is None:
+            self.notify("the robot as ruler: no counts from the controller yet", severity="warning")
+            return
+        if self.main.robot.moving:
+            self.notify("the arm is still moving: wait for it to stop, then press r (nothing added)",
+                        severity="warning")
+            return
+        x, y, _ = snap.pose.position_world_cm
+        self._add(x, y, "robot")
+
+    def action_remove_point(self) -> None:
+        table = self.query_one("#fit-points", DataTable)
+        if self.step == "fit" and self.points and table.cursor_row < len(self.points):
+            del self.points[table.cursor_row]
+            self._update_fit()
+
+    def _update_fit(self) -> None:
+        table = self.query_one("#fit-points", DataTable)
+        row = table.cursor_row
+        table.clear()
+        result = self.query_one("#fit-result", Static)
+        if self.frame is None and not self.points:
+            result.update("")
+            self._update_save_line()
+            return
+        rows_px, cols_px = (self.frame.rows_px, self.frame.cols_px) if self.frame else (480, 640)
+        self.fits = fits = fit_points(self.points, rows_px, cols_px) if self.points else Fits()
+        for i, p in enumerate(self.points):
+            cells = [str(i + 1), f"#{p.label}", f"{p.row:.1f}, {p.col:.1f}", f"{p.x_cm:.2f}, {p.y_cm:.2f}",
+                     p.source]
+            for fit in (fits.lab, fits.homography):
+                if fit is None:
+                    cells.append("-")
+                else:
+                    mark = " ◀ worst" if i == fit.worst_index and len(self.points) > 2 else ""
+                    cells.append(f"{fit.residuals_cm[i]:.3f}{mark}")
+            table.add_row(*cells)
+        if self.points:
+            table.move_cursor(row=min(row, len(self.points) - 1))
+        result.update(fit_text(fits, len(self.points)))
+        if self.save_model == "lab" and fits.lab is None or self.save_model == "homography" and fits.homography is None:
+            self.save_model = "steps"
+        if self.save_model == "steps" and self.steps_camera is None and fits.lab is not None:
+            self.save_model = "lab"
+        self._update_save_line()
+        self.draw_image()
+
+    # ------------------------------------------------------------ the model to save
+    def world_fit(self) -> WorldFit | None:
+        """The model the save writes."""
+        if self.save_model == "lab":
+            return self.fits.lab
+        if self.save_model == "homography":
+            return self.fits.homography
+        return self.steps_fit()
+
+    def steps_fit(self) -> WorldFit | None:
+        """The lab steps' model, with the residuals of the two points measured in step 4."""
+        if self.steps_camera is None or "translation" not in self.results:
+            return None
+        pixels, world = self.translation_points
+        return WorldFit("lab", self.steps_camera, None, pixels, world, (0.0,) * len(pixels), 0.0, 0).with_residuals()
+
+    def action_toggle_model(self) -> None:
+        order = [m for m, ok in (("steps", self.steps_camera is not None), ("lab", self.fits.lab is not None),
+                                 ("homography", self.fits.homography is not None)) if ok]
+        if not order:
+            self.notify("no model yet: do the lab's steps 2 to 4, or add points in step 6", severity="warning")
+            return
+        i = order.index(self.save_model) if self.save_model in order else -1
+        self.save_model = order[(i + 1) % len(order)]
+        self._update_save_line()
+
+    def _update_save_line(self) -> None:
+        names = {"steps": "the lab's steps (2 to 4)", "lab": "the least-squares lab model",
+                 "homography": "the homography"}
+        fit = self.world_fit()
+        text = f"to save (o changes): {names[self.save_model]}"
+        text += f", RMS {fit.rms_cm:.3f} cm" if fit is not None else ": not computed yet"
+        self.query_one("#wizard-save", Static).update(text)
+        self._update_objects_world(fit)
+
+    def _update_objects_world(self, fit: WorldFit | None) -> None:
+        if self.frame is None:
+            return
+        table = self.query_one("#wizard-objects", DataTable)
+        for obj in self.frame.objects:
+            text = ""
+            if fit is not None:
+                x, y = fit.image_to_world(obj.centroid_row, obj.centroid_col)
+                text = f"{x:.2f}, {y:.2f}"
+            table.update_cell(str(obj.label), "world", text)
+
+    def action_save(self) -> None:
+        fit = self.world_fit()
+        if fit is None or self.frame is None:
+            self.notify("nothing to save yet: do the lab's steps 2 to 4, or fit points in step 6",
+                        severity="warning")
+            return
+        save_calibration_flow(self, world=fit, rows_px=self.frame.rows_px, cols_px=self.frame.cols_px,
+                              block_top_cm=self.block_top_cm)
+
+    # ------------------------------------------------------------ the image
+    def draw_image(self) -> None:
+        if self.frame is None:
+            return
+        if self.step in PAIR_STEPS:
+            picks = [p for p in self.pairs[self.step] if p is not None]
+            image = draw_marks(self.frame.image, [(p.row, p.col) for p in picks],
+                               [str(i + 1) for i, p in enumerate(self.pairs[self.step]) if p is not None])
+        elif self.step == "fit":
+            worst = self.fits.lab.worst_index if self.fits.lab is not None and len(self.points) > 2 else -1
+            colours = [(0, 0, 255) if i == worst else (0, 255, 0) for i in range(len(self.points))]
+            image = draw_marks(self.frame.image, [(p.row, p.col) for p in self.points],
+                               [str(i + 1) for i in range(len(self.points))], colours or [(0, 255, 0)])
+        else:
+            image = self.frame.image
+        self.query_one(ImageView).set_image(image)
+
+    # ------------------------------------------------------------ automatic calibration
+    def action_auto(self) -> None:
+        self.auto.start()
+
+    def on_auto_progress(self, message: AutoProgress) -> None:
+        self.query_one("#fit-result", Static).update(message.text)
+        self.main.log_line(message.text)
+
+    def on_auto_done(self, message: AutoDone) -> None:
+        if message.fit is None:
+            text = f"automatic calibration: {message.problem}"
+            self.query_one("#fit-result", Static).update(f"[red]{text}[/]")
+            self.main.log_line(text, "warning")
+            return
+        self.use_auto_fit(message.fit)
+        self.main.log_line(f"automatic calibration: RMS {message.fit.rms_cm:.3f} cm")
+
+    def use_auto_fit(self, fit: WorldFit) -> None:
+        """The automatic calibration's fit becomes the points (from 'auto') and the model to save."""
+        self.points = [Point(0, r, c, x, y, "auto") for (r, c), (x, y) in zip(fit.pixels_rc, fit.world_cm,
+                                                                              strict=True)]
+        self.save_model = "lab"
+        self.show_step(len(STEPS) - 1)
+        self._update_fit()
+
