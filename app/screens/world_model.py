@@ -9,7 +9,13 @@ from dataclasses import dataclass, field
 
 from vision.calibration.errors import CalibrationError
 from vision.calibration.lab_steps import origin_step
-from vision.calibration.world import HOMOGRAPHY_MIN_POINTS, WorldFit, compare_models, fit_homography, fit_lab_model
+from vision.calibration.world import (
+    HOMOGRAPHY_MIN_POINTS,
+    WorldFit,
+    compare_models,
+    fit_homography,
+    fit_lab_model,
+)
 
 STEPS: tuple[tuple[str, str], ...] = (
     ("model", "the model"),
@@ -99,10 +105,9 @@ def model_text(rows_px: int, cols_px: int, block_top_cm: float) -> str:
     )
 
 
-
 def fit_text(fits: Fits, n: int) -> str:
-"""Step 6's summary: each model's numbers and RMS (or why it could not be fitted), the verdict."""
-        if n == 0:
+    """Step 6's summary: each model's numbers and RMS (or why it could not be fitted), the verdict."""
+    if n == 0:
         return "no points yet: the lab model needs 2, the homography 4"
     lines = []
     if fits.lab is not None:

@@ -17,8 +17,6 @@ calibration file and posts `CalibrationChanged` to the main screen.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from textual import on
@@ -30,9 +28,25 @@ from textual.screen import Screen
 from textual.widgets import Button, ContentSwitcher, DataTable, Footer, Input, Static
 
 from app import keymap
-from app.screens.wizard_common import PENDANT_BINDINGS, FrameFeed, HeldFrame, PendantKeys, draw_marks, save_calibration_flow
-from app.screens.world_model import STEPS, PAIR_STEPS, Fits, Pick, Point, fit_points, fit_text, model_text
+from app.screens.wizard_common import (
+    PENDANT_BINDINGS,
+    FrameFeed,
+    HeldFrame,
+    PendantKeys,
+    draw_marks,
+    save_calibration_flow,
+)
 from app.screens.world_auto import AutoDone, AutoProgress, AutoRun
+from app.screens.world_model import (
+    PAIR_STEPS,
+    STEPS,
+    Fits,
+    Pick,
+    Point,
+    fit_points,
+    fit_text,
+    model_text,
+)
 from app.widgets.image_view import ImageView
 from rhino.numbers import fixed, parse_decimal
 from vision.calibration.errors import CalibrationError
@@ -40,11 +54,12 @@ from vision.calibration.lab_steps import (
     beta_step,
     inverse_equations,
     lab_model_from_steps,
-    origin_step,
     theta_step,
     translation_step,
 )
-from vision.calibration.world import HOMOGRAPHY_MIN_POINTS, WorldFit, compare_models, fit_homography, fit_lab_model
+from vision.calibration.world import (
+    WorldFit,
+)
 from vision.scene import CameraModel
 
 if TYPE_CHECKING:
@@ -100,23 +115,23 @@ class WorldWizard(PendantKeys, Screen[None]):
                         yield Static("", id="model-text")
                     with Vertical(id="step-beta"):
                         yield Static(
-                            "Two blocks on the table, a measured distance apart. Choose them in the table\n"
-                            "(1 and 2, or enter / click on a row), then type the distance between their\n"
+                            "Two blocks on the table, a measured distance apart. Choose them in the table "
+                            "(1 and 2, or enter / click on a row), then type the distance between their "
                             "centres as the ruler gives it.", classes="step-help")
                         yield Static("", id="beta-pair", classes="pair")
                         yield Input(placeholder="ruler distance between the centres, cm", id="beta-distance")
                         yield Static("", id="beta-equation", classes="equation")
                     with Vertical(id="step-theta"):
                         yield Static(
-                            "Two blocks on a line parallel to the world y axis (figure 6.1). The camera's\n"
-                            "axes are turned by θ, so the line runs slanted across the image (figure 6.2).\n"
+                            "Two blocks on a line parallel to the world y axis (figure 6.1). The camera's "
+                            "axes are turned by θ, so the line runs slanted across the image (figure 6.2). "
                             "Choose them in the table (1 and 2).", classes="step-help")
                         yield Static("", id="theta-pair", classes="pair")
                         yield Static("", id="theta-equation", classes="equation")
                     with Vertical(id="step-translation"):
                         yield Static(
-                            "Measure the world coordinates of two blocks' centres (from the robot's base\n"
-                            "frame). Choose the blocks (1 and 2), type x_w and y_w of each; the two model\n"
+                            "Measure the world coordinates of two blocks' centres (from the robot's base "
+                            "frame). Choose the blocks (1 and 2), type x_w and y_w of each; the two model "
                             "equations, with β and θ known, give T_x and T_y.", classes="step-help")
                         yield Static("", id="translation-pair", classes="pair")
                         with Horizontal(classes="inputs"):
@@ -367,7 +382,7 @@ class WorldWizard(PendantKeys, Screen[None]):
         x_eq, y_eq = inverse_equations(self.steps_camera)
         widget.update(
             "[b]Solved for the world point[/] (x_c = (r - O_r)/β, y_c = (c - O_c)/β, then Rz(-θ)):\n\n"
-            f"{x_eq}\n\n{y_eq}\n\n"
+            f"{x_eq}\n\n{y_eq}\n "
             "These go in onMouse() (lab 6.4.2 step 7); the objects table shows each block's x_w, y_w.")
 
     # ------------------------------------------------------------ beyond the lab
