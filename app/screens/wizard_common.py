@@ -190,7 +190,7 @@ def save_calibration_flow(screen, *, rows_px: int, cols_px: int, block_top_cm: f
     from app.screens.confirm import ConfirmScreen
     from app.screens.messages import CalibrationChanged
     from rhino.errors import RhinoError
-    from vision.calibration.file import new_calibration, save_calibration
+    from vision.calibration.file import default_calibration_path, new_calibration, save_calibration
 
     path = calibration_path(screen.main.robot.settings)
     old, problem = existing_calibration(path)
@@ -212,6 +212,8 @@ def save_calibration_flow(screen, *, rows_px: int, cols_px: int, block_top_cm: f
             screen.notify(f"not saved: {path} is unchanged")
             return
         try:
+            if path == default_calibration_path():
+                path.parent.mkdir(parents=True, exist_ok=True)  # the user config folder, made on first use
             save_calibration(cal, path, overwrite=True)
         except (RhinoError, OSError) as exc:
             screen.notify(f"not saved: {exc}", severity="error", timeout=10)

@@ -68,10 +68,9 @@ def fit_points(points: list[Point], rows_px: int, cols_px: int) -> Fits:
     """Both models fitted to the points (each refusal kept as its reason)."""
     pixels = [(p.row, p.col) for p in points]
     world = [(p.x_cm, p.y_cm) for p in points]
-    labels = [f"point {i + 1} (#{p.label})" for i, p in enumerate(points)]
     fits = Fits()
     try:
-        fits.lab = fit_lab_model(pixels, world, rows_px, cols_px, labels)
+        fits.lab = fit_lab_model(pixels, world, rows_px, cols_px)
     except CalibrationError as exc:
         fits.lab_problem = str(exc)
     if len(points) < HOMOGRAPHY_MIN_POINTS:
@@ -79,11 +78,11 @@ def fit_points(points: list[Point], rows_px: int, cols_px: int) -> Fits:
                                    f"{len(points)} given")
     else:
         try:
-            fits.homography = fit_homography(pixels, world, labels)
+            fits.homography = fit_homography(pixels, world)
         except CalibrationError as exc:
             fits.homography_problem = str(exc)
     if fits.lab is not None and fits.homography is not None:
-        fits.verdict = compare_models(pixels, world, rows_px, cols_px, labels).verdict
+        fits.verdict = compare_models(pixels, world, rows_px, cols_px).verdict
     return fits
 
 

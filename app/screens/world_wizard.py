@@ -346,11 +346,11 @@ class WorldWizard(PendantKeys, Screen[None]):
             return str(exc)
 
     def _translation(self):
+        if "beta" not in self.results or "theta" not in self.results:
+            return "β and θ first (steps 2 and 3)"
         pair = self._pair("translation")
         if isinstance(pair, str):
             return pair
-        if "beta" not in self.results or "theta" not in self.results:
-            return "β and θ first (steps 2 and 3)"
         world = []
         for i in (1, 2):
             x = self._number(f"t-x{i}", f"x_w of block {i} (cm)")
