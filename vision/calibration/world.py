@@ -19,7 +19,7 @@ Both map the plane the points were measured on: the blocks' top (assumption 2).
 >>> fit = fit_lab_model(pixels, world, 480, 640)
 >>> round(fit.camera.beta_px_per_cm, 6), round(fit.camera.theta_deg, 6), fit.rms_cm < 1e-9
 (14.0, 20.0, True)
->>> [round(v, 6) for v in fit.image_to_world(240.0, 320.0)]
+>>> [round(v, 6) + 0.0 for v in fit.image_to_world(240.0, 320.0)]
 [30.0, 0.0]
 """
 
@@ -29,6 +29,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from rhino.numbers import fixed
@@ -41,6 +42,7 @@ __all__ = [
     "LAB_MIN_POINTS",
     "HOMOGRAPHY_MIN_POINTS",
     "WorldFit",
+    "WorstPoint",
     "ModelComparison",
     "fit_lab_model",
     "fit_homography",
@@ -58,6 +60,10 @@ COLLINEAR_TOLERANCE = 1e-3
 # this fraction of the lab's and the gain is at least LAB_FAILS_GAIN_CM.
 LAB_FAILS_RATIO = 0.5
 LAB_FAILS_GAIN_CM = 0.2
+# WorldFit.worst_point: off the others' fit by this much, and this many times their RMS,
+# the worst point is a suspect, not noise.
+STANDS_OUT_CM = 0.3
+STANDS_OUT_RATIO = 3.0
 
 Points = Sequence[Sequence[float]]
 
@@ -95,9 +101,49 @@ class WorldFit:
     def _h(self) -> np.ndarray:
         return np.asarray(self.homography, dtype=float).reshape(3, 3)
 
+    def worst_point(self) -> WorstPoint | None:
+        """The worst point judged against the others: the fit refitted without it.
+
+        A mistyped coordinate pulls a least-squares fit towards itself, so its own
+        residual understates it; fitted without it, the others agree to their noise
+        and it lies far off. None when too few points remain to judge (the lab
+        model needs 4 points, a homography 6).
+        """
+        n = len(self.pixels_rc)
+        needed = (LAB_MIN_POINTS if self.camera is not None else HOMOGRAPHY_MIN_POINTS) + 2
+        if n < needed:
+            return None
+        i = self.worst_index
+        p = np.delete(np.asarray(self.pixels_rc, dtype=float), i, axis=0)
+        w = np.delete(np.asarray(self.world_cm, dtype=float), i, axis=0)
+        try:
+            if self.camera is not None:
+                others = fit_lab_model(p, w, self.camera.rows_px, self.camera.cols_px)
+            else:
+                others = fit_homography(p, w)
+        except CalibrationError:
+            return None
+        x, y = others.image_to_world(*self.pixels_rc[i])
+        alone = math.hypot(x - self.world_cm[i][0], y - self.world_cm[i][1])
+        stands_out = alone > STANDS_OUT_CM and alone > STANDS_OUT_RATIO * others.rms_cm
+        return WorstPoint(i, self.residuals_cm[i], alone, others.rms_cm, stands_out)
+
     def with_residuals(self) -> WorldFit:
         """The same map with residuals, RMS and worst point recomputed from its points."""
-        return _finish(self.model, self.camera, self.homography, self.pixels_rc, self.world_cm)
+        p = np.asarray(self.pixels_rc, dtype=float).reshape(-1, 2)
+        w = np.asarray(self.world_cm, dtype=float).reshape(-1, 2)
+        return _finish(self.model, self.camera, self.homography, p, w)
+
+
+@dataclass(frozen=True)
+class WorstPoint:
+    """The worst point of a fit, and how far off it is from the fit of all the others."""
+
+    index: int
+    residual_cm: float  # in the fit of all points
+    off_others_cm: float  # from the fit of the other points
+    others_rms_cm: float  # how well the others agree among themselves
+    stands_out: bool  # most likely a mistyped or mismeasured coordinate, not noise
 
 
 @dataclass(frozen=True)
@@ -120,13 +166,17 @@ def _apply_homography(h: np.ndarray, a, b) -> tuple:
     return (float(u), float(v)) if scalar else (u, v)
 
 
-def check_correspondences(pixels_rc: Points, world_cm: Points, needed: int, model: str) -> tuple[np.ndarray, np.ndarray]:
+def check_correspondences(
+    pixels_rc: Points, world_cm: Points, needed: int, model: str, labels: Sequence[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The points as two (N, 2) float arrays, or CalibrationError saying what is wrong.
+
+    `labels` name the points in messages ("line 3" for a CSV file); "point 1"... by default.
 
     >>> check_correspondences([(1, 2), (1, 2)], [(0, 0), (1, 0)], 2, "the lab model")
     Traceback (most recent call last):
     ...
-    vision.calibration.errors.CalibrationError: points 1 and 2 have the same pixel (row 1, col 2): each point needs its own block position; move one block and measure again
+    vision.calibration.errors.CalibrationError: point 1 and point 2 have the same pixel (row 1, col 2): each point needs its own block position; move one block and measure again
     """
     try:
         p = np.asarray(pixels_rc, dtype=float)
@@ -148,23 +198,36 @@ def check_correspondences(pixels_rc: Points, world_cm: Points, needed: int, mode
             f"(a pixel and its measured world point each)"
         )
     for name, arr in (("pixel", p), ("world point", w)):
+        if np.isfinite(arr).all():
+            continue
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         if bad.size:
             raise CalibrationError(
-                f"point {bad[0] + 1}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
+                f"{_labels(labels, len(p))[bad[0]]}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
             )
     for name, arr, shown in (("pixel", p, "row {:g}, col {:g}"), ("world point", w, "x {:g} cm, y {:g} cm")):
         i, j = _first_duplicate(arr)
         if i >= 0:
+            names = _labels(labels, len(p))
             raise CalibrationError(
-                f"points {i + 1} and {j + 1} have the same {name} ({shown.format(*arr[i])}): each point needs "
+                f"{names[i]} and {names[j]} have the same {name} ({shown.format(*arr[i])}): each point needs "
                 f"its own block position; move one block and measure again"
             )
     return p, w
 
 
+def _labels(labels: Sequence[str] | None, n: int) -> list[str]:
+    if labels is not None and len(labels) == n:
+        return [str(x) for x in labels]
+    return [f"point {i + 1}" for i in range(n)]
+
+
 def _first_duplicate(arr: np.ndarray) -> tuple[int, int]:
     """Indices (i < j) of the first two equal rows, or (-1, -1)."""
+    # Fast path: each row as one complex number, sorted; equal neighbours mean a duplicate.
+    z = np.sort(np.ascontiguousarray(arr, dtype=float).view(np.complex128).ravel())
+    if not (z[1:] == z[:-1]).any():
+        return (-1, -1)
     order = np.lexsort((arr[:, 1], arr[:, 0]))
     s = arr[order]
     same = np.flatnonzero((s[1:] == s[:-1]).all(axis=1))
@@ -175,27 +238,28 @@ def _first_duplicate(arr: np.ndarray) -> tuple[int, int]:
     return (int(hits[0]), int(hits[1]))
 
 
-def _finish(model, camera, homography, pixels, world) -> WorldFit:
-    p = np.asarray(pixels, dtype=float).reshape(-1, 2)
-    w = np.asarray(world, dtype=float).reshape(-1, 2)
+def _finish(model, camera, homography, p: np.ndarray, w: np.ndarray) -> WorldFit:
+    """The fit with its residuals; `p`, `w` are (N, 2) float arrays."""
     if camera is not None:
         x, y = camera.image_to_world(p[:, 0], p[:, 1])
     else:
         x, y = _apply_homography(np.asarray(homography, dtype=float).reshape(3, 3), p[:, 0], p[:, 1])
-    res = np.hypot(np.asarray(x) - w[:, 0], np.asarray(y) - w[:, 1])
+    res = np.hypot(x - w[:, 0], y - w[:, 1])
     return WorldFit(
         model=model,
         camera=camera,
         homography=homography,
-        pixels_rc=tuple((float(r), float(c)) for r, c in p),
-        world_cm=tuple((float(a), float(b)) for a, b in w),
-        residuals_cm=tuple(float(v) for v in res),
-        rms_cm=float(np.sqrt(np.mean(res**2))) if res.size else 0.0,
+        pixels_rc=tuple(map(tuple, p.tolist())),
+        world_cm=tuple(map(tuple, w.tolist())),
+        residuals_cm=tuple(res.tolist()),
+        rms_cm=math.sqrt(float(res @ res) / res.size) if res.size else 0.0,
         worst_index=int(np.argmax(res)) if res.size else 0,
     )
 
 
-def fit_lab_model(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int) -> WorldFit:
+def fit_lab_model(
+    pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int, labels: Sequence[str] | None = None
+) -> WorldFit:
     """Least-squares beta, theta, T_x, T_y of the lab model from N >= 2 correspondences.
 
     (O_r, O_c) = (rows/2, cols/2), as lab 6.4.2 step 3 says. The inverse map of
@@ -213,17 +277,21 @@ def fit_lab_model(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: in
     vision.calibration.errors.CalibrationError: 1 point given; the lab model needs at least 2 (a pixel and its measured world point each)
     """
     check_image_size(rows_px, cols_px)
-    p, w = check_correspondences(pixels_rc, world_cm, LAB_MIN_POINTS, "the lab model")
+    p, w = check_correspondences(pixels_rc, world_cm, LAB_MIN_POINTS, "the lab model", labels)
     o_r, o_c = rows_px / 2, cols_px / 2
-    dr, dc = p[:, 0] - o_r, p[:, 1] - o_c
     n = len(p)
-    a_mat = np.zeros((2 * n, 4))
-    # x_w = a dr + b dc + u ;  y_w = -b dr + a dc + v
-    a_mat[0::2] = np.column_stack((dr, dc, np.ones(n), np.zeros(n)))
-    a_mat[1::2] = np.column_stack((dc, -dr, np.zeros(n), np.ones(n)))
-    rhs = w.reshape(-1)
-    solution, *_ = np.linalg.lstsq(a_mat, rhs, rcond=None)
-    a, b, u, v = (float(t) for t in solution)
+    # x_w = a dr + b dc + u,  y_w = -b dr + a dc + v  (dr = r - O_r, dc = c - O_c). About the
+    # centroids the normal equations decouple: a S = sum(dr x + dc y), b S = sum(dc x - dr y),
+    # S = sum(dr^2 + dc^2): the closed form of this least squares.
+    mean_p, mean_w = p.sum(axis=0) / n, w.sum(axis=0) / n
+    dr, dc = (p - mean_p).T
+    x, y = (w - mean_w).T
+    s = float(dr @ dr + dc @ dc)
+    a = float(dr @ x + dc @ y) / s
+    b = float(dc @ x - dr @ y) / s
+    mr, mc = float(mean_p[0]) - o_r, float(mean_p[1]) - o_c
+    u = float(mean_w[0]) - a * mr - b * mc
+    v = float(mean_w[1]) + b * mr - a * mc
     scale = math.hypot(a, b)  # 1 / beta
     if not scale > 0 or not math.isfinite(scale):
         raise CalibrationError("the points do not fix a scale: the pixels and world points must each be distinct")
@@ -252,13 +320,18 @@ def check_image_size(rows_px: int, cols_px: int) -> None:
 
 
 def _spread_ratio(points: np.ndarray) -> float:
-    """Spread across the best line over the spread along it (0: on one line)."""
-    centred = points - points.mean(axis=0)
-    s = np.linalg.svd(centred, compute_uv=False)
-    return float(s[1] / s[0]) if s[0] > 0 else 0.0
+    """Spread across the best line over the spread along it (0: on one line).
+
+    The square root of the 2x2 scatter matrix's eigenvalue ratio, in closed form.
+    """
+    a, b = (points - points.sum(axis=0) / len(points)).T
+    sxx, syy, sxy = float(a @ a), float(b @ b), float(a @ b)
+    half_gap = math.hypot((sxx - syy) / 2, sxy)
+    big, small = (sxx + syy) / 2 + half_gap, max((sxx + syy) / 2 - half_gap, 0.0)
+    return math.sqrt(small / big) if big > 0 else 0.0
 
 
-def _check_not_collinear(p: np.ndarray, w: np.ndarray) -> None:
+def _check_not_collinear(p: np.ndarray, w: np.ndarray, labels: Sequence[str] | None) -> None:
     for name, arr in (("pixels", p), ("world points", w)):
         if _spread_ratio(arr) < COLLINEAR_TOLERANCE:
             raise CalibrationError(
@@ -269,52 +342,35 @@ def _check_not_collinear(p: np.ndarray, w: np.ndarray) -> None:
             for skip in range(4):
                 trio = np.delete(arr, skip, axis=0)
                 if _spread_ratio(trio) < COLLINEAR_TOLERANCE:
-                    nums = ", ".join(str(i + 1) for i in range(4) if i != skip)
+                    names = _labels(labels, len(p))
+                    trio_names = ", ".join(names[i] for i in range(4) if i != skip)
                     raise CalibrationError(
-                        f"{name} of points {nums} lie on one line: with 4 points a homography needs no 3 "
+                        f"the {name} of {trio_names} lie on one line: with 4 points a homography needs no 3 "
                         f"on a line; move one of them or add more points"
                     )
 
 
-def _normaliser(points: np.ndarray) -> np.ndarray:
-    """Hartley's normalisation: centroid to 0, mean distance sqrt(2)."""
-    centre = points.mean(axis=0)
-    dist = np.sqrt(((points - centre) ** 2).sum(axis=1)).mean()
-    s = math.sqrt(2) / dist
-    return np.array([[s, 0, -s * centre[0]], [0, s, -s * centre[1]], [0, 0, 1.0]])
-
-
-def fit_homography(pixels_rc: Points, world_cm: Points) -> WorldFit:
-    """The homography [x_w, y_w, 1] ~ H [row, col, 1] from N >= 4 points (normalised DLT).
+def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | None = None) -> WorldFit:
+    """The homography [x_w, y_w, 1] ~ H [row, col, 1] from N >= 4 points (cv2.findHomography, method 0).
 
     Refuses points all on one line, and with exactly 4 points any 3 on a line.
 
     >>> px = [(100, 100), (100, 500), (400, 100), (400, 500)]
     >>> fit = fit_homography(px, [(0, 0), (0, 40), (30, 0), (30, 40)])
-    >>> [round(v, 6) for v in fit.image_to_world(250, 300)], fit.rms_cm < 1e-9
+    >>> [round(v, 6) + 0.0 for v in fit.image_to_world(250, 300)], fit.rms_cm < 1e-9
     ([15.0, 20.0], True)
     >>> fit_homography(px[:3] + [(250, 300)], [(0, 0), (0, 40), (30, 0), (15, 20)])
     Traceback (most recent call last):
     ...
-    vision.calibration.errors.CalibrationError: pixels of points 2, 3, 4 lie on one line: with 4 points a homography needs no 3 on a line; move one of them or add more points
+    vision.calibration.errors.CalibrationError: the pixels of point 2, point 3, point 4 lie on one line: with 4 points a homography needs no 3 on a line; move one of them or add more points
     """
-    p, w = check_correspondences(pixels_rc, world_cm, HOMOGRAPHY_MIN_POINTS, "a homography")
-    _check_not_collinear(p, w)
-    tp, tw = _normaliser(p), _normaliser(w)
-    pn = p @ tp[:2, :2].T + tp[:2, 2]
-    wn = w @ tw[:2, :2].T + tw[:2, 2]
-    n = len(p)
-    one, zero = np.ones(n), np.zeros(n)
-    r, c = pn[:, 0], pn[:, 1]
-    x, y = wn[:, 0], wn[:, 1]
-    a_mat = np.empty((2 * n, 9))
-    a_mat[0::2] = np.column_stack((r, c, one, zero, zero, zero, -x * r, -x * c, -x))
-    a_mat[1::2] = np.column_stack((zero, zero, zero, r, c, one, -y * r, -y * c, -y))
-    _, s, vt = np.linalg.svd(a_mat)
-    if s[-2] < 1e-9 * s[0]:
+    p, w = check_correspondences(pixels_rc, world_cm, HOMOGRAPHY_MIN_POINTS, "a homography", labels)
+    _check_not_collinear(p, w, labels)
+    # OpenCV's least squares over all points (method 0: no RANSAC), refined by
+    # Levenberg-Marquardt on the residuals in world cm, the ones reported.
+    h, _ = cv2.findHomography(p, w, 0)
+    if h is None or not np.isfinite(h).all():
         raise CalibrationError("the points do not fix a homography: spread at least 4 of them over the table")
-    hn = vt[-1].reshape(3, 3)
-    h = np.linalg.inv(tw) @ hn @ tp
     if abs(h[2, 2]) > 1e-12 * np.abs(h).max():
         h = h / h[2, 2]
     else:
@@ -322,7 +378,9 @@ def fit_homography(pixels_rc: Points, world_cm: Points) -> WorldFit:
     return _finish("homography", None, tuple(float(v) + 0.0 for v in h.reshape(-1)), p, w)
 
 
-def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int) -> ModelComparison:
+def compare_models(
+    pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: int, labels: Sequence[str] | None = None
+) -> ModelComparison:
     """The lab model and (with 4 or more points) the homography, and a one-line verdict.
 
     The lab's assumptions fail when the homography fits much better: its RMS
@@ -336,7 +394,7 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
     >>> cmp.lab_assumptions_hold, cmp.verdict
     (True, 'the lab model fits (RMS 0.00 cm, homography 0.00 cm): its assumptions hold for these points')
     """
-    lab = fit_lab_model(pixels_rc, world_cm, rows_px, cols_px)
+    lab = fit_lab_model(pixels_rc, world_cm, rows_px, cols_px, labels)
     n = len(lab.pixels_rc)
     if n < HOMOGRAPHY_MIN_POINTS:
         return ModelComparison(
@@ -345,7 +403,7 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
             f"{HOMOGRAPHY_MIN_POINTS} points, {n} given",
         )
     try:
-        hom = fit_homography(pixels_rc, world_cm)
+        hom = fit_homography(pixels_rc, world_cm, labels)
     except CalibrationError as exc:
         return ModelComparison(lab, None, True, f"lab model only (RMS {fixed(lab.rms_cm)} cm): {exc}")
     both = f"RMS {fixed(lab.rms_cm)} cm, homography {fixed(hom.rms_cm)} cm"
@@ -366,5 +424,5 @@ def compare_models(pixels_rc: Points, world_cm: Points, rows_px: int, cols_px: i
     return ModelComparison(
         lab, hom, True,
         f"both models fit alike ({both}): the error is in the points, not the lab's assumptions; "
-        f"check point {lab.worst_index + 1}, the worst",
+        f"check {_labels(labels, n)[lab.worst_index]}, the worst",
     )
