@@ -99,12 +99,9 @@ def simulated_board(main: MainScreen, board: BoardSpec):
     """The chessboard the simulated camera shows (None when the camera is not the simulator's)."""
     if main.robot.settings.camera != "synthetic":
         return None
-    try:
-        from vision.calibration.chessboard import ChessboardScene
+    from vision.calibration.chessboard import ChessboardScene
+    from vision.sim_view import SimulatedView
 
-        from vision.sim_view import SimulatedView
-    except ImportError:  # the simulated chessboard is not in this build
-        return None
     simulator = getattr(main.robot.controller, "simulator", None)
     if simulator is None:
         return None
@@ -141,6 +138,7 @@ class IntrinsicsWizard(Screen[None]):
         self.board_scene = simulated_board(main, self.board)
         self.feed: FrameFeed | None = None
         self._last_detect_s = 0.0
+        self.folder: Path | None = None
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -281,7 +279,9 @@ class IntrinsicsWizard(Screen[None]):
     def _save_png(self, image: np.ndarray, number: int) -> Path | None:
         from rhino.files import save_bytes_file
 
-        folder = capture_folder(self.main)
+        if self.folder is None:
+            self.folder = capture_folder(self.main)  # one folder for the wizard's captures
+        folder = self.folder
         path = folder / f"chessboard-{number:02d}.png"
         ok, data = cv2.imencode(".png", image)
         try:
@@ -311,7 +311,7 @@ class IntrinsicsWizard(Screen[None]):
 
     def action_calibrate(self) -> None:
         kept = [i for i in range(len(self.views)) if i not in self.dropped]
-        rows_px, cols_px = self._size()
+        rows_px, cols_px = self._image_size()
         try:
             self.fit = calibrate_intrinsics([v.corners for v in self.views], self.board, cols_px, rows_px, kept)
             self.fit_problem = ""
@@ -319,7 +319,7 @@ class IntrinsicsWizard(Screen[None]):
             self.fit, self.fit_problem = None, str(exc)
         self.refresh_views()
 
-    def _size(self) -> tuple[int, int]:
+    def _image_size(self) -> tuple[int, int]:
         if self.image is None:
             return 480, 640
         return int(self.image.shape[0]), int(self.image.shape[1])
@@ -340,7 +340,7 @@ class IntrinsicsWizard(Screen[None]):
             table.add_row(str(i + 1), str(len(view.corners)), error, view.path.name if view.path else "(not saved)")
         if self.views:
             table.move_cursor(row=min(row, len(self.views) - 1))
-        rows_px, cols_px = self._size()
+        rows_px, cols_px = self._image_size()
         kept = [v.corners for i, v in enumerate(self.views) if i not in self.dropped]
         self.query_one("#lens-coverage", Static).update(coverage_text(coverage_grid(kept, cols_px, rows_px)))
         self.query_one("#lens-result", Static).update(self._result_text())
@@ -357,8 +357,8 @@ class IntrinsicsWizard(Screen[None]):
         k1, k2, p1, p2, k3 = cam.distortion
         return (
             f"[b]camera matrix[/] ({len(self.fit.views)} views, RMS {cam.rms_px:.3f} px)\n"
-            f"  [{m[0]:8.2f} {m[1]:6.2f} {m[2]:8.2f}]\n  [{m[3]:8.2f} {m[4]:8.2f} {m[5]:8.2f}]\n"
-            f"  [{m[6]:8.2f} {m[7]:6.2f} {m[8]:8.2f}]\n"
+            + "".join(f"  [{m[3 * i]:8.2f} {m[3 * i + 1]:8.2f} {m[3 * i + 2]:8.2f}]\n" for i in range(3))
+            +
             f"[b]distortion[/] k1 {k1:.4f} k2 {k2:.4f} p1 {p1:.4f} p2 {p2:.4f} k3 {k3:.4f}\n"
             f"{keymap.DROP_VIEW_KEY} drops the chosen view (the worst is marked) and refits; "
             f"{keymap.WIZARD_SAVE_KEY} saves"

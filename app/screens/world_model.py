@@ -115,6 +115,10 @@ def fit_text(fits: Fits, n: int) -> str:
                      f"θ {cam.theta_deg:.3f}°, T ({cam.tx_cm:.3f}, {cam.ty_cm:.3f}) cm")
         lines.append(f"  RMS {fits.lab.rms_cm:.3f} cm, worst point {fits.lab.worst_index + 1} "
                      f"({fits.lab.residuals_cm[fits.lab.worst_index]:.3f} cm)")
+        worst = fits.lab.worst_point()
+        if worst is not None and worst.stands_out:
+            lines.append(f"  [red]point {worst.index + 1} stands out[/]: {worst.off_others_cm:.2f} cm off the fit of "
+                         f"the others (they agree to {worst.others_rms_cm:.3f} cm): check its coordinates")
     else:
         lines.append(f"[red]lab model: {fits.lab_problem}[/]")
     if fits.homography is not None:

@@ -144,9 +144,9 @@ class WorldWizard(PendantKeys, Screen[None]):
                         yield Static("", id="inverse-text")
                     with Vertical(id="step-fit"):
                         yield Static(
-                            "Any number of blocks: choose one in the table, type its world x, y (enter\n"
+                            "Any number of blocks: choose one in the table, type its world x, y (enter "
                             f"adds it, or {keymap.WIZARD_ADD_POINT_KEY}), or jog the gripper over its peg and press "
-                            f"{keymap.WIZARD_RULER_KEY}: the robot is the ruler.\n"
+                            f"{keymap.WIZARD_RULER_KEY}: the robot is the ruler. "
                             f"delete removes a point; {keymap.WIZARD_AUTO_KEY} calibrates automatically "
                             "on the robot (escape stops).", classes="step-help")
                         with Horizontal(classes="inputs"):

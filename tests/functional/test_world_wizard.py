@@ -139,6 +139,7 @@ async def test_least_squares_marks_a_mistyped_point_and_compares_the_homography(
         assert fits.lab.worst_index == 4 and fits.homography is not None
         assert "◀ worst" in str(wizard.query_one("#fit-points", DataTable).get_row_at(4))
         assert "verdict" in text_of(wizard, "fit-result")
+        assert "point 5 stands out" in text_of(wizard, "fit-result")
         # Remove the bad point: the fit is exact again.
         wizard.query_one("#fit-points", DataTable).move_cursor(row=4)
         await pilot.press("delete")

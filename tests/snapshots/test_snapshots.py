@@ -80,3 +80,74 @@ def test_hanoi_pane(snap_compare, app):
         await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+# ---------------------------------------------------------------- the calibration wizards (lab 6)
+@pytest.fixture
+def wizard_app(config, tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False, camera="off"))
+    app.activity.stamp = lambda: "12:00:00"
+    return app
+
+
+async def _world_wizard_at(pilot, step: int) -> None:
+    """The world wizard on the fixed frame, the lab's steps done with the true numbers, at `step`."""
+    from textual.widgets import DataTable
+
+    from tests.functional.wizard_frames import BLOCKS_WORLD_CM, fixed_frame
+
+    await _settle(pilot)
+    await pilot.press("ctrl+l")
+    await pilot.pause(0.3)
+    wizard = pilot.app.screen
+    wizard.hold_frame(fixed_frame())
+    table = wizard.query_one("#wizard-objects", DataTable)
+    for index, (first, second) in ((1, (0, 1)), (2, (0, 1)), (3, (0, 2))):
+        wizard.show_step(index)
+        for slot, row in enumerate((first, second)):
+            table.move_cursor(row=row)
+            wizard.action_choose(slot)
+    wizard.query_one("#beta-distance").value = "18"
+    for field, value in zip(("t-x1", "t-y1", "t-x2", "t-y2"), (*BLOCKS_WORLD_CM[0], *BLOCKS_WORLD_CM[2]),
+                            strict=True):
+        wizard.query_one(f"#{field}").value = str(value)
+    wizard.show_step(5)
+    for row, (x, y) in enumerate(BLOCKS_WORLD_CM):
+        table.move_cursor(row=row)
+        wizard.query_one("#fit-x").value = str(x + (3.0 if row == 4 else 0.0))  # one mistyped x
+        wizard.query_one("#fit-y").value = str(y)
+        wizard.action_add_point()
+    wizard.show_step(step)
+    table.move_cursor(row=0)
+    table.focus()
+    await _settle(pilot)
+
+
+@pytest.mark.parametrize("step", range(6))
+def test_world_wizard_step(snap_compare, wizard_app, step):
+    async def run_before(pilot):
+        await _world_wizard_at(pilot, step)
+
+    assert snap_compare(wizard_app, terminal_size=(120, 40), run_before=run_before)
+
+
+@pytest.mark.parametrize("stage", ["live", "calibrated"])
+def test_intrinsics_wizard(snap_compare, config, tmp_path, monkeypatch, stage):
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
+    app.activity.stamp = lambda: "12:00:00"
+
+    async def run_before(pilot):
+        await _settle(pilot)
+        await pilot.press("ctrl+b")
+        await pilot.pause(0.3)
+        wizard = pilot.app.screen
+        if stage == "calibrated":
+            for _ in range(6):
+                wizard.action_capture()
+            wizard.action_calibrate()
+        wizard.query_one("#lens-views").focus()
+        await _settle(pilot)
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
