@@ -9,6 +9,7 @@ The camera frames it looks at come from the bus, each one newer than the move.
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass
 
@@ -32,21 +33,25 @@ class AutoDone(Message):
 
 
 def next_frame(bus: Bus, timeout_s: float = FRAME_TIMEOUT_S):
-    """The first camera frame published after this call (any thread but the camera's)."""
+    """A camera frame read wholly after this call (any thread but the camera's).
+
+    The first frame published after the call may have been rendered before it
+    (the arm still moving in it); the second one was not.
+    """
     from vision.errors import VisionError
 
     got: list = []
     arrived = threading.Event()
 
     def on_frame(envelope) -> None:
-        if not got:
-            got.append(envelope.message.image_bgr)
+        got.append(envelope.message.image_bgr)
+        if len(got) == 2:
             arrived.set()
 
     with bus.subscribe(CAMERA_IMAGE, on_frame):
         if not arrived.wait(timeout_s):
             raise VisionError(f"no camera frame in {timeout_s:g} s: is the camera on (--camera)?")
-    return got[0]
+    return got[1]
 
 
 class AutoRun:
@@ -71,8 +76,10 @@ class AutoRun:
             return "a replay cannot move the arm: the automatic calibration needs the robot"
         if main.robot.service.estopped:
             return "the e-stop is on: clear it (ctrl+r) first"
-        if getattr(main, "pick_place", None) is None:
-            return "pick and place is not available in this session"
+        if main.robot.hanoi_running:
+            return "the Tower of Hanoi is running: stop it first"
+        if main.programs.player_state is not None and main.programs.player_state.state in ("running", "paused"):
+            return "a program is running: stop it first (escape on the Pendant pane)"
         if main.camera is None:
             return "the camera is off (--camera off): the automatic calibration needs it"
         if self.wizard.frame is None:
@@ -107,11 +114,15 @@ class AutoRun:
         scene = main.robot.config.scene
         bus = main.session.bus
         start = tuple(scene.single_blocks_world_cm[0])
-        occupied = [tuple(p) for p in (*scene.tower_bases_world_cm, *scene.single_blocks_world_cm[1:])]
+        # The other blocks, where the simulator knows them (the spots must keep clear of them).
+        truth = main.robot.latest.truth if main.robot.latest is not None else None
+        occupied = [tuple(b.position_world_cm[:2]) for b in getattr(truth, "blocks", ())
+                    if math.dist(b.position_world_cm[:2], start) > 1.0]
+        pick_place, own = self._pick_place()
         try:
             locate = MovedBlockLocator(vision_centroids(lambda: next_frame(bus)))
             self._calibration = AutoCalibration(
-                main.pick_place, locate, start, default_points_world_cm(), wizard.frame.rows_px,
+                pick_place, locate, start, default_points_world_cm(), wizard.frame.rows_px,
                 wizard.frame.cols_px, occupied_world_cm=occupied,
                 on_progress=lambda p: wizard.post_message(AutoProgress(f"automatic calibration: {p.message}")),
             )
@@ -121,4 +132,18 @@ class AutoRun:
         except (RhinoError, OSError) as exc:
             wizard.post_message(AutoDone(None, str(exc)))
             return
+        finally:
+            if own:
+                pick_place.close()
         wizard.post_message(AutoDone(result.fit))
+
+    def _pick_place(self):
+        """(the session's pick and place, False), or one of its own that hears no clicks (True)."""
+        main = self.wizard.main
+        shared = getattr(main, "pick_place", None)
+        if shared is not None:
+            return shared, False
+        from rhino.tasks.pick_place import PickPlace
+
+        robot = main.robot
+        return PickPlace(robot.service, robot.config, main.session.bus, subscribe=False), True

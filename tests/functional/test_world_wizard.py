@@ -227,3 +227,30 @@ async def test_save_writes_the_file_and_asks_before_replacing_it(make_test_app, 
         await pilot.press("y")
         await pilot.pause()
         assert load_calibration(path).world is not None
+
+
+async def test_the_automatic_calibration_starts_on_a_thread_and_escape_stops_it(make_test_app, wait_for):
+    app = make_test_app()  # the synthetic camera: the calibration looks at its frames
+    async with app.run_test(size=(120, 40)) as pilot:
+        wizard = await open_wizard(pilot, wait_for)
+        await pilot.press("A")
+        await wait_for(pilot, lambda: "point 1 of 5" in text_of(wizard, "fit-result"), 20, "the first point")
+        assert wizard.auto.running
+        await pilot.press("escape")  # stops the run; the wizard stays open
+        await wait_for(pilot, lambda: not wizard.auto.running, 20, "the run to end")
+        await pilot.pause(0.2)
+        assert app.screen is wizard
+        assert "automatic calibration" in text_of(wizard, "fit-result") and wizard.fits.lab is None
+        await pilot.press("escape")
+        assert app.screen is not wizard
+
+
+async def test_the_automatic_calibration_is_refused_under_the_estop(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        wizard = await open_wizard(pilot, wait_for)
+        await pilot.press("ctrl+e")
+        await pilot.press("A")
+        await pilot.pause(0.2)
+        assert not wizard.auto.running
+        assert any("e-stop is on" in n.message for n in app._notifications)
