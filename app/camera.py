@@ -28,6 +28,7 @@ from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
 from vision.sources import SYNTHETIC_RATE_HZ, Frame, FrameSource, ImageFolderSource
 
 NO_CAMERA = ("off", "none")
+ToWorld = Callable[[float, float], "tuple[float, float] | None"]
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,12 @@ class CameraResult:
     result: VisionResult
 
 
-def vision_message(result: VisionResult) -> VisionObjects:
-    """The /vision/objects message of a result: each object's id, centroid, area and colour."""
+def vision_message(result: VisionResult, to_world: ToWorld | None = None) -> VisionObjects:
+    """The /vision/objects message of a result: each object's id, centroid, area and colour,
+    and its world (x_w, y_w) in cm when a calibration (`to_world`) maps pixels."""
+    def world(obj) -> tuple[float, float] | None:
+        return None if to_world is None else to_world(*obj.centroid_rc)
+
     return VisionObjects(
         tuple(
             DetectedObject(
@@ -77,6 +82,7 @@ def vision_message(result: VisionResult) -> VisionObjects:
                 centroid_col=float(obj.centroid_rc[1]),
                 area_px=int(obj.area_px),
                 colour="#{2:02x}{1:02x}{0:02x}".format(*obj.color_bgr),
+                world_xy_cm=world(obj),
             )
             for obj in result.objects
         ),
@@ -109,6 +115,9 @@ class CameraWorker:
         self.period_s = 1.0 / rate_hz
         self.frame_id = frame_id
         self.description = "camera"
+        # Pixel -> world (x_w, y_w) cm with the session's calibration, or None (set by the UI;
+        # read once a frame, a plain attribute swap).
+        self.to_world: ToWorld | None = None
         self._lock = threading.Lock()
         self._slot: CameraResult | None = None
         self._stats = CameraStats()
@@ -246,7 +255,7 @@ class CameraWorker:
             return
         if self._bus is not None:
             self._bus.publish(CAMERA_IMAGE, CameraFrame(frame.image, self.frame_id))
-            self._bus.publish(VISION_OBJECTS, vision_message(result))
+            self._bus.publish(VISION_OBJECTS, vision_message(result, self.to_world))
         ms = (time.perf_counter() - t0) * 1e3
         with self._lock:
             s = self._stats

@@ -42,6 +42,15 @@ VISION_ROI_KEY = "r"
 VISION_COLOR_KEY = "c"
 VISION_WALK_KEY = "w"
 VISION_FINE_KEY = "f"
+# Lab 6: pixels -> world and pick and place.
+VISION_UNDISTORT_KEY = "u"
+VISION_ENTER_KEY = "enter"  # on a table row: pick it; over the image: pick the block under the cursor, or place
+VISION_CURSOR_KEYS: dict[str, tuple[int, int]] = {  # key -> (rows, cols) in cells of the views
+    "up": (-1, 0), "down": (1, 0), "left": (0, -1), "right": (0, 1),
+}
+VISION_CURSOR_BIG_STEP = 5  # shift+arrows: this many cells a press
+VISION_PAUSE_KEY = PAUSE_KEY  # pause / resume pick and place, as for programs
+VISION_STOP_KEY = STOP_PROGRAM_KEY
 
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
@@ -116,9 +125,18 @@ The panes show the recorded robot; nothing is sent to a robot.
 | `{VISION_COLOR_KEY}` | colour mode on/off: also find light blocks a grey threshold loses |
 | `{VISION_FINE_KEY}` | finer views: Braille dots, 2 x 4 a cell (where the terminal's font has them), or half blocks |
 | `{VISION_WALK_KEY}` | labeling walk-through of a crop (scan one, equivalences, scan two) / back to the views |
-| click a view | the pixel's (row, col) in the full image and the object there; it also chooses the walk-through crop |
+| `{VISION_UNDISTORT_KEY}` | undistort frames before thresholding on/off (needs the camera's intrinsics in the calibration) |
+| click a view | the pixel's (row, col) in the full image, its world (x_w, y_w) with a calibration, and the object there; it also chooses the walk-through crop |
+| left click a block | pick it: above its peg, descend, grip, lift, to the intermediate position |
+| right click a free spot | place the held block there: set it down, release, soft home |
+| arrows (shift: x{VISION_CURSOR_BIG_STEP}) | move the keyboard cursor over the views |
+| `enter` | on the object table: pick that row's block; over the views: pick the block under the cursor, or place the held one there |
+| `space` / `escape` | pause or resume / stop a pick and place |
 
-The noise field takes a pixel count or `auto` (enter applies it).
+The noise field takes a pixel count or `auto` (enter applies it); `tab` reaches the
+object table. World coordinates are at the block-top plane (all blocks one height).
+Without a calibration, make one with `rhino-lab calibrate world` (or the wizard)
+and start with `--calibration FILE`.
 
 ## Kinematics (labs 3 and 4)
 Type angles or a target; results update as you type. A message beside the

@@ -17,6 +17,7 @@ from textual.binding import Binding
 
 from app import keymap
 from app.activity_log import ActivityLog
+from app.calibration_session import CalibrationSession
 from app.commands import RhinoCommands
 from app.program_session import ProgramSession
 from app.robot_link import RobotLink
@@ -61,7 +62,8 @@ class RhinoLabApp(App[None]):
         # RecordingError (a bad replay file) or RhinoError here, before the app runs.
         self.robot = RobotLink(config, settings, self.session, controller, replay_path)
         self.programs = ProgramSession()
-        self.main_screen = MainScreen(self.robot, self.programs, self.activity)
+        self.calibration = CalibrationSession(settings.calibration_path, self.session.bus)  # loaded at mount
+        self.main_screen = MainScreen(self.robot, self.programs, self.activity, self.calibration)
 
     def get_default_screen(self) -> MainScreen:
         """The main screen is the first on the stack (and what `app.query` searches)."""

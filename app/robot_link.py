@@ -3,7 +3,10 @@
 A plain object (no textual): the main screen asks it to act and reads its
 state; the service's thread reaches the UI only through the listeners the
 screen adds (which post messages). `latest` is the newest snapshot the UI
-has taken; it is set on the UI thread.
+has taken; it is set on the UI thread. The motion side of pick and place
+(`PickPlace`, lab 6.4.3) lives here too, on the live service: it subscribes
+to the click requests on the bus (never in a replay, whose recorded requests
+must not move anything).
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
+from rhino.tasks.pick_place import PickPlace
+from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 
 if TYPE_CHECKING:
@@ -72,6 +77,9 @@ class RobotLink:
         self.service: RobotService | ReplayService = self._open_service(controller, replay_path)
         self.latest: RobotSnapshot | None = None
         self.hanoi: HanoiRunner | None = None
+        self.pick_place: PickPlace | None = None
+        # What `open_pick_place` was given, so a new connection gets its own PickPlace.
+        self._pick_place_hooks: tuple | None = None
         self._listeners: list[Listener] = []
 
     def _open_service(self, controller: Controller | None, replay_path: Path | None) -> RobotService | ReplayService:
@@ -106,6 +114,10 @@ class RobotLink:
     def close(self) -> None:
         if self.hanoi is not None and not self.hanoi.state.finished:
             self.hanoi.stop()
+        if self.pick_place is not None:
+            self.pick_place.stop()
+            self.pick_place.close()
+            self.pick_place = None
         self.service.close()
 
     def connect(self, url: str, protocol: str) -> None:
@@ -119,6 +131,8 @@ class RobotLink:
         self.service = self._open_service(controller, None)
         for listener in self._listeners:
             self.service.add_listener(listener)
+        if self._pick_place_hooks is not None:
+            self.open_pick_place(*self._pick_place_hooks)
         self.start()
 
     # ------------------------------------------------------------ reading
@@ -157,6 +171,33 @@ class RobotLink:
 
     def move_to_angles(self, angles_deg: Sequence[float]) -> None:
         self.service.move_to_angles(angles_deg)
+
+    # ------------------------------------------------------------ pick and place (lab 6.4.3)
+    def open_pick_place(
+        self, block_top_cm: float | None, busy: Callable[[], str | None],
+        on_progress: Callable[[RunProgress], None],
+    ) -> PickPlace | None:
+        """The motion side on this connection, subscribed to the bus's click requests (None in a
+        replay). `busy()` names another run on the arm; `on_progress` is called on the run's thread."""
+        self._pick_place_hooks = (block_top_cm, busy, on_progress)
+        if self.pick_place is not None:
+            self.pick_place.close()
+        self.pick_place = None
+        if self.replay is None:
+            self.pick_place = PickPlace(self.service, self.config, self.session.bus, block_top_cm,
+                                        busy=busy, on_progress=on_progress)
+        return self.pick_place
+
+    def set_block_top(self, block_top_cm: float | None) -> None:
+        """The block-top height of a new calibration (the heights the arm grips and sets down at)."""
+        if self._pick_place_hooks is not None:
+            self._pick_place_hooks = (block_top_cm, *self._pick_place_hooks[1:])
+        if self.pick_place is not None:
+            self.pick_place.block_top_cm = block_top_cm
+
+    @property
+    def pick_place_running(self) -> bool:
+        return self.pick_place is not None and self.pick_place.running
 
     # ------------------------------------------------------------ Hanoi (lab 2)
     @property

@@ -32,6 +32,9 @@ class AppSettings:
     # The Vision pane's camera: "synthetic" (the simulator's world), a device
     # index or path, an image folder, an image, a video, a recording; "off": none.
     camera: str = "synthetic"
+    # The pixels -> world calibration (lab 6) loaded at start; None: the default
+    # file in the user config folder (no file there: no calibration).
+    calibration_path: Path | None = None
 
     @property
     def robot_label(self) -> str:

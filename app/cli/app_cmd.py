@@ -16,6 +16,7 @@ from app.settings import AppSettings
 def settings_from_args(ctx: CliContext) -> AppSettings:
     args = ctx.args
     record_dir = getattr(args, "record_dir", None)
+    calibration = getattr(args, "calibration", None)
     return AppSettings(
         port_url=getattr(args, "port", None),
         protocol=getattr(args, "protocol", None) or "mark3",
@@ -23,6 +24,7 @@ def settings_from_args(ctx: CliContext) -> AppSettings:
         record_dir=Path(record_dir) if record_dir else None,
         record=not getattr(args, "no_record", False),
         camera=getattr(args, "camera", None) or "synthetic",
+        calibration_path=Path(calibration).expanduser() if calibration else None,
     )
 
 

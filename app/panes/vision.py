@@ -5,6 +5,13 @@ The camera thread (app/camera.py) does the work; results come down through
 `VisionControl` messages for the app to pass to the camera. Changing the
 noise threshold redraws the shown frame at once (`with_min_area`, no
 relabeling), and later frames use it too.
+
+Lab 6 (`app/panes/vision_pick.py`): with a calibration (`show_calibration`)
+the object table has each centroid's world (x_w, y_w) and a click reports it;
+a left click on a block asks to pick it, a right click on a free spot to place
+it (`PickPlaceAsk`); the keyboard does the same with the object table, a
+cursor over the views (arrows) and enter. Runs come back down through
+`show_pick_place`.
 """
 
 from __future__ import annotations
@@ -20,7 +27,19 @@ from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 
 from app import keymap
 from app.panes.base import Pane
-from app.widgets.image_view import ImageView
+from app.panes.vision_pick import (
+    NO_OBJECT,
+    NOT_MAPPED,
+    PickPlaceAsk,
+    PickPlaceControl,
+    calibration_text,
+    progress_text,
+    size_mismatch,
+    stepped_cursor,
+    wizard_hint,
+    world_text,
+)
+from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
 from vision.pipeline import RoiRC, VisionResult
@@ -38,7 +57,7 @@ MAX_TABLE_ROWS = 30  # + and - multiply / divide the noise threshold by this
 
 @dataclass
 class VisionControl(Message):
-    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode)."""
+    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort)."""
 
     changes: dict
 
@@ -92,6 +111,15 @@ class VisionPane(Horizontal, Pane):
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
         Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
+        Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
+        Binding(keymap.VISION_ENTER_KEY, "enter", "Pick/place"),
+        *(Binding(key, f"cursor({dr}, {dc})", "Cursor", show=key == "up", key_display="arrows")
+          for key, (dr, dc) in keymap.VISION_CURSOR_KEYS.items()),
+        *(Binding(f"shift+{key}", f"cursor({dr * keymap.VISION_CURSOR_BIG_STEP}, "
+                  f"{dc * keymap.VISION_CURSOR_BIG_STEP})", "Cursor x5", show=False)
+          for key, (dr, dc) in keymap.VISION_CURSOR_KEYS.items()),
+        Binding(keymap.VISION_PAUSE_KEY, "pick_control('pause')", "Pause", show=False),
+        Binding(keymap.VISION_STOP_KEY, "pick_control('stop')", "Stop", show=False),
     ]
 
     can_focus = True
@@ -111,6 +139,14 @@ class VisionPane(Horizontal, Pane):
         # camera processed before it had the new value is shown with it all the same.
         self.min_area_chosen = False
         self.min_area_px: int | None = None
+        # Lab 6: the calibration in use (vision.calibration.file.Calibration), or why none.
+        self.calibration = None
+        self.calibration_problem = ""
+        self.undistort_on = False
+        self.cursor_rc: tuple[int, int] | None = None  # the keyboard cursor over the views
+        self.pick_progress = None  # the pick-and-place run's RunProgress, once one ran
+        self.holding = False  # the motion side holds a picked block
+        self.pick_line = ""
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):
@@ -126,14 +162,17 @@ class VisionPane(Horizontal, Pane):
             with Horizontal(id="vision-min-area-row"):
                 yield Label("noise px", id="vision-min-area-label")
                 yield Input(placeholder="auto", id="vision-min-area")
+            yield Static("", id="vision-calibration")
             yield Static("click a view: (row, col) and the object there", id="vision-click")
-            yield DataTable(id="vision-objects", cursor_type="none", zebra_stripes=True)
+            yield Static("", id="vision-pick")
+            yield DataTable(id="vision-objects", cursor_type="row", zebra_stripes=True, cell_padding=0)
             yield Static("", id="vision-stats")
 
     def on_mount(self) -> None:
         table = self.query_one("#vision-objects", DataTable)
-        table.can_focus = False
-        table.add_columns("id", "colour", "pixels", "row", "col")
+        # Right-aligned columns, a space before each (no cell padding: the panel is narrow).
+        table.add_columns(" id", "   ", "    px", "   row", "   col", " x_w cm", " y_w cm")
+        self._show_calibration_text()
 
     # -------------------------------------------------- attributes down
     def set_source(self, description: str, board_roi: RoiRC | None, roi_on: bool,
@@ -159,8 +198,11 @@ class VisionPane(Horizontal, Pane):
         """A new frame's result (or the same frame with a new noise threshold)."""
         if self.min_area_chosen and result.params.min_area_px != self.min_area_px:
             result = result.with_min_area(self.min_area_px)  # no flicker back to the old count
+        first = self.result is None or self.result.gray.shape != result.gray.shape
         self.result = result
         self.shown_count += 1
+        if first:  # the frame size is known now: does the calibration fit it?
+            self._show_calibration_text()
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
             self._show_views(result)
         self._update_status()
@@ -196,19 +238,58 @@ class VisionPane(Horizontal, Pane):
             lines.append(f"[b reverse] objects {r.object_count} [/]")
             lines.append(f"noise: {r.noise_count} under {r.min_area_px} px{auto}")
         lines.append(f"ROI {roi}")
-        lines.append(f"colour mode {'on' if self.color_mode else 'off'}")
+        lines.append(f"colour mode {'on' if self.color_mode else 'off'}, "
+                     f"undistort {'on' if self.undistort_on else 'off'}")
         self.query_one("#vision-status", Static).update("\n".join(lines))
 
     def _update_table(self, result: VisionResult) -> None:
         table = self.query_one("#vision-objects", DataTable)
+        cursor_row = table.cursor_row  # the rows are redrawn every frame: keep the chosen one
         table.clear()
         for obj in result.objects[:MAX_TABLE_ROWS]:
             r, c = obj.centroid_rc
-            table.add_row(str(obj.id), _swatch(obj.color_bgr), str(obj.area_px),
-                          f"{r:.1f}", f"{c:.1f}")
+            world = self.world_of(r, c)
+            x, y = (f"{world[0]:7.1f}", f"{world[1]:7.1f}") if world else ("      -",) * 2
+            table.add_row(f"{obj.id:3d}", " " + _swatch(obj.color_bgr), f"{obj.area_px:6d}",
+                          f"{r:6.1f}", f"{c:6.1f}", x, y)
         hidden = result.object_count - MAX_TABLE_ROWS
         if hidden > 0:
-            table.add_row("", "", f"+{hidden} more", "", "")
+            table.add_row("", "", f"+{hidden}", "", "", "", " more")
+        if table.row_count:
+            table.move_cursor(row=min(cursor_row, table.row_count - 1), animate=False)
+
+    # -------------------------------------------------- lab 6: the calibration
+    def show_calibration(self, calibration, problem: str = "") -> None:
+        """The calibration in use (None: none, and `problem` says why when a file did not load)."""
+        self.calibration, self.calibration_problem = calibration, problem
+        if self.undistort_on and (calibration is None or calibration.intrinsics is None):
+            self.undistort_on = False
+            self.post_message(VisionControl({"undistort": None}))
+        elif self.undistort_on:
+            self.post_message(VisionControl({"undistort": calibration.intrinsics}))
+        self._show_calibration_text()
+        self._update_status()
+        if self.result is not None:
+            self._update_table(self.result)
+
+    def _show_calibration_text(self) -> None:
+        shape = None if self.result is None else self.result.gray.shape[:2]
+        self.query_one("#vision-calibration", Static).update(
+            calibration_text(self.calibration, self.calibration_problem, shape))
+
+    def _mapping_problem(self) -> str:
+        """Why pixels cannot become world points now ("" when they can)."""
+        cal = self.calibration
+        if cal is None or cal.world is None:
+            return NOT_MAPPED.format(hint=wizard_hint())
+        return size_mismatch(cal, None if self.result is None else self.result.gray.shape[:2])
+
+    def world_of(self, row: float, col: float) -> tuple[float, float] | None:
+        """World (x_w, y_w) cm of a pixel at the block-top plane, or None (no usable calibration)."""
+        if self._mapping_problem():
+            return None
+        x_cm, y_cm = self.calibration.image_to_world(row, col)
+        return float(x_cm), float(y_cm)
 
     def _update_walkthrough(self) -> None:
         out = self.query_one("#vision-walk-text", Static)
@@ -251,8 +332,116 @@ class VisionPane(Horizontal, Pane):
         what = (f"object {obj.id} {_swatch(obj.color_bgr)} {obj.area_px} px, centroid "
                 f"({obj.centroid_rc[0]:.1f}, {obj.centroid_rc[1]:.1f})" if obj is not None
                 else "background" if not r.mask[row, col] else "noise (under the threshold)")
-        self.last_click = f"{title} (row {row}, col {col}): {what}"
+        world = world_text(self.world_of(row, col))
+        self.last_click = f"{title} (row {row}, col {col}), {world}: {what}"
         self.query_one("#vision-click", Static).update(self.last_click)
+        if message.button == LEFT_BUTTON:
+            self.ask_pick(obj, row, col)
+        elif message.button == RIGHT_BUTTON:
+            self.ask_place(row, col)
+
+    # -------------------------------------------------- lab 6: pick and place
+    def _others_rc(self, obj) -> tuple[tuple[float, float], ...]:
+        objects = () if self.result is None else self.result.objects
+        return tuple(tuple(map(float, o.centroid_rc)) for o in objects if o is not obj)
+
+    def ask_pick(self, obj, row: int, col: int) -> None:
+        """Ask to pick `obj` (the object under the click or cursor; None: there is none)."""
+        problem = self._mapping_problem()
+        if obj is None:
+            problem = NO_OBJECT.format(row=row, col=col)
+        if problem:
+            self.show_pick_message(problem)
+            return
+        r, c = (float(v) for v in obj.centroid_rc)
+        self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._others_rc(obj)))
+
+    def ask_place(self, row: int, col: int) -> None:
+        problem = self._mapping_problem()
+        if problem:
+            self.show_pick_message(problem)
+            return
+        self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._others_rc(None)))
+
+    def show_pick_message(self, text: str) -> None:
+        """A refusal or a note about pick and place (nothing moved)."""
+        self.pick_line = text
+        self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
+
+    def show_pick_place(self, progress, holding: bool) -> None:
+        """The pick-and-place run's progress (a RunProgress), on the UI thread."""
+        if not self.is_mounted:
+            return
+        self.pick_progress, self.holding = progress, holding
+        self.pick_line = progress_text(progress)
+        if progress.finished and holding:
+            self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"
+        self.query_one("#vision-pick", Static).update(self.pick_line)
+
+    @on(DataTable.RowSelected, "#vision-objects")
+    def _row_selected(self, event: DataTable.RowSelected) -> None:
+        """Enter on a row of the object table: pick that block, then the cursor is on it."""
+        event.stop()
+        r = self.result
+        if r is None or event.cursor_row >= min(len(r.objects), MAX_TABLE_ROWS):
+            return
+        obj = r.objects[event.cursor_row]
+        row, col = (int(round(v)) for v in obj.centroid_rc)
+        self._set_cursor((row, col))
+        self.ask_pick(obj, row, col)
+        self.focus()  # the arrows now move the cursor to the place spot
+
+    def _set_cursor(self, cursor_rc: tuple[int, int]) -> None:
+        self.cursor_rc = cursor_rc
+        for view in self.query(ImageView):
+            view.set_cursor(cursor_rc)
+        world = world_text(self.world_of(*cursor_rc))
+        self.query_one("#vision-click", Static).update(
+            f"cursor (row {cursor_rc[0]}, col {cursor_rc[1]}), {world}")
+
+    def action_cursor(self, d_rows: int, d_cols: int) -> None:
+        r = self.result
+        if r is None:
+            return
+        shape = r.gray.shape[:2]
+        if self.cursor_rc is None:
+            self._set_cursor((shape[0] // 2, shape[1] // 2))  # the first press shows it, mid-image
+            return
+        step = self.query_one("#view-color", ImageView).cell_size_px() or (1.0, 1.0)
+        self._set_cursor(stepped_cursor(self.cursor_rc, step, (d_rows, d_cols), shape))
+
+    def action_enter(self) -> None:
+        """Over the views: place the held block at the cursor, or pick the block under it."""
+        r = self.result
+        if r is None:
+            return
+        if self.cursor_rc is None:
+            self.action_cursor(0, 0)
+            self.show_pick_message("move the cursor with the arrows (shift: bigger steps), then enter")
+            return
+        row, col = self.cursor_rc
+        if self.holding:
+            self.ask_place(row, col)
+        else:
+            self.ask_pick(r.object_at(row, col), row, col)
+
+    def action_pick_control(self, action: str) -> None:
+        progress = self.pick_progress
+        if action == "pause" and progress is not None and progress.state == "paused":
+            action = "resume"
+        self.post_message(PickPlaceControl(action))
+
+    def action_toggle_undistort(self) -> None:
+        cal = self.calibration
+        if not self.undistort_on and (cal is None or cal.intrinsics is None):
+            self.query_one("#vision-problem", Static).update(
+                "undistort: the calibration has no camera intrinsics; make them with the intrinsics "
+                "wizard or `rhino-lab calibrate camera IMAGE...` (nothing changed)")
+            return
+        self.query_one("#vision-problem", Static).update("")
+        self.undistort_on = not self.undistort_on
+        self.post_message(VisionControl({"undistort": cal.intrinsics if self.undistort_on else None}))
+        self._update_status()
 
     def action_min_area(self, direction: int) -> None:
         r = self.result

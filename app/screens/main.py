@@ -26,6 +26,7 @@ from textual.widgets import Footer, Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.activity_log import ActivityLog
+from app.calibration_session import CalibrationSession
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.base import LogPane, Pane, PaneLog
 from app.panes.hanoi import RUN_IS_ON, HanoiPane
@@ -45,6 +46,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
 from rhino.tasks.hanoi_runner import HanoiRunState
@@ -56,7 +58,7 @@ from vision.pipeline import VisionParams
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(Screen[None]):
+class MainScreen(VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -67,12 +69,15 @@ class MainScreen(Screen[None]):
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
     ]
 
-    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog) -> None:
+    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog,
+                 calibration: CalibrationSession | None = None) -> None:
         super().__init__()
         self.robot = robot
         self.programs = programs
         self.activity = activity
         self.session = robot.session
+        # Lab 6 (the handlers are in app/screens/vision_routes.py).
+        self.calibration = calibration or CalibrationSession(robot.settings.calibration_path, robot.session.bus)
         self.panes: list[Pane] = []  # in tab order, as composed
         self.camera: CameraWorker | None = None
         self._refresh_timer: Timer | None = None
@@ -109,6 +114,7 @@ class MainScreen(Screen[None]):
         self.robot.add_listener(self._robot_listener)
         self.robot.start()
         self.start_camera()
+        self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
         self.log_line(f"connected to {settings.robot_label}")
 

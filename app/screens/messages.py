@@ -61,3 +61,29 @@ class PlayerUpdate(Message):
     """The program player's state changed (its thread, or the UI thread for pause)."""
 
     state: PlayerState
+
+
+@dataclass
+class CalibrationChanged(Message):
+    """A new calibration is in use (a wizard made or saved it): record it, show it, map with it.
+
+    Post it to the main screen (`app.main_screen.post_message(...)`); `calibration`
+    is a `vision.calibration.file.Calibration`, `path` the file it was saved to (or None).
+    """
+
+    calibration: object
+    path: Path | None = None
+
+
+@dataclass
+class PickPlaceUpdate(Message):
+    """The pick-and-place run's progress (its thread), a `rhino.tasks.run.RunProgress`."""
+
+    progress: object
+
+
+@dataclass
+class PickPlaceAnswer(Message):
+    """The motion side's outcome of a request (from the bus: `/rhino/pick_place`)."""
+
+    outcome: object

@@ -8,7 +8,9 @@ runs of equal cells share a segment and styles are cached, so four
 only when the widget is drawn: a view on a hidden tab costs nothing.
 
 A click posts `ImageView.Clicked` with the pixel (row, col) of the full
-image under the cell's centre (`cell_to_pixel`).
+image under the cell's centre (`cell_to_pixel`) and the mouse button (1 left,
+2 middle, 3 right). Two pixels can be marked: the last click (╋, magenta) and
+the keyboard cursor (╬, yellow), which the Vision pane moves with the arrows.
 """
 
 from __future__ import annotations
@@ -29,6 +31,9 @@ HALF_BLOCK = "▀"
 _STYLE_CACHE_LIMIT = 50_000
 _styles: dict[tuple[int, ...], Style] = {}
 MARKER_STYLE = Style(color="rgb(255,0,255)", bgcolor="rgb(0,0,0)", bold=True)
+CURSOR_STYLE = Style(color="rgb(255,255,0)", bgcolor="rgb(0,0,0)", bold=True)
+MARKER_GLYPH, CURSOR_GLYPH = "╋", "╬"
+LEFT_BUTTON, RIGHT_BUTTON = 1, 3  # Textual's numbering of a Click's button
 
 
 @dataclass(frozen=True)
@@ -216,6 +221,7 @@ class ImageView(Widget):
         view: str
         row: int
         col: int
+        button: int = LEFT_BUTTON  # 1 left, 2 middle, 3 right
 
     def __init__(self, view: str, title: str, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -227,6 +233,7 @@ class ImageView(Widget):
         self._fit: Fit | None = None
         self.renders = 0  # how many times the strips were built (a test and bench figure)
         self.marker_rc: tuple[int, int] | None = None  # a pixel marked with a cross (the last click)
+        self.cursor_rc: tuple[int, int] | None = None  # the keyboard cursor (None: hidden)
         self.fine = False  # Braille dots (finer) instead of half blocks
 
     def set_fine(self, fine: bool) -> None:
@@ -242,6 +249,17 @@ class ImageView(Widget):
     def set_marker(self, marker_rc: tuple[int, int] | None) -> None:
         self.marker_rc = marker_rc
         self.refresh()
+
+    def set_cursor(self, cursor_rc: tuple[int, int] | None) -> None:
+        self.cursor_rc = cursor_rc
+        self.refresh()
+
+    def cell_size_px(self) -> tuple[float, float] | None:
+        """How many image pixels one cell shows (rows, cols): a cursor step of one cell."""
+        fit = self.fit
+        if fit is None:
+            return None
+        return (2 * fit.rows_px / fit.height_px, fit.cols_px / fit.width)
 
     def on_resize(self, event: events.Resize) -> None:
         self._strips = None
@@ -275,10 +293,16 @@ class ImageView(Widget):
             return Strip.blank(self.size.width)
         strip = self._strips[y]
         fit = self._fit
-        if self.marker_rc is not None and fit is not None:
-            mx, my = pixel_to_cell(fit, *self.marker_rc)
+        if fit is None:
+            return strip
+        # The cursor is drawn last: over the click's cross when both are on one cell.
+        for mark_rc, glyph, style in ((self.marker_rc, MARKER_GLYPH, MARKER_STYLE),
+                                      (self.cursor_rc, CURSOR_GLYPH, CURSOR_STYLE)):
+            if mark_rc is None:
+                continue
+            mx, my = pixel_to_cell(fit, *mark_rc)
             if my == y:
-                mark = Strip([Segment("╋", MARKER_STYLE)], 1)
+                mark = Strip([Segment(glyph, style)], 1)
                 strip = Strip.join([strip.crop(0, mx), mark, strip.crop(mx + 1, strip.cell_length)])
         return strip
 
@@ -289,4 +313,4 @@ class ImageView(Widget):
             return
         pixel = cell_to_pixel(fit, offset.x, offset.y)
         if pixel is not None:
-            self.post_message(self.Clicked(self.view, *pixel))
+            self.post_message(self.Clicked(self.view, *pixel, button=event.button))

@@ -1,0 +1,140 @@
+"""The Vision pane's lab 6 part: pixels to world, click to pick and place; messages and texts.
+
+The pane posts `PickPlaceAsk` (a pick of the object under a left click, or
+a place at the pixel of a right click; the keyboard's enter does the same)
+and `PickPlaceControl` (pause, resume, stop); the main screen turns the
+pixels into world points with the session's calibration and publishes the
+request on the bus for the motion side. The texts here are pure functions,
+tested without an app.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from textual.message import Message
+
+from app import keymap
+from app.calibration_session import CALIBRATE_CLI
+
+PLANE_NOTE = "world (x_w, y_w) at the block-top plane (assumption 2: all blocks one height)"
+NO_OBJECT = "pick: no block under the click at (row {row}, col {col}): left click on a block (its peg)"
+NOT_MAPPED = "pick and place needs a calibration (pixels -> world): " + "{hint}"
+PROGRESS_WIDTH = 12  # cells of the text progress bar
+
+
+@dataclass
+class PickPlaceAsk(Message):
+    """Pick the object at (row, col) (its centroid), or place the held block at (row, col).
+
+    `others_rc` are the centroids of the other objects in the frame, for the
+    place check (no block set down on or beside another)."""
+
+    kind: str  # "pick" or "place"
+    row: float
+    col: float
+    object_id: int | None = None
+    others_rc: tuple[tuple[float, float], ...] = field(default_factory=tuple)
+
+
+@dataclass
+class PickPlaceControl(Message):
+    """Pause, resume or stop the pick-and-place run."""
+
+    action: str  # pause | resume | stop
+
+
+def wizard_hint() -> str:
+    """How to make a calibration: the wizard's key (once there is one) or the command line.
+
+    >>> "rhino-lab calibrate world" in wizard_hint()
+    True
+    """
+    key = getattr(keymap, "WORLD_WIZARD_KEY", None)  # the wizards' key, where they are merged in
+    wizard = f"press {key} for the calibration wizard, or run " if key else "run "
+    return f"{wizard}`{CALIBRATE_CLI}` and restart with --calibration FILE"
+
+
+def calibration_text(calibration, problem: str, frame_shape: tuple[int, int] | None) -> str:
+    """The pane's calibration lines: what maps pixels to world, or how to make a calibration.
+
+    >>> print(calibration_text(None, "", None).splitlines()[0])
+    no calibration: world coordinates need one
+    >>> print(calibration_text(None, "cal.toml: world.beta_px_per_cm: not a number", None).splitlines()[0])
+    [red]calibration not loaded: cal.toml: world.beta_px_per_cm: not a number[/]
+    """
+    if calibration is None or calibration.world is None:
+        head = f"[red]calibration not loaded: {problem}[/]" if problem else (
+            "no calibration: world coordinates need one" if calibration is None
+            else "the calibration has no world model (intrinsics only)")
+        return f"{head}\n[dim]{wizard_hint()}[/]"
+    world = calibration.world
+    if world.model == "lab" and world.camera is not None:
+        cam = world.camera
+        model = f"lab model: beta {cam.beta_px_per_cm:.2f} px/cm, theta {cam.theta_deg:.2f} deg"
+    else:
+        model = f"{world.model} model"
+    lines = [f"calibration: {model}, rms {world.rms_cm:.2f} cm",
+             f"{PLANE_NOTE}, z = {calibration.block_top_cm:g} cm"]
+    mismatch = size_mismatch(calibration, frame_shape)
+    if mismatch:
+        lines.append(f"[red]{mismatch}[/]")
+    return "\n".join(lines)
+
+
+def size_mismatch(calibration, frame_shape: tuple[int, int] | None) -> str:
+    """Why the calibration does not fit the camera's frames ("" when it does).
+
+    >>> from types import SimpleNamespace as C
+    >>> size_mismatch(C(rows_px=480, cols_px=640), (480, 640)), size_mismatch(C(rows_px=480, cols_px=640), None)
+    ('', '')
+    >>> size_mismatch(C(rows_px=480, cols_px=640), (720, 1280))
+    'the calibration is for 640x480 px frames, the camera gives 1280x720: calibrate again'
+    """
+    if calibration is None or frame_shape is None:
+        return ""
+    rows, cols = frame_shape
+    if (calibration.rows_px, calibration.cols_px) == (rows, cols):
+        return ""
+    return (f"the calibration is for {calibration.cols_px}x{calibration.rows_px} px frames, "
+            f"the camera gives {cols}x{rows}: calibrate again")
+
+
+def world_text(world_cm: tuple[float, float] | None) -> str:
+    """A world point for the click line.
+
+    >>> world_text((31.25, -4.0)), world_text(None)
+    ('world (31.2, -4.0) cm', 'world: no calibration')
+    """
+    if world_cm is None:
+        return "world: no calibration"
+    return f"world ({world_cm[0]:.1f}, {world_cm[1]:.1f}) cm"
+
+
+def progress_text(progress) -> str:
+    """A pick-and-place run's progress (a `RunProgress`) as one line with a text bar.
+
+    >>> from rhino.tasks.run import RunProgress, RunState
+    >>> progress_text(RunProgress("pick", RunState.RUNNING, 2, 5, "pick: descend"))
+    '[b]running[/] ████▉······· 2/5 pick: descend'
+    """
+    filled = progress.fraction * PROGRESS_WIDTH
+    whole = int(filled)
+    bar = "█" * whole + ("▉" if filled - whole >= 0.5 and whole < PROGRESS_WIDTH else "")
+    bar = bar.ljust(PROGRESS_WIDTH, "·")
+    return f"[b]{progress.state}[/] {bar} {progress.index}/{progress.total} {progress.message}"
+
+
+def stepped_cursor(cursor_rc: tuple[int, int], step_rc: tuple[float, float], direction: tuple[int, int],
+                   shape: tuple[int, int]) -> tuple[int, int]:
+    """The keyboard cursor moved `direction` (rows, cols) cells of `step_rc` pixels, kept in the image.
+
+    >>> stepped_cursor((240, 320), (16.0, 11.0), (1, 0), (480, 640))
+    (256, 320)
+    >>> stepped_cursor((5, 630), (16.0, 11.0), (-1, 5), (480, 640))
+    (0, 639)
+    """
+    row = cursor_rc[0] + direction[0] * math.ceil(step_rc[0])
+    col = cursor_rc[1] + direction[1] * math.ceil(step_rc[1])
+    return min(max(row, 0), shape[0] - 1), min(max(col, 0), shape[1] - 1)

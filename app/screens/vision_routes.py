@@ -1,0 +1,154 @@
+"""The main screen's lab 6 routing: the calibration in use, and the clicks that pick and place.
+
+A mixin of `MainScreen` (plain `on_...` handlers, found along the MRO), so
+the screen's own module stays small. What it routes:
+
+- At start (`start_vision`): the calibration file is loaded (a bad one is
+  not fatal: the Vision pane says what is wrong), published on the bus for
+  the recording, shown in the pane and given to the camera (world points in
+  `/vision/objects`); the motion side (`PickPlace`, in the robot link) is
+  opened on the bus.
+- `CalibrationChanged` (a wizard made one): the same again with the new one.
+- `PickPlaceAsk` from the pane (pixels): the pixel becomes a world point
+  with the calibration and is published as a `PickPlaceRequest` on
+  `/vision/pick_place` (lab 6.4.3 step 1); the motion side, subscribed,
+  checks and runs it and publishes each outcome on `/rhino/pick_place`,
+  which comes back here (`PickPlaceAnswer`) for the pane and the log.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from app.panes.vision import VisionPane
+from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
+from app.screens.messages import CalibrationChanged, PickPlaceAnswer, PickPlaceUpdate
+from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
+from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
+
+REPLAY_REFUSAL = "{kind} refused: this is a replay, there is no robot to move (nothing sent)"
+
+Point = tuple[float, float]
+
+
+def pick_place_request(
+    ask: PickPlaceAsk,
+    to_world: Callable[[float, float], Point],
+    carried_xy_cm: Point | None = None,
+    block_size_cm: float = 0.0,
+) -> PickPlaceRequest:
+    """The bus request for a click: its world point and the other blocks' world centres.
+
+    While a block is carried (`carried_xy_cm`, the tool's world x, y), what the
+    camera sees there is that block and the gripper, not a block on the table:
+    it is left out of the occupied spots.
+
+    >>> ask = PickPlaceAsk("place", 100.0, 200.0, None, ((10.0, 20.0), (50.0, 60.0)))
+    >>> req = pick_place_request(ask, lambda r, c: (r / 10, c / 10), carried_xy_cm=(1.2, 2.0), block_size_cm=3.8)
+    >>> req.x_cm, req.y_cm, req.occupied_world_cm
+    (10.0, 20.0, ((5.0, 6.0),))
+    """
+    x_cm, y_cm = to_world(ask.row, ask.col)
+    occupied: list[Point] = []
+    for row, col in ask.others_rc:
+        ox, oy = (float(v) for v in to_world(row, col))
+        if carried_xy_cm is not None and math.hypot(ox - carried_xy_cm[0], oy - carried_xy_cm[1]) < block_size_cm:
+            continue
+        occupied.append((ox, oy))
+    return PickPlaceRequest(ask.kind, float(x_cm), float(y_cm), float(ask.row), float(ask.col),
+                            ask.object_id, tuple(occupied))
+
+
+class VisionRoutes:
+    """Lab 6's handlers of `MainScreen`; see the module docstring."""
+
+    # ------------------------------------------------------------ the calibration
+    def start_vision(self) -> None:
+        """Load the calibration, record and show it, open the motion side of pick and place."""
+        cal = self.calibration
+        cal.load()
+        if cal.problem:
+            self.log_line(f"[yellow]calibration: {cal.problem}[/]", "warning")
+        elif cal.calibration is not None:
+            self.log_line(f"calibration: {cal.path}")
+        cal.publish()
+        self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
+        self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
+        self._show_calibration()
+
+    def _show_calibration(self) -> None:
+        cal = self.calibration
+        self.query_one(VisionPane).show_calibration(cal.calibration, cal.problem)
+        if self.camera is not None:
+            self.camera.to_world = cal.image_to_world if cal.maps_world else None
+        self.robot.set_block_top(cal.block_top_cm)
+
+    def on_calibration_changed(self, message: CalibrationChanged) -> None:
+        self.calibration.use(message.calibration, message.path)
+        where = f" ({message.path})" if message.path else ""
+        self.log_line(f"calibration: a new one is in use{where}")
+        self._show_calibration()
+
+    # ------------------------------------------------------------ pick and place
+    def _arm_busy(self) -> str | None:
+        """Another run on the arm, by name (the motion side refuses a request meanwhile)."""
+        player = self.programs.player
+        if player is not None and player.state.state in ("running", "paused"):
+            return "a program"
+        if self.robot.hanoi_running:
+            return "the Tower of Hanoi"
+        return None
+
+    def on_pick_place_ask(self, message: PickPlaceAsk) -> None:
+        pane = self.query_one(VisionPane)
+        if self.robot.replay is not None or self.robot.pick_place is None:
+            pane.show_pick_message(REPLAY_REFUSAL.format(kind=message.kind))
+            return
+        cal = self.calibration
+        carried = None
+        if self.robot.pick_place.holding and self.robot.latest is not None and self.robot.latest.pose:
+            carried = tuple(self.robot.latest.pose.position_world_cm[:2])
+        request = pick_place_request(message, cal.image_to_world, carried, self.robot.pick_place.block_size_cm)
+        pane.show_pick_message("")
+        self.log_line(f"{request.kind} at pixel ({request.row:.1f}, {request.col:.1f}) = world "
+                      f"({request.x_cm:.2f}, {request.y_cm:.2f}) cm")
+        # Lab 6.4.3: the world point goes out on a topic; the motion side subscribes.
+        self.session.bus.publish(PICK_PLACE_REQUEST, request)
+
+    def _pick_outcome_from_bus(self, envelope) -> None:
+        """On the publisher's thread: hand the outcome to the UI thread."""
+        self.post_message(PickPlaceAnswer(envelope.message))
+
+    def on_pick_place_answer(self, message: PickPlaceAnswer) -> None:
+        outcome: PickPlaceOutcome = message.outcome
+        if not self.is_running:
+            return
+        pane = self.query_one(VisionPane)
+        if outcome.state == "refused":
+            pane.show_pick_message(outcome.message)
+            self.log_line(f"[yellow]{outcome.message}[/]", "warning")
+        elif outcome.state in ("done", "failed", "stopped"):
+            final = outcome.final_world_cm
+            where = "" if final is None else (
+                f"; the block is at ({final[0]:.2f}, {final[1]:.2f}, {final[2]:.2f}) cm (the simulator's truth)")
+            self.log_line(f"{outcome.kind} {outcome.state}: {outcome.message}{where}")
+            if outcome.state == "failed":
+                self.notify_once(outcome.message, title=f"{outcome.kind} failed", severity="error", timeout=8)
+
+    def _pick_progress_from_thread(self, progress) -> None:
+        self.post_message(PickPlaceUpdate(progress))
+
+    def on_pick_place_update(self, message: PickPlaceUpdate) -> None:
+        if not self.is_running:
+            return
+        holding = self.robot.pick_place is not None and self.robot.pick_place.holding
+        self.query_one(VisionPane).show_pick_place(message.progress, holding)
+
+    def on_pick_place_control(self, message: PickPlaceControl) -> None:
+        pp = self.robot.pick_place
+        if pp is None or not pp.running:
+            self.query_one(VisionPane).show_pick_message(f"nothing to {message.action}: no pick or place is running")
+            return
+        getattr(pp, message.action)()
+
