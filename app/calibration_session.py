@@ -10,8 +10,8 @@ session used.
 
 >>> from rhino.topics.bus import Bus
 >>> cal = CalibrationSession(Path("/no/such/calibration.toml"), Bus())
->>> cal.load(); cal.calibration is None, cal.problem[:35]
-(True, '/no/such/calibration.toml: no such')
+>>> cal.load(); cal.calibration is None, cal.problem
+(True, '/no/such/calibration.toml: no such file; the app runs without a calibration')
 >>> cal.image_to_world(240, 320) is None
 True
 """

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from app.cli import (
+    app_cmd,
     calibrate_cmds,
     controller_cmds,
     hanoi_cmds,
@@ -106,7 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_global_options(parser)
     parser.add_argument("--version", action="version", version=f"{APP_NAME} {app_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    subparsers.add_parser("app", help="open the terminal app (the default)")
+    app_cmd.add_calibration_option(parser)
+    app_cmd.add_calibration_option(subparsers.add_parser("app", help="open the terminal app (the default)"),
+                                   suppress=True)
     for module in COMMAND_MODULES:
         module.register(subparsers)
     for command in _leaf_parsers(parser):

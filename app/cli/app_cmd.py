@@ -7,10 +7,23 @@ load textual).
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError
 from app.settings import AppSettings
+
+
+def add_calibration_option(parser: argparse.ArgumentParser, suppress: bool = False) -> None:
+    """`--calibration FILE` for the app (`rhino-lab [app]`): the file loaded at start.
+
+    Not a global option: `vision` and `pick-place` have their own `--calibration`.
+    """
+    parser.add_argument(
+        "--calibration", metavar="FILE", **({"default": argparse.SUPPRESS} if suppress else {}),
+        help="the app's pixels -> world calibration (TOML, lab 6); default: calibration.toml in the "
+        "user config folder, if there is one (a file that does not load is shown in the Vision pane)",
+    )
 
 
 def settings_from_args(ctx: CliContext) -> AppSettings:

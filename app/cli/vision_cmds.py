@@ -50,12 +50,6 @@ def add_global_options(parser: argparse.ArgumentParser) -> None:
         "or /dev/video path, an image folder, an image, a video file, a recording (.mcap), "
         "or off",
     )
-    parser.add_argument(
-        "--calibration",
-        metavar="FILE",
-        help="the pixels -> world calibration (TOML) the app and the vision commands use; "
-        "default: calibration.toml in the user config folder, if there is one",
-    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -46,7 +46,7 @@ from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
          ("objects", "associated objects"))
-# The walk-through crop: two scans of 18 columns side by side fit the 80 columns
+# The walk-through crop: two scans of 18 columns side by side fit the 78 columns
 # left of the side panel in a 120-column terminal.
 CROP_ROWS, CROP_COLS = 16, 18
 MIN_AREA_STEP = 1.5
@@ -332,9 +332,9 @@ class VisionPane(Horizontal, Pane):
         what = (f"object {obj.id} {_swatch(obj.color_bgr)} {obj.area_px} px, centroid "
                 f"({obj.centroid_rc[0]:.1f}, {obj.centroid_rc[1]:.1f})" if obj is not None
                 else "background" if not r.mask[row, col] else "noise (under the threshold)")
-        world = world_text(self.world_of(row, col))
-        self.last_click = f"{title} (row {row}, col {col}), {world}: {what}"
-        self.query_one("#vision-click", Static).update(self.last_click)
+        self.last_click = f"{title} (row {row}, col {col}): {what}"
+        self.query_one("#vision-click", Static).update(
+            f"{self.last_click}\n{world_text(self.world_of(row, col))}")
         if message.button == LEFT_BUTTON:
             self.ask_pick(obj, row, col)
         elif message.button == RIGHT_BUTTON:

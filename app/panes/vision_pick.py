@@ -18,7 +18,7 @@ from textual.message import Message
 from app import keymap
 from app.calibration_session import CALIBRATE_CLI
 
-PLANE_NOTE = "world (x_w, y_w) at the block-top plane (assumption 2: all blocks one height)"
+PLANE_NOTE = "x_w, y_w at the block-top plane (all blocks one height)"
 NO_OBJECT = "pick: no block under the click at (row {row}, col {col}): left click on a block (its peg)"
 NOT_MAPPED = "pick and place needs a calibration (pixels -> world): " + "{hint}"
 PROGRESS_WIDTH = 12  # cells of the text progress bar
@@ -72,7 +72,7 @@ def calibration_text(calibration, problem: str, frame_shape: tuple[int, int] | N
     world = calibration.world
     if world.model == "lab" and world.camera is not None:
         cam = world.camera
-        model = f"lab model: beta {cam.beta_px_per_cm:.2f} px/cm, theta {cam.theta_deg:.2f} deg"
+        model = f"lab, beta {cam.beta_px_per_cm:.2f} px/cm, theta {cam.theta_deg:.2f} deg"
     else:
         model = f"{world.model} model"
     lines = [f"calibration: {model}, rms {world.rms_cm:.2f} cm",

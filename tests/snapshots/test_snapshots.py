@@ -80,3 +80,43 @@ def test_hanoi_pane(snap_compare, app):
         await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
+
+
+def test_vision_pane_with_a_calibration(snap_compare, config, tmp_path):
+    """The world column, the calibration lines and a click's report (one seeded frame: no camera noise
+    from frame to frame, no frame counts)."""
+    from app.widgets.image_view import ImageView, pixel_to_cell
+    from vision.calibration.file import new_calibration, save_calibration
+    from vision.calibration.world import fit_lab_model
+    from vision.pipeline import VisionParams, analyze
+    from vision.sim_view import SimulatedView, table_camera
+    from vision.sources import SyntheticCamera
+
+    camera = table_camera(config.scene)
+    world = [(25.0, -10.0), (45.0, -10.0), (25.0, 30.0), (45.0, 30.0)]
+    fit = fit_lab_model([camera.world_to_image(x, y) for x, y in world], world, 480, 640)
+    path = tmp_path / "calibration.toml"
+    save_calibration(new_calibration(fit, 480, 640, block_top_cm=config.scene.block_size_cm,
+                                     created="2025-01-31T10:00:00+00:00"), path)
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False, camera="off",
+                                       calibration_path=path))
+
+    async def run_before(pilot):
+        from app.panes.vision import VisionPane
+
+        await _settle(pilot)
+        pilot.app.main_screen.action_show_pane("vision")
+        view = SimulatedView(pilot.app.robot.controller.simulator, pilot.app.config)
+        result = analyze(SyntheticCamera(view.scene, seed=1).read().image,
+                         VisionParams(roi_rc=view.board_roi_rc()))
+        pane = pilot.app.query_one(VisionPane)
+        pane.set_source("synthetic camera (seed 1)", view.board_roi_rc(), True, False)
+        pane.query_one("#vision-problem").update("")
+        pane.show_result(result)
+        await _settle(pilot)
+        image = pilot.app.query_one("#view-objects", ImageView)
+        cell = pixel_to_cell(image.fit, *result.objects[0].centroid_rc)
+        await pilot.click(image, offset=(cell[0] + 1, cell[1] + 1), button=2)  # middle: a report, no pick
+        await pilot.pause(1.0)  # the tab underline slides for a moment after a switch
+
+    assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
