@@ -296,3 +296,22 @@ async def test_a_calibration_file_that_does_not_load_is_shown_and_the_app_goes_o
         shown = text_of(app, "#vision-calibration")
         assert "calibration not loaded" in shown and "beta_px_per_cm" in shown
         assert app.calibration.calibration is None
+
+
+async def test_undistort_toggles_the_pipeline_with_the_calibrations_intrinsics(make_test_app, wait_for, config,
+                                                                               tmp_path):
+    from vision.calibration.intrinsics import Intrinsics
+    from vision.sim_view import table_camera
+
+    intrinsics = Intrinsics(640, 480, (500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0))
+    path = tmp_path / "calibration.toml"
+    save_calibration(replace(truth_calibration(config, table_camera(config.scene)), intrinsics=intrinsics), path)
+    app = make_test_app(calibration_path=path)
+    async with app.run_test(size=(120, 40)) as pilot:
+        vp = await open_vision(app, pilot, wait_for)
+        camera = app.main_screen.camera
+        await pilot.press("u")
+        await wait_for(pilot, lambda: camera.params.undistort == intrinsics, what="the pipeline undistorts")
+        assert vp.undistort_on and "undistort on" in text_of(app, "#vision-status")
+        await pilot.press("u")
+        await wait_for(pilot, lambda: camera.params.undistort is None, what="undistort off")
