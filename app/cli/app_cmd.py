@@ -7,15 +7,29 @@ load textual).
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError
 from app.settings import AppSettings
 
 
+def add_calibration_option(parser: argparse.ArgumentParser, suppress: bool = False) -> None:
+    """`--calibration FILE` for the app (`rhino-lab [app]`): the file loaded at start.
+
+    Not a global option: `vision` and `pick-place` have their own `--calibration`.
+    """
+    parser.add_argument(
+        "--calibration", metavar="FILE", **({"default": argparse.SUPPRESS} if suppress else {}),
+        help="the app's pixels -> world calibration (TOML, lab 6); default: calibration.toml in the "
+        "user config folder, if there is one (a file that does not load is shown in the Vision pane)",
+    )
+
+
 def settings_from_args(ctx: CliContext) -> AppSettings:
     args = ctx.args
     record_dir = getattr(args, "record_dir", None)
+    calibration = getattr(args, "calibration", None)
     return AppSettings(
         port_url=getattr(args, "port", None),
         protocol=getattr(args, "protocol", None) or "mark3",
@@ -23,6 +37,7 @@ def settings_from_args(ctx: CliContext) -> AppSettings:
         record_dir=Path(record_dir) if record_dir else None,
         record=not getattr(args, "no_record", False),
         camera=getattr(args, "camera", None) or "synthetic",
+        calibration_path=Path(calibration).expanduser() if calibration else None,
     )
 
 

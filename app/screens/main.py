@@ -26,6 +26,7 @@ from textual.widgets import Footer, Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.activity_log import ActivityLog
+from app.calibration_session import CalibrationSession
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.base import LogPane, Pane, PaneLog
 from app.panes.hanoi import RUN_IS_ON, HanoiPane
@@ -37,7 +38,6 @@ from app.program_session import ProgramSession
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import (
-    CalibrationChanged,
     CameraProblem,
     CameraUpdate,
     HanoiStateChanged,
@@ -46,6 +46,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
 from rhino.tasks.hanoi_runner import HanoiRunState
@@ -57,7 +58,7 @@ from vision.pipeline import VisionParams
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(Screen[None]):
+class MainScreen(VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -70,12 +71,15 @@ class MainScreen(Screen[None]):
         Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
     ]
 
-    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog) -> None:
+    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog,
+                 calibration: CalibrationSession | None = None) -> None:
         super().__init__()
         self.robot = robot
         self.programs = programs
         self.activity = activity
         self.session = robot.session
+        # Lab 6 (the handlers are in app/screens/vision_routes.py).
+        self.calibration = calibration or CalibrationSession(robot.settings.calibration_path, robot.session.bus)
         self.panes: list[Pane] = []  # in tab order, as composed
         self.camera: CameraWorker | None = None
         self._refresh_timer: Timer | None = None
@@ -112,6 +116,7 @@ class MainScreen(Screen[None]):
         self.robot.add_listener(self._robot_listener)
         self.robot.start()
         self.start_camera()
+        self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
         self.log_line(f"connected to {settings.robot_label}")
 
@@ -490,21 +495,6 @@ class MainScreen(Screen[None]):
         failed = text.startswith("no camera") or self.camera is None or not self.camera.running
         self.log_line(f"camera: {text}", "warning")
         self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
-
-    # ------------------------------------------------------------ the calibration wizards (lab 6)
-    def action_open_wizard(self, which: str) -> None:
-        """Push a wizard over this screen; the camera runs while it is open."""
-        if which == "world":
-            from app.screens.world_wizard import WorldWizard as wizard
-        else:
-            from app.screens.intrinsics_wizard import IntrinsicsWizard as wizard
-        if self.camera is not None:
-            self.camera.resume()
-        self.app.push_screen(wizard(self), lambda _: self._follow_camera_to_pane(
-            self.query_one(TabbedContent).active))
-
-    def on_calibration_changed(self, message: CalibrationChanged) -> None:
-        self.log_line(f"calibration saved: {message.path}")
 
     @on(VisionControl)
     def _vision_control(self, message: VisionControl) -> None:

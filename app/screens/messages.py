@@ -65,7 +65,25 @@ class PlayerUpdate(Message):
 
 @dataclass
 class CalibrationChanged(Message):
-    """A wizard saved a calibration into `path`: the main screen puts it in use (and publishes it)."""
+    """A new calibration is in use (a wizard made or saved it): record it, show it, map with it.
 
-    calibration: object  # vision.calibration.file.Calibration
-    path: Path
+    Post it to the main screen (`app.main_screen.post_message(...)`); `calibration`
+    is a `vision.calibration.file.Calibration`, `path` the file it was saved to (or None).
+    """
+
+    calibration: object
+    path: Path | None = None
+
+
+@dataclass
+class PickPlaceUpdate(Message):
+    """The pick-and-place run's progress (its thread), a `rhino.tasks.run.RunProgress`."""
+
+    progress: object
+
+
+@dataclass
+class PickPlaceAnswer(Message):
+    """The motion side's outcome of a request (from the bus: `/rhino/pick_place`)."""
+
+    outcome: object

@@ -140,7 +140,9 @@ class AutoRun:
     def _pick_place(self):
         """(the session's pick and place, False), or one of its own that hears no clicks (True)."""
         main = self.wizard.main
-        shared = getattr(main, "pick_place", None)
+        # The session's (app.robot_link): a click in the Vision pane meanwhile is refused as
+        # "already running" instead of starting a second run on the arm.
+        shared = main.robot.pick_place
         if shared is not None:
             return shared, False
         from rhino.tasks.pick_place import PickPlace
