@@ -24,7 +24,8 @@ COMMANDS = [["fk", "0", "90", "-90", "0", "0"], ["status"], ["dh", "show"], ["si
 
 def test_every_global_option_is_tested_here():
     parser = build_parser()
-    top = {s for a in parser._actions for s in a.option_strings} - {"-h", "--help", "--version"}
+    # --calibration is the app's own (`rhino-lab [app] --calibration FILE`): vision and pick-place have theirs.
+    top = {s for a in parser._actions for s in a.option_strings} - {"-h", "--help", "--version", "--calibration"}
     assert top == {opt[0] for opt, _, _ in GLOBALS}
 
 
