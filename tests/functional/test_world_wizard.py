@@ -215,7 +215,10 @@ async def test_save_writes_the_file_and_asks_before_replacing_it(make_test_app, 
         path = default_calibration_path()
         saved = load_calibration(path)
         assert saved.world.camera.beta_px_per_cm == pytest.approx(truth.beta_px_per_cm, rel=1e-6)
-        assert any("calibration saved" in line for line in app.activity.lines)  # the main screen heard
+        # The main screen heard: the new calibration is in use (the Vision pane maps with it).
+        in_use = app.main_screen.calibration.calibration
+        assert in_use is not None and in_use.world.camera == saved.world.camera
+        assert any("a new one is in use" in line for line in app.activity.lines)
         before = path.read_bytes()
         await pilot.press("ctrl+s")
         await wait_for(pilot, lambda: isinstance(app.screen, ConfirmScreen), 5, "the question")
