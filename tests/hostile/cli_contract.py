@@ -169,7 +169,7 @@ def make_hostile_folder(folder: Path) -> Path:
     (folder / "pairs_same.csv").write_text("row,col,x_cm,y_cm\n240,320,30,0\n240,320,31,0\n")
     (folder / "pairs_one.csv").write_text("row,col,x_cm,y_cm\n240,320,30,0\n")
     (folder / "pairs_line.csv").write_text("row,col,x_cm,y_cm\n" + "".join(f"{100 + 10 * i},{50 + 20 * i},{i},{2 * i + 1}\n" for i in range(5)))
-    (folder / "calibration.toml").write_text("format = 1\n")
+    (folder / "calibration_no_keys.toml").write_text("format = 1\n")
     _mcap_files(folder)
     _calibration(folder)
     return folder

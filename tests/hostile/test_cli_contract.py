@@ -105,7 +105,7 @@ CASES: list[tuple[list[str], str]] = [
     (["calibrate", "world", "--pairs", "{d}/fifo"], "pairs from a FIFO"),
     (["calibrate", "world", "--pairs", "{d}/noise.bin", "--json"], "pairs from noise"),
     (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--block-top-cm", "nan"], "a NaN block top"),
-    (["vision", "{d}/noise.png", "--calibration", "{d}/calibration.toml", "--json"], "a calibration missing keys"),
+    (["vision", "{d}/noise.png", "--calibration", "{d}/calibration_no_keys.toml", "--json"], "a calibration missing keys"),
     (["vision", "{d}/noise.png", "--calibration", "{d}/fifo"], "a calibration FIFO"),
     # calibrate camera (issue 12)
     (["calibrate", "camera", "{d}/good_dh.txt"], "a text file as a chessboard photo"),
