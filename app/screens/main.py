@@ -27,19 +27,16 @@ from textual.widgets import Footer, Static, TabbedContent, TabPane, Tabs
 from app import keymap
 from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
-from app.camera import NO_CAMERA, CameraWorker, camera_plan
+from app.camera import CameraWorker
 from app.panes.base import LogPane, Pane, PaneLog
 from app.panes.hanoi import RUN_IS_ON, HanoiPane
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.panes.vision import VisionControl, VisionPane
 from app.program_session import ProgramSession
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import (
-    CameraProblem,
-    CameraUpdate,
     HanoiStateChanged,
     PlayerUpdate,
     RecordingFinished,
@@ -52,7 +49,6 @@ from rhino.errors import RhinoError
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
 from rhino.tasks.service import ActionEvent, RobotSnapshot
-from vision.pipeline import VisionParams
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
@@ -349,7 +345,24 @@ class MainScreen(VisionRoutes, Screen[None]):
                     "(Save it first with the command palette, ctrl+p.)")
         self.app.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
 
+    def arm_busy(self, asking: str) -> str | None:
+        """Why `asking` ("a program", "the Tower of Hanoi", "a pick and place") may not start now:
+        another of them is on the arm (one run at a time), or None."""
+        player = self.programs.player
+        runs = (("a program", player is not None and player.state.state in ("running", "paused")),
+                ("the Tower of Hanoi", self.robot.hanoi_running),
+                ("a pick and place", self.robot.pick_place_running))
+        for name, on_arm in runs:
+            if on_arm and name != asking:
+                return f"{name} is running on the arm: stop it (or let it finish) first; nothing moved"
+        return None
+
     def player_control(self, action: str) -> None:
+        busy = self.arm_busy("a program") if action in ("play", "step") else None
+        if busy:
+            self.notify(busy, severity="warning")
+            return
+
         def changed(state: PlayerState) -> None:
             """From the player's thread, or the UI thread (pause): a message, safe from both."""
             self.post_message(PlayerUpdate(state))
@@ -412,6 +425,10 @@ class MainScreen(VisionRoutes, Screen[None]):
         if self.robot.hanoi_running:
             pane.show_message(RUN_IS_ON)
             return
+        busy = self.arm_busy("the Tower of Hanoi")
+        if busy:
+            pane.show_message(busy)
+            return
         runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
                                         self._hanoi_state_from_thread)
         pane.show_run(runner.plan, runner.state)
@@ -446,57 +463,3 @@ class MainScreen(VisionRoutes, Screen[None]):
             pane.show_message("teach: no counts from the controller yet")
             return
         pane.teach_at(message.base, message.level, dict(snap.status.counts))
-
-    # ------------------------------------------------------------ the camera (labs 5 and 6)
-    def start_camera(self) -> None:
-        pane = self.query_one(VisionPane)
-        spec = self.robot.settings.camera
-        if spec in NO_CAMERA:
-            pane.set_source("no camera", None, False, False)
-            pane.show_problem("the camera is off (--camera off)")
-            return
-        plan = camera_plan(spec, getattr(self.robot.controller, "simulator", None), self.robot.config)
-        roi_on = plan.board_roi_rc is not None
-        self.camera = CameraWorker(
-            plan.open,
-            self.session.bus,
-            deliver=lambda: self.post_message(CameraUpdate()),
-            problem=lambda text: self.post_message(CameraProblem(text)),
-            params=VisionParams(roi_rc=plan.board_roi_rc if roi_on else None),
-        )
-        pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
-        self._follow_camera_to_pane(self.query_one(TabbedContent).active)
-        self.camera.start()
-
-    def _follow_camera_to_pane(self, pane_id: str) -> None:
-        """The camera runs while the Vision pane is shown, and rests otherwise."""
-        if self.camera is None:
-            return
-        if pane_id == "vision":
-            self.camera.resume()
-        else:
-            self.camera.pause()
-
-    def on_camera_update(self, message: CameraUpdate) -> None:
-        if self.camera is None or not self.is_running:
-            return
-        item = self.camera.take()
-        if item is None:
-            return  # an earlier message already took it
-        pane = self.query_one(VisionPane)
-        pane.show_result(item.result)
-        pane.show_stats(self.camera.stats().describe())
-
-    def on_camera_problem(self, message: CameraProblem) -> None:
-        text = message.text
-        if not self.is_running:
-            return
-        self.query_one(VisionPane).show_problem(text)
-        failed = text.startswith("no camera") or self.camera is None or not self.camera.running
-        self.log_line(f"camera: {text}", "warning")
-        self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
-
-    @on(VisionControl)
-    def _vision_control(self, message: VisionControl) -> None:
-        if self.camera is not None:
-            self.camera.set_params(**message.changes)

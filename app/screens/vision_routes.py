@@ -1,8 +1,11 @@
-"""The main screen's lab 6 routing: the calibration in use, and the clicks that pick and place.
+"""The main screen's vision routing (labs 5 and 6): the camera, the calibration, pick and place.
 
 A mixin of `MainScreen` (plain `on_...` handlers, found along the MRO), so
 the screen's own module stays small. What it routes:
 
+- The camera (`start_camera`): a worker thread that runs while the Vision
+  pane is shown; its results and problems come back as messages, the
+  pane's controls go to it (`VisionControl`).
 - At start (`start_vision`): the calibration file is loaded (a bad one is
   not fatal: the Vision pane says what is wrong), published on the bus for
   the recording, shown in the pane and given to the camera (world points in
@@ -23,11 +26,19 @@ from collections.abc import Callable
 
 from textual.widgets import TabbedContent
 
-from app.panes.vision import VisionPane
+from app.camera import NO_CAMERA, CameraWorker, camera_plan
+from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
-from app.screens.messages import CalibrationChanged, PickPlaceAnswer, PickPlaceUpdate
+from app.screens.messages import (
+    CalibrationChanged,
+    CameraProblem,
+    CameraUpdate,
+    PickPlaceAnswer,
+    PickPlaceUpdate,
+)
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
+from vision.pipeline import VisionParams
 
 REPLAY_REFUSAL = "{kind} refused: this is a replay, there is no robot to move (nothing sent)"
 
@@ -166,3 +177,55 @@ class VisionRoutes:
             return
         getattr(pp, message.action)()
 
+    # ------------------------------------------------------------ the camera (labs 5 and 6)
+    def start_camera(self) -> None:
+        pane = self.query_one(VisionPane)
+        spec = self.robot.settings.camera
+        if spec in NO_CAMERA:
+            pane.set_source("no camera", None, False, False)
+            pane.show_problem("the camera is off (--camera off)")
+            return
+        plan = camera_plan(spec, getattr(self.robot.controller, "simulator", None), self.robot.config)
+        roi_on = plan.board_roi_rc is not None
+        self.camera = CameraWorker(
+            plan.open,
+            self.session.bus,
+            deliver=lambda: self.post_message(CameraUpdate()),
+            problem=lambda text: self.post_message(CameraProblem(text)),
+            params=VisionParams(roi_rc=plan.board_roi_rc if roi_on else None),
+        )
+        pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
+        self._follow_camera_to_pane(self.query_one(TabbedContent).active)
+        self.camera.start()
+
+    def _follow_camera_to_pane(self, pane_id: str) -> None:
+        """The camera runs while the Vision pane is shown, and rests otherwise."""
+        if self.camera is None:
+            return
+        if pane_id == "vision":
+            self.camera.resume()
+        else:
+            self.camera.pause()
+
+    def on_camera_update(self, message: CameraUpdate) -> None:
+        if self.camera is None or not self.is_running:
+            return
+        item = self.camera.take()
+        if item is None:
+            return  # an earlier message already took it
+        pane = self.query_one(VisionPane)
+        pane.show_result(item.result)
+        pane.show_stats(self.camera.stats().describe())
+
+    def on_camera_problem(self, message: CameraProblem) -> None:
+        text = message.text
+        if not self.is_running:
+            return
+        self.query_one(VisionPane).show_problem(text)
+        failed = text.startswith("no camera") or self.camera is None or not self.camera.running
+        self.log_line(f"camera: {text}", "warning")
+        self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
+
+    def on_vision_control(self, message: VisionControl) -> None:
+        if self.camera is not None:
+            self.camera.set_params(**message.changes)

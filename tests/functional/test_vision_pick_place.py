@@ -315,3 +315,28 @@ async def test_undistort_toggles_the_pipeline_with_the_calibrations_intrinsics(m
         assert vp.undistort_on and "undistort on" in text_of(app, "#vision-status")
         await pilot.press("u")
         await wait_for(pilot, lambda: camera.params.undistort is None, what="undistort off")
+
+
+async def test_a_program_or_hanoi_is_refused_while_a_pick_runs(make_test_app, wait_for, calibration_file):
+    """One run on the arm at a time, both ways: the pane refuses a pick while a program or Hanoi
+    runs (above), and a program or Hanoi is refused while a pick runs."""
+    app = make_test_app(calibration_path=calibration_file, sim_clock="real")
+    async with app.run_test(size=(120, 40)) as pilot:
+        vp = await open_vision(app, pilot, wait_for)
+        camera = true_camera(app)
+        view = app.query_one("#view-objects", ImageView)
+        cell = cell_on(view, vp.result, object_of_block(vp.result, camera, seen_single_blocks(app, vp.result, camera)[0]))
+        await pilot.click(view, offset=(cell[0] + 1, cell[1] + 1))
+        await wait_for(pilot, lambda: vp.pick_progress is not None and vp.pick_progress.state == "running",
+                       what="the pick to run")
+        main = app.main_screen
+        assert main.arm_busy("a pick and place") is None  # its own run is not "another"
+        for asking in ("a program", "the Tower of Hanoi"):
+            assert "a pick and place is running" in main.arm_busy(asking)
+        notices: list[str] = []
+        main.notify = lambda text, **_: notices.append(text)
+        main.player_control("play")
+        assert main.programs.player is None and "a pick and place is running" in notices[0]
+        app.post_message(events.Key("escape", None))
+        await wait_run(pilot, wait_for, vp, state="stopped")
+        assert main.arm_busy("a program") is None
