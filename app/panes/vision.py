@@ -27,6 +27,7 @@ from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 
 from app import keymap
 from app.panes.base import Pane
+from app.panes.vision_noise import parse_min_area, stepped_min_area
 from app.panes.vision_pick import (
     NO_OBJECT,
     NOT_MAPPED,
@@ -49,10 +50,9 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 # The walk-through crop: two scans of 18 columns side by side fit the 78 columns
 # left of the side panel in a 120-column terminal.
 CROP_ROWS, CROP_COLS = 16, 18
-MIN_AREA_STEP = 1.5
 # The largest objects only: with the noise threshold at 1 px every pegboard hole
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
-MAX_TABLE_ROWS = 30  # + and - multiply / divide the noise threshold by this
+MAX_TABLE_ROWS = 30
 
 
 @dataclass
@@ -60,40 +60,6 @@ class VisionControl(Message):
     """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort)."""
 
     changes: dict
-
-
-def parse_min_area(text: str) -> int | None:
-    """The noise threshold typed in the field: a pixel count >= 1, or "auto" (None).
-
-    >>> parse_min_area(" 250 "), parse_min_area("auto"), parse_min_area("")
-    (250, None, None)
-    >>> parse_min_area("-3")
-    Traceback (most recent call last):
-    ...
-    ValueError: noise threshold: '-3' is not a pixel count >= 1 (or auto)
-    """
-    text = text.strip().lower()
-    if text in ("", "auto", "a"):
-        return None
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise ValueError(f"noise threshold: '{text}' is not a pixel count >= 1 (or auto)")
-    return value
-
-
-def stepped_min_area(current: int, up: bool) -> int:
-    """The next noise threshold for + (up) or - (down): a factor of 1.5, at least 1 px apart.
-
-    >>> stepped_min_area(100, True), stepped_min_area(100, False), stepped_min_area(1, False)
-    (150, 66, 1)
-    """
-    value = int(current * MIN_AREA_STEP) if up else int(current / MIN_AREA_STEP)
-    if up:
-        value = max(value, current + 1)
-    return max(1, value)
 
 
 def _swatch(bgr: tuple[int, int, int]) -> str:
