@@ -147,7 +147,7 @@ The panes show the recorded robot; nothing is sent to a robot.
 | click a view | the pixel's (row, col) in the full image, its world (x_w, y_w) with a calibration, and the object there; it also chooses the walk-through crop |
 | left click a block | pick it: above its peg, descend, grip, lift, to the intermediate position |
 | right click a free spot | place the held block there: set it down, release, soft home |
-| arrows (shift: x{VISION_CURSOR_BIG_STEP}) | move the keyboard cursor over the views |
+| `up` `down` `left` `right` (`shift+up` ...: x{VISION_CURSOR_BIG_STEP}) | move the keyboard cursor over the views |
 | `enter` | on the object table: pick that row's block; over the views: pick the block under the cursor, or place the held one there |
 | `space` / `escape` | pause or resume / stop a pick and place |
 

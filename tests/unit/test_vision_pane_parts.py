@@ -162,6 +162,8 @@ def test_every_key_of_the_pane_is_on_the_help_screen():
     for binding in VisionPane.BINDINGS:
         first = binding.key.split(",")[0]
         shown = {"plus": "+", "minus": "-"}.get(first, first)
+        if first.startswith("shift+"):  # one example stands for the four (shift+up ...)
+            shown = "shift+up"
         assert f"`{shown}`" in help_text, binding.key
 
 
