@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, refuse_output_conflict
 from rhino.errors import RhinoError
 
 
@@ -43,20 +43,7 @@ def add_camera_parser(subparsers: argparse._SubParsersAction) -> argparse.Argume
 
 def _check_out(target: Path, force: bool) -> Path:
     """Refuse, before any work, an --out that would lose a file or cannot be written."""
-    from rhino.files import output_conflict
-
-    conflict = output_conflict(target)
-    if conflict is None:
-        return target
-    reason, detail = conflict
-    if reason == "folder":
-        raise CliError(f"{target}: the folder {target.parent} does not exist")
-    if reason == "unreadable":
-        raise CliError(f"{target}: cannot write: {detail}")
-    if reason == "non-file":
-        raise CliError(f"{target}: {detail}, not a file (cannot write the calibration there)")
-    if not force:
-        raise CliError(f"{target}: already exists; give --force to replace it")
+    refuse_output_conflict(target, force, "the calibration")
     return target
 
 

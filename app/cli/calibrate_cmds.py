@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 
 from app.cli.calibrate_camera import add_camera_parser
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, refuse_output_conflict
 from rhino.errors import RhinoError
 
 _SIZE = re.compile(r"\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*", re.ASCII)
@@ -104,22 +104,7 @@ def _register_world(sub: argparse._SubParsersAction) -> None:
 
 def _check_out(target: Path, pairs: Path, force: bool) -> None:
     """Refuse, before any work, an --out that would lose a file or cannot be written."""
-    from rhino.files import output_conflict
-
-    conflict = output_conflict(target, pairs)
-    if conflict is None:
-        return
-    reason, detail = conflict
-    if reason == "folder":
-        raise CliError(f"{target}: the folder {target.parent} does not exist")
-    if reason == "unreadable":
-        raise CliError(f"{target}: cannot write: {detail}")
-    if reason == "non-file":
-        raise CliError(f"{target}: {detail}, not a file (cannot write the calibration there)")
-    if reason == "source":
-        raise CliError(f"{target}: that is the pairs file; --out needs another file name")
-    if not force:
-        raise CliError(f"{target}: already exists; give --force to replace it")
+    refuse_output_conflict(target, force, "the calibration", pairs, "the pairs file")
 
 
 def _kept_intrinsics(target: Path, rows_px: int, cols_px: int):

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 from rhino.config import RobotConfig, load_config, load_default_config
@@ -16,6 +17,31 @@ EXIT_FAILED = 2
 
 class CliError(Exception):
     """A refused or failed action: exit status 2 and the message."""
+
+
+def refuse_output_conflict(target: Path, force: bool, writes: str, source: Path | None = None,
+                           source_is: str = "the input file") -> None:
+    """Refuse, before any work, an --out that would lose a file or cannot be written (CliError).
+
+    `writes` names what goes there ("the calibration"), `source_is` the input
+    that `target` must not be. The checks are rhino.files.output_conflict's.
+    """
+    from rhino.files import output_conflict
+
+    conflict = output_conflict(target, source)
+    if conflict is None:
+        return
+    reason, detail = conflict
+    if reason == "folder":
+        raise CliError(f"{target}: the folder {target.parent} does not exist")
+    if reason == "unreadable":
+        raise CliError(f"{target}: cannot write: {detail}")
+    if reason == "non-file":
+        raise CliError(f"{target}: {detail}, not a file (cannot write {writes} there)")
+    if reason == "source":
+        raise CliError(f"{target}: that is {source_is}; --out needs another file name")
+    if not force:
+        raise CliError(f"{target}: already exists; give --force to replace it")
 
 
 def json_text(payload: Any) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, refuse_output_conflict
 from rhino.errors import RhinoError
 
 NEGATIVE_VALUE_OPTIONS = ("--roi",)
@@ -191,24 +191,9 @@ def _check_out(target: Path, image_path: Path, force: bool) -> Path:
     """Refuse, before any work, an --out that would lose a file or cannot be written."""
     import cv2
 
-    from rhino.files import output_conflict
-
     if not cv2.haveImageWriter("x" + (target.suffix.lower() or ".png")):
         raise CliError(f"{target}: cannot write that image format; use .png or .jpg")
-    conflict = output_conflict(target, image_path)
-    if conflict is None:
-        return target
-    reason, detail = conflict
-    if reason == "folder":
-        raise CliError(f"{target}: the folder {target.parent} does not exist")
-    if reason == "unreadable":
-        raise CliError(f"{target}: cannot write: {detail}")
-    if reason == "non-file":
-        raise CliError(f"{target}: {detail}, not a file (cannot write the annotated image there)")
-    if reason == "source":
-        raise CliError(f"{target}: that is the input image; --out needs another file name")
-    if not force:
-        raise CliError(f"{target}: already exists; give --force to replace it")
+    refuse_output_conflict(target, force, "the annotated image", image_path, "the input image")
     return target
 
 
