@@ -20,7 +20,7 @@ from recordings.session import (
 from rhino.config import RobotConfig
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.run import RunProgress
-from rhino.tasks.service import ActionEvent, RobotSnapshot
+from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
 from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent
 from rhino.topics.robot_state import publish_robot_state
@@ -84,3 +84,17 @@ class SessionBus:
             return None
         recording, self.recording = self.recording, None
         return recording.stop()
+
+
+def recorded_service(controller, config: RobotConfig, protocol: str, source: str,
+                     poll_s: float = 0.05) -> tuple[SessionBus, RobotService]:
+    """A headless command's session: a bus that records the controller's line exchanges
+    (as `source`) and a robot service publishing its snapshots on it (not started)."""
+    session = SessionBus(config, protocol)
+    session.command_source = source
+    line = getattr(controller, "line", None)
+    if line is not None:
+        line.on_exchange = session.command
+    service = RobotService(controller, config, poll_s=poll_s)
+    service.add_listener(session.robot_event)
+    return session, service

@@ -60,13 +60,12 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
-    from app.session import SessionBus
+    from app.session import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.hanoi import check_request
     from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions
     from rhino.tasks.hanoi_runner import HanoiRunner
-    from rhino.tasks.service import RobotService
 
     try:
         check_request(args.blocks, args.start, args.destination)
@@ -93,13 +92,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         if own_sim is not None:
             forget_simulator(own_sim.name)
         raise CliError(f"hanoi: {exc}; nothing was moved") from None
-    session = SessionBus(config, args.protocol)
-    session.command_source = "hanoi"
-    line = getattr(controller, "line", None)
-    if line is not None:
-        line.on_exchange = session.command
-    service = RobotService(controller, config, poll_s=0.05)
-    service.add_listener(session.robot_event)
+    session, service = recorded_service(controller, config, args.protocol, "hanoi")
     from rhino.topics.bus import PROGRAM
 
     def on_state(state) -> None:

@@ -123,11 +123,10 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.cli.sim_cmds import synthetic_frame
-    from app.session import SessionBus
+    from app.session import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.pick_place import PickPlace, check_place, check_reach, check_request
-    from rhino.tasks.service import RobotService
     from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_REQUEST, VISION_OBJECTS
     from rhino.topics.messages import CameraFrame, DetectedObject, PickPlaceRequest, VisionObjects
     from vision.pipeline import VisionParams, analyze
@@ -183,13 +182,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         if own_sim is not None:
             forget_simulator(own_sim.name)
         raise
-    session = SessionBus(config, args.protocol)
-    session.command_source = "pick_place"
-    line = getattr(controller, "line", None)
-    if line is not None:
-        line.on_exchange = session.command
-    service = RobotService(controller, config, poll_s=0.05)
-    service.add_listener(session.robot_event)
+    session, service = recorded_service(controller, config, args.protocol, "pick_place")
     mover = PickPlace(service, config, session.bus, cal.block_top_cm)
     watch = SignalStop(mover.stop)
     outcomes: dict[str, object] = {}
