@@ -5,10 +5,7 @@ import math
 
 import pytest
 
-from rhino.controller import open_controller
-from rhino.sim import create_simulator, forget_simulator
 from rhino.tasks.pick_place import PickPlace
-from rhino.tasks.service import RobotService
 from vision.calibration.auto import (
     AutoCalibration,
     MovedBlockLocator,
@@ -19,16 +16,6 @@ from vision.calibration.auto import (
 from vision.calibration.errors import CalibrationError
 from vision.sim_view import SimulatedView
 from vision.sources import SyntheticCamera
-
-
-@pytest.fixture
-def robot(config):
-    sim = create_simulator(config, clock="fast")
-    service = RobotService(open_controller(sim.url("mark3"), "mark3", config), config, poll_s=0.05)
-    service.start()
-    yield service, sim
-    service.close()
-    forget_simulator(sim.name)
 
 
 def camera_locator(sim, config, theta_deg):

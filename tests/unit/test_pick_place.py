@@ -4,8 +4,6 @@ import math
 
 import pytest
 
-from rhino.controller import open_controller
-from rhino.sim import create_simulator, forget_simulator
 from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
 from rhino.tasks.pick_place import (
     HOME_POSE,
@@ -17,7 +15,6 @@ from rhino.tasks.pick_place import (
     place_conflict,
     targets_for,
 )
-from rhino.tasks.service import RobotService
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, PROGRAM, Bus
 from rhino.topics.messages import PickPlaceRequest
 
@@ -96,14 +93,6 @@ def test_targets_follow_hanois_height_rules(config):
 
 
 # ---------------------------------------------------------------- runs on the simulator
-@pytest.fixture
-def robot(config):
-    sim = create_simulator(config, clock="fast")
-    service = RobotService(open_controller(sim.url("mark3"), "mark3", config), config, poll_s=0.05)
-    service.start()
-    yield service, sim
-    service.close()
-    forget_simulator(sim.name)
 
 
 def outcomes_of(bus):
