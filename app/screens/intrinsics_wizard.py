@@ -165,6 +165,11 @@ class IntrinsicsWizard(Screen[None]):
         for key, label in (("n", "#"), ("corners", "corners"), ("error", "error px"), ("file", "file")):
             table.add_column(label, key=key)
         if self.board_scene is not None:
+            # The wizard draws the board itself and never reads the camera's frames: the
+            # camera rests (rendering and analysing the table at 10 Hz costs about a core
+            # here); closing the wizard hands the camera back to the pane shown.
+            if self.main.camera is not None:
+                self.main.camera.pause()
             self.query_one("#lens-source", Static).update(
                 f"simulated chessboard, pose 1 of {len(self.board_scene.poses)} "
                 f"({keymap.NEXT_POSE_KEY}: next pose; each capture moves on)")

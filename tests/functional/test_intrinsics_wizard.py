@@ -3,6 +3,8 @@
 import pytest
 from textual.widgets import DataTable, Input
 
+from tests.functional.wizard_frames import POLL_S
+
 
 @pytest.fixture(autouse=True)
 def _config_in_tmp(tmp_path, monkeypatch):
@@ -22,7 +24,7 @@ async def test_views_of_the_simulated_board_recover_the_camera(make_test_app, wa
     from rhino.topics.bus import CAMERA_IMAGE
     from vision.calibration.file import default_calibration_path, load_calibration
 
-    app = make_test_app()
+    app = make_test_app(poll_s=POLL_S)
     frames = []
     app.session.bus.subscribe(CAMERA_IMAGE, lambda env: env.message.captured and frames.append(env.message))
     async with app.run_test(size=(120, 40)) as pilot:
@@ -57,7 +59,7 @@ async def test_views_of_the_simulated_board_recover_the_camera(make_test_app, wa
 
 
 async def test_dropping_every_view_is_refused_with_the_reason(make_test_app, wait_for):
-    app = make_test_app()
+    app = make_test_app(poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         for _ in range(4):
@@ -80,7 +82,7 @@ async def test_dropping_every_view_is_refused_with_the_reason(make_test_app, wai
 async def test_a_bad_board_is_refused_and_a_new_one_asks_before_dropping_views(make_test_app, wait_for):
     from app.screens.confirm import ConfirmScreen
 
-    app = make_test_app()
+    app = make_test_app(poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         field = wizard.query_one("#lens-board", Input)
@@ -110,7 +112,7 @@ async def test_a_bad_board_is_refused_and_a_new_one_asks_before_dropping_views(m
 async def test_no_board_in_view_captures_nothing(make_test_app, wait_for):
     import numpy as np
 
-    app = make_test_app()
+    app = make_test_app(poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         wizard.show_frame(np.full((480, 640, 3), 128, np.uint8))

@@ -5,7 +5,7 @@ import math
 import pytest
 from textual.widgets import DataTable, Input
 
-from tests.functional.wizard_frames import BLOCKS_WORLD_CM, fixed_frame, true_camera
+from tests.functional.wizard_frames import BLOCKS_WORLD_CM, POLL_S, fixed_frame, true_camera
 
 
 @pytest.fixture(autouse=True)
@@ -48,7 +48,7 @@ def text_of(wizard, widget_id: str) -> str:
 
 async def test_the_lab_steps_recover_the_true_camera(make_test_app, wait_for):
     truth = true_camera()
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         assert "O_r = height / 2 = 480 / 2 = 240.0 px" in text_of(wizard, "model-text")
@@ -88,7 +88,7 @@ async def test_the_lab_steps_recover_the_true_camera(make_test_app, wait_for):
     ("", "type the distance"),
 ])
 async def test_a_bad_ruler_distance_is_refused_with_the_reason(make_test_app, wait_for, distance, expected):
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("pagedown")
@@ -101,7 +101,7 @@ async def test_a_bad_ruler_distance_is_refused_with_the_reason(make_test_app, wa
 
 
 async def test_the_same_block_twice_is_refused(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("pagedown", "pagedown")
@@ -121,7 +121,7 @@ async def add_typed(pilot, wizard, row: int, x_cm: float, y_cm: float) -> None:
 
 async def test_least_squares_marks_a_mistyped_point_and_compares_the_homography(make_test_app, wait_for):
     truth = true_camera()
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         wizard.show_step(5)
@@ -154,7 +154,7 @@ async def test_a_homography_through_collinear_points_is_refused(make_test_app, w
     line = [(26.0 + 4 * i, 0.0) for i in range(4)]
     objects = tuple(DetectedObject(i + 1, *(float(v) for v in camera.world_to_image(x, y)), 1400)
                     for i, (x, y) in enumerate(line))
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         wizard.hold_frame(HeldFrame(fixed_frame().image, objects))
@@ -168,7 +168,7 @@ async def test_a_homography_through_collinear_points_is_refused(make_test_app, w
 
 
 async def test_the_robot_is_the_ruler(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         wizard.show_step(5)
@@ -190,7 +190,7 @@ async def test_the_robot_is_the_ruler(make_test_app, wait_for):
 
 
 async def test_the_pendant_keys_jog_over_the_wizard(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         await open_wizard(pilot, wait_for)
         await pilot.press("a")
@@ -202,7 +202,7 @@ async def test_save_writes_the_file_and_asks_before_replacing_it(make_test_app, 
     from vision.calibration.file import default_calibration_path, load_calibration
 
     truth = true_camera()
-    app = make_test_app(camera="off")
+    app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("ctrl+s")
@@ -233,7 +233,7 @@ async def test_save_writes_the_file_and_asks_before_replacing_it(make_test_app, 
 
 
 async def test_the_automatic_calibration_starts_on_a_thread_and_escape_stops_it(make_test_app, wait_for):
-    app = make_test_app()  # the synthetic camera: the calibration looks at its frames
+    app = make_test_app(poll_s=POLL_S)  # the synthetic camera: the calibration looks at its frames
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("A")
@@ -249,7 +249,7 @@ async def test_the_automatic_calibration_starts_on_a_thread_and_escape_stops_it(
 
 
 async def test_the_automatic_calibration_is_refused_under_the_estop(make_test_app, wait_for):
-    app = make_test_app()
+    app = make_test_app(poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("ctrl+e")

@@ -12,6 +12,11 @@ from vision.scene import Block, Scene
 from vision.sim_view import table_board, table_camera
 from vision.synthetic import render_scene
 
+# The robot thread's status poll for the wizards' apps. Pilot's press and pause wait until the
+# process is idle (under 1 ms of CPU in a 20 ms window, else up to 1 s): polling at 50 Hz keeps
+# it about 8% busy, so each press waited about 0.3 s twice; at 10 Hz it is idle at once.
+POLL_S = 0.1
+
 # Blocks 1 and 2 on a line parallel to the world y axis (lab 6.4.2 step 5), 18 cm apart.
 BLOCKS_WORLD_CM = ((30.0, -8.0), (30.0, 10.0), (42.0, 2.0), (36.0, 20.0), (26.0, 4.0))
 COLOURS_BGR = ((35, 30, 160), (120, 40, 15), (30, 90, 15), (45, 45, 45), (110, 35, 100))

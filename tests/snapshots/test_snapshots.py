@@ -10,6 +10,7 @@ import pytest
 
 from app.main import make_app
 from app.settings import AppSettings
+from tests.functional.wizard_frames import POLL_S
 
 
 @pytest.fixture
@@ -86,7 +87,7 @@ def test_hanoi_pane(snap_compare, app):
 @pytest.fixture
 def wizard_app(config, tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False, camera="off"))
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=POLL_S, record=False, camera="off"))
     app.activity.stamp = lambda: "12:00:00"
     return app
 
@@ -135,7 +136,7 @@ def test_world_wizard_step(snap_compare, wizard_app, step):
 @pytest.mark.parametrize("stage", ["live", "calibrated"])
 def test_intrinsics_wizard(snap_compare, config, tmp_path, monkeypatch, stage):
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False))
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=POLL_S, record=False))
     app.activity.stamp = lambda: "12:00:00"
 
     async def run_before(pilot):
