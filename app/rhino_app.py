@@ -40,7 +40,9 @@ def exit_text(path: Path) -> str:
 
 
 class RhinoLabApp(App[None]):
-    CSS_PATH = "rhino_app.tcss"
+    # The wizards' sheets too: a screen's own CSS_PATH read on its first push reparses and
+    # restyles the whole app (about a second of lag on first opening a wizard).
+    CSS_PATH = ["rhino_app.tcss", "screens/world_wizard.tcss", "screens/intrinsics_wizard.tcss"]
     TITLE = "rhino-lab"
     COMMANDS = App.COMMANDS | {RhinoCommands}
     BINDINGS = [

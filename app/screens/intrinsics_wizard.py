@@ -52,7 +52,7 @@ from vision.calibration.intrinsics import (
 if TYPE_CHECKING:
     from app.screens.main import MainScreen
 
-LIVE_DETECT_S = 0.3  # corner search on live frames at most this often (tens of ms each)
+LIVE_DETECT_S = 0.3  # corner search on live frames at most this often (tens of ms each, fast check)
 SHADES = " ░▒▓█"
 
 
@@ -196,12 +196,14 @@ class IntrinsicsWizard(Screen[None]):
         if held is None or now - self._last_detect_s < LIVE_DETECT_S:
             return
         self._last_detect_s = now
-        self.show_frame(held.image)
+        # This runs on the UI thread: OpenCV's full search takes over half a second on a
+        # frame without a board; its fast check refuses such a frame in tens of ms.
+        self.show_frame(held.image, fast_check=True)
 
-    def show_frame(self, image: np.ndarray) -> None:
+    def show_frame(self, image: np.ndarray, fast_check: bool = False) -> None:
         """Find the board in a frame and show it with its corners marked."""
         self.image = image
-        self.corners = find_corners(image, self.board)
+        self.corners = find_corners(image, self.board, fast_check)
         detect = self.query_one("#lens-detect", Static)
         if self.corners is None:
             detect.update(f"[yellow]no {self.board.inner_cols}x{self.board.inner_rows} board in view[/]: "

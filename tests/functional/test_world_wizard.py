@@ -82,29 +82,29 @@ async def test_the_lab_steps_recover_the_true_camera(make_test_app, wait_for):
         assert wizard.step == "fit"
 
 
-@pytest.mark.parametrize(("distance", "expected"), [
-    ("0", "out of range"),
-    ("abc", "is not a number"),
-    ("", "type the distance"),
-])
-async def test_a_bad_ruler_distance_is_refused_with_the_reason(make_test_app, wait_for, distance, expected):
+BAD_RULER_DISTANCES = (("0", "out of range"), ("abc", "is not a number"), ("", "type the distance"))
+
+
+async def test_a_bad_ruler_distance_or_the_same_block_twice_is_refused(make_test_app, wait_for):
+    """One app for the bad inputs of steps 2 and 3 (each case is checked on its own and named)."""
     app = make_test_app(camera="off", poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("pagedown")
         await choose(pilot, wizard, 0, 1)
-        await type_into(pilot, wizard, "beta-distance", distance)
-        assert expected in text_of(wizard, "beta-equation")
-        assert "beta" not in wizard.results
-        await pilot.press("pagedown", "pagedown")
-        assert "β and θ first" in text_of(wizard, "translation-equation")
-
-
-async def test_the_same_block_twice_is_refused(make_test_app, wait_for):
-    app = make_test_app(camera="off", poll_s=POLL_S)
-    async with app.run_test(size=(120, 40)) as pilot:
-        wizard = await open_wizard(pilot, wait_for)
-        await pilot.press("pagedown", "pagedown")
+        for distance, expected in BAD_RULER_DISTANCES:
+            await type_into(pilot, wizard, "beta-distance", "18")
+            assert "beta" in wizard.results, "a good distance first, so each bad one has a result to undo"
+            await type_into(pilot, wizard, "beta-distance", distance)
+            shown = text_of(wizard, "beta-equation")
+            assert expected in shown, f"distance {distance!r}: expected {expected!r} in {shown!r}"
+            assert "beta" not in wizard.results, f"distance {distance!r} was taken"
+            wizard.show_step(3)
+            shown = text_of(wizard, "translation-equation")
+            assert "β and θ first" in shown, f"distance {distance!r}: step 4 showed {shown!r}"
+            wizard.show_step(1)
+        # Step 3: the same block as both points.
+        await pilot.press("pagedown")
         await choose(pilot, wizard, 1, 1)
         assert "the same block" in text_of(wizard, "theta-equation")
         assert "theta" not in wizard.results

@@ -225,16 +225,24 @@ class Intrinsics:
         return cls(message.width, message.height, tuple(message.k), tuple(message.d), rms_px)
 
 
-def find_corners(image: np.ndarray, board: BoardSpec) -> CornerSet | None:
+def find_corners(image: np.ndarray, board: BoardSpec, fast_check: bool = False) -> CornerSet | None:
     """The board's inner corners in a frame, refined to sub-pixel; None when the board is not all seen.
 
     Returns (K, 2) float32 image points, x = column and y = row, in OpenCV's order.
+    `fast_check` (for a live preview) first asks OpenCV whether a board can be there at
+    all: a frame without one is refused in tens of ms, not the half second or more of the
+    full search (a board that is found gives the same corners).
 
     >>> find_corners(np.full((120, 160), 128, np.uint8), BoardSpec()) is None
     True
+    >>> find_corners(np.full((120, 160), 128, np.uint8), BoardSpec(), fast_check=True) is None
+    True
     """
     gray = to_grayscale(image)
-    found, corners = cv2.findChessboardCorners(gray, board.pattern_size)
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # OpenCV's default
+    if fast_check:
+        flags |= cv2.CALIB_CB_FAST_CHECK
+    found, corners = cv2.findChessboardCorners(gray, board.pattern_size, flags=flags)
     if not found or corners is None or len(corners) != board.corner_count:
         return None
     corners = cv2.cornerSubPix(gray, corners, SUBPIX_WINDOW, (-1, -1), SUBPIX_CRITERIA)
