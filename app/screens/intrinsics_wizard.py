@@ -52,7 +52,7 @@ from vision.calibration.intrinsics import (
 if TYPE_CHECKING:
     from app.screens.main import MainScreen
 
-LIVE_DETECT_S = 0.3  # corner search on live frames at most this often (tens of ms each)
+LIVE_DETECT_S = 0.3  # corner search on live frames at most this often (tens of ms each, fast check)
 SHADES = " ░▒▓█"
 
 
@@ -165,6 +165,11 @@ class IntrinsicsWizard(Screen[None]):
         for key, label in (("n", "#"), ("corners", "corners"), ("error", "error px"), ("file", "file")):
             table.add_column(label, key=key)
         if self.board_scene is not None:
+            # The wizard draws the board itself and never reads the camera's frames: the
+            # camera rests (rendering and analysing the table at 10 Hz costs about a core
+            # here); closing the wizard hands the camera back to the pane shown.
+            if self.main.camera is not None:
+                self.main.camera.pause()
             self.query_one("#lens-source", Static).update(
                 f"simulated chessboard, pose 1 of {len(self.board_scene.poses)} "
                 f"({keymap.NEXT_POSE_KEY}: next pose; each capture moves on)")
@@ -191,12 +196,14 @@ class IntrinsicsWizard(Screen[None]):
         if held is None or now - self._last_detect_s < LIVE_DETECT_S:
             return
         self._last_detect_s = now
-        self.show_frame(held.image)
+        # This runs on the UI thread: OpenCV's full search takes over half a second on a
+        # frame without a board; its fast check refuses such a frame in tens of ms.
+        self.show_frame(held.image, fast_check=True)
 
-    def show_frame(self, image: np.ndarray) -> None:
+    def show_frame(self, image: np.ndarray, fast_check: bool = False) -> None:
         """Find the board in a frame and show it with its corners marked."""
         self.image = image
-        self.corners = find_corners(image, self.board)
+        self.corners = find_corners(image, self.board, fast_check)
         detect = self.query_one("#lens-detect", Static)
         if self.corners is None:
             detect.update(f"[yellow]no {self.board.inner_cols}x{self.board.inner_rows} board in view[/]: "
