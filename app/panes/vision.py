@@ -62,6 +62,20 @@ class VisionControl(Message):
     changes: dict
 
 
+def needs_layout(old: str, new: str, width: int) -> bool:
+    """Whether a height-auto text may change height: its line count changes, or a line may wrap.
+
+    A layout of the whole screen costs far more than a frame (the camera updates
+    these texts at 10 Hz), so the counts changing in place repaint only.
+
+    >>> needs_layout("objects 3\\nROI on", "objects 4\\nROI on", 40), needs_layout("a", "a\\nb", 40)
+    (False, True)
+    >>> needs_layout("short", "x" * 41, 40)
+    True
+    """
+    return old.count("\n") != new.count("\n") or max(map(len, new.splitlines() or [""])) > width
+
+
 def _swatch(bgr: tuple[int, int, int]) -> str:
     return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
 
@@ -101,6 +115,7 @@ class VisionPane(Horizontal, Pane):
         self.crop_center_rc: tuple[float, float] | None = None
         self.last_click: str = ""
         self.stats_line = ""
+        self.status_text = ""
         # The noise threshold chosen here (None: automatic), once one is: a frame the
         # camera processed before it had the new value is shown with it all the same.
         self.min_area_chosen = False
@@ -157,8 +172,9 @@ class VisionPane(Horizontal, Pane):
                 view.refresh()
 
     def show_stats(self, line: str) -> None:
+        if line != self.stats_line:  # a fixed height: a repaint, no layout
+            self.query_one("#vision-stats", Static).update(line, layout=False)
         self.stats_line = line
-        self.query_one("#vision-stats", Static).update(line)
 
     def show_result(self, result: VisionResult) -> None:
         """A new frame's result (or the same frame with a new noise threshold)."""
@@ -172,9 +188,8 @@ class VisionPane(Horizontal, Pane):
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
             self._show_views(result)
         self._update_status()
-        self.query_one("#vision-histogram", Static).update(
-            histogram_text(result.histogram, result.threshold, 36, 5)
-        )
+        self.query_one("#vision-histogram", Static).update(  # a fixed height: no layout
+            histogram_text(result.histogram, result.threshold, 36, 5), layout=False)
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(result.min_area_px)
@@ -206,7 +221,10 @@ class VisionPane(Horizontal, Pane):
         lines.append(f"ROI {roi}")
         lines.append(f"colour mode {'on' if self.color_mode else 'off'}, "
                      f"undistort {'on' if self.undistort_on else 'off'}")
-        self.query_one("#vision-status", Static).update("\n".join(lines))
+        text, status = "\n".join(lines), self.query_one("#vision-status", Static)
+        if text != self.status_text:
+            status.update(text, layout=needs_layout(self.status_text, text, status.content_size.width))
+            self.status_text = text
 
     def _update_table(self, result: VisionResult) -> None:
         table = self.query_one("#vision-objects", DataTable)
