@@ -133,6 +133,9 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from vision.pipeline import VisionParams, analyze
 
     cal = _load_calibration(args.calibration)
+    # The calibration's frame size: a pixel outside it is refused before a simulator opens.
+    _inside("the --pick", args.pick, (cal.rows_px, cal.cols_px))
+    _inside("the --place", args.place, (cal.rows_px, cal.cols_px))
     config = ctx.config
     if args.port is not None and not args.port.startswith("rhinosim://"):
         raise CliError("pick-place: on a real robot the camera frame comes from the app's Vision pane; "
