@@ -3,11 +3,18 @@
 On the simulator (fast clock) with a calibration fitted to what its camera
 truly sees (`SimulatedView.camera`, the lab model of the synthetic camera),
 so a clicked pixel's world point is the simulator's ground truth.
+
+The camera thread is off (`camera="off"`): `show_frame` puts one seeded frame of
+the simulated world as it is now through the pane, as the camera would, and again
+after the world changed. A camera analysing frames at 10 Hz keeps the process busy,
+and Pilot waits up to a second for an idle process after every key and click.
+The tests that are about the camera itself (undistort) run it on a still image.
 """
 
 import math
 from dataclasses import replace
 
+import cv2
 import pytest
 from textual import events
 from textual.widgets import DataTable, Static
@@ -19,10 +26,20 @@ from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from rhino.topics.messages import PickPlaceRequest
 from vision.calibration.file import new_calibration, save_calibration
 from vision.calibration.world import fit_lab_model
+from vision.pipeline import VisionParams, analyze
 from vision.sim_view import SimulatedView
+from vision.sources import SyntheticCamera
 
 PLACE_TOLERANCE_CM = 0.5
 RUN_TIMEOUT_S = 30.0
+# The robot's status every 0.1 s (the app's default): polled every 0.02 s it keeps the process
+# too busy for Pilot to see it idle, and each key or click waits a second.
+POLL_S = 0.1
+
+
+def start_app(make_test_app, **settings):
+    """The app on the simulator with its camera thread off (see the module docstring)."""
+    return make_test_app(camera="off", poll_s=POLL_S, **settings)
 
 
 def true_camera(app):
@@ -55,8 +72,19 @@ def text_of(app, selector: str) -> str:
     return str(app.query_one(selector, Static).render())
 
 
+def show_frame(app):
+    """What the camera sees now (one seeded frame of the simulated world), through the pane."""
+    view = SimulatedView(app.robot.controller.simulator, app.config)
+    image = SyntheticCamera(view.scene, seed=1).read().image
+    pane(app).show_result(analyze(image, VisionParams(roi_rc=view.board_roi_rc())))
+    return pane(app).result
+
+
 async def open_vision(app, pilot, wait_for):
     await pilot.press("f3")
+    if app.robot.settings.camera == "off":
+        show_frame(app)
+        await pilot.pause()
     await wait_for(pilot, lambda: pane(app).result is not None, what="a processed frame")
     return pane(app)
 
@@ -113,7 +141,7 @@ def block_by_id(app, block_id):
 
 
 async def test_world_column_and_a_real_mouse_pick_and_place(make_test_app, wait_for, calibration_file):
-    app = make_test_app(calibration_path=calibration_file)
+    app = start_app(make_test_app, calibration_path=calibration_file)
     requests, outcomes = [], []
     app.session.bus.subscribe(PICK_PLACE_REQUEST, lambda e: requests.append(e.message))
     app.session.bus.subscribe(PICK_PLACE_OUTCOME, lambda e: outcomes.append(e.message))
@@ -139,6 +167,7 @@ async def test_world_column_and_a_real_mouse_pick_and_place(make_test_app, wait_
         truth = app.robot.controller.simulator.ground_truth()
         assert truth.held_block == block.block_id and vp.holding
         assert requests[0].kind == "pick" and requests[0].object_id == obj.id
+        show_frame(app)  # the block is in the gripper now
         # A right click on a free spot: the block ends under the click.
         spot = free_cell(app, view, camera, away_from=[block.position_world_cm[:2]])
         await pilot.click(view, offset=(spot[0] + 1, spot[1] + 1), button=RIGHT_BUTTON)
@@ -154,7 +183,7 @@ async def test_world_column_and_a_real_mouse_pick_and_place(make_test_app, wait_
 
 async def test_the_keyboard_picks_a_table_row_and_places_at_the_cursor(make_test_app, wait_for,
                                                                         calibration_file):
-    app = make_test_app(calibration_path=calibration_file)
+    app = start_app(make_test_app, calibration_path=calibration_file)
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
         camera = true_camera(app)
@@ -166,6 +195,7 @@ async def test_the_keyboard_picks_a_table_row_and_places_at_the_cursor(make_test
         await pilot.press(*(["down"] * index), "enter")
         await wait_run(pilot, wait_for, vp)
         assert app.robot.controller.simulator.ground_truth().held_block == block.block_id
+        show_frame(app)  # the block's old spot is free now
         assert vp.has_focus and vp.cursor_rc is not None  # the cursor starts on the picked block
         assert all(v.cursor_rc == vp.cursor_rc for v in app.query(ImageView))
         # Eight cells down with shift (x5) and a few to the side: a free spot below the block.
@@ -181,7 +211,7 @@ async def test_the_keyboard_picks_a_table_row_and_places_at_the_cursor(make_test
 
 
 async def test_refusals_each_say_why_and_nothing_moves(make_test_app, wait_for, calibration_file):
-    app = make_test_app(calibration_path=calibration_file)
+    app = start_app(make_test_app, calibration_path=calibration_file)
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
         camera = true_camera(app)
@@ -218,6 +248,7 @@ async def test_refusals_each_say_why_and_nothing_moves(make_test_app, wait_for, 
         # Pick one, then a place on another block.
         await pilot.click(view, offset=(cell[0] + 1, cell[1] + 1))
         await wait_run(pilot, wait_for, vp)
+        show_frame(app)
         counts = dict(app.robot.latest.status.counts)
         blocks = app.robot.controller.simulator.ground_truth().blocks
         other = max((b for b in blocks if b.is_tower_block), key=lambda b: b.position_world_cm[2])  # its top
@@ -244,9 +275,13 @@ def _changed(calibration):
     return CalibrationChanged(calibration)
 
 
-async def test_pause_and_stop_a_pick_from_the_pane(make_test_app, wait_for, calibration_file):
+async def test_a_running_pick_refuses_a_program_or_hanoi_and_pauses_and_stops_from_the_pane(
+        make_test_app, wait_for, calibration_file):
+    """While a pick runs: one run on the arm at a time, both ways (the pane refuses a pick while a
+    program or Hanoi runs, in the refusals above; here a program or Hanoi is refused while a pick
+    runs), then space pauses it and escape stops it (one app, one pick, for both)."""
     # The real clock, so that a motion lasts long enough to pause in.
-    app = make_test_app(calibration_path=calibration_file, sim_clock="real")
+    app = start_app(make_test_app, calibration_path=calibration_file, sim_clock="real")
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
         camera = true_camera(app)
@@ -255,6 +290,14 @@ async def test_pause_and_stop_a_pick_from_the_pane(make_test_app, wait_for, cali
         await pilot.click(view, offset=(cell[0] + 1, cell[1] + 1))
         await wait_for(pilot, lambda: vp.pick_progress is not None and vp.pick_progress.state == "running",
                        what="the pick to run")
+        main = app.main_screen
+        assert main.arm_busy("a pick and place") is None  # its own run is not "another"
+        for asking in ("a program", "the Tower of Hanoi"):
+            assert "a pick and place is running" in main.arm_busy(asking), asking
+        notices: list[str] = []
+        main.notify = lambda text, **_: notices.append(text)
+        main.player_control("play")
+        assert main.programs.player is None and "a pick and place is running" in notices[0], notices
         # Keys posted as a terminal sends them (a press would wait for the motion's end).
         app.post_message(events.Key("space", " "))
         await wait_for(pilot, lambda: vp.pick_progress.state == "paused", timeout_s=RUN_TIMEOUT_S, what="paused")
@@ -262,13 +305,14 @@ async def test_pause_and_stop_a_pick_from_the_pane(make_test_app, wait_for, cali
         app.post_message(events.Key("escape", None))
         await wait_run(pilot, wait_for, vp, state="stopped")
         assert "stopped" in text_of(app, "#vision-pick")
+        assert main.arm_busy("a program") is None  # the stopped pick no longer holds the arm
 
 
 async def test_no_calibration_says_how_to_make_one_and_refuses_a_pick(make_test_app, wait_for, tmp_path,
                                                                       monkeypatch):
     # No default file (and not the user's own): simply no calibration, nothing wrong.
     monkeypatch.setattr("vision.calibration.file.default_calibration_path", lambda: tmp_path / "none.toml")
-    app = make_test_app(calibration_path=None)
+    app = start_app(make_test_app, calibration_path=None)
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
         await wait_for(pilot, lambda: "no calibration" in text_of(app, "#vision-calibration"), what="the hint")
@@ -290,7 +334,7 @@ async def test_a_calibration_file_that_does_not_load_is_shown_and_the_app_goes_o
                                                                                   calibration_file):
     text = calibration_file.read_text().replace("beta_px_per_cm = ", "beta_px_per_cm = -")
     calibration_file.write_text(text)
-    app = make_test_app(calibration_path=calibration_file)
+    app = start_app(make_test_app, calibration_path=calibration_file)
     async with app.run_test(size=(120, 40)) as pilot:
         await open_vision(app, pilot, wait_for)
         shown = text_of(app, "#vision-calibration")
@@ -306,7 +350,10 @@ async def test_undistort_toggles_the_pipeline_with_the_calibrations_intrinsics(m
     intrinsics = Intrinsics(640, 480, (500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0))
     path = tmp_path / "calibration.toml"
     save_calibration(replace(truth_calibration(config, table_camera(config.scene)), intrinsics=intrinsics), path)
-    app = make_test_app(calibration_path=path)
+    # The real camera thread, on a still image: it processes the frame again when the parameters change.
+    frame = tmp_path / "frame.png"
+    assert cv2.imwrite(str(frame), SyntheticCamera(seed=1).read().image)
+    app = make_test_app(calibration_path=path, camera=str(frame), poll_s=POLL_S)
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
         camera = app.main_screen.camera
@@ -315,28 +362,3 @@ async def test_undistort_toggles_the_pipeline_with_the_calibrations_intrinsics(m
         assert vp.undistort_on and "undistort on" in text_of(app, "#vision-status")
         await pilot.press("u")
         await wait_for(pilot, lambda: camera.params.undistort is None, what="undistort off")
-
-
-async def test_a_program_or_hanoi_is_refused_while_a_pick_runs(make_test_app, wait_for, calibration_file):
-    """One run on the arm at a time, both ways: the pane refuses a pick while a program or Hanoi
-    runs (above), and a program or Hanoi is refused while a pick runs."""
-    app = make_test_app(calibration_path=calibration_file, sim_clock="real")
-    async with app.run_test(size=(120, 40)) as pilot:
-        vp = await open_vision(app, pilot, wait_for)
-        camera = true_camera(app)
-        view = app.query_one("#view-objects", ImageView)
-        cell = cell_on(view, vp.result, object_of_block(vp.result, camera, seen_single_blocks(app, vp.result, camera)[0]))
-        await pilot.click(view, offset=(cell[0] + 1, cell[1] + 1))
-        await wait_for(pilot, lambda: vp.pick_progress is not None and vp.pick_progress.state == "running",
-                       what="the pick to run")
-        main = app.main_screen
-        assert main.arm_busy("a pick and place") is None  # its own run is not "another"
-        for asking in ("a program", "the Tower of Hanoi"):
-            assert "a pick and place is running" in main.arm_busy(asking)
-        notices: list[str] = []
-        main.notify = lambda text, **_: notices.append(text)
-        main.player_control("play")
-        assert main.programs.player is None and "a pick and place is running" in notices[0]
-        app.post_message(events.Key("escape", None))
-        await wait_run(pilot, wait_for, vp, state="stopped")
-        assert main.arm_busy("a program") is None

@@ -209,6 +209,10 @@ def run_case(argv: list[str], folder: Path, record_dir: Path, timeout_s: float =
     env = dict(os.environ)
     env["XDG_DATA_HOME"] = str(record_dir.parent / "xdg-data")
     env.setdefault("PYTHONPATH", str(REPO))
+    # Compiled modules kept between cases (outside the repo): without them every case
+    # compiles the app's sources again, a third of its time where bytecode is not written.
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = str(record_dir.parent.parent / "pycache")
     full = [sys.executable, "-m", "app.cli", "--record-dir", str(record_dir), *args]
     try:
         proc = subprocess.run(

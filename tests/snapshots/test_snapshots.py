@@ -169,7 +169,8 @@ def test_vision_pane_with_a_calibration(snap_compare, config, tmp_path):
     path = tmp_path / "calibration.toml"
     save_calibration(new_calibration(fit, 480, 640, block_top_cm=config.scene.block_size_cm,
                                      created="2025-01-31T10:00:00+00:00"), path)
-    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.02, record=False, camera="off",
+    # Polled at the app's default 0.1 s: at 0.02 s the process is never idle, and each Pilot pause waits 1 s.
+    app = make_app(config, AppSettings(sim_clock="fast", poll_s=0.1, record=False, camera="off",
                                        calibration_path=path))
 
     async def run_before(pilot):
