@@ -14,7 +14,9 @@ def make_test_app(config):
 
     def factory(**settings):
         settings.setdefault("sim_clock", "fast")
-        settings.setdefault("poll_s", 0.02)
+        # The app's own poll period: a faster poll keeps the process from ever being idle,
+        # and Pilot waits (up to 1 s) for idle after every key and click.
+        settings.setdefault("poll_s", 0.1)
         settings.setdefault("record", False)
         app = make_app(config, AppSettings(**settings))
         apps.append(app)
