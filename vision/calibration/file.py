@@ -35,7 +35,7 @@ from rhino.errors import ConfigError
 from rhino.files import read_text_file, save_text_file
 from rhino.numbers import ANGLE_DEG, LENGTH_CM, LENGTH_LIMIT_CM, Range
 from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGRAPHY
-from rhino.topics.messages import CameraIntrinsics, TableCalibration, TableHomography
+from rhino.topics.messages import TableCalibration, TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import Intrinsics
 from vision.calibration.world import WorldFit, check_image_size
@@ -263,12 +263,7 @@ def calibration_messages(cal: Calibration) -> list[tuple[str, object]]:
     """
     out: list[tuple[str, object]] = []
     if cal.intrinsics is not None:
-        i = cal.intrinsics
-        k = tuple(float(v) for v in i.camera_matrix)
-        out.append((CAMERA_CALIBRATION, CameraIntrinsics(
-            i.cols_px, i.rows_px, k, tuple(float(v) for v in i.distortion),
-            p=(*k[0:3], 0.0, *k[3:6], 0.0, *k[6:9], 0.0),
-        )))
+        out.append((CAMERA_CALIBRATION, cal.intrinsics.to_message()))
     w = cal.world
     if w is not None and w.camera is not None:
         c = w.camera
