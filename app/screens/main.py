@@ -345,17 +345,19 @@ class MainScreen(VisionRoutes, Screen[None]):
                     "(Save it first with the command palette, ctrl+p.)")
         self.app.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
 
-    def arm_busy(self, asking: str) -> str | None:
-        """Why `asking` ("a program", "the Tower of Hanoi", "a pick and place") may not start now:
-        another of them is on the arm (one run at a time), or None."""
+    def run_on_arm(self, asking: str) -> str | None:
+        """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
+        that is on the arm now, by name, or None: one run at a time."""
         player = self.programs.player
         runs = (("a program", player is not None and player.state.state in ("running", "paused")),
                 ("the Tower of Hanoi", self.robot.hanoi_running),
                 ("a pick and place", self.robot.pick_place_running))
-        for name, on_arm in runs:
-            if on_arm and name != asking:
-                return f"{name} is running on the arm: stop it (or let it finish) first; nothing moved"
-        return None
+        return next((name for name, on_arm in runs if on_arm and name != asking), None)
+
+    def arm_busy(self, asking: str) -> str | None:
+        """Why `asking` may not start now (another run is on the arm), or None."""
+        other = self.run_on_arm(asking)
+        return None if other is None else f"{other} is running on the arm: stop it (or let it finish) first; nothing moved"
 
     def player_control(self, action: str) -> None:
         busy = self.arm_busy("a program") if action in ("play", "step") else None

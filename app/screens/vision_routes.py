@@ -118,12 +118,7 @@ class VisionRoutes:
     # ------------------------------------------------------------ pick and place
     def _arm_busy(self) -> str | None:
         """Another run on the arm, by name (the motion side refuses a request meanwhile)."""
-        player = self.programs.player
-        if player is not None and player.state.state in ("running", "paused"):
-            return "a program"
-        if self.robot.hanoi_running:
-            return "the Tower of Hanoi"
-        return None
+        return self.run_on_arm("a pick and place")
 
     def on_pick_place_ask(self, message: PickPlaceAsk) -> None:
         pane = self.query_one(VisionPane)
