@@ -147,8 +147,10 @@ class IntrinsicsWizard(Screen[None]):
         with Horizontal(id="lens-body"):
             with Vertical(id="lens-left"):
                 with Horizontal(classes="inputs"):
-                    yield Input("9x6", placeholder="inner corners, COLSxROWS", id="lens-board")
-                    yield Input("25", placeholder="square side, mm", id="lens-square")
+                    board = BoardSpec()  # the defaults: 9x6 inner corners, 25 mm squares
+                    yield Input(f"{board.inner_cols}x{board.inner_rows}", placeholder="inner corners, COLSxROWS",
+                                id="lens-board")
+                    yield Input(f"{board.square_mm:g}", placeholder="square side, mm", id="lens-square")
                 yield Static("", id="lens-board-status")
                 yield Static("", id="lens-detect")
                 yield Static("[b]coverage[/] (corners captured per part of the image)", classes="section-title")
