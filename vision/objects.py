@@ -8,7 +8,9 @@ objects' sizes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,13 +23,66 @@ from vision.labeling import Components
 AUTO_KEEP_FRACTION = 0.001
 
 
+ObjectFilter = Literal["any", "blocks"]
+"""Which components are objects: "any" (the lab's: every one of the minimum area or more) or
+"blocks" (block-like ones only: compact, near-square, of the blocks' size, not a shadow)."""
+OBJECT_FILTERS: tuple[ObjectFilter, ...] = ("any", "blocks")
+
+# Why a component is not an object (DroppedObject.reason).
+TOO_SMALL = "too small"
+TOO_BIG = "too big"
+ELONGATED = "elongated"
+HOLLOW = "hollow"
+ON_EDGE = "on the edge"
+SHADOW = "shadow"
+DROP_REASONS = (TOO_SMALL, TOO_BIG, ELONGATED, HOLLOW, ON_EDGE, SHADOW)
+
+
+@dataclass(frozen=True)
+class Shape:
+    """What a component looks like beyond its size and place.
+
+    - fill_ratio: its area over the area of its minimum-area (rotated) rectangle:
+      1 for a filled square at any angle, pi/4 for a disc, low for a ring or a bent cable.
+    - aspect_ratio: that rectangle's long side over its short side (>= 1).
+    - angle_deg: the direction of the rectangle's long side, from the image's
+      row axis toward its col axis, in [0, 180) (a square's is in [0, 90)).
+    - touches_edge: some pixel lies on the border of the searched area (the ROI).
+    - mean_bgr: the mean colour of its pixels in the frame.
+    """
+
+    fill_ratio: float
+    aspect_ratio: float
+    angle_deg: float
+    touches_edge: bool
+    mean_bgr: tuple[float, float, float]
+
+    def to_json(self) -> dict:
+        """The CLI's JSON fields.
+
+        >>> Shape(0.98765, 1.02, 12.345, False, (10.0, 20.5, 30.25)).to_json()
+        {'fill_ratio': 0.988, 'aspect_ratio': 1.02, 'angle_deg': 12.35, 'mean_bgr': [10.0, 20.5, 30.2]}
+        """
+        return {
+            "fill_ratio": round(self.fill_ratio, 3),
+            "aspect_ratio": round(self.aspect_ratio, 3),
+            "angle_deg": round(self.angle_deg, 2),
+            "mean_bgr": [round(v, 1) for v in self.mean_bgr],
+        }
+
+
+UNMEASURED = Shape(math.nan, math.nan, math.nan, False, (math.nan, math.nan, math.nan))
+"""The shape of an object nobody measured (made by hand, in a test or a doctest)."""
+
+
 @dataclass(frozen=True)
 class VisionObject:
     """One significant object: id 1 is the largest.
 
     `label` is its value in the label image; `bbox_rc` is inclusive
     (r0, c0, r1, c1); `color_bgr` is its colour in the objects view, stable
-    from frame to frame while the object stays put.
+    from frame to frame while the object stays put; `shape` its fill ratio,
+    aspect ratio, orientation, edge contact and mean colour.
     """
 
     id: int
@@ -36,18 +91,51 @@ class VisionObject:
     centroid_rc: tuple[float, float]
     bbox_rc: tuple[int, int, int, int]
     color_bgr: tuple[int, int, int]
+    shape: Shape = UNMEASURED
 
     def to_json(self) -> dict:
-        """The CLI's JSON form.
+        """The CLI's JSON form (the shape's fields once it is measured).
 
         >>> VisionObject(1, 3, 10, (2.5, 4.0), (1, 2, 4, 6), (0, 0, 255)).to_json()
         {'id': 1, 'area_px': 10, 'centroid_rc': [2.5, 4.0], 'bbox_rc': [1, 2, 4, 6]}
         """
-        return {
+        out = {
             "id": self.id,
             "area_px": self.area_px,
             "centroid_rc": [round(self.centroid_rc[0], 3), round(self.centroid_rc[1], 3)],
             "bbox_rc": list(self.bbox_rc),
+        }
+        if self.shape is not UNMEASURED:
+            out.update(self.shape.to_json())
+        return out
+
+
+@dataclass(frozen=True)
+class DroppedObject:
+    """A component that is not an object, and why (one of DROP_REASONS).
+
+    `label` is its value in the result's label image, or 0 for a part that was
+    split off a component (a shadow) and has no label of its own; `id` counts
+    the dropped ones from 1, largest first.
+
+    >>> DroppedObject(1, 0, 900, (10.0, 20.0), (0, 5, 20, 35), SHADOW).to_json()
+    {'id': 1, 'area_px': 900, 'centroid_rc': [10.0, 20.0], 'reason': 'shadow'}
+    """
+
+    id: int
+    label: int
+    area_px: int
+    centroid_rc: tuple[float, float]
+    bbox_rc: tuple[int, int, int, int]
+    reason: str
+    shape: Shape = UNMEASURED
+
+    def to_json(self) -> dict:
+        return {
+            "id": self.id,
+            "area_px": self.area_px,
+            "centroid_rc": [round(self.centroid_rc[0], 3), round(self.centroid_rc[1], 3)],
+            "reason": self.reason,
         }
 
 

@@ -16,18 +16,27 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.background import Background
 from vision.calibration.intrinsics import Intrinsics, undistort
 from vision.color_mode import MIN_CHROMA_DISTANCE, color_object_mask
 from vision.colors import ColorMemory, assign_colors
 from vision.errors import VisionError
 from vision.labeling import ENGINES, Components, Engine, label_components
-from vision.objects import VisionObject, auto_min_area, object_table, significant
+from vision.objects import (
+    OBJECT_FILTERS,
+    DroppedObject,
+    ObjectFilter,
+    VisionObject,
+    auto_min_area,
+    object_table,
+    significant,
+)
 from vision.render import annotate, objects_image
 from vision.teaching import LabelingTrace, labeling_walkthrough
 from vision.threshold import (
@@ -45,6 +54,11 @@ from vision.threshold import (
 RoiRC = tuple[int, int, int, int]
 """(r0, c0, r1, c1), inclusive: rows r0..r1 and cols c0..c1."""
 
+ThresholdMode = Literal["otsu", "adaptive", "background"]
+"""How the object mask is made: the lab's global Otsu threshold, a local (adaptive)
+threshold, or the difference from a learned frame of the empty table."""
+THRESHOLD_MODES: tuple[ThresholdMode, ...] = ("otsu", "adaptive", "background")
+
 
 @dataclass(frozen=True)
 class VisionParams:
@@ -58,6 +72,17 @@ class VisionParams:
     - fixed_threshold: a grey threshold set by hand instead of Otsu's.
     - undistort: the camera's intrinsics: frames are undistorted before anything else (the
       remap tables are cached per calibration); None leaves them as the lens made them.
+    - threshold_mode: "otsu" (the lab's, global), "adaptive" (local: for uneven light) or
+      "background" (pixels that differ from the learned empty table; needs `background`).
+    - background: the empty table (vision.background): a learned frame, for the
+      "background" mode and, in the blocks preset, for telling shadows from blocks;
+      None: the blocks preset uses the searched area's dominant colour.
+    - objects: "any" (the lab's: every component of min_area_px or more) or "blocks"
+      (block-like components only; the others are dropped with their reason).
+    - max_area_px: components above this are dropped as too big; None: no limit for
+      "any", found from the sizes seen (or block_edge_px) for "blocks".
+    - block_edge_px: a block's edge in pixels (the calibration's beta times the block's
+      edge in cm), for the blocks preset's size range; None: from the sizes seen.
     """
 
     engine: Engine = "opencv"
@@ -67,6 +92,11 @@ class VisionParams:
     fixed_threshold: int | None = None
     min_chroma_distance: float = MIN_CHROMA_DISTANCE
     undistort: Intrinsics | None = None
+    threshold_mode: ThresholdMode = "otsu"
+    background: Background | None = None
+    objects: ObjectFilter = "any"
+    max_area_px: int | None = None
+    block_edge_px: float | None = None
 
     def __post_init__(self) -> None:
         if self.engine not in ENGINES:
@@ -78,6 +108,39 @@ class VisionParams:
         if self.undistort is not None and not isinstance(self.undistort, Intrinsics):
             raise VisionError(f"undistort takes the camera's Intrinsics or None, not "
                               f"{type(self.undistort).__name__}")
+        if self.threshold_mode not in THRESHOLD_MODES:
+            raise VisionError(f"unknown threshold mode {self.threshold_mode!r}; expected one of "
+                              f"{', '.join(THRESHOLD_MODES)}")
+        if self.objects not in OBJECT_FILTERS:
+            raise VisionError(f"unknown object filter {self.objects!r}; expected one of "
+                              f"{', '.join(OBJECT_FILTERS)}")
+        if self.background is not None and not isinstance(self.background, Background):
+            raise VisionError(f"background takes a vision.background.Background or None, not "
+                              f"{type(self.background).__name__}")
+        if self.threshold_mode == "background" and (self.background is None or not self.background.learned):
+            raise VisionError("the background mode needs a learned frame of the empty table "
+                              "(learn the background first, or give one with --background)")
+        if self.max_area_px is not None and self.max_area_px < 1:
+            raise VisionError(f"the largest object is a pixel count >= 1, not {self.max_area_px}")
+        if (self.max_area_px is not None and self.min_area_px is not None
+                and self.max_area_px < self.min_area_px):
+            raise VisionError(f"the largest object size ({self.max_area_px} px) is below the noise "
+                              f"threshold ({self.min_area_px} px): expected max >= min")
+        if self.block_edge_px is not None and not (self.block_edge_px > 0):
+            raise VisionError(f"a block's edge is a positive number of pixels, not {self.block_edge_px}")
+
+    @property
+    def mode_text(self) -> str:
+        """The mode in use, in a few words: the object table's title.
+
+        >>> VisionParams().mode_text, VisionParams(objects="blocks", color_mode=True).mode_text
+        ('global Otsu, any objects', 'global Otsu + colour, blocks')
+        """
+        mask = {"otsu": "global Otsu", "adaptive": "adaptive", "background": "background difference"}
+        text = mask[self.threshold_mode] if self.fixed_threshold is None else f"grey <= {self.fixed_threshold}"
+        if self.color_mode:
+            text += " + colour"
+        return f"{text}, {'blocks' if self.objects == 'blocks' else 'any objects'}"
 
 
 def resolve_roi(roi_rc: RoiRC | None, shape: tuple[int, ...]) -> RoiRC:
@@ -148,6 +211,9 @@ class VisionResult:
     objects: tuple[VisionObject, ...]
     color_memory: ColorMemory  # pass to the next frame for stable colours
     previous_memory: ColorMemory = field(repr=False)
+    # The blocks preset's dropped components beyond the too-small ones, with their reasons
+    # (all of them, with the too-small ones, are `dropped`).
+    rejected: tuple[DroppedObject, ...] = ()
 
     def __repr__(self) -> str:
         rows, cols = self.gray.shape
@@ -212,12 +278,22 @@ class VisionResult:
         """The frame with each object's box, id and a crosshair over its centroid."""
         return annotate(self.color, self.objects)
 
+    @cached_property
+    def dropped(self) -> tuple[DroppedObject, ...]:
+        """Every component that is not an object, with its reason, largest first (ids 1..).
+
+        Built when asked for: with the noise threshold at 1 px a pegboard has hundreds.
+        """
+        return dropped_objects(self)
+
     def to_json(self) -> dict[str, Any]:
-        """The CLI's JSON: threshold, object count, objects largest first."""
+        """The CLI's JSON: mode, threshold, object count, objects largest first, the dropped ones."""
         return {
+            "mode": self.params.mode_text,
             "threshold": self.threshold,
             "object_count": self.object_count,
             "objects": [obj.to_json() for obj in self.objects],
+            "dropped": [obj.to_json() for obj in self.dropped],
         }
 
 
@@ -237,6 +313,30 @@ class _Views(Mapping[str, np.ndarray]):
 
     def __len__(self) -> int:
         return len(self._ATTRIBUTES)
+
+
+def dropped_objects(result: VisionResult) -> tuple[DroppedObject, ...]:
+    """The too-small components and the blocks preset's rejected ones, largest first, ids 1..
+
+    >>> img = np.full((30, 30), 220, np.uint8); img[5:10, 5:10] = 10; img[20, 20] = 10
+    >>> [d.to_json() for d in analyze(img, VisionParams(min_area_px=5)).dropped]
+    [{'id': 1, 'area_px': 1, 'centroid_rc': [20.0, 20.0], 'reason': 'too small'}]
+    """
+    from vision.objects import TOO_SMALL
+
+    c = result.components
+    r0, c0 = result.roi_rc[:2]
+    taken = {obj.label for obj in result.objects} | {d.label for d in result.rejected if d.label}
+    small = [i for i in np.flatnonzero(c.area_px < result.min_area_px).tolist() if i + 1 not in taken]
+    entries = [
+        DroppedObject(0, i + 1, int(c.area_px[i]),
+                      (float(c.centroid_rc[i, 0]) + r0, float(c.centroid_rc[i, 1]) + c0),
+                      tuple(int(v) for v in c.bbox_rc[i] + (r0, c0, r0, c0)), TOO_SMALL)  # type: ignore[arg-type]
+        for i in small
+    ]
+    entries += list(result.rejected)
+    entries.sort(key=lambda d: -d.area_px)
+    return tuple(replace(d, id=k) for k, d in enumerate(entries, start=1))
 
 
 def _full_frame_labels(

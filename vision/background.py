@@ -1,0 +1,134 @@
+"""The empty table: a background model for shadow rejection and background difference.
+
+A camera over a lab table sees more dark things than blocks: the arm's
+shadow, the pegboard's holes, a cable. Two of those the empty table
+explains. A shadow is the table's own colour, darker: same chromaticity,
+lower brightness. The holes are in a frame of the empty table too, so a
+frame minus that frame no longer has them.
+
+The model is either a captured frame of the empty table ("learn background",
+`Background.from_frame`), or, where none was captured, the searched area's
+dominant colour (`Background.dominant`), one colour for every pixel.
+
+>>> empty = np.full((4, 6, 3), (200, 210, 220), np.uint8)
+>>> bg = Background.from_frame(empty)
+>>> bg.shape, bg.learned
+((4, 6), True)
+>>> Background.dominant(empty).color_bgr
+(200, 210, 220)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from vision.errors import VisionError
+from vision.threshold import BgrImage, check_image
+
+FILE_NAME = "background.png"
+"""The learned background, beside the calibration in the user's config folder."""
+
+
+@dataclass(frozen=True, eq=False)
+class Background:
+    """What the table looks like with nothing on it.
+
+    `image_bgr` is a read-only frame of the empty table (`learned`), or None
+    when only `color_bgr`, the dominant colour, is known.
+    """
+
+    color_bgr: tuple[int, int, int]
+    image_bgr: BgrImage | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_frame(cls, frame: np.ndarray) -> Background:
+        """The background learned from a frame of the empty table (a colour or grey frame)."""
+        check_image(frame, "background frame")
+        image = _as_bgr(frame).copy()
+        image.setflags(write=False)
+        return cls(dominant_color(image), image)
+
+    @classmethod
+    def dominant(cls, frame: np.ndarray) -> Background:
+        """A one-colour background: the frame's dominant colour (its per-channel median)."""
+        check_image(frame, "frame")
+        return cls(dominant_color(_as_bgr(frame)))
+
+    @property
+    def learned(self) -> bool:
+        """Whether this is a captured frame of the empty table (not just a colour)."""
+        return self.image_bgr is not None
+
+    @property
+    def shape(self) -> tuple[int, int] | None:
+        """(rows, cols) of the learned frame; None for a one-colour background."""
+        return None if self.image_bgr is None else self.image_bgr.shape[:2]
+
+    def check_fits(self, shape: tuple[int, ...], what: str = "the background") -> None:
+        """Refuse a learned background of another size than the frame (VisionError saying both).
+
+        >>> Background.from_frame(np.zeros((4, 6, 3), np.uint8)).check_fits((480, 640))
+        Traceback (most recent call last):
+        ...
+        vision.errors.VisionError: the background is 6x4 pixels, the frame 640x480: learn the background again at this camera's size
+        """
+        if self.image_bgr is None:
+            return
+        rows, cols = self.image_bgr.shape[:2]
+        if (rows, cols) != tuple(shape[:2]):
+            raise VisionError(
+                f"{what} is {cols}x{rows} pixels, the frame {shape[1]}x{shape[0]}: "
+                "learn the background again at this camera's size"
+            )
+
+
+def _as_bgr(frame: np.ndarray) -> BgrImage:
+    if frame.ndim == 2:
+        return cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+    if frame.shape[2] == 1:
+        return cv2.cvtColor(frame[:, :, 0], cv2.COLOR_GRAY2BGR)
+    if frame.shape[2] == 4:
+        return cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
+    return frame
+
+
+def dominant_color(image_bgr: BgrImage) -> tuple[int, int, int]:
+    """The per-channel median of a strided sample: the colour that covers most of the view.
+
+    >>> img = np.full((50, 50, 3), 240, np.uint8); img[:10, :10] = (20, 30, 40)
+    >>> dominant_color(img)
+    (240, 240, 240)
+    """
+    step = max(1, int(np.sqrt(image_bgr.shape[0] * image_bgr.shape[1] / 20000)))
+    sample = image_bgr[::step, ::step].reshape(-1, image_bgr.shape[2])
+    return tuple(int(v) for v in np.median(sample, axis=0))  # type: ignore[return-value]
+
+
+def default_background_path() -> Path:
+    """Where the app keeps the learned background: the user's config folder, beside the calibration."""
+    from vision.calibration.file import default_calibration_path
+
+    return default_calibration_path().with_name(FILE_NAME)
+
+
+def save_background(background: Background, path: str | Path) -> None:
+    """Write the learned frame as a PNG, atomically (a failed write leaves any old file whole)."""
+    from rhino.files import save_bytes_file
+
+    if background.image_bgr is None:
+        raise VisionError("only a learned background (a frame of the empty table) can be saved")
+    ok, data = cv2.imencode(".png", background.image_bgr)
+    if not ok:  # pragma: no cover - PNG encoding of a uint8 frame does not fail
+        raise VisionError(f"{path}: cannot encode the background as PNG")
+    save_bytes_file(path, data.tobytes(), "the background", VisionError)
+
+
+def load_background(path: str | Path) -> Background:
+    """A learned background from an image file of the empty table (VisionError if unreadable)."""
+    from vision.sources import load_image
+
+    return Background.from_frame(load_image(path))
