@@ -25,9 +25,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from vision.errors import VisionError
-from vision.threshold import BgrImage, check_image
+from vision.threshold import BgrImage, as_mask, check_image
 
 FILE_NAME = "background.png"
 """The learned background, beside the calibration in the user's config folder."""
@@ -132,3 +133,57 @@ def load_background(path: str | Path) -> Background:
     from vision.sources import load_image
 
     return Background.from_frame(load_image(path))
+
+
+# A pixel differs from the empty table when some channel is off by more than this
+# (8-bit levels): sensor noise of a few levels on both frames and JPEG's ringing stay
+# under it, a light pink block on a white board (about 40) is above it.
+DIFFERENCE_LEVELS = 24
+# A shadow keeps the table's chromaticity, (b, g, r) / (b + g + r), within this...
+SHADOW_MAX_CHROMA = 0.03
+# ...and its brightness, over the table's, in this range: darker than the table (a
+# tenth less is not yet in the dark class) and not as dark as a black block (about
+# 0.2 of a white board), which a shadow under a lamp never is.
+SHADOW_RATIO_RANGE = (0.24, 0.9)
+
+
+def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage,
+                    levels: int = DIFFERENCE_LEVELS) -> NDArray[np.bool_]:
+    """True where the frame differs from the empty table's frame in some channel by more than `levels`.
+
+    >>> empty = np.full((3, 4, 3), 200, np.uint8); frame = empty.copy(); frame[1, 2] = (200, 150, 200)
+    >>> difference_mask(frame, empty).astype(int).tolist()
+    [[0, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 0]]
+    """
+    frame_bgr = _as_bgr(frame_bgr)
+    if frame_bgr.shape != empty_bgr.shape:
+        raise VisionError(f"the empty table's frame is {empty_bgr.shape[1]}x{empty_bgr.shape[0]} "
+                          f"pixels, this one {frame_bgr.shape[1]}x{frame_bgr.shape[0]}")
+    diff = cv2.absdiff(frame_bgr, empty_bgr)
+    # The largest channel difference: a single-channel max over a (rows, cols * 3) view.
+    rows, cols = diff.shape[:2]
+    over = cv2.compare(diff.reshape(rows, cols * 3), levels, cv2.CMP_GT).reshape(rows, cols, 3)
+    return as_mask(cv2.max(cv2.max(over[:, :, 0], over[:, :, 1]), over[:, :, 2]))
+
+
+def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, int]) -> NDArray[np.bool_]:
+    """True where a pixel looks like the table in shadow: its chromaticity, darker.
+
+    `table_bgr` is the empty table under these pixels: an image of the same
+    size (a learned background's crop) or one colour.
+
+    >>> table = (200, 210, 220)
+    >>> px = np.array([[(100, 105, 110), (100, 40, 30), (40, 42, 44), (190, 200, 209)]], np.uint8)
+    >>> shadow_pixels(px, table).tolist()  # half as bright; blue; a fifth; almost as bright
+    [[True, False, False, False]]
+    """
+    frame = frame_bgr.astype(np.float32)
+    table = np.broadcast_to(np.asarray(table_bgr, np.float32), frame.shape)
+    sum_frame = frame.sum(axis=-1)
+    sum_table = np.maximum(table.sum(axis=-1), 1.0)
+    ratio = sum_frame / sum_table
+    chroma_frame = frame / np.maximum(sum_frame, 1.0)[..., None]
+    chroma_table = table / sum_table[..., None]
+    chroma_off = np.abs(chroma_frame - chroma_table).max(axis=-1)
+    low, high = SHADOW_RATIO_RANGE
+    return (ratio >= low) & (ratio <= high) & (chroma_off <= SHADOW_MAX_CHROMA)

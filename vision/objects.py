@@ -9,6 +9,7 @@ objects' sizes.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -211,16 +212,38 @@ def significant(components: Components, min_area_px: int) -> NDArray[np.int64]:
     return keep[np.argsort(-components.area_px[keep], kind="stable")]
 
 
+def dropped_component(components: Components, index: int, reason: str,
+                      offset_rc: tuple[int, int] = (0, 0), shape: Shape = UNMEASURED) -> DroppedObject:
+    """Component `index` (label - 1) as dropped for `reason`, in frame coordinates (id given later).
+
+    >>> from vision.labeling import label_components
+    >>> c = label_components(np.array([[0, 1, 1]], bool))
+    >>> dropped_component(c, 0, TOO_SMALL, (10, 20)).to_json()
+    {'id': 0, 'area_px': 2, 'centroid_rc': [10.0, 21.5], 'reason': 'too small'}
+    """
+    dr, dc = offset_rc
+    r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[index])
+    return DroppedObject(
+        0, index + 1, int(components.area_px[index]),
+        (float(components.centroid_rc[index, 0]) + dr, float(components.centroid_rc[index, 1]) + dc),
+        (r0 + dr, c0 + dc, r1 + dr, c1 + dc), reason, shape,
+    )
+
+
 def object_table(
     components: Components,
     indices: NDArray[np.int64],
     colors_bgr: list[tuple[int, int, int]],
     offset_rc: tuple[int, int] = (0, 0),
+    shapes: Sequence[Shape] | None = None,
 ) -> tuple[VisionObject, ...]:
-    """VisionObjects for the chosen components, ids 1.. in the given order."""
+    """VisionObjects for the chosen components, ids 1.. in the given order (with their shapes)."""
     dr, dc = offset_rc
+    shapes = shapes if shapes is not None else [UNMEASURED] * len(indices)
     out = []
-    for rank, (i, color) in enumerate(zip(indices.tolist(), colors_bgr, strict=True), start=1):
+    for rank, (i, color, shape) in enumerate(
+        zip(indices.tolist(), colors_bgr, shapes, strict=True), start=1
+    ):
         r, c = components.centroid_rc[i]
         r0, c0, r1, c1 = components.bbox_rc[i].tolist()
         out.append(
@@ -231,6 +254,7 @@ def object_table(
                 centroid_rc=(float(r) + dr, float(c) + dc),
                 bbox_rc=(r0 + dr, c0 + dc, r1 + dr, c1 + dc),
                 color_bgr=color,
+                shape=shape,
             )
         )
     return tuple(out)

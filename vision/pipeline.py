@@ -23,21 +23,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import Background
+from vision.blocks import select_blocks
 from vision.calibration.intrinsics import Intrinsics, undistort
-from vision.color_mode import MIN_CHROMA_DISTANCE, color_object_mask
+from vision.color_mode import MIN_CHROMA_DISTANCE
 from vision.colors import ColorMemory, assign_colors
 from vision.errors import VisionError
 from vision.labeling import ENGINES, Components, Engine, label_components
+from vision.modes import object_mask_for
 from vision.objects import (
     OBJECT_FILTERS,
+    TOO_BIG,
+    TOO_SMALL,
     DroppedObject,
     ObjectFilter,
     VisionObject,
     auto_min_area,
+    dropped_component,
     object_table,
     significant,
 )
 from vision.render import annotate, objects_image
+from vision.shape import measure_shapes
 from vision.teaching import LabelingTrace, labeling_walkthrough
 from vision.threshold import (
     BgrImage,
@@ -46,8 +52,6 @@ from vision.threshold import (
     binarize,
     check_image,
     gray_histogram,
-    object_mask,
-    otsu_threshold,
     to_grayscale,
 )
 
@@ -214,6 +218,8 @@ class VisionResult:
     # The blocks preset's dropped components beyond the too-small ones, with their reasons
     # (all of them, with the too-small ones, are `dropped`).
     rejected: tuple[DroppedObject, ...] = ()
+    # The searched area's mask as the mode made it, before the blocks preset (glare, shadows).
+    source_mask: ObjectMask | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         rows, cols = self.gray.shape
@@ -264,9 +270,12 @@ class VisionResult:
     def with_min_area(self, min_area_px: int | None) -> VisionResult:
         """The same frame with another noise threshold (None: automatic); no relabeling."""
         params = replace(self.params, min_area_px=min_area_px)
+        # The blocks preset splits shadows off by the noise threshold: it starts again from
+        # the mode's mask; the lab's "any" keeps the labeling.
+        components = self.components if params.objects == "any" else None
         return _finish(
-            params, self.color, self.gray, self.histogram, self.threshold, self.mask,
-            self.roi_rc, self.components, self.previous_memory,
+            params, self.color, self.gray, self.histogram, self.threshold, self.source_mask,
+            self.roi_rc, components, self.previous_memory,
         )
 
     def walkthrough(self, roi_rc: RoiRC) -> LabelingTrace:
@@ -322,18 +331,10 @@ def dropped_objects(result: VisionResult) -> tuple[DroppedObject, ...]:
     >>> [d.to_json() for d in analyze(img, VisionParams(min_area_px=5)).dropped]
     [{'id': 1, 'area_px': 1, 'centroid_rc': [20.0, 20.0], 'reason': 'too small'}]
     """
-    from vision.objects import TOO_SMALL
-
     c = result.components
-    r0, c0 = result.roi_rc[:2]
     taken = {obj.label for obj in result.objects} | {d.label for d in result.rejected if d.label}
     small = [i for i in np.flatnonzero(c.area_px < result.min_area_px).tolist() if i + 1 not in taken]
-    entries = [
-        DroppedObject(0, i + 1, int(c.area_px[i]),
-                      (float(c.centroid_rc[i, 0]) + r0, float(c.centroid_rc[i, 1]) + c0),
-                      tuple(int(v) for v in c.bbox_rc[i] + (r0, c0, r0, c0)), TOO_SMALL)  # type: ignore[arg-type]
-        for i in small
-    ]
+    entries = [dropped_component(c, i, TOO_SMALL, result.roi_rc[:2]) for i in small]
     entries += list(result.rejected)
     entries.sort(key=lambda d: -d.area_px)
     return tuple(replace(d, id=k) for k, d in enumerate(entries, start=1))
@@ -369,32 +370,40 @@ def analyze(
         image = image[:, :, 0]
     if params.undistort is not None:
         image = undistort(image, params.undistort)
+    if params.background is not None:
+        params.background.check_fits(image.shape)
     gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
-    r0, c0, r1, c1 = roi
-    full = roi == (0, 0, gray.shape[0] - 1, gray.shape[1] - 1)
-    gray_roi = gray if full else gray[r0 : r1 + 1, c0 : c1 + 1]
+    gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
     hist = gray_histogram(gray_roi)
-    threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
-    mask_roi = object_mask(gray_roi, threshold)
-    if params.color_mode and image.ndim == 3:
-        color_roi = image if full else image[r0 : r1 + 1, c0 : c1 + 1]
-        mask_roi = color_object_mask(
-            np.ascontiguousarray(color_roi), mask_roi, params.min_chroma_distance
-        )
-    if full:
-        mask = mask_roi
-    else:
-        mask = np.zeros(gray.shape, np.bool_)
-        mask[r0 : r1 + 1, c0 : c1 + 1] = mask_roi
-    components = label_components(np.ascontiguousarray(mask_roi), params.engine)
+    threshold, mask_roi = object_mask_for(params, color_roi, gray_roi, hist, roi[:2])
+    components = (label_components(np.ascontiguousarray(mask_roi), params.engine)
+                  if params.objects == "any" else None)
     color = image if image.ndim == 3 else to_bgr(image)
-    return _finish(params, color, gray, hist, threshold, mask, roi, components, memory or ColorMemory())
+    return _finish(params, color, gray, hist, threshold, mask_roi, roi, components,
+                   memory or ColorMemory())
 
 
 def to_bgr(gray: GrayImage) -> BgrImage:
     """A grey frame as a 3-channel one, for the colour view."""
     return np.repeat(gray[:, :, None], 3, axis=2)
+
+
+def _crop(image: np.ndarray, roi: RoiRC) -> np.ndarray:
+    """The ROI of an image (the image itself when the ROI is all of it)."""
+    r0, c0, r1, c1 = roi
+    if (r0, c0, r1 + 1, c1 + 1) == (0, 0, image.shape[0], image.shape[1]):
+        return image
+    return image[r0 : r1 + 1, c0 : c1 + 1]
+
+
+def _full_frame_mask(mask_roi: ObjectMask, roi: RoiRC, shape: tuple[int, ...]) -> ObjectMask:
+    r0, c0, r1, c1 = roi
+    if (r0, c0, r1 + 1, c1 + 1) == (0, 0, shape[0], shape[1]):
+        return mask_roi
+    mask = np.zeros(shape[:2], np.bool_)
+    mask[r0 : r1 + 1, c0 : c1 + 1] = mask_roi
+    return mask
 
 
 def _finish(
@@ -403,27 +412,55 @@ def _finish(
     gray: GrayImage,
     hist: NDArray[np.int64],
     threshold: int | None,
-    mask: ObjectMask,
+    source_mask: ObjectMask,
     roi: RoiRC,
-    components: Components,
+    components: Components | None,
     memory: ColorMemory,
 ) -> VisionResult:
-    """Noise elimination and colours: the part a new noise threshold redoes."""
+    """Noise elimination (and the blocks preset) and colours: the part a new noise threshold redoes.
+
+    `source_mask` is the searched area's mask as the mode made it; `components` its
+    labeling (None for the blocks preset, which labels its own mask).
+    """
     r0, c0, r1, c1 = roi
+    color_roi = np.ascontiguousarray(_crop(color, roi))
     auto = params.min_area_px is None
+    if components is None:
+        components = label_components(np.ascontiguousarray(source_mask), params.engine)
+        first_labels = components
+    else:
+        first_labels = None
     min_area = (
         auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))
         if auto
         else int(params.min_area_px)
     )
-    keep = significant(components, min_area)
+    rejected: tuple[DroppedObject, ...] = ()
+    if params.objects == "blocks":
+        background = params.background or Background.dominant(color_roi)
+        selection = select_blocks(
+            color_roi, _crop(gray, roi), source_mask, background, min_area, params.max_area_px,
+            params.block_edge_px, params.engine, (r0, c0), labeled=first_labels,
+        )
+        mask_roi, components, keep, shapes = (selection.mask, selection.components, selection.keep,
+                                              selection.shapes)
+        rejected = selection.rejected
+    else:
+        mask_roi = source_mask
+        keep = significant(components, min_area)
+        if params.max_area_px is not None:
+            big = keep[components.area_px[keep] > params.max_area_px]
+            keep = keep[components.area_px[keep] <= params.max_area_px]
+            rejected = tuple(dropped_component(components, i, TOO_BIG, (r0, c0)) for i in big.tolist())
+        shapes = tuple(measure_shapes(components, keep, color_roi))
     offset = np.array([r0, c0], np.float64)
     colors, new_memory = assign_colors(components.centroid_rc[keep] + offset, memory)
-    objects = object_table(components, keep, colors, (r0, c0))
+    objects = object_table(components, keep, colors, (r0, c0), shapes)
     return VisionResult(
-        params=params, color=color, gray=gray, histogram=hist, threshold=threshold, mask=mask,
-        roi_rc=roi, components=components, min_area_px=min_area, min_area_auto=auto,
-        objects=objects, color_memory=new_memory, previous_memory=memory,
+        params=params, color=color, gray=gray, histogram=hist, threshold=threshold,
+        mask=_full_frame_mask(mask_roi, roi, gray.shape), roi_rc=roi, components=components,
+        min_area_px=min_area, min_area_auto=auto, objects=objects, color_memory=new_memory,
+        previous_memory=memory, rejected=rejected, source_mask=source_mask,
     )
 
 

@@ -151,6 +151,15 @@ def object_mask(gray: GrayImage, threshold: int | None) -> ObjectMask:
     return gray <= threshold
 
 
+def as_mask(marked: NDArray[np.uint8]) -> ObjectMask:
+    """An OpenCV 0/255 image as a boolean mask (bytes 0 and 1: `~` and `sum` stay right).
+
+    >>> as_mask(np.array([[0, 255]], np.uint8))
+    array([[False,  True]])
+    """
+    return cv2.min(marked, 1).view(np.bool_)
+
+
 def binarize(mask: ObjectMask) -> GrayImage:
     """The manual's thresholded image: objects black (0), background white (255).
 
@@ -159,3 +168,43 @@ def binarize(mask: ObjectMask) -> GrayImage:
     """
     # cv2.compare writes 255 where the mask is 0 (background) in one SIMD pass.
     return cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ)
+
+
+# The local threshold: a pixel is an object when it is this many grey levels darker
+# than the mean of the window around it. Sensor noise (a few levels) stays under it.
+ADAPTIVE_OFFSET_LEVELS = 12
+# The window is this fraction of the image's width (odd, at least 3 px): a few
+# blocks wide, so a block's inside is darker than its window's mean, yet small
+# enough that the light does not change much across it.
+ADAPTIVE_WINDOW_FRACTION = 1 / 8
+
+
+def adaptive_window_px(cols: int) -> int:
+    """The local threshold's window side for an image `cols` wide (odd).
+
+    >>> adaptive_window_px(640), adaptive_window_px(10)
+    (81, 3)
+    """
+    side = max(3, int(cols * ADAPTIVE_WINDOW_FRACTION))
+    return side if side % 2 else side + 1
+
+
+def adaptive_mask(gray: GrayImage, window_px: int | None = None,
+                  offset_levels: int = ADAPTIVE_OFFSET_LEVELS) -> ObjectMask:
+    """True where a pixel is `offset_levels` darker than its window's mean (a local threshold).
+
+    For uneven light: the lab's one global threshold puts the dim side of the
+    table with the objects, or the lit side's dark blocks with the background.
+
+    >>> img = np.tile(np.linspace(250, 120, 40).astype(np.uint8), (20, 1))  # light fading left to right
+    >>> img[5:10, 30:35] = 60; img[5:10, 3:8] = 200  # a dark block in the dim part, a grey one in the lit
+    >>> m = adaptive_mask(img, 15); bool(m[7, 32]), bool(m[7, 5]), int(m.sum())
+    (True, True, 50)
+    """
+    check_image(gray, "grey image")
+    side = adaptive_window_px(gray.shape[1]) if window_px is None else int(window_px)
+    if side < 3 or side % 2 == 0:
+        raise VisionError(f"the local threshold's window is an odd number of pixels >= 3, not {side}")
+    objects = cv2.adaptiveThreshold(gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
+                                    side, offset_levels)
+    return as_mask(objects)

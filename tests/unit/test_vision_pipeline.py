@@ -40,10 +40,12 @@ def test_drawn_rectangles_give_exact_centroids_largest_first(engine):
 
 def test_json_form_matches_the_cli_contract():
     data = analyze(_drawn(), VisionParams(min_area_px=1)).to_json()
-    assert set(data) == {"threshold", "object_count", "objects"}
+    assert set(data) == {"mode", "threshold", "object_count", "objects", "dropped"}
+    assert data["mode"] == "global Otsu, any objects" and data["dropped"] == []
     assert data["object_count"] == len(data["objects"]) == 3
     first = data["objects"][0]
-    assert set(first) == {"id", "area_px", "centroid_rc", "bbox_rc"}
+    assert set(first) == {"id", "area_px", "centroid_rc", "bbox_rc", "fill_ratio", "aspect_ratio",
+                          "angle_deg", "mean_bgr"}
     assert first["centroid_rc"] == [19.5, 26.5] and first["bbox_rc"] == [10, 12, 29, 41]
 
 
@@ -57,7 +59,8 @@ def test_blank_image_has_no_threshold_and_no_objects():
 def test_single_valued_image_has_nothing_to_separate(value):
     res = analyze(np.full((40, 50), value, np.uint8))
     assert res.threshold is None and res.object_count == 0
-    assert res.to_json() == {"threshold": None, "object_count": 0, "objects": []}
+    assert res.to_json() == {"mode": "global Otsu, any objects", "threshold": None, "object_count": 0,
+                             "objects": [], "dropped": []}
 
 
 @pytest.mark.parametrize("engine", ["numpy", "opencv"])

@@ -1,0 +1,209 @@
+"""The `blocks` preset: of the dark (and coloured) components, the ones that are blocks.
+
+On a real table the object mask holds far more than blocks: the arm's
+shadow, a cable, the robot's base, the pegboard's holes, glare splitting a
+glossy block. The lab's noise threshold removes only the small ones. This
+preset, step by step, on the searched area:
+
+1. Glare: near-white pixels that a small closing of the mask covers (a
+   highlight across a block) join the block, so it is not split in two.
+2. Label the mask; components under the noise threshold are "too small".
+3. Shadows: in each remaining component, the pixels that have the table's
+   chromaticity, darker (vision.background.shadow_pixels, against the learned
+   empty table or the area's dominant colour) are taken out; a shadow part of
+   the noise threshold's size or more is dropped as "shadow", and what is left
+   (a block the shadow touched) is labeled again.
+4. Shape: a component touching the area's border is "on the edge", one whose
+   rectangle is long "elongated", one filling little of it "hollow".
+5. Size: a block's area is expected from `block_edge_px` (the calibration's
+   beta times the block's edge), or else is the median of the compact,
+   near-square components seen; outside SIZE_RANGE of it a component is
+   "too big" or "too small". `max_area_px` given by hand replaces the upper bound.
+
+>>> frame = np.full((120, 160, 3), 235, np.uint8)
+>>> frame[20:40, 20:40] = (40, 40, 150)         # a red block
+>>> frame[20:40, 60:80] = (150, 40, 40)         # a blue block
+>>> frame[50:110, 100:150] = (118, 118, 118)    # a shadow: the table's grey, half as bright
+>>> frame[90:94, 0:160] = 30                    # a cable across the view, over the shadow
+>>> gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+>>> sel = select_blocks(frame, gray, gray < 140, Background.dominant(frame), min_area_px=20)
+>>> [(round(r), round(c)) for r, c in sel.components.centroid_rc[sel.keep]]
+[(30, 30), (30, 70)]
+>>> sorted(d.reason for d in sel.rejected)
+['on the edge', 'shadow']
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.background import Background, shadow_pixels
+from vision.labeling import Components, Engine, label_components
+from vision.objects import (
+    ELONGATED,
+    HOLLOW,
+    ON_EDGE,
+    SHADOW,
+    TOO_BIG,
+    TOO_SMALL,
+    DroppedObject,
+    Shape,
+    dropped_component,
+)
+from vision.shape import measure_shape
+from vision.threshold import BgrImage, GrayImage, ObjectMask
+
+# A highlight: a pixel this bright (grey level) is glare, not table, where it lies within
+# GLARE_CLOSE_PX of object pixels on both sides.
+GLARE_LEVEL = 250
+GLARE_CLOSE_PX = 7
+# A block's rectangle is near square and well filled at any turn (a square fills it,
+# a disc pi/4 of it); a cable is long, a bent one or a ring fills little.
+MAX_ASPECT_RATIO = 1.6
+MIN_FILL_RATIO = 0.7
+# A block's area is within this range of the typical block's (tilt, perspective and a
+# peg that a grey threshold leaves out change it by much less).
+SIZE_RANGE = (0.5, 2.0)
+
+
+@dataclass(frozen=True, eq=False)
+class BlockSelection:
+    """What the preset found in the searched area (coordinates of that area, not the frame).
+
+    `mask` and `components` are after glare and shadows (what the views show),
+    `keep` the blocks' component indices largest first, with their `shapes`;
+    `rejected` the components dropped for a reason other than the noise threshold
+    (label 0 for a shadow part), in frame coordinates once `offset_rc` is added.
+    """
+
+    mask: ObjectMask
+    components: Components
+    keep: NDArray[np.int64]
+    shapes: tuple[Shape, ...]
+    rejected: tuple[DroppedObject, ...]
+    block_area_px: float | None  # the typical block's area the size range was taken from
+
+
+def fill_glare(mask: ObjectMask, gray: GrayImage) -> ObjectMask:
+    """The mask with the glare pixels that lie between object pixels added.
+
+    >>> m = np.zeros((5, 9), bool); m[1:4, 1:4] = m[1:4, 5:8] = True
+    >>> g = np.full((5, 9), 200, np.uint8); g[:, 4] = 255  # a highlight down the middle
+    >>> fill_glare(m, g)[2].astype(int).tolist()
+    [0, 1, 1, 1, 1, 1, 1, 1, 0]
+    """
+    glare = cv2.compare(gray, GLARE_LEVEL, cv2.CMP_GE)
+    if not cv2.countNonZero(glare):
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (GLARE_CLOSE_PX, GLARE_CLOSE_PX))
+    closed = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, kernel)
+    return mask | (closed.view(np.bool_) & glare.view(np.bool_))
+
+
+def _table_under(background: Background, offset_rc: tuple[int, int], box: tuple[int, int, int, int]):
+    """The empty table under a box of the searched area: a crop of the learned frame, or its colour."""
+    if background.image_bgr is None:
+        return background.color_bgr
+    dr, dc = offset_rc
+    r0, c0, r1, c1 = box
+    return background.image_bgr[r0 + dr : r1 + dr + 1, c0 + dc : c1 + dc + 1]
+
+
+def _remove_shadows(
+    frame: BgrImage, mask: ObjectMask, components: Components, candidates: NDArray[np.int64],
+    background: Background, min_area_px: int, offset_rc: tuple[int, int],
+) -> tuple[ObjectMask, list[DroppedObject]]:
+    """The mask without the shadow pixels of the candidate components (the same array when it
+    has none), and the shadow parts."""
+    dr, dc = offset_rc
+    original = mask
+    shadows: list[DroppedObject] = []
+    for i in candidates.tolist():
+        r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
+        pixels = components.labels[r0 : r1 + 1, c0 : c1 + 1] == i + 1
+        box = (r0, c0, r1, c1)
+        shadow = pixels & shadow_pixels(frame[r0 : r1 + 1, c0 : c1 + 1],
+                                        _table_under(background, offset_rc, box))
+        count = int(shadow.sum())
+        if not count:
+            continue
+        if mask is original:
+            mask = mask.copy()
+        mask[r0 : r1 + 1, c0 : c1 + 1] &= ~shadow
+        if count >= min_area_px:
+            rows, cols = np.nonzero(shadow)
+            shadows.append(DroppedObject(
+                0, 0, count, (float(rows.mean()) + r0 + dr, float(cols.mean()) + c0 + dc),
+                (int(rows.min()) + r0 + dr, int(cols.min()) + c0 + dc,
+                 int(rows.max()) + r0 + dr, int(cols.max()) + c0 + dc), SHADOW))
+    return mask, shadows
+
+
+def _shape_reason(shape: Shape) -> str | None:
+    if shape.touches_edge:
+        return ON_EDGE
+    if shape.aspect_ratio > MAX_ASPECT_RATIO:
+        return ELONGATED
+    if shape.fill_ratio < MIN_FILL_RATIO:
+        return HOLLOW
+    return None
+
+
+def select_blocks(
+    frame: BgrImage,
+    gray: GrayImage,
+    mask: ObjectMask,
+    background: Background,
+    min_area_px: int,
+    max_area_px: int | None = None,
+    block_edge_px: float | None = None,
+    engine: Engine = "opencv",
+    offset_rc: tuple[int, int] = (0, 0),
+    labeled: Components | None = None,
+) -> BlockSelection:
+    """The blocks among the mask's components (see the module docstring), and why the others are not.
+
+    All images are the searched area; `offset_rc` is its top-left corner in the
+    frame (for the learned background and the dropped ones' coordinates); `labeled`,
+    if given, is the mask's labeling already made (it is used when no glare changes the mask).
+    """
+    filled = fill_glare(mask, gray)
+    if labeled is None or filled is not mask:
+        labeled = label_components(np.ascontiguousarray(filled), engine)
+    mask, components = filled, labeled
+    candidates = np.flatnonzero(components.area_px >= min_area_px)
+    mask, shadows = _remove_shadows(frame, mask, components, candidates, background, min_area_px,
+                                    offset_rc)
+    if mask is not filled:
+        components = label_components(np.ascontiguousarray(mask), engine)
+        candidates = np.flatnonzero(components.area_px >= min_area_px)
+    shapes = {i: measure_shape(components, i, frame) for i in candidates.tolist()}
+    reasons = {i: _shape_reason(s) for i, s in shapes.items()}
+    block_area = _block_area_px(components, reasons, block_edge_px)
+    low = SIZE_RANGE[0] * block_area if block_area else 0.0
+    high = max_area_px if max_area_px is not None else (SIZE_RANGE[1] * block_area if block_area else None)
+    for i in candidates.tolist():
+        area = components.area_px[i]
+        if reasons[i] in (None, ELONGATED, HOLLOW) and high is not None and area > high:
+            reasons[i] = TOO_BIG
+        elif reasons[i] is None and area < low:
+            reasons[i] = TOO_SMALL
+    kept = [i for i in candidates.tolist() if reasons[i] is None]
+    keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
+    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
+                for i in candidates.tolist() if reasons[i] is not None]
+    return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
+                          tuple(rejected + shadows), block_area)
+
+
+def _block_area_px(components: Components, reasons: dict[int, str | None],
+                   block_edge_px: float | None) -> float | None:
+    """The typical block's area: from its edge in pixels, else the median of the block-shaped ones."""
+    if block_edge_px is not None:
+        return float(block_edge_px) ** 2
+    areas = [components.area_px[i] for i, reason in reasons.items() if reason is None]
+    return float(np.median(areas)) if areas else None

@@ -1,0 +1,76 @@
+"""The object mask of each mode: the lab's global Otsu, adaptive, background difference; colour on top.
+
+When each works (docs/vision-modes.md has the long form):
+
+- otsu (the default, the manual's lab 5.4.1): one grey threshold for the whole
+  searched area. Blocks darker than an evenly lit, light board.
+- adaptive: a pixel is an object when it is darker than the mean of the window
+  around it. Uneven light (a lamp on one side), where one threshold puts the
+  dim side of the table with the objects.
+- background: a pixel is an object when it differs from a learned frame of the
+  empty table. Any colour of block, light or dark; the pegboard's holes are in
+  the empty frame too, so they are gone. Needs the camera and the light as
+  they were when the background was learned.
+- colour (`color_mode`, with any of the three): also the pixels whose chroma is
+  far from the board's: light-coloured blocks that a grey threshold loses.
+
+>>> from vision.pipeline import VisionParams
+>>> img = np.full((20, 30, 3), 230, np.uint8); img[5:10, 5:10] = 30
+>>> gray = img[:, :, 0]
+>>> threshold, mask = object_mask_for(VisionParams(), img, gray, gray_histogram(gray), (0, 0))
+>>> threshold, int(mask.sum())
+(129, 25)
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.background import difference_mask
+from vision.color_mode import color_object_mask
+from vision.threshold import (
+    BgrImage,
+    GrayImage,
+    ObjectMask,
+    adaptive_mask,
+    gray_histogram,
+    object_mask,
+    otsu_threshold,
+)
+
+if TYPE_CHECKING:
+    from vision.pipeline import VisionParams
+
+__all__ = ["object_mask_for", "gray_histogram"]
+
+
+def object_mask_for(
+    params: VisionParams,
+    color_roi: BgrImage,
+    gray_roi: GrayImage,
+    hist: NDArray[np.int64],
+    offset_rc: tuple[int, int],
+) -> tuple[int | None, ObjectMask]:
+    """(grey threshold or None, object mask) of the searched area in the params' mode.
+
+    The threshold is the global one (Otsu's, or fixed by hand) in the otsu mode,
+    None in the others (their mask is not one grey level's split).
+    `offset_rc` is the area's top-left corner in the frame (for the background).
+    """
+    threshold: int | None = None
+    if params.threshold_mode == "adaptive":
+        mask = adaptive_mask(gray_roi)
+    elif params.threshold_mode == "background":
+        assert params.background is not None and params.background.image_bgr is not None
+        r0, c0 = offset_rc
+        rows, cols = gray_roi.shape
+        mask = difference_mask(color_roi, params.background.image_bgr[r0 : r0 + rows, c0 : c0 + cols])
+    else:
+        threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
+        mask = object_mask(gray_roi, threshold)
+    if params.color_mode and color_roi.ndim == 3:
+        mask = color_object_mask(np.ascontiguousarray(color_roi), mask, params.min_chroma_distance)
+    return threshold, mask
