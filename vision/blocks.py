@@ -68,6 +68,12 @@ MIN_FILL_RATIO = 0.7
 # A block's area is within this range of the typical block's (tilt, perspective and a
 # peg that a grey threshold leaves out change it by much less).
 SIZE_RANGE = (0.5, 2.0)
+# Touching blocks are parted by an opening with a disc of this fraction of a block's edge
+# as its radius: the neck between two blocks, or a shadow's crescent, is thinner than that.
+SPLIT_RADIUS_FRACTION = 0.25
+# ...and where the neck is wider, by their cores: the pixels at least this fraction of the
+# largest distance to the outside (two blocks' centres, not their neck).
+CORE_FRACTION = 0.7
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,9 +187,31 @@ def select_blocks(
     if mask is not filled:
         components = label_components(np.ascontiguousarray(mask), engine)
         candidates = np.flatnonzero(components.area_px >= min_area_px)
+    shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px, block_edge_px)
+    split = _split_touching(mask, components, candidates, reasons, block_area, min_area_px)
+    if split is not mask:  # touching blocks (or a block and a thin shadow) came apart
+        mask = split
+        components = label_components(np.ascontiguousarray(mask), engine)
+        candidates = np.flatnonzero(components.area_px >= min_area_px)
+        shapes, reasons, _ = _classify(components, candidates, frame, max_area_px, block_edge_px,
+                                       block_area)
+    kept = [i for i in candidates.tolist() if reasons[i] is None]
+    keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
+    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
+                for i in candidates.tolist() if reasons[i] is not None]
+    return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
+                          tuple(rejected + shadows), block_area)
+
+
+def _classify(
+    components: Components, candidates: NDArray[np.int64], frame: BgrImage,
+    max_area_px: int | None, block_edge_px: float | None, block_area: float | None = None,
+) -> tuple[dict[int, Shape], dict[int, str | None], float | None]:
+    """Each candidate's shape and reason to drop it (None: a block), and the typical block's area."""
     shapes = {i: measure_shape(components, i, frame) for i in candidates.tolist()}
     reasons = {i: _shape_reason(s) for i, s in shapes.items()}
-    block_area = _block_area_px(components, reasons, block_edge_px)
+    if block_area is None:
+        block_area = _block_area_px(components, reasons, block_edge_px)
     low = SIZE_RANGE[0] * block_area if block_area else 0.0
     high = max_area_px if max_area_px is not None else (SIZE_RANGE[1] * block_area if block_area else None)
     for i in candidates.tolist():
@@ -192,12 +220,71 @@ def select_blocks(
             reasons[i] = TOO_BIG
         elif reasons[i] is None and area < low:
             reasons[i] = TOO_SMALL
-    kept = [i for i in candidates.tolist() if reasons[i] is None]
-    keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
-    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
-                for i in candidates.tolist() if reasons[i] is not None]
-    return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
-                          tuple(rejected + shadows), block_area)
+    return shapes, reasons, block_area
+
+
+def _split_touching(
+    mask: ObjectMask, components: Components, candidates: NDArray[np.int64],
+    reasons: dict[int, str | None], block_area: float | None, min_area_px: int,
+) -> ObjectMask:
+    """The mask with touching blocks parted: each component dropped for its shape or size is
+    opened with a disc a quarter of a block's edge across its radius, which cuts the narrow
+    neck between two touching blocks and a thin shadow or highlight off a block (a cluster of
+    blocks on the edge is tried too: one of them touching the edge does not make the others
+    so). The opened
+    component replaces the original only when it parts into several pieces of the noise
+    threshold's size, or leaves one piece (a block with a fringe); a cable or a bar, which
+    the opening wipes out or leaves whole, stays as it was (and is dropped for its shape).
+    """
+    if not block_area:
+        return mask
+    radius = max(2, int(round(np.sqrt(block_area) * SPLIT_RADIUS_FRACTION)))
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    out = mask
+    for i in candidates.tolist():
+        on_edge_cluster = reasons[i] == ON_EDGE and components.area_px[i] > SIZE_RANGE[1] * block_area
+        if reasons[i] not in (TOO_BIG, ELONGATED, HOLLOW) and not on_edge_cluster:
+            continue
+        r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
+        # A margin of the disc's radius: the opening must not see the crop's border as background.
+        pr0, pc0 = max(r0 - radius, 0), max(c0 - radius, 0)
+        pixels = (components.labels[pr0 : r1 + radius + 1, pc0 : c1 + radius + 1] == i + 1)
+        opened = _part_wide_necks(cv2.morphologyEx(pixels.view(np.uint8), cv2.MORPH_OPEN, disc))
+        count, _, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=4)
+        pieces = int((stats[1:, cv2.CC_STAT_AREA] >= min_area_px).sum())
+        whole = count == 2 and stats[1, cv2.CC_STAT_AREA] > SIZE_RANGE[1] * block_area
+        if pieces == 0 or whole and reasons[i] in (TOO_BIG, ON_EDGE):
+            continue
+        if out is mask:
+            out = mask.copy()
+        region = out[pr0 : r1 + radius + 1, pc0 : c1 + radius + 1]
+        region &= ~pixels | opened.view(np.bool_)
+    return out
+
+
+def _part_wide_necks(pixels: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Pixels (0/1) with a cut between blobs joined by a neck wider than the opening cut.
+
+    The cores of the blobs are where the distance to the outside is at least
+    CORE_FRACTION of its largest; with two cores or more, every pixel goes to its
+    nearest core and the pixels where two cores' regions meet are cleared.
+
+    >>> two = np.zeros((20, 40), np.uint8)
+    >>> cv2.circle(two, (10, 10), 8, 1, -1) is not None and cv2.circle(two, (26, 10), 8, 1, -1) is not None
+    True
+    >>> cv2.connectedComponents(_part_wide_necks(two), connectivity=4)[0] - 1
+    2
+    """
+    dist = cv2.distanceTransform(pixels, cv2.DIST_L2, 5)
+    cores = (dist >= CORE_FRACTION * float(dist.max())).view(np.uint8)
+    if cv2.connectedComponents(cores, connectivity=8)[0] <= 2:
+        return pixels
+    _, nearest = cv2.distanceTransformWithLabels(1 - cores, cv2.DIST_L2, 5,
+                                                 labelType=cv2.DIST_LABEL_CCOMP)
+    cut = np.zeros(pixels.shape, bool)
+    cut[:, 1:] |= nearest[:, 1:] != nearest[:, :-1]
+    cut[1:, :] |= nearest[1:, :] != nearest[:-1, :]
+    return pixels & ~cut.view(np.uint8)
 
 
 def _block_area_px(components: Components, reasons: dict[int, str | None],
