@@ -131,6 +131,7 @@ class Block:
     yaw_deg: float = 0.0
     peg: bool = True
     peg_diameter_cm: float = 0.95
+    glossy: bool = False  # a near-white streak of glare across its top (vision.clutter)
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,68 @@ class Pegboard:
         )
 
 
+@dataclass(frozen=True)
+class ArmShadow:
+    """The arm's shadow on the table: a soft dark band from the base toward the gripper.
+
+    The arm runs from `from_xy_cm` (its base) to `to_xy_cm` (the tool point),
+    seen from above; the light throws its shadow `offset_xy_cm` sideways. The
+    band is `width_cm` wide; inside it the light is multiplied by `gain` (the
+    table's colour, darker), across a soft edge `soft_cm` wide.
+
+    >>> s = arm_shadow((0.0, 0.0), (30.0, 5.0, 10.0)); s.to_xy_cm, s.offset_xy_cm
+    ((30.0, 5.0), (-1.5, 2.0))
+    """
+
+    from_xy_cm: tuple[float, float]
+    to_xy_cm: tuple[float, float]
+    offset_xy_cm: tuple[float, float] = (0.0, 0.0)
+    width_cm: float = 5.0
+    gain: float = 0.55
+    soft_cm: float = 1.0
+
+
+# Where the lamp throws shadows: this far sideways (x, y) per cm of height above the table.
+SHADOW_SLOPE_XY: tuple[float, float] = (-0.15, 0.2)
+
+
+def arm_shadow(base_xy_cm, tool_xyz_cm, slope_xy: tuple[float, float] = SHADOW_SLOPE_XY) -> ArmShadow:
+    """The shadow of an arm from its base to the tool point: thrown farther the higher the tool is."""
+    height_cm = max(0.0, float(tool_xyz_cm[2]))
+    return ArmShadow(
+        (float(base_xy_cm[0]), float(base_xy_cm[1])),
+        (float(tool_xyz_cm[0]), float(tool_xyz_cm[1])),
+        (round(slope_xy[0] * height_cm, 6), round(slope_xy[1] * height_cm, 6)),
+    )
+
+
+@dataclass(frozen=True)
+class Cable:
+    """A cable lying on the table: a dark band `width_cm` wide along a smooth curve.
+
+    The curve is the quadratic Bezier through `start_xy_cm` and `end_xy_cm`
+    pulled toward `bend_xy_cm` (world cm).
+    """
+
+    start_xy_cm: tuple[float, float]
+    bend_xy_cm: tuple[float, float]
+    end_xy_cm: tuple[float, float]
+    width_cm: float = 0.6
+    color_bgr: Bgr = (38, 36, 34)
+
+
+@dataclass(frozen=True)
+class Spotlight:
+    """Uneven light: a lamp's spot, brightest at `center_frac` (row, col as fractions of the image).
+
+    The light falls off with the square of the distance from there, down to
+    `corner_gain` at the farthest corner of the image.
+    """
+
+    center_frac: tuple[float, float] = (0.3, 0.3)
+    corner_gain: float = 0.5
+
+
 TABLE_BGR: Bgr = (80, 100, 125)
 PEG_BGR: Bgr = (120, 170, 205)
 
@@ -183,6 +246,13 @@ class Scene:
     `light_falloff` dims the image linearly from the top-left corner (1.0)
     to the bottom-right (1 - falloff); `noise_sigma` is the sensor's Gaussian
     noise in grey levels.
+
+    What real tables have, each off by default (vision.clutter draws them):
+    `spotlight` (uneven light, over the gradient), `cables` on the table,
+    `shadow` (the arm's), glossy blocks (`Block.glossy`), and `jpeg_quality`
+    (each frame re-encoded as a JPEG of that quality, 1-100). None of them
+    moves a block's pixels, only their colour: block_centroids_rc() stays
+    the truth.
     """
 
     camera: CameraModel = CameraModel()
@@ -193,6 +263,10 @@ class Scene:
     light_falloff: float = 0.12
     noise_sigma: float = 2.0
     lens: Lens = Lens()
+    spotlight: Spotlight | None = None
+    cables: tuple[Cable, ...] = ()
+    shadow: ArmShadow | None = None
+    jpeg_quality: int | None = None
 
     def block_centroids_rc(self) -> list[tuple[float, float]]:
         """Where each block's centre (its peg) lands in the image: the centroid to expect.
@@ -232,3 +306,34 @@ def default_scene(rows_px: int = 480, cols_px: int = 640) -> Scene:
         Block(*hole(12, -7), LIGHT_PINK_BGR),
     )
     return Scene(camera=camera, blocks=blocks)
+
+
+def cluttered_scene(rows_px: int = 480, cols_px: int = 640, jpeg_quality: int | None = None) -> Scene:
+    """default_scene's blocks on a real table: the arm's shadow, a cable, uneven light, glare.
+
+    The arm reaches in from its base beyond the image's left edge; its shadow
+    crosses the board and the dark blue block. A cable comes in over the
+    board's lower edge and runs between the blocks; a lamp's spot leaves the
+    far corner at about half the light; the red and the green block are
+    glossy. The blocks stand where default_scene puts them, so its truth holds.
+
+    >>> s = cluttered_scene(); s.block_centroids_rc() == default_scene().block_centroids_rc()
+    True
+    >>> [b.glossy for b in s.blocks].count(True), len(s.cables), s.shadow is not None
+    (2, 1, True)
+    """
+    scene = default_scene(rows_px, cols_px)
+    glossy = {1, 2}  # red, green
+    blocks = tuple(replace(b, glossy=i in glossy) for i, b in enumerate(scene.blocks))
+    blue = scene.blocks[0]
+    # The arm comes from a base at (0, -30) over the blue block; its shadow lands on it.
+    shadow = arm_shadow((0.0, -30.0), (blue.x_cm + 4.0, blue.y_cm - 3.0, 10.0))
+    cable = Cable((47.0, -22.0), (40.0, -4.0), (47.0, 16.0))
+    return replace(
+        scene,
+        blocks=blocks,
+        spotlight=Spotlight((0.3, 0.3), 0.55),
+        cables=(cable,),
+        shadow=shadow,
+        jpeg_quality=jpeg_quality,
+    )

@@ -8,6 +8,12 @@ The static picture (everything but the sensor noise) is drawn once per scene
 and cached, so a 10 Hz synthetic camera only pays for the noise. Pixels are
 painted where their centre falls inside a shape (no anti-aliasing), which
 keeps the expected centroids exact.
+
+What real tables add (vision.clutter), each off unless the scene asks: the
+cable and the lamp's spot belong to the cached board; the glare is painted
+with each block; the arm's shadow moves with the arm, so it is applied with
+the blocks and the gripper (its gain cached by position); JPEG re-encodes
+each frame after the noise.
 """
 
 from __future__ import annotations
@@ -18,8 +24,16 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.clutter import (
+    GLARE_BGR,
+    apply_shadow,
+    glare_inside,
+    jpeg_round_trip,
+    paint_cable,
+    spot_gain,
+)
 from vision.projection import Projection, pixel_world_cm
-from vision.scene import PEG_BGR, Block, CameraModel, Gripper, Pegboard, Scene
+from vision.scene import PEG_BGR, Block, Cable, CameraModel, Gripper, Pegboard, Scene, Spotlight
 from vision.threshold import BgrImage
 
 
@@ -83,6 +97,10 @@ def _paint_block(image, gain, x, y, block: Block, view: Projection) -> None:
                 block.color_bgr, view)
     if block.peg:
         _paint_disc(image, gain, x, y, center, block.peg_diameter_cm / 2, PEG_BGR, view)
+    if block.glossy:
+        win = _window(view, block.x_cm, block.y_cm, block.size_cm * math.sqrt(0.5))
+        if win is not None:
+            image[win][glare_inside(x[win] - block.x_cm, y[win] - block.y_cm, block)] = GLARE_BGR
 
 
 def _paint_gripper(image, gain, x, y, g: Gripper, view: Projection) -> None:
@@ -100,23 +118,33 @@ def _paint_gripper(image, gain, x, y, g: Gripper, view: Projection) -> None:
 
 
 @lru_cache(maxsize=4)
-def _light_gain(camera: CameraModel, falloff: float) -> NDArray[np.float64] | None:
-    """The lighting gradient per pixel: 1.0 at the top-left corner, 1 - falloff at the other."""
-    if not falloff:
+def _light_gain(
+    camera: CameraModel, falloff: float, spot: Spotlight | None = None
+) -> NDArray[np.float64] | None:
+    """The lighting per pixel: a gradient from 1.0 at the top-left corner to 1 - falloff at the
+    other, times the lamp's spot if there is one."""
+    if not falloff and spot is None:
         return None
     rows, cols = camera.rows_px, camera.cols_px
     gain = 1.0 - falloff * (
         np.arange(rows)[:, None] / (2 * rows) + np.arange(cols)[None, :] / (2 * cols)
     )
+    if spot is not None:
+        gain = gain * spot_gain(camera, spot)
     gain.setflags(write=False)
     return gain
 
 
 @lru_cache(maxsize=4)
 def _lit_board(
-    view: Projection, board: Pegboard, table_bgr: tuple[int, int, int], falloff: float
+    view: Projection,
+    board: Pegboard,
+    table_bgr: tuple[int, int, int],
+    falloff: float,
+    spot: Spotlight | None = None,
+    cables: tuple[Cable, ...] = (),
 ) -> BgrImage:
-    """Table, board and holes under the lighting gradient: what no block changes (cached).
+    """Table, board, holes and cables under the lighting: what no block changes (cached).
 
     A moving arm changes the scene every frame; only the blocks and the gripper
     are painted again, so a live synthetic camera stays cheap.
@@ -136,7 +164,9 @@ def _lit_board(
     dy = hy - board.pitch_cm * np.round(hy / board.pitch_cm)
     holes = on_board & (dx * dx + dy * dy <= (board.hole_diameter_cm / 2) ** 2)
     image[holes] = board.hole_color_bgr
-    gain = _light_gain(camera, falloff)
+    for cable in cables:
+        paint_cable(image, view, cable)
+    gain = _light_gain(camera, falloff, spot)
     if gain is not None:
         image = np.clip(image * gain[:, :, None], 0, 255).astype(np.uint8)
     image.setflags(write=False)
@@ -153,10 +183,14 @@ def render_static(scene: Scene) -> BgrImage:
     """
     view = Projection(scene.camera, scene.lens)
     x, y = pixel_world_cm(view)
-    image = _lit_board(view, scene.board, scene.table_bgr, scene.light_falloff).copy()
-    gain = _light_gain(scene.camera, scene.light_falloff)
+    image = _lit_board(
+        view, scene.board, scene.table_bgr, scene.light_falloff, scene.spotlight, scene.cables
+    ).copy()
+    gain = _light_gain(scene.camera, scene.light_falloff, scene.spotlight)
     for block in scene.blocks:
         _paint_block(image, gain, x, y, block, view)
+    if scene.shadow is not None:  # on the table and the blocks, under the gripper (it is higher)
+        apply_shadow(image, view, scene.shadow)
     if scene.gripper is not None:
         _paint_gripper(image, gain, x, y, scene.gripper, view)
     image.setflags(write=False)
@@ -173,9 +207,13 @@ def render_scene(scene: Scene, rng: np.random.Generator | None = None) -> BgrIma
     """
     static = render_static(scene)
     if scene.noise_sigma <= 0:
-        return static.copy()
-    rng = rng or np.random.default_rng()
-    noise = rng.standard_normal(static.shape, dtype=np.float32)
-    noise *= scene.noise_sigma
-    noise += static
-    return np.clip(noise, 0, 255, out=noise).astype(np.uint8)
+        frame = static.copy()
+    else:
+        rng = rng or np.random.default_rng()
+        noise = rng.standard_normal(static.shape, dtype=np.float32)
+        noise *= scene.noise_sigma
+        noise += static
+        frame = np.clip(noise, 0, 255, out=noise).astype(np.uint8)
+    if scene.jpeg_quality:
+        frame = jpeg_round_trip(frame, scene.jpeg_quality)
+    return frame
