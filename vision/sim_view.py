@@ -11,6 +11,10 @@ The view is orthographic (a block's height does not change its size in the
 image), blocks are drawn lowest first so the top of a stack is what shows,
 and the gripper is drawn last: it is between the camera and the table.
 
+The config's [camera] section can add what a real table has (`table_clutter`):
+the arm's shadow (it follows the arm), a cable, a lamp's spot, glossy blocks
+and JPEG frames; all are off by default.
+
 Worked example, the default world of the simulator:
 
 >>> from rhino.config import load_default_config
@@ -36,13 +40,17 @@ from vision.projection import Projection
 from vision.scene import (
     LIGHT_PINK_BGR,
     PALE_YELLOW_BGR,
+    ArmShadow,
     Bgr,
     Block,
+    Cable,
     CameraModel,
     Gripper,
     Lens,
     Pegboard,
     Scene,
+    Spotlight,
+    arm_shadow,
 )
 
 # The simulator names colours; the camera needs BGR. Yellow and white are the
@@ -151,6 +159,46 @@ def table_lens(camera: CameraConfig) -> Lens:
     )
 
 
+# The lamp of the simulated table stands over the image's top-left part.
+SIM_SPOT_CENTER_FRAC = (0.3, 0.3)
+CABLE_ACROSS_FRAC = 0.45  # the cable crosses the board this far down its x span
+CABLE_BEYOND_CM = 4.0  # and runs this far past its edges, onto the table
+
+
+def table_cable(board: Pegboard) -> Cable:
+    """A cable across the simulated table: over both side edges of the board, gently bent.
+
+    >>> table_cable(table_board(SceneConfig())).start_xy_cm
+    (34.66, -17.4)
+    """
+    x = round(board.x_min_cm + CABLE_ACROSS_FRAC * (board.x_max_cm - board.x_min_cm), 6)
+    mid_y = (board.y_min_cm + board.y_max_cm) / 2
+    return Cable(
+        (x, round(board.y_min_cm - CABLE_BEYOND_CM, 6)),
+        (round(x - 1.0, 6), round(mid_y, 6)),
+        (round(x + 1.0, 6), round(board.y_max_cm + CABLE_BEYOND_CM, 6)),
+    )
+
+
+def table_clutter(camera: CameraConfig, base: Scene) -> Scene:
+    """`base` with what the [camera] section adds that does not move: the cable, the spot, JPEG.
+
+    (The arm's shadow and the glare go with the blocks and the arm: `SimulatedView.scene`.)
+
+    >>> plain = Scene(); table_clutter(CameraConfig(), plain) == plain
+    True
+    >>> table_clutter(CameraConfig(light_corner_gain=0.5, jpeg_quality=80), plain).jpeg_quality
+    80
+    """
+    return replace(
+        base,
+        cables=(table_cable(base.board),) if camera.cable else base.cables,
+        spotlight=(Spotlight(SIM_SPOT_CENTER_FRAC, camera.light_corner_gain)
+                   if camera.light_corner_gain < 1.0 else base.spotlight),
+        jpeg_quality=camera.jpeg_quality or base.jpeg_quality,
+    )
+
+
 def gripper_from_truth(truth, base_xy_cm: Sequence[float] = (0.0, 0.0)) -> GripperTruth:
     """The gripper part of a simulator GroundTruth.
 
@@ -168,11 +216,14 @@ def scene_from_truth(
     gripper: GripperTruth | None = None,
     peg_diameter_cm: float = 1.2,
     base: Scene | None = None,
+    glossy: bool = False,
+    shadow: ArmShadow | None = None,
 ) -> Scene:
     """The Scene the camera sees: the truth's blocks (BlockState-like) and the gripper.
 
     `blocks` need `position_world_cm` (bottom face centre), `colour` and
-    `size_cm`; `base` gives the board, lighting and noise (default: Scene()).
+    `size_cm`; `base` gives the board, lighting, noise and what does not move
+    (default: Scene()); `glossy` gives every block glare, `shadow` is the arm's.
 
     >>> from types import SimpleNamespace as B
     >>> cam = CameraModel.looking_at(30.0, 0.0)
@@ -189,6 +240,7 @@ def scene_from_truth(
             colour_bgr(b.colour),
             size_cm=float(b.size_cm),
             peg_diameter_cm=peg_diameter_cm,
+            glossy=glossy,
         )
         for b in ordered
     )
@@ -196,17 +248,7 @@ def scene_from_truth(
     if gripper is not None:
         grip = Gripper(gripper.x_cm, gripper.y_cm, roll_deg=gripper.roll_deg,
                        opening_cm=max(0.0, gripper.opening_cm))
-    template = base or Scene()
-    return Scene(
-        camera=camera,
-        board=template.board,
-        blocks=drawn,
-        gripper=grip,
-        table_bgr=template.table_bgr,
-        light_falloff=template.light_falloff,
-        noise_sigma=template.noise_sigma,
-        lens=template.lens,
-    )
+    return replace(base or Scene(), camera=camera, blocks=drawn, gripper=grip, shadow=shadow)
 
 
 class SimulatedView:
@@ -229,7 +271,12 @@ class SimulatedView:
         theta = camera_config.theta_deg if theta_deg is None else theta_deg
         self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=theta)
         self.projection = Projection(self.camera, table_lens(camera_config))
-        self.base = Scene(camera=self.camera, board=table_board(config.scene), lens=self.projection.lens)
+        self.base = table_clutter(
+            camera_config,
+            Scene(camera=self.camera, board=table_board(config.scene), lens=self.projection.lens),
+        )
+        self._glossy = camera_config.glare
+        self._arm_shadow = camera_config.arm_shadow
 
     @property
     def intrinsics(self) -> Intrinsics:
@@ -238,9 +285,10 @@ class SimulatedView:
 
     def scene(self) -> Scene:
         truth = self._simulator.ground_truth()
+        shadow = arm_shadow(self._base_xy, truth.tool_position_world_cm) if self._arm_shadow else None
         return scene_from_truth(
             truth.blocks, self.camera, gripper_from_truth(truth, self._base_xy), self._peg_cm,
-            self.base,
+            self.base, glossy=self._glossy, shadow=shadow,
         )
 
     def board_roi_rc(self) -> tuple[int, int, int, int]:

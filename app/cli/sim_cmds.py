@@ -2,7 +2,8 @@
 
 Prints every block of a fresh simulator (its id and the centre of its bottom
 face, world cm) and the synthetic camera's six parameters (appendix C.3) and
-image size. `sim` itself (`sim --pty`) lives in controller_cmds; this adds
+image size, and what the config's [camera] section adds to its picture (the
+arm's shadow, a cable, uneven light, glare, JPEG). `sim` itself (`sim --pty`) lives in controller_cmds; this adds
 `scene` below it. Also the one frame of the synthetic camera that `vision`
 and `pick-place` read when no image is given (`synthetic_frame`).
 """
@@ -24,7 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the simulated world's truth: blocks (world cm) and the synthetic camera's parameters",
         description="Where every block of a fresh simulator stands (the centre of its bottom face, world "
         "cm) and the synthetic camera's calibration (appendix C.3: beta, theta, T_x, T_y, the principal "
-        "point, the image size), so a calibration can be checked against the truth.",
+        "point, the image size), so a calibration can be checked against the truth; also what the config's "
+        "[camera] section adds to the picture (arm_shadow, cable, light_corner_gain, glare, jpeg_quality).",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=run_scene)
@@ -52,8 +54,42 @@ def synthetic_frame(config, simulator=None):
     return image, view
 
 
-def scene_payload(truth, camera) -> dict:
-    """The JSON of `sim scene`: blocks (id, world_cm) and the camera (appendix C.3 names)."""
+def clutter_payload(camera_config) -> dict:
+    """What the synthetic camera adds to its picture, from the config's [camera] section."""
+    return {
+        "arm_shadow": camera_config.arm_shadow,
+        "cable": camera_config.cable,
+        "light_corner_gain": camera_config.light_corner_gain,
+        "glare": camera_config.glare,
+        "jpeg_quality": camera_config.jpeg_quality,
+    }
+
+
+def clutter_text(clutter: dict) -> str:
+    """One line for `sim scene`: the clutter that is on, or that there is none.
+
+    >>> clutter_text({"arm_shadow": True, "cable": False, "light_corner_gain": 0.5, "glare": True,
+    ...               "jpeg_quality": 0})
+    "clutter: the arm's shadow, uneven light (darkest corner at 50 %), glare on every block"
+    """
+    parts = []
+    if clutter["arm_shadow"]:
+        parts.append("the arm's shadow")
+    if clutter["cable"]:
+        parts.append("a cable across the table")
+    if clutter["light_corner_gain"] < 1.0:
+        parts.append(f"uneven light (darkest corner at {clutter['light_corner_gain']:.0%})".replace("%", " %"))
+    if clutter["glare"]:
+        parts.append("glare on every block")
+    if clutter["jpeg_quality"]:
+        parts.append(f"JPEG frames (quality {clutter['jpeg_quality']})")
+    return "clutter: " + (", ".join(parts) if parts else "none (the config's [camera] section can add some)")
+
+
+def scene_payload(truth, camera, camera_config=None) -> dict:
+    """The JSON of `sim scene`: blocks (id, world_cm), the camera (appendix C.3 names), the clutter."""
+    from rhino.config.sections import CameraConfig
+
     return {
         "blocks": [{"id": b.block_id, "world_cm": [round(float(v), 6) for v in b.position_world_cm]}
                    for b in truth.blocks],
@@ -66,6 +102,7 @@ def scene_payload(truth, camera) -> dict:
             "rows_px": camera.rows_px,
             "cols_px": camera.cols_px,
         },
+        "clutter": clutter_payload(camera_config or CameraConfig()),
     }
 
 
@@ -74,7 +111,7 @@ def run_scene(args: argparse.Namespace, ctx: CliContext) -> int:
 
     sim = create_simulator(ctx.config, clock="fast")
     try:
-        payload = scene_payload(sim.ground_truth(), simulated_view(ctx.config, sim).camera)
+        payload = scene_payload(sim.ground_truth(), simulated_view(ctx.config, sim).camera, ctx.config.camera)
     finally:
         forget_simulator(sim.name)
     cam = payload["camera"]
@@ -86,5 +123,6 @@ def run_scene(args: argparse.Namespace, ctx: CliContext) -> int:
         f"  beta = {cam['beta_px_per_cm']} px/cm, theta = {cam['theta_deg']} deg, "
         f"T_x = {cam['tx_cm']:.4f} cm, T_y = {cam['ty_cm']:.4f} cm, "
         f"(O_r, O_c) = ({cam['origin_rc'][0]}, {cam['origin_rc'][1]})",
+        clutter_text(payload["clutter"]),
     ]
     return ctx.emit(payload, "\n".join(lines))

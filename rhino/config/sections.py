@@ -12,6 +12,8 @@ that is there but wrong is an error naming the file and key, like the rest of
 (3.8, 3)
 >>> cfg.camera.tilt_deg, cfg.camera.distortion
 (0.0, (0.0, 0.0, 0.0, 0.0, 0.0))
+>>> cfg.camera.arm_shadow, cfg.camera.cable, cfg.camera.light_corner_gain, cfg.camera.jpeg_quality
+(False, False, 1.0, 0)
 """
 
 from __future__ import annotations
@@ -87,6 +89,13 @@ class CameraConfig:
     table at `tilt_axis_deg` from the image's row axis, turning about the point
     it looks at; `height_cm` is its distance from that point (its height above
     the block tops when straight); `distortion` is OpenCV's k1, k2, p1, p2, k3.
+
+    What a real table adds, each off by default (vision.clutter draws them):
+    `arm_shadow` (the arm's shadow, following it), `cable` (one across the
+    table), `light_corner_gain` (a lamp's spot leaving the darkest corner at
+    this fraction of the light; 1.0 is even light), `glare` (every block
+    glossy) and `jpeg_quality` (each frame re-encoded as a JPEG, 1-100; 0 is
+    off).
     """
 
     height_cm: float = 100.0
@@ -94,6 +103,11 @@ class CameraConfig:
     tilt_deg: float = 0.0
     tilt_axis_deg: float = 0.0
     distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    arm_shadow: bool = False
+    cable: bool = False
+    light_corner_gain: float = 1.0
+    glare: bool = False
+    jpeg_quality: int = 0
 
 
 # Upper bounds: a reply timeout of 1e9 s would be a hang, a tower of 1000 blocks
@@ -108,6 +122,9 @@ _CAMERA_HEIGHT_CM = Range(10.0, LENGTH_CM.high, "cm", "a height")
 _TILT_DEG = Range(-60.0, 60.0, "deg", "a tilt")
 _TURN_DEG = Range(-180.0, 180.0, "deg", "an angle")
 _DISTORTION = Range(-5.0, 5.0, "", "a distortion coefficient")
+# Below a fifth of the light a corner is black to any camera; JPEG quality is OpenCV's 0-100 (0: off).
+_CORNER_GAIN = Range(0.2, 1.0, "", "a fraction of the light")
+_JPEG_QUALITY = 100
 
 
 def _positive(r: TomlReader, table: dict, key: str, path: str, default: float, bounds: Range) -> float:
@@ -120,6 +137,14 @@ def _positive_int(r: TomlReader, table: dict, key: str, path: str, default: int,
     if key not in table:
         return default
     return r.integer(table, key, path, Range(1, high))
+
+
+def _flag(r: TomlReader, table: dict, key: str, path: str, default: bool) -> bool:
+    if key not in table:
+        return default
+    if not isinstance(table[key], bool):
+        raise r.fail(path, "true or false", table[key])
+    return table[key]
 
 
 def _table(r: TomlReader, data: dict, key: str, allowed: tuple[str, ...]) -> dict:
@@ -225,4 +250,14 @@ def parse_camera(r: TomlReader, data: dict) -> CameraConfig:
         tilt_deg=_positive(r, t, "tilt_deg", "camera.tilt_deg", d.tilt_deg, _TILT_DEG),
         tilt_axis_deg=_positive(r, t, "tilt_axis_deg", "camera.tilt_axis_deg", d.tilt_axis_deg, _TURN_DEG),
         distortion=distortion,
+        arm_shadow=_flag(r, t, "arm_shadow", "camera.arm_shadow", d.arm_shadow),
+        cable=_flag(r, t, "cable", "camera.cable", d.cable),
+        light_corner_gain=_positive(
+            r, t, "light_corner_gain", "camera.light_corner_gain", d.light_corner_gain, _CORNER_GAIN
+        ),
+        glare=_flag(r, t, "glare", "camera.glare", d.glare),
+        jpeg_quality=(
+            r.integer(t, "jpeg_quality", "camera.jpeg_quality", Range(0, _JPEG_QUALITY))
+            if "jpeg_quality" in t else d.jpeg_quality
+        ),
     )
