@@ -110,7 +110,7 @@ def shadow_gain(view: Projection, shadow: ArmShadow):
     distance = _segment_distance_cm(x[win], y[win], a, b)
     soft = max(shadow.soft_cm, 1e-6)
     inside = np.clip((reach - distance) / soft, 0.0, 1.0)
-    gain = (1.0 - (1.0 - shadow.gain) * inside)[:, :, None]
+    gain = (1.0 - (1.0 - shadow.gain) * inside)[:, :, None].astype(np.float32)  # <= 1.2 MB at 640x480
     gain.setflags(write=False)
     return win, gain
 
