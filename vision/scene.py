@@ -311,11 +311,14 @@ def default_scene(rows_px: int = 480, cols_px: int = 640) -> Scene:
 def cluttered_scene(rows_px: int = 480, cols_px: int = 640, jpeg_quality: int | None = None) -> Scene:
     """default_scene's blocks on a real table: the arm's shadow, a cable, uneven light, glare.
 
-    The arm reaches in from its base beyond the image's left edge; its shadow
-    crosses the board and the dark blue block. A cable comes in over the
-    board's lower edge and runs between the blocks; a lamp's spot leaves the
-    far corner at about half the light; the red and the green block are
-    glossy. The blocks stand where default_scene puts them, so its truth holds.
+    The arm reaches in from its base beyond the image's top-left corner; its
+    shadow crosses the board and ends over the dark blue block (for the lab's
+    global Otsu the two are one dark object, bigger than any block). A cable
+    comes in over the image's bottom edge and runs below the blocks; a lamp's
+    spot near the top-right corner leaves the bottom-left one at about half
+    the light; the red and the green block are glossy (their glare cuts each
+    in two for a grey threshold). The blocks stand where default_scene puts
+    them, so its truth holds.
 
     >>> s = cluttered_scene(); s.block_centroids_rc() == default_scene().block_centroids_rc()
     True
@@ -332,7 +335,7 @@ def cluttered_scene(rows_px: int = 480, cols_px: int = 640, jpeg_quality: int | 
     return replace(
         scene,
         blocks=blocks,
-        spotlight=Spotlight((0.3, 0.3), 0.55),
+        spotlight=Spotlight((0.2, 0.85), 0.55),
         cables=(cable,),
         shadow=shadow,
         jpeg_quality=jpeg_quality,

@@ -16,7 +16,7 @@ import pytest
 import vision.synthetic as synthetic
 from rhino.config import default_config_text, parse_config
 from rhino.errors import ConfigError
-from vision.clutter import cable_points_cm, shadow_gain
+from vision.clutter import GLARE_ANGLE_DEG, cable_points_cm, shadow_gain
 from vision.projection import Projection, pixel_world_cm
 from vision.scene import ArmShadow, Lens, cluttered_scene, default_scene
 from vision.sim_view import SimulatedView, board_roi_rc
@@ -210,9 +210,9 @@ def test_uneven_light_leaves_one_corner_at_about_half():
         bare = replace(scene, blocks=(), shadow=None, cables=())
         image = render_static(_quiet(bare)).astype(float).sum(axis=2)
         board = image > 0.3 * image.max()  # not the holes
-        near = image[:40, :40][board[:40, :40]].mean()
-        far = image[-40:, -40:][board[-40:, -40:]].mean()
-        return far / near
+        corners = [image[rows, cols][board[rows, cols]].mean()
+                   for rows in (slice(0, 40), slice(-40, None)) for cols in (slice(0, 40), slice(-40, None))]
+        return min(corners) / max(corners)
 
     assert corner_ratio(default_scene()) > 0.85  # today's gentle 12 % gradient
     assert 0.4 <= corner_ratio(cluttered_scene()) <= 0.6
@@ -281,3 +281,25 @@ def test_sim_scene_lists_the_clutter(capsys, tmp_path):
         in capsys.readouterr().out
     assert main(["sim", "scene"]) == 0
     assert "clutter: none" in capsys.readouterr().out
+
+
+def test_the_cluttered_scene_needs_the_filters_a_global_otsu_sees_shadow_cable_and_split_blocks():
+    scene = cluttered_scene()
+    grey = cv2.cvtColor(render_scene(scene, np.random.default_rng(0)), cv2.COLOR_BGR2GRAY)
+    _, dark = cv2.threshold(grey, 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(dark, connectivity=8)
+    block_px = (scene.blocks[0].size_cm * scene.camera.beta_px_per_cm) ** 2
+    blue = tuple(int(round(v)) for v in scene.block_centroids_rc()[0])
+    # The peg is light: take the component just beside the blue block's peg.
+    shadow_and_blue = labels[blue[0], blue[1] - 12]
+    assert stats[shadow_and_blue, cv2.CC_STAT_AREA] > 5 * block_px  # the arm's shadow took the block in
+    cable_rows = np.nonzero(_cable_pixels(scene)[:, 320])[0]
+    cable = labels[int(np.median(cable_rows)), 320]
+    assert cable and stats[cable, cv2.CC_STAT_WIDTH] > 0.5 * scene.camera.cols_px
+    # Either side of the streak (across the block at 30 deg to its edge, 0.8 cm from its centre).
+    block = scene.blocks[1]
+    normal_uv = (-np.sin(np.radians(GLARE_ANGLE_DEG)), np.cos(np.radians(GLARE_ANGLE_DEG)))
+    sides = [scene.camera.world_to_image(block.x_cm + k * normal_uv[0], block.y_cm + k * normal_uv[1])
+             for k in (1.25, -1.0)]
+    red_parts = {labels[int(round(r)), int(round(c))] for r, c in sides} - {0}
+    assert len(red_parts) == 2  # the glare cut the red block in two
