@@ -29,13 +29,13 @@ from vision.threshold import BgrImage, ObjectMask
 
 # Distance (|dCr| + |dCb|, 8-bit YCrCb units) under which a pixel counts as board
 # coloured: sensor noise of a few grey levels and the pegboard's dark holes stay
-# under 6 after the 3x3 blur, a light pink block (about 22) and a pale yellow
+# under 6 after the 3x3 median, a light pink block (about 22) and a pale yellow
 # one (about 57) are well above it.
 MIN_CHROMA_DISTANCE = 12.0
 
 
 def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
-    """Per-pixel |dCr| + |dCb| from the board's chroma (the median pixel's), blurred 3x3.
+    """Per-pixel |dCr| + |dCb| from the board's chroma (the median pixel's), 3x3 median filtered.
 
     >>> img = np.full((8, 8, 3), 240, np.uint8); img[:3, :3] = (150, 235, 250)  # pale yellow
     >>> d = chroma_distance(img); bool(d[1, 1] > 20), int(d[7, 7])
@@ -48,7 +48,9 @@ def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
     sample = ycc[::step, ::step].reshape(-1, 3)
     cr0, cb0 = (float(v) for v in np.median(sample[:, 1:], axis=0))
     _, d_cr, d_cb = cv2.split(cv2.absdiff(ycc, (0.0, cr0, cb0, 0.0)))
-    return cv2.blur(cv2.add(d_cr, d_cb), (3, 3))
+    # A median, not a mean: it quiets the sensor noise without spreading a saturated
+    # block's colour onto the board around it (a mean grows every such block by a pixel).
+    return cv2.medianBlur(cv2.add(d_cr, d_cb), 3)
 
 
 def chroma_mask(image_bgr: BgrImage, min_distance: float = MIN_CHROMA_DISTANCE) -> ObjectMask:
