@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.errors import VisionError
-from vision.threshold import BgrImage, as_mask, check_image
+from vision.threshold import BgrImage, as_mask, channel_medians, check_image
 
 FILE_NAME = "background.png"
 """The learned background, beside the calibration in the user's config folder."""
@@ -98,15 +98,13 @@ def _as_bgr(frame: np.ndarray) -> BgrImage:
 
 
 def dominant_color(image_bgr: BgrImage) -> tuple[int, int, int]:
-    """The per-channel median of a strided sample: the colour that covers most of the view.
+    """The per-channel median (vision.threshold.channel_medians): the colour that covers most of the view.
 
     >>> img = np.full((50, 50, 3), 240, np.uint8); img[:10, :10] = (20, 30, 40)
     >>> dominant_color(img)
     (240, 240, 240)
     """
-    step = max(1, int(np.sqrt(image_bgr.shape[0] * image_bgr.shape[1] / 20000)))
-    sample = image_bgr[::step, ::step].reshape(-1, image_bgr.shape[2])
-    return tuple(int(v) for v in np.median(sample, axis=0))  # type: ignore[return-value]
+    return channel_medians(image_bgr, (0, 1, 2))  # type: ignore[return-value]
 
 
 def default_background_path() -> Path:
@@ -177,13 +175,18 @@ def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, i
     >>> shadow_pixels(px, table).tolist()  # half as bright; blue; a fifth; almost as bright
     [[True, False, False, False]]
     """
-    frame = frame_bgr.astype(np.float32)
-    table = np.broadcast_to(np.asarray(table_bgr, np.float32), frame.shape)
-    sum_frame = frame.sum(axis=-1)
-    sum_table = np.maximum(table.sum(axis=-1), 1.0)
-    ratio = sum_frame / sum_table
-    chroma_frame = frame / np.maximum(sum_frame, 1.0)[..., None]
-    chroma_table = table / sum_table[..., None]
-    chroma_off = np.abs(chroma_frame - chroma_table).max(axis=-1)
+    # Without divisions: with S = b + g + r and T the table's sum, the ratio test is
+    # low T <= S <= high T and the chromaticity test |c T - t S| <= tol S T per channel.
+    channels = cv2.split(frame_bgr.astype(np.float32))
+    if isinstance(table_bgr, np.ndarray) and table_bgr.ndim == 3:
+        table = cv2.split(table_bgr.astype(np.float32))
+    else:
+        table = [np.float32(v) for v in table_bgr]
+    s_frame = channels[0] + channels[1] + channels[2]
+    s_table = np.maximum(table[0] + table[1] + table[2], np.float32(1.0))
     low, high = SHADOW_RATIO_RANGE
-    return (ratio >= low) & (ratio <= high) & (chroma_off <= SHADOW_MAX_CHROMA)
+    shadow = (s_frame >= low * s_table) & (s_frame <= high * s_table)
+    tolerance = SHADOW_MAX_CHROMA * s_frame * s_table
+    for c, t in zip(channels, table, strict=True):
+        shadow &= np.abs(c * s_table - t * s_frame) <= tolerance
+    return shadow

@@ -26,7 +26,8 @@ preset, step by step, on the searched area:
 >>> frame[50:110, 100:150] = (118, 118, 118)    # a shadow: the table's grey, half as bright
 >>> frame[90:94, 0:160] = 30                    # a cable across the view, over the shadow
 >>> gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
->>> sel = select_blocks(frame, gray, gray < 140, Background.dominant(frame), min_area_px=20)
+>>> mask = fill_glare(gray < 140, gray)
+>>> sel = select_blocks(frame, label_components(mask), min_area_px=20)
 >>> [(round(r), round(c)) for r, c in sel.components.centroid_rc[sel.keep]]
 [(30, 30), (30, 70)]
 >>> sorted(d.reason for d in sel.rejected)
@@ -161,33 +162,45 @@ def _shape_reason(shape: Shape) -> str | None:
 
 def select_blocks(
     frame: BgrImage,
-    gray: GrayImage,
-    mask: ObjectMask,
-    background: Background,
+    components: Components,
     min_area_px: int,
+    background: Background | None = None,
     max_area_px: int | None = None,
     block_edge_px: float | None = None,
     engine: Engine = "opencv",
     offset_rc: tuple[int, int] = (0, 0),
-    labeled: Components | None = None,
 ) -> BlockSelection:
-    """The blocks among the mask's components (see the module docstring), and why the others are not.
+    """The blocks among the components of a mask (see the module docstring), and why the others are not.
 
-    All images are the searched area; `offset_rc` is its top-left corner in the
-    frame (for the learned background and the dropped ones' coordinates); `labeled`,
-    if given, is the mask's labeling already made (it is used when no glare changes the mask).
+    `components` labels the searched area's mask after `fill_glare`; `frame` is that
+    area of the frame; `offset_rc` its top-left corner in the frame (for the learned
+    background and the dropped ones' coordinates). Without a `background`, the
+    area's dominant colour is the table's (found only if some component needs it).
     """
-    filled = fill_glare(mask, gray)
-    if labeled is None or filled is not mask:
-        labeled = label_components(np.ascontiguousarray(filled), engine)
-    mask, components = filled, labeled
+    mask = components.labels > 0
     candidates = np.flatnonzero(components.area_px >= min_area_px)
-    mask, shadows = _remove_shadows(frame, mask, components, candidates, background, min_area_px,
-                                    offset_rc)
-    if mask is not filled:
-        components = label_components(np.ascontiguousarray(mask), engine)
-        candidates = np.flatnonzero(components.area_px >= min_area_px)
     shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px, block_edge_px)
+    # Only a component that is not a clean block, or has the table's colour, darker, can
+    # hold a shadow: a clean coloured block is left alone (and costs nothing more).
+    table = None
+    suspects = []
+    for i in candidates.tolist():
+        if reasons[i] is None:
+            table = table or background or Background.dominant(frame)
+            if not _shadow_coloured(shapes[i].mean_bgr, table.color_bgr):
+                continue
+        suspects.append(i)
+    shadows: list[DroppedObject] = []
+    if suspects:
+        table = table or background or Background.dominant(frame)
+        cleared, shadows = _remove_shadows(frame, mask, components, np.array(suspects, np.int64),
+                                           table, min_area_px, offset_rc)
+        if cleared is not mask:
+            mask = cleared
+            components = label_components(np.ascontiguousarray(mask), engine)
+            candidates = np.flatnonzero(components.area_px >= min_area_px)
+            shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px,
+                                                    block_edge_px)
     split = _split_touching(mask, components, candidates, reasons, block_area, min_area_px)
     if split is not mask:  # touching blocks (or a block and a thin shadow) came apart
         mask = split
@@ -201,6 +214,12 @@ def select_blocks(
                 for i in candidates.tolist() if reasons[i] is not None]
     return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
                           tuple(rejected + shadows), block_area)
+
+
+def _shadow_coloured(mean_bgr: tuple[float, float, float], table_bgr: tuple[int, int, int]) -> bool:
+    """Whether a component's mean colour is the table's chromaticity, darker (a grey block is too)."""
+    pixel = np.clip(np.round(np.asarray(mean_bgr, np.float64)), 0, 255).astype(np.uint8).reshape(1, 1, 3)
+    return bool(shadow_pixels(pixel, table_bgr)[0, 0])
 
 
 def _classify(

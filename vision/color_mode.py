@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.threshold import BgrImage, ObjectMask
+from vision.threshold import BgrImage, ObjectMask, channel_medians
 
 # Distance (|dCr| + |dCb|, 8-bit YCrCb units) under which a pixel counts as board
 # coloured: sensor noise of a few grey levels and the pegboard's dark holes stay
@@ -44,10 +44,8 @@ def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
     ycc = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2YCrCb)
     # The board fills most of the view, so its chroma is the median; a
     # strided sample is enough and much cheaper than the full frame.
-    step = max(1, int(np.sqrt(image_bgr.shape[0] * image_bgr.shape[1] / 5000)))
-    sample = ycc[::step, ::step].reshape(-1, 3)
-    cr0, cb0 = (float(v) for v in np.median(sample[:, 1:], axis=0))
-    _, d_cr, d_cb = cv2.split(cv2.absdiff(ycc, (0.0, cr0, cb0, 0.0)))
+    cr0, cb0 = channel_medians(ycc, (1, 2))
+    _, d_cr, d_cb = cv2.split(cv2.absdiff(ycc, (0.0, float(cr0), float(cb0), 0.0)))
     # A median, not a mean: it quiets the sensor noise without spreading a saturated
     # block's colour onto the board around it (a mean grows every such block by a pixel).
     return cv2.medianBlur(cv2.add(d_cr, d_cb), 3)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import Background
-from vision.blocks import select_blocks
+from vision.blocks import fill_glare, select_blocks
 from vision.calibration.intrinsics import Intrinsics, undistort
 from vision.color_mode import MIN_CHROMA_DISTANCE
 from vision.colors import ColorMemory, assign_colors
@@ -34,6 +34,7 @@ from vision.objects import (
     OBJECT_FILTERS,
     TOO_BIG,
     TOO_SMALL,
+    UNMEASURED,
     DroppedObject,
     ObjectFilter,
     VisionObject,
@@ -295,13 +296,26 @@ class VisionResult:
         """
         return dropped_objects(self)
 
+    @cached_property
+    def measured_objects(self) -> tuple[VisionObject, ...]:
+        """The objects with their shapes (fill ratio, aspect ratio, angle, edge, mean colour).
+
+        The blocks preset measures them to choose; the lab's "any" mode when this is read.
+        """
+        if all(obj.shape is not UNMEASURED for obj in self.objects):
+            return self.objects
+        labels = np.array([obj.label - 1 for obj in self.objects], np.int64)
+        color_roi = np.ascontiguousarray(_crop(self.color, self.roi_rc))
+        shapes = measure_shapes(self.components, labels, color_roi)
+        return tuple(replace(obj, shape=shape) for obj, shape in zip(self.objects, shapes, strict=True))
+
     def to_json(self) -> dict[str, Any]:
         """The CLI's JSON: mode, threshold, object count, objects largest first, the dropped ones."""
         return {
             "mode": self.params.mode_text,
             "threshold": self.threshold,
             "object_count": self.object_count,
-            "objects": [obj.to_json() for obj in self.objects],
+            "objects": [obj.to_json() for obj in self.measured_objects],
             "dropped": [obj.to_json() for obj in self.dropped],
         }
 
@@ -425,11 +439,9 @@ def _finish(
     r0, c0, r1, c1 = roi
     color_roi = np.ascontiguousarray(_crop(color, roi))
     auto = params.min_area_px is None
-    if components is None:
-        components = label_components(np.ascontiguousarray(source_mask), params.engine)
-        first_labels = components
-    else:
-        first_labels = None
+    if components is None:  # the blocks preset: glare first, then the labeling it starts from
+        filled = fill_glare(source_mask, _crop(gray, roi))
+        components = label_components(np.ascontiguousarray(filled), params.engine)
     min_area = (
         auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))
         if auto
@@ -437,10 +449,9 @@ def _finish(
     )
     rejected: tuple[DroppedObject, ...] = ()
     if params.objects == "blocks":
-        background = params.background or Background.dominant(color_roi)
         selection = select_blocks(
-            color_roi, _crop(gray, roi), source_mask, background, min_area, params.max_area_px,
-            params.block_edge_px, params.engine, (r0, c0), labeled=first_labels,
+            color_roi, components, min_area, params.background, params.max_area_px,
+            params.block_edge_px, params.engine, (r0, c0),
         )
         mask_roi, components, keep, shapes = (selection.mask, selection.components, selection.keep,
                                               selection.shapes)
@@ -452,7 +463,7 @@ def _finish(
             big = keep[components.area_px[keep] > params.max_area_px]
             keep = keep[components.area_px[keep] <= params.max_area_px]
             rejected = tuple(dropped_component(components, i, TOO_BIG, (r0, c0)) for i in big.tolist())
-        shapes = tuple(measure_shapes(components, keep, color_roi))
+        shapes = None  # measured when asked for (measured_objects): most frames are only shown
     offset = np.array([r0, c0], np.float64)
     colors, new_memory = assign_colors(components.centroid_rc[keep] + offset, memory)
     objects = object_table(components, keep, colors, (r0, c0), shapes)

@@ -44,12 +44,13 @@ def measure_shape(components: Components, index: int, image_bgr: BgrImage) -> Sh
     r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[index])
     crop = components.labels[r0 : r1 + 1, c0 : c1 + 1]
     pixels = (crop == index + 1).view(np.uint8)
-    points = cv2.findNonZero(pixels)
-    (_, _), (w, h), _ = rect = cv2.minAreaRect(points)
+    # The outline's corners, not every pixel: minAreaRect hulls its points first.
+    outline, _ = cv2.findContours(pixels, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    (_, _), (w, h), _ = rect = cv2.minAreaRect(np.concatenate(outline))
     long_px, short_px = max(w, h) + 1.0, min(w, h) + 1.0
     area = float(components.area_px[index])
     fill = min(1.0, area / (long_px * short_px))
-    mean = image_bgr[r0 : r1 + 1, c0 : c1 + 1][pixels.view(np.bool_)].mean(axis=0)
+    mean = cv2.mean(np.ascontiguousarray(image_bgr[r0 : r1 + 1, c0 : c1 + 1]), mask=pixels)
     return Shape(
         fill_ratio=round(fill, 6),
         aspect_ratio=round(long_px / short_px, 6),
