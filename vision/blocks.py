@@ -182,14 +182,16 @@ def select_blocks(
     shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px, block_edge_px)
     # Only a component that is not a clean block, or has the table's colour, darker, can
     # hold a shadow: a clean coloured block is left alone (and costs nothing more).
-    table = None
-    suspects = []
-    for i in candidates.tolist():
-        if reasons[i] is None:
-            table = table or background or Background.dominant(frame)
-            if not _shadow_coloured(shapes[i].mean_bgr, table.color_bgr):
-                continue
-        suspects.append(i)
+    table = background
+    clean = [i for i in candidates.tolist() if reasons[i] is None]
+    if clean:
+        table = table or Background.dominant(frame)
+        means = np.array([shapes[i].mean_bgr for i in clean], np.float64).reshape(-1, 1, 3)
+        shadow_like = shadow_pixels(np.clip(np.round(means), 0, 255).astype(np.uint8), table.color_bgr)
+        suspects = [i for i, dark in zip(clean, shadow_like[:, 0].tolist(), strict=True) if dark]
+    else:
+        suspects = []
+    suspects += [i for i in candidates.tolist() if reasons[i] is not None]
     shadows: list[DroppedObject] = []
     if suspects:
         table = table or background or Background.dominant(frame)
@@ -214,12 +216,6 @@ def select_blocks(
                 for i in candidates.tolist() if reasons[i] is not None]
     return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
                           tuple(rejected + shadows), block_area)
-
-
-def _shadow_coloured(mean_bgr: tuple[float, float, float], table_bgr: tuple[int, int, int]) -> bool:
-    """Whether a component's mean colour is the table's chromaticity, darker (a grey block is too)."""
-    pixel = np.clip(np.round(np.asarray(mean_bgr, np.float64)), 0, 255).astype(np.uint8).reshape(1, 1, 3)
-    return bool(shadow_pixels(pixel, table_bgr)[0, 0])
 
 
 def _classify(
@@ -252,8 +248,8 @@ def _split_touching(
     blocks on the edge is tried too: one of them touching the edge does not make the others
     so). The opened
     component replaces the original only when it parts into several pieces of the noise
-    threshold's size, or leaves one piece (a block with a fringe); a cable or a bar, which
-    the opening wipes out or leaves whole, stays as it was (and is dropped for its shape).
+    threshold's size, or, for a component of the wrong shape, leaves one piece (a block with
+    a fringe); a cable, which the opening wipes out, stays as it was (dropped for its shape).
     """
     if not block_area:
         return mask
@@ -269,10 +265,11 @@ def _split_touching(
         pr0, pc0 = max(r0 - radius, 0), max(c0 - radius, 0)
         pixels = (components.labels[pr0 : r1 + radius + 1, pc0 : c1 + radius + 1] == i + 1)
         opened = _part_wide_necks(cv2.morphologyEx(pixels.view(np.uint8), cv2.MORPH_OPEN, disc))
-        count, _, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=4)
+        _, _, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=4)
         pieces = int((stats[1:, cv2.CC_STAT_AREA] >= min_area_px).sum())
-        whole = count == 2 and stats[1, cv2.CC_STAT_AREA] > SIZE_RANGE[1] * block_area
-        if pieces == 0 or whole and reasons[i] in (TOO_BIG, ON_EDGE):
+        # One piece is a block with a fringe cut off only if its shape was the trouble; a
+        # block too big, or a cluster on the edge, that stays in one piece stays as it was.
+        if pieces == 0 or pieces == 1 and reasons[i] not in (ELONGATED, HOLLOW):
             continue
         if out is mask:
             out = mask.copy()

@@ -72,7 +72,7 @@ def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
     return hist.ravel().astype(np.int64)
 
 
-def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int = 20000) -> tuple[int, ...]:
+def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int = 6000) -> tuple[int, ...]:
     """The median of each chosen channel of a uint8 image, over a strided sample of about `samples` pixels.
 
     From each channel's histogram (OpenCV's calcHist, no sort): the level where
@@ -194,17 +194,17 @@ def binarize(mask: ObjectMask) -> GrayImage:
 # The local threshold: a pixel is an object when it is this many grey levels darker
 # than the mean of the window around it. Sensor noise (a few levels) stays under it.
 ADAPTIVE_OFFSET_LEVELS = 12
-# The window is this fraction of the image's width (odd, at least 3 px): a few
+# The window is this fraction of the image's width (odd, at least 3 px): several
 # blocks wide, so a block's inside is darker than its window's mean, yet small
 # enough that the light does not change much across it.
-ADAPTIVE_WINDOW_FRACTION = 1 / 8
+ADAPTIVE_WINDOW_FRACTION = 1 / 4
 
 
 def adaptive_window_px(cols: int) -> int:
     """The local threshold's window side for an image `cols` wide (odd).
 
     >>> adaptive_window_px(640), adaptive_window_px(10)
-    (81, 3)
+    (161, 3)
     """
     side = max(3, int(cols * ADAPTIVE_WINDOW_FRACTION))
     return side if side % 2 else side + 1
