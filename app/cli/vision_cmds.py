@@ -12,6 +12,10 @@ NEGATIVE_VALUE_OPTIONS = ("--roi",)
 """Options whose value may start with "-" (`--roi -10,0,99,99`); see app.cli.main."""
 
 
+MASK_TEXT = {"adaptive": "the pixels darker than their neighbourhood (adaptive threshold)",
+             "background": "the pixels that differ from the empty table (background difference)"}
+
+
 def _roi(text: str) -> tuple[int, int, int, int]:
     parts = text.split(",")
     try:
@@ -76,6 +80,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="also find light-coloured blocks a grey threshold loses against a white board",
     )
     vision.add_argument(
+        "--objects", choices=("any", "blocks"), default="any",
+        help="any: every component of the minimum area or more (the lab's, default); blocks: "
+        "block-like ones only (compact, near-square, of the blocks' size, not a shadow); "
+        "the others are listed as dropped with their reason",
+    )
+    vision.add_argument(
+        "--max-area", type=_positive, metavar="N",
+        help="drop objects over N pixels as too big (default: no limit; with --objects blocks, "
+        "from the sizes seen or the calibration's beta)",
+    )
+    vision.add_argument(
+        "--threshold", choices=("otsu", "adaptive"),
+        help="otsu: the lab's global threshold (default); adaptive: a local one, for uneven light. "
+        "Without it, --background makes the mask the difference from the empty table",
+    )
+    vision.add_argument(
+        "--background", metavar="EMPTY_IMAGE",
+        help="a photograph of the empty table by the same camera, at the same size: the objects "
+        "are what differs from it (with --threshold, it only tells shadows from blocks)",
+    )
+    vision.add_argument(
         "--engine", choices=("numpy", "opencv"), default="opencv",
         help="labeling engine: the lab's two-pass algorithm in numpy, or OpenCV's (default)",
     )
@@ -95,18 +120,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
+    from vision.background import load_background
     from vision.pipeline import VisionParams, analyze, check_roi
     from vision.sources import load_image
 
+    if args.max_area is not None and args.min_area is not None and args.max_area < args.min_area:
+        raise CliError(f"--max-area {args.max_area} is below --min-area {args.min_area}: expected "
+                       "--max-area >= --min-area (the largest object, the noise threshold; pixels)")
     source, image, roi = _frame(args, ctx)
     out = _check_out(Path(args.out), Path(source), args.force) if args.out else None
     calibration = _load_calibration(args.calibration) if args.calibration else None
     try:
+        background = load_background(args.background) if args.background else None
         image = load_image(args.IMAGE) if image is None else image
         if args.roi is not None:
             check_roi(args.roi, image.shape)
+        if background is not None:
+            background.check_fits(image.shape, f"--background {args.background}")
         params = VisionParams(
-            engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi or roi, color_mode=args.color
+            engine=args.engine, min_area_px=args.min_area, roi_rc=args.roi or roi, color_mode=args.color,
+            threshold_mode=args.threshold or ("background" if background is not None else "otsu"),
+            background=background, objects=args.objects, max_area_px=args.max_area,
+            block_edge_px=None if calibration is None else calibration.block_edge_px(
+                ctx.config.scene.block_size_cm),
         )
         result = analyze(image, params)
     except RhinoError as exc:
@@ -123,9 +159,14 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         f"{source}: {rows}x{cols} pixels, search area rows {result.roi_rc[0]}..{result.roi_rc[2]}"
         f" cols {result.roi_rc[1]}..{result.roi_rc[3]}"
         + (", colour-aware" if args.color else ""),
+        f"mode: {params.mode_text}"
+        + (f" (background {args.background})" if background is not None else ""),
         "threshold: "
         + ("none (a single grey value: nothing to separate)" if result.threshold is None
-           else f"{result.threshold} (objects are grey values <= {result.threshold})"),
+           else f"{result.threshold} (objects are grey values <= {result.threshold})"
+           if params.threshold_mode == "otsu"
+           else f"{result.threshold} (Otsu's, for the histogram only); objects: "
+           + MASK_TEXT[params.threshold_mode]),
         f"objects: {result.object_count} "
         f"(noise: {result.noise_count} under {result.min_area_px} px"
         + (", chosen automatically)" if result.min_area_auto else ")"),
@@ -139,11 +180,29 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
                 f"{obj.id:4}  {obj.area_px:8}   ({r:8.2f}, {c:8.2f})    {obj.bbox_rc}"
                 + (f"    ({world[i][0]:7.2f}, {world[i][1]:7.2f})" if world is not None else "")
             )
+    lines += _dropped_lines(result.dropped)
     if calibration is not None:
         lines.append(f"world: {args.calibration}, on the blocks' top plane (z = {calibration.block_top_cm:g} cm)")
     if args.out:
         lines.append(f"wrote {args.out}")
     return ctx.emit(payload, "\n".join(lines))
+
+
+def _dropped_lines(dropped) -> list[str]:
+    """The counts by reason, and each one dropped for more than its size (they are few)."""
+    from app.panes.vision_modes import dropped_counts_text
+    from vision.objects import TOO_SMALL
+
+    if not dropped:
+        return []
+    lines = [f"dropped: {len(dropped)} ({dropped_counts_text(dropped)})"]
+    shown = [d for d in dropped if d.reason != TOO_SMALL]
+    if shown:
+        lines.append("  id   area_px   centroid (row, col)    reason")
+        for d in shown:
+            r, c = d.centroid_rc
+            lines.append(f"{d.id:4}  {d.area_px:8}   ({r:8.2f}, {c:8.2f})    {d.reason}")
+    return lines
 
 
 def _load_calibration(path: str):

@@ -27,7 +27,9 @@ def _json(capsys, *argv):
 
 def test_json_lists_objects_largest_first(scene_png, capsys):
     code, data = _json(capsys, "vision", str(scene_png), "--json")
-    assert code == 0 and set(data) == {"threshold", "object_count", "objects"}
+    assert code == 0 and set(data) == {"mode", "threshold", "object_count", "objects", "dropped"}
+    assert data["mode"] == "global Otsu, any objects"
+    assert data["dropped"] and all(d["reason"] == "too small" for d in data["dropped"])  # the holes
     assert data["object_count"] == 4 == len(data["objects"])
     areas = [o["area_px"] for o in data["objects"]]
     assert areas == sorted(areas, reverse=True)

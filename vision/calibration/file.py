@@ -30,6 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rhino.config.reader import TomlReader
 from rhino.errors import ConfigError
 from rhino.files import read_text_file, save_text_file
@@ -78,6 +80,31 @@ class Calibration:
                 "rhino-lab calibrate world --pairs FILE.csv --out FILE"
             )
         return self.world.image_to_world(row, col)
+
+    def block_edge_px(self, block_size_cm: float) -> float | None:
+        """A block's edge of `block_size_cm` in pixels (None without a pixel -> world model).
+
+        The lab model's beta (px/cm) times the edge; a homography's scale at the
+        frame's centre (the mean of a block's two sides mapped back to pixels).
+
+        >>> from vision.calibration.world import fit_homography
+        >>> px = [(100, 100), (100, 500), (400, 100), (400, 500)]
+        >>> fit = fit_homography(px, [(0, 0), (0, 40), (30, 0), (30, 40)])
+        >>> round(Calibration(480, 640, 3.8, "", fit).block_edge_px(3.8), 2)
+        38.0
+        >>> Calibration(480, 640, 3.8, "", None).block_edge_px(3.8) is None
+        True
+        """
+        world = self.world
+        if world is None:
+            return None
+        if world.camera is not None:
+            return float(world.camera.beta_px_per_cm * block_size_cm)
+        x_cm, y_cm = world.image_to_world((self.rows_px - 1) / 2, (self.cols_px - 1) / 2)
+        r, c = world.world_to_image(np.array([x_cm, x_cm + block_size_cm, x_cm]),
+                                    np.array([y_cm, y_cm, y_cm + block_size_cm]))
+        sides = np.hypot(np.asarray(r)[1:] - r[0], np.asarray(c)[1:] - c[0])
+        return float(np.mean(sides))
 
 
 def now_iso() -> str:
