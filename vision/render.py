@@ -8,11 +8,15 @@ import cv2
 import numpy as np
 
 from vision.labeling import LabelImage
-from vision.objects import VisionObject
+from vision.objects import DroppedObject, VisionObject
 from vision.threshold import BgrImage
 
 WHITE_BGR = (255, 255, 255)
 CROSSHAIR_BGR = (0, 0, 0)
+# The dropped ones in the objects view: a component filled light grey, a part split off
+# one (a shadow, no label of its own) a grey box.
+DROPPED_FILL_BGR = (215, 215, 215)
+DROPPED_BOX_BGR = (150, 150, 150)
 
 
 def crosshair_half_px(shape: tuple[int, ...]) -> int:
@@ -25,37 +29,52 @@ def crosshair_half_px(shape: tuple[int, ...]) -> int:
 
 
 def objects_image(
-    labels: LabelImage, objects: Sequence[VisionObject], n_labels: int, crosshairs: bool = True
+    labels: LabelImage,
+    objects: Sequence[VisionObject],
+    n_labels: int,
+    crosshairs: bool = True,
+    dropped: Sequence[DroppedObject] = (),
 ) -> BgrImage:
     """Each significant object in its colour on white (noise is background), with crosshairs.
+
+    The `dropped` ones are drawn greyed under the objects: a labelled one filled
+    light grey, a label-0 one (a part split off a component) as a grey box.
 
     >>> obj = VisionObject(1, 1, 2, (0.0, 0.5), (0, 0, 0, 1), (0, 0, 255))
     >>> objects_image(np.array([[1, 1, 2]], np.int32), [obj], 2, crosshairs=False)[0].tolist()
     [[0, 0, 255], [0, 0, 255], [255, 255, 255]]
+    >>> shadow = DroppedObject(1, 2, 1, (0.0, 2.0), (0, 2, 0, 2), "shadow")
+    >>> objects_image(np.array([[1, 1, 2]], np.int32), [obj], 2, False, [shadow])[0, 2].tolist()
+    [215, 215, 215]
     """
     rows, cols = labels.shape
-    boxes_px = sum((o.bbox_rc[2] - o.bbox_rc[0] + 1) * (o.bbox_rc[3] - o.bbox_rc[1] + 1)
-                   for o in objects)
+    filled = [d for d in dropped if d.label]
+    painted = [(d.label, d.bbox_rc, DROPPED_FILL_BGR) for d in filled]
+    painted += [(o.label, o.bbox_rc, o.color_bgr) for o in objects]
+    boxes_px = sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for _, b, _ in painted)
     if boxes_px <= rows * cols // 2:
         # Significant objects are few and small: paint each inside its own box,
         # one channel at a time (a scalar store is much faster than a 3-vector).
         image = np.full((rows, cols, 3), 255, np.uint8)
-        for obj in objects:
-            r0, c0, r1, c1 = obj.bbox_rc
-            inside = labels[r0 : r1 + 1, c0 : c1 + 1] == obj.label
+        for label, (r0, c0, r1, c1), color_bgr in painted:
+            inside = labels[r0 : r1 + 1, c0 : c1 + 1] == label
             window = image[r0 : r1 + 1, c0 : c1 + 1]
-            for channel, value in enumerate(obj.color_bgr):
+            for channel, value in enumerate(color_bgr):
                 window[:, :, channel][inside] = value
     else:
         # Large objects: one 32-bit lookup per pixel (B, G, R, pad) over the
         # whole frame, then cvtColor drops the pad byte.
         lut = np.full((n_labels + 1, 4), 255, np.uint8)
-        for obj in objects:
-            lut[obj.label, :3] = obj.color_bgr
+        for label, _, color_bgr in painted:
+            lut[label, :3] = color_bgr
         bgra = np.take(lut.view(np.uint32).ravel(), labels).view(np.uint8).reshape(
             labels.shape + (4,)
         )
         image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+    for d in dropped:
+        if not d.label:
+            r0, c0, r1, c1 = d.bbox_rc
+            cv2.rectangle(image, (c0, r0), (c1, r1), DROPPED_BOX_BGR, 1)
     if crosshairs:
         draw_crosshairs(image, objects)
     return image
