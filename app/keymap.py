@@ -42,6 +42,9 @@ VISION_ROI_KEY = "r"
 VISION_COLOR_KEY = "c"
 VISION_WALK_KEY = "w"
 VISION_FINE_KEY = "f"
+VISION_THRESHOLD_KEY = "t"  # the threshold mode: global Otsu -> adaptive -> background difference
+VISION_OBJECTS_KEY = "o"  # the objects filter: any (the lab's) <-> blocks
+VISION_LEARN_BACKGROUND_KEY = "B"  # shift+b: the shown frame is the empty table (replaces the saved one)
 # Lab 6: pixels -> world and pick and place.
 VISION_UNDISTORT_KEY = "u"
 VISION_ENTER_KEY = "enter"  # on a table row: pick it; over the image: pick the block under the cursor, or place
@@ -141,6 +144,9 @@ The panes show the recorded robot; nothing is sent to a robot.
 | `{VISION_AUTO_KEY}` | noise threshold chosen automatically (split of the object sizes) |
 | `{VISION_ROI_KEY}` | region of interest on/off: search only the pegboard, not the table around it |
 | `{VISION_COLOR_KEY}` | colour mode on/off: also find light blocks a grey threshold loses |
+| `{VISION_THRESHOLD_KEY}` | threshold mode: global Otsu (the lab's) -> adaptive (uneven light) -> background difference (once learned) |
+| `{VISION_OBJECTS_KEY}` | objects: any (every component over the noise threshold) / blocks (block-like only; the others are listed greyed with their reason) |
+| `{VISION_LEARN_BACKGROUND_KEY}` (shift+b) | learn the background: the shown frame is the empty table (clear it first); saved for the next sessions |
 | `{VISION_FINE_KEY}` | finer views: Braille dots, 2 x 4 a cell (where the terminal's font has them), or half blocks |
 | `{VISION_WALK_KEY}` | labeling walk-through of a crop (scan one, equivalences, scan two) / back to the views |
 | `{VISION_UNDISTORT_KEY}` | undistort frames before thresholding on/off (needs the camera's intrinsics in the calibration) |
@@ -152,7 +158,8 @@ The panes show the recorded robot; nothing is sent to a robot.
 | `space` / `escape` | pause or resume / stop a pick and place |
 
 The noise field takes a pixel count or `auto` (enter applies it); `tab` reaches the
-object table. World coordinates are at the block-top plane (all blocks one height).
+object table, whose title is the mode in use; docs/vision-modes.md says when each
+mode works. World coordinates are at the block-top plane (all blocks one height).
 Without a calibration, make one with `rhino-lab calibrate world` (or the wizard)
 and start with `--calibration FILE`.
 

@@ -27,6 +27,8 @@ from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 
 from app import keymap
 from app.panes.base import Pane
+from app.panes.vision_filters import VisionFilters
+from app.panes.vision_modes import dropped_counts_text, dropped_rows
 from app.panes.vision_noise import parse_min_area, stepped_min_area
 from app.panes.vision_pick import (
     NO_OBJECT,
@@ -43,6 +45,7 @@ from app.panes.vision_pick import (
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
+from vision.objects import TOO_SMALL
 from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
@@ -57,7 +60,8 @@ MAX_TABLE_ROWS = 30
 
 @dataclass
 class VisionControl(Message):
-    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort)."""
+    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort,
+    threshold_mode, objects, background, block_edge_px)."""
 
     changes: dict
 
@@ -80,7 +84,12 @@ def _swatch(bgr: tuple[int, int, int]) -> str:
     return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
 
 
-class VisionPane(Horizontal, Pane):
+def _filtered(result: VisionResult):
+    """The ones the filters dropped (the too-small ones are the noise count)."""
+    return [d for d in result.dropped if d.reason != TOO_SMALL]
+
+
+class VisionPane(Horizontal, Pane, VisionFilters):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
     BINDINGS = [
@@ -92,6 +101,9 @@ class VisionPane(Horizontal, Pane):
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
         Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
         Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
+        Binding(keymap.VISION_THRESHOLD_KEY, "cycle_threshold", "Threshold mode"),
+        Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks"),
+        Binding(keymap.VISION_LEARN_BACKGROUND_KEY, "learn_background", "Learn background"),
         Binding(keymap.VISION_ENTER_KEY, "enter", "Pick/place"),
         *(Binding(key, f"cursor({dr}, {dc})", "Cursor", show=key == "up", key_display="arrows")
           for key, (dr, dc) in keymap.VISION_CURSOR_KEYS.items()),
@@ -128,6 +140,10 @@ class VisionPane(Horizontal, Pane):
         self.pick_progress = None  # the pick-and-place run's RunProgress, once one ran
         self.holding = False  # the motion side holds a picked block
         self.pick_line = ""
+        self._init_filters()
+
+    def _control(self, changes: dict) -> None:
+        self.post_message(VisionControl(changes))
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):
@@ -139,6 +155,7 @@ class VisionPane(Horizontal, Pane):
         with Vertical(id="vision-right"):
             yield Static("camera: starting...", id="vision-status")
             yield Static("", id="vision-problem", classes="error")
+            yield Static(self.background_line, id="vision-background")
             yield Static("", id="vision-histogram")
             with Horizontal(id="vision-min-area-row"):
                 yield Label("noise px", id="vision-min-area-label")
@@ -183,8 +200,9 @@ class VisionPane(Horizontal, Pane):
         first = self.result is None or self.result.gray.shape != result.gray.shape
         self.result = result
         self.shown_count += 1
-        if first:  # the frame size is known now: does the calibration fit it?
+        if first:  # the frame size is known now: does the calibration (the background) fit it?
             self._show_calibration_text()
+            self._frame_size_known(result.gray.shape)
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
             self._show_views(result)
         self._update_status()
@@ -218,9 +236,12 @@ class VisionPane(Horizontal, Pane):
             lines.append(f"{cols}x{rows} px, threshold {t}")
             lines.append(f"[b reverse] objects {r.object_count} [/]")
             lines.append(f"noise: {r.noise_count} under {r.min_area_px} px{auto}")
+            if counts := dropped_counts_text(_filtered(r)):
+                lines.append(f"dropped: {counts}")
         lines.append(f"ROI {roi}")
         lines.append(f"colour mode {'on' if self.color_mode else 'off'}, "
                      f"undistort {'on' if self.undistort_on else 'off'}")
+        lines.append(self.filters_status())
         text, status = "\n".join(lines), self.query_one("#vision-status", Static)
         if text != self.status_text:
             status.update(text, layout=needs_layout(self.status_text, text, status.content_size.width))
@@ -239,6 +260,9 @@ class VisionPane(Horizontal, Pane):
         hidden = result.object_count - MAX_TABLE_ROWS
         if hidden > 0:
             table.add_row("", "", f"+{hidden}", "", "", "", " more")
+        for row in dropped_rows(_filtered(result)):  # greyed, with their reason
+            table.add_row(*row)
+        table.border_title = result.params.mode_text
         if table.row_count:
             table.move_cursor(row=min(cursor_row, table.row_count - 1), animate=False)
 
@@ -252,6 +276,7 @@ class VisionPane(Horizontal, Pane):
         elif self.undistort_on:
             self.post_message(VisionControl({"undistort": calibration.intrinsics}))
         self._show_calibration_text()
+        self._send_block_edge()
         self._update_status()
         if self.result is not None:
             self._update_table(self.result)

@@ -36,6 +36,7 @@ from app.screens.messages import (
     PickPlaceAnswer,
     PickPlaceUpdate,
 )
+from rhino.errors import RhinoError
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
@@ -92,7 +93,9 @@ class VisionRoutes:
 
     def _show_calibration(self) -> None:
         cal = self.calibration
-        self.query_one(VisionPane).show_calibration(cal.calibration, cal.problem)
+        pane = self.query_one(VisionPane)
+        pane.block_size_cm = self.robot.config.scene.block_size_cm  # the blocks preset's size, in px
+        pane.show_calibration(cal.calibration, cal.problem)
         if self.camera is not None:
             self.camera.to_world = cal.image_to_world if cal.maps_world else None
         self.robot.set_block_top(cal.block_top_cm)
@@ -174,7 +177,10 @@ class VisionRoutes:
 
     # ------------------------------------------------------------ the camera (labs 5 and 6)
     def start_camera(self) -> None:
+        from vision.background import default_background_path
+
         pane = self.query_one(VisionPane)
+        pane.load_saved_background(default_background_path())
         spec = self.robot.settings.camera
         if spec in NO_CAMERA:
             pane.set_source("no camera", None, False, False)
@@ -222,5 +228,9 @@ class VisionRoutes:
         self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
 
     def on_vision_control(self, message: VisionControl) -> None:
-        if self.camera is not None:
+        if self.camera is None:
+            return
+        try:
             self.camera.set_params(**message.changes)
+        except RhinoError as exc:  # parameters the pipeline refuses: say so, the frames go on
+            self.query_one(VisionPane).show_problem(f"vision: {exc} (nothing changed)")
