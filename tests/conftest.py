@@ -18,3 +18,6 @@ def arm(config):
 def _user_data_in_tmp(tmp_path_factory, monkeypatch):
     """Commands record into the user data folder by default: keep it inside the test's tmp."""
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path_factory.mktemp("xdg-data")))
+    # The app loads (and the Vision pane's "learn background" writes) the user config folder's
+    # files: a test sees its own, never the user's.
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path_factory.mktemp("xdg-config")))

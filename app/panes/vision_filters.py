@@ -32,7 +32,7 @@ class VisionFilters:
         self.background = None  # the Background in use (learned, and of the frame's size)
         self.background_path: Path | None = None  # where "B" saves it (set by the main screen)
         self.pending_background = None  # loaded at start, used once a frame shows its size fits
-        self.background_line = f"background: none; {keymap.VISION_LEARN_BACKGROUND_KEY} learns the empty table"
+        self.background_line = f"no background; {keymap.VISION_LEARN_BACKGROUND_KEY} learns the empty table"
         self.block_size_cm: float | None = None  # the config's [scene] block_size_cm
         self.block_edge_px: float | None = None  # as last sent to the camera
 
