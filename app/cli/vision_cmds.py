@@ -12,8 +12,9 @@ NEGATIVE_VALUE_OPTIONS = ("--roi",)
 """Options whose value may start with "-" (`--roi -10,0,99,99`); see app.cli.main."""
 
 
-MASK_TEXT = {"adaptive": "the pixels darker than their neighbourhood (adaptive threshold)",
-             "background": "the pixels that differ from the empty table (background difference)"}
+MASK_TEXT = {"adaptive": "local (adaptive): objects are the pixels darker than their neighbourhood",
+             "background": "none (background difference): objects are the pixels that differ "
+                           "from the empty table"}
 
 
 def _roi(text: str) -> tuple[int, int, int, int]:
@@ -162,11 +163,9 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         f"mode: {params.mode_text}"
         + (f" (background {args.background})" if background is not None else ""),
         "threshold: "
-        + ("none (a single grey value: nothing to separate)" if result.threshold is None
-           else f"{result.threshold} (objects are grey values <= {result.threshold})"
-           if params.threshold_mode == "otsu"
-           else f"{result.threshold} (Otsu's, for the histogram only); objects: "
-           + MASK_TEXT[params.threshold_mode]),
+        + (MASK_TEXT[params.threshold_mode] if params.threshold_mode in MASK_TEXT
+           else "none (a single grey value: nothing to separate)" if result.threshold is None
+           else f"{result.threshold} (objects are grey values <= {result.threshold})"),
         f"objects: {result.object_count} "
         f"(noise: {result.noise_count} under {result.min_area_px} px"
         + (", chosen automatically)" if result.min_area_auto else ")"),

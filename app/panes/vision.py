@@ -28,7 +28,15 @@ from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 from app import keymap
 from app.panes.base import Pane
 from app.panes.vision_filters import VisionFilters
-from app.panes.vision_modes import dropped_counts_text, dropped_rows
+from app.panes.vision_modes import (
+    THRESHOLD_NAMES,
+    dropped_at,
+    dropped_counts_text,
+    dropped_rows,
+    dropped_text,
+    filter_drops,
+    needs_layout,
+)
 from app.panes.vision_noise import parse_min_area, stepped_min_area
 from app.panes.vision_pick import (
     NO_OBJECT,
@@ -45,7 +53,6 @@ from app.panes.vision_pick import (
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
-from vision.objects import TOO_SMALL
 from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
@@ -66,27 +73,8 @@ class VisionControl(Message):
     changes: dict
 
 
-def needs_layout(old: str, new: str, width: int) -> bool:
-    """Whether a height-auto text may change height: its line count changes, or a line may wrap.
-
-    A layout of the whole screen costs far more than a frame (the camera updates
-    these texts at 10 Hz), so the counts changing in place repaint only.
-
-    >>> needs_layout("objects 3\\nROI on", "objects 4\\nROI on", 40), needs_layout("a", "a\\nb", 40)
-    (False, True)
-    >>> needs_layout("short", "x" * 41, 40)
-    True
-    """
-    return old.count("\n") != new.count("\n") or max(map(len, new.splitlines() or [""])) > width
-
-
 def _swatch(bgr: tuple[int, int, int]) -> str:
     return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
-
-
-def _filtered(result: VisionResult):
-    """The ones the filters dropped (the too-small ones are the noise count)."""
-    return [d for d in result.dropped if d.reason != TOO_SMALL]
 
 
 class VisionPane(Horizontal, Pane, VisionFilters):
@@ -231,12 +219,13 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         lines = [f"[b]{self.source}[/]"]
         if r is not None:
             rows, cols = r.gray.shape
-            t = "none" if r.threshold is None else f"z <= {r.threshold}"
+            t = ("none" if r.threshold is None else f"z <= {r.threshold}") if r.params.threshold_mode == "otsu" \
+                else THRESHOLD_NAMES[r.params.threshold_mode]
             auto = " auto" if r.min_area_auto else ""
             lines.append(f"{cols}x{rows} px, threshold {t}")
             lines.append(f"[b reverse] objects {r.object_count} [/]")
             lines.append(f"noise: {r.noise_count} under {r.min_area_px} px{auto}")
-            if counts := dropped_counts_text(_filtered(r)):
+            if counts := dropped_counts_text(filter_drops(r)):
                 lines.append(f"dropped: {counts}")
         lines.append(f"ROI {roi}")
         lines.append(f"colour mode {'on' if self.color_mode else 'off'}, "
@@ -260,7 +249,7 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         hidden = result.object_count - MAX_TABLE_ROWS
         if hidden > 0:
             table.add_row("", "", f"+{hidden}", "", "", "", " more")
-        for row in dropped_rows(_filtered(result)):  # greyed, with their reason
+        for row in dropped_rows(filter_drops(result)):  # greyed, with their reason
             table.add_row(*row)
         table.border_title = result.params.mode_text
         if table.row_count:
@@ -340,7 +329,7 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         title = dict(VIEWS)[message.view]
         what = (f"object {obj.id} {_swatch(obj.color_bgr)} {obj.area_px} px, centroid "
                 f"({obj.centroid_rc[0]:.1f}, {obj.centroid_rc[1]:.1f})" if obj is not None
-                else "background" if not r.mask[row, col] else "noise (under the threshold)")
+                else dropped_text(dropped_at(r, row, col), bool(r.mask[row, col])))
         self.last_click = f"{title} (row {row}, col {col}): {what}"
         self.query_one("#vision-click", Static).update(
             f"{self.last_click}\n{world_text(self.world_of(row, col))}")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 
-from vision.objects import DROP_REASONS, OBJECT_FILTERS, DroppedObject
+from vision.objects import DROP_REASONS, OBJECT_FILTERS, TOO_SMALL, DroppedObject
 from vision.pipeline import THRESHOLD_MODES
 
 # The dropped ones listed under the objects (largest first: the shadows and cables come
@@ -79,3 +79,56 @@ def dropped_rows(dropped: Sequence[DroppedObject], limit: int = MAX_DROPPED_ROWS
         rows.append(("", "", grey(f"+{len(dropped) - limit}"), "", "", grey(" more dropped"), ""))
     return rows
 
+
+
+def filter_drops(result) -> list[DroppedObject]:
+    """A result's dropped ones but the too-small ones (those are the noise count), largest first."""
+    return [d for d in result.dropped if d.reason != TOO_SMALL]
+
+
+def dropped_at(result, row: int, col: int) -> DroppedObject | None:
+    """The dropped component under pixel (row, col): by its label, or for a part split off
+    a component (label 0) by its box; None where there is none.
+
+    >>> from vision.pipeline import VisionParams, analyze
+    >>> import numpy as np
+    >>> img = np.full((30, 30), 220, np.uint8); img[5:10, 5:10] = 10; img[20, 20] = 10
+    >>> res = analyze(img, VisionParams(min_area_px=5))
+    >>> dropped_at(res, 20, 20).reason, dropped_at(res, 25, 25)
+    ('too small', None)
+    """
+    r0, c0, r1, c1 = result.roi_rc
+    if not (r0 <= row <= r1 and c0 <= col <= c1):
+        return None
+    label = int(result.components.labels[row - r0, col - c0])
+    if label:
+        found = next((d for d in result.dropped if d.label == label), None)
+        if found is not None:
+            return found
+    return next((d for d in result.dropped if not d.label
+                 and d.bbox_rc[0] <= row <= d.bbox_rc[2] and d.bbox_rc[1] <= col <= d.bbox_rc[3]), None)
+
+
+def needs_layout(old: str, new: str, width: int) -> bool:
+    """Whether a height-auto text may change height: its line count changes, or a line may wrap.
+
+    A layout of the whole screen costs far more than a frame (the camera updates
+    these texts at 10 Hz), so the counts changing in place repaint only.
+
+    >>> needs_layout("objects 3\\nROI on", "objects 4\\nROI on", 40), needs_layout("a", "a\\nb", 40)
+    (False, True)
+    >>> needs_layout("short", "x" * 41, 40)
+    True
+    """
+    return old.count("\n") != new.count("\n") or max(map(len, new.splitlines() or [""])) > width
+
+
+def dropped_text(dropped: DroppedObject | None, in_mask: bool) -> str:
+    """What a click found where there is no object: a dropped one, noise or the background.
+
+    >>> dropped_text(None, True), dropped_text(DroppedObject(1, 0, 900, (1.0, 1.0), (0, 0, 2, 2), "shadow"), True)
+    ('noise (under the threshold)', 'dropped (shadow), 900 px')
+    """
+    if dropped is None:
+        return "noise (under the threshold)" if in_mask else "background"
+    return f"dropped ({dropped.reason}), {dropped.area_px} px"

@@ -14,6 +14,7 @@ from textual.widgets import DataTable, Static
 
 from app.camera import CameraWorker
 from app.panes.vision import VisionPane
+from app.widgets.image_view import ImageView, pixel_to_cell
 from vision.background import default_background_path
 from vision.calibration.file import new_calibration, save_calibration
 from vision.calibration.world import fit_lab_model
@@ -138,6 +139,12 @@ async def test_the_table_lists_the_dropped_ones_greyed_with_their_reason(make_te
         assert "shadow" in rows[result.object_count][5] and "grey50" in rows[result.object_count][5]
         assert "elongated" in rows[result.object_count + 1][5]
         assert "dropped: 1 elongated, 1 shadow" in text(app, "#vision-status")
+        # A click on the shadow says why it is no object.
+        view = app.query_one("#view-objects", ImageView)
+        assert vp.result.object_at(200, 300) is None
+        x, y = pixel_to_cell(view.fit, 200, 300)
+        await pilot.click(view, offset=(x + 1, y + 1), button=2)  # middle: a report, no pick
+        assert "dropped (shadow), 9000 px" in text(app, "#vision-click")
         # Enter on a dropped row picks nothing.
         table.focus()
         table.move_cursor(row=result.object_count)
