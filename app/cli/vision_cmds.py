@@ -179,7 +179,7 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
                 f"{obj.id:4}  {obj.area_px:8}   ({r:8.2f}, {c:8.2f})    {obj.bbox_rc}"
                 + (f"    ({world[i][0]:7.2f}, {world[i][1]:7.2f})" if world is not None else "")
             )
-    lines += _dropped_lines(result.dropped)
+    lines += _dropped_lines(result)
     if calibration is not None:
         lines.append(f"world: {args.calibration}, on the blocks' top plane (z = {calibration.block_top_cm:g} cm)")
     if args.out:
@@ -187,15 +187,14 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
     return ctx.emit(payload, "\n".join(lines))
 
 
-def _dropped_lines(dropped) -> list[str]:
-    """The counts by reason, and each one dropped for more than its size (they are few)."""
-    from app.panes.vision_modes import dropped_counts_text
-    from vision.objects import TOO_SMALL
+def _dropped_lines(result) -> list[str]:
+    """The counts by reason, and each one dropped but the noise (they are few)."""
+    from app.panes.vision_modes import dropped_counts_text, filter_drops
 
-    if not dropped:
+    if not result.dropped:
         return []
-    lines = [f"dropped: {len(dropped)} ({dropped_counts_text(dropped)})"]
-    shown = [d for d in dropped if d.reason != TOO_SMALL]
+    lines = [f"dropped: {len(result.dropped)} ({dropped_counts_text(result.dropped)})"]
+    shown = filter_drops(result)
     if shown:
         lines.append("  id   area_px   centroid (row, col)    reason")
         for d in shown:

@@ -82,8 +82,9 @@ def dropped_rows(dropped: Sequence[DroppedObject], limit: int = MAX_DROPPED_ROWS
 
 
 def filter_drops(result) -> list[DroppedObject]:
-    """A result's dropped ones but the too-small ones (those are the noise count), largest first."""
-    return [d for d in result.dropped if d.reason != TOO_SMALL]
+    """A result's dropped ones but the noise (under the noise threshold: the noise count), largest
+    first; a part too small for a block but over the noise threshold stays (a split block, say)."""
+    return [d for d in result.dropped if d.reason != TOO_SMALL or d.area_px >= result.min_area_px]
 
 
 def dropped_at(result, row: int, col: int) -> DroppedObject | None:
