@@ -14,7 +14,6 @@ When each works (docs/vision-modes.md has the long form):
 - colour (`color_mode`, with any of the three): also the pixels whose chroma is
   far from the board's: light-coloured blocks that a grey threshold loses.
 
->>> from vision.pipeline import VisionParams
 >>> img = np.full((20, 30, 3), 230, np.uint8); img[5:10, 5:10] = 30
 >>> gray = img[:, :, 0]
 >>> threshold, mask = object_mask_for(VisionParams(), img, gray, gray_histogram(gray), (0, 0))
@@ -24,13 +23,12 @@ When each works (docs/vision-modes.md has the long form):
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import difference_mask
 from vision.color_mode import color_object_mask
+from vision.params import VisionParams
 from vision.threshold import (
     BgrImage,
     GrayImage,
@@ -40,9 +38,6 @@ from vision.threshold import (
     object_mask,
     otsu_threshold,
 )
-
-if TYPE_CHECKING:
-    from vision.pipeline import VisionParams
 
 __all__ = ["object_mask_for", "gray_histogram"]
 
