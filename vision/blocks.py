@@ -26,6 +26,7 @@ preset, step by step, on the searched area:
 >>> frame[50:110, 100:150] = (118, 118, 118)    # a shadow: the table's grey, half as bright
 >>> frame[90:94, 0:160] = 30                    # a cable across the view, over the shadow
 >>> gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+>>> from vision.labeling import label_components
 >>> mask = fill_glare(gray < 140, gray)
 >>> sel = select_blocks(frame, label_components(mask), min_area_px=20)
 >>> [(round(r), round(c)) for r, c in sel.components.centroid_rc[sel.keep]]
@@ -43,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import Background, shadow_pixels
-from vision.labeling import Components, Engine, label_components
+from vision.labeling import Components, replace_components
 from vision.objects import (
     ELONGATED,
     HOLLOW,
@@ -81,13 +82,12 @@ CORE_FRACTION = 0.7
 class BlockSelection:
     """What the preset found in the searched area (coordinates of that area, not the frame).
 
-    `mask` and `components` are after glare and shadows (what the views show),
+    `components` are after glare, shadows and parting (what the views show),
     `keep` the blocks' component indices largest first, with their `shapes`;
     `rejected` the components dropped for a reason other than the noise threshold
     (label 0 for a shadow part), in frame coordinates once `offset_rc` is added.
     """
 
-    mask: ObjectMask
     components: Components
     keep: NDArray[np.int64]
     shapes: tuple[Shape, ...]
@@ -121,13 +121,13 @@ def _table_under(background: Background, offset_rc: tuple[int, int], box: tuple[
 
 
 def _remove_shadows(
-    frame: BgrImage, mask: ObjectMask, components: Components, candidates: NDArray[np.int64],
+    frame: BgrImage, components: Components, candidates: NDArray[np.int64],
     background: Background, min_area_px: int, offset_rc: tuple[int, int],
-) -> tuple[ObjectMask, list[DroppedObject]]:
-    """The mask without the shadow pixels of the candidate components (the same array when it
-    has none), and the shadow parts."""
+) -> tuple[dict[int, ObjectMask], list[DroppedObject]]:
+    """Each candidate that holds shadow pixels, with what of it is left (over its box), and the
+    shadow parts of the noise threshold's size or more."""
     dr, dc = offset_rc
-    original = mask
+    kept: dict[int, ObjectMask] = {}
     shadows: list[DroppedObject] = []
     for i in candidates.tolist():
         r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
@@ -138,16 +138,14 @@ def _remove_shadows(
         count = int(shadow.sum())
         if not count:
             continue
-        if mask is original:
-            mask = mask.copy()
-        mask[r0 : r1 + 1, c0 : c1 + 1] &= ~shadow
+        kept[i] = pixels & ~shadow
         if count >= min_area_px:
             rows, cols = np.nonzero(shadow)
             shadows.append(DroppedObject(
                 0, 0, count, (float(rows.mean()) + r0 + dr, float(cols.mean()) + c0 + dc),
                 (int(rows.min()) + r0 + dr, int(cols.min()) + c0 + dc,
                  int(rows.max()) + r0 + dr, int(cols.max()) + c0 + dc), SHADOW))
-    return mask, shadows
+    return kept, shadows
 
 
 def _shape_reason(shape: Shape) -> str | None:
@@ -167,7 +165,6 @@ def select_blocks(
     background: Background | None = None,
     max_area_px: int | None = None,
     block_edge_px: float | None = None,
-    engine: Engine = "opencv",
     offset_rc: tuple[int, int] = (0, 0),
 ) -> BlockSelection:
     """The blocks among the components of a mask (see the module docstring), and why the others are not.
@@ -177,7 +174,6 @@ def select_blocks(
     background and the dropped ones' coordinates). Without a `background`, the
     area's dominant colour is the table's (found only if some component needs it).
     """
-    mask = components.labels > 0
     candidates = np.flatnonzero(components.area_px >= min_area_px)
     shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px, block_edge_px)
     # Only a component that is not a clean block, or has the table's colour, darker, can
@@ -195,18 +191,16 @@ def select_blocks(
     shadows: list[DroppedObject] = []
     if suspects:
         table = table or background or Background.dominant(frame)
-        cleared, shadows = _remove_shadows(frame, mask, components, np.array(suspects, np.int64),
-                                           table, min_area_px, offset_rc)
-        if cleared is not mask:
-            mask = cleared
-            components = label_components(np.ascontiguousarray(mask), engine)
+        kept, shadows = _remove_shadows(frame, components, np.array(suspects, np.int64), table,
+                                        min_area_px, offset_rc)
+        if kept:
+            components = replace_components(components, kept)
             candidates = np.flatnonzero(components.area_px >= min_area_px)
             shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px,
                                                     block_edge_px)
-    split = _split_touching(mask, components, candidates, reasons, block_area, min_area_px)
-    if split is not mask:  # touching blocks (or a block and a thin shadow) came apart
-        mask = split
-        components = label_components(np.ascontiguousarray(mask), engine)
+    split = _split_touching(components, candidates, reasons, block_area, min_area_px)
+    if split:  # touching blocks (or a block and a thin shadow) came apart
+        components = replace_components(components, split)
         candidates = np.flatnonzero(components.area_px >= min_area_px)
         shapes, reasons, _ = _classify(components, candidates, frame, max_area_px, block_edge_px,
                                        block_area)
@@ -214,7 +208,7 @@ def select_blocks(
     keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
     rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
                 for i in candidates.tolist() if reasons[i] is not None]
-    return BlockSelection(mask, components, keep, tuple(shapes[i] for i in keep.tolist()),
+    return BlockSelection(components, keep, tuple(shapes[i] for i in keep.tolist()),
                           tuple(rejected + shadows), block_area)
 
 
@@ -239,10 +233,10 @@ def _classify(
 
 
 def _split_touching(
-    mask: ObjectMask, components: Components, candidates: NDArray[np.int64],
+    components: Components, candidates: NDArray[np.int64],
     reasons: dict[int, str | None], block_area: float | None, min_area_px: int,
-) -> ObjectMask:
-    """The mask with touching blocks parted: each component dropped for its shape or size is
+) -> dict[int, ObjectMask]:
+    """Touching blocks parted: each component dropped for its shape or size is
     opened with a disc a quarter of a block's edge across its radius, which cuts the narrow
     neck between two touching blocks and a thin shadow or highlight off a block (a cluster of
     blocks on the edge is tried too: one of them touching the edge does not make the others
@@ -252,10 +246,10 @@ def _split_touching(
     a fringe); a cable, which the opening wipes out, stays as it was (dropped for its shape).
     """
     if not block_area:
-        return mask
+        return {}
     radius = max(2, int(round(np.sqrt(block_area) * SPLIT_RADIUS_FRACTION)))
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    out = mask
+    out: dict[int, ObjectMask] = {}
     for i in candidates.tolist():
         on_edge_cluster = reasons[i] == ON_EDGE and components.area_px[i] > SIZE_RANGE[1] * block_area
         if reasons[i] not in (TOO_BIG, ELONGATED, HOLLOW) and not on_edge_cluster:
@@ -271,10 +265,7 @@ def _split_touching(
         # block too big, or a cluster on the edge, that stays in one piece stays as it was.
         if pieces == 0 or pieces == 1 and reasons[i] not in (ELONGATED, HOLLOW):
             continue
-        if out is mask:
-            out = mask.copy()
-        region = out[pr0 : r1 + radius + 1, pc0 : c1 + radius + 1]
-        region &= ~pixels | opened.view(np.bool_)
+        out[i] = opened.view(np.bool_)[r0 - pr0 : r1 - pr0 + 1, c0 - pc0 : c1 - pc0 + 1]
     return out
 
 

@@ -316,7 +316,7 @@ def _finish(
     auto = params.min_area_px is None
     if components is None:  # the blocks preset: glare first, then the labeling it starts from
         filled = fill_glare(source_mask, _crop(gray, roi))
-        components = label_components(np.ascontiguousarray(filled), params.engine)
+        components = filled_components = label_components(np.ascontiguousarray(filled), params.engine)
     min_area = (
         auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))
         if auto
@@ -326,10 +326,11 @@ def _finish(
     if params.objects == "blocks":
         selection = select_blocks(
             color_roi, components, min_area, params.background, params.max_area_px,
-            params.block_edge_px, params.engine, (r0, c0),
+            params.block_edge_px, (r0, c0),
         )
-        mask_roi, components, keep, shapes = (selection.mask, selection.components, selection.keep,
-                                              selection.shapes)
+        components, keep, shapes = selection.components, selection.keep, selection.shapes
+        # The views show what the preset labeled: glare filled, shadows and necks taken out.
+        mask_roi = filled if components is filled_components else components.labels > 0
         rejected = selection.rejected
     else:
         mask_roi = source_mask
