@@ -194,16 +194,16 @@ def select_blocks(
         kept, shadows = _remove_shadows(frame, components, np.array(suspects, np.int64), table,
                                         min_area_px, offset_rc)
         if kept:
-            components = replace_components(components, kept)
+            components, changed = replace_components(components, kept)
             candidates = np.flatnonzero(components.area_px >= min_area_px)
             shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px,
-                                                    block_edge_px)
+                                                    block_edge_px, known=_unchanged(shapes, changed))
     split = _split_touching(components, candidates, reasons, block_area, min_area_px)
     if split:  # touching blocks (or a block and a thin shadow) came apart
-        components = replace_components(components, split)
+        components, changed = replace_components(components, split)
         candidates = np.flatnonzero(components.area_px >= min_area_px)
         shapes, reasons, _ = _classify(components, candidates, frame, max_area_px, block_edge_px,
-                                       block_area)
+                                       block_area, known=_unchanged(shapes, changed))
     kept = [i for i in candidates.tolist() if reasons[i] is None]
     keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
     rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
@@ -212,12 +212,20 @@ def select_blocks(
                           tuple(rejected + shadows), block_area)
 
 
+def _unchanged(shapes: dict[int, Shape], changed: set[int]) -> dict[int, Shape]:
+    """The shapes still true after replace_components changed (or moved) the `changed` ones."""
+    return {i: s for i, s in shapes.items() if i not in changed}
+
+
 def _classify(
     components: Components, candidates: NDArray[np.int64], frame: BgrImage,
     max_area_px: int | None, block_edge_px: float | None, block_area: float | None = None,
+    known: dict[int, Shape] | None = None,
 ) -> tuple[dict[int, Shape], dict[int, str | None], float | None]:
-    """Each candidate's shape and reason to drop it (None: a block), and the typical block's area."""
-    shapes = {i: measure_shape(components, i, frame) for i in candidates.tolist()}
+    """Each candidate's shape (`known` ones are not measured again) and reason to drop it (None:
+    a block), and the typical block's area."""
+    known = known or {}
+    shapes = {i: known.get(i) or measure_shape(components, i, frame) for i in candidates.tolist()}
     reasons = {i: _shape_reason(s) for i, s in shapes.items()}
     if block_area is None:
         block_area = _block_area_px(components, reasons, block_edge_px)

@@ -271,7 +271,9 @@ def same_partition(labels_a: LabelImage, labels_b: LabelImage) -> bool:
     return pairs.size == np.unique(a).size == np.unique(b).size
 
 
-def replace_components(components: Components, kept_pixels: dict[int, ObjectMask]) -> Components:
+def replace_components(
+    components: Components, kept_pixels: dict[int, ObjectMask]
+) -> tuple[Components, set[int]]:
     """The components with some of them cut down: each changed one becomes the 4-connected pieces left.
 
     `kept_pixels[i]` is, over component i's bounding box, the pixels of it that
@@ -279,54 +281,62 @@ def replace_components(components: Components, kept_pixels: dict[int, ObjectMask
     another component). Its first piece keeps label i + 1, further pieces take new
     labels after the last; a component with nothing left is removed, the last
     component taking its label. Only the changed boxes are labeled again, not the
-    whole image, so label numbers are no longer in raster order.
+    whole image, so label numbers are no longer in raster order. Returns the new
+    components and the indices (label - 1) whose component is new or moved.
 
     >>> c = label_components(np.array([[1, 1, 1, 0, 1]], bool))
-    >>> cut = replace_components(c, {0: np.array([[True, False, True]])})
-    >>> cut.labels.tolist(), cut.area_px.tolist(), cut.centroid_rc.tolist()
-    ([[1, 0, 3, 0, 2]], [1, 1, 1], [[0.0, 0.0], [0.0, 4.0], [0.0, 2.0]])
-    >>> replace_components(c, {0: np.zeros((1, 3), bool)}).labels.tolist()
+    >>> cut, changed = replace_components(c, {0: np.array([[True, False, True]])})
+    >>> cut.labels.tolist(), cut.area_px.tolist(), cut.centroid_rc.tolist(), sorted(changed)
+    ([[1, 0, 3, 0, 2]], [1, 1, 1], [[0.0, 0.0], [0.0, 4.0], [0.0, 2.0]], [0, 2])
+    >>> replace_components(c, {0: np.zeros((1, 3), bool)})[0].labels.tolist()
     [[0, 0, 0, 0, 1]]
     """
     labels = components.labels.copy()
     area = components.area_px.tolist()
     centroid = components.centroid_rc.tolist()
     bbox = components.bbox_rc.tolist()
+    changed: set[int] = set()
     emptied: list[int] = []
     for i, kept in kept_pixels.items():
         r0, c0, r1, c1 = bbox[i]
         region = labels[r0 : r1 + 1, c0 : c1 + 1]
-        region[region == i + 1] = 0
         n, pieces, stats, centres = cv2.connectedComponentsWithStats(
             np.ascontiguousarray(kept).view(np.uint8), connectivity=4, ltype=cv2.CV_32S)
         if n == 1:
+            region[region == i + 1] = 0
             emptied.append(i)
             continue
+        # Piece k's new label, for all pieces in one pass over the box.
+        new_labels = np.array([0, i + 1, *range(len(area) + 1, len(area) + n - 1)], np.int32)
+        old = region == i + 1
+        region[old] = new_labels[pieces[old]]
         for k in range(1, n):
-            index = i if k == 1 else len(area)
-            if k > 1:
+            index = int(new_labels[k]) - 1
+            if index == len(area):
                 area.append(0)
                 centroid.append([0.0, 0.0])
                 bbox.append([0, 0, 0, 0])
-            region[pieces == k] = index + 1
             top, left = int(stats[k, cv2.CC_STAT_TOP]), int(stats[k, cv2.CC_STAT_LEFT])
             area[index] = int(stats[k, cv2.CC_STAT_AREA])
             centroid[index] = [float(centres[k, 1]) + r0, float(centres[k, 0]) + c0]
             bbox[index] = [top + r0, left + c0, top + r0 + int(stats[k, cv2.CC_STAT_HEIGHT]) - 1,
                            left + c0 + int(stats[k, cv2.CC_STAT_WIDTH]) - 1]
+            changed.add(index)
     # Fill each emptied label with the last component (highest emptied first, so a moved
     # component is never one that is still to be removed).
     for i in sorted(emptied, reverse=True):
         last = len(area) - 1
+        changed.discard(last)
         if i != last:
             r0, c0, r1, c1 = bbox[last]
             region = labels[r0 : r1 + 1, c0 : c1 + 1]
             region[region == last + 1] = i + 1
             area[i], centroid[i], bbox[i] = area[last], centroid[last], bbox[last]
+            changed.add(i)
         del area[last], centroid[last], bbox[last]
     return Components(
         labels,
         np.array(area, np.int64),
         np.array(centroid, np.float64).reshape(-1, 2),
         np.array(bbox, np.int32).reshape(-1, 4),
-    )
+    ), changed
