@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.threshold import BgrImage, ObjectMask, channel_medians
+from vision.threshold import BgrImage, GrayImage, ObjectMask, channel_medians
 
 # Distance (|dCr| + |dCb|, 8-bit YCrCb units) under which a pixel counts as board
 # coloured: sensor noise of a few grey levels and the pegboard's dark holes stay
@@ -34,35 +34,49 @@ from vision.threshold import BgrImage, ObjectMask, channel_medians
 MIN_CHROMA_DISTANCE = 12.0
 
 
+def luma_chroma(image_bgr: BgrImage) -> tuple[GrayImage, GrayImage, GrayImage]:
+    """The Y (luma), Cr and Cb planes of a BGR image, from one fixed-point conversion.
+
+    Y has the grayscale's weights (0.299 R + 0.587 G + 0.114 B), rounded in
+    OpenCV's fixed point: within one grey level of `to_grayscale`, so colour mode
+    takes it as its grey image and pays for one conversion, not two.
+
+    >>> y, cr, cb = luma_chroma(np.array([[[255, 0, 0], [128, 128, 128]]], np.uint8))  # blue; grey
+    >>> y.tolist(), cr.tolist(), cb.tolist()
+    ([[29, 128]], [[107, 128]], [[255, 128]])
+    """
+    y, cr, cb = cv2.split(cv2.cvtColor(image_bgr, cv2.COLOR_BGR2YCrCb))
+    return y, cr, cb
+
+
+def chroma_distance_planes(cr: GrayImage, cb: GrayImage) -> NDArray[np.uint8]:
+    """Per-pixel |dCr| + |dCb| from the board's chroma (the median pixel's), 3x3 median filtered."""
+    # The board fills most of the view, so its chroma is the median (of a strided sample).
+    (cr0,) = channel_medians(cr[:, :, None], (0,))
+    (cb0,) = channel_medians(cb[:, :, None], (0,))
+    distance = cv2.add(cv2.absdiff(cr, cr0), cv2.absdiff(cb, cb0))
+    # A median, not a mean: it quiets the sensor noise without spreading a saturated
+    # block's colour onto the board around it (a mean grows every such block by a pixel).
+    return cv2.medianBlur(distance, 3)
+
+
 def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
-    """Per-pixel |dCr| + |dCb| from the board's chroma (the median pixel's), 3x3 median filtered.
+    """`chroma_distance_planes` of a BGR image.
 
     >>> img = np.full((8, 8, 3), 240, np.uint8); img[:3, :3] = (150, 235, 250)  # pale yellow
     >>> d = chroma_distance(img); bool(d[1, 1] > 20), int(d[7, 7])
     (True, 0)
     """
-    ycc = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2YCrCb)
-    # The board fills most of the view, so its chroma is the median; a
-    # strided sample is enough and much cheaper than the full frame.
-    cr0, cb0 = channel_medians(ycc, (1, 2))
-    _, d_cr, d_cb = cv2.split(cv2.absdiff(ycc, (0.0, float(cr0), float(cb0), 0.0)))
-    # A median, not a mean: it quiets the sensor noise without spreading a saturated
-    # block's colour onto the board around it (a mean grows every such block by a pixel).
-    return cv2.medianBlur(cv2.add(d_cr, d_cb), 3)
+    _, cr, cb = luma_chroma(image_bgr)
+    return chroma_distance_planes(cr, cb)
 
 
-def chroma_mask(image_bgr: BgrImage, min_distance: float = MIN_CHROMA_DISTANCE) -> ObjectMask:
-    """True where the chroma is farther than min_distance from the board's.
+def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_DISTANCE) -> ObjectMask:
+    """True where the chroma (the Cr, Cb planes of `luma_chroma`) is farther than min_distance
+    from the board's.
 
     A fixed distance, not Otsu's split of the distances: with saturated and
     pale blocks in view, Otsu separates the two kinds of colour and loses the
     pale blocks again.
     """
-    return chroma_distance(image_bgr) > min_distance
-
-
-def color_object_mask(
-    image_bgr: BgrImage, gray_mask: ObjectMask, min_distance: float = MIN_CHROMA_DISTANCE
-) -> ObjectMask:
-    """The grey threshold's objects plus the pixels of distinct colour."""
-    return gray_mask | chroma_mask(image_bgr, min_distance)
+    return chroma_distance_planes(cr, cb) > min_distance

@@ -81,7 +81,12 @@ def label_components(mask: ObjectMask, engine: Engine = "opencv") -> Components:
 
 
 def label_opencv(mask: ObjectMask) -> Components:
-    """`cv2.connectedComponentsWithStats` with connectivity 4.
+    """`cv2.connectedComponents` with connectivity 4, and the statistics from the object pixels.
+
+    OpenCV's connectedComponentsWithStats visits every pixel of the frame twice
+    to sum its moments; the objects are a small part of a table's frame, so the
+    statistics are summed here over their pixels only (np.bincount), which is
+    the same numbers (integer sums, exact in float64) for less than half the time.
 
     >>> label_opencv(np.array([[1, 0, 1]], bool)).count
     2
@@ -89,16 +94,40 @@ def label_opencv(mask: ObjectMask) -> Components:
     rows, cols = mask.shape
     if rows == 0 or cols == 0:
         return _empty(mask.shape)
-    n, labels, stats, centroids = cv2.connectedComponentsWithStats(
-        np.ascontiguousarray(mask).view(np.uint8), connectivity=4, ltype=cv2.CV_32S
-    )
-    stats = stats[1:]
-    # (top, left, top + height - 1, left + width - 1): inclusive (r0, c0, r1, c1).
-    bbox = stats[:, _TOP_LEFT_TOP_LEFT]
-    bbox[:, 2:] += stats[:, _HEIGHT_WIDTH] - 1
-    # OpenCV gives centroids as (x, y) = (col, row).
-    centroid_rc = np.ascontiguousarray(centroids[1:, ::-1], dtype=np.float64)
-    return Components(labels, stats[:, cv2.CC_STAT_AREA].astype(np.int64), centroid_rc, bbox)
+    mask8 = np.ascontiguousarray(mask).view(np.uint8)
+    n, labels = cv2.connectedComponents(mask8, connectivity=4, ltype=cv2.CV_32S)
+    return Components(labels, *component_stats(labels, n - 1, mask8))
+
+
+def component_stats(
+    labels: LabelImage, count: int, mask8: NDArray[np.uint8]
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int32]]:
+    """(area_px, centroid_rc, bbox_rc) of labels 1..count, summed over the mask's pixels.
+
+    >>> lab = np.array([[1, 1, 0], [0, 0, 2]], np.int32)
+    >>> a, c, b = component_stats(lab, 2, (lab > 0).view(np.uint8))
+    >>> a.tolist(), c.tolist(), b.tolist()
+    ([2, 1], [[0.0, 0.5], [1.0, 2.0]], [[0, 0, 0, 1], [1, 2, 1, 2]])
+    """
+    points = cv2.findNonZero(mask8)  # (x, y) = (col, row) of each pixel, in raster order
+    if points is None:
+        return np.zeros(0, np.int64), np.zeros((0, 2), np.float64), np.zeros((0, 4), np.int32)
+    points = points.reshape(-1, 2)
+    col, row = points[:, 0], points[:, 1]
+    index = labels[row, col] - 1
+    area = np.bincount(index, minlength=count)
+    centroid = np.empty((count, 2), np.float64)
+    if count:
+        centroid[:, 0] = np.bincount(index, weights=row, minlength=count) / area
+        centroid[:, 1] = np.bincount(index, weights=col, minlength=count) / area
+    # Contiguous int32 columns of the same type as the values: ufunc.at's fast path.
+    r0, c0 = np.full(count, np.iinfo(np.int32).max, np.int32), np.full(count, np.iinfo(np.int32).max, np.int32)
+    r1, c1 = np.full(count, -1, np.int32), np.full(count, -1, np.int32)
+    np.minimum.at(r0, index, row)
+    np.minimum.at(c0, index, col)
+    np.maximum.at(r1, index, row)
+    np.maximum.at(c1, index, col)
+    return area.astype(np.int64), centroid, np.stack([r0, c0, r1, c1], axis=1)
 
 
 @dataclass(frozen=True, eq=False)

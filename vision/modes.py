@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import difference_mask
-from vision.color_mode import color_object_mask
+from vision.color_mode import chroma_mask
 from vision.params import VisionParams
 from vision.threshold import (
     BgrImage,
@@ -48,12 +48,14 @@ def object_mask_for(
     gray_roi: GrayImage,
     hist: NDArray[np.int64],
     offset_rc: tuple[int, int],
+    chroma: tuple[GrayImage, GrayImage] | None = None,
 ) -> tuple[int | None, ObjectMask]:
     """(grey threshold or None, object mask) of the searched area in the params' mode.
 
     The threshold is the global one (Otsu's, or fixed by hand) in the otsu mode,
     None in the others (their mask is not one grey level's split).
-    `offset_rc` is the area's top-left corner in the frame (for the background).
+    `offset_rc` is the area's top-left corner in the frame (for the background);
+    `chroma`, the area's Cr and Cb planes (vision.color_mode.luma_chroma) for colour mode.
     """
     threshold: int | None = None
     if params.threshold_mode == "adaptive":
@@ -66,6 +68,6 @@ def object_mask_for(
     else:
         threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
         mask = object_mask(gray_roi, threshold)
-    if params.color_mode and color_roi.ndim == 3:
-        mask = color_object_mask(np.ascontiguousarray(color_roi), mask, params.min_chroma_distance)
+    if params.color_mode and chroma is not None:
+        mask = mask | chroma_mask(*chroma, params.min_chroma_distance)
     return threshold, mask

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from vision.blocks import fill_glare, select_blocks
 from vision.calibration.intrinsics import undistort
+from vision.color_mode import luma_chroma
 from vision.colors import ColorMemory, assign_colors
 from vision.labeling import Components, label_components
 from vision.modes import object_mask_for
@@ -261,11 +262,18 @@ def analyze(
         image = undistort(image, params.undistort)
     if params.background is not None:
         params.background.check_fits(image.shape)
-    gray = to_grayscale(image)
+    chroma = None
+    if params.color_mode and image.ndim == 3:
+        # One conversion for both: its luma is the grey image (within a level of to_grayscale).
+        gray, cr, cb = luma_chroma(image)
+    else:
+        gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
+    if params.color_mode and image.ndim == 3:
+        chroma = (_crop(cr, roi), _crop(cb, roi))
     gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
     hist = gray_histogram(gray_roi)
-    threshold, mask_roi = object_mask_for(params, color_roi, gray_roi, hist, roi[:2])
+    threshold, mask_roi = object_mask_for(params, color_roi, gray_roi, hist, roi[:2], chroma)
     components = (label_components(np.ascontiguousarray(mask_roi), params.engine)
                   if params.objects == "any" else None)
     color = image if image.ndim == 3 else to_bgr(image)
