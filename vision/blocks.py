@@ -52,11 +52,12 @@ from vision.objects import (
     SHADOW,
     TOO_BIG,
     TOO_SMALL,
+    UNMEASURED,
     DroppedObject,
     Shape,
     dropped_component,
 )
-from vision.shape import measure_shape
+from vision.shape import mean_bgr, measure_shape
 from vision.threshold import BgrImage, GrayImage, ObjectMask
 
 # A highlight: a pixel this bright (grey level) is glare, not table, where it lies within
@@ -73,6 +74,10 @@ SIZE_RANGE = (0.5, 2.0)
 # Touching blocks are parted by an opening with a disc of this fraction of a block's edge
 # as its radius: the neck between two blocks, or a shadow's crescent, is thinner than that.
 SPLIT_RADIUS_FRACTION = 0.25
+# A component filling this much of its upright box, of at most this aspect, has a block's
+# shape without measuring its rotated rectangle (see _upright_square).
+UPRIGHT_FILL = 0.85
+UPRIGHT_ASPECT = 1.3
 # ...and where the neck is wider, by their cores: the pixels at least this fraction of the
 # largest distance to the outside (two blocks' centres, not their neck).
 CORE_FRACTION = 0.7
@@ -182,7 +187,8 @@ def select_blocks(
     clean = [i for i in candidates.tolist() if reasons[i] is None]
     if clean:
         table = table or Background.dominant(frame)
-        means = np.array([shapes[i].mean_bgr for i in clean], np.float64).reshape(-1, 1, 3)
+        means = np.array([shapes[i].mean_bgr if i in shapes else mean_bgr(components, i, frame)
+                          for i in clean], np.float64).reshape(-1, 1, 3)
         shadow_like = shadow_pixels(np.clip(np.round(means), 0, 255).astype(np.uint8), table.color_bgr)
         suspects = [i for i, dark in zip(clean, shadow_like[:, 0].tolist(), strict=True) if dark]
     else:
@@ -206,10 +212,26 @@ def select_blocks(
                                        block_area, known=_unchanged(shapes, changed))
     kept = [i for i in candidates.tolist() if reasons[i] is None]
     keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
-    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes[i])
+    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes.get(i, UNMEASURED))
                 for i in candidates.tolist() if reasons[i] is not None]
-    return BlockSelection(components, keep, tuple(shapes[i] for i in keep.tolist()),
+    return BlockSelection(components, keep, tuple(shapes.get(i, UNMEASURED) for i in keep.tolist()),
                           tuple(rejected + shadows), block_area)
+
+
+def _upright_square(components: Components, index: int, rows: int, cols: int) -> bool:
+    """Whether a component fills most of its (upright) bounding box, near square, off the edge.
+
+    Such a component passes the shape tests without its rotated rectangle being
+    found: that rectangle is no larger than the box (so it is filled at least as
+    well) and, at UPRIGHT_FILL and UPRIGHT_ASPECT, no rectangle longer than
+    MAX_ASPECT_RATIO fits a box that it fills so well at any turn.
+    """
+    r0, c0, r1, c1 = components.bbox_rc[index].tolist()
+    if r0 == 0 or c0 == 0 or r1 == rows - 1 or c1 == cols - 1:
+        return False
+    h, w = r1 - r0 + 1, c1 - c0 + 1
+    return (components.area_px[index] >= UPRIGHT_FILL * h * w
+            and max(h, w) <= UPRIGHT_ASPECT * min(h, w))
 
 
 def _unchanged(shapes: dict[int, Shape], changed: set[int]) -> dict[int, Shape]:
@@ -222,11 +244,19 @@ def _classify(
     max_area_px: int | None, block_edge_px: float | None, block_area: float | None = None,
     known: dict[int, Shape] | None = None,
 ) -> tuple[dict[int, Shape], dict[int, str | None], float | None]:
-    """Each candidate's shape (`known` ones are not measured again) and reason to drop it (None:
-    a block), and the typical block's area."""
+    """Each candidate's shape (`known` ones are not measured again; one that fills most of a
+    near-square upright box is a block's shape without measuring: its `Shape` is measured
+    when asked for), its reason to drop it (None: a block), and the typical block's area."""
     known = known or {}
-    shapes = {i: known.get(i) or measure_shape(components, i, frame) for i in candidates.tolist()}
-    reasons = {i: _shape_reason(s) for i, s in shapes.items()}
+    shapes: dict[int, Shape] = {}
+    reasons: dict[int, str | None] = {}
+    rows, cols = components.labels.shape
+    for i in candidates.tolist():
+        if i not in known and _upright_square(components, i, rows, cols):
+            reasons[i] = None
+            continue
+        shapes[i] = known.get(i) or measure_shape(components, i, frame)
+        reasons[i] = _shape_reason(shapes[i])
     if block_area is None:
         block_area = _block_area_px(components, reasons, block_edge_px)
     low = SIZE_RANGE[0] * block_area if block_area else 0.0

@@ -50,14 +50,27 @@ def measure_shape(components: Components, index: int, image_bgr: BgrImage) -> Sh
     long_px, short_px = max(w, h) + 1.0, min(w, h) + 1.0
     area = float(components.area_px[index])
     fill = min(1.0, area / (long_px * short_px))
-    mean = cv2.mean(np.ascontiguousarray(image_bgr[r0 : r1 + 1, c0 : c1 + 1]), mask=pixels)
+    mean = _mean(image_bgr, (r0, c0, r1, c1), pixels)
     return Shape(
         fill_ratio=round(fill, 6),
         aspect_ratio=round(long_px / short_px, 6),
         angle_deg=_long_side_angle_deg(cv2.boxPoints(rect)),
         touches_edge=r0 == 0 or c0 == 0 or r1 == rows - 1 or c1 == cols - 1,
-        mean_bgr=(float(mean[0]), float(mean[1]), float(mean[2])),
+        mean_bgr=mean,
     )
+
+
+def mean_bgr(components: Components, index: int, image_bgr: BgrImage) -> tuple[float, float, float]:
+    """The mean colour of component `index` (label - 1) in `image_bgr` (the searched area)."""
+    r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[index])
+    pixels = (components.labels[r0 : r1 + 1, c0 : c1 + 1] == index + 1).view(np.uint8)
+    return _mean(image_bgr, (r0, c0, r1, c1), pixels)
+
+
+def _mean(image_bgr: BgrImage, box: tuple[int, int, int, int], pixels: NDArray[np.uint8]):
+    r0, c0, r1, c1 = box
+    mean = cv2.mean(np.ascontiguousarray(image_bgr[r0 : r1 + 1, c0 : c1 + 1]), mask=pixels)
+    return (float(mean[0]), float(mean[1]), float(mean[2]))
 
 
 def measure_shapes(
