@@ -102,32 +102,56 @@ def label_opencv(mask: ObjectMask) -> Components:
 def component_stats(
     labels: LabelImage, count: int, mask8: NDArray[np.uint8]
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int32]]:
-    """(area_px, centroid_rc, bbox_rc) of labels 1..count, summed over the mask's pixels.
+    """(area_px, centroid_rc, bbox_rc) of labels 1..count, summed over the mask's horizontal runs.
+
+    A run of object pixels has one label, so the sums over a few thousand runs
+    (its length, its row times its length, its middle column times its length)
+    give the same numbers as sums over every pixel: integers and halves, exact
+    in float64.
 
     >>> lab = np.array([[1, 1, 0], [0, 0, 2]], np.int32)
     >>> a, c, b = component_stats(lab, 2, (lab > 0).view(np.uint8))
     >>> a.tolist(), c.tolist(), b.tolist()
     ([2, 1], [[0.0, 0.5], [1.0, 2.0]], [[0, 0, 0, 1], [1, 2, 1, 2]])
     """
-    points = cv2.findNonZero(mask8)  # (x, y) = (col, row) of each pixel, in raster order
-    if points is None:
+    row, start, end = opencv_runs(mask8)
+    if not row.size:
         return np.zeros(0, np.int64), np.zeros((0, 2), np.float64), np.zeros((0, 4), np.int32)
-    points = points.reshape(-1, 2)
-    col, row = points[:, 0], points[:, 1]
-    index = labels[row, col] - 1
-    area = np.bincount(index, minlength=count)
+    index = labels[row, start] - 1
+    length = (end - start).astype(np.float64)
+    area = np.bincount(index, weights=length, minlength=count)
     centroid = np.empty((count, 2), np.float64)
-    if count:
-        centroid[:, 0] = np.bincount(index, weights=row, minlength=count) / area
-        centroid[:, 1] = np.bincount(index, weights=col, minlength=count) / area
-    # Contiguous int32 columns of the same type as the values: ufunc.at's fast path.
-    r0, c0 = np.full(count, np.iinfo(np.int32).max, np.int32), np.full(count, np.iinfo(np.int32).max, np.int32)
+    centroid[:, 0] = np.bincount(index, weights=row * length, minlength=count) / area
+    centroid[:, 1] = np.bincount(index, weights=(start + end - 1) * length, minlength=count) / (2 * area)
+    # Contiguous int32 arrays of the values' type: ufunc.at's fast path.
+    big = np.iinfo(np.int32).max
+    r0, c0 = np.full(count, big, np.int32), np.full(count, big, np.int32)
     r1, c1 = np.full(count, -1, np.int32), np.full(count, -1, np.int32)
     np.minimum.at(r0, index, row)
-    np.minimum.at(c0, index, col)
+    np.minimum.at(c0, index, start)
     np.maximum.at(r1, index, row)
-    np.maximum.at(c1, index, col)
+    np.maximum.at(c1, index, end - 1)
     return area.astype(np.int64), centroid, np.stack([r0, c0, r1, c1], axis=1)
+
+
+def opencv_runs(mask8: NDArray[np.uint8]) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
+    """(row, start_col, end_col) of each horizontal run of non-zero pixels, raster order, end exclusive.
+
+    Where a pixel differs from its left neighbour (a zero column padded on each
+    side) a run starts or ends; OpenCV finds those few points in raster order,
+    starts and ends alternating along each row.
+
+    >>> opencv_runs(np.array([[0, 1, 1, 0, 1], [1, 1, 1, 1, 1]], np.uint8))
+    (array([0, 0, 1], dtype=int32), array([1, 4, 0], dtype=int32), array([3, 5, 5], dtype=int32))
+    """
+    padded = cv2.copyMakeBorder(mask8, 0, 0, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    edges = cv2.compare(padded[:, 1:], padded[:, :-1], cv2.CMP_NE)
+    points = cv2.findNonZero(edges)
+    if points is None:
+        empty = np.zeros(0, np.int32)
+        return empty, empty, empty
+    points = points.reshape(-1, 2)
+    return points[0::2, 1], points[0::2, 0], points[1::2, 0]
 
 
 @dataclass(frozen=True, eq=False)

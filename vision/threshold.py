@@ -72,7 +72,7 @@ def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
     return hist.ravel().astype(np.int64)
 
 
-def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int = 6000) -> tuple[int, ...]:
+def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int = 2000) -> tuple[int, ...]:
     """The median of each chosen channel of a uint8 image, over a strided sample of about `samples` pixels.
 
     From each channel's histogram (OpenCV's calcHist, no sort): the level where
