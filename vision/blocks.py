@@ -57,8 +57,8 @@ from vision.objects import (
     Shape,
     dropped_component,
 )
-from vision.shape import mean_bgr, measure_shape
-from vision.threshold import BgrImage, GrayImage, ObjectMask
+from vision.shape import measure_shape
+from vision.threshold import BgrImage, GrayImage, ObjectMask, as_mask
 
 # A highlight: a pixel this bright (grey level) is glare, not table, where it lies within
 # GLARE_CLOSE_PX of object pixels on both sides.
@@ -100,20 +100,24 @@ class BlockSelection:
     block_area_px: float | None  # the typical block's area the size range was taken from
 
 
-def fill_glare(mask: ObjectMask, gray: GrayImage) -> ObjectMask:
+def fill_glare(mask: ObjectMask, gray: GrayImage, histogram: NDArray[np.integer] | None = None) -> ObjectMask:
     """The mask with the glare pixels that lie between object pixels added.
+
+    `histogram`, the grey image's if known, tells at no cost that there is no glare.
 
     >>> m = np.zeros((5, 9), bool); m[1:4, 1:4] = m[1:4, 5:8] = True
     >>> g = np.full((5, 9), 200, np.uint8); g[:, 4] = 255  # a highlight down the middle
     >>> fill_glare(m, g)[2].astype(int).tolist()
     [0, 1, 1, 1, 1, 1, 1, 1, 0]
     """
+    if histogram is not None and not histogram[GLARE_LEVEL:].any():
+        return mask
     glare = cv2.compare(gray, GLARE_LEVEL, cv2.CMP_GE)
     if not cv2.countNonZero(glare):
         return mask
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (GLARE_CLOSE_PX, GLARE_CLOSE_PX))
     closed = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, kernel)
-    return mask | (closed.view(np.bool_) & glare.view(np.bool_))
+    return mask | (closed.view(np.bool_) & as_mask(glare))
 
 
 def _table_under(background: Background, offset_rc: tuple[int, int], box: tuple[int, int, int, int]):
@@ -187,7 +191,9 @@ def select_blocks(
     clean = [i for i in candidates.tolist() if reasons[i] is None]
     if clean:
         table = table or Background.dominant(frame)
-        means = np.array([shapes[i].mean_bgr if i in shapes else mean_bgr(components, i, frame)
+        # An unmeasured one fills most of its box: the box's mean colour is near enough for
+        # this first look (a suspect is then tested pixel by pixel).
+        means = np.array([shapes[i].mean_bgr if i in shapes else _box_mean(components, i, frame)
                           for i in clean], np.float64).reshape(-1, 1, 3)
         shadow_like = shadow_pixels(np.clip(np.round(means), 0, 255).astype(np.uint8), table.color_bgr)
         suspects = [i for i, dark in zip(clean, shadow_like[:, 0].tolist(), strict=True) if dark]
@@ -216,6 +222,11 @@ def select_blocks(
                 for i in candidates.tolist() if reasons[i] is not None]
     return BlockSelection(components, keep, tuple(shapes.get(i, UNMEASURED) for i in keep.tolist()),
                           tuple(rejected + shadows), block_area)
+
+
+def _box_mean(components: Components, index: int, frame: BgrImage) -> tuple[float, ...]:
+    r0, c0, r1, c1 = components.bbox_rc[index].tolist()
+    return cv2.mean(frame[r0 : r1 + 1, c0 : c1 + 1])[:3]
 
 
 def _upright_square(components: Components, index: int, rows: int, cols: int) -> bool:

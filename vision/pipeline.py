@@ -323,7 +323,7 @@ def _finish(
     color_roi = np.ascontiguousarray(_crop(color, roi))
     auto = params.min_area_px is None
     if components is None:  # the blocks preset: glare first, then the labeling it starts from
-        filled = fill_glare(source_mask, _crop(gray, roi))
+        filled = fill_glare(source_mask, _crop(gray, roi), hist)
         components = filled_components = label_components(np.ascontiguousarray(filled), params.engine)
     min_area = (
         auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))

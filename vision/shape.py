@@ -60,13 +60,6 @@ def measure_shape(components: Components, index: int, image_bgr: BgrImage) -> Sh
     )
 
 
-def mean_bgr(components: Components, index: int, image_bgr: BgrImage) -> tuple[float, float, float]:
-    """The mean colour of component `index` (label - 1) in `image_bgr` (the searched area)."""
-    r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[index])
-    pixels = (components.labels[r0 : r1 + 1, c0 : c1 + 1] == index + 1).view(np.uint8)
-    return _mean(image_bgr, (r0, c0, r1, c1), pixels)
-
-
 def _mean(image_bgr: BgrImage, box: tuple[int, int, int, int], pixels: NDArray[np.uint8]):
     r0, c0, r1, c1 = box
     mean = cv2.mean(np.ascontiguousarray(image_bgr[r0 : r1 + 1, c0 : c1 + 1]), mask=pixels)
