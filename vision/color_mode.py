@@ -54,10 +54,13 @@ def chroma_distance_planes(cr: GrayImage, cb: GrayImage) -> NDArray[np.uint8]:
     # The board fills most of the view, so its chroma is the median (of a strided sample).
     (cr0,) = channel_medians(cr[:, :, None], (0,))
     (cb0,) = channel_medians(cb[:, :, None], (0,))
-    distance = cv2.add(cv2.absdiff(cr, cr0), cv2.absdiff(cb, cb0))
+    # Two buffers for the five steps: a live camera pays for every new frame-sized array.
+    distance = cv2.absdiff(cr, cr0)
+    other = cv2.absdiff(cb, cb0)
+    cv2.add(distance, other, dst=distance)
     # A median, not a mean: it quiets the sensor noise without spreading a saturated
     # block's colour onto the board around it (a mean grows every such block by a pixel).
-    return cv2.medianBlur(distance, 3)
+    return cv2.medianBlur(distance, 3, dst=other)
 
 
 def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
@@ -79,4 +82,6 @@ def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_D
     pale blocks in view, Otsu separates the two kinds of colour and loses the
     pale blocks again.
     """
-    return chroma_distance_planes(cr, cb) > min_distance
+    distance = chroma_distance_planes(cr, cb)
+    # 1 where farther (bytes 0 and 1: a boolean mask as it is), in the distance's own buffer.
+    return cv2.threshold(distance, min_distance, 1, cv2.THRESH_BINARY, dst=distance)[1].view(np.bool_)

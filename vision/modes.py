@@ -69,5 +69,6 @@ def object_mask_for(
         threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
         mask = object_mask(gray_roi, threshold)
     if params.color_mode and chroma is not None:
-        mask = mask | chroma_mask(*chroma, params.min_chroma_distance)
+        coloured = chroma_mask(*chroma, params.min_chroma_distance)
+        mask = np.bitwise_or(mask, coloured, out=coloured)
     return threshold, mask
