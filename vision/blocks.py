@@ -141,9 +141,13 @@ def _remove_shadows(
     for i in candidates.tolist():
         r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
         pixels = components.labels[r0 : r1 + 1, c0 : c1 + 1] == i + 1
-        box = (r0, c0, r1, c1)
-        shadow = pixels & shadow_pixels(frame[r0 : r1 + 1, c0 : c1 + 1],
-                                        _table_under(background, offset_rc, box))
+        table = _table_under(background, offset_rc, (r0, c0, r1, c1))
+        # The component's own pixels only, as an N x 1 image: a shadow's box is mostly not it.
+        colours = frame[r0 : r1 + 1, c0 : c1 + 1][pixels][:, None, :]
+        if isinstance(table, np.ndarray):
+            table = table[pixels][:, None, :]
+        shadow = np.zeros_like(pixels)
+        shadow[pixels] = shadow_pixels(colours, table)[:, 0]
         count = int(shadow.sum())
         if not count:
             continue
@@ -185,24 +189,20 @@ def select_blocks(
     """
     candidates = np.flatnonzero(components.area_px >= min_area_px)
     shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px, block_edge_px)
-    # Only a component that is not a clean block, or has the table's colour, darker, can
-    # hold a shadow: a clean coloured block is left alone (and costs nothing more).
-    table = background
-    clean = [i for i in candidates.tolist() if reasons[i] is None]
-    if clean:
-        table = table or Background.dominant(frame)
-        # An unmeasured one fills most of its box: the box's mean colour is near enough for
-        # this first look (a suspect is then tested pixel by pixel).
+    # A shadow, alone or holding a block, has the table's colour, darker, on the whole
+    # (its mean); one much bigger than a block may hold a shadow whatever its mean. Only
+    # those are tested pixel by pixel: a block, a cable or a hole costs nothing more.
+    suspects: list[int] = []
+    if candidates.size:
+        table = background or Background.dominant(frame)
+        # An unmeasured one fills most of its box: the box's mean colour is near enough here.
         means = np.array([shapes[i].mean_bgr if i in shapes else _box_mean(components, i, frame)
-                          for i in clean], np.float64).reshape(-1, 1, 3)
+                          for i in candidates.tolist()], np.float64).reshape(-1, 1, 3)
         shadow_like = shadow_pixels(np.clip(np.round(means), 0, 255).astype(np.uint8), table.color_bgr)
-        suspects = [i for i, dark in zip(clean, shadow_like[:, 0].tolist(), strict=True) if dark]
-    else:
-        suspects = []
-    suspects += [i for i in candidates.tolist() if reasons[i] is not None]
+        suspects = [i for i, dark in zip(candidates.tolist(), shadow_like[:, 0].tolist(), strict=True)
+                    if dark or reasons[i] == TOO_BIG]
     shadows: list[DroppedObject] = []
     if suspects:
-        table = table or background or Background.dominant(frame)
         kept, shadows = _remove_shadows(frame, components, np.array(suspects, np.int64), table,
                                         min_area_px, offset_rc)
         if kept:
@@ -210,7 +210,7 @@ def select_blocks(
             candidates = np.flatnonzero(components.area_px >= min_area_px)
             shapes, reasons, block_area = _classify(components, candidates, frame, max_area_px,
                                                     block_edge_px, known=_unchanged(shapes, changed))
-    split = _split_touching(components, candidates, reasons, block_area, min_area_px)
+    split = _split_touching(components, candidates, reasons, block_area, min_area_px, shapes)
     if split:  # touching blocks (or a block and a thin shadow) came apart
         components, changed = replace_components(components, split)
         candidates = np.flatnonzero(components.area_px >= min_area_px)
@@ -282,8 +282,8 @@ def _classify(
 
 
 def _split_touching(
-    components: Components, candidates: NDArray[np.int64],
-    reasons: dict[int, str | None], block_area: float | None, min_area_px: int,
+    components: Components, candidates: NDArray[np.int64], reasons: dict[int, str | None],
+    block_area: float | None, min_area_px: int, shapes: dict[int, Shape] | None = None,
 ) -> dict[int, ObjectMask]:
     """Touching blocks parted: each component dropped for its shape or size is
     opened with a disc a quarter of a block's edge across its radius, which cuts the narrow
@@ -303,6 +303,8 @@ def _split_touching(
         on_edge_cluster = reasons[i] == ON_EDGE and components.area_px[i] > SIZE_RANGE[1] * block_area
         if reasons[i] not in (TOO_BIG, ELONGATED, HOLLOW) and not on_edge_cluster:
             continue
+        if shapes and i in shapes and _thickness_px(components.area_px[i], shapes[i]) < 2 * radius:
+            continue  # thinner than the disc (a cable): the opening would leave nothing
         r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
         # A margin of the disc's radius: the opening must not see the crop's border as background.
         pr0, pc0 = max(r0 - radius, 0), max(c0 - radius, 0)
@@ -316,6 +318,16 @@ def _split_touching(
             continue
         out[i] = opened.view(np.bool_)[r0 - pr0 : r1 - pr0 + 1, c0 - pc0 : c1 - pc0 + 1]
     return out
+
+
+def _thickness_px(area_px: int, shape: Shape) -> float:
+    """A component's mean thickness: its area over its rotated rectangle's long side.
+
+    >>> _thickness_px(400, Shape(1.0, 4.0, 0.0, False, (0.0, 0.0, 0.0)))  # a 40 x 10 bar
+    10.0
+    """
+    long_px = np.sqrt(area_px / shape.fill_ratio * shape.aspect_ratio)
+    return float(area_px / long_px)
 
 
 def _part_wide_necks(pixels: NDArray[np.uint8]) -> NDArray[np.uint8]:
