@@ -141,8 +141,9 @@ DIFFERENCE_LEVELS = 24
 SHADOW_MAX_CHROMA = 0.03
 # ...and its brightness, over the table's, in this range: darker than the table (a
 # tenth less is not yet in the dark class) and not as dark as a black block (about
-# 0.2 of a white board), which a shadow under a lamp never is.
-SHADOW_RATIO_RANGE = (0.24, 0.9)
+# 0.2 of a white board, 0.25 with its peg and edges), which a shadow under a lamp with
+# the room's light around it never is.
+SHADOW_RATIO_RANGE = (0.3, 0.9)
 
 
 def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage,

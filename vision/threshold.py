@@ -75,20 +75,20 @@ def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
 def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int = 2000) -> tuple[int, ...]:
     """The median of each chosen channel of a uint8 image, over a strided sample of about `samples` pixels.
 
-    From each channel's histogram (OpenCV's calcHist, no sort): the level where
-    the running count first reaches half. What covers most of a view (the board
-    under the blocks) is its median.
+    From each channel's histogram (a bincount of the sample, no sort): the level
+    where the running count first reaches half. What covers most of a view (the
+    board under the blocks) is its median.
 
     >>> img = np.full((50, 50, 3), 240, np.uint8); img[:10, :10] = (20, 30, 40)
     >>> channel_medians(img, (0, 2))
     (240, 240)
     """
     step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / samples)))
-    sample = np.ascontiguousarray(image[::step, ::step])
+    sample = image[::step, ::step]
     half = (sample.shape[0] * sample.shape[1] + 1) // 2
     out = []
     for channel in channels:
-        hist = cv2.calcHist([sample], [channel], None, [256], [0, 256]).ravel()
+        hist = np.bincount(sample[:, :, channel].ravel(), minlength=256)
         out.append(int(np.searchsorted(np.cumsum(hist), half)))
     return tuple(out)
 
