@@ -141,23 +141,21 @@ def _remove_shadows(
     for i in candidates.tolist():
         r0, c0, r1, c1 = (int(v) for v in components.bbox_rc[i])
         pixels = components.labels[r0 : r1 + 1, c0 : c1 + 1] == i + 1
-        table = _table_under(background, offset_rc, (r0, c0, r1, c1))
-        # The component's own pixels only, as an N x 1 image: a shadow's box is mostly not it.
-        colours = frame[r0 : r1 + 1, c0 : c1 + 1][pixels][:, None, :]
-        if isinstance(table, np.ndarray):
-            table = table[pixels][:, None, :]
-        shadow = np.zeros_like(pixels)
-        shadow[pixels] = shadow_pixels(colours, table)[:, 0]
-        count = int(shadow.sum())
+        shadow = pixels & shadow_pixels(frame[r0 : r1 + 1, c0 : c1 + 1],
+                                        _table_under(background, offset_rc, (r0, c0, r1, c1)))
+        shadow8 = shadow.view(np.uint8)
+        count = cv2.countNonZero(shadow8)
         if not count:
             continue
         kept[i] = pixels & ~shadow
         if count >= min_area_px:
-            rows, cols = np.nonzero(shadow)
+            moments = cv2.moments(shadow8, binaryImage=True)
+            left, top, width, height = cv2.boundingRect(shadow8)
             shadows.append(DroppedObject(
-                0, 0, count, (float(rows.mean()) + r0 + dr, float(cols.mean()) + c0 + dc),
-                (int(rows.min()) + r0 + dr, int(cols.min()) + c0 + dc,
-                 int(rows.max()) + r0 + dr, int(cols.max()) + c0 + dc), SHADOW))
+                0, 0, count,
+                (moments["m01"] / moments["m00"] + r0 + dr, moments["m10"] / moments["m00"] + c0 + dc),
+                (top + r0 + dr, left + c0 + dc, top + height - 1 + r0 + dr, left + width - 1 + c0 + dc),
+                SHADOW))
     return kept, shadows
 
 

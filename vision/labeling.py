@@ -345,51 +345,52 @@ def replace_components(
     [[0, 0, 0, 0, 1]]
     """
     labels = components.labels.copy()
-    area = components.area_px.tolist()
-    centroid = components.centroid_rc.tolist()
-    bbox = components.bbox_rc.tolist()
+    area, centroid, bbox = [components.area_px.copy()], [components.centroid_rc.copy()], [components.bbox_rc.copy()]
+    count = components.count  # components so far, with the new pieces appended
     changed: set[int] = set()
     emptied: list[int] = []
     for i, kept in kept_pixels.items():
-        r0, c0, r1, c1 = bbox[i]
+        r0, c0, r1, c1 = components.bbox_rc[i].tolist()
         region = labels[r0 : r1 + 1, c0 : c1 + 1]
         n, pieces, stats, centres = cv2.connectedComponentsWithStats(
             np.ascontiguousarray(kept).view(np.uint8), connectivity=4, ltype=cv2.CV_32S)
+        old = region == i + 1
         if n == 1:
-            region[region == i + 1] = 0
+            region[old] = 0
             emptied.append(i)
             continue
-        # Piece k's new label, for all pieces in one pass over the box.
-        new_labels = np.array([0, i + 1, *range(len(area) + 1, len(area) + n - 1)], np.int32)
-        old = region == i + 1
-        region[old] = new_labels[pieces[old]]
-        for k in range(1, n):
-            index = int(new_labels[k]) - 1
-            if index == len(area):
-                area.append(0)
-                centroid.append([0.0, 0.0])
-                bbox.append([0, 0, 0, 0])
-            top, left = int(stats[k, cv2.CC_STAT_TOP]), int(stats[k, cv2.CC_STAT_LEFT])
-            area[index] = int(stats[k, cv2.CC_STAT_AREA])
-            centroid[index] = [float(centres[k, 1]) + r0, float(centres[k, 0]) + c0]
-            bbox[index] = [top + r0, left + c0, top + r0 + int(stats[k, cv2.CC_STAT_HEIGHT]) - 1,
-                           left + c0 + int(stats[k, cv2.CC_STAT_WIDTH]) - 1]
-            changed.add(index)
+        # Piece k's new label, for all pieces in one pass over the box: the first keeps i + 1.
+        new_labels = np.array([0, i + 1, *range(count + 1, count + n - 1)], np.int32)
+        np.copyto(region, new_labels[pieces], where=old)
+        top, left = stats[1:, cv2.CC_STAT_TOP] + r0, stats[1:, cv2.CC_STAT_LEFT] + c0
+        boxes = np.stack([top, left, top + stats[1:, cv2.CC_STAT_HEIGHT] - 1,
+                          left + stats[1:, cv2.CC_STAT_WIDTH] - 1], axis=1).astype(np.int32)
+        centre_rc = centres[1:, ::-1] + (r0, c0)
+        areas = stats[1:, cv2.CC_STAT_AREA].astype(np.int64)
+        area[0][i], centroid[0][i], bbox[0][i] = areas[0], centre_rc[0], boxes[0]
+        area.append(areas[1:])
+        centroid.append(centre_rc[1:])
+        bbox.append(boxes[1:])
+        changed.update(new_labels[1:].tolist())
+        count += n - 2
+    area_px = np.concatenate(area)
+    centroid_rc = np.concatenate(centroid).reshape(-1, 2)
+    bbox_rc = np.concatenate(bbox).reshape(-1, 4)
+    changed = {label - 1 for label in changed}
     # Fill each emptied label with the last component (highest emptied first, so a moved
     # component is never one that is still to be removed).
+    keep = np.ones(area_px.size, bool)
+    last = area_px.size - 1
     for i in sorted(emptied, reverse=True):
-        last = len(area) - 1
+        while not keep[last]:
+            last -= 1
         changed.discard(last)
         if i != last:
-            r0, c0, r1, c1 = bbox[last]
-            region = labels[r0 : r1 + 1, c0 : c1 + 1]
+            lr0, lc0, lr1, lc1 = bbox_rc[last].tolist()
+            region = labels[lr0 : lr1 + 1, lc0 : lc1 + 1]
             region[region == last + 1] = i + 1
-            area[i], centroid[i], bbox[i] = area[last], centroid[last], bbox[last]
+            area_px[i], centroid_rc[i], bbox_rc[i] = area_px[last], centroid_rc[last], bbox_rc[last]
             changed.add(i)
-        del area[last], centroid[last], bbox[last]
-    return Components(
-        labels,
-        np.array(area, np.int64),
-        np.array(centroid, np.float64).reshape(-1, 2),
-        np.array(bbox, np.int32).reshape(-1, 4),
-    ), changed
+        keep[last] = False
+        last -= 1
+    return Components(labels, area_px[keep], centroid_rc[keep], bbox_rc[keep]    ), changed

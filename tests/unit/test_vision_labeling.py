@@ -171,3 +171,33 @@ def test_engines_and_walkthrough_agree_on_any_small_mask(mask):
     assert same_partition(a.labels, b.labels) and a.count == b.count
     assert np.array_equal(np.sort(a.area_px), np.sort(b.area_px))
     assert same_partition(labeling_walkthrough(mask).second_pass, a.labels)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_replace_components_equals_labeling_the_cut_mask_again(seed):
+    """Cutting pixels out of some components (emptying others) and labeling only their boxes
+    gives the same partition and statistics as labeling the whole cut mask again."""
+    from vision.labeling import replace_components
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((60, 80)) < 0.55
+    before = label_components(mask)
+    cut = mask.copy()
+    kept = {}
+    for i in rng.choice(before.count, size=min(8, before.count), replace=False).tolist():
+        r0, c0, r1, c1 = before.bbox_rc[i].tolist()
+        pixels = before.labels[r0 : r1 + 1, c0 : c1 + 1] == i + 1
+        keep = pixels & (rng.random(pixels.shape) < (0.0 if i % 3 == 0 else 0.6))
+        kept[i] = keep
+        cut[r0 : r1 + 1, c0 : c1 + 1] &= ~(pixels & ~keep)
+    after, changed = replace_components(before, kept)
+    again = label_components(cut)
+    assert same_partition(after.labels, again.labels)
+    # Same statistics, matched by each component's label at its first pixel.
+    order = [int(after.labels.ravel()[np.flatnonzero(again.labels.ravel() == k + 1)[0]]) - 1
+             for k in range(again.count)]
+    assert sorted(order) == list(range(after.count))
+    np.testing.assert_array_equal(after.area_px[order], again.area_px)
+    np.testing.assert_allclose(after.centroid_rc[order], again.centroid_rc)
+    np.testing.assert_array_equal(after.bbox_rc[order], again.bbox_rc)
+    assert changed <= set(range(after.count))
