@@ -133,10 +133,12 @@ def load_background(path: str | Path) -> Background:
     return Background.from_frame(load_image(path))
 
 
-# A pixel differs from the empty table when some channel is off by more than this
-# (8-bit levels): sensor noise of a few levels on both frames and JPEG's ringing stay
-# under it, a light pink block on a white board (about 40) is above it.
-DIFFERENCE_LEVELS = 24
+# A pixel differs from the empty table when some channel is off by more than a tenth of
+# the empty table's level there, and by at least this many levels: sensor noise of a few
+# levels on both frames stays under it, and a light pink block on a white board (about
+# 38 levels off in full light, 21 where the lamp leaves half the light) is above it.
+DIFFERENCE_FRACTION = 0.1
+DIFFERENCE_LEVELS = 12
 # A shadow keeps the table's chromaticity, (b, g, r) / (b + g + r), within this...
 SHADOW_MAX_CHROMA = 0.03
 # ...and its brightness, over the table's, in this range: darker than the table (a
@@ -146,9 +148,10 @@ SHADOW_MAX_CHROMA = 0.03
 SHADOW_RATIO_RANGE = (0.3, 0.9)
 
 
-def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage,
-                    levels: int = DIFFERENCE_LEVELS) -> NDArray[np.bool_]:
-    """True where the frame differs from the empty table's frame in some channel by more than `levels`.
+def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage) -> NDArray[np.bool_]:
+    """True where the frame differs from the empty table's frame in some channel by more than
+    DIFFERENCE_FRACTION of the table's level (DIFFERENCE_LEVELS at least): a dim corner's
+    smaller differences count as much as a lit one's.
 
     >>> empty = np.full((3, 4, 3), 200, np.uint8); frame = empty.copy(); frame[1, 2] = (200, 150, 200)
     >>> difference_mask(frame, empty).astype(int).tolist()
@@ -159,9 +162,12 @@ def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage,
         raise VisionError(f"the empty table's frame is {empty_bgr.shape[1]}x{empty_bgr.shape[0]} "
                           f"pixels, this one {frame_bgr.shape[1]}x{frame_bgr.shape[0]}")
     diff = cv2.absdiff(frame_bgr, empty_bgr)
-    # The largest channel difference: a single-channel max over a (rows, cols * 3) view.
+    # (A bare scalar would be OpenCV's (v, 0, 0, 0): the floor for the blue channel only.)
+    floor = (float(DIFFERENCE_LEVELS),) * 4
+    limit = cv2.max(cv2.convertScaleAbs(empty_bgr, alpha=DIFFERENCE_FRACTION), floor)
+    # Any channel over its limit: a single-channel max of the three comparisons.
     rows, cols = diff.shape[:2]
-    over = cv2.compare(diff.reshape(rows, cols * 3), levels, cv2.CMP_GT).reshape(rows, cols, 3)
+    over = cv2.compare(diff, limit, cv2.CMP_GT).reshape(rows, cols, 3)
     return as_mask(cv2.max(cv2.max(over[:, :, 0], over[:, :, 1]), over[:, :, 2]))
 
 

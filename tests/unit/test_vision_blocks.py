@@ -226,3 +226,13 @@ def test_a_blocks_only_view_keeps_every_block_the_automatic_range_adapts():
     _exactly_the_blocks(analyze(_frame(scene), BLOCKS), scene.block_centroids_rc())
     one = replace(BASE, blocks=(Block(*BASE.board.hole_cm(8, 0), (35, 30, 160)),))
     _exactly_the_blocks(analyze(_frame(one), BLOCKS), one.block_centroids_rc())
+
+
+def test_background_difference_finds_a_pale_block_in_the_dim_corner_and_no_specks():
+    scene = cluttered_scene()
+    empty = Background.from_frame(_frame(replace(scene, blocks=()), seed=5))
+    result = analyze(_frame(scene), VisionParams(threshold_mode="background", background=empty,
+                                                 objects="blocks"))
+    # The pink block sits where the lamp leaves about half the light: 21 levels off, not 38.
+    _exactly_the_blocks(result, scene.block_centroids_rc())
+    assert result.components.count < 20  # sensor noise on both frames makes no specks
