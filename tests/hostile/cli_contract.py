@@ -170,9 +170,22 @@ def make_hostile_folder(folder: Path) -> Path:
     (folder / "pairs_one.csv").write_text("row,col,x_cm,y_cm\n240,320,30,0\n")
     (folder / "pairs_line.csv").write_text("row,col,x_cm,y_cm\n" + "".join(f"{100 + 10 * i},{50 + 20 * i},{i},{2 * i + 1}\n" for i in range(5)))
     (folder / "calibration_no_keys.toml").write_text("format = 1\n")
+    _images(folder)
     _mcap_files(folder)
     _calibration(folder)
     return folder
+
+
+def _images(folder: Path) -> None:
+    """`table.png` (a 160x120 board with two blocks) and `table_small.png` (80x60): real images."""
+    import cv2
+    import numpy as np
+
+    table = np.full((120, 160, 3), 230, np.uint8)
+    table[20:40, 20:40] = (40, 40, 160)
+    table[60:80, 90:110] = (150, 60, 30)
+    cv2.imwrite(str(folder / "table.png"), table)
+    cv2.imwrite(str(folder / "table_small.png"), table[::2, ::2])
 
 
 def _calibration(folder: Path) -> None:

@@ -107,6 +107,17 @@ CASES: list[tuple[list[str], str]] = [
     (["calibrate", "world", "--pairs", "{d}/pairs.csv", "--block-top-cm", "nan"], "a NaN block top"),
     (["vision", "{d}/noise.png", "--calibration", "{d}/calibration_no_keys.toml", "--json"], "a calibration missing keys"),
     (["vision", "{d}/noise.png", "--calibration", "{d}/fifo"], "a calibration FIFO"),
+    # vision modes and the blocks preset (issue 13)
+    (["vision", "{d}/table.png", "--min-area", "100", "--max-area", "50"], "a largest size under the noise threshold"),
+    (["vision", "{d}/table.png", "--max-area", "0", "--json"], "a largest size of 0"),
+    (["vision", "{d}/table.png", "--objects", "cubes"], "an unknown objects filter"),
+    (["vision", "{d}/table.png", "--threshold", "local", "--json"], "an unknown threshold mode"),
+    (["vision", "{d}/table.png", "--background", "{d}/table_small.png"], "a background of another size"),
+    (["vision", "{d}/table.png", "--background", "{d}/noise.png", "--json"], "a background that is no image"),
+    (["vision", "{d}/table.png", "--background", "{d}/fifo"], "a background FIFO"),
+    (["vision", "{d}/table.png", "--background", "{d}/huge_header.png", "--objects", "blocks"],
+     "a background too large"),
+    (["vision", "{d}/table.png", "--objects", "blocks", "--out", "{d}/table.png"], "--out over the image"),
     # calibrate camera (issue 12)
     (["calibrate", "camera", "{d}/good_dh.txt"], "a text file as a chessboard photo"),
     (["calibrate", "camera", "{d}/noise.png", "{d}/fifo", "{d}/adir", "{d}/huge_header.png", "--json"],
