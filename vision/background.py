@@ -146,6 +146,9 @@ SHADOW_MAX_CHROMA = 0.03
 # 0.2 of a white board, 0.25 with its peg and edges), which a shadow under a lamp with
 # the room's light around it never is.
 SHADOW_RATIO_RANGE = (0.3, 0.9)
+# Against a learned frame a pixel as bright as the table there is the table itself (a
+# shadow that was there when it was learned, a hole): up to this ratio, sensor noise on top.
+LEARNED_RATIO_MAX = 1.1
 
 
 def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage) -> NDArray[np.bool_]:
@@ -175,7 +178,9 @@ def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, i
     """True where a pixel looks like the table in shadow: its chromaticity, darker.
 
     `table_bgr` is the empty table under these pixels: an image of the same
-    size (a learned background's crop) or one colour.
+    size (a learned background's crop) or one colour. Against a learned image a
+    pixel no brighter than the table there (LEARNED_RATIO_MAX) counts too: it is
+    the table as it was learned, shadow and all.
 
     >>> table = (200, 210, 220)
     >>> px = np.array([[(100, 105, 110), (100, 40, 30), (40, 42, 44), (190, 200, 209)]], np.uint8)
@@ -192,6 +197,8 @@ def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, i
     s_frame = channels[0] + channels[1] + channels[2]
     s_table = np.maximum(table[0] + table[1] + table[2], np.float32(1.0))
     low, high = SHADOW_RATIO_RANGE
+    if isinstance(table_bgr, np.ndarray) and table_bgr.ndim == 3:
+        high = LEARNED_RATIO_MAX
     shadow = (s_frame >= low * s_table) & (s_frame <= high * s_table)
     tolerance = SHADOW_MAX_CHROMA * s_frame * s_table
     for c, t in zip(channels, table, strict=True):

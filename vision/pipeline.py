@@ -111,7 +111,7 @@ class VisionResult:
     @cached_property
     def labels(self) -> NDArray[np.int32]:
         """Full frame, all components (0 background), before noise elimination."""
-        return _full_frame_labels(self.components.labels, self.roi_rc, self.gray.shape)
+        return _in_full_frame(self.components.labels, self.roi_rc, self.gray.shape)
 
     @cached_property
     def objects_view(self) -> BgrImage:
@@ -230,14 +230,12 @@ def dropped_objects(result: VisionResult) -> tuple[DroppedObject, ...]:
     return tuple(replace(d, id=k) for k, d in enumerate(entries, start=1))
 
 
-def _full_frame_labels(
-    crop: NDArray[np.int32], roi_rc: RoiRC, shape: tuple[int, ...]
-) -> NDArray[np.int32]:
-    """The ROI's label image placed in a full frame of zeros (no copy for a whole-frame ROI)."""
+def _in_full_frame(crop: np.ndarray, roi_rc: RoiRC, shape: tuple[int, ...]) -> np.ndarray:
+    """The ROI's image (labels, a mask) placed in a full frame of zeros (no copy for a whole-frame ROI)."""
     r0, c0, r1, c1 = roi_rc
     if (r0, c0, r1 + 1, c1 + 1) == (0, 0, shape[0], shape[1]):
         return crop
-    full = np.zeros(shape[:2], np.int32)
+    full = np.zeros(shape[:2], crop.dtype)
     full[r0 : r1 + 1, c0 : c1 + 1] = crop
     return full
 
@@ -294,15 +292,6 @@ def _crop(image: np.ndarray, roi: RoiRC) -> np.ndarray:
     return image[r0 : r1 + 1, c0 : c1 + 1]
 
 
-def _full_frame_mask(mask_roi: ObjectMask, roi: RoiRC, shape: tuple[int, ...]) -> ObjectMask:
-    r0, c0, r1, c1 = roi
-    if (r0, c0, r1 + 1, c1 + 1) == (0, 0, shape[0], shape[1]):
-        return mask_roi
-    mask = np.zeros(shape[:2], np.bool_)
-    mask[r0 : r1 + 1, c0 : c1 + 1] = mask_roi
-    return mask
-
-
 def _finish(
     params: VisionParams,
     color: BgrImage,
@@ -353,7 +342,7 @@ def _finish(
     objects = object_table(components, keep, colors, (r0, c0), shapes)
     return VisionResult(
         params=params, color=color, gray=gray, histogram=hist, threshold=threshold,
-        mask=_full_frame_mask(mask_roi, roi, gray.shape), roi_rc=roi, components=components,
+        mask=_in_full_frame(mask_roi, roi, gray.shape), roi_rc=roi, components=components,
         min_area_px=min_area, min_area_auto=auto, objects=objects, color_memory=new_memory,
         previous_memory=memory, rejected=rejected, source_mask=source_mask,
     )

@@ -236,3 +236,22 @@ def test_background_difference_finds_a_pale_block_in_the_dim_corner_and_no_speck
     # The pink block sits where the lamp leaves about half the light: 21 levels off, not 38.
     _exactly_the_blocks(result, scene.block_centroids_rc())
     assert result.components.count < 20  # sensor noise on both frames makes no specks
+
+
+@pytest.mark.parametrize("mode", ["otsu", "adaptive", "background"])
+@pytest.mark.parametrize("objects", ["any", "blocks"])
+@pytest.mark.parametrize("color", [False, True])
+def test_the_four_views_and_the_walkthrough_work_in_every_mode(mode, objects, color):
+    scene = cluttered_scene()
+    empty = Background.from_frame(_frame(replace(scene, blocks=()), seed=5))
+    result = analyze(_frame(scene), VisionParams(threshold_mode=mode, background=empty, objects=objects,
+                                                 color_mode=color))
+    views = result.views()
+    assert set(views) == {"color", "gray", "thresholded", "objects"}
+    assert all(views[name].shape[:2] == (480, 640) for name in views)
+    # The thresholded view is the mask that was labeled; the walk-through labels a crop of it.
+    r, c = (int(v) for v in TRUTH[0])
+    trace = result.walkthrough((r - 6, c - 6, r + 6, c + 6))
+    assert trace is not None and result.thresholded[r, c] == 0
+    assert result.object_at(r, c) is not None
+    assert result.params.mode_text in result.to_json()["mode"]
