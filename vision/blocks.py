@@ -60,9 +60,13 @@ from vision.objects import (
 from vision.shape import measure_shape
 from vision.threshold import BgrImage, GrayImage, ObjectMask, as_mask
 
-# A highlight: a pixel this bright (grey level) is glare, not table, where it lies within
-# GLARE_CLOSE_PX of object pixels on both sides.
-GLARE_LEVEL = 250
+# A highlight: a pixel brighter than nearly all of the view (GLARE_ABOVE levels over its
+# 99th percentile, between these levels) is glare, not table, where it lies within
+# GLARE_CLOSE_PX of object pixels on both sides. Relative, because JPEG's ringing takes a
+# streak of 255 down to the 240s, and a dim view's board is far below that.
+GLARE_LEVELS = (240, 250)
+GLARE_ABOVE = 5
+GLARE_MIN_PX = 10
 GLARE_CLOSE_PX = 7
 # A block's rectangle is near square and well filled at any turn (a square fills it,
 # a disc pi/4 of it); a cable is long, a bent one or a ring fills little.
@@ -103,21 +107,43 @@ class BlockSelection:
 def fill_glare(mask: ObjectMask, gray: GrayImage, histogram: NDArray[np.integer] | None = None) -> ObjectMask:
     """The mask with the glare pixels that lie between object pixels added.
 
-    `histogram`, the grey image's if known, tells at no cost that there is no glare.
+    `histogram`, the grey image's, sets the glare level (see GLARE_LEVELS) and tells at
+    no cost that there is none; without it the level is the highest.
 
-    >>> m = np.zeros((5, 9), bool); m[1:4, 1:4] = m[1:4, 5:8] = True
-    >>> g = np.full((5, 9), 200, np.uint8); g[:, 4] = 255  # a highlight down the middle
-    >>> fill_glare(m, g)[2].astype(int).tolist()
+    >>> m = np.zeros((12, 9), bool); m[1:11, 1:4] = m[1:11, 5:8] = True
+    >>> g = np.full((12, 9), 200, np.uint8); g[:, 4] = 255  # a highlight down the middle
+    >>> fill_glare(m, g)[5].astype(int).tolist()
     [0, 1, 1, 1, 1, 1, 1, 1, 0]
     """
-    if histogram is not None and not histogram[GLARE_LEVEL:].any():
+    level = glare_level(histogram) if histogram is not None else GLARE_LEVELS[1]
+    if histogram is not None and histogram[level:].sum() < GLARE_MIN_PX:
+        return mask  # from the histogram alone: no glare worth a look
+    glare = cv2.compare(gray, level, cv2.CMP_GE)
+    points = cv2.findNonZero(glare)
+    if points is None or len(points) < GLARE_MIN_PX:  # a few noisy pixels split nothing
         return mask
-    glare = cv2.compare(gray, GLARE_LEVEL, cv2.CMP_GE)
-    if not cv2.countNonZero(glare):
-        return mask
+    # The closing only around the glare (its box, and the kernel's reach beyond it).
+    left, top, width, height = cv2.boundingRect(points)
+    r0, c0 = max(top - GLARE_CLOSE_PX, 0), max(left - GLARE_CLOSE_PX, 0)
+    r1, c1 = top + height + GLARE_CLOSE_PX, left + width + GLARE_CLOSE_PX
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (GLARE_CLOSE_PX, GLARE_CLOSE_PX))
-    closed = cv2.morphologyEx(mask.view(np.uint8), cv2.MORPH_CLOSE, kernel)
-    return mask | (closed.view(np.bool_) & as_mask(glare))
+    closed = cv2.morphologyEx(np.ascontiguousarray(mask[r0:r1, c0:c1]).view(np.uint8), cv2.MORPH_CLOSE,
+                              kernel)
+    filled = mask.copy()
+    filled[r0:r1, c0:c1] |= closed.view(np.bool_) & as_mask(glare[r0:r1, c0:c1])
+    return filled
+
+
+def glare_level(histogram: NDArray[np.integer]) -> int:
+    """The grey level from which a pixel is glare in a view of this histogram.
+
+    >>> h = np.zeros(256, np.int64); h[200] = 990; h[230] = 10  # a dim view
+    >>> glare_level(h), glare_level(np.bincount([245] * 99 + [255], minlength=256))
+    (240, 250)
+    """
+    cumulative = np.cumsum(histogram)
+    p99 = int(np.searchsorted(cumulative, 0.99 * cumulative[-1]))
+    return int(np.clip(p99 + GLARE_ABOVE, *GLARE_LEVELS))
 
 
 def _table_under(background: Background, offset_rc: tuple[int, int], box: tuple[int, int, int, int]):

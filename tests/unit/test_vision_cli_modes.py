@@ -144,3 +144,25 @@ def test_the_text_lists_the_dropped_ones_by_reason(scene, monkeypatch, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["dropped"][0] == {"id": 1, "area_px": 9000, "centroid_rc": [100.0, 200.0], "reason": "shadow"}
     assert data["mode"] == "global Otsu, blocks"
+
+
+@pytest.mark.parametrize("jpeg_quality", [None, 80])
+def test_done_when_the_cluttered_table_gives_exactly_the_blocks(tmp_path, capsys, jpeg_quality):
+    """Issue 13's test as a student runs it: the arm's shadow across the table, a cable, uneven
+    light (and glare); `--objects blocks --color` reports the scene's blocks, 0.5 px from the truth."""
+    from vision.scene import cluttered_scene
+
+    scene = cluttered_scene(jpeg_quality=jpeg_quality)
+    path = tmp_path / "table.png"
+    cv2.imwrite(str(path), render_scene(scene, np.random.default_rng(3)))
+    assert main(["vision", str(path), "--objects", "blocks", "--color", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    found = np.array([o["centroid_rc"] for o in data["objects"]])
+    truth = np.array(scene.block_centroids_rc())
+    assert data["object_count"] == len(truth)
+    distance = np.hypot(*(found[:, None, :] - truth[None, :, :]).transpose(2, 0, 1))
+    assert distance.min(axis=0).max() <= 0.5 and sorted(distance.argmin(axis=0)) == list(range(len(truth)))
+    assert {"shadow", "on the edge"} <= {d["reason"] for d in data["dropped"]}
+    # The lab's default on the same image is fooled: the shadow and the cable are objects.
+    assert main(["vision", str(path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["object_count"] != len(truth)
