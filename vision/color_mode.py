@@ -49,11 +49,31 @@ def luma_chroma(image_bgr: BgrImage) -> tuple[GrayImage, GrayImage, GrayImage]:
     return y, cr, cb
 
 
-def chroma_distance_planes(cr: GrayImage, cb: GrayImage) -> NDArray[np.uint8]:
-    """Per-pixel |dCr| + |dCb| from the board's chroma (the median pixel's), 3x3 median filtered."""
-    # The board fills most of the view, so its chroma is the median (of a strided sample).
+def board_chroma(cr: GrayImage, cb: GrayImage) -> tuple[int, int]:
+    """The board's (Cr, Cb): the board fills most of the view, so the median (of a strided sample).
+
+    >>> board_chroma(np.full((4, 4), 130, np.uint8), np.full((4, 4), 120, np.uint8))
+    (130, 120)
+    """
     (cr0,) = channel_medians(cr[:, :, None], (0,))
     (cb0,) = channel_medians(cb[:, :, None], (0,))
+    return cr0, cb0
+
+
+def board_bgr(luma: int, chroma: tuple[int, int]) -> tuple[int, int, int]:
+    """The BGR colour of a (Y, Cr, Cb): the board's colour from its luma and chroma medians.
+
+    >>> board_bgr(240, (128, 128))
+    (240, 240, 240)
+    """
+    pixel = np.array([[[luma, chroma[0], chroma[1]]]], np.uint8)
+    return tuple(int(v) for v in cv2.cvtColor(pixel, cv2.COLOR_YCrCb2BGR)[0, 0])  # type: ignore[return-value]
+
+
+def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
+                           reference: tuple[int, int] | None = None) -> NDArray[np.uint8]:
+    """Per-pixel |dCr| + |dCb| from the board's chroma (`reference`, or board_chroma), 3x3 median filtered."""
+    cr0, cb0 = reference if reference is not None else board_chroma(cr, cb)
     # Two buffers for the five steps: a live camera pays for every new frame-sized array.
     distance = cv2.absdiff(cr, cr0)
     other = cv2.absdiff(cb, cb0)
@@ -74,7 +94,8 @@ def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
     return chroma_distance_planes(cr, cb)
 
 
-def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_DISTANCE) -> ObjectMask:
+def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_DISTANCE,
+                reference: tuple[int, int] | None = None) -> ObjectMask:
     """True where the chroma (the Cr, Cb planes of `luma_chroma`) is farther than min_distance
     from the board's.
 
@@ -82,6 +103,6 @@ def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_D
     pale blocks in view, Otsu separates the two kinds of colour and loses the
     pale blocks again.
     """
-    distance = chroma_distance_planes(cr, cb)
+    distance = chroma_distance_planes(cr, cb, reference)
     # 1 where farther (bytes 0 and 1: a boolean mask as it is), in the distance's own buffer.
     return cv2.threshold(distance, min_distance, 1, cv2.THRESH_BINARY, dst=distance)[1].view(np.bool_)

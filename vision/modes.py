@@ -48,14 +48,15 @@ def object_mask_for(
     gray_roi: GrayImage,
     hist: NDArray[np.int64],
     offset_rc: tuple[int, int],
-    chroma: tuple[GrayImage, GrayImage] | None = None,
+    chroma: tuple[GrayImage, GrayImage, tuple[int, int]] | None = None,
 ) -> tuple[int | None, ObjectMask]:
     """(grey threshold or None, object mask) of the searched area in the params' mode.
 
     The threshold is the global one (Otsu's, or fixed by hand) in the otsu mode,
     None in the others (their mask is not one grey level's split).
     `offset_rc` is the area's top-left corner in the frame (for the background);
-    `chroma`, the area's Cr and Cb planes (vision.color_mode.luma_chroma) for colour mode.
+    `chroma`, the area's Cr and Cb planes (vision.color_mode.luma_chroma) and the board's
+    chroma (board_chroma) for colour mode.
     """
     threshold: int | None = None
     if params.threshold_mode == "adaptive":
@@ -69,6 +70,7 @@ def object_mask_for(
         threshold = params.fixed_threshold if params.fixed_threshold is not None else otsu_threshold(hist)
         mask = object_mask(gray_roi, threshold)
     if params.color_mode and chroma is not None:
-        coloured = chroma_mask(*chroma, params.min_chroma_distance)
+        cr, cb, board = chroma
+        coloured = chroma_mask(cr, cb, params.min_chroma_distance, board)
         mask = np.bitwise_or(mask, coloured, out=coloured)
     return threshold, mask

@@ -22,9 +22,10 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.background import Background
 from vision.blocks import fill_glare, select_blocks
 from vision.calibration.intrinsics import undistort
-from vision.color_mode import luma_chroma
+from vision.color_mode import board_bgr, board_chroma, luma_chroma
 from vision.colors import ColorMemory, assign_colors
 from vision.labeling import Components, label_components
 from vision.modes import object_mask_for
@@ -267,16 +268,23 @@ def analyze(
     else:
         gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
-    if params.color_mode and image.ndim == 3:
-        chroma = (_crop(cr, roi), _crop(cb, roi))
     gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
     hist = gray_histogram(gray_roi)
+    table = None
+    if params.color_mode and image.ndim == 3:
+        cr_roi, cb_roi = _crop(cr, roi), _crop(cb, roi)
+        board = board_chroma(cr_roi, cb_roi)
+        chroma = (cr_roi, cb_roi, board)
+        # The board's colour for the blocks preset's shadow test, from what colour mode
+        # found already: its chroma, and the grey histogram's median for its luma.
+        half = (int(hist.sum()) + 1) // 2
+        table = Background(board_bgr(int(np.searchsorted(np.cumsum(hist), half)), board))
     threshold, mask_roi = object_mask_for(params, color_roi, gray_roi, hist, roi[:2], chroma)
     components = (label_components(np.ascontiguousarray(mask_roi), params.engine)
                   if params.objects == "any" else None)
     color = image if image.ndim == 3 else to_bgr(image)
     return _finish(params, color, gray, hist, threshold, mask_roi, roi, components,
-                   memory or ColorMemory())
+                   memory or ColorMemory(), table)
 
 
 def to_bgr(gray: GrayImage) -> BgrImage:
@@ -302,11 +310,13 @@ def _finish(
     roi: RoiRC,
     components: Components | None,
     memory: ColorMemory,
+    table: Background | None = None,
 ) -> VisionResult:
     """Noise elimination (and the blocks preset) and colours: the part a new noise threshold redoes.
 
     `source_mask` is the searched area's mask as the mode made it; `components` its
-    labeling (None for the blocks preset, which labels its own mask).
+    labeling (None for the blocks preset, which labels its own mask); `table` the
+    table's colour if known (else the preset finds the dominant one).
     """
     r0, c0, r1, c1 = roi
     color_roi = np.ascontiguousarray(_crop(color, roi))
@@ -322,7 +332,7 @@ def _finish(
     rejected: tuple[DroppedObject, ...] = ()
     if params.objects == "blocks":
         selection = select_blocks(
-            color_roi, components, min_area, params.background, params.max_area_px,
+            color_roi, components, min_area, params.background or table, params.max_area_px,
             params.block_edge_px, (r0, c0),
         )
         components, keep, shapes = selection.components, selection.keep, selection.shapes
