@@ -16,18 +16,15 @@ cursor over the views (arrows) and enter. Runs come back down through
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from textual import on
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Grid, Horizontal, Vertical, VerticalScroll
-from textual.message import Message
 from textual.widgets import ContentSwitcher, DataTable, Input, Label, Static
 
 from app import keymap
 from app.panes.base import Pane
-from app.panes.vision_filters import VisionFilters
+from app.panes.vision_filters import VisionControl, VisionFilters
 from app.panes.vision_modes import (
     THRESHOLD_NAMES,
     dropped_at,
@@ -63,14 +60,6 @@ CROP_ROWS, CROP_COLS = 16, 18
 # The largest objects only: with the noise threshold at 1 px every pegboard hole
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
 MAX_TABLE_ROWS = 30
-
-
-@dataclass
-class VisionControl(Message):
-    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort,
-    threshold_mode, objects, background, block_edge_px)."""
-
-    changes: dict
 
 
 def _swatch(bgr: tuple[int, int, int]) -> str:
@@ -129,9 +118,6 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         self.holding = False  # the motion side holds a picked block
         self.pick_line = ""
         self._init_filters()
-
-    def _control(self, changes: dict) -> None:
-        self.post_message(VisionControl(changes))
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):

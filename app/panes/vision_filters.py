@@ -12,8 +12,10 @@ loaded, and used once a frame shows it is of the camera's size) and
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+from textual.message import Message
 from textual.widgets import Static
 
 from app import keymap
@@ -22,9 +24,17 @@ from app.panes.vision_modes import next_object_filter, next_threshold_mode
 from rhino.errors import RhinoError
 
 
+@dataclass
+class VisionControl(Message):
+    """Ask the camera for new pipeline parameters (min_area_px, roi_rc, color_mode, undistort,
+    threshold_mode, objects, background, block_edge_px)."""
+
+    changes: dict
+
+
 class VisionFilters:
     """The pane's state and keys for the modes; see the module docstring. Needs VisionPane's
-    `result`, `calibration`, `_update_status` and `VisionControl` (posted through `_control`)."""
+    `result`, `calibration` and `_update_status`."""
 
     def _init_filters(self) -> None:
         self.threshold_mode = "otsu"
@@ -37,8 +47,7 @@ class VisionFilters:
         self.block_edge_px: float | None = None  # as last sent to the camera
 
     def _control(self, changes: dict) -> None:
-        """Post a VisionControl (the pane module defines the message)."""
-        raise NotImplementedError
+        self.post_message(VisionControl(changes))
 
     def _show_background_line(self, text: str) -> None:
         self.background_line = text
