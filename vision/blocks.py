@@ -142,8 +142,9 @@ def glare_level(histogram: NDArray[np.integer]) -> int:
     (240, 250)
     """
     cumulative = np.cumsum(histogram)
-    p99 = int(np.searchsorted(cumulative, 0.99 * cumulative[-1]))
-    return int(np.clip(p99 + GLARE_ABOVE, *GLARE_LEVELS))
+    p99 = int(np.searchsorted(cumulative, 0.99 * float(cumulative[-1])))
+    low, high = GLARE_LEVELS
+    return min(max(p99 + GLARE_ABOVE, low), high)
 
 
 def _table_under(background: Background, offset_rc: tuple[int, int], box: tuple[int, int, int, int]):
@@ -222,7 +223,8 @@ def select_blocks(
         # An unmeasured one fills most of its box: the box's mean colour is near enough here.
         means = np.array([shapes[i].mean_bgr if i in shapes else _box_mean(components, i, frame)
                           for i in candidates.tolist()], np.float64).reshape(-1, 1, 3)
-        shadow_like = shadow_pixels(np.clip(np.round(means), 0, 255).astype(np.uint8), table.color_bgr)
+        # Means of uint8 pixels are within 0..255: rounding is all they need.
+        shadow_like = shadow_pixels(np.rint(means).astype(np.uint8), table.color_bgr)
         suspects = [i for i, dark in zip(candidates.tolist(), shadow_like[:, 0].tolist(), strict=True)
                     if dark or reasons[i] == TOO_BIG]
     shadows: list[DroppedObject] = []
@@ -384,5 +386,8 @@ def _block_area_px(components: Components, reasons: dict[int, str | None],
     """The typical block's area: from its edge in pixels, else the median of the block-shaped ones."""
     if block_edge_px is not None:
         return float(block_edge_px) ** 2
-    areas = [components.area_px[i] for i, reason in reasons.items() if reason is None]
-    return float(np.median(areas)) if areas else None
+    areas = sorted(int(components.area_px[i]) for i, reason in reasons.items() if reason is None)
+    if not areas:
+        return None
+    middle = len(areas) // 2
+    return float(areas[middle]) if len(areas) % 2 else (areas[middle - 1] + areas[middle]) / 2

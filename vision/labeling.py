@@ -38,6 +38,8 @@ ENGINES: tuple[Engine, ...] = ("numpy", "opencv")
 _TOP_LEFT_TOP_LEFT = [cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT]
 _HEIGHT_WIDTH = [cv2.CC_STAT_HEIGHT, cv2.CC_STAT_WIDTH]
 
+_INT32_MAX = int(np.iinfo(np.int32).max)
+
 LabelImage = NDArray[np.int32]
 """(rows, cols) int32: 0 background, 1..n the object each pixel belongs to."""
 
@@ -124,8 +126,7 @@ def component_stats(
     centroid[:, 0] = np.bincount(index, weights=row * length, minlength=count) / area
     centroid[:, 1] = np.bincount(index, weights=(start + end - 1) * length, minlength=count) / (2 * area)
     # Contiguous int32 arrays of the values' type: ufunc.at's fast path.
-    big = np.iinfo(np.int32).max
-    r0, c0 = np.full(count, big, np.int32), np.full(count, big, np.int32)
+    r0, c0 = np.full(count, _INT32_MAX, np.int32), np.full(count, _INT32_MAX, np.int32)
     r1, c1 = np.full(count, -1, np.int32), np.full(count, -1, np.int32)
     np.minimum.at(r0, index, row)
     np.minimum.at(c0, index, start)
