@@ -89,19 +89,19 @@ CORE_FRACTION = 0.7
 
 @dataclass(frozen=True, eq=False)
 class BlockSelection:
-    """What the preset found in the searched area (coordinates of that area, not the frame).
+    """What the preset found in the searched area.
 
-    `components` are after glare, shadows and parting (what the views show),
-    `keep` the blocks' component indices largest first, with their `shapes`;
+    `components` (in the searched area's coordinates) are after glare, shadows and
+    parting (what the views show), `keep` the blocks' component indices largest first,
+    with their `shapes` (UNMEASURED where an upright square needed no measuring);
     `rejected` the components dropped for a reason other than the noise threshold
-    (label 0 for a shadow part), in frame coordinates once `offset_rc` is added.
+    (label 0 for a shadow part), already in frame coordinates.
     """
 
     components: Components
     keep: NDArray[np.int64]
     shapes: tuple[Shape, ...]
     rejected: tuple[DroppedObject, ...]
-    block_area_px: float | None  # the typical block's area the size range was taken from
 
 
 def fill_glare(mask: ObjectMask, gray: GrayImage, histogram: NDArray[np.integer] | None = None) -> ObjectMask:
@@ -247,7 +247,7 @@ def select_blocks(
     rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes.get(i, UNMEASURED))
                 for i in candidates.tolist() if reasons[i] is not None]
     return BlockSelection(components, keep, tuple(shapes.get(i, UNMEASURED) for i in keep.tolist()),
-                          tuple(rejected + shadows), block_area)
+                          tuple(rejected + shadows))
 
 
 def _box_mean(components: Components, index: int, frame: BgrImage) -> tuple[float, ...]:
