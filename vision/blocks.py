@@ -58,7 +58,7 @@ from vision.objects import (
     dropped_component,
 )
 from vision.shape import measure_shape
-from vision.threshold import BgrImage, GrayImage, ObjectMask, as_mask
+from vision.threshold import BgrImage, GrayImage, ObjectMask, as_mask, histogram_quantile
 
 # A highlight: a pixel brighter than nearly all of the view (GLARE_ABOVE levels over its
 # 99th percentile, between these levels) is glare, not table, where it lies within
@@ -141,8 +141,7 @@ def glare_level(histogram: NDArray[np.integer]) -> int:
     >>> glare_level(h), glare_level(np.bincount([245] * 99 + [255], minlength=256))
     (240, 250)
     """
-    cumulative = np.cumsum(histogram)
-    p99 = int(np.searchsorted(cumulative, 0.99 * float(cumulative[-1])))
+    p99 = histogram_quantile(histogram, 0.99)
     low, high = GLARE_LEVELS
     return min(max(p99 + GLARE_ABOVE, low), high)
 

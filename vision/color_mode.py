@@ -72,7 +72,12 @@ def board_bgr(luma: int, chroma: tuple[int, int]) -> tuple[int, int, int]:
 
 def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
                            reference: tuple[int, int] | None = None) -> NDArray[np.uint8]:
-    """Per-pixel |dCr| + |dCb| from the board's chroma (`reference`, or board_chroma), 3x3 median filtered."""
+    """Per-pixel |dCr| + |dCb| from the board's chroma (`reference`, or board_chroma), 3x3 median filtered.
+
+    >>> img = np.full((8, 8, 3), 240, np.uint8); img[:3, :3] = (150, 235, 250)  # pale yellow
+    >>> d = chroma_distance_planes(*luma_chroma(img)[1:]); bool(d[1, 1] > 20), int(d[7, 7])
+    (True, 0)
+    """
     cr0, cb0 = reference if reference is not None else board_chroma(cr, cb)
     # Two buffers for the five steps: a live camera pays for every new frame-sized array.
     distance = cv2.absdiff(cr, cr0)
@@ -81,17 +86,6 @@ def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
     # A median, not a mean: it quiets the sensor noise without spreading a saturated
     # block's colour onto the board around it (a mean grows every such block by a pixel).
     return cv2.medianBlur(distance, 3, dst=other)
-
-
-def chroma_distance(image_bgr: BgrImage) -> NDArray[np.uint8]:
-    """`chroma_distance_planes` of a BGR image.
-
-    >>> img = np.full((8, 8, 3), 240, np.uint8); img[:3, :3] = (150, 235, 250)  # pale yellow
-    >>> d = chroma_distance(img); bool(d[1, 1] > 20), int(d[7, 7])
-    (True, 0)
-    """
-    _, cr, cb = luma_chroma(image_bgr)
-    return chroma_distance_planes(cr, cb)
 
 
 def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_DISTANCE,

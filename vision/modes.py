@@ -14,6 +14,7 @@ When each works (docs/vision-modes.md has the long form):
 - colour (`color_mode`, with any of the three): also the pixels whose chroma is
   far from the board's: light-coloured blocks that a grey threshold loses.
 
+>>> from vision.threshold import gray_histogram
 >>> img = np.full((20, 30, 3), 230, np.uint8); img[5:10, 5:10] = 30
 >>> gray = img[:, :, 0]
 >>> threshold, mask = object_mask_for(VisionParams(), img, gray, gray_histogram(gray), (0, 0))
@@ -34,12 +35,9 @@ from vision.threshold import (
     GrayImage,
     ObjectMask,
     adaptive_mask,
-    gray_histogram,
     object_mask,
     otsu_threshold,
 )
-
-__all__ = ["object_mask_for", "gray_histogram"]
 
 
 def object_mask_for(

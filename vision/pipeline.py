@@ -58,6 +58,7 @@ from vision.threshold import (
     binarize,
     check_image,
     gray_histogram,
+    histogram_quantile,
     to_grayscale,
 )
 
@@ -262,7 +263,8 @@ def analyze(
     if params.background is not None:
         params.background.check_fits(image.shape)
     chroma = None
-    if params.color_mode and image.ndim == 3:
+    colour = params.color_mode and image.ndim == 3
+    if colour:
         # One conversion for both: its luma is the grey image (within a level of to_grayscale).
         gray, cr, cb = luma_chroma(image)
     else:
@@ -271,14 +273,13 @@ def analyze(
     gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
     hist = gray_histogram(gray_roi)
     table = None
-    if params.color_mode and image.ndim == 3:
+    if colour:
         cr_roi, cb_roi = _crop(cr, roi), _crop(cb, roi)
         board = board_chroma(cr_roi, cb_roi)
         chroma = (cr_roi, cb_roi, board)
         # The board's colour for the blocks preset's shadow test, from what colour mode
         # found already: its chroma, and the grey histogram's median for its luma.
-        half = (int(hist.sum()) + 1) // 2
-        table = Background(board_bgr(int(np.searchsorted(np.cumsum(hist), half)), board))
+        table = Background(board_bgr(histogram_quantile(hist, 0.5), board))
     threshold, mask_roi = object_mask_for(params, color_roi, gray_roi, hist, roi[:2], chroma)
     components = (label_components(np.ascontiguousarray(mask_roi), params.engine)
                   if params.objects == "any" else None)

@@ -85,12 +85,20 @@ def channel_medians(image: np.ndarray, channels: tuple[int, ...], samples: int =
     """
     step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / samples)))
     sample = image[::step, ::step]
-    half = (sample.shape[0] * sample.shape[1] + 1) // 2
-    out = []
-    for channel in channels:
-        hist = np.bincount(sample[:, :, channel].ravel(), minlength=256)
-        out.append(int(np.searchsorted(np.cumsum(hist), half)))
-    return tuple(out)
+    return tuple(histogram_quantile(np.bincount(sample[:, :, channel].ravel(), minlength=256), 0.5)
+                 for channel in channels)
+
+
+def histogram_quantile(hist: NDArray[np.integer], fraction: float) -> int:
+    """The lowest level at or below which `fraction` of a histogram's counts lie (0.5: the median).
+
+    >>> histogram_quantile(np.bincount([3, 3, 7, 9], minlength=256), 0.5)
+    3
+    >>> histogram_quantile(np.bincount([3, 3, 7, 9], minlength=256), 0.99)
+    9
+    """
+    cumulative = np.cumsum(hist)
+    return int(np.searchsorted(cumulative, fraction * float(cumulative[-1])))
 
 
 def between_class_variance(hist: NDArray[np.integer]) -> NDArray[np.float64]:
