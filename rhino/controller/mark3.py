@@ -94,11 +94,11 @@ class Mark3Controller(Controller):
         out: dict[str, bool] = {}
         for group in SWITCH_GROUPS:
             out.update(self._query(switch_query(group), lambda raw, g=group: parse_switches(raw, g)))
-        return out
+        return {m: out[m] for m in MOTOR_LETTERS}
 
     def _switch_open(self, motor: str) -> bool:
         """Believed only when `switch_confirm_reads` reads in a row agree."""
-        group = "I" if motor in SWITCH_GROUPS["I"] else "J"
+        group = "J" if motor in SWITCH_GROUPS["J"] else "I"
         need = self.config.controller.switch_confirm_reads
         reads: list[bool] = []
         for _ in range(need * 4):

@@ -32,6 +32,7 @@ import abc
 import re
 
 from rhino.config import MOTOR_LETTERS
+from rhino.controller.mark3_protocol import REPLY_OFFSET, SWITCH_BITS
 from rhino.sim.robot import ERROR_STALL_BASE, SimulatedRhino
 
 CR = 0x0D
@@ -89,9 +90,11 @@ class Mark3Server(_LineServer):
             r.reset()
             return b""
         if line in (b"I", b"J"):
-            letters = MOTOR_LETTERS[:3] if line == b"I" else MOTOR_LETTERS[3:]
-            bits = sum(1 << i for i, m in enumerate(letters) if not r.switch_closed(m))
-            return bytes([64 + bits])
+            bits = SWITCH_BITS[line.decode()]
+            # Bits of motors without a switch (G, H) and the rest of J read 1: open.
+            field = sum(1 << bit for bit in range(6) if bit not in bits.values())
+            field |= sum(1 << bit for m, bit in bits.items() if m not in MOTOR_LETTERS or not r.switch_closed(m))
+            return bytes([REPLY_OFFSET + field])
         if len(line) == 2 and line[1:] == b"?" and chr(line[0]) in MOTOR_LETTERS:
             return bytes([32 + min(MARK3_MAX_CHUNK, r.steps_to_go(chr(line[0])))])
         match = _MARK3_MOVE.fullmatch(line)

@@ -44,10 +44,17 @@ def test_no_steps_reply_is_a_timeout():
         parse_steps(b"", "F")
 
 
-def test_switch_bits_mean_open():
-    assert parse_switches(bytes([64 + 0b101]), "J") == {"D": True, "E": False, "F": True}
-    with pytest.raises(ProtocolError):
-        parse_switches(b"H", "I")  # 72: a fourth bit that does not exist
+def test_switch_bits_mean_open_as_the_uiuc_host_reads_them():
+    # I: C..H are bits 0..5; J: A is bit 4 (0x10), B bit 5 (0x20); the byte minus 32 is the field.
+    assert parse_switches(bytes([32 + 0b000101]), "I") == {
+        "C": True, "D": False, "E": True, "F": False, "G": False, "H": False,
+    }
+    assert parse_switches(b"P", "J") == {"A": True, "B": True}  # 80 - 32 = 0x30
+    assert parse_switches(b"0", "J") == {"A": True, "B": False}  # 48 - 32 = 0x10
+    assert parse_switches(b" ", "I") == dict.fromkeys("CDEFGH", False)
+    for raw in (b"\x1f", b"`", b"\x7f"):  # below 32, or a seventh bit that does not exist
+        with pytest.raises(ProtocolError):
+            parse_switches(raw, "I")
 
 
 def test_chunks_add_up_and_stay_within_95():

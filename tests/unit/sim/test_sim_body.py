@@ -36,7 +36,10 @@ def test_limit_switches_close_only_near_true_home(body, config):
 
 def test_mark3_server_bytes(body):
     s = Mark3Server(body)
-    assert feed(s, b"I\r") == bytes([64])  # all closed at home
+    # At home C..F are closed; G and H have no switch and read open (bits 4, 5 of I).
+    assert feed(s, b"I\r") == bytes([32 + 0x30])
+    # J: A (0x10) and B (0x20) closed; its bits 0-3 belong to no motor and read 1.
+    assert feed(s, b"J\r") == bytes([32 + 0x0F])
     assert feed(s, b"D+90\r") == b""
     assert feed(s, b"D?\r") == bytes([32 + 90])
     assert feed(s, b"D+96\r") == b""  # beyond one command: ignored
