@@ -1,10 +1,14 @@
-"""The Mark III driver: relative moves in chunks, the host keeps the counts.
+"""The Mark III driver: streamed relative moves, the host keeps the counts.
 
-The UIUC code's way: a move is sent as relative chunks of at most 95 counts;
-after each chunk the host polls `m?` until no steps are left. A chunk that
-stops progressing for `stall_line_s` of line time is a stall. Queries are
-retried after a bad answer; a move never is (a relative move sent twice moves
-twice): a chunk the controller did not take is reported, not repeated.
+The UIUC host code's way (rhino_ammove): the controller holds up to 95
+steps to go per motor; each pass the host asks every moving motor `m?` and
+tops its steps to go back up, so the motor never stops between commands.
+Unlike that code, a top-up is only sent when it is big enough that the next
+reading can tell it was taken (the steps to go rise) from lost on the line:
+a Mark III never answers a move, and a relative move sent twice moves
+twice. A top-up that could not have run in the time that passed but is not
+seen is sent again (only then); one that cannot be judged stops the move
+with an error rather than guess.
 
 After `connect()` the host's counts are 0, so start at hard home (lab 1).
 
@@ -23,49 +27,36 @@ Worked example against the simulator on its virtual clock:
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.base import Controller, ControllerStatus
 from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped
 from rhino.controller.line import SerialLine
+from rhino.controller.mark3_homing import Mark3Homing
+from rhino.controller.mark3_motion import Motion, least_top_up, top_up_counts
 from rhino.controller.mark3_protocol import (
+    REPLY_OFFSET,
     RESET,
     SWITCH_GROUPS,
     move_command,
     parse_steps,
     parse_switches,
-    split_chunks,
     steps_query,
     switch_query,
 )
 
-HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
-# A chunk is "not taken" only if it could not have finished this fast even at 1.5x speed.
+# The UIUC code's warm-up: it asks these motors after opening and is connected when C answers.
+_WARM_UP = ("A", "B", "C")
+# A top-up is judged not taken only if it could not have run this fast even at 1.5x speed...
 _SPEED_MARGIN = 1.5
-# ...and is sent again only if it could not have finished even at 3x speed.
+# ...and is sent again only if it could not have run even at 3x speed.
 _PROOF_MARGIN = 3.0
 # A stall also needs this many polls without progress (a single slow answer is not one).
 _STALL_POLLS = 8
 
 
-@dataclass
-class _Motion:
-    chunks: deque
-    base: int
-    chunk: int = 0
-    fresh: bool = False
-    last: int = 0
-    sent_real_s: float = 0.0
-    sent_line_s: float = 0.0
-    idle_line_s: float = 0.0
-    idle_polls: int = 0
-    resends: int = 0
-
-
-class Mark3Controller(Controller):
+class Mark3Controller(Mark3Homing, Controller):
     protocol = "mark3"
     reports_counts = False
 
@@ -114,9 +105,12 @@ class Mark3Controller(Controller):
         self.counts.update({m: 0 for m in MOTOR_LETTERS})
 
     def greet(self) -> None:
+        """`Q`, drop whatever came back, then the UIUC warm-up inquiries (A, B, C)."""
         with self.action():
             self.line.send(RESET)
-            self._steps("A")  # proves something answers like a Mark III
+            self.line.discard_input()
+            for m in _WARM_UP:
+                self._steps(m)  # proves something answers like a Mark III
 
     def read_counts(self) -> dict[str, int]:
         return dict(self.counts)
@@ -159,18 +153,9 @@ class Mark3Controller(Controller):
             finally:
                 self.lock.release()
 
-    def hard_home(self) -> None:
-        with self.action():
-            for m in HARD_HOME_ORDER:
-                self._home_motor(m)
-                self.counts[m] = 0
-                self.stalled.discard(m)
-
     # ------------------------------------------------------------ motion
     def _run(self, deltas: Mapping[str, int], stall_ok: frozenset | set = frozenset()) -> None:
-        active = {
-            m: _Motion(deque(split_chunks(d, self.max_chunk)), self.counts[m]) for m, d in deltas.items() if d
-        }
+        active = {m: Motion.of(d, self.counts[m]) for m, d in deltas.items() if d}
         for m in active:
             self.stalled.discard(m)
         stalled_now: list[str] = []
@@ -185,81 +170,108 @@ class Mark3Controller(Controller):
             message = f"motor {names} counts stalled short of the target (a collision?)"
             raise self.failed(MotorStalled(tuple(stalled_now), message))
 
-    def _drive(self, active: dict, stalled_now: list[str], stall_ok) -> None:
+    def _drive(self, active: dict[str, Motion], stalled_now: list[str], stall_ok) -> None:
+        """Passes over the moving motors, as rhino_ammove: read, judge, top up."""
+        pass_s = 0.0
         while active:
             self.known_moving = tuple(sorted(active))
             if self.stop_requested.is_set():
                 self._halt(active)
                 self.stop_requested.clear()
                 raise Stopped("stopped: every motor halted where it was")
-            for m, mo in list(active.items()):
-                if mo.chunk == 0:
-                    if not mo.chunks:
-                        del active[m]
-                        continue
-                    self._send_chunk(m, mo, mo.chunks.popleft())
+            started_real_s, started_line_s = time.monotonic(), self.line.elapsed_s
             for m, mo in list(active.items()):
                 if self.stop_requested.is_set():
                     break
-                outcome = self._poll(m, mo, active)
-                if outcome == "stalled":
+                outcome = self._pass(m, mo, active, self._least_top_up(m, pass_s))
+                if outcome == "done":
+                    del active[m]
+                elif outcome == "stalled":
                     del active[m]
                     if m not in stall_ok:
                         stalled_now.append(m)
+            pass_s = max(time.monotonic() - started_real_s, self.line.elapsed_s - started_line_s)
+
+    def _least_top_up(self, m: str, pass_s: float) -> int:
+        """The smallest top-up that a reading one pass (`pass_s`) later can tell from a lost one.
+
+        Twice what the motor could run in a pass at the judging margin; with many
+        motors in a slow pass that nears the chunk, and top-ups come only when the
+        steps to go run low.
+        """
+        could_run = int(2 * _SPEED_MARGIN * self.speeds[m] * pass_s) + 1
+        return min(max(least_top_up(self.max_chunk), could_run), max(1, self.max_chunk - 8))
+
+    def _pass(self, m: str, mo: Motion, active: dict[str, Motion], least: int) -> str:
+        """One motor's turn in a pass: read its steps to go, judge the last top-up, send the next."""
+        r = self._read(m, mo, active)
+        if r == 0 and mo.unsent == 0:
+            return "done"
+        stalled = self.line.elapsed_s - mo.idle_line_s >= self.config.controller.stall_line_s
+        if r > 0 and stalled and mo.idle_polls >= _STALL_POLLS:
+            self._cancel_stalled(m, r, mo.sign)
+            mo.finish(r)
+            return "stalled"
+        counts = top_up_counts(r, mo.unsent, self.max_chunk, least)
+        if counts:
+            self._send_top_up(m, mo, counts, r)
+        return "moving"
+
+    def _read(self, m: str, mo: Motion, active: dict[str, Motion], halting: bool = False) -> int:
+        """Steps to go of `m`, with the last top-up judged and the host's counts updated."""
+        r = self._steps(m)
+        if r > mo.most_steps_possible():
+            if not halting:
+                self._halt({k: v for k, v in active.items() if k != m})
+            raise self._fault(
+                ProtocolError(f"motor {m} reports {r} steps to go, more than it was given", bytes([r + REPLY_OFFSET]))
+            )
+        if mo.pending:
+            self._judge(m, mo, r, active, halting)
+        before = self.counts[m]
+        self.counts[m] = mo.counts_at(r)
+        if self.counts[m] != before or mo.fresh:
+            mo.fresh = False
+            mo.idle_line_s, mo.idle_polls = self.line.elapsed_s, 0
+        else:
+            mo.idle_polls += 1
+        mo.last = r
+        return r
+
+    def _judge(self, m: str, mo: Motion, r: int, active: dict[str, Motion], halting: bool) -> None:
+        """Was the last top-up taken? Its steps to go rose, or it could have run by now: yes."""
+        if r > mo.pending_from:
+            mo.take()
+            return
+        elapsed = max(time.monotonic() - mo.sent_real_s, self.line.elapsed_s - mo.sent_line_s)
+        if mo.pending / (self.speeds[m] * _SPEED_MARGIN) <= elapsed:
+            mo.take()
+            return
+        sent = move_command(m, mo.sign * mo.pending)
+        proof = mo.pending / (self.speeds[m] * _PROOF_MARGIN) > elapsed
+        if halting or (proof and mo.resends < self.config.controller.query_retries):
+            # Not a blind re-send: the top-up could not have run in so short a time.
+            self.note_fault(f"motor {m} did not take the move {sent!r}" + ("" if halting else "; sent again"))
+            mo.resends += 1
+            mo.drop_pending()
+            return
+        self._halt({k: v for k, v in active.items() if k != m})
+        raise self._fault(
+            ProtocolError(
+                f"motor {m} did not take the move {sent!r} (its steps to go did not rise); not re-sent",
+                bytes([r + REPLY_OFFSET]),
+            )
+        )
 
     def _send_move(self, m: str, n: int) -> None:
         # The extra CR ends the line even if the first one was spoiled: then the
-        # poll that follows stands alone and shows the move was not taken.
+        # inquiry that follows stands alone and shows the move was not taken.
+        # (The UIUC hosts' `m?` + CR shows a Mark III answers nothing to a bare CR.)
         self.line.send(move_command(m, n) + b"\r")
 
-    def _send_chunk(self, m: str, mo: _Motion, n: int) -> None:
-        self._send_move(m, n)
-        mo.chunk, mo.fresh, mo.last = n, True, abs(n)
-        mo.sent_real_s, mo.sent_line_s = time.monotonic(), self.line.elapsed_s
-        mo.idle_line_s, mo.idle_polls = self.line.elapsed_s, 0
-
-    def _poll(self, m: str, mo: _Motion, active: dict) -> str:
-        r = self._steps(m)
-        n = abs(mo.chunk)
-        sign = 1 if mo.chunk > 0 else -1
-        if r > mo.last:
-            self._halt(active)
-            raise self._fault(ProtocolError(f"motor {m} reports {r} steps to go, more than the {mo.last} before", bytes([r + 32])))
-        if mo.fresh:
-            mo.fresh = False
-            elapsed = max(time.monotonic() - mo.sent_real_s, self.line.elapsed_s - mo.sent_line_s)
-            if r == 0 and n / (self.speeds[m] * _SPEED_MARGIN) > elapsed:
-                sent = move_command(m, mo.chunk)
-                proof = n / (self.speeds[m] * _PROOF_MARGIN) > elapsed
-                if proof and mo.resends < self.config.controller.query_retries:
-                    # Not a blind re-send: the chunk could not have run in so short a time.
-                    self.note_fault(f"motor {m} did not take the move {sent!r}; sent again")
-                    mo.resends += 1
-                    self._send_chunk(m, mo, mo.chunk)
-                    return "moving"
-                self._halt({k: v for k, v in active.items() if k != m})
-                raise self._fault(
-                    ProtocolError(
-                        f"motor {m} did not take the move {sent!r} (it reports 0 steps to go at once); "
-                        "not re-sent",
-                        b" ",
-                    )
-                )
-        self.counts[m] = mo.base + sign * (n - r)
-        if r < mo.last:
-            mo.last, mo.idle_line_s, mo.idle_polls = r, self.line.elapsed_s, 0
-        else:
-            mo.idle_polls += 1
-        if r == 0:
-            mo.base += mo.chunk
-            mo.chunk = 0
-            return "done"
-        stalled = self.line.elapsed_s - mo.idle_line_s >= self.config.controller.stall_line_s
-        if stalled and mo.idle_polls >= _STALL_POLLS:
-            self._cancel_stalled(m, r, sign)
-            mo.chunks.clear()
-            return "stalled"
-        return "moving"
+    def _send_top_up(self, m: str, mo: Motion, counts: int, r: int) -> None:
+        self._send_move(m, mo.sign * counts)
+        mo.send(counts, r, time.monotonic(), self.line.elapsed_s)
 
     def _fault(self, exc: ControllerError) -> ControllerError:
         self.note_fault(str(exc))
@@ -286,7 +298,7 @@ class Mark3Controller(Controller):
             self.note_fault(f"motor {m} did not take the counter-move {move_command(m, -sign * r)!r}")
         raise self.failed(ControllerError(f"motor {m} does not take a stop"))
 
-    def _halt(self, active: Mapping[str, _Motion]) -> None:
+    def _halt(self, active: Mapping[str, Motion]) -> None:
         """Stop every motor in flight where it was when last asked; counts stay exact.
 
         The counter-move takes the motor back to where it was at the reading.
@@ -294,90 +306,21 @@ class Mark3Controller(Controller):
         be told taken from not taken).
         """
         for m, mo in active.items():
-            if mo.chunk == 0:
+            if mo.done:
                 continue
-            sign = 1 if mo.chunk > 0 else -1
-            n = abs(mo.chunk)
             for _ in range(self.config.controller.query_retries + 1):
-                r = self._steps(m)
-                self.counts[m] = mo.base + sign * (n - r)
+                r = self._read(m, mo, active, halting=True)
                 if r < 8:
                     self._settle(m)
-                    self.counts[m] = mo.base + mo.chunk
+                    mo.finish(0)
+                    self.counts[m] = mo.counts_at(0)
                     break
-                self._send_move(m, -sign * r)
+                self._send_move(m, -mo.sign * r)
                 after = self._steps(m)
                 if after <= max(3, r // 2):
                     self._settle(m)
+                    mo.finish(r)
                     break
-                self.note_fault(f"motor {m} did not take the stop {move_command(m, -sign * r)!r}; asking again")
+                self.note_fault(f"motor {m} did not take the stop {move_command(m, -mo.sign * r)!r}; asking again")
             else:
                 raise self.failed(ControllerError(f"motor {m} does not take a stop"))
-            mo.chunk = 0
-            mo.chunks.clear()
-
-    # ------------------------------------------------------------ hard home
-    def _home_motor(self, m: str) -> None:
-        if self._switch_open(m):
-            limit = self._search_span(m)
-            legs = [-self.counts[m]] if 0 < abs(self.counts[m]) <= limit else []
-            amplitude, searched, direction = 100, 0, 1
-            while searched < limit:
-                legs.append(direction * amplitude)
-                searched += amplitude
-                direction, amplitude = -direction, amplitude * 2
-            for leg in legs:
-                if self._search_leg(m, leg):
-                    break
-            else:
-                raise ControllerError(
-                    f"hard home: the limit switch of motor {m} was not found within {limit} counts"
-                )
-            if self._switch_open(m):  # coasted past a narrow switch: come back onto it
-                self._step_until(m, -1 if leg > 0 else 1, want_open=False)
-        # Inside the switch's closed band: find both edges, settle in the middle.
-        self._step_until(m, -1, want_open=True)
-        low = self.counts[m] + 1
-        self._step_until(m, +1, want_open=False)
-        self._step_until(m, +1, want_open=True)
-        high = self.counts[m] - 1
-        self._run({m: (low + high) // 2 - self.counts[m]})
-
-    def _search_span(self, m: str) -> int:
-        """How far to look for a switch: the joint's travel in counts, at most `home_search_counts`.
-
-        The counts are not trusted before hard home, so the joint limits cannot be
-        applied to the search itself; bounding it by the travel keeps it sane.
-        """
-        cap = self.config.controller.home_search_counts
-        g = self.config.gripper
-        if m == g.motor:
-            return min(cap, abs(g.closed_counts - g.open_counts) + 20)
-        motor = self.config.motors[m]
-        limits = self.config.limits_deg
-        travel_deg = 360.0 if limits is None else limits[max(motor.follows) - 1][1] - limits[max(motor.follows) - 1][0]
-        return min(cap, int(travel_deg * abs(motor.counts_per_deg)))
-
-    def _step_until(self, m: str, step: int, want_open: bool) -> None:
-        for _ in range(100):
-            self._run({m: step})
-            if self._switch_open(m) == want_open:
-                return
-        state = "open" if want_open else "closed"
-        raise ControllerError(f"hard home: the limit switch of motor {m} does not read {state} as expected")
-
-    def _search_leg(self, m: str, leg: int) -> bool:
-        for n in split_chunks(leg, self.max_chunk):
-            mo = _Motion(deque(), self.counts[m])
-            self._send_chunk(m, mo, n)
-            while mo.chunk:
-                if self.stop_requested.is_set():
-                    self._halt({m: mo})
-                    self.stop_requested.clear()
-                    raise Stopped(f"stopped: hard home interrupted at motor {m}")
-                if not self._switch_open(m):
-                    self._halt({m: mo})
-                    return True
-                if self._poll(m, mo, {m: mo}) == "stalled":
-                    raise MotorStalled((m,), f"hard home: motor {m} stalled while looking for its switch")
-        return not self._switch_open(m)

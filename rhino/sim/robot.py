@@ -32,6 +32,10 @@ from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
 from rhino.sim.world import BlockState, HanoiViolation, World, _Block
 
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
+ACCESSORY_MOTORS = ("G", "H")
+ACCESSORY_SPEED_COUNTS_PER_S = 200.0
+# The gripper's fingers meet at its closed counts: closing further pushes on them (and stalls).
+GRIPPER_STOP = "the gripper's closed fingers"
 # Device error codes (Mark IV `SE`): 10 + motor index is "that motor stalled".
 ERROR_NONE = 0
 ERROR_STALL_BASE = 10
@@ -96,6 +100,8 @@ class SimulatedRhino:
         speeds = {m: config.motors[m].speed_counts_per_s for m in JOINT_MOTORS}
         speeds[config.gripper.motor] = config.gripper.speed_counts_per_s
         self.motors = {m: _Motor(m, speeds.get(m, 100.0)) for m in MOTOR_LETTERS}
+        # The controllers' accessory ports G and H: motors with nothing on them (no switch, no link).
+        self.accessories = {m: _Motor(m, ACCESSORY_SPEED_COUNTS_PER_S) for m in ACCESSORY_MOTORS}
         self.world = World.from_scene(config.scene)
         self.time_ns = clock.now_ns()
         self.error_code = ERROR_NONE
@@ -133,6 +139,10 @@ class SimulatedRhino:
             return self.world.carried_obstacle(self.held, x + ox, y + oy, z + oz)
         return self.world.tool_obstacle(x, y, z, opening)
 
+    def motor(self, letter: str) -> _Motor:
+        """Motor A-F, or accessory port G or H."""
+        return self.motors[letter] if letter in self.motors else self.accessories[letter]
+
     # ------------------------------------------------------------ commands
     def _sync(self) -> None:
         # While a link feeds bytes it has set the time itself: no re-entry.
@@ -151,7 +161,7 @@ class SimulatedRhino:
     def add_relative(self, letter: str, counts: float) -> None:
         """Mark III style: add to the motor's steps to go and run at once."""
         with self.lock:
-            m = self.motors[letter]
+            m = self.motor(letter)
             base = m.target if m.moving or m.stalled else m.encoder
             m.target = base + counts
             self._begin(m)
@@ -159,19 +169,19 @@ class SimulatedRhino:
     def set_target(self, letter: str, counts: float) -> None:
         """Mark IV style: set the target; the motor runs when started."""
         with self.lock:
-            self.motors[letter].target = counts
+            self.motor(letter).target = counts
 
     def start(self, letters: tuple[str, ...] | None = None) -> None:
         with self.lock:
             for letter in letters or MOTOR_LETTERS:
-                self._begin(self.motors[letter])
+                self._begin(self.motor(letter))
 
     def stop(self, letters: tuple[str, ...] | None = None) -> None:
         """Halt now: each target becomes where the motor is."""
         with self.lock:
             self._homing = [] if letters is None else self._homing
-            for letter in letters or MOTOR_LETTERS:
-                m = self.motors[letter]
+            for letter in letters or (*MOTOR_LETTERS, *ACCESSORY_MOTORS):
+                m = self.motor(letter)
                 m.target = m.encoder
                 m.moving = False
 
@@ -221,13 +231,13 @@ class SimulatedRhino:
     def position(self, letter: str) -> float:
         with self.lock:
             self._sync()
-            return self.motors[letter].encoder
+            return self.motor(letter).encoder
 
     def steps_to_go(self, letter: str) -> int:
         """Whole counts still to go (a stalled motor keeps its steps to go)."""
         with self.lock:
             self._sync()
-            m = self.motors[letter]
+            m = self.motor(letter)
             if not (m.moving or m.stalled):
                 return 0
             return int(math.ceil(abs(m.target - m.encoder) - 1e-9))
@@ -235,11 +245,13 @@ class SimulatedRhino:
     def is_moving(self, letter: str) -> bool:
         with self.lock:
             self._sync()
-            return self.motors[letter].moving or (self.homing and letter in self._homing)
+            return self.motor(letter).moving or (self.homing and letter in self._homing)
 
     def switch_closed(self, letter: str) -> bool:
         with self.lock:
             self._sync()
+            if letter not in self.motors:
+                return False  # an accessory port has no switch
             return abs(self.motors[letter].true) <= self.config.sim.switch_halfwidth_counts
 
     # ------------------------------------------------------------ physics
@@ -248,7 +260,8 @@ class SimulatedRhino:
         with self.lock:
             step_ns = int(self.config.sim.step_s * NS_PER_S)
             while self.time_ns < t_ns:
-                if not any(m.moving for m in self.motors.values()) and not self._homing:
+                motors = (*self.motors.values(), *self.accessories.values())
+                if not any(m.moving for m in motors) and not self._homing:
                     self.time_ns = t_ns
                     return
                 dt_ns = min(step_ns, t_ns - self.time_ns)
@@ -267,6 +280,9 @@ class SimulatedRhino:
         if gripper in deltas:
             deltas = self._gripper_step(deltas, current)
         blocked = self._blocked(deltas, current)
+        if gripper in deltas and self._beyond_closed(current[gripper] + deltas[gripper]):
+            blocked.setdefault(gripper, GRIPPER_STOP)
+        self._step_accessories(dt_s)
         for letter, delta in deltas.items():
             m = self.motors[letter]
             if letter in blocked:
@@ -284,6 +300,20 @@ class SimulatedRhino:
             self.held.x_cm, self.held.y_cm, self.held.z_cm = x + ox, y + oy, z + oz
         if self._homing:
             self._homing_step()
+
+    def _beyond_closed(self, gripper_counts: float) -> bool:
+        g = self.config.gripper
+        closing = 1.0 if g.closed_counts > g.open_counts else -1.0
+        return (gripper_counts - g.closed_counts) * closing > 1e-9
+
+    def _step_accessories(self, dt_s: float) -> None:
+        for m in self.accessories.values():
+            if m.moving:
+                limit = m.speed_counts_per_s * dt_s
+                m.encoder += max(-limit, min(limit, m.target - m.encoder))
+                m.true = m.encoder
+                if abs(m.target - m.encoder) <= 1e-9:
+                    m.moving = False
 
     def _blocked(self, deltas: dict[str, float], current: dict[str, float]) -> dict[str, str]:
         trial = dict(current)
@@ -320,6 +350,8 @@ class SimulatedRhino:
         if m.slip_run >= self.config.sim.slip_counts - 1e-9:
             m.moving = False
             m.stalled = True
+            if obstacle == GRIPPER_STOP:
+                return  # the fingers closed on nothing: a stall, but no collision
             self.error_code = ERROR_STALL_BASE + MOTOR_LETTERS.index(m.letter)
             tool, _, _ = self._tool({k: mm.true for k, mm in self.motors.items()})
             self.collisions.append(CollisionEvent(self.time_ns, m.letter, obstacle, tool))

@@ -5,10 +5,11 @@ reply bytes of each completed command line (CR ends a line; LF is ignored).
 A character that arrived with a parity error (the link's 7E2 model) spoils
 its whole line: the Mark III ignores the line, the Mark IV answers error 3.
 
-Mark III (no acknowledgements, the host keeps the counts):
+Mark III (no acknowledgements, the host keeps the counts; motors A-H, any case):
   `Q` reset; `F+95` / `F-7` add up to 95 counts to a motor's steps to go;
-  `F?` answers one byte, 32 + steps still to go; `I` answers 64 + bits for
-  switches A, B, C and `J` for D, E, F (bit 0 first; a bit = 1 means open).
+  `F?` answers one byte, 32 + steps still to go, as soon as its `?` arrives;
+  `I` answers 32 + the switch bits of C..H (bits 0..5) and `J` 32 + those of
+  A and B (bits 4 and 5); a bit = 1 means open, and bits of no switch read 1.
 Mark IV (answers are one decimal line ending in CR; counts are
   `mark4_count_scale` x config counts): `PD,m,n` `PR,m,n` `MI` `MS,m` `MA`
   `MM,m` `HH` `HG` `GC` `GO` answer 0 (done) or an error code (1 unknown
@@ -22,7 +23,7 @@ Mark IV (answers are one decimal line ending in CR; counts are
 >>> from rhino.sim.clock import VirtualClock
 >>> from rhino.sim.robot import SimulatedRhino
 >>> server = Mark3Server(SimulatedRhino(load_default_config(), VirtualClock()))
->>> [server.receive(c) for c in b"F+40\\r"][-1], [server.receive(c) for c in b"F?\\r"][-1]
+>>> [server.receive(c) for c in b"F+40\\r"][-1], [server.receive(c) for c in b"F?"][-1]
 (b'', b'H')
 """
 
@@ -32,7 +33,7 @@ import abc
 import re
 
 from rhino.config import MOTOR_LETTERS
-from rhino.controller.mark3_protocol import REPLY_OFFSET, SWITCH_BITS
+from rhino.controller.mark3_protocol import MARK3_MOTORS, REPLY_OFFSET, SWITCH_BITS
 from rhino.sim.robot import ERROR_STALL_BASE, SimulatedRhino
 
 CR = 0x0D
@@ -44,7 +45,7 @@ ERROR_BAD_ARGUMENT = 2
 ERROR_LINE = 3
 ERROR_BUSY_HOMING = 4
 
-_MARK3_MOVE = re.compile(rb"([A-F])([+-])(\d{1,2})")
+_MARK3_MOVE = re.compile(rb"([A-H])([+-])(\d{1,2})")
 _MARK4 = re.compile(rb"([A-Z]{2})((?:,[^,]*)*)")
 
 
@@ -80,10 +81,28 @@ class _LineServer(abc.ABC):
 
 
 class Mark3Server(_LineServer):
+    """The Mark III: answers `m?`, `I` and `J` with one byte each, and nothing else.
+
+    Case does not matter (the sources are silent; accepting both is the safe
+    side). `m?` is answered as soon as its `?` arrives, so the XR-1 driver's
+    `m?` without CR works too; the CR that follows is an empty line, which is
+    ignored (the UIUC hosts' `m?` + CR relies on exactly that).
+    """
+
     protocol = "mark3"
+
+    def receive(self, byte: int, parity_ok: bool = True) -> bytes:
+        if parity_ok and byte == ord("?") and len(self._line) == 1 and not self._spoiled:
+            letter = chr(self._line[0]).upper()
+            if letter in MARK3_MOTORS:
+                self._line.clear()
+                with self.rhino.lock:
+                    return bytes([REPLY_OFFSET + min(MARK3_MAX_CHUNK, self.rhino.steps_to_go(letter))])
+        return super().receive(byte, parity_ok)
 
     def handle(self, line: bytes, spoiled: bool) -> bytes:
         r = self.rhino
+        line = line.upper()
         if spoiled or not line:
             return b""
         if line == b"Q":
@@ -95,8 +114,6 @@ class Mark3Server(_LineServer):
             field = sum(1 << bit for bit in range(6) if bit not in bits.values())
             field |= sum(1 << bit for m, bit in bits.items() if m not in MOTOR_LETTERS or not r.switch_closed(m))
             return bytes([REPLY_OFFSET + field])
-        if len(line) == 2 and line[1:] == b"?" and chr(line[0]) in MOTOR_LETTERS:
-            return bytes([32 + min(MARK3_MAX_CHUNK, r.steps_to_go(chr(line[0])))])
         match = _MARK3_MOVE.fullmatch(line)
         if match:
             counts = int(match.group(3))

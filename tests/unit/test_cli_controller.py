@@ -51,7 +51,7 @@ def test_jog_grip_ungrip_and_home(capsys):
     code, out, _ = run(capsys, *FAST, "--protocol", "mark4", "jog", "f", "-25", "--json")
     assert code == 0 and json.loads(out)["counts"]["F"] == -25
     code, out, _ = run(capsys, *FAST, "grip")
-    assert code == 0 and "A=-120" in out
+    assert code == 0 and "A=50" in out
     code, out, _ = run(capsys, *FAST, "ungrip", "--json")
     assert code == 0 and json.loads(out)["counts"]["A"] == 0
     for how in ("--hard", "--soft"):

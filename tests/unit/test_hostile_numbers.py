@@ -62,7 +62,7 @@ def _dh(old, new):
         ("speed_counts_per_s = 120.0", "speed_counts_per_s = inf", "motors.B.speed_counts_per_s: expected a speed"),
         ("base_origin_cm = [11.0, 11.0, 0.0]", "base_origin_cm = [11.0, nan, 0.0]",
          "world.base_origin_cm[1]: expected a length from -1000 to 1000 cm, got nan"),
-        ("closed_counts = -120", "closed_counts = 9000000000", "gripper.closed_counts: expected a whole number"),
+        ("closed_counts = 50", "closed_counts = 9000000000", "gripper.closed_counts: expected a whole number"),
         ("reply_timeout_s = 0.5", "reply_timeout_s = 1e9", "controller.reply_timeout_s: expected a time greater"),
         ("step_s = 0.004", "step_s = nan", "sim.step_s: expected a time step"),
         ("tower_block_count = 3", "tower_block_count = 1000", "scene.tower_block_count: expected a whole number"),
@@ -88,7 +88,7 @@ def test_config_refuses_non_finite_and_absurd_numbers_naming_the_key(old, new, m
         ('drives = "wrist pitch"', 'drives = "elbow"',
          'motors.C.drives and motors.D.drives are both "elbow"; each motor drives its own joint'),
         ("follows = [2, 3, 4]", "follows = [2, 2, 3, 4]", "motors.C.follows: expected a list of different joint"),
-        ("open_counts = 0", "open_counts = -120", "gripper.open_counts and gripper.closed_counts are both -120"),
+        ("open_counts = 0", "open_counts = 50", "gripper.open_counts and gripper.closed_counts are both 50"),
     ],
 )
 def test_config_motor_roles_must_be_consistent(old, new, message):

@@ -74,7 +74,7 @@ def test_a_target_beyond_a_limit_never_reaches_the_wire(controller, sim):
     with pytest.raises(LimitRefused, match=r"motor E \(shoulder\).*theta2.*\[-35, 135\]"):
         controller.move_to({"E": -400})
     with pytest.raises(LimitRefused, match="gripper"):
-        controller.move_to({"A": 50})
+        controller.move_to({"A": 80})  # beyond the closed fingers (50)
     with pytest.raises(LimitRefused, match="theta2"):
         controller.jog("E", -300)
     # Only read-back queries went out (the Mark IV guard reads positions): no move, no start.

@@ -41,14 +41,14 @@ def test_mark3_hard_home_gives_up_within_the_joints_travel(sim, config):
 
     c = open_controller(sim.url("mark3"), "mark3", config)
     f = sim.rhino.motors["F"]
-    f.encoder = f.true = 1300.0  # far from where the host believes it is (0)
+    f.encoder = f.true = 2000.0  # further from where the host believes it is (0) than F can travel
     excursions = []
     original = sim.rhino.add_relative
 
     def watch(letter, counts):
         original(letter, counts)
         if letter == "F":
-            excursions.append(abs(sim.rhino.motors["F"].target - 1300.0))
+            excursions.append(abs(sim.rhino.motors["F"].target - 2000.0))
 
     sim.rhino.add_relative = watch
     with pytest.raises(ControllerError, match="limit switch of motor F was not found"):

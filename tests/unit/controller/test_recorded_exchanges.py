@@ -7,12 +7,15 @@ from rhino.controller.errors import DeviceLost, ProtocolError
 from rhino.controller.mark3 import Mark3Controller
 from rhino.controller.mark4 import Mark4Controller
 
-MARK3_CONNECT = [(b"Q\r", b""), (b"A?\r", b" ")]
+# Reset, then the UIUC warm-up: A, B and C are asked; C answering is "connection established".
+MARK3_CONNECT = [(b"Q\r", b""), (b"A?\r", b" "), (b"B?\r", b" "), (b"C?\r", b" ")]
+# Each move starts as rhino_ammove does: by asking the motor its steps to go.
+IDLE_F = [(b"F?\r", b" ")]
 
 
 def test_mark3_move_is_a_chunk_then_polls(config):
     port = ScriptedPort(
-        MARK3_CONNECT + [(b"F+10\r\r", b""), (b"F?\r", b"*"), (b"F?\r", b"%"), (b"F?\r", b" ")]
+        MARK3_CONNECT + IDLE_F + [(b"F+10\r\r", b""), (b"F?\r", b"*"), (b"F?\r", b"%"), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
     arm.connect()
@@ -24,6 +27,7 @@ def test_mark3_move_is_a_chunk_then_polls(config):
 def test_mark3_garbled_poll_is_retried_and_logged(config):
     port = ScriptedPort(
         MARK3_CONNECT
+        + IDLE_F
         + [(b"F-4\r\r", b""), (b"F?\r", b"\x00"), (b"\r", b""), (b"F?\r", b"!"), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
@@ -37,6 +41,7 @@ def test_unexpected_bytes_are_shown_not_misread(config):
     # A stray byte after an answer would be read as the next answer; it is caught instead.
     port = ScriptedPort(
         MARK3_CONNECT
+        + IDLE_F
         + [(b"F-4\r\r", b""), (b"F?\r", b"!!"), (b"\r", b""), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
@@ -50,6 +55,7 @@ def test_mark3_chunk_not_taken_is_sent_again_only_on_proof(config):
     # 0 steps to go a few ms after a 60-count chunk: it cannot have run, so it was lost.
     port = ScriptedPort(
         MARK3_CONNECT
+        + IDLE_F
         + [(b"F+60\r\r", b""), (b"F?\r", b" "), (b"F+60\r\r", b""), (b"F?\r", b"["), (b"F?\r", b" ")]
     )
     arm = Mark3Controller(port, config)
@@ -61,7 +67,7 @@ def test_mark3_chunk_not_taken_is_sent_again_only_on_proof(config):
 
 def test_mark3_gives_up_on_a_chunk_that_is_never_taken(config):
     lost = [(b"F+60\r\r", b""), (b"F?\r", b" ")]
-    port = ScriptedPort(MARK3_CONNECT + lost * (config.controller.query_retries + 1))
+    port = ScriptedPort(MARK3_CONNECT + IDLE_F + lost * (config.controller.query_retries + 1))
     arm = Mark3Controller(port, config)
     arm.connect()
     with pytest.raises(ProtocolError, match="did not take the move"):
