@@ -8,6 +8,8 @@ that is there but wrong is an error naming the file and key, like the rest of
 >>> cfg = load_default_config()
 >>> cfg.controller.mark4_count_scale, cfg.controller.chunk_max_counts
 (4, 95)
+>>> cfg.controller.line("mark3").describe(), cfg.controller.line("mark4").describe()
+('9600 baud 7E2', '9600 baud 7E2 with RTS/CTS')
 >>> cfg.scene.block_size_cm, len(cfg.scene.tower_bases_world_cm)
 (3.8, 3)
 >>> cfg.camera.tilt_deg, cfg.camera.distortion
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rhino.config.line_settings import MARK3_LINE, MARK4_LINE, LineSettings, parse_line_settings
 from rhino.config.reader import TomlReader
 from rhino.numbers import COUNTS, LENGTH_CM, MAX_BLOCKS, POSITIVE_LENGTH_CM, Range
 
@@ -46,6 +49,13 @@ class ControllerConfig:
     switch_confirm_reads: int = 2
     # Hard home gives up on a motor after this many counts of search.
     home_search_counts: int = 3000
+    # Each controller's serial line ([controller.mark3] / [controller.mark4]; rhino.config.line_settings).
+    mark3_line: LineSettings = MARK3_LINE
+    mark4_line: LineSettings = MARK4_LINE
+
+    def line(self, protocol: str) -> LineSettings:
+        """The serial settings of `protocol` ("mark3" or "mark4")."""
+        return self.mark4_line if protocol == "mark4" else self.mark3_line
 
 
 @dataclass(frozen=True)
@@ -173,7 +183,8 @@ def _points(r: TomlReader, table: dict, key: str, path: str, default, count: int
 
 def parse_controller(r: TomlReader, data: dict) -> ControllerConfig:
     d = ControllerConfig()
-    t = _table(r, data, "controller", tuple(d.__dataclass_fields__))
+    keys = tuple(k for k in d.__dataclass_fields__ if not k.endswith("_line"))
+    t = _table(r, data, "controller", (*keys, *PROTOCOLS))
     return ControllerConfig(
         mark4_count_scale=_positive_int(r, t, "mark4_count_scale", "controller.mark4_count_scale", d.mark4_count_scale),
         chunk_max_counts=_positive_int(
@@ -188,6 +199,8 @@ def parse_controller(r: TomlReader, data: dict) -> ControllerConfig:
         home_search_counts=_positive_int(
             r, t, "home_search_counts", "controller.home_search_counts", d.home_search_counts, int(COUNTS.high)
         ),
+        mark3_line=parse_line_settings(r, t, "mark3", d.mark3_line),
+        mark4_line=parse_line_settings(r, t, "mark4", d.mark4_line),
     )
 
 

@@ -7,8 +7,9 @@
 >>> arm.close()
 
 `open_controller(url, protocol, config)` opens any pyserial URL (a device
-path, `socket://`, `rfc2217://`, `loop://`, `rhinosim://`) at 9600 baud 7E2
-and returns a connected `Controller`. Importing this package registers the
+path, `socket://`, `rfc2217://`, `loop://`, `rhinosim://`) with the serial
+settings of its protocol (`config.controller.line(protocol)`: 9600 baud 7E2,
+the Mark IV with RTS/CTS) and returns a connected `Controller`. Importing this package registers the
 `rhinosim://` handler (the module itself loads only when such a URL is opened).
 """
 
@@ -29,7 +30,6 @@ from rhino.controller.errors import (
     Stopped,
     Timeout,
 )
-from rhino.controller.line import SERIAL_SETTINGS
 from rhino.controller.ports import PortUrlError, check_port_url, describe_open_error
 
 try:  # pyserial lets a refused tcsetattr through as termios.error
@@ -54,7 +54,7 @@ def controller_class(protocol: str) -> type[Controller]:
 
 
 def open_port(url: str, protocol: str, config: RobotConfig):
-    """The pyserial port with the controllers' line settings (`SERIAL_SETTINGS`: 9600 7E2).
+    """The pyserial port with the line settings of `protocol` (`config.controller.line`).
 
     The URL is checked first (`rhino.controller.ports`): a bad one raises
     PortUrlError saying what a valid one looks like, and nothing is opened.
@@ -67,7 +67,7 @@ def open_port(url: str, protocol: str, config: RobotConfig):
     try:
         return serial.serial_for_url(
             url,
-            **SERIAL_SETTINGS,
+            **config.controller.line(protocol).pyserial_options(),
             timeout=config.controller.reply_timeout_s,
             write_timeout=2.0,
         )

@@ -29,9 +29,6 @@ CR = b"\r"
 DRAIN_MAX_BYTES = 1024
 DRAIN_TIMEOUTS = 3
 
-# The Rhino controllers' serial line (both Mark III and Mark IV): 9600 baud 7E2.
-SERIAL_SETTINGS = {"baudrate": 9600, "bytesize": 7, "parity": "E", "stopbits": 2}
-
 
 def _char_s(port) -> float:
     try:
@@ -39,6 +36,21 @@ def _char_s(port) -> float:
         return bits / float(port.baudrate)
     except (AttributeError, TypeError, ValueError, ZeroDivisionError):
         return 11 / 9600
+
+
+def describe_line(port) -> str:
+    """The port's settings as a person reads them, e.g. "9600 baud 7E2 with RTS/CTS".
+
+    >>> import serial
+    >>> describe_line(serial.serial_for_url("loop://", bytesize=7, parity="O", stopbits=2, rtscts=True))
+    '9600 baud 7O2 with RTS/CTS'
+    """
+    try:
+        stop = float(port.stopbits)
+        shown = f"{int(port.baudrate)} baud {int(port.bytesize)}{port.parity}{stop:g}"
+    except (AttributeError, TypeError, ValueError):
+        return "its configured line settings"
+    return shown + (" with RTS/CTS" if getattr(port, "rtscts", False) is True else "")
 
 
 class SerialLine:
@@ -184,7 +196,7 @@ class SerialLine:
                 how = "without a pause" if flooded else f"and kept coming for {budget_s:g} s"
                 raise ProtocolError(
                     f"no reply{what} within {self.reply_timeout_s:g} s: {len(noise)} bytes of noise arrived "
-                    f"{how} (is it a Rhino controller, at 9600 baud 7E2?)",
+                    f"{how} (is it a Rhino controller, at {describe_line(self.port)}?)",
                     bytes(noise),
                 )
         self.discard_input()

@@ -166,6 +166,9 @@ class SimLink:
                 reply = self.server.receive(byte, parity_ok)
             finally:
                 r.processing = False
+            # A reply reaches the host as one chunk when its last byte has crossed the line
+            # (a host that reads whatever is there, as MarkCommander does, gets it whole).
+            chunk = []
             for out in reply:
                 available = max(arrival, self._rx_free_ns) + self.char_ns
                 self._rx_free_ns = available
@@ -178,4 +181,6 @@ class SimLink:
                 if kind == "delay":
                     available += int(self.faults.delay_s * NS_PER_S)
                     self._rx_free_ns = available
-                heapq.heappush(self._outgoing, (available, next(self._seq), out))
+                chunk.append(out)
+            for out in chunk:
+                heapq.heappush(self._outgoing, (self._rx_free_ns, next(self._seq), out))

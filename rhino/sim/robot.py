@@ -32,6 +32,8 @@ from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
 from rhino.sim.world import BlockState, HanoiViolation, World, _Block
 
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
+# Steps of a hard home besides the motors' letters: the gripper closes or opens (Mark IV `HH`).
+CLOSE_GRIPPER, OPEN_GRIPPER = "close gripper", "open gripper"
 # Device error codes (Mark IV `SE`): 10 + motor index is "that motor stalled".
 ERROR_NONE = 0
 ERROR_STALL_BASE = 10
@@ -79,6 +81,8 @@ class _Motor:
     stalled: bool = False
     slip_run: float = 0.0
     blocked_by: str | None = field(default=None)
+    # The fraction of its speed the motor runs at (the Mark IV's speed percentages, MC's coordination).
+    speed_fraction: float = 1.0
 
 
 class SimulatedRhino:
@@ -104,6 +108,10 @@ class SimulatedRhino:
         self._held_offset = (0.0, 0.0, 0.0)
         self._homing: list[str] = []
         self.homing_failed: str | None = None
+        # Why it failed: "stalled" or "switch not found".
+        self.homing_failure: str | None = None
+        # Limit switches that never close (a cut wire): a hard home does not find them.
+        self.broken_switches: set[str] = set()
         # Called before the body is read or moved, so bytes in flight act first.
         self.before_access = None
         self.processing = False
@@ -183,13 +191,28 @@ class SimulatedRhino:
                 m.stalled = False
             self.error_code = ERROR_NONE
 
-    def begin_hard_home(self) -> None:
-        """Mark IV `HH`: find each limit switch in the order E, D, B, C, F, A; zero there."""
+    def begin_hard_home(self, order: tuple[str, ...] = HARD_HOME_ORDER, gripper: bool = False) -> None:
+        """Mark IV `HH`: find each limit switch in `order` and zero there; with `gripper`
+        the gripper closes first and opens at the end (and when a motor fails)."""
         with self.lock:
             self.error_code = ERROR_NONE
             self.homing_failed = None
-            self._homing = list(HARD_HOME_ORDER)
+            self.homing_failure = None
+            steps = list(order)
+            self._homing = [CLOSE_GRIPPER, *steps, OPEN_GRIPPER] if gripper else steps
             self._next_homing_motor()
+
+    def set_speed_fraction(self, letter: str, fraction: float) -> None:
+        """Run the motor at this fraction of its configured speed from now on."""
+        with self.lock:
+            self.motors[letter].speed_fraction = max(0.0, fraction)
+
+    def set_encoder(self, letter: str, counts: float) -> None:
+        """Mark IV `AC`: the encoder reads `counts` here (the link does not move)."""
+        with self.lock:
+            m = self.motors[letter]
+            m.target += counts - m.encoder
+            m.encoder = counts
 
     def soft_home(self) -> None:
         """Mark IV `HG`: every motor to encoder 0 (wherever that really is)."""
@@ -200,14 +223,29 @@ class SimulatedRhino:
 
     def _next_homing_motor(self) -> None:
         while self._homing:
-            m = self.motors[self._homing[0]]
-            # Drive the link onto its switch: the firmware finds it, whatever the counts say.
-            m.target = m.encoder - m.true
+            step = self._homing[0]
+            if step in (CLOSE_GRIPPER, OPEN_GRIPPER):
+                g = self.config.gripper
+                m = self.motors[g.motor]
+                m.target = g.closed_counts if step == CLOSE_GRIPPER else g.open_counts
+            else:
+                m = self.motors[step]
+                # Drive the link onto its switch: the firmware finds it, whatever the counts say.
+                m.target = m.encoder - m.true
             self._begin(m)
             if m.moving:
                 return
-            self._zero(m)
+            if step not in (CLOSE_GRIPPER, OPEN_GRIPPER) and step in self.broken_switches:
+                self._homing_failed(step, "switch not found")
+                continue
+            if step not in (CLOSE_GRIPPER, OPEN_GRIPPER):
+                self._zero(m)
             self._homing.pop(0)
+
+    def _homing_failed(self, letter: str, why: str) -> None:
+        """Stop the hard home; the gripper still opens if it was closed for it."""
+        self.homing_failed, self.homing_failure = letter, why
+        self._homing = [OPEN_GRIPPER] if OPEN_GRIPPER in self._homing[1:] else []
 
     def _zero(self, m: _Motor) -> None:
         m.encoder = m.true = m.target = 0.0
@@ -240,6 +278,8 @@ class SimulatedRhino:
     def switch_closed(self, letter: str) -> bool:
         with self.lock:
             self._sync()
+            if letter in self.broken_switches:
+                return False
             return abs(self.motors[letter].true) <= self.config.sim.switch_halfwidth_counts
 
     # ------------------------------------------------------------ physics
@@ -260,7 +300,7 @@ class SimulatedRhino:
         for m in self.motors.values():
             if m.moving:
                 d = m.target - m.encoder
-                limit = m.speed_counts_per_s * dt_s
+                limit = m.speed_counts_per_s * m.speed_fraction * dt_s
                 deltas[m.letter] = max(-limit, min(limit, d))
         current = {k: m.true for k, m in self.motors.items()}
         gripper = self.config.gripper.motor
@@ -349,14 +389,20 @@ class SimulatedRhino:
         return deltas
 
     def _homing_step(self) -> None:
-        m = self.motors[self._homing[0]]
-        if m.stalled:
-            self.homing_failed = m.letter
-            self._homing = []
-        elif not m.moving:
-            self._zero(m)
+        step = self._homing[0]
+        gripper_step = step in (CLOSE_GRIPPER, OPEN_GRIPPER)
+        m = self.motors[self.config.gripper.motor if gripper_step else step]
+        if m.moving:
+            return
+        if m.stalled and step != CLOSE_GRIPPER:  # closing stops on the fingers: no failure
+            self._homing_failed(m.letter, "stalled")
+        elif not gripper_step and step in self.broken_switches:
+            self._homing_failed(step, "switch not found")
+        else:
+            if not gripper_step:
+                self._zero(m)
             self._homing.pop(0)
-            self._next_homing_motor()
+        self._next_homing_motor()
 
     # ------------------------------------------------------------ truth
     def ground_truth(self) -> GroundTruth:

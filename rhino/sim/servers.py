@@ -3,20 +3,13 @@
 A server takes the characters the host sends, one at a time, and returns the
 reply bytes of each completed command line (CR ends a line; LF is ignored).
 A character that arrived with a parity error (the link's 7E2 model) spoils
-its whole line: the Mark III ignores the line, the Mark IV answers error 3.
+its whole line: the Mark III ignores the line, the Mark IV pushes error 22.
 
 Mark III (no acknowledgements, the host keeps the counts):
   `Q` reset; `F+95` / `F-7` add up to 95 counts to a motor's steps to go;
   `F?` answers one byte, 32 + steps still to go; `I` answers 64 + bits for
   switches A, B, C and `J` for D, E, F (bit 0 first; a bit = 1 means open).
-Mark IV (answers are one decimal line ending in CR; counts are
-  `mark4_count_scale` x config counts): `PD,m,n` `PR,m,n` `MI` `MS,m` `MA`
-  `MM,m` `HH` `HG` `GC` `GO` answer 0 (done) or an error code (1 unknown
-  command, 2 bad argument, 4 busy homing); `PA,m` answers the position, `SA`
-  the moving bitmask (A = bit 0), `SE` the last error (3: a spoiled line,
-  10 + motor index: that motor stalled), `RL` the limit switches (bit = 1
-  means open). A spoiled line, or a query with a bad argument, gets no
-  answer at all: an error code could be mistaken for a value.
+Mark IV: `rhino.sim.mark4_server` (only the read commands answer).
 
 >>> from rhino.config import load_default_config
 >>> from rhino.sim.clock import VirtualClock
@@ -33,19 +26,14 @@ import re
 
 from rhino.config import MOTOR_LETTERS
 from rhino.controller.mark3_protocol import REPLY_OFFSET, SWITCH_BITS
-from rhino.sim.robot import ERROR_STALL_BASE, SimulatedRhino
+from rhino.sim.mark4_server import Mark4Server
+from rhino.sim.robot import SimulatedRhino
 
 CR = 0x0D
 LF = 0x0A
 MARK3_MAX_CHUNK = 95
 
-ERROR_UNKNOWN_COMMAND = 1
-ERROR_BAD_ARGUMENT = 2
-ERROR_LINE = 3
-ERROR_BUSY_HOMING = 4
-
 _MARK3_MOVE = re.compile(rb"([A-F])([+-])(\d{1,2})")
-_MARK4 = re.compile(rb"([A-Z]{2})((?:,[^,]*)*)")
 
 
 class _LineServer(abc.ABC):
@@ -106,90 +94,9 @@ class Mark3Server(_LineServer):
         return b""
 
 
-class Mark4Server(_LineServer):
-    protocol = "mark4"
-
-    def __init__(self, rhino: SimulatedRhino) -> None:
-        super().__init__(rhino)
-        self.scale = rhino.config.controller.mark4_count_scale
-
-    def handle(self, line: bytes, spoiled: bool) -> bytes:
-        if not line and not spoiled:
-            return b""  # an empty line flushes the buffer; no answer
-        code = self._answer(line, spoiled)
-        return b"" if code is None else str(code).encode() + b"\r"
-
-    def _answer(self, line: bytes, spoiled: bool) -> int | None:
-        r = self.rhino
-        if spoiled:
-            r.error_code = ERROR_LINE
-            return None
-        match = _MARK4.fullmatch(line)
-        if not match:
-            r.error_code = ERROR_UNKNOWN_COMMAND
-            return ERROR_UNKNOWN_COMMAND
-        name = match.group(1).decode()
-        args = [a.decode(errors="replace") for a in match.group(2).split(b",")[1:]]
-        queries = {"PA": 1, "SA": 0, "SE": 0, "RL": 0}
-        actions = {"PD": 2, "PR": 2, "MI": 0, "MS": 1, "MA": 0, "MM": 1, "HH": 0, "HG": 0, "GC": 0, "GO": 0}
-        arity = queries.get(name, actions.get(name))
-        if arity is None:
-            r.error_code = ERROR_UNKNOWN_COMMAND
-            return ERROR_UNKNOWN_COMMAND
-        if len(args) != arity or (arity >= 1 and args[0] not in MOTOR_LETTERS):
-            r.error_code = ERROR_BAD_ARGUMENT
-            return None if name in queries else ERROR_BAD_ARGUMENT
-        if arity == 2 and not re.fullmatch(r"[+-]?\d{1,6}", args[1]):
-            r.error_code = ERROR_BAD_ARGUMENT
-            return ERROR_BAD_ARGUMENT
-        if name in queries:
-            return self._query(name, args)
-        if r.homing and name not in ("MA", "MM"):
-            return ERROR_BUSY_HOMING
-        if name in ("MI", "MS", "HH", "HG", "GC", "GO"):
-            r.error_code = 0  # the last error is that of the last motion
-        self._act(name, args)
-        return 0
-
-    def _query(self, name: str, args: list[str]) -> int:
-        r = self.rhino
-        if name == "PA":
-            return int(round(r.position(args[0]) * self.scale))
-        if name == "SA":
-            return sum(1 << i for i, m in enumerate(MOTOR_LETTERS) if r.is_moving(m))
-        if name == "RL":
-            return sum(1 << i for i, m in enumerate(MOTOR_LETTERS) if not r.switch_closed(m))
-        if r.homing_failed is not None:
-            return ERROR_STALL_BASE + MOTOR_LETTERS.index(r.homing_failed)
-        return r.error_code
-
-    def _act(self, name: str, args: list[str]) -> None:
-        r = self.rhino
-        g = r.config.gripper
-        if name == "PD":
-            r.set_target(args[0], int(args[1]) / self.scale)
-        elif name == "PR":
-            r.set_target(args[0], r.motors[args[0]].target + int(args[1]) / self.scale)
-        elif name == "MI":
-            r.start()
-        elif name == "MS":
-            r.start((args[0],))
-        elif name == "MA":
-            r.stop()
-        elif name == "MM":
-            r.stop((args[0],))
-        elif name == "HH":
-            r.begin_hard_home()
-        elif name == "HG":
-            r.soft_home()
-        elif name in ("GC", "GO"):
-            r.set_target(g.motor, g.closed_counts if name == "GC" else g.open_counts)
-            r.start((g.motor,))
-
-
 def make_server(protocol: str, rhino: SimulatedRhino) -> Mark3Server | Mark4Server:
     if protocol == "mark3":
         return Mark3Server(rhino)
     if protocol == "mark4":
-        return Mark4Server(rhino)
+        return Mark4Server(rhino)  # rhino.sim.mark4_server
     raise ValueError(f'unknown controller protocol "{protocol}": expected "mark3" or "mark4"')
