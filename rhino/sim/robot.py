@@ -83,6 +83,9 @@ class _Motor:
     blocked_by: str | None = field(default=None)
     # The fraction of its speed the motor runs at (the Mark IV's speed percentages, MC's coordination).
     speed_fraction: float = 1.0
+    # Counts moved freely since the last slip: the slip is forgiven only once the motor is clear
+    # (a tool pushed into the table while another motor slides it along keeps slipping).
+    free_run: float = 0.0
 
 
 class SimulatedRhino:
@@ -314,7 +317,9 @@ class SimulatedRhino:
             else:
                 m.encoder += delta
                 m.true += delta
-                m.slip_run = 0.0
+                m.free_run += abs(delta)
+                if m.free_run >= self.config.sim.slip_counts:
+                    m.slip_run = 0.0
             if m.moving and abs(m.target - m.encoder) <= 1e-9:
                 m.encoder = m.target
                 m.moving = False
@@ -352,6 +357,7 @@ class SimulatedRhino:
 
     def _slip(self, m: _Motor, delta: float, obstacle: str) -> None:
         m.blocked_by = obstacle
+        m.free_run = 0.0
         slip_left = self.config.sim.slip_counts - m.slip_run
         if slip_left > 1e-9:
             used = max(-slip_left, min(slip_left, delta))
