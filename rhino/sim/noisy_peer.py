@@ -60,6 +60,30 @@ def answer(reply: bytes, byte_gap_s: float = 0.0, cut_after: int | None = None) 
     return serve
 
 
+def reads(replies: dict[bytes, bytes]) -> Behaviour:
+    """A Mark IV that answers only reads: a command line whose first two letters are a
+    key of `replies` (e.g. b"SS") gets that reply; every other line gets nothing."""
+
+    def serve(conn: socket.socket, stop: threading.Event) -> None:
+        conn.settimeout(0.05)
+        pending = b""
+        while not stop.is_set():
+            try:
+                data = conn.recv(4096)
+            except TimeoutError:
+                continue
+            if not data:
+                return
+            pending += data
+            *lines, pending = pending.split(b"\r")
+            for line in lines:
+                reply = replies.get(line[:2].upper())
+                if reply is not None:
+                    conn.sendall(reply)
+
+    return serve
+
+
 class NoisyPeer:
     """Listens on 127.0.0.1 (a free port); `url` is its `socket://` URL."""
 

@@ -11,7 +11,7 @@ from dataclasses import replace
 import pytest
 
 from rhino.controller import ControllerError, DeviceLost, ProtocolError, Timeout, open_controller
-from rhino.sim.noisy_peer import NoisyPeer, answer, flood
+from rhino.sim.noisy_peer import NoisyPeer, answer, flood, reads
 
 DEADLINE_S = 15.0
 
@@ -104,7 +104,7 @@ def test_a_controller_error_is_what_the_cli_catches(config):
 
 def test_a_position_beyond_any_travel_is_a_protocol_error(config):
     # Valid form (7 digits and CR), absurd value: not believed, not shown as the arm's place.
-    with NoisyPeer(answer(b"9999999\r")) as peer:
+    with NoisyPeer(reads({b"SS": b"0\r", b"PA": b"9999999\r"})) as peer:
         out = bounded(lambda: _open_and(peer.url, "mark4", quick(config), lambda c: c.read_counts()))
     assert isinstance(out["error"], ProtocolError)
     assert "is 9999999, beyond any motor's travel" in str(out["error"])

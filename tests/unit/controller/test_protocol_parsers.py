@@ -86,9 +86,10 @@ def test_mark4_garbled_replies_are_typed_errors(raw):
     assert info.value.raw == raw
 
 
-def test_mark4_bitmask_out_of_range():
-    with pytest.raises(ProtocolError):
-        parse_bitmask(b"64\r", b"SA\r")
+def test_mark4_status_bytes_have_8_bits():
+    assert parse_bitmask(b"255\r", b"RL\r") == 255  # G and H read open
+    with pytest.raises(ProtocolError, match="not an 8-bit status byte"):
+        parse_bitmask(b"256\r", b"SA\r")
 
 
 @given(st.binary(max_size=12))

@@ -3,7 +3,7 @@
 import pytest
 from scripted_port import ScriptedPort
 
-from rhino.controller.errors import DeviceLost, ProtocolError
+from rhino.controller.errors import ControllerError, DeviceLost, ProtocolError
 from rhino.controller.mark3 import Mark3Controller
 from rhino.controller.mark4 import Mark4Controller
 
@@ -74,13 +74,18 @@ def _pa(counts):
     return [(f"PA,{m}\r".encode(), f"{counts.get(m, 0) * 4}\r".encode()) for m in "ABCDEF"]
 
 
-def test_mark4_move_sets_target_starts_and_waits(config):
+# Only reads answer: CR, then SS proves the controller, then TH takes control (silent).
+MARK4_CONNECT = [(b"\r", b""), (b"SS\r", b"0\r"), (b"TH\r", b"")]
+
+
+def test_mark4_move_sets_target_proves_it_starts_and_waits(config):
     script = (
-        [(b"\r", b""), (b"SE\r", b"0\r")]
+        MARK4_CONNECT
         + _pa({})  # the limit guard reads where the arm is
         + _pa({})
-        + [(b"PD,F,40\r", b"0\r"), (b"MS,F\r", b"0\r"), (b"SA\r", b"32\r"), (b"PA,F\r", b"20\r")]
-        + [(b"SA\r", b"0\r")]
+        + [(b"TH\r", b""), (b"PD,F,40\r", b""), (b"PW,F\r", b"40\r"), (b"MS,F\r", b""), (b"SS\r", b"128\r")]
+        + [(b"SS\r", b"136\r"), (b"SA\r", b"32\r"), (b"PA,F\r", b"20\r")]  # bit 7 set, bit 3 too
+        + [(b"SS\r", b"8\r"), (b"SS\r", b"8\r")]  # idle (no pendant); no error pending
         + _pa({"F": 10})
     )
     port = ScriptedPort(script)
@@ -91,12 +96,57 @@ def test_mark4_move_sets_target_starts_and_waits(config):
     assert arm.snapshot().counts["F"] == 10
 
 
+def test_mark4_several_motors_start_together_with_mc(config):
+    script = (
+        MARK4_CONNECT + _pa({}) + _pa({})
+        + [(b"TH\r", b""), (b"PD,F,40\r", b""), (b"PW,F\r", b"40\r"), (b"PD,E,-8\r", b""), (b"PW,E\r", b"-8\r")]
+        + [(b"MC\r", b""), (b"SS\r", b"0\r"), (b"PA,F\r", b"40\r"), (b"PA,E\r", b"-8\r")]  # done already
+        + [(b"SS\r", b"0\r"), (b"SS\r", b"0\r")]
+        + _pa({"F": 10, "E": -2})
+    )
+    port = ScriptedPort(script)
+    arm = Mark4Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": 10, "E": -2})
+    assert port.script == []
+
+
+def test_mark4_a_destination_that_did_not_take_is_sent_again(config):
+    script = (
+        MARK4_CONNECT + _pa({}) + _pa({})
+        + [(b"TH\r", b""), (b"PD,F,40\r", b""), (b"PW,F\r", b"0\r")]  # lost on the line
+        + [(b"TH\r", b""), (b"PD,F,40\r", b""), (b"PW,F\r", b"40\r"), (b"MS,F\r", b""), (b"SS\r", b"128\r")]
+        + [(b"SS\r", b"0\r"), (b"SS\r", b"64\r"), (b"SE\r", b"22\r"), (b"SE\r", b"0\r")]
+        + _pa({"F": 10})
+    )
+    port = ScriptedPort(script)
+    arm = Mark4Controller(port, config)
+    arm.connect()
+    arm.move_to({"F": 10})
+    assert port.script == []
+    assert any("did not take" in f for f in arm.fault_log)
+    assert any("host USART error (framing, parity, etc.) (code 22)" in f for f in arm.fault_log)
+
+
 def test_mark4_refused_action_says_why(config):
-    script = [(b"\r", b""), (b"SE\r", b"0\r")] + _pa({}) + _pa({}) + [(b"PD,F,40\r", b"4\r")]
+    tries = config.controller.query_retries + 1
+    refused = [(b"PD,F,40\r", b""), (b"PW,F\r", b"0\r")]
+    script = (
+        MARK4_CONNECT + _pa({}) + _pa({}) + [(b"TH\r", b"")] + refused
+        + ([(b"TH\r", b"")] + refused) * (tries - 1)
+        + [(b"SS\r", b"64\r"), (b"SE\r", b"16\r"), (b"SE\r", b"0\r")]
+    )
     arm = Mark4Controller(ScriptedPort(script), config)
     arm.connect()
-    with pytest.raises(Exception, match="busy with hard home"):
+    with pytest.raises(ControllerError, match=r"did not take b'PD,F,40\\r'.*teach pendant is active or busy \(code 16\)"):
         arm.move_to({"F": 10})
+
+
+def test_mark4_connect_logs_stale_errors(config):
+    script = [(b"\r", b""), (b"SS\r", b"64\r"), (b"TH\r", b""), (b"SE\r", b"105\r"), (b"SE\r", b"0\r")]
+    arm = Mark4Controller(ScriptedPort(script), config)
+    arm.connect()
+    assert arm.fault_log == ["errors left on the controller's stack at connect: motor F stalled (code 105)"]
 
 
 def test_a_port_that_fails_is_device_lost(config):

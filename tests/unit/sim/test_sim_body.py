@@ -5,8 +5,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rhino.sim.clock import VirtualClock
+from rhino.sim.mark4_server import Mark4Server
 from rhino.sim.robot import SimulatedRhino
-from rhino.sim.servers import Mark3Server, Mark4Server
+from rhino.sim.servers import Mark3Server
 
 
 def feed(server, text):
@@ -50,27 +51,33 @@ def test_mark3_server_bytes(body):
 
 def test_mark4_server_bytes(body, config):
     s = Mark4Server(body)
-    assert feed(s, b"PD,F,400\r") == b"0\r"
-    assert feed(s, b"SA\r") == b"0\r"  # a target alone does not start
-    assert feed(s, b"MI\r") == b"0\r"
+    assert feed(s, b"TH\r") == b""  # take control from the pendant: no answer
+    assert feed(s, b"PD,F,400\r") == b""
+    assert feed(s, b"SA\r") == b"0\r"  # a destination alone does not start
+    assert feed(s, b"MI\r") == b""
     assert feed(s, b"SA\r") == b"32\r"
-    assert feed(s, b"XX\r") == b"1\r"
-    assert feed(s, b"PD,Z,1\r") == b"2\r"
-    assert feed(s, b"PA,Z\r") == b""  # a query with a bad argument: no answer
-    assert feed(s, b"SE\r") == b"2\r"
+    assert feed(s, b"XX\r") == b""
+    assert feed(s, b"PD,Z,1\r") == b""
+    assert feed(s, b"PA,Z\r") == b""  # a read with a bad parameter: no answer
+    assert feed(s, b"SE\r") == b"92\r"  # invalid motor, twice, then invalid command
+    assert feed(s, b"SE\r") == b"92\r"
+    assert feed(s, b"SE\r") == b"10\r"
+    assert feed(s, b"SE\r") == b"0\r"
     body.advance_to_ns(2_000_000_000)
     assert feed(s, b"PA,F\r") == b"400\r"  # 100 config counts x 4
-    assert feed(s, b"RL\r") == b"32\r"  # F's switch open
+    assert feed(s, b"RL\r") == b"224\r"  # F's switch open, G and H have none
 
 
 def test_mark4_hard_home_zeroes_after_a_slip(body):
     s = Mark4Server(body)
     # As a collision leaves it: the link at 100 counts, the encoder 30 ahead.
     body.motors["E"].encoder, body.motors["E"].true = 130.0, 100.0
-    assert feed(s, b"HH\r") == b"0\r"
-    assert feed(s, b"MI\r") == b"4\r"  # busy homing
+    assert feed(s, b"TH\r") + feed(s, b"HH\r") == b""
+    assert feed(s, b"SS\r") == b"128\r"
+    assert feed(s, b"PD,E,40\r") + feed(s, b"MI\r") == b""  # busy homing: nothing else starts
+    assert feed(s, b"SS\r") == b"192\r" and feed(s, b"SE\r") == b"56\r"  # still executing a move
     body.advance_to_ns(10_000_000_000)
-    assert feed(s, b"SA\r") == b"0\r"
+    assert feed(s, b"SA\r") == b"0\r" and feed(s, b"SS\r") == b"0\r"
     truth = body.ground_truth()
     assert truth.encoder_counts["E"] == 0 and truth.true_counts["E"] == 0
 
@@ -88,10 +95,14 @@ def test_fuzz_the_firmware_answers_only_bytes(config, chunks):
     """Any bytes, spoiled or not, give well-formed answers or none; nothing raises."""
     body = SimulatedRhino(config, VirtualClock())
     for server in (Mark3Server(body), Mark4Server(body)):
+        server.receive(ord("\r"))
+        if isinstance(server, Mark4Server):
+            server.host_mode = bool(chunks) and chunks[0][1]  # both pendant and host mode
         for data, ok in chunks:
             for c in data + b"\r":
                 out = server.receive(c & 0x7F, ok)
                 if isinstance(server, Mark3Server):
                     assert len(out) <= 1
                 else:
-                    assert out == b"" or (out.endswith(b"\r") and int(out[:-1]) is not None)
+                    assert out == b"" or out.endswith(b"\r") or out == b"%\x1a"
+                    assert len(server.errors) <= 24
