@@ -7,6 +7,7 @@ import pytest
 
 MODULES = [
     "rhino.config.sections",
+    "rhino.config.line_settings",
     "rhino.controller",
     "rhino.controller.base",
     "rhino.controller.errors",
@@ -22,6 +23,7 @@ MODULES = [
     "rhino.sim.noisy_peer",
     "rhino.sim.robot",
     "rhino.sim.servers",
+    "rhino.sim.mark4_server",
     "rhino.sim.simulator",
     "rhino.sim.world",
     "rhino.sim.urlhandlers.protocol_rhinosim",
