@@ -36,9 +36,8 @@ ACCESSORY_MOTORS = ("G", "H")
 ACCESSORY_SPEED_COUNTS_PER_S = 200.0
 # The gripper's fingers meet at its closed counts: closing further pushes on them (and stalls).
 GRIPPER_STOP = "the gripper's closed fingers"
-# Device error codes (Mark IV `SE`): 10 + motor index is "that motor stalled".
-ERROR_NONE = 0
-ERROR_STALL_BASE = 10
+# Steps of a hard home besides the motors' letters: the gripper closes or opens (Mark IV `HH`).
+CLOSE_GRIPPER, OPEN_GRIPPER = "close gripper", "open gripper"
 
 
 @dataclass(frozen=True)
@@ -83,6 +82,11 @@ class _Motor:
     stalled: bool = False
     slip_run: float = 0.0
     blocked_by: str | None = field(default=None)
+    # The fraction of its speed the motor runs at (the Mark IV's speed percentages, MC's coordination).
+    speed_fraction: float = 1.0
+    # Counts moved freely since the last slip: the slip is forgiven only once the motor is clear
+    # (a tool pushed into the table while another motor slides it along keeps slipping).
+    free_run: float = 0.0
 
 
 class SimulatedRhino:
@@ -104,12 +108,15 @@ class SimulatedRhino:
         self.accessories = {m: _Motor(m, ACCESSORY_SPEED_COUNTS_PER_S) for m in ACCESSORY_MOTORS}
         self.world = World.from_scene(config.scene)
         self.time_ns = clock.now_ns()
-        self.error_code = ERROR_NONE
         self.collisions: list[CollisionEvent] = []
         self.held: _Block | None = None
         self._held_offset = (0.0, 0.0, 0.0)
         self._homing: list[str] = []
         self.homing_failed: str | None = None
+        # Why it failed: "stalled" or "switch not found".
+        self.homing_failure: str | None = None
+        # Limit switches that never close (a cut wire): a hard home does not find them.
+        self.broken_switches: set[str] = set()
         # Called before the body is read or moved, so bytes in flight act first.
         self.before_access = None
         self.processing = False
@@ -191,15 +198,28 @@ class SimulatedRhino:
             self.stop()
             for m in self.motors.values():
                 m.stalled = False
-            self.error_code = ERROR_NONE
 
-    def begin_hard_home(self) -> None:
-        """Mark IV `HH`: find each limit switch in the order E, D, B, C, F, A; zero there."""
+    def begin_hard_home(self, order: tuple[str, ...] = HARD_HOME_ORDER, gripper: bool = False) -> None:
+        """Mark IV `HH`: find each limit switch in `order` and zero there; with `gripper`
+        the gripper closes first and opens at the end (and when a motor fails)."""
         with self.lock:
-            self.error_code = ERROR_NONE
             self.homing_failed = None
-            self._homing = list(HARD_HOME_ORDER)
+            self.homing_failure = None
+            steps = list(order)
+            self._homing = [CLOSE_GRIPPER, *steps, OPEN_GRIPPER] if gripper else steps
             self._next_homing_motor()
+
+    def set_speed_fraction(self, letter: str, fraction: float) -> None:
+        """Run the motor at this fraction of its configured speed from now on."""
+        with self.lock:
+            self.motors[letter].speed_fraction = max(0.0, fraction)
+
+    def set_encoder(self, letter: str, counts: float) -> None:
+        """Mark IV `AC`: the encoder reads `counts` here (the link does not move)."""
+        with self.lock:
+            m = self.motors[letter]
+            m.target += counts - m.encoder
+            m.encoder = counts
 
     def soft_home(self) -> None:
         """Mark IV `HG`: every motor to encoder 0 (wherever that really is)."""
@@ -210,14 +230,29 @@ class SimulatedRhino:
 
     def _next_homing_motor(self) -> None:
         while self._homing:
-            m = self.motors[self._homing[0]]
-            # Drive the link onto its switch: the firmware finds it, whatever the counts say.
-            m.target = m.encoder - m.true
+            step = self._homing[0]
+            if step in (CLOSE_GRIPPER, OPEN_GRIPPER):
+                g = self.config.gripper
+                m = self.motors[g.motor]
+                m.target = g.closed_counts if step == CLOSE_GRIPPER else g.open_counts
+            else:
+                m = self.motors[step]
+                # Drive the link onto its switch: the firmware finds it, whatever the counts say.
+                m.target = m.encoder - m.true
             self._begin(m)
             if m.moving:
                 return
-            self._zero(m)
+            if step not in (CLOSE_GRIPPER, OPEN_GRIPPER) and step in self.broken_switches:
+                self._homing_failed(step, "switch not found")
+                continue
+            if step not in (CLOSE_GRIPPER, OPEN_GRIPPER):
+                self._zero(m)
             self._homing.pop(0)
+
+    def _homing_failed(self, letter: str, why: str) -> None:
+        """Stop the hard home; the gripper still opens if it was closed for it."""
+        self.homing_failed, self.homing_failure = letter, why
+        self._homing = [OPEN_GRIPPER] if OPEN_GRIPPER in self._homing[1:] else []
 
     def _zero(self, m: _Motor) -> None:
         m.encoder = m.true = m.target = 0.0
@@ -250,8 +285,8 @@ class SimulatedRhino:
     def switch_closed(self, letter: str) -> bool:
         with self.lock:
             self._sync()
-            if letter not in self.motors:
-                return False  # an accessory port has no switch
+            if letter not in self.motors or letter in self.broken_switches:
+                return False  # an accessory port has no switch; a broken one never closes
             return abs(self.motors[letter].true) <= self.config.sim.switch_halfwidth_counts
 
     # ------------------------------------------------------------ physics
@@ -273,7 +308,7 @@ class SimulatedRhino:
         for m in self.motors.values():
             if m.moving:
                 d = m.target - m.encoder
-                limit = m.speed_counts_per_s * dt_s
+                limit = m.speed_counts_per_s * m.speed_fraction * dt_s
                 deltas[m.letter] = max(-limit, min(limit, d))
         current = {k: m.true for k, m in self.motors.items()}
         gripper = self.config.gripper.motor
@@ -290,7 +325,9 @@ class SimulatedRhino:
             else:
                 m.encoder += delta
                 m.true += delta
-                m.slip_run = 0.0
+                m.free_run += abs(delta)
+                if m.free_run >= self.config.sim.slip_counts:
+                    m.slip_run = 0.0
             if m.moving and abs(m.target - m.encoder) <= 1e-9:
                 m.encoder = m.target
                 m.moving = False
@@ -342,6 +379,7 @@ class SimulatedRhino:
 
     def _slip(self, m: _Motor, delta: float, obstacle: str) -> None:
         m.blocked_by = obstacle
+        m.free_run = 0.0
         slip_left = self.config.sim.slip_counts - m.slip_run
         if slip_left > 1e-9:
             used = max(-slip_left, min(slip_left, delta))
@@ -352,7 +390,6 @@ class SimulatedRhino:
             m.stalled = True
             if obstacle == GRIPPER_STOP:
                 return  # the fingers closed on nothing: a stall, but no collision
-            self.error_code = ERROR_STALL_BASE + MOTOR_LETTERS.index(m.letter)
             tool, _, _ = self._tool({k: mm.true for k, mm in self.motors.items()})
             self.collisions.append(CollisionEvent(self.time_ns, m.letter, obstacle, tool))
 
@@ -381,14 +418,20 @@ class SimulatedRhino:
         return deltas
 
     def _homing_step(self) -> None:
-        m = self.motors[self._homing[0]]
-        if m.stalled:
-            self.homing_failed = m.letter
-            self._homing = []
-        elif not m.moving:
-            self._zero(m)
+        step = self._homing[0]
+        gripper_step = step in (CLOSE_GRIPPER, OPEN_GRIPPER)
+        m = self.motors[self.config.gripper.motor if gripper_step else step]
+        if m.moving:
+            return
+        if m.stalled and step != CLOSE_GRIPPER:  # closing stops on the fingers: no failure
+            self._homing_failed(m.letter, "stalled")
+        elif not gripper_step and step in self.broken_switches:
+            self._homing_failed(step, "switch not found")
+        else:
+            if not gripper_step:
+                self._zero(m)
             self._homing.pop(0)
-            self._next_homing_motor()
+        self._next_homing_motor()
 
     # ------------------------------------------------------------ truth
     def ground_truth(self) -> GroundTruth:
