@@ -70,7 +70,7 @@ def test_switches_read_closed_at_hard_home_and_open_away_from_it(serve, rhino):
     assert [rhino.rhino_switch(m) for m in ARM] == [1] * 5
 
 
-@pytest.mark.parametrize("motor, offset", [("E", -37), ("D", -50), ("F", -23), ("B", -9), ("C", -30)])
+@pytest.mark.parametrize("motor, offset", [("E", -37), ("D", -50), ("F", -23), ("B", -19), ("C", -30)])
 def test_home_finds_the_switch_of_a_motor_that_slipped(serve, rhino, config, motor, offset):
     """The arm is not where the host believes (a slipped clutch): the +20 probes find the switch."""
     path, sim = serve("mark3")
@@ -125,7 +125,7 @@ def test_the_ros_port_against_rhino_lab_sim_pty(tmp_path):
         assert path.startswith("/dev/"), path
         assert host.rhino_opencomm(path, ros=True) == 0
         assert host.messages == ["in out buffer flushed", "Connection established."]
-        assert host.rhino_ammove([10, 20, -30, 40, -50]) == 0
+        assert host.rhino_ammove([25, 20, -30, 40, -50]) == 0
         assert [host.rhino_switch(m) for m in ARM] == [0] * 5  # the arm really left its switches
         assert host.rhino_ammove([0] * 5) == 0
         assert [host.rhino_switch(m) for m in ARM] == [1] * 5  # and is back on them
