@@ -10,6 +10,18 @@ Two things are added to the lab's code, which leaves them open: the search
 is bounded by the joint's travel (the lab's would push on for ever), and
 the switch is centred (its "Center the switch" step is empty), so that 0 is
 the middle of the switch whichever side it was found from.
+
+Worked example (virtual clock): the shoulder slipped 60 counts; hard home
+finds its switch again and the counts and the true pose agree.
+
+>>> import serial, rhino.sim
+>>> from rhino.config import load_default_config
+>>> from rhino.controller.mark3 import Mark3Controller
+>>> port = serial.serial_for_url("rhinosim://?protocol=mark3&clock=fast", timeout=0.5)
+>>> arm = Mark3Controller(port, load_default_config()); arm.connect()
+>>> port.simulator.rhino.add_relative("E", 60); port.simulator.run_for(1.0)
+>>> arm.hard_home(); arm.read_counts()["E"], port.simulator.ground_truth().true_counts["E"]
+(0, 0)
 """
 
 from __future__ import annotations
