@@ -35,19 +35,25 @@ def flood(payload: bytes) -> Behaviour:
     return serve
 
 
+def _received(conn: socket.socket, stop: threading.Event):
+    """What the client sends, chunk by chunk, until it hangs up or the peer stops."""
+    conn.settimeout(0.05)
+    while not stop.is_set():
+        try:
+            data = conn.recv(4096)
+        except TimeoutError:
+            continue
+        if not data:
+            return
+        yield data
+
+
 def answer(reply: bytes, byte_gap_s: float = 0.0, cut_after: int | None = None) -> Behaviour:
     """Answer each CR-ended command with `reply`, `byte_gap_s` between its bytes;
     with `cut_after`, close the connection after that many bytes of the first reply."""
 
     def serve(conn: socket.socket, stop: threading.Event) -> None:
-        conn.settimeout(0.05)
-        while not stop.is_set():
-            try:
-                data = conn.recv(4096)
-            except TimeoutError:
-                continue
-            if not data:
-                return
+        for data in _received(conn, stop):
             for _ in range(data.count(b"\r")):
                 out = reply if cut_after is None else reply[:cut_after]
                 for i in range(len(out)):
@@ -65,15 +71,8 @@ def reads(replies: dict[bytes, bytes]) -> Behaviour:
     key of `replies` (e.g. b"SS") gets that reply; every other line gets nothing."""
 
     def serve(conn: socket.socket, stop: threading.Event) -> None:
-        conn.settimeout(0.05)
         pending = b""
-        while not stop.is_set():
-            try:
-                data = conn.recv(4096)
-            except TimeoutError:
-                continue
-            if not data:
-                return
+        for data in _received(conn, stop):
             pending += data
             *lines, pending = pending.split(b"\r")
             for line in lines:

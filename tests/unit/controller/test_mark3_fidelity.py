@@ -12,6 +12,20 @@ def feed(server, data):
     return b"".join(server.receive(c) for c in data)
 
 
+def moves_of(sim, letter):
+    """The relative moves the simulated controller takes for `letter`, from now on."""
+    moves = []
+    original = sim.rhino.add_relative
+
+    def watch(motor, counts):
+        if motor == letter:
+            moves.append(counts)
+        original(motor, counts)
+
+    sim.rhino.add_relative = watch
+    return moves
+
+
 @pytest.fixture
 def mark3(sim, config):
     c = open_controller(sim.url("mark3"), "mark3", config)
@@ -65,15 +79,7 @@ def test_a_long_move_streams_top_ups_so_the_motor_never_stops(mark3, sim):
 def test_hard_home_probes_20_counts_at_a_time_after_the_soft_home(mark3, sim):
     d = sim.rhino.motors["D"]
     d.encoder = d.true = 150.0  # a slip: D is 150 counts from where the host believes 0 is
-    moves = []
-    original = sim.rhino.add_relative
-
-    def watch(letter, counts):
-        if letter == "D":
-            moves.append(counts)
-        original(letter, counts)
-
-    sim.rhino.add_relative = watch
+    moves = moves_of(sim, "D")
     mark3.hard_home()
     truth = sim.ground_truth()
     assert all(abs(truth.true_counts[m]) <= 1 for m in MOTOR_LETTERS)
@@ -91,15 +97,7 @@ def test_the_gripper_closes_in_the_plus_direction_and_homes_by_closing_to_a_stal
     mark3.ungrip()
     a = sim.rhino.motors["A"]
     a.encoder = a.true = -30.0  # the fingers 30 counts more open than the host believes
-    closes = []
-    original = sim.rhino.add_relative
-
-    def watch(letter, counts):
-        if letter == "A":
-            closes.append(counts)
-        original(letter, counts)
-
-    sim.rhino.add_relative = watch
+    closes = moves_of(sim, "A")
     mark3.hard_home()
     truth = sim.ground_truth()
     assert truth.true_counts["A"] == pytest.approx(config.gripper.open_counts, abs=1)

@@ -84,6 +84,16 @@ def _pa(counts):
 MARK4_CONNECT = [(b"\r", b""), (b"SS\r", b"0\r"), (b"TH\r", b"")]
 
 
+def _play(config, script, targets):
+    """A Mark IV connected over the recording, moved to `targets`; the recording must be used up."""
+    port = ScriptedPort(script)
+    arm = Mark4Controller(port, config)
+    arm.connect()
+    arm.move_to(targets)
+    assert port.script == [], f"the driver stopped short of the recording: {port.script[:3]}"
+    return arm
+
+
 def test_mark4_move_sets_target_proves_it_starts_and_waits(config):
     script = (
         MARK4_CONNECT
@@ -94,11 +104,7 @@ def test_mark4_move_sets_target_proves_it_starts_and_waits(config):
         + [(b"SS\r", b"8\r"), (b"SS\r", b"8\r")]  # idle (no pendant); no error pending
         + _pa({"F": 10})
     )
-    port = ScriptedPort(script)
-    arm = Mark4Controller(port, config)
-    arm.connect()
-    arm.move_to({"F": 10})
-    assert port.script == []
+    arm = _play(config, script, {"F": 10})
     assert arm.snapshot().counts["F"] == 10
 
 
@@ -110,11 +116,7 @@ def test_mark4_several_motors_start_together_with_mc(config):
         + [(b"SS\r", b"0\r"), (b"SS\r", b"0\r")]
         + _pa({"F": 10, "E": -2})
     )
-    port = ScriptedPort(script)
-    arm = Mark4Controller(port, config)
-    arm.connect()
-    arm.move_to({"F": 10, "E": -2})
-    assert port.script == []
+    _play(config, script, {"F": 10, "E": -2})
 
 
 def test_mark4_a_destination_that_did_not_take_is_sent_again(config):
@@ -125,11 +127,7 @@ def test_mark4_a_destination_that_did_not_take_is_sent_again(config):
         + [(b"SS\r", b"0\r"), (b"SS\r", b"64\r"), (b"SE\r", b"22\r"), (b"SE\r", b"0\r")]
         + _pa({"F": 10})
     )
-    port = ScriptedPort(script)
-    arm = Mark4Controller(port, config)
-    arm.connect()
-    arm.move_to({"F": 10})
-    assert port.script == []
+    arm = _play(config, script, {"F": 10})
     assert any("did not take" in f for f in arm.fault_log)
     assert any("host USART error (framing, parity, etc.) (code 22)" in f for f in arm.fault_log)
 
