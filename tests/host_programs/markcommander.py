@@ -1,6 +1,6 @@
 """A line-by-line Python port of MarkCommander's Mark IV routines (jonancm/MarkCommander, 2013).
 
-Written by us from the fact sheet (/work/notes/issue14-mark4-facts.md), not from its text.
+Written by us from what the sources were found to do (docs/ARCHITECTURE.md, "Protocol fidelity"), not from their text.
 `Terminal` is terminal.cpp's transport (send_async = sendCmdAndTellMustWait, send_sync =
 sendCmdSynchronous); the module functions are mainwindow.cpp's actions, with their
 commands in MarkCommander's order and case.

@@ -1,6 +1,6 @@
 """A line-by-line Python port of the UIUC ECE 470 Mark III host code (rhino.c, D. Herring 2003-2005).
 
-Written by us from the fact sheet (/work/notes/issue14-mark3-facts.md), not from its text:
+Written by us from what the sources were found to do (docs/ARCHITECTURE.md, "Protocol fidelity"), not from their text:
 the routines keep the original's names, order of bytes, constants and return values, so a
 test can assert what the real program concludes. The Windows version (WIN) is the reference;
 `ros=True` selects the ROS port's open sequence (rhino_ros: no `Q`, one setting per call).
