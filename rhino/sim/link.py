@@ -6,8 +6,7 @@ each direction of the line; the controller acts on a command when its CR
 arrives and its reply goes back character by character. On the virtual
 clock, waiting for a reply jumps the clock, so the timing is exact and free.
 
-Worked example: `F?` + CR is answered when its `?` arrives: 2 characters out
-and the one-byte answer back (the CR crosses meanwhile), 3.44 ms.
+Worked example: `F?` + CR and its one-byte answer are 4 characters, 4.58 ms.
 
 >>> from rhino.config import load_default_config
 >>> from rhino.sim.clock import VirtualClock
@@ -16,7 +15,7 @@ and the one-byte answer back (the CR crosses meanwhile), 3.44 ms.
 >>> clock = VirtualClock()
 >>> link = SimLink(SimulatedRhino(load_default_config(), clock), "mark3", clock, FaultInjector())
 >>> link.write(b"F?\\r"); link.read(1, timeout_s=0.1), round(clock.now_ns() / 1e6, 2)
-(b' ', 3.44)
+(b' ', 4.58)
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ its whole line: the Mark III ignores the line, the Mark IV pushes error 22.
 
 Mark III (no acknowledgements, the host keeps the counts; motors A-H, any case):
   `Q` reset; `F+95` / `F-7` add up to 95 counts to a motor's steps to go;
-  `F?` answers one byte, 32 + steps still to go, as soon as its `?` arrives;
+  `F?` answers one byte, 32 + steps still to go;
   `I` answers 32 + the switch bits of C..H (bits 0..5) and `J` 32 + those of
   A and B (bits 4 and 5); a bit = 1 means open, and bits of no switch read 1.
 Mark IV: `rhino.sim.mark4_server` (only the read commands answer).
@@ -16,7 +16,7 @@ Mark IV: `rhino.sim.mark4_server` (only the read commands answer).
 >>> from rhino.sim.clock import VirtualClock
 >>> from rhino.sim.robot import SimulatedRhino
 >>> server = Mark3Server(SimulatedRhino(load_default_config(), VirtualClock()))
->>> [server.receive(c) for c in b"F+40\\r"][-1], [server.receive(c) for c in b"F?"][-1]
+>>> [server.receive(c) for c in b"F+40\\r"][-1], [server.receive(c) for c in b"F?\\r"][-1]
 (b'', b'H')
 """
 
@@ -72,21 +72,11 @@ class Mark3Server(_LineServer):
     """The Mark III: answers `m?`, `I` and `J` with one byte each, and nothing else.
 
     Case does not matter (the sources are silent; accepting both is the safe
-    side). `m?` is answered as soon as its `?` arrives, so the XR-1 driver's
-    `m?` without CR works too; the CR that follows is an empty line, which is
-    ignored (the UIUC hosts' `m?` + CR relies on exactly that).
+    side). A command acts when its CR arrives, as the UIUC hosts send it; an
+    empty line (a bare CR) is ignored.
     """
 
     protocol = "mark3"
-
-    def receive(self, byte: int, parity_ok: bool = True) -> bytes:
-        if parity_ok and byte == ord("?") and len(self._line) == 1 and not self._spoiled:
-            letter = chr(self._line[0]).upper()
-            if letter in MARK3_MOTORS:
-                self._line.clear()
-                with self.rhino.lock:
-                    return bytes([REPLY_OFFSET + min(MARK3_MAX_CHUNK, self.rhino.steps_to_go(letter))])
-        return super().receive(byte, parity_ok)
 
     def handle(self, line: bytes, spoiled: bool) -> bytes:
         r = self.rhino
@@ -96,6 +86,8 @@ class Mark3Server(_LineServer):
         if line == b"Q":
             r.reset()
             return b""
+        if len(line) == 2 and line[1:] == b"?" and chr(line[0]) in MARK3_MOTORS:
+            return bytes([REPLY_OFFSET + min(MARK3_MAX_CHUNK, r.steps_to_go(chr(line[0])))])
         if line in (b"I", b"J"):
             bits = SWITCH_BITS[line.decode()]
             # Bits of motors without a switch (G, H) and the rest of J read 1: open.

@@ -1,10 +1,8 @@
 """Polling all six motors over the emulated 9600-baud Mark III line, against the line-rate bound.
 
-One poll of a motor is `m?` + CR out (3 characters); the one-byte answer comes
-back as soon as the `?` is in, while the CR crosses, so the next poll can start
-3 characters after this one. At 9600 baud 7E2 a character takes 11 / 9600 s
-(about 1.15 ms), so polling all six motors can go no faster than once per
-18 x 1.15 ms = 20.6 ms. The goal is at
+One poll of a motor is `m?` + CR out and one byte back: 4 characters. At 9600
+baud 7E2 a character takes 11 / 9600 s (about 1.15 ms), so polling all six
+motors can go no faster than once per 24 x 1.15 ms = 27.5 ms. The goal is at
 least 90 % of that bound, on the simulator's real clock (it emulates the
 line's timing).
 """
@@ -15,7 +13,7 @@ from rhino.controller import open_controller
 from rhino.sim import forget_simulator
 from rhino.sim.link import char_time_s
 
-CHARS_PER_SWEEP = 6 * 3
+CHARS_PER_POLL = 6 * (3 + 1)
 SWEEPS_PER_WINDOW = 5
 WINDOWS = 4  # the best window is the figure: noise on a shared machine only adds time
 
@@ -36,7 +34,7 @@ def test_polling_rate_against_the_line_bound(benchmark, config, report):
     finally:
         controller.close()
         forget_simulator(controller.simulator.name)
-    bound_s = CHARS_PER_SWEEP * char_time_s(9600, 7, "E", 2)
+    bound_s = CHARS_PER_POLL * char_time_s(9600, 7, "E", 2)
     achieved_s = min(results)
     fraction = bound_s / achieved_s
     benchmark.extra_info.update(

@@ -49,8 +49,9 @@ def test_the_switches_read_as_the_real_host_reads_them(mark3, sim):
 def test_lower_case_and_the_accessory_motors_are_served(sim):
     server = Mark3Server(sim.rhino)
     assert feed(server, b"g+30\r") == b""
-    assert feed(server, b"G?") == bytes([32 + 30])  # answered at the `?`, CR or not
-    assert feed(server, b"\r") == b""  # the CR after it is an empty line: no second answer
+    assert feed(server, b"G?") == b""  # nothing until the CR
+    assert feed(server, b"\r") == bytes([32 + 30])
+    assert feed(server, b"\r") == b""  # a bare CR: nothing
     sim.run_for(1.0)
     assert feed(server, b"g?\r") == b" "
     assert feed(server, b"h-5\r") == b"" and feed(server, b"H?\r") == bytes([32 + 5])

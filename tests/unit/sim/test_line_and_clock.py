@@ -28,15 +28,14 @@ def test_virtual_clock_jumps_and_never_goes_back():
         make_clock("slow")
 
 
-def test_a_poll_is_answered_three_characters_after_it_starts():
-    # `F` and `?` go out (2 characters); the answer comes back (1) while the CR is on its way.
+def test_a_poll_costs_four_characters_of_virtual_time():
     port = serial.serial_for_url("rhinosim://?protocol=mark3&clock=fast", timeout=0.5, **LINE_7E2)
     clock = port.simulator.clock
     start = clock.now_ns()
     port.write(b"F?\r")
     assert port.read(1) == b" "
-    assert (clock.now_ns() - start) / 1e9 == pytest.approx(3 * char_time_s(), rel=1e-6)
-    port.write(b"f?")  # lower case, and no CR (the XR-1 driver's form): the same answer
+    assert (clock.now_ns() - start) / 1e9 == pytest.approx(4 * char_time_s(), rel=1e-6)
+    port.write(b"f?\r")  # lower case: the same answer
     assert port.read(1) == b" "
     port.close()
 
@@ -48,7 +47,7 @@ def test_real_clock_answers_at_the_line_rate():
         port.write(b"A?\r")
         assert port.read(1) == b" "
     elapsed = time.perf_counter() - t0
-    assert elapsed >= 30 * char_time_s() * 0.99  # each poll's 3 characters must cross the line
+    assert elapsed >= 40 * char_time_s() * 0.99
     port.close()
 
 
