@@ -92,6 +92,7 @@ class ReplayService:
         self._status: ControllerStatus | None = None
         self._truth: ReplayTruth | None = None
         self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
+        self._window_ns: tuple[int, int] | None = None
 
     # ------------------------------------------------------------ bus -> snapshots
     def _on_encoders(self, envelope: Envelope) -> None:
@@ -189,6 +190,15 @@ class ReplayService:
     def step(self) -> None:
         self.clock.pause()
         self.clock.step()
+
+    def window_ns(self) -> tuple[int, int]:
+        """The part of the recording the timeline shows (log time, ns): all of it unless set."""
+        return self._window_ns or (self.clock.start_ns, self.clock.end_ns)
+
+    def set_window_ns(self, start_ns: int, end_ns: int) -> None:
+        """Show `start_ns`..`end_ns` (clamped to the recording; an empty window is the whole)."""
+        start_ns, end_ns = max(start_ns, self.clock.start_ns), min(end_ns, self.clock.end_ns)
+        self._window_ns = (start_ns, end_ns) if start_ns < end_ns else None
 
     def position_text(self) -> str:
         c = self.clock
