@@ -58,5 +58,8 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     exit_app_on_signals(app)  # SIGTERM/SIGHUP quit as q does: the arm stopped, the recording finished
     app.run()
     if app.exit_message:
-        print(app.exit_message)
+        try:
+            print(app.exit_message)
+        except (OSError, ValueError):
+            pass  # the terminal is gone (a dropped SSH session): the recording is finished all the same
     return app.return_code or 0

@@ -13,9 +13,11 @@ finished on the way out.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 # SIGHUP does not exist on Windows.
@@ -85,23 +87,50 @@ def say(message: str) -> None:
         pass
 
 
+# After a stop signal the app has this long to close itself. A terminal that is gone
+# (a dropped SSH session, a closed tmux) can leave Textual's shutdown waiting for
+# ever on output nobody reads; then the recording is finished here and the process ends.
+EXIT_GRACE_S = 10.0
+
+
+def close_app(app, signum: int, grace_s: float = EXIT_GRACE_S) -> None:
+    """Stop the arm and ask the app to exit; if it has not gone within `grace_s`,
+    finish its recording and end the process (exit status 128 + signum)."""
+    watchdog = threading.Thread(target=_last_resort, args=(app, signum, grace_s), name="signal-watchdog", daemon=True)
+    watchdog.start()
+    service = getattr(app, "service", None)
+    try:
+        if service is not None:
+            service.stop_motion()
+        app.call_from_thread(app.exit, return_code=exit_status(signum))
+    except Exception:  # noqa: BLE001 - the app may be gone already; nothing is left to stop
+        pass
+
+
+def _last_resort(app, signum: int, grace_s: float) -> None:
+    time.sleep(grace_s)
+    path = None
+    try:
+        path = app.session.stop_recording()
+    except Exception:  # noqa: BLE001 - whatever state it is in, the process must end
+        pass
+    finished = f"; recording finished: {path}" if path else ""
+    say(f"{signal_name(signum)}: the app did not close within {grace_s:g} s (is its terminal gone?){finished}")
+    _exit(exit_status(signum))
+
+
+def _exit(status: int) -> None:
+    os._exit(status)  # the UI thread is stuck: no normal exit can run
+
+
 def exit_app_on_signals(app) -> None:
     """SIGTERM and SIGHUP close the Textual app as quitting does (the arm stopped, the
     recording finished), with exit status 128 + signo; Ctrl-C stays the app's key."""
 
-    def close(signum: int) -> None:
-        service = getattr(app, "service", None)
-        try:
-            if service is not None:
-                service.stop_motion()
-            app.call_from_thread(app.exit, return_code=exit_status(signum))
-        except Exception:  # noqa: BLE001 - the app may be gone already; nothing is left to stop
-            pass
-
     def handle(signum: int, frame) -> None:
         # Off the signal's frame (it may hold a lock of the loop thread), and
         # `call_from_thread` must come from another thread than the app's.
-        threading.Thread(target=close, args=(signum,), name="signal-exit", daemon=True).start()
+        threading.Thread(target=close_app, args=(app, signum), name="signal-exit", daemon=True).start()
 
     if threading.current_thread() is not threading.main_thread():
         return

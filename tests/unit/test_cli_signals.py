@@ -8,6 +8,7 @@ import threading
 
 import pytest
 
+from app.cli import signals
 from app.cli.signals import Interrupted, SignalStop, exit_status
 from recordings.reader import Recording
 
@@ -98,3 +99,45 @@ def test_one_path_for_the_three_signals():
             signal.raise_signal(signal.SIGTERM)  # a second one gives up waiting
     assert calls == ["stop"] and exit_status(watch.signum) == 130
     assert signal.getsignal(signal.SIGTERM) is before  # put back
+
+
+def test_an_app_that_cannot_close_is_ended_with_its_recording_finished(monkeypatch):
+    # A gone terminal can leave the UI thread stuck: the exit request never runs.
+    class StuckApp:
+        def __init__(self):
+            self.stopped = threading.Event()
+            self.session = self
+
+        def call_from_thread(self, *args, **kwargs):
+            threading.Event().wait(5)  # the loop never answers
+
+        def exit(self, return_code):
+            raise AssertionError("never reached")
+
+        def stop_recording(self):
+            self.stopped.set()
+            return "/tmp/rhino-20261217.mcap"
+
+    ended = []
+    done = threading.Event()
+    monkeypatch.setattr(signals, "_exit", lambda status: (ended.append(status), done.set()))
+    app = StuckApp()
+    threading.Thread(target=signals.close_app, args=(app, signal.SIGHUP, 0.05), daemon=True).start()
+    assert done.wait(3), "the watchdog did not end the process"
+    assert app.stopped.is_set() and ended == [129]
+
+
+def test_the_exit_request_carries_the_signals_status(monkeypatch):
+    class App:
+        session = None
+
+        def call_from_thread(self, fn, **kwargs):
+            fn(**kwargs)
+
+        def exit(self, return_code):
+            self.code = return_code
+
+    monkeypatch.setattr(signals, "_last_resort", lambda *a: None)  # the process lives on in a test
+    app = App()
+    signals.close_app(app, signal.SIGTERM, grace_s=0.01)
+    assert app.code == 143
