@@ -6,12 +6,14 @@ which sends it through the controller layer (where joint limits are enforced).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from textual import on, work
+from textual import events, on, work
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
@@ -56,6 +58,33 @@ def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None
     return value
 
 
+def split_pasted(text: str) -> list[str]:
+    """The numbers of a paste, in order: tab, comma, semicolon, space or newline separated.
+
+    >>> split_pasted("10\t20\t30"), split_pasted(" 1.5, -2 ;3\n"), split_pasted("45")
+    (['10', '20', '30'], ['1.5', '-2', '3'], ['45'])
+    """
+    return [part for part in re.split(r"[\s,;]+", text) if part]
+
+
+class AngleInput(Input):
+    """One number of a row of fields. A paste of several numbers (as copied from a
+    spreadsheet, the lab sheet or the command line) fills this field and the next ones
+    of its row, instead of landing in this one as one bad number."""
+
+    def _on_paste(self, event: events.Paste) -> None:
+        values = split_pasted(event.text)
+        if len(values) <= 1:
+            return  # Input's own handler (Textual calls it next, along the classes) inserts it
+        event.prevent_default()
+        event.stop()
+        row = [w for w in self.parent.children if isinstance(w, AngleInput)] if self.parent else [self]
+        fields = row[row.index(self):]
+        for field, value in zip(fields, values, strict=False):
+            field.value = value
+        fields[min(len(values), len(fields)) - 1].focus()
+
+
 def symbolic_text(table) -> str:
     """d_5^0 in Robotica's compact notation (run in a worker process)."""
     from rhino.model.symbolic import symbolic_fk
@@ -84,7 +113,7 @@ class FKPanel(Vertical):
         yield Label("Forward kinematics: theta1..theta5 (deg)", classes="section-title")
         with Horizontal(classes="inputs"):
             for i, default in enumerate(FK_DEFAULTS, start=1):
-                yield Input(default, placeholder=f"theta{i}", id=f"fk-t{i}", classes="angle")
+                yield AngleInput(default, placeholder=f"theta{i}", id=f"fk-t{i}", classes="angle")
             yield Button("Move", id="fk-move", variant="primary")
         yield Static("", id="fk-error", classes="error")
         yield Static("", id="fk-result")
@@ -93,7 +122,7 @@ class FKPanel(Vertical):
         yield Label("Measured position r (world, cm) for the lab 3 report", classes="section-title")
         with Horizontal(classes="inputs"):
             for axis in "xyz":
-                yield Input(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
+                yield AngleInput(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
             yield Button("Add", id="fk-add")
             yield Input("lab3-report.csv", id="fk-csv-path", classes="path")
             yield Button("Export CSV", id="fk-export")
@@ -160,12 +189,12 @@ class FKPanel(Vertical):
             values.append(parse_number(text, f"theta{i}", LAB_RANGES_DEG[i - 1]))
         return tuple(values)
 
-    @on(Input.Changed, ".angle")
+    @on(Input.Changed)
     def _changed(self, event: Input.Changed) -> None:
         if event.input.id and event.input.id.startswith("fk-t"):
             self.recompute()
-        elif event.input.id and event.input.id.startswith("fk-r"):
-            self.query_one("#fk-report-error", Static).update("")
+        # A message about Add or Export is about the fields as they were: stale once one changes.
+        self.query_one("#fk-report-error", Static).update("")
 
     def recompute(self) -> None:
         error = self.query_one("#fk-error", Static)
@@ -248,25 +277,37 @@ class FKPanel(Vertical):
 
 
 class IKPanel(Vertical):
-    """A world point with pitch and roll in; every solution out, front elbow-up marked."""
+    """A world point with pitch and roll in; every solution out, front elbow-up marked.
+
+    Any row can be chosen (arrows or a click); Move sends the chosen one, and
+    its encoder counts are shown under the table. Move is disabled while there
+    is no solution.
+    """
+
+    PREFERRED = "front elbow-up"
 
     def __init__(self, arm: Arm, **kwargs) -> None:
         super().__init__(**kwargs)
         self.arm = arm
         self.solutions: list[tuple[float, ...]] = []
+        self.labels: list[str] = []
+        # The solution the student chose (its label): kept while the target is edited.
+        self.chosen_label = self.PREFERRED
 
     def compose(self) -> ComposeResult:
         yield Label("Inverse kinematics: world x, y, z (cm), pitch, roll (deg)", classes="section-title")
         with Horizontal(classes="inputs"):
             for key, name, default in IK_FIELDS:
-                yield Input(default, placeholder=name, id=f"ik-{key}", classes="angle")
+                yield AngleInput(default, placeholder=name, id=f"ik-{key}", classes="angle")
             yield Button("Move", id="ik-move", variant="primary")
         yield Static("", id="ik-error", classes="error")
-        yield DataTable(id="ik-solutions", cursor_type="row")
+        # No cell padding: each cell brings its own leading space, so the table fits 76 columns.
+        yield DataTable(id="ik-solutions", cursor_type="row", cell_padding=0)
+        yield Static("", id="ik-counts")
 
     def on_mount(self) -> None:
         table = self.query_one("#ik-solutions", DataTable)
-        table.add_columns("", "solution", "θ1", "θ2", "θ3", "θ4", "θ5", "limits")
+        table.add_columns("  ", " solution", *(f" {'θ' + str(i):>7}" for i in range(1, 6)), " limits")
         self.recompute()
 
     @on(Input.Changed, ".angle")
@@ -285,46 +326,77 @@ class IKPanel(Vertical):
         error = self.query_one("#ik-error", Static)
         table = self.query_one("#ik-solutions", DataTable)
         table.clear()
-        self.solutions = []
+        self.solutions, self.labels = [], []
         try:
             target = self.read_target()
             solutions = self.arm.ik_all(*target)
         except (ValueError, RhinoError) as exc:
             error.update(str(exc))
+            self._show_chosen(None)
             return
-        chosen_row = 0
-        for row, s in enumerate(solutions):
+        for s in solutions:
             problems = self.arm.limit_problems(s.angles_deg)
-            preferred = s.label == "front elbow-up"
-            if preferred:
-                chosen_row = row
             table.add_row(
-                "★" if preferred else "",
-                s.label,
-                *(f"{a:.2f}" for a in s.angles_deg),
-                "ok" if not problems else "beyond " + " ".join(p.split(" = ")[0].replace("theta", "θ") for p in problems),
+                " ★" if s.label == self.PREFERRED else "",
+                f" {s.label}",
+                *(f" {a:7.2f}" for a in s.angles_deg),
+                " ok" if not problems else " beyond " + " ".join(
+                    p.split(" = ")[0].replace("theta", "θ") for p in problems),
             )
             self.solutions.append(s.angles_deg)
-        table.move_cursor(row=chosen_row)
-        chosen_problems = self.arm.limit_problems(solutions[chosen_row].angles_deg)
-        error.update("front elbow-up is outside the joint limits: " + "; ".join(chosen_problems)
-                     if chosen_problems else "")
+            self.labels.append(s.label)
+        if not self.solutions:
+            error.update("no solution for this point: the arm cannot reach it at this pitch")
+            self._show_chosen(None)
+            return
+        for wanted in (self.chosen_label, self.PREFERRED):
+            if wanted in self.labels:
+                row = self.labels.index(wanted)
+                break
+        else:
+            row = 0
+        table.move_cursor(row=row, animate=False)
+        self._show_chosen(row)
+
+    def chosen_row(self) -> int | None:
+        """The row the cursor is on, or None when there is no solution."""
+        if not self.solutions:
+            return None
+        return min(max(0, self.query_one("#ik-solutions", DataTable).cursor_row), len(self.solutions) - 1)
+
+    def _show_chosen(self, row: int | None) -> None:
+        """Move enabled only with a solution; the chosen one's counts and limit problems shown."""
+        self.query_one("#ik-move", Button).disabled = row is None
+        counts = self.query_one("#ik-counts", Static)
+        if row is None:
+            counts.update("")
+            return
+        angles, label = self.solutions[row], self.labels[row]
+        problems = self.arm.limit_problems(angles)
+        counts.update(f"{label}: encoders " + "  ".join(f"{m}={n}" for m, n in self.arm.counts(angles).items()))
+        self.query_one("#ik-error", Static).update(
+            f"{label} is outside the joint limits: " + "; ".join(problems) if problems else "")
+
+    @on(DataTable.RowHighlighted, "#ik-solutions")
+    def _highlighted(self, event: DataTable.RowHighlighted) -> None:
+        if 0 <= event.cursor_row < len(self.labels):
+            self.chosen_label = self.labels[event.cursor_row]
+            self._show_chosen(event.cursor_row)
 
     @on(Button.Pressed, "#ik-move")
     def _move(self) -> None:
-        self.recompute()
-        table = self.query_one("#ik-solutions", DataTable)
-        if not self.solutions:
+        row = self.chosen_row()
+        if row is None:
             self.app.bell()
             return
-        angles = self.solutions[table.cursor_row]
+        angles = self.solutions[row]
         problems = self.arm.limit_problems(angles)
         if problems:
             self.query_one("#ik-error", Static).update("not sent: " + "; ".join(problems))
             return
         self.post_message(MoveToAngles(angles, "ik"))
         self.query_one("#ik-error", Static).update(
-            "sent: move to θ = (" + ", ".join(f"{a:.2f}" for a in angles) + ")"
+            f"sent: move to {self.labels[row]} θ = (" + ", ".join(f"{a:.2f}" for a in angles) + ")"
         )
 
 
@@ -352,6 +424,14 @@ class ModelSummary(Static):
 
 
 class KinematicsPane(Vertical, Pane):
+    # Priority: the focus moves when the app reads the tab, not when the field it leaves has
+    # worked through its queue, so a burst of keys (typed ahead, or a paste that arrives as
+    # keys) lands each number in its own field.
+    BINDINGS = [
+        Binding("tab", "app.focus_next", "Next field", show=False, priority=True),
+        Binding("shift+tab", "app.focus_previous", "Previous field", show=False, priority=True),
+    ]
+
     def __init__(self, arm: Arm, **kwargs) -> None:
         super().__init__(**kwargs)
         self.arm = arm

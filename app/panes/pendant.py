@@ -162,7 +162,7 @@ class KeyHints(Static):
     def render(self) -> str:
         pairs = "  ".join(f"{m}: {p}/{n}" for m, (p, n) in keymap.JOG_KEYS.items())
         return (
-            f"jog +/-  {pairs}  grip {keymap.GRIP_OPEN_KEY}/{keymap.GRIP_CLOSE_KEY}\n"
+            f"jog +/-  {pairs}  open {keymap.GRIP_OPEN_KEY} / close {keymap.GRIP_CLOSE_KEY}\n"
             f"slow {keymap.SLOW_KEY}  hard/soft home H/S  learn l  store enter  play p\n"
             "pause space  step .  stop esc  xyz arrows pgup/pgdn  pitch [ ]  help ?"
         )

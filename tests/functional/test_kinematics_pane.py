@@ -77,7 +77,7 @@ async def test_ik_lists_solutions_and_moves_to_the_elbow_up_one(make_test_app, w
         await set_fields(pilot, app, {"#ik-x": "35", "#ik-y": "15", "#ik-z": "8", "#ik-pitch": "0", "#ik-roll": "0"})
         table = app.query_one("#ik-solutions")
         assert table.row_count == 4
-        assert table.get_row_at(0)[0] == "★" and table.get_row_at(0)[1] == "front elbow-up"
+        assert table.get_row_at(0)[0].strip() == "★" and table.get_row_at(0)[1].strip() == "front elbow-up"
         chosen = app.robot.arm.ik(35, 15, 8, 0, 0).solution
         expected = angles_to_counts(app.config, chosen.angles_deg)
         await pilot.click("#ik-move")
