@@ -44,6 +44,9 @@ class RhinoLabApp(App[None]):
     # restyles the whole app (about a second of lag on first opening a wizard).
     CSS_PATH = ["rhino_app.tcss", "screens/world_wizard.tcss", "screens/intrinsics_wizard.tcss"]
     TITLE = "rhino-lab"
+    # Every screen gets one of these classes by its width; app/rhino_app.tcss lays out
+    # the narrow (80-column) and wide (200-column) terminals with them (issue 15).
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (100, "-normal"), (160, "-wide")]
     COMMANDS = App.COMMANDS | {RhinoCommands}
     BINDINGS = [
         Binding(keymap.ESTOP_KEY, "estop", "E-STOP", priority=True),

@@ -116,7 +116,7 @@ class HanoiPane(Vertical, Pane):
 
     def compose(self) -> ComposeResult:
         yield Label("Tower of Hanoi (lab 2): move the tower from one base to another", classes="section-title")
-        with Horizontal(classes="inputs"):
+        with Horizontal(id="hanoi-run-row", classes="inputs"):
             yield Label("from", classes="field-label")
             yield Select(BASE_OPTIONS, value=self.config.scene.tower_start_base, allow_blank=False,
                          id="hanoi-from", classes="base-select")
@@ -135,7 +135,7 @@ class HanoiPane(Vertical, Pane):
         with Horizontal(id="hanoi-body"):
             yield Static("", id="hanoi-towers", markup=False)
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)
-        with Horizontal(classes="inputs"):
+        with Horizontal(id="hanoi-bases-row", classes="inputs"):
             yield Label("bases", classes="field-label")
             yield Input("", placeholder="bases file (TOML)", id="hanoi-bases-path", classes="path")
             yield Button("Load", id="hanoi-load")
