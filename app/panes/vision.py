@@ -16,7 +16,7 @@ cursor over the views (arrows) and enter. Runs come back down through
 
 from __future__ import annotations
 
-from textual import on
+from textual import events, on
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Grid, Horizontal, Vertical, VerticalScroll
@@ -34,7 +34,7 @@ from app.panes.vision_modes import (
     filter_drops,
     needs_layout,
 )
-from app.panes.vision_noise import parse_min_area, stepped_min_area
+from app.panes.vision_noise import noise_line, parse_min_area, stepped_min_area
 from app.panes.vision_pick import (
     NO_OBJECT,
     NOT_MAPPED,
@@ -47,6 +47,7 @@ from app.panes.vision_pick import (
     wizard_hint,
     world_text,
 )
+from app.panes.vision_walk import best_crop, crop_size, moved_crop
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
@@ -54,9 +55,7 @@ from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
          ("objects", "associated objects"))
-# The walk-through crop: two scans of 18 columns side by side fit the 78 columns
-# left of the side panel in a 120-column terminal.
-CROP_ROWS, CROP_COLS = 16, 18
+# The walk-through crop is sized to the room it has (app/panes/vision_walk.py).
 # The largest objects only: with the noise threshold at 1 px every pegboard hole
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
 MAX_TABLE_ROWS = 30
@@ -102,6 +101,7 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         self.roi_on = False
         self.color_mode = False
         self.crop_center_rc: tuple[float, float] | None = None
+        self.walk_crop: tuple[int, int, int, int] | None = None  # the walk-through's (r0, c0, r1, c1)
         self.last_click: str = ""
         self.stats_line = ""
         self.status_text = ""
@@ -207,10 +207,9 @@ class VisionPane(Horizontal, Pane, VisionFilters):
             rows, cols = r.gray.shape
             t = ("none" if r.threshold is None else f"z <= {r.threshold}") if r.params.threshold_mode == "otsu" \
                 else THRESHOLD_NAMES[r.params.threshold_mode]
-            auto = " auto" if r.min_area_auto else ""
             lines.append(f"{cols}x{rows} px, threshold {t}")
             lines.append(f"[b reverse] objects {r.object_count} [/]")
-            lines.append(f"noise: {r.noise_count} under {r.min_area_px} px{auto}")
+            lines.append(noise_line(r.noise_count, r.min_area_px, r.min_area_auto))
             if counts := dropped_counts_text(filter_drops(r)):
                 lines.append(f"dropped: {counts}")
         lines.append(f"ROI {roi}")
@@ -275,29 +274,61 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         x_cm, y_cm = self.calibration.image_to_world(row, col)
         return float(x_cm), float(y_cm)
 
+    def _walk_crop(self, r: VisionResult) -> tuple[int, int, int, int]:
+        """The crop shown: chosen (a click, the arrows), else the one with the most to show."""
+        width = self.query_one("#vision-left").size.width or 78
+        rows, cols = crop_size(width)
+        crop = self.walk_crop
+        if crop is not None and (crop[2] - crop[0] + 1, crop[3] - crop[1] + 1) != (rows, cols):
+            crop = crop_around(((crop[0] + crop[2]) / 2, (crop[1] + crop[3]) / 2), r.gray.shape, rows, cols)
+        if crop is None and self.crop_center_rc is not None:
+            crop = crop_around(self.crop_center_rc, r.gray.shape, rows, cols)
+        if crop is None:
+            crop = best_crop(r, rows, cols)
+        self.walk_crop = crop
+        return crop
+
     def _update_walkthrough(self) -> None:
         out = self.query_one("#vision-walk-text", Static)
         r = self.result
         if r is None:
             out.update("no frame yet")
             return
-        if self.crop_center_rc is not None:
-            crop = crop_around(self.crop_center_rc, r.gray.shape, CROP_ROWS, CROP_COLS)
-        elif r.objects:
-            # Through the peg hole of the largest object: two arms join below it,
-            # the equivalence case of the lab's first scan.
-            crop = crop_around(r.objects[0].centroid_rc, r.gray.shape, CROP_ROWS, CROP_COLS, above=4)
-        else:
-            crop = crop_around((r.gray.shape[0] / 2, r.gray.shape[1] / 2), r.gray.shape,
-                               CROP_ROWS, CROP_COLS)
         try:
-            text = walkthrough_text(r.walkthrough(crop))
+            text = walkthrough_text(r.walkthrough(self._walk_crop(r)))
         except RhinoError as exc:
             out.update(str(exc))
             return
-        text.append("\nclick a view to choose the crop (it is centred on the click); "
-                    f"{keymap.VISION_WALK_KEY} returns to the views", "dim")
+        text.append("\narrows move the crop (shift: a crop's width), a click on a scan centres it there, "
+                    f"a click on a view chooses it; {keymap.VISION_WALK_KEY} returns to the views", "dim")
         out.update(text)
+
+    def _walking(self) -> bool:
+        return self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk"
+
+    def move_walk_crop(self, d_rows: int, d_cols: int) -> None:
+        """The arrows in the walk-through: the crop moves by (d_rows, d_cols) pixels."""
+        if self.result is None or self.walk_crop is None:
+            return
+        self.walk_crop = moved_crop(self.walk_crop, d_rows, d_cols, self.result.gray.shape)
+        self._update_walkthrough()
+
+    @on(events.Click, "#vision-walk-text")
+    def _walk_clicked(self, event: events.Click) -> None:
+        """A click on a scan grid centres the crop on that pixel (line 2 on are the grid rows)."""
+        crop = self.walk_crop
+        if self.result is None or crop is None:
+            return
+        rows, cols = crop[2] - crop[0] + 1, crop[3] - crop[1] + 1
+        offset = event.get_content_offset(self.query_one("#vision-walk-text"))
+        if offset is None:
+            return
+        row, x = offset.y - 2, offset.x
+        col = x // 2 if x < 2 * cols else (x - 2 * cols - 4) // 2
+        if not (0 <= row < rows and 0 <= col < cols):
+            return
+        self.walk_crop = moved_crop(crop, row - rows // 2, col - cols // 2, self.result.gray.shape)
+        self._update_walkthrough()
 
     # -------------------------------------------------- clicks and keys
     @on(ImageView.Clicked)
@@ -309,6 +340,7 @@ class VisionPane(Horizontal, Pane, VisionFilters):
             return
         row, col = message.row, message.col
         self.crop_center_rc = (row, col)
+        self.walk_crop = None  # the walk-through now shows the crop around the click
         for view in self.query(ImageView):
             view.set_marker((row, col))
         obj = r.object_at(row, col)
@@ -386,6 +418,9 @@ class VisionPane(Horizontal, Pane, VisionFilters):
     def action_cursor(self, d_rows: int, d_cols: int) -> None:
         r = self.result
         if r is None:
+            return
+        if self._walking():  # the arrows move the walk-through's crop (4 px, shift: 20 px)
+            self.move_walk_crop(4 * d_rows, 4 * d_cols)
             return
         shape = r.gray.shape[:2]
         if self.cursor_rc is None:

@@ -40,3 +40,13 @@ def stepped_min_area(current: int, up: bool) -> int:
     if up:
         value = max(value, current + 1)
     return max(1, value)
+
+
+def noise_line(noise_count: int, min_area_px: int, auto: bool) -> str:
+    """The status line of the noise filter, in the lab's words.
+
+    >>> noise_line(179, 157, True), noise_line(1, 40, False)
+    ('noise threshold 157 px (auto): 179 specks removed', 'noise threshold 40 px: 1 speck removed')
+    """
+    specks = "speck" if noise_count == 1 else "specks"
+    return f"noise threshold {min_area_px} px{' (auto)' if auto else ''}: {noise_count} {specks} removed"

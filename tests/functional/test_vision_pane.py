@@ -173,6 +173,26 @@ async def test_the_walkthrough_of_the_default_crop_notes_equivalences(make_test_
         # Through the peg hole: two arms get two labels and meet below the hole.
         assert " 0 equivalences" not in text and "joins" in text
         assert vp.crop_center_rc is None  # the default crop: no click yet
+        # Issue 15: the arrows move the crop; a click on a scan centres it there.
+        r0, c0, r1, c1 = vp.walk_crop
+        assert (r1 - r0 + 1, c1 - c0 + 1) == (16, 18)  # 78 columns left of the side panel
+        await pilot.press("right", "down")
+        assert vp.walk_crop[:2] == (r0 + 4, c0 + 4)
+        assert f"crop rows {r0 + 4}-" in str(app.query_one("#vision-walk-text", Static).render())
+        await pilot.click("#vision-walk-text", offset=(0, 2))  # the first scan's top-left pixel
+        assert vp.walk_crop[:2] == (max(0, r0 + 4 - 8), max(0, c0 + 4 - 9))
+
+
+async def test_the_noise_line_says_what_the_threshold_removed(make_test_app, wait_for):
+    from app.panes.vision_noise import noise_line
+
+    assert noise_line(179, 157, True) == "noise threshold 157 px (auto): 179 specks removed"
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        vp = await open_vision(app, pilot, wait_for)
+        r = vp.result
+        assert noise_line(r.noise_count, r.min_area_px, r.min_area_auto) in vp.status_text
+        assert "under" not in vp.status_text
 
 
 def _bad_image(tmp_path):
