@@ -1,7 +1,9 @@
 """The session's log: every action, refusal and error, kept, stamped and published.
 
 A plain object (no textual): the main screen writes each stamped line to the
-Log pane; the same text goes onto the bus (`/log`) for the recording.
+Log pane; the same text goes onto the bus (`/log`, named `LOG_PANE_NAME`) for
+the recording, stamped with the time the bus gave it, so a replay shows the
+line as the Log pane showed it.
 
 >>> from rhino.config import load_default_config
 >>> log = ActivityLog(SessionBus(load_default_config(), "mark3"))
@@ -19,15 +21,30 @@ from collections.abc import Callable
 
 from app.session import SessionBus
 
+# The `/log` name of the Log pane's lines (other publishers' lines, e.g. the robot
+# service's failures, which the pane words its own way, keep "rhino-lab").
+LOG_PANE_NAME = "rhino-lab.log-pane"
+
+
+def stamp_text(log_time_ns: int) -> str:
+    """The time a log line shows: local wall time, to the second.
+
+    >>> len(stamp_text(0)), stamp_text(0).count(":")
+    (8, 2)
+    """
+    return time.strftime("%H:%M:%S", time.localtime(log_time_ns / 1e9))
+
 
 class ActivityLog:
     def __init__(self, session: SessionBus) -> None:
         self.session = session
         self.lines: list[str] = []  # as written, with their markup
-        self.stamp: Callable[[], str] = lambda: time.strftime("%H:%M:%S")
+        # None: the time the bus stamped the line with (tests set a fixed one).
+        self.stamp: Callable[[], str] | None = None
 
     def add(self, text: str, level: str = "info") -> str:
         """Keep and publish `text`; returns the line for the Log pane (time first)."""
         self.lines.append(text)
-        self.session.log(text, level)
-        return f"[dim]{self.stamp()}[/] {text}"
+        envelope = self.session.log(text, level, name=LOG_PANE_NAME)
+        stamp = self.stamp() if self.stamp is not None else stamp_text(envelope.log_time_ns)
+        return f"[dim]{stamp}[/] {text}"

@@ -73,6 +73,11 @@ CALIBRATE_KEY = "k"
 DROP_VIEW_KEY = "x"
 NEXT_POSE_KEY = "m"
 
+# Replay (issue 15): plain seek keys besides ctrl+left/right, which many desktops take.
+REPLAY_BACK_KEY = "j"
+REPLAY_FORWARD_KEY = "k"
+REPLAY_SEEK_S = 5.0
+
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
 
@@ -132,10 +137,11 @@ Save, load and start programs from the command palette (ctrl+p).
 | --- | --- |
 | `ctrl+t` | play / pause |
 | `<` / `>` | slower / faster (0.1x to 10x) |
-| `ctrl+left` / `ctrl+right` | 5 s back / forward |
-| `ctrl+n` | one message (pauses) |
+| `{REPLAY_BACK_KEY}` / `{REPLAY_FORWARD_KEY}` (or `ctrl+left` / `ctrl+right`) | {REPLAY_SEEK_S:g} s back / forward (paused or playing) |
+| `ctrl+n` | one message (pauses; the header says which topic) |
 
-The panes show the recorded robot; nothing is sent to a robot.
+Every pane shows what it showed at that moment of the session: the recorded
+robot, log lines, program, Hanoi run and camera frames; nothing is sent to a robot.
 
 ## Vision (labs 5 and 6)
 | key | action |

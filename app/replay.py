@@ -8,11 +8,12 @@ replay from live. Robot actions are refused: nothing is sent to a robot.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.replay_feeds import ReplayIndex, ReplayState
 from recordings.reader import Recording
 from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
 from rhino.config import MOTOR_LETTERS, RobotConfig
@@ -93,6 +94,10 @@ class ReplayService:
         self._truth: ReplayTruth | None = None
         self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
         self._window_ns: tuple[int, int] | None = None
+        # The panes' state at any time, for a seek (its own reader: the clock's thread reads this one).
+        self.index = ReplayIndex(self.path)
+        self._rebuild_listeners: list[Callable[[ReplayState], None]] = []
+        self.last_step: Envelope | None = None
 
     # ------------------------------------------------------------ bus -> snapshots
     def _on_encoders(self, envelope: Envelope) -> None:
@@ -120,6 +125,11 @@ class ReplayService:
         for sub in self._subscriptions:
             sub.close()
         self.recording.close()
+        self.index.close()
+
+    def add_rebuild_listener(self, callback: Callable[[ReplayState], None]) -> None:
+        """Called with the state at the new playhead after every seek, before any message from there."""
+        self._rebuild_listeners.append(callback)
 
     def snapshot(self) -> RobotSnapshot | None:
         return self.publisher.latest
@@ -185,11 +195,25 @@ class ReplayService:
         return rate
 
     def seek_by(self, seconds: float) -> None:
-        self.clock.seek(self.clock.position_ns + int(seconds * 1e9))
+        self.seek_to(self.clock.position_ns + int(seconds * 1e9))
 
-    def step(self) -> None:
+    def seek_to(self, log_time_ns: int) -> None:
+        """Go to `log_time_ns` (clamped), playing or paused: the robot's snapshot and the
+        rebuild listeners get the state there before any message from there is published."""
+        with self.clock.quiet():
+            self.clock.seek(log_time_ns)
+            state = self.index.state_at(self.clock.position_ns)
+            self._status = status_from_message(state.encoders) if state.encoders else None
+            self._truth = ReplayTruth.from_message(state.world) if state.world else None
+            self._emit_snapshot(self.clock.position_ns)
+            for callback in self._rebuild_listeners:
+                callback(state)
+
+    def step(self) -> Envelope | None:
+        """Pause and publish the next message (kept as `last_step`, for the header)."""
         self.clock.pause()
-        self.clock.step()
+        self.last_step = self.clock.step()
+        return self.last_step
 
     def window_ns(self) -> tuple[int, int]:
         """The part of the recording the timeline shows (log time, ns): all of it unless set."""
@@ -205,4 +229,9 @@ class ReplayService:
         done_s = (c.position_ns - c.start_ns) / 1e9
         total_s = (c.end_ns - c.start_ns) / 1e9
         state = "playing" if c.playing else ("at the end" if c.finished else "paused")
-        return f"replay {self.path.name}  {done_s:6.1f} / {total_s:.1f} s  {c.rate:g}x  {state}"
+        # Paused, to the millisecond: a step moves the playhead by a few ms at most.
+        done = f"{done_s:6.1f}" if c.playing else f"{done_s:8.3f}"
+        text = f"replay {self.path.name}  {done} / {total_s:.1f} s  {c.rate:g}x  {state}"
+        if not c.playing and self.last_step is not None and self.last_step.log_time_ns == c.position_ns:
+            text += f"  (stepped: {self.last_step.topic})"
+        return text

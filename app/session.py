@@ -21,8 +21,8 @@ from rhino.config import RobotConfig
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
-from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, Bus
-from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent
+from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, RUN_LISTING, Bus, Envelope
+from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent, RunListing
 from rhino.topics.robot_state import publish_robot_state
 
 _MARKUP = re.compile(r"\[/?[a-z ]*\]")
@@ -55,8 +55,12 @@ class SessionBus:
         """A program, Hanoi or pick-and-place run's progress, as `/rhino/program` (any thread)."""
         self.bus.publish(PROGRAM, state.program_run())
 
-    def log(self, text: str, level: str = "info") -> None:
-        self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level))
+    def log(self, text: str, level: str = "info", name: str = "rhino-lab") -> Envelope:
+        return self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level, name))
+
+    def run_listing(self, listing: RunListing) -> None:
+        """The program's steps (when they change) or a Hanoi run's blocks and bases (when it starts)."""
+        self.bus.publish(RUN_LISTING, listing)
 
     # ------------------------------------------------------------ recording
     def start_recording(self, record_dir: Path | None, port: str) -> list[str]:

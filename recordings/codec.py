@@ -41,6 +41,7 @@ from rhino.topics.messages import (
     PickPlaceOutcome,
     PickPlaceRequest,
     ProgramRun,
+    RunListing,
     SimBlock,
     SimWorld,
     TableCalibration,
@@ -300,6 +301,11 @@ def _outcome_back(d: dict) -> PickPlaceOutcome:
                             str(d.get("state", "")))
 
 
+def _run_listing_back(d: dict) -> RunListing:
+    return RunListing(str(d["kind"]), str(d["name"]), tuple(str(s) for s in d.get("steps", ())),
+                   int(d.get("block_count", 0)), int(d.get("start_base", 0)), int(d.get("destination_base", 0)))
+
+
 def _flat(cls: type) -> tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]:
     """For flat dataclasses of strings and numbers: the fields as they are."""
 
@@ -324,6 +330,7 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "rhino.ControllerCommand": _flat(ControllerCommand),
     "rhino.PendantEvent": _flat(PendantEvent),
     "rhino.ProgramRun": _flat(ProgramRun),
+    "rhino.RunListing": (lambda m, t: {"timestamp": t, **vars(m), "steps": list(m.steps)}, _run_listing_back),
     "rhino.TableCalibration": _flat(TableCalibration),
     "rhino.TableHomography": (_homography, _homography_back),
     "rhino.PickPlaceRequest": (_pick_place, _pick_place_back),

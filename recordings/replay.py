@@ -112,6 +112,11 @@ class ReplayClock:
             self._anchor_wall_s = time.monotonic() if now_s is None else now_s
             self._changed()
 
+    def quiet(self) -> threading.Lock:
+        """Held, no message is published: `with clock.quiet(): clock.seek(t); ...` makes
+        sure nothing of the old position reaches a subscriber after the seek."""
+        return self._publishing
+
     def _changed(self) -> None:
         self._generation += 1
         self._wake.notify_all()

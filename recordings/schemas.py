@@ -205,6 +205,19 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "detail": _STRING,
         },
     ),
+    "rhino.RunListing": _obj(
+        "rhino.RunListing",
+        "What is taught or about to run: a program's steps, or a Tower of Hanoi run",
+        {
+            "timestamp": _TIME,
+            "kind": {"type": "string", "enum": ["program", "hanoi"]},
+            "name": _STRING,
+            "steps": {"type": "array", "items": _STRING},
+            "block_count": _UINT,
+            "start_base": _UINT,
+            "destination_base": _UINT,
+        },
+    ),
     "rhino.SimWorld": _obj(
         "rhino.SimWorld",
         "The simulator's ground truth (cm, deg, world frame)",

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rich.text import Text
 from textual.message import Message
 from textual.widget import Widget
 from textual.widgets import RichLog
 
+from app.activity_log import stamp_text
 from rhino.tasks.service import RobotSnapshot
 
 
@@ -36,3 +38,8 @@ class LogPane(RichLog, Pane):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(markup=True, wrap=True, max_lines=5000, **kwargs)
+
+    def write_recorded(self, text: str, log_time_ns: int) -> None:
+        """A replayed `/log` line, as the pane showed it live (time first; the recorded
+        text has no markup, so it is written as it is)."""
+        self.write(Text.assemble((stamp_text(log_time_ns), "dim"), " ", text))

@@ -187,6 +187,25 @@ class HanoiPane(Vertical, Pane):
         if state.state == "failed":
             self.show_message(state.message)
 
+    # -------------------------------------------------- replay (issue 15): the recorded runs
+    def show_recorded_run(self, listing, state: HanoiRunState) -> None:
+        """A recorded run (`/rhino/run_listing`): the choice it was started with, its moves."""
+        with self.prevent(Select.Changed, Input.Changed):  # no preview over the recorded run
+            self.query_one("#hanoi-from", Select).value = listing.start_base
+            self.query_one("#hanoi-to", Select).value = listing.destination_base
+            self.query_one("#hanoi-blocks", Input).value = str(listing.block_count)
+        self.show_run(solve(listing.block_count, listing.start_base, listing.destination_base), state)
+
+    def reset_recorded_run(self) -> None:
+        """A replay went back before any run: the pane as it opened."""
+        self.query_one("#hanoi-status", Static).update("idle")
+        self.query_one("#hanoi-progress", ProgressBar).update(total=1, progress=0)
+        with self.prevent(Select.Changed, Input.Changed):
+            self.query_one("#hanoi-from", Select).value = self.config.scene.tower_start_base
+            self.query_one("#hanoi-to", Select).value = 3 if self.config.scene.tower_start_base != 3 else 1
+            self.query_one("#hanoi-blocks", Input).value = str(self.config.scene.tower_block_count)
+        self._preview()
+
     def show_message(self, text: str) -> None:
         self.query_one("#hanoi-message", Static).update(text)
 

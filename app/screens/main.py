@@ -34,21 +34,36 @@ from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
 from app.program_session import ProgramSession
+from app.replay_feeds import (
+    ReplayFeeds,
+    ReplayState,
+    hanoi_state,
+    program_from_listing,
+    program_listing,
+    progress_from_run,
+)
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import (
     HanoiStateChanged,
     PlayerUpdate,
     RecordingFinished,
+    ReplayFeed,
+    ReplayRebuild,
     RobotEvent,
     RobotUpdate,
 )
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
+from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
+from rhino.tasks.program import Program
+from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
+from rhino.topics.bus import LOG, PROGRAM, RUN_LISTING, Envelope
+from rhino.topics.messages import RunListing
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
@@ -60,8 +75,8 @@ class MainScreen(VisionRoutes, Screen[None]):
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
         Binding("less_than_sign", "replay('slower')", "Replay slower", show=False),
         Binding("greater_than_sign", "replay('faster')", "Replay faster", show=False),
-        Binding("ctrl+left", "replay('back')", "Replay -5 s", show=False),
-        Binding("ctrl+right", "replay('forward')", "Replay +5 s", show=False),
+        Binding(f"ctrl+left,{keymap.REPLAY_BACK_KEY}", "replay('back')", "Replay -5 s", show=False),
+        Binding(f"ctrl+right,{keymap.REPLAY_FORWARD_KEY}", "replay('forward')", "Replay +5 s", show=False),
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
         Binding(keymap.WORLD_WIZARD_KEY, "open_wizard('world')", "World calibration", show=False),
         Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
@@ -83,6 +98,12 @@ class MainScreen(VisionRoutes, Screen[None]):
         self._shown: RobotSnapshot | None = None
         self._last_notice: tuple[str, str] | None = None
         self._last_notice_s = 0.0
+        self._listed: RunListing | None = None  # the program listing last published (live)
+        # In a replay, the panes show the recorded program and runs (app/replay_feeds.py).
+        self._feeds: ReplayFeeds | None = None
+        self._replay_program: Program = Program("untitled")
+        self._replay_player: RunProgress | None = None
+        self._replay_hanoi: RunListing | None = None
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -107,18 +128,26 @@ class MainScreen(VisionRoutes, Screen[None]):
         settings = self.robot.settings
         if settings.record and self.robot.replay is None:
             self.start_recording()
-        if self.robot.replay is not None:
+        replay = self.robot.replay
+        if replay is not None:
             self.set_interval(0.25, self._show_robot_label)
+            # Before the clock starts: the panes follow every replayed message they show.
+            self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
+            replay.add_rebuild_listener(lambda state: self.post_message(ReplayRebuild(state)))
+            if replay.index.missing:
+                self.notify(replay.index.missing, title="replay", severity="warning", timeout=10)
         self.robot.add_listener(self._robot_listener)
+        self.start_camera()  # in a replay: the recorded frames, before the clock publishes them
         self.robot.start()
-        self.start_camera()
         self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
-        self.log_line(f"connected to {settings.robot_label}")
+        if replay is None:  # a replay's Log pane shows the recorded lines, nothing live
+            self.log_line(f"connected to {settings.robot_label}")
 
     def on_unmount(self) -> None:
-        if self.camera is not None:
-            self.camera.stop()
+        if self._feeds is not None:
+            self._feeds.close()
+        self.stop_camera()
 
     def _show_robot_label(self) -> None:
         self.query_one(SessionHeader).robot_label = self.robot.label
@@ -197,6 +226,8 @@ class MainScreen(VisionRoutes, Screen[None]):
         self.notify(text, title=title, severity=severity, timeout=timeout)
 
     def log_line(self, text: str, level: str = "info") -> None:
+        if self.robot.replay is not None:
+            return  # the Log pane shows the recorded lines (notices still say what happened now)
         line = self.activity.add(text, level)
         if self.is_running:  # not while the app shuts down
             self.query_one(LogPane).write(line)
@@ -242,6 +273,56 @@ class MainScreen(VisionRoutes, Screen[None]):
             replay.step()
         self._show_robot_label()
 
+    def on_replay_feed(self, message: ReplayFeed) -> None:
+        """A replayed message the panes follow (the replay's thread posted it)."""
+        if self.is_running:
+            self._apply_replayed(message.envelope)
+
+    def _apply_replayed(self, env: Envelope) -> None:
+        replay = self.robot.replay
+        if env.topic == LOG:
+            if replay is not None and replay.index.shows_log_line(env):
+                self.query_one(LogPane).write_recorded(env.message.text, env.log_time_ns)
+        elif env.topic == RUN_LISTING:
+            listing: RunListing = env.message
+            if listing.kind == "program":
+                if listing.name != self._replay_program.name:
+                    self._replay_player = None  # another program (loaded, or new): not played yet
+                self._replay_program = program_from_listing(listing)
+                self.show_program()
+            elif listing.kind == "hanoi":
+                self._replay_hanoi = listing
+                self.query_one(HanoiPane).show_recorded_run(listing, hanoi_state(listing, None))
+        elif env.topic == PROGRAM:
+            run = env.message
+            if run.program == self._replay_program.name:
+                self._replay_player = progress_from_run(run)
+                self.show_program()
+            elif self._replay_hanoi is not None and run.program == HANOI_NAME:
+                self.query_one(HanoiPane).show_state(hanoi_state(self._replay_hanoi, run))
+
+    def on_replay_rebuild(self, message: ReplayRebuild) -> None:
+        """After a seek: every pane from the state at the new playhead, not accumulated."""
+        if not self.is_running:
+            return
+        state: ReplayState = message.state  # type: ignore[assignment]
+        log = self.query_one(LogPane)
+        log.clear()
+        for env in state.log:
+            log.write_recorded(env.message.text, env.log_time_ns)
+        self._replay_program = program_from_listing(state.program) if state.program else Program("untitled")
+        self._replay_player = progress_from_run(state.program_run) if state.program_run else None
+        self.show_program()
+        pane = self.query_one(HanoiPane)
+        self._replay_hanoi = state.hanoi
+        if state.hanoi is None:
+            pane.reset_recorded_run()
+        else:
+            pane.show_recorded_run(state.hanoi, hanoi_state(state.hanoi, None))
+            if state.hanoi_run is not None:
+                pane.show_state(hanoi_state(state.hanoi, state.hanoi_run))
+        self._show_robot_label()
+
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
         if self.session.recording_path is not None:
@@ -280,7 +361,15 @@ class MainScreen(VisionRoutes, Screen[None]):
 
     # ------------------------------------------------------------ the pendant and the program (lab 1)
     def show_program(self) -> None:
-        self.query_one(PendantPane).show_program(self.programs.program, self.programs.player_state)
+        if self.robot.replay is not None:
+            self.query_one(PendantPane).show_program(self._replay_program, self._replay_player)
+            return
+        program = self.programs.program
+        self.query_one(PendantPane).show_program(program, self.programs.player_state)
+        listing = program_listing(program)
+        if listing != self._listed:  # recorded, so a replay lists the steps the session listed
+            self._listed = listing
+            self.session.run_listing(listing)
 
     @on(PendantRequest)
     def handle_pendant(self, request: PendantRequest) -> None:
@@ -433,6 +522,7 @@ class MainScreen(VisionRoutes, Screen[None]):
             return
         runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
                                         self._hanoi_state_from_thread)
+        self.session.run_listing(RunListing("hanoi", HANOI_NAME, (), message.blocks, message.start, message.dest))
         pane.show_run(runner.plan, runner.state)
         self.log_line(f"hanoi: {len(runner.plan)} moves, {message.blocks} blocks "
                       f"from base {message.start} to base {message.dest}")

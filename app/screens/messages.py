@@ -14,6 +14,7 @@ from textual.message import Message
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
 from rhino.tasks.service import ActionEvent, RobotSnapshot
+from rhino.topics.bus import Envelope
 
 
 @dataclass
@@ -21,6 +22,21 @@ class RobotUpdate(Message):
     """A snapshot from the robot service thread."""
 
     snapshot: RobotSnapshot
+
+
+@dataclass
+class ReplayFeed(Message):
+    """A replayed message a pane follows (`app/replay_feeds.py`), from the replay's thread."""
+
+    envelope: Envelope
+
+
+@dataclass
+class ReplayRebuild(Message):
+    """A replay seeked: the panes are rebuilt from the state at the new playhead
+    (an `app.replay_feeds.ReplayState`)."""
+
+    state: object
 
 
 @dataclass

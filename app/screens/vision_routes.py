@@ -37,7 +37,7 @@ from app.screens.messages import (
     PickPlaceUpdate,
 )
 from rhino.errors import RhinoError
-from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
+from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
 
@@ -86,7 +86,8 @@ class VisionRoutes:
             self.log_line(f"[yellow]calibration: {cal.problem}[/]", "warning")
         elif cal.calibration is not None:
             self.log_line(f"calibration: {cal.path}")
-        cal.publish()
+        if self.robot.replay is None:  # a replay's bus carries the recorded calibration
+            cal.publish()
         self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
         self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
         self._show_calibration()
@@ -181,6 +182,9 @@ class VisionRoutes:
 
         pane = self.query_one(VisionPane)
         pane.load_saved_background(default_background_path())
+        if self.robot.replay is not None:
+            self._start_replay_camera(pane)
+            return
         spec = self.robot.settings.camera
         if spec in NO_CAMERA:
             pane.set_source("no camera", None, False, False)
@@ -198,6 +202,38 @@ class VisionRoutes:
         pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
         self._follow_camera_to_pane(self.query_one(TabbedContent).active)
         self.camera.start()
+
+    def _start_replay_camera(self, pane: VisionPane) -> None:
+        """In a replay: the recorded frames through the same pipeline, never a live camera."""
+        from app.replay_camera import ReplayFrameSource
+        from vision.sim_view import SimulatedView
+
+        replay = self.robot.replay
+        source = self._replay_frames = ReplayFrameSource()
+        # A simulator session's camera looked at the board the robot config describes.
+        roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
+        self._replay_frame_sub = self.session.bus.subscribe(
+            CAMERA_IMAGE, lambda env: source.put(env.message.image_bgr, env.log_time_ns))
+        replay.add_rebuild_listener(
+            lambda state: state.frame is not None and source.put(state.frame.message.image_bgr,
+                                                                 state.frame.log_time_ns))
+        self.camera = CameraWorker(
+            lambda: source, None,
+            deliver=lambda: self.post_message(CameraUpdate()),
+            problem=lambda text: self.post_message(CameraProblem(text)),
+            params=VisionParams(roi_rc=roi),
+        )
+        pane.set_source(source.description, roi, roi is not None, False)
+        self._follow_camera_to_pane(self.query_one(TabbedContent).active)
+        self.camera.start()
+
+    def stop_camera(self) -> None:
+        frames = getattr(self, "_replay_frames", None)
+        if frames is not None:
+            self._replay_frame_sub.close()
+            frames.close()  # its read() returns: the worker ends
+        if self.camera is not None:
+            self.camera.stop()
 
     def _follow_camera_to_pane(self, pane_id: str) -> None:
         """The camera runs while the Vision pane is shown, and rests otherwise."""

@@ -37,6 +37,7 @@ from rhino.topics.messages import (
     PickPlaceOutcome,
     PickPlaceRequest,
     ProgramRun,
+    RunListing,
     SimWorld,
     TableCalibration,
     TableHomography,
@@ -68,6 +69,7 @@ TOOL_POSE = "/robot/tool_pose"
 COMMAND = "/rhino/command"
 PENDANT = "/rhino/pendant"
 PROGRAM = "/rhino/program"
+RUN_LISTING = "/rhino/run_listing"
 SIM_WORLD = "/sim/world"
 CAMERA_IMAGE = "/camera/image/compressed"
 CAMERA_CALIBRATION = "/camera/calibration"
@@ -86,6 +88,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(COMMAND, ControllerCommand, "rhino.ControllerCommand", "every command sent to the controller"),
     Topic(PENDANT, PendantEvent, "rhino.PendantEvent", "teach-pendant key events"),
     Topic(PROGRAM, ProgramRun, "rhino.ProgramRun", "program runs: start, steps, end"),
+    Topic(RUN_LISTING, RunListing, "rhino.RunListing", "the program's steps, a Hanoi run's blocks and bases"),
     Topic(SIM_WORLD, SimWorld, "rhino.SimWorld", "the simulator's ground truth"),
     Topic(CAMERA_IMAGE, CameraFrame, "foxglove.CompressedImage", "camera frames (JPEG, PNG when captured)"),
     Topic(CAMERA_CALIBRATION, CameraIntrinsics, "foxglove.CameraCalibration", "camera intrinsics"),

@@ -135,6 +135,25 @@ class ProgramRun:
     detail: str = ""
 
 
+@dataclass(frozen=True)
+class RunListing:
+    """`/rhino/run_listing`: what is taught or about to run, so a replay lists what the session listed.
+
+    kind "program": the program being taught or played, its `steps` as the pendant
+    lists them ("move B=0 C=10", "close gripper"), published whenever they change.
+    kind "hanoi": a Tower of Hanoi run of `block_count` blocks from `start_base` to
+    `destination_base` (its moves follow from `rhino.tasks.hanoi.solve`), published
+    when the run starts. Progress follows on `/rhino/program`.
+    """
+
+    kind: str
+    name: str
+    steps: tuple[str, ...] = ()
+    block_count: int = 0
+    start_base: int = 0
+    destination_base: int = 0
+
+
 # ---------------------------------------------------------------- kinematics
 @dataclass(frozen=True)
 class JointState:
