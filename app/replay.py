@@ -79,6 +79,12 @@ def status_from_message(state: EncoderState) -> ControllerStatus:
     )
 
 
+def targets_from_message(state: EncoderState) -> dict[str, int] | None:
+    """Where the host had sent each motor (None: a recording made before targets were recorded)."""
+    targets = {m.letter: m.target_counts for m in state.motors if m.target_counts is not None}
+    return targets or None
+
+
 class ReplayService:
     """The robot service's surface, fed by a recording instead of a controller."""
 
@@ -91,6 +97,7 @@ class ReplayService:
         self.recording = Recording.open(self.path)  # RecordingError on a bad file
         self.clock = ReplayClock(self.recording, bus)
         self._status: ControllerStatus | None = None
+        self._targets: dict[str, int] | None = None
         self._truth: ReplayTruth | None = None
         self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
         self._window_ns: tuple[int, int] | None = None
@@ -102,6 +109,7 @@ class ReplayService:
     # ------------------------------------------------------------ bus -> snapshots
     def _on_encoders(self, envelope: Envelope) -> None:
         self._status = status_from_message(envelope.message)
+        self._targets = targets_from_message(envelope.message)
         self._emit_snapshot(envelope.log_time_ns)
 
     def _on_world(self, envelope: Envelope) -> None:
@@ -110,7 +118,7 @@ class ReplayService:
 
     def _emit_snapshot(self, log_time_ns: int) -> None:
         status = self._status or ControllerStatus(counts={m: 0 for m in MOTOR_LETTERS}, error="no encoder state yet")
-        self.publisher.publish(log_time_ns, status, estopped=False, truth=self._truth)
+        self.publisher.publish(log_time_ns, status, estopped=False, targets=self._targets, truth=self._truth)
 
     # ------------------------------------------------------------ the service surface
     def add_listener(self, callback: Listener) -> None:
@@ -204,6 +212,7 @@ class ReplayService:
             self.clock.seek(log_time_ns)
             state = self.index.state_at(self.clock.position_ns)
             self._status = status_from_message(state.encoders) if state.encoders else None
+            self._targets = targets_from_message(state.encoders) if state.encoders else None
             self._truth = ReplayTruth.from_message(state.world) if state.world else None
             self._emit_snapshot(self.clock.position_ns)
             for callback in self._rebuild_listeners:

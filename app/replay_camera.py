@@ -54,6 +54,11 @@ class ReplayFrameSource:
             frame, self._frame = self._frame, None
         return frame
 
+    def take(self) -> None:
+        """Forget a frame not yet read (a seek back before the first frame)."""
+        with self._lock:
+            self._frame = None
+
     def close(self) -> None:
         with self._lock:
             self._closed = True

@@ -189,6 +189,15 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk":
             self._update_walkthrough()
 
+    def clear_result(self) -> None:
+        """No frame yet (a replay went back before the camera ran): the pane as it opened."""
+        self.result = None
+        for view in self.query(ImageView):
+            view.set_image(None)
+        self.query_one("#vision-histogram", Static).update("", layout=False)
+        self.query_one("#vision-objects", DataTable).clear()
+        self._update_status()
+
     def _show_views(self, result: VisionResult) -> None:
         """The four images; a view is drawn (by the pipeline) only when it is shown."""
         views = result.views()

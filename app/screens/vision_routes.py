@@ -214,9 +214,14 @@ class VisionRoutes:
         roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
         self._replay_frame_sub = self.session.bus.subscribe(
             CAMERA_IMAGE, lambda env: source.put(env.message.image_bgr, env.log_time_ns))
-        replay.add_rebuild_listener(
-            lambda state: state.frame is not None and source.put(state.frame.message.image_bgr,
-                                                                 state.frame.log_time_ns))
+        def rebuild(state) -> None:  # on the seeking (UI) thread
+            if state.frame is not None:
+                source.put(state.frame.message.image_bgr, state.frame.log_time_ns)
+            else:
+                source.take()  # nothing recorded yet: no frame to show
+                pane.clear_result()
+
+        replay.add_rebuild_listener(rebuild)
         self.camera = CameraWorker(
             lambda: source, None,
             deliver=lambda: self.post_message(CameraUpdate()),

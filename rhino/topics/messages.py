@@ -41,6 +41,7 @@ class MotorStatus:
     stalled: bool = False
     limit_switch_closed: bool = False
     error: str = ""
+    target_counts: int | None = None  # where the host last sent it (None: not known)
 
 
 @dataclass(frozen=True)
@@ -61,9 +62,11 @@ class EncoderState:
         raise KeyError(f"no motor {letter!r} in this state (have {[m.letter for m in self.motors]})")
 
     @classmethod
-    def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS) -> EncoderState:
+    def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS,
+                    targets: Any = None) -> EncoderState:
         """From a controller status: `counts` (dict), `moving` and `stalled` (letters),
-        `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors.
+        `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors;
+        `targets` (dict letter -> counts), where the host sent each motor, when known.
 
         >>> from types import SimpleNamespace as NS
         >>> s = NS(counts={"A": 0, "F": 12}, moving=("F",), stalled=(), limit_switches={"A": True}, error=None)
@@ -78,6 +81,7 @@ class EncoderState:
                     moving=letter in status.moving,
                     stalled=letter in status.stalled,
                     limit_switch_closed=bool(status.limit_switches.get(letter, False)),
+                    target_counts=None if targets is None or letter not in targets else int(targets[letter]),
                 )
                 for letter in letters
             ),
