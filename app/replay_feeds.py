@@ -12,7 +12,8 @@ replay clock's thread reads the other): the small topics decoded, the large
 ones (encoders, world, camera) only their times, decoded on demand.
 
 Recordings made before `/rhino/run_listing` was recorded have no program
-steps nor Hanoi bases: `ReplayIndex.missing` says so (the panes show the progress only).
+steps nor Hanoi bases: `ReplayIndex.missing` says so (the app notifies it at open);
+the other panes replay as before.
 
 >>> step_from_text("move B=10 C=-5"), step_from_text("close gripper").kind
 (Step(kind='move', counts=(('B', 10), ('C', -5))), 'grip')
@@ -130,7 +131,7 @@ class ReplayIndex:
         self.simulated = bool(self._large[SIM_WORLD])  # a simulator session (its world recorded)
         self.missing = "" if self._small[RUN_LISTING] or not self._small[PROGRAM] else (
             f"this recording has no {RUN_LISTING} (made before it was recorded): "
-            "the program's steps and the Hanoi moves are not shown, only their progress")
+            "the program list and the Hanoi pane do not show its runs")
 
     def close(self) -> None:
         self.recording.close()

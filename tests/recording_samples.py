@@ -19,6 +19,7 @@ from rhino.topics.bus import (
     PICK_PLACE_OUTCOME,
     PICK_PLACE_REQUEST,
     PROGRAM,
+    RUN_LISTING,
     SIM_WORLD,
     TABLE_CALIBRATION,
     TABLE_HOMOGRAPHY,
@@ -40,6 +41,7 @@ from rhino.topics.messages import (
     PickPlaceOutcome,
     PickPlaceRequest,
     ProgramRun,
+    RunListing,
     SimBlock,
     SimWorld,
     TableCalibration,
@@ -84,6 +86,7 @@ def sample_messages() -> dict[str, object]:
         COMMAND: ControllerCommand("F+95", reply="", source="pendant", protocol="mark3"),
         PENDANT: PendantEvent("f", "press", "jog F+"),
         PROGRAM: ProgramRun("hanoi", "step", 3, 7, "disk 1 from A to C"),
+        RUN_LISTING: RunListing("program", "lab1", ("move B=0 C=10", "close gripper")),
         SIM_WORLD: SimWorld(
             tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, 2.5, "b1",
             (SimBlock("b1", (30.0, 10.0, 2.5), "red", 5.0, held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green", 5.0)),

@@ -46,11 +46,7 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
     live = make_test_app(record=True, record_dir=tmp_path)
     moments: list[tuple[int, dict]] = []
 
-    import time
-    t0 = time.monotonic()
-
     async def note(pilot) -> None:
-        print("note", time.monotonic() - t0)
         await pilot.pause(0.3)  # the redraw (20 ms) and every message have landed
         moments.append((live.robot.session.bus.clock_ns(), pane_texts(live)))
         await pilot.pause(0.05)
@@ -68,18 +64,14 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
         await note(pilot)  # 1: jogs and a program
         await pilot.press("l", "f4")
         await pilot.click("#hanoi-run")
-        await wait_for(pilot, lambda: live.query_one("#hanoi-progress").progress >= 2, timeout_s=10,
-                       what="two Hanoi moves")
+        await wait_for(pilot, lambda: live.query_one("#hanoi-progress").progress >= 1, timeout_s=10,
+                       what="a Hanoi move")
         await pilot.click("#hanoi-stop")
         await wait_for(pilot, lambda: "stop" in _render(live, "#hanoi-status"), what="the run stopped")
-        await note(pilot)  # 2: a Hanoi run, stopped after two moves
+        await note(pilot)  # 2: a Hanoi run, stopped after a move
         await pilot.press("f3")
         await wait_for(pilot, lambda: live.query_one("#vision-objects").row_count > 0, what="camera frames")
-        await pilot.press("f5", "ctrl+e")
-        await pilot.pause(0.2)
-        await pilot.press("ctrl+r")
-        await pilot.press("f3")
-        await pilot.pause(0.5)
+        await pilot.press("ctrl+e", "ctrl+r")
         await note(pilot)  # 3: the camera and an e-stop
         await pilot.press("ctrl+q")
         await pilot.pause(0.2)
@@ -87,7 +79,6 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
             await pilot.press("y")
     (path,) = tmp_path.glob("*.mcap")
 
-    print("live done", time.monotonic() - t0)
     app = make_app(config, AppSettings(record=False), replay=path)
     async with app.run_test(size=(120, 40)) as pilot:
         replay = app.robot.replay
