@@ -41,6 +41,7 @@ class MotorStatus:
     stalled: bool = False
     limit_switch_closed: bool = False
     error: str = ""
+    target_counts: int | None = None  # where the host last sent it (None: not known)
 
 
 @dataclass(frozen=True)
@@ -61,9 +62,11 @@ class EncoderState:
         raise KeyError(f"no motor {letter!r} in this state (have {[m.letter for m in self.motors]})")
 
     @classmethod
-    def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS) -> EncoderState:
+    def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS,
+                    targets: Any = None) -> EncoderState:
         """From a controller status: `counts` (dict), `moving` and `stalled` (letters),
-        `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors.
+        `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors;
+        `targets` (dict letter -> counts), where the host sent each motor, when known.
 
         >>> from types import SimpleNamespace as NS
         >>> s = NS(counts={"A": 0, "F": 12}, moving=("F",), stalled=(), limit_switches={"A": True}, error=None)
@@ -78,6 +81,7 @@ class EncoderState:
                     moving=letter in status.moving,
                     stalled=letter in status.stalled,
                     limit_switch_closed=bool(status.limit_switches.get(letter, False)),
+                    target_counts=None if targets is None or letter not in targets else int(targets[letter]),
                 )
                 for letter in letters
             ),
@@ -133,6 +137,25 @@ class ProgramRun:
     step_index: int = 0
     step_count: int = 0
     detail: str = ""
+
+
+@dataclass(frozen=True)
+class RunListing:
+    """`/rhino/run_listing`: what is taught or about to run, so a replay lists what the session listed.
+
+    kind "program": the program being taught or played, its `steps` as the pendant
+    lists them ("move B=0 C=10", "close gripper"), published whenever they change.
+    kind "hanoi": a Tower of Hanoi run of `block_count` blocks from `start_base` to
+    `destination_base` (its moves follow from `rhino.tasks.hanoi.solve`), published
+    when the run starts. Progress follows on `/rhino/program`.
+    """
+
+    kind: str
+    name: str
+    steps: tuple[str, ...] = ()
+    block_count: int = 0
+    start_base: int = 0
+    destination_base: int = 0
 
 
 # ---------------------------------------------------------------- kinematics
