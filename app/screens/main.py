@@ -45,6 +45,7 @@ from app.screens.messages import (
 )
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
+from recordings.markers import ESTOP_COMMAND
 from rhino.errors import RhinoError
 from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
@@ -212,6 +213,7 @@ class MainScreen(VisionRoutes, Screen[None]):
         if self.robot.replay is not None:
             self.notify("replay paused (e-stop)")
             return
+        self.session.pendant(keymap.ESTOP_KEY, ESTOP_COMMAND)  # the timeline's e-stop marker (issue 15)
         self.log_line("[b red]E-STOP[/]: every motor halted")
         self.notify("E-STOP: every motor halted", severity="error", timeout=5)
 
