@@ -69,6 +69,11 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Calibrate the lens (intrinsics wizard, chessboard)", keymap.INTRINSICS_WIZARD_KEY,
          partial(screen.action_open_wizard, "intrinsics")),
         ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
+        # The timeline and the plot (issue 15, part B).
+        ("Show / hide the joint-angle plot", keymap.PLOT_KEY, screen.action_toggle_plot),
+        ("Replay: next marker on the timeline", keymap.TIMELINE_NEXT_KEY, partial(screen.action_timeline_marker, 1)),
+        ("Replay: previous marker on the timeline", keymap.TIMELINE_PREVIOUS_KEY,
+         partial(screen.action_timeline_marker, -1)),
     ]
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from recordings.markers import KINDS as MARKER_KINDS
+
 # Motor -> (key for +counts, key for -counts): one column of the keyboard each.
 JOG_KEYS: dict[str, tuple[str, str]] = {
     "F": ("a", "z"),
@@ -73,6 +75,14 @@ CALIBRATE_KEY = "k"
 DROP_VIEW_KEY = "x"
 NEXT_POSE_KEY = "m"
 
+# The replay's timeline and the joint-angle plot (issue 15): keys no pane uses.
+TIMELINE_NEXT_KEY = "m"
+TIMELINE_PREVIOUS_KEY = "M"
+PLOT_KEY = "ctrl+g"
+# One symbol a marker kind on the timeline (recordings/markers.py KINDS says what each marks).
+TIMELINE_SYMBOLS = {"program": "P", "hanoi": "h", "pick_place": "k", "estop": "!", "error": "x", "capture": "c"}
+TIMELINE_LEGEND = "\n".join(f"| `{TIMELINE_SYMBOLS[kind]}` | {what} |" for kind, what in MARKER_KINDS.items())
+
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
 
@@ -136,6 +146,21 @@ Save, load and start programs from the command palette (ctrl+p).
 | `ctrl+n` | one message (pauses) |
 
 The panes show the recorded robot; nothing is sent to a robot.
+
+## Timeline and joint plot
+| key | action |
+| --- | --- |
+| `{TIMELINE_NEXT_KEY}` / `{TIMELINE_PREVIOUS_KEY}` (shift+m) | replay: jump to the next / previous marker |
+| click the timeline | replay: seek there |
+| `{PLOT_KEY}` | show / hide the plot of the joint angles (live: the last minute; replay: the timeline's window) |
+
+In replay the timeline runs across the screen above the footer: the playhead
+on a bar from the start to the end of the recording (its time on the left, the
+length on the right), and above the bar one symbol a marker:
+
+| symbol | marks |
+| --- | --- |
+{TIMELINE_LEGEND}
 
 ## Vision (labs 5 and 6)
 | key | action |

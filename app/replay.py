@@ -187,6 +187,10 @@ class ReplayService:
     def seek_by(self, seconds: float) -> None:
         self.clock.seek(self.clock.position_ns + int(seconds * 1e9))
 
+    def seek_to_ns(self, log_time_ns: int) -> None:
+        """Replay from `log_time_ns` (the timeline's click, its markers)."""
+        self.clock.seek(log_time_ns)
+
     def step(self) -> None:
         self.clock.pause()
         self.clock.step()

@@ -22,7 +22,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.screen import Screen
 from textual.timer import Timer
-from textual.widgets import Footer, Static, TabbedContent, TabPane, Tabs
+from textual.widgets import Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.activity_log import ActivityLog
@@ -43,6 +43,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from recordings.markers import ESTOP_COMMAND
@@ -55,7 +56,7 @@ from rhino.tasks.service import ActionEvent, RobotSnapshot
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(VisionRoutes, Screen[None]):
+class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -66,6 +67,10 @@ class MainScreen(VisionRoutes, Screen[None]):
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
         Binding(keymap.WORLD_WIZARD_KEY, "open_wizard('world')", "World calibration", show=False),
         Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
+        # The timeline and the plot (issue 15; app/screens/timeline_routes.py).
+        Binding(keymap.TIMELINE_NEXT_KEY, "timeline_marker(1)", "Next marker", show=False),
+        Binding(keymap.TIMELINE_PREVIOUS_KEY, "timeline_marker(-1)", "Previous marker", show=False),
+        Binding(keymap.PLOT_KEY, "toggle_plot", "Joint plot", show=False),
     ]
 
     def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog,
@@ -98,7 +103,7 @@ class MainScreen(VisionRoutes, Screen[None]):
                     pane = spec.factory(self.robot.arm)
                     self.panes.append(pane)
                     yield pane
-        yield Footer()
+        yield from self.compose_timeline()
 
     def on_mount(self) -> None:
         self.query_one("#estop-banner").display = False
@@ -116,8 +121,10 @@ class MainScreen(VisionRoutes, Screen[None]):
         self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
         self.log_line(f"connected to {settings.robot_label}")
+        self.start_timeline()
 
     def on_unmount(self) -> None:
+        self.stop_timeline()
         if self.camera is not None:
             self.camera.stop()
 

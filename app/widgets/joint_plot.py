@@ -1,0 +1,141 @@
+"""The joint-angle plot: the five joint angles over time (live: the last minute; replay: the window).
+
+A panel the user shows and hides (`ctrl+g`), drawn with textual-plot's
+`PlotWidget` (Braille lines). The screen hands it a `JointSeries` and the
+times to show (`show_series`); it redraws at most every `MIN_REDRAW_S` and
+only while shown, so a hidden plot costs nothing and a shown one little.
+
+`JointHistory` (plain, thread-safe) keeps the live joint states off the bus.
+
+>>> from rhino.topics.bus import Bus, JOINT_STATES
+>>> from rhino.topics.messages import JointStates
+>>> bus = Bus(); h = JointHistory(bus, keep_s=60)
+>>> _ = bus.publish(JOINT_STATES, JointStates.from_angles_deg([1, 2, 3, 4, 5]), 10**9)
+>>> s = h.series(); s.names[0], s.times_ns.tolist(), s.angles_deg[0].tolist()
+('joint1', [1000000000], [1.0, 2.0, 3.0, 4.0, 5.0])
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+
+import numpy as np
+from textual.app import ComposeResult
+from textual.containers import Vertical
+from textual.widgets import Static
+from textual_plot import HiResMode, LegendLocation, PlotWidget
+
+from recordings.series import JointSeries
+from rhino.topics.bus import JOINT_STATES, Bus, Envelope
+
+LIVE_SPAN_S = 60.0  # the live plot shows the last minute
+MIN_REDRAW_S = 0.5  # at most two redraws a second: the plot never holds up the panes
+JOINT_STYLES = ("bright_red", "bright_green", "bright_yellow", "bright_cyan", "bright_white")
+Y_MARGIN_DEG = 10.0
+
+
+class JointHistory:
+    """The last `keep_s` seconds of `/robot/joint_states` (any thread publishes, the UI reads)."""
+
+    def __init__(self, bus: Bus, keep_s: float = LIVE_SPAN_S) -> None:
+        self.keep_ns = int(keep_s * 1e9)
+        self.names: tuple[str, ...] = ()
+        self.version = 0  # bumped by every sample: the plot redraws only on a change
+        self._samples: deque[tuple[int, tuple[float, ...]]] = deque()
+        self._lock = threading.Lock()
+        self._subscription = bus.subscribe(JOINT_STATES, self._on_joints)
+
+    def _on_joints(self, envelope: Envelope) -> None:
+        message = envelope.message
+        with self._lock:
+            if not self.names:
+                self.names = tuple(j.name for j in message.joints)
+            self._samples.append((envelope.log_time_ns, tuple(message.angles_deg)))
+            while self._samples and self._samples[0][0] < envelope.log_time_ns - self.keep_ns:
+                self._samples.popleft()
+            self.version += 1
+
+    def series(self) -> JointSeries:
+        with self._lock:
+            samples = list(self._samples)
+            names = self.names
+        times = np.array([t for t, _ in samples], dtype=np.int64)
+        angles = np.array([a for _, a in samples], dtype=float).reshape(len(samples), len(names))
+        return JointSeries(names, times, angles)
+
+    def close(self) -> None:
+        self._subscription.close()
+
+
+class JointPlot(Vertical):
+    """The plot panel: a title line and the plot."""
+
+    DEFAULT_CSS = """
+    JointPlot {
+        height: 40%;
+        min-height: 8;
+        border-top: solid $secondary;
+    }
+    JointPlot > #joint-plot-title {
+        height: 1;
+        color: $text-muted;
+    }
+    JointPlot > PlotWidget {
+        height: 1fr;
+    }
+    """
+
+    def __init__(self, *, id: str | None = None) -> None:
+        super().__init__(id=id)
+        self._last_draw_s = 0.0
+        self._drawn_key: object = None
+        self.draws = 0  # how often it redrew (tests and benches read it)
+
+    def compose(self) -> ComposeResult:
+        yield Static("joint angles (deg)", id="joint-plot-title")
+        plot = PlotWidget(allow_pan_and_zoom=False)
+        plot.can_focus = False  # the panes keep the keys (arrows jog the arm)
+        yield plot
+
+    def on_mount(self) -> None:
+        plot = self.query_one(PlotWidget)
+        plot.margin_left = 6
+        plot.margin_bottom = 2
+        plot.margin_top = 0
+        plot.set_xlabel("s")
+        plot.show_legend(LegendLocation.TOPLEFT)
+
+    def show_series(self, series: JointSeries, zero_ns: int, x_range_s: tuple[float, float],
+                    playhead_ns: int | None = None, title: str = "", key: object = None,
+                    force: bool = False) -> bool:
+        """Draw `series` with times in seconds after `zero_ns`, the x axis over `x_range_s`.
+
+        `key` says what is drawn: the same key as last time draws nothing; a new one
+        waits for MIN_REDRAW_S after the last draw unless `force`. Returns whether it drew.
+        """
+        now = time.monotonic()
+        if not self.display or (key is not None and key == self._drawn_key):
+            return False
+        if not force and now - self._last_draw_s < MIN_REDRAW_S:
+            return False
+        self._last_draw_s, self._drawn_key = now, key
+        self.draws += 1
+        if title:
+            self.query_one("#joint-plot-title", Static).update(title)
+        plot = self.query_one(PlotWidget)
+        plot.clear()
+        x_s = (series.times_ns - zero_ns) / 1e9
+        for j, name in enumerate(series.names):
+            if len(x_s):
+                plot.plot(x_s, series.angles_deg[:, j], line_style=JOINT_STYLES[j % len(JOINT_STYLES)],
+                          hires_mode=HiResMode.BRAILLE, label=name)
+        if playhead_ns is not None:
+            plot.add_v_line((playhead_ns - zero_ns) / 1e9, "bold white", "now")
+        plot.set_xlimits(*x_range_s)
+        if series.angles_deg.size:
+            # Fixed limits a little beyond the data: the autoscale puts the extremes on the frame.
+            lo, hi = float(series.angles_deg.min()), float(series.angles_deg.max())
+            plot.set_ylimits(lo - Y_MARGIN_DEG, hi + Y_MARGIN_DEG)
+        return True
