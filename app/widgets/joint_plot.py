@@ -22,10 +22,11 @@ import time
 from collections import deque
 
 import numpy as np
+from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Vertical
 from textual.widgets import Static
-from textual_plot import HiResMode, LegendLocation, PlotWidget
+from textual_plot import HiResMode, PlotWidget
 
 from recordings.series import JointSeries
 from rhino.topics.bus import JOINT_STATES, Bus, Envelope
@@ -34,6 +35,15 @@ LIVE_SPAN_S = 60.0  # the live plot shows the last minute
 MIN_REDRAW_S = 0.5  # at most two redraws a second: the plot never holds up the panes
 JOINT_STYLES = ("bright_red", "bright_green", "bright_yellow", "bright_cyan", "bright_white")
 Y_MARGIN_DEG = 10.0
+
+
+def joint_label(name: str) -> str:
+    """The lab's name of a recorded joint: "joint2" is θ2.
+
+    >>> joint_label("joint2"), joint_label("gripper")
+    ('θ2', 'gripper')
+    """
+    return f"θ{name[5:]}" if name.startswith("joint") and name[5:].isdigit() else name
 
 
 class JointHistory:
@@ -105,7 +115,6 @@ class JointPlot(Vertical):
         plot.margin_bottom = 2
         plot.margin_top = 0
         plot.set_xlabel("s")
-        plot.show_legend(LegendLocation.TOPLEFT)
 
     def show_series(self, series: JointSeries, zero_ns: int, x_range_s: tuple[float, float],
                     playhead_ns: int | None = None, title: str = "", key: object = None,
@@ -122,17 +131,22 @@ class JointPlot(Vertical):
             return False
         self._last_draw_s, self._drawn_key = now, key
         self.draws += 1
-        if title:
-            self.query_one("#joint-plot-title", Static).update(title)
+        # The legend is the title line (a boxed legend would hide the start of the lines).
+        legend = Text(title or "joint angles (deg)", style="dim")
+        for j, name in enumerate(series.names):
+            legend.append("  ")
+            legend.append(f"━ {joint_label(name)}", JOINT_STYLES[j % len(JOINT_STYLES)])
+        if playhead_ns is not None:
+            legend.append("  │ playhead", "bold white")
+        self.query_one("#joint-plot-title", Static).update(legend)
         plot = self.query_one(PlotWidget)
         plot.clear()
         x_s = (series.times_ns - zero_ns) / 1e9
-        for j, name in enumerate(series.names):
-            if len(x_s):
-                plot.plot(x_s, series.angles_deg[:, j], line_style=JOINT_STYLES[j % len(JOINT_STYLES)],
-                          hires_mode=HiResMode.BRAILLE, label=name)
+        for j in range(len(series.names) if len(x_s) else 0):
+            plot.plot(x_s, series.angles_deg[:, j], line_style=JOINT_STYLES[j % len(JOINT_STYLES)],
+                      hires_mode=HiResMode.BRAILLE)
         if playhead_ns is not None:
-            plot.add_v_line((playhead_ns - zero_ns) / 1e9, "bold white", "now")
+            plot.add_v_line((playhead_ns - zero_ns) / 1e9, "bold white")
         plot.set_xlimits(*x_range_s)
         if series.angles_deg.size:
             # Fixed limits a little beyond the data: the autoscale puts the extremes on the frame.
