@@ -37,6 +37,21 @@ class JointSeries:
         step = 1 if not max_points or i1 - i0 <= max_points else -(-(i1 - i0) // max_points)
         return JointSeries(self.names, self.times_ns[i0:i1:step], self.angles_deg[i0:i1:step])
 
+    def without_repeats(self) -> JointSeries:
+        """Only the ends of each run of equal samples (an arm standing still is two points, not hundreds).
+
+        >>> s = JointSeries(("j",), np.arange(6), np.array([[0.0], [0], [0], [1], [1], [1]]))
+        >>> s.without_repeats().times_ns.tolist()
+        [0, 2, 3, 5]
+        """
+        n = len(self.times_ns)
+        if n <= 2:
+            return self
+        changed = np.any(self.angles_deg[1:] != self.angles_deg[:-1], axis=1)  # row i+1 differs from row i
+        keep = np.ones(n, dtype=bool)
+        keep[1:-1] = changed[:-1] | changed[1:]  # a run's first (differs from before) or last (after differs)
+        return JointSeries(self.names, self.times_ns[keep], self.angles_deg[keep])
+
     def __len__(self) -> int:
         return len(self.times_ns)
 

@@ -32,7 +32,7 @@ from recordings.reader import Recording
 from recordings.series import JointSeries, joint_series
 
 TICK_S = 0.2  # the timeline's playhead and the plot follow at this period
-PLOT_COLUMNS = 400  # the plot thins a window to about this many samples
+PLOT_POINTS = 200  # the plot thins its data to about this many samples: a draw then takes tens of ms
 
 
 @dataclass
@@ -100,7 +100,7 @@ class TimelineRoutes:
 
     def on_timeline_loaded(self, message: TimelineLoaded) -> None:
         self._timeline_markers = tuple(message.markers)
-        self._replay_series = message.series
+        self._replay_series = message.series.without_repeats() if message.series is not None else None
         self.query_one(Timeline).show_markers(message.markers)
         if message.problem:
             self.log_line(f"[red]{message.problem}[/]")
@@ -172,7 +172,8 @@ class TimelineRoutes:
             if history is None:
                 return
             now_ns = self.session.bus.clock_ns()
-            series = extended_to(history.series(), now_ns)
+            series = extended_to(history.series().without_repeats(), now_ns)
+            series = series.window(int(series.times_ns[0]) if len(series) else 0, now_ns, max_points=PLOT_POINTS)
             plot.show_series(series, now_ns, (-LIVE_SPAN_S, 0.0), title="joint angles (deg), the last minute",
                              key=(history.version, now_ns // 1_000_000_000), force=force)
             return
@@ -180,8 +181,8 @@ class TimelineRoutes:
             return
         clock = replay.clock
         w0, w1 = replay.window_ns()
-        series = self._replay_series.window(w0, w1, max_points=PLOT_COLUMNS)
-        step_ns = max(1, (w1 - w0) // PLOT_COLUMNS)
+        series = self._replay_series.window(w0, w1, max_points=PLOT_POINTS)
+        step_ns = max(1, (w1 - w0) // PLOT_POINTS)
         plot.show_series(series, clock.start_ns, ((w0 - clock.start_ns) / 1e9, (w1 - clock.start_ns) / 1e9),
                          playhead_ns=clock.position_ns, title="joint angles (deg) over the timeline's window",
                          key=(w0, w1, clock.position_ns // step_ns), force=force)

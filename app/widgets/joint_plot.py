@@ -79,6 +79,18 @@ class JointHistory:
         self._subscription.close()
 
 
+class _BatchedPlot(PlotWidget):
+    """`PlotWidget` with one canvas refresh a draw, not one a pixel (a draw took ~0.5 s without)."""
+
+    def _render_plot(self) -> None:
+        canvas = next(iter(self.query("#plot")), None)
+        if canvas is None:
+            super()._render_plot()
+            return
+        with canvas.batch_refresh():
+            super()._render_plot()
+
+
 class JointPlot(Vertical):
     """The plot panel: a title line and the plot."""
 
@@ -105,7 +117,7 @@ class JointPlot(Vertical):
 
     def compose(self) -> ComposeResult:
         yield Static("joint angles (deg)", id="joint-plot-title")
-        plot = PlotWidget(allow_pan_and_zoom=False)
+        plot = _BatchedPlot(allow_pan_and_zoom=False)
         plot.can_focus = False  # the panes keep the keys (arrows jog the arm)
         yield plot
 

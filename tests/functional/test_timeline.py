@@ -59,6 +59,7 @@ async def test_the_timeline_shows_the_markers_jumps_between_them_and_the_replay_
         assert any("no marker after the playhead" in str(n.message) for n in app._notifications)
         # The footer shows the replay's keys, not the pendant's, whatever pane is shown.
         assert app.query_one(Footer).__class__ is ReplayFooter
+        await wait_for(pilot, lambda: footer_labels(app), what="the footer")
         labels = footer_labels(app)
         for label in ("Play/pause", "-5 s", "+5 s", "Slower", "Faster", "Step", "Next mark", "Prev mark", "Plot"):
             assert label in labels
@@ -101,7 +102,7 @@ async def test_live_there_is_no_timeline_and_the_plot_follows_the_arm(make_test_
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         assert not app.query(Timeline) and not app.query(ReplayFooter)
-        assert "Hard home" in footer_labels(app)
+        await wait_for(pilot, lambda: "Hard home" in footer_labels(app), what="the live footer")
         plot = app.query_one(JointPlot)
         await pilot.press("ctrl+g")
         assert plot.display
