@@ -78,6 +78,8 @@ NEXT_POSE_KEY = "m"
 # The replay's timeline and the joint-angle plot (issue 15): keys no pane uses.
 TIMELINE_NEXT_KEY = "m"
 TIMELINE_PREVIOUS_KEY = "M"
+TIMELINE_ZOOM_IN_KEY = "right_curly_bracket"  # }
+TIMELINE_ZOOM_OUT_KEY = "left_curly_bracket"  # {
 PLOT_KEY = "ctrl+g"
 # One symbol a marker kind on the timeline (recordings/markers.py KINDS says what each marks).
 TIMELINE_SYMBOLS = {"program": "P", "hanoi": "h", "pick_place": "k", "estop": "!", "error": "x", "capture": "c"}
@@ -152,6 +154,7 @@ The panes show the recorded robot; nothing is sent to a robot.
 | --- | --- |
 | `{TIMELINE_NEXT_KEY}` / `{TIMELINE_PREVIOUS_KEY}` (shift+m) | replay: jump to the next / previous marker |
 | click the timeline | replay: seek there |
+| `}}` / `{{` (or the mouse wheel over the timeline) | replay: zoom the timeline's window in / out around the playhead (the plot and a window export follow it) |
 | `{PLOT_KEY}` | show / hide the plot of the joint angles (live: the last minute; replay: the timeline's window) |
 
 In replay the timeline runs across the screen above the footer: the playhead

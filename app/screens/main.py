@@ -70,6 +70,8 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         # The timeline and the plot (issue 15; app/screens/timeline_routes.py).
         Binding(keymap.TIMELINE_NEXT_KEY, "timeline_marker(1)", "Next marker", show=False),
         Binding(keymap.TIMELINE_PREVIOUS_KEY, "timeline_marker(-1)", "Previous marker", show=False),
+        Binding(keymap.TIMELINE_ZOOM_IN_KEY, "timeline_zoom(0.5)", "Zoom in", show=False),
+        Binding(keymap.TIMELINE_ZOOM_OUT_KEY, "timeline_zoom(2.0)", "Zoom out", show=False),
         Binding(keymap.PLOT_KEY, "toggle_plot", "Joint plot", show=False),
     ]
 

@@ -25,7 +25,7 @@ from textual.widgets import Footer
 
 from app.widgets.joint_plot import LIVE_SPAN_S, JointHistory, JointPlot
 from app.widgets.replay_footer import ReplayFooter
-from app.widgets.timeline import MARKER_SYMBOLS, Timeline, TimelineView
+from app.widgets.timeline import MARKER_SYMBOLS, Timeline, TimelineView, zoomed_window
 from recordings.errors import RecordingError
 from recordings.markers import Marker, next_marker, recording_markers
 from recordings.reader import Recording
@@ -129,6 +129,22 @@ class TimelineRoutes:
         replay.seek_to_ns(time_ns)
         self._tick_timeline()
         self._show_robot_label()
+        self._draw_plot(force=True)
+
+    def on_timeline_zoom(self, message: Timeline.Zoom) -> None:
+        self.action_timeline_zoom(message.factor)
+
+    def action_timeline_zoom(self, factor: float) -> None:
+        """The timeline's window (what it shows, the plot plots and an export writes) `factor` times as long."""
+        replay = self.robot.replay
+        if replay is None:
+            self.notify("the timeline is a replay's: rhino-lab replay FILE")
+            return
+        clock = replay.clock
+        whole = (clock.start_ns, clock.end_ns)
+        start, end = zoomed_window(replay.window_ns(), clock.position_ns, whole, factor)
+        replay.set_window_ns(start, end)
+        self._tick_timeline()
         self._draw_plot(force=True)
 
     def action_timeline_marker(self, direction: int) -> None:

@@ -19,7 +19,8 @@ from textual.widgets import Footer
 from textual.widgets._footer import FooterKey  # the stock key cell (Footer's own)
 
 # Action -> its short label, in footer order. Other `replay(...)` actions and any
-# export action show too, after these, with their binding's description.
+# export action show too, after these, with their binding's description. (The zoom
+# keys are in the help: the footer must keep room for them all at 120 columns.)
 REPLAY_FOOTER_LABELS: dict[str, str] = {
     "replay('toggle')": "Play/pause",
     "replay('back')": "-5 s",

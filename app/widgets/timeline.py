@@ -10,6 +10,8 @@ length on the right. The screen hands it what to show (`show(...)`) and gets
 (5, 0, 10)
 >>> clock_text(83.25)
 '1:23.2'
+>>> zoomed_window((0, 100), 30, (0, 100), 0.5), zoomed_window((20, 70), 30, (0, 100), 2.0)
+((5, 55), (0, 100))
 """
 
 from __future__ import annotations
@@ -41,6 +43,19 @@ def bar_column(time_ns: int, start_ns: int, end_ns: int, width: int) -> int:
         return 0
     fraction = (time_ns - start_ns) / (end_ns - start_ns)
     return max(0, min(width - 1, round(fraction * (width - 1))))
+
+
+MIN_WINDOW_NS = 1_000_000_000  # zooming in stops at a second
+
+
+def zoomed_window(window_ns: tuple[int, int], position_ns: int, whole_ns: tuple[int, int],
+                  factor: float) -> tuple[int, int]:
+    """The window `factor` times as long, around the playhead (kept inside the recording)."""
+    (w0, w1), (a, b) = window_ns, whole_ns
+    span = min(b - a, max(MIN_WINDOW_NS if b - a > MIN_WINDOW_NS else 1, round((w1 - w0) * factor)))
+    centre = min(max(position_ns, w0), w1)
+    start = min(max(a, centre - span // 2), b - span)
+    return start, start + span
 
 
 def clock_text(seconds: float) -> str:
@@ -75,6 +90,12 @@ class Timeline(Widget):
         """A click on the bar: replay from `time_ns` (log time)."""
 
         time_ns: int
+
+    @dataclass
+    class Zoom(Message):
+        """The mouse wheel over the timeline: the window `factor` times as long."""
+
+        factor: float
 
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
@@ -149,6 +170,14 @@ class Timeline(Widget):
             return None
         w0, w1 = v.window_ns
         return w0 + round(col / max(1, self.bar_width - 1) * (w1 - w0))
+
+    def on_mouse_scroll_up(self, event: events.MouseScrollUp) -> None:
+        event.stop()
+        self.post_message(self.Zoom(0.5))
+
+    def on_mouse_scroll_down(self, event: events.MouseScrollDown) -> None:
+        event.stop()
+        self.post_message(self.Zoom(2.0))
 
     def on_click(self, event: events.Click) -> None:
         time_ns = self.time_at(event.x)

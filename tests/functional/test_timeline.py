@@ -1,5 +1,6 @@
 """The replay's timeline, its footer and the joint-angle plot, driven with Pilot."""
 
+from textual import events
 from textual.widgets import Footer
 from textual.widgets._footer import FooterKey
 from textual_plot import PlotWidget
@@ -69,7 +70,7 @@ async def test_the_timeline_shows_the_markers_jumps_between_them_and_the_replay_
         assert "Play/pause" in footer_labels(app) and "Hard home" not in footer_labels(app)
 
 
-async def test_the_plot_in_replay_shows_the_window_and_the_playhead(config, tmp_path, wait_for):
+async def test_the_window_zooms_and_the_plot_in_replay_shows_it_and_the_playhead(config, tmp_path, wait_for):
     app = replay_app(config, tmp_path)
     async with app.run_test(size=(120, 40)) as pilot:
         screen = app.main_screen
@@ -77,12 +78,28 @@ async def test_the_plot_in_replay_shows_the_window_and_the_playhead(config, tmp_
         plot = app.query_one(JointPlot)
         assert not plot.display
         await pilot.press("ctrl+t")
+        # The window zooms around the playhead: `}`, `{` and the mouse wheel.
+        replay = app.robot.replay
+        replay.seek_to_ns(T0 + 5 * S)
+        await pilot.press("right_curly_bracket")  # }
+        assert replay.window_ns() == (T0 + int(2.5 * S), T0 + int(7.5 * S))
+        await pilot.pause(0.3)
+        timeline = app.query_one(Timeline)
+        markers_line, bar_line = timeline.render().plain.split("\n")
+        assert "0:02.5-0:07.5 of 0:10.0" in bar_line
+        assert "P" in markers_line and "k" not in markers_line  # the pick at 9 s is outside
+        # The wheel zooms out (Pilot has no wheel: the event the terminal's wheel makes).
+        timeline.post_message(events.MouseScrollDown(timeline, 20, 1, 0, 1, 0, False, False, False))
+        await pilot.pause(0.1)
+        assert replay.window_ns() == (T0, T0 + 10 * S)
+        await pilot.press("left_curly_bracket")  # no further than the whole recording
+        assert replay.window_ns() == (T0, T0 + 10 * S)
         await pilot.press("ctrl+g")
         await wait_for(pilot, lambda: plot.draws >= 1, what="a plot")
         widget = plot.query_one(PlotWidget)
         assert len(widget._datasets) == 5  # the five joints
         assert widget._datasets[0].y.max() == 50.0  # theta1's ramp, whole
-        assert widget._v_lines[0].x == offset_s(app) or abs(widget._v_lines[0].x - offset_s(app)) < 0.1
+        assert abs(widget._v_lines[0].x - offset_s(app)) < 0.1  # the playhead
         # A smaller window: the plot shows only it.
         app.robot.replay.set_window_ns(T0 + 2 * S, T0 + 4 * S)
         await wait_for(pilot, lambda: widget._datasets and widget._datasets[0].x.max() <= 4.0,
@@ -119,3 +136,4 @@ async def test_live_there_is_no_timeline_and_the_plot_follows_the_arm(make_test_
         assert plot.draws == draws  # hidden: no redraws
         await pilot.press("m")  # live: markers are a replay's
         assert any("rhino-lab replay FILE" in str(n.message) for n in app._notifications)
+
