@@ -190,7 +190,7 @@ class TimelineRoutes:
             now_ns = self.session.bus.clock_ns()
             series = extended_to(history.series().without_repeats(), now_ns)
             series = series.window(int(series.times_ns[0]) if len(series) else 0, now_ns, max_points=PLOT_POINTS)
-            plot.show_series(series, now_ns, (-LIVE_SPAN_S, 0.0), title="joint angles (deg), the last minute",
+            plot.show_series(series, now_ns, (-LIVE_SPAN_S, 0.0), title="joint angles (deg), last 60 s",
                              key=(history.version, now_ns // 1_000_000_000), force=force)
             return
         if self._replay_series is None:
@@ -200,5 +200,5 @@ class TimelineRoutes:
         series = self._replay_series.window(w0, w1, max_points=PLOT_POINTS)
         step_ns = max(1, (w1 - w0) // PLOT_POINTS)
         plot.show_series(series, clock.start_ns, ((w0 - clock.start_ns) / 1e9, (w1 - clock.start_ns) / 1e9),
-                         playhead_ns=clock.position_ns, title="joint angles (deg) over the timeline's window",
+                         playhead_ns=clock.position_ns, title="joint angles (deg), the window",
                          key=(w0, w1, clock.position_ns // step_ns), force=force)

@@ -123,7 +123,7 @@ class JointPlot(Vertical):
 
     def on_mount(self) -> None:
         plot = self.query_one(PlotWidget)
-        plot.margin_left = 6
+        plot.margin_left = 7
         plot.margin_bottom = 2
         plot.margin_top = 0
         plot.set_xlabel("s")
