@@ -55,7 +55,8 @@ class JointHistory:
         self.version = 0  # bumped by every sample: the plot redraws only on a change
         self._samples: deque[tuple[int, tuple[float, ...]]] = deque()
         self._lock = threading.Lock()
-        self._subscription = bus.subscribe(JOINT_STATES, self._on_joints)
+        # The latest too: an arm standing still since the start has a line from the first draw.
+        self._subscription = bus.subscribe(JOINT_STATES, self._on_joints, with_latest=True)
 
     def _on_joints(self, envelope: Envelope) -> None:
         message = envelope.message
