@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from recordings.markers import KINDS as MARKER_KINDS
+
 # Motor -> (key for +counts, key for -counts): one column of the keyboard each.
 JOG_KEYS: dict[str, tuple[str, str]] = {
     "F": ("a", "z"),
@@ -77,6 +79,15 @@ NEXT_POSE_KEY = "m"
 REPLAY_BACK_KEY = "j"
 REPLAY_FORWARD_KEY = "k"
 REPLAY_SEEK_S = 5.0
+# The replay's timeline and the joint-angle plot (issue 15): keys no pane uses.
+TIMELINE_NEXT_KEY = "m"
+TIMELINE_PREVIOUS_KEY = "M"
+TIMELINE_ZOOM_IN_KEY = "right_curly_bracket"  # }
+TIMELINE_ZOOM_OUT_KEY = "left_curly_bracket"  # {
+PLOT_KEY = "ctrl+g"
+# One symbol a marker kind on the timeline (recordings/markers.py KINDS says what each marks).
+TIMELINE_SYMBOLS = {"program": "P", "hanoi": "h", "pick_place": "k", "estop": "!", "error": "x", "capture": "c"}
+TIMELINE_LEGEND = "\n".join(f"| `{TIMELINE_SYMBOLS[kind]}` | {what} |" for kind, what in MARKER_KINDS.items())
 
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
@@ -142,6 +153,22 @@ Save, load and start programs from the command palette (ctrl+p).
 
 Every pane shows what it showed at that moment of the session: the recorded
 robot, log lines, program, Hanoi run and camera frames; nothing is sent to a robot.
+
+## Timeline and joint plot
+| key | action |
+| --- | --- |
+| `{TIMELINE_NEXT_KEY}` / `{TIMELINE_PREVIOUS_KEY}` (shift+m) | replay: jump to the next / previous marker |
+| click the timeline | replay: seek there |
+| `}}` / `{{` (or the mouse wheel over the timeline) | replay: zoom the timeline's window in / out around the playhead (the plot and a window export follow it) |
+| `{PLOT_KEY}` | show / hide the plot of the joint angles (live: the last minute; replay: the timeline's window) |
+
+In replay the timeline runs across the screen above the footer: the playhead
+on a bar from the start to the end of the recording (its time on the left, the
+length on the right), and above the bar one symbol a marker:
+
+| symbol | marks |
+| --- | --- |
+{TIMELINE_LEGEND}
 
 ## Vision (labs 5 and 6)
 | key | action |
