@@ -17,6 +17,7 @@ from app.cli import (
     app_cmd,
     calibrate_cmds,
     controller_cmds,
+    export_cmds,
     hanoi_cmds,
     kinematics_cmds,
     model_cmds,
@@ -31,7 +32,7 @@ from rhino.about import APP_NAME, app_version
 # Each module adds its subcommands; a new feature adds a module here.
 COMMAND_MODULES = [
     kinematics_cmds, model_cmds, controller_cmds, sim_cmds, hanoi_cmds, vision_cmds, calibrate_cmds,
-    pick_place_cmds, recording_cmds,
+    pick_place_cmds, recording_cmds, export_cmds,
 ]
 
 

@@ -73,9 +73,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="open the app on a recorded session instead of a robot",
         description="Replays FILE in the app with its recorded timing: the views show what the "
         "robot did. Keys: ctrl+t play/pause, < > slower/faster (0.1x-10x), ctrl+left/right "
-        "5 s back/forward, ctrl+n one message. Nothing is sent to a robot.",
+        "5 s back/forward, ctrl+n one message. Nothing is sent to a robot. With --reenact, no app: "
+        "the recorded controller commands go, with their timing, to a fresh simulator (or, with "
+        "--port and a confirmation, a robot), and the re-enacted world is compared with the recorded one.",
     )
     replay.add_argument("FILE", help="an MCAP recording (rhino-lab's, or any with its topics)")
+    from app.cli.reenact_cmd import add_arguments
+
+    add_arguments(replay)
     replay.set_defaults(handler=run_replay)
 
 
@@ -281,6 +286,14 @@ def replay_refusal(path: str, s: RecordingSummary) -> str:
 
 def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.app_cmd import run_app
+
+    if getattr(args, "reenact", False):
+        from app.cli.reenact_cmd import run_reenact
+
+        return run_reenact(args, ctx)
+    alone = [flag for flag, given in (("--yes", args.yes), ("--json", args.json)) if given]
+    if alone:
+        raise CliError(f"replay: {', '.join(alone)} goes with --reenact (the app replays without them)")
 
     with _open(args.FILE) as rec:  # a FIFO, a device or a broken file is refused here
         refusal = replay_refusal(args.FILE, rec.summary)

@@ -1,0 +1,179 @@
+"""`rhino-lab replay FILE --reenact`: the recorded controller commands sent again, and what differs.
+
+By default to a fresh simulator on its virtual clock (no waiting), set up as
+the recording's first `/sim/world` shows the table (the tower's base, its
+blocks, the single blocks) with the recorded robot config (`robot.toml` in
+the file; `--robot` overrides it). Then the re-enacted world is compared
+with each recorded `/sim/world` (rhino/tasks/reenact.py). Exit 0 when the
+world at the end matches within the tolerances, 1 when it differs.
+
+A real robot only with an explicit `--port` and a confirmation (`--yes` for
+scripts): the arm moves as it moved in the recording, at its recorded pace.
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import sys
+import threading
+from dataclasses import replace
+from pathlib import Path
+
+from app.cli.context import CliContext, CliError
+
+EXIT_DIFFERS = 1
+
+
+def add_arguments(replay: argparse.ArgumentParser) -> None:
+    replay.add_argument("--reenact", action="store_true",
+                        help="send the recorded controller commands, with their timing, to a fresh simulator "
+                        "and report where its world differs from the recorded one (exit 0 if it matches)")
+    replay.add_argument("--yes", action="store_true",
+                        help="with --reenact --port: do not ask before moving the robot (for scripts)")
+    replay.add_argument("--tolerance-cm", type=float, default=0.5, metavar="CM",
+                        help="with --reenact: how far a block may be from its recorded place (default 0.5)")
+    replay.add_argument("--tolerance-deg", type=float, default=1.0, metavar="DEG",
+                        help="with --reenact: how far a joint may be from its recorded angle (default 1)")
+    replay.add_argument("--json", action="store_true", help="with --reenact: print one JSON object")
+
+
+def _recorded(rec, path: str):
+    """(commands, worlds, protocol, robot.toml text or None) of the recording."""
+    from recordings.codec import DecodeError, decode
+    from rhino.tasks.reenact import RecordedCommand, RecordedWorld
+    from rhino.topics.bus import COMMAND, SIM_WORLD
+
+    if not rec.summary.topics.get(COMMAND) or not rec.summary.topics[COMMAND].count:
+        raise CliError(f"{path}: holds no {COMMAND} messages: nothing to re-enact "
+                       f"(its topics: {', '.join(rec.summary.topics) or 'none'})")
+    raw_commands, raw_worlds = [], []
+    try:
+        for m in rec.iter_messages([COMMAND, SIM_WORLD]):
+            if m.topic == COMMAND:
+                raw_commands.append((m.log_time_ns, decode(m.schema_name, m.data)))
+            elif m.topic == SIM_WORLD:
+                raw_worlds.append((m.log_time_ns, decode(m.schema_name, m.data)))
+    except DecodeError as exc:
+        raise CliError(f"{path}: {exc}; nothing was sent") from None
+    if rec.damage:
+        raise CliError(f"{path}: {'; '.join(rec.damage)}; nothing was sent")
+    t0 = raw_commands[0][0]
+    times = [t for t, _ in raw_commands]
+    commands = [RecordedCommand(t - t0, c.text, c.reply) for t, c in raw_commands]
+    worlds = [RecordedWorld(bisect.bisect_right(times, t) - 1, max(0, t - t0), w) for t, w in raw_worlds]
+    protocol = next((c.protocol for _, c in raw_commands if c.protocol), "")
+    toml = next((a.data for a in rec.attachments() if a.name == "robot.toml"), None)
+    return commands, worlds, protocol, toml
+
+
+def _config(ctx: CliContext, toml: bytes | None):
+    from rhino.config.robot import parse_config
+    from rhino.errors import RhinoError
+
+    if ctx.args.robot or toml is None:
+        return ctx.config
+    try:
+        return parse_config(toml.decode("utf-8"), "robot.toml (in the recording)")
+    except (RhinoError, UnicodeDecodeError) as exc:
+        raise CliError(f"the recording's robot.toml does not load ({exc}); give --robot FILE") from None
+
+
+def _confirm(ctx: CliContext, port: str, n_commands: int, duration_s: float) -> None:
+    if ctx.args.yes:
+        return
+    question = (f"re-enact: send {n_commands} recorded commands ({duration_s:.1f} s) to the robot on {port}? "
+                "It will move as it moved in the recording. Type yes to go on: ")
+    if not sys.stdin.isatty():
+        raise CliError(f"re-enact: --port {port} moves a robot: run it at a terminal to confirm, "
+                       "or add --yes; nothing was sent")
+    try:
+        answer = input(question)
+    except EOFError:
+        answer = ""
+    if answer.strip().lower() not in ("y", "yes"):
+        raise CliError("re-enact: not confirmed; nothing was sent")
+
+
+def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.cli.recording_cmds import _open
+    from app.cli.signals import SignalStop, exit_status
+    from rhino.controller import controller_class, open_port
+    from rhino.errors import RhinoError
+    from rhino.sim import create_simulator, forget_simulator
+    from rhino.sim.clock import RealClock
+    from rhino.tasks.reenact import Reenactor, Tolerances, on_fast_clock, report_lines, scene_for
+
+    for name in ("tolerance_cm", "tolerance_deg"):
+        value = getattr(args, name)
+        if not (value >= 0 and value < float("inf")):
+            raise CliError(f"replay: --{name.replace('_', '-')} {value:g}: expected a number 0 or more")
+    with _open(args.FILE) as rec:
+        from app.cli.recording_cmds import replay_refusal
+
+        refusal = replay_refusal(args.FILE, rec.summary)
+        if refusal:
+            raise CliError(refusal)
+        commands, worlds, protocol, toml = _recorded(rec, args.FILE)
+    protocol = protocol or args.protocol
+    config = _config(ctx, toml)
+    robot_port = args.port if args.port and not args.port.startswith("rhinosim://") else None
+    sim = None
+    if robot_port is None:
+        if worlds:
+            config = replace(config, scene=scene_for(worlds[0].world, config.scene))
+        sim = create_simulator(config, clock="fast")
+        url = sim.url(protocol)
+    else:
+        _confirm(ctx, robot_port, len(commands), commands[-1].offset_ns / 1e9)
+        url = robot_port
+    stop = threading.Event()
+    try:
+        try:
+            controller = controller_class(protocol)(open_port(url, protocol, config), config)
+        except RhinoError as exc:
+            raise CliError(f"re-enact: {exc}; nothing was sent") from None
+        truth = None
+        if sim is not None:
+            from rhino.topics.messages import SimWorld
+
+            def truth():
+                return SimWorld.from_truth(sim.ground_truth())
+
+        reenactor = Reenactor(controller.line, sim.clock if sim is not None else RealClock(), protocol, truth,
+                              config.scene, Tolerances(args.tolerance_cm, args.tolerance_deg), stop_event=stop)
+        watch = SignalStop(stop.set)
+        try:
+            paced = not (sim is not None and on_fast_clock(commands, protocol, controller.line.char_s))
+            with watch:
+                report = reenactor.run(commands, worlds, paced)
+        except RhinoError as exc:
+            raise CliError(f"re-enact: {exc}") from None
+        finally:
+            if robot_port is not None:
+                try:
+                    controller.stop()  # whatever the recording left moving
+                except RhinoError:
+                    pass
+            controller.close()
+    finally:
+        if sim is not None:
+            forget_simulator(sim.name)
+    where = f"the robot on {robot_port}" if robot_port else "a fresh simulator"
+    lines = [f"re-enacted {Path(args.FILE).name} ({protocol}) on {where}", *report_lines(report)]
+    if robot_port is not None:
+        lines.append("a robot has no ground truth: only its replies were compared")
+    payload = {
+        "file": args.FILE, "protocol": protocol, "target": robot_port or "simulator",
+        "matches": report.matches if robot_port is None else report.replies_differed == 0 and not report.stopped,
+        "commands_sent": report.commands_sent, "replies_differed": report.replies_differed,
+        "worlds_checked": report.worlds_checked, "worlds_differed": report.worlds_differed,
+        "differences": [{"time_s": d.offset_ns / 1e9, "what": d.text} for d in report.differences],
+        "final_differences": list(report.final_differences), "start_differences": list(report.start_differences),
+        "recorded_towers": report.recorded_towers, "reenacted_towers": report.reenacted_towers,
+        "stopped": report.stopped,
+    }
+    ctx.emit(payload, "\n".join(lines))
+    if watch.signum is not None:
+        return exit_status(watch.signum)
+    return 0 if payload["matches"] else EXIT_DIFFERS

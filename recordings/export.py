@@ -1,0 +1,402 @@
+"""Exports for the lab report: a topic's messages as CSV rows, camera frames as PNG files.
+
+A row is one message: `time_s` (log time from the recording's start, exact
+to the nanosecond), `log_time_ns`, then the message's fields as the file
+stores them (what `rhino-lab cat` prints), flattened with dotted names and
+lists indexed (`joints.1.name`). Joint states are the one exception: the
+angles are in degrees (`joints.1.position_deg`, `joints.1.velocity_deg_s`),
+the unit of the lab. A camera frame's image bytes become `data_bytes` (their
+size); `write_frames` writes the frames themselves, decoded to PNG, named by
+their time, with an `index.csv`.
+
+Every file is written whole or not at all (`rhino.files`' atomic saver; the
+frames go to a temporary folder first), and nothing existing is replaced
+without `force`.
+
+>>> flatten({"a": {"b": 1}, "c": [True, None], "d": "x"})
+{'a.b': 1, 'c.0': True, 'c.1': None, 'd': 'x'}
+>>> rel_time_text(2_500_000_001, 1_000_000_000)
+'1.500000001'
+>>> csv_file_name("/robot/joint_states"), frame_file_name(3, 12_345_678_901)
+('robot_joint_states.csv', 'frame_00012.345s_00003.png')
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import csv
+import io
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from recordings.errors import RecordingError
+from recordings.summary import RawMessage
+from rhino.files import output_conflict, save_bytes_file
+
+CAMERA_TOPIC = "/camera/image/compressed"  # rhino.topics.bus.CAMERA_IMAGE
+IMAGE_SCHEMA = "foxglove.CompressedImage"
+JOINT_STATES_SCHEMA = "foxglove.JointStates"
+TIME_COLUMNS = ("time_s", "log_time_ns")
+INDEX_NAME = "index.csv"
+INDEX_COLUMNS = ("index", "file", "time_s", "log_time_ns", "frame_id", "format", "width", "height")
+# The topics the app's window export writes (those the file has), one CSV each.
+MAIN_TOPICS = (
+    "/robot/joint_states", "/rhino/encoders", "/robot/tool_pose", "/rhino/command", "/rhino/pendant",
+    "/rhino/program", "/sim/world", "/vision/objects", "/rhino/pick_place", "/log",
+)
+_JOINT_KEY = re.compile(r"^joints\.(\d+)\.(position|velocity)$")
+
+
+class ExportError(RecordingError):
+    """An export that cannot be done; nothing was written."""
+
+
+# ------------------------------------------------------------------ rows
+def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
+    """Nested dicts and lists as one level: dotted names, list items by index.
+
+    Empty dicts and lists give no column.
+
+    >>> flatten([{"x": 1}, {"x": 2}], "p")
+    {'p.0.x': 1, 'p.1.x': 2}
+    """
+    if isinstance(value, dict):
+        items: Iterable[tuple[Any, Any]] = value.items()
+    elif isinstance(value, list | tuple):
+        items = enumerate(value)
+    else:
+        return {prefix: value}
+    out: dict[str, Any] = {}
+    for key, item in items:
+        out.update(flatten(item, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def rel_time_text(log_time_ns: int, start_ns: int) -> str:
+    """Seconds from `start_ns`, as exact decimal text (nine decimals)."""
+    d = int(log_time_ns) - int(start_ns)
+    sign, d = ("-", -d) if d < 0 else ("", d)
+    return f"{sign}{d // 1_000_000_000}.{d % 1_000_000_000:09d}"
+
+
+def message_data(m: RawMessage) -> Any:
+    """The stored message as `rhino-lab cat` shows it: its JSON, or its bytes in base64."""
+    if m.message_encoding == "json":
+        try:
+            return json.loads(m.data)
+        except ValueError:
+            pass
+    return {"encoding": m.message_encoding, "data_base64": base64.b64encode(m.data).decode("ascii")}
+
+
+def _joint_degrees(fields: dict[str, Any]) -> dict[str, Any]:
+    """`joints.N.position` (rad) -> `joints.N.position_deg`, `velocity` -> `velocity_deg_s`."""
+    out = {}
+    for key, value in fields.items():
+        match = _JOINT_KEY.match(key)
+        if match and isinstance(value, int | float) and not isinstance(value, bool):
+            suffix = "position_deg" if match.group(2) == "position" else "velocity_deg_s"
+            out[f"joints.{match.group(1)}.{suffix}"] = math.degrees(value)
+        else:
+            out[key] = value
+    return out
+
+
+def message_row(m: RawMessage, start_ns: int) -> dict[str, Any]:
+    """One CSV row of a message (see the module's docstring).
+
+    >>> raw = RawMessage("/robot/joint_states", "foxglove.JointStates", "json", 3_000_000_000, 0, 0,
+    ...                  b'{"joints":[{"name":"joint1","position":3.141592653589793}]}')
+    >>> message_row(raw, 1_000_000_000)
+    {'time_s': '2.000000000', 'log_time_ns': 3000000000, 'joints.0.name': 'joint1', 'joints.0.position_deg': 180.0}
+    """
+    data = message_data(m)
+    if m.schema_name == IMAGE_SCHEMA and isinstance(data, dict) and isinstance(data.get("data"), str):
+        data = dict(data)
+        try:
+            data["data_bytes"] = len(base64.b64decode(data.pop("data"), validate=True))
+        except (binascii.Error, ValueError):
+            data["data_bytes"] = None
+    fields = flatten(data) if isinstance(data, dict | list) else {"value": data}
+    if m.schema_name == JOINT_STATES_SCHEMA:
+        fields = _joint_degrees(fields)
+    fields = {k: v for k, v in fields.items() if k not in TIME_COLUMNS}
+    return {"time_s": rel_time_text(m.log_time_ns, start_ns), "log_time_ns": m.log_time_ns, **fields}
+
+
+@dataclass(frozen=True)
+class Table:
+    """Rows with the union of their columns, in the order they first appear (time first)."""
+
+    columns: tuple[str, ...]
+    rows: tuple[dict[str, Any], ...]
+
+
+def table(messages: Iterable[RawMessage], start_ns: int) -> Table:
+    """The rows of `messages` (any number of topics; usually one).
+
+    >>> t = table([RawMessage("/a", "s", "json", 5, 0, 0, b'{"x":1}'),
+    ...            RawMessage("/a", "s", "json", 7, 0, 0, b'{"x":2,"y":[3]}')], 5)
+    >>> t.columns, [r["time_s"] for r in t.rows]
+    (('time_s', 'log_time_ns', 'x', 'y.0'), ['0.000000000', '0.000000002'])
+    """
+    rows = [message_row(m, start_ns) for m in messages]
+    columns: dict[str, None] = dict.fromkeys(TIME_COLUMNS)
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    return Table(tuple(columns), tuple(rows))
+
+
+def cell_text(value: Any) -> str:
+    """A value as CSV text: JSON's spelling for true/false, "" for null, repr for floats.
+
+    >>> [cell_text(v) for v in (True, None, 0.1, 3, "a,b")]
+    ['true', '', '0.1', '3', 'a,b']
+    """
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)  # the shortest text that reads back as the same float
+    return str(value)
+
+
+def csv_text(t: Table) -> str:
+    """The table as CSV (a header row, then one line a row; missing cells empty)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(t.columns)
+    for row in t.rows:
+        writer.writerow([cell_text(row.get(c)) for c in t.columns])
+    return buf.getvalue()
+
+
+def csv_file_name(topic: str) -> str:
+    """A file name for a topic's CSV: `/rhino/command` -> `rhino_command.csv`."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", topic).strip("_.") or "topic"
+    return f"{stem}.csv"
+
+
+def csv_file_names(topics: Sequence[str]) -> dict[str, str]:
+    """One distinct file name for each topic (a suffix where two would clash).
+
+    >>> csv_file_names(["/a/b", "/a_b"])
+    {'/a/b': 'a_b.csv', '/a_b': 'a_b-2.csv'}
+    """
+    out: dict[str, str] = {}
+    for topic in topics:
+        name, n = csv_file_name(topic), 2
+        while name in out.values():
+            name = f"{csv_file_name(topic)[:-4]}-{n}.csv"
+            n += 1
+        out[topic] = name
+    return out
+
+
+def frame_file_name(index: int, rel_ns: int) -> str:
+    """`frame_SSSSS.mmms_IIIII.png`: the time from the start (ms), then the frame's index."""
+    rel_ns = max(0, int(rel_ns))
+    return f"frame_{rel_ns // 1_000_000_000:05d}.{rel_ns // 1_000_000 % 1000:03d}s_{index:05d}.png"
+
+
+# --------------------------------------------------------------- checks
+def recording_refusal(name: str, summary: Any, being_recorded: bool = False) -> str:
+    """Why a recording cannot be exported ("" if it can): still recording, or not whole."""
+    if being_recorded:
+        return f"{name}: a running session is still recording it; export it once that session has ended"
+    if not summary.finished:
+        return (f"{name}: a truncated recording ({summary.message_count} readable messages; {summary.problem}); "
+                f"`rhino-lab recover {name}` writes a whole, indexed copy beside it (this file is kept): "
+                "export that copy")
+    return ""
+
+
+def check_new_file(path: Path, force: bool, source: str | Path | None = None) -> None:
+    """ExportError unless a file may be written at `path` (replacing one only with `force`)."""
+    conflict = output_conflict(path, source)
+    if conflict is None:
+        return
+    reason, detail = conflict
+    if reason == "source":
+        raise ExportError(f"{path}: that is the recording itself; write the export elsewhere")
+    if reason == "folder":
+        raise ExportError(f"{path}: the folder {path.parent} does not exist ({detail})")
+    if reason == "unreadable":
+        raise ExportError(f"{path}: cannot write there: {detail}")
+    if reason == "non-file":
+        raise ExportError(f"{path}: is {detail}, not a file; name a CSV file (or a folder with several --topic)")
+    if not force:
+        raise ExportError(f"{path}: already exists; choose another name, or add --force to replace it")
+
+
+def check_folder(folder: Path, names: Iterable[str], force: bool) -> bool:
+    """ExportError unless `names` may be written into `folder`; True if the folder exists already.
+
+    A missing folder is made (its parent must exist); an existing one is used,
+    but a file of the same name is replaced only with `force`.
+    """
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise ExportError(f"{folder}: is a file, not a folder; name a new or an existing folder")
+    if not folder.exists():
+        if not folder.parent.is_dir():
+            raise ExportError(f"{folder}: its parent folder {folder.parent} does not exist")
+        return False
+    if not force:
+        taken = sorted(n for n in names if os.path.lexists(folder / n))
+        if taken:
+            shown = ", ".join(taken[:3]) + (f" and {len(taken) - 3} more" if len(taken) > 3 else "")
+            raise ExportError(f"{folder}: already holds {shown}; choose another folder, or add --force to replace them")
+    return True
+
+
+# --------------------------------------------------------------- frames
+@dataclass(frozen=True)
+class FramesResult:
+    folder: Path
+    count: int
+    skipped: tuple[str, ...]  # frames that did not decode, one sentence each
+
+
+def frame_png(m: RawMessage) -> tuple[bytes, dict[str, Any]]:
+    """A camera message's image as PNG bytes, and its index row fields (ExportError if it does not decode)."""
+    from recordings.images import decode_image, encode_image
+
+    data = message_data(m)
+    try:
+        image = decode_image(base64.b64decode(data["data"], validate=True))
+    except (KeyError, TypeError, ValueError, binascii.Error, RecordingError) as exc:
+        raise ExportError(f"the frame does not decode ({exc})") from None
+    meta = {"frame_id": str(data.get("frame_id", "")), "format": str(data.get("format", "")),
+            "width": int(image.shape[1]), "height": int(image.shape[0])}
+    return encode_image(image, "png"), meta
+
+
+def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, end_ns: int | None = None,
+                 force: bool = False, topic: str = CAMERA_TOPIC) -> FramesResult:
+    """The frames of `topic` with start_ns <= log time <= end_ns as PNG files in `folder`, and `index.csv`.
+
+    Written into a temporary folder beside it first: a new folder appears
+    whole, an existing one gets each file by an atomic rename.
+    """
+    folder = Path(folder)
+    if topic not in rec.summary.topics or rec.summary.topics[topic].count == 0:
+        raise ExportError(f"{rec.name}: no frames: it holds no {topic} messages (its topics: "
+                          f"{', '.join(rec.summary.topics) or 'none'})")
+    existed = check_folder(folder, [INDEX_NAME], force)
+    tmp: Path | None = None
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".export", dir=folder.parent))
+        index_rows, skipped = [], []
+        stop = None if end_ns is None else end_ns + 1
+        for m in rec.iter_messages([topic], start_ns, stop):
+            rel = m.log_time_ns - rec.summary.start_ns
+            try:
+                png, meta = frame_png(m)
+            except ExportError as exc:
+                skipped.append(f"frame at {rel_time_text(m.log_time_ns, rec.summary.start_ns)} s: {exc}")
+                continue
+            name = frame_file_name(len(index_rows), rel)
+            (tmp / name).write_bytes(png)
+            index_rows.append({"index": len(index_rows), "file": name,
+                               "time_s": rel_time_text(m.log_time_ns, rec.summary.start_ns),
+                               "log_time_ns": m.log_time_ns, **meta})
+        if rec.damage:
+            raise ExportError(f"{rec.name}: {'; '.join(rec.damage)}; nothing written "
+                              f"(`rhino-lab recover {rec.name}` may save the rest)")
+        if not index_rows:
+            why = f" ({len(skipped)} did not decode)" if skipped else ""
+            raise ExportError(f"{rec.name}: no frames in that time window{why}; nothing written")
+        (tmp / INDEX_NAME).write_text(csv_text(Table(INDEX_COLUMNS, tuple(index_rows))), encoding="utf-8")
+        if existed:
+            if not force:
+                check_folder(folder, [r["file"] for r in index_rows], force)
+            for row in index_rows:
+                os.replace(tmp / row["file"], folder / row["file"])
+            os.replace(tmp / INDEX_NAME, folder / INDEX_NAME)  # last: the index lists only frames that are there
+        else:
+            os.rename(tmp, folder)
+    except OSError as exc:
+        raise ExportError(f"{folder}: cannot write the frames: {exc.strerror or exc}") from None
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return FramesResult(folder, len(index_rows), tuple(skipped))
+
+
+# ------------------------------------------------------------------ CSV
+@dataclass(frozen=True)
+class CsvResult:
+    topic: str
+    path: Path
+    rows: int
+    columns: int
+
+
+def topic_table(rec: Any, topic: str, start_ns: int | None = None, end_ns: int | None = None) -> Table:
+    """The rows of one topic, start_ns <= log time <= end_ns; ExportError for an unknown topic or damage."""
+    if topic not in rec.summary.topics:
+        raise ExportError(f"{rec.name}: no topic {topic}; it has {', '.join(rec.summary.topics) or 'no topics'}")
+    stop = None if end_ns is None else end_ns + 1
+    t = table(rec.iter_messages([topic], start_ns, stop), rec.summary.start_ns)
+    if rec.damage:
+        raise ExportError(f"{rec.name}: {'; '.join(rec.damage)}; nothing written "
+                          f"(`rhino-lab recover {rec.name}` may save the rest)")
+    return t
+
+
+def write_csvs(rec: Any, targets: dict[str, Path], *, start_ns: int | None = None, end_ns: int | None = None,
+               force: bool = False, folder: Path | None = None) -> list[CsvResult]:
+    """Each topic's CSV at its path; every table is read (and every path checked) before any is written.
+
+    `folder`: the targets' folder, made (after the reading) if it is missing.
+    """
+    make = folder is not None and not folder.exists()
+    if folder is not None:
+        check_folder(folder, [p.name for p in targets.values()], force)
+    for topic, path in targets.items():
+        if topic not in rec.summary.topics:
+            topic_table(rec, topic)  # the unknown-topic error
+        if not make:
+            check_new_file(path, force, rec.name)
+    tables = {topic: topic_table(rec, topic, start_ns, end_ns) for topic in targets}
+    if make and folder is not None:
+        try:
+            folder.mkdir()
+        except OSError as exc:
+            raise ExportError(f"{folder}: cannot make the folder: {exc.strerror or exc}") from None
+    out = []
+    for topic, path in targets.items():
+        t = tables[topic]
+        save_bytes_file(path, csv_text(t).encode("utf-8"), f"the CSV of {topic}", ExportError)
+        out.append(CsvResult(topic, path, len(t.rows), len(t.columns)))
+    return out
+
+
+def export_window(rec: Any, folder: str | Path, start_ns: int, end_ns: int,
+                  topics: Sequence[str] = MAIN_TOPICS) -> tuple[list[CsvResult], FramesResult | None]:
+    """The app's export of the timeline's window: the CSV of each of `topics` the file has, and its frames
+    (in `frames/`), into `folder` (made if missing; nothing in it is replaced)."""
+    folder = Path(folder)
+    present = [t for t in topics if t in rec.summary.topics]
+    names = csv_file_names(present)
+    check_folder(folder, [*names.values(), "frames"], force=False)
+    csvs = write_csvs(rec, {t: folder / n for t, n in names.items()}, start_ns=start_ns, end_ns=end_ns,
+                      folder=folder)
+    frames = None
+    if rec.summary.topics.get(CAMERA_TOPIC) and rec.summary.topics[CAMERA_TOPIC].count:
+        try:
+            frames = write_frames(rec, folder / "frames", start_ns=start_ns, end_ns=end_ns)
+        except ExportError as exc:
+            if "no frames" not in str(exc):
+                raise
+    return csvs, frames
