@@ -78,20 +78,21 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.recorder import is_being_recorded
 
     topics = list(dict.fromkeys(args.topic or []))
+    if topics and not args.csv:
+        raise CliError("export: --topic needs --csv OUT (the file, or the folder with several --topic)")
     if not args.csv and not args.frames:
         raise CliError("export: nothing to write: give --csv OUT with --topic T, or --frames DIR (or both)")
     with _open(args.FILE) as rec:
         have = ", ".join(rec.summary.topics) or "no topics"
         if args.csv and not topics:
             raise CliError(f"export: --csv needs --topic T (the topics of {args.FILE}: {have})")
-        if topics and not args.csv:
-            raise CliError("export: --topic needs --csv OUT (the file, or the folder with several --topic)")
-        unknown = [t for t in topics if t not in rec.summary.topics]
-        if unknown:
-            raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {have}")
+        # A truncated file first: what is cut off may be why a topic is missing.
         refusal = recording_refusal(args.FILE, rec.summary, is_being_recorded(args.FILE))
         if refusal:
             raise CliError(refusal)
+        unknown = [t for t in topics if t not in rec.summary.topics]
+        if unknown:
+            raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {have}")
         start_ns, end_ns = _window_ns(args, rec.summary.start_ns)
         try:
             targets = csv_targets(Path(args.csv), topics) if args.csv else {}
