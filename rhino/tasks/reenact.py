@@ -174,7 +174,8 @@ def scene_for(world: SimWorld, scene: SceneConfig) -> SceneConfig:
     """
     towers = [b for b in world.blocks if b.block_id.startswith("tower")]
     singles = sorted((b for b in world.blocks if b.block_id.startswith("single")), key=lambda b: _number(b.block_id))
-    out = replace(scene, single_blocks_world_cm=tuple((b.position_cm[0], b.position_cm[1]) for b in singles))
+    out = replace(scene, single_blocks_world_cm=tuple((b.position_cm[0], b.position_cm[1]) for b in singles),
+                  tower_block_count=0)
     if towers:
         low = min(towers, key=lambda b: b.position_cm[2])
         bases = scene.tower_bases_world_cm
