@@ -69,6 +69,9 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Calibrate the lens (intrinsics wizard, chessboard)", keymap.INTRINSICS_WIZARD_KEY,
          partial(screen.action_open_wizard, "intrinsics")),
         ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
+        # Part C (issue 15): exports.
+        ("Export the replay window", f"{keymap.EXPORT_WINDOW_KEY}: CSVs of the main topics and the frames, "
+         "of the timeline's window", screen.action_export_window),
     ]
 
 

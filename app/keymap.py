@@ -73,6 +73,9 @@ CALIBRATE_KEY = "k"
 DROP_VIEW_KEY = "x"
 NEXT_POSE_KEY = "m"
 
+# Part C (issue 15): export the replay's timeline window (CSVs and frames); no pane or Input uses it.
+EXPORT_WINDOW_KEY = "ctrl+o"
+
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
 
@@ -134,6 +137,7 @@ Save, load and start programs from the command palette (ctrl+p).
 | `<` / `>` | slower / faster (0.1x to 10x) |
 | `ctrl+left` / `ctrl+right` | 5 s back / forward |
 | `ctrl+n` | one message (pauses) |
+| `{EXPORT_WINDOW_KEY}` | export the timeline's window: a CSV a main topic and the frames as PNG, into a folder you name |
 
 The panes show the recorded robot; nothing is sent to a robot.
 

@@ -63,6 +63,7 @@ class MainScreen(VisionRoutes, Screen[None]):
         Binding("ctrl+left", "replay('back')", "Replay -5 s", show=False),
         Binding("ctrl+right", "replay('forward')", "Replay +5 s", show=False),
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
+        Binding(keymap.EXPORT_WINDOW_KEY, "export_window", "Export window", show=False),
         Binding(keymap.WORLD_WIZARD_KEY, "open_wizard('world')", "World calibration", show=False),
         Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
     ]
@@ -241,6 +242,12 @@ class MainScreen(VisionRoutes, Screen[None]):
         elif what == "step":
             replay.step()
         self._show_robot_label()
+
+    def action_export_window(self) -> None:
+        """Export the timeline's window (app/replay_export.py); in a live session, say it works in replay."""
+        from app.replay_export import ask_export_window
+
+        ask_export_window(self)
 
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
