@@ -79,10 +79,11 @@ def _config(ctx: CliContext, toml: bytes | None):
         raise CliError(f"the recording's robot.toml does not load ({exc}); give --robot FILE") from None
 
 
-def _confirm(ctx: CliContext, port: str, n_commands: int, duration_s: float) -> None:
+def _confirm(ctx: CliContext, port: str, protocol: str, n_commands: int, duration_s: float) -> None:
     if ctx.args.yes:
         return
-    question = (f"re-enact: send {n_commands} recorded commands ({duration_s:.1f} s) to the robot on {port}? "
+    question = (f"re-enact: send {n_commands} recorded {protocol} commands ({duration_s:.1f} s) to the robot "
+                f"on {port}? "
                 "It will move as it moved in the recording. Type yes to go on: ")
     if not sys.stdin.isatty():
         raise CliError(f"re-enact: --port {port} moves a robot: run it at a terminal to confirm, "
@@ -125,7 +126,7 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
         sim = create_simulator(config, clock="fast")
         url = sim.url(protocol)
     else:
-        _confirm(ctx, robot_port, len(commands), commands[-1].offset_ns / 1e9)
+        _confirm(ctx, robot_port, protocol, len(commands), commands[-1].offset_ns / 1e9)
         url = robot_port
     stop = threading.Event()
     try:
@@ -143,16 +144,18 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
         reenactor = Reenactor(controller.line, sim.clock if sim is not None else RealClock(), protocol, truth,
                               config.scene, Tolerances(args.tolerance_cm, args.tolerance_deg), stop_event=stop)
         watch = SignalStop(stop.set)
+        finished = False
         try:
             paced = not (sim is not None and on_fast_clock(commands, protocol, controller.line.char_s))
             with watch:
                 report = reenactor.run(commands, worlds, paced)
+            finished = not stop.is_set()
         except RhinoError as exc:
             raise CliError(f"re-enact: {exc}") from None
         finally:
-            if robot_port is not None:
+            if robot_port is not None and not finished:
                 try:
-                    controller.stop()  # whatever the recording left moving
+                    controller.stop()  # cut short (a signal, a lost line): the arm must not run on
                 except RhinoError:
                     pass
             controller.close()

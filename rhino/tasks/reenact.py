@@ -224,6 +224,14 @@ class Reenactor:
         self.sync_s = sync_s
         self.stop_event = stop_event or threading.Event()
 
+    def _wait_until(self, t_ns: int) -> None:
+        """The clock's wait; on a real clock in slices, so that a stop ends a long recorded pause."""
+        if getattr(self.clock, "is_virtual", False):
+            self.clock.wait_until_ns(t_ns)
+            return
+        while not self.stop_event.is_set() and self.clock.now_ns() < t_ns:
+            self.clock.wait_until_ns(min(t_ns, self.clock.now_ns() + NS_PER_S // 10))
+
     def _exchange(self, text: str) -> str:
         command = text.encode("ascii", "backslashreplace") + CR
         if not is_query(text, self.protocol):
@@ -262,7 +270,7 @@ class Reenactor:
                 stopped = f"stopped after {sent} of {len(commands)} commands"
                 break
             if paced:
-                self.clock.wait_until_ns(start_ns + cmd.offset_ns)
+                self._wait_until(start_ns + cmd.offset_ns)
             reply = self._exchange(cmd.text)
             sent += 1
             if is_query(cmd.text, self.protocol) and reply != cmd.reply:
@@ -270,7 +278,7 @@ class Reenactor:
                 deadline = self.clock.now_ns() + int(self.sync_s * NS_PER_S)
                 while decides and reply != cmd.reply and behind(cmd.text, reply, cmd.reply, self.protocol) \
                         and self.clock.now_ns() < deadline and not self.stop_event.is_set():
-                    self.clock.wait_until_ns(self.clock.now_ns() + int(self.SYNC_STEP_S * NS_PER_S))
+                    self._wait_until(self.clock.now_ns() + int(self.SYNC_STEP_S * NS_PER_S))
                     reply = self._exchange(cmd.text)
                 if reply != cmd.reply:
                     counts["replies"] += 1
@@ -292,7 +300,7 @@ class Reenactor:
             last = worlds[-1]
             # The recording's last world came this long after its last command: let the arm settle as long.
             if commands and paced:
-                self.clock.wait_until_ns(start_ns + max(last.offset_ns, commands[-1].offset_ns))
+                self._wait_until(start_ns + max(last.offset_ns, commands[-1].offset_ns))
             now = self.truth()
             final = world_differences(last.world, now, self.tol)
             recorded_towers, reenacted_towers = towers_of(last.world, self.scene), towers_of(now, self.scene)

@@ -107,3 +107,61 @@ def test_a_recording_without_commands_has_nothing_to_reenact(capsys, tmp_path):
 def test_bad_options(capsys, odd_recording, argv, says):
     code, out, err = run(capsys, "replay", odd_recording, *argv)
     assert code == 2 and out == "" and says in err
+
+
+def test_with_port_and_yes_the_commands_go_to_that_robot(capsys, tmp_path):
+    """A "robot" on a real pseudo-terminal (a simulator behind it, on the real clock)."""
+    import sys
+    import threading
+    import time
+
+    from rhino.sim import create_simulator, forget_simulator
+    from rhino.sim.pty_server import PtyServer
+
+    if sys.platform == "win32":
+        pytest.skip("pseudo-terminals are POSIX")
+    bus = Bus()
+    rec = Recorder(tmp_path / "jog.mcap")
+    rec.start(bus)
+    bus.publish(COMMAND, ControllerCommand("F?", " ", "pendant", "mark3"), log_time_ns=T0)
+    bus.publish(COMMAND, ControllerCommand("F+20", "", "pendant", "mark3"), log_time_ns=T0 + 10**7)
+    path = rec.stop()
+    robot = create_simulator(clock="real")
+    server = PtyServer(robot, "mark3")
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        code, out, err = run(capsys, "--port", server.path, "replay", path, "--reenact", "--yes", "--json")
+        report = json.loads(out)
+        assert code == 0, (out, err)
+        assert report["target"] == server.path and report["commands_sent"] == 2
+        assert report["replies_differed"] == 0 and report["worlds_checked"] == 0
+        # The recorded jog moves it; a whole re-enactment does not halt the arm at its end.
+        deadline = time.monotonic() + 5
+        while robot.ground_truth().true_counts["F"] < 19 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert robot.ground_truth().true_counts["F"] == pytest.approx(20, abs=1)
+    finally:
+        server.stop_event.set()
+        thread.join(timeout=5)
+        forget_simulator(robot.name)
+
+
+def test_a_stop_ends_the_run_between_two_commands():
+    import threading
+
+    from rhino.sim.clock import VirtualClock
+    from rhino.tasks.reenact import RecordedCommand, Reenactor
+
+    class Line:
+        sent: list = []
+
+        def send(self, command):
+            self.sent.append(command)
+            stop.set()  # as a SIGINT arriving now would
+
+    stop = threading.Event()
+    line = Line()
+    commands = [RecordedCommand(i * 10**6, f"F+{i + 1}", "") for i in range(5)]
+    report = Reenactor(line, VirtualClock(), "mark3", None, None, stop_event=stop).run(commands, [])
+    assert line.sent == [b"F+1\r"] and report.stopped == "stopped after 1 of 5 commands" and not report.matches
