@@ -5,7 +5,8 @@ the recording's first `/sim/world` shows the table (the tower's base, its
 blocks, the single blocks) with the recorded robot config (`robot.toml` in
 the file; `--robot` overrides it). Then the re-enacted world is compared
 with each recorded `/sim/world` (rhino/tasks/reenact.py). Exit 0 when the
-world at the end matches within the tolerances, 1 when it differs.
+world at the end matches within the tolerances, 2 when it differs (the report
+on stdout, one line on stderr saying what differs).
 
 A real robot only with an explicit `--port` and a confirmation (`--yes` for
 scripts): the arm moves as it moved in the recording, at its recorded pace.
@@ -22,7 +23,8 @@ from pathlib import Path
 
 from app.cli.context import CliContext, CliError
 
-EXIT_DIFFERS = 1
+# A re-enactment that differs is a failed check: the CLI contract's status 2, its report on stdout.
+EXIT_DIFFERS = 2
 
 
 def add_arguments(replay: argparse.ArgumentParser) -> None:
@@ -176,7 +178,15 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
         "recorded_towers": report.recorded_towers, "reenacted_towers": report.reenacted_towers,
         "stopped": report.stopped,
     }
+    if watch.signum is not None:
+        payload["error"] = f"re-enact: {watch.name}: {report.stopped}"
+    elif not payload["matches"]:
+        what = "; ".join(report.final_differences) or report.stopped or (
+            f"{report.replies_differed} replies differed" if robot_port else "the towers differ")
+        payload["error"] = f"re-enact: the re-enacted world differs from the recorded one: {what}"
     ctx.emit(payload, "\n".join(lines))
+    if "error" in payload and not ctx.json:
+        print(f"rhino-lab: {payload['error']}", file=sys.stderr)
     if watch.signum is not None:
         return exit_status(watch.signum)
     return 0 if payload["matches"] else EXIT_DIFFERS

@@ -34,6 +34,15 @@ CASES: list[tuple[list[str], str]] = [
     (["replay", "{d}/header_only.mcap"], "replay of an empty recording"),
     (["replay", "{d}/noise.bin"], "replay of noise"),
     (["replay", "{d}/adir"], "replay of a directory"),
+    # exports and re-enactment (issue 15)
+    (["export", "{d}/fifo", "--frames", "{d}/frames"], "export of a FIFO"),
+    (["export", "{d}/cut.mcap.part", "--topic", "/log", "--csv", "{d}/log.csv"], "export of a truncated file"),
+    (["export", "{d}/whole.mcap", "--topic", "/log", "--csv", "{d}/full_device"], "a CSV onto a device"),
+    (["export", "{d}/whole.mcap", "--topic", "/log", "--csv", "{d}/whole.mcap", "--force"], "a CSV over its source"),
+    (["export", "{d}/whole.mcap", "--topic", "/log", "--csv", "{d}/calibration.toml", "--json"], "a CSV that exists"),
+    (["export", "{d}/whole.mcap", "--frames", "{d}/frames", "--json"], "frames of a file without any"),
+    (["replay", "{d}/whole.mcap", "--reenact", "--json"], "re-enact a file without commands"),
+    (["--port", "{d}/fifo", "replay", "{d}/header_only.mcap", "--reenact"], "re-enact an empty file to a FIFO"),
     # pick and place (lab 6.4.3): refused before anything moves
     (["pick-place", "--pick", "250,330", "--place", "250,330", "--calibration", "{d}/calibration.toml"],
      "a pick pixel on no block"),

@@ -70,10 +70,13 @@ def odd_recording(tmp_path):
     return rec.stop()
 
 
-def test_a_world_that_differs_is_reported_and_exits_1(capsys, odd_recording):
-    code, out, _ = run(capsys, "replay", odd_recording, "--reenact")
-    assert code == 1
+def test_a_world_that_differs_is_reported_and_exits_2(capsys, odd_recording):
+    code, out, err = run(capsys, "replay", odd_recording, "--reenact")
+    assert code == 2
     assert "single1 is 5.00 cm from its recorded place" in out
+    assert err.startswith("rhino-lab: re-enact: the re-enacted world differs") and len(err.splitlines()) == 1
+    code, out, _ = run(capsys, "replay", odd_recording, "--reenact", "--json")
+    assert code == 2 and "single1 is 5.00 cm" in json.loads(out)["error"]
     code, out, _ = run(capsys, "replay", odd_recording, "--reenact", "--tolerance-cm", "6")
     assert code == 0
 
