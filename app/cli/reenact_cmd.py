@@ -10,6 +10,8 @@ on stdout, one line on stderr saying what differs).
 
 A real robot only with an explicit `--port` and a confirmation (`--yes` for
 scripts): the arm moves as it moved in the recording, at its recorded pace.
+A robot has no ground truth: the run passes when every command went; a
+signal stops the arm and exits 128 + its number.
 """
 
 from __future__ import annotations
@@ -167,10 +169,10 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
     where = f"the robot on {robot_port}" if robot_port else "a fresh simulator"
     lines = [f"re-enacted {Path(args.FILE).name} ({protocol}) on {where}", *report_lines(report)]
     if robot_port is not None:
-        lines.append("a robot has no ground truth: only its replies were compared")
+        lines.append("a robot has no ground truth: no world was compared (replies differ with timing)")
     payload = {
         "file": args.FILE, "protocol": protocol, "target": robot_port or "simulator",
-        "matches": report.matches if robot_port is None else report.replies_differed == 0 and not report.stopped,
+        "matches": report.matches if robot_port is None else not report.stopped,
         "commands_sent": report.commands_sent, "replies_differed": report.replies_differed,
         "worlds_checked": report.worlds_checked, "worlds_differed": report.worlds_differed,
         "differences": [{"time_s": d.offset_ns / 1e9, "what": d.text} for d in report.differences],
@@ -181,8 +183,7 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
     if watch.signum is not None:
         payload["error"] = f"re-enact: {watch.name}: {report.stopped}"
     elif not payload["matches"]:
-        what = "; ".join(report.final_differences) or report.stopped or (
-            f"{report.replies_differed} replies differed" if robot_port else "the towers differ")
+        what = "; ".join(report.final_differences) or report.stopped or "the towers differ"
         payload["error"] = f"re-enact: the re-enacted world differs from the recorded one: {what}"
     ctx.emit(payload, "\n".join(lines))
     if "error" in payload and not ctx.json:
