@@ -60,6 +60,10 @@ class ExportError(RecordingError):
     """An export that cannot be done; nothing was written."""
 
 
+class NoFrames(ExportError):
+    """The recording, or the window asked for, holds no camera frame."""
+
+
 # ------------------------------------------------------------------ rows
 def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
     """Nested dicts and lists as one level: dotted names, list items by index.
@@ -281,6 +285,21 @@ def frame_png(m: RawMessage) -> tuple[bytes, dict[str, Any]]:
     return encode_image(image, "png"), meta
 
 
+def require_frames(rec: Any, topic: str = CAMERA_TOPIC) -> None:
+    """NoFrames unless the recording holds messages on `topic`; the message lists its topics."""
+    if topic not in rec.summary.topics or rec.summary.topics[topic].count == 0:
+        raise NoFrames(f"{rec.name}: no frames: it holds no {topic} messages (its topics: "
+                       f"{', '.join(rec.summary.topics) or 'none'})")
+
+
+def _write_synced(path: Path, data: bytes) -> None:
+    """A new file, on the disk before it is renamed into place (a crash leaves no empty frame)."""
+    with open(path, "xb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+
+
 def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, end_ns: int | None = None,
                  force: bool = False, topic: str = CAMERA_TOPIC) -> FramesResult:
     """The frames of `topic` with start_ns <= log time <= end_ns as PNG files in `folder`, and `index.csv`.
@@ -289,9 +308,7 @@ def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, e
     whole, an existing one gets each file by an atomic rename.
     """
     folder = Path(folder)
-    if topic not in rec.summary.topics or rec.summary.topics[topic].count == 0:
-        raise ExportError(f"{rec.name}: no frames: it holds no {topic} messages (its topics: "
-                          f"{', '.join(rec.summary.topics) or 'none'})")
+    require_frames(rec, topic)
     existed = check_folder(folder, [INDEX_NAME], force)
     tmp: Path | None = None
     try:
@@ -306,7 +323,7 @@ def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, e
                 skipped.append(f"frame at {rel_time_text(m.log_time_ns, rec.summary.start_ns)} s: {exc}")
                 continue
             name = frame_file_name(len(index_rows), rel)
-            (tmp / name).write_bytes(png)
+            _write_synced(tmp / name, png)
             index_rows.append({"index": len(index_rows), "file": name,
                                "time_s": rel_time_text(m.log_time_ns, rec.summary.start_ns),
                                "log_time_ns": m.log_time_ns, **meta})
@@ -315,8 +332,8 @@ def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, e
                               f"(`rhino-lab recover {rec.name}` may save the rest)")
         if not index_rows:
             why = f" ({len(skipped)} did not decode)" if skipped else ""
-            raise ExportError(f"{rec.name}: no frames in that time window{why}; nothing written")
-        (tmp / INDEX_NAME).write_text(csv_text(Table(INDEX_COLUMNS, tuple(index_rows))), encoding="utf-8")
+            raise NoFrames(f"{rec.name}: no frames in that time window{why}; nothing written")
+        _write_synced(tmp / INDEX_NAME, csv_text(Table(INDEX_COLUMNS, tuple(index_rows))).encode("utf-8"))
         if existed:
             if not force:
                 check_folder(folder, [r["file"] for r in index_rows], force)
@@ -324,6 +341,9 @@ def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, e
                 os.replace(tmp / row["file"], folder / row["file"])
             os.replace(tmp / INDEX_NAME, folder / INDEX_NAME)  # last: the index lists only frames that are there
         else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o777 & ~umask)  # mkdtemp's folder is private; the export is not
             os.rename(tmp, folder)
     except OSError as exc:
         raise ExportError(f"{folder}: cannot write the frames: {exc.strerror or exc}") from None
@@ -393,10 +413,8 @@ def export_window(rec: Any, folder: str | Path, start_ns: int, end_ns: int,
     csvs = write_csvs(rec, {t: folder / n for t, n in names.items()}, start_ns=start_ns, end_ns=end_ns,
                       folder=folder)
     frames = None
-    if rec.summary.topics.get(CAMERA_TOPIC) and rec.summary.topics[CAMERA_TOPIC].count:
-        try:
-            frames = write_frames(rec, folder / "frames", start_ns=start_ns, end_ns=end_ns)
-        except ExportError as exc:
-            if "no frames" not in str(exc):
-                raise
+    try:
+        frames = write_frames(rec, folder / "frames", start_ns=start_ns, end_ns=end_ns)
+    except NoFrames:
+        pass  # none in the file or the window: the CSVs are the export
     return csvs, frames

@@ -68,10 +68,10 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.recording_cmds import _open
     from recordings.errors import RecordingError
     from recordings.export import (
-        CAMERA_TOPIC,
         INDEX_NAME,
         check_folder,
         recording_refusal,
+        require_frames,
         write_csvs,
         write_frames,
     )
@@ -98,8 +98,7 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
             targets = csv_targets(Path(args.csv), topics) if args.csv else {}
             if args.frames:
                 frames_dir = Path(args.frames)
-                if not rec.summary.topics.get(CAMERA_TOPIC) or not rec.summary.topics[CAMERA_TOPIC].count:
-                    raise CliError(f"{args.FILE}: no frames: it holds no {CAMERA_TOPIC} messages (its topics: {have})")
+                require_frames(rec)  # before a CSV is written
                 check_folder(frames_dir, [INDEX_NAME], args.force)  # before a CSV is written
                 if any(p.resolve() == frames_dir.resolve() / INDEX_NAME for p in targets.values()):
                     raise CliError(f"export: --csv {args.csv} would be the frames' {INDEX_NAME}; name another file")

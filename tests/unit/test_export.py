@@ -4,6 +4,7 @@ import base64
 import csv
 import json
 import math
+import os
 
 import cv2
 import numpy as np
@@ -123,6 +124,10 @@ def test_frames_are_png_named_by_time_with_an_index(capsys, tmp_path, recording)
     code, out, err = run(capsys, "export", recording, "--frames", frames)
     assert code == 0, err
     assert "wrote 4 frames" in out
+    umask = os.umask(0)
+    os.umask(umask)
+    assert frames.stat().st_mode & 0o777 == 0o777 & ~umask  # a folder like mkdir's, not mkdtemp's private one
+    assert not list(tmp_path.glob(".*export"))  # no temporary folder left
     index = read_csv(frames / "index.csv")
     assert [r["file"] for r in index] == sorted(p.name for p in frames.glob("*.png"))
     assert index[1]["file"] == "frame_00001.000s_00001.png" and index[1]["format"] == "jpeg"
