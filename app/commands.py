@@ -74,6 +74,9 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Replay: next marker on the timeline", keymap.TIMELINE_NEXT_KEY, partial(screen.action_timeline_marker, 1)),
         ("Replay: previous marker on the timeline", keymap.TIMELINE_PREVIOUS_KEY,
          partial(screen.action_timeline_marker, -1)),
+        # Part C (issue 15): exports.
+        ("Export the replay window", f"{keymap.EXPORT_WINDOW_KEY}: CSVs of the main topics and the frames, "
+         "of the timeline's window", screen.action_export_window),
     ]
 
 

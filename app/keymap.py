@@ -88,6 +88,8 @@ PLOT_KEY = "ctrl+g"
 # One symbol a marker kind on the timeline (recordings/markers.py KINDS says what each marks).
 TIMELINE_SYMBOLS = {"program": "P", "hanoi": "h", "pick_place": "k", "estop": "!", "error": "x", "capture": "c"}
 TIMELINE_LEGEND = "\n".join(f"| `{TIMELINE_SYMBOLS[kind]}` | {what} |" for kind, what in MARKER_KINDS.items())
+# Part C (issue 15): export the replay's timeline window (CSVs and frames); no pane or Input uses it.
+EXPORT_WINDOW_KEY = "ctrl+o"
 
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
@@ -150,6 +152,7 @@ Save, load and start programs from the command palette (ctrl+p).
 | `<` / `>` | slower / faster (0.1x to 10x) |
 | `{REPLAY_BACK_KEY}` / `{REPLAY_FORWARD_KEY}` (or `ctrl+left` / `ctrl+right`) | {REPLAY_SEEK_S:g} s back / forward (paused or playing) |
 | `ctrl+n` | one message (pauses; the header says which topic) |
+| `{EXPORT_WINDOW_KEY}` | export the timeline's window: a CSV a main topic and the frames as PNG, into a folder you name |
 
 Every pane shows what it showed at that moment of the session: the recorded
 robot, log lines, program, Hanoi run and camera frames; nothing is sent to a robot.

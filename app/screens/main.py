@@ -80,6 +80,7 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         Binding(f"ctrl+left,{keymap.REPLAY_BACK_KEY}", "replay('back')", "Replay -5 s", show=False),
         Binding(f"ctrl+right,{keymap.REPLAY_FORWARD_KEY}", "replay('forward')", "Replay +5 s", show=False),
         Binding("ctrl+n", "replay('step')", "Replay step", show=False),
+        Binding(keymap.EXPORT_WINDOW_KEY, "export_window", "Export window", show=False),
         Binding(keymap.WORLD_WIZARD_KEY, "open_wizard('world')", "World calibration", show=False),
         Binding(keymap.INTRINSICS_WIZARD_KEY, "open_wizard('intrinsics')", "Lens calibration", show=False),
         # The timeline and the plot (issue 15; app/screens/timeline_routes.py).
@@ -333,6 +334,11 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
             if state.hanoi_run is not None:
                 pane.show_state(hanoi_state(state.hanoi, state.hanoi_run))
         self._show_robot_label()
+    def action_export_window(self) -> None:
+        """Export the timeline's window (app/replay_export.py); in a live session, say it works in replay."""
+        from app.replay_export import ask_export_window
+
+        ask_export_window(self)
 
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
