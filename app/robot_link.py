@@ -23,6 +23,7 @@ from rhino.config import RobotConfig
 from rhino.controller import Controller
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
+from rhino.tasks.hanoi import Towers
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
 from rhino.tasks.pick_place import PickPlace
@@ -206,12 +207,29 @@ class RobotLink:
 
     def start_hanoi(
         self, positions: HanoiPositions, blocks: int, start: int, dest: int,
-        on_state: Callable[[HanoiRunState], None],
+        on_state: Callable[[HanoiRunState], None], towers: Towers | None = None,
     ) -> HanoiRunner:
         """A new run (not yet started: the caller shows its plan, then starts it).
-        `on_state` is called on the runner's thread, or on the caller's for pause."""
-        self.hanoi = HanoiRunner(self.service, positions, blocks, start, dest, on_state)
+        `on_state` is called on the runner's thread, or on the caller's for pause;
+        with `towers` it starts from the blocks as they stand."""
+        self.hanoi = HanoiRunner(self.service, positions, blocks, start, dest, on_state, towers=towers)
         return self.hanoi
+
+    def reset_scene(self, start_base: int, block_count: int) -> str:
+        """Restack the simulator's tower (`block_count` blocks at `start_base`); returns
+        why not (nothing changed), or "" when done. Refused on a real robot and in a replay."""
+        if self.replay is not None:
+            return "reset scene: a replay shows the recorded scene; nothing can be reset"
+        simulator = getattr(self.controller, "simulator", None)
+        if simulator is None:
+            return ("reset scene works on the simulator only: on the real robot, stack the blocks "
+                    f"by hand ({block_count} at base {start_base}, 1 on top)")
+        if self.hanoi_running:
+            return "reset scene: a Hanoi run is on: stop it first; nothing changed"
+        if self.moving:
+            return "reset scene: the arm is moving: wait for it to stop; nothing changed"
+        problem = simulator.reset_scene(start_base, block_count)
+        return f"reset scene: {problem}; nothing changed" if problem else ""
 
     def hanoi_control(self, action: str) -> str:
         """pause | resume | stop the run; returns why not, or "" when done."""

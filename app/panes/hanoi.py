@@ -34,6 +34,7 @@ from rhino.tasks.hanoi import (
     check_request,
     initial_towers,
     solve,
+    solve_from,
     towers_from_blocks,
 )
 from rhino.tasks.hanoi_bases import (
@@ -51,6 +52,15 @@ BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
 COLUMN_WIDTH = 24
 PANE_MAX_BLOCKS = 10
 RUN_IS_ON = "a run is on: stop it (or let it finish) first"
+
+
+def describe_towers(towers: Towers) -> str:
+    """The towers in words, bottom to top.
+
+    >>> describe_towers(((3,), (), (2, 1)))
+    'base 1: [3], base 2: [], base 3: [2, 1]'
+    """
+    return ", ".join(f"base {i}: {list(t)}" for i, t in enumerate(towers, start=1))
 
 
 def draw_towers(towers: Towers, held: int | None = None, height: int | None = None) -> str:
@@ -90,6 +100,14 @@ class HanoiPane(Vertical, Pane):
         blocks: int
         start: int
         dest: int
+        towers: Towers | None = None  # start from the blocks as they stand (the simulator's)
+
+    @dataclass
+    class ResetScene(Message):
+        """Restack the simulator's tower: `blocks` blocks at base `start` (simulator only)."""
+
+        start: int
+        blocks: int
 
     @dataclass
     class Control(Message):
@@ -112,6 +130,8 @@ class HanoiPane(Vertical, Pane):
         self.plan: tuple[HanoiMove, ...] = ()
         self.sim_towers: Towers | None = None
         self.held_block: int | None = None
+        self.astray: tuple[int, ...] = ()
+        self._run_note = ""  # how the run about to start begins, shown once it has  # tower blocks at no base (held, or set down astray)
         self._marked: int | None = None
 
     def compose(self) -> ComposeResult:
@@ -129,6 +149,7 @@ class HanoiPane(Vertical, Pane):
             yield Button("Pause", id="hanoi-pause")
             yield Button("Resume", id="hanoi-resume")
             yield Button("Stop", id="hanoi-stop", variant="error")
+            yield Button("Reset scene", id="hanoi-reset")
         yield Static("", id="hanoi-message", classes="error")
         yield Static("idle", id="hanoi-status")
         yield ProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
@@ -158,10 +179,11 @@ class HanoiPane(Vertical, Pane):
         if truth is None:
             if self.sim_towers is not None:  # now on a real robot: the plan shows the towers
                 self.sim_towers = self.held_block = None
+                self.astray = ()
                 self._show_towers()
             return
         scene = self.config.scene
-        towers, _ = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
+        towers, self.astray = towers_from_blocks(truth.blocks, scene.tower_bases_world_cm, scene.base_tolerance_cm)
         held = next((b.lab_number for b in truth.blocks if b.held), None)
         if (towers, held) != (self.sim_towers, self.held_block):
             self.sim_towers, self.held_block = towers, held
@@ -169,7 +191,8 @@ class HanoiPane(Vertical, Pane):
 
     def show_run(self, plan: tuple[HanoiMove, ...], state: HanoiRunState) -> None:
         """A run has started: its moves and first state."""
-        self.show_message("")
+        self.show_message(self._run_note)
+        self._run_note = ""
         self.plan = plan
         self.run_state = state
         self._show_plan()
@@ -189,6 +212,11 @@ class HanoiPane(Vertical, Pane):
 
     def show_message(self, text: str) -> None:
         self.query_one("#hanoi-message", Static).update(text)
+
+    def refuse(self, text: str) -> None:
+        """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
+        self.show_message(text)
+        self.post_message(PaneLog(f"[yellow]hanoi: {text}[/]"))
 
     def _show_towers(self) -> None:
         if self.sim_towers is not None:
@@ -287,29 +315,45 @@ class HanoiPane(Vertical, Pane):
 
     @on(Button.Pressed, "#hanoi-run")
     def run(self) -> None:
+        """Run the chosen tower; on the simulator, from the blocks as they stand when they
+        are not that tower (after a stopped run), or say why not and the way out."""
         if self.running:
-            self.show_message(RUN_IS_ON)
+            self.refuse(RUN_IS_ON)
             return
+        towers: Towers | None = None
         try:
             n, start, dest = self.read_request()
-            problem = self._sim_tower_problem(n, start)
-            if problem:
-                raise ValueError(problem)
+            towers = self._sim_start(n, start, dest)
+            if towers is not None:
+                n = sum(map(len, towers))
             positions = resolve_positions(self.bases, self.config, n)
         except (RhinoError, ValueError) as exc:
-            self.show_message(f"not started: {exc}")
+            self.refuse(f"not started: {exc}")
             return
-        self.post_message(self.Run(positions, n, start, dest))
+        self._run_note = "" if towers is None else (
+            f"from the towers as they stand ({describe_towers(towers)}), not a fresh tower at base {start}")
+        self.post_message(self.Run(positions, n, start, dest, towers))
 
-    def _sim_tower_problem(self, n: int, start: int) -> str:
-        if self.sim_towers is None:
-            return ""
-        where = [i for i, t in enumerate(self.sim_towers, start=1) if t]
-        if self.sim_towers[start - 1] == tuple(range(n, 0, -1)) and where == [start]:
-            return ""
-        stands = "; ".join(f"base {i}: {len(self.sim_towers[i - 1])} blocks" for i in where) or "nowhere"
-        return (f"the simulator's tower is not {n} blocks at base {start} (it stands at {stands}): "
-                "choose the base and block count it has")
+    def _sim_start(self, n: int, start: int, dest: int) -> Towers | None:
+        """None: the simulator's world is the chosen tower (or there is no simulator). Else the
+        towers to start from, or ValueError saying why they cannot be and what to do."""
+        if self.sim_towers is None or self.sim_towers == initial_towers(n, start):
+            if not self.astray:
+                return None
+        reset = "press Reset scene to restack the tower (or move the blocks with the pendant)"
+        if self.astray:
+            where = (f"block {self.held_block} is held by the gripper" if self.astray == (self.held_block,)
+                     else f"block{'s' if len(self.astray) > 1 else ''} "
+                          f"{', '.join(map(str, self.astray))} at no base")
+            raise ValueError(f"{where}, so the run cannot start from the towers as they stand: {reset}")
+        try:
+            moves = solve_from(self.sim_towers, dest)
+        except RhinoError as exc:
+            raise ValueError(f"{exc}: {reset}") from None
+        if not moves:
+            raise ValueError(f"the tower already stands at base {dest}: choose another destination, "
+                             f"or {reset}")
+        return self.sim_towers
 
     @on(Button.Pressed, "#hanoi-pause")
     def pause(self) -> None:
@@ -323,13 +367,37 @@ class HanoiPane(Vertical, Pane):
     def stop(self) -> None:
         self.post_message(self.Control("stop"))
 
+    @on(Button.Pressed, "#hanoi-reset")
+    def reset_scene(self) -> None:
+        """Restack the simulator's tower at the chosen start base, with the chosen block count."""
+        if self.running:
+            self.refuse(f"reset scene: {RUN_IS_ON}")
+            return
+        start, _ = self._choice_or_default()
+        text = self.query_one("#hanoi-blocks", Input).value.strip()
+        try:
+            n = int(text)
+            check_request(n, start, 1 + start % 3)
+            if n > PANE_MAX_BLOCKS:
+                raise ValueError(f"at most {PANE_MAX_BLOCKS} blocks here")
+        except (RhinoError, ValueError):
+            self.refuse(f"reset scene: blocks '{text}' is not a block count from 1 to {PANE_MAX_BLOCKS}; "
+                        "nothing changed")
+            return
+        self.post_message(self.ResetScene(start, n))
+
+    def scene_was_reset(self, start: int, blocks: int) -> None:
+        """The answer to `ResetScene` when it was done: the plan from the fresh tower."""
+        self._preview()
+        self.show_message(f"scene reset: {blocks} blocks at base {start}")
+
     @on(Button.Pressed, "#hanoi-load")
     def load(self) -> None:
         path = Path(self.query_one("#hanoi-bases-path", Input).value.strip()).expanduser()
         try:
             self.bases = load_bases(path)
         except RhinoError as exc:
-            self.show_message(f"{exc}. The bases are unchanged.")
+            self.refuse(f"{exc}. The bases are unchanged.")
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
@@ -339,12 +407,12 @@ class HanoiPane(Vertical, Pane):
     def save(self) -> None:
         text = self.query_one("#hanoi-bases-path", Input).value.strip()
         if not text:
-            self.show_message("save: type a file name for the bases first")
+            self.refuse("save: type a file name for the bases first")
             return
         try:
             save_bases(self.bases, Path(text).expanduser())
         except RhinoError as exc:
-            self.show_message(str(exc))
+            self.refuse(str(exc))
             return
         self.show_message("")
         self.notify(f"tower bases saved: {text}")

@@ -29,7 +29,7 @@ from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.camera import CameraWorker
 from app.panes.base import LogPane, Pane, PaneLog
-from app.panes.hanoi import RUN_IS_ON, HanoiPane
+from app.panes.hanoi import RUN_IS_ON, HanoiPane, describe_towers
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
@@ -425,18 +425,31 @@ class MainScreen(VisionRoutes, Screen[None]):
     def _hanoi_run(self, message: HanoiPane.Run) -> None:
         pane = self.query_one(HanoiPane)
         if self.robot.hanoi_running:
-            pane.show_message(RUN_IS_ON)
+            pane.refuse(RUN_IS_ON)
             return
         busy = self.arm_busy("the Tower of Hanoi")
         if busy:
-            pane.show_message(busy)
+            pane.refuse(busy)
             return
         runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
-                                        self._hanoi_state_from_thread)
+                                        self._hanoi_state_from_thread, towers=message.towers)
         pane.show_run(runner.plan, runner.state)
+        origin = (f"from the towers as they stand ({describe_towers(message.towers)})"
+                  if message.towers is not None else f"from base {message.start}")
         self.log_line(f"hanoi: {len(runner.plan)} moves, {message.blocks} blocks "
-                      f"from base {message.start} to base {message.dest}")
+                      f"{origin} to base {message.dest}")
         runner.start()
+
+    @on(HanoiPane.ResetScene)
+    def _hanoi_reset_scene(self, message: HanoiPane.ResetScene) -> None:
+        pane = self.query_one(HanoiPane)
+        busy = self.arm_busy("the scene reset")
+        problem = f"reset scene: {busy}" if busy else self.robot.reset_scene(message.start, message.blocks)
+        if problem:
+            pane.refuse(problem)
+            return
+        self.log_line(f"hanoi: scene reset: {message.blocks} blocks at base {message.start}")
+        pane.scene_was_reset(message.start, message.blocks)
 
     def _hanoi_state_from_thread(self, state: HanoiRunState) -> None:
         """On the runner's thread: record it, then hand over to the UI thread."""
@@ -455,13 +468,13 @@ class MainScreen(VisionRoutes, Screen[None]):
     def _hanoi_control(self, message: HanoiPane.Control) -> None:
         problem = self.robot.hanoi_control(message.action)
         if problem:
-            self.query_one(HanoiPane).show_message(problem)
+            self.query_one(HanoiPane).refuse(problem)
 
     @on(HanoiPane.Teach)
     def _hanoi_teach(self, message: HanoiPane.Teach) -> None:
         pane = self.query_one(HanoiPane)
         snap = self.robot.latest
         if snap is None:
-            pane.show_message("teach: no counts from the controller yet")
+            pane.refuse("teach: no counts from the controller yet")
             return
         pane.teach_at(message.base, message.level, dict(snap.status.counts))

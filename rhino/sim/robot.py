@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.model.encoders import JOINT_MOTORS, encoder_model
@@ -461,6 +461,21 @@ class SimulatedRhino:
                     k: abs(m.true) <= self.config.sim.switch_halfwidth_counts for k, m in self.motors.items()
                 },
             )
+
+    def reset_scene(self, start_base: int, block_count: int) -> str | None:
+        """Restack the tower: `block_count` blocks at `start_base`, the single blocks where the
+        scene has them, nothing held. Returns why not (nothing changed), or None. The arm stays."""
+        with self.lock:
+            self._sync()
+            scene = replace(self.config.scene, tower_start_base=start_base, tower_block_count=block_count)
+            world = World.from_scene(scene)
+            true = {k: m.true for k, m in self.motors.items()}
+            (x, y, z), _, _ = self._tool(true)
+            inside = world.tool_obstacle(x, y, z, self._opening_cm(true[self.config.gripper.motor]))
+            if inside is not None:
+                return f"the gripper is in the way (it would be inside {inside}): soft home first, then reset"
+            self.world, self.held = world, None
+            return None
 
     def start_hanoi(self) -> None:
         """Begin a Tower of Hanoi run: violations are flagged from now on (and cleared)."""

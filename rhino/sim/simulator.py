@@ -65,6 +65,10 @@ class Simulator:
     def stop_hanoi(self) -> None:
         self.rhino.stop_hanoi()
 
+    def reset_scene(self, start_base: int, block_count: int) -> str | None:
+        """The tower restacked at `start_base` (`block_count` blocks); why not, or None."""
+        return self.rhino.reset_scene(start_base, block_count)
+
     def hanoi_violations(self) -> tuple[HanoiViolation, ...]:
         return self.ground_truth().violations
 

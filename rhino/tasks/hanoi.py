@@ -98,6 +98,47 @@ def solve(block_count: int, start_base: int, destination_base: int) -> tuple[Han
     return tuple(moves)
 
 
+def solve_from(towers: Towers, destination_base: int) -> tuple[HanoiMove, ...]:
+    """The fewest legal moves that gather the towers as they stand onto `destination_base`.
+
+    For a run that starts where a stopped one left the blocks: the largest
+    block not yet home goes to the destination once everything smaller sits on
+    the spare base (the standard recursion, from any legal position). Towers
+    against the rules (a block on a smaller one) raise HanoiError.
+
+    >>> [m.describe() for m in solve_from(((2,), (1,), ()), 3)]
+    ['move 1: block 2 from base 1 to base 3', 'move 2: block 1 from base 2 to base 3']
+    >>> solve_from(((), (), (2, 1)), 3)
+    ()
+    """
+    if destination_base not in BASES:
+        raise HanoiError(f"destination base: expected 1, 2 or 3, got {destination_base!r}")
+    where: dict[int, int] = {}
+    for base, tower in zip(BASES, towers, strict=True):
+        if list(tower) != sorted(tower, reverse=True):
+            raise HanoiError(f"base {base} holds {list(tower)}: a block is on a smaller one, "
+                             "which no legal move undoes")
+        where.update(dict.fromkeys(tower, base))
+    block_count = len(where)
+    if sorted(where) != list(range(1, block_count + 1)):
+        raise HanoiError(f"the towers hold blocks {sorted(where)}: expected 1..{block_count}")
+    plan: list[tuple[int, int, int]] = []
+
+    def gather(block: int, target: int) -> None:
+        """Blocks 1..block onto `target`: blocks already home are skipped (depth <= block count)."""
+        for k in range(block, 0, -1):
+            if where[k] != target:
+                spare = 6 - where[k] - target
+                gather(k - 1, spare)
+                plan.append((k, where[k], target))
+                where[k] = target
+                gather(k - 1, target)
+                return
+
+    gather(block_count, destination_base)
+    return tuple(HanoiMove(i, block, src, dst) for i, (block, src, dst) in enumerate(plan, start=1))
+
+
 def initial_towers(block_count: int, start_base: int) -> Towers:
     """The tower at its start, bottom to top: n .. 1."""
     towers = [(), (), ()]

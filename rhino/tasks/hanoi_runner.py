@@ -34,6 +34,7 @@ from rhino.tasks.hanoi import (
     initial_towers,
     is_complete,
     solve,
+    solve_from,
     towers_from_blocks,
 )
 from rhino.tasks.hanoi_bases import HanoiPositions
@@ -89,20 +90,28 @@ class HanoiRunState:
 
 
 class HanoiPlan:
-    """The moves of `solve(n, start, destination)` as run-engine units, checked on the simulator."""
+    """The moves of `solve(n, start, destination)` as run-engine units, checked on the simulator.
+
+    With `towers` (the blocks as they stand, e.g. after a stopped run) the moves are
+    `solve_from(towers, destination)` instead, and `block_count` is theirs."""
 
     name = PROGRAM_NAME
 
     def __init__(self, service: RobotService, positions: HanoiPositions, block_count: int,
-                 start_base: int, destination_base: int) -> None:
+                 start_base: int, destination_base: int, towers: Towers | None = None) -> None:
         self.service = service
         self.positions = positions
-        self.block_count = block_count
         self.start_base = start_base
         self.destination_base = destination_base
-        self.moves: tuple[HanoiMove, ...] = solve(block_count, start_base, destination_base)
+        self.from_state = towers is not None
+        if towers is None:
+            self.block_count = block_count
+            self.moves: tuple[HanoiMove, ...] = solve(block_count, start_base, destination_base)
+            self.towers = initial_towers(block_count, start_base)
+        else:
+            self.moves = solve_from(towers, destination_base)
+            self.block_count, self.towers = sum(map(len, towers)), towers
         self.simulator = getattr(service.controller, "simulator", None)
-        self.towers = initial_towers(block_count, start_base)
         self._violations_seen = 0
         total = len(self.moves)
         self.units: Sequence[Unit] = [
@@ -126,15 +135,20 @@ class HanoiPlan:
         towers, astray = self._sim_towers()
         if towers != self.towers or astray:
             where = ", ".join(f"base {i + 1}: {list(t)}" for i, t in enumerate(towers))
+            expected = (f"as they stood: {[list(t) for t in self.towers]}" if self.from_state
+                        else f"blocks {self.block_count}..1 at base {self.start_base}")
             return (f"the simulator's tower blocks stand at {where}"
-                    f"{f'; {list(astray)} at no base' if astray else ''}; expected blocks "
-                    f"{self.block_count}..1 at base {self.start_base}")
+                    f"{f'; {list(astray)} at no base' if astray else ''}; expected {expected}")
         self.simulator.start_hanoi()
         self._violations_seen = len(self._truth().violations)
         return None
 
     def start_message(self) -> str:
-        return f"starting: {len(self.moves)} moves from base {self.start_base} to base {self.destination_base}"
+        return f"starting: {len(self.moves)} moves {self.origin()} to base {self.destination_base}"
+
+    def origin(self) -> str:
+        """Where the plan starts, in words."""
+        return "from the towers as they stand" if self.from_state else f"from base {self.start_base}"
 
     def opening(self) -> Sequence[Action]:
         return [Action("open gripper", self.service.ungrip, "before move 1 (opening the gripper)")]
@@ -208,11 +222,13 @@ class HanoiRunner:
         start_base: int,
         destination_base: int,
         on_state: Callable[[HanoiRunState], None] | None = None,
+        towers: Towers | None = None,
     ) -> None:
-        self._plan = HanoiPlan(service, positions, block_count, start_base, destination_base)
+        """`towers`: start from the blocks as they stand (see `HanoiPlan`), not a fresh tower."""
+        self._plan = HanoiPlan(service, positions, block_count, start_base, destination_base, towers)
         self.plan: tuple[HanoiMove, ...] = self._plan.moves
         self.on_state = on_state
-        ready = f"ready: {len(self.plan)} moves from base {start_base} to base {destination_base}"
+        ready = f"ready: {len(self.plan)} moves {self._plan.origin()} to base {destination_base}"
         self._runner = Runner(service, self._plan, self._progressed, ready_message=ready)
 
     def _progressed(self, progress: RunProgress) -> None:

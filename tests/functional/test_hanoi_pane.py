@@ -36,7 +36,8 @@ async def test_the_same_base_twice_is_refused_inline_and_nothing_moves(make_test
         await pilot.click("#hanoi-run")
         await pilot.pause(0.1)
         assert app.robot.hanoi is None  # no run was started
-        assert "it stands at base 1: 3 blocks" in text_of(app, "#hanoi-message")
+        # (from base 2 to base 1: the towers as they stand are already done)
+        assert "the tower already stands at base 1" in text_of(app, "#hanoi-message")
 
 
 async def test_a_run_completes_with_the_towers_and_moves_shown(make_test_app, wait_for):

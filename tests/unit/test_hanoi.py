@@ -152,3 +152,32 @@ def test_a_missing_or_binary_file_is_a_clear_error(tmp_path):
     with pytest.raises(HanoiError, match="does not exist"):
         save_bases(parse_bases("[base1]\nx_cm=1\ny_cm=1\n[base2]\nx_cm=1\ny_cm=1\n[base3]\nx_cm=1\ny_cm=1\n"),
                    tmp_path / "no" / "dir.toml")
+
+
+def test_solve_from_gathers_any_legal_towers_in_the_fewest_moves():
+    import itertools
+
+    from rhino.tasks.hanoi import apply_move, initial_towers, is_complete, solve, solve_from
+
+    for n in range(1, 5):
+        assert solve_from(initial_towers(n, 1), 3) == solve(n, 1, 3)  # a fresh tower: the lab's plan
+        for bases in itertools.product((1, 2, 3), repeat=n):  # every legal position of n blocks
+            towers = tuple(tuple(b for b in range(n, 0, -1) if bases[b - 1] == base) for base in (1, 2, 3))
+            for dest in (1, 2, 3):
+                moves = solve_from(towers, dest)
+                after = towers
+                for move in moves:
+                    after = apply_move(after, move)  # every move legal
+                assert is_complete(after, n, dest)
+                assert len(moves) <= 2**n - 1
+
+
+def test_solve_from_refuses_towers_against_the_rules():
+    import pytest
+
+    from rhino.tasks.hanoi import HanoiError, solve_from
+
+    with pytest.raises(HanoiError, match="a block is on a smaller one"):
+        solve_from(((1, 2), (), ()), 3)
+    with pytest.raises(HanoiError, match="expected 1..2"):
+        solve_from(((3,), (1,), ()), 3)
