@@ -11,7 +11,9 @@ must not move anything).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,8 +23,10 @@ from app.session import SessionBus
 from app.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
+from rhino.controller.base import limit_problems
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
+from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 from rhino.tasks.hanoi import Towers
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
@@ -62,6 +66,47 @@ def failure_notice(event: ActionEvent) -> tuple[str, str]:
     return ERROR_TITLES.get(kind, kind), text
 
 
+def jog_within_limits(config: RobotConfig, current: Mapping[str, int], motor: str, counts: int) -> tuple[int, str]:
+    """The part of a jog that stays inside the joint limits, and what stopped it ("" if nothing).
+
+    A jog that would cross a limit goes to the limit instead of being refused whole (a held key
+    near a limit). From outside the limits the jog is left as asked: the controller allows a
+    move back in.
+
+    >>> from rhino.config import load_default_config
+    >>> cfg = load_default_config()
+    >>> near = dict.fromkeys("ABCDEF", 0) | {"F": 650}  # theta1 = 148 deg
+    >>> jog_within_limits(cfg, near, "F", 10)
+    (10, '')
+    >>> allowed, note = jog_within_limits(cfg, near, "F", 360); allowed, note
+    (54, 'jog F +360: stopped at theta1 limit 160 deg')
+    >>> jog_within_limits(cfg, near | {"F": near["F"] + allowed}, "F", 10)
+    (0, 'jog F +10: at theta1 limit 160 deg, nothing sent')
+    """
+    if not limit_problems(config, current, {motor: current[motor] + counts}):
+        return counts, ""
+    if limit_problems(config, current, {motor: current[motor]}):
+        return counts, ""  # already outside: the controller decides (a move back in is allowed)
+    sign, inside, outside = (1 if counts > 0 else -1), 0, abs(counts)
+    while outside - inside > 1:  # the counts inside the limits are an interval: bisect its end
+        mid = (inside + outside) // 2
+        if limit_problems(config, current, {motor: current[motor] + sign * mid}):
+            outside = mid
+        else:
+            inside = mid
+    allowed = sign * inside
+    where = f"the end of motor {motor}'s travel"
+    if motor in JOINT_MOTORS and config.limits_deg is not None:
+        target = {m: current[m] for m in JOINT_MOTORS} | {motor: current[motor] + counts}
+        breaches = limit_breaches(config.limits_deg, counts_to_angles(config, target))
+        if breaches:
+            b = breaches[0]
+            where = f"theta{b.joint} limit {b.high_deg if b.angle_deg > b.high_deg else b.low_deg:g} deg"
+    if allowed == 0:
+        return 0, f"jog {motor} {counts:+d}: at {where}, nothing sent"
+    return allowed, f"jog {motor} {counts:+d}: stopped at {where}"
+
+
 class RobotLink:
     """One robot connection: its service, the newest snapshot, the Hanoi run on it."""
 
@@ -82,6 +127,11 @@ class RobotLink:
         # What `open_pick_place` was given, so a new connection gets its own PickPlace.
         self._pick_place_hooks: tuple | None = None
         self._listeners: list[Listener] = []
+        # Jogs: one sent at a time, at most one waiting (the newest press replaces it).
+        self._jog_lock = threading.RLock()  # a refused jog's callback runs at once, inside submit
+        self._jog_sent: Future | None = None
+        self._jog_sent_target: tuple[str, int] | None = None
+        self._jog_waiting: tuple[str, int] | None = None
 
     def _open_service(self, controller: Controller | None, replay_path: Path | None) -> RobotService | ReplayService:
         """A recording replayed in the robot's place (RecordingError on a bad file), or the controller."""
@@ -128,6 +178,8 @@ class RobotLink:
         controller = open_robot(self.config, settings)
         self.close()
         self.settings, self.controller, self.latest, self.hanoi = settings, controller, None, None
+        with self._jog_lock:
+            self._jog_sent = self._jog_sent_target = self._jog_waiting = None
         self.replay = None  # a replay is left for the live robot
         self.service = self._open_service(controller, None)
         for listener in self._listeners:
@@ -147,6 +199,47 @@ class RobotLink:
         return snap is not None and bool(snap.busy or snap.status.moving)
 
     # ------------------------------------------------------------ acting
+    def jog(self, motor: str, counts: int) -> str:
+        """Jog `motor` by `counts`, up to the joint limit; returns what stopped it ("" if nothing).
+
+        One jog is sent at a time; a press while it runs waits, replacing any press already
+        waiting (a held key does not pile up moves that go on after it is let go)."""
+        if self.replay is not None:
+            self.service.jog(motor, counts)  # refused, as every action in a replay
+            return ""
+        with self._jog_lock:
+            current = dict(self.service.snapshot().status.counts)
+            if self._jog_sent is not None:
+                sent_motor, sent_target = self._jog_sent_target or (motor, current[motor])
+                current[sent_motor] = sent_target  # where the jog running will leave it
+                allowed, note = jog_within_limits(self.config, current, motor, counts)
+                self._jog_waiting = (motor, allowed) if allowed else None
+                return note
+            allowed, note = jog_within_limits(self.config, current, motor, counts)
+            if allowed:
+                self._send_jog(motor, allowed, current[motor])
+            return note
+
+    def _send_jog(self, motor: str, counts: int, now: int) -> None:
+        future = self.service.jog(motor, counts)
+        self._jog_sent, self._jog_sent_target = future, (motor, now + counts)
+        future.add_done_callback(self._jog_done)
+
+    def _jog_done(self, future: Future) -> None:
+        """On the service's thread: the jog ended; send the one waiting (none after a failure)."""
+        with self._jog_lock:
+            if future is not self._jog_sent:
+                return
+            self._jog_sent = self._jog_sent_target = None
+            waiting, self._jog_waiting = self._jog_waiting, None
+            if waiting is None or future.exception() is not None:
+                return
+            motor, counts = waiting
+            current = self.service.snapshot().status.counts
+            allowed, _ = jog_within_limits(self.config, current, motor, counts)
+            if allowed:
+                self._send_jog(motor, allowed, current[motor])
+
     def cartesian_jog(self, axis: str, amount: float) -> str:
         """Move the tool `amount` cm along world `axis` (x, y, z), or pitch it `amount` deg.
         Returns why nothing was sent, or "" when the move was sent."""

@@ -83,6 +83,7 @@ class MainScreen(VisionRoutes, Screen[None]):
         self._shown: RobotSnapshot | None = None
         self._last_notice: tuple[str, str] | None = None
         self._last_notice_s = 0.0
+        self._last_jog_note = ""
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -288,7 +289,7 @@ class MainScreen(VisionRoutes, Screen[None]):
         self.session.pendant(action, request.describe())
         if action == "jog":
             self.programs.note_action(None)
-            service.jog(request.motor, request.counts)
+            self.show_jog_note(self.robot.jog(request.motor, request.counts))
         elif action in ("grip", "ungrip", "soft_home"):
             # As on the pendant: the action, then ENTER stores it as a step of its own.
             self.programs.note_action(action)
@@ -306,6 +307,14 @@ class MainScreen(VisionRoutes, Screen[None]):
             self.query_one(PendantPane).show_cartesian_error(problem)
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
+
+    def show_jog_note(self, note: str) -> None:
+        """A jog stopped at a limit: said once (a held key repeats it many times a second)."""
+        if note and note != self._last_jog_note:
+            self.log_line(f"[yellow]{note}[/]")
+        if note:
+            self.notify_once(note.split(": ", 1)[1], title="Joint limit", severity="warning")
+        self._last_jog_note = note
 
     def store_step(self) -> None:
         """Enter in learn mode: store what was done last (a gripper action or soft home),

@@ -1,0 +1,38 @@
+"""Issue 15: a held jog key near a joint limit goes to the limit and says so; at most one jog waits."""
+
+from app.panes.pendant import PendantRequest
+
+
+def f_counts(app):
+    return app.robot.latest.status.counts["F"]
+
+
+async def test_a_held_key_stops_at_the_limit_and_says_so_once(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        failures = []
+        app.robot.add_listener(lambda e: getattr(e, "phase", "") == "failed" and failures.append(e))
+        app.robot.service.move_to({"F": 650}).result(timeout=10)  # theta1 = 148 deg
+        for _ in range(80):  # a key held: the terminal repeats it faster than the arm jogs
+            app.main_screen.handle_pendant(PendantRequest("jog", motor="F", counts=10))
+            await pilot.pause(0.01)
+        await wait_for(pilot, lambda: f_counts(app) == 704 and app.robot.latest.busy is None,
+                       timeout_s=10, what="F at the theta1 limit (704 counts = 160 deg)")
+        notes = [line for line in app.activity.lines if "theta1 limit 160 deg" in line]
+        assert notes and "stopped at theta1 limit 160 deg" in notes[0]
+        assert len(notes) <= 2  # "stopped at", then "at the limit, nothing sent": not one a press
+        assert failures == []  # nothing refused by the controller
+
+
+async def test_presses_while_a_jog_runs_replace_the_waiting_one(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        for _ in range(80):  # a burst: all before the first jog ends
+            app.main_screen.handle_pendant(PendantRequest("jog", motor="F", counts=10))
+        await wait_for(pilot, lambda: app.robot.latest.busy is None and app.robot._jog_sent is None,
+                       timeout_s=10, what="the jogs to end")
+        await pilot.pause(0.2)
+        # One sent and one waiting (plus any sent after the first ended mid-burst), never 80 merged.
+        assert 20 <= f_counts(app) <= 100 and f_counts(app) % 10 == 0
