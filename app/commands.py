@@ -11,8 +11,11 @@ from functools import partial
 from pathlib import Path
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.widget import Widget
+from textual.widgets import Button
 
 from app import keymap
+from app.panes.registry import PANES
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.prompt import PromptScreen
@@ -69,7 +72,72 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Calibrate the lens (intrinsics wizard, chessboard)", keymap.INTRINSICS_WIZARD_KEY,
          partial(screen.action_open_wizard, "intrinsics")),
         ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
+        *_every_pane_action(screen),
     ]
+
+
+# ------------------------------------------------------------ issue 15: every action from everywhere
+# The panes' own actions, by name: pane switching, Hanoi, FK/IK Move, the vision toggles, the
+# pendant's keys (not the jog keys: a palette entry a count is no way to jog).
+_PENDANT_SKIP = {"jog", "cartesian"}
+
+
+def _press(screen: MainScreen, pane: str, button: str) -> Callable[[], None]:
+    """Show the pane, then press its button (a disabled one says so: the pane tells why)."""
+    def press() -> None:
+        screen.action_show_pane(pane)
+        widget = screen.query_one(button, Button)
+        if widget.disabled:
+            screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
+        widget.press()
+    return press
+
+
+def _pane_action(screen: MainScreen, pane_id: str, pane: Widget, action: str) -> Callable[[], object]:
+    def run() -> object:
+        screen.action_show_pane(pane_id)
+        return pane.run_action(action)  # a coroutine: the palette awaits it
+    return run
+
+
+def export_window_hook(screen: MainScreen) -> Callable[[], object] | None:
+    """Part C's "export the timeline window (CSV, frames)": the main screen's `export_window`
+    once it exists; None until then (the entry then says it is not in this build)."""
+    return getattr(screen, "export_window", None)
+
+
+def _every_pane_action(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
+    out: list[tuple[str, str, Callable[[], object]]] = [
+        (f"Show the {spec.title} pane", f"F{n}", partial(screen.action_show_pane, spec.pane_id))
+        for n, spec in enumerate(PANES, start=1)
+    ]
+    out += [
+        ("Hanoi: run", "from the chosen base, or the towers as they stand", _press(screen, "hanoi", "#hanoi-run")),
+        ("Hanoi: pause", "after the current motion", _press(screen, "hanoi", "#hanoi-pause")),
+        ("Hanoi: resume", "", _press(screen, "hanoi", "#hanoi-resume")),
+        ("Hanoi: stop", "halts the motion now", _press(screen, "hanoi", "#hanoi-stop")),
+        ("Hanoi: reset the scene (simulator)", "restack the tower at the chosen base",
+         _press(screen, "hanoi", "#hanoi-reset")),
+        ("Kinematics: FK Move", "send the arm to the typed angles", _press(screen, "kinematics", "#fk-move")),
+        ("Kinematics: IK Move", "send the arm to the chosen solution", _press(screen, "kinematics", "#ik-move")),
+        ("Kinematics: export the lab 3 report (CSV)", "the path in its field",
+         _press(screen, "kinematics", "#fk-export")),
+    ]
+    export = export_window_hook(screen)
+    out.append(("Export the timeline window (CSV, frames)", "replay: the window shown",
+                export or (lambda: screen.notify("export of the timeline window: not in this build yet "
+                                                 "(use rhino-lab export FILE --topic T --csv OUT)"))))
+    for spec in PANES:
+        pane = screen.query_one(f"#{spec.pane_id}").children[0] if screen.is_mounted else None
+        if spec.pane_id not in ("vision", "pendant") or pane is None:
+            continue
+        for binding in type(pane).BINDINGS:
+            action = binding.action
+            if action.split("(")[0] in _PENDANT_SKIP or "cursor" in action or not binding.description:
+                continue
+            out.append((f"{spec.title}: {binding.description}", binding.key.split(",")[0],
+                        _pane_action(screen, spec.pane_id, pane, action)))
+    return out
 
 
 class RhinoCommands(Provider):

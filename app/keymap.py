@@ -85,8 +85,8 @@ KEYMAP_MARKDOWN = f"""
 | `ctrl+e` | **E-STOP**: halt every motor now (also stops a running program) |
 | `ctrl+r` | clear the e-stop |
 | `F1`, `F2`, ... | the panes, in tab order (the number is on each tab) |
-| `?` | this help (escape closes it) |
-| `ctrl+p` | command palette: every action by name |
+| `?` | this help (escape or `?` closes it); in a pane's field too (in a dialog's field it is typed) |
+| `ctrl+p` | command palette: every action by name (panes, Hanoi, Move, vision toggles, ...) |
 | `tab` / `shift+tab` | move the focus |
 | `ctrl+q` | quit (the recording is finished and its path printed) |
 
@@ -187,6 +187,23 @@ fields says what is wrong; nothing is sent until the input is valid.
 Type a measured position r and press `Add` to grow the lab 3 report table;
 `Export CSV` writes it (to the path in the field, relative to where you
 started rhino-lab).
+
+## Tower of Hanoi (lab 2)
+Choose `from`, `to` and `blocks` (tab moves between them; the plan is listed as you
+choose), then the buttons (tab to one, enter presses it; or the command palette):
+
+| button | action |
+| --- | --- |
+| Run | carry the tower out; on the simulator, from the towers as they stand when they are not a fresh tower (after a Stop) |
+| Pause / Resume | pause after the current motion / go on |
+| Stop | halt the motion now; nothing more is sent (no soft home) |
+| Reset scene | simulator only: restack `blocks` blocks at the `from` base, nothing held (the arm stays) |
+| Load / Save | the tower bases (TOML) in the path field |
+| Teach here | the arm's counts now become the chosen base's level (lab 2 step 4) |
+
+A refusal says why and what to do, under the buttons and in the Log pane.
+After a Stop with a block in the gripper, Run says so: press Reset scene (or put the
+block on a base with the pendant). The CLI runs more blocks: `rhino-lab hanoi --blocks N`.
 
 ## Log (the last pane)
 Every action, refusal and error with its time; the same lines are recorded.

@@ -48,7 +48,8 @@ class RhinoLabApp(App[None]):
     BINDINGS = [
         Binding(keymap.ESTOP_KEY, "estop", "E-STOP", priority=True),
         Binding(keymap.ESTOP_CLEAR_KEY, "clear_estop", "Clear e-stop", priority=True),
-        Binding("question_mark", "help", "Help"),
+        # Priority, over a pane's bindings; a pane's fields (app/widgets/field.py) leave `?` to it.
+        Binding("question_mark", "help", "Help", priority=True),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
@@ -92,6 +93,9 @@ class RhinoLabApp(App[None]):
         self.main_screen.clear_estop()
 
     def action_help(self) -> None:
+        if isinstance(self.screen, HelpScreen):
+            self.screen.dismiss()  # `?` again closes it
+            return
         self.push_screen(HelpScreen())
 
     async def action_quit(self) -> None:

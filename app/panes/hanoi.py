@@ -25,6 +25,7 @@ from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, ProgressBar, Select, Static
 
 from app.panes.base import Pane, PaneLog
+from app.widgets.field import Field
 from rhino.config import RobotConfig
 from rhino.errors import RhinoError
 from rhino.model.encoders import JOINT_MOTORS
@@ -144,7 +145,7 @@ class HanoiPane(Vertical, Pane):
             yield Select(BASE_OPTIONS, value=3 if self.config.scene.tower_start_base != 3 else 1,
                          allow_blank=False, id="hanoi-to", classes="base-select")
             yield Label("blocks", classes="field-label")
-            yield Input(str(self.config.scene.tower_block_count), id="hanoi-blocks", classes="angle")
+            yield Field(str(self.config.scene.tower_block_count), id="hanoi-blocks", classes="angle")
             yield Button("Run", id="hanoi-run", variant="primary")
             yield Button("Pause", id="hanoi-pause")
             yield Button("Resume", id="hanoi-resume")
@@ -158,7 +159,7 @@ class HanoiPane(Vertical, Pane):
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)
         with Horizontal(classes="inputs"):
             yield Label("bases", classes="field-label")
-            yield Input("", placeholder="bases file (TOML)", id="hanoi-bases-path", classes="path")
+            yield Field("", placeholder="bases file (TOML)", id="hanoi-bases-path", classes="path")
             yield Button("Load", id="hanoi-load")
             yield Button("Save", id="hanoi-save")
             yield Select(BASE_OPTIONS, value=1, allow_blank=False, id="hanoi-teach-base", classes="base-select")

@@ -17,6 +17,7 @@ from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
 
 from app.panes.base import Pane
+from app.widgets.field import Field
 from rhino.errors import RhinoError
 from rhino.files import write_text_atomically
 from rhino.model.arm import Arm
@@ -84,7 +85,7 @@ class FKPanel(Vertical):
         yield Label("Forward kinematics: theta1..theta5 (deg)", classes="section-title")
         with Horizontal(classes="inputs"):
             for i, default in enumerate(FK_DEFAULTS, start=1):
-                yield Input(default, placeholder=f"theta{i}", id=f"fk-t{i}", classes="angle")
+                yield Field(default, placeholder=f"theta{i}", id=f"fk-t{i}", classes="angle")
             yield Button("Move", id="fk-move", variant="primary")
         yield Static("", id="fk-error", classes="error")
         yield Static("", id="fk-result")
@@ -93,9 +94,9 @@ class FKPanel(Vertical):
         yield Label("Measured position r (world, cm) for the lab 3 report", classes="section-title")
         with Horizontal(classes="inputs"):
             for axis in "xyz":
-                yield Input(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
+                yield Field(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
             yield Button("Add", id="fk-add")
-            yield Input("lab3-report.csv", id="fk-csv-path", classes="path")
+            yield Field("lab3-report.csv", id="fk-csv-path", classes="path")
             yield Button("Export CSV", id="fk-export")
         yield Static("", id="fk-report-error", classes="error")
         yield DataTable(id="fk-report", cursor_type="row")
@@ -259,7 +260,7 @@ class IKPanel(Vertical):
         yield Label("Inverse kinematics: world x, y, z (cm), pitch, roll (deg)", classes="section-title")
         with Horizontal(classes="inputs"):
             for key, name, default in IK_FIELDS:
-                yield Input(default, placeholder=name, id=f"ik-{key}", classes="angle")
+                yield Field(default, placeholder=name, id=f"ik-{key}", classes="angle")
             yield Button("Move", id="ik-move", variant="primary")
         yield Static("", id="ik-error", classes="error")
         yield DataTable(id="ik-solutions", cursor_type="row")

@@ -47,6 +47,7 @@ from app.panes.vision_pick import (
     wizard_hint,
     world_text,
 )
+from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
 from rhino.errors import RhinoError
@@ -133,7 +134,7 @@ class VisionPane(Horizontal, Pane, VisionFilters):
             yield Static("", id="vision-histogram")
             with Horizontal(id="vision-min-area-row"):
                 yield Label("noise px", id="vision-min-area-label")
-                yield Input(placeholder="auto", id="vision-min-area")
+                yield Field(placeholder="auto", id="vision-min-area")
             yield Static("", id="vision-calibration")
             yield Static("click a view: (row, col) and the object there", id="vision-click")
             yield Static("", id="vision-pick")
