@@ -28,14 +28,16 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
     def ask_load() -> None:
         default = str(programs.path or "program.toml")
         app.push_screen(
-            PromptScreen(f"Load a program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Load"),
+            PromptScreen(f"Load a program (TOML; `lab1` finds lab1.toml); relative paths are in {Path.cwd()}", [("file", default)], "Load",
+                         files_in=Path.cwd()),
             lambda v: v and screen.unless_unsaved(lambda: screen.load_program_file(v[0]), "Load another program"),
         )
 
     def ask_save() -> None:
         default = str(programs.path or "program.toml")
         app.push_screen(
-            PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save"),
+            PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save",
+                         files_in=Path.cwd()),
             lambda v: v and screen.save_program_file(v[0]),
         )
 

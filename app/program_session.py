@@ -14,6 +14,7 @@ the screen gives it (which posts a message).
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -24,6 +25,38 @@ from rhino.tasks.program import Program, Step, load_program, save_program
 from rhino.tasks.service import RobotService
 
 FINISHED = ("done", "stopped", "failed")
+PROGRAM_SUFFIX = ".toml"
+
+
+def program_file(text: str, folder: Path | None = None) -> Path:
+    """The file a typed name means: as typed, or with `.toml` when only that exists
+    (`lab1` finds `lab1.toml`); relative names are in `folder` (the working folder).
+
+    >>> import tempfile; d = Path(tempfile.mkdtemp()); _ = (d / "lab1.toml").write_text("")
+    >>> program_file("lab1", d).name, program_file("lab2", d).name, program_file("~/x.toml").is_absolute()
+    ('lab1.toml', 'lab2', True)
+    """
+    path = Path(text.strip()).expanduser()
+    if not path.is_absolute() and folder is not None:
+        path = folder / path
+    with_suffix = path.with_name(path.name + PROGRAM_SUFFIX)
+    if not path.exists() and path.suffix != PROGRAM_SUFFIX and with_suffix.is_file():
+        return with_suffix
+    return path
+
+
+def program_files(folder: Path) -> list[str]:
+    """The program files (TOML) in `folder`, by name; [] when it cannot be read.
+
+    >>> import tempfile; d = Path(tempfile.mkdtemp())
+    >>> for n in ("b.toml", "a.toml", "notes.txt"): _ = (d / n).write_text("")
+    >>> program_files(d)
+    ['a.toml', 'b.toml']
+    """
+    try:
+        return sorted(p.name for p in folder.iterdir() if p.suffix == PROGRAM_SUFFIX and p.is_file())
+    except OSError:
+        return []
 
 
 class ProgramSession:
@@ -35,16 +68,54 @@ class ProgramSession:
         self.pending_step: str | None = None
         self.player: ProgramPlayer | None = None
         self.player_state: PlayerState | None = None
+        # A hard home since the last store: enter then stores its zeroed counts, which is said.
+        self.homed = False
 
     @property
     def unsaved(self) -> bool:
         """Steps that would be lost: the program differs from the last one saved or loaded."""
         return bool(self.program.steps) and self.program != self.saved_program
 
+    def unsaved_text(self) -> str:
+        """What would be lost, counted against the copy last saved or loaded.
+
+        >>> s = ProgramSession(); counts = dict.fromkeys("ABCDEF", 0)
+        >>> _ = s.store(counts); s.saved_program = s.program; _ = s.store(counts | {"F": 10})
+        >>> s.unsaved_text()
+        '1 unsaved step'
+        >>> s.program = s.program.delete(0); s.unsaved_text()
+        '1 unsaved step (1 step of the saved copy deleted)'
+        """
+        now, saved = Counter(self.program.steps), Counter(self.saved_program.steps)
+        added, removed = sum((now - saved).values()), sum((saved - now).values())
+        text = f"{added} unsaved step{'s' if added != 1 else ''}" if added else "unsaved changes"
+        if removed:
+            text += f" ({removed} step{'s' if removed != 1 else ''} of the saved copy deleted)"
+        elif not added:
+            text += " (steps reordered)"
+        return text
+
     # ------------------------------------------------------------ teaching
     def note_action(self, action: str | None) -> None:
         """What the pendant did last: a storable action (grip, ungrip, soft_home) or None (a jog)."""
         self.pending_step = action
+        self.homed = False
+
+    def note_hard_home(self) -> None:
+        """A hard home: not a step (as on the pendant); enter after it stores the zeroed counts."""
+        self.pending_step, self.homed = None, True
+
+    def same_as_last(self, counts: Mapping[str, int] | None) -> int | None:
+        """The number of the last step when enter would store the very same pose again, else None.
+
+        >>> s = ProgramSession(); counts = dict.fromkeys("ABCDEF", 0); _ = s.store(counts)
+        >>> s.same_as_last(counts), s.same_as_last(counts | {"F": 10})
+        (1, None)
+        """
+        if self.pending_step is not None or counts is None or not self.program.steps:
+            return None
+        last = self.program.steps[-1]
+        return len(self.program.steps) if last == Step.move({m: counts[m] for m in JOINT_MOTORS}) else None
 
     def store(self, counts: Mapping[str, int] | None) -> Step | None:
         """Enter in learn mode: store what was done last (a gripper action or soft home),
@@ -57,6 +128,14 @@ class ProgramSession:
             step = Step.move({m: counts[m] for m in JOINT_MOTORS})
         self.program = self.program.append(step)
         return step
+
+    def store_note(self, step: Step, homed: bool) -> str:
+        """What enter stored, in words (`homed`: a hard home came just before)."""
+        text = f"stored step {len(self.program.steps)}: {step.describe()}"
+        if homed and step.kind == "move":
+            text += (" (the hard home's zeroed counts: a move back to that pose; "
+                     "hard home itself is no step, soft home S is)")
+        return text
 
     def edit(self, action: str, index: int, offset: int, counts: Mapping[str, int]) -> None:
         """delete | move | reteach | insert the step at `index` (RhinoError, and nothing

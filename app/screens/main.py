@@ -33,7 +33,7 @@ from app.panes.hanoi import RUN_IS_ON, HanoiPane, describe_towers
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.program_session import ProgramSession
+from app.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import (
@@ -43,6 +43,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.prompt import PromptScreen
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
@@ -295,7 +296,7 @@ class MainScreen(VisionRoutes, Screen[None]):
             self.programs.note_action(action)
             getattr(service, action)()
         elif action == "hard_home":
-            self.programs.note_action(None)
+            self.programs.note_hard_home()
             service.hard_home()
             if self.query_one(PendantPane).learning:
                 self.notify("hard home is not a program step (as on the pendant); soft home is")
@@ -326,9 +327,22 @@ class MainScreen(VisionRoutes, Screen[None]):
             self.notify("the arm is still moving: wait for it to stop, then press enter (nothing stored)",
                         severity="warning")
             return
-        step = self.programs.store(self.robot.current_counts())
+        counts = self.robot.current_counts()
+        same = self.programs.same_as_last(counts)
+        if same is not None:
+            n = len(self.programs.program.steps) + 1
+            text = (f"step {n} would be the same pose as step {same}: not stored "
+                    "(jog the arm elsewhere first, or edit the program list)")
+            self.log_line(f"[yellow]{text}[/]")
+            self.notify(text, severity="warning")
+            return
+        homed = self.programs.homed
+        step = self.programs.store(counts)
+        self.programs.homed = False
         if step is not None:
-            self.log_line(f"stored step {len(self.programs.program.steps)}: {step.describe()}")
+            note = self.programs.store_note(step, homed)
+            self.log_line(note)
+            self.notify(note, severity="warning" if homed else "information")
             self.show_program()
 
     @on(ProgramList.Edit)
@@ -349,10 +363,29 @@ class MainScreen(VisionRoutes, Screen[None]):
         if not self.programs.unsaved:
             then()
             return
-        n = len(self.programs.program.steps)
-        question = (f"The program has {n} unsaved step{'s' if n != 1 else ''}. {what} anyway? "
-                    "(Save it first with the command palette, ctrl+p.)")
-        self.app.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
+        question = f"The program has {self.programs.unsaved_text()}. {what} anyway?"
+        save_label = f"Save and {what[0].lower()}{what[1:]}"
+
+        def answered(answer: bool | str | None) -> None:
+            if answer == "save":
+                self.save_then(then)
+            elif answer is True:
+                then()
+
+        self.app.push_screen(ConfirmScreen(question, yes=f"{what} without saving", save=save_label), answered)
+
+    def save_then(self, then: Callable[[], object]) -> None:
+        """Save the program (to its file, or one the user names), then `then()` if it saved."""
+        if self.programs.path is not None:
+            if self.save_program_file(str(self.programs.path)):
+                then()
+            return
+        folder = Path.cwd()
+        self.app.push_screen(
+            PromptScreen(f"Save the program (TOML); relative paths are in {folder}",
+                         [("file", "program.toml")], "Save", files_in=folder),
+            lambda v: v and self.save_program_file(v[0]) and then(),
+        )
 
     def run_on_arm(self, asking: str) -> str | None:
         """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
@@ -394,7 +427,7 @@ class MainScreen(VisionRoutes, Screen[None]):
                 self.notify(state.message, severity="error", timeout=8)
 
     def load_program_file(self, path_text: str) -> None:
-        path = Path(path_text).expanduser()
+        path = program_file(path_text, Path.cwd())
         try:
             program = self.programs.load(path)
         except RhinoError as exc:
@@ -404,16 +437,21 @@ class MainScreen(VisionRoutes, Screen[None]):
         self.log_line(f"loaded {path} ({len(program.steps)} steps)")
         self.show_program()
 
-    def save_program_file(self, path_text: str) -> None:
+    def save_program_file(self, path_text: str) -> bool:
+        """Save; False (and said) when it failed."""
         path = Path(path_text).expanduser()
+        if path.suffix == "" and path.name:
+            path = path.with_name(path.name + PROGRAM_SUFFIX)  # `lab1` saves lab1.toml, as load finds it
         try:
             program = self.programs.save(path)
         except RhinoError as exc:
             self.notify(str(exc), severity="error", timeout=10)
-            return
+            self.log_line(f"[red]save failed: {exc}[/]")
+            return False
         self.show_program()
         self.log_line(f"saved {path} ({len(program.steps)} steps)")
         self.notify(f"saved {path}")
+        return True
 
     def new_program(self) -> None:
         def forget() -> None:
