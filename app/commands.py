@@ -11,8 +11,11 @@ from functools import partial
 from pathlib import Path
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.widget import Widget
+from textual.widgets import Button
 
 from app import keymap
+from app.panes.registry import PANES
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.prompt import PromptScreen
@@ -25,14 +28,16 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
     def ask_load() -> None:
         default = str(programs.path or "program.toml")
         app.push_screen(
-            PromptScreen(f"Load a program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Load"),
+            PromptScreen(f"Load a program (TOML; `lab1` finds lab1.toml); relative paths are in {Path.cwd()}", [("file", default)], "Load",
+                         files_in=Path.cwd()),
             lambda v: v and screen.unless_unsaved(lambda: screen.load_program_file(v[0]), "Load another program"),
         )
 
     def ask_save() -> None:
         default = str(programs.path or "program.toml")
         app.push_screen(
-            PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save"),
+            PromptScreen(f"Save the program (TOML); relative paths are in {Path.cwd()}", [("file", default)], "Save",
+                         files_in=Path.cwd()),
             lambda v: v and screen.save_program_file(v[0]),
         )
 
@@ -77,7 +82,62 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         # Part C (issue 15): exports.
         ("Export the replay window", f"{keymap.EXPORT_WINDOW_KEY}: CSVs of the main topics and the frames, "
          "of the timeline's window", screen.action_export_window),
+        *_every_pane_action(screen),
     ]
+
+
+# ------------------------------------------------------------ issue 15: every action from everywhere
+# The panes' own actions, by name: pane switching, Hanoi, FK/IK Move, the vision toggles, the
+# pendant's keys (not the jog keys: a palette entry a count is no way to jog).
+_PENDANT_SKIP = {"jog", "cartesian"}
+
+
+def _press(screen: MainScreen, pane: str, button: str) -> Callable[[], None]:
+    """Show the pane, then press its button (a disabled one says so: the pane tells why)."""
+    def press() -> None:
+        screen.action_show_pane(pane)
+        widget = screen.query_one(button, Button)
+        if widget.disabled:
+            screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
+        widget.press()
+    return press
+
+
+def _pane_action(screen: MainScreen, pane_id: str, pane: Widget, action: str) -> Callable[[], object]:
+    def run() -> object:
+        screen.action_show_pane(pane_id)
+        return pane.run_action(action)  # a coroutine: the palette awaits it
+    return run
+
+
+def _every_pane_action(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
+    out: list[tuple[str, str, Callable[[], object]]] = [
+        (f"Show the {spec.title} pane", f"F{n}", partial(screen.action_show_pane, spec.pane_id))
+        for n, spec in enumerate(PANES, start=1)
+    ]
+    out += [
+        ("Hanoi: run", "from the chosen base, or the towers as they stand", _press(screen, "hanoi", "#hanoi-run")),
+        ("Hanoi: pause", "after the current motion", _press(screen, "hanoi", "#hanoi-pause")),
+        ("Hanoi: resume", "", _press(screen, "hanoi", "#hanoi-resume")),
+        ("Hanoi: stop", "halts the motion now", _press(screen, "hanoi", "#hanoi-stop")),
+        ("Hanoi: reset the scene (simulator)", "restack the tower at the chosen base",
+         _press(screen, "hanoi", "#hanoi-reset")),
+        ("Kinematics: FK Move", "send the arm to the typed angles", _press(screen, "kinematics", "#fk-move")),
+        ("Kinematics: IK Move", "send the arm to the chosen solution", _press(screen, "kinematics", "#ik-move")),
+        ("Kinematics: export the lab 3 report (CSV)", "the path in its field",
+         _press(screen, "kinematics", "#fk-export")),
+    ]
+    for spec in PANES:
+        pane = screen.query_one(f"#{spec.pane_id}").children[0] if screen.is_mounted else None
+        if spec.pane_id not in ("vision", "pendant") or pane is None:
+            continue
+        for binding in type(pane).BINDINGS:
+            action = binding.action
+            if action.split("(")[0] in _PENDANT_SKIP or "cursor" in action or not binding.description:
+                continue
+            out.append((f"{spec.title}: {binding.description}", binding.key.split(",")[0],
+                        _pane_action(screen, spec.pane_id, pane, action)))
+    return out
 
 
 class RhinoCommands(Provider):

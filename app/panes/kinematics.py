@@ -19,6 +19,7 @@ from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
 
 from app.panes.base import Pane
+from app.widgets.field import Field
 from rhino.errors import RhinoError
 from rhino.files import write_text_atomically
 from rhino.model.arm import Arm
@@ -67,7 +68,7 @@ def split_pasted(text: str) -> list[str]:
     return [part for part in re.split(r"[\s,;]+", text) if part]
 
 
-class AngleInput(Input):
+class AngleInput(Field):
     """One number of a row of fields. A paste of several numbers (as copied from a
     spreadsheet, the lab sheet or the command line) fills this field and the next ones
     of its row, instead of landing in this one as one bad number."""
@@ -124,7 +125,7 @@ class FKPanel(Vertical):
             for axis in "xyz":
                 yield AngleInput(placeholder=f"r_{axis}", id=f"fk-r{axis}", classes="angle")
             yield Button("Add", id="fk-add")
-            yield Input("lab3-report.csv", id="fk-csv-path", classes="path")
+            yield Field("lab3-report.csv", id="fk-csv-path", classes="path")
             yield Button("Export CSV", id="fk-export")
         yield Static("", id="fk-report-error", classes="error")
         yield DataTable(id="fk-report", cursor_type="row")

@@ -29,11 +29,11 @@ from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.camera import CameraWorker
 from app.panes.base import LogPane, Pane, PaneLog
-from app.panes.hanoi import RUN_IS_ON, HanoiPane
+from app.panes.hanoi import RUN_IS_ON, HanoiPane, describe_towers
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.program_session import ProgramSession
+from app.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
 from app.replay_feeds import (
     ReplayFeeds,
     ReplayState,
@@ -53,6 +53,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.prompt import PromptScreen
 from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
@@ -113,6 +114,7 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         self._replay_program: Program = Program("untitled")
         self._replay_player: RunProgress | None = None
         self._replay_hanoi: RunListing | None = None
+        self._last_jog_note = ""
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -394,13 +396,13 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         self.session.pendant(action, request.describe())
         if action == "jog":
             self.programs.note_action(None)
-            service.jog(request.motor, request.counts)
+            self.show_jog_note(self.robot.jog(request.motor, request.counts))
         elif action in ("grip", "ungrip", "soft_home"):
             # As on the pendant: the action, then ENTER stores it as a step of its own.
             self.programs.note_action(action)
             getattr(service, action)()
         elif action == "hard_home":
-            self.programs.note_action(None)
+            self.programs.note_hard_home()
             service.hard_home()
             if self.query_one(PendantPane).learning:
                 self.notify("hard home is not a program step (as on the pendant); soft home is")
@@ -413,6 +415,14 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
 
+    def show_jog_note(self, note: str) -> None:
+        """A jog stopped at a limit: said once (a held key repeats it many times a second)."""
+        if note and note != self._last_jog_note:
+            self.log_line(f"[yellow]{note}[/]")
+        if note:
+            self.notify_once(note.split(": ", 1)[1], title="Joint limit", severity="warning")
+        self._last_jog_note = note
+
     def store_step(self) -> None:
         """Enter in learn mode: store what was done last (a gripper action or soft home),
         or else the current counts, once the arm is still."""
@@ -423,9 +433,22 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
             self.notify("the arm is still moving: wait for it to stop, then press enter (nothing stored)",
                         severity="warning")
             return
-        step = self.programs.store(self.robot.current_counts())
+        counts = self.robot.current_counts()
+        same = self.programs.same_as_last(counts)
+        if same is not None:
+            n = len(self.programs.program.steps) + 1
+            text = (f"step {n} would be the same pose as step {same}: not stored "
+                    "(jog the arm elsewhere first, or edit the program list)")
+            self.log_line(f"[yellow]{text}[/]")
+            self.notify(text, severity="warning")
+            return
+        homed = self.programs.homed
+        step = self.programs.store(counts)
+        self.programs.homed = False
         if step is not None:
-            self.log_line(f"stored step {len(self.programs.program.steps)}: {step.describe()}")
+            note = self.programs.store_note(step, homed)
+            self.log_line(note)
+            self.notify(note, severity="warning" if homed else "information")
             self.show_program()
 
     @on(ProgramList.Edit)
@@ -446,10 +469,29 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         if not self.programs.unsaved:
             then()
             return
-        n = len(self.programs.program.steps)
-        question = (f"The program has {n} unsaved step{'s' if n != 1 else ''}. {what} anyway? "
-                    "(Save it first with the command palette, ctrl+p.)")
-        self.app.push_screen(ConfirmScreen(question, yes=what), lambda yes: yes and then())
+        question = f"The program has {self.programs.unsaved_text()}. {what} anyway?"
+        save_label = f"Save and {what[0].lower()}{what[1:]}"
+
+        def answered(answer: bool | str | None) -> None:
+            if answer == "save":
+                self.save_then(then)
+            elif answer is True:
+                then()
+
+        self.app.push_screen(ConfirmScreen(question, yes=f"{what} without saving", save=save_label), answered)
+
+    def save_then(self, then: Callable[[], object]) -> None:
+        """Save the program (to its file, or one the user names), then `then()` if it saved."""
+        if self.programs.path is not None:
+            if self.save_program_file(str(self.programs.path)):
+                then()
+            return
+        folder = Path.cwd()
+        self.app.push_screen(
+            PromptScreen(f"Save the program (TOML); relative paths are in {folder}",
+                         [("file", "program.toml")], "Save", files_in=folder),
+            lambda v: v and self.save_program_file(v[0]) and then(),
+        )
 
     def run_on_arm(self, asking: str) -> str | None:
         """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
@@ -491,7 +533,7 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
                 self.notify(state.message, severity="error", timeout=8)
 
     def load_program_file(self, path_text: str) -> None:
-        path = Path(path_text).expanduser()
+        path = program_file(path_text, Path.cwd())
         try:
             program = self.programs.load(path)
         except RhinoError as exc:
@@ -501,16 +543,21 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         self.log_line(f"loaded {path} ({len(program.steps)} steps)")
         self.show_program()
 
-    def save_program_file(self, path_text: str) -> None:
+    def save_program_file(self, path_text: str) -> bool:
+        """Save; False (and said) when it failed."""
         path = Path(path_text).expanduser()
+        if path.suffix == "" and path.name:
+            path = path.with_name(path.name + PROGRAM_SUFFIX)  # `lab1` saves lab1.toml, as load finds it
         try:
             program = self.programs.save(path)
         except RhinoError as exc:
             self.notify(str(exc), severity="error", timeout=10)
-            return
+            self.log_line(f"[red]save failed: {exc}[/]")
+            return False
         self.show_program()
         self.log_line(f"saved {path} ({len(program.steps)} steps)")
         self.notify(f"saved {path}")
+        return True
 
     def new_program(self) -> None:
         def forget() -> None:
@@ -531,19 +578,32 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
     def _hanoi_run(self, message: HanoiPane.Run) -> None:
         pane = self.query_one(HanoiPane)
         if self.robot.hanoi_running:
-            pane.show_message(RUN_IS_ON)
+            pane.refuse(RUN_IS_ON)
             return
         busy = self.arm_busy("the Tower of Hanoi")
         if busy:
-            pane.show_message(busy)
+            pane.refuse(busy)
             return
         runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
-                                        self._hanoi_state_from_thread)
+                                        self._hanoi_state_from_thread, towers=message.towers)
         self.session.run_listing(RunListing("hanoi", HANOI_NAME, (), message.blocks, message.start, message.dest))
         pane.show_run(runner.plan, runner.state)
+        origin = (f"from the towers as they stand ({describe_towers(message.towers)})"
+                  if message.towers is not None else f"from base {message.start}")
         self.log_line(f"hanoi: {len(runner.plan)} moves, {message.blocks} blocks "
-                      f"from base {message.start} to base {message.dest}")
+                      f"{origin} to base {message.dest}")
         runner.start()
+
+    @on(HanoiPane.ResetScene)
+    def _hanoi_reset_scene(self, message: HanoiPane.ResetScene) -> None:
+        pane = self.query_one(HanoiPane)
+        busy = self.arm_busy("the scene reset")
+        problem = f"reset scene: {busy}" if busy else self.robot.reset_scene(message.start, message.blocks)
+        if problem:
+            pane.refuse(problem)
+            return
+        self.log_line(f"hanoi: scene reset: {message.blocks} blocks at base {message.start}")
+        pane.scene_was_reset(message.start, message.blocks)
 
     def _hanoi_state_from_thread(self, state: HanoiRunState) -> None:
         """On the runner's thread: record it, then hand over to the UI thread."""
@@ -562,13 +622,13 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
     def _hanoi_control(self, message: HanoiPane.Control) -> None:
         problem = self.robot.hanoi_control(message.action)
         if problem:
-            self.query_one(HanoiPane).show_message(problem)
+            self.query_one(HanoiPane).refuse(problem)
 
     @on(HanoiPane.Teach)
     def _hanoi_teach(self, message: HanoiPane.Teach) -> None:
         pane = self.query_one(HanoiPane)
         snap = self.robot.latest
         if snap is None:
-            pane.show_message("teach: no counts from the controller yet")
+            pane.refuse("teach: no counts from the controller yet")
             return
         pane.teach_at(message.base, message.level, dict(snap.status.counts))
