@@ -170,6 +170,8 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
     lines = [f"re-enacted {Path(args.FILE).name} ({protocol}) on {where}", *report_lines(report)]
     if robot_port is not None:
         lines.append("a robot has no ground truth: no world was compared (replies differ with timing)")
+    elif not worlds:
+        lines.append("the recording has no /sim/world (a robot's session?): there was no world to compare")
     payload = {
         "file": args.FILE, "protocol": protocol, "target": robot_port or "simulator",
         "matches": report.matches if robot_port is None else not report.stopped,
