@@ -60,7 +60,7 @@ def parse_number(text: str, name: str, bounds: tuple[float, float] | None = None
 
 
 def split_pasted(text: str) -> list[str]:
-    """The numbers of a paste, in order: tab, comma, semicolon, space or newline separated.
+    r"""The numbers of a paste, in order: tab, comma, semicolon, space or newline separated.
 
     >>> split_pasted("10\t20\t30"), split_pasted(" 1.5, -2 ;3\n"), split_pasted("45")
     (['10', '20', '30'], ['1.5', '-2', '3'], ['45'])

@@ -47,7 +47,7 @@ async def test_the_palette_reaches_panes_hanoi_move_and_vision_toggles(make_test
             assert f"Show the {spec.title} pane" in names
         for name in ("Hanoi: run", "Hanoi: stop", "Hanoi: reset the scene (simulator)", "Kinematics: FK Move",
                      "Kinematics: IK Move", "Vision: ROI", "Vision: Colour mode", "Vision: Undistort",
-                     "Export the timeline window (CSV, frames)", "Pendant: Learn"):
+                     "Export the replay window", "Pendant: Learn"):
             assert name in names, name
         names["Show the Hanoi pane"]()
         await pilot.pause(0.05)

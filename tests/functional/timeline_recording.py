@@ -13,6 +13,7 @@ from rhino.topics.bus import (
     PENDANT,
     PICK_PLACE_OUTCOME,
     PROGRAM,
+    RUN_LISTING,
     TOPICS,
 )
 from rhino.topics.messages import (
@@ -23,6 +24,7 @@ from rhino.topics.messages import (
     PendantEvent,
     PickPlaceOutcome,
     ProgramRun,
+    RunListing,
 )
 
 S = 1_000_000_000
@@ -40,12 +42,14 @@ def timeline_messages() -> list[tuple[float, str, object]]:
     out += [(i / 2, JOINT_STATES, JointStates.from_angles_deg([i * 2.5, 90, -90, 0, 0]))
             for i in range(int(LENGTH_S * 2) + 1)]
     out += [
+        (1.0, RUN_LISTING, RunListing("program", "lab1", ("move B=0 C=10 D=0 E=0 F=0", "close gripper"))),
         (2.0, PROGRAM, ProgramRun("lab1", "start", 0, 2, "")),
         (3.0, PROGRAM, ProgramRun("lab1", "step", 1, 2, "step 2 of 2")),
         (4.0, PROGRAM, ProgramRun("lab1", "end", 2, 2, "done: 2 steps")),
         (5.0, PENDANT, PendantEvent("ctrl+e", "press", "e-stop")),
         (5.0, LOG, LogLine("E-STOP: every motor halted")),
         (6.0, LOG, LogLine("jog F +360 failed (JointLimit): beyond theta1", "error")),
+        (7.0, RUN_LISTING, RunListing("hanoi", "hanoi", (), 1, 1, 3)),
         (7.0, PROGRAM, ProgramRun("hanoi", "start", 0, 1, "1 move")),
         (7.5, PROGRAM, ProgramRun("hanoi", "step", 0, 1, "move 1 of 1 (block 1 from base 1 to base 3): lift")),
         (8.0, PROGRAM, ProgramRun("hanoi", "end", 1, 1, "done: 1 units")),
