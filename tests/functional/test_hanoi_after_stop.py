@@ -3,8 +3,8 @@ the simulated scene can be reset, and a run starts from the towers as they stand
 
 from textual.geometry import Region
 
-from app.panes.hanoi import HanoiPane
 from rhino.tasks.hanoi_bases import resolve_positions
+from tests.functional.test_hanoi_pane import open_pane
 
 
 def shown_text(widget) -> str:
@@ -13,12 +13,6 @@ def shown_text(widget) -> str:
     return " ".join(" ".join(strip.text.split()) for strip in strips).strip()
 
 
-async def open_pane(app, pilot, wait_for):
-    await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
-    app.main_screen.action_show_pane("hanoi")
-    pane = app.query_one(HanoiPane)
-    await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
-    return pane
 
 
 def stopped_run(app, pane, when, blocks=3):

@@ -58,17 +58,22 @@ def timeline_messages() -> list[tuple[float, str, object]]:
     return out
 
 
+def write_messages(stream, messages) -> None:
+    """An MCAP of `messages` ((seconds after T0, topic, message)) into a binary stream."""
+    w = Writer(stream)
+    w.start()
+    channels: dict[str, int] = {}
+    for at_s, topic, message in sorted(messages, key=lambda m: m[0]):
+        schema = next(t.schema_name for t in TOPICS if t.name == topic)
+        if topic not in channels:
+            channels[topic] = w.register_channel(
+                topic, "json", w.register_schema(schema, "jsonschema", schema_bytes(schema)))
+        t = T0 + int(at_s * S)
+        w.add_message(channels[topic], t, encode(schema, message, t), t)
+    w.finish()
+
+
 def write_timeline_recording(path: Path) -> Path:
     with open(path, "wb") as f:
-        w = Writer(f)
-        w.start()
-        channels: dict[str, int] = {}
-        for at_s, topic, message in sorted(timeline_messages(), key=lambda m: m[0]):
-            schema = next(t.schema_name for t in TOPICS if t.name == topic)
-            if topic not in channels:
-                channels[topic] = w.register_channel(
-                    topic, "json", w.register_schema(schema, "jsonschema", schema_bytes(schema)))
-            t = T0 + int(at_s * S)
-            w.add_message(channels[topic], t, encode(schema, message, t), t)
-        w.finish()
+        write_messages(f, timeline_messages())
     return path

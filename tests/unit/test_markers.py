@@ -3,12 +3,9 @@
 import io
 
 import numpy as np
-from mcap.writer import Writer
 
-from recordings.codec import encode
 from recordings.markers import STARTUP_NS, Marker, next_marker, recording_markers
 from recordings.reader import Recording
-from recordings.schemas import schema_bytes
 from rhino.topics.bus import (
     CAMERA_IMAGE,
     JOINT_STATES,
@@ -17,7 +14,6 @@ from rhino.topics.bus import (
     PICK_PLACE_OUTCOME,
     PROGRAM,
     TABLE_CALIBRATION,
-    TOPICS,
 )
 from rhino.topics.messages import (
     CameraFrame,
@@ -28,25 +24,13 @@ from rhino.topics.messages import (
     ProgramRun,
     TableCalibration,
 )
-
-S = 1_000_000_000
-T0 = 1_700_000_000 * S
+from tests.functional.timeline_recording import T0, S, write_messages
 
 
 def recording(messages):
     """An MCAP in memory holding `messages`: (seconds after T0, topic, message)."""
     buf = io.BytesIO()
-    w = Writer(buf)
-    w.start()
-    channels = {}
-    for at_s, topic, message in messages:
-        schema = next(t.schema_name for t in TOPICS if t.name == topic)
-        if topic not in channels:
-            channels[topic] = w.register_channel(
-                topic, "json", w.register_schema(schema, "jsonschema", schema_bytes(schema)))
-        t = T0 + int(at_s * S)
-        w.add_message(channels[topic], t, encode(schema, message, t), t)
-    w.finish()
+    write_messages(buf, messages)
     return Recording(io.BytesIO(buf.getvalue()))
 
 
