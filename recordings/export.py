@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import contextlib
 import csv
 import io
 import json
@@ -41,17 +42,31 @@ from typing import Any
 from recordings.errors import RecordingError
 from recordings.summary import RawMessage
 from rhino.files import output_conflict, save_bytes_file
+from rhino.topics.bus import (
+    CAMERA_IMAGE,
+    COMMAND,
+    ENCODERS,
+    JOINT_STATES,
+    LOG,
+    PENDANT,
+    PICK_PLACE_OUTCOME,
+    PROGRAM,
+    SIM_WORLD,
+    TOOL_POSE,
+    TOPICS,
+    VISION_OBJECTS,
+)
 
-CAMERA_TOPIC = "/camera/image/compressed"  # rhino.topics.bus.CAMERA_IMAGE
-IMAGE_SCHEMA = "foxglove.CompressedImage"
-JOINT_STATES_SCHEMA = "foxglove.JointStates"
+CAMERA_TOPIC = CAMERA_IMAGE
+_SCHEMAS = {t.name: t.schema_name for t in TOPICS}
+IMAGE_SCHEMA = _SCHEMAS[CAMERA_IMAGE]
+JOINT_STATES_SCHEMA = _SCHEMAS[JOINT_STATES]
 TIME_COLUMNS = ("time_s", "log_time_ns")
 INDEX_NAME = "index.csv"
 INDEX_COLUMNS = ("index", "file", "time_s", "log_time_ns", "frame_id", "format", "width", "height")
 # The topics the app's window export writes (those the file has), one CSV each.
 MAIN_TOPICS = (
-    "/robot/joint_states", "/rhino/encoders", "/robot/tool_pose", "/rhino/command", "/rhino/pendant",
-    "/rhino/program", "/sim/world", "/vision/objects", "/rhino/pick_place", "/log",
+    JOINT_STATES, ENCODERS, TOOL_POSE, COMMAND, PENDANT, PROGRAM, SIM_WORLD, VISION_OBJECTS, PICK_PLACE_OUTCOME, LOG,
 )
 _JOINT_KEY = re.compile(r"^joints\.(\d+)\.(position|velocity)$")
 
@@ -413,8 +428,7 @@ def export_window(rec: Any, folder: str | Path, start_ns: int, end_ns: int,
     csvs = write_csvs(rec, {t: folder / n for t, n in names.items()}, start_ns=start_ns, end_ns=end_ns,
                       folder=folder)
     frames = None
-    try:
+    # No frames in the file or the window: the CSVs are the export.
+    with contextlib.suppress(NoFrames):
         frames = write_frames(rec, folder / "frames", start_ns=start_ns, end_ns=end_ns)
-    except NoFrames:
-        pass  # none in the file or the window: the CSVs are the export
     return csvs, frames

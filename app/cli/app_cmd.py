@@ -8,6 +8,7 @@ load textual).
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError
@@ -58,8 +59,7 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     exit_app_on_signals(app)  # SIGTERM/SIGHUP quit as q does: the arm stopped, the recording finished
     app.run()
     if app.exit_message:
-        try:
+        # The terminal may be gone (a dropped SSH session): the recording is finished all the same.
+        with contextlib.suppress(OSError, ValueError):
             print(app.exit_message)
-        except (OSError, ValueError):
-            pass  # the terminal is gone (a dropped SSH session): the recording is finished all the same
     return app.return_code or 0

@@ -29,23 +29,18 @@ from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.camera import CameraWorker
 from app.panes.base import LogPane, Pane, PaneLog
-from app.panes.hanoi import RUN_IS_ON, HanoiPane, describe_towers
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
 from app.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
 from app.replay_feeds import (
     ReplayFeeds,
-    ReplayState,
-    hanoi_state,
-    program_from_listing,
     program_listing,
-    progress_from_run,
 )
 from app.robot_link import RobotLink, failure_notice
 from app.screens.confirm import ConfirmScreen
+from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
-    HanoiStateChanged,
     PlayerUpdate,
     RecordingFinished,
     ReplayFeed,
@@ -54,25 +49,23 @@ from app.screens.messages import (
     RobotUpdate,
 )
 from app.screens.prompt import PromptScreen
+from app.screens.replay_routes import ReplayRoutes
 from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from recordings.markers import ESTOP_COMMAND
 from rhino.errors import RhinoError
-from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
-from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
-from rhino.topics.bus import LOG, PROGRAM, RUN_LISTING, Envelope
 from rhino.topics.messages import RunListing
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
+class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -265,82 +258,6 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
             self.robot.service.clear_estop()
             self.log_line("e-stop cleared")
             self.notify("e-stop cleared")
-
-    # ------------------------------------------------------------ replay
-    def action_replay(self, what: str) -> None:
-        """Replay controls; in a live session they say how to replay."""
-        replay = self.robot.replay
-        if replay is None:
-            self.notify("replay controls work when replaying: rhino-lab replay FILE")
-            return
-        if what == "toggle":
-            replay.toggle_play()
-        elif what == "slower":
-            replay.change_rate(-1)
-        elif what == "faster":
-            replay.change_rate(+1)
-        elif what == "back":
-            replay.seek_by(-5.0)
-        elif what == "forward":
-            replay.seek_by(+5.0)
-        elif what == "step":
-            replay.step()
-        self._show_robot_label()
-
-    def on_replay_feed(self, message: ReplayFeed) -> None:
-        """A replayed message the panes follow (the replay's thread posted it)."""
-        if self.is_running:
-            self._apply_replayed(message.envelope)
-
-    def _apply_replayed(self, env: Envelope) -> None:
-        replay = self.robot.replay
-        if env.topic == LOG:
-            if replay is not None and replay.index.shows_log_line(env):
-                self.query_one(LogPane).write_recorded(env.message.text, env.log_time_ns)
-        elif env.topic == RUN_LISTING:
-            listing: RunListing = env.message
-            if listing.kind == "program":
-                if listing.name != self._replay_program.name:
-                    self._replay_player = None  # another program (loaded, or new): not played yet
-                self._replay_program = program_from_listing(listing)
-                self.show_program()
-            elif listing.kind == "hanoi":
-                self._replay_hanoi = listing
-                self.query_one(HanoiPane).show_recorded_run(listing, hanoi_state(listing, None))
-        elif env.topic == PROGRAM:
-            run = env.message
-            if run.program == self._replay_program.name:
-                self._replay_player = progress_from_run(run)
-                self.show_program()
-            elif self._replay_hanoi is not None and run.program == HANOI_NAME:
-                self.query_one(HanoiPane).show_state(hanoi_state(self._replay_hanoi, run))
-
-    def on_replay_rebuild(self, message: ReplayRebuild) -> None:
-        """After a seek: every pane from the state at the new playhead, not accumulated."""
-        if not self.is_running:
-            return
-        state: ReplayState = message.state  # type: ignore[assignment]
-        log = self.query_one(LogPane)
-        log.clear()
-        for env in state.log:
-            log.write_recorded(env.message.text, env.log_time_ns)
-        self._replay_program = program_from_listing(state.program) if state.program else Program("untitled")
-        self._replay_player = progress_from_run(state.program_run) if state.program_run else None
-        self.show_program()
-        pane = self.query_one(HanoiPane)
-        self._replay_hanoi = state.hanoi
-        if state.hanoi is None:
-            pane.reset_recorded_run()
-        else:
-            pane.show_recorded_run(state.hanoi, hanoi_state(state.hanoi, None))
-            if state.hanoi_run is not None:
-                pane.show_state(hanoi_state(state.hanoi, state.hanoi_run))
-        self._show_robot_label()
-    def action_export_window(self) -> None:
-        """Export the timeline's window (app/replay_export.py); in a live session, say it works in replay."""
-        from app.replay_export import ask_export_window
-
-        ask_export_window(self)
 
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
@@ -574,61 +491,3 @@ class MainScreen(TimelineRoutes, VisionRoutes, Screen[None]):
         self.robot.move_to_angles(message.angles_deg)
 
     # ------------------------------------------------------------ Hanoi (lab 2)
-    @on(HanoiPane.Run)
-    def _hanoi_run(self, message: HanoiPane.Run) -> None:
-        pane = self.query_one(HanoiPane)
-        if self.robot.hanoi_running:
-            pane.refuse(RUN_IS_ON)
-            return
-        busy = self.arm_busy("the Tower of Hanoi")
-        if busy:
-            pane.refuse(busy)
-            return
-        runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
-                                        self._hanoi_state_from_thread, towers=message.towers)
-        self.session.run_listing(RunListing("hanoi", HANOI_NAME, (), message.blocks, message.start, message.dest))
-        pane.show_run(runner.plan, runner.state)
-        origin = (f"from the towers as they stand ({describe_towers(message.towers)})"
-                  if message.towers is not None else f"from base {message.start}")
-        self.log_line(f"hanoi: {len(runner.plan)} moves, {message.blocks} blocks "
-                      f"{origin} to base {message.dest}")
-        runner.start()
-
-    @on(HanoiPane.ResetScene)
-    def _hanoi_reset_scene(self, message: HanoiPane.ResetScene) -> None:
-        pane = self.query_one(HanoiPane)
-        busy = self.arm_busy("the scene reset")
-        problem = f"reset scene: {busy}" if busy else self.robot.reset_scene(message.start, message.blocks)
-        if problem:
-            pane.refuse(problem)
-            return
-        self.log_line(f"hanoi: scene reset: {message.blocks} blocks at base {message.start}")
-        pane.scene_was_reset(message.start, message.blocks)
-
-    def _hanoi_state_from_thread(self, state: HanoiRunState) -> None:
-        """On the runner's thread: record it, then hand over to the UI thread."""
-        self.session.program(state)
-        # A message, not call_from_thread: pause() calls back on the UI thread itself.
-        # (After the screen closed it is dropped: nothing left to show it on.)
-        self.post_message(HanoiStateChanged(state))
-
-    def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
-        state = message.state
-        self.query_one(HanoiPane).show_state(state)
-        if state.finished:
-            self.log_line(f"hanoi: {state.message}")
-
-    @on(HanoiPane.Control)
-    def _hanoi_control(self, message: HanoiPane.Control) -> None:
-        problem = self.robot.hanoi_control(message.action)
-        if problem:
-            self.query_one(HanoiPane).refuse(problem)
-
-    @on(HanoiPane.Teach)
-    def _hanoi_teach(self, message: HanoiPane.Teach) -> None:
-        pane = self.query_one(HanoiPane)
-        snap = self.robot.latest
-        if snap is None:
-            pane.refuse("teach: no counts from the controller yet")
-            return
-        pane.teach_at(message.base, message.level, dict(snap.status.counts))
