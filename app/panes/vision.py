@@ -47,11 +47,11 @@ from app.panes.vision_pick import (
     wizard_hint,
     world_text,
 )
-from app.panes.vision_walk import best_crop, crop_size, moved_crop
+from app.panes.vision_walk import moved_crop
+from app.panes.vision_walkthrough import VisionWalkthrough
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
-from app.widgets.vision_text import crop_around, histogram_text, walkthrough_text
-from rhino.errors import RhinoError
+from app.widgets.vision_text import histogram_text
 from vision.pipeline import RoiRC, VisionResult
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
@@ -66,7 +66,7 @@ def _swatch(bgr: tuple[int, int, int]) -> str:
     return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
 
 
-class VisionPane(Horizontal, Pane, VisionFilters):
+class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
     BINDINGS = [
@@ -284,45 +284,6 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         x_cm, y_cm = self.calibration.image_to_world(row, col)
         return float(x_cm), float(y_cm)
 
-    def _walk_crop(self, r: VisionResult) -> tuple[int, int, int, int]:
-        """The crop shown: chosen (a click, the arrows), else the one with the most to show."""
-        width = self.query_one("#vision-left").size.width or 78
-        rows, cols = crop_size(width)
-        crop = self.walk_crop
-        if crop is not None and (crop[2] - crop[0] + 1, crop[3] - crop[1] + 1) != (rows, cols):
-            crop = crop_around(((crop[0] + crop[2]) / 2, (crop[1] + crop[3]) / 2), r.gray.shape, rows, cols)
-        if crop is None and self.crop_center_rc is not None:
-            crop = crop_around(self.crop_center_rc, r.gray.shape, rows, cols)
-        if crop is None:
-            crop = best_crop(r, rows, cols)
-        self.walk_crop = crop
-        return crop
-
-    def _update_walkthrough(self) -> None:
-        out = self.query_one("#vision-walk-text", Static)
-        r = self.result
-        if r is None:
-            out.update("no frame yet")
-            return
-        try:
-            text = walkthrough_text(r.walkthrough(self._walk_crop(r)))
-        except RhinoError as exc:
-            out.update(str(exc))
-            return
-        text.append("\narrows move the crop (shift: a crop's width), a click on a scan centres it there, "
-                    f"a click on a view chooses it; {keymap.VISION_WALK_KEY} returns to the views", "dim")
-        out.update(text)
-
-    def _walking(self) -> bool:
-        return self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk"
-
-    def move_walk_crop(self, d_rows: int, d_cols: int) -> None:
-        """The arrows in the walk-through: the crop moves by (d_rows, d_cols) pixels."""
-        if self.result is None or self.walk_crop is None:
-            return
-        self.walk_crop = moved_crop(self.walk_crop, d_rows, d_cols, self.result.gray.shape)
-        self._update_walkthrough()
-
     @on(events.Click, "#vision-walk-text")
     def _walk_clicked(self, event: events.Click) -> None:
         """A click on a scan grid centres the crop on that pixel (line 2 on are the grid rows)."""
@@ -528,13 +489,3 @@ class VisionPane(Horizontal, Pane, VisionFilters):
         fine = not views[0].fine if views else False
         for view in views:
             view.set_fine(fine)
-
-    def action_toggle_walkthrough(self) -> None:
-        switcher = self.query_one("#vision-switcher", ContentSwitcher)
-        if switcher.current == "vision-walk":
-            switcher.current = "vision-views"
-            if self.result is not None:
-                self._show_views(self.result)
-        else:
-            switcher.current = "vision-walk"
-            self._update_walkthrough()
