@@ -147,36 +147,37 @@ class ReplayService:
         """A replay has no e-stop of its own: its e-stop key pauses the replay."""
         return False
 
-    def _refuse(self, what: str) -> Future:
+    def refuse(self, what: str) -> Future:
+        """A robot action refused: the notice says a replay sends nothing (the future holds the error)."""
         future: Future = Future()
-        error = ReplayOnly(f"{what}: replaying {self.path.name}; nothing is sent to a robot")
+        error = ReplayOnly(f"replaying {self.path.name}; nothing is sent to a robot")
         self.publisher.emit(ActionEvent(what, "failed", str(error), "ReplayOnly"))
         future.set_exception(error)
         return future
 
     def jog(self, motor: str, counts: int) -> Future:
-        return self._refuse(f"jog {motor} {counts:+d}")
+        return self.refuse(f"jog {motor} {counts:+d}")
 
     def move_to(self, targets: Mapping[str, int]) -> Future:
-        return self._refuse("move")
+        return self.refuse("move")
 
     def move_to_angles(self, angles_deg: Sequence[float]) -> Future:
-        return self._refuse("move")
+        return self.refuse("move")
 
     def grip(self) -> Future:
-        return self._refuse("close gripper")
+        return self.refuse("close gripper")
 
     def ungrip(self) -> Future:
-        return self._refuse("open gripper")
+        return self.refuse("open gripper")
 
     def hard_home(self) -> Future:
-        return self._refuse("hard home")
+        return self.refuse("hard home")
 
     def soft_home(self) -> Future:
-        return self._refuse("soft home")
+        return self.refuse("soft home")
 
     def reconnect(self) -> Future:
-        return self._refuse("reconnect")
+        return self.refuse("reconnect")
 
     def estop(self) -> None:
         """In replay the e-stop pauses the replay: nothing moves anyway."""

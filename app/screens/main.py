@@ -425,6 +425,9 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
         return None if other is None else f"{other} is running on the arm: stop it (or let it finish) first; nothing moved"
 
     def player_control(self, action: str) -> None:
+        if self.robot.replay is not None and action in ("play", "step"):
+            self.robot.replay.refuse(f"program {action}")  # the recorded program is shown, not played
+            return
         busy = self.arm_busy("a program") if action in ("play", "step") else None
         if busy:
             self.notify(busy, severity="warning")

@@ -26,6 +26,12 @@ async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path,
         # Robot actions are refused: nothing is sent.
         await pilot.press("a")
         await wait_for(pilot, lambda: any(n.title == "Replay: no robot" for n in app._notifications))
+        assert [n.message for n in app._notifications][-1] == (
+            f"jog F +10: replaying {path.name}; nothing is sent to a robot")
+        # The replayed program is shown, not played: p says so (not "the program is empty").
+        await pilot.press("p")
+        await wait_for(pilot, lambda: app._notifications and list(app._notifications)[-1].message.startswith(
+            "program play: replaying"), what="the play refused")
         await pilot.press("ctrl+t")  # pause
         assert not app.robot.replay.clock.playing
         await pilot.press("greater_than_sign")
