@@ -98,6 +98,8 @@ class ReplayService:
         self.clock = ReplayClock(self.recording, bus)
         self._status: ControllerStatus | None = None
         self._targets: dict[str, int] | None = None
+        self._estopped = False
+        self._busy: str | None = None
         self._truth: ReplayTruth | None = None
         self._subscriptions = [bus.subscribe(ENCODERS, self._on_encoders), bus.subscribe(SIM_WORLD, self._on_world)]
         self._window_ns: tuple[int, int] | None = None
@@ -108,9 +110,15 @@ class ReplayService:
 
     # ------------------------------------------------------------ bus -> snapshots
     def _on_encoders(self, envelope: Envelope) -> None:
-        self._status = status_from_message(envelope.message)
-        self._targets = targets_from_message(envelope.message)
+        self._take_encoders(envelope.message)
         self._emit_snapshot(envelope.log_time_ns)
+
+    def _take_encoders(self, state: EncoderState | None) -> None:
+        self._status = status_from_message(state) if state else None
+        self._targets = targets_from_message(state) if state else None
+        # The host's e-stop and busy text as recorded (older recordings: off, idle).
+        self._estopped = bool(state and state.estopped)
+        self._busy = (state.busy or None) if state else None
 
     def _on_world(self, envelope: Envelope) -> None:
         self._truth = ReplayTruth.from_message(envelope.message)
@@ -118,7 +126,8 @@ class ReplayService:
 
     def _emit_snapshot(self, log_time_ns: int) -> None:
         status = self._status or ControllerStatus(counts={m: 0 for m in MOTOR_LETTERS}, error="no encoder state yet")
-        self.publisher.publish(log_time_ns, status, estopped=False, targets=self._targets, truth=self._truth)
+        self.publisher.publish(log_time_ns, status, estopped=self._estopped, targets=self._targets,
+                               truth=self._truth, busy=self._busy)
 
     # ------------------------------------------------------------ the service surface
     def add_listener(self, callback: Listener) -> None:
@@ -144,7 +153,8 @@ class ReplayService:
 
     @property
     def estopped(self) -> bool:
-        """A replay has no e-stop of its own: its e-stop key pauses the replay."""
+        """A replay has no e-stop of its own: its e-stop key pauses the replay (the
+        recorded e-stop shows in the snapshots, as it did live)."""
         return False
 
     def _refuse(self, what: str) -> Future:
@@ -211,8 +221,7 @@ class ReplayService:
         with self.clock.quiet():
             self.clock.seek(log_time_ns)
             state = self.index.state_at(self.clock.position_ns)
-            self._status = status_from_message(state.encoders) if state.encoders else None
-            self._targets = targets_from_message(state.encoders) if state.encoders else None
+            self._take_encoders(state.encoders)
             self._truth = ReplayTruth.from_message(state.world) if state.world else None
             self._emit_snapshot(self.clock.position_ns)
             for callback in self._rebuild_listeners:

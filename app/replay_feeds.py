@@ -5,15 +5,17 @@ replayed bus message by message (`ReplayFeeds` hands each to the screen);
 after a seek they are rebuilt, not accumulated, from `ReplayIndex.state_at(t)`:
 the Log pane's lines before `t`, the program and its progress, the Hanoi run
 and its progress, the camera frame, the robot's encoders and the simulator's
-world, each the newest before `t`.
+world, and each pane's own state (`/app/pane_state`: fields typed, modes,
+refusals), each the newest before `t`.
 
 The index is one pass over the recording at open (its own reader: the
 replay clock's thread reads the other): the small topics decoded, the large
 ones (encoders, world, camera) only their times, decoded on demand.
 
 Recordings made before `/rhino/run_listing` was recorded have no program
-steps nor Hanoi bases: `ReplayIndex.missing` says so (the app notifies it at open);
-the other panes replay as before.
+steps nor Hanoi bases, and those made before `/app/pane_state` was recorded have
+no pane states: `ReplayIndex.missing` says so (the app notifies it at open); the
+other panes replay as before.
 
 >>> step_from_text("move B=10 C=-5"), step_from_text("close gripper").kind
 (Step(kind='move', counts=(('B', 10), ('C', -5))), 'grip')
@@ -41,22 +43,23 @@ from rhino.topics.bus import (
     CAMERA_IMAGE,
     ENCODERS,
     LOG,
+    PANE_STATE,
     PROGRAM,
     RUN_LISTING,
     SIM_WORLD,
     Bus,
     Envelope,
 )
-from rhino.topics.messages import EncoderState, ProgramRun, RunListing, SimWorld
+from rhino.topics.messages import EncoderState, PaneState, ProgramRun, RunListing, SimWorld
 
 # /rhino/program's events back to the run engine's states (RunProgress.program_run's inverse).
 _STATES = {"start": RunState.RUNNING, "step": RunState.RUNNING, "pause": RunState.PAUSED,
            "end": RunState.DONE, "abort": RunState.STOPPED, "error": RunState.FAILED, "idle": RunState.IDLE}
 _STEP_WORDS = {"close gripper": "grip", "open gripper": "ungrip", "soft home": "soft_home"}
-SMALL_TOPICS = (LOG, RUN_LISTING, PROGRAM)
+SMALL_TOPICS = (LOG, RUN_LISTING, PROGRAM, PANE_STATE)
 LARGE_TOPICS = (ENCODERS, SIM_WORLD, CAMERA_IMAGE)
 # What the panes follow while the replay plays (the encoders and the world go to the snapshots).
-FEED_TOPICS = (LOG, RUN_LISTING, PROGRAM, CAMERA_IMAGE)
+FEED_TOPICS = (LOG, RUN_LISTING, PROGRAM, CAMERA_IMAGE, PANE_STATE)
 
 
 def step_from_text(text: str) -> Step:
@@ -108,6 +111,9 @@ class ReplayState:
     encoders: EncoderState | None
     world: SimWorld | None
     frame: Envelope | None  # the camera frame (CameraFrame)
+    # Each pane's own state (newest before the time); a pane recorded later in the
+    # recording but not yet: an empty PaneState (the pane as it opened).
+    panes: tuple[PaneState, ...] = ()
 
 
 class ReplayIndex:
@@ -129,12 +135,21 @@ class ReplayIndex:
         self.pane_log = pane if pane else logs
         self._pane_log_times = [e.log_time_ns for e in self.pane_log]
         self.simulated = bool(self._large[SIM_WORLD])  # a simulator session (its world recorded)
-        self.missing = "" if self._small[RUN_LISTING] or not self._small[PROGRAM] else (
+        self.pane_keys = tuple(dict.fromkeys(e.message.pane for e in self._small[PANE_STATE]))
+        missing = [] if self._small[RUN_LISTING] or not self._small[PROGRAM] else [
             f"this recording has no {RUN_LISTING} (made before it was recorded): "
-            "the program list and the Hanoi pane do not show its runs")
+            "the program list and the Hanoi pane do not show its runs"]
+        if not self.pane_keys and self._app_session():
+            missing.append(f"this recording has no {PANE_STATE} (made before it was recorded): the pendant's "
+                           "modes, the e-stop banner, the Kinematics fields and the panes' refusals show as they start")
+        self.missing = "; ".join(missing)
 
     def close(self) -> None:
         self.recording.close()
+
+    def _app_session(self) -> bool:
+        """Recorded by the app (a command line's recording has no panes to miss)."""
+        return any(meta.get("command") == "app" for _, meta in self.recording.metadata())
 
     def shows_log_line(self, envelope: Envelope) -> bool:
         """Whether a replayed `/log` line is one the Log pane showed."""
@@ -175,7 +190,13 @@ class ReplayIndex:
             hanoi.message if hanoi else None, hanoi_run.message if hanoi_run else None,
             encoders.message if encoders else None, world.message if world else None,
             self._large_before(CAMERA_IMAGE, t),
+            tuple(self.pane_state_at(key, t) for key in self.pane_keys),
         )
+
+    def pane_state_at(self, pane: str, t: int) -> PaneState:
+        """The newest state of `pane` before `t`; before its first, an empty one (as it opened)."""
+        env = self._before(PANE_STATE, t, lambda e: e.message.pane == pane)
+        return env.message if env is not None else PaneState(pane)
 
 
 def _decoded(raw: RawMessage) -> Envelope | None:

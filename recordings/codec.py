@@ -37,6 +37,7 @@ from rhino.topics.messages import (
     JointStates,
     LogLine,
     MotorStatus,
+    PaneState,
     PendantEvent,
     PickPlaceOutcome,
     PickPlaceRequest,
@@ -209,11 +210,20 @@ def _homography_back(d: dict) -> TableHomography:
 
 
 def _encoders(m: EncoderState, t: dict) -> dict:
-    return {"timestamp": t, "error": m.error, "motors": [vars(mm).copy() for mm in m.motors]}
+    return {"timestamp": t, "error": m.error, "estopped": m.estopped, "busy": m.busy,
+            "motors": [vars(mm).copy() for mm in m.motors]}
 
 
 def _encoders_back(d: dict) -> EncoderState:
-    return EncoderState(tuple(MotorStatus(**mm) for mm in d["motors"]), str(d.get("error", "")))
+    return EncoderState(tuple(MotorStatus(**mm) for mm in d["motors"]), str(d.get("error", "")),
+                        bool(d.get("estopped", False)), str(d.get("busy", "")))
+
+
+def _pane_state_back(d: dict) -> PaneState:
+    fields = d.get("fields", {})
+    if not isinstance(fields, dict):
+        raise TypeError(f"fields is a {type(fields).__name__}, not an object")
+    return PaneState(str(d["pane"]), tuple((str(k), str(v)) for k, v in fields.items()))
 
 
 def _sim(m: SimWorld, t: dict) -> dict:
@@ -335,6 +345,7 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "rhino.TableHomography": (_homography, _homography_back),
     "rhino.PickPlaceRequest": (_pick_place, _pick_place_back),
     "rhino.PickPlaceOutcome": (_outcome, _outcome_back),
+    "rhino.PaneState": (lambda m, t: {"timestamp": t, "pane": m.pane, "fields": dict(m.fields)}, _pane_state_back),
 }
 
 IMAGE_SCHEMA = "foxglove.CompressedImage"

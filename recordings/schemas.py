@@ -161,6 +161,8 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         {
             "timestamp": _TIME,
             "error": _STRING,
+            "estopped": _BOOL,
+            "busy": _STRING,
             "motors": {
                 "type": "array",
                 "items": _obj(
@@ -179,6 +181,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                 ),
             },
         },
+        optional=("estopped", "busy"),  # recordings made before they were recorded
     ),
     "rhino.ControllerCommand": _obj(
         "rhino.ControllerCommand",
@@ -315,6 +318,15 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "message": _STRING,
             "final_world_cm": {"oneOf": [_numbers(3), {"type": "null"}]},
             "state": {"type": "string", "enum": ["refused", "started", "done", "failed", "stopped"]},
+        },
+    ),
+    "rhino.PaneState": _obj(
+        "rhino.PaneState",
+        "What a pane shows that no other topic carries, as name -> text (replay restores it)",
+        {
+            "timestamp": _TIME,
+            "pane": _STRING,
+            "fields": {"type": "object", "additionalProperties": _STRING},
         },
     ),
 }

@@ -15,6 +15,7 @@ from rhino.topics.bus import (
     ENCODERS,
     JOINT_STATES,
     LOG,
+    PANE_STATE,
     PENDANT,
     PICK_PLACE_OUTCOME,
     PICK_PLACE_REQUEST,
@@ -37,6 +38,7 @@ from rhino.topics.messages import (
     JointStates,
     LogLine,
     MotorStatus,
+    PaneState,
     PendantEvent,
     PickPlaceOutcome,
     PickPlaceRequest,
@@ -76,6 +78,8 @@ def sample_messages() -> dict[str, object]:
                 for letter, counts in zip("ABCDEF", (0, -12, 340, -870, 1200, 44), strict=True)
             ),
             error="motor D stalled",
+            estopped=True,
+            busy="move",
         ),
         JOINT_STATES: JointStates(
             tuple(JointState(f"joint{i}", a, velocity_deg_s=(5.0 if i == 2 else None))
@@ -107,6 +111,7 @@ def sample_messages() -> dict[str, object]:
                                              ((30.0, -8.0), (41.0, -4.0)), 1),
         PICK_PLACE_OUTCOME: PickPlaceOutcome("place", True, "placed at (35.5, 12.25) cm", (35.48, 12.3, 0.0),
                                              "done"),
+        PANE_STATE: PaneState("kinematics", (("fk-t1", "45"), ("fk-error", "sent: move to θ = (45, 90)"))),
         LOG: LogLine("soft home reached", "warning", "controller", "rhino/controller/mark3.py", 120),
     }
 

@@ -16,14 +16,38 @@ from textual.widgets import RichLog
 
 from app.activity_log import stamp_text
 from rhino.tasks.service import RobotSnapshot
+from rhino.topics.messages import PaneState
+
+
+@dataclass
+class PaneStateChanged(Message):
+    """What a pane shows of its own changed (live, the main screen records it on `/app/pane_state`)."""
+
+    state: PaneState
 
 
 class Pane(Widget):
     """The panes' base: `class X(Vertical, Pane)`. Pane goes after the layout class,
-    because Textual takes a widget's default CSS along its first base only."""
+    because Textual takes a widget's default CSS along its first base only.
+
+    A pane that shows something no other topic carries (fields typed, a mode, a
+    refusal) says so with `state_changed()` and gives it as `shown_state()`; a
+    replay hands it back to `restore_state` (an empty one: as the pane opened).
+    """
 
     def show_snapshot(self, snapshot: RobotSnapshot) -> None:
         """A new robot snapshot; a pane that shows the robot draws its part of it."""
+
+    def shown_states(self) -> tuple[PaneState, ...]:
+        """What the pane shows of its own now (none: it records nothing of its own)."""
+        return ()
+
+    def restore_state(self, state: PaneState) -> None:
+        """Show a recorded state (one of `shown_states()`'s keys; others are not this pane's)."""
+
+    def state_changed(self) -> None:
+        for state in self.shown_states():
+            self.post_message(PaneStateChanged(state))
 
 
 @dataclass

@@ -48,11 +48,13 @@ from rhino.tasks.hanoi_bases import (
     save_bases,
 )
 from rhino.tasks.hanoi_runner import HanoiRunState
+from rhino.topics.messages import PaneState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
 COLUMN_WIDTH = 24
 PANE_MAX_BLOCKS = 10
 RUN_IS_ON = "a run is on: stop it (or let it finish) first"
+STATE_KEY = "hanoi"  # its `/app/pane_state`: the message under the buttons
 
 
 def describe_towers(towers: Towers) -> str:
@@ -232,6 +234,14 @@ class HanoiPane(Vertical, Pane):
 
     def show_message(self, text: str) -> None:
         self.query_one("#hanoi-message", Static).update(text)
+        self.state_changed()  # recorded (`/app/pane_state`): a refusal is shown only here
+
+    def shown_states(self) -> tuple[PaneState, ...]:
+        return (PaneState(STATE_KEY, (("message", str(self.query_one("#hanoi-message", Static).content)),)),)
+
+    def restore_state(self, state: PaneState) -> None:
+        if state.pane == STATE_KEY:
+            self.query_one("#hanoi-message", Static).update(state.get("message"))
 
     def refuse(self, text: str) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""

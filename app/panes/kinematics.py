@@ -27,10 +27,21 @@ from rhino.model.dh import link_transforms, tool_transform
 from rhino.model.encoders import LAB_RANGES_DEG
 from rhino.model.report import Comparison, compare, comparison_csv
 from rhino.numbers import parse_decimal, short
+from rhino.topics.messages import PaneState
 
 FK_DEFAULTS = ("0", "90", "-90", "0", "0")
 IK_FIELDS = (("x", "x (cm)", "30"), ("y", "y (cm)", "11"), ("z", "z (cm)", "5"),
              ("pitch", "pitch (deg)", "0"), ("roll", "roll (deg)", "0"))
+# What the pane records of its own (`/app/pane_state`), so a replay shows it: every field as
+# typed (with its default), and the texts that the fields alone do not give (what Move,
+# Add and Export said).
+STATE_KEY = "kinematics"
+STATE_INPUTS = (
+    *((f"fk-t{i}", d) for i, d in enumerate(FK_DEFAULTS, start=1)),
+    ("fk-rx", ""), ("fk-ry", ""), ("fk-rz", ""), ("fk-csv-path", "lab3-report.csv"),
+    *((f"ik-{key}", d) for key, _, d in IK_FIELDS),
+)
+STATE_TEXTS = ("fk-error", "fk-report-error", "ik-error")
 
 
 @dataclass
@@ -250,14 +261,22 @@ class FKPanel(Vertical):
             error.update(str(exc))
             return
         error.update("")
-        row = compare(angles, measured, predicted)
-        self.report_rows.append(row)
-        self.query_one("#fk-report", DataTable).add_row(
-            ", ".join(f"{a:g}" for a in row.angles_deg),
-            ", ".join(f"{v:.2f}" for v in row.measured_cm),
-            ", ".join(f"{v:.2f}" for v in row.predicted_cm),
-            f"{row.error_cm:.3f}",
-        )
+        self.show_report([*self.report_rows, compare(angles, measured, predicted)])
+
+    def show_report(self, rows: list[Comparison]) -> None:
+        """The lab 3 report's rows, in the table (only the rows not there yet are added)."""
+        table = self.query_one("#fk-report", DataTable)
+        if rows[: len(self.report_rows)] != self.report_rows:
+            table.clear()
+            self.report_rows = []
+        for row in rows[len(self.report_rows):]:
+            table.add_row(
+                ", ".join(f"{a:g}" for a in row.angles_deg),
+                ", ".join(f"{v:.2f}" for v in row.measured_cm),
+                ", ".join(f"{v:.2f}" for v in row.predicted_cm),
+                f"{row.error_cm:.3f}",
+            )
+        self.report_rows = list(rows)
 
     @on(Button.Pressed, "#fk-export")
     def _export(self) -> None:
@@ -448,3 +467,63 @@ class KinematicsPane(Vertical, Pane):
 
     def on_fkmatrices(self, message: FKMatrices) -> None:
         self.query_one("#fk-matrices", Static).update(message.text)
+
+    # -------------------------------------------------- its state, recorded and restored (issue 15)
+    # After the panels' own handlers (the messages bubble up from them): the state as shown.
+    @on(Input.Changed)
+    @on(Button.Pressed)
+    @on(DataTable.RowHighlighted, "#ik-solutions")
+    def _shown_state_changed(self) -> None:
+        self.state_changed()
+
+    def shown_states(self) -> tuple[PaneState, ...]:
+        fields = [(wid, self.query_one(f"#{wid}", Input).value) for wid, _ in STATE_INPUTS]
+        fields.append(("ik-chosen", self.query_one(IKPanel).chosen_label))
+        fields += [(wid, str(self.query_one(f"#{wid}", Static).content)) for wid in STATE_TEXTS]
+        fields.append(("fk-report", report_text(self.query_one(FKPanel).report_rows)))
+        return (PaneState(STATE_KEY, tuple(fields)),)
+
+    def restore_state(self, state: PaneState) -> None:
+        """The fields as recorded (empty: the defaults), the results from them, then the
+        recorded texts over the computed ones."""
+        if state.pane != STATE_KEY:
+            return
+        fk, ik = self.query_one(FKPanel), self.query_one(IKPanel)
+        with self.prevent(Input.Changed, DataTable.RowHighlighted):
+            for wid, default in STATE_INPUTS:
+                self.query_one(f"#{wid}", Input).value = state.get(wid, default)
+            ik.chosen_label = state.get("ik-chosen", IKPanel.PREFERRED)
+            fk.recompute()
+            ik.recompute()
+            fk.show_report(report_rows(state.get("fk-report"), self.arm))
+        for wid in STATE_TEXTS:
+            if wid in state:
+                self.query_one(f"#{wid}", Static).update(state.get(wid))
+            elif wid == "fk-report-error":
+                self.query_one(f"#{wid}", Static).update("")
+
+
+def report_text(rows: list[Comparison]) -> str:
+    """The lab 3 report's rows for the pane's state: angles and measured r, one row a line
+    (the prediction follows from the angles).
+
+    >>> from rhino.model.report import compare
+    >>> report_text([compare((0, 90, -90, 0, 0), (30.0, 0.5, 12.25), (30.1, 0.0, 12.0))])
+    '0.0 90.0 -90.0 0.0 0.0 30.0 0.5 12.25'
+    """
+    return "\n".join(" ".join(repr(float(v)) for v in (*row.angles_deg, *row.measured_cm)) for row in rows)
+
+
+def report_rows(text: str, arm: Arm) -> list[Comparison]:
+    """`report_text`'s inverse, the predictions computed again with `arm` (a bad line is skipped)."""
+    rows = []
+    for line in text.splitlines():
+        try:
+            values = [float(v) for v in line.split()]
+            angles, measured = tuple(values[:5]), tuple(values[5:8])
+            if len(values) != 8:
+                continue
+            rows.append(compare(angles, measured, arm.fk(angles).position_world_cm))
+        except (ValueError, RhinoError):
+            continue
+    return rows

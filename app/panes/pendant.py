@@ -24,11 +24,13 @@ from rhino.model.arm import Arm, WorldPose
 from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.service import RobotSnapshot
+from rhino.topics.messages import PaneState
 
 NORMAL_JOG_COUNTS = 10
 SLOW_JOG_COUNTS = 1
 CARTESIAN_STEP_CM = (1.0, 0.2)  # normal, slow
 PITCH_STEP_DEG = (5.0, 1.0)
+STATE_KEY = "pendant"  # its `/app/pane_state`: the jog step, learn mode, the Cartesian jog's message
 
 
 @dataclass
@@ -321,12 +323,28 @@ class PendantPane(Horizontal, Pane):
 
     def show_cartesian_error(self, text: str) -> None:
         self.query_one(CartesianMessage).update(text)
+        self.state_changed()
 
     def watch_slow(self, slow: bool) -> None:
         self.query_one(ModeLine).slow = slow
+        self.state_changed()
 
     def watch_learning(self, learning: bool) -> None:
         self.query_one(ModeLine).learning = learning
+        self.state_changed()
+
+    # -------------------------------------------------- its state, recorded and restored (issue 15)
+    def shown_states(self) -> tuple[PaneState, ...]:
+        cartesian = str(self.query_one(CartesianMessage).content)
+        flags = (("slow", "1" if self.slow else ""), ("learning", "1" if self.learning else ""))
+        return (PaneState(STATE_KEY, (*flags, ("cartesian", cartesian))),)
+
+    def restore_state(self, state: PaneState) -> None:
+        """The recorded modes and message (an empty state: as the pane opened). What the
+        robot is doing ("doing: ...") comes with the snapshots."""
+        if state.pane == STATE_KEY:
+            self.slow, self.learning = bool(state.get("slow")), bool(state.get("learning"))
+            self.query_one(CartesianMessage).update(state.get("cartesian"))
 
     # -------------------------------------------------- actions -> messages up
     def action_jog(self, motor: str, sign: int) -> None:

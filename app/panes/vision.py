@@ -52,7 +52,10 @@ from app.panes.vision_walkthrough import VisionWalkthrough
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import histogram_text
+from rhino.topics.messages import PaneState
 from vision.pipeline import RoiRC, VisionResult
+
+PICK_STATE_KEY = "vision-pick"
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
          ("objects", "associated objects"))
@@ -354,6 +357,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         """A refusal or a note about pick and place (nothing moved)."""
         self.pick_line = text
         self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
+        self.state_changed()
 
     def show_pick_place(self, progress, holding: bool) -> None:
         """The pick-and-place run's progress (a RunProgress), on the UI thread."""
@@ -364,6 +368,15 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         if progress.finished and holding:
             self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"
         self.query_one("#vision-pick", Static).update(self.pick_line)
+        self.state_changed()
+
+    # The pick-and-place line, recorded (`/app/pane_state`, issue 15): its refusals are shown only here.
+    def shown_states(self) -> tuple[PaneState, ...]:
+        return (PaneState(PICK_STATE_KEY, (("line", str(self.query_one("#vision-pick", Static).content)),)),)
+
+    def restore_state(self, state: PaneState) -> None:
+        if state.pane == PICK_STATE_KEY:
+            self.query_one("#vision-pick", Static).update(state.get("line"))
 
     @on(DataTable.RowSelected, "#vision-objects")
     def _row_selected(self, event: DataTable.RowSelected) -> None:

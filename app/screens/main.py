@@ -28,7 +28,7 @@ from app import keymap
 from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.camera import CameraWorker
-from app.panes.base import LogPane, Pane, PaneLog
+from app.panes.base import LogPane, Pane, PaneLog, PaneStateChanged
 from app.panes.kinematics import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
@@ -59,7 +59,8 @@ from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
-from rhino.topics.messages import RunListing
+from rhino.topics.bus import PANE_STATE
+from rhino.topics.messages import PaneState, RunListing
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
@@ -108,6 +109,7 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
         self._replay_player: RunProgress | None = None
         self._replay_hanoi: RunListing | None = None
         self._last_jog_note = ""
+        self._pane_states: dict[str, PaneState] = {}  # the newest published of each pane (live)
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -132,6 +134,8 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
         settings = self.robot.settings
         if settings.record and self.robot.replay is None:
             self.start_recording()
+        for pane in self.panes:  # each pane's own state from the start (a replay's seek back to it)
+            pane.state_changed()
         replay = self.robot.replay
         if replay is not None:
             self.set_interval(0.25, self._show_robot_label)
@@ -241,6 +245,14 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
     @on(PaneLog)
     def _pane_log(self, message: PaneLog) -> None:
         self.log_line(message.text)
+
+    @on(PaneStateChanged)
+    def _pane_state(self, message: PaneStateChanged) -> None:
+        """Live, recorded when it changed, so a replay shows it (app/replay_feeds.py)."""
+        state = message.state
+        if self.robot.replay is None and self._pane_states.get(state.pane) != state:
+            self._pane_states[state.pane] = state
+            self.session.bus.publish(PANE_STATE, state)
 
     # ------------------------------------------------------------ e-stop
     def estop(self) -> None:

@@ -1,6 +1,7 @@
 """The main screen's replay controls and what it does with the replayed messages (a mixin).
 
-In a replay the panes follow the recorded log lines, program listings and runs
+In a replay the panes follow the recorded log lines, program listings and runs,
+and their own recorded states (`/app/pane_state`: fields typed, modes, refusals)
 (`ReplayFeed`, posted by the replay's thread), and after a seek every pane is
 rebuilt from the state at the new playhead (`ReplayRebuild`, app/replay_feeds.py).
 """
@@ -13,8 +14,8 @@ from app.replay_feeds import ReplayState, hanoi_state, program_from_listing, pro
 from app.screens.messages import ReplayFeed, ReplayRebuild
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.program import Program
-from rhino.topics.bus import LOG, PROGRAM, RUN_LISTING, Envelope
-from rhino.topics.messages import RunListing
+from rhino.topics.bus import LOG, PANE_STATE, PROGRAM, RUN_LISTING, Envelope
+from rhino.topics.messages import PaneState, RunListing
 
 
 class ReplayRoutes:
@@ -60,6 +61,8 @@ class ReplayRoutes:
             elif listing.kind == "hanoi":
                 self._replay_hanoi = listing
                 self.query_one(HanoiPane).show_recorded_run(listing, hanoi_state(listing, None))
+        elif env.topic == PANE_STATE:
+            self._restore_pane_state(env.message)
         elif env.topic == PROGRAM:
             run = env.message
             if run.program == self._replay_program.name:
@@ -88,7 +91,14 @@ class ReplayRoutes:
             pane.show_recorded_run(state.hanoi, hanoi_state(state.hanoi, None))
             if state.hanoi_run is not None:
                 pane.show_state(hanoi_state(state.hanoi, state.hanoi_run))
+        for pane_state in state.panes:  # last: over what the rebuild above showed
+            self._restore_pane_state(pane_state)
         self._show_robot_label()
+
+    def _restore_pane_state(self, state: PaneState) -> None:
+        """A recorded `/app/pane_state`: the pane it names shows it."""
+        for pane in self.panes:
+            pane.restore_state(state)
 
     def action_export_window(self) -> None:
         """Export the timeline's window (app/replay_export.py); in a live session, say it works in replay."""

@@ -33,6 +33,7 @@ from rhino.topics.messages import (
     FrameTransforms,
     JointStates,
     LogLine,
+    PaneState,
     PendantEvent,
     PickPlaceOutcome,
     PickPlaceRequest,
@@ -79,6 +80,7 @@ TABLE_HOMOGRAPHY = "/vision/table_homography"
 LOG = "/log"
 PICK_PLACE_REQUEST = "/vision/pick_place"
 PICK_PLACE_OUTCOME = "/rhino/pick_place"
+PANE_STATE = "/app/pane_state"
 
 TOPICS: tuple[Topic, ...] = (
     Topic(ENCODERS, EncoderState, "rhino.EncoderState", "controller counts and motor status A-F"),
@@ -100,6 +102,8 @@ TOPICS: tuple[Topic, ...] = (
           "a click as a world point: pick or place there (lab 6.4.3)"),
     Topic(PICK_PLACE_OUTCOME, PickPlaceOutcome, "rhino.PickPlaceOutcome",
           "what became of each pick or place request"),
+    Topic(PANE_STATE, PaneState, "rhino.PaneState",
+          "what a pane shows that no other topic carries (fields typed, modes, refusals)"),
 )
 
 

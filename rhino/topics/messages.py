@@ -49,11 +49,15 @@ class EncoderState:
     """`/rhino/encoders`: counts and status of every motor, as the host knows them.
 
     `error` is the controller's own error report ("" for none); a motor's
-    `error` is one that the controller pins on that motor.
+    `error` is one that the controller pins on that motor. `estopped` and
+    `busy` (what the host is doing, "" when idle) are the host's, so a replay
+    shows the e-stop banner and the pendant's "doing: ..." as the session did.
     """
 
     motors: tuple[MotorStatus, ...]
     error: str = ""
+    estopped: bool = False
+    busy: str = ""
 
     def motor(self, letter: str) -> MotorStatus:
         for m in self.motors:
@@ -63,7 +67,7 @@ class EncoderState:
 
     @classmethod
     def from_status(cls, status: Any, letters: Sequence[str] = MOTOR_LETTERS,
-                    targets: Any = None) -> EncoderState:
+                    targets: Any = None, estopped: bool = False, busy: str | None = None) -> EncoderState:
         """From a controller status: `counts` (dict), `moving` and `stalled` (letters),
         `limit_switches` (dict letter -> closed) and `error` (text or None) for all motors;
         `targets` (dict letter -> counts), where the host sent each motor, when known.
@@ -86,6 +90,8 @@ class EncoderState:
                 for letter in letters
             ),
             error=status.error or "",
+            estopped=bool(estopped),
+            busy=busy or "",
         )
 
 
@@ -412,6 +418,28 @@ class PickPlaceOutcome:
     message: str
     final_world_cm: tuple[float, float, float] | None = None
     state: str = ""
+
+
+# ----------------------------------------------------------------------- app
+@dataclass(frozen=True)
+class PaneState:
+    """`/app/pane_state`: what a pane shows that no other topic carries (the fields typed,
+    a mode, a refusal), as (name, text) pairs, published when it changes; a replay
+    restores the newest of each `pane` (a pane's key: "pendant", "kinematics", ...).
+
+    >>> s = PaneState("pendant", (("slow", "1"), ("learning", "")))
+    >>> s.get("slow"), s.get("learning"), s.get("busy", "idle"), "busy" in s
+    ('1', '', 'idle', False)
+    """
+
+    pane: str
+    fields: tuple[tuple[str, str], ...] = ()
+
+    def get(self, name: str, default: str = "") -> str:
+        return next((value for key, value in self.fields if key == name), default)
+
+    def __contains__(self, name: object) -> bool:
+        return any(key == name for key, _ in self.fields)
 
 
 # ----------------------------------------------------------------------- log

@@ -29,7 +29,9 @@ from rhino.topics.messages import EncoderState, JointStates, SimWorld
 def publish_robot_state(bus: Bus, config: RobotConfig, snapshot: Any, log_time_ns: int | None = None) -> list[Envelope]:
     """Publish what one snapshot says, all with the same log time; returns the envelopes."""
     t = bus.clock_ns() if log_time_ns is None else log_time_ns
-    out = [bus.publish(ENCODERS, EncoderState.from_status(snapshot.status, MOTOR_LETTERS, getattr(snapshot, "targets", None)), t)]
+    encoders = EncoderState.from_status(snapshot.status, MOTOR_LETTERS, getattr(snapshot, "targets", None),
+                                        getattr(snapshot, "estopped", False), getattr(snapshot, "busy", None))
+    out = [bus.publish(ENCODERS, encoders, t)]
     angles = tuple(float(a) for a in snapshot.angles_deg)
     out.append(bus.publish(JOINT_STATES, JointStates.from_angles_deg(angles), t))
     out.append(bus.publish(TF, link_frames(config, angles), t))
