@@ -1,97 +1,158 @@
 """Issue 15's done-when: a replayed session shows, at each time, what every pane showed live.
 
-A live session (simulator, fast clock) jogs, teaches and plays a program, runs
-the Tower of Hanoi, shows the camera and takes an e-stop, and notes each pane's
-text at a few quiet moments (and the bus time). Its replay is sought to those
-times, paused, in a different order (back in time too), and each pane must
-show the same text; the header alone may differ.
+A live session (simulator, fast clock) types into the Kinematics fields and moves
+there, jogs in slow mode, teaches and plays a program, runs the Tower of Hanoi
+(stopped after a move, then a refusal shown in the pane), shows the camera and
+takes an e-stop, and notes at a few quiet moments the bus time and each pane's
+screen region as text. Its replay is sought to those times, paused, in a
+different order (back in time too), and each pane's region must be the same
+text: "snapshots equal apart from the header".
+
+The region of a pane is the tab's content (below the tab bar, above the footer),
+cut from the whole screen rendered as text (the compositor into a recording
+rich Console, as `App.export_screenshot` does). The replay's own chrome (the
+timeline above its footer) takes rows from the panes, so the replay's terminal
+is made taller by exactly those rows: the pane regions then have the same size
+(asserted), and a pane lays out the same. The header and the e-stop banner
+above the tabs are compared as states (the banner shown, the header's e-stop)
+rather than as text: the header names the replay.
+
+The Vision pane is Part V's (issue 15, round 3): its region is not compared
+yet, only its object count once the camera was in use (its noise line is
+recomputed from the recorded JPEG frames and may differ by a speck).
 """
 
+import io
+
+from rich.console import Console
+
+from app import keymap
 from app.main import make_app
-from app.panes.base import LogPane
+from app.panes.kinematics import FKPanel
+from app.panes.registry import PANES
 from app.settings import AppSettings
+
+VISION, LOG = "vision", "log"
+SIZE = (120, 40)
 
 
 def _render(app, selector: str) -> str:
     return str(app.query_one(selector).render())
 
 
-def _rows(app, selector: str) -> list[tuple]:
-    table = app.query_one(selector)
-    return [tuple(str(c) for c in table.get_row_at(i)) for i in range(table.row_count)]
+def screen_lines(app) -> list[str]:
+    """The whole screen as text, one string a row."""
+    width, height = app.size
+    console = Console(width=width, height=height, file=io.StringIO(), record=True, force_terminal=True,
+                      color_system="truecolor", legacy_windows=False, safe_box=False)
+    console.print(app.screen._compositor.render_update(full=True))
+    return console.export_text(styles=False).splitlines()
 
 
-def pane_texts(app) -> dict[str, object]:
-    """What each pane shows, as text (the header is left out)."""
-    vision_status = _render(app, "#vision-status").splitlines()
-    return {
-        # The lines' characters: the pane wraps them at the width it had when each was written.
-        "log": "".join(strip.text for strip in app.query_one(LogPane).lines).replace(" ", ""),
-        "motors": _rows(app, "#motor-table"),
-        "joints": _render(app, "#joint-readout"),
-        "program status": _render(app, "#program-status"),
-        "program list": _rows(app, "#program-list"),
-        "program progress": app.query_one("#program-progress").progress,
-        "hanoi status": _render(app, "#hanoi-status"),
-        "hanoi towers": _render(app, "#hanoi-towers"),
-        "hanoi moves": _rows(app, "#hanoi-moves"),
-        "hanoi progress": app.query_one("#hanoi-progress").progress,
-        # The first line names the source ("recorded camera (replay)" in a replay), the second
-        # the threshold: Otsu's on the recorded JPEG frame may differ by a few grey levels.
-        "vision": vision_status[2:4],
-    }
+def pane_region(app):
+    """The shown pane's content region (a textual Region), below the tab bar."""
+    return app.query_one("#panes ContentSwitcher").region
 
 
-async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, tmp_path, config):
+async def pane_screens(app, pilot) -> dict[str, object]:
+    """Each pane's region as text (F1..F5), the Vision pane's object count, the e-stop's states."""
+    out: dict[str, object] = {}
+    for spec in PANES:  # as F1..F5 do (a key press would wait for an idle app: the camera never is)
+        await show_pane(app, pilot, spec.pane_id)
+        if spec.pane_id == VISION:
+            out[VISION] = [line for line in _render(app, "#vision-status").splitlines()
+                           if line.strip().startswith("objects")]
+            continue
+        r = pane_region(app)
+        rows = [line[r.x: r.right].rstrip() for line in screen_lines(app)[r.y: r.bottom]]
+        # The Log pane wraps each line at the width it had when the line was written
+        # (live: before the pane was first shown, too): its characters are compared.
+        out[spec.pane_id] = "".join(rows).replace(" ", "") if spec.pane_id == LOG else rows
+    out["e-stop"] = (app.query_one("#estop-banner").display, app.query_one("#session-header").estopped)
+    await show_pane(app, pilot, PANES[0].pane_id)
+    return out
+
+
+async def show_pane(app, pilot, pane_id: str) -> None:
+    """Switch panes and wait until the screen has laid the pane out (at most 2 s)."""
+    app.screen.action_show_pane(pane_id)
+    tab = app.query_one(f"#{pane_id}")
+    for _ in range(40):
+        await pilot.pause(0.05)
+        if tab in app.screen._compositor.visible_widgets:
+            return
+    raise AssertionError(f"the {pane_id} pane did not show")
+
+
+async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, tmp_path, config, monkeypatch):
+    # The symbolic d_5^0 is the robot model's, not the session's, and takes sympy seconds: not run.
+    monkeypatch.setattr(FKPanel, "compute_symbolic", lambda self: None)
     live = make_test_app(record=True, record_dir=tmp_path)
     moments: list[tuple[int, dict]] = []
 
     async def note(pilot) -> None:
         await pilot.pause(0.3)  # the redraw (20 ms) and every message have landed
-        moments.append((live.robot.session.bus.clock_ns(), pane_texts(live)))
-        await pilot.pause(0.05)
+        t = live.robot.session.bus.clock_ns()
+        moments.append((t, await pane_screens(live, pilot)))
 
-    async with live.run_test(size=(120, 40)) as pilot:
+    async with live.run_test(size=SIZE) as pilot:
         robot = live.robot
         await wait_for(pilot, lambda: robot.latest is not None)
-        await pilot.press("f5", "f1")  # the Log pane sized once (a RichLog lays out its lines when shown)
-        await pilot.press("a", "a", "s")
-        await wait_for(pilot, lambda: robot.latest.status.counts["E"] == 10 and not robot.moving)
+        await pilot.press("f5", "f2")  # the Log pane sized once (a RichLog lays out its lines when shown)
+        # Kinematics: an FK entry moved to, an IK target with another solution chosen.
+        live.query_one("#fk-t1").value = "30"
+        live.query_one("#ik-x").value = "28"
+        await pilot.pause(0.1)
+        live.query_one("#ik-solutions").move_cursor(row=1)
+        await pilot.click("#fk-move")
+        await wait_for(pilot, lambda: abs(robot.latest.angles_deg[0] - 30) < 0.5 and not robot.moving,
+                       timeout_s=10, what="the FK move")
+        await pilot.press("f1", "a", "a", "s")
+        await wait_for(pilot, lambda: not robot.moving and robot.latest.busy is None)
         await pilot.press("l", "enter", "a")
-        await wait_for(pilot, lambda: robot.latest.status.counts["F"] == 30 and not robot.moving)
+        await wait_for(pilot, lambda: not robot.moving and robot.latest.busy is None)
         await pilot.press("enter", "p")
         await wait_for(pilot, lambda: "done" in _render(live, "#program-status"), what="the program played")
-        await note(pilot)  # 1: jogs and a program
-        await pilot.press("l", "f4")
+        await pilot.press(keymap.SLOW_KEY)
+        await note(pilot)  # 1: kinematics, jogs, a program, slow and learn on
+        await pilot.press("l", keymap.SLOW_KEY, "f4")
         await pilot.click("#hanoi-run")
         await wait_for(pilot, lambda: live.query_one("#hanoi-progress").progress >= 1, timeout_s=10,
                        what="a Hanoi move")
         await pilot.click("#hanoi-stop")
         await wait_for(pilot, lambda: "stop" in _render(live, "#hanoi-status"), what="the run stopped")
-        await note(pilot)  # 2: a Hanoi run, stopped after a move
+        await pilot.click("#hanoi-save")  # no file named: refused in the pane
+        await note(pilot)  # 2: a Hanoi run stopped after a move, a refusal
         await pilot.press("f3")
         await wait_for(pilot, lambda: live.query_one("#vision-objects").row_count > 0, what="camera frames")
-        await pilot.press("ctrl+e", "ctrl+r")
+        await pilot.press(keymap.ESTOP_KEY)
         await note(pilot)  # 3: the camera and an e-stop
+        assert moments[-1][1]["e-stop"] == (True, True)
+        await pilot.press(keymap.ESTOP_CLEAR_KEY)
         await pilot.press("ctrl+q")
         await pilot.pause(0.2)
         if live.screen.query("ConfirmScreen") or type(live.screen).__name__ == "ConfirmScreen":
             await pilot.press("y")
+        live_height = pane_region(live).height
     (path,) = tmp_path.glob("*.mcap")
 
     app = make_app(config, AppSettings(record=False), replay=path)
-    async with app.run_test(size=(120, 40)) as pilot:
+    async with app.run_test(size=SIZE) as pilot:
         replay = app.robot.replay
         await pilot.press("ctrl+t")  # pause at the start
-        await pilot.press("f5", "f3")  # the Log pane sized (a RichLog lays out its lines once shown), then Vision
+        await pilot.resize_terminal(SIZE[0], SIZE[1] + live_height - pane_region(app).height)
+        await pilot.press("f5", "f2")  # the Log pane sized
+        assert pane_region(app).height == live_height
         for number in (3, 1, 2):  # forward, back, forward: each pane rebuilt, not accumulated
             t, expected = moments[number - 1]
+            app.screen.action_show_pane(VISION)  # the camera's frame through the pipeline while shown
             replay.seek_to(t)
             await pilot.pause(0.6)  # the rebuild, a camera frame through the pipeline, the redraw
-            got = pane_texts(app)
-            differ = {pane: (got[pane], text) for pane, text in expected.items() if got[pane] != text}
+            got = await pane_screens(app, pilot)
+            # The Vision pane (Part V's) only once the camera was in use (moment 3).
+            differ = {pane: (got[pane], shown) for pane, shown in expected.items()
+                      if got[pane] != shown and (pane != VISION or number == 3)}
             assert not differ, f"moment {number}: replayed != live: {differ}"
-        assert not any("replay" in line for line in pane_texts(app)["log"])  # nothing live in the log
         # The plain seek keys move the playhead, paused; the clock shows milliseconds.
         before = replay.clock.position_ns
         await pilot.press("j")
