@@ -74,12 +74,13 @@ async def pane_screens(app, pilot) -> dict[str, object]:
 
 
 async def show_pane(app, pilot, pane_id: str) -> None:
-    """Switch panes and wait until the screen has laid the pane out (at most 2 s)."""
+    """Switch panes and wait until the screen has laid the pane out (at most 5 s)."""
     app.screen.action_show_pane(pane_id)
-    tab = app.query_one(f"#{pane_id}")
-    for _ in range(40):
+    content = app.query_one(f"#{pane_id}").children[0]
+    for _ in range(100):
         await pilot.pause(0.05)
-        if tab in app.screen._compositor.visible_widgets:
+        if content.region.area and content in app.screen._compositor.visible_widgets:
+            await pilot.pause(0.05)  # its first render
             return
     raise AssertionError(f"the {pane_id} pane did not show")
 
