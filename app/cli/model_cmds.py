@@ -1,14 +1,14 @@
-"""`rhino-lab config show` and `rhino-lab dh show|export`: the robot model."""
+"""`rhino-lab config show`, `rhino-lab dh show|export` and `rhino-lab urdf`: the robot model."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, refuse_output_conflict
 from rhino.config import default_config_text
 from rhino.errors import RhinoError
-from rhino.files import write_text_atomically
+from rhino.files import save_text_file, write_text_atomically
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,6 +25,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export = dh_sub.add_parser("export", help="write the active table as a Robotica file")
     export.add_argument("FILE", help="where to write (replaced atomically)")
     export.set_defaults(handler=run_dh_export)
+
+    urdf = subparsers.add_parser(
+        "urdf", help="the active robot as a URDF (metres, radians), for Foxglove, RViz and URDF tools",
+        description="Print (or write with --out) a URDF of the active robot: its DH table, joint limits "
+        "and simple link shapes. Joint names are those of /robot/joint_states.")
+    urdf.add_argument("--out", metavar="FILE", help="write the URDF there (atomically) instead of printing it")
+    urdf.add_argument("--force", action="store_true", help="let --out replace a file that exists")
+    urdf.set_defaults(handler=run_urdf)
 
 
 def run_config_show(args: argparse.Namespace, ctx: CliContext) -> int:
@@ -86,4 +94,19 @@ def run_dh_export(args: argparse.Namespace, ctx: CliContext) -> int:
     except OSError as exc:
         raise CliError(f"{target}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {target} ({ctx.config.dh.dof} joints)")
+    return 0
+
+
+def run_urdf(args: argparse.Namespace, ctx: CliContext) -> int:
+    from rhino.model.urdf import urdf_text
+
+    target = Path(args.out) if args.out else None
+    if target is not None:
+        refuse_output_conflict(target, args.force, "the URDF")
+    text = urdf_text(ctx.config)
+    if target is None:
+        print(text, end="")
+        return 0
+    save_text_file(target, text, "the URDF", CliError)
+    print(f"wrote {target} ({ctx.config.name}, {ctx.config.dh.dof} joints; metres, radians)")
     return 0
