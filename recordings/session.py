@@ -30,6 +30,7 @@ from recordings.recorder import Attachment, Recorder, part_path
 from recordings.recovery import RecoveryResult, recover_folder
 from rhino.about import APP_NAME, app_version
 from rhino.config import RobotConfig, default_config_text
+from rhino.model.urdf import URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text
 from rhino.topics.bus import Bus
 
 
@@ -122,7 +123,9 @@ def start_session_recording(
     First recovers the folder's stale `.part` files (the results are in
     `.recovered`, failures in `.problems`). The session Metadata record has
     app version, robot, protocol and port; the robot config (TOML) is
-    attached as `robot.toml`. Raises RecordingError if the file cannot be made.
+    attached as `robot.toml`, and its URDF (metres, radians) as `robot.urdf`, so a viewer
+    of the file can draw the arm from its joint states. Raises RecordingError if the file
+    cannot be made.
     """
     if record_dir is None:
         return SessionRecording(None)
@@ -140,7 +143,10 @@ def start_session_recording(
     recorder = Recorder(
         new_recording_path(folder),
         metadata=info.metadata(config),
-        attachments=(Attachment("robot.toml", "application/toml", toml),),
+        attachments=(
+            Attachment("robot.toml", "application/toml", toml),
+            Attachment(URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text(config).encode()),
+        ),
         images=images,
         library=f"{APP_NAME} {app_version()}",
     )

@@ -15,7 +15,7 @@ import base64
 import contextlib
 import json
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -156,7 +156,12 @@ def info_payload(s: RecordingSummary) -> dict:
     }
 
 
-def info_text(path: str, s: RecordingSummary, live: bool = False) -> str:
+def attachment_rows(rec: Recording) -> list[dict]:
+    """Name, media type and size of each attachment (robot.toml, robot.urdf), in file order."""
+    return [{"name": a.name, "media_type": a.media_type, "size_bytes": len(a.data)} for a in rec.attachments()]
+
+
+def info_text(path: str, s: RecordingSummary, live: bool = False, attachments: Sequence[dict] = ()) -> str:
     lines = [
         f"file:        {path}",
         f"library:     {s.library or '(none)'}",
@@ -177,6 +182,11 @@ def info_text(path: str, s: RecordingSummary, live: bool = False) -> str:
                 f"  {topic:<{width}}  {ts.count:>{count_width}} msgs {rate:>12}  {schema}  [{ts.message_encoding}]"
             )
     lines.append(f"attachments: {s.attachment_count}")
+    if attachments:
+        from rhino.files import format_bytes
+
+        width = max(len(a["name"]) for a in attachments)
+        lines += [f"  {a['name']:<{width}}  {a['media_type']}  {format_bytes(a['size_bytes'])}" for a in attachments]
     lines.append(f"metadata:    {s.metadata_count}")
     if live:
         lines.append("state:       being recorded by a running session (this is what is on disk so far)")
@@ -193,8 +203,9 @@ def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
 
     with _open(args.FILE) as rec:
         live = is_being_recorded(args.FILE)
-        return ctx.emit({**info_payload(rec.summary), "being_recorded": live},
-                        info_text(args.FILE, rec.summary, live))
+        attachments = attachment_rows(rec)
+        return ctx.emit({**info_payload(rec.summary), "attachments": attachments, "being_recorded": live},
+                        info_text(args.FILE, rec.summary, live, attachments))
 
 
 # ---------------------------------------------------------------------- cat

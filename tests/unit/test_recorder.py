@@ -79,13 +79,14 @@ def test_session_metadata_and_config_attachment(tmp_path, config):
     with open(path, "rb") as f:
         reader = make_reader(f)
         (meta,) = list(reader.iter_metadata())
-        (att,) = list(reader.iter_attachments())
+        att, urdf = list(reader.iter_attachments())
     assert meta.name == "session"
     assert meta.metadata["robot"] == "Rhino XR-4"
     assert meta.metadata["protocol"] == "mark3" and meta.metadata["port"] == "/dev/ttyUSB0"
     assert meta.metadata["app_version"] and meta.metadata["app"] == "rhino-lab"
     assert att.name == "robot.toml" and att.media_type == "application/toml"
     assert b'name = "Rhino XR-4"' in att.data
+    assert urdf.name == "robot.urdf" and b'<robot name="Rhino XR-4">' in urdf.data
 
 
 def test_no_record_dir_records_nothing(tmp_path, config):

@@ -97,3 +97,24 @@ def test_cli_urdf_missing_folder(capsys, tmp_path):
     target = tmp_path / "nope" / "arm.urdf"
     code, _, err = run(capsys, "urdf", "--out", str(target))
     assert code == 2 and "does not exist" in err and not target.parent.exists()
+
+
+def test_a_new_recording_carries_the_urdf_and_info_lists_it(capsys, tmp_path):
+    import json
+
+    from recordings.reader import Recording
+    from recordings.session import SessionInfo, start_session_recording
+    from rhino.topics.bus import Bus
+
+    config = load_default_config()
+    path = start_session_recording(tmp_path, Bus(), config, SessionInfo(protocol="sim"), recover=False).stop()
+    with Recording.open(path) as rec:
+        urdf = {a.name: a for a in rec.attachments()}["robot.urdf"]
+    assert urdf.media_type == "application/xml" and urdf.data.decode() == urdf_text(config)
+    code, out, _ = run(capsys, "info", str(path))
+    listed = [line.split() for line in out.splitlines() if line.startswith("  robot.")]
+    assert code == 0 and "attachments: 2" in out
+    assert [row[:2] for row in listed] == [["robot.toml", "application/toml"], ["robot.urdf", "application/xml"]]
+    code, out, _ = run(capsys, "info", "--json", str(path))
+    sizes = {a["name"]: a["size_bytes"] for a in json.loads(out)["attachments"]}
+    assert sizes["robot.urdf"] == len(urdf.data)
