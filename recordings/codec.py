@@ -42,13 +42,17 @@ from rhino.topics.messages import (
     PickPlaceRequest,
     ProgramRun,
     RunListing,
+    SceneBlock,
     SimBlock,
+    SimScene,
     SimWorld,
     TableCalibration,
     TableHomography,
     ToolPose,
     VisionObjects,
 )
+from vision.scene import Pegboard
+from vision.sim_view import colour_bgr
 
 CM_PER_M = 100.0
 
@@ -306,6 +310,54 @@ def _run_listing_back(d: dict) -> RunListing:
                    int(d.get("block_count", 0)), int(d.get("start_base", 0)), int(d.get("destination_base", 0)))
 
 
+# The table in the 3D view: the pegboard the simulated camera sees, as a thin slab under z = 0.
+_TABLE_ID = "table"
+_TABLE_THICKNESS_CM = 1.0
+_ZERO_TIME = {"sec": 0, "nsec": 0}  # a lifetime of 0: the entity stays until deleted
+
+
+def _rgba(bgr: tuple[int, int, int]) -> dict[str, float]:
+    return {"r": bgr[2] / 255, "g": bgr[1] / 255, "b": bgr[0] / 255, "a": 1.0}
+
+
+def _entity(t: dict, entity_id: str, frame: str, centre_cm, rotation, size_cm, bgr, colour: str) -> dict:
+    return {
+        "timestamp": t, "frame_id": frame, "id": entity_id, "lifetime": _ZERO_TIME,
+        "frame_locked": frame != "world",  # a held block rides with the tool frame
+        "metadata": [{"key": "colour", "value": colour}],
+        "arrows": [], "cubes": [{"pose": {"position": _m(centre_cm), "orientation": _q(rotation)},
+                                 "size": _m(size_cm), "color": _rgba(bgr)}],
+        "spheres": [], "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [],
+    }
+
+
+def _scene(m: SimScene, t: dict) -> dict:
+    """One update that replaces the whole scene: delete all, then the table and every block."""
+    board = Pegboard()
+    table = _entity(
+        t, _TABLE_ID, "world",
+        ((board.x_min_cm + board.x_max_cm) / 2, (board.y_min_cm + board.y_max_cm) / 2, -_TABLE_THICKNESS_CM / 2),
+        (0.0, 0.0, 0.0, 1.0),
+        (board.x_max_cm - board.x_min_cm, board.y_max_cm - board.y_min_cm, _TABLE_THICKNESS_CM),
+        board.color_bgr, "pegboard",
+    )
+    blocks = [_entity(t, b.block_id, b.frame, b.centre_cm, b.rotation_xyzw, (b.size_cm,) * 3,
+                      colour_bgr(b.colour), b.colour) for b in m.blocks]
+    return {"deletions": [{"timestamp": t, "type": 1, "id": ""}], "entities": [table, *blocks]}
+
+
+def _scene_back(d: dict) -> SimScene:
+    blocks = []
+    for e in d["entities"]:
+        if e["id"] == _TABLE_ID or not e.get("cubes"):
+            continue
+        cube = e["cubes"][0]
+        colour = next((kv["value"] for kv in e.get("metadata", ()) if kv["key"] == "colour"), "")
+        blocks.append(SceneBlock(str(e["id"]), str(e["frame_id"]), _cm(cube["pose"]["position"]),
+                                 _unq(cube["pose"]["orientation"]), _cm(cube["size"])[0], str(colour)))
+    return SimScene(tuple(blocks))
+
+
 def _flat(cls: type) -> tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]:
     """For flat dataclasses of strings and numbers: the fields as they are."""
 
@@ -326,6 +378,7 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "foxglove.CameraCalibration": (_intrinsics, _intrinsics_back),
     "rhino.EncoderState": (_encoders, _encoders_back),
     "rhino.SimWorld": (_sim, _sim_back),
+    "foxglove.SceneUpdate": (_scene, _scene_back),
     "rhino.VisionObjects": (_vision, _vision_back),
     "rhino.ControllerCommand": _flat(ControllerCommand),
     "rhino.PendantEvent": _flat(PendantEvent),

@@ -79,7 +79,56 @@ _FRAME_TRANSFORM = _obj(
     },
 )
 
+_POSE = _obj("foxglove.Pose", "A position and orientation in 3D space", {"position": _VECTOR3, "orientation": _QUATERNION})
+_DURATION = {**_TIME, "title": "duration"}
+_COLOR = _vec("r", "g", "b", "a", title="foxglove.Color")
+_ANY_ITEMS = {"type": "array", "items": {"type": "object"}}  # primitives we never write: left open
+
+# Foxglove's SceneUpdate, in full where we write it (cubes; deletions to clear the last scene).
+_SCENE_UPDATE = _obj(
+    "foxglove.SceneUpdate",
+    "An update to the entities displayed in a 3D scene",
+    {
+        "deletions": {
+            "type": "array",
+            "items": _obj(
+                "foxglove.SceneEntityDeletion",
+                "Command to remove previously published entities",
+                {"timestamp": _TIME, "type": {"type": "integer", "enum": [0, 1],
+                                              "description": "0 matching id, 1 all"}, "id": _STRING},
+            ),
+        },
+        "entities": {
+            "type": "array",
+            "items": _obj(
+                "foxglove.SceneEntity",
+                "A visual element in a 3D scene",
+                {
+                    "timestamp": _TIME,
+                    "frame_id": _STRING,
+                    "id": _STRING,
+                    "lifetime": _DURATION,
+                    "frame_locked": _BOOL,
+                    "metadata": {"type": "array", "items": _obj("foxglove.KeyValuePair", "A key with its value",
+                                                                 {"key": _STRING, "value": _STRING})},
+                    "arrows": _ANY_ITEMS,
+                    "cubes": {"type": "array", "items": _obj(
+                        "foxglove.CubePrimitive", "A primitive representing a cube or rectangular prism",
+                        {"pose": _POSE, "size": _VECTOR3, "color": _COLOR})},
+                    "spheres": _ANY_ITEMS,
+                    "cylinders": _ANY_ITEMS,
+                    "lines": _ANY_ITEMS,
+                    "triangles": _ANY_ITEMS,
+                    "texts": _ANY_ITEMS,
+                    "models": _ANY_ITEMS,
+                },
+            ),
+        },
+    },
+)
+
 SCHEMAS: dict[str, dict[str, Any]] = {
+    "foxglove.SceneUpdate": _SCENE_UPDATE,
     "foxglove.JointStates": _obj(
         "foxglove.JointStates",
         "The state of a set of joints at a given time (radians)",

@@ -20,6 +20,7 @@ from rhino.topics.bus import (
     PICK_PLACE_REQUEST,
     PROGRAM,
     RUN_LISTING,
+    SIM_SCENE,
     SIM_WORLD,
     TABLE_CALIBRATION,
     TABLE_HOMOGRAPHY,
@@ -49,6 +50,7 @@ from rhino.topics.messages import (
     VisionObjects,
     as_plain,
 )
+from rhino.topics.robot_state import sim_scene
 
 ANGLES_DEG = [10.0, 90.0, -90.0, 30.0, 45.0]
 
@@ -64,6 +66,13 @@ def scene_image(rows: int = 480, cols: int = 640, seed: int = 0, noise: float = 
         img[r + 26 : r + 34, c + 26 : c + 34] = (90, 70, 50)  # the peg
     img += rng.normal(0, noise, img.shape).astype(np.float32)
     return np.clip(img, 0, 255).astype(np.uint8)
+
+
+WORLD = SimWorld(
+    tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, 2.5, "b1",
+    (SimBlock("b1", (30.0, 10.0, 2.5), "red", 5.0, held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green", 5.0)),
+    ("motor D hit table",), ("rule 2: a larger disk on a smaller one",),
+)
 
 
 def sample_messages() -> dict[str, object]:
@@ -87,11 +96,8 @@ def sample_messages() -> dict[str, object]:
         PENDANT: PendantEvent("f", "press", "jog F+"),
         PROGRAM: ProgramRun("hanoi", "step", 3, 7, "disk 1 from A to C"),
         RUN_LISTING: RunListing("program", "lab1", ("move B=0 C=10", "close gripper")),
-        SIM_WORLD: SimWorld(
-            tuple(ANGLES_DEG), (30.5, 11.0, 4.2), 30.0, 45.0, 2.5, "b1",
-            (SimBlock("b1", (30.0, 10.0, 2.5), "red", 5.0, held=True), SimBlock("b2", (20.0, -5.0, 2.5), "green", 5.0)),
-            ("motor D hit table",), ("rule 2: a larger disk on a smaller one",),
-        ),
+        SIM_WORLD: WORLD,
+        SIM_SCENE: sim_scene(cfg, WORLD),
         CAMERA_IMAGE: CameraFrame(scene_image(120, 160), "camera", captured=True),
         CAMERA_CALIBRATION: CameraIntrinsics(
             640, 480, (600.0, 0.0, 320.0, 0.0, 600.0, 240.0, 0.0, 0.0, 1.0), (0.01, -0.02, 0.0, 0.0, 0.0),

@@ -28,6 +28,11 @@ WORLD_FRAME = "world"
 BASE_FRAME = "base"
 
 
+def link_frame(i: int) -> str:
+    """The `/tf` name of DH frame i (1..n); frame n is the tool's."""
+    return f"link{i}"
+
+
 def rotation_to_quaternion_xyzw(r: npt.ArrayLike) -> tuple[float, float, float, float]:
     """A 3x3 rotation matrix to a unit quaternion (x, y, z, w) with w >= 0.
 
@@ -72,7 +77,7 @@ def link_frames(config: RobotConfig, angles_deg: Sequence[float]) -> FrameTransf
     out = [_transform(WORLD_FRAME, BASE_FRAME, base)]
     parent = BASE_FRAME
     for i, a in enumerate(link_transforms(config.dh, angles_deg), start=1):
-        child = f"link{i}"
+        child = link_frame(i)
         out.append(_transform(parent, child, a))
         parent = child
     return FrameTransforms(tuple(out))

@@ -38,6 +38,7 @@ from rhino.topics.messages import (
     PickPlaceRequest,
     ProgramRun,
     RunListing,
+    SimScene,
     SimWorld,
     TableCalibration,
     TableHomography,
@@ -71,6 +72,7 @@ PENDANT = "/rhino/pendant"
 PROGRAM = "/rhino/program"
 RUN_LISTING = "/rhino/run_listing"
 SIM_WORLD = "/sim/world"
+SIM_SCENE = "/sim/scene"
 CAMERA_IMAGE = "/camera/image/compressed"
 CAMERA_CALIBRATION = "/camera/calibration"
 VISION_OBJECTS = "/vision/objects"
@@ -90,6 +92,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(PROGRAM, ProgramRun, "rhino.ProgramRun", "program runs: start, steps, end"),
     Topic(RUN_LISTING, RunListing, "rhino.RunListing", "the program's steps, a Hanoi run's blocks and bases"),
     Topic(SIM_WORLD, SimWorld, "rhino.SimWorld", "the simulator's ground truth"),
+    Topic(SIM_SCENE, SimScene, "foxglove.SceneUpdate", "the table and blocks in 3D, when they change"),
     Topic(CAMERA_IMAGE, CameraFrame, "foxglove.CompressedImage", "camera frames (JPEG, PNG when captured)"),
     Topic(CAMERA_CALIBRATION, CameraIntrinsics, "foxglove.CameraCalibration", "camera intrinsics"),
     Topic(VISION_OBJECTS, VisionObjects, "rhino.VisionObjects", "objects found in a frame (labs 5-6)"),

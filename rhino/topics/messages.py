@@ -267,6 +267,29 @@ class SimWorld:
         )
 
 
+@dataclass(frozen=True)
+class SceneBlock:
+    """A block as the 3D view draws it: a cube of `size_cm` centred at `centre_cm` in `frame`.
+
+    `frame` is "world" for a block on the table, the tool's `/tf` frame for a
+    held one (so the viewer carries it with the gripper, no update needed).
+    """
+
+    block_id: str
+    frame: str
+    centre_cm: tuple[float, float, float]
+    rotation_xyzw: tuple[float, float, float, float]
+    size_cm: float
+    colour: str
+
+
+@dataclass(frozen=True)
+class SimScene:
+    """`/sim/scene`: the simulator's blocks for a 3D view (the table is added by the recording)."""
+
+    blocks: tuple[SceneBlock, ...]
+
+
 # -------------------------------------------------------------------- vision
 @dataclass(frozen=True, eq=False)
 class CameraFrame:

@@ -47,7 +47,7 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
     with Recording.open(files[0]) as rec:
         topics = rec.summary.topics
         for topic in ("/rhino/encoders", "/robot/joint_states", "/tf", "/rhino/command", "/rhino/pendant",
-                      "/sim/world", "/log"):
+                      "/sim/world", "/sim/scene", "/log"):
             assert topics[topic].count > 0, topic
         pendant = [m for m in rec.iter_messages(["/rhino/pendant"])]
         assert len(pendant) == 2

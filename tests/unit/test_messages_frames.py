@@ -94,7 +94,8 @@ def test_publish_robot_state_puts_one_snapshot_on_every_robot_topic(config, arm)
     bus = Bus(clock_ns=lambda: 77)
     envs = publish_robot_state(bus, config, NS(status=status, angles_deg=angles, pose=fk, truth=truth))
     by_topic = {e.topic: e for e in envs}
-    assert set(by_topic) == {"/rhino/encoders", "/robot/joint_states", "/tf", "/robot/tool_pose", "/sim/world"}
+    assert set(by_topic) == {"/rhino/encoders", "/robot/joint_states", "/tf", "/robot/tool_pose", "/sim/world",
+                            "/sim/scene"}
     assert {e.log_time_ns for e in envs} == {77}
     assert by_topic["/rhino/encoders"].message.motor("F").moving
     assert by_topic["/robot/joint_states"].message.angles_deg == angles
