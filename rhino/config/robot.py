@@ -103,6 +103,7 @@ class RobotConfig:
             controller=self.controller,
             sim=self.sim,
             scene=self.scene,
+            camera=self.camera,
         )
 
 

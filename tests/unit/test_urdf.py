@@ -118,3 +118,11 @@ def test_a_new_recording_carries_the_urdf_and_info_lists_it(capsys, tmp_path):
     code, out, _ = run(capsys, "info", "--json", str(path))
     sizes = {a["name"]: a["size_bytes"] for a in json.loads(out)["attachments"]}
     assert sizes["robot.urdf"] == len(urdf.data)
+
+
+def test_with_dh_keeps_the_camera_section():
+    from rhino.config import parse_config
+    from rhino.config.robot import default_config_text
+
+    config = parse_config(default_config_text().replace("height_cm = 100.0", "height_cm = 80.0"), "tilted.toml")
+    assert config.with_dh(config.dh).camera.height_cm == 80.0  # a --dh table used to reset [camera]
