@@ -66,13 +66,25 @@ class CameraResult:
 
     frame: Frame
     result: VisionResult
+    recorded: VisionObjects | None = None  # in a replay: what the live pipeline found (app/replay_camera.py)
 
 
-def vision_message(result: VisionResult, to_world: ToWorld | None = None) -> VisionObjects:
+def vision_message(result: VisionResult, to_world: ToWorld | None = None, source: str = "camera") -> VisionObjects:
     """The /vision/objects message of a result: each object's id, centroid, area and colour,
-    and its world (x_w, y_w) in cm when a calibration (`to_world`) maps pixels."""
+    and its world (x_w, y_w) in cm when a calibration (`to_world`) maps pixels; with what the
+    Vision pane shows beside them (the camera's `source`, the noise numbers, the modes), so a
+    replay shows what the live pane showed.
+
+    >>> import numpy as np; from vision.pipeline import analyze
+    >>> img = np.full((40, 60, 3), 230, np.uint8); img[10:20, 5:25] = 30
+    >>> m = vision_message(analyze(img), source="synthetic camera (simulator)")
+    >>> m.threshold, len(m.objects), m.source, m.min_area_auto, m.noise_count, m.roi_rc
+    (129, 1, 'synthetic camera (simulator)', True, 0, None)
+    """
     def world(obj) -> tuple[float, float] | None:
         return None if to_world is None else to_world(*obj.centroid_rc)
+
+    p = result.params
 
     return VisionObjects(
         tuple(
@@ -87,6 +99,18 @@ def vision_message(result: VisionResult, to_world: ToWorld | None = None) -> Vis
             for obj in result.objects
         ),
         result.threshold,
+        source=source,
+        min_area_px=int(result.min_area_px),
+        min_area_auto=result.min_area_auto,
+        noise_count=int(result.noise_count),
+        threshold_mode=p.threshold_mode,
+        objects_filter=p.objects,
+        color_mode=p.color_mode,
+        roi_rc=None if p.roi_rc is None else tuple(int(v) for v in result.roi_rc),
+        undistort=p.undistort is not None,
+        fixed_threshold=p.fixed_threshold,
+        max_area_px=p.max_area_px,
+        block_edge_px=p.block_edge_px,
     )
 
 
@@ -115,6 +139,8 @@ class CameraWorker:
         self.period_s = 1.0 / rate_hz
         self.frame_id = frame_id
         self.description = "camera"
+        # The pane's name of the source (its first line), recorded with each frame's objects.
+        self.source_label = ""
         # Pixel -> world (x_w, y_w) cm with the session's calibration, or None (set by the UI;
         # read once a frame, a plain attribute swap).
         self.to_world: ToWorld | None = None
@@ -255,12 +281,12 @@ class CameraWorker:
             return
         if self._bus is not None:
             self._bus.publish(CAMERA_IMAGE, CameraFrame(frame.image, self.frame_id))
-            self._bus.publish(VISION_OBJECTS, vision_message(result, self.to_world))
+            self._bus.publish(VISION_OBJECTS, vision_message(result, self.to_world, self.source_label or self.description))
         ms = (time.perf_counter() - t0) * 1e3
         with self._lock:
             s = self._stats
             dropped = s.dropped + (1 if self._slot is not None else 0)
-            self._slot = CameraResult(frame, result)
+            self._slot = CameraResult(frame, self._shown(frame, result), self._recorded(frame))
             self._stats = replace(
                 s,
                 produced=s.produced + (1 if count_read else 0),
@@ -275,12 +301,22 @@ class CameraWorker:
         # The pipeline's colour memory is only touched here, on this thread; the
         # lock guards the parameters the UI changes.
         with self._lock:
-            params = self._pipeline.params
+            params = self._frame_params(frame, self._pipeline.params)
             memory = self._pipeline.memory
         result = analyze(frame.image, params, memory)
         with self._lock:
             self._pipeline.memory = result.color_memory
             self._pipeline.last = result
+        return result
+
+    # A replay's worker (app/replay_camera.py) redoes each frame with its recorded settings.
+    def _frame_params(self, frame: Frame, params: VisionParams) -> VisionParams:
+        return params
+
+    def _recorded(self, frame: Frame) -> VisionObjects | None:
+        return None
+
+    def _shown(self, frame: Frame, result: VisionResult) -> VisionResult:
         return result
 
 

@@ -259,7 +259,9 @@ def _vision(m: VisionObjects, t: dict) -> dict:
         od = vars(o).copy()
         od["world_xy_cm"] = list(o.world_xy_cm) if o.world_xy_cm is not None else None
         objs.append(od)
-    return {"timestamp": t, "threshold": m.threshold, "objects": objs}
+    settings = {k: v for k, v in vars(m).items() if k not in ("objects", "threshold")}
+    settings["roi_rc"] = None if m.roi_rc is None else list(m.roi_rc)
+    return {"timestamp": t, "threshold": m.threshold, "objects": objs, **settings}
 
 
 def _vision_back(d: dict) -> VisionObjects:
@@ -272,7 +274,27 @@ def _vision_back(d: dict) -> VisionObjects:
                 str(o.get("colour", "")), _floats(xy) if xy is not None else None,  # type: ignore[arg-type]
             )
         )
-    return VisionObjects(tuple(objs), d.get("threshold"))
+    roi = d.get("roi_rc")
+    # The pane's settings (issue 15); an older recording has none: the defaults.
+    return VisionObjects(
+        tuple(objs), d.get("threshold"),
+        source=str(d.get("source", "")),
+        min_area_px=_int_or_none(d.get("min_area_px")),
+        min_area_auto=bool(d.get("min_area_auto", True)),
+        noise_count=_int_or_none(d.get("noise_count")),
+        threshold_mode=str(d.get("threshold_mode", "otsu")),
+        objects_filter=str(d.get("objects_filter", "any")),
+        color_mode=bool(d.get("color_mode", False)),
+        roi_rc=None if roi is None else tuple(int(v) for v in roi),  # type: ignore[arg-type]
+        undistort=bool(d.get("undistort", False)),
+        fixed_threshold=_int_or_none(d.get("fixed_threshold")),
+        max_area_px=_int_or_none(d.get("max_area_px")),
+        block_edge_px=None if d.get("block_edge_px") is None else float(d["block_edge_px"]),
+    )
+
+
+def _int_or_none(v: Any) -> int | None:
+    return None if v is None else int(v)
 
 
 def _pick_place(m: PickPlaceRequest, t: dict) -> dict:

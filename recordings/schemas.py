@@ -67,6 +67,24 @@ def _obj(title: str, description: str, props: dict[str, Any], optional: tuple[st
     }
 
 
+# What the live Vision pane showed with a frame's objects (optional: older recordings lack them).
+_OPT_INT = {"type": ["integer", "null"]}
+_VISION_SETTINGS: dict[str, Any] = {
+    "source": _STRING,
+    "min_area_px": _OPT_INT,
+    "min_area_auto": _BOOL,
+    "noise_count": _OPT_INT,
+    "threshold_mode": _STRING,
+    "objects_filter": _STRING,
+    "color_mode": _BOOL,
+    "roi_rc": {"oneOf": [{"type": "array", "items": _INT, "minItems": 4, "maxItems": 4}, {"type": "null"}]},
+    "undistort": _BOOL,
+    "fixed_threshold": _OPT_INT,
+    "max_area_px": _OPT_INT,
+    "block_edge_px": {"type": ["number", "null"]},
+}
+
+
 _FRAME_TRANSFORM = _obj(
     "foxglove.FrameTransform",
     "A transform between two reference frames in 3D space",
@@ -265,7 +283,9 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                     },
                 ),
             },
+            **_VISION_SETTINGS,
         },
+        optional=tuple(_VISION_SETTINGS),
     ),
     "rhino.TableCalibration": _obj(
         "rhino.TableCalibration",
@@ -278,7 +298,12 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "theta_deg": _NUMBER,
             "tx_cm": _NUMBER,
             "ty_cm": _NUMBER,
+            "rows_px": _UINT,
+            "cols_px": _UINT,
+            "block_top_cm": _NUMBER,
+            "rms_cm": _NUMBER,
         },
+        optional=("rows_px", "cols_px", "block_top_cm", "rms_cm"),
     ),
     "rhino.TableHomography": _obj(
         "rhino.TableHomography",

@@ -199,6 +199,7 @@ class VisionRoutes:
             problem=lambda text: self.post_message(CameraProblem(text)),
             params=VisionParams(roi_rc=plan.board_roi_rc if roi_on else None),
         )
+        self.camera.source_label = plan.description
         pane.set_source(plan.description, plan.board_roi_rc, roi_on, False)
         self._follow_camera_to_pane(self.query_one(TabbedContent).active)
         self.camera.start()

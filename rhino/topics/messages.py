@@ -313,6 +313,25 @@ class VisionObjects:
 
     objects: tuple[DetectedObject, ...]
     threshold: int | None = None
+    # What the live Vision pane showed with these objects, so a replay shows the same
+    # (issue 15); a recording made before they were recorded has the defaults (source "").
+    source: str = ""  # the camera's description, as the pane's first line
+    min_area_px: int | None = None  # the noise threshold used (automatic or chosen)
+    min_area_auto: bool = True
+    noise_count: int | None = None  # components dropped as noise
+    threshold_mode: str = "otsu"
+    objects_filter: str = "any"
+    color_mode: bool = False
+    roi_rc: tuple[int, int, int, int] | None = None  # the ROI searched, when one was on
+    undistort: bool = False
+    fixed_threshold: int | None = None
+    max_area_px: int | None = None
+    block_edge_px: float | None = None
+
+    @property
+    def settings_recorded(self) -> bool:
+        """Whether the pipeline's settings are in the message (False: an older recording)."""
+        return bool(self.source)
 
 
 @dataclass(frozen=True)
@@ -330,6 +349,11 @@ class TableCalibration:
     theta_deg: float
     tx_cm: float
     ty_cm: float
+    # What the pane showed of the calibration (0: an older recording, which lacks them).
+    rows_px: int = 0
+    cols_px: int = 0
+    block_top_cm: float = 0.0
+    rms_cm: float = 0.0
 
 
 @dataclass(frozen=True)

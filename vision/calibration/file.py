@@ -296,7 +296,49 @@ def calibration_messages(cal: Calibration) -> list[tuple[str, object]]:
         c = w.camera
         out.append((TABLE_CALIBRATION, TableCalibration(
             c.origin_row_px, c.origin_col_px, c.beta_px_per_cm, c.theta_deg, c.tx_cm, c.ty_cm,
+            cal.rows_px, cal.cols_px, cal.block_top_cm, w.rms_cm,
         )))
     elif w is not None and w.homography is not None:
         out.append((TABLE_HOMOGRAPHY, TableHomography(tuple(w.homography), w.rms_cm, cal.block_top_cm)))
     return out
+
+
+def calibration_from_messages(
+    table: TableCalibration | None,
+    homography: TableHomography | None,
+    intrinsics: Any = None,
+    frame_shape: tuple[int, int] | None = None,
+) -> Calibration | None:
+    """`calibration_messages`' inverse, for a replay: the calibration a recording used (None: none).
+
+    The messages hold the model, not the points it was fitted to (no residuals).
+    An older recording's lab model lacks the image size and the plane's height:
+    the frame's size (`frame_shape`, else 480x640) and 0 cm stand in.
+
+    >>> from vision.calibration.world import fit_lab_model
+    >>> fit = fit_lab_model([(240, 320), (240, 460)], [(30, 0), (30, 10)], 480, 640)
+    >>> cal = new_calibration(fit, 480, 640, 3.8)
+    >>> back = calibration_from_messages(calibration_messages(cal)[0][1], None)
+    >>> back.rows_px, back.block_top_cm, [round(v, 6) for v in back.image_to_world(240, 390)]
+    (480, 3.8, [30.0, 5.0])
+    >>> calibration_from_messages(None, None) is None
+    True
+    """
+    rows, cols = frame_shape or (480, 640)
+    intr = None if intrinsics is None else Intrinsics.from_message(intrinsics)
+    world: WorldFit | None = None
+    block_top_cm = 0.0
+    if table is not None:
+        rows, cols = (table.rows_px, table.cols_px) if table.rows_px and table.cols_px else (rows, cols)
+        camera = CameraModel(rows, cols, table.o_row, table.o_col, table.beta_px_per_cm, table.theta_deg,
+                             table.tx_cm, table.ty_cm)
+        world = WorldFit("lab", camera, None, (), (), (), table.rms_cm, 0)
+        block_top_cm = table.block_top_cm
+    elif homography is not None:
+        world = WorldFit("homography", None, tuple(homography.h), (), (), (), homography.rms_cm, 0)
+        block_top_cm = homography.block_top_cm
+    if world is None and intr is None:
+        return None
+    if intr is not None and world is None:
+        rows, cols = intr.rows_px, intr.cols_px
+    return Calibration(int(rows), int(cols), float(block_top_cm), "", world, intr)
