@@ -47,6 +47,8 @@ from app.panes.vision_pick import (
     wizard_hint,
     world_text,
 )
+from app.panes.vision_replay import VisionReplay, object_cells
+from app.panes.vision_replay import swatch as _swatch
 from app.panes.vision_walk import moved_crop
 from app.panes.vision_walkthrough import VisionWalkthrough
 from app.widgets.field import Field
@@ -62,11 +64,7 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 MAX_TABLE_ROWS = 30
 
 
-def _swatch(bgr: tuple[int, int, int]) -> str:
-    return f"[rgb({bgr[2]},{bgr[1]},{bgr[0]})]██[/]"
-
-
-class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
+class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionReplay):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
     BINDINGS = [
@@ -119,6 +117,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         self.holding = False  # the motion side holds a picked block
         self.pick_line = ""
         self._init_filters()
+        self.recorded = None  # in a replay: the shown frame's recorded /vision/objects (VisionReplay)
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):
@@ -168,9 +167,13 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
             self.query_one("#vision-stats", Static).update(line, layout=False)
         self.stats_line = line
 
-    def show_result(self, result: VisionResult) -> None:
-        """A new frame's result (or the same frame with a new noise threshold)."""
-        if self.min_area_chosen and result.params.min_area_px != self.min_area_px:
+    def show_result(self, result: VisionResult, recorded=None) -> None:
+        """A new frame's result (or the same frame with a new noise threshold); in a replay with
+        the objects, numbers and modes the live pane showed (`recorded`)."""
+        self.recorded = recorded
+        if recorded is not None and recorded.settings_recorded:
+            self._show_recorded_modes(recorded)
+        elif self.min_area_chosen and result.params.min_area_px != self.min_area_px:
             result = result.with_min_area(self.min_area_px)  # no flicker back to the old count
         first = self.result is None or self.result.gray.shape != result.gray.shape
         self.result = result
@@ -185,7 +188,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
             histogram_text(result.histogram, result.threshold, 36, 5), layout=False)
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
-            field.value = "auto" if result.min_area_auto else str(result.min_area_px)
+            field.value = "auto" if result.min_area_auto else str(self._shown_numbers(result)[2])
         self._update_table(result)
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-walk":
             self._update_walkthrough()
@@ -215,11 +218,12 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         lines = [f"[b]{self.source}[/]"]
         if r is not None:
             rows, cols = r.gray.shape
-            t = ("none" if r.threshold is None else f"z <= {r.threshold}") if r.params.threshold_mode == "otsu" \
+            threshold, count, min_area_px, noise = self._shown_numbers(r)
+            t = ("none" if threshold is None else f"z <= {threshold}") if r.params.threshold_mode == "otsu" \
                 else THRESHOLD_NAMES[r.params.threshold_mode]
             lines.append(f"{cols}x{rows} px, threshold {t}")
-            lines.append(f"[b reverse] objects {r.object_count} [/]")
-            lines.append(noise_line(r.noise_count, r.min_area_px, r.min_area_auto))
+            lines.append(f"[b reverse] objects {count} [/]")
+            lines.append(noise_line(noise, min_area_px, r.min_area_auto))
             if counts := dropped_counts_text(filter_drops(r)):
                 lines.append(f"dropped: {counts}")
         lines.append(f"ROI {roi}")
@@ -235,13 +239,12 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         table = self.query_one("#vision-objects", DataTable)
         cursor_row = table.cursor_row  # the rows are redrawn every frame: keep the chosen one
         table.clear()
-        for obj in result.objects[:MAX_TABLE_ROWS]:
-            r, c = obj.centroid_rc
-            world = self.world_of(r, c)
-            x, y = (f"{world[0]:7.1f}", f"{world[1]:7.1f}") if world else ("      -",) * 2
-            table.add_row(f"{obj.id:3d}", " " + _swatch(obj.color_bgr), f"{obj.area_px:6d}",
-                          f"{r:6.1f}", f"{c:6.1f}", x, y)
-        hidden = result.object_count - MAX_TABLE_ROWS
+        rows = self.recorded_rows(MAX_TABLE_ROWS) if self.recorded is not None else [
+            object_cells(obj.id, _swatch(obj.color_bgr), obj.area_px, *obj.centroid_rc, self.world_of(*obj.centroid_rc))
+            for obj in result.objects[:MAX_TABLE_ROWS]]
+        for row in rows:
+            table.add_row(*row)
+        hidden = self._shown_numbers(result)[1] - MAX_TABLE_ROWS
         if hidden > 0:
             table.add_row("", "", f"+{hidden}", "", "", "", " more")
         for row in dropped_rows(filter_drops(result)):  # greyed, with their reason

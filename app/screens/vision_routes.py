@@ -37,7 +37,7 @@ from app.screens.messages import (
     PickPlaceUpdate,
 )
 from rhino.errors import RhinoError
-from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
+from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, VISION_OBJECTS
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
 
@@ -81,13 +81,16 @@ class VisionRoutes:
     def start_vision(self) -> None:
         """Load the calibration, record and show it, open the motion side of pick and place."""
         cal = self.calibration
+        if self.robot.replay is not None:  # the recorded calibration, at the playhead (the camera's)
+            self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
+            self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
+            return
         cal.load()
         if cal.problem:
             self.log_line(f"[yellow]calibration: {cal.problem}[/]", "warning")
         elif cal.calibration is not None:
             self.log_line(f"calibration: {cal.path}")
-        if self.robot.replay is None:  # a replay's bus carries the recorded calibration
-            cal.publish()
+        cal.publish()
         self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
         self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
         self._show_calibration()
@@ -205,39 +208,67 @@ class VisionRoutes:
         self.camera.start()
 
     def _start_replay_camera(self, pane: VisionPane) -> None:
-        """In a replay: the recorded frames through the same pipeline, never a live camera."""
-        from app.replay_camera import ReplayFrameSource
+        """In a replay: the recorded frames with the recorded objects, settings and calibration
+        (app/replay_camera.py), never a live camera."""
+        from app.replay_camera import ReplayCameraWorker, ReplayFrameSource, VisionIndex
         from vision.sim_view import SimulatedView
 
         replay = self.robot.replay
         source = self._replay_frames = ReplayFrameSource()
-        # A simulator session's camera looked at the board the robot config describes.
+        index = self._vision_index = VisionIndex(replay.path)
+        if index.missing:
+            self.log_line(f"[yellow]replay: {index.missing}[/]", "warning")
+        # An older recording: a simulator session's camera looked at the board the robot config describes.
         roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
-        self._replay_frame_sub = self.session.bus.subscribe(
-            CAMERA_IMAGE, lambda env: source.put(env.message.image_bgr, env.log_time_ns))
+        bus = self.session.bus
+        if index.has_objects:  # a frame is shown once its objects follow, as live
+            self._replay_frame_subs = [
+                bus.subscribe(CAMERA_IMAGE, lambda env: source.hold(env.message.image_bgr, env.log_time_ns)),
+                bus.subscribe(VISION_OBJECTS, lambda env: source.put_held(env.message))]
+        else:
+            self._replay_frame_subs = [
+                bus.subscribe(CAMERA_IMAGE, lambda env: source.put(env.message.image_bgr, env.log_time_ns))]
+
         def rebuild(state) -> None:  # on the seeking (UI) thread
-            if state.frame is not None:
-                source.put(state.frame.message.image_bgr, state.frame.log_time_ns)
+            recorded = index.at(state.log_time_ns)
+            self._show_replay_calibration(state.log_time_ns)
+            if recorded is not None:
+                source.put(recorded.image_bgr, recorded.log_time_ns, recorded.objects)
             else:
                 source.take()  # nothing recorded yet: no frame to show
                 pane.clear_result()
 
         replay.add_rebuild_listener(rebuild)
-        self.camera = CameraWorker(
-            lambda: source, None,
+        self.camera = ReplayCameraWorker(
+            source,
             deliver=lambda: self.post_message(CameraUpdate()),
             problem=lambda text: self.post_message(CameraProblem(text)),
             params=VisionParams(roi_rc=roi),
         )
-        pane.set_source(source.description, roi, roi is not None, False)
+        pane.block_size_cm = self.robot.config.scene.block_size_cm
+        pane.set_source(index.first_source or source.description, roi, roi is not None, False)
+        self._show_replay_calibration(replay.clock.position_ns)
         self._follow_camera_to_pane(self.query_one(TabbedContent).active)
         self.camera.start()
+
+    def _show_replay_calibration(self, log_time_ns: int) -> None:
+        """In a replay: the calibration the session used at that time (recorded), not the user's."""
+        pane = self.query_one(VisionPane)
+        shape = None if pane.result is None else pane.result.gray.shape[:2]
+        calibration = self._vision_index.calibration_at(log_time_ns, shape)
+        if calibration is pane.calibration or (calibration is not None and calibration == pane.calibration):
+            return
+        self.calibration.calibration = calibration  # shown, never published: the bus is the recording's
+        self._replay_frames.intrinsics = None if calibration is None else calibration.intrinsics
+        pane.show_calibration(calibration)
 
     def stop_camera(self) -> None:
         frames = getattr(self, "_replay_frames", None)
         if frames is not None:
-            self._replay_frame_sub.close()
+            for sub in self._replay_frame_subs:
+                sub.close()
             frames.close()  # its read() returns: the worker ends
+            self._vision_index.close()
         if self.camera is not None:
             self.camera.stop()
 
@@ -257,7 +288,9 @@ class VisionRoutes:
         if item is None:
             return  # an earlier message already took it
         pane = self.query_one(VisionPane)
-        pane.show_result(item.result)
+        if getattr(self, "_vision_index", None) is not None:  # a replay: the calibration of that frame
+            self._show_replay_calibration(item.frame.t_ns + 1)
+        pane.show_result(item.result, item.recorded)
         pane.show_stats(self.camera.stats().describe())
 
     def on_camera_problem(self, message: CameraProblem) -> None:
