@@ -78,7 +78,7 @@ def replay_params(recorded: VisionObjects | None, base: VisionParams, intrinsics
         return base
     changes: dict = {}
     mode = recorded.threshold_mode if recorded.settings_recorded else base.threshold_mode
-    if mode == "otsu" or (mode == "background" and base.background is None):
+    if mode == "otsu" or (mode == "background" and not (base.background and base.background.learned)):
         # Without the learned background the recorded threshold stands in for the mask.
         mode = "otsu"
         changes["fixed_threshold"] = (recorded.fixed_threshold if recorded.fixed_threshold is not None

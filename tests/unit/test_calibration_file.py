@@ -128,7 +128,9 @@ def test_messages_record_what_the_session_uses():
     assert set(lab) == {CAMERA_CALIBRATION, TABLE_CALIBRATION}
     table = lab[TABLE_CALIBRATION]
     cam = _lab_cal().world.camera
-    assert table == TableCalibration(240.0, 320.0, cam.beta_px_per_cm, cam.theta_deg, cam.tx_cm, cam.ty_cm)
+    cal = _lab_cal()
+    assert table == TableCalibration(240.0, 320.0, cam.beta_px_per_cm, cam.theta_deg, cam.tx_cm, cam.ty_cm,
+                                     480, 640, cal.block_top_cm, cal.world.rms_cm)
     intr = lab[CAMERA_CALIBRATION]
     assert isinstance(intr, CameraIntrinsics) and (intr.width, intr.height) == (640, 480)
     assert intr.k == INTRINSICS.camera_matrix and intr.d == INTRINSICS.distortion and len(intr.p) == 12
