@@ -447,8 +447,10 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self.apply_min_area(value)
 
     def apply_min_area(self, value: int | None) -> None:
-        self.min_area_chosen, self.min_area_px = True, value
         self.post_message(VisionControl({"min_area_px": value}))
+        if self.recorded is not None and self.recorded.settings_recorded:
+            return  # a replay shows the recorded noise threshold (the screen says so)
+        self.min_area_chosen, self.min_area_px = True, value
         if self.result is not None:
             self.show_result(self.result.with_min_area(value))
 

@@ -42,6 +42,10 @@ from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
 
 REPLAY_REFUSAL = "{kind} refused: this is a replay, there is no robot to move (nothing sent)"
+# The pane's own keys (not the settings the calibration sets): in a replay they are the recorded ones.
+REPLAY_SETTINGS = {"roi_rc", "color_mode", "threshold_mode", "objects", "min_area_px"}
+REPLAY_SETTINGS_NOTE = ("this is a replay: the Vision pane shows the settings the session used "
+                        "(noise threshold, ROI, modes); nothing changed")
 
 Point = tuple[float, float]
 
@@ -304,6 +308,14 @@ class VisionRoutes:
 
     def on_vision_control(self, message: VisionControl) -> None:
         if self.camera is None:
+            return
+        pane = self.query_one(VisionPane)
+        if self.robot.replay is not None and pane.recorded is not None and pane.recorded.settings_recorded:
+            # A replay shows the settings the session used: the pane goes back to them.
+            if REPLAY_SETTINGS & set(message.changes):
+                pane.show_problem(REPLAY_SETTINGS_NOTE)
+            if pane.result is not None:
+                pane.show_result(pane.result, pane.recorded)
             return
         try:
             self.camera.set_params(**message.changes)

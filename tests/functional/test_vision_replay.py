@@ -75,3 +75,7 @@ async def test_the_vision_pane_replays_what_it_showed_live(make_test_app, wait_f
         got = _shown(app)
         assert got == expected
         assert "replay" not in got["status"]
+        app.query_one(VisionPane).action_toggle_color()  # the pane's own key: the recorded settings stay
+        await pilot.pause(0.2)
+        assert _shown(app)["status"] == expected["status"]
+        assert "this is a replay" in str(app.query_one("#vision-problem").render())
