@@ -111,6 +111,7 @@ def vision_message(result: VisionResult, to_world: ToWorld | None = None, source
         fixed_threshold=p.fixed_threshold,
         max_area_px=p.max_area_px,
         block_edge_px=p.block_edge_px,
+        histogram=tuple(int(v) for v in result.histogram),
     )
 
 

@@ -261,6 +261,7 @@ def _vision(m: VisionObjects, t: dict) -> dict:
         objs.append(od)
     settings = {k: v for k, v in vars(m).items() if k not in ("objects", "threshold")}
     settings["roi_rc"] = None if m.roi_rc is None else list(m.roi_rc)
+    settings["histogram"] = list(m.histogram)
     return {"timestamp": t, "threshold": m.threshold, "objects": objs, **settings}
 
 
@@ -290,6 +291,7 @@ def _vision_back(d: dict) -> VisionObjects:
         fixed_threshold=_int_or_none(d.get("fixed_threshold")),
         max_area_px=_int_or_none(d.get("max_area_px")),
         block_edge_px=None if d.get("block_edge_px") is None else float(d["block_edge_px"]),
+        histogram=tuple(int(v) for v in d.get("histogram", ())),
     )
 
 

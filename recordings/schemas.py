@@ -82,6 +82,7 @@ _VISION_SETTINGS: dict[str, Any] = {
     "fixed_threshold": _OPT_INT,
     "max_area_px": _OPT_INT,
     "block_edge_px": {"type": ["number", "null"]},
+    "histogram": {"type": "array", "items": _UINT},
 }
 
 

@@ -185,7 +185,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
             self._show_views(result)
         self._update_status()
         self.query_one("#vision-histogram", Static).update(  # a fixed height: no layout
-            histogram_text(result.histogram, result.threshold, 36, 5), layout=False)
+            histogram_text(self.shown_histogram(result), self._shown_numbers(result)[0], 36, 5), layout=False)
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(self._shown_numbers(result)[2])

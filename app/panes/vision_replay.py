@@ -3,7 +3,8 @@
 The replay's camera (app/replay_camera.py) hands the pane each recorded frame's
 `/vision/objects` beside the frame's result (`show_result(result, recorded)`):
 the object table lists the recorded objects with the world points the live
-calibration gave them, the status the recorded threshold and noise numbers,
+calibration gave them, the status the recorded threshold and noise numbers
+(and the histogram the recorded one: the JPEG frame's is smoother),
 and the source line and the toggles are the ones the live pane had. Frames
 of an older recording, whose objects carry no settings, keep the replay's
 noise numbers and modes.
@@ -17,6 +18,8 @@ noise numbers and modes.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 
 def swatch(bgr: tuple[int, int, int]) -> str:
@@ -57,6 +60,13 @@ class VisionReplay:
         settings = rec.settings_recorded
         return (rec.threshold, len(rec.objects), rec.min_area_px if settings else r.min_area_px,
                 rec.noise_count if settings and rec.noise_count is not None else r.noise_count)
+
+    def shown_histogram(self, r):
+        """The grey histogram: the recorded one in a replay (the JPEG frame's differs)."""
+        rec = self.recorded
+        if rec is not None and len(rec.histogram) == len(r.histogram):
+            return np.asarray(rec.histogram, np.int64)
+        return r.histogram
 
     def recorded_rows(self, limit: int) -> list[tuple[str, ...]]:
         """The object table's rows of the recorded objects, with the live world points."""

@@ -327,6 +327,7 @@ class VisionObjects:
     fixed_threshold: int | None = None
     max_area_px: int | None = None
     block_edge_px: float | None = None
+    histogram: tuple[int, ...] = ()  # the grey histogram over the ROI (256 counts; the pane draws it)
 
     @property
     def settings_recorded(self) -> bool:

@@ -31,6 +31,7 @@ def _shown(app) -> dict:
         "status": str(app.query_one("#vision-status").render()),
         "objects": [tuple(str(c) for c in table.get_row_at(i)) for i in range(table.row_count)],
         "calibration": str(app.query_one("#vision-calibration").render()),
+        "histogram": str(app.query_one("#vision-histogram").render()),
         "noise field": app.query_one("#vision-min-area").value,
         "shown": pane.shown_count > 0,
     }

@@ -22,7 +22,8 @@ from vision.pipeline import VisionParams, analyze
 
 SETTINGS = dict(source="synthetic camera (simulator)", min_area_px=157, min_area_auto=False, noise_count=179,
                 threshold_mode="otsu", objects_filter="blocks", color_mode=True, roi_rc=(10, 20, 400, 600),
-                undistort=False, fixed_threshold=None, max_area_px=9000, block_edge_px=43.7)
+                undistort=False, fixed_threshold=None, max_area_px=9000, block_edge_px=43.7,
+                histogram=tuple(range(256)))
 
 
 def _objects(threshold: int = 146, **settings) -> VisionObjects:
