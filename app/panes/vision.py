@@ -195,7 +195,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
 
     def clear_result(self) -> None:
         """No frame yet (a replay went back before the camera ran): the pane as it opened."""
-        self.result = None
+        self.result = self.recorded = None
         for view in self.query(ImageView):
             view.set_image(None)
         self.query_one("#vision-histogram", Static).update("", layout=False)

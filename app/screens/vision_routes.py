@@ -221,7 +221,7 @@ class VisionRoutes:
         source = self._replay_frames = ReplayFrameSource()
         index = self._vision_index = VisionIndex(replay.path)
         if index.missing:
-            self.log_line(f"[yellow]replay: {index.missing}[/]", "warning")
+            self.notify(index.missing, title="replay", severity="warning", timeout=10)
         # An older recording: a simulator session's camera looked at the board the robot config describes.
         roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
         bus = self.session.bus
@@ -236,11 +236,11 @@ class VisionRoutes:
         def rebuild(state) -> None:  # on the seeking (UI) thread
             recorded = index.at(state.log_time_ns)
             self._show_replay_calibration(state.log_time_ns)
+            source.take()  # a frame held from the old position is not the new one's
             if recorded is not None:
                 source.put(recorded.image_bgr, recorded.log_time_ns, recorded.objects)
             else:
-                source.take()  # nothing recorded yet: no frame to show
-                pane.clear_result()
+                pane.clear_result()  # nothing recorded yet: no frame to show
 
         replay.add_rebuild_listener(rebuild)
         self.camera = ReplayCameraWorker(
