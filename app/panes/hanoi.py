@@ -22,10 +22,11 @@ from textual import on
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
-from textual.widgets import Button, DataTable, Input, Label, ProgressBar, Select, Static
+from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
 from app.panes.base import Pane, PaneLog
 from app.widgets.field import Field
+from app.widgets.progress import SteadyProgressBar
 from rhino.config import RobotConfig
 from rhino.errors import RhinoError
 from rhino.model.encoders import JOINT_MOTORS
@@ -155,7 +156,7 @@ class HanoiPane(Vertical, Pane):
             yield Button("Reset scene", id="hanoi-reset")
         yield Static("", id="hanoi-message", classes="error")
         yield Static("idle", id="hanoi-status")
-        yield ProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
+        yield SteadyProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
         with Horizontal(id="hanoi-body"):
             yield Static("", id="hanoi-towers", markup=False)
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)
@@ -207,7 +208,7 @@ class HanoiPane(Vertical, Pane):
         self.run_state = state
         prefix = "" if state.message.startswith(state.state) else f"{state.state}: "
         self.query_one("#hanoi-status", Static).update(prefix + state.message)
-        self.query_one("#hanoi-progress", ProgressBar).update(total=state.total, progress=state.moves_done)
+        self.query_one("#hanoi-progress", SteadyProgressBar).update(total=state.total, progress=state.moves_done)
         self._mark_current()
         self._show_towers()
         if state.state == "failed":
@@ -225,7 +226,7 @@ class HanoiPane(Vertical, Pane):
     def reset_recorded_run(self) -> None:
         """A replay went back before any run: the pane as it opened."""
         self.query_one("#hanoi-status", Static).update("idle")
-        self.query_one("#hanoi-progress", ProgressBar).update(total=1, progress=0)
+        self.query_one("#hanoi-progress", SteadyProgressBar).update(total=1, progress=0)
         with self.prevent(Select.Changed, Input.Changed):
             self.query_one("#hanoi-from", Select).value = self.config.scene.tower_start_base
             self.query_one("#hanoi-to", Select).value = 3 if self.config.scene.tower_start_base != 3 else 1

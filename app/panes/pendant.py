@@ -14,11 +14,12 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.reactive import reactive
-from textual.widgets import DataTable, ProgressBar, Static
+from textual.widgets import DataTable, Static
 
 from app import keymap
 from app.panes.base import Pane
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
+from app.widgets.progress import SteadyProgressBar
 from rhino.config import MOTOR_LETTERS
 from rhino.model.arm import Arm, WorldPose
 from rhino.tasks.player import PlayerState
@@ -295,7 +296,7 @@ class PendantPane(Horizontal, Pane):
             yield CartesianMessage("", id="cartesian-message", classes="error")
             yield KeyHints(id="key-hints")
             yield ProgramStatus("program: (empty)  learn with l, then enter", id="program-status")
-            yield ProgressBar(id="program-progress", show_eta=False)
+            yield SteadyProgressBar(id="program-progress", show_eta=False)
             yield ProgramList(id="program-list")
         with Vertical(id="pendant-right"):
             yield ArmView(self.arm, "side", id="side-view")
@@ -318,7 +319,7 @@ class PendantPane(Horizontal, Pane):
         status = f"program: {program.name}  ({len(program.steps)} steps)"
         status += "\n" + (player.message if player is not None else "not running: p plays, . steps")
         self.query_one(ProgramStatus).update(status)
-        bar = self.query_one(ProgressBar)
+        bar = self.query_one(SteadyProgressBar)
         bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)
 
     def show_cartesian_error(self, text: str) -> None:

@@ -202,7 +202,9 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         for view in self.query(ImageView):
             view.set_image(None)
         self.query_one("#vision-histogram", Static).update("", layout=False)
-        self.query_one("#vision-objects", DataTable).clear()
+        table = self.query_one("#vision-objects", DataTable)
+        table.clear()
+        table.border_title = None
         self._update_status()
 
     def _show_views(self, result: VisionResult) -> None:

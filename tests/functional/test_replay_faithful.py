@@ -17,9 +17,9 @@ is made taller by exactly those rows: the pane regions then have the same size
 above the tabs are compared as states (the banner shown, the header's e-stop)
 rather than as text: the header names the replay.
 
-The Vision pane is Part V's (issue 15, round 3): its region is not compared
-yet, only its object count once the camera was in use (its noise line is
-recomputed from the recorded JPEG frames and may differ by a speck).
+The Vision pane's region is compared too, but for its frame statistics (frames
+read, pipeline ms: the replay's own pipeline run, not the session's); its
+images are half blocks, the same characters whatever the pixels' colours.
 """
 
 import io
@@ -59,18 +59,26 @@ async def pane_screens(app, pilot) -> dict[str, object]:
     out: dict[str, object] = {}
     for spec in PANES:  # as F1..F5 do (a key press would wait for an idle app: the camera never is)
         await show_pane(app, pilot, spec.pane_id)
-        if spec.pane_id == VISION:
-            out[VISION] = [line for line in _render(app, "#vision-status").splitlines()
-                           if line.strip().startswith("objects")]
-            continue
         r = pane_region(app)
-        rows = [line[r.x: r.right].rstrip() for line in screen_lines(app)[r.y: r.bottom]]
+        lines = screen_lines(app)
+        if spec.pane_id == VISION:  # the replay's own frame statistics left out
+            s = app.query_one("#vision-stats").region
+            for y in range(s.y, s.bottom):
+                lines[y] = lines[y][: s.x] + " " * s.width + lines[y][s.right:]
+        rows = [line[r.x: r.right].rstrip() for line in lines[r.y: r.bottom]]
         # The Log pane wraps each line at the width it had when the line was written
         # (live: before the pane was first shown, too): its characters are compared.
         out[spec.pane_id] = "".join(rows).replace(" ", "") if spec.pane_id == LOG else rows
     out["e-stop"] = (app.query_one("#estop-banner").display, app.query_one("#session-header").estopped)
     await show_pane(app, pilot, PANES[0].pane_id)
     return out
+
+
+def rows_that_differ(got, expected) -> object:
+    """The rows of a region that differ, (row, replayed, live), or the two values."""
+    if isinstance(got, list) and isinstance(expected, list) and len(got) == len(expected):
+        return [(row, g, e) for row, (g, e) in enumerate(zip(got, expected, strict=True)) if g != e]
+    return got, expected
 
 
 async def show_pane(app, pilot, pane_id: str) -> None:
@@ -89,12 +97,22 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
     # The symbolic d_5^0 is the robot model's, not the session's, and takes sympy seconds: not run.
     monkeypatch.setattr(FKPanel, "compute_symbolic", lambda self: None)
     live = make_test_app(record=True, record_dir=tmp_path)
+    live.animation_level = "none"  # a progress bar drawn at its value, not on its way there
     moments: list[tuple[int, dict]] = []
 
     async def note(pilot) -> None:
-        await pilot.pause(0.3)  # the redraw (20 ms) and every message have landed
+        # The camera held still while the panes are noted: a frame read after the note's
+        # time would show a later moment than the one noted.
+        camera = live.screen.camera
+        if camera is not None:
+            camera.pause()
+            camera.resume = lambda: None  # showing the Vision pane would resume it
+        await pilot.pause(0.3)  # the redraw (20 ms), the frame in flight and every message have landed
         t = live.robot.session.bus.clock_ns()
         moments.append((t, await pane_screens(live, pilot)))
+        if camera is not None:
+            del camera.resume
+            camera.resume()
 
     async with live.run_test(size=SIZE) as pilot:
         robot = live.robot
@@ -138,6 +156,7 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
     (path,) = tmp_path.glob("*.mcap")
 
     app = make_app(config, AppSettings(record=False), replay=path)
+    app.animation_level = "none"
     async with app.run_test(size=SIZE) as pilot:
         replay = app.robot.replay
         await pilot.press("ctrl+t")  # pause at the start
@@ -150,9 +169,8 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
             replay.seek_to(t)
             await pilot.pause(0.6)  # the rebuild, a camera frame through the pipeline, the redraw
             got = await pane_screens(app, pilot)
-            # The Vision pane (Part V's) only once the camera was in use (moment 3).
-            differ = {pane: (got[pane], shown) for pane, shown in expected.items()
-                      if got[pane] != shown and (pane != VISION or number == 3)}
+            differ = {pane: rows_that_differ(got[pane], shown) for pane, shown in expected.items()
+                      if got[pane] != shown}
             assert not differ, f"moment {number}: replayed != live: {differ}"
         # The plain seek keys move the playhead, paused; the clock shows milliseconds.
         before = replay.clock.position_ns
