@@ -35,6 +35,7 @@ from textual.widgets import DataTable, Footer, Input, Static
 from app import keymap
 from app.screens.confirm import ConfirmScreen
 from app.screens.wizard_common import FrameFeed, draw_marks, save_calibration_flow
+from app.widgets.field import Field
 from app.widgets.image_view import ImageView
 from rhino.errors import RhinoError
 from rhino.numbers import parse_decimal
@@ -148,9 +149,9 @@ class IntrinsicsWizard(Screen[None]):
             with Vertical(id="lens-left"):
                 with Horizontal(classes="inputs"):
                     board = BoardSpec()  # the defaults: 9x6 inner corners, 25 mm squares
-                    yield Input(f"{board.inner_cols}x{board.inner_rows}", placeholder="inner corners, COLSxROWS",
+                    yield Field(f"{board.inner_cols}x{board.inner_rows}", placeholder="inner corners, COLSxROWS",
                                 id="lens-board")
-                    yield Input(f"{board.square_mm:g}", placeholder="square side, mm", id="lens-square")
+                    yield Field(f"{board.square_mm:g}", placeholder="square side, mm", id="lens-square")
                 yield Static("", id="lens-board-status")
                 yield Static("", id="lens-detect")
                 yield Static("[b]coverage[/] (corners captured per part of the image)", classes="section-title")

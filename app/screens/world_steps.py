@@ -8,6 +8,7 @@ from textual.widgets import DataTable, Input, Static
 
 from app import keymap
 from app.screens.world_model import Pick
+from app.widgets.field import Field
 from rhino.numbers import parse_decimal
 from vision.calibration.errors import CalibrationError
 from vision.calibration.lab_steps import beta_step, theta_step, translation_step
@@ -23,7 +24,7 @@ def compose_steps() -> ComposeResult:
             "(1 and 2, or enter / click on a row), then type the distance between their "
             "centres as the ruler gives it.", classes="step-help")
         yield Static("", id="beta-pair", classes="pair")
-        yield Input(placeholder="ruler distance between the centres, cm", id="beta-distance")
+        yield Field(placeholder="ruler distance between the centres, cm", id="beta-distance")
         yield Static("", id="beta-equation", classes="equation")
     with Vertical(id="step-theta"):
         yield Static(
@@ -39,10 +40,10 @@ def compose_steps() -> ComposeResult:
             "equations, with β and θ known, give T_x and T_y.", classes="step-help")
         yield Static("", id="translation-pair", classes="pair")
         with Horizontal(classes="inputs"):
-            yield Input(placeholder="x_w 1 (cm)", id="t-x1")
-            yield Input(placeholder="y_w 1 (cm)", id="t-y1")
-            yield Input(placeholder="x_w 2 (cm)", id="t-x2")
-            yield Input(placeholder="y_w 2 (cm)", id="t-y2")
+            yield Field(placeholder="x_w 1 (cm)", id="t-x1")
+            yield Field(placeholder="y_w 1 (cm)", id="t-y1")
+            yield Field(placeholder="x_w 2 (cm)", id="t-x2")
+            yield Field(placeholder="y_w 2 (cm)", id="t-y2")
         yield Static("", id="translation-equation", classes="equation")
     with VerticalScroll(id="step-inverse"):
         yield Static("", id="inverse-text")
@@ -54,8 +55,8 @@ def compose_steps() -> ComposeResult:
             f"delete removes a point; {keymap.WIZARD_AUTO_KEY} calibrates automatically "
             "on the robot (escape stops).", classes="step-help")
         with Horizontal(classes="inputs"):
-            yield Input(placeholder="x_w (cm)", id="fit-x")
-            yield Input(placeholder="y_w (cm)", id="fit-y")
+            yield Field(placeholder="x_w (cm)", id="fit-x")
+            yield Field(placeholder="y_w (cm)", id="fit-y")
         yield DataTable(id="fit-points", cursor_type="row", zebra_stripes=True)
         yield Static("", id="fit-result", classes="equation")
 

@@ -59,3 +59,29 @@ async def test_the_palette_reaches_panes_hanoi_move_and_vision_toggles(make_test
         assert vision.roi_on != roi
         names["Hanoi: reset the scene (simulator)"]()
         await wait_for(pilot, lambda: any("scene reset" in line for line in app.activity.lines), what="reset")
+
+
+async def test_question_mark_is_help_in_the_calibration_wizards_fields(make_test_app, wait_for):
+    """The wizards' fields (numbers: board size, cm) are `Field`s: `?` opens help, types nothing."""
+    app = make_test_app(camera="off")
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        for key, field_id in (("ctrl+l", "#beta-distance"), ("ctrl+b", "#lens-square")):
+            await pilot.press(key)
+            await wait_for(pilot, lambda fid=field_id: bool(app.screen.query(fid)), what=f"{key} wizard")
+            wizard = app.screen
+            for field in wizard.query(Input):
+                assert not field.check_consume_key("question_mark", "?"), field.id
+            field = wizard.query_one(field_id, Input)
+            if field_id == "#beta-distance":
+                wizard.show_step(1)  # the step with the ruler's distance
+                await pilot.pause(0.05)
+            field.focus()
+            await pilot.pause(0.05)
+            before = field.value
+            await pilot.press("question_mark")
+            assert isinstance(app.screen, HelpScreen) and field.value == before, field_id
+            await pilot.press("question_mark")
+            assert app.screen is wizard
+            await pilot.press("escape")
+            await wait_for(pilot, lambda w=wizard: app.screen is not w, what="wizard closed")
