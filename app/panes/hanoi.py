@@ -64,13 +64,22 @@ def describe_towers(towers: Towers) -> str:
     return ", ".join(f"base {i}: {list(t)}" for i, t in enumerate(towers, start=1))
 
 
-def draw_towers(towers: Towers, held: int | None = None, height: int | None = None) -> str:
-    """The three towers as text, bottom row on the table.
+def draw_towers(towers: Towers, held: int | None = None, height: int | None = None,
+                column_width: int = COLUMN_WIDTH - 6) -> str:
+    """The three towers as text, bottom row on the table, each base `column_width` wide.
+
+    A block is wider the bigger its number, as far as the column lets it be (an 80-column
+    terminal gives each base 14 characters).
 
     >>> print(draw_towers(((2, 1), (), ()), height=2))
           [ 1 ]
          [  2  ]
     ======base 1============base 2============base 3======
+    >>> print(draw_towers(((), (), (3, 2, 1)), column_width=11))
+                             [ 1 ]
+                            [  2  ]
+                           [   3   ]
+    ===base 1=====base 2=====base 3==
     """
     rows = max(height or 0, *(len(t) for t in towers), 1)
     lines = []
@@ -79,15 +88,47 @@ def draw_towers(towers: Towers, held: int | None = None, height: int | None = No
         for tower in towers:
             if len(tower) >= level:
                 n = tower[level - 1]
-                pad = " " * min(n, 9)
-                cells.append(f"[{pad}{n}{pad}]".center(COLUMN_WIDTH - 6))
+                pad = " " * max(0, min(n, 9, (column_width - 2 - len(str(n))) // 2))
+                cells.append(f"[{pad}{n}{pad}]".center(column_width))
             else:
-                cells.append(" " * (COLUMN_WIDTH - 6))
+                cells.append(" " * column_width)
         lines.append("".join(cells).rstrip())
-    lines.append("".join(f"base {i}".center(COLUMN_WIDTH - 6, "=") for i in (1, 2, 3)))
+    lines.append("".join(f"base {i}".center(column_width, "=") for i in (1, 2, 3)))
     if held is not None:
         lines.append(f"held by the gripper: block {held}")
     return "\n".join(lines)
+
+
+def move_text(move: HanoiMove) -> str:
+    """A move as the move list shows it (short: the list shares 80 columns with the towers).
+
+    >>> move_text(HanoiMove(1, 1, 1, 3))
+    'block 1: base 1 → base 3'
+    """
+    return f"block {move.block}: base {move.from_base} → base {move.to_base}"
+
+
+class TowersArt(Static):
+    """The towers drawn to the width the layout gives them (narrower bases at 80 columns)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("", markup=False, **kwargs)
+        self.drawn: tuple[Towers, int | None, str] = ((), None, "")
+
+    def show(self, towers: Towers, held: int | None, source: str) -> None:
+        if (towers, held, source) != self.drawn:
+            self.drawn = (towers, held, source)
+            self.refresh(layout=True)
+
+    def render(self) -> Text:
+        towers, held, source = self.drawn
+        if not towers:
+            return Text("")
+        n = sum(map(len, towers)) + (held is not None)
+        column = max(8, min(COLUMN_WIDTH - 6, self.content_size.width // 3))
+        text = draw_towers(towers, held, height=n, column_width=column) + f"\n({source})"
+        # A rich Text keeps the leading spaces that place each block over its base.
+        return Text(text, no_wrap=True)
 
 
 class HanoiPane(Vertical, Pane):
@@ -155,7 +196,7 @@ class HanoiPane(Vertical, Pane):
         yield Static("idle", id="hanoi-status")
         yield ProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
         with Horizontal(id="hanoi-body"):
-            yield Static("", id="hanoi-towers", markup=False)
+            yield TowersArt(id="hanoi-towers")
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)
         with Horizontal(id="hanoi-bases-row", classes="inputs"):
             yield Label("bases", classes="field-label")
@@ -246,17 +287,14 @@ class HanoiPane(Vertical, Pane):
         else:
             start, n = self._choice_or_default()
             towers, source = initial_towers(n, start), "from the plan (before the first move)"
-        n = sum(map(len, towers)) + (self.held_block is not None)
-        text = draw_towers(towers, self.held_block, height=n) + f"\n({source})"
-        # A rich Text keeps the leading spaces that place each block over its base.
-        self.query_one("#hanoi-towers", Static).update(Text(text, no_wrap=True))
+        self.query_one("#hanoi-towers", TowersArt).show(towers, self.held_block, source)
 
     def _show_plan(self) -> None:
         table = self.query_one("#hanoi-moves", DataTable)
         table.clear()
         self._marked = None
         for move in self.plan:
-            table.add_row(str(move.number), move.describe().split(": ", 1)[1], key=str(move.number))
+            table.add_row(str(move.number), move_text(move), key=str(move.number))
         self._mark_current()
         self._show_towers()
 

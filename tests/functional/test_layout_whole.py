@@ -1,0 +1,28 @@
+"""Issue 15, round 3: the panes at the lab's terminal sizes (80x24, 120x40, 200x50) show what
+matters whole, read off the screen as text (the snapshots pin the look)."""
+
+import pytest
+
+from app.panes.hanoi import move_text
+from rhino.tasks.hanoi import solve
+from tests.functional.screen_text import cut_off, screen_text
+
+SIZES = [(80, 24), (120, 40), (200, 50)]
+SIZE_IDS = [f"{w}x{h}" for w, h in SIZES]
+
+
+@pytest.mark.parametrize("size", SIZES, ids=SIZE_IDS)
+async def test_the_hanoi_pane_shows_its_towers_moves_and_buttons_whole(make_test_app, wait_for, size):
+    app = make_test_app(camera="off")
+    async with app.run_test(size=size) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        app.main_screen.action_show_pane("hanoi")
+        await wait_for(pilot, lambda: app.query_one("#hanoi-moves").row_count == 7, what="the plan")
+        await pilot.pause(0.1)
+        buttons = ["Run", "Pause", "Resume", "Stop", "Reset scene", "Load", "Save", "Teach here"]
+        moves = [move_text(m) for m in solve(3, 1, 3)]
+        assert cut_off(app, buttons + moves) == [], screen_text(app)
+        towers = app.query_one("#hanoi-towers")
+        art = str(towers.render()).splitlines()
+        assert "base 3" in art[3] and cut_off(app, [line.rstrip() for line in art]) == [], screen_text(app)
+        assert max(map(len, art)) <= towers.content_size.width  # nothing runs under the move list
