@@ -233,7 +233,7 @@ choose), then the buttons (tab to one, enter presses it; or the command palette)
 | Run | carry the tower out; on the simulator, from the towers as they stand when they are not a fresh tower (after a Stop) |
 | Pause / Resume | pause after the current motion / go on |
 | Stop | halt the motion now; nothing more is sent (no soft home) |
-| Reset scene | simulator only: restack `blocks` blocks at the `from` base, nothing held (the arm stays) |
+| Reset scene | simulator only: restack `blocks` blocks at the `from` base, nothing held, the gripper open (the arm stays) |
 | Load / Save | the tower bases (TOML) in the path field |
 | Teach here | the arm's counts now become the chosen base's level (lab 2 step 4) |
 

@@ -309,8 +309,9 @@ class RobotLink:
         return self.hanoi
 
     def reset_scene(self, start_base: int, block_count: int) -> str:
-        """Restack the simulator's tower (`block_count` blocks at `start_base`); returns
-        why not (nothing changed), or "" when done. Refused on a real robot and in a replay."""
+        """Restack the simulator's tower (`block_count` blocks at `start_base`) and open the
+        gripper; returns why not (nothing changed), or "" when done. Refused on a real robot
+        and in a replay."""
         if self.replay is not None:
             return "reset scene: a replay shows the recorded scene; nothing can be reset"
         simulator = getattr(self.controller, "simulator", None)
@@ -322,7 +323,10 @@ class RobotLink:
         if self.moving:
             return "reset scene: the arm is moving: wait for it to stop; nothing changed"
         problem = simulator.reset_scene(start_base, block_count)
-        return f"reset scene: {problem}; nothing changed" if problem else ""
+        if problem:
+            return f"reset scene: {problem}; nothing changed"
+        self.service.ungrip()  # the fingers open, as at start-up (a stopped run may have left them shut)
+        return ""
 
     def hanoi_control(self, action: str) -> str:
         """pause | resume | stop the run; returns why not, or "" when done."""

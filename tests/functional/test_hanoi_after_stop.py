@@ -48,6 +48,9 @@ async def test_stopped_holding_a_block_explains_then_reset_scene_restacks(make_t
         await wait_for(pilot, lambda: pane.sim_towers == ((3, 2, 1), (), ()) and pane.held_block is None,
                        what="the tower restacked")
         assert "scene reset: 3 blocks at base 1" in str(message.render())
+        full_cm = app.config.sim.gripper_max_opening_cm  # the fingers open again, as at start-up
+        await wait_for(pilot, lambda: abs(app.robot.latest.truth.gripper_opening_cm - full_cm) < 1e-6,
+                       what="the gripper open")
         assert any("scene reset" in line for line in app.activity.lines)
         controller, app.robot.controller = app.robot.controller, None  # as on a real robot: no simulator
         try:
