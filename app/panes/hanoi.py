@@ -172,9 +172,10 @@ class HanoiPane(Vertical, Pane):
         self.plan: tuple[HanoiMove, ...] = ()
         self.sim_towers: Towers | None = None
         self.held_block: int | None = None
-        self.astray: tuple[int, ...] = ()
-        self._run_note = ""  # how the run about to start begins, shown once it has  # tower blocks at no base (held, or set down astray)
+        self.astray: tuple[int, ...] = ()  # tower blocks at no base (held, or set down astray)
+        self._run_note = ""  # how the run about to start begins, shown once it has
         self._marked: int | None = None
+        self._path_message = False  # the message is Load's or Save's, about the file name
 
     def compose(self) -> ComposeResult:
         yield Label("Tower of Hanoi (lab 2): move the tower from one base to another", classes="section-title")
@@ -271,12 +272,13 @@ class HanoiPane(Vertical, Pane):
             self.query_one("#hanoi-blocks", Input).value = str(self.config.scene.tower_block_count)
         self._preview()
 
-    def show_message(self, text: str) -> None:
+    def show_message(self, text: str, about_path: bool = False) -> None:
+        self._path_message = about_path
         self.query_one("#hanoi-message", Static).update(text)
 
-    def refuse(self, text: str) -> None:
+    def refuse(self, text: str, about_path: bool = False) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
-        self.show_message(text)
+        self.show_message(text, about_path)
         self.post_message(PaneLog(f"[yellow]hanoi: {text}[/]"))
 
     def _show_towers(self) -> None:
@@ -352,6 +354,12 @@ class HanoiPane(Vertical, Pane):
     def _blocks_changed(self) -> None:
         if self.run_state is None or self.run_state.finished:
             self._preview()
+
+    @on(Input.Changed, "#hanoi-bases-path")
+    def _path_changed(self) -> None:
+        """Load's or Save's error is about the file name as it was: gone once it is edited."""
+        if self._path_message:
+            self.show_message("")
 
     def _preview(self) -> None:
         """The plan for the current choice, or the reason there is none (inline)."""
@@ -455,7 +463,7 @@ class HanoiPane(Vertical, Pane):
         try:
             self.bases = load_bases(path)
         except RhinoError as exc:
-            self.refuse(f"{exc}. The bases are unchanged.")
+            self.refuse(f"{exc}. The bases are unchanged.", about_path=True)
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
@@ -465,12 +473,12 @@ class HanoiPane(Vertical, Pane):
     def save(self) -> None:
         text = self.query_one("#hanoi-bases-path", Input).value.strip()
         if not text:
-            self.refuse("save: type a file name for the bases first")
+            self.refuse("save: type a file name for the bases first", about_path=True)
             return
         try:
             save_bases(self.bases, Path(text).expanduser())
         except RhinoError as exc:
-            self.refuse(str(exc))
+            self.refuse(str(exc), about_path=True)
             return
         self.show_message("")
         self.notify(f"tower bases saved: {text}")

@@ -118,6 +118,8 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         self.pick_progress = None  # the pick-and-place run's RunProgress, once one ran
         self.holding = False  # the motion side holds a picked block
         self.pick_line = ""
+        self.noise_problem = ""  # the noise field's error, while the problem line shows it
+        self.camera_problem = ""  # the camera's (show_problem), shown again once that error goes
         self._init_filters()
 
     def compose(self) -> ComposeResult:
@@ -157,6 +159,8 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         self._update_status()
 
     def show_problem(self, text: str) -> None:
+        self.noise_problem = ""  # the line is the camera's now
+        self.camera_problem = text
         self.query_one("#vision-problem", Static).update(text)
         for view in self.query(ImageView):
             if view.image is None:
@@ -424,10 +428,12 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
     def action_toggle_undistort(self) -> None:
         cal = self.calibration
         if not self.undistort_on and (cal is None or cal.intrinsics is None):
+            self.noise_problem = ""
             self.query_one("#vision-problem", Static).update(
                 "undistort: the calibration has no camera intrinsics; make them with the intrinsics "
                 "wizard or `rhino-lab calibrate camera IMAGE...` (nothing changed)")
             return
+        self.noise_problem = ""
         self.query_one("#vision-problem", Static).update("")
         self.undistort_on = not self.undistort_on
         self.post_message(VisionControl({"undistort": cal.intrinsics if self.undistort_on else None}))
@@ -444,6 +450,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         self.apply_min_area(value)
 
     def apply_min_area(self, value: int | None) -> None:
+        self._clear_noise_problem()
         self.min_area_chosen, self.min_area_px = True, value
         self.post_message(VisionControl({"min_area_px": value}))
         if self.result is not None:
@@ -451,15 +458,29 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
 
     @on(Input.Submitted, "#vision-min-area")
     def _typed_min_area(self, event: Input.Submitted) -> None:
-        problem = self.query_one("#vision-problem", Static)
         try:
             value = parse_min_area(event.value)
         except ValueError as exc:
-            problem.update(str(exc))
+            self.noise_problem = str(exc)
+            self.query_one("#vision-problem", Static).update(self.noise_problem)
             return
-        problem.update("")
         self.apply_min_area(value)
         self.focus()
+
+    @on(Input.Changed, "#vision-min-area")
+    def _editing_min_area(self, event: Input.Changed) -> None:
+        """The field's error goes once it holds a threshold again (enter still applies it)."""
+        try:
+            parse_min_area(event.value)
+        except ValueError:
+            return
+        self._clear_noise_problem()
+
+    def _clear_noise_problem(self) -> None:
+        """The camera's problem again where the noise field's error was (the line shows both)."""
+        if self.noise_problem:
+            self.query_one("#vision-problem", Static).update(self.camera_problem)
+        self.noise_problem = ""
 
     def action_toggle_roi(self) -> None:
         self.roi_on = not self.roi_on

@@ -140,6 +140,7 @@ class IntrinsicsWizard(Screen[None]):
         self.feed: FrameFeed | None = None
         self._last_detect_s = 0.0
         self.folder: Path | None = None
+        self._board_error = False  # the board line shows what was wrong with the fields
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -229,12 +230,27 @@ class IntrinsicsWizard(Screen[None]):
         self.show_frame(self._render_pose())
 
     # ------------------------------------------------------------ the board
+    def _typed_board(self) -> BoardSpec:
+        """The board the two fields describe, or ValueError/CalibrationError with what is wrong."""
+        square_mm = parse_decimal(self.query_one("#lens-square", Input).value, "square side (mm)")
+        return parse_board(self.query_one("#lens-board", Input).value, square_mm)
+
+    @on(Input.Changed, "#lens-board, #lens-square")
+    def _board_typed(self) -> None:
+        """An error enter showed goes once the fields are a board again (enter still applies it)."""
+        if self._board_error:
+            try:
+                self._typed_board()
+            except (ValueError, CalibrationError):
+                return
+            self._show_board()
+
     @on(Input.Submitted, "#lens-board, #lens-square")
     def _board_submitted(self) -> None:
         try:
-            square_mm = parse_decimal(self.query_one("#lens-square", Input).value, "square side (mm)")
-            board = parse_board(self.query_one("#lens-board", Input).value, square_mm)
+            board = self._typed_board()
         except (ValueError, CalibrationError) as exc:
+            self._board_error = True
             self.query_one("#lens-board-status", Static).update(f"[red]{exc}[/] (the board stays {self._board_name()})")
             return
         if board == self.board:
@@ -268,6 +284,7 @@ class IntrinsicsWizard(Screen[None]):
         return f"{self.board.inner_cols}x{self.board.inner_rows}, {self.board.square_mm:g} mm"
 
     def _show_board(self) -> None:
+        self._board_error = False
         self.query_one("#lens-board-status", Static).update(
             f"board: {self._board_name()} squares ({self.board.inner_cols * self.board.inner_rows} inner corners); "
             "enter applies a change")

@@ -101,6 +101,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         self.fits = Fits()
         self.save_model = "steps"  # steps | lab | homography
         self.auto = AutoRun(self)
+        self._fit_error = False  # the fit's line shows what was wrong with the typed point
 
     # ------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -235,6 +236,18 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
     def _input_changed(self, event: Input.Changed) -> None:
         if event.input.id in ("beta-distance", "t-x1", "t-y1", "t-x2", "t-y2"):
             self.recompute()
+        elif event.input.id in ("fit-x", "fit-y") and self._fit_error:
+            # The error enter showed is about the point as it was: the fit once it is a
+            # number, else what enter would say now (never a stale error).
+            typed = self._typed_point()
+            if isinstance(typed, str):
+                self._show_fit_error(typed)
+            else:
+                self._update_fit()
+
+    def _show_fit_error(self, text: str) -> None:
+        self._fit_error = True
+        self.query_one("#fit-result", Static).update(f"[red]{text}[/]")
 
     def recompute(self) -> None:
         """Every step from its inputs (each depends only on the ones before it)."""
@@ -308,7 +321,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
             return
         typed = self._typed_point()
         if isinstance(typed, str):
-            self.query_one("#fit-result", Static).update(f"[red]{typed}[/]")
+            self._show_fit_error(typed)
             return
         self._add(*typed, "typed")
         self.query_one("#fit-x", Input).value = ""
@@ -337,6 +350,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
             self._update_fit()
 
     def _update_fit(self) -> None:
+        self._fit_error = False
         table = self.query_one("#fit-points", DataTable)
         row = table.cursor_row
         table.clear()
