@@ -17,6 +17,7 @@ only while shown, so a hidden plot costs nothing and a shown one little.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import deque
@@ -35,6 +36,26 @@ LIVE_SPAN_S = 60.0  # the live plot shows the last minute
 MIN_REDRAW_S = 0.5  # at most two redraws a second: the plot never holds up the panes
 JOINT_STYLES = ("bright_red", "bright_green", "bright_yellow", "bright_cyan", "bright_white")
 Y_MARGIN_DEG = 10.0
+
+
+TICK_STEPS_DEG = (5, 10, 15, 30, 45, 90, 180)  # steps a reader counts in, in degrees
+
+
+def y_ticks_deg(lo_deg: float, hi_deg: float, rows: int) -> list[float]:
+    """The y axis's ticks over [lo_deg, hi_deg]: multiples of the smallest step that leaves
+    each label two rows apart on `rows` rows (a label a row would write one over the next).
+
+    >>> y_ticks_deg(-135, 135, 7)
+    [-90, 0, 90]
+    >>> y_ticks_deg(-10, 40, 20)
+    [-10, 0, 10, 20, 30, 40]
+    """
+    room = max(1, (rows + 1) // 2)
+    for step in TICK_STEPS_DEG:
+        first, last = math.ceil(lo_deg / step), math.floor(hi_deg / step)
+        if last - first + 1 <= room:
+            return [k * step for k in range(first, last + 1)]
+    return []
 
 
 def joint_label(name: str) -> str:
@@ -98,7 +119,7 @@ class JointPlot(Vertical):
     DEFAULT_CSS = """
     JointPlot {
         height: 40%;
-        min-height: 8;
+        min-height: 12;  /* the title, 7 rows of lines (3 labels), the frame and the x axis */
         border-top: solid $secondary;
     }
     JointPlot > #joint-plot-title {
@@ -163,6 +184,9 @@ class JointPlot(Vertical):
         plot.set_xlimits(*x_range_s)
         if series.angles_deg.size:
             # Fixed limits a little beyond the data: the autoscale puts the extremes on the frame.
-            lo, hi = float(series.angles_deg.min()), float(series.angles_deg.max())
-            plot.set_ylimits(lo - Y_MARGIN_DEG, hi + Y_MARGIN_DEG)
+            lo, hi = float(series.angles_deg.min()) - Y_MARGIN_DEG, float(series.angles_deg.max()) + Y_MARGIN_DEG
+            plot.set_ylimits(lo, hi)
+            # Our ticks, two rows apart (the library's own crowd a short plot: "--50").
+            rows = max(1, plot.query_one("#plot").size.height - 2)  # inside the frame
+            plot.set_yticks(y_ticks_deg(lo, hi, rows))
         return True

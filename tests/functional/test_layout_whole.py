@@ -26,3 +26,26 @@ async def test_the_hanoi_pane_shows_its_towers_moves_and_buttons_whole(make_test
         art = str(towers.render()).splitlines()
         assert "base 3" in art[3] and cut_off(app, [line.rstrip() for line in art]) == [], screen_text(app)
         assert max(map(len, art)) <= towers.content_size.width  # nothing runs under the move list
+
+
+async def test_the_joint_plot_at_80x24_has_rows_for_its_lines_and_labels_apart(make_test_app, wait_for):
+    import re
+
+    from textual_plot import PlotWidget
+
+    from app.widgets.joint_plot import JointPlot
+
+    app = make_test_app(camera="off")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        plot = app.query_one(JointPlot)
+        await pilot.press("ctrl+g", "a", "a")
+        await wait_for(pilot, lambda: plot.draws >= 2, timeout_s=10, what="the plot drawn")
+        await pilot.pause(0.1)
+        assert plot.query_one(PlotWidget).query_one("#plot").size.height - 2 >= 6  # rows inside the frame
+        # The left margin (7 columns: the tick labels), beside the frame's left edge.
+        labels = [line[:7].strip() for line in screen_text(app).splitlines() if line[7:8] in ("┫", "┃")]
+        ticks = [label for label in labels if label]
+        assert len(ticks) >= 2 and all(re.fullmatch(r"-?\d+", t) for t in ticks), labels  # no "--50"
+        rows = [i for i, label in enumerate(labels) if label]
+        assert all(b - a >= 2 for a, b in zip(rows[:-1], rows[1:], strict=True)), labels  # a row between labels
