@@ -60,6 +60,7 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 # The largest objects only: with the noise threshold at 1 px every pegboard hole
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
 MAX_TABLE_ROWS = 30
+HISTOGRAM_WIDTH = 36  # columns, where the side column has them
 
 
 def _swatch(bgr: tuple[int, int, int]) -> str:
@@ -69,6 +70,8 @@ def _swatch(bgr: tuple[int, int, int]) -> str:
 class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
+    # Finer, Any/blocks and Learn background are off the footer (the status line names o and B;
+    # help and the palette have all): at 200 columns the footer then shows E-STOP and Help too.
     BINDINGS = [
         Binding(keymap.VISION_MORE_KEY, "min_area(1)", "Noise +"),
         Binding(keymap.VISION_LESS_KEY, "min_area(-1)", "Noise -"),
@@ -76,11 +79,11 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         Binding(keymap.VISION_ROI_KEY, "toggle_roi", "ROI"),
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
-        Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
+        Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer", show=False),
         Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
         Binding(keymap.VISION_THRESHOLD_KEY, "cycle_threshold", "Threshold mode"),
-        Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks"),
-        Binding(keymap.VISION_LEARN_BACKGROUND_KEY, "learn_background", "Learn background"),
+        Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks", show=False),
+        Binding(keymap.VISION_LEARN_BACKGROUND_KEY, "learn_background", "Learn background", show=False),
         Binding(keymap.VISION_ENTER_KEY, "enter", "Pick/place"),
         *(Binding(key, f"cursor({dr}, {dc})", "Cursor", show=key == "up", key_display="arrows")
           for key, (dr, dc) in keymap.VISION_CURSOR_KEYS.items()),
@@ -164,7 +167,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         self.query_one("#vision-problem", Static).update(text)
         for view in self.query(ImageView):
             if view.image is None:
-                view.placeholder = "no image: see the message on the right"
+                view.placeholder = "no image (see right)"  # 20 columns: whole in an 80-column view
                 view.refresh()
 
     def show_stats(self, line: str) -> None:
@@ -185,8 +188,9 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
             self._show_views(result)
         self._update_status()
-        self.query_one("#vision-histogram", Static).update(  # a fixed height: no layout
-            histogram_text(result.histogram, result.threshold, 36, 5), layout=False)
+        histogram = self.query_one("#vision-histogram", Static)
+        width = min(HISTOGRAM_WIDTH, histogram.content_size.width or HISTOGRAM_WIDTH)  # 80 columns: narrower
+        histogram.update(histogram_text(result.histogram, result.threshold, width, 5), layout=False)  # no layout
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(result.min_area_px)

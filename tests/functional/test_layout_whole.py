@@ -49,3 +49,27 @@ async def test_the_joint_plot_at_80x24_has_rows_for_its_lines_and_labels_apart(m
         assert len(ticks) >= 2 and all(re.fullmatch(r"-?\d+", t) for t in ticks), labels  # no "--50"
         rows = [i for i, label in enumerate(labels) if label]
         assert all(b - a >= 2 for a, b in zip(rows[:-1], rows[1:], strict=True)), labels  # a row between labels
+
+
+async def test_the_vision_pane_at_80x24_shows_status_histogram_and_noise_field_the_rest_a_scroll_away(
+        make_test_app, wait_for):
+    from textual.geometry import Region
+
+    app = make_test_app()  # the synthetic camera: a histogram to draw
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        app.main_screen.action_show_pane("vision")
+        pane = app.query_one("#vision-pane")
+        await wait_for(pilot, lambda: pane.result is not None, timeout_s=10, what="a frame")
+        await pilot.pause(0.2)
+        screen = Region(0, 0, *app.size)
+        histogram = app.query_one("#vision-histogram")
+        lines = str(histogram.render()).splitlines()
+        assert len(lines) == 6 and max(map(len, lines)) <= histogram.content_size.width  # not wrapped
+        for selector in ("#vision-status", "#vision-histogram", "#vision-min-area"):
+            assert screen.contains_region(app.query_one(selector).region), selector
+        assert "objects" in screen_text(app) and "t=" in screen_text(app)
+        table = app.query_one("#vision-objects")
+        app.query_one("#vision-right").scroll_to_widget(table, animate=False)
+        await pilot.pause(0.1)
+        assert table.region.height >= 2 and screen.contains_region(table.region)  # reachable
