@@ -110,6 +110,14 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
         self._last_jog_note = ""
 
     # ------------------------------------------------------------ layout
+    @property
+    def active_bindings(self):
+        """The app's keys first (Quit, E-STOP, Clear e-stop, Help): the footer lists them in this
+        order, and a narrow terminal cuts the end of the footer, never the e-stop's key."""
+        bindings = super().active_bindings
+        app_keys = {key: b for key, b in bindings.items() if b.node is self.app}
+        return {**app_keys, **{key: b for key, b in bindings.items() if key not in app_keys}}
+
     def compose(self) -> ComposeResult:
         yield SessionHeader(self.robot.label, id="session-header")
         yield Static(

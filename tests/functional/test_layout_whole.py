@@ -73,3 +73,19 @@ async def test_the_vision_pane_at_80x24_shows_status_histogram_and_noise_field_t
         app.query_one("#vision-right").scroll_to_widget(table, animate=False)
         await pilot.pause(0.1)
         assert table.region.height >= 2 and screen.contains_region(table.region)  # reachable
+
+
+async def test_at_80_columns_every_panes_footer_shows_the_estop_and_help_keys(make_test_app, wait_for):
+    from app.panes.registry import PANES
+
+    app = make_test_app(camera="off")
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        for spec in PANES:
+            app.main_screen.action_show_pane(spec.pane_id)
+
+            def footer() -> str:
+                return screen_text(app).splitlines()[-1]
+            # The footer is composed again after a switch (a moment blank): wait for its keys.
+            await wait_for(pilot, lambda: "E-STOP" in footer() and "? Help" in footer(), timeout_s=3,
+                           what=f"E-STOP and Help in the {spec.title} footer")
