@@ -67,13 +67,22 @@ def describe_towers(towers: Towers) -> str:
     return ", ".join(f"base {i}: {list(t)}" for i, t in enumerate(towers, start=1))
 
 
-def draw_towers(towers: Towers, held: int | None = None, height: int | None = None) -> str:
-    """The three towers as text, bottom row on the table.
+def draw_towers(towers: Towers, held: int | None = None, height: int | None = None,
+                column_width: int = COLUMN_WIDTH - 6) -> str:
+    """The three towers as text, bottom row on the table, each base `column_width` wide.
+
+    A block is wider the bigger its number, as far as the column lets it be (an 80-column
+    terminal gives each base 14 characters).
 
     >>> print(draw_towers(((2, 1), (), ()), height=2))
           [ 1 ]
          [  2  ]
     ======base 1============base 2============base 3======
+    >>> print(draw_towers(((), (), (3, 2, 1)), column_width=11))
+                             [ 1 ]
+                            [  2  ]
+                           [   3   ]
+    ===base 1=====base 2=====base 3==
     """
     rows = max(height or 0, *(len(t) for t in towers), 1)
     lines = []
@@ -82,15 +91,47 @@ def draw_towers(towers: Towers, held: int | None = None, height: int | None = No
         for tower in towers:
             if len(tower) >= level:
                 n = tower[level - 1]
-                pad = " " * min(n, 9)
-                cells.append(f"[{pad}{n}{pad}]".center(COLUMN_WIDTH - 6))
+                pad = " " * max(0, min(n, 9, (column_width - 2 - len(str(n))) // 2))
+                cells.append(f"[{pad}{n}{pad}]".center(column_width))
             else:
-                cells.append(" " * (COLUMN_WIDTH - 6))
+                cells.append(" " * column_width)
         lines.append("".join(cells).rstrip())
-    lines.append("".join(f"base {i}".center(COLUMN_WIDTH - 6, "=") for i in (1, 2, 3)))
+    lines.append("".join(f"base {i}".center(column_width, "=") for i in (1, 2, 3)))
     if held is not None:
         lines.append(f"held by the gripper: block {held}")
     return "\n".join(lines)
+
+
+def move_text(move: HanoiMove) -> str:
+    """A move as the move list shows it (short: the list shares 80 columns with the towers).
+
+    >>> move_text(HanoiMove(1, 1, 1, 3))
+    'block 1: base 1 → base 3'
+    """
+    return f"block {move.block}: base {move.from_base} → base {move.to_base}"
+
+
+class TowersArt(Static):
+    """The towers drawn to the width the layout gives them (narrower bases at 80 columns)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("", markup=False, **kwargs)
+        self.drawn: tuple[Towers, int | None, str] = ((), None, "")
+
+    def show(self, towers: Towers, held: int | None, source: str) -> None:
+        if (towers, held, source) != self.drawn:
+            self.drawn = (towers, held, source)
+            self.refresh(layout=True)
+
+    def render(self) -> Text:
+        towers, held, source = self.drawn
+        if not towers:
+            return Text("")
+        n = sum(map(len, towers)) + (held is not None)
+        column = max(8, min(COLUMN_WIDTH - 6, self.content_size.width // 3))
+        text = draw_towers(towers, held, height=n, column_width=column) + f"\n({source})"
+        # A rich Text keeps the leading spaces that place each block over its base.
+        return Text(text, no_wrap=True)
 
 
 class HanoiPane(Vertical, Pane):
@@ -134,9 +175,10 @@ class HanoiPane(Vertical, Pane):
         self.plan: tuple[HanoiMove, ...] = ()
         self.sim_towers: Towers | None = None
         self.held_block: int | None = None
-        self.astray: tuple[int, ...] = ()
-        self._run_note = ""  # how the run about to start begins, shown once it has  # tower blocks at no base (held, or set down astray)
+        self.astray: tuple[int, ...] = ()  # tower blocks at no base (held, or set down astray)
+        self._run_note = ""  # how the run about to start begins, shown once it has
         self._marked: int | None = None
+        self._path_message = False  # the message is Load's or Save's, about the file name
 
     def compose(self) -> ComposeResult:
         yield Label("Tower of Hanoi (lab 2): move the tower from one base to another", classes="section-title")
@@ -158,7 +200,7 @@ class HanoiPane(Vertical, Pane):
         yield Static("idle", id="hanoi-status")
         yield SteadyProgressBar(total=1, id="hanoi-progress", show_eta=False)  # determinate: no idle animation
         with Horizontal(id="hanoi-body"):
-            yield Static("", id="hanoi-towers", markup=False)
+            yield TowersArt(id="hanoi-towers")
             yield DataTable(id="hanoi-moves", cursor_type="row", zebra_stripes=True)
         with Horizontal(id="hanoi-bases-row", classes="inputs"):
             yield Label("bases", classes="field-label")
@@ -233,7 +275,8 @@ class HanoiPane(Vertical, Pane):
             self.query_one("#hanoi-blocks", Input).value = str(self.config.scene.tower_block_count)
         self._preview()
 
-    def show_message(self, text: str) -> None:
+    def show_message(self, text: str, about_path: bool = False) -> None:
+        self._path_message = about_path
         self.query_one("#hanoi-message", Static).update(text)
         self.state_changed()  # recorded (`/app/pane_state`): a refusal is shown only here
 
@@ -244,9 +287,9 @@ class HanoiPane(Vertical, Pane):
         if state.pane == STATE_KEY:
             self.query_one("#hanoi-message", Static).update(state.get("message"))
 
-    def refuse(self, text: str) -> None:
+    def refuse(self, text: str, about_path: bool = False) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
-        self.show_message(text)
+        self.show_message(text, about_path)
         self.post_message(PaneLog(f"[yellow]hanoi: {text}[/]"))
 
     def _show_towers(self) -> None:
@@ -257,17 +300,14 @@ class HanoiPane(Vertical, Pane):
         else:
             start, n = self._choice_or_default()
             towers, source = initial_towers(n, start), "from the plan (before the first move)"
-        n = sum(map(len, towers)) + (self.held_block is not None)
-        text = draw_towers(towers, self.held_block, height=n) + f"\n({source})"
-        # A rich Text keeps the leading spaces that place each block over its base.
-        self.query_one("#hanoi-towers", Static).update(Text(text, no_wrap=True))
+        self.query_one("#hanoi-towers", TowersArt).show(towers, self.held_block, source)
 
     def _show_plan(self) -> None:
         table = self.query_one("#hanoi-moves", DataTable)
         table.clear()
         self._marked = None
         for move in self.plan:
-            table.add_row(str(move.number), move.describe().split(": ", 1)[1], key=str(move.number))
+            table.add_row(str(move.number), move_text(move), key=str(move.number))
         self._mark_current()
         self._show_towers()
 
@@ -325,6 +365,12 @@ class HanoiPane(Vertical, Pane):
     def _blocks_changed(self) -> None:
         if self.run_state is None or self.run_state.finished:
             self._preview()
+
+    @on(Input.Changed, "#hanoi-bases-path")
+    def _path_changed(self) -> None:
+        """Load's or Save's error is about the file name as it was: gone once it is edited."""
+        if self._path_message:
+            self.show_message("")
 
     def _preview(self) -> None:
         """The plan for the current choice, or the reason there is none (inline)."""
@@ -428,7 +474,7 @@ class HanoiPane(Vertical, Pane):
         try:
             self.bases = load_bases(path)
         except RhinoError as exc:
-            self.refuse(f"{exc}. The bases are unchanged.")
+            self.refuse(f"{exc}. The bases are unchanged.", about_path=True)
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
@@ -438,12 +484,12 @@ class HanoiPane(Vertical, Pane):
     def save(self) -> None:
         text = self.query_one("#hanoi-bases-path", Input).value.strip()
         if not text:
-            self.refuse("save: type a file name for the bases first")
+            self.refuse("save: type a file name for the bases first", about_path=True)
             return
         try:
             save_bases(self.bases, Path(text).expanduser())
         except RhinoError as exc:
-            self.refuse(str(exc))
+            self.refuse(str(exc), about_path=True)
             return
         self.show_message("")
         self.notify(f"tower bases saved: {text}")

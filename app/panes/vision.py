@@ -65,11 +65,14 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 # The largest objects only: with the noise threshold at 1 px every pegboard hole
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
 MAX_TABLE_ROWS = 30
+HISTOGRAM_WIDTH = 36  # columns, where the side column has them
 
 
 class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionReplay):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
+    # Finer, Any/blocks and Learn background are off the footer (the status line names o and B;
+    # help and the palette have all): at 200 columns the footer then shows E-STOP and Help too.
     BINDINGS = [
         Binding(keymap.VISION_MORE_KEY, "min_area(1)", "Noise +"),
         Binding(keymap.VISION_LESS_KEY, "min_area(-1)", "Noise -"),
@@ -77,11 +80,11 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         Binding(keymap.VISION_ROI_KEY, "toggle_roi", "ROI"),
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
-        Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
+        Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer", show=False),
         Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
         Binding(keymap.VISION_THRESHOLD_KEY, "cycle_threshold", "Threshold mode"),
-        Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks"),
-        Binding(keymap.VISION_LEARN_BACKGROUND_KEY, "learn_background", "Learn background"),
+        Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks", show=False),
+        Binding(keymap.VISION_LEARN_BACKGROUND_KEY, "learn_background", "Learn background", show=False),
         Binding(keymap.VISION_ENTER_KEY, "enter", "Pick/place"),
         *(Binding(key, f"cursor({dr}, {dc})", "Cursor", show=key == "up", key_display="arrows")
           for key, (dr, dc) in keymap.VISION_CURSOR_KEYS.items()),
@@ -119,6 +122,8 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self.pick_progress = None  # the pick-and-place run's RunProgress, once one ran
         self.holding = False  # the motion side holds a picked block
         self.pick_line = ""
+        self.noise_problem = ""  # the noise field's error, while the problem line shows it
+        self.camera_problem = ""  # the camera's (show_problem), shown again once that error goes
         self._init_filters()
         self.recorded = None  # in a replay: the shown frame's recorded /vision/objects (VisionReplay)
 
@@ -159,10 +164,12 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self._update_status()
 
     def show_problem(self, text: str) -> None:
+        self.noise_problem = ""  # the line is the camera's now
+        self.camera_problem = text
         self.query_one("#vision-problem", Static).update(text)
         for view in self.query(ImageView):
             if view.image is None:
-                view.placeholder = "no image: see the message on the right"
+                view.placeholder = "no image (see right)"  # 20 columns: whole in an 80-column view
                 view.refresh()
 
     def show_stats(self, line: str) -> None:
@@ -187,8 +194,10 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         if self.query_one("#vision-switcher", ContentSwitcher).current == "vision-views":
             self._show_views(result)
         self._update_status()
-        self.query_one("#vision-histogram", Static).update(  # a fixed height: no layout
-            histogram_text(self.shown_histogram(result), self._shown_numbers(result)[0], 36, 5), layout=False)
+        histogram = self.query_one("#vision-histogram", Static)
+        width = min(HISTOGRAM_WIDTH, histogram.content_size.width or HISTOGRAM_WIDTH)  # 80 columns: narrower
+        histogram.update(  # a fixed height: no layout
+            histogram_text(self.shown_histogram(result), self._shown_numbers(result)[0], width, 5), layout=False)
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(self._shown_numbers(result)[2])
@@ -442,10 +451,12 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
     def action_toggle_undistort(self) -> None:
         cal = self.calibration
         if not self.undistort_on and (cal is None or cal.intrinsics is None):
+            self.noise_problem = ""
             self.query_one("#vision-problem", Static).update(
                 "undistort: the calibration has no camera intrinsics; make them with the intrinsics "
                 "wizard or `rhino-lab calibrate camera IMAGE...` (nothing changed)")
             return
+        self.noise_problem = ""
         self.query_one("#vision-problem", Static).update("")
         self.undistort_on = not self.undistort_on
         self.post_message(VisionControl({"undistort": cal.intrinsics if self.undistort_on else None}))
@@ -462,6 +473,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self.apply_min_area(value)
 
     def apply_min_area(self, value: int | None) -> None:
+        self._clear_noise_problem()
         self.post_message(VisionControl({"min_area_px": value}))
         if self.recorded is not None and self.recorded.settings_recorded:
             return  # a replay shows the recorded noise threshold (the screen says so)
@@ -471,15 +483,29 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
 
     @on(Input.Submitted, "#vision-min-area")
     def _typed_min_area(self, event: Input.Submitted) -> None:
-        problem = self.query_one("#vision-problem", Static)
         try:
             value = parse_min_area(event.value)
         except ValueError as exc:
-            problem.update(str(exc))
+            self.noise_problem = str(exc)
+            self.query_one("#vision-problem", Static).update(self.noise_problem)
             return
-        problem.update("")
         self.apply_min_area(value)
         self.focus()
+
+    @on(Input.Changed, "#vision-min-area")
+    def _editing_min_area(self, event: Input.Changed) -> None:
+        """The field's error goes once it holds a threshold again (enter still applies it)."""
+        try:
+            parse_min_area(event.value)
+        except ValueError:
+            return
+        self._clear_noise_problem()
+
+    def _clear_noise_problem(self) -> None:
+        """The camera's problem again where the noise field's error was (the line shows both)."""
+        if self.noise_problem:
+            self.query_one("#vision-problem", Static).update(self.camera_problem)
+        self.noise_problem = ""
 
     def action_toggle_roi(self) -> None:
         self.roi_on = not self.roi_on
