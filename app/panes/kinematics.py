@@ -36,6 +36,9 @@ IK_FIELDS = (("x", "x (cm)", "30"), ("y", "y (cm)", "11"), ("z", "z (cm)", "5"),
 # typed (with its default), and the texts that the fields alone do not give (what Move,
 # Add and Export said).
 STATE_KEY = "kinematics"
+# The symbolic d_5^0 of each DH table (as Robotica text) worked out in this process:
+# sympy's seconds are spent once per table, however many times the pane opens.
+_SYMBOLIC_TEXTS: dict[str, str] = {}
 STATE_INPUTS = (
     *((f"fk-t{i}", d) for i, d in enumerate(FK_DEFAULTS, start=1)),
     ("fk-rx", ""), ("fk-ry", ""), ("fk-rz", ""), ("fk-csv-path", "lab3-report.csv"),
@@ -171,16 +174,21 @@ class FKPanel(Vertical):
         )
         if self._closing:
             return
+        table_text = write_robotica(from_dh_table(self.arm.config.dh))
+        if table_text in _SYMBOLIC_TEXTS:
+            self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, _SYMBOLIC_TEXTS[table_text])
+            return
         try:
             proc = subprocess.Popen(
                 [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE, text=True,
             )
             self._symbolic_process = proc
-            out, err = proc.communicate(write_robotica(from_dh_table(self.arm.config.dh)), timeout=120)
-            text = out.strip() if proc.returncode == 0 else (
-                "symbolic d_5^0: not available: " + (err.strip().splitlines() or ["?"])[-1]
-            )
+            out, err = proc.communicate(table_text, timeout=120)
+            if proc.returncode == 0:
+                text = _SYMBOLIC_TEXTS[table_text] = out.strip()
+            else:
+                text = "symbolic d_5^0: not available: " + (err.strip().splitlines() or ["?"])[-1]
         except (OSError, subprocess.SubprocessError) as exc:
             text = f"symbolic d_5^0: not available ({type(exc).__name__}: {exc})"
         if self._closing:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 
 import sympy as sp
 
@@ -23,12 +24,20 @@ from rhino.model.dh import DHTable
 
 @dataclass(frozen=True)
 class SymbolicFK:
-    """T_0^n and d_n^0, simplified, with the numeric value of each length symbol."""
+    """T_0^n and d_n^0, simplified, with the numeric value of each length symbol.
 
-    transform: sp.Matrix
+    d_n^0 is simplified at once; the whole T_0^n only when asked for (its twelve
+    other entries take most of sympy's seconds, and the Kinematics pane shows d_n^0).
+    """
+
+    product: sp.Matrix  # T_0^n as multiplied, not simplified
     position: sp.Matrix
     values: dict[str, float]
     joint_symbols: tuple[sp.Symbol, ...]
+
+    @cached_property
+    def transform(self) -> sp.Matrix:
+        return self.product.applyfunc(_simplified)
 
     def position_text(self) -> list[str]:
         return [compact_text(e, self.joint_symbols) for e in self.position]
@@ -69,7 +78,7 @@ def _link(a, alpha, d, theta) -> sp.Matrix:
 
 
 def symbolic_fk(table: DHTable) -> SymbolicFK:
-    """Multiply the A_i symbolically and simplify each entry (sympy trigsimp)."""
+    """Multiply the A_i symbolically and simplify d_n^0's entries (sympy trigsimp)."""
     n = table.dof
     q = sp.symbols(f"q1:{n + 1}", real=True)
     values: dict[str, float] = {}
@@ -89,13 +98,16 @@ def symbolic_fk(table: DHTable) -> SymbolicFK:
             d = length(f"d{i}", row.d_cm)
             theta = q[i - 1] + _exact_angle(row.theta_offset_deg)
         transform = transform * _link(a, _exact_angle(row.alpha_deg), d, theta)
-    simplified = transform.applyfunc(lambda e: sp.trigsimp(sp.expand(e)))
     return SymbolicFK(
-        transform=simplified,
-        position=simplified[:3, 3],
+        product=transform,
+        position=transform[:3, 3].applyfunc(_simplified),
         values=values,
         joint_symbols=tuple(q),
     )
+
+
+def _simplified(entry: sp.Expr) -> sp.Expr:
+    return sp.trigsimp(sp.expand(entry))
 
 
 def _compact(expr: sp.Expr, joints: tuple[sp.Symbol, ...], latex: bool) -> sp.Expr:
