@@ -44,6 +44,7 @@ VISION_ROI_KEY = "r"
 VISION_COLOR_KEY = "c"
 VISION_WALK_KEY = "w"
 VISION_FINE_KEY = "f"
+VISION_PIXELS_KEY = "p"  # true pixels (Kitty graphics / Sixel) <-> the text views; no other pane's key here
 VISION_THRESHOLD_KEY = "t"  # the threshold mode: global Otsu -> adaptive -> background difference
 VISION_OBJECTS_KEY = "o"  # the objects filter: any (the lab's) <-> blocks
 VISION_LEARN_BACKGROUND_KEY = "B"  # shift+b: the shown frame is the empty table (replaces the saved one)
@@ -184,6 +185,7 @@ length on the right), and above the bar one symbol a marker:
 | `{VISION_OBJECTS_KEY}` | objects: any (every component over the noise threshold) / blocks (block-like only; the others are listed greyed with their reason) |
 | `{VISION_LEARN_BACKGROUND_KEY}` (shift+b) | learn the background: the shown frame is the empty table (clear it first); saved for the next sessions |
 | `{VISION_FINE_KEY}` | finer views: Braille dots, 2 x 4 a cell (where the terminal's font has them), or half blocks |
+| `{VISION_PIXELS_KEY}` | true pixels (the terminal's own, Kitty graphics or Sixel; chosen at start where it has them) / the text views (half blocks or Braille) |
 | `{VISION_WALK_KEY}` | labeling walk-through of a crop (scan one, equivalences, scan two) / back to the views |
 | `{VISION_UNDISTORT_KEY}` | undistort frames before thresholding on/off (needs the camera's intrinsics in the calibration) |
 | click a view | the pixel's (row, col) in the full image, its world (x_w, y_w) with a calibration, and the object there; it also chooses the walk-through crop |

@@ -57,6 +57,9 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     from app.cli.signals import exit_app_on_signals
 
     exit_app_on_signals(app)  # SIGTERM/SIGHUP quit as q does: the arm stopped, the recording finished
+    from app.widgets import pixel_view
+
+    pixel_view.detect()  # asks the terminal for image support: before Textual reads stdin
     app.run()
     if app.exit_message:
         # The terminal may be gone (a dropped SSH session): the recording is finished all the same.

@@ -49,6 +49,7 @@ from app.panes.vision_pick import (
 )
 from app.panes.vision_walk import moved_crop
 from app.panes.vision_walkthrough import VisionWalkthrough
+from app.widgets import pixel_view
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import histogram_text
@@ -80,6 +81,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
         Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer"),
+        Binding(keymap.VISION_PIXELS_KEY, "toggle_pixels", "True pixels / text views", show=False),
         Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
         Binding(keymap.VISION_THRESHOLD_KEY, "cycle_threshold", "Threshold mode"),
         Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks"),
@@ -502,3 +504,14 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough):
         fine = not views[0].fine if views else False
         for view in views:
             view.set_fine(fine)
+
+    def action_toggle_pixels(self) -> None:
+        """True pixels (app/widgets/pixel_view.py) or the text views, for all four views."""
+        views = list(self.query(ImageView))
+        on = not views[0].pixels if views else False
+        if not all(view.set_pixels(on) for view in views):
+            self.notify(f"true pixels: not available ({pixel_view.reason()}); the views stay in text",
+                        severity="warning")
+            return
+        found = pixel_view.support()
+        self.notify(f"views: {'true pixels, ' + found.name if on and found else 'text (f: finer)'}")

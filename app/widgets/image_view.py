@@ -11,6 +11,10 @@ A click posts `ImageView.Clicked` with the pixel (row, col) of the full
 image under the cell's centre (`cell_to_pixel`) and the mouse button (1 left,
 2 middle, 3 right). Two pixels can be marked: the last click (╋, magenta) and
 the keyboard cursor (╬, yellow), which the Vision pane moves with the arrows.
+
+Where the terminal can draw images (Kitty graphics or Sixel), the view draws
+the full-size image through textual-image instead (app/widgets/pixel_view.py)
+and the same mapping takes the pointer's place inside the cell.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from textual import events
 from textual.message import Message
 from textual.strip import Strip
 from textual.widget import Widget
+
+from app.widgets import pixel_view
 
 HALF_BLOCK = "▀"
 _STYLE_CACHE_LIMIT = 50_000
@@ -56,19 +62,31 @@ class Fit:
         return (self.height_px + 1) // 2
 
 
-def fit_image(rows_px: int, cols_px: int, cells_w: int, cells_h: int) -> Fit | None:
+def fit_image(rows_px: int, cols_px: int, cells_w: int, cells_h: int,
+              cell_px: tuple[int, int] | None = None) -> Fit | None:
     """The largest scaled copy of a rows x cols image that fits cells_w x cells_h cells.
 
-    A cell is one pixel wide and two pixels tall, so a 640x480 image in 40x15
-    cells is 40 x 30 pixels: exactly 4:3.
+    A text cell is one pixel wide and two pixels tall, so a 640x480 image in 40x15
+    cells is 40 x 30 pixels: exactly 4:3. With true pixels, `cell_px` is the
+    terminal's cell (width, height) in pixels and the image covers whole cells
+    (`height_px` is then twice the cells, so the same mapping serves both):
+    a 640x480 image in 64 x 24 cells of 10 x 20 px is drawn 1:1.
 
     >>> fit_image(480, 640, 40, 20)
     Fit(x0=0, y0=2, width=40, height_px=30, rows_px=480, cols_px=640)
     >>> fit_image(480, 640, 0, 10) is None
     True
+    >>> fit_image(480, 640, 80, 24, cell_px=(10, 20))
+    Fit(x0=8, y0=0, width=64, height_px=48, rows_px=480, cols_px=640)
     """
     if rows_px <= 0 or cols_px <= 0 or cells_w <= 0 or cells_h <= 0:
         return None
+    if cell_px is not None:
+        cell_w, cell_h = cell_px
+        scale = min(cells_w * cell_w / cols_px, cells_h * cell_h / rows_px)  # screen px an image px
+        width = max(1, min(cells_w, round(cols_px * scale / cell_w)))
+        height = max(1, min(cells_h, round(rows_px * scale / cell_h)))
+        return Fit((cells_w - width) // 2, (cells_h - height) // 2, width, 2 * height, rows_px, cols_px)
     scale = min(cells_w / cols_px, 2 * cells_h / rows_px)
     width = max(1, min(cells_w, round(cols_px * scale)))
     height_px = max(1, min(2 * cells_h, round(rows_px * scale)))
@@ -76,20 +94,26 @@ def fit_image(rows_px: int, cols_px: int, cells_w: int, cells_h: int) -> Fit | N
     return Fit((cells_w - width) // 2, (cells_h - height) // 2, width, height_px, rows_px, cols_px)
 
 
-def cell_to_pixel(fit: Fit, x: int, y: int) -> tuple[int, int] | None:
-    """The full-image pixel (row, col) under the centre of cell (x, y); None off the image.
+def cell_to_pixel(fit: Fit, x: int, y: int, fx: float = 0.5, fy: float = 0.5) -> tuple[int, int] | None:
+    """The full-image pixel (row, col) at (fx, fy) inside cell (x, y); None off the image.
 
-    The centre of a cell is the boundary between its two half-cell pixels.
+    (fx, fy) run 0..1 from the cell's top-left corner. A terminal that reports
+    cells only gives none: the cell's centre (the boundary between its two
+    half-cell pixels). One that reports the pointer in pixels gives them,
+    and with true pixels the click is the exact pixel under the pointer.
 
     >>> fit = fit_image(480, 640, 40, 15)
     >>> cell_to_pixel(fit, 0, 0), cell_to_pixel(fit, 39, 14), cell_to_pixel(fit, 40, 0)
     ((16, 8), (464, 632), None)
+    >>> fit = fit_image(480, 640, 64, 24, cell_px=(10, 20))  # 1:1
+    >>> cell_to_pixel(fit, 10, 5, 0.25, 0.5), cell_to_pixel(fit, 63, 23, 0.95, 0.975)
+    ((110, 102), (479, 639))
     """
     cx, cy = x - fit.x0, y - fit.y0
     if not (0 <= cx < fit.width and 0 <= cy < fit.height):
         return None
-    col = int((cx + 0.5) * fit.cols_px / fit.width)
-    row = int(min(2 * cy + 1, fit.height_px) * fit.rows_px / fit.height_px)
+    col = int((cx + fx) * fit.cols_px / fit.width)
+    row = int(min(2 * (cy + fy), fit.height_px) * fit.rows_px / fit.height_px)
     return min(row, fit.rows_px - 1), min(col, fit.cols_px - 1)
 
 
@@ -214,7 +238,12 @@ def braille_strips(image: np.ndarray, fit: Fit, total_width: int) -> list[Strip]
 
 
 class ImageView(Widget):
-    """One of the lab's windows: an image, drawn in half blocks, that reports clicks."""
+    """One of the lab's windows: an image, drawn in half blocks (or true pixels), that reports clicks.
+
+    With true pixels (`set_pixels`; app/widgets/pixel_view.py) the image is
+    drawn by the library's widget, a child placed on the fitted cells; the
+    marks are drawn into the image, and the text strips are blank.
+    """
 
     @dataclass
     class Clicked(Message):
@@ -235,24 +264,79 @@ class ImageView(Widget):
         self.marker_rc: tuple[int, int] | None = None  # a pixel marked with a cross (the last click)
         self.cursor_rc: tuple[int, int] | None = None  # the keyboard cursor (None: hidden)
         self.fine = False  # Braille dots (finer) instead of half blocks
+        self.pixels = False  # true pixels, drawn by the library's widget `self.pixel_layer`
+        self.pixel_layer: Widget | None = None
+        self._layer_stale = False  # a new image or mark not yet given to the layer
+
+    def on_mount(self) -> None:
+        self.set_pixels(pixel_view.support() is not None)  # the terminal's best, chosen at start
+
+    def set_pixels(self, on: bool) -> bool:
+        """True pixels on or off; False when asked for and the terminal cannot show them."""
+        found = pixel_view.support()
+        if on and found is None:
+            return False
+        if on and self.pixel_layer is None:
+            self.pixel_layer = found.widget()
+            self.pixel_layer.styles.display = "none"
+            self.mount(self.pixel_layer)
+        elif not on and self.pixel_layer is not None:
+            self.pixel_layer.remove()
+            self.pixel_layer = None
+        self.pixels = on
+        self._changed()
+        return True
 
     def set_fine(self, fine: bool) -> None:
         self.fine = fine
-        self._strips = None
-        self.refresh()
+        self._changed()
 
     def set_image(self, image: np.ndarray | None) -> None:
         self.image = image
-        self._strips = None
-        self.refresh()
+        self._changed()
 
     def set_marker(self, marker_rc: tuple[int, int] | None) -> None:
         self.marker_rc = marker_rc
+        if self.pixels:
+            self._changed()
         self.refresh()
 
     def set_cursor(self, cursor_rc: tuple[int, int] | None) -> None:
         self.cursor_rc = cursor_rc
+        if self.pixels:
+            self._changed()
         self.refresh()
+
+    def _changed(self) -> None:
+        self._strips = None
+        self._layer_stale = True
+        if self.pixels and self.is_on_screen:
+            self._update_layer()
+        self.refresh()
+
+    def on_show(self) -> None:
+        if self._layer_stale:  # frames that came while the tab was hidden: only the last is drawn
+            self._update_layer()
+
+    def _update_layer(self) -> None:
+        """The library's widget on the fitted cells, given the image (full size) with its marks."""
+        layer, fit, found = self.pixel_layer, self.fit, pixel_view.support()
+        self._layer_stale = False
+        if layer is None or found is None:
+            return
+        if self.image is None or fit is None:
+            layer.styles.display = "none"
+            return
+        # A cross an image cell long and a screen pixel thick (at least one image pixel).
+        arm_px = max(3, round(fit.cols_px / fit.width))
+        thickness_px = max(1, round(fit.cols_px / (fit.width * found.cell_px[0])))
+        image = pixel_view.marked_image(
+            self.image, [(self.marker_rc, pixel_view.MARKER_BGR), (self.cursor_rc, pixel_view.CURSOR_BGR)],
+            arm_px, thickness_px) if self.marker_rc or self.cursor_rc else self.image
+        layer.styles.offset = (fit.x0, fit.y0)
+        layer.styles.width, layer.styles.height = fit.width, fit.height
+        layer.styles.display = "block"
+        layer.image = pixel_view.to_pil(image)
 
     def cell_size_px(self) -> tuple[float, float] | None:
         """How many image pixels one cell shows (rows, cols): a cursor step of one cell."""
@@ -262,13 +346,15 @@ class ImageView(Widget):
         return (2 * fit.rows_px / fit.height_px, fit.cols_px / fit.width)
 
     def on_resize(self, event: events.Resize) -> None:
-        self._strips = None
+        self._changed()
 
     @property
     def fit(self) -> Fit | None:
         if self.image is None:
             return None
-        return fit_image(self.image.shape[0], self.image.shape[1], self.size.width, self.size.height)
+        found = pixel_view.support() if self.pixels else None
+        return fit_image(self.image.shape[0], self.image.shape[1], self.size.width, self.size.height,
+                         cell_px=found.cell_px if found else None)
 
     def build_strips(self) -> list[Strip]:
         width, height = self.size.width, self.size.height
@@ -281,6 +367,9 @@ class ImageView(Widget):
             if height:
                 strips[height // 2] = Strip([Segment(text, Style(dim=True))], width)
             return strips
+        if self.pixels:  # the layer draws the image and its marks
+            self._fit = None
+            return [Strip([Segment(" " * width)], width)] * height
         self.renders += 1
         if self.fine:
             return braille_strips(self.image, fit, width)
@@ -307,10 +396,16 @@ class ImageView(Widget):
         return strip
 
     def on_click(self, event: events.Click) -> None:
+        """The pixel under the pointer; a click on the pixel layer comes here too (it bubbles)."""
         fit = self.fit
-        offset = event.get_content_offset(self)  # inside the border
-        if fit is None or offset is None:
+        region = self.content_region  # inside the border, in screen cells
+        x, y = event.pointer_screen_x - region.x, event.pointer_screen_y - region.y
+        if fit is None or not (0 <= x < region.width and 0 <= y < region.height):
             return
-        pixel = cell_to_pixel(fit, offset.x, offset.y)
+        cx, cy = int(x), int(y)
+        fx, fy = x - cx, y - cy
+        if fx == 0 and fy == 0:  # the terminal reports cells, not pixels: the cell's centre
+            fx = fy = 0.5
+        pixel = cell_to_pixel(fit, cx, cy, fx, fy)
         if pixel is not None:
             self.post_message(self.Clicked(self.view, *pixel, button=event.button))
