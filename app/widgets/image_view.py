@@ -19,6 +19,7 @@ and the same mapping takes the pointer's place inside the cell.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import cv2
@@ -29,6 +30,7 @@ from rich.style import Style
 from textual import events
 from textual.message import Message
 from textual.strip import Strip
+from textual.timer import Timer
 from textual.widget import Widget
 
 from app.widgets import pixel_view
@@ -40,6 +42,9 @@ MARKER_STYLE = Style(color="rgb(255,0,255)", bgcolor="rgb(0,0,0)", bold=True)
 CURSOR_STYLE = Style(color="rgb(255,255,0)", bgcolor="rgb(0,0,0)", bold=True)
 MARKER_GLYPH, CURSOR_GLYPH = "╋", "╬"
 LEFT_BUTTON, RIGHT_BUTTON = 1, 3  # Textual's numbering of a Click's button
+# True pixels cost the library a PNG (Kitty) or Sixel encoding a frame and view (tens of ms):
+# new frames reach the pixel layer this often at most; a click or cursor mark at once.
+PIXEL_FRAME_PERIOD_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -267,6 +272,8 @@ class ImageView(Widget):
         self.pixels = False  # true pixels, drawn by the library's widget `self.pixel_layer`
         self.pixel_layer: Widget | None = None
         self._layer_stale = False  # a new image or mark not yet given to the layer
+        self._layer_at_s = 0.0  # time.monotonic() of the last update of the layer
+        self._layer_timer: Timer | None = None
 
     def on_mount(self) -> None:
         self.set_pixels(pixel_view.support() is not None)  # the terminal's best, chosen at start
@@ -284,7 +291,7 @@ class ImageView(Widget):
             self.pixel_layer.remove()
             self.pixel_layer = None
         self.pixels = on
-        self._changed()
+        self._changed(at_once=True)
         return True
 
     def set_fine(self, fine: bool) -> None:
@@ -298,21 +305,30 @@ class ImageView(Widget):
     def set_marker(self, marker_rc: tuple[int, int] | None) -> None:
         self.marker_rc = marker_rc
         if self.pixels:
-            self._changed()
+            self._changed(at_once=True)
         self.refresh()
 
     def set_cursor(self, cursor_rc: tuple[int, int] | None) -> None:
         self.cursor_rc = cursor_rc
         if self.pixels:
-            self._changed()
+            self._changed(at_once=True)
         self.refresh()
 
-    def _changed(self) -> None:
+    def _changed(self, at_once: bool = False) -> None:
         self._strips = None
         self._layer_stale = True
         if self.pixels and self.is_on_screen:
-            self._update_layer()
+            wait_s = self._layer_at_s + PIXEL_FRAME_PERIOD_S - time.monotonic()
+            if at_once or wait_s <= 0:
+                self._update_layer()
+            elif self._layer_timer is None:  # the latest frame then, the ones between skipped
+                self._layer_timer = self.set_timer(wait_s, self._layer_due)
         self.refresh()
+
+    def _layer_due(self) -> None:
+        self._layer_timer = None
+        if self._layer_stale and self.pixels:
+            self._update_layer()
 
     def on_show(self) -> None:
         if self._layer_stale:  # frames that came while the tab was hidden: only the last is drawn
@@ -321,7 +337,10 @@ class ImageView(Widget):
     def _update_layer(self) -> None:
         """The library's widget on the fitted cells, given the image (full size) with its marks."""
         layer, fit, found = self.pixel_layer, self.fit, pixel_view.support()
-        self._layer_stale = False
+        self._layer_stale, self._layer_at_s = False, time.monotonic()
+        if self._layer_timer is not None:
+            self._layer_timer.stop()
+            self._layer_timer = None
         if layer is None or found is None:
             return
         if self.image is None or fit is None:
@@ -346,7 +365,7 @@ class ImageView(Widget):
         return (2 * fit.rows_px / fit.height_px, fit.cols_px / fit.width)
 
     def on_resize(self, event: events.Resize) -> None:
-        self._changed()
+        self._changed(at_once=True)
 
     @property
     def fit(self) -> Fit | None:
