@@ -9,8 +9,9 @@ terminal) the half-block and Braille views stay.
 
 Choosing is in two steps. `env_choice` reads the environment only:
 `RHINO_LAB_PIXELS` (auto, kitty, sixel or off) when the user sets it, never
-pixels inside tmux or screen otherwise (they pass neither protocol on by
-default), Kitty or Ghostty by their variables, and "ask" for any other
+pixels inside tmux or screen otherwise (tried in tmux 3 with kitty forced:
+tmux swallows the image messages and the screen is garbled; the library does
+not wrap them in tmux's passthrough), Kitty or Ghostty by their variables, and "ask" for any other
 terminal. `detect()` then imports the library, whose import asks the terminal
 (Sixel first, then Kitty) and reads its cell size. That must happen before
 Textual reads stdin, so `app/cli/app_cmd.py` calls `detect()` just before
@@ -80,7 +81,7 @@ def env_choice(env: Mapping[str, str], is_tty: bool) -> tuple[str, str]:
     >>> env_choice({"TERM": "xterm-kitty", "KITTY_WINDOW_ID": "1"}, True)[0]
     'kitty'
     >>> env_choice({"TMUX": "/tmp/tmux-0/default,1,0", "KITTY_WINDOW_ID": "1"}, True)
-    ('off', 'inside tmux or screen (set RHINO_LAB_PIXELS=kitty or sixel if it passes images on)')
+    ('off', 'inside tmux or screen, which do not pass Kitty or Sixel images on')
     >>> env_choice({"TMUX": "x", "RHINO_LAB_PIXELS": "Sixel"}, True)
     ('sixel', 'RHINO_LAB_PIXELS=sixel')
     >>> env_choice({"TERM": "xterm-256color"}, True)[0], env_choice({"TERM": "xterm-256color"}, False)[0]
@@ -96,7 +97,7 @@ def env_choice(env: Mapping[str, str], is_tty: bool) -> tuple[str, str]:
     if asked == "off":
         return "off", f"{PIXELS_ENV}=off"
     if in_multiplexer(env):
-        return "off", f"inside tmux or screen (set {PIXELS_ENV}=kitty or sixel if it passes images on)"
+        return "off", "inside tmux or screen, which do not pass Kitty or Sixel images on"
     if not is_tty:
         return "off", "the output is not a terminal"
     term = env.get("TERM", "")

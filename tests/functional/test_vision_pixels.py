@@ -131,7 +131,7 @@ async def test_without_the_capability_the_views_stay_text_and_p_says_why(monkeyp
         await pilot.pause(0.2)
         assert not any(v.pixels for v in app.query(ImageView))
         notes = [str(n.message) for n in app._notifications]
-        assert any("true pixels: not available (inside tmux or screen" in n for n in notes), notes
+        assert any("true pixels are not available here: inside tmux or screen, which" in n for n in notes), notes
         assert app.query_one("#vision-problem", Static).content == ""
 
 
