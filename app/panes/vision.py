@@ -36,14 +36,11 @@ from app.panes.vision_modes import (
 )
 from app.panes.vision_noise import noise_line, parse_min_area, stepped_min_area
 from app.panes.vision_pick import (
-    NO_OBJECT,
     NOT_MAPPED,
-    PickPlaceAsk,
-    PickPlaceControl,
+    PICK_STATE_KEY,
+    VisionPicking,
     calibration_text,
-    progress_text,
     size_mismatch,
-    stepped_cursor,
     wizard_hint,
     world_text,
 )
@@ -51,13 +48,12 @@ from app.panes.vision_replay import VisionReplay, object_cells
 from app.panes.vision_replay import swatch as _swatch
 from app.panes.vision_walk import moved_crop
 from app.panes.vision_walkthrough import VisionWalkthrough
+from app.widgets import pixel_view
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import histogram_text
 from rhino.topics.messages import PaneState
 from vision.pipeline import RoiRC, VisionResult
-
-PICK_STATE_KEY = "vision-pick"
 
 VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholded"),
          ("objects", "associated objects"))
@@ -68,7 +64,7 @@ MAX_TABLE_ROWS = 30
 HISTOGRAM_WIDTH = 36  # columns, where the side column has them
 
 
-class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionReplay):
+class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionReplay, VisionPicking):
     """Four views, the histogram, the object table and the controls; see the module docstring."""
 
     # Finer, Any/blocks and Learn background are off the footer (the status line names o and B;
@@ -81,6 +77,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         Binding(keymap.VISION_COLOR_KEY, "toggle_color", "Colour mode"),
         Binding(keymap.VISION_WALK_KEY, "toggle_walkthrough", "Walk-through"),
         Binding(keymap.VISION_FINE_KEY, "toggle_fine", "Finer", show=False),
+        Binding(keymap.VISION_PIXELS_KEY, "toggle_pixels", "True pixels / text views", show=False),
         Binding(keymap.VISION_UNDISTORT_KEY, "toggle_undistort", "Undistort"),
         Binding(keymap.VISION_THRESHOLD_KEY, "cycle_threshold", "Threshold mode"),
         Binding(keymap.VISION_OBJECTS_KEY, "toggle_objects", "Any/blocks", show=False),
@@ -344,47 +341,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         elif message.button == RIGHT_BUTTON:
             self.ask_place(row, col)
 
-    # -------------------------------------------------- lab 6: pick and place
-    def _others_rc(self, obj) -> tuple[tuple[float, float], ...]:
-        objects = () if self.result is None else self.result.objects
-        return tuple(tuple(map(float, o.centroid_rc)) for o in objects if o is not obj)
-
-    def ask_pick(self, obj, row: int, col: int) -> None:
-        """Ask to pick `obj` (the object under the click or cursor; None: there is none)."""
-        problem = self._mapping_problem()
-        if obj is None:
-            problem = NO_OBJECT.format(row=row, col=col)
-        if problem:
-            self.show_pick_message(problem)
-            return
-        r, c = (float(v) for v in obj.centroid_rc)
-        self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._others_rc(obj)))
-
-    def ask_place(self, row: int, col: int) -> None:
-        problem = self._mapping_problem()
-        if problem:
-            self.show_pick_message(problem)
-            return
-        self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._others_rc(None)))
-
-    def show_pick_message(self, text: str) -> None:
-        """A refusal or a note about pick and place (nothing moved)."""
-        self.pick_line = text
-        self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
-        self.state_changed()
-
-    def show_pick_place(self, progress, holding: bool) -> None:
-        """The pick-and-place run's progress (a RunProgress), on the UI thread."""
-        if not self.is_mounted:
-            return
-        self.pick_progress, self.holding = progress, holding
-        self.pick_line = progress_text(progress)
-        if progress.finished and holding:
-            self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"
-        self.query_one("#vision-pick", Static).update(self.pick_line)
-        self.state_changed()
-
-    # The pick-and-place line, recorded (`/app/pane_state`, issue 15): its refusals are shown only here.
+    # The pick-and-place line (app/panes/vision_pick.py), recorded (`/app/pane_state`, issue 15): its refusals are shown only here.
     def shown_states(self) -> tuple[PaneState, ...]:
         return (PaneState(PICK_STATE_KEY, (("line", str(self.query_one("#vision-pick", Static).content)),)),)
 
@@ -392,6 +349,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         if state.pane == PICK_STATE_KEY:
             self.query_one("#vision-pick", Static).update(state.get("line"))
 
+    # -------------------------------------------------- lab 6: the object table
     @on(DataTable.RowSelected, "#vision-objects")
     def _row_selected(self, event: DataTable.RowSelected) -> None:
         """Enter on a row of the object table: pick that block, then the cursor is on it."""
@@ -404,49 +362,6 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self._set_cursor((row, col))
         self.ask_pick(obj, row, col)
         self.focus()  # the arrows now move the cursor to the place spot
-
-    def _set_cursor(self, cursor_rc: tuple[int, int]) -> None:
-        self.cursor_rc = cursor_rc
-        for view in self.query(ImageView):
-            view.set_cursor(cursor_rc)
-        world = world_text(self.world_of(*cursor_rc))
-        self.query_one("#vision-click", Static).update(
-            f"cursor (row {cursor_rc[0]}, col {cursor_rc[1]}), {world}")
-
-    def action_cursor(self, d_rows: int, d_cols: int) -> None:
-        r = self.result
-        if r is None:
-            return
-        if self._walking():  # the arrows move the walk-through's crop (4 px, shift: 20 px)
-            self.move_walk_crop(4 * d_rows, 4 * d_cols)
-            return
-        shape = r.gray.shape[:2]
-        if self.cursor_rc is None:
-            self._set_cursor((shape[0] // 2, shape[1] // 2))  # the first press shows it, mid-image
-            return
-        step = self.query_one("#view-color", ImageView).cell_size_px() or (1.0, 1.0)
-        self._set_cursor(stepped_cursor(self.cursor_rc, step, (d_rows, d_cols), shape))
-
-    def action_enter(self) -> None:
-        """Over the views: place the held block at the cursor, or pick the block under it."""
-        r = self.result
-        if r is None:
-            return
-        if self.cursor_rc is None:
-            self.action_cursor(0, 0)
-            self.show_pick_message("move the cursor with the arrows (shift: bigger steps), then enter")
-            return
-        row, col = self.cursor_rc
-        if self.holding:
-            self.ask_place(row, col)
-        else:
-            self.ask_pick(r.object_at(row, col), row, col)
-
-    def action_pick_control(self, action: str) -> None:
-        progress = self.pick_progress
-        if action == "pause" and progress is not None and progress.state == "paused":
-            action = "resume"
-        self.post_message(PickPlaceControl(action))
 
     def action_toggle_undistort(self) -> None:
         cal = self.calibration
@@ -535,3 +450,14 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         fine = not views[0].fine if views else False
         for view in views:
             view.set_fine(fine)
+
+    def action_toggle_pixels(self) -> None:
+        """True pixels (app/widgets/pixel_view.py) or the text views, for all four views."""
+        views = list(self.query(ImageView))
+        on = not views[0].pixels if views else False
+        if not all(view.set_pixels(on) for view in views):
+            self.notify(f"true pixels are not available here: {pixel_view.reason()}. The views stay in text.",
+                        severity="warning")
+            return
+        found = pixel_view.support()
+        self.notify(f"views: {'true pixels, ' + found.name if on and found else 'text (f: finer)'}")

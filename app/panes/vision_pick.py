@@ -14,14 +14,17 @@ import math
 from dataclasses import dataclass, field
 
 from textual.message import Message
+from textual.widgets import Static
 
 from app import keymap
 from app.calibration_session import CALIBRATE_CLI
+from app.widgets.image_view import ImageView
 
 PLANE_NOTE = "x_w, y_w at the block-top plane (all blocks one height)"
 NO_OBJECT = "pick: no block under the click at (row {row}, col {col}): left click on a block (its peg)"
 NOT_MAPPED = "pick and place needs a calibration (pixels -> world): " + "{hint}"
 PROGRESS_WIDTH = 12  # cells of the text progress bar
+PICK_STATE_KEY = "vision-pick"  # the pick-and-place line's `/app/pane_state`
 
 
 @dataclass
@@ -138,3 +141,92 @@ def stepped_cursor(cursor_rc: tuple[int, int], step_rc: tuple[float, float], dir
     row = cursor_rc[0] + direction[0] * math.ceil(step_rc[0])
     col = cursor_rc[1] + direction[1] * math.ceil(step_rc[1])
     return min(max(row, 0), shape[0] - 1), min(max(col, 0), shape[1] - 1)
+
+
+class VisionPicking:
+    """For `VisionPane`: asking to pick and place, the keyboard cursor over the views,
+    and the pick-and-place line (recorded as the pane's state: its refusals are shown
+    only here). Uses the pane's `result`, `calibration`, `_mapping_problem()` and
+    `world_of()`."""
+
+    def _others_rc(self, obj) -> tuple[tuple[float, float], ...]:
+        objects = () if self.result is None else self.result.objects
+        return tuple(tuple(map(float, o.centroid_rc)) for o in objects if o is not obj)
+
+    def ask_pick(self, obj, row: int, col: int) -> None:
+        """Ask to pick `obj` (the object under the click or cursor; None: there is none)."""
+        problem = self._mapping_problem()
+        if obj is None:
+            problem = NO_OBJECT.format(row=row, col=col)
+        if problem:
+            self.show_pick_message(problem)
+            return
+        r, c = (float(v) for v in obj.centroid_rc)
+        self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._others_rc(obj)))
+
+    def ask_place(self, row: int, col: int) -> None:
+        problem = self._mapping_problem()
+        if problem:
+            self.show_pick_message(problem)
+            return
+        self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._others_rc(None)))
+
+    def show_pick_message(self, text: str) -> None:
+        """A refusal or a note about pick and place (nothing moved)."""
+        self.pick_line = text
+        self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
+        self.state_changed()
+
+    def show_pick_place(self, progress, holding: bool) -> None:
+        """The pick-and-place run's progress (a RunProgress), on the UI thread."""
+        if not self.is_mounted:
+            return
+        self.pick_progress, self.holding = progress, holding
+        self.pick_line = progress_text(progress)
+        if progress.finished and holding:
+            self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"
+        self.query_one("#vision-pick", Static).update(self.pick_line)
+        self.state_changed()
+
+    def _set_cursor(self, cursor_rc: tuple[int, int]) -> None:
+        self.cursor_rc = cursor_rc
+        for view in self.query(ImageView):
+            view.set_cursor(cursor_rc)
+        world = world_text(self.world_of(*cursor_rc))
+        self.query_one("#vision-click", Static).update(
+            f"cursor (row {cursor_rc[0]}, col {cursor_rc[1]}), {world}")
+
+    def action_cursor(self, d_rows: int, d_cols: int) -> None:
+        r = self.result
+        if r is None:
+            return
+        if self._walking():  # the arrows move the walk-through's crop (4 px, shift: 20 px)
+            self.move_walk_crop(4 * d_rows, 4 * d_cols)
+            return
+        shape = r.gray.shape[:2]
+        if self.cursor_rc is None:
+            self._set_cursor((shape[0] // 2, shape[1] // 2))  # the first press shows it, mid-image
+            return
+        step = self.query_one("#view-color", ImageView).cell_size_px() or (1.0, 1.0)
+        self._set_cursor(stepped_cursor(self.cursor_rc, step, (d_rows, d_cols), shape))
+
+    def action_enter(self) -> None:
+        """Over the views: place the held block at the cursor, or pick the block under it."""
+        r = self.result
+        if r is None:
+            return
+        if self.cursor_rc is None:
+            self.action_cursor(0, 0)
+            self.show_pick_message("move the cursor with the arrows (shift: bigger steps), then enter")
+            return
+        row, col = self.cursor_rc
+        if self.holding:
+            self.ask_place(row, col)
+        else:
+            self.ask_pick(r.object_at(row, col), row, col)
+
+    def action_pick_control(self, action: str) -> None:
+        progress = self.pick_progress
+        if action == "pause" and progress is not None and progress.state == "paused":
+            action = "resume"
+        self.post_message(PickPlaceControl(action))
