@@ -250,7 +250,8 @@ class ReplayService:
         state = "playing" if c.playing else ("at the end" if c.finished else "paused")
         # Paused, to the millisecond: a step moves the playhead by a few ms at most.
         done = f"{done_s:6.1f}" if c.playing else f"{done_s:8.3f}"
-        text = f"replay {self.path.name}  {done} / {total_s:.1f} s  {c.rate:g}x  {state}"
+        # The clock and the state first, the file's name last: a narrow header cuts the name.
+        text = f"replay {done} / {total_s:.1f} s  {c.rate:g}x  {state}"
         if not c.playing and self.last_step is not None and self.last_step.log_time_ns == c.position_ns:
             text += f"  (stepped: {self.last_step.topic})"
-        return text
+        return f"{text}  {self.path.name}"

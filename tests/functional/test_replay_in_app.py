@@ -34,6 +34,10 @@ async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path,
             "program play: replaying"), what="the play refused")
         await pilot.press("ctrl+t")  # pause
         assert not app.robot.replay.clock.playing
+        # At 80 columns the header still shows the clock and the state (the file's name is cut).
+        await pilot.resize_terminal(80, 24)
+        await pilot.pause(0.4)
+        assert "paused" in str(app.query_one("#session-header").render())[:80]
         await pilot.press("greater_than_sign")
         assert app.robot.replay.clock.rate == 2.0
     assert not list(tmp_path.glob("*.part"))
