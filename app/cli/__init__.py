@@ -20,6 +20,7 @@ from app.cli import (
     export_cmds,
     hanoi_cmds,
     kinematics_cmds,
+    live_cmds,
     model_cmds,
     pick_place_cmds,
     recording_cmds,
@@ -82,6 +83,7 @@ def add_global_options(parser: argparse.ArgumentParser | _SuppressedDefaults) ->
     recording_cmds.add_global_options(parser)
     controller_cmds.add_global_options(parser)
     vision_cmds.add_global_options(parser)
+    live_cmds.add_global_options(parser)
 
 
 class _SuppressedDefaults:
@@ -156,7 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     try:
-        args = parser.parse_args(_attach_negative_values(argv))
+        args = parser.parse_args(live_cmds.attach_live_port(_attach_negative_values(argv)))
     except UsageError as exc:
         return usage_failed(exc, json_output=wants_json(argv))
     ctx = CliContext(args)

@@ -54,10 +54,12 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
         raise CliError(f"cannot replay: {exc}") from None
     except RhinoError as exc:
         raise CliError(f"cannot open the robot at {settings.controller_url}: {exc}") from None
+    from app.cli.live_cmds import app_controls, live_session
     from app.cli.signals import exit_app_on_signals
 
     exit_app_on_signals(app)  # SIGTERM/SIGHUP quit as q does: the arm stopped, the recording finished
-    app.run()
+    with live_session(ctx, app.session.bus, app_controls(app)):
+        app.run()
     if app.exit_message:
         # The terminal may be gone (a dropped SSH session): the recording is finished all the same.
         with contextlib.suppress(OSError, ValueError):

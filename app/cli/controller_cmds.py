@@ -97,6 +97,7 @@ def _act(ctx: CliContext, what: str, action) -> int:
     """
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop
+    from recordings.live import LiveControls
     from rhino.controller import Stopped, open_controller
     from rhino.topics.bus import COMMAND, LOG, Bus
     from rhino.topics.messages import ControllerCommand, LogLine
@@ -106,7 +107,9 @@ def _act(ctx: CliContext, what: str, action) -> int:
     bus = Bus()
     opened: list = []
     watch = SignalStop(lambda: [c.stop_requested.set() for c in opened])
-    with watch, record_session(ctx, bus, protocol=args.protocol, port=url, command=what):
+    # A Foxglove client's e-stop stops the action as a signal does; no target point (one action only).
+    controls = LiveControls(estop=lambda: [c.stop_requested.set() for c in opened])
+    with watch, record_session(ctx, bus, protocol=args.protocol, port=url, command=what, controls=controls):
         try:
             controller = open_controller(url, args.protocol, ctx.config)
         except RhinoError as exc:

@@ -103,12 +103,14 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
             except (OSError, ValueError):  # the terminal went away (SIGHUP): the run stops on its own
                 pass
 
+    from app.cli.live_cmds import service_controls
+
     command = f"hanoi --from {args.start} --to {args.destination} --blocks {args.blocks}"
     runners: list = []
     watch = SignalStop(lambda: [r.stop() for r in runners])
     try:
         with watch, record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
-                                   command=command):
+                                   command=command, controls=service_controls(service, lambda: "the Tower of Hanoi")):
             service.start()
             runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
             runners.append(runner)

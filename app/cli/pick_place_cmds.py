@@ -120,6 +120,7 @@ def _world(cal, rc) -> tuple[float, float]:
 
 def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
+    from app.cli.live_cmds import service_controls
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.cli.sim_cmds import synthetic_frame
@@ -192,7 +193,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     command = f"pick-place --pick {args.pick[0]:g},{args.pick[1]:g} --place {args.place[0]:g},{args.place[1]:g}"
     try:
         with watch, record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
-                                   command=command):
+                                   command=command, controls=service_controls(service, lambda: "a pick and place")):
             service.start()
             session.bus.publish(CAMERA_IMAGE, CameraFrame(image, captured=True))
             session.bus.publish(VISION_OBJECTS, VisionObjects(tuple(

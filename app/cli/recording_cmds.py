@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 from app.cli.context import CliContext, CliError
 
 if TYPE_CHECKING:
+    from recordings.live import LiveControls
     from recordings.reader import RawMessage, Recording, RecordingSummary
     from recordings.session import SessionRecording
     from rhino.topics.bus import Bus
@@ -97,20 +98,26 @@ def record_dir_from_args(args: argparse.Namespace) -> Path | None:
 
 @contextlib.contextmanager
 def record_session(
-    ctx: CliContext, bus: Bus, *, protocol: str, port: str, command: str = ""
+    ctx: CliContext, bus: Bus, *, protocol: str, port: str, command: str = "",
+    controls: LiveControls | None = None,
 ) -> Iterator[SessionRecording]:
     """Record `bus` for the duration of a `with` block; print the path when it ends.
 
-    The path goes to stderr so that a command's JSON on stdout stays clean.
+    The path goes to stderr so that a command's JSON on stdout stays clean. With
+    `--live`, the bus is served to Foxglove for as long (`controls`: what a client may do).
     """
+    from app.cli.live_cmds import start_live
     from recordings.errors import RecordingError
     from recordings.session import SessionInfo, start_session_recording
 
+    live = start_live(ctx, bus, controls)  # a taken port is refused before anything is recorded
     try:
         session = start_session_recording(
             record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command)
         )
     except RecordingError as exc:
+        if live is not None:
+            live.stop()
         raise CliError(str(exc)) from None
     for result in session.recovered:
         print(f"rhino-lab: {result.describe()}", file=sys.stderr)
@@ -119,6 +126,8 @@ def record_session(
     try:
         yield session
     finally:
+        if live is not None:
+            live.stop()
         try:
             path = session.stop()
         except RecordingError as exc:

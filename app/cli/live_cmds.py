@@ -1,0 +1,137 @@
+"""`--live [PORT]` and `--live-host HOST`: serve the session's bus to Foxglove while it runs.
+
+Global options, before the command (`rhino-lab --live hanoi ...`, `rhino-lab --live 9000`).
+The app and every command that records a session (`record_session`) serve
+while they run; the server's address goes to stderr, so --json output stays clean.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING
+
+from app.cli.context import CliContext, CliError
+
+if TYPE_CHECKING:
+    from recordings.live import LiveControls, LiveServer
+    from rhino.topics.bus import Bus
+
+DEFAULT_PORT = 8765  # recordings.live.DEFAULT_PORT (not imported: the CLI loads no SDK to parse)
+LIVE_OPTION = "--live"
+
+
+def live_port(text: str) -> int:
+    """`--live PORT`: a TCP port 1..65535.
+
+    >>> live_port("9000")
+    9000
+    >>> live_port("0")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: '0': expected a TCP port number 1-65535 (default 8765)
+    """
+    try:
+        port = int(text)
+    except ValueError:
+        port = 0
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a TCP port number 1-65535 (default {DEFAULT_PORT})")
+    return port
+
+
+def add_global_options(parser) -> None:
+    parser.add_argument(
+        LIVE_OPTION, metavar="PORT", type=live_port, nargs="?", const=DEFAULT_PORT,
+        help=f"serve every topic to Foxglove on ws://HOST:PORT while this runs (default port {DEFAULT_PORT})",
+    )
+    parser.add_argument(
+        "--live-host", metavar="HOST",
+        help="the address --live binds to (default 127.0.0.1: this machine only; 0.0.0.0 for every network)",
+    )
+
+
+def attach_live_port(argv: Sequence[str]) -> list[str]:
+    """`--live` takes a PORT only when a number follows it; otherwise the next word is the command.
+
+    >>> attach_live_port(["--live", "hanoi", "--blocks", "3"])
+    ['--live=8765', 'hanoi', '--blocks', '3']
+    >>> attach_live_port(["--live", "9000", "jog", "B", "10"])
+    ['--live=9000', 'jog', 'B', '10']
+    >>> attach_live_port(["fk", "--", "--live"])
+    ['fk', '--', '--live']
+    """
+    out: list[str] = []
+    for i, token in enumerate(argv):
+        if token == "--":
+            return out + list(argv[i:])
+        if out and out[-1] == LIVE_OPTION:
+            if token.isdigit():
+                out[-1] = f"{LIVE_OPTION}={token}"
+                continue
+            out[-1] = f"{LIVE_OPTION}={DEFAULT_PORT}"
+        out.append(token)
+    if out and out[-1] == LIVE_OPTION:
+        out[-1] = f"{LIVE_OPTION}={DEFAULT_PORT}"
+    return out
+
+
+def start_live(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) -> LiveServer | None:
+    """The live server of `--live`, started on `bus` (None without --live); CliError if it cannot start."""
+    port = getattr(ctx.args, "live", None)
+    if port is None:
+        return None
+    from recordings.live import DEFAULT_HOST, LiveControls, LiveError, LiveServer
+
+    host = getattr(ctx.args, "live_host", None) or DEFAULT_HOST
+    server = LiveServer(bus, ctx.config, host=host, port=port, controls=controls or LiveControls())
+    try:
+        server.start()
+    except LiveError as exc:
+        raise CliError(str(exc)) from None
+    print(f"rhino-lab: serving this session to Foxglove on {server.url} "
+          "(docs/foxglove-layout.json is a layout for it)", file=sys.stderr)
+    return server
+
+
+@contextlib.contextmanager
+def live_session(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) -> Iterator[LiveServer | None]:
+    """Serve `bus` for the duration of a `with` block (nothing without --live)."""
+    server = start_live(ctx, bus, controls)
+    try:
+        yield server
+    finally:
+        if server is not None:
+            server.stop()
+
+
+def service_controls(service, busy=None) -> LiveControls:
+    """A client's target point and e-stop on a `RobotService` (headless commands)."""
+    from recordings.live import LiveControls
+    from rhino.tasks.target_point import move_to_point
+
+    return LiveControls(target_point=lambda x, y, z: move_to_point(service, x, y, z, busy), estop=service.estop)
+
+
+def app_controls(app) -> LiveControls:
+    """A client's target point and e-stop in the app: the e-stop halts the arm at once (any
+    thread) and then does on the UI thread all that ctrl+e does (the program stops, the
+    timeline's marker, the banner)."""
+    import threading
+
+    from recordings.live import LiveControls
+    from rhino.tasks.target_point import move_to_point
+
+    def estop() -> None:
+        app.robot.service.estop()
+        # call_from_thread waits for the UI: never in the server's callback thread.
+        threading.Thread(target=lambda: app.call_from_thread(app.main_screen.estop), daemon=True,
+                         name="live-estop").start()
+
+    def target_point(x_cm: float, y_cm: float, z_cm: float) -> str:
+        if app.robot.replay is not None:
+            return "target point refused: this is a replay (nothing is sent to a robot)"
+        return move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.main_screen.run_on_arm(""))
+
+    return LiveControls(target_point=target_point, estop=estop)
