@@ -108,6 +108,7 @@ class LiveServer:
         self._refused: dict[tuple[int, int], int] = {}
         self._lock = threading.Lock()
         self._server: Any = None
+        self._context: Any = None
         self._thread: threading.Thread | None = None
         self._sub: Subscription | None = None
         self.sent = 0
@@ -130,7 +131,8 @@ class LiveServer:
             from foxglove.websocket import Capability, Service, ServiceSchema
         except ImportError as exc:  # pragma: no cover - a main dependency
             raise LiveError(f"--live needs the Foxglove SDK (pip install foxglove-sdk): {exc}") from None
-        context = foxglove.Context()  # ours alone: nothing else logs to these clients
+        # Ours alone (nothing else logs to these clients); kept: the channels die with it.
+        self._context = context = foxglove.Context()
         try:
             self._server = foxglove.start_server(
                 name="rhino-lab", host=self.host, port=self.port, context=context,
@@ -170,6 +172,7 @@ class LiveServer:
         for channel in self._channels.values():
             channel.close()
         self._channels.clear()
+        self._context = None
 
     def __enter__(self) -> LiveServer:
         return self.start()
