@@ -172,3 +172,56 @@ def test_a_taken_port_is_refused_with_what_to_do(config, capsys):
 def test_a_bad_live_port_is_refused(port, capsys):
     assert main(["--live", port, "status"]) == 2
     assert f"'{port}': expected a TCP port number 1-65535" in capsys.readouterr().err
+
+
+def test_the_layout_names_only_what_the_server_serves():
+    """docs/foxglove-layout.json: its topics are catalog topics (or the target point), its
+    URDF is the server's asset, its button calls the e-stop service."""
+    import re
+    from pathlib import Path
+
+    from recordings.live import URDF_ASSET
+    from rhino.topics.bus import TOPICS
+    from rhino.topics.messages import JOINT_NAMES
+
+    layout = json.loads((Path(__file__).parents[2] / "docs" / "foxglove-layout.json").read_text())
+    panels = layout["configById"]
+    text = json.dumps(layout)
+    for panel_id in re.findall(r'"((?:3D|Image|Plot|RosOut|CallService)![a-z0-9]+)"', json.dumps(layout["layout"])):
+        assert panel_id in panels
+    three_d = panels["3D!rhino"]
+    urdf = three_d["layers"]["xr4-urdf"]
+    assert urdf["url"] == URDF_ASSET and urdf["jointStatesTopic"] == JOINT_STATES
+    assert three_d["publish"]["pointTopic"] == TARGET_POINT
+    assert panels["CallService!estop"]["serviceName"] == ESTOP_SERVICE
+    assert panels["Image!camera"]["imageMode"]["imageTopic"] == CAMERA_IMAGE
+    assert panels["RosOut!log"]["topicToRender"] == LOG
+    plotted = [re.search(r'name=="(\w+)"', p["value"]).group(1) for p in panels["Plot!joints"]["paths"]]
+    assert plotted == list(JOINT_NAMES)
+    catalog = {t.name for t in TOPICS} | {TARGET_POINT, "/clicked_point", "/move_base_simple/goal", "/initialpose"}
+    assert set(re.findall(r'"(/[a-z_/]+)', text)) - {ESTOP_SERVICE, ROBOT_DESCRIPTION} <= catalog
+
+
+def test_the_apps_estop_halts_at_once_then_does_what_ctrl_e_does():
+    """In the app a client's e-stop halts the arm in the caller's thread and hands the rest
+    (program stop, marker, banner) to the UI thread; a target point in a replay is refused."""
+    from types import SimpleNamespace
+
+    from app.cli.live_cmds import app_controls
+
+    calls: list[str] = []
+    done = threading.Event()
+
+    def on_ui(fn):
+        fn()
+        done.set()
+
+    service = SimpleNamespace(estop=lambda: calls.append("service.estop"))
+    app = SimpleNamespace(robot=SimpleNamespace(service=service, replay=object()),
+                          main_screen=SimpleNamespace(estop=lambda: calls.append("screen.estop")),
+                          call_from_thread=on_ui)
+    controls = app_controls(app)
+    controls.estop()
+    assert calls[0] == "service.estop"
+    assert done.wait(5) and calls == ["service.estop", "screen.estop"]
+    assert controls.target_point(30.0, 0.0, 10.0).startswith("target point refused: this is a replay")
