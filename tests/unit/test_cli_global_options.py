@@ -18,6 +18,8 @@ GLOBALS = [
     (["--protocol", "mark4"], "protocol", "mark4"),
     (["--sim-clock", "fast"], "sim_clock", "fast"),
     (["--camera", "off"], "camera", "off"),
+    (["--live", "9000"], "live", 9000),
+    (["--live-host", "0.0.0.0"], "live_host", "0.0.0.0"),
 ]
 COMMANDS = [["fk", "0", "90", "-90", "0", "0"], ["status"], ["dh", "show"], ["sim"], ["hanoi", "--from", "1", "--to", "3"]]
 
@@ -69,3 +71,16 @@ def test_status_with_the_clock_and_json_after_the_command(capsys, tmp_path):
 def test_sim_takes_the_protocol_without_a_pty_flag():
     args = build_parser().parse_args(["sim", "--protocol", "mark4"])
     assert args.protocol == "mark4" and args.pty is False and args.handler.__name__ == "run_sim"
+
+
+@pytest.mark.parametrize(("argv", "port", "command"), [
+    (["--live", "status"], 8765, "status"),
+    (["--live", "9000", "status"], 9000, "status"),
+    (["status", "--live"], 8765, "status"),
+    (["status"], None, "status"),
+])
+def test_live_takes_a_port_only_when_digits_follow(argv, port, command):
+    from app.cli.live_cmds import attach_live_port
+
+    args = build_parser().parse_args(attach_live_port(argv))
+    assert args.live == port and args.command == command
