@@ -272,7 +272,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         {
             "timestamp": _TIME,
             "program": _STRING,
-            "event": {"type": "string", "enum": ["start", "step", "end", "abort", "error"]},
+            "event": {"type": "string", "enum": ["start", "step", "pause", "idle", "end", "abort", "error"]},
             "step_index": _UINT,
             "step_count": _UINT,
             "detail": _STRING,

@@ -159,7 +159,7 @@ class TimelineRoutes:
             self.notify(f"no marker {where} the playhead" if self._timeline_markers
                         else "this recording has no markers (program runs, Hanoi moves, e-stops, errors, ...)")
             return
-        self._seek_replay(marker.time_ns)
+        self._seek_replay(marker.time_ns + 1)  # just after its message: the panes show what it did
         symbol = MARKER_SYMBOLS[marker.kind][0]
         self.notify(f"{symbol}  {marker.label}", title="marker", timeout=4)
 

@@ -35,6 +35,9 @@ async def test_the_timeline_shows_the_markers_jumps_between_them_and_the_replay_
         app.robot.replay.seek_to(T0)
         await pilot.press("m")
         assert offset_s(app) == 2.0
+        # Just after the marker's message: the panes show what it did (the program started).
+        await wait_for(pilot, lambda: screen._replay_player is not None
+                       and screen._replay_player.state.value == "running", what="the run started")
         await pilot.press("m", "m")
         assert offset_s(app) == 5.0  # the e-stop's key and its log line: one marker
         assert any("E-STOP" in str(n.message) for n in app._notifications)

@@ -17,6 +17,7 @@ from recordings.recorder import Recorder
 from recordings.schemas import SCHEMAS
 from rhino.config import load_default_config
 from rhino.model.frames import link_frames, rotation_to_quaternion_xyzw
+from rhino.tasks.run import RunState
 from rhino.topics.bus import TOPICS, Bus
 from rhino.topics.messages import CameraFrame, JointStates, LogLine
 
@@ -84,6 +85,15 @@ def test_messages_validate_against_their_schema(topic):
     name = SCHEMA_OF[topic]
     doc = to_json(name, sample_messages()[topic], T0)
     jsonschema.validate(doc, SCHEMAS[name])
+
+
+@pytest.mark.parametrize("state", list(RunState))
+def test_every_run_state_is_recorded_as_an_event_its_schema_allows(state):
+    from rhino.tasks.run import RunProgress
+
+    for phase in ("", "start"):
+        doc = to_json("rhino.ProgramRun", RunProgress("lab1", state, 1, 3, "", phase).program_run(), T0)
+        jsonschema.validate(doc, SCHEMAS["rhino.ProgramRun"])
 
 
 def test_schema_rejects_a_message_missing_a_field():
