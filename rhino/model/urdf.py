@@ -59,11 +59,14 @@ class LinkShapes:
     the waist column); the gripper is a palm and two fingers that end at the tool point.
     """
 
+    # The base and the waist column.
     base_side_cm: float = 22.0
     base_height_cm: float = 8.0
     column_radius_cm: float = 5.5
+    # The arm's links, joint to joint.
     link_width_cm: float = 5.0
     link_height_cm: float = 3.5
+    # The gripper: a palm and two fingers.
     palm_radius_cm: float = 2.5
     finger_length_cm: float = 5.0
     finger_width_cm: float = 1.5

@@ -61,6 +61,15 @@ def two_panes(tmp_path, config):
     index.close()
 
 
+def missing_notice(path) -> str:
+    """What a replay of `path` says its recording lacks ("" for nothing)."""
+    index = ReplayIndex(path)
+    try:
+        return index.missing
+    finally:
+        index.close()
+
+
 def test_each_pane_gets_its_own_newest_state_before_t(two_panes):
     assert two_panes.pane_keys == ("pendant", "kinematics")  # in the order they first appear
     # At 2.5 s the newest pane state is the Kinematics pane's: the pendant keeps its own.
@@ -97,11 +106,7 @@ def test_an_app_recording_without_pane_states_says_they_are_missing(tmp_path, co
 
 def test_an_app_recording_with_pane_states_has_no_notice(tmp_path, config):
     path = record(tmp_path, config, [(1 * S, LOG, LogLine("connected")), (1 * S, PANE_STATE, PENDANT_SLOW)])
-    index = ReplayIndex(path)
-    try:
-        assert index.missing == ""
-    finally:
-        index.close()
+    assert missing_notice(path) == ""
 
 
 def test_a_command_line_recording_has_no_panes_to_miss(tmp_path, config):
@@ -109,21 +114,13 @@ def test_a_command_line_recording_has_no_panes_to_miss(tmp_path, config):
         (1 * S, RUN_LISTING, RunListing("hanoi", "hanoi", (), 1, 1, 3)),
         (2 * S, PROGRAM, ProgramRun("hanoi", "start", 0, 1, "1 move")),
     ], command=HANOI_COMMAND)
-    index = ReplayIndex(path)
-    try:
-        assert index.missing == ""
-    finally:
-        index.close()
+    assert missing_notice(path) == ""
 
 
 def test_the_pane_state_notice_joins_the_run_listing_one(tmp_path, config):
     path = record(tmp_path, config, [(1 * S, PROGRAM, ProgramRun("lab1", "end", 2, 2, "done"))])
-    index = ReplayIndex(path)
-    try:
-        first, second = index.missing.split("; ")
-        assert RUN_LISTING in first and PANE_STATE in second
-    finally:
-        index.close()
+    first, second = missing_notice(path).split("; ")
+    assert RUN_LISTING in first and PANE_STATE in second
 
 
 # ------------------------------------------------------------ /rhino/encoders' e-stop and busy
