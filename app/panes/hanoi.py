@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from rich.text import Text
 from textual import on
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
@@ -25,6 +24,7 @@ from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
 from app.panes.base import Pane, PaneLog
+from app.panes.hanoi_art import TowersArt, describe_towers, move_text
 from app.widgets.field import Field
 from app.widgets.progress import SteadyProgressBar
 from rhino.config import RobotConfig
@@ -52,86 +52,9 @@ from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.topics.messages import PaneState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
-COLUMN_WIDTH = 24
 PANE_MAX_BLOCKS = 10
 RUN_IS_ON = "a run is on: stop it (or let it finish) first"
 STATE_KEY = "hanoi"  # its `/app/pane_state`: the message under the buttons
-
-
-def describe_towers(towers: Towers) -> str:
-    """The towers in words, bottom to top.
-
-    >>> describe_towers(((3,), (), (2, 1)))
-    'base 1: [3], base 2: [], base 3: [2, 1]'
-    """
-    return ", ".join(f"base {i}: {list(t)}" for i, t in enumerate(towers, start=1))
-
-
-def draw_towers(towers: Towers, held: int | None = None, height: int | None = None,
-                column_width: int = COLUMN_WIDTH - 6) -> str:
-    """The three towers as text, bottom row on the table, each base `column_width` wide.
-
-    A block is wider the bigger its number, as far as the column lets it be (an 80-column
-    terminal gives each base 14 characters).
-
-    >>> print(draw_towers(((2, 1), (), ()), height=2))
-          [ 1 ]
-         [  2  ]
-    ======base 1============base 2============base 3======
-    >>> print(draw_towers(((), (), (3, 2, 1)), column_width=11))
-                             [ 1 ]
-                            [  2  ]
-                           [   3   ]
-    ===base 1=====base 2=====base 3==
-    """
-    rows = max(height or 0, *(len(t) for t in towers), 1)
-    lines = []
-    for level in range(rows, 0, -1):
-        cells = []
-        for tower in towers:
-            if len(tower) >= level:
-                n = tower[level - 1]
-                pad = " " * max(0, min(n, 9, (column_width - 2 - len(str(n))) // 2))
-                cells.append(f"[{pad}{n}{pad}]".center(column_width))
-            else:
-                cells.append(" " * column_width)
-        lines.append("".join(cells).rstrip())
-    lines.append("".join(f"base {i}".center(column_width, "=") for i in (1, 2, 3)))
-    if held is not None:
-        lines.append(f"held by the gripper: block {held}")
-    return "\n".join(lines)
-
-
-def move_text(move: HanoiMove) -> str:
-    """A move as the move list shows it (short: the list shares 80 columns with the towers).
-
-    >>> move_text(HanoiMove(1, 1, 1, 3))
-    'block 1: base 1 → base 3'
-    """
-    return f"block {move.block}: base {move.from_base} → base {move.to_base}"
-
-
-class TowersArt(Static):
-    """The towers drawn to the width the layout gives them (narrower bases at 80 columns)."""
-
-    def __init__(self, **kwargs) -> None:
-        super().__init__("", markup=False, **kwargs)
-        self.drawn: tuple[Towers, int | None, str] = ((), None, "")
-
-    def show(self, towers: Towers, held: int | None, source: str) -> None:
-        if (towers, held, source) != self.drawn:
-            self.drawn = (towers, held, source)
-            self.refresh(layout=True)
-
-    def render(self) -> Text:
-        towers, held, source = self.drawn
-        if not towers:
-            return Text("")
-        n = sum(map(len, towers)) + (held is not None)
-        column = max(8, min(COLUMN_WIDTH - 6, self.content_size.width // 3))
-        text = draw_towers(towers, held, height=n, column_width=column) + f"\n({source})"
-        # A rich Text keeps the leading spaces that place each block over its base.
-        return Text(text, no_wrap=True)
 
 
 class HanoiPane(Vertical, Pane):
@@ -280,12 +203,31 @@ class HanoiPane(Vertical, Pane):
         self.query_one("#hanoi-message", Static).update(text)
         self.state_changed()  # recorded (`/app/pane_state`): a refusal is shown only here
 
+    def _choice(self) -> tuple[tuple[str, str], ...]:
+        """The from / to / blocks fields as shown (text)."""
+        return (("from", str(self.query_one("#hanoi-from", Select).value)),
+                ("to", str(self.query_one("#hanoi-to", Select).value)),
+                ("blocks", self.query_one("#hanoi-blocks", Input).value))
+
     def shown_states(self) -> tuple[PaneState, ...]:
-        return (PaneState(STATE_KEY, (("message", str(self.query_one("#hanoi-message", Static).content)),)),)
+        message = str(self.query_one("#hanoi-message", Static).content)
+        return (PaneState(STATE_KEY, (*self._choice(), ("message", message))),)
 
     def restore_state(self, state: PaneState) -> None:
-        if state.pane == STATE_KEY:
-            self.query_one("#hanoi-message", Static).update(state.get("message"))
+        if state.pane != STATE_KEY:
+            return
+        choice = tuple((key, state.get(key)) for key, _ in self._choice())
+        if all(value for _, value in choice) and choice != self._choice():
+            # The fields as the session had them; idle, the plan they gave (as their edit did live).
+            values = dict(choice)
+            with self.prevent(Select.Changed, Input.Changed):
+                for key in ("from", "to"):
+                    if values[key].isdigit():
+                        self.query_one(f"#hanoi-{key}", Select).value = int(values[key])
+                self.query_one("#hanoi-blocks", Input).value = values["blocks"]
+            if not self.running:
+                self._preview()
+        self.query_one("#hanoi-message", Static).update(state.get("message"))
 
     def refuse(self, text: str, about_path: bool = False) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
@@ -358,13 +300,16 @@ class HanoiPane(Vertical, Pane):
 
     @on(Select.Changed)
     def _choice_changed(self, event: Select.Changed) -> None:
-        if event.select.id in ("hanoi-from", "hanoi-to") and (self.run_state is None or self.run_state.finished):
-            self._preview()
+        if event.select.id in ("hanoi-from", "hanoi-to"):
+            if self.run_state is None or self.run_state.finished:
+                self._preview()
+            self.state_changed()  # recorded: a replay shows the fields as they were
 
     @on(Input.Changed, "#hanoi-blocks")
     def _blocks_changed(self) -> None:
         if self.run_state is None or self.run_state.finished:
             self._preview()
+        self.state_changed()
 
     @on(Input.Changed, "#hanoi-bases-path")
     def _path_changed(self) -> None:

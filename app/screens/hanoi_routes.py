@@ -6,7 +6,8 @@ runner on its thread and show its progress (`HanoiStateChanged`, posted from the
 
 from __future__ import annotations
 
-from app.panes.hanoi import RUN_IS_ON, HanoiPane, describe_towers
+from app.panes.hanoi import RUN_IS_ON, HanoiPane
+from app.panes.hanoi_art import describe_towers
 from app.screens.messages import HanoiStateChanged
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.hanoi_runner import HanoiRunState

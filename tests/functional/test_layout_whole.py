@@ -3,7 +3,7 @@ matters whole, read off the screen as text (the snapshots pin the look)."""
 
 import pytest
 
-from app.panes.hanoi import move_text
+from app.panes.hanoi_art import move_text
 from rhino.tasks.hanoi import solve
 from tests.functional.screen_text import cut_off, screen_text
 

@@ -2,7 +2,7 @@
 
 A live session (simulator, fast clock) types into the Kinematics fields and moves
 there, jogs in slow mode, teaches and plays a program, runs the Tower of Hanoi
-(stopped after a move, then a refusal shown in the pane), shows the camera and
+(stopped after a move, its blocks field edited, then a refusal shown in the pane), shows the camera and
 takes an e-stop, and notes at a few quiet moments the bus time and each pane's
 screen region as text. Its replay is sought to those times, paused, in a
 different order (back in time too), and each pane's region must be the same
@@ -140,8 +140,10 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
                        what="a Hanoi move")
         await pilot.click("#hanoi-stop")
         await wait_for(pilot, lambda: "stop" in _render(live, "#hanoi-status"), what="the run stopped")
+        live.query_one("#hanoi-blocks").value = "4"  # edited after the run: the pane previews 4 blocks
+        await pilot.pause(0.1)
         await pilot.click("#hanoi-save")  # no file named: refused in the pane
-        await note(pilot)  # 2: a Hanoi run stopped after a move, a refusal
+        await note(pilot)  # 2: a Hanoi run stopped after a move, its fields edited, a refusal
         await pilot.press("f3")
         await wait_for(pilot, lambda: live.query_one("#vision-objects").row_count > 0, what="camera frames")
         await pilot.press(keymap.ESTOP_KEY)
