@@ -24,6 +24,15 @@ async def open_vision(app, pilot, wait_for):
     return pane(app)
 
 
+async def open_vision_held(app, pilot, wait_for):
+    """The Vision pane on one frame, the camera held still: a test of what the pane does with a
+    frame (clicks, the walk-through) need not wait for the UI to draw ten frames a second."""
+    vp = await open_vision(app, pilot, wait_for)
+    app.main_screen.camera.pause()
+    await pilot.pause(0.2)  # a frame in flight lands
+    return vp
+
+
 def expected_centroids(app):
     """Where the truth says each visible block's peg is in the image, by colour."""
     sim = app.robot.controller.simulator
@@ -107,6 +116,8 @@ async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_
         assert vp.result.object_count == auto.object_count - 1  # at once, on the shown frame
         await wait_for(pilot, lambda: vp.result.params.min_area_px == cut, what="camera uses it")
         assert vp.result.object_count == auto.object_count - 1
+        app.main_screen.camera.pause()  # the rest is on the shown frame: no new ones needed
+        await pilot.pause(0.2)
         # 1 px: every pegboard hole is an object too.
         field.focus()
         await pilot.pause()
@@ -130,7 +141,7 @@ async def test_the_noise_threshold_changes_the_object_count(make_test_app, wait_
 async def test_a_click_reports_the_pixel_and_the_object_under_it(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        vp = await open_vision(app, pilot, wait_for)
+        vp = await open_vision_held(app, pilot, wait_for)
         result = vp.result
         view = app.query_one("#view-objects", ImageView)
         fit = view.fit
@@ -167,7 +178,7 @@ async def test_a_click_reports_the_pixel_and_the_object_under_it(make_test_app, 
 async def test_the_walkthrough_of_the_default_crop_notes_equivalences(make_test_app, wait_for):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
-        vp = await open_vision(app, pilot, wait_for)
+        vp = await open_vision_held(app, pilot, wait_for)
         await pilot.press("w")
         text = str(app.query_one("#vision-walk-text", Static).render())
         # Through the peg hole: two arms get two labels and meet below the hole.
@@ -287,6 +298,7 @@ async def test_finer_views_draw_braille_dots(make_test_app, wait_for):
         app.main_screen.action_show_pane("vision")
         view = app.query_one("#view-thresholded", ImageView)
         await wait_for(pilot, lambda: view.image is not None, what="a frame")
+        app.main_screen.camera.pause()  # one frame, held: the views redraw it finer
         await pilot.press("f")
         await pilot.pause(0.3)
         assert all(v.fine for v in app.query(ImageView))

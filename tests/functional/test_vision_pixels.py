@@ -78,6 +78,9 @@ async def test_with_kitty_graphics_the_views_draw_the_full_frame_through_the_lib
         assert "▀" not in "".join(strip.text for strip in view.build_strips())
 
         # A click maps to the pixel under it (a cell-only report: the cell's centre) ...
+        camera = app.main_screen.camera
+        camera.pause()  # on one frame: the click and its mark need no new ones (nor their waits)
+        await pilot.pause(0.2)
         vp = app.query_one(VisionPane)
         obj = vp.result.objects[0]
         cell = pixel_to_cell(fit, *obj.centroid_rc)
@@ -91,10 +94,12 @@ async def test_with_kitty_graphics_the_views_draw_the_full_frame_through_the_lib
         assert view.pixel_layer.image.getpixel((col + fit.cols_px // fit.width, row)) == (255, 0, 255)
 
         # New frames reach the library at most every PIXEL_FRAME_PERIOD_S (each costs an encoding).
+        camera.resume()
         made, shown = len(kitty.renderables), vp.shown_count
         await pilot.pause(1.0)
         per_view = (len(kitty.renderables) - made) / 4
         assert vp.shown_count > shown and per_view <= 1.0 / PIXEL_FRAME_PERIOD_S + 2
+        camera.pause()
 
         # p: the text views; p again: true pixels.
         await pilot.press("p")
@@ -125,6 +130,7 @@ async def test_without_the_capability_the_views_stay_text_and_p_says_why(monkeyp
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         view = await open_views(app, pilot, wait_for)
+        app.main_screen.camera.pause()  # one frame is enough here
         assert not view.pixels and not view.query(TGPImage)
         assert "▀" in "".join(strip.text for strip in view.build_strips())
         await pilot.press("p")
