@@ -18,13 +18,12 @@ from __future__ import annotations
 import base64
 import json
 import math
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from recordings.errors import RecordingError
-from recordings.images import decode_image, encode_image
+from recordings.images import RecentFrames, decode_image, encode_image
 from rhino.topics.messages import (
     LOG_LEVELS,
     CameraFrame,
@@ -452,7 +451,8 @@ def encode(schema_name: str, message: Any, log_time_ns: int, images: ImageOption
     (`_recent_images`): the JPEG is most of what either spends on it.
     """
     if schema_name == IMAGE_SCHEMA:
-        return _recent_images.encode(message, log_time_ns, images)
+        return _recent_images.bytes_of(message, (int(log_time_ns), images),
+                                       lambda: _dumps(to_json(schema_name, message, log_time_ns, images)))
     return _dumps(to_json(schema_name, message, log_time_ns, images))
 
 
@@ -460,33 +460,7 @@ def _dumps(d: dict) -> bytes:
     return json.dumps(d, separators=(",", ":")).encode()
 
 
-class _RecentImages:
-    """The last few camera messages' bytes, by frame, time and options (one lock: a second
-    encoder of the same frame waits for the first, then takes its bytes).
-
-    >>> frame = CameraFrame(__import__("numpy").zeros((8, 8, 3), "uint8"))
-    >>> cache = _RecentImages()
-    >>> cache.encode(frame, 5, DEFAULT_IMAGES) is cache.encode(frame, 5, DEFAULT_IMAGES)
-    True
-    """
-
-    def __init__(self, size: int = 4) -> None:
-        self.size = size
-        self._lock = threading.Lock()
-        self._entries: list[tuple[tuple, CameraFrame, bytes]] = []  # the frame is kept: its id stays its own
-
-    def encode(self, frame: CameraFrame, log_time_ns: int, images: ImageOptions) -> bytes:
-        key = (id(frame), int(log_time_ns), images)
-        with self._lock:
-            for k, kept, data in self._entries:
-                if k == key and kept is frame:
-                    return data
-            data = _dumps(to_json(IMAGE_SCHEMA, frame, log_time_ns, images))
-            self._entries = [(key, frame, data), *self._entries[: self.size - 1]]
-            return data
-
-
-_recent_images = _RecentImages()
+_recent_images = RecentFrames()
 
 
 def decode(schema_name: str, data: bytes) -> Any:

@@ -12,6 +12,9 @@ on first use so that reading a recording without images never loads it.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+
 import numpy as np
 
 from recordings.errors import RecordingError
@@ -43,3 +46,31 @@ def decode_image(data: bytes) -> np.ndarray:
     if image is None:
         raise RecordingError(f"{len(data)} bytes of image data that OpenCV cannot decode")
     return image
+
+
+class RecentFrames:
+    """The bytes made of the last few frames, by frame and key (one lock: a second encoder
+    of the same frame waits for the first, then takes its bytes). The recorder and the live
+    server encode each camera frame once between them.
+
+    >>> import numpy as np
+    >>> frame, calls = np.zeros((8, 8, 3), "uint8"), []
+    >>> cache = RecentFrames()
+    >>> make = lambda: calls.append(1) or b"jpeg"
+    >>> cache.bytes_of(frame, 5, make), cache.bytes_of(frame, 5, make), len(calls)
+    (b'jpeg', b'jpeg', 1)
+    """
+
+    def __init__(self, size: int = 4) -> None:
+        self.size = size
+        self._lock = threading.Lock()
+        self._entries: list[tuple[object, object, bytes]] = []  # the frame is kept: its id stays its own
+
+    def bytes_of(self, frame: object, key: object, make: Callable[[], bytes]) -> bytes:
+        with self._lock:
+            for k, kept, data in self._entries:
+                if kept is frame and k == key:
+                    return data
+            data = make()
+            self._entries = [(key, frame, data), *self._entries[: self.size - 1]]
+            return data

@@ -14,8 +14,6 @@ Hanoi runner and the camera post messages to this screen
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from pathlib import Path
 
 from textual import on
 from textual.app import ComposeResult
@@ -29,16 +27,15 @@ from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.camera import CameraWorker
 from app.panes.base import LogPane, Pane, PaneLog, PaneStateChanged
-from app.panes.kinematics import MoveToAngles
+from app.panes.kinematics_fk import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
+from app.program_session import ProgramSession
 from app.replay_feeds import (
     ReplayFeeds,
     program_listing,
 )
 from app.robot_link import RobotLink, failure_notice
-from app.screens.confirm import ConfirmScreen
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
     PlayerUpdate,
@@ -48,7 +45,7 @@ from app.screens.messages import (
     RobotEvent,
     RobotUpdate,
 )
-from app.screens.prompt import PromptScreen
+from app.screens.program_routes import ProgramFileRoutes
 from app.screens.replay_routes import ReplayRoutes
 from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
@@ -66,7 +63,7 @@ from rhino.topics.messages import PaneState, RunListing
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen[None]):
+class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -401,35 +398,6 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
         self.log_line(f"program: {action} step {index + 1}")
         self.show_program()
 
-    def unless_unsaved(self, then: Callable[[], object], what: str) -> None:
-        """Run `then()` now, or after the user agrees to lose the unsaved steps."""
-        if not self.programs.unsaved:
-            then()
-            return
-        question = f"The program has {self.programs.unsaved_text()}. {what} anyway?"
-        save_label = f"Save and {what[0].lower()}{what[1:]}"
-
-        def answered(answer: bool | str | None) -> None:
-            if answer == "save":
-                self.save_then(then)
-            elif answer is True:
-                then()
-
-        self.app.push_screen(ConfirmScreen(question, yes=f"{what} without saving", save=save_label), answered)
-
-    def save_then(self, then: Callable[[], object]) -> None:
-        """Save the program (to its file, or one the user names), then `then()` if it saved."""
-        if self.programs.path is not None:
-            if self.save_program_file(str(self.programs.path)):
-                then()
-            return
-        folder = Path.cwd()
-        self.app.push_screen(
-            PromptScreen(f"Save the program (TOML); relative paths are in {folder}",
-                         [("file", "program.toml")], "Save", files_in=folder),
-            lambda v: v and self.save_program_file(v[0]) and then(),
-        )
-
     def run_on_arm(self, asking: str) -> str | None:
         """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
         that is on the arm now, by name, or None: one run at a time."""
@@ -471,40 +439,6 @@ class MainScreen(HanoiRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen
             self.log_line(f"program {state.name}: {state.message}")
             if state.state == "failed":
                 self.notify(state.message, severity="error", timeout=8)
-
-    def load_program_file(self, path_text: str) -> None:
-        path = program_file(path_text, Path.cwd())
-        try:
-            program = self.programs.load(path)
-        except RhinoError as exc:
-            self.notify(f"{exc}. Nothing was changed.", severity="error", timeout=10)
-            self.log_line(f"[red]load failed: {exc}[/]")
-            return
-        self.log_line(f"loaded {path} ({len(program.steps)} steps)")
-        self.show_program()
-
-    def save_program_file(self, path_text: str) -> bool:
-        """Save; False (and said) when it failed."""
-        path = Path(path_text).expanduser()
-        if path.suffix == "" and path.name:
-            path = path.with_name(path.name + PROGRAM_SUFFIX)  # `lab1` saves lab1.toml, as load finds it
-        try:
-            program = self.programs.save(path)
-        except RhinoError as exc:
-            self.notify(str(exc), severity="error", timeout=10)
-            self.log_line(f"[red]save failed: {exc}[/]")
-            return False
-        self.show_program()
-        self.log_line(f"saved {path} ({len(program.steps)} steps)")
-        self.notify(f"saved {path}")
-        return True
-
-    def new_program(self) -> None:
-        def forget() -> None:
-            self.programs.forget()
-            self.show_program()
-
-        self.unless_unsaved(forget, "Start a new program")
 
     # ------------------------------------------------------------ kinematics (labs 3 and 4)
     @on(MoveToAngles)

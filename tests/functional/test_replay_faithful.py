@@ -28,7 +28,7 @@ from rich.console import Console
 
 from app import keymap
 from app.main import make_app
-from app.panes.kinematics import FKPanel
+from app.panes.kinematics_fk import FKPanel
 from app.panes.registry import PANES
 from app.settings import AppSettings
 
