@@ -134,6 +134,7 @@ class JointPlot(Vertical):
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
         self._last_draw_s = 0.0
+        self.min_redraw_s = MIN_REDRAW_S  # per plot: a test sets it long to see a draw held back
         self._drawn_key: object = None
         self.draws = 0  # how often it redrew (tests and benches read it)
 
@@ -156,12 +157,12 @@ class JointPlot(Vertical):
         """Draw `series` with times in seconds after `zero_ns`, the x axis over `x_range_s`.
 
         `key` says what is drawn: the same key as last time draws nothing; a new one
-        waits for MIN_REDRAW_S after the last draw unless `force`. Returns whether it drew.
+        waits for `min_redraw_s` after the last draw unless `force`. Returns whether it drew.
         """
         now = time.monotonic()
         if not self.display or (key is not None and key == self._drawn_key):
             return False
-        if not force and now - self._last_draw_s < MIN_REDRAW_S:
+        if not force and now - self._last_draw_s < self.min_redraw_s:
             return False
         self._last_draw_s, self._drawn_key = now, key
         self.draws += 1

@@ -108,11 +108,16 @@ async def test_the_window_zooms_and_the_plot_in_replay_shows_it_and_the_playhead
         await wait_for(pilot, lambda: widget._datasets and widget._datasets[0].x.max() <= 4.0,
                        what="the window plotted")
         assert widget._datasets[0].x.min() >= 2.0
-        # Redraws are throttled: a new playhead right after a draw waits.
-        app.robot.replay.seek_to(T0 + 3 * S)
+        # Redraws are throttled: a new playhead right after a draw waits (a throttle
+        # longer than any stall of a loaded machine, so the check does not race it).
+        plot.min_redraw_s = 3600.0
+        screen._draw_plot(force=True)  # a draw now, whatever the timer did
         draws = plot.draws
+        app.robot.replay.seek_to(T0 + 3 * S)
         screen._draw_plot()
         assert plot.draws == draws
+        screen._draw_plot(force=True)  # forced (a seek, a new window) it draws at once
+        assert plot.draws == draws + 1
         await pilot.press("ctrl+g")
         assert not plot.display
 
