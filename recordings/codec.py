@@ -52,6 +52,7 @@ from rhino.topics.messages import (
     ToolPose,
     VisionObjects,
 )
+from rhino.topics.station_status import StationStatus
 from vision.scene import Pegboard
 from vision.sim_view import colour_bgr
 
@@ -350,6 +351,12 @@ _TABLE_THICKNESS_CM = 1.0
 _ZERO_TIME = {"sec": 0, "nsec": 0}  # a lifetime of 0: the entity stays until deleted
 
 
+def _station_status_back(d: dict) -> StationStatus:
+    fields = {k: v for k, v in d.items() if k != "timestamp"}
+    return StationStatus(**fields | {"joint_names": tuple(str(n) for n in d["joint_names"]),
+                                     "angles_deg": _floats(d["angles_deg"])})
+
+
 def _rgba(bgr: tuple[int, int, int]) -> dict[str, float]:
     return {"r": bgr[2] / 255, "g": bgr[1] / 255, "b": bgr[0] / 255, "a": 1.0}
 
@@ -423,6 +430,8 @@ _CODECS: dict[str, tuple[Callable[[Any, dict], dict], Callable[[dict], Any]]] = 
     "rhino.PickPlaceRequest": (_pick_place, _pick_place_back),
     "rhino.PickPlaceOutcome": (_outcome, _outcome_back),
     "rhino.PaneState": (lambda m, t: {"timestamp": t, "pane": m.pane, "fields": dict(m.fields)}, _pane_state_back),
+    "rhino.StationStatus": (lambda m, t: {"timestamp": t, **vars(m), "joint_names": list(m.joint_names),
+                                          "angles_deg": list(m.angles_deg)}, _station_status_back),
 }
 
 IMAGE_SCHEMA = "foxglove.CompressedImage"

@@ -404,6 +404,22 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "fields": {"type": "object", "additionalProperties": _STRING},
         },
     ),
+    "rhino.StationStatus": _obj(
+        "rhino.StationStatus",
+        "A lab-room station's state, its heartbeat on the network (5 Hz; not recorded)",
+        {
+            "timestamp": _TIME,
+            "station": _STRING,
+            "robot": _STRING,
+            "state": _STRING,
+            "estopped": _BOOL,
+            "last_error": _STRING,
+            "recording": _STRING,
+            "joint_names": {"type": "array", "items": _STRING},
+            "angles_deg": {"type": "array", "items": _NUMBER},
+            "estop_by": _STRING,
+        },
+    ),
 }
 
 

@@ -31,6 +31,7 @@ from textual_plot import HiResMode, PlotWidget
 
 from recordings.series import JointSeries
 from rhino.topics.bus import JOINT_STATES, Bus, Envelope
+from rhino.topics.messages import joint_label
 
 LIVE_SPAN_S = 60.0  # the live plot shows the last minute
 MIN_REDRAW_S = 0.5  # at most two redraws a second: the plot never holds up the panes
@@ -56,15 +57,6 @@ def y_ticks_deg(lo_deg: float, hi_deg: float, rows: int) -> list[float]:
         if last - first + 1 <= room:
             return [k * step for k in range(first, last + 1)]
     return []
-
-
-def joint_label(name: str) -> str:
-    """The lab's name of a recorded joint: "joint2" is θ2.
-
-    >>> joint_label("joint2"), joint_label("gripper")
-    ('θ2', 'gripper')
-    """
-    return f"θ{name[5:]}" if name.startswith("joint") and name[5:].isdigit() else name
 
 
 class JointHistory:

@@ -172,6 +172,15 @@ class JointState:
     velocity_deg_s: float | None = None
 
 
+def joint_label(name: str) -> str:
+    """The lab's name of a recorded joint: "joint2" is θ2.
+
+    >>> joint_label("joint2"), joint_label("gripper")
+    ('θ2', 'gripper')
+    """
+    return f"θ{name[5:]}" if name.startswith("joint") and name[5:].isdigit() else name
+
+
 @dataclass(frozen=True)
 class JointStates:
     """`/robot/joint_states`: joint angles (deg) of the five revolute joints."""
