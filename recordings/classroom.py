@@ -3,7 +3,7 @@
 `ClassroomWatcher` subscribes to the stations' heartbeats
 (`rhino/*/station/status`), their camera thumbnails and their liveliness
 tokens, and keeps one `StationTile` a station. A station silent for
-`LOST_AFTER_S`, or whose token went away (its process ended, its link
+`LOST_AFTER_S` (2 s), or whose token went away (its process ended, its link
 closed), is marked lost; a message from it again marks it back. Nothing a
 station sends can crash the classroom: a payload that is too large or does not
 decode is dropped and counted, with a log line.
@@ -17,7 +17,7 @@ call too.
 >>> w.ingest_status(StationStatus("bench2", "simulator", "idle", False, "", "", (), ()), now_ns=0)
 >>> [(t.name, t.lost) for t in w.tiles()]
 [('bench2', False)]
->>> w.check_lost(now_ns=3_100_000_000)
+>>> w.check_lost(now_ns=2_100_000_000)
 True
 >>> [(t.name, t.lost) for t in w.tiles()]
 [('bench2', True)]
@@ -54,7 +54,7 @@ from rhino.topics.station_status import StationStatus
 
 _log = logging.getLogger(__name__)
 
-LOST_AFTER_S = 3.0  # a station silent this long is shown lost (its heartbeat is 5 Hz)
+LOST_AFTER_S = 2.0  # silent this long (ten heartbeats) is lost: checked every 0.25 s, marked within 3 s
 ESTOP_TIMEOUT_S = 2.0
 
 
