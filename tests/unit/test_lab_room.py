@@ -1,0 +1,185 @@
+"""The lab room over a real Zenoh router on localhost (no multicast): a station's bus,
+its heartbeat and thumbnails reach a classroom; the e-stop needs the lab's secret."""
+
+from __future__ import annotations
+
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from recordings.classroom import ClassroomWatcher
+from recordings.lab_net import NetError, NetOptions, open_session, topic_key
+from recordings.station import StationPublisher
+from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus
+from rhino.topics.messages import CameraFrame, JointStates
+
+SECRET = "lab-s3cret"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(condition, timeout_s: float = 5.0, what: str = "the condition") -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def lab_config(
+    tmp_path: Path, endpoint: str, password: str | None, name: str = "lab.json5"
+) -> Path:
+    auth = (
+        f', transport: {{auth: {{usrpwd: {{user: "rhino-lab", password: "{password}"}}}}}}'
+        if password
+        else ""
+    )
+    path = tmp_path / name
+    path.write_text(
+        f'{{connect: {{endpoints: ["{endpoint}"]}}, scouting: {{multicast: {{enabled: false}}}}{auth}}}'
+    )
+    return path
+
+
+@pytest.fixture
+def router(tmp_path):
+    """A router that demands the lab's user and password."""
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    (tmp_path / "users.txt").write_text(f"rhino-lab:{SECRET}\n")
+    config = tmp_path / "router.json5"
+    config.write_text(
+        '{transport: {auth: {usrpwd: {dictionary_file: "%s"}}}, '
+        "scouting: {multicast: {enabled: false}}}" % (tmp_path / "users.txt")
+    )
+    session = open_session(NetOptions(endpoint=endpoint, config_path=config), "router")
+    yield endpoint
+    session.close()
+
+
+class Station:
+    def __init__(self, options: NetOptions) -> None:
+        self.bus = Bus()
+        self.stops: list[str] = []
+        self.logs: list[str] = []
+        self.bus.subscribe(LOG, lambda e: self.logs.append(e.message.text))
+        self.publisher = StationPublisher(
+            self.bus,
+            options,
+            robot="simulator",
+            estop=self.stops.append,
+            recording=lambda: "session.mcap",
+        )
+
+    def __enter__(self):
+        self.publisher.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.publisher.stop()
+
+
+def test_a_station_reaches_the_classroom_and_only_the_lab_secret_stops_it(router, tmp_path):
+    config = lab_config(tmp_path, router, SECRET)
+    options = NetOptions(station="bench1", config_path=config, thumbnail_width_px=32)
+    watcher = ClassroomWatcher(NetOptions(config_path=config), sender="ta-laptop")
+    watcher.start()
+    try:
+        with Station(options) as station:
+            received = []
+            stop_feed = watcher.feed(
+                "bench1", lambda topic, message: received.append((topic, message))
+            )
+            wait_until(lambda: watcher.tile("bench1") is not None, what="the station's heartbeat")
+            for i in range(20):
+                station.bus.publish(
+                    JOINT_STATES, JointStates.from_angles_deg([float(i), 1, 2, 3, 4])
+                )
+                station.bus.publish(
+                    CAMERA_IMAGE, CameraFrame(np.full((120, 160, 3), i, np.uint8), "camera")
+                )
+                time.sleep(0.01)
+            wait_until(
+                lambda: (t := watcher.tile("bench1")).status and t.status.angles_deg[0] == 19.0,
+                what="the joint angles in the tile",
+            )
+            tile = watcher.tile("bench1")
+            assert tile.status.robot == "simulator" and tile.status.recording == "session.mcap"
+            assert tile.status.state == "idle" and not tile.status.estopped
+            wait_until(lambda: watcher.tile("bench1").thumbnail_bgr is not None, what="a thumbnail")
+            assert watcher.tile("bench1").thumbnail_bgr.shape == (
+                24,
+                32,
+                3,
+            )  # scaled for the network
+            # Thumbnails at 2 Hz: 20 frames in ~0.3 s are one or two on the network.
+            assert sum(1 for topic, _ in received if topic == CAMERA_IMAGE) <= 2
+            assert [m for topic, m in received if topic == JOINT_STATES][-1].angles_deg[0] == 19.0
+            stop_feed()
+            # The e-stop: with the lab's secret it is accepted ...
+            (reply,) = watcher.estop("bench1")
+            assert reply.accepted and reply.station == "bench1", reply
+            assert station.stops == ["ta-laptop"]
+            # ... a request without the proof (any Zenoh tool on the network) is refused and logged.
+            other = open_session(NetOptions(config_path=config), "client")
+            try:
+                replies = list(
+                    other.get(
+                        "rhino/bench1/station/estop",
+                        payload=b'{"sender": "x", "time_ns": 0, "nonce": "n"}',
+                        timeout=2,
+                    )
+                )
+            finally:
+                other.close()
+            assert "refused" in replies[0].ok.payload.to_bytes().decode()
+            assert station.stops == ["ta-laptop"]
+            assert any("refused" in line and "unauthenticated" in line for line in station.logs)
+        # The station's token went with it: lost at once, without waiting for the silence.
+        gone_at = time.monotonic()
+        wait_until(
+            lambda: watcher.tile("bench1").lost, timeout_s=1.5, what="the station marked lost"
+        )
+        assert time.monotonic() - gone_at < 1.5
+    finally:
+        watcher.close()
+
+
+def test_a_classroom_without_the_lab_secret_cannot_join(router, tmp_path):
+    watcher = ClassroomWatcher(NetOptions(config_path=lab_config(tmp_path, router, None)))
+    with pytest.raises(NetError, match="cannot join the lab's network"):
+        watcher.start()
+
+
+def test_a_station_starts_without_the_network_and_publishes_when_it_returns(tmp_path):
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    with Station(NetOptions(station="bench9", endpoint=endpoint)) as station:
+        station.bus.publish(
+            JOINT_STATES, JointStates.from_angles_deg([1, 2, 3, 4, 5])
+        )  # nobody there
+        router = open_session(NetOptions(endpoint=endpoint), "router")
+        try:
+            seen = []
+            sub = router.declare_subscriber(topic_key("bench9", "/station/status"), seen.append)
+            wait_until(lambda: seen, timeout_s=8, what="the station reconnecting")
+            sub.undeclare()
+        finally:
+            router.close()
+
+
+def test_names_and_endpoints_are_checked():
+    from recordings.lab_net import check_endpoint, check_station_name
+
+    with pytest.raises(NetError, match="expected 1-32 letters"):
+        check_station_name("a/b")
+    with pytest.raises(NetError, match="expected PROTOCOL/HOST:PORT"):
+        check_endpoint("localhost")
