@@ -20,11 +20,13 @@ from app.cli import (
     export_cmds,
     hanoi_cmds,
     kinematics_cmds,
+    lab_cmds,
     live_cmds,
     model_cmds,
     pick_place_cmds,
     recording_cmds,
     sim_cmds,
+    station_cmds,
     vision_cmds,
 )
 from app.cli.context import EXIT_FAILED, CliContext, CliError
@@ -33,7 +35,8 @@ from rhino.about import APP_NAME, app_version
 # Each module adds its subcommands; a new feature adds a module here.
 COMMAND_MODULES = [
     kinematics_cmds, model_cmds, controller_cmds, sim_cmds, hanoi_cmds, vision_cmds, calibrate_cmds,
-    pick_place_cmds, recording_cmds, export_cmds,
+    pick_place_cmds, recording_cmds, export_cmds, lab_cmds,
+    station_cmds,
 ]
 
 
@@ -84,6 +87,7 @@ def add_global_options(parser: argparse.ArgumentParser | _SuppressedDefaults) ->
     controller_cmds.add_global_options(parser)
     vision_cmds.add_global_options(parser)
     live_cmds.add_global_options(parser)
+    lab_cmds.add_global_options(parser)
 
 
 class _SuppressedDefaults:

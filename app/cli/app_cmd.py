@@ -48,6 +48,9 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     from rhino.errors import RhinoError
 
     settings = settings_from_args(ctx)
+    if replay is not None and getattr(ctx.args, "station", None):
+        raise CliError("--station: a replay is not a station (it drives no robot); give --station to the app "
+                       "or a robot command")
     try:
         app = make_app(ctx.config, settings, replay=replay)
     except RecordingError as exc:
@@ -61,7 +64,19 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     from app.widgets import pixel_view
 
     pixel_view.detect()  # asks the terminal for image support: before Textual reads stdin
-    with live_session(ctx, app.session.bus, app_controls(app)):
+    from app.cli.lab_cmds import station_session
+
+    controls = app_controls(app)
+
+    def recording_name() -> str:
+        recording = app.session.recording
+        path = recording.path if recording is not None else None
+        return path.name if path is not None else ""
+
+    with live_session(ctx, app.session.bus, controls), station_session(
+        ctx, app.session.bus, robot=settings.robot_label, estop=lambda sender: controls.estop(),
+        recording=recording_name,
+    ):
         app.run()
     if app.exit_message:
         # The terminal may be gone (a dropped SSH session): the recording is finished all the same.

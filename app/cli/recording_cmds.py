@@ -123,9 +123,22 @@ def record_session(
         print(f"rhino-lab: {result.describe()}", file=sys.stderr)
     for problem in session.problems:
         print(f"rhino-lab: could not recover: {problem}", file=sys.stderr)
+    from app.cli.lab_cmds import start_station
+
+    estop = controls.estop if controls is not None else None
+    try:
+        station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,
+                                recording=lambda: session.path.name if session.path else "")
+    except CliError:
+        if live is not None:
+            live.stop()
+        session.stop()
+        raise
     try:
         yield session
     finally:
+        if station is not None:
+            station.stop()
         if live is not None:
             live.stop()
         try:

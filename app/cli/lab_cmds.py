@@ -1,0 +1,187 @@
+"""A lab room on Zenoh (issue 17): `--station NAME` with `--zenoh ENDPOINT` or `--zenoh-config FILE`
+on the app and every robot command, and the commands `router` and `classroom`.
+
+A station publishes its session's bus under `rhino/<station>/...` for as long
+as the command (or the app) runs; see recordings/station.py for what crosses
+the network and docs/ARCHITECTURE.md ("A lab room") for the key layout and
+how to run the router.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import threading
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from app.cli.context import CliContext, CliError
+
+if TYPE_CHECKING:
+    from recordings.lab_net import NetOptions
+    from recordings.station import StationPublisher
+    from rhino.topics.bus import Bus
+
+DEFAULT_LISTEN = "tcp/0.0.0.0:7447"  # recordings.lab_net.DEFAULT_ROUTER_PORT on every interface
+
+
+def camera_hz(text: str) -> float:
+    """`--station-camera-hz HZ`: 0.1 .. 30 thumbnails a second.
+
+    >>> camera_hz("2")
+    2.0
+    >>> camera_hz("0")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: '0': expected thumbnails a second, 0.1 to 30 (default 2)
+    """
+    try:
+        hz = float(text)
+    except ValueError:
+        hz = 0.0
+    if not 0.1 <= hz <= 30:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected thumbnails a second, 0.1 to 30 (default 2)")
+    return hz
+
+
+def add_global_options(parser) -> None:
+    parser.add_argument("--station", metavar="NAME",
+                        help="publish this session as station NAME of a lab room (needs --zenoh or --zenoh-config)")
+    parser.add_argument("--zenoh", metavar="ENDPOINT",
+                        help="the lab's Zenoh router, e.g. tcp/192.168.1.10:7447 (`rhino-lab router` runs one)")
+    parser.add_argument("--zenoh-config", metavar="FILE",
+                        help="a Zenoh config file (JSON5): the lab's user/password or TLS certificates, endpoints")
+    parser.add_argument("--station-camera-hz", metavar="HZ", type=camera_hz,
+                        help="camera thumbnails a second on the network (default 2; the recording keeps every frame)")
+
+
+def net_options(ctx: CliContext, *, station: bool) -> NetOptions | None:
+    """The lab-room options of the command line (None: no --station for a station; CliError if
+    they do not fit together). Imports no zenoh."""
+    from recordings.lab_net import NetError, NetOptions, check_endpoint, check_station_name
+
+    args = ctx.args
+    name = getattr(args, "station", None)
+    endpoint = getattr(args, "zenoh", None)
+    config = getattr(args, "zenoh_config", None)
+    if station and name is None:
+        if endpoint or config:
+            raise CliError("--zenoh and --zenoh-config need --station NAME on a robot command "
+                           "(the name the classroom shows, e.g. --station bench3)")
+        return None
+    if name is not None and not (endpoint or config):
+        raise CliError(f"--station {name}: give the lab's router with --zenoh ENDPOINT "
+                       "(e.g. tcp/192.168.1.10:7447) or --zenoh-config FILE")
+    try:
+        if name is not None:
+            check_station_name(name)
+        if endpoint is not None:
+            check_endpoint(endpoint)
+    except NetError as exc:
+        raise CliError(str(exc)) from None
+    path = Path(config).expanduser() if config else None
+    if path is not None and not path.is_file():
+        raise CliError(f"--zenoh-config {config}: no such file (expected a Zenoh config file, JSON5)")
+    hz = getattr(args, "station_camera_hz", None)
+    return NetOptions(station=name if station else None, endpoint=endpoint, config_path=path,
+                      **({"thumbnail_hz": hz} if hz else {}))
+
+
+def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str], None] | None,
+                  recording: Callable[[], str]) -> StationPublisher | None:
+    """The station of `--station`, publishing `bus` (None without it); CliError if it cannot start.
+    `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged)."""
+    options = net_options(ctx, station=True)
+    if options is None:
+        return None
+    from recordings.lab_net import NetError
+    from recordings.station import StationPublisher
+
+    publisher = StationPublisher(bus, options, robot=robot, estop=estop or (lambda sender: None),
+                                 recording=recording)
+    try:
+        publisher.start()
+    except NetError as exc:
+        raise CliError(str(exc)) from None
+    where = options.endpoint or str(options.config_path)
+    print(f"rhino-lab: station {options.station} on the lab's network ({where}); "
+          "the classroom sees it and may e-stop it", file=sys.stderr)
+    return publisher
+
+
+@contextlib.contextmanager
+def station_session(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str], None] | None,
+                    recording: Callable[[], str]) -> Iterator[StationPublisher | None]:
+    publisher = start_station(ctx, bus, robot=robot, estop=estop, recording=recording)
+    try:
+        yield publisher
+    finally:
+        if publisher is not None:
+            publisher.stop()
+
+
+# --------------------------------------------------------------------- commands
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "router", help="run the lab room's Zenoh router (the stations and the classroom connect to it)",
+        description="Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and "
+        "the classroom (`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's "
+        "user/password dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
+    )
+    p.add_argument("--listen", metavar="ENDPOINT", default=DEFAULT_LISTEN,
+                   help=f"where the router listens (default {DEFAULT_LISTEN}: every interface)")
+    p.set_defaults(handler=run_router)
+    p = subparsers.add_parser(
+        "classroom", help="watch every station of the lab room; e-stop any of them",
+        description="One tile a station seen on the lab's network: its robot, state, e-stop, last error, "
+        "recording and camera. Enter opens a station's panes read-only and live. The e-stop is the only "
+        "remote command, and a station takes it only with the lab's secret (--zenoh-config).",
+    )
+    p.set_defaults(handler=run_classroom)
+
+
+def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
+    from recordings.lab_net import NetError, NetOptions, check_endpoint, open_session
+
+    config = getattr(args, "zenoh_config", None)
+    try:
+        options = NetOptions(endpoint=check_endpoint(args.listen), config_path=Path(config) if config else None)
+        session = open_session(options, "router")
+    except NetError as exc:
+        raise CliError(f"router: {exc}") from None
+    print(f"rhino-lab: the lab's router listens on {args.listen} (Ctrl-C ends it)", file=sys.stderr, flush=True)
+    stop = threading.Event()
+    from app.cli.signals import SignalStop
+
+    try:
+        with SignalStop(stop.set):
+            while not stop.wait(0.2):
+                pass
+    finally:
+        session.close()
+    return 0
+
+
+def run_classroom(args: argparse.Namespace, ctx: CliContext) -> int:
+    from recordings.classroom import ClassroomWatcher
+    from recordings.lab_net import NetError
+
+    options = net_options(ctx, station=False)
+    if options is None or not options.enabled:
+        raise CliError("classroom: give the lab's router with --zenoh ENDPOINT (e.g. tcp/192.168.1.10:7447) "
+                       "or --zenoh-config FILE")
+    import socket
+
+    watcher = ClassroomWatcher(options, sender=f"classroom on {socket.gethostname()}")
+    try:
+        watcher.start()
+    except NetError as exc:
+        raise CliError(f"classroom: {exc}") from None
+    try:
+        from app.classroom.run import run_classroom_loop
+
+        run_classroom_loop(ctx, watcher)
+    finally:
+        watcher.close()
+    return 0
