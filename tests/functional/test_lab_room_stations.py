@@ -1,0 +1,97 @@
+"""Issue 17's done-when: a router on a localhost port, three simulated stations as processes and
+a classroom. The classroom lists the three with their live joint angles; `kill -9` of one marks it
+lost within 3 s and a restart brings it back; an authenticated e-stop stops that arm only (the
+simulator's truth, as the station publishes it, stands still while the others move); an
+unauthenticated one is refused, and logged at the station."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from recordings.classroom import ClassroomWatcher
+from recordings.lab_net import NetError, NetOptions, open_session
+from rhino.topics.bus import LOG, SIM_WORLD
+from tests.lab_room import LabRoom, wait_until
+
+STATIONS = ("bench1", "bench2", "bench3")
+
+
+@pytest.fixture
+def room(tmp_path):
+    room = LabRoom(tmp_path)
+    room.start_router()
+    for name in STATIONS:
+        room.start_station(name, extra=("--camera", "off"))
+    yield room
+    room.close()
+
+
+def moving_angles(watcher, name):
+    tile = watcher.tile(name)
+    return tile.status.angles_deg if tile and tile.status else None
+
+
+def test_three_stations_a_kill_a_return_and_the_e_stop(room):
+    watcher = ClassroomWatcher(NetOptions(config_path=room.lab_config), sender="ta-laptop")
+    watcher.start()
+    try:
+        wait_until(lambda: {t.name for t in watcher.tiles() if t.status} == set(STATIONS), timeout_s=40,
+                   what=f"three stations ({[t.name for t in watcher.tiles()]}; logs: {room.log('bench1')[-300:]})")
+        # Live joint angles: each station's change while its tower moves.
+        before = {name: moving_angles(watcher, name) for name in STATIONS}
+        wait_until(lambda: all(moving_angles(watcher, n) != before[n] for n in STATIONS), timeout_s=15,
+                   what="every station's angles to change")
+        assert all(len(moving_angles(watcher, n)) == 5 for n in STATIONS)
+        assert all(watcher.tile(n).status.recording.endswith(".mcap") for n in STATIONS)
+
+        # kill -9: lost within 3 s (its token goes with its link), the others not.
+        room.kill("bench2")
+        killed_at = time.monotonic()
+        wait_until(lambda: watcher.check_lost() or watcher.tile("bench2").lost, timeout_s=3.0,
+                   what="bench2 marked lost", poll_s=0.25)
+        assert time.monotonic() - killed_at <= 3.0
+        assert not watcher.tile("bench1").lost and not watcher.tile("bench3").lost
+        # Restarted, it is back.
+        room.start_station("bench2", extra=("--camera", "off"))
+        wait_until(lambda: not watcher.tile("bench2").lost, timeout_s=40, what="bench2 back")
+
+        # An e-stop with the lab's secret stops bench1 only.
+        worlds = {name: [] for name in ("bench1", "bench3")}
+        logs: list[str] = []
+        stops = [watcher.feed(name, lambda topic, m, name=name: worlds[name].append(m.true_angles_deg)
+                              if topic == SIM_WORLD else logs.append(m.text) if topic == LOG else None)
+                 for name in worlds]
+        (reply,) = watcher.estop("bench1")
+        assert reply.accepted and reply.station == "bench1", reply
+        wait_until(lambda: watcher.tile("bench1").status.estopped, timeout_s=3, what="bench1's e-stop shown")
+        assert watcher.tile("bench1").status.estop_by == "ta-laptop"
+        time.sleep(0.5)  # the halted motors settle
+        # The world is published when it changes: bench1's newest stays the same, bench3's changes.
+        stopped_at, bench3_at = worlds["bench1"][-1], len(worlds["bench3"])
+        time.sleep(1.5)
+        assert worlds["bench1"][-1] == stopped_at, "bench1's arm still moves"
+        assert len(set(worlds["bench3"][bench3_at:])) > 1, "bench3 should still be moving"
+        assert not watcher.tile("bench3").status.estopped
+
+        # Without the proof (any Zenoh client on the network), refused and logged at the station.
+        other = open_session(NetOptions(config_path=room.lab_config), "client")
+        try:
+            body = json.dumps({"sender": "someone", "time_ns": time.time_ns(), "nonce": "x"}).encode()
+            replies = list(other.get("rhino/bench3/station/estop", payload=body, timeout=2))
+        finally:
+            other.close()
+        assert "refused" in replies[0].ok.payload.to_bytes().decode()
+        wait_until(lambda: any("refused" in line for line in logs), timeout_s=3, what="the refusal logged")
+        time.sleep(0.3)
+        assert not watcher.tile("bench3").status.estopped
+        for stop in stops:
+            stop()
+    finally:
+        watcher.close()
+    # A classroom without the lab's secret is not let in at all.
+    with pytest.raises(NetError, match="cannot join"):
+        ClassroomWatcher(NetOptions(config_path=room.no_secret_config)).start()
+    assert "e-stopped" in room.log("bench1")

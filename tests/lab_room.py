@@ -1,0 +1,92 @@
+"""A lab room on this machine for the tests and the benchmark: a router and stations as
+processes (`rhino-lab router`, `rhino-lab --station NAME ... station --demo hanoi`), on a
+localhost port, with the lab's user and password (no multicast anywhere)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SECRET = "lab-s3cret"
+USER = "rhino-lab"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(condition, timeout_s: float = 10.0, what: str = "the condition", poll_s: float = 0.05):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(poll_s)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+class LabRoom:
+    """Configs in `folder`, a router on a free port, stations started and killed by name."""
+
+    def __init__(self, folder: Path, *, auth: bool = True) -> None:
+        self.folder = folder
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self.processes: dict[str, subprocess.Popen] = {}
+        users = folder / "users.txt"
+        users.write_text(f"{USER}:{SECRET}\n")
+        usrpwd = f'transport: {{auth: {{usrpwd: {{user: "{USER}", password: "{SECRET}"}}}}}},' if auth else ""
+        router_auth = f'transport: {{auth: {{usrpwd: {{dictionary_file: "{users}"}}}}}},' if auth else ""
+        self.router_config = folder / "router.json5"
+        self.router_config.write_text(f"{{ {router_auth} scouting: {{multicast: {{enabled: false}}}} }}")
+        # The lab's config: what every station and the classroom are given.
+        self.lab_config = folder / "lab.json5"
+        self.lab_config.write_text(f'{{ {usrpwd} connect: {{endpoints: ["{self.endpoint}"]}}, '
+                                   "scouting: {multicast: {enabled: false}, gossip: {enabled: false}} }")
+        # The same without the credentials: a classroom that does not hold the lab's secret.
+        self.no_secret_config = folder / "no-secret.json5"
+        self.no_secret_config.write_text(f'{{ connect: {{endpoints: ["{self.endpoint}"]}}, '
+                                         "scouting: {multicast: {enabled: false}} }")
+
+    def _spawn(self, name: str, args: list[str]) -> subprocess.Popen:
+        log = open(self.folder / f"{name}.log", "ab")  # noqa: SIM115 (the process keeps it)
+        process = subprocess.Popen([sys.executable, "-m", "app.cli", *args], stdout=log, stderr=subprocess.STDOUT,
+                                   stdin=subprocess.DEVNULL, env=os.environ | {"PYTHONUNBUFFERED": "1"})
+        self.processes[name] = process
+        return process
+
+    def start_router(self) -> None:
+        self._spawn("router", ["--zenoh-config", str(self.router_config), "router",
+                               "--listen", self.endpoint])
+        wait_until(lambda: "listens" in self.log("router"), what="the router to listen")
+
+    def start_station(self, name: str, demo: str = "hanoi", extra: tuple[str, ...] = ()) -> None:
+        self._spawn(name, ["--station", name, "--zenoh-config", str(self.lab_config),
+                           "--record-dir", str(self.folder / "recordings"), *extra, "station", "--demo", demo])
+
+    def log(self, name: str) -> str:
+        path = self.folder / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def kill(self, name: str, signum: int = signal.SIGKILL) -> None:
+        process = self.processes.pop(name)
+        process.send_signal(signum)
+        process.wait(timeout=10)
+
+    def close(self) -> None:
+        for name in [n for n in self.processes if n != "router"] + ["router"]:
+            process = self.processes.pop(name, None)
+            if process is None:
+                continue
+            process.send_signal(signal.SIGTERM)
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
