@@ -5,7 +5,7 @@ without its leading slash), with the recording's encoding (`recordings.codec`):
 
     rhino/bench3/robot/joint_states        foxglove.JointStates JSON, as recorded
     rhino/bench3/camera/image/compressed   2 Hz JPEG thumbnails (the recording keeps every frame)
-    rhino/bench3/station/status            rhino.StationStatus, 5 Hz: the heartbeat a tile shows
+    rhino/bench3/station/status            rhino.StationStatus, 8 Hz: the heartbeat a tile shows
     rhino/bench3/station/estop             the station's queryable: the one remote command
     rhino/bench3                           the station's liveliness token (seen to come and go)
 
@@ -41,7 +41,7 @@ ESTOP_SUFFIX = "station/estop"
 DEFAULT_ROUTER_PORT = 7447  # Zenoh's own default port
 THUMBNAIL_HZ = 2.0
 THUMBNAIL_WIDTH_PX = 160
-STATUS_HZ = 5.0
+STATUS_HZ = 8.0  # the heartbeat: a tile updates at 5 Hz or more, with a margin
 MAX_PAYLOAD_BYTES = 1_000_000  # larger payloads on a station's key are dropped (a thumbnail is ~5 kB)
 _NAME = re.compile(r"[A-Za-z0-9_-]{1,32}")
 _ENDPOINT = re.compile(r"(tcp|udp|tls|quic)/\S+:\d{1,5}")

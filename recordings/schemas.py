@@ -406,7 +406,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     ),
     "rhino.StationStatus": _obj(
         "rhino.StationStatus",
-        "A lab-room station's state, its heartbeat on the network (5 Hz; not recorded)",
+        "A lab-room station's state, its heartbeat on the network (8 Hz; not recorded)",
         {
             "timestamp": _TIME,
             "station": _STRING,

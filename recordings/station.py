@@ -3,7 +3,7 @@
 `StationPublisher` publishes every bus topic under `rhino/<station>/<topic>`
 with the recording's codec (`recordings.codec.encode`), the camera as small
 JPEG thumbnails at `thumbnail_hz` (the local recording keeps every frame),
-and a `StationStatus` five times a second. It declares a liveliness token,
+and a `StationStatus` eight times a second (`STATUS_HZ`). It declares a liveliness token,
 so classrooms see it come and go. Zenoh reconnects by itself: a station that
 loses the network keeps running and recording, and publishes again when the
 network returns.
@@ -36,7 +36,7 @@ from typing import Any
 
 import cv2
 
-from recordings.codec import ImageOptions, encode
+from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.estop_proof import ProofChecker
 from recordings.lab_net import (
     STATUS_HZ,
@@ -67,6 +67,8 @@ _log = logging.getLogger(__name__)
 _STOP = object()
 THUMBNAIL_IMAGES = ImageOptions(jpeg_quality=60)
 _RUNNING_EVENTS = ("start", "step", "pause")
+# What the status is made of (taken on the publishing thread, whoever listens).
+TRACKED_TOPICS = frozenset({JOINT_STATES, ENCODERS, PROGRAM, PICK_PLACE_REQUEST, PICK_PLACE_OUTCOME, LOG})
 LOG_NAME = "station"
 
 
@@ -141,6 +143,7 @@ class StationPublisher:
         self._checker = ProofChecker(lab_secret(options))
         self._queue: queue.Queue = queue.Queue(maxsize=queue_limit)
         self._publishers: dict[str, Any] = {}
+        self._matching: dict[str, bool] = {}
         self._session: Any = None
         self._handles: list[Any] = []
         self._thread: threading.Thread | None = None
@@ -162,6 +165,7 @@ class StationPublisher:
         ]
         self._status_publisher = self._session.declare_publisher(
             status_key(self.station), congestion_control=zenoh.CongestionControl.DROP)
+        self._declare_publishers()
         self._thread = threading.Thread(target=self._run, name=f"station-{self.station}", daemon=True)
         self._thread.start()
         self._sub = self.bus.subscribe_all(self._on_envelope)
@@ -174,7 +178,7 @@ class StationPublisher:
             self._put(_STOP, block=True)
             self._thread.join(timeout=5)
             self._thread = None
-        for handle in self._handles + list(self._publishers.values()):
+        for handle in self._handles[::-1] + list(self._publishers.values()):
             try:
                 handle.undeclare()
             except Exception:
@@ -192,22 +196,34 @@ class StationPublisher:
             self.dropped += 1
 
     def _on_envelope(self, envelope: Envelope) -> None:
-        if envelope.topic == CAMERA_IMAGE:
+        # On the publisher's thread: the status's part at once, and a topic nobody on the
+        # network subscribes to goes no further (not queued, not encoded).
+        topic = envelope.topic
+        if topic in TRACKED_TOPICS:
+            self.tracker.take(topic, envelope.message)
+        if not self._matching.get(topic, False):
+            return
+        if topic == CAMERA_IMAGE:
             # The network gets thumbnails at thumbnail_hz; the recording has every frame.
             if envelope.log_time_ns < self._next_thumbnail_ns:
                 return
             self._next_thumbnail_ns = envelope.log_time_ns + int(1e9 / max(0.1, self.options.thumbnail_hz))
         self._put(envelope)
 
-    def _publisher(self, topic: str) -> Any:
+    def _declare_publishers(self) -> None:
+        """One publisher a bus topic, each with a listener that keeps whether anyone subscribes."""
         import zenoh
 
-        publisher = self._publishers.get(topic)
-        if publisher is None:
+        for topic in self.bus.topics:
             publisher = self._session.declare_publisher(
-                topic_key(self.station, topic), congestion_control=zenoh.CongestionControl.DROP)
-            self._publishers[topic] = publisher
-        return publisher
+                topic_key(self.station, topic.name), congestion_control=zenoh.CongestionControl.DROP)
+            self._publishers[topic.name] = publisher
+
+            def on_matching(status, name=topic.name) -> None:
+                self._matching[name] = status.matching
+
+            self._handles.append(publisher.declare_matching_listener(on_matching))
+            self._matching[topic.name] = publisher.matching_status.matching
 
     def _run(self) -> None:
         period_s = 1.0 / STATUS_HZ
@@ -229,15 +245,12 @@ class StationPublisher:
 
     def _send(self, envelope: Envelope) -> None:
         try:
-            self.tracker.take(envelope.topic, envelope.message)
-            publisher = self._publisher(envelope.topic)
-            if not publisher.matching_status.matching:
-                return  # nobody listens: not even encoded
             message = envelope.message
             if envelope.topic == CAMERA_IMAGE:
                 message = thumbnail(message, self.options.thumbnail_width_px)
-            images = THUMBNAIL_IMAGES if envelope.topic == CAMERA_IMAGE else ImageOptions()
-            publisher.put(encode(self.bus.topic(envelope.topic).schema_name, message, envelope.log_time_ns, images))
+            images = THUMBNAIL_IMAGES if envelope.topic == CAMERA_IMAGE else DEFAULT_IMAGES
+            data = encode(self.bus.topic(envelope.topic).schema_name, message, envelope.log_time_ns, images)
+            self._publishers[envelope.topic].put(data)
             self.sent += 1
         except Exception:  # the network side must never take the station down
             _log.exception("station: could not publish %s", envelope.topic)

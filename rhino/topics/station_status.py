@@ -1,4 +1,4 @@
-"""What a station of a lab room tells the room, five times a second (issue 17).
+"""What a station of a lab room tells the room, eight times a second (issue 17).
 
 Not a bus topic: the station derives it from its bus (`recordings.station`)
 and publishes it on the network only, encoded by the recording's codec
