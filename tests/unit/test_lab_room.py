@@ -183,3 +183,24 @@ def test_names_and_endpoints_are_checked():
         check_station_name("a/b")
     with pytest.raises(NetError, match="expected PROTOCOL/HOST:PORT"):
         check_endpoint("localhost")
+
+
+@pytest.mark.parametrize("name", ["router-usrpwd.json5", "lab-usrpwd.json5", "router-tls.json5", "lab-tls.json5"])
+def test_the_documented_lab_configs_are_zenoh_configs(name):
+    from recordings.lab_net import lab_secret, session_config
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "lab-room" / name
+    options = NetOptions(config_path=path)
+    session_config(options, "router" if name.startswith("router") else "peer")  # parses, or NetError
+    assert (lab_secret(options) is not None) == name.startswith("lab")
+
+
+def test_a_config_file_that_is_not_one_says_so(tmp_path):
+    from recordings.lab_net import session_config
+
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ transport: { nonsense: 1 } }")
+    with pytest.raises(NetError, match="not a Zenoh config file"):
+        session_config(NetOptions(config_path=bad), "peer")
+    with pytest.raises(NetError, match="no such Zenoh config file"):
+        session_config(NetOptions(config_path=tmp_path / "missing.json5"), "peer")
