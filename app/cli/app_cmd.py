@@ -51,6 +51,9 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     if replay is not None and getattr(ctx.args, "station", None):
         raise CliError("--station: a replay is not a station (it drives no robot); give --station to the app "
                        "or a robot command")
+    from app.cli.lab_cmds import check_station_options
+
+    check_station_options(ctx)  # before the app opens the robot or records anything
     try:
         app = make_app(ctx.config, settings, replay=replay)
     except RecordingError as exc:

@@ -88,11 +88,25 @@ def net_options(ctx: CliContext, *, station: bool) -> NetOptions | None:
                       **({"thumbnail_hz": hz} if hz else {}))
 
 
+def check_station_options(ctx: CliContext) -> NetOptions | None:
+    """The station's options, checked whole (the config file parsed) before anything is opened,
+    recorded or moved; CliError says what is wrong."""
+    options = net_options(ctx, station=True)
+    if options is not None:
+        from recordings.lab_net import NetError, session_config
+
+        try:
+            session_config(options, "peer")
+        except NetError as exc:
+            raise CliError(str(exc)) from None
+    return options
+
+
 def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str], None] | None,
                   recording: Callable[[], str]) -> StationPublisher | None:
     """The station of `--station`, publishing `bus` (None without it); CliError if it cannot start.
     `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged)."""
-    options = net_options(ctx, station=True)
+    options = check_station_options(ctx)
     if options is None:
         return None
     from recordings.lab_net import NetError

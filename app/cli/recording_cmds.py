@@ -106,10 +106,12 @@ def record_session(
     The path goes to stderr so that a command's JSON on stdout stays clean. With
     `--live`, the bus is served to Foxglove for as long (`controls`: what a client may do).
     """
+    from app.cli.lab_cmds import check_station_options, start_station
     from app.cli.live_cmds import start_live
     from recordings.errors import RecordingError
     from recordings.session import SessionInfo, start_session_recording
 
+    check_station_options(ctx)  # a bad --station / --zenoh is refused before anything is recorded
     live = start_live(ctx, bus, controls)  # a taken port is refused before anything is recorded
     try:
         session = start_session_recording(
@@ -123,8 +125,6 @@ def record_session(
         print(f"rhino-lab: {result.describe()}", file=sys.stderr)
     for problem in session.problems:
         print(f"rhino-lab: could not recover: {problem}", file=sys.stderr)
-    from app.cli.lab_cmds import start_station
-
     estop = controls.estop if controls is not None else None
     try:
         station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,

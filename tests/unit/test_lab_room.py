@@ -204,3 +204,47 @@ def test_a_config_file_that_is_not_one_says_so(tmp_path):
         session_config(NetOptions(config_path=bad), "peer")
     with pytest.raises(NetError, match="no such Zenoh config file"):
         session_config(NetOptions(config_path=tmp_path / "missing.json5"), "peer")
+
+
+def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
+    """Malformed, oversized or misnamed payloads: dropped and counted, the tiles untouched."""
+    from recordings.codec import encode
+    from recordings.lab_net import MAX_PAYLOAD_BYTES, status_key
+    from rhino.topics.station_status import StationStatus
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    router = open_session(NetOptions(endpoint=endpoint), "router")
+    watcher = ClassroomWatcher(NetOptions(endpoint=endpoint))
+    watcher.start()
+    sender = open_session(NetOptions(endpoint=endpoint), "client")
+    try:
+        received = []
+        stop_feed = watcher.feed("bench4", lambda topic, message: received.append(topic))
+        time.sleep(0.3)
+        good = StationStatus("bench4", "simulator", "idle", False, "", "", (), ())
+        sender.put(status_key("bench4"), b"{not json")
+        sender.put(status_key("bench4"), b'{"station": "bench4"}')  # fields missing
+        sender.put(status_key("bench4"), b"x" * (MAX_PAYLOAD_BYTES + 1))
+        sender.put(status_key("bench5"), encode("rhino.StationStatus", good, 0))  # another station's name
+        sender.put(topic_key("bench4", "/camera/image/compressed"), b'{"data": "not base64!", "format": "jpeg"}')
+        sender.put(topic_key("bench4", "/robot/joint_states"), b'{"joints": 5}')
+        wait_until(lambda: watcher.dropped >= 7, what=f"seven drops (got {watcher.dropped})")
+        assert watcher.tiles() == () and received == []
+        sender.put(status_key("bench4"), encode("rhino.StationStatus", good, 0))
+        wait_until(lambda: watcher.tile("bench4") is not None, what="the good status after the garbage")
+        stop_feed()
+    finally:
+        sender.close()
+        watcher.close()
+        router.close()
+
+
+def test_an_e_stop_request_that_is_not_one_is_refused():
+    from recordings.estop_proof import MAX_REQUEST_BYTES, ProofChecker
+
+    checker = ProofChecker(b"secret")
+    key = "rhino/b/station/estop"
+    assert checker.check(None, key, 0)[0] is False
+    assert "needs JSON" in checker.check(b"[1, 2]", key, 0)[1]
+    assert "needs a JSON body" in checker.check(b"x" * (MAX_REQUEST_BYTES + 1), key, 0)[1]
+    assert "no lab secret" in ProofChecker(None).check(b"{}", key, 0)[1]
