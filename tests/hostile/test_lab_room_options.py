@@ -14,9 +14,7 @@ def files(tmp_path):
     (tmp_path / "bad.json5").write_text("{ transport: { nonsense: 1 } }")
     from recordings.session import SessionInfo, start_session_recording
     from rhino.config import load_default_config
-    from rhino.topics.bus import Bus
-
-    from rhino.topics.bus import LOG
+    from rhino.topics.bus import LOG, Bus
     from rhino.topics.messages import LogLine
 
     bus = Bus()
