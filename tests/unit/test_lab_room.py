@@ -162,18 +162,24 @@ def test_a_classroom_without_the_lab_secret_cannot_join(router, tmp_path):
 def test_a_station_starts_without_the_network_and_publishes_when_it_returns(tmp_path):
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
-    with Station(NetOptions(station="bench9", endpoint=endpoint)) as station:
-        station.bus.publish(
-            JOINT_STATES, JointStates.from_angles_deg([1, 2, 3, 4, 5])
-        )  # nobody there
+
+    def heartbeats_through_a_router() -> None:
         router = open_session(NetOptions(endpoint=endpoint), "router")
         try:
             seen = []
             sub = router.declare_subscriber(topic_key("bench9", "/station/status"), seen.append)
-            wait_until(lambda: seen, timeout_s=8, what="the station reconnecting")
+            wait_until(lambda: seen, timeout_s=8, what="the station (re)connecting")
             sub.undeclare()
         finally:
             router.close()
+
+    with Station(NetOptions(station="bench9", endpoint=endpoint)) as station:
+        station.bus.publish(JOINT_STATES, JointStates.from_angles_deg([1, 2, 3, 4, 5]))  # nobody there
+        heartbeats_through_a_router()
+        # The network goes away and comes back: the station kept running and publishes again.
+        station.bus.publish(JOINT_STATES, JointStates.from_angles_deg([2, 2, 3, 4, 5]))
+        heartbeats_through_a_router()
+        assert station.publisher.tracker.angles_deg[0] == 2.0
 
 
 def test_names_and_endpoints_are_checked():
