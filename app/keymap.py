@@ -94,6 +94,10 @@ EXPORT_WINDOW_KEY = "ctrl+o"
 
 ESTOP_KEY = "ctrl+e"
 ESTOP_CLEAR_KEY = "ctrl+r"
+# The classroom (issue 17): ESTOP_KEY stops the chosen station, this one every station of the
+# room (shift: not pressed by chance, and stopping is the safe direction).
+ESTOP_ALL_KEY = "E"
+CLASSROOM_OPEN_KEY = "enter"
 
 KEYMAP_MARKDOWN = f"""
 # rhino-lab keys
@@ -245,4 +249,32 @@ block on a base with the pendant). The CLI runs more blocks: `rhino-lab hanoi --
 
 ## Log (the last pane)
 Every action, refusal and error with its time; the same lines are recorded.
+"""
+
+CLASSROOM_MARKDOWN = f"""
+# rhino-lab classroom keys
+
+One tile a station of the lab room: its robot, what it does, its e-stop, its
+last error, its recording, its joint angles and its camera. A tile that has
+been silent for 2 s (or whose station left the network) is marked **LOST**,
+and comes back by itself when the station does.
+
+| key | action |
+| --- | --- |
+| arrows (or `tab` / `shift+tab`) | choose a station |
+| `{CLASSROOM_OPEN_KEY}` (or a click on its tile) | open that station's panes, read-only and live |
+| `{ESTOP_KEY}` | **E-STOP** the chosen station |
+| `{ESTOP_ALL_KEY}` (shift+e) | **E-STOP** every station of the room |
+| `?` | this help (escape or `?` closes it) |
+| `ctrl+q` | quit the classroom (the stations keep running) |
+
+The e-stop is the one command a classroom can send: a station never takes
+motion, programs or gripper commands from the network. A station accepts it
+only from a classroom that holds the lab's secret (start the classroom with
+`--zenoh-config FILE`, the lab's config with its user and password); it
+refuses the others and logs them. Each station's answer is shown and kept in
+the log line at the bottom.
+
+**The e-stop clears only at the station itself** (its own `{ESTOP_CLEAR_KEY}`): there
+is no remote clear.
 """

@@ -18,6 +18,10 @@ class HelpScreen(ModalScreen[None]):
         Binding("q", "dismiss", "Close", show=False),
     ]
 
+    def __init__(self, markdown: str = KEYMAP_MARKDOWN) -> None:
+        super().__init__()
+        self.markdown = markdown  # the classroom shows its own keys (app/classroom)
+
     def compose(self) -> ComposeResult:
         with VerticalScroll(id="help-body"):
-            yield Markdown(KEYMAP_MARKDOWN, id="help-text")
+            yield Markdown(self.markdown, id="help-text")
