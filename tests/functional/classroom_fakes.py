@@ -1,0 +1,64 @@
+"""A classroom without a network, for the screen's tests: a never-started watcher fed by hand."""
+
+from __future__ import annotations
+
+import asyncio
+
+import numpy as np
+
+from recordings.classroom import ClassroomWatcher, EstopReply
+from recordings.lab_net import NetOptions
+from rhino.topics.station_status import StationStatus
+
+JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5")
+S = 1_000_000_000  # ns a second
+
+
+class FakeClock:
+    """The watcher's monotonic clock, moved by the test."""
+
+    def __init__(self) -> None:
+        self.now_ns = 0
+
+    def __call__(self) -> int:
+        return self.now_ns
+
+
+def status(name: str, **changes) -> StationStatus:
+    fields = dict(station=name, robot="simulator", state="idle", estopped=False, last_error="",
+                  recording=f"{name}-20261217.mcap", joint_names=JOINTS, angles_deg=(10.0, -20.5, 30.0, 0.0, 5.0))
+    fields.update(changes)
+    return StationStatus(**fields)
+
+
+def thumbnail(bgr: tuple[int, int, int]) -> np.ndarray:
+    """A 160 x 120 frame: a block of `bgr` on a grey table."""
+    image = np.full((120, 160, 3), 90, np.uint8)
+    image[40:80, 60:100] = bgr
+    return image
+
+
+def make_watcher(clock: FakeClock, endpoint: str | None = "tcp/127.0.0.1:7447") -> ClassroomWatcher:
+    return ClassroomWatcher(NetOptions(endpoint=endpoint), clock_ns=clock)
+
+
+class FakeEstop:
+    """`watcher.estop` that records the stations asked and answers with `replies(station)`."""
+
+    def __init__(self, replies) -> None:
+        self.asked: list[str | None] = []
+        self.replies = replies
+
+    def __call__(self, station: str | None) -> tuple[EstopReply, ...]:
+        self.asked.append(station)
+        return tuple(self.replies(station))
+
+
+async def wait_until(pilot, predicate, timeout_s: float = 3.0, what: str = "condition") -> None:
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout_s
+    while loop.time() < deadline:
+        await pilot.pause(0.02)
+        if predicate():
+            return
+    raise AssertionError(f"timed out waiting for {what}")
