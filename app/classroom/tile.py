@@ -81,7 +81,13 @@ def wrap_pairs(angles_text: str, width: int) -> str:
 
 
 class TileField(Widget):
-    """One datum of a tile: a line (or two) of text, redrawn without a layout pass."""
+    """One datum of a tile: a line (or two) of text, redrawn without a layout pass.
+
+    The e-stop and the error wrap to a second line when long (their height follows
+    the text: a layout pass, but they change seldom); the angles always have two.
+    """
+
+    WRAPPED = ("estop", "error")
 
     def __init__(self, field: str) -> None:
         super().__init__(classes=f"tile-field tile-{field}")
@@ -92,13 +98,13 @@ class TileField(Widget):
         if text == self.text:
             return False
         self.text = text
-        self.refresh()
+        self.refresh(layout=self.field in self.WRAPPED)
         return True
 
     def render(self) -> Text:
         if self.field == "angles":  # broken between joints, never inside one's "θ3 30.0"
             return Text(wrap_pairs(self.text, self.size.width))
-        return Text(self.text, no_wrap=True, overflow="ellipsis")
+        return Text(self.text, no_wrap=self.field not in self.WRAPPED, overflow="ellipsis")
 
 
 class StationTileView(Widget, can_focus=True):
