@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 from app.classroom import ClassroomApp
 from app.classroom.screen import NO_SECRET_TEXT
 from app.classroom.tile import StationTileView, TileField
@@ -244,3 +247,35 @@ async def test_only_the_changed_tiles_redraw_and_a_burst_is_one_redraw():
         assert app.redraws - redraws <= 2
         after = {name: view.renders for name, view in app.views.items()}
         assert [name for name in after if after[name] != before[name]] == ["bench7"]
+
+
+async def test_the_help_shows_the_classroom_s_keys_and_that_the_estop_clears_at_the_station():
+    app = ClassroomApp(room(FakeClock(), 1))
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.press("question_mark")
+        await pilot.pause(0.2)
+        shown = screen_text(app)
+        assert "E-STOP every station" in shown and "clears only at the station itself" in shown
+        await pilot.press("escape")
+        await pilot.pause(0.05)
+        assert "e-stop clears only at the station itself" in screen_text(app)  # the log's hint
+
+
+async def test_quitting_while_an_estop_waits_for_its_answers_does_not_hang(monkeypatch):
+    watcher = room(FakeClock(), 1)
+    answered = threading.Event()
+
+    def slow(station):
+        answered.wait(5.0)
+        return (EstopReply(station, True, f"stopped {station}"),)
+
+    monkeypatch.setattr(watcher, "estop", slow)
+    app = ClassroomApp(watcher)
+    started = time.monotonic()
+    try:
+        async with app.run_test(size=(120, 40)) as pilot:
+            await wait_until(pilot, lambda: isinstance(app.focused, StationTileView), what="a chosen tile")
+            await pilot.press("ctrl+e", "ctrl+q")
+    finally:
+        answered.set()
+    assert app.return_value is None and time.monotonic() - started < 4.0
