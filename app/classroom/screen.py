@@ -144,9 +144,12 @@ class ClassroomApp(App[str | None]):
         self._change_posted = False
         self._last_redraw_s = time.monotonic()
         self.redraws += 1
+        grids = self.query("#tiles")
+        if not grids:  # the app is closing: its screen is gone, a late redraw has nothing to draw on
+            return
+        grid = grids.first(VerticalScroll)
         tiles = self.watcher.tiles()
         now_ns = self.watcher.clock_ns()
-        grid = self.query_one("#tiles", VerticalScroll)
         for tile in tiles:
             view = self.views.get(tile.name)
             if view is None:

@@ -34,14 +34,17 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS_S
 
 
+def tile_renders(app) -> dict[str, int]:
+    """How often each station's tile redrew (StationTileView.renders)."""
+    return {name: view.renders for name, view in app.views.items()}
+
+
 def cpu_of(room: LabRoom, names) -> dict[str, float]:
     return {name: cpu_s(room.processes[name].pid) for name in names}
 
 
 async def measure(app, pilot, room: LabRoom, watcher, names, window_s: float) -> dict:
     """CPU shares (of one core) and tile update rates over `window_s`."""
-    from app.classroom.classroom_app import tile_renders
-
     peers_on = [f"peer-net{i}" for i in range(PEERS)]
     peers_off = [f"peer-plain{i}" for i in range(PEERS)]
     await pilot.pause(1.0)
@@ -64,7 +67,7 @@ async def measure(app, pilot, room: LabRoom, watcher, names, window_s: float) ->
 
 
 def test_thirty_stations_and_a_classroom(benchmark, tmp_path, report):
-    from app.classroom.classroom_app import ClassroomApp
+    from app.classroom.screen import ClassroomApp
 
     counts = (3,) if benchmark.disabled else (10, 20, 30)
     window_s = 2.0 if benchmark.disabled else 10.0
