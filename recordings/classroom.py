@@ -109,6 +109,10 @@ class ClassroomWatcher:
         """`callback()` after every change (on the thread that made it: a UI posts a message)."""
         self._listeners.append(callback)
 
+    def remove_listener(self, callback: Callable[[], None]) -> None:
+        if callback in self._listeners:
+            self._listeners.remove(callback)
+
     def _changed(self) -> None:
         for callback in list(self._listeners):
             try:

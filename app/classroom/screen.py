@@ -118,7 +118,8 @@ class ClassroomApp(App[str | None]):
         self._redraw()
 
     def on_unmount(self) -> None:
-        self._listening = False  # the watcher outlives the app: its listener goes quiet
+        self._listening = False  # the watcher outlives the app: its listener goes
+        self.watcher.remove_listener(self._watcher_changed)
 
     # ------------------------------------------------------------------ refresh
     def _watcher_changed(self) -> None:
