@@ -6,6 +6,7 @@ unauthenticated one is refused, and logged at the station."""
 
 from __future__ import annotations
 
+import asyncio
 import json
 import time
 
@@ -34,6 +35,31 @@ def moving_angles(watcher, name):
     return tile.status.angles_deg if tile and tile.status else None
 
 
+async def classroom_shows_live_angles(watcher) -> None:
+    """The classroom's screen lists the three, each tile's angles changing as its arm moves."""
+    from app.classroom import ClassroomApp
+    from app.classroom.tile import TileField
+
+    def angles(app) -> dict[str, str]:
+        return {name: next(f.text for f in app.views[name].query(TileField) if f.field == "angles")
+                for name in STATIONS if name in app.views}
+
+    app = ClassroomApp(watcher)
+    async with app.run_test(size=(120, 40)) as pilot:
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if len(angles(app)) == 3:
+                break
+        first = angles(app)
+        assert sorted(first) == list(STATIONS) and all("θ1" in text for text in first.values()), first
+        assert app.title == "classroom: 3 stations, 0 lost"
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if all(angles(app)[n] != first[n] for n in STATIONS):
+                break
+        assert all(angles(app)[n] != first[n] for n in STATIONS), (first, angles(app))
+
+
 def test_three_stations_a_kill_a_return_and_the_e_stop(room):
     watcher = ClassroomWatcher(NetOptions(config_path=room.lab_config), sender="ta-laptop")
     watcher.start()
@@ -46,6 +72,7 @@ def test_three_stations_a_kill_a_return_and_the_e_stop(room):
                    what="every station's angles to change")
         assert all(len(moving_angles(watcher, n)) == 5 for n in STATIONS)
         assert all(watcher.tile(n).status.recording.endswith(".mcap") for n in STATIONS)
+        asyncio.run(classroom_shows_live_angles(watcher))
 
         # kill -9: lost within 3 s (its token goes with its link), the others not.
         room.kill("bench2")
