@@ -132,12 +132,14 @@ class StationPublisher:
     """Publishes `bus` as station `options.station` until `stop()`; `estop(sender)` stops the arm."""
 
     def __init__(self, bus: Bus, options: NetOptions, *, robot: str, estop: Callable[[str], None],
-                 recording: Callable[[], str] = lambda: "", queue_limit: int = 1024,
+                 recording: Callable[[], str] = lambda: "", log: Callable[[str, str], None] | None = None,
+                 queue_limit: int = 1024,
                  clock_ns: Callable[[], int] = time.time_ns) -> None:
         assert options.station is not None
         self.bus, self.options, self.station = bus, options, options.station
         self.tracker = StatusTracker(self.station, robot)
         self._recording = recording
+        self._log = log  # log(text, level): None puts the line on the bus's /log
         self._estop = estop
         self.clock_ns = clock_ns
         self._checker = ProofChecker(lab_secret(options))
@@ -282,6 +284,9 @@ class StationPublisher:
 
     def _log_line(self, level: str, text: str) -> None:
         try:
+            if self._log is not None:
+                self._log(text, level)
+                return
             self.bus.publish(LOG, LogLine(text, level, LOG_NAME))
         except Exception:
             _log.exception("station: could not log %s", text)

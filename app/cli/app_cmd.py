@@ -76,9 +76,20 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
         path = recording.path if recording is not None else None
         return path.name if path is not None else ""
 
+    def station_log(text: str, level: str) -> None:
+        """A remote e-stop, taken or refused: in the Log pane (and the recording) and a notice.
+        From Zenoh's thread: call_from_thread waits for the UI, so a thread of its own."""
+        import threading
+
+        def show() -> None:
+            app.main_screen.log_line(text, level)
+            app.main_screen.notify(text, title="lab room", severity="error" if "e-stop from" in text else "warning")
+
+        threading.Thread(target=lambda: app.call_from_thread(show), daemon=True, name="station-log").start()
+
     with live_session(ctx, app.session.bus, controls), station_session(
         ctx, app.session.bus, robot=settings.robot_label, estop=lambda sender: controls.estop(),
-        recording=recording_name,
+        recording=recording_name, log=station_log,
     ):
         app.run()
     if app.exit_message:

@@ -103,9 +103,11 @@ def check_station_options(ctx: CliContext) -> NetOptions | None:
 
 
 def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str], None] | None,
-                  recording: Callable[[], str]) -> StationPublisher | None:
+                  recording: Callable[[], str], log: Callable[[str, str], None] | None = None,
+                  ) -> StationPublisher | None:
     """The station of `--station`, publishing `bus` (None without it); CliError if it cannot start.
-    `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged)."""
+    `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged);
+    `log(text, level)` tells the station's user of a remote e-stop (None: on the bus's /log)."""
     options = check_station_options(ctx)
     if options is None:
         return None
@@ -113,7 +115,7 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
     from recordings.station import StationPublisher
 
     publisher = StationPublisher(bus, options, robot=robot, estop=estop or (lambda sender: None),
-                                 recording=recording)
+                                 recording=recording, log=log)
     try:
         publisher.start()
     except NetError as exc:
@@ -126,8 +128,9 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
 
 @contextlib.contextmanager
 def station_session(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str], None] | None,
-                    recording: Callable[[], str]) -> Iterator[StationPublisher | None]:
-    publisher = start_station(ctx, bus, robot=robot, estop=estop, recording=recording)
+                    recording: Callable[[], str], log: Callable[[str, str], None] | None = None,
+                    ) -> Iterator[StationPublisher | None]:
+    publisher = start_station(ctx, bus, robot=robot, estop=estop, recording=recording, log=log)
     try:
         yield publisher
     finally:

@@ -226,16 +226,29 @@ def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
     try:
         received = []
         stop_feed = watcher.feed("bench4", lambda topic, message: received.append(topic))
-        time.sleep(0.3)
         good = StationStatus("bench4", "simulator", "idle", False, "", "", (), ())
+        probe = StationStatus("probe", "simulator", "idle", False, "", "", (), ())
+        joints = encode("foxglove.JointStates", JointStates.from_angles_deg([1, 2, 3, 4, 5]), 0)
+
+        def routes_ready() -> bool:  # a new session's puts go nowhere until it knows the subscribers
+            sender.put(status_key("probe"), encode("rhino.StationStatus", probe, 0))
+            sender.put(topic_key("bench4", "/robot/joint_states"), joints)
+            return watcher.tile("probe") is not None and JOINT_STATES in received
+
+        wait_until(routes_ready, what="the subscribers known to the sender")
+        time.sleep(0.1)
+        received.clear()
+        dropped = watcher.dropped
         sender.put(status_key("bench4"), b"{not json")
         sender.put(status_key("bench4"), b'{"station": "bench4"}')  # fields missing
-        sender.put(status_key("bench4"), b"x" * (MAX_PAYLOAD_BYTES + 1))
+        import zenoh  # a 1 MB put under "drop" congestion may be dropped by the sender itself
+
+        sender.put(status_key("bench4"), b"x" * (MAX_PAYLOAD_BYTES + 1), congestion_control=zenoh.CongestionControl.BLOCK)
         sender.put(status_key("bench5"), encode("rhino.StationStatus", good, 0))  # another station's name
         sender.put(topic_key("bench4", "/camera/image/compressed"), b'{"data": "not base64!", "format": "jpeg"}')
         sender.put(topic_key("bench4", "/robot/joint_states"), b'{"joints": 5}')
-        wait_until(lambda: watcher.dropped >= 7, what=f"seven drops (got {watcher.dropped})")
-        assert watcher.tiles() == () and received == []
+        wait_until(lambda: watcher.dropped - dropped >= 7, timeout_s=15, what="seven drops")
+        assert [t.name for t in watcher.tiles()] == ["probe"] and received == []
         sender.put(status_key("bench4"), encode("rhino.StationStatus", good, 0))
         wait_until(lambda: watcher.tile("bench4") is not None, what="the good status after the garbage")
         stop_feed()
