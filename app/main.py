@@ -8,12 +8,17 @@ command line's side (`rhino-lab`, `rhino-lab replay FILE`) is in
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.rhino_app import RhinoLabApp
 from app.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
+
+if TYPE_CHECKING:
+    from app.remote import RemoteStation
 
 
 def make_app(
@@ -21,12 +26,17 @@ def make_app(
     settings: AppSettings | None = None,
     controller: Controller | None = None,
     replay: Path | None = None,
+    remote: RemoteStation | None = None,
 ) -> RhinoLabApp:
     """The app for a robot config; opens the controller unless one is given.
 
-    With `replay`, the app shows that recording instead of a robot.
+    With `replay`, the app shows that recording instead of a robot; with `remote`, a station
+    of the lab room watched from the classroom, live and read-only (app/remote.py): no
+    controller is opened and nothing is recorded here.
     """
     settings = settings or AppSettings()
-    if replay is None:
+    if remote is not None:
+        settings = replace(settings, record=False)  # the station records itself
+    elif replay is None:
         controller = controller or open_robot(config, settings)
-    return RhinoLabApp(config=config, settings=settings, controller=controller, replay_path=replay)
+    return RhinoLabApp(config=config, settings=settings, controller=controller, replay_path=replay, remote=remote)

@@ -10,6 +10,7 @@ so they work over a dialog too), help, quit and the command palette.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from textual import on
 from textual.app import App
@@ -28,6 +29,9 @@ from app.session import SessionBus
 from app.settings import AppSettings
 from rhino.config import RobotConfig
 from rhino.controller import Controller
+
+if TYPE_CHECKING:
+    from app.remote import RemoteStation
 
 
 def exit_text(path: Path) -> str:
@@ -58,7 +62,7 @@ class RhinoLabApp(App[None]):
 
     def __init__(
         self, config: RobotConfig, settings: AppSettings, controller: Controller | None,
-        replay_path: Path | None = None,
+        replay_path: Path | None = None, remote: RemoteStation | None = None,
     ) -> None:
         super().__init__()
         self.config = config
@@ -66,7 +70,7 @@ class RhinoLabApp(App[None]):
         self.session = SessionBus(config, settings.protocol)
         self.activity = ActivityLog(self.session)
         # RecordingError (a bad replay file) or RhinoError here, before the app runs.
-        self.robot = RobotLink(config, settings, self.session, controller, replay_path)
+        self.robot = RobotLink(config, settings, self.session, controller, replay_path, remote)
         self.programs = ProgramSession()
         self.calibration = CalibrationSession(settings.calibration_path, self.session.bus)  # loaded at mount
         self.main_screen = MainScreen(self.robot, self.programs, self.activity, self.calibration)

@@ -1,4 +1,4 @@
-"""The robot the app drives: a live controller behind a `RobotService`, or a replay.
+"""The robot the app drives: a live controller behind a `RobotService`, a replay, or a station watched.
 
 A plain object (no textual): the main screen asks it to act and reads its
 state; the service's thread reaches the UI only through the listeners the
@@ -35,6 +35,8 @@ from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 
 if TYPE_CHECKING:
+    from app.bus_robot import BusRobot
+    from app.remote import RemoteService, RemoteStation
     from app.replay import ReplayService
 
 Listener = Callable[[object], None]
@@ -47,6 +49,7 @@ ERROR_TITLES = {
     "Timeout": "No answer",
     "EStopActive": "E-stop is on",
     "ReplayOnly": "Replay: no robot",
+    "WatchedOnly": "Read-only: watched",
     "Stopped": "Stopped",
 }
 
@@ -113,6 +116,7 @@ class RobotLink:
     def __init__(
         self, config: RobotConfig, settings: AppSettings, session: SessionBus,
         controller: Controller | None = None, replay_path: Path | None = None,
+        remote: RemoteStation | None = None,
     ) -> None:
         self.config = config
         self.arm = Arm(config)
@@ -120,7 +124,8 @@ class RobotLink:
         self.session = session
         self.controller = controller
         self.replay: ReplayService | None = None
-        self.service: RobotService | ReplayService = self._open_service(controller, replay_path)
+        self.remote: RemoteService | None = None  # a station watched from the classroom (app/remote.py)
+        self.service: RobotService | BusRobot = self._open_service(controller, replay_path, remote)
         self.latest: RobotSnapshot | None = None
         self.hanoi: HanoiRunner | None = None
         self.pick_place: PickPlace | None = None
@@ -133,8 +138,15 @@ class RobotLink:
         self._jog_sent_target: tuple[str, int] | None = None
         self._jog_waiting: tuple[str, int] | None = None
 
-    def _open_service(self, controller: Controller | None, replay_path: Path | None) -> RobotService | ReplayService:
-        """A recording replayed in the robot's place (RecordingError on a bad file), or the controller."""
+    def _open_service(self, controller: Controller | None, replay_path: Path | None,
+                      remote: RemoteStation | None = None) -> RobotService | BusRobot:
+        """A recording replayed in the robot's place (RecordingError on a bad file), a station
+        watched from the classroom, or the controller."""
+        if remote is not None:
+            from app.remote import RemoteService
+
+            self.remote = RemoteService(remote, self.config, self.session.bus)
+            return self.remote
         if replay_path is not None:
             from app.replay import ReplayService
 
@@ -150,8 +162,15 @@ class RobotLink:
 
     @property
     def label(self) -> str:
-        """What the header says: the replay's position, or the robot."""
-        return self.replay.position_text() if self.replay is not None else self.settings.robot_label
+        """What the header says: the replay's position, the station watched, or the robot."""
+        watched = self.watched
+        return watched.position_text() if watched is not None else self.settings.robot_label
+
+    @property
+    def watched(self) -> ReplayService | RemoteService | None:
+        """The read-only view's service (a replay, or a station watched), None when live:
+        nothing is sent, nothing recorded, the panes follow the bus."""
+        return self.replay if self.replay is not None else self.remote
 
     def add_listener(self, listener: Listener) -> None:
         """Called on the service's thread with every changed snapshot and every action event;
@@ -174,6 +193,9 @@ class RobotLink:
     def connect(self, url: str, protocol: str) -> None:
         """Close this connection and open `url` in its place (RhinoError, and nothing
         changed, when the new port cannot be opened)."""
+        if self.remote is not None:
+            raise RhinoError(f"this is {self.remote.name}, watched from the classroom: nothing is connected "
+                             "here (quit with ctrl+q to go back to the classroom)")
         settings = replace(self.settings, port_url=url or None, protocol=protocol)
         controller = open_robot(self.config, settings)
         self.close()
@@ -204,8 +226,8 @@ class RobotLink:
 
         One jog is sent at a time; a press while it runs waits, replacing any press already
         waiting (a held key does not pile up moves that go on after it is let go)."""
-        if self.replay is not None:
-            self.service.jog(motor, counts)  # refused, as every action in a replay
+        if self.watched is not None:
+            self.service.jog(motor, counts)  # refused, as every action in a replay or a station watched
             return ""
         with self._jog_lock:
             current = dict(self.service.snapshot().status.counts)
@@ -272,12 +294,12 @@ class RobotLink:
         on_progress: Callable[[RunProgress], None],
     ) -> PickPlace | None:
         """The motion side on this connection, subscribed to the bus's click requests (None in a
-        replay). `busy()` names another run on the arm; `on_progress` is called on the run's thread."""
+        replay or a station watched). `busy()` names another run on the arm; `on_progress` is called on the run's thread."""
         self._pick_place_hooks = (block_top_cm, busy, on_progress)
         if self.pick_place is not None:
             self.pick_place.close()
         self.pick_place = None
-        if self.replay is None:
+        if self.watched is None:
             self.pick_place = PickPlace(self.service, self.config, self.session.bus, block_top_cm,
                                         busy=busy, on_progress=on_progress)
         return self.pick_place
@@ -314,6 +336,8 @@ class RobotLink:
         and in a replay."""
         if self.replay is not None:
             return "reset scene: a replay shows the recorded scene; nothing can be reset"
+        if self.remote is not None:
+            return f"reset scene: {self.remote.name} is watched read-only from the classroom; nothing was reset"
         simulator = getattr(self.controller, "simulator", None)
         if simulator is None:
             return ("reset scene works on the simulator only: on the real robot, stack the blocks "

@@ -46,6 +46,7 @@ from app.screens.messages import (
     RobotUpdate,
 )
 from app.screens.program_routes import ProgramFileRoutes
+from app.screens.remote_routes import RemoteRoutes
 from app.screens.replay_routes import ReplayRoutes
 from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
@@ -63,7 +64,8 @@ from rhino.topics.messages import PaneState, RunListing
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes, Screen[None]):
+class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes,
+                 Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -137,7 +139,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
         self.query_one(TabbedContent).query_one(Tabs).can_focus = False
         self.query_one(PendantPane).focus()
         settings = self.robot.settings
-        if settings.record and self.robot.replay is None:
+        if settings.record and self.robot.watched is None:
             self.start_recording()
         for pane in self.panes:  # each pane's own state from the start (a replay's seek back to it)
             pane.state_changed()
@@ -149,6 +151,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
             replay.add_rebuild_listener(lambda state: self.post_message(ReplayRebuild(state)))
             if replay.index.missing:
                 self.notify(replay.index.missing, title="replay", severity="warning", timeout=10)
+        if self.robot.remote is not None:
+            self.start_remote_view()  # a station watched from the classroom (app/screens/remote_routes.py)
         self.robot.add_listener(self._robot_listener)
         self.start_camera()  # in a replay: the recorded frames, before the clock publishes them
         self.robot.start()
@@ -241,8 +245,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
         self.notify(text, title=title, severity=severity, timeout=timeout)
 
     def log_line(self, text: str, level: str = "info") -> None:
-        if self.robot.replay is not None:
-            return  # the Log pane shows the recorded lines (notices still say what happened now)
+        if self.robot.watched is not None:
+            return  # the Log pane shows the recorded (or the station's) lines (notices still say what happened now)
         line = self.activity.add(text, level)
         if self.is_running:  # not while the app shuts down
             self.query_one(LogPane).write(line)
@@ -255,13 +259,16 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
     def _pane_state(self, message: PaneStateChanged) -> None:
         """Live, recorded when it changed, so a replay shows it (app/replay_feeds.py)."""
         state = message.state
-        if self.robot.replay is None and self._pane_states.get(state.pane) != state:
+        if self.robot.watched is None and self._pane_states.get(state.pane) != state:
             self._pane_states[state.pane] = state
             self.session.bus.publish(PANE_STATE, state)
 
     # ------------------------------------------------------------ e-stop
     def estop(self) -> None:
         self.programs.stop_player()
+        if self.robot.remote is not None:
+            self.remote_estop()  # the station is asked (off this thread); its answer is notified
+            return
         self.robot.service.estop()
         if self.robot.replay is not None:
             self.notify("replay paused (e-stop)")
@@ -271,6 +278,9 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
         self.notify("E-STOP: every motor halted", severity="error", timeout=5)
 
     def clear_estop(self) -> None:
+        if self.robot.remote is not None:
+            self.remote_clear_estop()
+            return
         if self.robot.service.estopped:
             self.robot.service.clear_estop()
             self.log_line("e-stop cleared")
@@ -314,7 +324,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
 
     # ------------------------------------------------------------ the pendant and the program (lab 1)
     def show_program(self) -> None:
-        if self.robot.replay is not None:
+        if self.robot.watched is not None:
             self.query_one(PendantPane).show_program(self._replay_program, self._replay_player)
             return
         program = self.programs.program
@@ -413,8 +423,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, ReplayRoutes, TimelineRoutes, V
         return None if other is None else f"{other} is running on the arm: stop it (or let it finish) first; nothing moved"
 
     def player_control(self, action: str) -> None:
-        if self.robot.replay is not None and action in ("play", "step"):
-            self.robot.replay.refuse(f"program {action}")  # the recorded program is shown, not played
+        if self.robot.watched is not None and action in ("play", "step"):
+            self.robot.watched.refuse(f"program {action}")  # the recorded program is shown, not played
             return
         busy = self.arm_busy("a program") if action in ("play", "step") else None
         if busy:

@@ -1,5 +1,8 @@
 """The main screen's replay controls and what it does with the replayed messages (a mixin).
 
+A station watched from the classroom (app/screens/remote_routes.py) feeds its live
+messages through the same `ReplayFeed` path; it has no seek, so no rebuild.
+
 In a replay the panes follow the recorded log lines, program listings and runs,
 and their own recorded states (`/app/pane_state`: fields typed, modes, refusals)
 (`ReplayFeed`, posted by the replay's thread), and after a seek every pane is
@@ -24,6 +27,10 @@ class ReplayRoutes:
     def action_replay(self, what: str) -> None:
         """Replay controls; in a live session they say how to replay."""
         replay = self.robot.replay
+        if self.robot.remote is not None:
+            self.notify(f"{self.robot.remote.name} is watched live: there is nothing to pause or seek "
+                        "(its recording replays with: rhino-lab replay FILE)")
+            return
         if replay is None:
             self.notify("replay controls work when replaying: rhino-lab replay FILE")
             return
@@ -47,9 +54,9 @@ class ReplayRoutes:
             self._apply_replayed(message.envelope)
 
     def _apply_replayed(self, env: Envelope) -> None:
-        replay = self.robot.replay
+        shows = self.robot.replay.index if self.robot.replay is not None else self.robot.remote
         if env.topic == LOG:
-            if replay is not None and replay.index.shows_log_line(env):
+            if shows is not None and shows.shows_log_line(env):
                 self.query_one(LogPane).write_recorded(env.message.text, env.log_time_ns)
         elif env.topic == RUN_LISTING:
             listing: RunListing = env.message

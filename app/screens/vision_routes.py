@@ -85,7 +85,7 @@ class VisionRoutes:
     def start_vision(self) -> None:
         """Load the calibration, record and show it, open the motion side of pick and place."""
         cal = self.calibration
-        if self.robot.replay is not None:  # the recorded calibration, at the playhead (the camera's)
+        if self.robot.watched is not None:  # the recorded calibration, at the playhead (the camera's)
             self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
             self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
             return
@@ -133,6 +133,9 @@ class VisionRoutes:
 
     def on_pick_place_ask(self, message: PickPlaceAsk) -> None:
         pane = self.query_one(VisionPane)
+        if self.robot.remote is not None:
+            pane.show_pick_message(f"{message.kind} refused: {self.robot.remote.refusal()}")
+            return
         if self.robot.replay is not None or self.robot.pick_place is None:
             pane.show_pick_message(REPLAY_REFUSAL.format(kind=message.kind))
             return
@@ -196,6 +199,9 @@ class VisionRoutes:
         if spec in NO_CAMERA:
             pane.set_source("no camera", None, False, False)
             pane.show_problem("the camera is off (--camera off)")
+            return
+        if self.robot.remote is not None:
+            self.start_remote_camera(pane)  # the station's thumbnails (app/screens/remote_routes.py)
             return
         plan = camera_plan(spec, getattr(self.robot.controller, "simulator", None), self.robot.config)
         roi_on = plan.board_roi_rc is not None
@@ -272,7 +278,8 @@ class VisionRoutes:
             for sub in self._replay_frame_subs:
                 sub.close()
             frames.close()  # its read() returns: the worker ends
-            self._vision_index.close()
+            if self._vision_index is not None:  # None: a station watched (no recording)
+                self._vision_index.close()
         if self.camera is not None:
             self.camera.stop()
 
