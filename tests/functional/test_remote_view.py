@@ -181,10 +181,10 @@ async def test_a_watched_station_shows_its_camera_thumbnails(config, robot_messa
     station = FakeStation(scripted(robot_messages, frame=True))
     app = make_app(config, AppSettings(record=False), remote=station.remote())
     async with app.run_test(size=SIZE) as pilot:
-        app.screen.action_show_pane("vision")
+        await pilot.press("f3")  # the camera runs while the Vision pane shows
         await wait_for(pilot, lambda: app.query_one("VisionPane").result is not None, what="the thumbnail")
         assert app.query_one("VisionPane").result.gray.shape == (120, 160)
-        assert "bench3" in _render(app, "#vision-source") if app.query("#vision-source") else True
+        assert app.query_one("VisionPane").source == "bench3's camera (thumbnails)"
         await pilot.press("ctrl+q")
     assert station.stop_calls == 1
 
