@@ -70,7 +70,7 @@ def estop_notice(reply: EstopReply) -> tuple[str, str]:
     """
     if reply.accepted:
         return "warning", f"{reply.station}: {reply.text}"
-    text = reply.text if reply.text.startswith("refused") else f"not stopped: {reply.text}"
+    text = reply.text if reply.text.startswith("refused") else f"not confirmed: {reply.text}"
     return "error", f"{reply.station}: e-stop {text}"
 
 
