@@ -288,6 +288,9 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
 
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
+        if self.robot.remote is not None:
+            self.notify(f"{self.robot.remote.name} records its own session at the station: nothing is recorded here")
+            return
         if self.session.recording_path is not None:
             self.notify(f"already recording into {self.session.recording_path}")
             return

@@ -172,6 +172,9 @@ async def test_a_watched_station_shows_its_panes_live_and_refuses_every_action(
         assert "clears only at the station" in _notices(app)[-1]
         await pilot.press("ctrl+t")  # a replay key: nothing to seek live
         assert "watched live" in _notices(app)[-1]
+        app.screen.start_recording()  # the palette's "Start recording"
+        await wait_for(pilot, lambda: _notices(app)[-1] == (
+            "bench3 records its own session at the station: nothing is recorded here"), what="no recording")
         await pilot.press("ctrl+q")
     assert station.stop_calls == 1  # the feed stopped at exit
     assert not list(tmp_path.iterdir())  # nothing recorded here
