@@ -162,17 +162,6 @@ Save, load and start programs from the command palette (ctrl+p).
 Every pane shows what it showed at that moment of the session: the recorded
 robot, log lines, program, Hanoi run and camera frames; nothing is sent to a robot.
 
-## A station watched from the classroom (`rhino-lab classroom`, a tile selected)
-| key | action |
-| --- | --- |
-| `{ESTOP_KEY}` | ask the station to e-stop (each station's answer is shown: stopped, or refused and why) |
-| `{ESTOP_CLEAR_KEY}` | nothing here: the e-stop clears only at the station itself |
-| `ctrl+q` | back to the classroom |
-
-The panes follow the station live (its robot, log lines, program, Hanoi run,
-camera thumbnails), read-only: every jog, move, gripper or program key is
-refused, nothing is sent to the station and nothing is recorded here.
-
 ## Timeline and joint plot
 | key | action |
 | --- | --- |
