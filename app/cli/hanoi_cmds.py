@@ -65,7 +65,9 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.hanoi import check_request
     from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions
+    from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
     from rhino.tasks.hanoi_runner import HanoiRunner
+    from rhino.topics.messages import RunListing
 
     try:
         check_request(args.blocks, args.start, args.destination)
@@ -115,6 +117,8 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
             runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
             runners.append(runner)
             if watch.signum is None:
+                # Listed as the app lists a run: a replay's (and a watching classroom's) Hanoi pane shows it.
+                session.run_listing(RunListing("hanoi", HANOI_NAME, (), args.blocks, args.start, args.destination))
                 runner.start()
                 try:
                     state = _wait_interruptibly(runner)

@@ -63,8 +63,10 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.hanoi_bases import default_bases, resolve_positions
+    from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
     from rhino.tasks.hanoi_runner import HanoiRunner
     from rhino.topics.bus import PROGRAM
+    from rhino.topics.messages import RunListing
 
     if args.demo == "hanoi" and args.port is not None and not args.port.startswith("rhinosim://"):
         raise CliError("station --demo hanoi runs on the simulator only (a real arm's bases must be taught: "
@@ -122,6 +124,8 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
                 runner = HanoiRunner(service, positions, DEMO_BLOCKS, start, destination,
                                      lambda state: session.bus.publish(PROGRAM, state.program_run()))
                 runners[:] = [runner]
+                # Listed as the app lists a run: a watched station's (and a replay's) Hanoi pane shows it.
+                session.run_listing(RunListing("hanoi", HANOI_NAME, (), DEMO_BLOCKS, start, destination))
                 runner.start()
                 while not (state := runner.wait(timeout=0.1)).finished:
                     pass
