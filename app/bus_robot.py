@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import ControllerStatus
 from rhino.errors import RhinoError
+from rhino.sim.world import BlockState
 from rhino.tasks.snapshots import ActionEvent, Listener, RobotSnapshot, SnapshotPublisher
 from rhino.topics.bus import ENCODERS, SIM_WORLD, Bus, Envelope
 from rhino.topics.messages import EncoderState, SimWorld
@@ -38,16 +39,10 @@ class ReadOnlyError(RhinoError):
 
 
 @dataclass(frozen=True)
-class ReplayBlock:
-    """A published block, with the attributes the views read off the simulator's."""
+class ReplayBlock(BlockState):
+    """A published block: the simulator's `BlockState` (what the views read) and whether it is held."""
 
-    block_id: str
-    position_world_cm: tuple[float, float, float]
-    colour: str
-    size_cm: float
-    held: bool
-    lab_number: int | None
-    is_tower_block: bool
+    held: bool = False
 
 
 @dataclass(frozen=True)
@@ -68,8 +63,9 @@ class ReplayTruth:
             return int(digits) if block_id.startswith("tower") and digits else None
 
         blocks = tuple(
-            ReplayBlock(b.block_id, b.position_cm, b.colour, b.size_cm, b.held, number(b.block_id),
-                        b.block_id.startswith("tower"))
+            ReplayBlock(block_id=b.block_id, position_world_cm=b.position_cm, colour=b.colour,
+                        is_tower_block=b.block_id.startswith("tower"), lab_number=number(b.block_id),
+                        size_cm=b.size_cm, held=b.held)
             for b in world.blocks
         )
         return ReplayTruth(world.true_angles_deg, world.tool_position_cm, blocks,

@@ -26,7 +26,6 @@ from app.cli import (
     pick_place_cmds,
     recording_cmds,
     sim_cmds,
-    station_cmds,
     vision_cmds,
 )
 from app.cli.context import EXIT_FAILED, CliContext, CliError
@@ -36,7 +35,6 @@ from rhino.about import APP_NAME, app_version
 COMMAND_MODULES = [
     kinematics_cmds, model_cmds, controller_cmds, sim_cmds, hanoi_cmds, vision_cmds, calibrate_cmds,
     pick_place_cmds, recording_cmds, export_cmds, lab_cmds,
-    station_cmds,
 ]
 
 

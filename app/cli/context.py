@@ -60,6 +60,33 @@ def json_text(payload: Any) -> str:
         raise CliError("internal error: a result is not a finite number (nothing printed)") from None
 
 
+def add_command(subparsers: argparse._SubParsersAction, name: str, handler, help: str,
+                description: str) -> argparse.ArgumentParser:
+    """A subcommand's parser, its handler set (what every `register` starts with)."""
+    parser = subparsers.add_parser(name, help=help, description=description)
+    parser.set_defaults(handler=handler)
+    return parser
+
+
+def number_in_range(text: str, convert: type, lo: float, hi: float, expected: str):
+    """`text` as `convert` (int, float) within lo..hi, for an argparse `type=`; otherwise
+    ArgumentTypeError quoting it with `expected` (what a right value looks like).
+
+    >>> number_in_range("9000", int, 1, 65535, "expected a port")
+    9000
+    >>> number_in_range("x", float, 0.1, 30, "expected thumbnails a second")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: 'x': expected thumbnails a second
+    """
+    try:
+        value = convert(text)
+    except ValueError:
+        value = None
+    if value is None or not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"{text!r}: {expected}")
+    return value
+
+
 class CliContext:
     def __init__(self, args: argparse.Namespace) -> None:
         self.args = args

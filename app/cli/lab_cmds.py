@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, add_command, number_in_range
 
 if TYPE_CHECKING:
     from recordings.lab_net import NetOptions
@@ -36,13 +36,7 @@ def camera_hz(text: str) -> float:
     Traceback (most recent call last):
     argparse.ArgumentTypeError: '0': expected thumbnails a second, 0.1 to 30 (default 2)
     """
-    try:
-        hz = float(text)
-    except ValueError:
-        hz = 0.0
-    if not 0.1 <= hz <= 30:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected thumbnails a second, 0.1 to 30 (default 2)")
-    return hz
+    return number_in_range(text, float, 0.1, 30, "expected thumbnails a second, 0.1 to 30 (default 2)")
 
 
 def add_global_options(parser) -> None:
@@ -139,23 +133,38 @@ def station_session(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[s
 
 
 # --------------------------------------------------------------------- commands
+def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.cli.station_cmds import run_station as run
+
+    return run(args, ctx)
+
+
+# The lab room's commands: name, handler, help, description, options (flags, argparse keywords).
+COMMANDS = (
+    ("router", "run_router", "run the lab room's Zenoh router (the stations and the classroom connect to it)",
+     "Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and the classroom "
+     "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's user/password "
+     "dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
+     (("--listen", {"metavar": "ENDPOINT", "default": DEFAULT_LISTEN,
+                    "help": f"where the router listens (default {DEFAULT_LISTEN}: every interface)"}),)),
+    ("classroom", "run_classroom", "watch every station of the lab room; e-stop any of them",
+     "One tile a station seen on the lab's network: its robot, state, e-stop, last error, recording and camera. "
+     "Enter opens a station's panes read-only and live. The e-stop is the only remote command, and a station "
+     "takes it only with the lab's secret (--zenoh-config).", ()),
+    ("station", "run_station", "run this bench as a headless station until Ctrl-C (a lab room's demo: --demo hanoi)",
+     "Keeps the arm connected and the session recorded until Ctrl-C; with --station NAME and --zenoh ENDPOINT "
+     "the lab room's classroom sees it. --demo hanoi (simulator only) moves a 3-block tower between bases 1 and "
+     "3 again and again; --demo idle holds the arm still. On the simulator its camera (--camera synthetic, the "
+     "default; off for none) runs at the network's thumbnail rate.",
+     (("--demo", {"choices": ("hanoi", "idle"), "default": "idle", "help": "what the arm does (default idle)"}),)),
+)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "router", help="run the lab room's Zenoh router (the stations and the classroom connect to it)",
-        description="Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and "
-        "the classroom (`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's "
-        "user/password dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
-    )
-    p.add_argument("--listen", metavar="ENDPOINT", default=DEFAULT_LISTEN,
-                   help=f"where the router listens (default {DEFAULT_LISTEN}: every interface)")
-    p.set_defaults(handler=run_router)
-    p = subparsers.add_parser(
-        "classroom", help="watch every station of the lab room; e-stop any of them",
-        description="One tile a station seen on the lab's network: its robot, state, e-stop, last error, "
-        "recording and camera. Enter opens a station's panes read-only and live. The e-stop is the only "
-        "remote command, and a station takes it only with the lab's secret (--zenoh-config).",
-    )
-    p.set_defaults(handler=run_classroom)
+    for name, handler, help_text, description, options in COMMANDS:
+        parser = add_command(subparsers, name, globals()[handler], help=help_text, description=description)
+        for flag, keywords in options:
+            parser.add_argument(flag, **keywords)
 
 
 def run_router(args: argparse.Namespace, ctx: CliContext) -> int:

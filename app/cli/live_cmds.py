@@ -7,13 +7,12 @@ while they run; the server's address goes to stderr, so --json output stays clea
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import sys
 from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, number_in_range
 
 if TYPE_CHECKING:
     from recordings.live import LiveControls, LiveServer
@@ -32,13 +31,7 @@ def live_port(text: str) -> int:
     Traceback (most recent call last):
     argparse.ArgumentTypeError: '0': expected a TCP port number 1-65535 (default 8765)
     """
-    try:
-        port = int(text)
-    except ValueError:
-        port = 0
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a TCP port number 1-65535 (default {DEFAULT_PORT})")
-    return port
+    return number_in_range(text, int, 1, 65535, f"expected a TCP port number 1-65535 (default {DEFAULT_PORT})")
 
 
 def add_global_options(parser) -> None:

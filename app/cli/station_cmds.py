@@ -1,4 +1,5 @@
-"""`rhino-lab station [--demo hanoi|idle]`: a headless station of a lab room, until Ctrl-C.
+"""`rhino-lab station [--demo hanoi|idle]`: a headless station of a lab room, until Ctrl-C
+(registered with the lab room's other commands in app/cli/lab_cmds.py).
 
 The arm stays connected and its session recorded; with `--station NAME
 --zenoh ENDPOINT` it is published to the lab room. `--demo hanoi` (on the
@@ -19,19 +20,7 @@ from dataclasses import replace
 from app.cli.context import CliContext, CliError
 from rhino.errors import RhinoError
 
-DEMOS = ("hanoi", "idle")
 DEMO_BLOCKS = 3
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "station", help="run this bench as a headless station until Ctrl-C (a lab room's demo: --demo hanoi)",
-        description="Keeps the arm connected and the session recorded until Ctrl-C; with --station NAME and "
-        "--zenoh ENDPOINT the lab room's classroom sees it. --demo hanoi (simulator only) moves a 3-block tower "
-        "between bases 1 and 3 again and again; --demo idle holds the arm still.",
-    )
-    p.add_argument("--demo", choices=DEMOS, default="idle", help="what the arm does (default idle)")
-    p.set_defaults(handler=run_station)
 
 
 def camera_thread(source, bus, rate_hz: float, ended: threading.Event) -> threading.Thread:

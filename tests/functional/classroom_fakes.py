@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import asyncio
+import contextlib
 
 import numpy as np
 
 from recordings.classroom import ClassroomWatcher, EstopReply
 from recordings.lab_net import NetOptions
 from rhino.topics.station_status import StationStatus
+from tests.functional.conftest import _wait_for
 
 JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5")
 S = 1_000_000_000  # ns a second
@@ -54,11 +55,15 @@ class FakeEstop:
         return tuple(self.replies(station))
 
 
-async def wait_until(pilot, predicate, timeout_s: float = 3.0, what: str = "condition") -> None:
-    loop = asyncio.get_running_loop()
-    deadline = loop.time() + timeout_s
-    while loop.time() < deadline:
-        await pilot.pause(0.02)
-        if predicate():
-            return
-    raise AssertionError(f"timed out waiting for {what}")
+wait_until = _wait_for  # the functional tests' wait (tests/functional/conftest.py)
+
+
+@contextlib.asynccontextmanager
+async def opened(watcher: ClassroomWatcher, count: int, size: tuple[int, int] = (120, 40)):
+    """A classroom app on `watcher`, running, once it shows `count` tiles: yields (app, pilot)."""
+    from app.classroom import ClassroomApp
+
+    app = ClassroomApp(watcher)
+    async with app.run_test(size=size) as pilot:
+        await wait_until(pilot, lambda: len(app.views) == count, what=f"{count} tiles")
+        yield app, pilot

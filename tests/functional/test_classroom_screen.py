@@ -15,6 +15,7 @@ from tests.functional.classroom_fakes import (
     FakeEstop,
     S,
     make_watcher,
+    opened,
     status,
     thumbnail,
     wait_until,
@@ -49,9 +50,7 @@ async def test_tiles_show_each_station_s_fields():
     watcher.ingest_status(status("bench2", robot="/dev/ttyUSB0", state="program 3 of 12", recording=""))
     frame = thumbnail((0, 0, 255))
     watcher.ingest_thumbnail("bench1", frame)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 2, what="two tiles")
+    async with opened(watcher, 2) as (app, pilot):
         await pilot.pause(0.05)
         assert app.title == "classroom: 2 stations, 0 lost"
         assert app.sub_title == "tcp/127.0.0.1:7447"
@@ -69,9 +68,7 @@ async def test_tiles_show_each_station_s_fields():
 async def test_a_silent_station_is_marked_lost_and_comes_back():
     clock = FakeClock()
     watcher = room(clock, 2)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 2, what="two tiles")
+    async with opened(watcher, 2) as (app, pilot):
         clock.now_ns = 1 * S
         watcher.ingest_status(status("bench2"))  # bench2 keeps talking, bench1 is silent from 0
         clock.now_ns = int(2.5 * S)
@@ -93,9 +90,7 @@ async def test_a_silent_station_is_marked_lost_and_comes_back():
 async def test_a_station_whose_token_goes_is_lost_at_once():
     clock = FakeClock()
     watcher = room(clock, 2)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 2, what="two tiles")
+    async with opened(watcher, 2) as (app, pilot):
         watcher.mark_liveliness("bench2", alive=False)
         await wait_until(pilot, lambda: app.views["bench2"].has_class("-lost"), what="bench2 lost")
         assert app.views["bench2"].border_subtitle.startswith("LOST")
@@ -137,9 +132,7 @@ async def test_at_80_columns_the_grid_has_two_columns():
 
 async def test_a_click_on_a_tile_returns_its_name():
     watcher = room(FakeClock(), 3)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 3, what="three tiles")
+    async with opened(watcher, 3) as (app, pilot):
         await pilot.pause(0.05)
         await pilot.click(app.views["bench2"])
     assert app.return_value == "bench2"
@@ -184,9 +177,7 @@ async def test_the_all_stations_key_stops_every_station_and_shows_refusals(monke
     fake = FakeEstop(lambda station: [EstopReply("bench1", True, "stopped bench1"),
                                       EstopReply("bench2", False, refused)])
     monkeypatch.setattr(watcher, "estop", fake)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 2, what="two tiles")
+    async with opened(watcher, 2) as (app, pilot):
         await pilot.press("E")
         await wait_until(pilot, lambda: refused in log_text(app), what="the answers")
         assert fake.asked == [None]
@@ -235,9 +226,7 @@ async def test_a_classroom_without_the_lab_secret_says_its_estops_will_be_refuse
 async def test_only_the_changed_tiles_redraw_and_a_burst_is_one_redraw():
     clock = FakeClock()
     watcher = room(clock, 30)
-    app = ClassroomApp(watcher)
-    async with app.run_test(size=(120, 40)) as pilot:
-        await wait_until(pilot, lambda: len(app.views) == 30, what="thirty tiles")
+    async with opened(watcher, 30) as (app, pilot):
         await pilot.pause(0.2)
         before = {name: view.renders for name, view in app.views.items()}
         redraws = app.redraws

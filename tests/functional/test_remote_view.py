@@ -24,15 +24,7 @@ from app.session import recorded_service
 from app.settings import AppSettings, open_robot
 from recordings.classroom import EstopReply
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
-from rhino.topics.bus import (
-    CAMERA_IMAGE,
-    ENCODERS,
-    LOG,
-    PANE_STATE,
-    PROGRAM,
-    RUN_LISTING,
-    SIM_WORLD,
-)
+from rhino.topics import bus as topics
 from rhino.topics.messages import CameraFrame, LogLine, PaneState, ProgramRun, RunListing
 
 SIZE = (120, 40)
@@ -49,7 +41,7 @@ def robot_messages(config):
     service.start()
     try:
         service.jog("F", 30).result(timeout=10)
-        encoders = [m for t, m in seen if t == ENCODERS]
+        encoders = [m for t, m in seen if t == topics.ENCODERS]
         assert encoders and {m.letter: m.counts for m in encoders[-1].motors}["F"] == 30
     finally:
         sub.close()
@@ -57,7 +49,7 @@ def robot_messages(config):
     last = {}
     for topic, message in seen:  # the newest of each topic: the state after the jog
         last[topic] = message
-    assert SIM_WORLD in last
+    assert topics.SIM_WORLD in last
     return tuple(last.items())
 
 
@@ -103,17 +95,17 @@ def scripted(robot_messages, frame: bool = False):
     listing = RunListing("program", "lab1", ("move B=10 C=-5", "close gripper", "soft home"))
     script = [
         *robot_messages,
-        (LOG, LogLine("jog F +30: done at the station", "info", LOG_PANE_NAME)),
-        (RUN_LISTING, listing),
-        (PROGRAM, ProgramRun("lab1", "step", 1, 3, "step 2 of 3 (grip)")),
-        (RUN_LISTING, RunListing("hanoi", HANOI_NAME, (), 3, 1, 3)),
-        (PROGRAM, ProgramRun(HANOI_NAME, "step", 2, 7, "move 3 of 7: base 1 -> base 2")),
-        (PANE_STATE, PaneState("kinematics", (("fk-t1", "42.5"),))),
+        (topics.LOG, LogLine("jog F +30: done at the station", "info", LOG_PANE_NAME)),
+        (topics.RUN_LISTING, listing),
+        (topics.PROGRAM, ProgramRun("lab1", "step", 1, 3, "step 2 of 3 (grip)")),
+        (topics.RUN_LISTING, RunListing("hanoi", HANOI_NAME, (), 3, 1, 3)),
+        (topics.PROGRAM, ProgramRun(HANOI_NAME, "step", 2, 7, "move 3 of 7: base 1 -> base 2")),
+        (topics.PANE_STATE, PaneState("kinematics", (("fk-t1", "42.5"),))),
     ]
     if frame:
         image = np.zeros((120, 160, 3), np.uint8)
         image[40:80, 60:100] = 255  # one bright block on a dark table
-        script.append((CAMERA_IMAGE, CameraFrame(image)))
+        script.append((topics.CAMERA_IMAGE, CameraFrame(image)))
     return script
 
 
