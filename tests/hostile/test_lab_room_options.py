@@ -59,3 +59,25 @@ def test_a_replay_is_not_a_station(files, capsys):
     recording = files.joinpath("session.path").read_text()
     assert main(["--station", "b1", "--zenoh", "tcp/127.0.0.1:7447", "replay", recording]) == 2
     assert "a replay is not a station" in capsys.readouterr().err
+
+
+def test_a_signal_mid_move_ends_a_station_with_its_recording_whole(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from recordings.reader import Recording
+    from rhino.topics.bus import PROGRAM
+
+    record_dir = tmp_path / "recordings"
+    process = subprocess.Popen([sys.executable, "-m", "app.cli", "--record-dir", str(record_dir), "station",
+                                "--demo", "hanoi", "--camera", "off"], stderr=subprocess.PIPE, text=True)
+    time.sleep(4)  # the first move under way
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 128 + signal.SIGTERM, err
+    (path,) = record_dir.glob("*.mcap")
+    assert not list(record_dir.glob("*.part")) and "recorded this session" in err
+    with Recording.open(path) as recording:
+        assert any(True for _ in recording.iter_messages([PROGRAM]))  # the run was on its way
