@@ -1,8 +1,4 @@
-"""The Pendant pane on the simulator: jogging, learn mode, play, e-stop, stalls.
-
-The camera is off: these keys need no frames, and Pilot waits for an idle app after
-each press (ten frames a second never are).
-"""
+"""The Pendant pane on the simulator: jogging, learn mode, play, e-stop, stalls."""
 
 from textual import events
 
@@ -16,7 +12,7 @@ def counts(app):
 
 
 async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
         for motor, (plus, minus) in keymap.JOG_KEYS.items():
@@ -36,7 +32,7 @@ async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_ap
 
 
 async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l")  # learn mode
@@ -74,7 +70,7 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
 
 
 async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
-    app = make_test_app(camera="off", sim_clock="real", poll_s=0.05)
+    app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         from rhino.tasks.program import Program, Step
@@ -105,7 +101,7 @@ async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
 
 
 async def test_a_stall_shows_a_notification_and_the_app_keeps_running(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         cfg = app.config
@@ -126,7 +122,7 @@ async def test_a_stall_shows_a_notification_and_the_app_keeps_running(make_test_
 
 
 async def test_cartesian_jog_moves_the_tool_and_reports_reach_errors(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         x0, y0, z0 = app.robot.latest.pose.position_world_cm
@@ -141,7 +137,7 @@ async def test_cartesian_jog_moves_the_tool_and_reports_reach_errors(make_test_a
 
 
 async def test_program_list_editing_keys(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l")
@@ -168,7 +164,7 @@ async def test_program_list_editing_keys(make_test_app, wait_for):
 async def test_pause_resume_and_single_step(make_test_app, wait_for):
     from rhino.tasks.program import Program, Step
 
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         app.programs.program = Program("three", (Step.move({"F": 10}), Step.move({"F": 20}), Step.move({"F": 30})))
@@ -184,7 +180,7 @@ async def test_pause_resume_and_single_step(make_test_app, wait_for):
 
 
 async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_app, wait_for):
-    app = make_test_app(camera="off", poll_s=0.05)
+    app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         app.robot.controller.simulator.disconnect()
@@ -195,7 +191,7 @@ async def test_a_lost_port_is_reported_once_and_the_app_keeps_running(make_test_
 
 
 async def test_the_true_pose_is_drawn_when_it_differs_after_a_collision(make_test_app, wait_for):
-    app = make_test_app(camera="off")
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         assert app.query_one("#side-view").scene.true_angles_deg is None
@@ -210,7 +206,7 @@ async def test_the_true_pose_is_drawn_when_it_differs_after_a_collision(make_tes
 
 
 async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, wait_for):
-    app = make_test_app(camera="off", poll_s=0.05)
+    app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         sim = app.robot.controller.simulator
@@ -227,7 +223,7 @@ async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
     """Pause from the UI thread calls the player's callback on the UI thread itself."""
     from rhino.tasks.program import Program, Step
 
-    app = make_test_app(camera="off", sim_clock="real", poll_s=0.05)
+    app = make_test_app(sim_clock="real", poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         # Pause holds before the next step: enough steps that one is still to come
