@@ -57,20 +57,22 @@ def _wait_interruptibly(runner):
 
 
 def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
+    from rhino.tasks.hanoi import check_request
+
+    # Refused before the session, simulator and recorder are imported (a second of start-up).
+    try:
+        check_request(args.blocks, args.start, args.destination)
+    except RhinoError as exc:
+        raise CliError(f"hanoi: {exc}") from None
     from app.cli.controller_cmds import _port_url
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.session import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
-    from rhino.tasks.hanoi import check_request
     from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions
     from rhino.tasks.hanoi_runner import HanoiRunner
 
-    try:
-        check_request(args.blocks, args.start, args.destination)
-    except RhinoError as exc:
-        raise CliError(f"hanoi: {exc}") from None
     config = ctx.config
     own_sim = None
     if args.port is None:
