@@ -34,7 +34,7 @@ from app.classroom.tile import StationTileView
 from app.screens.help import HelpScreen
 from recordings.classroom import ClassroomWatcher, EstopReply, StationTile
 
-REDRAW_PERIOD_S = 0.1  # the screen redraws at most ten times a second, however many stations talk
+REDRAW_PERIOD_S = 0.125  # at most eight redraws a second (the heartbeat's rate), however many stations talk
 CHECK_LOST_PERIOD_S = 0.25
 NO_SECRET_TEXT = ("⚠ no lab secret: the stations will refuse this classroom's e-stops "
                   "(give --zenoh-config with the lab's user/password)")

@@ -143,7 +143,9 @@ class StationTileView(Widget, can_focus=True):
         yield ImageView(f"thumbnail-{self.station}", "", classes="tile-thumbnail")
 
     def on_mount(self) -> None:
-        self.query_one(ImageView).placeholder = "no camera"
+        self._image = self.query_one(ImageView)
+        self._image.placeholder = "no camera"
+        self._fields = list(self.query(TileField))  # found once: a draw is ~8 a second a tile
         self._ready = True  # (Textual's is_mounted turns True only after on_mount)
         if self.tile is not None:  # given before it was mounted: draw it now
             self._draw(self.tile, None)
@@ -158,10 +160,10 @@ class StationTileView(Widget, can_focus=True):
     def _draw(self, tile: StationTile, now_ns: int | None) -> bool:
         old, self._drawn = self._drawn, tile
         texts = field_texts(tile)
-        for field in self.query(TileField):
+        for field in self._fields:
             field.show(texts[field.field])
         if old is None or old.thumbnail_bgr is not tile.thumbnail_bgr:
-            self.query_one(ImageView).set_image(tile.thumbnail_bgr)
+            self._image.set_image(tile.thumbnail_bgr)
         status = tile.status
         self.set_class(status is not None and status.estopped, "-estopped")
         self.set_class(bool(status and status.last_error), "-error")

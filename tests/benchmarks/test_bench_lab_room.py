@@ -3,8 +3,8 @@
 The load stations run `station --demo idle --camera off --no-record` with
 `--station`: what a tile needs (the 8 Hz heartbeat) and nothing the machine's
 two cores cannot carry thirty times. Beside them, the peer pair that prices the
-publishing: three stations with their camera (thumbnails, 2 Hz) on the
-network and three the same without `--station`; the extra CPU per station is
+publishing: two stations with their camera (thumbnails, 2 Hz) on the
+network and two the same without `--station`; the extra CPU per station is
 the difference of their means. The classroom is this process: the watcher and
 its Textual screen (`ClassroomApp`, headless), so its CPU is this process's.
 Every figure is read over a window after all stations are seen, for 10, 20 and
@@ -24,7 +24,7 @@ from recordings.lab_net import NetOptions
 from tests.lab_room import LabRoom, wait_until
 
 TICKS_S = os.sysconf("SC_CLK_TCK")
-PEERS = 3
+PEERS = 2  # a pair of each: with and without the network (camera on in both)
 
 
 def cpu_s(pid: int) -> float:
@@ -81,7 +81,7 @@ def test_thirty_stations_and_a_classroom(benchmark, tmp_path, report):
             app = ClassroomApp(watcher)
             async with app.run_test(size=(200, 60)) as pilot:
                 for i in range(PEERS):  # the peer pair: camera on, with and without the network
-                    room.start_station(f"peer-net{i}", extra=("--no-record",))
+                    room.start_station(f"peer-net{i}", demo="idle", extra=("--no-record",))
                     room._spawn(f"peer-plain{i}", ["--no-record", "station", "--demo", "idle"])
                 names: list[str] = []
                 for count in counts:
