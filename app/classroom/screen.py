@@ -34,7 +34,7 @@ from app.classroom.tile import StationTileView
 from app.screens.help import HelpScreen
 from recordings.classroom import ClassroomWatcher, EstopReply, StationTile
 
-REDRAW_PERIOD_S = 0.125  # at most eight redraws a second (the heartbeat's rate), however many stations talk
+REDRAW_PERIOD_S = 0.1  # at most ten redraws a second, however many stations talk (the heartbeat is 8 Hz)
 CHECK_LOST_PERIOD_S = 0.25
 NO_SECRET_TEXT = ("⚠ no lab secret: the stations will refuse this classroom's e-stops "
                   "(give --zenoh-config with the lab's user/password)")
@@ -95,6 +95,7 @@ class ClassroomApp(App[str | None]):
         self._focus_chosen = False
         self._last_redraw_s = 0.0
         self._redraw_timer = None
+        self._grid: VerticalScroll | None = None
         self.stamp = lambda: time.strftime("%H:%M:%S")  # the log's times (a test pins them)
 
     def compose(self) -> ComposeResult:
@@ -112,12 +113,14 @@ class ClassroomApp(App[str | None]):
         log = self.query_one("#estop-log", Log)
         log.border_title = "e-stops and the stations' answers"
         log.border_subtitle = f"an e-stop clears only at the station itself ({keymap.ESTOP_CLEAR_KEY} there)"
+        self._grid = self.query_one("#tiles", VerticalScroll)  # found once: redraws come ten a second
         self._listening = True
         self.watcher.add_listener(self._watcher_changed)
         self.set_interval(CHECK_LOST_PERIOD_S, self._check_lost)
         self._redraw()
 
     def on_unmount(self) -> None:
+        self._grid = None
         self._listening = False  # the watcher outlives the app: its listener goes
         self.watcher.remove_listener(self._watcher_changed)
 
@@ -145,10 +148,9 @@ class ClassroomApp(App[str | None]):
         self._change_posted = False
         self._last_redraw_s = time.monotonic()
         self.redraws += 1
-        grids = self.query("#tiles")
-        if not grids:  # the app is closing: its screen is gone, a late redraw has nothing to draw on
+        grid = self._grid
+        if grid is None:  # the app is closing: its screen is gone, a late redraw has nothing to draw on
             return
-        grid = grids.first(VerticalScroll)
         tiles = self.watcher.tiles()
         now_ns = self.watcher.clock_ns()
         for tile in tiles:
