@@ -113,7 +113,9 @@ class ClassroomApp(App[str | None]):
         log = self.query_one("#estop-log", Log)
         log.border_title = "e-stops and the stations' answers"
         log.border_subtitle = f"an e-stop clears only at the station itself ({keymap.ESTOP_CLEAR_KEY} there)"
-        self._grid = self.query_one("#tiles", VerticalScroll)  # found once: redraws come ten a second
+        # Found once: a query walks the whole screen, and redraws come ten a second.
+        self._grid = self.query_one("#tiles", VerticalScroll)
+        self._no_stations = self.query_one("#no-stations", Static)
         self._listening = True
         self.watcher.add_listener(self._watcher_changed)
         self.set_interval(CHECK_LOST_PERIOD_S, self._check_lost)
@@ -149,7 +151,7 @@ class ClassroomApp(App[str | None]):
         self._last_redraw_s = time.monotonic()
         self.redraws += 1
         grid = self._grid
-        if grid is None:  # the app is closing: its screen is gone, a late redraw has nothing to draw on
+        if grid is None or not grid.is_attached:  # closing: the screen is gone, nothing to draw on
             return
         tiles = self.watcher.tiles()
         now_ns = self.watcher.clock_ns()
@@ -158,7 +160,7 @@ class ClassroomApp(App[str | None]):
             if view is None:
                 view = self._add_view(grid, tile.name)
             view.show(tile, now_ns)
-        self.query_one("#no-stations").display = not tiles
+        self._no_stations.display = not tiles
         title = title_text(tiles)
         if title != self.title:
             self.title = title
