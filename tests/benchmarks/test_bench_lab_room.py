@@ -9,7 +9,7 @@ the difference of their means. The classroom is this process: the watcher and
 its Textual screen (`ClassroomApp`, headless), so its CPU is this process's.
 Every figure is read over a window after all stations are seen, for 10, 20 and
 30 load stations; the report gives how each scales with the count. Under
---benchmark-disable three load stations and a short window, nothing asserted
+--benchmark-disable three load stations, one peer pair and a short window, nothing asserted
 about rates or CPU (make test's pass is busy).
 """
 
@@ -43,10 +43,10 @@ def cpu_of(room: LabRoom, names) -> dict[str, float]:
     return {name: cpu_s(room.processes[name].pid) for name in names}
 
 
-async def measure(app, pilot, room: LabRoom, watcher, names, window_s: float) -> dict:
+async def measure(app, pilot, room: LabRoom, watcher, names, window_s: float, peers: int) -> dict:
     """CPU shares (of one core) and tile update rates over `window_s`."""
-    peers_on = [f"peer-net{i}" for i in range(PEERS)]
-    peers_off = [f"peer-plain{i}" for i in range(PEERS)]
+    peers_on = [f"peer-net{i}" for i in range(peers)]
+    peers_off = [f"peer-plain{i}" for i in range(peers)]
     await pilot.pause(1.0)
     before = cpu_of(room, [*names, *peers_on, *peers_off])
     renders0, updates0 = tile_renders(app), {t.name: t.updates for t in watcher.tiles()}
@@ -61,7 +61,7 @@ async def measure(app, pilot, room: LabRoom, watcher, names, window_s: float) ->
         "classroom": (own1 - own0) / dt,
         "tile_hz": min((renders1.get(n, 0) - renders0.get(n, 0)) / dt for n in names),
         "status_hz": min((updates1.get(n, 0) - updates0.get(n, 0)) / dt for n in names),
-        "extra": sum(share[n] for n in peers_on) / PEERS - sum(share[n] for n in peers_off) / PEERS,
+        "extra": sum(share[n] for n in peers_on) / peers - sum(share[n] for n in peers_off) / peers,
         "station": sum(share[n] for n in names) / len(names),
     }
 
@@ -71,6 +71,7 @@ def test_thirty_stations_and_a_classroom(benchmark, tmp_path, report):
 
     counts = (3,) if benchmark.disabled else (10, 20, 30)
     window_s = 2.0 if benchmark.disabled else 10.0
+    peers = 1 if benchmark.disabled else PEERS
     room = LabRoom(tmp_path)
     figures: dict[int, dict] = {}
 
@@ -80,7 +81,7 @@ def test_thirty_stations_and_a_classroom(benchmark, tmp_path, report):
         try:
             app = ClassroomApp(watcher)
             async with app.run_test(size=(200, 60)) as pilot:
-                for i in range(PEERS):  # the peer pair: camera on, with and without the network
+                for i in range(peers):  # the peer pair: camera on, with and without the network
                     room.start_station(f"peer-net{i}", demo="idle", extra=("--no-record",))
                     room._spawn(f"peer-plain{i}", ["--no-record", "station", "--demo", "idle"])
                 names: list[str] = []
@@ -90,9 +91,9 @@ def test_thirty_stations_and_a_classroom(benchmark, tmp_path, report):
                         room.start_station(name, demo="idle", extra=("--no-record", "--camera", "off"))
                         names.append(name)
                     wait_until(lambda: {t.name for t in watcher.tiles() if t.status and not t.lost}
-                               >= {*names, *(f"peer-net{i}" for i in range(PEERS))}, timeout_s=120,
+                               >= {*names, *(f"peer-net{i}" for i in range(peers))}, timeout_s=120,
                                what=f"{count} stations seen")
-                    figures[count] = await measure(app, pilot, room, watcher, names, window_s)
+                    figures[count] = await measure(app, pilot, room, watcher, names, window_s, peers)
         finally:
             watcher.close()
 
