@@ -20,6 +20,10 @@ GLOBALS = [
     (["--camera", "off"], "camera", "off"),
     (["--live", "9000"], "live", 9000),
     (["--live-host", "0.0.0.0"], "live_host", "0.0.0.0"),
+    (["--station", "bench3"], "station", "bench3"),
+    (["--zenoh", "tcp/127.0.0.1:7447"], "zenoh", "tcp/127.0.0.1:7447"),
+    (["--zenoh-config", "lab.json5"], "zenoh_config", "lab.json5"),
+    (["--station-camera-hz", "4"], "station_camera_hz", 4.0),
 ]
 COMMANDS = [["fk", "0", "90", "-90", "0", "0"], ["status"], ["dh", "show"], ["sim"], ["hanoi", "--from", "1", "--to", "3"]]
 
