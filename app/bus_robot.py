@@ -141,8 +141,9 @@ class BusRobot:
         return False
 
     def refusal(self) -> ReadOnlyError:
-        """The error a refused action carries (its text is the notice's)."""
-        raise NotImplementedError
+        """The error a refused action carries (its text is the notice's); a replay and a watched
+        station name themselves in theirs."""
+        return ReadOnlyError("a read-only view: nothing is sent to a robot")
 
     def refuse(self, what: str) -> Future:
         """A robot action refused: the notice says nothing is sent (the future holds the error)."""

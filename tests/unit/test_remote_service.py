@@ -67,3 +67,16 @@ def test_the_log_pane_shows_the_station_pane_lines_once_it_sent_one(config):
 def test_estop_answers_read_as_notices():
     assert estop_notice(EstopReply("b1", False, "no answer (is the station on the network?)")) == (
         "error", "b1: e-stop not confirmed: no answer (is the station on the network?)")
+
+
+def test_the_shared_read_only_base_refuses_with_its_own_error(config):
+    from app.bus_robot import BusRobot, ReadOnlyError
+
+    robot = BusRobot(config, Bus())
+    events = []
+    robot.add_listener(events.append)
+    error = robot.grip().exception()
+    assert type(error) is ReadOnlyError and "nothing is sent to a robot" in str(error)
+    assert [(e.name, e.phase, e.error_type) for e in events if isinstance(e, ActionEvent)] == [
+        ("close gripper", "failed", "ReadOnlyError")]
+    robot.close()
