@@ -32,8 +32,16 @@ async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path,
         await pilot.press("p")
         await wait_for(pilot, lambda: app._notifications and list(app._notifications)[-1].message.startswith(
             "program play: replaying"), what="the play refused")
+        # From the start, slowly: the 2.2 s recording must not reach its end before the pause
+        # (on a loaded machine the presses above can take that long; "at the end" is not "paused").
+        replay = app.robot.replay
+        replay.clock.set_rate(0.1)
+        replay.seek_to(replay.clock.start_ns)
+        if not replay.clock.playing:
+            replay.toggle_play()
         await pilot.press("ctrl+t")  # pause
         assert not app.robot.replay.clock.playing
+        replay.clock.set_rate(1.0)  # the rate keys below step from 1x
         # At 80 columns the header still shows the clock and the state (the file's name is cut).
         await pilot.resize_terminal(80, 24)
         await pilot.pause(0.4)

@@ -146,7 +146,9 @@ def test_a_client_that_never_reads_does_not_slow_the_publisher(live):
     publisher.start()
     publisher.join(timeout=20)  # a send that blocked on the client would hang here: fail instead
     assert not publisher.is_alive() and len(worst_s) == 2000
-    assert max(worst_s) < 0.2  # a queue put; the margin is for a busy CI machine's scheduler
+    # A queue put each: a publish that waited on the client would stall them all (and hang the
+    # join above); the median, not the worst, so a loaded machine's scheduler hiccup is no failure.
+    assert sorted(worst_s)[len(worst_s) // 2] < 0.01
     client.close()
     # The server still serves a new client after that.
     with FoxgloveClient(server.url) as again:
