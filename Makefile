@@ -6,7 +6,7 @@ STAMP_RUN := $(VENV)/.installed-run
 STAMP_DEV := $(VENV)/.installed-dev
 STAMP_BENCH := $(VENV)/.installed-bench
 
-.PHONY: run test bench lint clean
+.PHONY: run test test-repeat test-loaded bench lint clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,16 @@ test: $(STAMP_DEV)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2 --dist worksteal --doctest-modules app rhino vision recordings tests --ignore=tests/benchmarks --ignore=app/cli/__main__.py
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/benchmarks --benchmark-disable
+
+# The flake finder: the functional tests RUNS times, each in a new random order; names every
+# test whose verdict changed (tests/stress/repeat.py).
+RUNS ?= 5
+test-repeat: $(STAMP_DEV)
+	$(BIN)/python tests/stress/repeat.py --runs $(RUNS) -n 2 tests/functional
+
+# The whole `make test` on one core, then beside a CPU hog on every core.
+test-loaded: $(STAMP_DEV)
+	bash tests/stress/loaded.sh
 
 bench: $(STAMP_BENCH)
 	$(BIN)/python -m pytest -q tests/benchmarks --benchmark-only --benchmark-columns=min,median,mean,ops

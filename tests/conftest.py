@@ -21,3 +21,14 @@ def _user_data_in_tmp(tmp_path_factory, monkeypatch):
     # The app loads (and the Vision pane's "learn background" writes) the user config folder's
     # files: a test sees its own, never the user's.
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path_factory.mktemp("xdg-config")))
+
+
+def pytest_collection_modifyitems(config, items):
+    """`RHINO_TEST_SHUFFLE=<seed>`: the tests in a random order of that seed (the flake finder,
+    tests/stress/repeat.py); unset, the order is pytest's own."""
+    import os
+    import random
+
+    seed = os.environ.get("RHINO_TEST_SHUFFLE")
+    if seed:
+        random.Random(int(seed)).shuffle(items)

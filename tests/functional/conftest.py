@@ -1,11 +1,20 @@
-"""Functional tests drive the real app with Pilot, on the simulator's virtual clock."""
+"""Functional tests drive the real app with Pilot, on the simulator's virtual clock.
 
-import asyncio
+They wait for events, never for time (tests/pilot_waits.py): Pilot's presses wait for the
+app's messages to be handled, `wait_for` for a condition, and a test that acts while
+something moves holds the simulated world still (`world_hold`).
+"""
 
 import pytest
 
 from app.main import make_app
 from app.settings import AppSettings
+from tests.pilot_waits import HANG_S, WorldHold, patch_pilot_idle, wait_until
+
+
+@pytest.fixture(autouse=True)
+def _pilot_waits_for_events(monkeypatch):
+    patch_pilot_idle(monkeypatch)
 
 
 @pytest.fixture
@@ -14,8 +23,6 @@ def make_test_app(config):
 
     def factory(**settings):
         settings.setdefault("sim_clock", "fast")
-        # The app's own poll period: a faster poll keeps the process from ever being idle,
-        # and Pilot waits (up to 1 s) for idle after every key and click.
         settings.setdefault("poll_s", 0.1)
         settings.setdefault("record", False)
         app = make_app(config, AppSettings(**settings))
@@ -23,6 +30,10 @@ def make_test_app(config):
         return app
 
     yield factory
+    for app in apps:  # a test that failed while holding the world must not hang the app's close
+        simulator = getattr(getattr(app.robot, "controller", None), "simulator", None)
+        if simulator is not None and simulator.clock.is_virtual:
+            simulator.clock.release()
 
 
 @pytest.fixture
@@ -30,12 +41,24 @@ def wait_for():
     return _wait_for
 
 
-async def _wait_for(pilot, predicate, timeout_s: float = 5.0, what: str = "condition"):
-    """Let the app run until `predicate()` holds (the robot thread works meanwhile)."""
-    loop = asyncio.get_running_loop()
-    deadline = loop.time() + timeout_s
-    while loop.time() < deadline:
-        await pilot.pause(0.02)
-        if predicate():
-            return
-    raise AssertionError(f"timed out waiting for {what}")
+async def _wait_for(pilot, predicate, timeout_s: float = HANG_S, what: str = "condition"):
+    """Let the app run until `predicate()` holds (the robot thread works meanwhile).
+
+    The timeout only catches a hang: shorter ones a caller asks for are raised to `HANG_S`.
+    """
+    await wait_until(pilot, predicate, what, max(timeout_s, HANG_S))
+
+
+@pytest.fixture
+def world_hold():
+    """`world_hold(app)`: a `WorldHold` on the app's simulator (released at the test's end)."""
+    holds = []
+
+    def factory(app) -> WorldHold:
+        hold = WorldHold.of(app)
+        holds.append(hold)
+        return hold
+
+    yield factory
+    for hold in holds:
+        hold.release()

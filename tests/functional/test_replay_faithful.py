@@ -93,7 +93,8 @@ async def show_pane(app, pilot, pane_id: str) -> None:
     raise AssertionError(f"the {pane_id} pane did not show")
 
 
-async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, tmp_path, config, monkeypatch):
+async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, world_hold, tmp_path, config,
+                                                      monkeypatch):
     # The symbolic d_5^0 is the robot model's, not the session's, and takes sympy seconds: not run.
     monkeypatch.setattr(FKPanel, "compute_symbolic", lambda self: None)
     live = make_test_app(record=True, record_dir=tmp_path)
@@ -135,11 +136,18 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, t
         await pilot.press(keymap.SLOW_KEY)
         await note(pilot)  # 1: kinematics, jogs, a program, slow and learn on
         await pilot.press("l", keymap.SLOW_KEY, "f4")
+        # The world held when the first move is done: on the virtual clock the whole run
+        # takes as long as the CPU does, so a Stop clicked "after the first move" would land
+        # wherever the machine's speed put it.
+        world = world_hold(live)
+        world.hold_when(lambda: live.robot.hanoi is not None and live.robot.hanoi.state.moves_done >= 1)
         await pilot.click("#hanoi-run")
-        await wait_for(pilot, lambda: live.query_one("#hanoi-progress").progress >= 1, timeout_s=10,
-                       what="a Hanoi move")
+        await world.arrived(pilot, "the first Hanoi move done")
+        await wait_for(pilot, lambda: live.query_one("#hanoi-progress").progress >= 1, what="the pane's move")
         await pilot.click("#hanoi-stop")
+        world.release()
         await wait_for(pilot, lambda: "stop" in _render(live, "#hanoi-status"), what="the run stopped")
+        assert "move 2 of 7" in _render(live, "#hanoi-status")  # stopped in the move after the first
         live.query_one("#hanoi-blocks").value = "4"  # edited after the run: the pane previews 4 blocks
         await pilot.pause(0.1)
         await pilot.click("#hanoi-save")  # no file named: refused in the pane

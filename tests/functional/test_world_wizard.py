@@ -232,16 +232,21 @@ async def test_save_writes_the_file_and_asks_before_replacing_it(make_test_app, 
         assert load_calibration(path).world is not None
 
 
-async def test_the_automatic_calibration_starts_on_a_thread_and_escape_stops_it(make_test_app, wait_for):
+async def test_the_automatic_calibration_starts_on_a_thread_and_escape_stops_it(make_test_app, wait_for,
+                                                                                world_hold):
     app = make_test_app(poll_s=POLL_S)  # the synthetic camera: the calibration looks at its frames
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
+        # The world held: the run says its first point, then waits in the first pick, however
+        # fast or loaded the machine (on the running clock it could be past point 1 already).
+        world = world_hold(app)
+        world.hold()
         await pilot.press("A")
-        await wait_for(pilot, lambda: "point 1 of 5" in text_of(wizard, "fit-result"), 20, "the first point")
+        await wait_for(pilot, lambda: "point 1 of 5" in text_of(wizard, "fit-result"), what="the first point")
         assert wizard.auto.running
         await pilot.press("escape")  # stops the run; the wizard stays open
-        await wait_for(pilot, lambda: not wizard.auto.running, 20, "the run to end")
-        await pilot.pause(0.2)
+        world.release()
+        await wait_for(pilot, lambda: not wizard.auto.running, what="the run to end")
         assert app.screen is wizard
         assert "automatic calibration" in text_of(wizard, "fit-result") and wizard.fits.lab is None
         await pilot.press("escape")
