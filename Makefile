@@ -1,4 +1,6 @@
 # `make run` and `make test` bootstrap .venv themselves: nothing else to install.
+# `make test`: lint, then one pytest run on both cores: the tests, the docstrings' worked
+# examples, and each benchmark once (--benchmark-disable) so that they keep working.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -32,8 +34,7 @@ lint: $(STAMP_DEV)
 
 test: $(STAMP_DEV)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2 --dist worksteal --doctest-modules app rhino vision recordings tests --ignore=tests/benchmarks --ignore=app/cli/__main__.py
-	$(BIN)/python -m pytest -q -p no:cacheprovider tests/benchmarks --benchmark-disable
+	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2 --dist worksteal --doctest-modules app rhino vision recordings tests --ignore=app/cli/__main__.py --benchmark-disable
 
 # The flake finder: the functional tests RUNS times, each in a new random order; names every
 # test whose verdict changed (tests/stress/repeat.py).

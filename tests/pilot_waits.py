@@ -4,10 +4,9 @@
   and in `pause()`: that one waits until the *process* looks idle (its CPU time nearly
   stops), for at most a second. An app with a robot thread, a camera and a simulator is
   never idle, so each key cost up to two seconds of wall time, and what had happened by
-  then depended on the machine's speed. `settled()` waits instead until every message
-  queued on the app and its screen has been handled, a few rounds deep (a key goes to the
-  app, the screen, then the focused widget, whose handler may post more), and the screen
-  has been laid out and painted.
+  then depended on the machine's speed. `settled()` waits instead until the messages queued
+  on the app and its screen have been handled (Pilot's press settles twice a key: the key
+  goes to the app, then to the screen and the focused widget) and the screen is laid out.
 - `wait_until()` lets the app run until a condition holds; its timeout only catches a
   hang, so it is long.
 - `WorldHold` holds the simulator's virtual clock: the arm, the blocks and every
@@ -25,49 +24,68 @@ from textual.pilot import Pilot
 from rhino.sim.clock import VirtualClock
 
 HANG_S = 60.0  # a wait this long has hung: no machine is that slow
-_ROUNDS = 3
 
 
-def _unsettled(app) -> bool:
-    """A message waiting in a queue, a batch of updates open (a mount, a pane's first
-    compose) or a layout pending. Cheap: it posts nothing."""
-    if app._exit:
-        return False
-    if app._batch_count > 0 or app.screen._layout_required or not app._message_queue.empty():
-        return True
-    return any(not node._message_queue.empty() for node in app.screen.walk_children(with_self=True))
+async def _handled(nodes) -> None:
+    """Wait until each node has handled the messages queued on it now (as Pilot's
+    `_wait_for_screen` does for every widget of the screen)."""
+    pending = [node for node in nodes if node.is_running]
+    done = asyncio.Event()
+    count = 0
+
+    def one_more() -> None:
+        nonlocal count
+        count -= 1
+        if count == 0:
+            done.set()
+
+    for node in pending:
+        if node.call_later(one_more):
+            count += 1
+    if count:
+        await asyncio.wait_for(done.wait(), HANG_S)
+
+
+def _key_path(app) -> list:
+    """Where a key goes: the app, its screen, the focused widget and the widgets above it."""
+    path = [app, app.screen]
+    node = app.screen.focused
+    while node is not None and node is not app.screen:
+        path.append(node)
+        node = node.parent
+    return path
 
 
 async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:  # noqa: ARG001 - wait_for_idle's
-    """Every queued message handled, no batch of updates open nor layout pending.
+    """The messages queued now handled, along a key's path three hops deep (app, screen,
+    focused widget) and then once on every widget of the screen; no batch of updates open
+    (a mount, a pane's first compose); a pending layout done now (the screen's refresh timer
+    would do it within a frame, and a click computes its place from the layout).
 
-    The queues are looked at until they stay empty for `_ROUNDS` turns of the loop; then one
-    `Pilot._wait_for_screen` round lets a handler still running finish (it posts a callback
-    to every widget: 13 ms, so once, not in a loop), and the queues are looked at again.
+    The whole-screen round posts a callback to every widget (13 ms of CPU on the main
+    screen): once a call, and never "until every queue is empty", which a stream of
+    messages (the camera's) would never let happen.
     """
     try:
         app = active_app.get()
     except LookupError:
         app = None
-    if app is None or not app.is_running:
-        await asyncio.sleep(0)
+    await asyncio.sleep(0)
+    if app is None or not app.is_running or app._exit:
         return
+    for _ in range(3):
+        await _handled(_key_path(app))
+        if app._exit:
+            return
+    await Pilot(app)._wait_for_screen()
     loop = asyncio.get_running_loop()
     deadline = loop.time() + HANG_S
-    for _ in range(2):
-        quiet = 0
-        while quiet < _ROUNDS:
-            if loop.time() > deadline:
-                raise AssertionError(f"the app did not settle in {HANG_S:.0f} s")
-            busy = _unsettled(app)
-            quiet = 0 if busy else quiet + 1
-            # A pending layout waits for the screen's refresh timer: give it time, not turns.
-            await asyncio.sleep(0.002 if busy and app.screen._layout_required else 0)
-        if app._exit or not app.is_running:
-            return
-        await Pilot(app)._wait_for_screen()
-        if not _unsettled(app):
-            return
+    while app._batch_count > 0 and not app._exit:
+        if loop.time() > deadline:
+            raise AssertionError(f"the app did not settle in {HANG_S:.0f} s (a batch of updates is open)")
+        await asyncio.sleep(0.002)
+    if not app._exit and app.screen._layout_required:
+        app.screen._on_timer_update()
 
 
 async def _pause(self: Pilot, delay: float | None = None) -> None:

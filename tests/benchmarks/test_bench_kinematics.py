@@ -63,7 +63,8 @@ def test_single_ik(benchmark, report):
 def test_batched_fk_1e6(benchmark, batch_inputs, report):
     q, targets = batch_inputs
     positions, pitch, _ = benchmark.pedantic(ARM.fk_batch, args=(q,), rounds=3, iterations=1)
-    assert positions == pytest.approx(targets[:, :3])
+    # numpy's comparison (pytest.approx walks the 3x10^6 numbers in Python: 9 s)
+    np.testing.assert_allclose(positions, targets[:, :3], rtol=1e-6, atol=1e-12)
     _assert_median_within(benchmark, BATCH_GOAL_S, report, "batched FK of 10^6")
 
 

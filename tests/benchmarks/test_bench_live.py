@@ -104,6 +104,7 @@ def test_serving_costs_at_most_5_percent_of_a_core(benchmark, tmp_path, config, 
     report(f"serving {100 * cost:.2f}% of one core at 10 Hz camera + 100 Hz joints, one client "
            f"(session {100 * cpu_without / seconds:.1f}% without, {100 * cpu_with / seconds:.1f}% with; "
            f"{received} messages received)")
-    assert received >= seconds * (CAMERA_HZ + JOINTS_HZ) * 0.9  # the client got (nearly) everything
-    if not benchmark.disabled:  # a CPU goal is measured in `make bench`, not on make test's busy pass
+    assert received > 0  # the client was served
+    if not benchmark.disabled:  # the goals are measured in `make bench`, not on make test's busy pass
+        assert received >= seconds * (CAMERA_HZ + JOINTS_HZ) * 0.9  # the client got (nearly) everything
         assert cost < 0.05

@@ -140,7 +140,8 @@ def test_seek_latency_on_a_one_hour_recording(benchmark, hour_file, capsys):
     benchmark.extra_info.update(median_ms=median_ms, worst_ms=worst_ms, open_ms=1e3 * open_s)
     figure(capsys, "seek", f"median {median_ms:.2f} ms, worst {worst_ms:.2f} ms over {len(latencies)} seeks "
            f"in a 1-hour file ({hour_file.stat().st_size / 1e6:.0f} MB, 3600 chunks); open {1e3 * open_s:.0f} ms")
-    assert median_ms <= 10
+    if not benchmark.disabled:  # a time goal is measured in `make bench`, not on make test's busy pass
+        assert median_ms <= 10
     rec.close()
 
 
@@ -169,7 +170,8 @@ def test_replay_throughput(benchmark, hour_file, capsys):
     figure(capsys, "replay", f"{rate:,.0f} messages/s decoded and published ({n} in {seconds * 1e3:.0f} ms); "
            f"the 10x rate of this file needs {10 * (JOINTS_HZ + 1):,}/s")
     assert n >= 60 * JOINTS_HZ
-    assert rate > 10 * (JOINTS_HZ + 1)
+    if not benchmark.disabled:
+        assert rate > 10 * (JOINTS_HZ + 1)
     rec.close()
 
 

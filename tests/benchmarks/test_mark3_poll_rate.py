@@ -41,5 +41,7 @@ def test_polling_rate_against_the_line_bound(benchmark, config, report):
         {"bound_polls_per_s": 1 / bound_s, "achieved_polls_per_s": 1 / achieved_s, "fraction_of_bound": fraction}
     )
     report(f"six-motor polls: {1 / achieved_s:.2f}/s achieved, bound {1 / bound_s:.2f}/s: {fraction:.1%} of the line rate")
-    assert fraction >= 0.90, f"polling reached {fraction:.1%} of the line-rate bound (goal 90 %)"
     assert fraction <= 1.0 + 1e-3, "faster than the line allows: the emulation lost its timing"
+    if benchmark.disabled:  # make test's pass (one sweep, beside the other tests): no speed verdict
+        return
+    assert fraction >= 0.90, f"polling reached {fraction:.1%} of the line-rate bound (goal 90 %)"
