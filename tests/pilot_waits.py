@@ -89,11 +89,10 @@ async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:  # no
 
 
 async def _pause(self: Pilot, delay: float | None = None) -> None:
-    """Pilot.pause: the app settled, then (a delay asked for) that long, settled again."""
+    """Pilot.pause: the app settled, then (a delay asked for) that long; the screen updated."""
     await settled()
     if delay:
         await asyncio.sleep(delay)
-        await settled()
     self.app.screen._on_timer_update()
 
 

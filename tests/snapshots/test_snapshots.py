@@ -4,13 +4,12 @@ Run `pytest tests/snapshots --snapshot-update` after an intended change of look,
 and review the SVGs in tests/snapshots/__snapshots__/.
 """
 
-import asyncio
-
 import pytest
 
 from app.main import make_app
 from app.settings import AppSettings
 from tests.functional.wizard_frames import POLL_S
+from tests.pilot_waits import HANG_S, wait_until
 
 
 @pytest.fixture
@@ -20,17 +19,15 @@ def app(config):
     return app
 
 
-async def _settle(pilot, predicate=lambda: True, timeout_s: float = 20.0) -> None:
+async def _settle(pilot, predicate=lambda: True, timeout_s: float = HANG_S) -> None:
+    """The app's first snapshot in and `predicate()` true (a hang fails, never a picture taken
+    of a state not reached), then a moment for the redraw."""
     from textual.widgets import Input
 
     for field in pilot.app.query(Input):
         field.cursor_blink = False  # a blinking cursor is a different picture half the time
-    loop = asyncio.get_running_loop()
-    deadline = loop.time() + timeout_s
-    while loop.time() < deadline:
-        await pilot.pause(0.05)
-        if pilot.app.robot.latest is not None and predicate():
-            break
+    await wait_until(pilot, lambda: pilot.app.robot.latest is not None and predicate(), "the pictured state",
+                     timeout_s)
     await pilot.pause(0.3)
 
 
