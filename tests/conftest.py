@@ -32,3 +32,19 @@ def pytest_collection_modifyitems(config, items):
     seed = os.environ.get("RHINO_TEST_SHUFFLE")
     if seed:
         random.Random(int(seed)).shuffle(items)
+
+
+@pytest.fixture
+def report(request, capsys):
+    """A benchmark's figure line, printed so that it shows even under -q (capture disabled).
+
+    The benchmarks (tests/benchmarks: pytest-benchmark, each beside the peer it must beat, in
+    one run) use it; `make test` runs them once with --benchmark-disable so they keep working,
+    `make bench` measures them and installs the peers of the bench extra.
+    """
+
+    def emit(line: str) -> None:
+        with capsys.disabled():
+            print(f"\n[bench] {request.node.name}: {line}")
+
+    return emit

@@ -69,22 +69,30 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
         assert "done" in str(app.query_one("#program-status").render())
 
 
-async def test_estop_during_play_halts_every_motor(make_test_app, wait_for):
-    app = make_test_app(sim_clock="real", poll_s=0.05)
+async def test_estop_during_play_halts_every_motor(make_test_app, wait_for, world_hold):
+    app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
         from rhino.tasks.program import Program, Step
 
-        app.programs.program = Program("long", (Step.move({"F": 600}), Step.move({"F": 0})))
-        # Keys posted as a terminal delivers them: Pilot.press waits for an idle app, which a
-        # moving arm is not, so on a loaded machine the press would return after the move.
-        app.post_message(events.Key("p", "p"))
-        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
-        await pilot.pause(0.4)
-        app.post_message(events.Key("ctrl+e", None))
-        await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="player stopped")
         sim = app.robot.controller.simulator
-        await pilot.pause(0.3)
+        app.programs.program = Program("long", (Step.move({"F": 600}), Step.move({"F": 0})))
+        # The world held mid-move (motor F truly past 200 counts, as the simulator last
+        # advanced it): on the fast clock the whole program would otherwise be over before any
+        # key could land.
+        world = world_hold(app)
+        motor_f = sim.rhino.motors["F"]
+        world.hold_when(lambda: motor_f.true >= 200)
+        await pilot.press("p")
+        await world.arrived(pilot, "the arm mid-move")
+        held = sim.ground_truth().true_counts
+        await pilot.pause(0.3)  # the UI runs on; the world stands still
+        assert sim.ground_truth().true_counts == held and 200 <= held["F"] < 600
+        assert app.programs.player_state.state == "running"
+        await pilot.press("ctrl+e")  # the e-stop is not held back by the hold (the UI's thread)
+        world.release()
+        await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="player stopped")
+        await wait_for(pilot, lambda: app.robot.latest.busy is None, what="the move's end")
         first = sim.ground_truth().true_counts["F"]
         await pilot.pause(0.3)
         assert sim.ground_truth().true_counts["F"] == first  # nothing moves any more
