@@ -25,13 +25,19 @@ def _user_data_in_tmp(tmp_path_factory, monkeypatch):
 
 def pytest_collection_modifyitems(config, items):
     """`RHINO_TEST_SHUFFLE=<seed>`: the tests in a random order of that seed (the flake finder,
-    tests/stress/repeat.py); unset, the order is pytest's own."""
+    tests/stress/repeat.py); unset, pytest's order with the quick tests moved to the end."""
     import os
     import random
 
     seed = os.environ.get("RHINO_TEST_SHUFFLE")
     if seed:
         random.Random(int(seed)).shuffle(items)
+        return
+    # Unshuffled, the tests that run the app or a subprocess come first and the quick unit tests
+    # and worked examples last: on both cores (xdist) they fill the end, where a long app test
+    # started late would leave one core idle.
+    quick = ("tests/unit/", "app/", "rhino/", "vision/", "recordings/")
+    items.sort(key=lambda item: item.nodeid.startswith(quick))
 
 
 @pytest.fixture

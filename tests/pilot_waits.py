@@ -56,15 +56,16 @@ def _key_path(app) -> list:
     return path
 
 
-async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:  # noqa: ARG001 - wait_for_idle's
-    """The messages queued now handled, along a key's path three hops deep (app, screen,
-    focused widget) and then once on every widget of the screen; no batch of updates open
-    (a mount, a pane's first compose); a pending layout done now (the screen's refresh timer
-    would do it within a frame, and a click computes its place from the layout).
+async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0, whole_screen: bool = False) -> None:  # noqa: ARG001
+    """The messages queued now handled along a key's path three hops deep (app, screen,
+    focused widget), and with `whole_screen` once on every widget of the screen; no batch of
+    updates open (a mount, a pane's first compose); a pending layout done now (the screen's
+    refresh timer would do it within a frame, and a click computes its place from the layout).
 
-    The whole-screen round posts a callback to every widget (13 ms of CPU on the main
-    screen): once a call, and never "until every queue is empty", which a stream of
-    messages (the camera's) would never let happen.
+    As Textual's `wait_for_idle` (between the keys of a press) it looks along the key's path
+    only: the press itself ends with Pilot's whole-screen round. That round posts a callback
+    to every widget (13 ms of CPU on the main screen): once a call, and never "until every
+    queue is empty", which a stream of messages (the camera's) would never let happen.
     """
     try:
         app = active_app.get()
@@ -77,7 +78,8 @@ async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:  # no
         await _handled(_key_path(app))
         if app._exit:
             return
-    await Pilot(app)._wait_for_screen()
+    if whole_screen:
+        await Pilot(app)._wait_for_screen()
     loop = asyncio.get_running_loop()
     deadline = loop.time() + HANG_S
     while app._batch_count > 0 and not app._exit:
@@ -90,7 +92,7 @@ async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:  # no
 
 async def _pause(self: Pilot, delay: float | None = None) -> None:
     """Pilot.pause: the app settled, then (a delay asked for) that long; the screen updated."""
-    await settled()
+    await settled(whole_screen=True)
     if delay:
         await asyncio.sleep(delay)
     self.app.screen._on_timer_update()

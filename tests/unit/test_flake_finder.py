@@ -23,6 +23,11 @@ def test_a_changed_verdict_or_a_missing_test_is_named_and_a_steady_one_is_not():
     assert changed(runs) == {"a": ["passed", "passed", "failed"], "c": ["passed", "missing", "passed"]}
 
 
+class Item:
+    def __init__(self, nodeid: str) -> None:
+        self.nodeid = nodeid
+
+
 def test_the_shuffle_seed_orders_the_tests_the_same_way_each_time_and_differently_by_seed(monkeypatch):
     from tests.conftest import pytest_collection_modifyitems
 
@@ -31,11 +36,14 @@ def test_the_shuffle_seed_orders_the_tests_the_same_way_each_time_and_differentl
             monkeypatch.delenv("RHINO_TEST_SHUFFLE", raising=False)
         else:
             monkeypatch.setenv("RHINO_TEST_SHUFFLE", seed)
-        items = [f"test_{i}" for i in range(20)]
+        items = [Item(f"tests/unit/test_{i}.py::t") if i % 2 else Item(f"tests/functional/test_{i}.py::t")
+                 for i in range(20)]
         pytest_collection_modifyitems(None, items)
-        return items
+        return [item.nodeid for item in items]
 
-    assert order(None) == [f"test_{i}" for i in range(20)]  # unset: pytest's own order
+    unshuffled = order(None)  # the app's tests first, each part in pytest's order; the unit tests last
+    assert unshuffled == [f"tests/functional/test_{i}.py::t" for i in range(0, 20, 2)] + [
+        f"tests/unit/test_{i}.py::t" for i in range(1, 20, 2)]
     assert order("7") == order("7")
     assert order("7") != order("8")
-    assert sorted(order("7")) == sorted(order(None))
+    assert sorted(order("7")) == sorted(unshuffled)
