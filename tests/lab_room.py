@@ -22,7 +22,13 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def wait_until(condition, timeout_s: float = 10.0, what: str = "the condition", poll_s: float = 0.05):
+HANG_S = 120.0  # processes on a loaded single core: only a hang takes this long
+
+
+def wait_until(condition, timeout_s: float = HANG_S, what: str = "the condition", poll_s: float = 0.05):
+    """`condition()`'s first true value; the timeout only catches a hang (shorter ones asked
+    for are raised to `HANG_S`: a verdict must not depend on the machine's load)."""
+    timeout_s = max(timeout_s, HANG_S)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = condition()

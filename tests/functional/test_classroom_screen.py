@@ -124,8 +124,8 @@ async def test_at_80_columns_the_grid_has_two_columns():
         await wait_until(pilot, lambda: isinstance(app.focused, StationTileView), what="a chosen tile")
         await pilot.press("down", "down")
         assert app.focused.station == "bench5"
-        await pilot.pause(0.1)
-        assert app.focused.region.bottom <= app.query_one("#tiles").region.bottom  # scrolled to it
+        await wait_until(pilot, lambda: app.focused.region.bottom <= app.query_one("#tiles").region.bottom,
+                         what="the grid scrolled to the chosen tile")  # the scroll is animated
         await pilot.press("enter")
     assert app.return_value == "bench5"
 

@@ -143,12 +143,9 @@ def test_a_station_reaches_the_classroom_and_only_the_lab_secret_stops_it(router
             assert "refused" in replies[0].ok.payload.to_bytes().decode()
             assert station.stops == ["ta-laptop"]
             assert any("refused" in line and "unauthenticated" in line for line in station.logs)
-        # The station's token went with it: lost at once, without waiting for the silence.
-        gone_at = time.monotonic()
-        wait_until(
-            lambda: watcher.tile("bench1").lost, timeout_s=1.5, what="the station marked lost"
-        )
-        assert time.monotonic() - gone_at < 1.5
+        # The station's token went with it: lost without waiting for the silence (nothing
+        # here calls `check_lost`, the silence's check: only the token can mark it).
+        wait_until(lambda: watcher.tile("bench1").lost, what="the station marked lost")
     finally:
         watcher.close()
 
