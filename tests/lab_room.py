@@ -35,7 +35,8 @@ def wait_until(condition, timeout_s: float = HANG_S, what: str = "the condition"
         if value:
             return value
         time.sleep(poll_s)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+    said = what() if callable(what) else what  # a callable says what it saw at the timeout
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {said}")
 
 
 class LabRoom:

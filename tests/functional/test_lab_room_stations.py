@@ -65,7 +65,8 @@ def test_three_stations_a_kill_a_return_and_the_e_stop(room):
     watcher.start()
     try:
         wait_until(lambda: {t.name for t in watcher.tiles() if t.status} == set(STATIONS), timeout_s=40,
-                   what=f"three stations ({[t.name for t in watcher.tiles()]}; logs: {room.log('bench1')[-300:]})")
+                   what=lambda: (f"three stations (tiles: {[t.name for t in watcher.tiles()]}; router: "
+                                 f"{room.log('router')[-300:]}; bench1: {room.log('bench1')[-300:]})"))
         # Live joint angles: each station's change while its tower moves.
         before = {name: moving_angles(watcher, name) for name in STATIONS}
         wait_until(lambda: all(moving_angles(watcher, n) != before[n] for n in STATIONS), timeout_s=15,
