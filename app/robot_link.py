@@ -220,6 +220,12 @@ class RobotLink:
         snap = self.latest
         return snap is not None and bool(snap.busy or snap.status.moving)
 
+    @property
+    def jogging(self) -> bool:
+        """A jog is running or waiting to run (a press now would replace the waiting one)."""
+        with self._jog_lock:
+            return self._jog_sent is not None or self._jog_waiting is not None
+
     # ------------------------------------------------------------ acting
     def jog(self, motor: str, counts: int) -> str:
         """Jog `motor` by `counts`, up to the joint limit; returns what stopped it ("" if nothing).

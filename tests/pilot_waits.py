@@ -125,6 +125,17 @@ async def wait_until(pilot, predicate: Callable[[], bool], what: str = "conditio
     await pilot.pause()
 
 
+async def tap(pilot, *keys: str) -> None:
+    """Press each key once the arm has finished what the key before it asked, as a student
+    taps a jog key: a press while a jog runs waits, and replaces a press already waiting
+    (app/robot_link.py), so keys pressed faster than the arm jogs would be merged by design."""
+    robot = pilot.app.robot
+    for key in keys:
+        await pilot.press(key)
+        await wait_until(pilot, lambda: not robot.jogging and robot.latest is not None and robot.latest.busy is None
+                         and not robot.latest.status.moving, f"the arm to finish the press of {key!r}")
+
+
 class WorldHold:
     """The simulated world held still, for a test on the simulator's virtual clock.
 

@@ -1,5 +1,7 @@
 """The app opens on the simulator, shows the robot model, and quits with ctrl+q."""
 
+from tests.pilot_waits import tap
+
 
 async def test_app_shows_the_model_and_quits(make_test_app, wait_for):
     app = make_test_app()
@@ -37,7 +39,7 @@ async def test_the_session_is_recorded_and_the_path_shown_and_printed(make_test_
         name = part.name.removesuffix(".part")
         assert header.rstrip().endswith(name)  # the name always shows; the folders as room allows
         assert any(str(tmp_path / name) in line for line in app.activity.lines)  # the whole path in the log
-        await pilot.press("a", "a")
+        await tap(pilot, "a", "a")
         await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 20)
         await pilot.pause(0.2)
         await pilot.press("ctrl+q")

@@ -5,6 +5,7 @@ from textual import events
 from app import keymap
 from app.panes.pendant import PendantPane
 from rhino.model.encoders import angles_to_counts
+from tests.pilot_waits import tap
 
 
 def counts(app):
@@ -19,12 +20,12 @@ async def test_each_motor_jogs_10_counts_a_press_and_1_in_slow_mode(make_test_ap
             before = counts(app)[motor]
             await pilot.press(plus)
             await wait_for(pilot, lambda m=motor, b=before: counts(app)[m] == b + 10, what=f"{motor} +10")
-            await pilot.press(minus, minus)
+            await tap(pilot, minus, minus)
             await wait_for(pilot, lambda m=motor, b=before: counts(app)[m] == b - 10, what=f"{motor} -10")
         await pilot.press(keymap.SLOW_KEY)
         assert app.query_one(PendantPane).slow
         before = counts(app)["F"]
-        await pilot.press("a", "a", "a")
+        await tap(pilot, "a", "a", "a")
         await wait_for(pilot, lambda: counts(app)["F"] == before + 3, what="slow jog")
         # The readout shows it.
         table = app.query_one("#motor-table")
@@ -37,10 +38,10 @@ async def test_learn_three_steps_and_play_them(make_test_app, wait_for):
         await wait_for(pilot, lambda: app.robot.latest is not None)
         await pilot.press("l")  # learn mode
         # Enter stores nothing while the arm moves: wait for it to be still, as a student would.
-        await pilot.press("a", "a", "a")  # F +30
+        await tap(pilot, "a", "a", "a")  # F +30
         await wait_for(pilot, lambda: counts(app)["F"] == 30 and app.robot.latest.busy is None)
         await pilot.press("enter")
-        await pilot.press("x", "x")  # E -20
+        await tap(pilot, "x", "x")  # E -20
         await wait_for(pilot, lambda: counts(app)["E"] == -20 and app.robot.latest.busy is None)
         await pilot.press("enter")
         await pilot.press("d")  # D +10

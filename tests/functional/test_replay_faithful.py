@@ -31,6 +31,7 @@ from app.main import make_app
 from app.panes.kinematics_fk import FKPanel
 from app.panes.registry import PANES
 from app.settings import AppSettings
+from tests.pilot_waits import tap
 
 VISION, LOG = "vision", "log"
 SIZE = (120, 40)
@@ -127,9 +128,10 @@ async def test_every_pane_replays_what_it_showed_live(make_test_app, wait_for, w
         await pilot.click("#fk-move")
         await wait_for(pilot, lambda: abs(robot.latest.angles_deg[0] - 30) < 0.5 and not robot.moving,
                        timeout_s=10, what="the FK move")
-        await pilot.press("f1", "a", "a", "s")
-        await wait_for(pilot, lambda: not robot.moving and robot.latest.busy is None)
-        await pilot.press("l", "enter", "a")
+        await pilot.press("f1")
+        await tap(pilot, "a", "a", "s")
+        await pilot.press("l", "enter")
+        await tap(pilot, "a")
         await wait_for(pilot, lambda: not robot.moving and robot.latest.busy is None)
         await pilot.press("enter", "p")
         await wait_for(pilot, lambda: "done" in _render(live, "#program-status"), what="the program played")

@@ -2,13 +2,14 @@
 
 from app.main import make_app
 from app.settings import AppSettings
+from tests.pilot_waits import tap
 
 
 async def test_a_recording_replays_in_the_app(make_test_app, wait_for, tmp_path, config):
     live = make_test_app(record=True, record_dir=tmp_path)
     async with live.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: live.robot.latest is not None)
-        await pilot.press("a", "a", "a")
+        await tap(pilot, "a", "a", "a")
         await wait_for(pilot, lambda: live.robot.latest.status.counts["F"] == 30)
         await pilot.pause(0.3)
         await pilot.press("ctrl+q")

@@ -11,6 +11,7 @@ from app.widgets.joint_plot import JointPlot
 from app.widgets.replay_footer import ReplayFooter
 from app.widgets.timeline import Timeline
 from tests.functional.timeline_recording import MARKERS_S, T0, S, write_timeline_recording
+from tests.pilot_waits import tap
 
 
 def replay_app(config, tmp_path):
@@ -131,7 +132,7 @@ async def test_live_there_is_no_timeline_and_the_plot_follows_the_arm(make_test_
         plot = app.query_one(JointPlot)
         await pilot.press("ctrl+g")
         assert plot.display
-        await pilot.press("a", "a")
+        await tap(pilot, "a", "a")
         history = app.main_screen._joint_history
         await wait_for(pilot, lambda: len(history.series()) >= 2 and plot.draws >= 2, what="the jogs plotted")
         widget = plot.query_one(PlotWidget)

@@ -9,7 +9,7 @@ import pytest
 from app.main import make_app
 from app.settings import AppSettings
 from tests.functional.wizard_frames import POLL_S
-from tests.pilot_waits import HANG_S, wait_until
+from tests.pilot_waits import HANG_S, tap, wait_until
 
 
 @pytest.fixture
@@ -34,7 +34,7 @@ async def _settle(pilot, predicate=lambda: True, timeout_s: float = HANG_S) -> N
 def test_pendant_pane(snap_compare, app):
     async def run_before(pilot):
         await _settle(pilot)
-        await pilot.press("a", "a", "s")
+        await tap(pilot, "a", "a", "s")
         await _settle(pilot, lambda: pilot.app.robot.latest.status.counts["E"] == 10)
 
     assert snap_compare(app, terminal_size=(120, 40), run_before=run_before)
