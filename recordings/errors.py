@@ -11,3 +11,8 @@ class RecordingError(RhinoError):
 
 class NotRecoverableError(RecordingError):
     """A file holds nothing that recovery could save (empty, not MCAP, no complete message)."""
+
+
+class RecordingNameTaken(RecordingError):
+    """The file (or its `.part`) appeared between choosing its name and creating it: another
+    process started a recording of the same second in the same folder."""

@@ -33,7 +33,7 @@ from typing import IO
 from mcap.writer import CompressionType, Writer
 
 from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
-from recordings.errors import RecordingError
+from recordings.errors import RecordingError, RecordingNameTaken
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.topics.bus import TOPICS, Bus, Envelope, Subscription
 
@@ -142,8 +142,11 @@ class Recorder:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if self.path.exists():
-                raise RecordingError(f"{self.path}: a recording of that name exists already")
+                raise RecordingNameTaken(f"{self.path}: a recording of that name exists already")
             self._file = open(self.part_path, "xb")  # noqa: SIM115 - closed in stop()
+        except FileExistsError:
+            raise RecordingNameTaken(f"{self.part_path}: cannot create: a recording of that name "
+                                     "is being written already") from None
         except OSError as exc:
             raise RecordingError(f"{self.part_path}: cannot create: {exc.strerror or exc}") from None
         lock_file(self._file)

@@ -25,7 +25,7 @@ from datetime import datetime
 from pathlib import Path
 
 from recordings.codec import DEFAULT_IMAGES, ImageOptions
-from recordings.errors import RecordingError
+from recordings.errors import RecordingError, RecordingNameTaken
 from recordings.recorder import Attachment, Recorder, part_path
 from recordings.recovery import RecoveryResult, recover_folder
 from rhino.about import APP_NAME, app_version
@@ -63,6 +63,9 @@ class SessionInfo:
         }
         out.update({str(k): str(v) for k, v in self.extra.items()})
         return out
+
+
+_NAME_TRIES = 20
 
 
 def new_recording_path(folder: Path, now: float | None = None) -> Path:
@@ -140,15 +143,23 @@ def start_session_recording(
         results, issues = recover_folder(folder)
         recovered, problems = tuple(results), tuple(issues)
     toml = (config.raw_text or default_config_text()).encode()
-    recorder = Recorder(
-        new_recording_path(folder),
-        metadata=info.metadata(config),
-        attachments=(
-            Attachment("robot.toml", "application/toml", toml),
-            Attachment(URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text(config).encode()),
-        ),
-        images=images,
-        library=f"{APP_NAME} {app_version()}",
-    )
-    recorder.start(bus)
-    return SessionRecording(recorder, recovered, problems)
+    # Two sessions started in the same second into one folder (the lab room's stations) may
+    # choose the same name: the one that creates it second takes the next free name.
+    for _ in range(_NAME_TRIES):
+        recorder = Recorder(
+            new_recording_path(folder),
+            metadata=info.metadata(config),
+            attachments=(
+                Attachment("robot.toml", "application/toml", toml),
+                Attachment(URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text(config).encode()),
+            ),
+            images=images,
+            library=f"{APP_NAME} {app_version()}",
+        )
+        try:
+            recorder.start(bus)
+        except RecordingNameTaken:
+            continue
+        return SessionRecording(recorder, recovered, problems)
+    raise RecordingError(f"{folder}: {_NAME_TRIES} recording names were taken while choosing one: "
+                         "too many sessions start at once in this folder")

@@ -243,3 +243,20 @@ def test_recover_refuses_a_part_that_a_live_session_writes(tmp_path):
     with pytest.raises(RecordingError, match="still writing it"):
         recover_file(rec.part_path)
     assert rec.stop() == tmp_path / "live.mcap"
+
+
+def test_a_name_taken_between_choosing_and_creating_it_takes_the_next(tmp_path, config, monkeypatch):
+    """Two stations of a lab room started in the same second into one folder: the second to
+    create the file takes the next free name instead of ending with "File exists"."""
+    import recordings.session as session_module
+
+    real = session_module.new_recording_path
+    taken = real(tmp_path)
+    taken.with_name(taken.name + ".part").write_bytes(b"another process's recording")
+    chosen = iter([taken])  # the first choice was made before the other process created its file
+    monkeypatch.setattr(session_module, "new_recording_path", lambda folder: next(chosen, None) or real(folder))
+    bus = Bus()
+    session = start_session_recording(tmp_path, bus, config, SessionInfo("mark3", "sim", "station"), recover=False)
+    path = session.stop()
+    assert path != taken and path.exists()
+    assert taken.with_name(taken.name + ".part").read_bytes() == b"another process's recording"  # untouched
