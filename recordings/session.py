@@ -145,17 +145,14 @@ def start_session_recording(
     toml = (config.raw_text or default_config_text()).encode()
     # Two sessions started in the same second into one folder (the lab room's stations) may
     # choose the same name: the one that creates it second takes the next free name.
+    metadata = info.metadata(config)
+    attachments = (
+        Attachment("robot.toml", "application/toml", toml),
+        Attachment(URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text(config).encode()),
+    )
     for _ in range(_NAME_TRIES):
-        recorder = Recorder(
-            new_recording_path(folder),
-            metadata=info.metadata(config),
-            attachments=(
-                Attachment("robot.toml", "application/toml", toml),
-                Attachment(URDF_FILE_NAME, URDF_MEDIA_TYPE, urdf_text(config).encode()),
-            ),
-            images=images,
-            library=f"{APP_NAME} {app_version()}",
-        )
+        recorder = Recorder(new_recording_path(folder), metadata=metadata, attachments=attachments,
+                            images=images, library=f"{APP_NAME} {app_version()}")
         try:
             recorder.start(bus)
         except RecordingNameTaken:
