@@ -250,6 +250,16 @@ class HanoiRunner:
     def resume(self) -> None:
         self._runner.resume()
 
+    @property
+    def pause_pending(self) -> bool:
+        """Pause was asked for; the run pauses once the current motion ends."""
+        return self._runner.pause_pending
+
+    @property
+    def stop_pending(self) -> bool:
+        """Stop was asked for; the run ends once the halted motion is reported."""
+        return self._runner.stop_pending
+
     def stop(self) -> None:
         """Stop now: the current motion is halted, nothing more is sent."""
         self._runner.stop()

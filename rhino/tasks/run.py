@@ -212,6 +212,17 @@ class Runner:
     def started(self) -> bool:
         return self._thread is not None
 
+    @property
+    def pause_pending(self) -> bool:
+        """A pause was asked for and the run has not reached it yet (the motion still runs)."""
+        return (not self._run_allowed.is_set() and self._thread is not None
+                and self._progress.state is RunState.RUNNING)
+
+    @property
+    def stop_pending(self) -> bool:
+        """A stop was asked for and the run has not ended yet."""
+        return self._stop.is_set() and not self._progress.finished
+
     # ------------------------------------------------------------ running
     def _go(self, single_step: bool) -> None:
         with self._lock:

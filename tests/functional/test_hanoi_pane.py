@@ -104,26 +104,38 @@ async def test_teach_a_level_save_and_load_the_bases(make_test_app, wait_for, tm
         assert pane.bases.bases[1] == taught
 
 
-async def test_pause_resume_and_stop_buttons(make_test_app, wait_for):
-    # The real clock, so that a motion lasts long enough to pause in.
-    app = make_test_app(sim_clock="real", poll_s=0.05)
+async def test_pause_resume_and_stop_buttons(make_test_app, wait_for, world_hold):
+    # The world is held in move 1's approach, so that the pause and the stop land in move 1
+    # however fast the machine runs the simulated arm.
+    app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(150, 45)) as pilot:
         pane = await open_pane(app, pilot, wait_for)
         await pilot.click("#hanoi-pause")
         assert "nothing to pause" in text_of(app, "#hanoi-message")
+        world = world_hold(app)
+
+        def in_move_1(phase: str) -> bool:
+            run = app.robot.hanoi
+            return (run is not None and run.state.state == "running" and run.state.moves_done == 0
+                    and run.state.phase == phase)
+
+        world.hold_when(lambda: in_move_1("approach"))
         await pilot.click("#hanoi-run")
-        await wait_for(pilot, lambda: pane.run_state is not None and pane.run_state.phase == "approach",
-                       what="the first approach")
-        await pilot.click("#hanoi-pause")
-        await wait_for(pilot, lambda: pane.run_state.state == "paused", timeout_s=10, what="paused")
+        await world.arrived(pilot, "move 1's approach")
+        app.query_one("#hanoi-pause", Button).press()
+        await wait_for(pilot, lambda: app.robot.hanoi.pause_pending, what="the pause taken")
+        world.release()
+        await wait_for(pilot, lambda: pane.run_state.state == "paused", what="paused")
         assert "paused in move 1 of 7" in text_of(app, "#hanoi-status")
         sim = app.robot.controller.simulator
         assert sim.ground_truth().moving == ()
+        world.hold_when(lambda: in_move_1("descend"))
         await pilot.click("#hanoi-resume")
+        await world.arrived(pilot, "move 1's descent")
         await wait_for(pilot, lambda: pane.run_state.state == "running", what="running again")
-        # Pressed as a terminal delivers it: Pilot.click waits for an idle app, which a moving arm
-        # never is, so on a loaded machine the click would land moves later.
         app.query_one("#hanoi-stop", Button).press()
+        await wait_for(pilot, lambda: app.robot.hanoi.stop_pending, what="the stop taken")
+        world.release()
         await wait_for(pilot, lambda: pane.run_state.state == "stopped", what="stopped")
         assert "stopped in move 1 of 7" in text_of(app, "#hanoi-status")
         await pilot.pause(0.2)

@@ -228,21 +228,27 @@ async def test_after_a_lost_port_reconnect_brings_the_robot_back(make_test_app, 
         await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 10, what="jog after reconnect")
 
 
-async def test_pause_while_playing_does_not_crash(make_test_app, wait_for):
+async def test_pause_while_playing_does_not_crash(make_test_app, wait_for, world_hold):
     """Pause from the UI thread calls the player's callback on the UI thread itself."""
     from rhino.tasks.program import Program, Step
 
-    app = make_test_app(sim_clock="real", poll_s=0.05)
+    app = make_test_app(poll_s=0.05)
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None)
-        # Pause holds before the next step: enough steps that one is still to come
-        # however late the key arrives on a loaded machine.
         app.programs.program = Program("slow", tuple(Step.move({"F": 200 * (i % 2)}) for i in range(1, 9)))
+        world = world_hold(app)
+        # Held in step 2, so the pause lands before step 3 however fast the machine runs the arm.
+        motor_f = app.robot.controller.simulator.rhino.motors["F"]
+        world.hold_when(lambda: app.programs.player is not None and app.programs.player.progress.index == 1
+                        and motor_f.moving and motor_f.target == 0)
         await pilot.press("p")
-        await wait_for(pilot, lambda: app.programs.player_state is not None and app.programs.player_state.state == "running")
-        # Posted as a terminal delivers it: Pilot.press would wait for an idle app.
+        await world.arrived(pilot, "step 2 running")
+        # Posted as a terminal delivers it.
         app.post_message(events.Key("space", " "))
-        await wait_for(pilot, lambda: app.programs.player_state.state == "paused", timeout_s=8, what="paused")
+        await wait_for(pilot, lambda: app.programs.player.pause_pending, what="the pause taken")
+        world.release()
+        await wait_for(pilot, lambda: app.programs.player_state.state == "paused", what="paused")
+        assert app.programs.player_state.index == 2  # after step 2, before step 3
         assert app.is_running
         app.post_message(events.Key("escape", None))
         await wait_for(pilot, lambda: app.programs.player_state.state == "stopped", what="stopped")

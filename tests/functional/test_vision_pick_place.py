@@ -276,18 +276,28 @@ def _changed(calibration):
 
 
 async def test_a_running_pick_refuses_a_program_or_hanoi_and_pauses_and_stops_from_the_pane(
-        make_test_app, wait_for, calibration_file):
+        make_test_app, wait_for, world_hold, calibration_file):
     """While a pick runs: one run on the arm at a time, both ways (the pane refuses a pick while a
     program or Hanoi runs, in the refusals above; here a program or Hanoi is refused while a pick
     runs), then space pauses it and escape stops it (one app, one pick, for both)."""
-    # The real clock, so that a motion lasts long enough to pause in.
-    app = start_app(make_test_app, calibration_path=calibration_file, sim_clock="real")
+    app = start_app(make_test_app, calibration_path=calibration_file)
     async with app.run_test(size=(120, 40)) as pilot:
         vp = await open_vision(app, pilot, wait_for)
+        world = world_hold(app)
+
+        def first_motion() -> bool:
+            run = app.robot.pick_place.runner if app.robot.pick_place is not None else None
+            return (run is not None and run.progress.state == "running" and run.progress.index == 0
+                    and run.progress.phase not in ("", "start"))
+
+        # Held in the pick's first motion, so the pause lands in this pick however fast the
+        # machine runs the arm.
+        world.hold_when(first_motion)
         camera = true_camera(app)
         view = app.query_one("#view-objects", ImageView)
         cell = cell_on(view, vp.result, object_of_block(vp.result, camera, seen_single_blocks(app, vp.result, camera)[0]))
         await pilot.click(view, offset=(cell[0] + 1, cell[1] + 1))
+        await world.arrived(pilot, "the pick's first motion")
         await wait_for(pilot, lambda: vp.pick_progress is not None and vp.pick_progress.state == "running",
                        what="the pick to run")
         main = app.main_screen
@@ -298,9 +308,11 @@ async def test_a_running_pick_refuses_a_program_or_hanoi_and_pauses_and_stops_fr
         main.notify = lambda text, **_: notices.append(text)
         main.player_control("play")
         assert main.programs.player is None and "a pick and place is running" in notices[0], notices
-        # Keys posted as a terminal sends them (a press would wait for the motion's end).
+        # Keys posted as a terminal sends them.
         app.post_message(events.Key("space", " "))
-        await wait_for(pilot, lambda: vp.pick_progress.state == "paused", timeout_s=RUN_TIMEOUT_S, what="paused")
+        await wait_for(pilot, lambda: app.robot.pick_place.runner.pause_pending, what="the pause taken")
+        world.release()
+        await wait_for(pilot, lambda: vp.pick_progress.state == "paused", what="paused")
         assert "paused" in text_of(app, "#vision-pick")
         app.post_message(events.Key("escape", None))
         await wait_run(pilot, wait_for, vp, state="stopped")
