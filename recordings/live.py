@@ -13,36 +13,49 @@ and a call of the service `/rhino/estop` (`LiveControls.estop`). Any other
 client publish is refused and logged on `/log` (once per advertised channel,
 with a count); nothing of it reaches the bus.
 
+Who may connect, who may move the arm (issue 25): the handshake's Origin is
+checked by `recordings.live_door.Door` before the SDK sees it (any web page may
+open a WebSocket to localhost). Moving the arm is off unless the user turns it
+on (`control=True`, `--live-control`): watching stays open; with it on, only a
+client that came through the door may move the arm. A target point is read
+strictly (`recordings.live_targets`) and only the latest waits (a one-slot
+mailbox, one thread moving the arm, a move at a time); when the client that sent
+it leaves, its waiting target is dropped and its move under way is stopped
+(`LiveControls.stop_motion`: the motion halts, not an e-stop), as a robotics
+user expects of a commanding client that went away. The e-stop is open to every
+client: stopping is always safe. What a client names (topics, parameters) is
+logged through `rhino.text.visible`, and each client's lines through a
+`rhino.text.LineBudget`, a later line saying how many were dropped.
+
 Never stalling the robot: a bus callback only checks that a client is
 subscribed and puts the envelope in a bounded queue (dropped and counted in
 `dropped` when full); one thread encodes and hands the bytes to the SDK,
 whose per-client backlog (`backlog`) drops a slow client's oldest message
 rather than wait for it.
 
->>> parse_target_point(b'{"header": {"frame_id": "world"}, "point": {"x": 0.3, "y": -0.05, "z": 0.1}}')
-(30.0, -5.0, 10.0)
->>> parse_target_point(b'{"x": 0.3, "y": 0, "z": 0.1}')
-(30.0, 0.0, 10.0)
->>> parse_target_point(b'{"point": {"x": 1}}')
-Traceback (most recent call last):
-ValueError: a target point needs x, y and z in metres (a geometry_msgs/PointStamped or a foxglove.Point3 in JSON); got {"point": {"x": 1}}
+>>> control_mode(False)
+'watch only: moving the arm from a client is off (start with --live-control to allow it)'
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import json
 import logging
-import math
 import queue
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
 from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.errors import RecordingError
+from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX, Door, parse_origin
+from recordings.live_targets import TargetMailbox, parse_target_point
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.config import RobotConfig
+from rhino.text import LineBudget, visible, visible_name
 from rhino.topics.bus import LOG, Bus, Envelope, Subscription
 from rhino.topics.messages import LogLine
 
@@ -55,7 +68,9 @@ ESTOP_SERVICE = "/rhino/estop"
 ROBOT_DESCRIPTION = "/robot_description"
 URDF_ASSET = "package://rhino_lab/robot.urdf"
 LOG_NAME = "live"
-CM_PER_M = 100.0
+CONTROL_OPTION = "--live-control"
+CONTROL_OFF = f"moving the arm from a client is off; start with {CONTROL_OPTION}"
+MAX_CHANNELS_PER_CLIENT = 1000  # remembered per client; a flood of advertisements costs no more memory
 _STOP = object()
 
 
@@ -63,62 +78,76 @@ class LiveError(RecordingError):
     """The live server cannot start (the port is taken, the host is not ours, no SDK)."""
 
 
+def control_mode(control: bool) -> str:
+    """Who may move the arm, in words, for the start of a session."""
+    if control:
+        return (f"control on ({CONTROL_OPTION}): a client on an allowed origin may move the arm "
+                f"({TARGET_POINT}); every client may e-stop")
+    return f"watch only: moving the arm from a client is off (start with {CONTROL_OPTION} to allow it)"
+
+
 @dataclass(frozen=True)
 class LiveControls:
     """What a client may do to the arm: None refuses it (a command with no arm to move).
 
-    `target_point(x_cm, y_cm, z_cm)` returns what it did or why not (for the log);
+    `target_point(x_cm, y_cm, z_cm)` returns what it did or why not (for the log) and the
+    move's Future (None if refused); `stop_motion()` halts a move (its client left);
     `estop()` stops the arm as ctrl+e does.
     """
 
-    target_point: Callable[[float, float, float], str] | None = None
+    target_point: Callable[[float, float, float], tuple[str, Future | None]] | None = None
+    stop_motion: Callable[[], None] | None = None
     estop: Callable[[], None] | None = None
 
 
-def parse_target_point(data: bytes) -> tuple[float, float, float]:
-    """A client's point (metres, world frame) as (x, y, z) cm; ValueError says what is wrong."""
-    try:
-        d = json.loads(data)
-        p = d.get("point", d) if isinstance(d, dict) else None
-        xyz = tuple(float(p[k]) for k in ("x", "y", "z"))  # type: ignore[index]
-        if not all(math.isfinite(v) for v in xyz):
-            raise ValueError
-    except (ValueError, TypeError, KeyError, AttributeError):
-        shown = data[:120].decode("utf-8", "replace")
-        raise ValueError("a target point needs x, y and z in metres (a geometry_msgs/PointStamped or a "
-                         f"foxglove.Point3 in JSON); got {shown}") from None
-    return (xyz[0] * CM_PER_M, xyz[1] * CM_PER_M, xyz[2] * CM_PER_M)
-
-
 class LiveServer:
-    """Serves `bus` on ws://host:port (port 0: a free one, then see `.port`) until `stop()`."""
+    """Serves `bus` on ws://host:port (port 0: a free one, then see `.port`) until `stop()`.
+
+    `control`: a client may move the arm (else watch only); `origins`: web origins allowed
+    besides Foxglove's and localhost's; `budget`: each client's log-line rate.
+    """
 
     def __init__(self, bus: Bus, config: RobotConfig, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                  controls: LiveControls = LiveControls(), images: ImageOptions = DEFAULT_IMAGES,
-                 queue_limit: int = 512, backlog: int = 256) -> None:
+                 queue_limit: int = 512, backlog: int = 256, control: bool = False,
+                 origins: Sequence[str] = (), budget: LineBudget | None = None) -> None:
         from rhino.model.urdf import urdf_text
 
         self.bus, self.host, self.requested_port = bus, host, port
         self.controls, self.images = controls, images
+        self.control = control
+        self.origins = tuple(parse_origin(o) for o in origins)
         self.urdf = urdf_text(config)
         self.backlog = backlog
+        self.budget = budget or LineBudget()
+        self.targets = TargetMailbox()
         self._queue: queue.Queue = queue.Queue(maxsize=queue_limit)
         self._channels: dict[str, Any] = {}
         self._client_topics: dict[tuple[int, int], str] = {}
+        self._channel_counts: dict[int, int] = {}
         self._refused: dict[tuple[int, int], int] = {}
+        self._door_topics: dict[str, int | None] = {}  # a passed connection's secret -> its SDK client
+        self._vetted: set[int] = set()  # clients that came through the door
+        self._told_off: set[int] = set()  # clients told once that control is off
+        self._refused_origins: set[str] = set()
+        self._moving: tuple[int, Future] | None = None
         self._lock = threading.Lock()
         self._server: Any = None
+        self._door: Door | None = None
         self._context: Any = None
         self._thread: threading.Thread | None = None
+        self._mover: threading.Thread | None = None
+        self._closing = False
         self._sub: Subscription | None = None
         self.sent = 0
         self.dropped = 0
         self.failed_encodes = 0
+        self.moves_started = 0
 
     # ------------------------------------------------------------------ control
     @property
     def port(self) -> int:
-        return self._server.port if self._server is not None else self.requested_port
+        return self._door.port if self._door is not None else self.requested_port
 
     @property
     def url(self) -> str:
@@ -134,15 +163,21 @@ class LiveServer:
         # Ours alone (nothing else logs to these clients); kept: the channels die with it.
         self._context = context = foxglove.Context()
         try:
+            # The SDK on a free port of this machine only; clients come through the door.
             self._server = foxglove.start_server(
-                name="rhino-lab", host=self.host, port=self.port, context=context,
+                name="rhino-lab", host="127.0.0.1", port=0, context=context,
                 capabilities=[Capability.ClientPublish, Capability.Services, Capability.Parameters],
                 supported_encodings=["json"], server_listener=_Listener(self),
                 services=[Service(ESTOP_SERVICE, schema=ServiceSchema("rhino.EStop"), handler=self._estop_call)],
                 asset_handler=self._asset, message_backlog_size=self.backlog,
             )
-        except Exception as exc:  # the SDK raises a plain RuntimeError for a taken port or a bad host
+            self._door = Door(self.host, self.requested_port, self._server.port, origins=self.origins,
+                              on_pass=self._passed, on_refused=self._refused_origin, on_close=self._door_closed)
+        except Exception as exc:  # the SDK and the socket say a taken port or a bad host in their words
             why = str(exc).removeprefix("FoxgloveError: ")
+            if self._server is not None:
+                self._server.stop()
+                self._server = None
             raise LiveError(f"cannot serve Foxglove on {self.host}:{self.requested_port}: {why} "
                             "(give --live PORT with a free port, or --live-host HOST with an address of this "
                             "machine)") from None
@@ -154,18 +189,29 @@ class LiveServer:
                                                           context=context)
         self._thread = threading.Thread(target=self._run, name="live-server", daemon=True)
         self._thread.start()
+        self._mover = threading.Thread(target=self._move_targets, name="live-targets", daemon=True)
+        self._mover.start()
         self._sub = self.bus.subscribe_all(self.put)
+        self.log(f"Foxglove: serving on {self.url}; {control_mode(self.control)}")
         return self
 
     def stop(self) -> None:
-        """Close the port and the thread (idempotent)."""
+        """Close the port and the threads (idempotent)."""
+        self._closing = True
+        self.targets.close()
         if self._sub is not None:
             self._sub.close()
             self._sub = None
+        if self._door is not None:
+            self._door.stop()
+            self._door = None
         if self._thread is not None:
             self._queue.put(_STOP)
             self._thread.join(timeout=5)
             self._thread = None
+        if self._mover is not None:
+            self._mover.join(timeout=5)
+            self._mover = None
         if self._server is not None:
             self._server.stop()
             self._server = None
@@ -222,52 +268,148 @@ class LiveServer:
             return []
         return [Parameter(ROBOT_DESCRIPTION, value=self.urdf)]
 
-    # ------------------------------------------------------------- from clients
+    # ------------------------------------------------------------- the log
     def log(self, text: str, level: str = "info") -> None:
         self.bus.publish(LOG, LogLine(text, level, LOG_NAME))
 
-    def advertised(self, client_id: int, channel_id: int, topic: str) -> None:
+    def client_log(self, client_id: int, text: str, level: str = "info") -> bool:
+        """A line about one client, if its budget admits it (the first admitted after a
+        refusal says how many were dropped); True if written."""
+        source = f"client {client_id}"
         with self._lock:
-            self._client_topics[(client_id, channel_id)] = topic
+            if not self.budget.admit(source):
+                return False
+            dropped = self.budget.take_dropped(source)
+        more = f" ({dropped} earlier lines about this client dropped)" if dropped else ""
+        self.log(visible(f"Foxglove client {client_id}: {text}") + more, level)
+        return True
+
+    # ------------------------------------------------------------- the door
+    def _passed(self, door_topic: str) -> None:
+        with self._lock:
+            self._door_topics[door_topic] = None
+
+    def _refused_origin(self, reason: str) -> None:
+        with self._lock:
+            first = reason not in self._refused_origins and len(self._refused_origins) < 64
+            self._refused_origins.add(reason)
+        if first:  # once per origin: a page that retries costs no more lines
+            self.log(visible(f"Foxglove: refused a connection (HTTP 403): {reason}"), "warning")
+
+    def _door_closed(self, door_topic: str) -> None:
+        with self._lock:
+            client_id = self._door_topics.pop(door_topic, None)
+        if client_id is not None:
+            self.client_left(client_id)
+
+    def client_left(self, client_id: int) -> None:
+        """Its waiting target is dropped and its move under way stopped; the log says so."""
+        with self._lock:
+            self._vetted.discard(client_id)
+            self._told_off.discard(client_id)
+            self._channel_counts.pop(client_id, None)
+            moving = self._moving
+            dropped_lines = self.budget.forget(f"client {client_id}")
+        said = []
+        if self.targets.drop(client_id):
+            said.append("its waiting target point dropped")
+        if moving is not None and moving[0] == client_id and not moving[1].done() \
+                and self.controls.stop_motion is not None:
+            self.controls.stop_motion()
+            said.append("its move stopped")
+        if dropped_lines:
+            said.append(f"{dropped_lines} more lines about it dropped")
+        if said:
+            self.log(f"Foxglove client {client_id} left: {'; '.join(said)}", "warning")
+
+    # ------------------------------------------------------------- from clients
+    def advertised(self, client_id: int, channel_id: int, topic: str) -> None:
+        if channel_id == DOOR_CHANNEL_ID and topic.startswith(DOOR_TOPIC_PREFIX):
+            with self._lock:
+                genuine = topic in self._door_topics and self._door_topics[topic] is None
+                if genuine:
+                    self._door_topics[topic] = client_id
+                    self._vetted.add(client_id)
+            if genuine:
+                return
+        with self._lock:
+            known = self._channel_counts.get(client_id, 0)
+            if known < MAX_CHANNELS_PER_CLIENT and (client_id, channel_id) not in self._client_topics:
+                self._channel_counts[client_id] = known + 1
+                self._client_topics[(client_id, channel_id)] = topic if topic == TARGET_POINT \
+                    else visible_name(topic)
         if topic != TARGET_POINT:
-            self._refuse(client_id, channel_id, topic)
+            self._refuse(client_id, channel_id, visible_name(topic))
 
     def unadvertised(self, client_id: int, channel_id: int) -> None:
         with self._lock:
             topic = self._client_topics.pop((client_id, channel_id), None)
             refused = self._refused.pop((client_id, channel_id), 0)
+            if topic is not None:
+                self._channel_counts[client_id] = self._channel_counts.get(client_id, 1) - 1
         if refused > 1:
-            self.log(f"Foxglove client {client_id}: refused {refused} messages on {topic}", "warning")
+            self.client_log(client_id, f"refused {refused} messages on {topic}", "warning")
 
     def _refuse(self, client_id: int, channel_id: int, topic: str) -> None:
         with self._lock:
             count = self._refused.get((client_id, channel_id), 0)
             self._refused[(client_id, channel_id)] = count + 1
         if count == 0:
-            self.log(f"Foxglove client {client_id}: refused its publish on {topic}: a client may publish only "
-                     f"on {TARGET_POINT} (and call {ESTOP_SERVICE}); nothing of it reaches the bus", "warning")
+            self.client_log(client_id, f"refused its publish on {topic}: a client may publish only on "
+                            f"{TARGET_POINT} (and call {ESTOP_SERVICE}); nothing of it reaches the bus", "warning")
 
     def client_message(self, client_id: int, channel_id: int, data: bytes) -> None:
         with self._lock:
             topic = self._client_topics.get((client_id, channel_id), f"an unadvertised channel {channel_id}")
+            vetted = client_id in self._vetted
         if topic != TARGET_POINT:
             self._refuse(client_id, channel_id, topic)
             return
-        try:
-            x_cm, y_cm, z_cm = parse_target_point(data)
-        except ValueError as exc:
-            self.log(f"Foxglove client {client_id}: {TARGET_POINT} refused: {exc}", "warning")
+        if not vetted:
+            self.client_log(client_id, f"{TARGET_POINT} refused: it did not connect through {self.url} "
+                            "(the origin check); nothing moved", "warning")
+            return
+        if not self.control:
+            with self._lock:
+                tell = client_id not in self._told_off
+                self._told_off.add(client_id)
+            if tell:  # once per client: a client that keeps sending costs no more lines
+                self.log(f"Foxglove client {client_id}: {CONTROL_OFF} (its {TARGET_POINT} moved nothing)",
+                         "warning")
             return
         if self.controls.target_point is None:
-            self.log(f"Foxglove client {client_id}: {TARGET_POINT} refused: this command moves no arm on request",
-                     "warning")
+            self.client_log(client_id, f"{TARGET_POINT} refused: this command moves no arm on request", "warning")
             return
-        outcome = self.controls.target_point(x_cm, y_cm, z_cm)
-        self.log(f"Foxglove client {client_id}: {outcome}", "warning" if "refused" in outcome else "info")
+        try:
+            xyz_cm = parse_target_point(data)
+        except ValueError as exc:
+            self.client_log(client_id, f"{TARGET_POINT} refused: {exc}; nothing moved", "warning")
+            return
+        self.targets.put(client_id, xyz_cm)
+
+    def _move_targets(self) -> None:
+        """The one thread that moves the arm to targets: the latest waiting, a move at a time."""
+        replaced = 0
+        while (got := self.targets.take()) is not None:
+            client_id, (x_cm, y_cm, z_cm) = got
+            outcome, move = self.controls.target_point(x_cm, y_cm, z_cm)  # type: ignore[misc]
+            self.moves_started += move is not None
+            if self.targets.replaced > replaced:
+                outcome += f" (the latest: {self.targets.replaced - replaced} earlier targets replaced)"
+                replaced = self.targets.replaced
+            self.client_log(client_id, outcome, "warning" if move is None else "info")
+            if move is None:
+                continue
+            with self._lock:
+                self._moving = (client_id, move)
+            while not move.done() and not self._closing:  # the next target waits for this move
+                concurrent.futures.wait([move], timeout=0.5)
+            with self._lock:
+                self._moving = None
 
     def _estop_call(self, request) -> bytes:
         if self.controls.estop is None:
-            self.log(f"Foxglove client {request.client_id}: e-stop refused: no arm in this command", "warning")
+            self.client_log(request.client_id, "e-stop refused: no arm in this command", "warning")
             raise RuntimeError("no arm to stop in this command")
         self.controls.estop()
         self.log(f"Foxglove client {request.client_id}: E-STOP: every motor halted", "error")
@@ -302,6 +444,6 @@ class _Listener:
         return self.server.parameters(list(param_names))
 
     def on_set_parameters(self, client, parameters, request_id=None) -> list:
-        self.server.log(f"Foxglove client {client.id}: refused setting parameters "
-                        f"{', '.join(p.name for p in parameters)}: they are read-only", "warning")
+        names = ", ".join(visible_name(p.name) for p in parameters[:10])
+        self.server.client_log(client.id, f"refused setting parameters {names}: they are read-only", "warning")
         return self.server.parameters([])

@@ -1,4 +1,9 @@
-"""`--live [PORT]` and `--live-host HOST`: serve the session's bus to Foxglove while it runs.
+"""`--live [PORT]`, `--live-host HOST`, `--live-control`, `--live-origin ORIGIN`: serve the
+session's bus to Foxglove while it runs.
+
+Watching is open (from no Origin, the Foxglove web app, localhost and each
+`--live-origin`); moving the arm from a client needs `--live-control`. The app and
+every command pass these to one `LiveServer` (`start_live`), where the checks live.
 
 Global options, before the command (`rhino-lab --live hanoi ...`, `rhino-lab --live 9000`).
 The app and every command that records a session (`record_session`) serve
@@ -43,6 +48,34 @@ def add_global_options(parser) -> None:
         "--live-host", metavar="HOST",
         help="the address --live binds to (default 127.0.0.1: this machine only; 0.0.0.0 for every network)",
     )
+    parser.add_argument(
+        "--live-control", action="store_true",
+        help="let a --live client move the arm (its /rhino/target_point); off: watch only (the e-stop works)",
+    )
+    parser.add_argument(
+        "--live-origin", metavar="ORIGIN", type=live_origin, action="append", default=[],
+        help="a web origin (https://host[:port]) allowed to connect to --live besides the Foxglove app's "
+             "and localhost's (repeatable)",
+    )
+
+
+def live_origin(text: str) -> str:
+    """`--live-origin ORIGIN`: scheme://host[:port].
+
+    >>> live_origin("https://lab.example.org/")
+    'https://lab.example.org'
+    >>> live_origin("*")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: '*' is not an origin; expected scheme://host[:port] such as https://lab.example.org or http://10.0.0.5:8080
+    """
+    import argparse
+
+    from recordings.live_door import parse_origin  # a small module: no SDK loaded to parse
+
+    try:
+        return parse_origin(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def attach_live_port(argv: Sequence[str]) -> list[str]:
@@ -75,16 +108,18 @@ def start_live(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) 
     port = getattr(ctx.args, "live", None)
     if port is None:
         return None
-    from recordings.live import DEFAULT_HOST, LiveControls, LiveError, LiveServer
+    from recordings.live import DEFAULT_HOST, LiveControls, LiveError, LiveServer, control_mode
 
     host = getattr(ctx.args, "live_host", None) or DEFAULT_HOST
-    server = LiveServer(bus, ctx.config, host=host, port=port, controls=controls or LiveControls())
+    control = bool(getattr(ctx.args, "live_control", False))
+    server = LiveServer(bus, ctx.config, host=host, port=port, controls=controls or LiveControls(),
+                        control=control, origins=getattr(ctx.args, "live_origin", None) or ())
     try:
         server.start()
     except LiveError as exc:
         raise CliError(str(exc)) from None
     print(f"rhino-lab: serving this session to Foxglove on {server.url} "
-          "(docs/foxglove-layout.json is a layout for it)", file=sys.stderr)
+          f"(docs/foxglove-layout.json is a layout for it); {control_mode(control)}", file=sys.stderr)
     return server
 
 
@@ -100,11 +135,12 @@ def live_session(ctx: CliContext, bus: Bus, controls: LiveControls | None = None
 
 
 def service_controls(service, busy=None) -> LiveControls:
-    """A client's target point and e-stop on a `RobotService` (headless commands)."""
+    """A client's target point, its move's stop and the e-stop on a `RobotService` (headless commands)."""
     from recordings.live import LiveControls
-    from rhino.tasks.target_point import move_to_point
+    from rhino.tasks.target_point import start_move_to_point
 
-    return LiveControls(target_point=lambda x, y, z: move_to_point(service, x, y, z, busy), estop=service.estop)
+    return LiveControls(target_point=lambda x, y, z: start_move_to_point(service, x, y, z, busy),
+                        stop_motion=service.stop_motion, estop=service.estop)
 
 
 def app_controls(app) -> LiveControls:
@@ -114,7 +150,7 @@ def app_controls(app) -> LiveControls:
     import threading
 
     from recordings.live import LiveControls
-    from rhino.tasks.target_point import move_to_point
+    from rhino.tasks.target_point import start_move_to_point
 
     def estop() -> None:
         app.robot.service.estop()
@@ -122,9 +158,13 @@ def app_controls(app) -> LiveControls:
         threading.Thread(target=lambda: app.call_from_thread(app.main_screen.estop), daemon=True,
                          name="live-estop").start()
 
-    def target_point(x_cm: float, y_cm: float, z_cm: float) -> str:
+    def target_point(x_cm: float, y_cm: float, z_cm: float):
         if app.robot.replay is not None:
-            return "target point refused: this is a replay (nothing is sent to a robot)"
-        return move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.main_screen.run_on_arm(""))
+            return "target point refused: this is a replay (nothing is sent to a robot)", None
+        return start_move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.main_screen.run_on_arm(""))
 
-    return LiveControls(target_point=target_point, estop=estop)
+    def stop_motion() -> None:
+        if app.robot.replay is None:
+            app.robot.service.stop_motion()
+
+    return LiveControls(target_point=target_point, stop_motion=stop_motion, estop=estop)

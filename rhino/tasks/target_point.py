@@ -4,7 +4,7 @@ The same solution as a lab 6 click (`rhino.tasks.pick_place`): front
 elbow-up, the gripper pointing down (pitch 0 in this project), roll 0; the
 same refusals before anything moves: the e-stop, another run on the arm, a
 point that is not finite, out of reach or beyond a joint limit.
-`move_to_point` returns what it did, in words, for the log.
+`start_move_to_point` returns what it did, in words, for the log, and the move.
 
 >>> from rhino.config import load_default_config
 >>> from rhino.model.arm import Arm
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from concurrent.futures import Future
 
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
@@ -51,20 +52,21 @@ def point_counts(arm: Arm, x_cm: float, y_cm: float, z_cm: float) -> dict[str, i
     return {m: counts[m] for m in JOINT_MOTORS}
 
 
-def move_to_point(service, x_cm: float, y_cm: float, z_cm: float,
-                  busy: Callable[[], str | None] | None = None) -> str:
-    """Send the arm to a world point (a `RobotService`); returns what was done, or why not.
+def start_move_to_point(service, x_cm: float, y_cm: float, z_cm: float,
+                        busy: Callable[[], str | None] | None = None) -> tuple[str, Future | None]:
+    """Send the arm to a world point (a `RobotService`): what was done, or why not, in words
+    (for the log), and the move's Future (None when refused), for a caller that waits for it.
 
     Never raises for a refused point: the refusal is the answer (the caller logs it).
     """
     if service.estopped:
-        return "target point refused: the e-stop is on (clear it first); nothing moved"
+        return "target point refused: the e-stop is on (clear it first); nothing moved", None
     other = busy() if busy is not None else None
     if other:
-        return f"target point refused: {other} is running on the arm (stop it or let it finish); nothing moved"
+        return f"target point refused: {other} is running on the arm (stop it or let it finish); nothing moved", None
     try:
         counts = point_counts(service.arm, x_cm, y_cm, z_cm)
     except TargetPointError as exc:
-        return str(exc)
-    service.move_to(counts)
-    return f"target point: moving the tool to {_xyz(x_cm, y_cm, z_cm)} (world, gripper down)"
+        return str(exc), None
+    move = service.move_to(counts)
+    return f"target point: moving the tool to {_xyz(x_cm, y_cm, z_cm)} (world, gripper down)", move

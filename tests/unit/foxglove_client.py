@@ -19,8 +19,10 @@ SUBPROTOCOL = "foxglove.sdk.v1"
 
 
 class FoxgloveClient:
-    def __init__(self, url: str, timeout_s: float = 5.0) -> None:
-        self._connection = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout_s, close_timeout=1)
+    def __init__(self, url: str, timeout_s: float = 5.0, origin: str | None = None) -> None:
+        """`origin`: the Origin header a browser page would send (None: none, as a local tool)."""
+        self._connection = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout_s, close_timeout=1,
+                                   origin=origin)
         self.ws = self._connection.__enter__()  # websockets wants the context-manager form
         self.timeout_s = timeout_s
         self.channels: dict[str, dict] = {}  # topic -> the server's advertisement

@@ -36,7 +36,7 @@ def live(config):
     service.start()
     logs: list[str] = []
     session.bus.subscribe(LOG, lambda env: logs.append(env.message.text))
-    server = LiveServer(session.bus, config, port=0, controls=service_controls(service)).start()
+    server = LiveServer(session.bus, config, port=0, controls=service_controls(service), control=True).start()
     try:
         yield session.bus, service, server, logs
     finally:
@@ -100,7 +100,8 @@ def test_a_client_publish_on_any_other_topic_is_refused_and_logged(live):
         client.advertise(4, TARGET_POINT)
         client.publish(4, {"point": {"x": "far"}})  # malformed: refused with the reason
         _wait(lambda: any("refused its publish on /robot/joint_states" in line for line in logs), 5, "the refusal")
-        _wait(lambda: any("/rhino/target_point refused: a target point needs x, y and z" in line for line in logs),
+        _wait(lambda: any("/rhino/target_point refused: no y, z; a target point needs x, y and z"
+                          in line for line in logs),
               5, "the malformed point's refusal")
     assert not any(env.message.angles_deg[0] == pytest.approx(57.29578, abs=1e-3) for env in seen)
     assert sum("refused its publish" in line for line in logs) == 1  # once per channel, not per message
@@ -226,4 +227,5 @@ def test_the_apps_estop_halts_at_once_then_does_what_ctrl_e_does():
     controls.estop()
     assert calls[0] == "service.estop"
     assert done.wait(5) and calls == ["service.estop", "screen.estop"]
-    assert controls.target_point(30.0, 0.0, 10.0).startswith("target point refused: this is a replay")
+    outcome, move = controls.target_point(30.0, 0.0, 10.0)
+    assert outcome.startswith("target point refused: this is a replay") and move is None
