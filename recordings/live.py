@@ -55,7 +55,7 @@ from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX, Door, parse
 from recordings.live_targets import TargetMailbox, parse_target_point
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.config import RobotConfig
-from rhino.text import LineBudget, visible, visible_name
+from rhino.text import LINE_MAX_CHARS, LineBudget, visible, visible_name
 from rhino.topics.bus import LOG, Bus, Envelope, Subscription
 from rhino.topics.messages import LogLine
 
@@ -281,7 +281,7 @@ class LiveServer:
                 return False
             dropped = self.budget.take_dropped(source)
         more = f" ({dropped} earlier lines about this client dropped)" if dropped else ""
-        self.log(visible(f"Foxglove client {client_id}: {text}") + more, level)
+        self.log(visible(f"Foxglove client {client_id}: {text}", LINE_MAX_CHARS - len(more)) + more, level)
         return True
 
     # ------------------------------------------------------------- the door
@@ -411,8 +411,8 @@ class LiveServer:
         if self.controls.estop is None:
             self.client_log(request.client_id, "e-stop refused: no arm in this command", "warning")
             raise RuntimeError("no arm to stop in this command")
-        self.controls.estop()
-        self.log(f"Foxglove client {request.client_id}: E-STOP: every motor halted", "error")
+        self.controls.estop()  # always, even when its line is over the client's budget
+        self.client_log(request.client_id, "E-STOP: every motor halted", "error")
         return json.dumps({"estopped": True}).encode()
 
 

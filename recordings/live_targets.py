@@ -65,7 +65,10 @@ def _coordinate_cm(name: str, value: object) -> float:
     if isinstance(value, float) and not math.isfinite(value):
         raise ValueError(LENGTH_CM.problem(name, value))
     if abs(value) > LENGTH_CM.high / CM_PER_M:  # exact for an int of any size: no float overflow
-        raise ValueError(f"{name} = {short(value)} m is out of range; expected {LENGTH_CM.describe()}")
+        # rhino.numbers.short cannot show an int beyond a float; json read it, so str() can.
+        shown = f"{short(value)} m" if isinstance(value, float) or abs(value) < 10**15 else \
+            f"an integer of {len(str(abs(value)))} digits"
+        raise ValueError(f"{name} = {shown} is out of range; expected {LENGTH_CM.describe()}")
     cm = float(value) * CM_PER_M
     return cm + 0.0
 
