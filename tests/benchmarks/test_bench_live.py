@@ -55,8 +55,9 @@ def _session_seconds(bus: Bus, seconds: int, queue_of=None) -> None:
                 time.sleep(0.0005)
 
 
-def _run(tmp_path, config, seconds: int, serve: bool) -> tuple[float, int]:
-    """CPU seconds of one session (and the messages the client got, or 0)."""
+def _run(tmp_path, config, seconds: int, serve: bool, door: bool = True) -> tuple[float, int]:
+    """CPU seconds of one session (and the messages the client got, or 0); `door=False`: the
+    client on the SDK's own port, around the origin check (the peer the door is measured against)."""
     bus = Bus()
     recording = start_session_recording(tmp_path / f"{serve}-{time.monotonic_ns()}", bus, config,
                                         SessionInfo("sim"), recover=False)
@@ -65,7 +66,8 @@ def _run(tmp_path, config, seconds: int, serve: bool) -> tuple[float, int]:
     if serve:
         server = LiveServer(bus, config, port=0).start()
         queues.append(server._queue)  # noqa: SLF001
-        client = subprocess.Popen([sys.executable, "-c", CLIENT, server.url], stdout=subprocess.PIPE, text=True,
+        url = server.url if door else f"ws://127.0.0.1:{server._server.port}"  # noqa: SLF001
+        client = subprocess.Popen([sys.executable, "-c", CLIENT, url], stdout=subprocess.PIPE, text=True,
                                   cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)})
         assert client.stdout.readline().strip() == "subscribed"
         deadline = time.monotonic() + 10
@@ -108,3 +110,25 @@ def test_serving_costs_at_most_5_percent_of_a_core(benchmark, tmp_path, config, 
     if not benchmark.disabled:  # the goals are measured in `make bench`, not on make test's busy pass
         assert received >= seconds * (CAMERA_HZ + JOINTS_HZ) * 0.9  # the client got (nearly) everything
         assert cost < 0.05
+
+
+def test_the_origin_door_costs_at_most_1_percent_of_a_core(benchmark, tmp_path, config, report):
+    """Issue 25's front door (recordings/live_door.py) relays every byte in Python threads:
+    the same session served to a client through it and on the SDK's own port."""
+    seconds = 1 if benchmark.disabled else 10
+    results = {}
+
+    def both() -> None:
+        results["sdk"] = _run(tmp_path, config, seconds, serve=True, door=False)
+        results["door"] = _run(tmp_path, config, seconds, serve=True, door=True)
+
+    benchmark.pedantic(both, rounds=1, iterations=1)
+    (cpu_sdk, got_sdk), (cpu_door, got_door) = results["sdk"], results["door"]
+    cost = (cpu_door - cpu_sdk) / seconds
+    benchmark.extra_info.update(door_percent=100 * cost, received=got_door)
+    report(f"the origin door {100 * cost:.2f}% of one core (session served {100 * cpu_sdk / seconds:.1f}% on the "
+           f"SDK's port, {100 * cpu_door / seconds:.1f}% through the door; {got_sdk} and {got_door} messages)")
+    assert got_door > 0
+    if not benchmark.disabled:
+        assert got_door >= seconds * (CAMERA_HZ + JOINTS_HZ) * 0.9
+        assert cost < 0.01
