@@ -16,8 +16,9 @@ with a count); nothing of it reaches the bus.
 Who may connect, who may move the arm (issue 25): the handshake's Origin is
 checked by `recordings.live_door.Door` before the SDK sees it (any web page may
 open a WebSocket to localhost). Moving the arm is off unless the user turns it
-on (`control=True`, `--live-control`): watching stays open; with it on, only a
-client that came through the door may move the arm. A target point is read
+on (`control=True`, `--live-control`, or `token`, `--live-token TOKEN`: only a
+client whose URL has ?token=TOKEN): watching stays open; a client that did not
+come through the door never moves the arm. A target point is read
 strictly (`recordings.live_targets`) and only the latest waits (a one-slot
 mailbox, one thread moving the arm, a move at a time); when the client that sent
 it leaves, its waiting target is dropped and its move under way is stopped
@@ -69,7 +70,9 @@ ROBOT_DESCRIPTION = "/robot_description"
 URDF_ASSET = "package://rhino_lab/robot.urdf"
 LOG_NAME = "live"
 CONTROL_OPTION = "--live-control"
+TOKEN_OPTION = "--live-token"
 CONTROL_OFF = f"moving the arm from a client is off; start with {CONTROL_OPTION}"
+TOKEN_NEEDED = f"moving the arm needs the {TOKEN_OPTION}: connect with ?token=TOKEN in the URL"
 MAX_CHANNELS_PER_CLIENT = 1000  # remembered per client; a flood of advertisements costs no more memory
 _STOP = object()
 
@@ -78,8 +81,11 @@ class LiveError(RecordingError):
     """The live server cannot start (the port is taken, the host is not ours, no SDK)."""
 
 
-def control_mode(control: bool) -> str:
+def control_mode(control: bool, token: bool = False) -> str:
     """Who may move the arm, in words, for the start of a session."""
+    if token:
+        return (f"control by token ({TOKEN_OPTION}): a client that connects with ?token=TOKEN in its URL "
+                "may move the arm, others watch; every client may e-stop")
     if control:
         return (f"control on ({CONTROL_OPTION}): a client on an allowed origin may move the arm "
                 f"({TARGET_POINT}); every client may e-stop")
@@ -103,19 +109,22 @@ class LiveControls:
 class LiveServer:
     """Serves `bus` on ws://host:port (port 0: a free one, then see `.port`) until `stop()`.
 
-    `control`: a client may move the arm (else watch only); `origins`: web origins allowed
-    besides Foxglove's and localhost's; `budget`: each client's log-line rate.
+    `control`: a client may move the arm (else watch only); `token`: only a client that
+    presents it may (whatever `control`); `origins`: web origins allowed besides Foxglove's
+    and localhost's; `budget`: each client's log-line rate.
     """
 
     def __init__(self, bus: Bus, config: RobotConfig, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                  controls: LiveControls = LiveControls(), images: ImageOptions = DEFAULT_IMAGES,
                  queue_limit: int = 512, backlog: int = 256, control: bool = False,
-                 origins: Sequence[str] = (), budget: LineBudget | None = None) -> None:
+                 origins: Sequence[str] = (), token: str | None = None,
+                 budget: LineBudget | None = None) -> None:
         from rhino.model.urdf import urdf_text
 
         self.bus, self.host, self.requested_port = bus, host, port
         self.controls, self.images = controls, images
         self.control = control
+        self.token = token or None
         self.origins = tuple(parse_origin(o) for o in origins)
         self.urdf = urdf_text(config)
         self.backlog = backlog
@@ -128,6 +137,8 @@ class LiveServer:
         self._refused: dict[tuple[int, int], int] = {}
         self._door_topics: dict[str, int | None] = {}  # a passed connection's secret -> its SDK client
         self._vetted: set[int] = set()  # clients that came through the door
+        self._token_topics: set[str] = set()  # passed connections that presented the token
+        self._token_holders: set[int] = set()
         self._told_off: set[int] = set()  # clients told once that control is off
         self._refused_origins: set[str] = set()
         self._moving: tuple[int, Future] | None = None
@@ -172,7 +183,7 @@ class LiveServer:
                 asset_handler=self._asset, message_backlog_size=self.backlog,
             )
             self._door = Door(self.host, self.requested_port, self._server.port, origins=self.origins,
-                              on_pass=self._passed, on_refused=self._refused_origin, on_close=self._door_closed)
+                              token=self.token, on_pass=self._passed, on_refused=self._refused_origin, on_close=self._door_closed)
         except Exception as exc:  # the SDK and the socket say a taken port or a bad host in their words
             why = str(exc).removeprefix("FoxgloveError: ")
             if self._server is not None:
@@ -192,7 +203,7 @@ class LiveServer:
         self._mover = threading.Thread(target=self._move_targets, name="live-targets", daemon=True)
         self._mover.start()
         self._sub = self.bus.subscribe_all(self.put)
-        self.log(f"Foxglove: serving on {self.url}; {control_mode(self.control)}")
+        self.log(f"Foxglove: serving on {self.url}; {control_mode(self.control, self.token is not None)}")
         return self
 
     def stop(self) -> None:
@@ -285,9 +296,11 @@ class LiveServer:
         return True
 
     # ------------------------------------------------------------- the door
-    def _passed(self, door_topic: str) -> None:
+    def _passed(self, door_topic: str, holds_token: bool) -> None:
         with self._lock:
             self._door_topics[door_topic] = None
+            if holds_token:
+                self._token_topics.add(door_topic)
 
     def _refused_origin(self, reason: str) -> None:
         with self._lock:
@@ -299,6 +312,7 @@ class LiveServer:
     def _door_closed(self, door_topic: str) -> None:
         with self._lock:
             client_id = self._door_topics.pop(door_topic, None)
+            self._token_topics.discard(door_topic)
         if client_id is not None:
             self.client_left(client_id)
 
@@ -306,6 +320,7 @@ class LiveServer:
         """Its waiting target is dropped and its move under way stopped; the log says so."""
         with self._lock:
             self._vetted.discard(client_id)
+            self._token_holders.discard(client_id)
             self._told_off.discard(client_id)
             self._channel_counts.pop(client_id, None)
             moving = self._moving
@@ -330,6 +345,8 @@ class LiveServer:
                 if genuine:
                     self._door_topics[topic] = client_id
                     self._vetted.add(client_id)
+                    if topic in self._token_topics:
+                        self._token_holders.add(client_id)
             if genuine:
                 return
         with self._lock:
@@ -362,6 +379,7 @@ class LiveServer:
         with self._lock:
             topic = self._client_topics.get((client_id, channel_id), f"an unadvertised channel {channel_id}")
             vetted = client_id in self._vetted
+            holds_token = client_id in self._token_holders
         if topic != TARGET_POINT:
             self._refuse(client_id, channel_id, topic)
             return
@@ -369,13 +387,14 @@ class LiveServer:
             self.client_log(client_id, f"{TARGET_POINT} refused: it did not connect through {self.url} "
                             "(the origin check); nothing moved", "warning")
             return
-        if not self.control:
+        refusal = (TOKEN_NEEDED if self.token is not None and not holds_token
+                   else CONTROL_OFF if self.token is None and not self.control else "")
+        if refusal:
             with self._lock:
                 tell = client_id not in self._told_off
                 self._told_off.add(client_id)
             if tell:  # once per client: a client that keeps sending costs no more lines
-                self.log(f"Foxglove client {client_id}: {CONTROL_OFF} (its {TARGET_POINT} moved nothing)",
-                         "warning")
+                self.log(f"Foxglove client {client_id}: {refusal} (its {TARGET_POINT} moved nothing)", "warning")
             return
         if self.controls.target_point is None:
             self.client_log(client_id, f"{TARGET_POINT} refused: this command moves no arm on request", "warning")

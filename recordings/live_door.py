@@ -97,6 +97,30 @@ def _header_values(head: bytes, name: bytes) -> list[str]:
     return values
 
 
+def presented_token(head: bytes) -> str | None:
+    """The `--live-token` a handshake presents: `?token=` in its URL or `Authorization: Bearer`.
+
+    >>> presented_token(b"GET /?token=s3cret-lab HTTP/1.1\\r\\nHost: x\\r\\n\\r\\n")
+    's3cret-lab'
+    >>> presented_token(b"GET / HTTP/1.1\\r\\nAuthorization: Bearer abc\\r\\n\\r\\n")
+    'abc'
+    >>> presented_token(b"GET / HTTP/1.1\\r\\n\\r\\n") is None
+    True
+    """
+    from urllib.parse import parse_qs
+
+    request = head.split(b"\r\n", 1)[0].decode("latin-1").split(" ")
+    if len(request) == 3:
+        tokens = parse_qs(urlsplit(request[1]).query).get("token")
+        if tokens:
+            return tokens[0]
+    for value in _header_values(head, b"authorization"):
+        scheme, _, credential = value.partition(" ")
+        if scheme.lower() == "bearer" and credential.strip():
+            return credential.strip()
+    return None
+
+
 def _read_head(sock: socket.socket) -> tuple[bytes, bytes]:
     """(the request head up to its blank line, what came after it); ValueError if none."""
     data = b""
@@ -131,17 +155,20 @@ def door_advertise_frame(topic: str) -> bytes:
 class Door:
     """Listens on host:port, checks each handshake's Origin, relays the allowed ones to the SDK.
 
-    `on_pass(door_topic)` is called before a connection's secret name is advertised,
+    `on_pass(door_topic, holds_token)` is called before a connection's secret name is
+    advertised (`holds_token`: it presented `token`, see `presented_token`),
     `on_refused(reason)` for each refused handshake (the server logs it),
     `on_close(door_topic)` when a passed connection ends. Threads: one accepting,
     two per connection (each direction); `stop()` ends them all.
     """
 
     def __init__(self, host: str, port: int, upstream_port: int, *, origins: Iterable[str] = (),
-                 on_pass: Callable[[str], None] = lambda topic: None,
+                 token: str | None = None,
+                 on_pass: Callable[[str, bool], None] = lambda topic, holds_token: None,
                  on_refused: Callable[[str], None] = lambda reason: None,
                  on_close: Callable[[str], None] = lambda topic: None) -> None:
         self.origins = tuple(parse_origin(o) for o in origins)
+        self._token = token
         self.upstream_port = upstream_port
         self.on_pass, self.on_refused, self.on_close = on_pass, on_refused, on_close
         self._listener = socket.create_server((host, port), family=socket.AF_INET6 if ":" in host
@@ -205,6 +232,9 @@ class Door:
                 self.on_refused(reason)
                 self._forget(client)
                 return
+            presented = presented_token(head)
+            holds_token = self._token is not None and presented is not None \
+                and secrets.compare_digest(presented.encode(), self._token.encode())
             upstream = socket.create_connection(("127.0.0.1", self.upstream_port), timeout=HANDSHAKE_TIMEOUT_S)
         except (OSError, ValueError):
             self._forget(client)  # a broken or endless handshake: nothing was passed on
@@ -217,7 +247,7 @@ class Door:
             reply, after = _read_head(upstream)
             client.sendall(reply + after)
             if b" 101 " in reply.split(b"\r\n", 1)[0] + b" ":
-                self.on_pass(topic)
+                self.on_pass(topic, holds_token)
                 upstream.sendall(door_advertise_frame(topic) + rest)
             client.settimeout(None)
             upstream.settimeout(None)

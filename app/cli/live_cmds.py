@@ -1,8 +1,9 @@
-"""`--live [PORT]`, `--live-host HOST`, `--live-control`, `--live-origin ORIGIN`: serve the
-session's bus to Foxglove while it runs.
+"""`--live [PORT]`, `--live-host HOST`, `--live-control`, `--live-token TOKEN`, `--live-origin
+ORIGIN`: serve the session's bus to Foxglove while it runs.
 
 Watching is open (from no Origin, the Foxglove web app, localhost and each
-`--live-origin`); moving the arm from a client needs `--live-control`. The app and
+`--live-origin`); moving the arm from a client needs `--live-control`, or with
+`--live-token TOKEN` a client whose URL has ?token=TOKEN. The app and
 every command pass these to one `LiveServer` (`start_live`), where the checks live.
 
 Global options, before the command (`rhino-lab --live hanoi ...`, `rhino-lab --live 9000`).
@@ -53,10 +54,33 @@ def add_global_options(parser) -> None:
         help="let a --live client move the arm (its /rhino/target_point); off: watch only (the e-stop works)",
     )
     parser.add_argument(
+        "--live-token", metavar="TOKEN", type=live_token,
+        help="let only a --live client whose URL has ?token=TOKEN move the arm (ws://HOST:PORT/?token=TOKEN; "
+             "8 or more of A-Z a-z 0-9 . _ ~ -); others watch",
+    )
+    parser.add_argument(
         "--live-origin", metavar="ORIGIN", type=live_origin, action="append", default=[],
         help="a web origin (https://host[:port]) allowed to connect to --live besides the Foxglove app's "
              "and localhost's (repeatable)",
     )
+
+
+def live_token(text: str) -> str:
+    """`--live-token TOKEN`: what a client puts in its URL (?token=TOKEN) to move the arm.
+
+    >>> live_token("lab-4-bench-2")
+    'lab-4-bench-2'
+    >>> live_token("abc")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: a token of 3 characters; expected 8 to 128 of A-Z a-z 0-9 . _ ~ - (it goes in a URL)
+    """
+    import argparse
+    import re
+
+    if not re.fullmatch(r"[A-Za-z0-9._~-]{8,128}", text, re.ASCII):
+        shown = f"a token of {len(text)} characters" if len(text) < 8 or len(text) > 128 else "a token with other characters"
+        raise argparse.ArgumentTypeError(f"{shown}; expected 8 to 128 of A-Z a-z 0-9 . _ ~ - (it goes in a URL)")
+    return text
 
 
 def live_origin(text: str) -> str:
@@ -112,14 +136,15 @@ def start_live(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) 
 
     host = getattr(ctx.args, "live_host", None) or DEFAULT_HOST
     control = bool(getattr(ctx.args, "live_control", False))
+    token = getattr(ctx.args, "live_token", None)
     server = LiveServer(bus, ctx.config, host=host, port=port, controls=controls or LiveControls(),
-                        control=control, origins=getattr(ctx.args, "live_origin", None) or ())
+                        control=control, token=token, origins=getattr(ctx.args, "live_origin", None) or ())
     try:
         server.start()
     except LiveError as exc:
         raise CliError(str(exc)) from None
     print(f"rhino-lab: serving this session to Foxglove on {server.url} "
-          f"(docs/foxglove-layout.json is a layout for it); {control_mode(control)}", file=sys.stderr)
+          f"(docs/foxglove-layout.json is a layout for it); {control_mode(control, token is not None)}", file=sys.stderr)
     return server
 
 

@@ -19,7 +19,7 @@ from websockets.exceptions import InvalidStatus
 
 from app.cli import main
 from app.session import recorded_service
-from recordings.live import CONTROL_OFF, TARGET_POINT, LiveControls, LiveServer
+from recordings.live import CONTROL_OFF, TARGET_POINT, TOKEN_NEEDED, LiveControls, LiveServer
 from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX
 from rhino.controller import open_controller
 from rhino.sim import create_simulator, forget_simulator
@@ -150,6 +150,22 @@ def test_an_origin_with_control_characters_is_refused_and_logged_visibly(robot, 
     assert "\x1b" not in line and "\x07" not in line and "␛[2J␇" in line
 
 
+def test_a_broken_handshake_is_closed_and_the_door_serves_on(robot, serve):
+    """An endless header, garbage, and a client gone mid-handshake: closed, nothing passed on."""
+    _sim, _bus, _service, _logs = robot
+    server = serve()
+    for junk in (b"GET / HTTP/1.1\r\nX: " + b"A" * 20_000, b"\x16\x03\x01 not http\r\n\r\n", b"GET / HT"):
+        with socket.create_connection(("127.0.0.1", server.port), timeout=HANG_S) as raw:
+            raw.sendall(junk)
+            raw.shutdown(socket.SHUT_WR)
+            reply = b""
+            while chunk := raw.recv(4096):  # to the end: the door closes it
+                reply += chunk
+            assert b" 101 " not in reply  # never upgraded
+    with FoxgloveClient(server.url) as client:
+        assert "clientPublish" in client.info["capabilities"]
+
+
 @pytest.mark.parametrize("origin", [None, "http://localhost:5173", "http://127.0.0.1:8080", "http://[::1]:3000",
                                     "https://app.foxglove.dev", "https://studio.foxglove.dev",
                                     "https://lab.example.org"])
@@ -238,6 +254,33 @@ def test_a_non_finite_coordinate_is_refused(robot, serve, literal):
         client.ws.send(bytes([1]) + channel + f'{{"x": {literal}, "y": 0, "z": 0.1}}'.encode())
         _wait(lambda: any("x = " in line and "is not a finite number" in line for line in logs), "the refusal")
     assert server.targets.received == 0 and _at_rest(service) == {m: 0 for m in "ABCDEF"}
+
+
+def test_with_a_live_token_only_the_client_presenting_it_moves_the_arm(robot, serve):
+    _sim, _bus, service, logs = robot
+    token = "bench2-s3cret"
+    server = serve(token=token)  # no --live-control needed: the token is the permission
+    target = point_counts(service.arm, 30.0, 5.0, 10.0)
+    before = _at_rest(service)
+    assert any("control by token (--live-token)" in line for line in logs)
+    for url in (server.url, f"{server.url}/?token=wrong-token-1"):
+        with FoxgloveClient(url) as watcher:  # watches, cannot move the arm
+            watcher.advertise(7, TARGET_POINT)
+            watcher.publish(7, {"point": {"x": 0.30, "y": 0.05, "z": 0.10}})
+            watcher.ws.send(json.dumps({"op": "getParameters", "parameterNames": [], "id": "sync"}))
+            watcher._next_json("parameterValues")
+    assert sum(TOKEN_NEEDED in line for line in logs) == 2
+    assert server.targets.received == 0 and _at_rest(service) == before
+    with FoxgloveClient(f"{server.url}/?token={token}", origin="http://localhost:8080") as client:
+        client.advertise(7, TARGET_POINT)
+        client.publish(7, {"point": {"x": 0.30, "y": 0.05, "z": 0.10}})
+        _wait(lambda: all(_at_rest(service)[m] == c for m, c in target.items()), "the move")
+    assert not any(token in line for line in logs)  # the token is never logged
+
+
+def test_a_bad_live_token_is_refused_with_what_is_expected(capsys):
+    assert main(["--live-token", "short", "--live", "status"]) == 2
+    assert "a token of 5 characters; expected 8 to 128 of A-Z a-z 0-9" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------- the latest target only
