@@ -330,8 +330,11 @@ class LiveServer:
             said.append("its waiting target point dropped")
         if moving is not None and moving[0] == client_id and not moving[1].done() \
                 and self.controls.stop_motion is not None:
-            self.controls.stop_motion()
-            said.append("its move stopped")
+            try:
+                self.controls.stop_motion()
+                said.append("its move stopped")
+            except Exception as exc:  # the robot already closed (the session ends): say it, go on
+                said.append(f"its move not stopped: {visible(exc, 120)}")
         if dropped_lines:
             said.append(f"{dropped_lines} more lines about it dropped")
         if said:
@@ -411,7 +414,11 @@ class LiveServer:
         replaced = 0
         while (got := self.targets.take()) is not None:
             client_id, (x_cm, y_cm, z_cm) = got
-            outcome, move = self.controls.target_point(x_cm, y_cm, z_cm)  # type: ignore[misc]
+            try:
+                outcome, move = self.controls.target_point(x_cm, y_cm, z_cm)  # type: ignore[misc]
+            except Exception as exc:  # the robot closed under it: this thread must go on
+                _log.exception("live: a target point failed")
+                outcome, move = f"target point refused: {visible(exc, 120)}; nothing moved", None
             self.moves_started += move is not None
             if self.targets.replaced > replaced:
                 outcome += f" (the latest: {self.targets.replaced - replaced} earlier targets replaced)"

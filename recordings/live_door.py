@@ -36,6 +36,7 @@ ValueError: 'lab.example.org' is not an origin; expected scheme://host[:port] su
 from __future__ import annotations
 
 import contextlib
+import logging
 import secrets
 import socket
 import threading
@@ -43,6 +44,8 @@ from collections.abc import Callable, Iterable
 from urllib.parse import urlsplit
 
 from rhino.text import visible_name
+
+_log = logging.getLogger(__name__)
 
 # The Foxglove web app's own origins (its desktop app sends no Origin): no other host.
 FOXGLOVE_ORIGINS = ("https://app.foxglove.dev", "https://studio.foxglove.dev")
@@ -259,7 +262,10 @@ class Door:
         self._relay(client, upstream)
         back.join()
         self._forget(client, upstream)
-        self.on_close(topic)
+        try:
+            self.on_close(topic)
+        except Exception:  # the server's business; this thread only must not die with a traceback
+            _log.exception("live: a client's leave failed")
 
     def _relay(self, source: socket.socket, sink: socket.socket) -> None:
         """Bytes from source to sink until either closes; then both directions end."""
