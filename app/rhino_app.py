@@ -83,8 +83,12 @@ class RhinoLabApp(App[None]):
         # The screens are gone by now (the camera stopped with the main screen).
         self.programs.stop_player()
         self.robot.close()
-        path = self.session.stop_recording()
-        if path is not None:
+        # A failed write (a full disk) was told when it happened: quitting still ends cleanly.
+        path, problem = self.session.finish_recording()
+        if problem:
+            self.exit_message = f"rhino-lab: {problem}"
+            self.activity.add(problem, "error")
+        elif path is not None:
             self.exit_message = exit_text(path)
             self.activity.add(f"recording finished: {path}")
 

@@ -8,6 +8,7 @@ program and Hanoi runs and log lines. The recorder subscribes to the whole bus.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from recordings.errors import RecordingError
@@ -63,12 +64,15 @@ class SessionBus:
         self.bus.publish(RUN_LISTING, listing)
 
     # ------------------------------------------------------------ recording
-    def start_recording(self, record_dir: Path | None, port: str) -> list[str]:
-        """Start recording into `record_dir` (None: the user data folder); returns notices."""
+    def start_recording(self, record_dir: Path | None, port: str,
+                        on_error: Callable[[str], None] | None = None) -> list[str]:
+        """Start recording into `record_dir` (None: the user data folder); returns notices.
+
+        `on_error(text)`: a write failed (a full disk), told in the recorder's thread."""
         folder = record_dir or default_record_dir()
         try:
             self.recording = start_session_recording(
-                folder, self.bus, self.config, SessionInfo(self.protocol, port, "app")
+                folder, self.bus, self.config, SessionInfo(self.protocol, port, "app"), on_error=on_error
             )
         except RecordingError as exc:
             self.recording = None
@@ -84,10 +88,31 @@ class SessionBus:
         return self.recording.path
 
     def stop_recording(self) -> Path | None:
+        """Finish the recording; its path (None: nothing recorded). RecordingError if it cannot be finished."""
         if self.recording is None:
             return None
         recording, self.recording = self.recording, None
         return recording.stop()
+
+    def finish_recording(self) -> tuple[Path | None, str]:
+        """`stop_recording`, never raising: (the finished file or None, what went wrong or "")."""
+        problem = self.recording.problem if self.recording is not None else ""
+        try:
+            path = self.stop_recording()
+        except RecordingError as exc:
+            return None, str(exc)
+        if problem and path is not None:
+            return path, stopped_early_text(path, problem)
+        return path, ""
+
+
+def stopped_early_text(path: Path, problem: str) -> str:
+    """What the app and the CLI say of a recording a failed write ended.
+
+    >>> stopped_early_text(Path("/r/s.mcap"), "disk full (No space left on device)")
+    'the recording stopped early: disk full (No space left on device); /r/s.mcap holds what was written before'
+    """
+    return f"the recording stopped early: {problem}; {path} holds what was written before"
 
 
 def recorded_service(controller, config: RobotConfig, protocol: str, source: str,

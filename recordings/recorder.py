@@ -6,6 +6,12 @@ their own thread) and the recorder thread encodes and writes. The file is
 closed, written and fsync'ed, so a crash loses at most that second; `stop()`
 writes the summary and renames the file to `NAME.mcap`.
 
+A write that fails (a full disk) ends the recording at once, not the session:
+the file is cut back to its last whole record, `on_error` is told (the app
+shows it), later messages are dropped, and `stop()` finishes what was
+written (a recovery into `NAME.mcap`); if even that cannot be written, the
+`.part` stays, readable, and a RecordingError says so.
+
 >>> import tempfile, pathlib
 >>> from rhino.topics.bus import Bus, LOG
 >>> from rhino.topics.messages import LogLine
@@ -20,6 +26,7 @@ writes the summary and renames the file to `NAME.mcap`.
 from __future__ import annotations
 
 import contextlib
+import errno
 import logging
 import os
 import queue
@@ -46,6 +53,60 @@ _log = logging.getLogger(__name__)
 PART_SUFFIX = ".part"
 _STOP = object()
 _DEFAULT_SCHEMAS = {t.name: t.schema_name for t in TOPICS}
+_os_write = os.write  # the one call that puts bytes on the disk (tests make it a full disk)
+
+
+def write_failure(exc: OSError) -> str:
+    """What a failed write means, for the header and the log.
+
+    >>> write_failure(OSError(errno.ENOSPC, "No space left on device"))
+    'disk full (No space left on device)'
+    >>> write_failure(OSError(errno.EIO, "Input/output error"))
+    'write failed (Input/output error)'
+    """
+    what = "disk full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "write failed"
+    return f"{what} ({exc.strerror or exc})"
+
+
+class _DiskFile:
+    """The `.part` file, unbuffered: every `write` is on the disk (or raised) when it returns.
+
+    No buffer holds bytes a failed write left behind, so after a failure the file is
+    cut back to `good_bytes` (the end of the last whole write) and stays readable.
+    """
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self.offset = 0
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        while view:
+            n = _os_write(self.fd, view)  # a short write (the disk filling) loops, then raises
+            self.offset += n
+            view = view[n:]
+        return len(data)
+
+    def tell(self) -> int:
+        return self.offset
+
+    def flush(self) -> None:
+        """Nothing is buffered."""
+
+    def fileno(self) -> int:
+        return self.fd
+
+    def cut_back(self, good_bytes: int) -> None:
+        """Drop what a failed write left after `good_bytes` (the file ends on a whole record)."""
+        os.ftruncate(self.fd, good_bytes)
+        os.lseek(self.fd, good_bytes, os.SEEK_SET)
+        self.offset = good_bytes
+        os.fsync(self.fd)
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
 
 
 @dataclass(frozen=True)
@@ -93,6 +154,8 @@ class Recorder:
     `flush_interval_s` is the most a crash can lose; `queue_limit` (messages)
     and `queue_bytes_limit` (camera pixels waiting) bound the memory a stalled
     disk can take: messages beyond them are dropped and counted in `dropped`. `clock_s` paces the flushes (tests pass a fake one).
+    `on_error(text)` is called once, in the recorder's thread, when a write fails
+    (`error` then says why, and the messages after it are counted in `lost`).
     """
 
     def __init__(
@@ -107,6 +170,7 @@ class Recorder:
         queue_bytes_limit: int = 256 * 2**20,
         clock_s: Callable[[], float] = time.monotonic,
         library: str = "rhino-lab",
+        on_error: Callable[[str], None] | None = None,
     ) -> None:
         self.path = Path(path)
         self.part_path = part_path(self.path)
@@ -123,7 +187,7 @@ class Recorder:
         self._thread: threading.Thread | None = None
         self._sub: Subscription | None = None
         self._bus: Bus | None = None
-        self._file: IO[bytes] | None = None
+        self._file: _DiskFile | None = None
         self._writer: Writer | None = None
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
@@ -132,6 +196,10 @@ class Recorder:
         self.failed_encodes = 0
         self.flushes = 0
         self.error: str = ""
+        self.on_error = on_error
+        self.lost = 0  # messages dropped after a failed write
+        self._good_bytes = 0  # the file up to here is whole records
+        self._good_written = 0  # messages in that part of the file
 
     # -------------------------------------------------------------- control
     def start(self, bus: Bus | None = None) -> None:
@@ -143,21 +211,28 @@ class Recorder:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if self.path.exists():
                 raise RecordingNameTaken(f"{self.path}: a recording of that name exists already")
-            self._file = open(self.part_path, "xb")  # noqa: SIM115 - closed in stop()
+            fd = os.open(self.part_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
         except FileExistsError:
             raise RecordingNameTaken(f"{self.part_path}: cannot create: a recording of that name "
                                      "is being written already") from None
         except OSError as exc:
             raise RecordingError(f"{self.part_path}: cannot create: {exc.strerror or exc}") from None
-        lock_file(self._file)
-        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
-        self._writer.start(profile="", library=self.library)
-        now_ns = time.time_ns()
-        if self.metadata:
-            self._writer.add_metadata("session", self.metadata)
-        for a in self.attachments:
-            self._writer.add_attachment(now_ns, now_ns, a.name, a.media_type, a.data)
-        self._sync()
+        self._file = _DiskFile(fd)
+        lock_file(self._file)  # type: ignore[arg-type] - flock needs only fileno()
+        try:
+            self._writer = Writer(self._file, compression=CompressionType.ZSTD)  # type: ignore[arg-type]
+            self._writer.start(profile="", library=self.library)
+            now_ns = time.time_ns()
+            if self.metadata:
+                self._writer.add_metadata("session", self.metadata)
+            for a in self.attachments:
+                self._writer.add_attachment(now_ns, now_ns, a.name, a.media_type, a.data)
+            self._sync()
+        except OSError as exc:  # a full disk before the first message: nothing worth keeping
+            self._file.close()
+            self._file = None
+            self.part_path.unlink(missing_ok=True)
+            raise RecordingError(f"{self.part_path}: cannot start the recording: {write_failure(exc)}") from None
         self._bus = bus
         self._thread = threading.Thread(target=self._run, name="recorder", daemon=True)
         self._thread.start()
@@ -166,6 +241,9 @@ class Recorder:
 
     def put(self, env: Envelope) -> None:
         """Queue one envelope (called in the publisher's thread; never blocks)."""
+        if self.error:
+            self.lost += 1
+            return
         size = _pixel_bytes(env)
         with self._bytes_lock:
             if size and self._queued_bytes + size > self.queue_bytes_limit:
@@ -182,8 +260,10 @@ class Recorder:
     def stop(self) -> Path:
         """Write everything queued, finish the file, rename it to `path`; returns `path`.
 
-        If writing failed on the way, the `.part` file stays for recovery and
-        a RecordingError says why.
+        After a failed write (`error` says why) what was written before it is
+        finished into `path` all the same (by a recovery of the `.part`, which is
+        then removed); if that cannot be written either, the `.part` stays
+        (readable, unfinished) and a RecordingError says so.
         """
         if self._sub is not None:
             self._sub.close()
@@ -200,17 +280,32 @@ class Recorder:
                 self._writer.finish()
                 self._sync()
         except OSError as exc:
-            self.error = f"cannot finish: {exc.strerror or exc}"
+            self._fail(exc)
         finally:
             self._file.close()
             self._file = None
         if self.error:
-            raise RecordingError(f"{self.part_path}: {self.error}; run `rhino-lab recover` on it")
+            return self._finish_after_error()
         try:
             os.replace(self.part_path, self.path)
         except OSError as exc:
             raise RecordingError(f"{self.part_path}: cannot rename to {self.path.name}: {exc.strerror or exc}") from None
         fsync_dir(self.path.parent)
+        return self.path
+
+    def _finish_after_error(self) -> Path:
+        """The `.part`, cut back to whole records by `_fail`, recovered into `path`."""
+        from recordings.recovery import recover_file  # recovery imports this module
+
+        try:
+            result = recover_file(self.part_path, self.path)
+        except RecordingError as exc:
+            raise RecordingError(
+                f"{self.part_path}: the recording stopped early: {self.error}; it holds the "
+                f"{self._good_written} messages written before (readable, not finished: {exc}); "
+                f"run `rhino-lab recover {self.part_path}` once the disk has room") from None
+        if not result.source_removed:
+            _log.warning("recovered %s, kept %s: %s", self.path, self.part_path, result.kept_because)
         return self.path
 
     # ------------------------------------------------------------- thread
@@ -236,6 +331,8 @@ class Recorder:
                 if not self.error:
                     self._write(item)
                     dirty = True
+                else:
+                    self.lost += 1
                 size = _pixel_bytes(item)
                 if size:
                     with self._bytes_lock:
@@ -279,7 +376,8 @@ class Recorder:
             self._writer.add_message(self._channel(env.topic), env.log_time_ns, data, env.log_time_ns)
             self.written += 1
         except OSError as exc:
-            self.error = f"write failed: {exc.strerror or exc}"
+            self.lost += 1
+            self._fail(exc)
 
     def _flush(self) -> None:
         assert self._writer is not None
@@ -288,12 +386,27 @@ class Recorder:
             self._sync()
             self.flushes += 1
         except OSError as exc:
-            self.error = f"write failed: {exc.strerror or exc}"
+            self._fail(exc)
 
     def _sync(self) -> None:
         assert self._file is not None
-        self._file.flush()
         os.fsync(self._file.fileno())
+        self._good_bytes, self._good_written = self._file.tell(), self.written
+
+    def _fail(self, exc: OSError) -> None:
+        """A write failed: cut the file back to whole records, stop writing, say so once."""
+        self.error = write_failure(exc)
+        _log.error("%s: the recording stopped: %s", self.part_path, self.error)
+        if self._file is not None:
+            with contextlib.suppress(OSError):
+                self._file.cut_back(self._good_bytes)
+        self.lost += max(0, self.written - self._good_written)  # those were in the chunk that failed
+        self.written = self._good_written
+        if self.on_error is not None:
+            try:
+                self.on_error(self.error)
+            except Exception:  # noqa: BLE001 - whoever listens, the recorder must go on to stop()
+                _log.exception("the recorder's on_error failed")
 
 
 def _pixel_bytes(env: Envelope) -> int:

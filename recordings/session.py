@@ -20,6 +20,7 @@ True
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -99,12 +100,20 @@ class SessionRecording:
         return self.recorder is not None and not self._stopped
 
     @property
+    def problem(self) -> str:
+        """Why the recording stopped early ("disk full (...)"), or "" while it records whole."""
+        return self.recorder.error if self.recorder is not None else ""
+
+    @property
     def path(self) -> Path | None:
         """Where the finished file will be (the app shows it); None when not recording."""
         return self.recorder.path if self.recorder is not None else None
 
     def stop(self) -> Path | None:
-        """Finish the file and return its path; later calls return the same path."""
+        """Finish the file and return its path; later calls return the same path.
+
+        After `problem` the file holds what was written before it; RecordingError
+        if even that could not be finished (the `.part` stays, readable)."""
         if not self._stopped:
             self._stopped = True
             if self.recorder is not None:
@@ -120,6 +129,7 @@ def start_session_recording(
     *,
     images: ImageOptions = DEFAULT_IMAGES,
     recover: bool = True,
+    on_error: Callable[[str], None] | None = None,
 ) -> SessionRecording:
     """Record every message on `bus` into a new file in `record_dir` (None: record nothing).
 
@@ -128,7 +138,8 @@ def start_session_recording(
     app version, robot, protocol and port; the robot config (TOML) is
     attached as `robot.toml`, and its URDF (metres, radians) as `robot.urdf`, so a viewer
     of the file can draw the arm from its joint states. Raises RecordingError if the file
-    cannot be made.
+    cannot be made. `on_error(text)` is told, in the recorder's thread, when a write
+    fails (a full disk): the recording stops there, the session goes on.
     """
     if record_dir is None:
         return SessionRecording(None)
@@ -152,7 +163,7 @@ def start_session_recording(
     )
     for _ in range(_NAME_TRIES):
         recorder = Recorder(new_recording_path(folder), metadata=metadata, attachments=attachments,
-                            images=images, library=f"{APP_NAME} {app_version()}")
+                            images=images, library=f"{APP_NAME} {app_version()}", on_error=on_error)
         try:
             recorder.start(bus)
         except RecordingNameTaken:

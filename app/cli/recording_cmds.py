@@ -115,7 +115,10 @@ def record_session(
     live = start_live(ctx, bus, controls)  # a taken port is refused before anything is recorded
     try:
         session = start_session_recording(
-            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command)
+            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command),
+            # A full disk ends the recording, not the command: said at once (the recorder's thread).
+            on_error=lambda text: print(f"rhino-lab: recording stopped: {text}; the command goes on",
+                                        file=sys.stderr),
         )
     except RecordingError as exc:
         if live is not None:
@@ -146,7 +149,11 @@ def record_session(
         except RecordingError as exc:
             print(f"rhino-lab: {exc}", file=sys.stderr)
         else:
-            if path is not None:
+            if path is not None and session.problem:
+                from app.session import stopped_early_text
+
+                print(f"rhino-lab: {stopped_early_text(path, session.problem)}", file=sys.stderr)
+            elif path is not None:
                 print(f"rhino-lab: recorded this session in {path}", file=sys.stderr)
 
 

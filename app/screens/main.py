@@ -36,9 +36,11 @@ from app.replay_feeds import (
     program_listing,
 )
 from app.robot_link import RobotLink, failure_notice
+from app.safe_text import shown
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
     PlayerUpdate,
+    RecordingFailed,
     RecordingFinished,
     ReplayFeed,
     ReplayRebuild,
@@ -295,7 +297,9 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.notify(f"already recording into {self.session.recording_path}")
             return
         settings = self.robot.settings
-        for note in self.session.start_recording(settings.record_dir, settings.port_url or "simulator"):
+        notes = self.session.start_recording(settings.record_dir, settings.port_url or "simulator",
+                                             on_error=lambda text: self.post_message(RecordingFailed(text)))
+        for note in notes:
             self.log_line(note)
             self.notify(note, severity="warning" if note.startswith(("not", "could")) else "information")
         path = self.session.recording_path
@@ -303,13 +307,28 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         if path:
             self.log_line(f"recording this session into {path}")
 
+    @on(RecordingFailed)
+    def _recording_failed(self, message: RecordingFailed) -> None:
+        """A write failed (a full disk): said at once; the session goes on, the file is finished at stop."""
+        self.query_one(SessionHeader).recording = f"stopped, {message.text.split(' (', 1)[0]}"
+        text = (f"recording stopped: {message.text}; what was written before is kept and finished when "
+                "the recording is stopped (or at quit)")
+        self.log_line(f"[red]{shown(text)}[/]", "error")
+        self.notify(shown(text), title="recording", severity="error", timeout=15)
+
     def stop_recording(self) -> None:
-        path = self.session.stop_recording()
+        path, problem = self.session.finish_recording()
+        if problem:
+            self.log_line(f"[red]{shown(problem)}[/]", "error")
+            self.notify(shown(problem), title="recording", severity="error", timeout=15)
         if path is not None:
             self.post_message(RecordingFinished(path))
-            self.log_line(f"recording finished: {path}")
+            if not problem:
+                self.log_line(f"recording finished: {path}")
+                self.notify(f"recording saved: {shown(str(path))}")
             self.query_one(SessionHeader).recording = f"stopped ({path.name})"
-            self.notify(f"recording saved: {path}")
+        elif problem:
+            self.query_one(SessionHeader).recording = "stopped, not finished"
 
     # ------------------------------------------------------------ connection
     def connect_port(self, url: str, protocol: str) -> None:

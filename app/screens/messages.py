@@ -73,6 +73,13 @@ class RecordingFinished(Message):
 
 
 @dataclass
+class RecordingFailed(Message):
+    """The recorder's thread: a write failed (`text`: "disk full (...)"); the recording stopped."""
+
+    text: str
+
+
+@dataclass
 class PlayerUpdate(Message):
     """The program player's state changed (its thread, or the UI thread for pause)."""
 

@@ -260,3 +260,67 @@ def test_a_name_taken_between_choosing_and_creating_it_takes_the_next(tmp_path, 
     path = session.stop()
     assert path != taken and path.exists()
     assert taken.with_name(taken.name + ".part").read_bytes() == b"another process's recording"  # untouched
+
+
+# ------------------------------------------------------------------ a full disk (issue 25)
+def _logs(rec, texts, t0=0):
+    from rhino.topics.bus import Envelope
+
+    for i, text in enumerate(texts):
+        rec.put(Envelope(LOG, LogLine(text), t0 + i + 1))
+
+
+def _recording_cut_by_a_full_disk(tmp_path, monkeypatch):
+    """5 messages flushed, then the disk fills while 5 more are written."""
+    from tests.full_disk import install
+
+    disk = install(monkeypatch)
+    errors = []
+    rec = Recorder(tmp_path / "a.mcap", flush_interval_s=0.02, on_error=errors.append)
+    rec.start(None)
+    _logs(rec, [f"before {i}" for i in range(5)])
+    assert wait_for(lambda: rec.flushes >= 1 and rec._queue.empty())
+    disk.room_bytes = 40  # the next chunk is cut in the middle
+    _logs(rec, [f"after {i}" for i in range(5)], t0=100)
+    assert wait_for(lambda: bool(errors))
+    _logs(rec, ["later"], t0=200)  # dropped: the recording has stopped
+    return rec, errors, disk
+
+
+def test_a_full_disk_stops_the_recording_says_so_once_and_finishes_what_was_written(tmp_path, monkeypatch):
+    rec, errors, disk = _recording_cut_by_a_full_disk(tmp_path, monkeypatch)
+    assert errors == ["disk full (No space left on device)"]
+    assert rec.error == errors[0]
+    disk.room_bytes = None  # the recovery into the final file finds room (the cut chunk freed it)
+    path = rec.stop()
+    assert path == tmp_path / "a.mcap" and not rec.part_path.exists()
+    assert rec.lost >= 6 and rec.written == 5
+    with Recording.open(path) as r:
+        assert r.summary.finished and not r.summary.problem
+        assert [json.loads(m.data)["message"] for m in r.iter_messages()] == [f"before {i}" for i in range(5)]
+
+
+def test_a_full_disk_that_stays_full_keeps_a_readable_part_and_says_how_to_finish_it(tmp_path, monkeypatch):
+    import recordings.recovery as recovery
+
+    rec, errors, disk = _recording_cut_by_a_full_disk(tmp_path, monkeypatch)
+
+    def no_room(out_path):
+        raise RecordingError(f"{out_path}: cannot write the recovered file there: No space left on device")
+
+    monkeypatch.setattr(recovery, "_create_temp", no_room)
+    with pytest.raises(RecordingError, match=r"stopped early: disk full .*5 messages written before.*rhino-lab recover"):
+        rec.stop()
+    assert not (tmp_path / "a.mcap").exists()
+    with Recording.open(rec.part_path) as r:  # cut back to whole records: nothing but the footer is missing
+        assert [json.loads(m.data)["message"] for m in r.iter_messages()] == [f"before {i}" for i in range(5)]
+        assert not r.damage
+
+
+def test_a_disk_full_before_the_first_message_leaves_no_part(tmp_path, monkeypatch):
+    from tests.full_disk import install
+
+    install(monkeypatch).room_bytes = 10
+    with pytest.raises(RecordingError, match="cannot start the recording: disk full"):
+        Recorder(tmp_path / "a.mcap").start(None)
+    assert list(tmp_path.iterdir()) == []

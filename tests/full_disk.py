@@ -1,0 +1,35 @@
+"""A full disk for the recorder: `FullDisk` stands for `recordings.recorder._os_write`.
+
+Until `room_bytes` is set it writes everything; then it writes what fits (a short
+write, as a real disk filling up does) and raises ENOSPC once nothing fits.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+
+
+class FullDisk:
+    def __init__(self) -> None:
+        self.room_bytes: int | None = None
+        self.refused = 0
+
+    def __call__(self, fd: int, data) -> int:
+        if self.room_bytes is None:
+            return os.write(fd, data)
+        if self.room_bytes <= 0:
+            self.refused += 1
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        n = os.write(fd, bytes(data[: self.room_bytes]))
+        self.room_bytes -= n
+        return n
+
+
+def install(monkeypatch) -> FullDisk:
+    """The recorder's writes go through a `FullDisk` for the test."""
+    import recordings.recorder as recorder_module
+
+    disk = FullDisk()
+    monkeypatch.setattr(recorder_module, "_os_write", disk)
+    return disk

@@ -1,0 +1,32 @@
+"""A full disk while the app records (issue 25): said at once, the session goes on, quitting ends cleanly."""
+
+from tests.full_disk import install
+from tests.pilot_waits import tap
+
+
+async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes_the_file(
+        make_test_app, wait_for, tmp_path, monkeypatch):
+    from recordings.reader import Recording
+
+    disk = install(monkeypatch)
+    app = make_test_app(record=True, record_dir=tmp_path)
+    async with app.run_test(size=(160, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        recorder = app.session.recording.recorder
+        await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
+        disk.room_bytes = 0
+        header = app.query_one("#session-header")
+        await wait_for(pilot, lambda: "stopped, disk full" in str(header.render()), what="the header says it")
+        assert ".mcap" not in str(header.render())
+        assert any("recording stopped: disk full" in line for line in app.activity.lines)
+        await tap(pilot, "a", "a")  # the arm still jogs
+        await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 20)
+        await pilot.press("ctrl+q")
+    assert app.return_code == 0
+    (path,) = tmp_path.glob("*.mcap")
+    assert not list(tmp_path.glob("*.part"))
+    assert app.exit_message.startswith("rhino-lab: the recording stopped early: disk full")
+    assert str(path) in app.exit_message
+    with Recording.open(path) as rec:  # what was written before the disk filled, finished and indexed
+        assert rec.summary.finished and rec.summary.message_count >= 1
+        assert rec.summary.topics["/rhino/encoders"].count >= 1
