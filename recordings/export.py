@@ -69,6 +69,7 @@ MAIN_TOPICS = (
     JOINT_STATES, ENCODERS, TOOL_POSE, COMMAND, PENDANT, PROGRAM, SIM_WORLD, VISION_OBJECTS, PICK_PLACE_OUTCOME, LOG,
 )
 _JOINT_KEY = re.compile(r"^joints\.(\d+)\.(position|velocity)$")
+_FRAME_NAME = re.compile(r"^frame_\d+\.\d{3}s_\d+\.png$")
 
 
 class ExportError(RecordingError):
@@ -229,6 +230,71 @@ def frame_file_name(index: int, rel_ns: int) -> str:
 
 
 # --------------------------------------------------------------- checks
+def window_ns(start_s: float | None, end_s: float | None, rec_start_ns: int, rec_end_ns: int,
+              ) -> tuple[int | None, int | None]:
+    """`--start S` / `--end S` (seconds from the recording's start) as log times in ns.
+
+    ExportError for a time that is no number, negative or past the recording's end
+    (the message gives the range), or a start after the end.
+
+    >>> window_ns(1.5, None, 10**9, 5 * 10**9)
+    (2500000000, None)
+    >>> window_ns(1e300, None, 0, 4 * 10**9)
+    Traceback (most recent call last):
+    recordings.export.ExportError: --start 1e+300: expected seconds from the recording's start, 0 to 4.000 (its length)
+    """
+    length_ns = max(0, rec_end_ns - rec_start_ns)
+    expected = f"expected seconds from the recording's start, 0 to {length_ns / 1e9:.3f} (its length)"
+    given = (("start", start_s), ("end", end_s))
+    for name, value in given:
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise ExportError(f"--{name} {value:g}: {expected}")
+    if start_s is not None and end_s is not None and start_s > end_s:
+        raise ExportError(f"--start {start_s:g} is after --end {end_s:g}")
+    out = []
+    for name, value in given:
+        # Compared as seconds before any multiplication: 1e300 s is no overflow, only out of range.
+        if value is not None and value > length_ns / 1e9 + 5e-10:
+            raise ExportError(f"--{name} {value:g}: {expected}")
+        out.append(None if value is None else rec_start_ns + min(length_ns, round(value * 1e9)))
+    return out[0], out[1]
+
+
+def frames_clash(csv_paths: Iterable[Path], frames_dir: Path) -> str:
+    """Why the CSVs and the frames folder cannot both be written ("" if they can).
+
+    Checked before anything is written: a CSV at the frames folder's own path, or
+    one that would be a file the frames write (their index, a frame).
+
+    >>> frames_clash([Path("out")], Path("out"))
+    'export: --csv out is the --frames folder; name two different paths'
+    >>> frames_clash([Path("f/index.csv")], Path("f")), frames_clash([Path("a.csv")], Path("f"))
+    ("export: --csv f/index.csv would be the frames' index.csv; name another file", '')
+    """
+    folder = _same_path_key(frames_dir)
+    for p in csv_paths:
+        key = _same_path_key(p)
+        if key == folder:
+            return f"export: --csv {p} is the --frames folder; name two different paths"
+        if os.path.dirname(key) == folder and (p.name == INDEX_NAME or _FRAME_NAME.match(p.name)):
+            return f"export: --csv {p} would be the frames' {p.name}; name another file"
+    return ""
+
+
+def _same_path_key(p: Path) -> str:
+    """One spelling for paths naming the same place (`a/../b`, a link to a folder, ./b)."""
+    parent = os.path.realpath(os.path.dirname(os.path.abspath(p)))
+    return os.path.join(parent, os.path.basename(os.path.abspath(p)))
+
+
+def frame_files_in(folder: Path) -> list[str]:
+    """The names of earlier frames in `folder` (an export there would replace some)."""
+    try:
+        return sorted(n for n in os.listdir(folder) if _FRAME_NAME.match(n))
+    except OSError:
+        return []
+
+
 def recording_refusal(name: str, summary: Any, being_recorded: bool = False) -> str:
     """Why a recording cannot be exported ("" if it can): still recording, or not whole."""
     if being_recorded:
@@ -271,7 +337,7 @@ def check_folder(folder: Path, names: Iterable[str], force: bool) -> bool:
             raise ExportError(f"{folder}: its parent folder {folder.parent} does not exist")
         return False
     if not force:
-        taken = sorted(n for n in names if os.path.lexists(folder / n))
+        taken = [n for n in dict.fromkeys(names) if os.path.lexists(folder / n)]  # in the order given
         if taken:
             shown = ", ".join(taken[:3]) + (f" and {len(taken) - 3} more" if len(taken) > 3 else "")
             raise ExportError(f"{folder}: already holds {shown}; choose another folder, or add --force to replace them")
@@ -300,11 +366,17 @@ def frame_png(m: RawMessage) -> tuple[bytes, dict[str, Any]]:
     return encode_image(image, "png"), meta
 
 
-def require_frames(rec: Any, topic: str = CAMERA_TOPIC) -> None:
-    """NoFrames unless the recording holds messages on `topic`; the message lists its topics."""
+def require_frames(rec: Any, topic: str = CAMERA_TOPIC, start_ns: int | None = None,
+                   end_ns: int | None = None) -> None:
+    """NoFrames unless the recording holds messages on `topic` (start_ns <= log time <= end_ns,
+    when given); the message lists its topics."""
     if topic not in rec.summary.topics or rec.summary.topics[topic].count == 0:
         raise NoFrames(f"{rec.name}: no frames: it holds no {topic} messages (its topics: "
                        f"{', '.join(rec.summary.topics) or 'none'})")
+    if start_ns is not None or end_ns is not None:
+        stop = None if end_ns is None else end_ns + 1
+        if next(iter(rec.iter_messages([topic], start_ns, stop)), None) is None:
+            raise NoFrames(f"{rec.name}: no frames in that time window; nothing written")
 
 
 def _write_synced(path: Path, data: bytes) -> None:

@@ -221,13 +221,18 @@ def write_bytes_atomically(path: str | Path, data: bytes) -> None:
     """Write to a temporary file beside `path`, fsync it, then rename it over `path`.
 
     Either the old file or the complete new one is there afterwards, never a part.
+    A symbolic link at `path` is replaced by the new file; the file it points to is
+    never written (`--force` over a link to someone's file must not change that file).
 
-    >>> import tempfile, pathlib
-    >>> p = pathlib.Path(tempfile.mkdtemp()) / "demo.txt"
+    >>> import os, tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()); p = d / "demo.txt"
     >>> write_bytes_atomically(p, b"hello\\n"); p.read_text()
     'hello\\n'
+    >>> os.symlink(p, d / "link.txt"); write_bytes_atomically(d / "link.txt", b"new\\n")
+    >>> p.read_text(), (d / "link.txt").is_symlink(), (d / "link.txt").read_text()
+    ('hello\\n', False, 'new\\n')
     """
-    target = Path(path).resolve()
+    target = Path(os.path.abspath(path))  # not resolve(): the link itself is replaced, not its target
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         with os.fdopen(fd, "wb") as f:
@@ -256,7 +261,7 @@ def save_text_file(path: str | Path, text: str, what: str, error: type[Exception
 def save_bytes_file(path: str | Path, data: bytes, what: str, error: type[Exception]) -> None:
     """`write_bytes_atomically`, with a missing folder or a failed write raised as `error`."""
     p = Path(path)
-    if not p.resolve().parent.is_dir():
+    if not Path(os.path.abspath(p)).parent.is_dir():
         raise error(f"{p}: the folder {p.parent} does not exist")
     try:
         write_bytes_atomically(p, data)

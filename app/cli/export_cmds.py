@@ -7,14 +7,15 @@ OUT is the CSV file (or an existing folder to put `TOPIC.csv` in). Several
 `--topic`: OUT is a folder (made if missing) with one CSV a topic, named
 after it (`/robot/joint_states` -> `robot_joint_states.csv`). `--frames DIR`
 writes the camera frames as PNG, named by their time, with `index.csv`.
-`--start S` / `--end S` keep a window (seconds from the start). Nothing is
-replaced without `--force`; every output is checked before anything is written.
+`--start S` / `--end S` keep a window (seconds from the start, 0 to the
+recording's length). Nothing is replaced without `--force` (a symbolic link is
+replaced itself, never the file it points to); every output is checked before
+anything is written: a refused export writes nothing.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -29,29 +30,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "fields flattened with dotted names (lists indexed; joint angles in degrees). With one --topic, "
         "--csv OUT is the CSV file; with several, a folder holding one CSV a topic (named after it). "
         "--frames DIR writes the camera frames as PNG files named by their time, and DIR/index.csv. "
-        "Nothing is replaced without --force.",
+        "Nothing is replaced without --force (a symbolic link is replaced itself, never the file it points to); "
+        "a refused export writes nothing.",
     )
     p.add_argument("FILE", help="an MCAP recording")
     p.add_argument("--topic", action="append", metavar="T", help="a topic to write as CSV (may be repeated)")
     p.add_argument("--csv", metavar="OUT", help="the CSV file (one --topic) or folder (several)")
     p.add_argument("--frames", metavar="DIR", help="write the camera frames as PNG into this folder")
-    p.add_argument("--start", type=float, metavar="S", help="only messages from S seconds after the start")
-    p.add_argument("--end", type=float, metavar="S", help="only messages up to S seconds after the start")
+    p.add_argument("--start", type=float, metavar="S", help="only messages from S seconds after the start (0 to the recording's length)")
+    p.add_argument("--end", type=float, metavar="S", help="only messages up to S seconds after the start (0 to the recording's length)")
     p.add_argument("--force", action="store_true", help="replace files that exist already")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=run_export)
-
-
-def _window_ns(args: argparse.Namespace, start_ns: int) -> tuple[int | None, int | None]:
-    for name in ("start", "end"):
-        value = getattr(args, name)
-        if value is not None and not (math.isfinite(value) and value >= 0):
-            raise CliError(f"export: --{name} {value:g}: expected seconds from the recording's start (0 or more)")
-    if args.start is not None and args.end is not None and args.start > args.end:
-        raise CliError(f"export: --start {args.start:g} is after --end {args.end:g}")
-    lo = None if args.start is None else start_ns + round(args.start * 1e9)
-    hi = None if args.end is None else start_ns + round(args.end * 1e9)
-    return lo, hi
 
 
 def csv_targets(out: Path, topics: list[str]) -> dict[str, Path]:
@@ -70,8 +60,11 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.export import (
         INDEX_NAME,
         check_folder,
+        frame_files_in,
+        frames_clash,
         recording_refusal,
         require_frames,
+        window_ns,
         write_csvs,
         write_frames,
     )
@@ -93,15 +86,16 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
         unknown = [t for t in topics if t not in rec.summary.topics]
         if unknown:
             raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {have}")
-        start_ns, end_ns = _window_ns(args, rec.summary.start_ns)
         try:
+            start_ns, end_ns = window_ns(args.start, args.end, rec.summary.start_ns, rec.summary.end_ns)
             targets = csv_targets(Path(args.csv), topics) if args.csv else {}
-            if args.frames:
+            if args.frames:  # every refusal of the frames before a CSV is written
                 frames_dir = Path(args.frames)
-                require_frames(rec)  # before a CSV is written
-                check_folder(frames_dir, [INDEX_NAME], args.force)  # before a CSV is written
-                if any(p.resolve() == frames_dir.resolve() / INDEX_NAME for p in targets.values()):
-                    raise CliError(f"export: --csv {args.csv} would be the frames' {INDEX_NAME}; name another file")
+                clash = frames_clash(targets.values(), frames_dir)
+                if clash:
+                    raise CliError(clash)
+                require_frames(rec, start_ns=start_ns, end_ns=end_ns)
+                check_folder(frames_dir, [INDEX_NAME, *frame_files_in(frames_dir)], args.force)
             folder = Path(args.csv) if args.csv and (len(topics) > 1 or Path(args.csv).is_dir()) else None
             csvs = write_csvs(rec, targets, start_ns=start_ns, end_ns=end_ns, force=args.force, folder=folder)
             frames = write_frames(rec, frames_dir, start_ns=start_ns, end_ns=end_ns,
