@@ -217,6 +217,12 @@ class Recorder:
                                      "is being written already") from None
         except OSError as exc:
             raise RecordingError(f"{self.part_path}: cannot create: {exc.strerror or exc}") from None
+        if os.path.lexists(self.path):
+            # Another session finished this name between the check above and the create (its
+            # .part renamed away): ours would replace its file at stop. Take the next name.
+            os.close(fd)
+            self.part_path.unlink(missing_ok=True)
+            raise RecordingNameTaken(f"{self.path}: a recording of that name was finished meanwhile")
         self._file = _DiskFile(fd)
         lock_file(self._file)  # type: ignore[arg-type] - flock needs only fileno()
         try:
@@ -274,6 +280,7 @@ class Recorder:
             self._thread = None
         if self._file is None:
             raise RecordingError(f"{self.path}: the recorder was not started")
+        file = self._file
         try:
             if not self.error:
                 assert self._writer is not None
@@ -281,15 +288,14 @@ class Recorder:
                 self._sync()
         except OSError as exc:
             self._fail(exc)
-        finally:
-            self._file.close()
-            self._file = None
+        self._file = None
         if self.error:
+            file.close()  # its lock too: the recovery takes the file
             return self._finish_after_error()
-        try:
-            os.replace(self.part_path, self.path)
-        except OSError as exc:
-            raise RecordingError(f"{self.part_path}: cannot rename to {self.path.name}: {exc.strerror or exc}") from None
+        try:  # renamed while still locked: no other session's recovery takes it meanwhile
+            _rename_no_clobber(self.part_path, self.path)
+        finally:
+            file.close()
         fsync_dir(self.path.parent)
         return self.path
 
@@ -304,7 +310,11 @@ class Recorder:
                 f"{self.part_path}: the recording stopped early: {self.error}; it holds the "
                 f"{self._good_written} messages written before (readable, not finished: {exc}); "
                 f"run `rhino-lab recover {self.part_path}` once the disk has room") from None
-        if not result.source_removed:
+        if not result.source_removed and self._good_written == 0:
+            # Nothing but the header, metadata and attachments, which the new file holds too.
+            with contextlib.suppress(OSError):
+                self.part_path.unlink()
+        elif not result.source_removed:
             _log.warning("recovered %s, kept %s: %s", self.path, self.part_path, result.kept_because)
         return self.path
 
@@ -413,6 +423,23 @@ def _pixel_bytes(env: Envelope) -> int:
     """The memory a queued camera frame holds (0 for every other message)."""
     image = getattr(env.message, "image_bgr", None)
     return int(image.nbytes) if image is not None else 0
+
+
+def _rename_no_clobber(part: Path, final: Path) -> None:
+    """`part` -> `final`, never over a file that is there (a hard link, then the part removed)."""
+    try:
+        os.link(part, final)
+    except FileExistsError:
+        raise RecordingError(f"{part}: {final.name} exists already (written by another session meanwhile); "
+                             f"this session stays in {part.name}: `rhino-lab recover {part}` makes it whole") from None
+    except OSError:  # a file system without hard links
+        try:
+            os.replace(part, final)
+        except OSError as exc:
+            raise RecordingError(f"{part}: cannot rename to {final.name}: {exc.strerror or exc}") from None
+        return
+    with contextlib.suppress(OSError):
+        part.unlink()
 
 
 def fsync_dir(folder: Path) -> None:

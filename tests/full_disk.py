@@ -2,6 +2,8 @@
 
 Until `room_bytes` is set it writes everything; then it writes what fits (a short
 write, as a real disk filling up does) and raises ENOSPC once nothing fits.
+`writes_left` instead lets that many whole writes through first (a recording's
+start is five: magic, header, metadata, two attachments).
 """
 
 from __future__ import annotations
@@ -13,9 +15,16 @@ import os
 class FullDisk:
     def __init__(self) -> None:
         self.room_bytes: int | None = None
+        self.writes_left: int | None = None
         self.refused = 0
 
     def __call__(self, fd: int, data) -> int:
+        if self.writes_left is not None:
+            if self.writes_left == 0:
+                self.room_bytes = 0
+            else:
+                self.writes_left -= 1
+                return os.write(fd, data)
         if self.room_bytes is None:
             return os.write(fd, data)
         if self.room_bytes <= 0:

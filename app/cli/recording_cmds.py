@@ -52,7 +52,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(handler=run_info)
 
-    cat = subparsers.add_parser("cat", help="print a recording's messages as JSON lines")
+    cat = subparsers.add_parser(
+        "cat", help="print a recording's messages as JSON lines",
+        description="One JSON object a line: topic, times, schema and the message's data. A number the "
+        "file holds as NaN or Infinity (no JSON number) is printed as null, and stderr says how many.",
+    )
     cat.add_argument("FILE")
     cat.add_argument(
         "--topic", action="append", metavar="T", help="only this topic (may be given more than once)"
@@ -238,12 +242,18 @@ def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 # ---------------------------------------------------------------------- cat
-def message_json(m: RawMessage) -> dict:
+def message_json(m: RawMessage, not_finite: list[int] | None = None) -> dict:
+    """One `cat` line; a NaN or Infinity in the message is printed as null (and counted in
+    `not_finite[0]`): JSON has no such numbers."""
+    from recordings.codec import loads_finite
+
     out = {"topic": m.topic, "log_time_ns": m.log_time_ns, "publish_time_ns": m.publish_time_ns,
            "sequence": m.sequence, "schema": m.schema_name}
     if m.message_encoding == "json":
         try:
-            out["data"] = json.loads(m.data)
+            out["data"], bad = loads_finite(m.data)
+            if not_finite is not None:
+                not_finite[0] += bad
             return out
         except ValueError:
             pass
@@ -261,9 +271,11 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             unknown = sorted(set(args.topic) - set(rec.summary.topics))
             if unknown:
                 raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {', '.join(rec.summary.topics)}")
+        not_finite = [0]
         try:
             for m in rec.iter_messages(args.topic):
-                sys.stdout.write(json.dumps(message_json(m), separators=(",", ":")) + "\n")
+                sys.stdout.write(json.dumps(message_json(m, not_finite), separators=(",", ":"),
+                                            allow_nan=False) + "\n")
         except RecordingError as exc:
             sys.stdout.flush()
             raise CliError(f"stopped: {exc}") from None
@@ -271,6 +283,9 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             with contextlib.suppress(OSError):
                 sys.stdout.close()
             return 0
+        if not_finite[0]:
+            print(f"rhino-lab: {args.FILE}: {not_finite[0]} numbers that were not finite (NaN or Infinity) "
+                  "were printed as null", file=sys.stderr)
         if rec.damage:
             raise CliError(f"{args.FILE}: {'; '.join(rec.damage)}; every other message was printed")
         if is_being_recorded(args.FILE):

@@ -37,3 +37,29 @@ def test_a_move_recording_has_joint_states_and_tf_of_the_angles_the_status_repor
         assert np.allclose(got.translation_cm, want.translation_cm, atol=1e-6)
     pose = Arm(config).fk(angles)
     assert np.allclose(last["/robot/tool_pose"].position_cm, pose.position_world_cm, atol=1e-6)
+
+
+def test_a_full_disk_during_a_command_is_said_at_once_and_the_command_still_ends_well(capsys, tmp_path,
+                                                                                      monkeypatch):
+    from tests.full_disk import install
+
+    install(monkeypatch).writes_left = 5  # the recording starts; its first chunk finds the disk full
+    argv = ["--record-dir", str(tmp_path), "--sim-clock", "fast", "move", "20", "-60", "80", "-70", "90", "--json"]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["counts"]  # the command's own result, whole
+    (path,) = tmp_path.glob("*.mcap")
+    assert "recording stopped: disk full (No space left on device); the command goes on" in err
+    assert f"the recording stopped early: disk full (No space left on device); {path} holds what was" in err
+    assert list(tmp_path.glob("*.part")) == []
+    with Recording.open(path) as rec:  # finished and readable, its metadata kept
+        assert rec.summary.finished and rec.metadata()
+
+
+def test_a_disk_full_at_the_start_of_a_command_is_refused_before_anything_moves(capsys, tmp_path, monkeypatch):
+    from tests.full_disk import install
+
+    install(monkeypatch).room_bytes = 0
+    assert main(["--record-dir", str(tmp_path), "--sim-clock", "fast", "jog", "F", "10"]) == 2
+    assert "cannot start the recording: disk full" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

@@ -324,3 +324,36 @@ def test_a_disk_full_before_the_first_message_leaves_no_part(tmp_path, monkeypat
     with pytest.raises(RecordingError, match="cannot start the recording: disk full"):
         Recorder(tmp_path / "a.mcap").start(None)
     assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ names finished meanwhile (issue 25)
+def test_a_name_another_session_finishes_between_the_check_and_the_create_is_left_to_it(tmp_path, monkeypatch):
+    """Found by eight `status` at once: the other session's .part renamed to NAME.mcap just before
+    ours was created under the same name; ours then replaced its file at stop."""
+    from recordings.errors import RecordingNameTaken
+
+    final = tmp_path / "a.mcap"
+    real_open = os.open
+
+    def create_then_the_other_finishes(path, flags, *args, **kwargs):
+        fd = real_open(path, flags, *args, **kwargs)
+        if str(path).endswith("a.mcap.part") and not final.exists():
+            final.write_bytes(b"the other session's recording")
+        return fd
+
+    monkeypatch.setattr(os, "open", create_then_the_other_finishes)
+    with pytest.raises(RecordingNameTaken, match="finished meanwhile"):
+        Recorder(final).start(None)
+    assert final.read_bytes() == b"the other session's recording"
+    assert not (tmp_path / "a.mcap.part").exists()
+
+
+def test_stop_never_replaces_a_file_that_appeared_under_its_name(tmp_path):
+    rec = Recorder(tmp_path / "a.mcap")
+    rec.start(None)
+    (tmp_path / "a.mcap").write_bytes(b"precious")
+    with pytest.raises(RecordingError, match="exists already .*rhino-lab recover"):
+        rec.stop()
+    assert (tmp_path / "a.mcap").read_bytes() == b"precious"
+    with Recording.open(tmp_path / "a.mcap.part") as r:  # this session kept, finished even
+        assert r.summary.finished
