@@ -472,10 +472,49 @@ def _dumps(d: dict) -> bytes:
 _recent_images = RecentFrames()
 
 
+NOT_FINITE = "not finite values in this message"
+
+
+def loads_finite(data: bytes | str) -> tuple[Any, int]:
+    """Stored JSON, with each NaN or Infinity (Python's json writes and reads them; JSON
+    has no such numbers) read as None; and how many there were.
+
+    >>> loads_finite(b'{"a": NaN, "b": [1.5, -Infinity, 1e999], "c": 2}')
+    ({'a': None, 'b': [1.5, None, None], 'c': 2}, 3)
+    """
+    count = 0
+
+    def constant(_name: str) -> None:
+        nonlocal count
+        count += 1
+
+    def number(text: str) -> float | None:
+        nonlocal count
+        value = float(text)
+        if math.isfinite(value):
+            return value
+        count += 1  # 1e999 is no NaN token, but as infinite as one
+        return None
+
+    value = json.loads(data, parse_constant=constant, parse_float=number)
+    return value, count
+
+
 def decode(schema_name: str, data: bytes) -> Any:
-    """The bus message back from its bytes; raises DecodeError if they do not fit."""
+    """The bus message back from its bytes; raises DecodeError if they do not fit.
+
+    A message holding NaN or Infinity is refused (the views draw these numbers,
+    re-enactment compares them): DecodeError saying `NOT_FINITE`.
+
+    >>> decode("rhino.SimWorld", b'{"true_angles_deg": [NaN]}')
+    Traceback (most recent call last):
+    recordings.codec.DecodeError: a rhino.SimWorld message holds 1 number that is not finite (NaN or Infinity): not finite values in this message
+    """
     try:
-        d = json.loads(data)
+        d, not_finite = loads_finite(data)
+        if not_finite:
+            raise DecodeError(f"a {schema_name} message holds {not_finite} number{'s' if not_finite > 1 else ''} "
+                              f"that {'are' if not_finite > 1 else 'is'} not finite (NaN or Infinity): {NOT_FINITE}")
         if schema_name == IMAGE_SCHEMA:
             return CameraFrame(
                 decode_image(base64.b64decode(d["data"], validate=True)),

@@ -33,7 +33,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from recordings.codec import DecodeError, decode, known_schema
 from recordings.errors import RecordingError
@@ -50,7 +50,8 @@ class ReplayClock:
 
     Positions are absolute log times in ns (`recording.summary.start_ns`..`end_ns`).
     Messages of topics the bus does not know, or that do not decode, are
-    skipped and counted in `skipped`.
+    skipped and counted in `skipped`; `on_bad_message(topic, text)` (the clock's
+    thread) is told of each that does not decode (a NaN in a recorded world).
     """
 
     def __init__(self, recording: Recording, bus: Bus, *, topics: Iterable[str] | None = None) -> None:
@@ -76,6 +77,7 @@ class ReplayClock:
         self._closing = False
         self.published = 0
         self.skipped = 0
+        self.on_bad_message: Callable[[str, str], None] | None = None
         self.seek(self.start_ns)
 
     # ------------------------------------------------------------ state
@@ -270,6 +272,9 @@ class ReplayClock:
         except (DecodeError, BusError, RecordingError) as exc:
             self.skipped += 1
             _log.debug("replay skipped a message on %s: %s", raw.topic, exc)
+            if self.on_bad_message is not None:
+                rel_s = (raw.log_time_ns - self.start_ns) / 1e9
+                self.on_bad_message(raw.topic, f"{raw.topic} at {rel_s:.3f} s: skipped: {exc}")
             return None
         self.published += 1
         return env

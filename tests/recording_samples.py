@@ -145,3 +145,45 @@ def _compare(a: object, b: object, path: str) -> None:
         assert isinstance(b, int | float) and math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), f"{path}: {a} != {b}"
     else:
         assert a == b and type(a) is type(b), f"{path}: {a!r} != {b!r}"
+
+
+def record_messages(path, messages) -> None:
+    """`messages` (topic, message, log_time_ns) recorded into `path` by the project's own recorder."""
+    from recordings.recorder import Recorder
+    from rhino.topics.bus import Envelope
+
+    rec = Recorder(path)
+    rec.start(None)
+    for topic, message, t in messages:
+        rec.put(Envelope(topic, message, t))
+    rec.stop()
+    assert rec.failed_encodes == 0 and rec.written == len(messages)
+
+
+NAN_WORLD = SimWorld((float("nan"), 90.0, -90.0, 0.0, 0.0), (30.0, 0.0, float("inf")), 0.0, 0.0,
+                     blocks=(SimBlock("b1", (float("nan"), 10.0, 2.5), "red", 5.0),))
+
+
+def nan_world_session(path, start_ns: int = 1_000_000_000) -> None:
+    """A short simulator session whose second `/sim/world` holds NaN and Infinity (a hostile file):
+    encoders, commands and good worlds around it."""
+    from rhino.config import MOTOR_LETTERS
+
+    good = sample_messages()[SIM_WORLD]
+    encoders = EncoderState(tuple(MotorStatus(m, 0) for m in MOTOR_LETTERS))
+    step = 100_000_000
+    messages = []
+    for i, world in enumerate((good, NAN_WORLD, good)):
+        t = start_ns + i * 3 * step
+        messages += [(COMMAND, ControllerCommand("SA", reply="0", source="cli", protocol="mark3"), t),
+                     (ENCODERS, encoders, t + step), (SIM_WORLD, world, t + 2 * step)]
+    record_messages(path, messages)
+
+
+def camera_session(path, frames: int = 3, start_ns: int = 1_000_000_000) -> None:
+    """Log lines and camera frames, 0.1 s apart (export cases)."""
+    messages = []
+    for i in range(frames):
+        t = start_ns + i * 100_000_000
+        messages += [(LOG, LogLine(f"line {i}"), t), (CAMERA_IMAGE, CameraFrame(scene_image(60, 80), "camera"), t + 1)]
+    record_messages(path, messages)

@@ -151,6 +151,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             # Before the clock starts: the panes follow every replayed message they show.
             self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
             replay.add_rebuild_listener(lambda state: self.post_message(ReplayRebuild(state)))
+            self.watch_bad_messages(replay)
             if replay.index.missing:
                 self.notify(replay.index.missing, title="replay", severity="warning", timeout=10)
         if self.robot.remote is not None:

@@ -73,6 +73,14 @@ class RecordingFinished(Message):
 
 
 @dataclass
+class ReplayBadMessage(Message):
+    """The replay's thread skipped a recorded message that does not decode (`text` says why)."""
+
+    topic: str
+    text: str
+
+
+@dataclass
 class RecordingFailed(Message):
     """The recorder's thread: a write failed (`text`: "disk full (...)"); the recording stopped."""
 

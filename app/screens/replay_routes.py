@@ -14,9 +14,11 @@ from __future__ import annotations
 from app.panes.base import LogPane
 from app.panes.hanoi import HanoiPane
 from app.replay_feeds import ReplayState, hanoi_state, program_from_listing, progress_from_run
-from app.screens.messages import ReplayFeed, ReplayRebuild
+from app.safe_text import shown
+from app.screens.messages import ReplayBadMessage, ReplayFeed, ReplayRebuild
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.program import Program
+from rhino.text import LineBudget
 from rhino.topics.bus import LOG, PANE_STATE, PROGRAM, RUN_LISTING, Envelope
 from rhino.topics.messages import PaneState, RunListing
 
@@ -47,6 +49,20 @@ class ReplayRoutes:
         elif what == "step":
             replay.step()
         self._show_robot_label()
+
+    def watch_bad_messages(self, replay) -> None:
+        """A recorded message that does not decode (a NaN in the world) is said, not drawn: the
+        replay goes on. At most one notice a second a topic (a file may hold thousands)."""
+        self._bad_budget = LineBudget(lines_per_s=1)
+        replay.clock.on_bad_message = lambda topic, text: self.post_message(ReplayBadMessage(topic, text))
+
+    def on_replay_bad_message(self, message: ReplayBadMessage) -> None:
+        budget = self._bad_budget
+        if not budget.admit(message.topic):
+            return
+        dropped = budget.take_dropped(message.topic)
+        more = f" ({dropped} more skipped)" if dropped else ""
+        self.notify(shown(message.text + more), title="replay", severity="warning", timeout=8)
 
     def on_replay_feed(self, message: ReplayFeed) -> None:
         """A replayed message the panes follow (the replay's thread posted it)."""

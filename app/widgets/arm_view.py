@@ -49,6 +49,18 @@ class ArmScene:
     gripper_closed: bool = False
 
 
+def scene_is_finite(scene: ArmScene) -> bool:
+    """Every number the views draw is finite (a NaN would end the drawing with an error).
+
+    >>> scene_is_finite(ArmScene((0.0,) * 5)), scene_is_finite(ArmScene((float("nan"),) + (0.0,) * 4))
+    (True, False)
+    """
+    numbers = [*scene.angles_deg, *(scene.true_angles_deg or ())]
+    for b in scene.blocks:
+        numbers += [b.x_cm, b.y_cm, b.z_cm, b.size_cm]
+    return all(math.isfinite(v) for v in numbers)
+
+
 class _Projection:
     """World cm to canvas dots, keeping dots square (a Braille dot is ~square)."""
 
@@ -82,6 +94,8 @@ class ArmView(Widget):
         title = "side view (arm plane)" if self.view == "side" else "top view"
         if scene is None:
             return Text(title + "\nwaiting for the controller...", style="dim")
+        if not scene_is_finite(scene):  # a hostile recording or station: shown as bad, never drawn
+            return Text(title + "\nworld: not finite values in this message", style="yellow")
         if self.view == "side":
             self._draw_side(canvas, scene)
         else:

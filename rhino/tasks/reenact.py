@@ -145,7 +145,7 @@ def world_differences(recorded: SimWorld, reenacted: SimWorld, tol: Tolerances) 
             out.append(f"{b.block_id} is missing")
             continue
         d = math.dist(b.position_cm, other.position_cm)
-        if d > tol.position_cm:
+        if not d <= tol.position_cm:  # a NaN is never within a tolerance
             out.append(f"{b.block_id} is {d:.2f} cm from its recorded place "
                        f"({_xyz(other.position_cm)} instead of {_xyz(b.position_cm)})")
         if b.held != other.held:
@@ -153,7 +153,7 @@ def world_differences(recorded: SimWorld, reenacted: SimWorld, tol: Tolerances) 
                        f"{'held' if b.held else 'not held'}")
     out.extend(f"{block_id} was not in the recorded world" for block_id in mine)
     for i, (want, got) in enumerate(zip(recorded.true_angles_deg, reenacted.true_angles_deg, strict=False), 1):
-        if abs(got - want) > tol.angle_deg:
+        if not abs(got - want) <= tol.angle_deg:  # a NaN is never within a tolerance
             out.append(f"joint {i} is {got:.2f} deg, recorded {want:.2f} ({abs(got - want):.2f} deg off)")
     return tuple(out)
 
