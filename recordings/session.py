@@ -105,6 +105,16 @@ class SessionRecording:
         return self.recorder.error if self.recorder is not None else ""
 
     @property
+    def label(self) -> str:
+        """What a station's tile shows: the file's name, "stopped, disk full" after a failed
+        write, "" when not recording."""
+        if self.recorder is None or self._stopped:
+            return ""
+        if self.problem:
+            return f"stopped, {self.problem.split(' (', 1)[0]}"
+        return self.recorder.path.name
+
+    @property
     def path(self) -> Path | None:
         """Where the finished file will be (the app shows it); None when not recording."""
         return self.recorder.path if self.recorder is not None else None

@@ -73,8 +73,7 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
 
     def recording_name() -> str:
         recording = app.session.recording
-        path = recording.path if recording is not None else None
-        return path.name if path is not None else ""
+        return recording.label if recording is not None else ""
 
     def station_log(text: str, level: str) -> None:
         """A remote e-stop, taken or refused: in the Log pane (and the recording) and a notice.

@@ -135,7 +135,7 @@ def record_session(
     estop = controls.estop if controls is not None else None
     try:
         station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,
-                                recording=lambda: session.path.name if session.path else "")
+                                recording=lambda: session.label)
     except CliError:
         if live is not None:
             live.stop()

@@ -357,3 +357,21 @@ def test_stop_never_replaces_a_file_that_appeared_under_its_name(tmp_path):
     assert (tmp_path / "a.mcap").read_bytes() == b"precious"
     with Recording.open(tmp_path / "a.mcap.part") as r:  # this session kept, finished even
         assert r.summary.finished
+
+
+def test_a_session_label_says_when_a_full_disk_stopped_it(tmp_path, config, monkeypatch):
+    """What a station's classroom tile shows (not the file's name once nothing goes into it)."""
+    from rhino.topics.bus import Envelope
+    from tests.full_disk import install
+
+    disk = install(monkeypatch)
+    errors = []
+    session = start_session_recording(tmp_path, Bus(), config, SessionInfo("sim"), on_error=errors.append)
+    assert session.label == session.path.name
+    disk.room_bytes = 0
+    session.recorder.put(Envelope(LOG, LogLine("x"), 1))
+    assert wait_for(lambda: bool(errors), timeout_s=60)  # the next flush finds the disk full
+    assert session.label == "stopped, disk full"
+    disk.room_bytes = None
+    session.stop()
+    assert session.label == ""
