@@ -53,6 +53,8 @@ _log = logging.getLogger(__name__)
 PART_SUFFIX = ".part"
 _STOP = object()
 _DEFAULT_SCHEMAS = {t.name: t.schema_name for t in TOPICS}
+# Exclusive, and binary (Windows would otherwise turn each \n into \r\n).
+_CREATE_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0) | getattr(os, "O_CLOEXEC", 0)
 _os_write = os.write  # the one call that puts bytes on the disk (tests make it a full disk)
 
 
@@ -211,7 +213,7 @@ class Recorder:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if self.path.exists():
                 raise RecordingNameTaken(f"{self.path}: a recording of that name exists already")
-            fd = os.open(self.part_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+            fd = os.open(self.part_path, _CREATE_FLAGS, 0o666)
         except FileExistsError:
             raise RecordingNameTaken(f"{self.part_path}: cannot create: a recording of that name "
                                      "is being written already") from None
