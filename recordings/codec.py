@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from recordings.errors import RecordingError
+from recordings.finite_json import NOT_FINITE, loads_finite
 from recordings.images import RecentFrames, decode_image, encode_image
 from rhino.topics.messages import (
     LOG_LEVELS,
@@ -470,34 +471,6 @@ def _dumps(d: dict) -> bytes:
 
 
 _recent_images = RecentFrames()
-
-
-NOT_FINITE = "not finite values in this message"
-
-
-def loads_finite(data: bytes | str) -> tuple[Any, int]:
-    """Stored JSON, with each NaN or Infinity (Python's json writes and reads them; JSON
-    has no such numbers) read as None; and how many there were.
-
-    >>> loads_finite(b'{"a": NaN, "b": [1.5, -Infinity, 1e999], "c": 2}')
-    ({'a': None, 'b': [1.5, None, None], 'c': 2}, 3)
-    """
-    count = 0
-
-    def constant(_name: str) -> None:
-        nonlocal count
-        count += 1
-
-    def number(text: str) -> float | None:
-        nonlocal count
-        value = float(text)
-        if math.isfinite(value):
-            return value
-        count += 1  # 1e999 is no NaN token, but as infinite as one
-        return None
-
-    value = json.loads(data, parse_constant=constant, parse_float=number)
-    return value, count
 
 
 def decode(schema_name: str, data: bytes) -> Any:

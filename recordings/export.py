@@ -28,7 +28,6 @@ import binascii
 import contextlib
 import csv
 import io
-import json
 import math
 import os
 import re
@@ -40,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from recordings.errors import RecordingError
+from recordings.finite_json import loads_finite
 from recordings.summary import RawMessage
 from rhino.files import output_conflict, save_bytes_file
 from rhino.topics.bus import (
@@ -109,10 +109,11 @@ def rel_time_text(log_time_ns: int, start_ns: int) -> str:
 
 
 def message_data(m: RawMessage) -> Any:
-    """The stored message as `rhino-lab cat` shows it: its JSON, or its bytes in base64."""
+    """The stored message as `rhino-lab cat` shows it: its JSON (a NaN or Infinity as None: an
+    empty cell), or its bytes in base64."""
     if m.message_encoding == "json":
         try:
-            return json.loads(m.data)
+            return loads_finite(m.data)[0]
         except ValueError:
             pass
     return {"encoding": m.message_encoding, "data_base64": base64.b64encode(m.data).decode("ascii")}

@@ -245,7 +245,7 @@ def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
 def message_json(m: RawMessage, not_finite: list[int] | None = None) -> dict:
     """One `cat` line; a NaN or Infinity in the message is printed as null (and counted in
     `not_finite[0]`): JSON has no such numbers."""
-    from recordings.codec import loads_finite
+    from recordings.finite_json import loads_finite
 
     out = {"topic": m.topic, "log_time_ns": m.log_time_ns, "publish_time_ns": m.publish_time_ns,
            "sequence": m.sequence, "schema": m.schema_name}

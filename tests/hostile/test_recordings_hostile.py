@@ -118,3 +118,13 @@ def test_eight_sessions_started_at_once_each_record_their_own_file(tmp_path):
     finished = sorted(Path(record_dir).glob("*.mcap"))
     assert len(finished) == rounds * at_once
     assert list(Path(record_dir).glob("*.part")) == []
+
+
+def test_a_csv_export_shows_a_non_finite_number_as_an_empty_cell(files):
+    import csv
+
+    out, problems = _run(["export", "{d}/nan_world.mcap", "--topic", "/sim/world", "--csv", "{d}/world.csv"], files)
+    assert problems == [] and out.returncode == 0, out.stderr
+    rows = list(csv.DictReader((files / "world.csv").open()))
+    assert [r["true_angles_deg.0"] for r in rows] == ["10.0", "", "10.0"]
+    assert "nan" not in (files / "world.csv").read_text().lower()
