@@ -8,9 +8,11 @@ writes the summary and renames the file to `NAME.mcap`.
 
 A write that fails (a full disk) ends the recording at once, not the session:
 the file is cut back to its last whole record, `on_error` is told (the app
-shows it), later messages are dropped, and `stop()` finishes what was
-written (a recovery into `NAME.mcap`); if even that cannot be written, the
-`.part` stays, readable, and a RecordingError says so.
+shows it), later messages are dropped, and `stop()` seals what was written
+in place (a DataEnd and a Footer: 50 bytes, where a copy would need the
+file's size again) and renames it to `NAME.mcap`, a finished file without
+an index; if even that cannot be written, the `.part` stays, readable, and
+a RecordingError says so.
 
 >>> import tempfile, pathlib
 >>> from rhino.topics.bus import Bus, LOG
@@ -30,6 +32,7 @@ import errno
 import logging
 import os
 import queue
+import struct
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -37,10 +40,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
+from mcap.opcode import Opcode
 from mcap.writer import CompressionType, Writer
 
 from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.errors import RecordingError, RecordingNameTaken
+from recordings.scan import MAGIC
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.topics.bus import TOPICS, Bus, Envelope, Subscription
 
@@ -55,6 +60,9 @@ _STOP = object()
 _DEFAULT_SCHEMAS = {t.name: t.schema_name for t in TOPICS}
 # Exclusive, and binary (Windows would otherwise turn each \n into \r\n).
 _CREATE_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0) | getattr(os, "O_CLOEXEC", 0)
+# The end of a file whose summary could not be written: DataEnd (no CRC), a Footer
+# pointing to no summary, the closing magic. A reader scans such a file (it is finished).
+SEAL = struct.pack("<BQI", Opcode.DATA_END, 4, 0) + struct.pack("<BQQQI", Opcode.FOOTER, 20, 0, 0, 0) + MAGIC
 _os_write = os.write  # the one call that puts bytes on the disk (tests make it a full disk)
 
 
@@ -269,9 +277,9 @@ class Recorder:
         """Write everything queued, finish the file, rename it to `path`; returns `path`.
 
         After a failed write (`error` says why) what was written before it is
-        finished into `path` all the same (by a recovery of the `.part`, which is
-        then removed); if that cannot be written either, the `.part` stays
-        (readable, unfinished) and a RecordingError says so.
+        sealed and renamed to `path` all the same (finished, without an index);
+        if even the seal cannot be written, the `.part` stays (readable,
+        unfinished) and a RecordingError says so.
         """
         if self._sub is not None:
             self._sub.close()
@@ -291,34 +299,29 @@ class Recorder:
         except OSError as exc:
             self._fail(exc)
         self._file = None
-        if self.error:
-            file.close()  # its lock too: the recovery takes the file
-            return self._finish_after_error()
-        try:  # renamed while still locked: no other session's recovery takes it meanwhile
+        try:
+            if self.error:
+                self._seal(file)
+            # Renamed while still locked: no other session's recovery takes it meanwhile.
             _rename_no_clobber(self.part_path, self.path)
         finally:
             file.close()
         fsync_dir(self.path.parent)
         return self.path
 
-    def _finish_after_error(self) -> Path:
-        """The `.part`, cut back to whole records by `_fail`, recovered into `path`."""
-        from recordings.recovery import recover_file  # recovery imports this module
-
+    def _seal(self, file: _DiskFile) -> None:
+        """After a failed write: end the file, cut back to whole records, with `SEAL`."""
         try:
-            result = recover_file(self.part_path, self.path)
-        except RecordingError as exc:
+            file.write(SEAL)
+            os.fsync(file.fileno())
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                file.cut_back(self._good_bytes)  # readable as it was: whole records, no footer
             raise RecordingError(
                 f"{self.part_path}: the recording stopped early: {self.error}; it holds the "
-                f"{self._good_written} messages written before (readable, not finished: {exc}); "
-                f"run `rhino-lab recover {self.part_path}` once the disk has room") from None
-        if not result.source_removed and self._good_written == 0:
-            # Nothing but the header, metadata and attachments, which the new file holds too.
-            with contextlib.suppress(OSError):
-                self.part_path.unlink()
-        elif not result.source_removed:
-            _log.warning("recovered %s, kept %s: %s", self.path, self.part_path, result.kept_because)
-        return self.path
+                f"{self._good_written} messages written before (readable, not finished: it cannot be "
+                f"sealed either: {write_failure(exc)}); run `rhino-lab recover {self.part_path}` "
+                "once the disk has room") from None
 
     # ------------------------------------------------------------- thread
     def _run(self) -> None:

@@ -14,7 +14,7 @@ async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes
         await wait_for(pilot, lambda: app.robot.latest is not None)
         recorder = app.session.recording.recorder
         await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
-        disk.room_bytes = 0
+        disk.room_bytes, disk.freed_bytes = 0, 100  # the cut back gives room for the seal
         header = app.query_one("#session-header")
         await wait_for(pilot, lambda: "stopped, disk full" in str(header.render()), what="the header says it")
         assert ".mcap" not in str(header.render())
@@ -27,6 +27,31 @@ async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes
     assert not list(tmp_path.glob("*.part"))
     assert app.exit_message.startswith("rhino-lab: the recording stopped early: disk full")
     assert str(path) in app.exit_message
-    with Recording.open(path) as rec:  # what was written before the disk filled, finished and indexed
-        assert rec.summary.finished and rec.summary.message_count >= 1
+    with Recording.open(path) as rec:  # what was written before the disk filled, finished
+        assert rec.summary.finished and not rec.summary.problem and rec.summary.message_count >= 1
         assert rec.summary.topics["/rhino/encoders"].count >= 1
+        from app.cli.recording_cmds import replay_refusal
+
+        assert replay_refusal(str(path), rec.summary) == ""  # `rhino-lab replay` takes it
+
+
+async def test_a_disk_that_stays_full_still_quits_cleanly_and_keeps_a_readable_part(
+        make_test_app, wait_for, tmp_path, monkeypatch):
+    from recordings.reader import Recording
+
+    disk = install(monkeypatch)
+    app = make_test_app(record=True, record_dir=tmp_path)
+    async with app.run_test(size=(160, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None)
+        recorder = app.session.recording.recorder
+        await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
+        disk.room_bytes = 0  # and nothing is freed: not even the seal fits
+        await wait_for(pilot, lambda: bool(recorder.error), what="the failed write")
+        await pilot.press("ctrl+q")
+    assert app.return_code == 0
+    (part,) = tmp_path.glob("*.mcap.part")
+    assert not list(tmp_path.glob("*.mcap"))
+    assert "the recording stopped early: disk full" in app.exit_message
+    assert "rhino-lab recover" in app.exit_message
+    with Recording.open(part) as rec:  # whole records, only the footer missing
+        assert rec.summary.message_count >= 1 and not rec.damage

@@ -43,7 +43,8 @@ def test_a_full_disk_during_a_command_is_said_at_once_and_the_command_still_ends
                                                                                       monkeypatch):
     from tests.full_disk import install
 
-    install(monkeypatch).writes_left = 5  # the recording starts; its first chunk finds the disk full
+    disk = install(monkeypatch)
+    disk.writes_left, disk.freed_bytes = 5, 100  # the recording starts; its first chunk finds the disk full
     argv = ["--record-dir", str(tmp_path), "--sim-clock", "fast", "move", "20", "-60", "80", "-70", "90", "--json"]
     assert main(argv) == 0
     out, err = capsys.readouterr()
@@ -54,6 +55,9 @@ def test_a_full_disk_during_a_command_is_said_at_once_and_the_command_still_ends
     assert list(tmp_path.glob("*.part")) == []
     with Recording.open(path) as rec:  # finished and readable, its metadata kept
         assert rec.summary.finished and rec.metadata()
+    assert main(["info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["finished"] is True and not info["problem"]
 
 
 def test_a_disk_full_at_the_start_of_a_command_is_refused_before_anything_moves(capsys, tmp_path, monkeypatch):

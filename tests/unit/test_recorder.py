@@ -270,8 +270,9 @@ def _logs(rec, texts, t0=0):
         rec.put(Envelope(LOG, LogLine(text), t0 + i + 1))
 
 
-def _recording_cut_by_a_full_disk(tmp_path, monkeypatch):
-    """5 messages flushed, then the disk fills while 5 more are written."""
+def _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes):
+    """5 messages flushed, then the disk fills while 5 more are written; the cut back to
+    whole records gives `freed_bytes` back."""
     from tests.full_disk import install
 
     disk = install(monkeypatch)
@@ -280,35 +281,28 @@ def _recording_cut_by_a_full_disk(tmp_path, monkeypatch):
     rec.start(None)
     _logs(rec, [f"before {i}" for i in range(5)])
     assert wait_for(lambda: rec.flushes >= 1 and rec._queue.empty())
-    disk.room_bytes = 40  # the next chunk is cut in the middle
+    disk.room_bytes, disk.freed_bytes = 100, freed_bytes  # the next chunk is cut in the middle
     _logs(rec, [f"after {i}" for i in range(5)], t0=100)
     assert wait_for(lambda: bool(errors))
     _logs(rec, ["later"], t0=200)  # dropped: the recording has stopped
-    return rec, errors, disk
+    return rec, errors
 
 
 def test_a_full_disk_stops_the_recording_says_so_once_and_finishes_what_was_written(tmp_path, monkeypatch):
-    rec, errors, disk = _recording_cut_by_a_full_disk(tmp_path, monkeypatch)
+    rec, errors = _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes=100)
     assert errors == ["disk full (No space left on device)"]
     assert rec.error == errors[0]
-    disk.room_bytes = None  # the recovery into the final file finds room (the cut chunk freed it)
-    path = rec.stop()
+    path = rec.stop()  # sealed in place: 50 bytes, in the 100 the cut chunk had taken
     assert path == tmp_path / "a.mcap" and not rec.part_path.exists()
     assert rec.lost >= 6 and rec.written == 5
-    with Recording.open(path) as r:
-        assert r.summary.finished and not r.summary.problem
+    with Recording.open(path) as r:  # finished (not indexed): replay and export take it
+        assert r.summary.finished and not r.summary.problem and not r.summary.indexed
         assert [json.loads(m.data)["message"] for m in r.iter_messages()] == [f"before {i}" for i in range(5)]
+        assert not r.damage
 
 
 def test_a_full_disk_that_stays_full_keeps_a_readable_part_and_says_how_to_finish_it(tmp_path, monkeypatch):
-    import recordings.recovery as recovery
-
-    rec, errors, disk = _recording_cut_by_a_full_disk(tmp_path, monkeypatch)
-
-    def no_room(out_path):
-        raise RecordingError(f"{out_path}: cannot write the recovered file there: No space left on device")
-
-    monkeypatch.setattr(recovery, "_create_temp", no_room)
+    rec, errors = _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes=0)
     with pytest.raises(RecordingError, match=r"stopped early: disk full .*5 messages written before.*rhino-lab recover"):
         rec.stop()
     assert not (tmp_path / "a.mcap").exists()
