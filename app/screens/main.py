@@ -295,7 +295,9 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.notify(f"{self.robot.remote.name} records its own session at the station: nothing is recorded here")
             return
         if self.session.recording_path is not None:
-            self.notify(f"already recording into {self.session.recording_path}")
+            problem = self.session.recording.problem if self.session.recording else ""
+            self.notify(shown(f"the recording stopped ({problem}): Stop recording finishes it, then start anew")
+                        if problem else f"already recording into {self.session.recording_path}")
             return
         settings = self.robot.settings
         notes = self.session.start_recording(settings.record_dir, settings.port_url or "simulator",
