@@ -20,7 +20,8 @@ async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes
         assert ".mcap" not in str(header.render())
         assert any("recording stopped: disk full" in line for line in app.activity.lines)
         app.main_screen.start_recording()  # not "already recording into ...": it has stopped
-        assert "Stop recording finishes it" in list(app._notifications)[-1].message
+        await wait_for(pilot, lambda: any("Stop recording finishes it" in n.message for n in app._notifications),
+                       what="the notice")
         await tap(pilot, "a", "a")  # the arm still jogs
         await wait_for(pilot, lambda: app.robot.latest.status.counts["F"] == 20)
         await pilot.press("ctrl+q")
