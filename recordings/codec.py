@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from recordings.errors import RecordingError
+from recordings.finite_json import NOT_FINITE, loads_finite
 from recordings.images import RecentFrames, decode_image, encode_image
 from rhino.topics.messages import (
     LOG_LEVELS,
@@ -473,9 +474,20 @@ _recent_images = RecentFrames()
 
 
 def decode(schema_name: str, data: bytes) -> Any:
-    """The bus message back from its bytes; raises DecodeError if they do not fit."""
+    """The bus message back from its bytes; raises DecodeError if they do not fit.
+
+    A message holding NaN or Infinity is refused (the views draw these numbers,
+    re-enactment compares them): DecodeError saying `NOT_FINITE`.
+
+    >>> decode("rhino.SimWorld", b'{"true_angles_deg": [NaN]}')
+    Traceback (most recent call last):
+    recordings.codec.DecodeError: a rhino.SimWorld message holds 1 number that is not finite (NaN or Infinity): not finite values in this message
+    """
     try:
-        d = json.loads(data)
+        d, not_finite = loads_finite(data)
+        if not_finite:
+            raise DecodeError(f"a {schema_name} message holds {not_finite} number{'s' if not_finite > 1 else ''} "
+                              f"that {'are' if not_finite > 1 else 'is'} not finite (NaN or Infinity): {NOT_FINITE}")
         if schema_name == IMAGE_SCHEMA:
             return CameraFrame(
                 decode_image(base64.b64decode(d["data"], validate=True)),

@@ -52,7 +52,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(handler=run_info)
 
-    cat = subparsers.add_parser("cat", help="print a recording's messages as JSON lines")
+    cat = subparsers.add_parser(
+        "cat", help="print a recording's messages as JSON lines",
+        description="One JSON object a line: topic, times, schema and the message's data. A number the "
+        "file holds as NaN or Infinity (no JSON number) is printed as null, and stderr says how many.",
+    )
     cat.add_argument("FILE")
     cat.add_argument(
         "--topic", action="append", metavar="T", help="only this topic (may be given more than once)"
@@ -115,7 +119,10 @@ def record_session(
     live = start_live(ctx, bus, controls)  # a taken port is refused before anything is recorded
     try:
         session = start_session_recording(
-            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command)
+            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command),
+            # A full disk ends the recording, not the command: said at once (the recorder's thread).
+            on_error=lambda text: print(f"rhino-lab: recording stopped: {text}; the command goes on",
+                                        file=sys.stderr),
         )
     except RecordingError as exc:
         if live is not None:
@@ -128,7 +135,7 @@ def record_session(
     estop = controls.estop if controls is not None else None
     try:
         station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,
-                                recording=lambda: session.path.name if session.path else "")
+                                recording=lambda: session.label)
     except CliError:
         if live is not None:
             live.stop()
@@ -146,7 +153,11 @@ def record_session(
         except RecordingError as exc:
             print(f"rhino-lab: {exc}", file=sys.stderr)
         else:
-            if path is not None:
+            if path is not None and session.problem:
+                from app.session import stopped_early_text
+
+                print(f"rhino-lab: {stopped_early_text(path, session.problem)}", file=sys.stderr)
+            elif path is not None:
                 print(f"rhino-lab: recorded this session in {path}", file=sys.stderr)
 
 
@@ -231,12 +242,18 @@ def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 # ---------------------------------------------------------------------- cat
-def message_json(m: RawMessage) -> dict:
+def message_json(m: RawMessage, not_finite: list[int] | None = None) -> dict:
+    """One `cat` line; a NaN or Infinity in the message is printed as null (and counted in
+    `not_finite[0]`): JSON has no such numbers."""
+    from recordings.finite_json import loads_finite
+
     out = {"topic": m.topic, "log_time_ns": m.log_time_ns, "publish_time_ns": m.publish_time_ns,
            "sequence": m.sequence, "schema": m.schema_name}
     if m.message_encoding == "json":
         try:
-            out["data"] = json.loads(m.data)
+            out["data"], bad = loads_finite(m.data)
+            if not_finite is not None:
+                not_finite[0] += bad
             return out
         except ValueError:
             pass
@@ -254,9 +271,11 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             unknown = sorted(set(args.topic) - set(rec.summary.topics))
             if unknown:
                 raise CliError(f"{args.FILE}: no topic {', '.join(unknown)}; it has {', '.join(rec.summary.topics)}")
+        not_finite = [0]
         try:
             for m in rec.iter_messages(args.topic):
-                sys.stdout.write(json.dumps(message_json(m), separators=(",", ":")) + "\n")
+                sys.stdout.write(json.dumps(message_json(m, not_finite), separators=(",", ":"),
+                                            allow_nan=False) + "\n")
         except RecordingError as exc:
             sys.stdout.flush()
             raise CliError(f"stopped: {exc}") from None
@@ -264,6 +283,9 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
             with contextlib.suppress(OSError):
                 sys.stdout.close()
             return 0
+        if not_finite[0]:
+            print(f"rhino-lab: {args.FILE}: {not_finite[0]} numbers that were not finite (NaN or Infinity) "
+                  "were printed as null", file=sys.stderr)
         if rec.damage:
             raise CliError(f"{args.FILE}: {'; '.join(rec.damage)}; every other message was printed")
         if is_being_recorded(args.FILE):

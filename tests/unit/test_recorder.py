@@ -260,3 +260,112 @@ def test_a_name_taken_between_choosing_and_creating_it_takes_the_next(tmp_path, 
     path = session.stop()
     assert path != taken and path.exists()
     assert taken.with_name(taken.name + ".part").read_bytes() == b"another process's recording"  # untouched
+
+
+# ------------------------------------------------------------------ a full disk (issue 25)
+def _logs(rec, texts, t0=0):
+    from rhino.topics.bus import Envelope
+
+    for i, text in enumerate(texts):
+        rec.put(Envelope(LOG, LogLine(text), t0 + i + 1))
+
+
+def _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes):
+    """5 messages flushed, then the disk fills while 5 more are written; the cut back to
+    whole records gives `freed_bytes` back."""
+    from tests.full_disk import install
+
+    disk = install(monkeypatch)
+    errors = []
+    rec = Recorder(tmp_path / "a.mcap", flush_interval_s=0.02, on_error=errors.append)
+    rec.start(None)
+    _logs(rec, [f"before {i}" for i in range(5)])
+    assert wait_for(lambda: rec.flushes >= 1 and rec._queue.empty())
+    disk.room_bytes, disk.freed_bytes = 100, freed_bytes  # the next chunk is cut in the middle
+    _logs(rec, [f"after {i}" for i in range(5)], t0=100)
+    assert wait_for(lambda: bool(errors))
+    _logs(rec, ["later"], t0=200)  # dropped: the recording has stopped
+    return rec, errors
+
+
+def test_a_full_disk_stops_the_recording_says_so_once_and_finishes_what_was_written(tmp_path, monkeypatch):
+    rec, errors = _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes=100)
+    assert errors == ["disk full (No space left on device)"]
+    assert rec.error == errors[0]
+    path = rec.stop()  # sealed in place: 50 bytes, in the 100 the cut chunk had taken
+    assert path == tmp_path / "a.mcap" and not rec.part_path.exists()
+    assert rec.lost >= 6 and rec.written == 5
+    with Recording.open(path) as r:  # finished (not indexed): replay and export take it
+        assert r.summary.finished and not r.summary.problem and not r.summary.indexed
+        assert [json.loads(m.data)["message"] for m in r.iter_messages()] == [f"before {i}" for i in range(5)]
+        assert not r.damage
+
+
+def test_a_full_disk_that_stays_full_keeps_a_readable_part_and_says_how_to_finish_it(tmp_path, monkeypatch):
+    rec, errors = _recording_cut_by_a_full_disk(tmp_path, monkeypatch, freed_bytes=0)
+    with pytest.raises(RecordingError, match=r"stopped early: disk full .*5 messages written before.*rhino-lab recover"):
+        rec.stop()
+    assert not (tmp_path / "a.mcap").exists()
+    with Recording.open(rec.part_path) as r:  # cut back to whole records: nothing but the footer is missing
+        assert [json.loads(m.data)["message"] for m in r.iter_messages()] == [f"before {i}" for i in range(5)]
+        assert not r.damage
+
+
+def test_a_disk_full_before_the_first_message_leaves_no_part(tmp_path, monkeypatch):
+    from tests.full_disk import install
+
+    install(monkeypatch).room_bytes = 10
+    with pytest.raises(RecordingError, match="cannot start the recording: disk full"):
+        Recorder(tmp_path / "a.mcap").start(None)
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ names finished meanwhile (issue 25)
+def test_a_name_another_session_finishes_between_the_check_and_the_create_is_left_to_it(tmp_path, monkeypatch):
+    """Found by eight `status` at once: the other session's .part renamed to NAME.mcap just before
+    ours was created under the same name; ours then replaced its file at stop."""
+    from recordings.errors import RecordingNameTaken
+
+    final = tmp_path / "a.mcap"
+    real_open = os.open
+
+    def create_then_the_other_finishes(path, flags, *args, **kwargs):
+        fd = real_open(path, flags, *args, **kwargs)
+        if str(path).endswith("a.mcap.part") and not final.exists():
+            final.write_bytes(b"the other session's recording")
+        return fd
+
+    monkeypatch.setattr(os, "open", create_then_the_other_finishes)
+    with pytest.raises(RecordingNameTaken, match="finished meanwhile"):
+        Recorder(final).start(None)
+    assert final.read_bytes() == b"the other session's recording"
+    assert not (tmp_path / "a.mcap.part").exists()
+
+
+def test_stop_never_replaces_a_file_that_appeared_under_its_name(tmp_path):
+    rec = Recorder(tmp_path / "a.mcap")
+    rec.start(None)
+    (tmp_path / "a.mcap").write_bytes(b"precious")
+    with pytest.raises(RecordingError, match="exists already .*rhino-lab recover"):
+        rec.stop()
+    assert (tmp_path / "a.mcap").read_bytes() == b"precious"
+    with Recording.open(tmp_path / "a.mcap.part") as r:  # this session kept, finished even
+        assert r.summary.finished
+
+
+def test_a_session_label_says_when_a_full_disk_stopped_it(tmp_path, config, monkeypatch):
+    """What a station's classroom tile shows (not the file's name once nothing goes into it)."""
+    from rhino.topics.bus import Envelope
+    from tests.full_disk import install
+
+    disk = install(monkeypatch)
+    errors = []
+    session = start_session_recording(tmp_path, Bus(), config, SessionInfo("sim"), on_error=errors.append)
+    assert session.label == session.path.name
+    disk.room_bytes = 0
+    session.recorder.put(Envelope(LOG, LogLine("x"), 1))
+    assert wait_for(lambda: bool(errors), timeout_s=60)  # the next flush finds the disk full
+    assert session.label == "stopped, disk full"
+    disk.room_bytes = None
+    session.stop()
+    assert session.label == ""
