@@ -3,7 +3,8 @@
 Every input file the CLI and the app read (configs, DH files, programs, tower
 bases, images, videos) is opened by `open_input_file`: regular files only
 (a FIFO's open() would block forever, /dev/zero would never end), at most
-`max_bytes`, with one message per kind of refusal.
+`max_bytes`, with one message per kind of refusal. Every TOML text (robot
+configs, tower bases, calibrations, programs) is parsed by `parse_toml`.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
+import tomllib
 from pathlib import Path
 from typing import BinaryIO
 
@@ -19,6 +21,10 @@ MIB = 1024 * KIB
 GIB = 1024 * MIB
 TEXT_FILE_MAX_BYTES = 4 * MIB
 """Configs, DH files, programs, tower bases: a few kB each; 4 MiB is tens of thousands of steps."""
+
+TOML_MAX_DEPTH = 32
+"""rhino-lab's TOML files nest three levels at most; tomllib recurses once per level
+of `[[[...` and `{a={...`, and a few thousand levels end it in RecursionError."""
 
 _NOT_A_FILE = (
     (stat.S_ISDIR, "a folder"),
@@ -262,3 +268,98 @@ def save_bytes_file(path: str | Path, data: bytes, what: str, error: type[Except
         write_bytes_atomically(p, data)
     except OSError as exc:
         raise error(f"{p}: cannot write {what}: {exc.strerror or exc}") from None
+
+
+def toml_bracket_depth(text: str) -> int:
+    """The deepest nesting of [ and { in a TOML text, outside strings and comments.
+
+    A scan without recursion, so that it answers for any depth; for text that is
+    not TOML it may count more than a parser would, never less.
+
+    >>> toml_bracket_depth('[[step]]\\nkind = "a[b"  # [[[\\ncounts = { B = [1, {c = 2}] }')
+    3
+    """
+    depth = deepest = 0
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c in "\"'":
+            quote = c * 3 if text.startswith(c * 3, i) else c
+            i += len(quote)
+            while i < n and not text.startswith(quote, i):
+                if c == '"' and text[i] == "\\":
+                    i += 1  # an escaped character, a quote among them
+                elif len(quote) == 1 and text[i] == "\n":
+                    break  # a one-line string never goes on (the parser says why)
+                i += 1
+            i += len(quote)
+            continue
+        if c == "#":
+            newline = text.find("\n", i)
+            i = n if newline < 0 else newline
+            continue
+        if c in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif c in "]}":
+            depth = max(depth - 1, 0)
+        i += 1
+    return deepest
+
+
+def value_depth(value: object) -> int:
+    """How deeply tables and arrays nest in parsed TOML (dotted keys `a.b.c = 1` nest too).
+
+    Counted without recursion: repr() or a walk of 5000 levels would end in RecursionError.
+
+    >>> value_depth({"a": {"b": [1, {"c": 2}]}}), value_depth(3)
+    (4, 0)
+    """
+    deepest = 0
+    stack: list[tuple[object, int]] = [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict):
+            children = item.values()
+        elif isinstance(item, list):
+            children = item
+        else:
+            continue
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
+
+
+def parse_toml(text: str, source: str, expected: str, error: type[Exception]) -> dict:
+    """The one TOML parser: `text` as a table, or `error` naming `source`, what was wrong
+    and what was `expected`. A leading byte-order mark is dropped.
+
+    Nesting deeper than TOML_MAX_DEPTH is refused before tomllib sees it.
+
+    >>> parse_toml("x = [1, 2]", "a.toml", "a robot config", ValueError)
+    {'x': [1, 2]}
+    >>> parse_toml("x = " + "[" * 5000 + "]" * 5000, "a.toml", "a robot config", ValueError)
+    Traceback (most recent call last):
+    ValueError: a.toml: nested 5000 levels deep, deeper than 32; expected a robot config
+    >>> parse_toml("x = [", "a.toml", "a robot config", ValueError)
+    Traceback (most recent call last):
+    ValueError: a.toml: not valid TOML (Invalid value (at end of document)); expected a robot config
+    """
+    text = text.removeprefix("\ufeff")
+
+    def too_deep(depth: int) -> Exception:
+        return error(f"{source}: nested {depth} levels deep, deeper than {TOML_MAX_DEPTH}; expected {expected}")
+
+    depth = toml_bracket_depth(text)
+    if depth > TOML_MAX_DEPTH:
+        raise too_deep(depth)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: not valid TOML ({exc}); expected {expected}") from None
+    except RecursionError:  # the scan above should make this unreachable
+        raise too_deep(depth) from None
+    depth = value_depth(data) - 1  # the document's own table is no level of nesting
+    if depth > TOML_MAX_DEPTH:
+        raise too_deep(depth)
+    return data

@@ -13,7 +13,6 @@ A `RobotConfig` is loaded from TOML; the XR-4 file ships with the package.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -22,7 +21,7 @@ from rhino.config.motors import GRIPPER_MOTORS, JOINT_COUNT, JOINT_MOTORS
 from rhino.config.reader import TomlReader
 from rhino.config.sections import CameraConfig, ControllerConfig, SceneConfig, SimConfig
 from rhino.errors import ConfigError
-from rhino.files import read_text_file
+from rhino.files import parse_toml, read_text_file
 from rhino.model.dh import DHRow, DHTable
 from rhino.numbers import (
     ANGLE_DEG,
@@ -255,10 +254,7 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
             f"{file_name}: {len(text)} characters is too large for a robot config "
             f"(at most {MAX_FILE_CHARS}; the XR-4's is about 4000)"
         )
-    try:
-        data = tomllib.loads(text.removeprefix("\ufeff"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file_name}: not valid TOML: {exc}") from None
+    data = parse_toml(text, file_name, "a robot config (rhino/data/xr4.toml is one)", ConfigError)
     r = TomlReader(file_name)
     r.only(data, "(top level)", _TOP_KEYS)
 

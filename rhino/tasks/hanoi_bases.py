@@ -37,7 +37,6 @@ True
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +44,7 @@ from pathlib import Path
 from rhino.config import RobotConfig
 from rhino.config.sections import SceneConfig
 from rhino.errors import RhinoError
-from rhino.files import read_text_file, save_text_file
+from rhino.files import parse_toml, read_text_file, save_text_file
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
 from rhino.tasks.hanoi import HanoiError
@@ -253,10 +252,7 @@ def _parse_counts(value: object, where: str) -> Counts:
 
 def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
     """Read tower bases; an error names the file, the key and what was expected."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise HanoiError(f"{source}: not valid TOML: {exc}") from None
+    data = parse_toml(text, source, "tower bases: [base1], [base2], [base3] tables", HanoiError)
     pitch = _number(data.get("pitch_deg", 0.0), f"{source}: pitch_deg")
     roll = _number(data.get("roll_deg", 0.0), f"{source}: roll_deg")
     unknown = sorted(k for k in data if k not in ("pitch_deg", "roll_deg", "base1", "base2", "base3"))

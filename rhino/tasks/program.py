@@ -20,14 +20,13 @@ True
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from rhino.config.motors import JOINT_MOTORS
 from rhino.errors import RhinoError
-from rhino.files import read_text_file, save_text_file
+from rhino.files import parse_toml, read_text_file, save_text_file
 
 STEP_KINDS = ("move", "grip", "ungrip", "soft_home")
 
@@ -127,10 +126,7 @@ def program_to_toml(program: Program) -> str:
 
 def parse_program(text: str, source: str = "<program>") -> Program:
     """Read a program; errors name the file, the step and what was expected."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProgramError(f"{source}: not valid TOML: {exc}") from None
+    data = parse_toml(text, source, "a program of [[step]] tables", ProgramError)
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ProgramError(f"{source}: name: expected a string, got {name!r}")

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,7 +33,7 @@ import numpy as np
 
 from rhino.config.reader import TomlReader
 from rhino.errors import ConfigError
-from rhino.files import read_text_file, save_text_file
+from rhino.files import parse_toml, read_text_file, save_text_file
 from rhino.numbers import ANGLE_DEG, LENGTH_CM, LENGTH_LIMIT_CM, Range
 from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGRAPHY
 from rhino.topics.messages import TableCalibration, TableHomography
@@ -205,10 +204,7 @@ def load_calibration(path: str | Path) -> Calibration:
     """The calibration in `path`, or CalibrationError naming the file and the key that is wrong."""
     p = Path(path)
     text = read_text_file(p, WHAT, EXPECTED, CalibrationError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CalibrationError(f"{p.name}: not valid TOML ({exc}); expected {EXPECTED}") from None
+    data = parse_toml(text, p.name, EXPECTED, CalibrationError)
     try:
         return calibration_from_dict(data, p.name)
     except ConfigError as exc:
