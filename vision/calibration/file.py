@@ -39,7 +39,7 @@ from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGR
 from rhino.topics.messages import TableCalibration, TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import Intrinsics
-from vision.calibration.world import WorldFit, check_image_size
+from vision.calibration.world import PIXEL_RC, WorldFit, check_image_size, homography_problem
 from vision.image_header import MAX_IMAGE_SIDE_PX
 from vision.scene import CameraModel
 
@@ -51,7 +51,7 @@ EXPECTED = "a rhino-lab calibration file (TOML, made by rhino-lab calibrate)"
 _SIDE = Range(1, MAX_IMAGE_SIDE_PX, "px", "a whole number of pixels")
 _HEIGHT = Range(0.0, LENGTH_LIMIT_CM, "cm", "a height")
 _BETA = Range(0.0, 1e6, "px/cm", "a scale", low_open=True)
-_PIXEL = Range(-1e6, 1e6, "px", "a pixel coordinate")
+_PIXEL = PIXEL_RC
 _ANY = Range(-1e12, 1e12, "", "a number")
 _NONNEG = Range(0.0, 1e12, "", "a number")
 
@@ -190,13 +190,22 @@ def calibration_to_toml(cal: Calibration) -> str:
 
 
 def save_calibration(cal: Calibration, path: str | Path, overwrite: bool = False) -> None:
-    """Write `cal` to `path` atomically; an existing file is replaced only with `overwrite`."""
+    """Write `cal` to `path` atomically; an existing file is replaced only with `overwrite`.
+
+    The text is read back by the loader's own check first: a calibration that
+    would not load again (a world point at 1e300 cm) is refused, nothing written.
+    """
     p = Path(path)
     if not overwrite and (p.exists() or p.is_symlink()):
         raise CalibrationError(
             f"{p}: a calibration file is already there; choose another file or allow overwriting it (--force)"
         )
-    save_text_file(p, calibration_to_toml(cal), WHAT, CalibrationError)
+    text = calibration_to_toml(cal)
+    try:
+        calibration_from_dict(parse_toml(text, p.name, EXPECTED, ConfigError), p.name)
+    except ConfigError as exc:
+        raise CalibrationError(f"{p}: not written: it would not load again ({exc})") from None
+    save_text_file(p, text, WHAT, CalibrationError)
 
 
 # ------------------------------------------------------------------ reading
@@ -257,6 +266,10 @@ def _world(r: TomlReader, t: Any, rows: int, cols: int) -> WorldFit:
         )
     else:
         hom = r.numbers(t, "homography", "world.homography", 9, _ANY)
+        problem = homography_problem(hom)
+        if problem:
+            raise ConfigError(f"{r.file_name}: world.homography: {problem}; expected the homography "
+                              "rhino-lab calibrate world --model homography fits to spread points")
     fit = WorldFit(model, camera, hom, tuple(pixels), tuple(world), (), 0.0, 0)  # type: ignore[arg-type]
     return fit.with_residuals()
 
@@ -331,6 +344,9 @@ def calibration_from_messages(
         world = WorldFit("lab", camera, None, (), (), (), table.rms_cm, 0)
         block_top_cm = table.block_top_cm
     elif homography is not None:
+        problem = homography_problem(homography.h)
+        if problem:
+            raise CalibrationError(f"the recorded homography: {problem}")
         world = WorldFit("homography", None, tuple(homography.h), (), (), (), homography.rms_cm, 0)
         block_top_cm = homography.block_top_cm
     if world is None and intr is None:

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from rhino.numbers import fixed
+from rhino.numbers import LENGTH_CM, Range, fixed
 from vision.calibration.errors import CalibrationError
 from vision.image_header import MAX_IMAGE_SIDE_PX
 from vision.scene import CameraModel
@@ -49,6 +49,8 @@ __all__ = [
     "compare_models",
     "check_correspondences",
     "check_image_size",
+    "homography_problem",
+    "PIXEL_RC",
 ]
 
 LAB_MIN_POINTS = 2
@@ -56,6 +58,11 @@ HOMOGRAPHY_MIN_POINTS = 4
 # Points whose spread across their best line is below this fraction of their
 # extent are taken as on one line: a homography through them is a guess.
 COLLINEAR_TOLERANCE = 1e-3
+# A pixel coordinate a calibration may hold: far outside any image, finite.
+PIXEL_RC = Range(-1e6, 1e6, "px", "a pixel coordinate")
+# A fitted homography (pixels -> cm) has a condition number of about 1e4; one
+# near 1e10 maps a whole table to a line, and its inverse (world -> pixels) is noise.
+HOMOGRAPHY_MAX_CONDITION = 1e10
 # compare_models: the lab's assumptions fail when the homography's RMS is below
 # this fraction of the lab's and the gain is at least LAB_FAILS_GAIN_CM.
 LAB_FAILS_RATIO = 0.5
@@ -156,6 +163,28 @@ class ModelComparison:
     verdict: str
 
 
+def homography_problem(homography: Sequence[float]) -> str:
+    """"" when the 9 numbers are a homography to map with (finite, invertible, well
+    conditioned), else what is wrong with them: the one check of a fit and of a file.
+
+    >>> homography_problem([0.08, -0.01, 13.6, 0.002, 0.07, -22.3, 0.0003, -0.0003, 1.0])
+    ''
+    >>> homography_problem([1, 0, 0, 2, 0, 0, 0, 0, 1])
+    'it is singular (it maps the table onto a line or a point, and has no inverse)'
+    """
+    h = np.asarray(homography, dtype=float)
+    if h.size != 9 or not np.isfinite(h).all():
+        return "it is not 9 finite numbers"
+    with np.errstate(all="ignore"):
+        condition = float(np.linalg.cond(h.reshape(3, 3)))
+    if not math.isfinite(condition) or condition > 1e15:
+        return "it is singular (it maps the table onto a line or a point, and has no inverse)"
+    if condition > HOMOGRAPHY_MAX_CONDITION:
+        return (f"it is ill-conditioned (condition number {condition:.2g}, at most "
+                f"{HOMOGRAPHY_MAX_CONDITION:.0g}): it maps the table nearly onto a line")
+    return ""
+
+
 def _apply_homography(h: np.ndarray, a, b) -> tuple:
     scalar = np.ndim(a) == 0 and np.ndim(b) == 0
     a = np.asarray(a, dtype=float)
@@ -205,6 +234,14 @@ def check_correspondences(
             raise CalibrationError(
                 f"{_labels(labels, len(p))[bad[0]]}: the {name} {tuple(arr[bad[0]].tolist())} is not finite; expected real numbers"
             )
+    for name, arr, bounds, columns in (("pixel", p, PIXEL_RC, ("row", "col")),
+                                       ("world point", w, LENGTH_CM, ("x_cm", "y_cm"))):
+        # The loader's ranges (vision.calibration.file): a fit of these points must load again.
+        bad = np.flatnonzero(~((arr >= bounds.low) & (arr <= bounds.high)).all(axis=1))
+        if bad.size:
+            column = next(k for k in (0, 1) if not bounds.contains(float(arr[bad[0], k])))
+            raise CalibrationError(f"{_labels(labels, len(p))[bad[0]]}: the {name}'s "
+                                   f"{bounds.problem(columns[column], float(arr[bad[0], column]))}")
     for name, arr, shown in (("pixel", p, "row {:g}, col {:g}"), ("world point", w, "x {:g} cm, y {:g} cm")):
         i, j = _first_duplicate(arr)
         if i >= 0:
@@ -375,7 +412,7 @@ def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | 
     # OpenCV's least squares over all points (method 0: no RANSAC), refined by
     # Levenberg-Marquardt on the residuals in world cm, the ones reported.
     h, _ = cv2.findHomography(p, w, 0)
-    if h is None or not np.isfinite(h).all():
+    if h is None or homography_problem(h.reshape(-1)):
         raise CalibrationError("the points do not fix a homography: spread at least 4 of them over the table")
     if abs(h[2, 2]) > 1e-12 * np.abs(h).max():
         h = h / h[2, 2]
