@@ -20,6 +20,25 @@ from vision.errors import VisionError
 
 MAX_IMAGE_SIDE_PX = 8192
 """No camera of the lab comes near this (the overhead camera is 640 x 480); 8K video is 7680."""
+MIN_IMAGE_SIDE_PX = 16
+"""The fewest pixels a side the pipeline and the chessboard search work on. OpenCV's
+chessboard search thresholds in a window a tenth of the side, odd and at least 3 px
+(15 px or more); the colour mode's median filter fails on one pixel. A block is
+about 40 px on the lab's camera."""
+
+
+def check_image_side(rows_px: int, cols_px: int, what: str) -> None:
+    """Refuse (VisionError) an image, or a region of one, under MIN_IMAGE_SIDE_PX a side.
+
+    >>> check_image_side(480, 640, "frame")
+    >>> check_image_side(8, 640, "tiny.png")
+    Traceback (most recent call last):
+    ...
+    vision.errors.VisionError: tiny.png: 640 x 8 px is too small to analyse; expected at least 16 x 16 px
+    """
+    if rows_px < MIN_IMAGE_SIDE_PX or cols_px < MIN_IMAGE_SIDE_PX:
+        raise VisionError(f"{what}: {cols_px} x {rows_px} px is too small to analyse; expected at least "
+                          f"{MIN_IMAGE_SIDE_PX} x {MIN_IMAGE_SIDE_PX} px")
 
 # The backstop for formats not read here: OpenCV reads these limits once, when
 # cv2 is first imported (not at each decode), so vision/__init__.py imports

@@ -27,6 +27,7 @@ from vision.blocks import fill_glare, select_blocks
 from vision.calibration.intrinsics import undistort
 from vision.color_mode import board_bgr, board_chroma, luma_chroma
 from vision.colors import ColorMemory, assign_colors
+from vision.image_header import check_image_side
 from vision.labeling import Components, label_components
 from vision.modes import object_mask_for
 from vision.objects import (
@@ -271,6 +272,7 @@ def analyze(
         gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
     gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
+    check_image_side(*gray_roi.shape[:2], "frame" if gray_roi.shape == gray.shape else "the region of interest")
     hist = gray_histogram(gray_roi)
     table = None
     if colour:

@@ -50,6 +50,7 @@ def _check_out(target: Path, force: bool) -> Path:
 def _corner_sets(paths: list[str], board) -> tuple[list, list[str], list[dict[str, str]], tuple[int, int] | None]:
     """(corner sets, images used, images rejected with the reason, (cols, rows) of the images)."""
     from vision.calibration.intrinsics import find_corners
+    from vision.image_header import check_image_side
     from vision.sources import load_image
 
     sets, used, rejected = [], [], []
@@ -57,6 +58,7 @@ def _corner_sets(paths: list[str], board) -> tuple[list, list[str], list[dict[st
     for path in paths:
         try:
             image = load_image(path)
+            check_image_side(*image.shape[:2], path)
         except RhinoError as exc:
             # The reason without the file's name, which "image" gives.
             rejected.append({"image": path, "reason": str(exc).removeprefix(f"{path}: ")})

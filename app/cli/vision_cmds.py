@@ -147,7 +147,7 @@ def run_vision(args: argparse.Namespace, ctx: CliContext) -> int:
         )
         result = analyze(image, params)
     except RhinoError as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(str(exc).replace("frame: ", f"{source}: ", 1)) from None
     world = _world_points(calibration, result, args.calibration) if calibration is not None else None
     if out is not None:
         _write_image(out, result.annotated())

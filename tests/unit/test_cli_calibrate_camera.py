@@ -123,3 +123,20 @@ def test_out_writes_a_calibration_file_and_never_overwrites_unasked(run, photos,
     assert code == 2 and "already exists; give --force" in err and target.read_bytes() == before
     code, _, _ = run("calibrate", "camera", *photos["views"][:6], "--out", str(target), "--force")
     assert code == 0 and target.read_bytes() != before
+
+
+@pytest.mark.parametrize("rows, cols", [(1, 1), (8, 8), (14, 640)])
+def test_an_image_too_small_for_the_board_search_is_left_out_with_the_reason(run, photos, tmp_path, rows, cols):
+    """OpenCV's chessboard search failed with a cv2.error in adaptiveThreshold under 15 px a side (issue 25)."""
+    tiny = tmp_path / "tiny.png"
+    cv2.imwrite(str(tiny), np.full((rows, cols, 3), 120, np.uint8))
+    code, out, _ = run("calibrate", "camera", str(tiny), *photos["views"][:3], "--json")
+    assert code == 0
+    assert json.loads(out)["images_rejected"] == [
+        {"image": str(tiny), "reason": f"{cols} x {rows} px is too small to analyse; expected at least 16 x 16 px"}]
+
+
+def test_the_board_search_says_no_board_for_a_frame_too_small():
+    from vision.calibration.intrinsics import BoardSpec, find_corners
+
+    assert find_corners(np.full((14, 640), 128, np.uint8), BoardSpec()) is None

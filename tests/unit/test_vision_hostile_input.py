@@ -209,15 +209,33 @@ def test_a_video_with_absurd_frames_or_none_at_all_is_refused(tmp_path, monkeypa
 @pytest.mark.parametrize(
     ("image", "objects"),
     [
-        (np.full((1, 1, 3), 9, np.uint8), 0),
+        (np.full((16, 16, 3), 9, np.uint8), 0),  # the least size the pipeline takes
         (np.full((20, 30), 200, np.uint8), 0),  # grey
         (np.full((20, 30, 3), 60000, np.uint16), 0),  # 16-bit
         (np.full((20, 30, 4), 200, np.uint8), 0),  # with alpha
     ],
-    ids=["1x1", "grey", "16-bit", "rgba"],
+    ids=["16x16", "grey", "16-bit", "rgba"],
 )
 def test_odd_but_valid_images_are_analyzed(tmp_path, capsys, image, objects):
     path = tmp_path / "odd.png"
     cv2.imwrite(str(path), image)
     assert main(["vision", str(path), "--json"]) == 0
     assert f'"object_count": {objects}' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("rows, cols", [(1, 1), (8, 8), (15, 640), (480, 3)])
+@pytest.mark.parametrize("mode", [[], ["--color"], ["--threshold", "adaptive"], ["--objects", "blocks"]],
+                         ids=["otsu", "color", "adaptive", "blocks"])
+def test_images_too_small_for_the_pipeline_are_refused_saying_the_least_size(tmp_path, capsys, rows, cols, mode):
+    """Under 16 px a side OpenCV's median filter (colour mode) failed with a cv2.error (issue 25)."""
+    path = tmp_path / "tiny.png"
+    cv2.imwrite(str(path), np.full((rows, cols, 3), 120, np.uint8))
+    assert main(["vision", str(path), *mode]) == 2
+    assert f"tiny.png: {cols} x {rows} px is too small to analyse; expected at least 16 x 16 px" in capsys.readouterr().err
+
+
+def test_a_region_of_interest_too_small_is_refused(tmp_path, capsys):
+    path = tmp_path / "table.png"
+    cv2.imwrite(str(path), np.full((120, 160, 3), 120, np.uint8))
+    assert main(["vision", str(path), "--color", "--roi", "0,0,1,1"]) == 2
+    assert "the region of interest: 2 x 2 px is too small" in capsys.readouterr().err

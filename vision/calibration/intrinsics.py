@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from rhino.numbers import clip
 from rhino.topics.messages import CameraIntrinsics
 from vision.calibration.errors import CalibrationError
+from vision.image_header import MIN_IMAGE_SIDE_PX
 from vision.threshold import BgrImage, check_image, to_grayscale
 
 MAX_BOARD_CORNERS = 50
@@ -239,6 +240,8 @@ def find_corners(image: np.ndarray, board: BoardSpec, fast_check: bool = False) 
     True
     """
     gray = to_grayscale(image)
+    if min(gray.shape[:2]) < MIN_IMAGE_SIDE_PX:  # OpenCV's search fails on fewer (no board fits there)
+        return None
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE  # OpenCV's default
     if fast_check:
         flags |= cv2.CALIB_CB_FAST_CHECK
