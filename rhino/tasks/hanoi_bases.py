@@ -5,7 +5,8 @@ with the gripper on the peg of the bottom, middle and top block of a tower
 standing there; optionally a clear position `above`), or computed from world
 coordinates (x, y cm) through IK. `resolve_positions` turns the bases into
 every encoder target a run needs, before anything moves, so an unreachable
-base is refused with no motion sent.
+base, two bases too close for their blocks, or one on the robot's own base
+(`check_base_layout`) is refused with no motion sent.
 
 Heights (world cm, table z = 0): the gripper closes on the middle of a peg, so
 a block at level k (1 = on the table) is gripped at
@@ -37,6 +38,7 @@ True
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +49,7 @@ from rhino.errors import RhinoError
 from rhino.files import parse_toml, read_text_file, save_text_file
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
+from rhino.model.urdf import LinkShapes
 from rhino.tasks.hanoi import HanoiError
 
 LEVEL_NAMES = ("bottom", "middle", "top")
@@ -155,6 +158,88 @@ def place_height_cm(scene: SceneConfig, level: int) -> float:
     return grip_height_cm(scene, level) + RELEASE_LIFT_CM
 
 
+def block_reach_cm(scene: SceneConfig) -> float:
+    """How far from its base's point a block on it may reach: half its diagonal (it may
+    stand turned) and the tolerance it may be set down off the base by.
+
+    >>> from rhino.config.sections import SceneConfig
+    >>> round(block_reach_cm(SceneConfig()), 2)   # 3.8 / sqrt(2) + 1.5
+    4.19
+    """
+    return scene.block_size_cm / math.sqrt(2) + scene.base_tolerance_cm
+
+
+def base_spacing_cm(scene: SceneConfig) -> float:
+    """The least distance between two tower bases: two blocks side by side never touch.
+
+    >>> from rhino.config.sections import SceneConfig
+    >>> round(base_spacing_cm(SceneConfig()), 2)
+    8.37
+    """
+    return 2 * block_reach_cm(scene)
+
+
+def _base_xy(arm: Arm, base: TaughtBase | ComputedBase, number: int) -> tuple[float, float]:
+    if isinstance(base, ComputedBase):
+        return (base.x_cm, base.y_cm)
+    try:  # a taught base stands where its bottom level's grip is
+        x, y, _ = arm.fk(arm.angles(dict(base.levels[0]))).position_world_cm
+    except RhinoError as exc:
+        raise HanoiError(f"base {number} bottom: the taught counts are no pose of the arm: {exc}") from None
+    return (x, y)
+
+
+def check_base_layout(bases: TowerBases, config: RobotConfig) -> None:
+    """Refuse (HanoiError) bases whose blocks would touch, or a base on the robot's own base.
+
+    Two bases closer than `base_spacing_cm` put their blocks into each other (the
+    run collides at the first place there); a block's footprint must stay off the
+    robot's base (LinkShapes' square around the waist axis), where no tower stands.
+
+    >>> from rhino.config import load_default_config
+    >>> cfg = load_default_config()
+    >>> check_base_layout(default_bases(cfg.scene), cfg)
+    >>> near = TowerBases((ComputedBase(41.0, -4.0), ComputedBase(41.0, -2.6), ComputedBase(41.0, 26.0)))
+    >>> check_base_layout(near, cfg)
+    Traceback (most recent call last):
+    ...
+    rhino.tasks.hanoi.HanoiError: base 1 and base 2 are 1.4 cm apart; expected at least 8.4 cm (two 3.8 cm blocks, each turned and set down up to 1.5 cm off its base, never touch): move one of them
+    """
+    arm, scene = Arm(config), config.scene
+    points = [_base_xy(arm, base, number) for number, base in enumerate(bases.bases, start=1)]
+    spacing = base_spacing_cm(scene)
+    for i in range(len(points)):
+        for j in range(i + 1, len(points)):
+            d = math.dist(points[i], points[j])
+            if d < spacing:
+                raise HanoiError(
+                    f"base {i + 1} and base {j + 1} are {d:.1f} cm apart; expected at least {spacing:.1f} cm "
+                    f"(two {scene.block_size_cm:g} cm blocks, each turned and set down up to "
+                    f"{scene.base_tolerance_cm:g} cm off its base, never touch): move one of them")
+    half_side = LinkShapes().base_side_cm / 2
+    ax, ay, _ = config.base_origin_cm
+    reach = block_reach_cm(scene)
+    for number, (x, y) in enumerate(points, start=1):
+        # The distance from the base's point to the robot's base square (0 inside it).
+        gap = math.hypot(max(abs(x - ax) - half_side, 0.0), max(abs(y - ay) - half_side, 0.0))
+        if gap < reach:
+            raise HanoiError(
+                f"base {number} at ({x:.1f}, {y:.1f}) cm puts its blocks on the robot's base (a "
+                f"{2 * half_side:g} cm square around the waist axis at ({ax:g}, {ay:g}) cm); expected a base "
+                f"at least {reach:.1f} cm outside that square")
+
+
+def _taught_counts(arm: Arm, counts: Counts, what: str) -> dict[str, int]:
+    """A taught position's counts, or HanoiError if they put a joint beyond its limit."""
+    try:
+        problems = arm.limit_problems(arm.angles(dict(counts)))
+    except RhinoError as exc:
+        problems = [str(exc)]
+    if problems:
+        raise HanoiError(f"{what}: the taught counts cannot be reached: {'; '.join(problems)}")
+    return dict(counts)
+
+
 def _ik_counts(arm: Arm, xyz: tuple[float, float, float], pitch: float, roll: float, what: str) -> dict[str, int]:
     try:
         angles = arm.ik(*xyz, pitch, roll).solution.angles_deg
@@ -167,6 +252,7 @@ def _ik_counts(arm: Arm, xyz: tuple[float, float, float], pitch: float, roll: fl
 
 def resolve_positions(bases: TowerBases, config: RobotConfig, block_count: int) -> HanoiPositions:
     """All targets for a run of `block_count` blocks; HanoiError names the base and level that fail."""
+    check_base_layout(bases, config)
     arm = Arm(config)
     scene = config.scene
     grip, place, clear = [], [], []
@@ -187,10 +273,11 @@ def resolve_positions(bases: TowerBases, config: RobotConfig, block_count: int) 
                     f"base {number} has {len(base.levels)} taught levels ({', '.join(LEVEL_NAMES)}); "
                     f"{block_count} blocks need {block_count}: use computed bases or fewer blocks"
                 )
-            g = tuple(dict(c) for c in base.levels[:block_count])
+            g = tuple(_taught_counts(arm, c, f"base {number} {LEVEL_NAMES[k]}")
+                      for k, c in enumerate(base.levels[:block_count]))
             pl = g
             if base.above is not None:
-                c = dict(base.above)
+                c = _taught_counts(arm, base.above, f"above base {number}")
             else:
                 # No taught clear position: straight up from the taught bottom level.
                 pose = arm.fk(arm.angles(dict(base.levels[0])))
