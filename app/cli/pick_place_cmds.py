@@ -127,7 +127,14 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.session import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
-    from rhino.tasks.pick_place import PickPlace, check_place, check_reach, check_request
+    from rhino.tasks.pick_place import (
+        PickPlace,
+        check_pick_level,
+        check_place,
+        check_reach,
+        check_request,
+        level_under,
+    )
     from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_REQUEST, VISION_OBJECTS
     from rhino.topics.messages import CameraFrame, DetectedObject, PickPlaceRequest, VisionObjects
     from vision.pipeline import VisionParams, analyze
@@ -171,6 +178,8 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
                    or (None if target is not None else
                        f"pick refused: no object at pixel ({args.pick[0]:g}, {args.pick[1]:g}): give a pixel on a "
                        f"block (`rhino-lab --camera synthetic vision` lists them)")
+                   or check_pick_level(pick, level_under(sim.ground_truth().blocks, *pick_xy,
+                                                         config.scene.block_size_cm))
                    or check_reach(config, pick, cal.block_top_cm)
                    or check_place(place, holding=True, busy=None, estopped=False,
                                   block_size_cm=cal.block_top_cm)

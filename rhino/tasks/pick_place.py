@@ -115,6 +115,37 @@ def check_pick(req: PickPlaceRequest, *, holding: bool, busy: str | None, estopp
     return None
 
 
+def level_under(blocks: Sequence, x_cm: float, y_cm: float, block_size_cm: float) -> int | None:
+    """The level (1 = on the table) of the top resting block whose footprint holds (x, y), or None.
+
+    `blocks` are the simulator's truth (`position_world_cm` of the block's bottom, `held`).
+
+    >>> from types import SimpleNamespace as B
+    >>> tower = [B(position_world_cm=(41.0, -4.0, k * 3.8), held=False) for k in range(3)]
+    >>> level_under(tower, 41.3, -4.2, 3.8), level_under(tower, 30.0, 0.0, 3.8)
+    (3, None)
+    """
+    half = block_size_cm / 2
+    tops = [round(b.position_world_cm[2] / block_size_cm) + 1 for b in blocks
+            if not b.held and abs(b.position_world_cm[0] - x_cm) <= half and abs(b.position_world_cm[1] - y_cm) <= half]
+    return max(tops) if tops else None
+
+
+def check_pick_level(req: PickPlaceRequest, top_level: int | None) -> str | None:
+    """Why a pick's level is not the top of the stack there (`level_under`), or None.
+
+    The gripper can take only a stack's top block: it grips at the request's level,
+    and a lower or higher level closes on a block's side or on air.
+
+    >>> check_pick_level(PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=2, level=3), 1)
+    'pick refused: level 3: the block at (30.00, -8.00) cm is at level 1 (1 = on the table); expected level 1'
+    """
+    if top_level is None or req.kind != "pick" or req.level == top_level:
+        return None
+    return (f"pick refused: level {req.level}: the block at {_xy(req.x_cm, req.y_cm)} is at level {top_level} "
+            f"(1 = on the table); expected level {top_level}")
+
+
 def place_conflict(x_cm: float, y_cm: float, occupied_world_cm: Sequence[tuple[float, float]],
                    block_size_cm: float) -> tuple[float, tuple[float, float]] | None:
     """The nearest other block too close to a place spot: (distance cm, its centre), or None.
@@ -370,6 +401,11 @@ class PickPlace:
         estopped = bool(self.service.estopped)
         if req.kind == "pick":
             problem = check_pick(req, holding=self.holding, busy=busy, estopped=estopped)
+            simulator = getattr(self.service.controller, "simulator", None)
+            if problem is None and simulator is not None:  # the blocks actually there
+                truth = simulator.ground_truth()
+                problem = check_pick_level(req, level_under(truth.blocks, req.x_cm, req.y_cm,
+                                                            self.config.scene.block_size_cm))
         else:
             problem = check_place(req, holding=self.holding, busy=busy, estopped=estopped,
                                   block_size_cm=self.block_size_cm)

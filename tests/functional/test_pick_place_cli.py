@@ -102,6 +102,11 @@ def test_refusals_name_the_problem_and_move_nothing(capsys, config, calibration_
         (["--pick", single, "--place", tower], "place refused: "),
         (["--pick", single, "--place", "479,639"], "place refused: the arm cannot reach"),
         (["--pick", single, "--place", "480,20"], "pixel (480, 20) is outside the image (480 x 640 pixels"),
+        # The blocks actually there (issue 25: level 3 on a single block moved, then failed at the grip).
+        (["--pick", single, "--place", free, "--pick-level", "3"], "level 3: the block at (30.0"),
+        (["--pick", single, "--place", free, "--pick-level", "3"], "cm is at level 1 (1 = on the table); expected "
+         "level 1"),
+        (["--pick", tower, "--place", free], "cm is at level 3 (1 = on the table); expected level 3"),
     ]
     for extra, message in cases:
         code, out, err = run(capsys, *common, *extra)

@@ -9,9 +9,11 @@ from rhino.tasks.pick_place import (
     HOME_POSE,
     PickPlace,
     check_pick,
+    check_pick_level,
     check_place,
     check_reach,
     check_request,
+    level_under,
     place_conflict,
     targets_for,
 )
@@ -178,3 +180,20 @@ def test_picking_down_a_tower_level_by_level(robot, config):
         final = mover.wait(timeout=30)
         assert final.state == "done" and math.dist(final.final_world_cm[:2], spot) < 0.2
     assert [b.block_id for b in sim.ground_truth().blocks if b.position_world_cm[:2] == TOWER] == ["tower3"]
+
+
+def test_a_pick_level_that_is_not_the_top_of_the_stack_there_is_refused_before_any_motion(robot, config):
+    """Issue 25: `--pick-level 3` on a single block moved the arm and failed at the grip."""
+    service, sim = robot
+    blocks = sim.ground_truth().blocks
+    size = config.scene.block_size_cm
+    assert level_under(blocks, *TOWER, size) == 3 and level_under(blocks, *SINGLE1, size) == 1
+    assert level_under(blocks, *FREE, size) is None
+    assert check_pick_level(pick(SINGLE1, level=1), 1) is None
+    before = dict(service.snapshot().status.counts)
+    mover = PickPlace(service, config)
+    for request, words in ((pick(SINGLE1, level=3), "level 3: the block at (30.00, -8.00) cm is at level 1"),
+                           (pick(TOWER, level=1), "level 1: the block at (41.00, -4.00) cm is at level 3")):
+        outcome = mover.request(request)
+        assert outcome.state == "refused" and words in outcome.message
+    assert mover.runner is None and dict(service.snapshot().status.counts) == before
