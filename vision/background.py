@@ -127,10 +127,14 @@ def save_background(background: Background, path: str | Path) -> None:
 
 
 def load_background(path: str | Path) -> Background:
-    """A learned background from an image file of the empty table (VisionError if unreadable)."""
+    """A learned background from an image file of the empty table (VisionError if unreadable,
+    or smaller than any frame the pipeline analyses)."""
+    from vision.image_header import check_image_side
     from vision.sources import load_image
 
-    return Background.from_frame(load_image(path))
+    image = load_image(path)
+    check_image_side(*image.shape[:2], str(path))
+    return Background.from_frame(image)
 
 
 # A pixel differs from the empty table when some channel is off by more than a tenth of

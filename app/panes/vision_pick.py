@@ -18,6 +18,7 @@ from textual.widgets import Static
 
 from app import keymap
 from app.calibration_session import CALIBRATE_CLI
+from app.safe_text import shown
 from app.widgets.image_view import ImageView
 
 PLANE_NOTE = "x_w, y_w at the block-top plane (all blocks one height)"
@@ -68,7 +69,7 @@ def calibration_text(calibration, problem: str, frame_shape: tuple[int, int] | N
     [red]calibration not loaded: cal.toml: world.beta_px_per_cm: not a number[/]
     """
     if calibration is None or calibration.world is None:
-        head = f"[red]calibration not loaded: {problem}[/]" if problem else (
+        head = f"[red]calibration not loaded: {shown(problem)}[/]" if problem else (
             "no calibration: world coordinates need one" if calibration is None
             else "the calibration has no world model (intrinsics only)")
         return f"{head}\n[dim]{wizard_hint()}[/]"

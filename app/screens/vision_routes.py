@@ -29,6 +29,7 @@ from textual.widgets import TabbedContent
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
+from app.safe_text import shown
 from app.screens.messages import (
     CalibrationChanged,
     CameraProblem,
@@ -91,9 +92,9 @@ class VisionRoutes:
             return
         cal.load()
         if cal.problem:
-            self.log_line(f"[yellow]calibration: {cal.problem}[/]", "warning")
+            self.log_line(f"[yellow]calibration: {shown(cal.problem)}[/]", "warning")
         elif cal.calibration is not None:
-            self.log_line(f"calibration: {cal.path}")
+            self.log_line(f"calibration: {shown(cal.path)}")
         cal.publish()
         self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
         self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
