@@ -25,6 +25,7 @@ from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
 from app.panes.base import Pane, PaneLog
 from app.panes.hanoi_art import TowersArt, describe_towers, move_text
+from app.safe_text import shown
 from app.widgets.field import Field
 from app.widgets.progress import SteadyProgressBar
 from rhino.config import RobotConfig
@@ -199,8 +200,9 @@ class HanoiPane(Vertical, Pane):
         self._preview()
 
     def show_message(self, text: str, about_path: bool = False) -> None:
+        """Plain text under the buttons (a file's reason may hold "[/]": shown, never read as markup)."""
         self._path_message = about_path
-        self.query_one("#hanoi-message", Static).update(text)
+        self.query_one("#hanoi-message", Static).update(shown(text))
         self.state_changed()  # recorded (`/app/pane_state`): a refusal is shown only here
 
     def _choice(self) -> tuple[tuple[str, str], ...]:
@@ -232,7 +234,7 @@ class HanoiPane(Vertical, Pane):
     def refuse(self, text: str, about_path: bool = False) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
         self.show_message(text, about_path)
-        self.post_message(PaneLog(f"[yellow]hanoi: {text}[/]"))
+        self.post_message(PaneLog(f"[yellow]hanoi: {shown(text)}[/]"))
 
     def _show_towers(self) -> None:
         if self.sim_towers is not None:

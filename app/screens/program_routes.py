@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from app.program_session import PROGRAM_SUFFIX, program_file
+from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.prompt import PromptScreen
 from rhino.errors import RhinoError
@@ -50,8 +51,8 @@ class ProgramFileRoutes:
         try:
             program = self.programs.load(path)
         except RhinoError as exc:
-            self.notify(f"{exc}. Nothing was changed.", severity="error", timeout=10)
-            self.log_line(f"[red]load failed: {exc}[/]")
+            self.notify(f"{shown(exc)}. Nothing was changed.", severity="error", timeout=10)
+            self.log_line(f"[red]load failed: {shown(exc)}[/]")
             return
         self.log_line(f"loaded {path} ({len(program.steps)} steps)")
         self.show_program()
