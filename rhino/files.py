@@ -10,6 +10,7 @@ configs, tower bases, calibrations, programs) is parsed by `parse_toml`.
 from __future__ import annotations
 
 import os
+import re
 import stat
 import tempfile
 import tomllib
@@ -270,40 +271,45 @@ def save_bytes_file(path: str | Path, data: bytes, what: str, error: type[Except
         raise error(f"{p}: cannot write {what}: {exc.strerror or exc}") from None
 
 
+_TOML_TOKEN = re.compile(r'"""|\'\'\'|["\'#\[\]{}]')
+# Where a string that starts at a token ends (just after its closing quotes).
+_STRING_REST = {
+    '"""': re.compile(r'(?:[^"\\]|\\.|"(?!""))*"""', re.S),
+    "'''": re.compile(r".*?'''", re.S),
+    '"': re.compile(r'(?:[^"\\\n]|\\.)*"'),
+    "'": re.compile(r"[^'\n]*'"),
+}
+
+
 def toml_bracket_depth(text: str) -> int:
     """The deepest nesting of [ and { in a TOML text, outside strings and comments.
 
-    A scan without recursion, so that it answers for any depth; for text that is
-    not TOML it may count more than a parser would, never less.
+    A scan without recursion (a regular expression jumps to the next quote, #,
+    bracket or brace), so that it answers for any depth. For text that is not
+    TOML it may count otherwise than a parser would; `parse_toml` catches
+    tomllib's RecursionError as well.
 
     >>> toml_bracket_depth('[[step]]\\nkind = "a[b"  # [[[\\ncounts = { B = [1, {c = 2}] }')
     3
     """
-    depth = deepest = 0
-    i, n = 0, len(text)
-    while i < n:
-        c = text[i]
-        if c in "\"'":
-            quote = c * 3 if text.startswith(c * 3, i) else c
-            i += len(quote)
-            while i < n and not text.startswith(quote, i):
-                if c == '"' and text[i] == "\\":
-                    i += 1  # an escaped character, a quote among them
-                elif len(quote) == 1 and text[i] == "\n":
-                    break  # a one-line string never goes on (the parser says why)
-                i += 1
-            i += len(quote)
-            continue
-        if c == "#":
-            newline = text.find("\n", i)
-            i = n if newline < 0 else newline
-            continue
-        if c in "[{":
+    depth = deepest = pos = 0
+    while (token := _TOML_TOKEN.search(text, pos)) is not None:
+        kind, pos = token.group(), token.end()
+        if kind in _STRING_REST:
+            rest = _STRING_REST[kind].match(text, pos)
+            if rest is not None:
+                pos = rest.end()
+            else:  # not closed: the parser says so; a one-line string ends at the line's end
+                newline = text.find("\n", pos)
+                pos = len(text) if newline < 0 or len(kind) == 3 else newline
+        elif kind == "#":
+            newline = text.find("\n", pos)
+            pos = len(text) if newline < 0 else newline
+        elif kind in "[{":
             depth += 1
             deepest = max(deepest, depth)
-        elif c in "]}":
+        else:
             depth = max(depth - 1, 0)
-        i += 1
     return deepest
 
 
