@@ -81,3 +81,22 @@ def test_a_calibration_that_would_not_load_again_is_not_written(tmp_path):
     assert list(tmp_path.iterdir()) == []
     save_calibration(new_calibration(fit, 480, 640, 3.8), path)
     assert load_calibration(path).world == fit.with_residuals()
+
+
+@pytest.mark.parametrize("matrix, words", [
+    ((1e-300, 0.0, 320.0, 0.0, 1e-300, 240.0, 0.0, 0.0, 1.0), "focal lengths fx = 1e-300, fy = 1e-300 px; expected both "
+                                                              "at least 1 px"),
+    ((500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 1.0, 0.0), "the camera matrix's last row is 0, 1, 0; expected 0, 0, 1"),
+], ids=["a focal of 1e-300 px", "another last row"])
+def test_a_camera_matrix_opencv_cannot_invert_is_refused_on_load(tmp_path, matrix, words):
+    """Before, it loaded, and undistorting each frame was a cv2.error in initUndistortRectifyMap (issue 25)."""
+    from vision.calibration.intrinsics import Intrinsics
+
+    cal = new_calibration(None, 480, 640, 3.8, intrinsics=Intrinsics.pinhole(500.0, 640, 480))
+    good = "camera_matrix = [500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0]"
+    text = calibration_to_toml(cal)
+    assert good in text
+    path = tmp_path / "calibration.toml"
+    path.write_text(text.replace(good, f"camera_matrix = [{', '.join(map(repr, matrix))}]"))
+    with pytest.raises(CalibrationError, match=f"calibration.toml: intrinsics: {words}"):
+        load_calibration(path)

@@ -285,7 +285,10 @@ def _intrinsics(r: TomlReader, t: Any, rows: int, cols: int) -> Intrinsics:
     length = len(dist_value) if isinstance(dist_value, list) and len(dist_value) in (4, 5, 8, 12, 14) else 5
     distortion = r.numbers(t, "distortion", "intrinsics.distortion", length, _ANY)
     rms = r.number(t, "rms_px", "intrinsics.rms_px", _NONNEG)
-    return Intrinsics(i_cols, i_rows, matrix, distortion, rms)
+    try:
+        return Intrinsics(i_cols, i_rows, matrix, distortion, rms)
+    except CalibrationError as exc:  # a singular camera matrix, say: named with the file
+        raise ConfigError(f"{r.file_name}: {exc}") from None
 
 
 # ------------------------------------------------------------------ the bus

@@ -127,6 +127,9 @@ def parse_board(text: str, square_mm: float = 25.0) -> BoardSpec:
     )
 
 
+MIN_FOCAL_PX = 1.0  # a camera matrix with a smaller focal length is singular to OpenCV
+
+
 @dataclass(frozen=True)
 class Intrinsics:
     """What calibration found: the 3x3 camera matrix (row-major) and k1, k2, p1, p2, k3.
@@ -139,7 +142,7 @@ class Intrinsics:
     >>> Intrinsics(640, 480, (0.0,) * 9)
     Traceback (most recent call last):
     ...
-    vision.calibration.errors.CalibrationError: intrinsics: focal lengths fx = 0, fy = 0 px; expected both greater than 0
+    vision.calibration.errors.CalibrationError: intrinsics: focal lengths fx = 0, fy = 0 px; expected both at least 1 px
     """
 
     cols_px: int
@@ -158,9 +161,14 @@ class Intrinsics:
         if not all(math.isfinite(v) for v in (*self.camera_matrix, *self.distortion)):
             raise CalibrationError("intrinsics: the camera matrix and distortion must be finite numbers")
         fx, fy = self.focal_px
-        if not (fx > 0 and fy > 0):
+        # OpenCV inverts K to undistort: a focal under a pixel, or another last row, makes it
+        # singular (a cv2.error on every frame), and no camera has one.
+        if not (fx >= MIN_FOCAL_PX and fy >= MIN_FOCAL_PX):
             raise CalibrationError(f"intrinsics: focal lengths fx = {fx:g}, fy = {fy:g} px; expected both "
-                                   "greater than 0")
+                                   f"at least {MIN_FOCAL_PX:g} px")
+        if tuple(self.camera_matrix[6:]) != (0.0, 0.0, 1.0):
+            raise CalibrationError("intrinsics: the camera matrix's last row is "
+                                   f"{', '.join(f'{v:g}' for v in self.camera_matrix[6:])}; expected 0, 0, 1")
         if not (0 < self.cols_px <= 100_000 and 0 < self.rows_px <= 100_000):
             raise CalibrationError(f"intrinsics: image size {self.cols_px}x{self.rows_px}; expected a "
                                    "positive width and height in pixels")
