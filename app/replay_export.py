@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.safe_text import shown
 from app.screens.prompt import PromptScreen
 
 if TYPE_CHECKING:
@@ -73,7 +74,7 @@ def export_in_background(screen: MainScreen, folder_text: str, path: Path, start
         return
     folder = Path(folder_text).expanduser()
     span = ((start_ns - t0) / 1e9, (end_ns - t0) / 1e9)
-    screen.log_line(f"exporting {span[0]:.1f}-{span[1]:.1f} s of {path.name} to {folder} ...")
+    screen.log_line(f"exporting {span[0]:.1f}-{span[1]:.1f} s of {shown(path.name)} to {shown(folder)} ...")
 
     def work() -> None:
         from recordings.errors import RecordingError
@@ -95,5 +96,6 @@ def export_in_background(screen: MainScreen, folder_text: str, path: Path, start
 
 
 def _report(screen: MainScreen, text: str, level: str) -> None:
+    text = shown(text)  # file and folder names, a recording's error: no markup of ours in it
     screen.log_line(text, level)
     screen.notify(text, severity="error" if level == "error" else "information", timeout=8)

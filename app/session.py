@@ -7,9 +7,9 @@ program and Hanoi runs and log lines. The recorder subscribes to the whole bus.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
+from app.safe_text import markup_plain, shown
 from recordings.errors import RecordingError
 from recordings.session import (
     SessionInfo,
@@ -24,8 +24,6 @@ from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, RUN_LISTING, Bus, Envelope
 from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent, RunListing
 from rhino.topics.robot_state import publish_robot_state
-
-_MARKUP = re.compile(r"\[/?[a-z ]*\]")
 
 
 class SessionBus:
@@ -42,7 +40,7 @@ class SessionBus:
         if isinstance(event, RobotSnapshot):
             publish_robot_state(self.bus, self.config, event)
         elif isinstance(event, ActionEvent) and event.phase == "failed":
-            self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")
+            self.log(f"{shown(event.name)} failed ({shown(event.error_type)}): {shown(event.error)}", "error")
 
     def command(self, command: bytes, reply: bytes) -> None:
         """Every exchange on the serial line (the controller's thread)."""
@@ -56,7 +54,8 @@ class SessionBus:
         self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info", name: str = "rhino-lab") -> Envelope:
-        return self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level, name))
+        # The words the Log pane showed: escaped outside text (`\\[/]`) is recorded as it read, `[/]`.
+        return self.bus.publish(LOG, LogLine(markup_plain(text), level, name))
 
     def run_listing(self, listing: RunListing) -> None:
         """The program's steps (when they change) or a Hanoi run's blocks and bases (when it starts)."""

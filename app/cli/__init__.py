@@ -28,7 +28,7 @@ from app.cli import (
     sim_cmds,
     vision_cmds,
 )
-from app.cli.context import EXIT_FAILED, CliContext, CliError
+from app.cli.context import EXIT_FAILED, CliContext, CliError, printable
 from rhino.about import APP_NAME, app_version
 
 # Each module adds its subcommands; a new feature adds a module here.
@@ -189,5 +189,5 @@ def usage_failed(exc: UsageError, *, json_output: bool) -> int:
         print(json.dumps({"error": str(exc), "usage": exc.usage}))
     else:
         command = str(exc).split(":", 1)[0]  # "rhino-lab fk"
-        print(f"{exc}\n(`{command} --help` shows the usage)", file=sys.stderr)
+        print(f"{printable(exc)}\n(`{printable(command)} --help` shows the usage)", file=sys.stderr)
     return EXIT_FAILED

@@ -11,7 +11,7 @@ import argparse
 import contextlib
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 from app.settings import AppSettings
 
 
@@ -81,9 +81,11 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
         From Zenoh's thread: call_from_thread waits for the UI, so a thread of its own."""
         import threading
 
-        def show() -> None:
-            app.main_screen.log_line(text, level)
-            app.main_screen.notify(text, title="lab room", severity="error" if "e-stop from" in text else "warning")
+        from app.safe_text import shown
+
+        def show() -> None:  # the sender's name came from the network
+            app.main_screen.log_line(shown(text), level)
+            app.main_screen.notify(shown(text), title="lab room", severity="error" if "e-stop from" in text else "warning")
 
         threading.Thread(target=lambda: app.call_from_thread(show), daemon=True, name="station-log").start()
 
@@ -95,5 +97,5 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     if app.exit_message:
         # The terminal may be gone (a dropped SSH session): the recording is finished all the same.
         with contextlib.suppress(OSError, ValueError):
-            print(app.exit_message)
+            print(printable(app.exit_message))
     return app.return_code or 0

@@ -11,8 +11,23 @@ from typing import Any
 
 from rhino.config import RobotConfig, load_config, load_default_config
 from rhino.errors import RhinoError
+from rhino.text import visible
 
 EXIT_FAILED = 2
+
+
+def printable(text: object) -> str:
+    """`text` for the terminal: every control character shown (`rhino.text.visible`), so an ESC
+    or BEL in a file name, a recording or a station's name is printed, never obeyed; its lines
+    and tabs kept, nothing cut (the command's output is the whole answer).
+
+    >>> printable("wrote ]x.toml\\x1b]2;PWNED\\x07\\nnext\\tline")
+    'wrote ]x.toml␛]2;PWNED␇\\nnext\\tline'
+    """
+    raw = text if isinstance(text, str) else str(text)
+    # Each tab- or line-separated piece on its own; no piece is cut (an escape is at most 10 characters).
+    return "\n".join("\t".join(visible(piece, 10 * len(piece) + 1) for piece in line.split("\t"))
+                     for line in raw.split("\n"))
 
 
 class CliError(Exception):
@@ -110,12 +125,12 @@ class CliContext:
         if self.json:
             print(json_text(payload))
         else:
-            print(text)
+            print(printable(text))
         return 0
 
     def fail(self, message: str) -> int:
         if self.json:
             print(json_text({"error": message}))
         else:
-            print(f"rhino-lab: {message}", file=sys.stderr)
+            print(f"rhino-lab: {printable(message)}", file=sys.stderr)
         return EXIT_FAILED

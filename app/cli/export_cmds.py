@@ -18,7 +18,7 @@ import math
 import sys
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -119,5 +119,5 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
         lines.append(f"wrote {frames.count} frames (PNG) and {INDEX_NAME} to {frames.folder}")
         if not ctx.json:
             for note in frames.skipped:
-                print(f"rhino-lab: skipped the {note}", file=sys.stderr)
+                print(f"rhino-lab: skipped the {printable(note)}", file=sys.stderr)
     return ctx.emit(payload, "\n".join(lines))

@@ -15,7 +15,7 @@ import argparse
 import sys
 from dataclasses import replace
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 from rhino.errors import RhinoError
 
 
@@ -103,7 +103,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         session.bus.publish(PROGRAM, state.program_run())
         if not ctx.json and state.state == "running" and state.phase in ("start", "approach", "soft home"):
             try:
-                print(f"hanoi: {state.message}", file=sys.stderr, flush=True)
+                print(f"hanoi: {printable(state.message)}", file=sys.stderr, flush=True)
             except (OSError, ValueError):  # the terminal went away (SIGHUP): the run stops on its own
                 pass
 
@@ -150,7 +150,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         if ctx.json:
             ctx.emit(payload, "")
         else:
-            print(f"rhino-lab: hanoi: {state.message}", file=sys.stderr)
+            print(f"rhino-lab: hanoi: {printable(state.message)}", file=sys.stderr)
         return 130 if state.state == "stopped" else 2
     text = "\n".join([
         state.message,

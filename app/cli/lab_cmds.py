@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.context import CliContext, CliError, add_command, number_in_range
+from app.cli.context import CliContext, CliError, add_command, number_in_range, printable
 
 if TYPE_CHECKING:
     from recordings.lab_net import NetOptions
@@ -115,7 +115,7 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
     except NetError as exc:
         raise CliError(str(exc)) from None
     where = options.endpoint or str(options.config_path)
-    print(f"rhino-lab: station {options.station} on the lab's network ({where}); "
+    print(f"rhino-lab: station {printable(options.station)} on the lab's network ({printable(where)}); "
           "the classroom sees it and may e-stop it", file=sys.stderr)
     return publisher
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError, refuse_output_conflict
+from app.cli.context import CliContext, CliError, printable, refuse_output_conflict
 from rhino.config import default_config_text
 from rhino.errors import RhinoError
 from rhino.files import save_text_file, write_text_atomically
@@ -93,7 +93,7 @@ def run_dh_export(args: argparse.Namespace, ctx: CliContext) -> int:
         raise CliError(str(exc)) from None
     except OSError as exc:
         raise CliError(f"{target}: cannot write: {exc.strerror or exc}") from None
-    print(f"wrote {target} ({ctx.config.dh.dof} joints)")
+    print(f"wrote {printable(target)} ({ctx.config.dh.dof} joints)")
     return 0
 
 
@@ -108,5 +108,5 @@ def run_urdf(args: argparse.Namespace, ctx: CliContext) -> int:
         print(text, end="")
         return 0
     save_text_file(target, text, "the URDF", CliError)
-    print(f"wrote {target} ({ctx.config.name}, {ctx.config.dh.dof} joints; metres, radians)")
+    print(f"wrote {printable(target)} ({printable(ctx.config.name)}, {ctx.config.dh.dof} joints; metres, radians)")
     return 0

@@ -19,7 +19,7 @@ import argparse
 import math
 import sys
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 from rhino.errors import RhinoError
 
 
@@ -237,7 +237,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         if ctx.json:
             ctx.emit(payload, "")
         else:
-            print(f"rhino-lab: {payload['error']}", file=sys.stderr)
+            print(f"rhino-lab: {printable(payload['error'])}", file=sys.stderr)
         return 2
     p, q = payload["picked"], payload["placed"]
     text = [

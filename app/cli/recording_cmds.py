@@ -20,7 +20,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 
 if TYPE_CHECKING:
     from recordings.live import LiveControls
@@ -122,9 +122,9 @@ def record_session(
             live.stop()
         raise CliError(str(exc)) from None
     for result in session.recovered:
-        print(f"rhino-lab: {result.describe()}", file=sys.stderr)
+        print(f"rhino-lab: {printable(result.describe())}", file=sys.stderr)
     for problem in session.problems:
-        print(f"rhino-lab: could not recover: {problem}", file=sys.stderr)
+        print(f"rhino-lab: could not recover: {printable(problem)}", file=sys.stderr)
     estop = controls.estop if controls is not None else None
     try:
         station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,
@@ -144,10 +144,10 @@ def record_session(
         try:
             path = session.stop()
         except RecordingError as exc:
-            print(f"rhino-lab: {exc}", file=sys.stderr)
+            print(f"rhino-lab: {printable(exc)}", file=sys.stderr)
         else:
             if path is not None:
-                print(f"rhino-lab: recorded this session in {path}", file=sys.stderr)
+                print(f"rhino-lab: recorded this session in {printable(path)}", file=sys.stderr)
 
 
 # --------------------------------------------------------------------- info
@@ -267,10 +267,11 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
         if rec.damage:
             raise CliError(f"{args.FILE}: {'; '.join(rec.damage)}; every other message was printed")
         if is_being_recorded(args.FILE):
-            print(f"rhino-lab: {args.FILE}: a running session is still recording it; "
+            print(f"rhino-lab: {printable(args.FILE)}: a running session is still recording it; "
                   "these are the messages on disk so far", file=sys.stderr)
         elif rec.summary.problem:
-            print(f"rhino-lab: {args.FILE}: the rest is unreadable: {rec.summary.problem}", file=sys.stderr)
+            print(f"rhino-lab: {printable(args.FILE)}: the rest is unreadable: {printable(rec.summary.problem)}",
+                  file=sys.stderr)
     return 0
 
 

@@ -23,7 +23,7 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
-from app.cli.context import CliContext, CliError
+from app.cli.context import CliContext, CliError, printable
 
 # A re-enactment that differs is a failed check: the CLI contract's status 2, its report on stdout.
 EXIT_DIFFERS = 2
@@ -189,7 +189,7 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
         payload["error"] = f"re-enact: the re-enacted world differs from the recorded one: {what}"
     ctx.emit(payload, "\n".join(lines))
     if "error" in payload and not ctx.json:
-        print(f"rhino-lab: {payload['error']}", file=sys.stderr)
+        print(f"rhino-lab: {printable(payload['error'])}", file=sys.stderr)
     if watch.signum is not None:
         return exit_status(watch.signum)
     return 0 if payload["matches"] else EXIT_DIFFERS

@@ -82,7 +82,9 @@ class SignalStop:
 def say(message: str) -> None:
     """A line on stderr; after a SIGHUP the terminal may be gone, and that is no error."""
     try:
-        print(f"rhino-lab: {message}", file=sys.stderr, flush=True)
+        from app.cli.context import printable
+
+        print(f"rhino-lab: {printable(message)}", file=sys.stderr, flush=True)
     except (OSError, ValueError):
         pass
 

@@ -15,6 +15,7 @@ from textual.widget import Widget
 from textual.widgets import RichLog
 
 from app.activity_log import stamp_text
+from app.safe_text import shown_text
 from rhino.tasks.service import RobotSnapshot
 from rhino.topics.messages import PaneState
 
@@ -64,6 +65,7 @@ class LogPane(RichLog, Pane):
         super().__init__(markup=True, wrap=True, max_lines=5000, **kwargs)
 
     def write_recorded(self, text: str, log_time_ns: int) -> None:
-        """A replayed `/log` line, as the pane showed it live (time first; the recorded
-        text has no markup, so it is written as it is)."""
-        self.write(Text.assemble((stamp_text(log_time_ns), "dim"), " ", text))
+        """A replayed `/log` line, as the pane showed it live (time first): the recorded text
+        is the line's characters (`app.session.SessionBus.log`), so it is shown as they are,
+        never read as markup, its control characters visible, whatever the file holds."""
+        self.write(Text.assemble((stamp_text(log_time_ns), "dim"), " ", shown_text(text)))

@@ -25,6 +25,7 @@ from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
 from app.panes.base import Pane, PaneLog
 from app.panes.hanoi_art import TowersArt, describe_towers, move_text
+from app.safe_text import recorded_line, shown
 from app.widgets.field import Field
 from app.widgets.progress import SteadyProgressBar
 from rhino.config import RobotConfig
@@ -172,12 +173,13 @@ class HanoiPane(Vertical, Pane):
             return
         self.run_state = state
         prefix = "" if state.message.startswith(state.state) else f"{state.state}: "
-        self.query_one("#hanoi-status", Static).update(prefix + state.message)
+        # A failure quotes the controller; a replay's state comes from the file.
+        self.query_one("#hanoi-status", Static).update(shown(prefix + state.message))
         self.query_one("#hanoi-progress", SteadyProgressBar).update(total=state.total, progress=state.moves_done)
         self._mark_current()
         self._show_towers()
         if state.state == "failed":
-            self.show_message(state.message)
+            self.show_message(shown(state.message))
 
     # -------------------------------------------------- replay (issue 15): the recorded runs
     def show_recorded_run(self, listing, state: HanoiRunState) -> None:
@@ -227,7 +229,7 @@ class HanoiPane(Vertical, Pane):
                 self.query_one("#hanoi-blocks", Input).value = values["blocks"]
             if not self.running:
                 self._preview()
-        self.query_one("#hanoi-message", Static).update(state.get("message"))
+        self.query_one("#hanoi-message", Static).update(recorded_line(state.get("message")))
 
     def refuse(self, text: str, about_path: bool = False) -> None:
         """A refusal: shown (wrapped) under the buttons and written to the Log pane."""
@@ -273,7 +275,7 @@ class HanoiPane(Vertical, Pane):
         kinds = ", ".join(
             f"base {i}: {'taught' if hasattr(b, 'levels') else f'({b.x_cm:g}, {b.y_cm:g}) cm'}"
             for i, b in enumerate(self.bases.bases, start=1))
-        return f"tower bases ({self.bases.source}): {kinds}"
+        return f"tower bases ({shown(self.bases.source)}): {kinds}"
 
     # -------------------------------------------------- the lab's prompt
     def _choice_or_default(self) -> tuple[int, int]:
@@ -350,7 +352,7 @@ class HanoiPane(Vertical, Pane):
                 n = sum(map(len, towers))
             positions = resolve_positions(self.bases, self.config, n)
         except (RhinoError, ValueError) as exc:
-            self.refuse(f"not started: {exc}")
+            self.refuse(f"not started: {shown(exc)}")
             return
         self._run_note = "" if towers is None else (
             f"from the towers as they stand ({describe_towers(towers)}), not a fresh tower at base {start}")
@@ -403,7 +405,7 @@ class HanoiPane(Vertical, Pane):
             if n > PANE_MAX_BLOCKS:
                 raise ValueError(f"at most {PANE_MAX_BLOCKS} blocks here")
         except (RhinoError, ValueError):
-            self.refuse(f"reset scene: blocks '{text}' is not a block count from 1 to {PANE_MAX_BLOCKS}; "
+            self.refuse(f"reset scene: blocks '{shown(text, 40)}' is not a block count from 1 to {PANE_MAX_BLOCKS}; "
                         "nothing changed")
             return
         self.post_message(self.ResetScene(start, n))
@@ -419,11 +421,11 @@ class HanoiPane(Vertical, Pane):
         try:
             self.bases = load_bases(path)
         except RhinoError as exc:
-            self.refuse(f"{exc}. The bases are unchanged.", about_path=True)
+            self.refuse(f"{shown(exc)}. The bases are unchanged.", about_path=True)
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
-        self.post_message(PaneLog(f"hanoi: tower bases loaded from {path}"))
+        self.post_message(PaneLog(f"hanoi: tower bases loaded from {shown(path)}"))
 
     @on(Button.Pressed, "#hanoi-save")
     def save(self) -> None:
@@ -434,10 +436,10 @@ class HanoiPane(Vertical, Pane):
         try:
             save_bases(self.bases, Path(text).expanduser())
         except RhinoError as exc:
-            self.refuse(str(exc), about_path=True)
+            self.refuse(shown(exc), about_path=True)
             return
         self.show_message("")
-        self.notify(f"tower bases saved: {text}")
+        self.notify(f"tower bases saved: {shown(text)}")
 
     @on(Button.Pressed, "#hanoi-teach")
     def teach(self) -> None:

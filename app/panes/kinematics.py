@@ -24,6 +24,7 @@ from app.panes.kinematics_fk import (
     report_rows,
     report_text,
 )
+from app.safe_text import recorded_line, shown
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.topics.messages import PaneState
@@ -97,7 +98,7 @@ class IKPanel(Vertical):
             target = self.read_target()
             solutions = self.arm.ik_all(*target)
         except (ValueError, RhinoError) as exc:
-            error.update(str(exc))
+            error.update(shown(exc))  # it quotes what was typed
             self._show_chosen(None)
             return
         for s in solutions:
@@ -244,6 +245,6 @@ class KinematicsPane(Vertical, Pane):
             fk.show_report(report_rows(state.get("fk-report"), self.arm))
         for wid in STATE_TEXTS:
             if wid in state:
-                self.query_one(f"#{wid}", Static).update(state.get(wid))
+                self.query_one(f"#{wid}", Static).update(recorded_line(state.get(wid)))
             elif wid == "fk-report-error":
                 self.query_one(f"#{wid}", Static).update("")

@@ -12,12 +12,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from rich.text import Text
 from textual import events, on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Static
 
+from app.safe_text import shown
 from app.widgets.field import Field
 from rhino.errors import RhinoError
 from rhino.files import write_text_atomically
@@ -26,6 +28,7 @@ from rhino.model.dh import link_transforms, tool_transform
 from rhino.model.encoders import LAB_RANGES_DEG
 from rhino.model.report import Comparison, compare, comparison_csv
 from rhino.numbers import parse_decimal, short
+from rhino.text import visible
 
 FK_DEFAULTS = ("0", "90", "-90", "0", "0")
 # The symbolic d_5^0 of each DH table (as Robotica text) worked out in this process:
@@ -174,12 +177,12 @@ class FKPanel(Vertical):
             if proc.returncode == 0:
                 text = _SYMBOLIC_TEXTS[table_text] = out.strip()
             else:
-                text = "symbolic d_5^0: not available: " + (err.strip().splitlines() or ["?"])[-1]
+                text = "symbolic d_5^0: not available: " + visible((err.strip().splitlines() or ["?"])[-1])
         except (OSError, subprocess.SubprocessError) as exc:
-            text = f"symbolic d_5^0: not available ({type(exc).__name__}: {exc})"
+            text = f"symbolic d_5^0: not available ({type(exc).__name__}: {visible(exc)})"
         if self._closing:
             return  # the app is closing: the process was ended, nothing to show
-        self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, text)
+        self.app.call_from_thread(self.query_one("#fk-symbolic", Static).update, Text(text))  # sympy's brackets: no markup
 
     def on_unmount(self) -> None:
         """Closing the app does not wait for sympy: its process is ended."""
@@ -209,7 +212,7 @@ class FKPanel(Vertical):
             pose = self.arm.fk(angles)
         except (ValueError, RhinoError) as exc:
             self.angles_deg = None
-            error.update(str(exc))
+            error.update(shown(exc))  # it quotes what was typed (or pasted)
             # Old results would look current: say there are none.
             self.query_one("#fk-result", Static).update("(no result: fix the angles above)")
             self.query_one("#fk-counts", Static).update("")
@@ -252,7 +255,7 @@ class FKPanel(Vertical):
             )
             predicted = self.arm.fk(angles).position_world_cm
         except (ValueError, RhinoError) as exc:
-            error.update(str(exc))
+            error.update(shown(exc))
             return
         error.update("")
         self.show_report([*self.report_rows, compare(angles, measured, predicted)])
@@ -280,14 +283,14 @@ class FKPanel(Vertical):
             error.update("nothing to export yet: add a measured position first")
             return
         if not path.expanduser().resolve().parent.is_dir():
-            error.update(f"{path}: the folder {path.parent} does not exist")
+            error.update(f"{shown(path)}: the folder {shown(path.parent)} does not exist")
             return
         try:
             write_text_atomically(path.expanduser(), comparison_csv(self.report_rows))
         except OSError as exc:
-            error.update(f"{path}: cannot write: {exc.strerror or exc}")
+            error.update(f"{shown(path)}: cannot write: {shown(exc.strerror or exc)}")
             return
-        error.update(f"exported {len(self.report_rows)} rows to {path}")
+        error.update(f"exported {len(self.report_rows)} rows to {shown(path)}")
 
 
 def report_text(rows: list[Comparison]) -> str:

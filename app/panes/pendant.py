@@ -18,6 +18,7 @@ from textual.widgets import DataTable, Static
 
 from app import keymap
 from app.panes.base import Pane
+from app.safe_text import recorded_line, shown, shown_name, shown_text
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
 from app.widgets.progress import SteadyProgressBar
 from rhino.config import MOTOR_LETTERS
@@ -211,7 +212,7 @@ class ProgramList(DataTable):
         self.clear()
         for i, step in enumerate(program.steps):
             mark = "▶" if current == i else ""
-            self.add_row(f"{mark}{i + 1}", step.describe())
+            self.add_row(f"{mark}{i + 1}", shown_text(step.describe()))
         if program.steps:
             self.move_cursor(row=min(row, len(program.steps) - 1))
 
@@ -316,8 +317,8 @@ class PendantPane(Horizontal, Pane):
     def show_program(self, program: Program, player: PlayerState | None) -> None:
         current = player.index if player is not None and player.state in ("running", "paused") else None
         self.query_one(ProgramList).show(program, current)
-        status = f"program: {program.name}  ({len(program.steps)} steps)"
-        status += "\n" + (player.message if player is not None else "not running: p plays, . steps")
+        status = f"program: {shown_name(program.name)}  ({len(program.steps)} steps)"
+        status += "\n" + (shown(player.message) if player is not None else "not running: p plays, . steps")
         self.query_one(ProgramStatus).update(status)
         bar = self.query_one(SteadyProgressBar)
         bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)
@@ -345,7 +346,7 @@ class PendantPane(Horizontal, Pane):
         robot is doing ("doing: ...") comes with the snapshots."""
         if state.pane == STATE_KEY:
             self.slow, self.learning = bool(state.get("slow")), bool(state.get("learning"))
-            self.query_one(CartesianMessage).update(state.get("cartesian"))
+            self.query_one(CartesianMessage).update(recorded_line(state.get("cartesian")))
 
     # -------------------------------------------------- actions -> messages up
     def action_jog(self, motor: str, sign: int) -> None:

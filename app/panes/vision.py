@@ -48,6 +48,7 @@ from app.panes.vision_replay import VisionReplay, object_cells
 from app.panes.vision_replay import swatch as _swatch
 from app.panes.vision_walk import moved_crop
 from app.panes.vision_walkthrough import VisionWalkthrough
+from app.safe_text import recorded_line, shown
 from app.widgets import pixel_view
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
@@ -162,8 +163,8 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
 
     def show_problem(self, text: str) -> None:
         self.noise_problem = ""  # the line is the camera's now
-        self.camera_problem = text
-        self.query_one("#vision-problem", Static).update(text)
+        self.camera_problem = shown(text)  # it names the --camera source, or quotes a file
+        self.query_one("#vision-problem", Static).update(self.camera_problem)
         for view in self.query(ImageView):
             if view.image is None:
                 view.placeholder = "no image (see right)"  # 20 columns: whole in an 80-column view
@@ -226,7 +227,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
             roi = f"rows {r.roi_rc[0]}-{r.roi_rc[2]}, cols {r.roi_rc[1]}-{r.roi_rc[3]}"
         elif self.roi_on:
             roi = "on"
-        lines = [f"[b]{self.source}[/]"]
+        lines = [f"[b]{shown(self.source)}[/]"]  # a path, or a recording's source
         if r is not None:
             rows, cols = r.gray.shape
             threshold, count, min_area_px, noise = self._shown_numbers(r)
@@ -347,7 +348,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
 
     def restore_state(self, state: PaneState) -> None:
         if state.pane == PICK_STATE_KEY:
-            self.query_one("#vision-pick", Static).update(state.get("line"))
+            self.query_one("#vision-pick", Static).update(recorded_line(state.get("line")))
 
     # -------------------------------------------------- lab 6: the object table
     @on(DataTable.RowSelected, "#vision-objects")
@@ -401,7 +402,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         try:
             value = parse_min_area(event.value)
         except ValueError as exc:
-            self.noise_problem = str(exc)
+            self.noise_problem = shown(exc)  # it quotes what was typed
             self.query_one("#vision-problem", Static).update(self.noise_problem)
             return
         self.apply_min_area(value)

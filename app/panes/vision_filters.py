@@ -21,6 +21,7 @@ from textual.widgets import Static
 from app import keymap
 from app.panes.base import PaneLog
 from app.panes.vision_modes import next_object_filter, next_threshold_mode
+from app.safe_text import shown
 from rhino.errors import RhinoError
 
 
@@ -89,11 +90,11 @@ class VisionFilters:
                 save_background(background, path)
                 saved = "saved"
             except (RhinoError, OSError) as exc:
-                saved = f"[red]not saved: {exc}[/] (used until the app ends)"
+                saved = f"[red]not saved: {shown(exc)}[/] (used until the app ends)"
         self._show_background_line(f"background: learned {cols}x{rows}, {saved}; "
                                    f"{keymap.VISION_THRESHOLD_KEY} for the background mode")
         self.post_message(PaneLog(f"vision: background learned ({cols}x{rows})"
-                                  + (f", saved to {path}" if saved == "saved" else f", {saved}")))
+                                  + (f", saved to {shown(path)}" if saved == "saved" else f", {saved}")))
         self._update_status()
 
     # ------------------------------------------------------------ at start
@@ -107,9 +108,9 @@ class VisionFilters:
         try:
             self.pending_background = load_background(path)
         except RhinoError as exc:
-            self._show_background_line(f"[red]background not loaded: {exc}[/]; "
+            self._show_background_line(f"[red]background not loaded: {shown(exc)}[/]; "
                                        f"{keymap.VISION_LEARN_BACKGROUND_KEY} learns it again")
-            self.post_message(PaneLog(f"vision: background not loaded: {exc}"))
+            self.post_message(PaneLog(f"vision: background not loaded: {shown(exc)}"))
             return
         if self.result is not None:
             self._frame_size_known(self.result.gray.shape)
@@ -125,16 +126,16 @@ class VisionFilters:
         try:
             background.check_fits(shape, f"the saved background {self.background_path}")
         except VisionError as exc:
-            self._show_background_line(f"[red]background not used: {exc}[/] "
+            self._show_background_line(f"[red]background not used: {shown(exc)}[/] "
                                        f"({keymap.VISION_LEARN_BACKGROUND_KEY})")
-            self.post_message(PaneLog(f"vision: background not used: {exc}"))
+            self.post_message(PaneLog(f"vision: background not used: {shown(exc)}"))
             return
         self.background = background
         self._control({"background": background})
         rows, cols = background.shape
         self._show_background_line(f"background: loaded {cols}x{rows}; "
                                    f"{keymap.VISION_LEARN_BACKGROUND_KEY} learns it again")
-        self.post_message(PaneLog(f"vision: background loaded from {self.background_path}"))
+        self.post_message(PaneLog(f"vision: background loaded from {shown(self.background_path)}"))
 
     # ------------------------------------------------------------ the calibration's block size
     def _send_block_edge(self) -> None:

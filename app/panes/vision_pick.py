@@ -18,6 +18,7 @@ from textual.widgets import Static
 
 from app import keymap
 from app.calibration_session import CALIBRATE_CLI
+from app.safe_text import shown
 from app.widgets.image_view import ImageView
 
 PLANE_NOTE = "x_w, y_w at the block-top plane (all blocks one height)"
@@ -68,7 +69,7 @@ def calibration_text(calibration, problem: str, frame_shape: tuple[int, int] | N
     [red]calibration not loaded: cal.toml: world.beta_px_per_cm: not a number[/]
     """
     if calibration is None or calibration.world is None:
-        head = f"[red]calibration not loaded: {problem}[/]" if problem else (
+        head = f"[red]calibration not loaded: {shown(problem)}[/]" if problem else (
             "no calibration: world coordinates need one" if calibration is None
             else "the calibration has no world model (intrinsics only)")
         return f"{head}\n[dim]{wizard_hint()}[/]"
@@ -126,7 +127,7 @@ def progress_text(progress) -> str:
     whole = int(filled)
     bar = "█" * whole + ("▉" if filled - whole >= 0.5 and whole < PROGRESS_WIDTH else "")
     bar = bar.ljust(PROGRESS_WIDTH, "·")
-    return f"[b]{progress.state}[/] {bar} {progress.index}/{progress.total} {progress.message}"
+    return f"[b]{progress.state}[/] {bar} {progress.index}/{progress.total} {shown(progress.message)}"
 
 
 def stepped_cursor(cursor_rc: tuple[int, int], step_rc: tuple[float, float], direction: tuple[int, int],
@@ -174,7 +175,7 @@ class VisionPicking:
     def show_pick_message(self, text: str) -> None:
         """A refusal or a note about pick and place (nothing moved)."""
         self.pick_line = text
-        self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
+        self.query_one("#vision-pick", Static).update(f"[red]{shown(text)}[/]" if text else "")
         self.state_changed()
 
     def show_pick_place(self, progress, holding: bool) -> None:

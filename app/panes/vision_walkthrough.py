@@ -10,6 +10,7 @@ from textual.widgets import ContentSwitcher, Static
 
 from app import keymap
 from app.panes.vision_walk import best_crop, crop_size, moved_crop
+from app.safe_text import shown
 from app.widgets.vision_text import crop_around, walkthrough_text
 from rhino.errors import RhinoError
 from vision.pipeline import VisionResult
@@ -41,7 +42,7 @@ class VisionWalkthrough:
         try:
             text = walkthrough_text(r.walkthrough(self._walk_crop(r)))
         except RhinoError as exc:
-            out.update(str(exc))
+            out.update(shown(exc))
             return
         text.append("\narrows move the crop (shift: a crop's width), a click on a scan centres it there, "
                     f"a click on a view chooses it; {keymap.VISION_WALK_KEY} returns to the views", "dim")

@@ -9,6 +9,8 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Label
 
+from app.safe_text import shown
+
 
 class ConfirmScreen(ModalScreen["bool | str"]):
     """Yes (True) or no (False); with `save`, a third answer "save" (key s): save, then go on."""
@@ -27,7 +29,7 @@ class ConfirmScreen(ModalScreen["bool | str"]):
 
     def compose(self) -> ComposeResult:
         with Vertical(id="prompt-box"):
-            yield Label(self.question, id="prompt-title")
+            yield Label(shown(self.question), id="prompt-title")  # it may name a file
             with Horizontal(id="prompt-buttons"):
                 if self.save:
                     yield Button(f"{self.save} (s)", id="confirm-save", variant="success")

@@ -33,6 +33,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Static
 
 from app import keymap
+from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.wizard_common import FrameFeed, draw_marks, save_calibration_flow
 from app.widgets.field import Field
@@ -251,7 +252,7 @@ class IntrinsicsWizard(Screen[None]):
             board = self._typed_board()
         except (ValueError, CalibrationError) as exc:
             self._board_error = True
-            self.query_one("#lens-board-status", Static).update(f"[red]{exc}[/] (the board stays {self._board_name()})")
+            self.query_one("#lens-board-status", Static).update(f"[red]{shown(exc)}[/] (the board stays {self._board_name()})")
             return
         if board == self.board:
             self._show_board()
@@ -298,7 +299,7 @@ class IntrinsicsWizard(Screen[None]):
         path = self._save_png(self.image, len(self.views) + 1)
         self.main.session.bus.publish(CAMERA_IMAGE, CameraFrame(np.ascontiguousarray(self.image), captured=True))
         self.views.append(View(self.corners, path))
-        self.main.log_line(f"lens calibration: captured view {len(self.views)}" + (f" ({path})" if path else ""))
+        self.main.log_line(f"lens calibration: captured view {len(self.views)}" + (f" ({shown(path)})" if path else ""))
         self.refresh_views()
         if self.board_scene is not None:
             self.action_next_pose()
@@ -317,7 +318,7 @@ class IntrinsicsWizard(Screen[None]):
             folder.mkdir(parents=True, exist_ok=True)
             save_bytes_file(path, data.tobytes(), "captured frame", RhinoError)
         except (RhinoError, OSError) as exc:
-            self.notify(f"view kept, but its PNG was not saved: {exc}", severity="warning")
+            self.notify(f"view kept, but its PNG was not saved: {shown(exc)}", severity="warning")
             return None
         return path
 

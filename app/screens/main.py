@@ -36,6 +36,7 @@ from app.replay_feeds import (
     program_listing,
 )
 from app.robot_link import RobotLink, failure_notice
+from app.safe_text import shown, shown_name
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
     PlayerUpdate,
@@ -150,7 +151,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
             replay.add_rebuild_listener(lambda state: self.post_message(ReplayRebuild(state)))
             if replay.index.missing:
-                self.notify(replay.index.missing, title="replay", severity="warning", timeout=10)
+                self.notify(shown(replay.index.missing), title="replay", severity="warning", timeout=10)
         if self.robot.remote is not None:
             self.start_remote_view()  # a station watched from the classroom (app/screens/remote_routes.py)
         self.robot.add_listener(self._robot_listener)
@@ -159,7 +160,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
         if replay is None:  # a replay's Log pane shows the recorded lines, nothing live
-            self.log_line(f"connected to {settings.robot_label}")
+            self.log_line(f"connected to {shown(settings.robot_label)}")
         self.start_timeline()
 
     def on_unmount(self) -> None:
@@ -229,10 +230,11 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         event = message.event
         if event.phase == "failed":
             title, text = failure_notice(event)
-            self.log_line(f"[red]{event.name} failed ({event.error_type or 'error'}): {event.error}[/]")
-            self.notify_once(text, title=title, severity="error", timeout=8)
+            self.log_line(f"[red]{shown(event.name)} failed ({shown_name(event.error_type or 'error')}): "
+                          f"{shown(event.error)}[/]")
+            self.notify_once(shown(text), title=shown_name(title), severity="error", timeout=8)
         elif event.phase == "done" and not event.name.startswith("jog"):
-            self.log_line(f"{event.name}: done")
+            self.log_line(f"{shown(event.name)}: done")
 
     # ------------------------------------------------------------ notices and the log
     def notify_once(self, text: str, title: str, severity: str = "information", timeout: float = 5) -> None:
@@ -289,27 +291,27 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
     # ------------------------------------------------------------ recording
     def start_recording(self) -> None:
         if self.robot.remote is not None:
-            self.notify(f"{self.robot.remote.name} records its own session at the station: nothing is recorded here")
+            self.notify(f"{shown_name(self.robot.remote.name)} records its own session at the station: nothing is recorded here")
             return
         if self.session.recording_path is not None:
-            self.notify(f"already recording into {self.session.recording_path}")
+            self.notify(f"already recording into {shown(self.session.recording_path)}")
             return
         settings = self.robot.settings
         for note in self.session.start_recording(settings.record_dir, settings.port_url or "simulator"):
-            self.log_line(note)
-            self.notify(note, severity="warning" if note.startswith(("not", "could")) else "information")
+            self.log_line(shown(note))  # a sentence with a path in it: no markup of ours
+            self.notify(shown(note), severity="warning" if note.startswith(("not", "could")) else "information")
         path = self.session.recording_path
         self.query_one(SessionHeader).recording = str(path) if path else "not recording"
         if path:
-            self.log_line(f"recording this session into {path}")
+            self.log_line(f"recording this session into {shown(path)}")
 
     def stop_recording(self) -> None:
         path = self.session.stop_recording()
         if path is not None:
             self.post_message(RecordingFinished(path))
-            self.log_line(f"recording finished: {path}")
+            self.log_line(f"recording finished: {shown(path)}")
             self.query_one(SessionHeader).recording = f"stopped ({path.name})"
-            self.notify(f"recording saved: {path}")
+            self.notify(f"recording saved: {shown(path)}")
 
     # ------------------------------------------------------------ connection
     def connect_port(self, url: str, protocol: str) -> None:
@@ -317,12 +319,12 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         try:
             self.robot.connect(url, protocol)
         except RhinoError as exc:
-            self.notify(f"cannot connect to {url}: {exc}", severity="error", timeout=10)
-            self.log_line(f"[red]connect to {url} failed: {exc}[/]")
+            self.notify(f"cannot connect to {shown(url)}: {shown(exc)}", severity="error", timeout=10)
+            self.log_line(f"[red]connect to {shown(url)} failed: {shown(exc)}[/]")
             return
         self._show_robot_label()
         self.show_program()
-        self.log_line(f"connected to {self.robot.settings.robot_label}")
+        self.log_line(f"connected to {shown(self.robot.settings.robot_label)}")
 
 
     # ------------------------------------------------------------ the pendant and the program (lab 1)
@@ -406,7 +408,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         try:
             self.programs.edit(action, index, offset, self.robot.current_counts() or {})
         except RhinoError as exc:
-            self.notify(str(exc), severity="warning")
+            self.notify(shown(exc), severity="warning")
             return
         self.log_line(f"program: {action} step {index + 1}")
         self.show_program()
@@ -449,9 +451,9 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         self.session.program(state)
         self.show_program()
         if state.state in ("done", "stopped", "failed"):
-            self.log_line(f"program {state.name}: {state.message}")
+            self.log_line(f"program {shown_name(state.name)}: {shown(state.message)}")
             if state.state == "failed":
-                self.notify(state.message, severity="error", timeout=8)
+                self.notify(shown(state.message), severity="error", timeout=8)
 
     # ------------------------------------------------------------ kinematics (labs 3 and 4)
     @on(MoveToAngles)

@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from app.program_session import PROGRAM_SUFFIX, program_file
+from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.prompt import PromptScreen
 from rhino.errors import RhinoError
@@ -50,10 +51,10 @@ class ProgramFileRoutes:
         try:
             program = self.programs.load(path)
         except RhinoError as exc:
-            self.notify(f"{exc}. Nothing was changed.", severity="error", timeout=10)
-            self.log_line(f"[red]load failed: {exc}[/]")
+            self.notify(f"{shown(exc)}. Nothing was changed.", severity="error", timeout=10)
+            self.log_line(f"[red]load failed: {shown(exc)}[/]")
             return
-        self.log_line(f"loaded {path} ({len(program.steps)} steps)")
+        self.log_line(f"loaded {shown(path)} ({len(program.steps)} steps)")
         self.show_program()
 
     def save_program_file(self, path_text: str) -> bool:
@@ -64,12 +65,12 @@ class ProgramFileRoutes:
         try:
             program = self.programs.save(path)
         except RhinoError as exc:
-            self.notify(str(exc), severity="error", timeout=10)
-            self.log_line(f"[red]save failed: {exc}[/]")
+            self.notify(shown(exc), severity="error", timeout=10)
+            self.log_line(f"[red]save failed: {shown(exc)}[/]")
             return False
         self.show_program()
-        self.log_line(f"saved {path} ({len(program.steps)} steps)")
-        self.notify(f"saved {path}")
+        self.log_line(f"saved {shown(path)} ({len(program.steps)} steps)")
+        self.notify(f"saved {shown(path)}")
         return True
 
     def new_program(self) -> None:

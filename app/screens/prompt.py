@@ -18,6 +18,7 @@ from textual.suggester import Suggester
 from textual.widgets import Button, Input, Label
 
 from app.program_session import program_files
+from app.safe_text import shown, shown_name
 
 LISTED_FILES = 12  # more would push the buttons off a small terminal
 
@@ -66,9 +67,9 @@ class PromptScreen(ModalScreen[list[str] | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical(id="prompt-box"):
-            yield Label(self.title_text, id="prompt-title")
+            yield Label(shown(self.title_text), id="prompt-title")  # it names the folder
             for i, (label, default) in enumerate(self.fields):
-                yield Label(label)
+                yield Label(shown(label))
                 suggester = ProgramFileSuggester(self.files_in) if self.files_in and i == 0 else None
                 yield Input(default, id=f"prompt-{i}", suggester=suggester)
             if self.files_in is not None:
@@ -81,9 +82,9 @@ class PromptScreen(ModalScreen[list[str] | None]):
         assert self.files_in is not None
         names = program_files(self.files_in)
         if not names:
-            return f"no program files (.toml) in {self.files_in}"
+            return f"no program files (.toml) in {shown(self.files_in)}"
         more = f" (and {len(names) - LISTED_FILES} more)" if len(names) > LISTED_FILES else ""
-        return "program files here: " + "  ".join(names[:LISTED_FILES]) + more + "  (tab completes)"
+        return "program files here: " + "  ".join(shown_name(n) for n in names[:LISTED_FILES]) + more + "  (tab completes)"
 
     def values(self) -> list[str]:
         return [self.query_one(f"#prompt-{i}", Input).value for i in range(len(self.fields))]

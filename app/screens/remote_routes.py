@@ -22,12 +22,14 @@ from textual.widgets import Static, TabbedContent
 from app.panes.vision import VisionPane
 from app.remote import estop_notice
 from app.replay_feeds import ReplayFeeds
+from app.safe_text import shown, shown_name
 from app.screens.messages import CameraProblem, CameraUpdate, ReplayFeed
 from app.widgets.header import SessionHeader
 from rhino.topics.bus import CAMERA_IMAGE
 from vision.pipeline import VisionParams
 
 NOT_RECORDED = "not here (the station records its own session)"
+SEVERITIES = ("information", "warning", "error")
 
 
 @dataclass
@@ -46,12 +48,12 @@ class RemoteRoutes:
         self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
         self.query_one(SessionHeader).recording = NOT_RECORDED
         self.query_one("#estop-banner", Static).update(
-            f"E-STOP at {remote.name}: every motor halted. It clears only at the station.")
+            f"E-STOP at {shown_name(remote.name)}: every motor halted. It clears only at the station.")
 
     def remote_estop(self) -> None:
         """Ask the station to e-stop, off the UI thread; its answers come back as notices."""
         remote = self.robot.remote
-        self.notify(f"E-STOP: asking {remote.name} to stop...", severity="warning", timeout=3)
+        self.notify(f"E-STOP: asking {shown_name(remote.name)} to stop...", severity="warning", timeout=3)
 
         def ask() -> None:
             try:
@@ -66,11 +68,13 @@ class RemoteRoutes:
 
     def on_remote_estop_answered(self, message: RemoteEstopAnswered) -> None:
         for severity, text in message.notices:
-            self.notify(text, title="E-STOP", severity=severity, timeout=8)
+            # The station's name and its answer come from the network.
+            self.notify(shown(text), title="E-STOP", severity=severity if severity in SEVERITIES else "error",
+                        timeout=8)
 
     def remote_clear_estop(self) -> None:
         name = self.robot.remote.name
-        self.notify(f"the e-stop clears only at the station: press the clear key on {name}'s own screen",
+        self.notify(f"the e-stop clears only at the station: press the clear key on {shown_name(name)}'s own screen",
                     title="E-STOP", severity="warning")
 
     def start_remote_camera(self, pane: VisionPane) -> None:

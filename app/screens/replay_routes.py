@@ -14,6 +14,7 @@ from __future__ import annotations
 from app.panes.base import LogPane
 from app.panes.hanoi import HanoiPane
 from app.replay_feeds import ReplayState, hanoi_state, program_from_listing, progress_from_run
+from app.safe_text import shown_name
 from app.screens.messages import ReplayFeed, ReplayRebuild
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.program import Program
@@ -28,7 +29,7 @@ class ReplayRoutes:
         """Replay controls; in a live session they say how to replay."""
         replay = self.robot.replay
         if self.robot.remote is not None:
-            self.notify(f"{self.robot.remote.name} is watched live: there is nothing to pause or seek "
+            self.notify(f"{shown_name(self.robot.remote.name)} is watched live: there is nothing to pause or seek "
                         "(its recording replays with: rhino-lab replay FILE)")
             return
         if replay is None:

@@ -23,6 +23,7 @@ from textual.message import Message
 from textual.timer import Timer
 from textual.widgets import Footer
 
+from app.safe_text import shown
 from app.widgets.joint_plot import LIVE_SPAN_S, JointHistory, JointPlot
 from app.widgets.replay_footer import ReplayFooter
 from app.widgets.timeline import MARKER_SYMBOLS, Timeline, TimelineView, zoomed_window
@@ -103,7 +104,7 @@ class TimelineRoutes:
         self._replay_series = message.series.without_repeats() if message.series is not None else None
         self.query_one(Timeline).show_markers(message.markers)
         if message.problem:
-            self.log_line(f"[red]{message.problem}[/]")
+            self.log_line(f"[red]{shown(message.problem)}[/]")  # it quotes the recording
         self._draw_plot(force=True)
 
     # ------------------------------------------------------------ the playhead
@@ -161,7 +162,7 @@ class TimelineRoutes:
             return
         self._seek_replay(marker.time_ns + 1)  # just after its message: the panes show what it did
         symbol = MARKER_SYMBOLS[marker.kind][0]
-        self.notify(f"{symbol}  {marker.label}", title="marker", timeout=4)
+        self.notify(f"{symbol}  {shown(marker.label)}", title="marker", timeout=4)  # the recording's words
 
     # ------------------------------------------------------------ the plot
     def action_toggle_plot(self) -> None:

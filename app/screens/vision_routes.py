@@ -29,6 +29,7 @@ from textual.widgets import TabbedContent
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
+from app.safe_text import shown, shown_name
 from app.screens.messages import (
     CalibrationChanged,
     CameraProblem,
@@ -91,9 +92,9 @@ class VisionRoutes:
             return
         cal.load()
         if cal.problem:
-            self.log_line(f"[yellow]calibration: {cal.problem}[/]", "warning")
+            self.log_line(f"[yellow]calibration: {shown(cal.problem)}[/]", "warning")
         elif cal.calibration is not None:
-            self.log_line(f"calibration: {cal.path}")
+            self.log_line(f"calibration: {shown(cal.path)}")
         cal.publish()
         self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
         self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
@@ -110,7 +111,7 @@ class VisionRoutes:
 
     def on_calibration_changed(self, message: CalibrationChanged) -> None:
         self.calibration.use(message.calibration, message.path)
-        where = f" ({message.path})" if message.path else ""
+        where = f" ({shown(message.path)})" if message.path else ""
         self.log_line(f"calibration: a new one is in use{where}")
         self._show_calibration()
 
@@ -161,14 +162,14 @@ class VisionRoutes:
         pane = self.query_one(VisionPane)
         if outcome.state == "refused":
             pane.show_pick_message(outcome.message)
-            self.log_line(f"[yellow]{outcome.message}[/]", "warning")
+            self.log_line(f"[yellow]{shown(outcome.message)}[/]", "warning")
         elif outcome.state in ("done", "failed", "stopped"):
             final = outcome.final_world_cm
             where = "" if final is None else (
                 f"; the block is at ({final[0]:.2f}, {final[1]:.2f}, {final[2]:.2f}) cm (the simulator's truth)")
-            self.log_line(f"{outcome.kind} {outcome.state}: {outcome.message}{where}")
+            self.log_line(f"{shown_name(outcome.kind)} {shown_name(outcome.state)}: {shown(outcome.message)}{where}")
             if outcome.state == "failed":
-                self.notify_once(outcome.message, title=f"{outcome.kind} failed", severity="error", timeout=8)
+                self.notify_once(shown(outcome.message), title=f"{shown_name(outcome.kind)} failed", severity="error", timeout=8)
 
     def _pick_progress_from_thread(self, progress) -> None:
         self.post_message(PickPlaceUpdate(progress))
@@ -227,7 +228,7 @@ class VisionRoutes:
         source = self._replay_frames = ReplayFrameSource()
         index = self._vision_index = VisionIndex(replay.path)
         if index.missing:
-            self.notify(index.missing, title="replay", severity="warning", timeout=10)
+            self.notify(shown(index.missing), title="replay", severity="warning", timeout=10)
         # An older recording: a simulator session's camera looked at the board the robot config describes.
         roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
         bus = self.session.bus
@@ -310,8 +311,8 @@ class VisionRoutes:
             return
         self.query_one(VisionPane).show_problem(text)
         failed = text.startswith("no camera") or self.camera is None or not self.camera.running
-        self.log_line(f"camera: {text}", "warning")
-        self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
+        self.log_line(f"camera: {shown(text)}", "warning")  # it names the --camera source
+        self.notify(shown(text), title="camera", severity="error" if failed else "warning", timeout=8)
 
     def on_vision_control(self, message: VisionControl) -> None:
         if self.camera is None:

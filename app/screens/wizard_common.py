@@ -22,6 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.safe_text import shown
 from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus, Envelope
 from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
 
@@ -204,21 +205,21 @@ def save_calibration_flow(screen, *, rows_px: int, cols_px: int, block_top_cm: f
     try:
         cal = new_calibration(world, rows_px, cols_px, block_top_cm, intrinsics)
     except RhinoError as exc:
-        screen.notify(f"not saved: {exc}", severity="error", timeout=10)
+        screen.notify(f"not saved: {shown(exc)}", severity="error", timeout=10)
         return
 
     def write(yes: bool | None = True) -> None:
         if not yes:
-            screen.notify(f"not saved: {path} is unchanged")
+            screen.notify(f"not saved: {shown(path)} is unchanged")
             return
         try:
             if path == default_calibration_path():
                 path.parent.mkdir(parents=True, exist_ok=True)  # the user config folder, made on first use
             save_calibration(cal, path, overwrite=True)
         except (RhinoError, OSError) as exc:
-            screen.notify(f"not saved: {exc}", severity="error", timeout=10)
+            screen.notify(f"not saved: {shown(exc)}", severity="error", timeout=10)
             return
-        screen.notify(f"saved {path}")
+        screen.notify(f"saved {shown(path)}")
         screen.main.post_message(CalibrationChanged(cal, path))
 
     if not path.exists():

@@ -9,6 +9,8 @@ from rich.text import Text
 from textual.reactive import reactive
 from textual.widget import Widget
 
+from rhino.text import visible, visible_name
+
 
 def short_path(text: str, width: int) -> str:
     """`text` in at most `width` columns; a path loses its folders first, never its name.
@@ -49,7 +51,7 @@ class SessionHeader(Widget):
     def render(self) -> Text:
         out = Text()
         out.append(" rhino-lab ", style="bold reverse")
-        out.append(f"  robot: {self.robot_label}  ", style="bold")
+        out.append(f"  robot: {visible_name(self.robot_label)}  ", style="bold")
         # The e-stop state before the (long) recording path, so it is never cut off.
         if self.estopped:
             out.append(" E-STOP ", style="bold white on red")
@@ -57,5 +59,5 @@ class SessionHeader(Widget):
             out.append(" motors enabled ", style="black on green")
         label = "   rec: "
         room = max(8, self.size.width - len(out.plain) - len(label))
-        out.append(label + short_path(self.recording, room))
+        out.append(label + short_path(visible(self.recording), room))
         return out
