@@ -16,6 +16,7 @@ line as the Log pane showed it.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable
 
@@ -24,6 +25,19 @@ from app.session import SessionBus
 # The `/log` name of the Log pane's lines (other publishers' lines, e.g. the robot
 # service's failures, which the pane words its own way, keep "rhino-lab").
 LOG_PANE_NAME = "rhino-lab.log-pane"
+
+
+_TAG = re.compile(r"(?<!\\)\[/?[a-z ]*\]")
+
+
+def strip_tags(markup: str) -> str:
+    """The words of a line of the app's own markup, without textual (the app gives the log
+    `app.safe_text.markup_plain`, which reads escaped outside text too).
+
+    >>> strip_tags("[red]jog F failed[/] at [b]F[/b]")
+    'jog F failed at F'
+    """
+    return _TAG.sub("", markup)
 
 
 def stamp_text(log_time_ns: int) -> str:
@@ -36,8 +50,10 @@ def stamp_text(log_time_ns: int) -> str:
 
 
 class ActivityLog:
-    def __init__(self, session: SessionBus) -> None:
+    def __init__(self, session: SessionBus, plain: Callable[[str], str] = strip_tags) -> None:
         self.session = session
+        # A line's words, recorded on `/log`: what the Log pane shows of its markup.
+        self.plain = plain
         self.lines: list[str] = []  # as written, with their markup
         # None: the time the bus stamped the line with (tests set a fixed one).
         self.stamp: Callable[[], str] | None = None
@@ -45,6 +61,6 @@ class ActivityLog:
     def add(self, text: str, level: str = "info") -> str:
         """Keep and publish `text`; returns the line for the Log pane (time first)."""
         self.lines.append(text)
-        envelope = self.session.log(text, level, name=LOG_PANE_NAME)
+        envelope = self.session.log(self.plain(text), level, name=LOG_PANE_NAME)
         stamp = self.stamp() if self.stamp is not None else stamp_text(envelope.log_time_ns)
         return f"[dim]{stamp}[/] {text}"

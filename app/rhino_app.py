@@ -22,6 +22,7 @@ from app.calibration_session import CalibrationSession
 from app.commands import RhinoCommands
 from app.program_session import ProgramSession
 from app.robot_link import RobotLink
+from app.safe_text import markup_plain
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.messages import RecordingFinished
@@ -68,7 +69,7 @@ class RhinoLabApp(App[None]):
         self.config = config
         self.exit_message = ""
         self.session = SessionBus(config, settings.protocol)
-        self.activity = ActivityLog(self.session)
+        self.activity = ActivityLog(self.session, plain=markup_plain)  # outside text in it is escaped
         # RecordingError (a bad replay file) or RhinoError here, before the app runs.
         self.robot = RobotLink(config, settings, self.session, controller, replay_path, remote)
         self.programs = ProgramSession()

@@ -3,22 +3,26 @@ not interpreted, cut to a length.
 
 Everything a widget shows that came from the network, a file, a recording or the command
 line (a station's state, a program's name, a path, a client's topic) goes through `shown`
-(for markup strings: Static, notify, the Log pane's lines) or `shown_text` (a Rich
-`Text`, which is never read as markup). A line the app wrote itself and a recording gives
-back (a pane's recorded message) carries the app's own markup by design, but the file may
-say anything: `recorded_line` keeps its colours and nothing that acts. A `/log` line is
-recorded as the characters the Log pane showed (`markup_plain`) and replayed as such
-(`shown_text`): what a file named there says is shown again, never read as markup.
+(for markup strings: Static, Label, notify, the Log pane's lines) or `shown_text` (a Rich
+`Text`, which is never read as markup: a DataTable cell).
+
+One markup dialect, Textual's, is read everywhere: the Log pane reads its lines with it too
+(`log_text`). Rich's `escape` is no escape for it: it leaves `[/` and `[1` as they are, and
+Textual opens a tag at every `[` that no backslash precedes (a program named `[/` ended the
+app). A line the app wrote itself and a recording gives back (a pane's recorded message)
+carries the app's markup by design, but the file may say anything: `recorded_line` keeps
+its colours and nothing that acts. A `/log` line is recorded as the characters the Log pane
+showed (`markup_plain`) and replayed as such (`shown_text`).
 
 >>> shown("[/]")
 '\\\\[/]'
->>> shown("rhino/[red]X")
-'rhino/\\\\[red]X'
->>> shown("moving\\x1b[2J")  # "[2J" is no tag: markup leaves it be
-'moving␛[2J'
+>>> shown("rhino/[red]X [/")
+'rhino/\\\\[red]X \\\\[/'
+>>> shown("moving\\x1b[2J")
+'moving␛\\\\[2J'
 >>> shown_text("[b]x[/b]").plain
 '[b]x[/b]'
->>> recorded_line("[red]jog F failed[/] [@click=app.quit]quit[/]\x1b]2;X\x07").plain
+>>> recorded_line("[red]jog F failed[/] [@click=app.quit]quit[/]\\x1b]2;X\\x07").plain
 'jog F failed quit␛]2;X␇'
 >>> recorded_line("load failed: [/]").plain  # not markup after all: shown as it is
 'load failed: [/]'
@@ -26,16 +30,33 @@ recorded as the characters the Log pane showed (`markup_plain`) and replayed as 
 
 from __future__ import annotations
 
-from rich.markup import escape
-from rich.style import Style
-from rich.text import Span, Text
+import dataclasses
+
+from rich.text import Text
+from textual.content import Content, Span
+from textual.style import Style
 
 from rhino.text import LINE_MAX_CHARS, NAME_MAX_CHARS, visible
+
+# After a backslash that ends an escaped text, the markup that follows (`[/]`) would be read
+# as escaped: a zero-width space between them keeps it markup and shows nothing.
+_BACKSLASH_GUARD = "\u200b"
+
+
+def _escaped(text: str) -> str:
+    r"""`text` as Textual markup of exactly its characters: every `[` escaped (`\[` is the
+    only escape Textual reads, and `\\[` shows `\[`).
+
+    >>> Content.from_markup(_escaped(r"a\[b] [/ c\ ")).plain
+    'a\\[b] [/ c\\ '
+    """
+    out = text.replace("[", "\\[")
+    return out + _BACKSLASH_GUARD if out.endswith("\\") else out
 
 
 def shown(text: object, max_chars: int = LINE_MAX_CHARS) -> str:
     """`text` as a markup string that shows exactly its (visible, cut) characters."""
-    return escape(visible(text, max_chars))
+    return _escaped(visible(text, max_chars))
 
 
 def shown_name(text: object) -> str:
@@ -58,42 +79,61 @@ def markup_plain(markup: str) -> str:
     '[/] stray'
     """
     try:
-        return Text.from_markup(markup).plain
-    except Exception:  # MarkupError: a line that was never markup (the pane shows it escaped)
+        return Content.from_markup(markup).plain.replace(_BACKSLASH_GUARD, "")
+    except Exception:  # MarkupError: a line that was never markup
         return markup
 
 
-def recorded_line(text: object, max_chars: int = LINE_MAX_CHARS) -> Text:
-    """A line from a recording that may carry the app's markup (a replayed `/log` line, a
-    pane's recorded message), as a Rich `Text`: control characters visible, cut to
-    `max_chars`, its styles kept, but no action (`[@click=...]`) and no link, since the
-    file, not the app, may have written them; a line whose markup does not parse is shown
-    as its characters.
+def log_text(markup: str) -> Text:
+    """A Log pane line (the app's markup, outside text in it `shown`) as a Rich `Text` for
+    the pane (a RichLog, which would read Rich's markup, another dialect): read as Textual
+    markup like every other widget's text; a line that is no markup shown as its characters.
 
-    >>> line = recorded_line("[b red]E-STOP[/]: [link=file:///x]every[/link] motor [nonsense]halted")
-    >>> line.plain, [str(span.style) for span in line.spans]
-    ('E-STOP: every motor halted', ['bold red'])
+    >>> line = log_text("[dim]12:00:00[/] [red]load failed: " + shown("[/]x") + "[/]")
+    >>> line.plain, [(s.start, s.end, str(s.style)) for s in line.spans]
+    ('12:00:00 load failed: [/]x', [(0, 8, 'dim'), (9, 26, '#ff0000')])
+    """
+    try:
+        content = Content.from_markup(markup)
+    except Exception:  # MarkupError: shown as it is, never a crash
+        return shown_text(markup)
+    text = Text(content.plain.replace(_BACKSLASH_GUARD, ""))
+    for span in _inert_spans(content):
+        text.stylize(span.style.rich_style, span.start, span.end)
+    return text
+
+
+def recorded_line(text: object, max_chars: int = LINE_MAX_CHARS) -> Content:
+    """A text from a recording that may carry the app's markup (a pane's recorded message),
+    as `Content`: control characters visible, cut to `max_chars`, its styles kept, but no
+    action (`[@click=...]`) and no link, since the file, not the app, may have written them;
+    a text whose markup does not parse is shown as its characters.
+
+    >>> line = recorded_line("[b red]E-STOP[/]: [link='file:///x']every[/link] motor [nonsense]halted")
+    >>> line.plain, [(s.start, s.end, s.style.bold) for s in line.spans]
+    ('E-STOP: every motor halted', [(0, 6, True)])
     """
     raw = visible(text, max_chars)
     try:
-        parsed = Text.from_markup(raw)
-    except Exception:  # MarkupError, or a bad @-tag's arguments: whatever the file says, no crash
-        return Text(raw)
+        content = Content.from_markup(raw)
+    except Exception:  # MarkupError: whatever the file says, no crash
+        return Content(raw)
+    return Content(content.plain, _inert_spans(content))
+
+
+def _inert_spans(content: Content) -> list[Span]:
+    """`content`'s spans with their styles parsed, less actions and links; a style that does
+    not parse (`[nonsense]`, a colour that is none) is dropped, as it would fail to draw."""
     spans = []
-    for span in parsed.spans:
-        style = _inert_style(span.style)
-        if style is not None and style != Style.null():
+    for span in content.spans:
+        try:
+            style = span.style if isinstance(span.style, Style) else Style.parse(span.style)
+        except Exception:  # ColorParseError and the like
+            continue
+        style = dataclasses.replace(style, link=None, _meta=None)
+        if style:
             spans.append(Span(span.start, span.end, style))
-    return Text(parsed.plain, spans=spans)
+    return spans
 
 
-def _inert_style(style: str | Style) -> Style | None:
-    """`style` without its actions and links; None for a style that does not parse."""
-    try:
-        parsed = style if isinstance(style, Style) else Style.parse(style)
-    except Exception:  # StyleSyntaxError: a tag that is no style ("[nonsense]")
-        return None
-    return parsed.clear_meta_and_links()
-
-
-__all__ = ["markup_plain", "recorded_line", "shown", "shown_name", "shown_text"]
+__all__ = ["log_text", "markup_plain", "recorded_line", "shown", "shown_name", "shown_text"]

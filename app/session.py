@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from app.safe_text import markup_plain, shown
 from recordings.errors import RecordingError
 from recordings.session import (
     SessionInfo,
@@ -40,7 +39,7 @@ class SessionBus:
         if isinstance(event, RobotSnapshot):
             publish_robot_state(self.bus, self.config, event)
         elif isinstance(event, ActionEvent) and event.phase == "failed":
-            self.log(f"{shown(event.name)} failed ({shown(event.error_type)}): {shown(event.error)}", "error")
+            self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")  # words, no markup
 
     def command(self, command: bytes, reply: bytes) -> None:
         """Every exchange on the serial line (the controller's thread)."""
@@ -54,8 +53,9 @@ class SessionBus:
         self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info", name: str = "rhino-lab") -> Envelope:
-        # The words the Log pane showed: escaped outside text (`\\[/]`) is recorded as it read, `[/]`.
-        return self.bus.publish(LOG, LogLine(markup_plain(text), level, name))
+        """`text`, words without markup (the Log pane's lines come through `ActivityLog`, which
+        records the words its markup shows), onto `/log`."""
+        return self.bus.publish(LOG, LogLine(text, level, name))
 
     def run_listing(self, listing: RunListing) -> None:
         """The program's steps (when they change) or a Hanoi run's blocks and bases (when it starts)."""

@@ -15,7 +15,7 @@ from textual.widget import Widget
 from textual.widgets import RichLog
 
 from app.activity_log import stamp_text
-from app.safe_text import shown_text
+from app.safe_text import log_text, shown_text
 from rhino.tasks.service import RobotSnapshot
 from rhino.topics.messages import PaneState
 
@@ -62,7 +62,12 @@ class LogPane(RichLog, Pane):
     """The session log: every action, refusal and error with its time."""
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(markup=True, wrap=True, max_lines=5000, **kwargs)
+        # No Rich markup: each line is read as Textual markup, as every other widget's (`log_text`).
+        super().__init__(markup=False, wrap=True, max_lines=5000, **kwargs)
+
+    def write_line(self, markup: str) -> None:
+        """A live line: the app's markup, outside text in it escaped with `app.safe_text.shown`."""
+        self.write(log_text(markup))
 
     def write_recorded(self, text: str, log_time_ns: int) -> None:
         """A replayed `/log` line, as the pane showed it live (time first): the recorded text

@@ -187,7 +187,8 @@ class ModelSummary(Static):
             lines.append(f"  {m.letter}    {m.drives:13} {m.counts_per_deg:g}")
         lines.append("hard home theta = (" + ", ".join(f"{a:g}" for a in cfg.home_deg) + ") deg")
         lines.append("base at world (" + ", ".join(f"{v:g}" for v in cfg.base_origin_cm) + ") cm")
-        return "\n".join(lines)
+        # Names from --robot FILE, and the limits' brackets: nothing here is markup.
+        return "\n".join(shown(line) for line in lines)
 
 
 class KinematicsPane(Vertical, Pane):

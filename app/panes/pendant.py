@@ -26,6 +26,7 @@ from rhino.model.arm import Arm, WorldPose
 from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.service import RobotSnapshot
+from rhino.text import NAME_MAX_CHARS
 from rhino.topics.messages import PaneState
 
 NORMAL_JOG_COUNTS = 10
@@ -79,7 +80,7 @@ class MotorTable(DataTable):
         cfg = self.arm.config
         for m in MOTOR_LETTERS:
             drives = "gripper" if m == cfg.gripper.motor else cfg.motors[m].drives if m in cfg.motors else ""
-            self.add_row(m, drives, "-", "-", "-", "-", key=m)
+            self.add_row(m, shown_text(drives, NAME_MAX_CHARS), "-", "-", "-", "-", key=m)  # from --robot FILE
 
     def watch_snapshot(self, snap: RobotSnapshot | None) -> None:
         if snap is None or not self.is_mounted:

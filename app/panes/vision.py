@@ -457,7 +457,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         views = list(self.query(ImageView))
         on = not views[0].pixels if views else False
         if not all(view.set_pixels(on) for view in views):
-            self.notify(f"true pixels are not available here: {pixel_view.reason()}. The views stay in text.",
+            self.notify(f"true pixels are not available here: {shown(pixel_view.reason())}. The views stay in text.",
                         severity="warning")
             return
         found = pixel_view.support()

@@ -251,7 +251,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             return  # the Log pane shows the recorded (or the station's) lines (notices still say what happened now)
         line = self.activity.add(text, level)
         if self.is_running:  # not while the app shuts down
-            self.query_one(LogPane).write(line)
+            self.query_one(LogPane).write_line(line)
 
     @on(PaneLog)
     def _pane_log(self, message: PaneLog) -> None:

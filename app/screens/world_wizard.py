@@ -28,6 +28,7 @@ from textual.screen import Screen
 from textual.widgets import Button, ContentSwitcher, DataTable, Footer, Input, Static
 
 from app import keymap
+from app.safe_text import shown
 from app.screens.wizard_common import (
     PENDANT_BINDINGS,
     FrameFeed,
@@ -247,7 +248,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
 
     def _show_fit_error(self, text: str) -> None:
         self._fit_error = True
-        self.query_one("#fit-result", Static).update(f"[red]{text}[/]")
+        self.query_one("#fit-result", Static).update(f"[red]{shown(text)}[/]")  # it quotes what was typed
 
     def recompute(self) -> None:
         """Every step from its inputs (each depends only on the ones before it)."""
@@ -263,7 +264,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         widget = self.query_one(f"#{step}-equation", Static)
         if isinstance(outcome, str):
             self.results.pop(step, None)
-            widget.update(f"[red]{outcome}[/]" if outcome else "")
+            widget.update(f"[red]{shown(outcome)}[/]" if outcome else "")
             return
         self.results[step] = outcome
         widget.update(outcome.equation)
@@ -463,7 +464,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
 
     def on_auto_done(self, message: AutoDone) -> None:
         if message.fit is None:
-            text = f"automatic calibration: {message.problem}"
+            text = f"automatic calibration: {shown(message.problem)}"
             self.query_one("#fit-result", Static).update(f"[red]{text}[/]")
             self.main.log_line(text, "warning")
             return

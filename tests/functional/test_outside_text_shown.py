@@ -25,7 +25,7 @@ HOSTILE = "[/]\x1b]2;PWNED\x07 [@click=app.quit]q[/] [b]bold"
 # ... and how it must show: every character, ESC and BEL as their pictures.
 SHOWN = "[/]␛]2;PWNED␇ [@click=app.quit]q[/] [b]bold"
 # A recorded pane message that is valid markup, with an action and a link in it.
-ACTING = "[red]refused[/] \x1b]2;PWNED\x07 [@click=app.quit]quit[/] [link=file:///etc/passwd]here[/link]"
+ACTING = "[red]refused[/] \x1b]2;PWNED\x07 [@click=app.quit]quit[/] [link='file:///etc/passwd']here[/link]"
 TOML_HOSTILE = HOSTILE.replace("\x1b", "\\u001b").replace("\x07", "\\u0007")
 
 
