@@ -6,10 +6,12 @@ line (a station's state, a program's name, a path, a client's topic) goes throug
 (for markup strings: Static, Label, notify, the Log pane's lines) or `shown_text` (a Rich
 `Text`, which is never read as markup: a DataTable cell).
 
-One markup dialect, Textual's, is read everywhere: the Log pane reads its lines with it too
-(`log_text`). Rich's `escape` is no escape for it: it leaves `[/` and `[1` as they are, and
-Textual opens a tag at every `[` that no backslash precedes (a program named `[/` ended the
-app). A line the app wrote itself and a recording gives back (a pane's recorded message)
+The app's markup is Textual's: the Log pane reads its lines with it too (`log_text`). Rich's
+`escape` is no escape for it: it leaves `[/` and `[1` as they are, and Textual opens a tag at
+every `[` that no backslash precedes (a program named `[/` ended the app). `shown` escapes
+every `[`, so that neither Textual nor Rich (a DataTable's string cells) opens a tag in it;
+in a Rich-markup place `shown_text` is still the better choice (a backslash before `[` may
+show doubled there). A line the app wrote itself and a recording gives back (a pane's recorded message)
 carries the app's markup by design, but the file may say anything: `recorded_line` keeps
 its colours and nothing that acts. A `/log` line is recorded as the characters the Log pane
 showed (`markup_plain`) and replayed as such (`shown_text`).
@@ -31,6 +33,7 @@ showed (`markup_plain`) and replayed as such (`shown_text`).
 from __future__ import annotations
 
 import dataclasses
+import re
 
 from rich.text import Text
 from textual.content import Content, Span
@@ -41,16 +44,29 @@ from rhino.text import LINE_MAX_CHARS, NAME_MAX_CHARS, visible
 # After a backslash that ends an escaped text, the markup that follows (`[/]`) would be read
 # as escaped: a zero-width space between them keeps it markup and shows nothing.
 _BACKSLASH_GUARD = "\u200b"
+_BACKSLASH = "\\"
+_BRACKET = re.compile(r"(\\*)\[")
+
+
+def _escaped_bracket(match: re.Match[str]) -> str:
+    # Textual reads `\[` as `[` and keeps the backslashes before it; Rich halves a run of
+    # backslashes before a tag and opens the tag when the run is even. An odd run is an
+    # escape to both: exact in Textual for the usual none (or an even number) before `[`.
+    before = len(match.group(1))
+    return "\\" * (before + 1 if before % 2 == 0 else before + 2) + "["
 
 
 def _escaped(text: str) -> str:
-    r"""`text` as Textual markup of exactly its characters: every `[` escaped (`\[` is the
-    only escape Textual reads, and `\\[` shows `\[`).
+    r"""`text` as markup that shows its characters and opens no tag, in Textual's markup
+    (exactly, but for one more backslash before a `[` that an odd number of them precede)
+    and in Rich's (a DataTable's string cells; a backslash may show doubled there).
 
-    >>> Content.from_markup(_escaped(r"a\[b] [/ c\ ")).plain
-    'a\\[b] [/ c\\ '
+    >>> Content.from_markup(_escaped("a[b] [/ [@click=app.quit]")).plain
+    'a[b] [/ [@click=app.quit]'
+    >>> len(Content.from_markup(_escaped(_BACKSLASH + "[b]")).plain)  # one backslash more: 5, not 4
+    5
     """
-    out = text.replace("[", "\\[")
+    out = _BRACKET.sub(_escaped_bracket, text)
     return out + _BACKSLASH_GUARD if out.endswith("\\") else out
 
 

@@ -58,6 +58,7 @@ from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
+from rhino.text import visible_name
 from rhino.topics.bus import PANE_STATE
 from rhino.topics.messages import PaneState, RunListing
 
@@ -232,7 +233,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             title, text = failure_notice(event)
             self.log_line(f"[red]{shown(event.name)} failed ({shown_name(event.error_type or 'error')}): "
                           f"{shown(event.error)}[/]")
-            self.notify_once(shown(text), title=shown_name(title), severity="error", timeout=8)
+            self.notify_once(shown(text), title=visible_name(title), severity="error", timeout=8)  # a title is no markup
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{shown(event.name)}: done")
 

@@ -38,6 +38,7 @@ from app.screens.messages import (
     PickPlaceUpdate,
 )
 from rhino.errors import RhinoError
+from rhino.text import visible_name
 from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, VISION_OBJECTS
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
@@ -169,7 +170,8 @@ class VisionRoutes:
                 f"; the block is at ({final[0]:.2f}, {final[1]:.2f}, {final[2]:.2f}) cm (the simulator's truth)")
             self.log_line(f"{shown_name(outcome.kind)} {shown_name(outcome.state)}: {shown(outcome.message)}{where}")
             if outcome.state == "failed":
-                self.notify_once(shown(outcome.message), title=f"{shown_name(outcome.kind)} failed", severity="error", timeout=8)
+                self.notify_once(shown(outcome.message), title=f"{visible_name(outcome.kind)} failed", severity="error",
+                                 timeout=8)  # a title is no markup
 
     def _pick_progress_from_thread(self, progress) -> None:
         self.post_message(PickPlaceUpdate(progress))

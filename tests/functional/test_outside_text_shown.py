@@ -15,8 +15,8 @@ from app.activity_log import LOG_PANE_NAME
 from app.main import make_app
 from app.panes.base import LogPane
 from app.settings import AppSettings
-from rhino.topics.bus import LOG, PANE_STATE
-from rhino.topics.messages import LogLine, PaneState
+from rhino.topics.bus import LOG, PANE_STATE, RUN_LISTING
+from rhino.topics.messages import LogLine, PaneState, RunListing
 from tests.functional.screen_text import screen_text
 
 # What a hostile file says: an OSC that sets the window's title, a BEL, markup that closes
@@ -127,6 +127,7 @@ async def test_a_recording_whose_log_and_pane_states_carry_escapes_and_actions_r
         bus = live.session.bus
         # What a file may hold in place of the app's lines: written onto the bus as they are.
         bus.publish(LOG, LogLine(f"from the file: {HOSTILE}", "info", LOG_PANE_NAME))
+        bus.publish(RUN_LISTING, RunListing("program", HOSTILE, ("close gripper",)))  # a program's name
         # A pane's recorded message carries the app's markup by design: a file's may act.
         bus.publish(PANE_STATE, PaneState("hanoi", (("message", ACTING),)))
         # And a line the app wrote itself about a file with [/] in its name.
@@ -145,6 +146,7 @@ async def test_a_recording_whose_log_and_pane_states_carry_escapes_and_actions_r
         assert _squeezed(f"from the file: {SHOWN}") in log_text
         assert _squeezed("load failed: [/]x.toml") in log_text  # recorded as the pane showed it, not "load failed: \"
         assert "\x1b" not in log_text and "\x07" not in log_text
+        assert f"program: {SHOWN}  (1 steps)" in _content_text(app.query_one("#program-status", Static))
         await pilot.press("f4")
         message = app.query_one("#hanoi-message", Static)
         await wait_for(pilot, lambda: "refused" in _content_text(message), what="the pane state")

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import itertools
+import re
 
 import pytest
+from rich.text import Text as RichText
 from textual.content import Content
 
 from app.cli.context import printable
@@ -32,23 +34,39 @@ HOSTILE = [
 ]
 
 
+def textual_shows(text: str) -> str:
+    """What `shown(text)` reads as in Textual: the visible text, with one more backslash
+    before a `[` that an odd number of them precede (so that Rich reads no tag there)."""
+    return re.sub(r"(\\*)\[", lambda m: m.group(1) + "\\" * (len(m.group(1)) % 2) + "[", visible(text))
+
+
 @pytest.mark.parametrize("text", HOSTILE)
-def test_shown_is_markup_that_shows_exactly_the_visible_characters(text):
+def test_shown_is_markup_that_shows_the_visible_characters(text):
     # A widget's markup (Static, notify) and the Log pane's both read it back as the text.
-    assert Content.from_markup(shown(text)).plain.replace(ZWSP, "") == visible(text)
-    assert markup_plain(shown(text)) == visible(text) == log_text(shown(text)).plain
+    assert Content.from_markup(shown(text)).plain.replace(ZWSP, "") == textual_shows(text)
+    assert markup_plain(shown(text)) == textual_shows(text) == log_text(shown(text)).plain
+
+
+ATOMS = ["\\", "[", "]", "b", "/", "@click=app.quit", "="]
+MIXES = ["".join(combo) for n in range(1, 5) for combo in itertools.product(ATOMS, repeat=n)]
 
 
 def test_shown_inside_the_apps_markup_never_breaks_it():
     """Every short mix of brackets, backslashes, slashes and action words, inside markup of
     ours: the markup parses, shows the text, and carries no action."""
-    atoms = ["\\", "[", "]", "b", "/", "@click=app.quit", "="]
-    for n in range(1, 5):
-        for combo in itertools.product(atoms, repeat=n):
-            text = "".join(combo)
-            content = Content.from_markup(f"[red]{shown(text)}[/] [b]z[/b]")
-            assert content.plain.replace(ZWSP, "") == f"{text} z", text
-            assert not any("@click" in str(span.style) for span in content.spans), text
+    for text in MIXES:
+        content = Content.from_markup(f"[red]{shown(text)}[/] [b]z[/b]")
+        assert content.plain.replace(ZWSP, "") == f"{textual_shows(text)} z", text
+        assert not any("@click" in str(span.style) for span in content.spans), text
+
+
+def test_shown_opens_no_tag_in_richs_markup_either():
+    """A DataTable's string cells are read as Rich markup: there too no tag opens (a
+    backslash may show doubled), and the markup around it keeps its meaning."""
+    for text in MIXES:
+        line = RichText.from_markup(f"[red]{shown(text)}[/] [b]z[/b]")
+        assert sorted(str(span.style) for span in line.spans) == ["bold", "red"], text
+        assert line.plain.count("[") == text.count("["), text
 
 
 def test_shown_cuts_to_a_length():
