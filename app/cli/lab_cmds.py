@@ -176,7 +176,8 @@ def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
         session = open_session(options, "router")
     except NetError as exc:
         raise CliError(f"router: {exc}") from None
-    print(f"rhino-lab: the lab's router listens on {args.listen} (Ctrl-C ends it)", file=sys.stderr, flush=True)
+    print(f"rhino-lab: the lab's router listens on {printable(args.listen)} (Ctrl-C ends it)", file=sys.stderr,
+          flush=True)
     stop = threading.Event()
     from app.cli.signals import SignalStop
 

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
-from app.cli.context import CliContext, CliError, number_in_range
+from app.cli.context import CliContext, CliError, number_in_range, printable
 
 if TYPE_CHECKING:
     from recordings.live import LiveControls, LiveServer
@@ -83,7 +83,7 @@ def start_live(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) 
         server.start()
     except LiveError as exc:
         raise CliError(str(exc)) from None
-    print(f"rhino-lab: serving this session to Foxglove on {server.url} "
+    print(f"rhino-lab: serving this session to Foxglove on {printable(server.url)} "
           "(docs/foxglove-layout.json is a layout for it)", file=sys.stderr)
     return server
 
