@@ -7,7 +7,6 @@ program and Hanoi runs and log lines. The recorder subscribes to the whole bus.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable
 from pathlib import Path
 
@@ -26,8 +25,6 @@ from rhino.topics.bus import COMMAND, LOG, PENDANT, PROGRAM, RUN_LISTING, Bus, E
 from rhino.topics.messages import ControllerCommand, LogLine, PendantEvent, RunListing
 from rhino.topics.robot_state import publish_robot_state
 
-_MARKUP = re.compile(r"\[/?[a-z ]*\]")
-
 
 class SessionBus:
     def __init__(self, config: RobotConfig, protocol: str, bus: Bus | None = None) -> None:
@@ -43,7 +40,7 @@ class SessionBus:
         if isinstance(event, RobotSnapshot):
             publish_robot_state(self.bus, self.config, event)
         elif isinstance(event, ActionEvent) and event.phase == "failed":
-            self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")
+            self.log(f"{event.name} failed ({event.error_type}): {event.error}", "error")  # words, no markup
 
     def command(self, command: bytes, reply: bytes) -> None:
         """Every exchange on the serial line (the controller's thread)."""
@@ -57,7 +54,9 @@ class SessionBus:
         self.bus.publish(PROGRAM, state.program_run())
 
     def log(self, text: str, level: str = "info", name: str = "rhino-lab") -> Envelope:
-        return self.bus.publish(LOG, LogLine(_MARKUP.sub("", text), level, name))
+        """`text`, words without markup (the Log pane's lines come through `ActivityLog`, which
+        records the words its markup shows), onto `/log`."""
+        return self.bus.publish(LOG, LogLine(text, level, name))
 
     def run_listing(self, listing: RunListing) -> None:
         """The program's steps (when they change) or a Hanoi run's blocks and bases (when it starts)."""

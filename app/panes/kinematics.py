@@ -24,6 +24,7 @@ from app.panes.kinematics_fk import (
     report_rows,
     report_text,
 )
+from app.safe_text import recorded_line, shown
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.topics.messages import PaneState
@@ -97,7 +98,7 @@ class IKPanel(Vertical):
             target = self.read_target()
             solutions = self.arm.ik_all(*target)
         except (ValueError, RhinoError) as exc:
-            error.update(str(exc))
+            error.update(shown(exc))  # it quotes what was typed
             self._show_chosen(None)
             return
         for s in solutions:
@@ -186,7 +187,8 @@ class ModelSummary(Static):
             lines.append(f"  {m.letter}    {m.drives:13} {m.counts_per_deg:g}")
         lines.append("hard home theta = (" + ", ".join(f"{a:g}" for a in cfg.home_deg) + ") deg")
         lines.append("base at world (" + ", ".join(f"{v:g}" for v in cfg.base_origin_cm) + ") cm")
-        return "\n".join(lines)
+        # Names from --robot FILE, and the limits' brackets: nothing here is markup.
+        return "\n".join(shown(line) for line in lines)
 
 
 class KinematicsPane(Vertical, Pane):
@@ -244,6 +246,6 @@ class KinematicsPane(Vertical, Pane):
             fk.show_report(report_rows(state.get("fk-report"), self.arm))
         for wid in STATE_TEXTS:
             if wid in state:
-                self.query_one(f"#{wid}", Static).update(state.get(wid))
+                self.query_one(f"#{wid}", Static).update(recorded_line(state.get(wid)))
             elif wid == "fk-report-error":
                 self.query_one(f"#{wid}", Static).update("")

@@ -18,6 +18,7 @@ from textual.widgets import DataTable, Static
 
 from app import keymap
 from app.panes.base import Pane
+from app.safe_text import recorded_line, shown, shown_name, shown_text
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
 from app.widgets.progress import SteadyProgressBar
 from rhino.config import MOTOR_LETTERS
@@ -25,6 +26,7 @@ from rhino.model.arm import Arm, WorldPose
 from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.service import RobotSnapshot
+from rhino.text import NAME_MAX_CHARS
 from rhino.topics.messages import PaneState
 
 NORMAL_JOG_COUNTS = 10
@@ -78,7 +80,7 @@ class MotorTable(DataTable):
         cfg = self.arm.config
         for m in MOTOR_LETTERS:
             drives = "gripper" if m == cfg.gripper.motor else cfg.motors[m].drives if m in cfg.motors else ""
-            self.add_row(m, drives, "-", "-", "-", "-", key=m)
+            self.add_row(m, shown_text(drives, NAME_MAX_CHARS), "-", "-", "-", "-", key=m)  # from --robot FILE
 
     def watch_snapshot(self, snap: RobotSnapshot | None) -> None:
         if snap is None or not self.is_mounted:
@@ -211,7 +213,7 @@ class ProgramList(DataTable):
         self.clear()
         for i, step in enumerate(program.steps):
             mark = "▶" if current == i else ""
-            self.add_row(f"{mark}{i + 1}", step.describe())
+            self.add_row(f"{mark}{i + 1}", shown_text(step.describe()))
         if program.steps:
             self.move_cursor(row=min(row, len(program.steps) - 1))
 
@@ -316,8 +318,8 @@ class PendantPane(Horizontal, Pane):
     def show_program(self, program: Program, player: PlayerState | None) -> None:
         current = player.index if player is not None and player.state in ("running", "paused") else None
         self.query_one(ProgramList).show(program, current)
-        status = f"program: {program.name}  ({len(program.steps)} steps)"
-        status += "\n" + (player.message if player is not None else "not running: p plays, . steps")
+        status = f"program: {shown_name(program.name)}  ({len(program.steps)} steps)"
+        status += "\n" + (shown(player.message) if player is not None else "not running: p plays, . steps")
         self.query_one(ProgramStatus).update(status)
         bar = self.query_one(SteadyProgressBar)
         bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)
@@ -345,7 +347,7 @@ class PendantPane(Horizontal, Pane):
         robot is doing ("doing: ...") comes with the snapshots."""
         if state.pane == STATE_KEY:
             self.slow, self.learning = bool(state.get("slow")), bool(state.get("learning"))
-            self.query_one(CartesianMessage).update(state.get("cartesian"))
+            self.query_one(CartesianMessage).update(recorded_line(state.get("cartesian")))
 
     # -------------------------------------------------- actions -> messages up
     def action_jog(self, motor: str, sign: int) -> None:

@@ -90,11 +90,11 @@ class VisionFilters:
                 save_background(background, path)
                 saved = "saved"
             except (RhinoError, OSError) as exc:
-                saved = f"[red]not saved: {exc}[/] (used until the app ends)"
+                saved = f"[red]not saved: {shown(exc)}[/] (used until the app ends)"
         self._show_background_line(f"background: learned {cols}x{rows}, {saved}; "
                                    f"{keymap.VISION_THRESHOLD_KEY} for the background mode")
         self.post_message(PaneLog(f"vision: background learned ({cols}x{rows})"
-                                  + (f", saved to {path}" if saved == "saved" else f", {saved}")))
+                                  + (f", saved to {shown(path)}" if saved == "saved" else f", {saved}")))
         self._update_status()
 
     # ------------------------------------------------------------ at start

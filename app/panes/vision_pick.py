@@ -127,7 +127,7 @@ def progress_text(progress) -> str:
     whole = int(filled)
     bar = "█" * whole + ("▉" if filled - whole >= 0.5 and whole < PROGRESS_WIDTH else "")
     bar = bar.ljust(PROGRESS_WIDTH, "·")
-    return f"[b]{progress.state}[/] {bar} {progress.index}/{progress.total} {progress.message}"
+    return f"[b]{progress.state}[/] {bar} {progress.index}/{progress.total} {shown(progress.message)}"
 
 
 def stepped_cursor(cursor_rc: tuple[int, int], step_rc: tuple[float, float], direction: tuple[int, int],
@@ -175,7 +175,7 @@ class VisionPicking:
     def show_pick_message(self, text: str) -> None:
         """A refusal or a note about pick and place (nothing moved)."""
         self.pick_line = text
-        self.query_one("#vision-pick", Static).update(f"[red]{text}[/]" if text else "")
+        self.query_one("#vision-pick", Static).update(f"[red]{shown(text)}[/]" if text else "")
         self.state_changed()
 
     def show_pick_place(self, progress, holding: bool) -> None:

@@ -54,7 +54,7 @@ class ProgramFileRoutes:
             self.notify(f"{shown(exc)}. Nothing was changed.", severity="error", timeout=10)
             self.log_line(f"[red]load failed: {shown(exc)}[/]")
             return
-        self.log_line(f"loaded {path} ({len(program.steps)} steps)")
+        self.log_line(f"loaded {shown(path)} ({len(program.steps)} steps)")
         self.show_program()
 
     def save_program_file(self, path_text: str) -> bool:
@@ -65,12 +65,12 @@ class ProgramFileRoutes:
         try:
             program = self.programs.save(path)
         except RhinoError as exc:
-            self.notify(str(exc), severity="error", timeout=10)
-            self.log_line(f"[red]save failed: {exc}[/]")
+            self.notify(shown(exc), severity="error", timeout=10)
+            self.log_line(f"[red]save failed: {shown(exc)}[/]")
             return False
         self.show_program()
-        self.log_line(f"saved {path} ({len(program.steps)} steps)")
-        self.notify(f"saved {path}")
+        self.log_line(f"saved {shown(path)} ({len(program.steps)} steps)")
+        self.notify(f"saved {shown(path)}")
         return True
 
     def new_program(self) -> None:

@@ -29,7 +29,7 @@ from textual.widgets import TabbedContent
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
-from app.safe_text import shown
+from app.safe_text import shown, shown_name
 from app.screens.messages import (
     CalibrationChanged,
     CameraProblem,
@@ -38,6 +38,7 @@ from app.screens.messages import (
     PickPlaceUpdate,
 )
 from rhino.errors import RhinoError
+from rhino.text import visible_name
 from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, VISION_OBJECTS
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 from vision.pipeline import VisionParams
@@ -111,7 +112,7 @@ class VisionRoutes:
 
     def on_calibration_changed(self, message: CalibrationChanged) -> None:
         self.calibration.use(message.calibration, message.path)
-        where = f" ({message.path})" if message.path else ""
+        where = f" ({shown(message.path)})" if message.path else ""
         self.log_line(f"calibration: a new one is in use{where}")
         self._show_calibration()
 
@@ -162,14 +163,15 @@ class VisionRoutes:
         pane = self.query_one(VisionPane)
         if outcome.state == "refused":
             pane.show_pick_message(outcome.message)
-            self.log_line(f"[yellow]{outcome.message}[/]", "warning")
+            self.log_line(f"[yellow]{shown(outcome.message)}[/]", "warning")
         elif outcome.state in ("done", "failed", "stopped"):
             final = outcome.final_world_cm
             where = "" if final is None else (
                 f"; the block is at ({final[0]:.2f}, {final[1]:.2f}, {final[2]:.2f}) cm (the simulator's truth)")
-            self.log_line(f"{outcome.kind} {outcome.state}: {outcome.message}{where}")
+            self.log_line(f"{shown_name(outcome.kind)} {shown_name(outcome.state)}: {shown(outcome.message)}{where}")
             if outcome.state == "failed":
-                self.notify_once(outcome.message, title=f"{outcome.kind} failed", severity="error", timeout=8)
+                self.notify_once(shown(outcome.message), title=f"{visible_name(outcome.kind)} failed", severity="error",
+                                 timeout=8)  # a title is no markup
 
     def _pick_progress_from_thread(self, progress) -> None:
         self.post_message(PickPlaceUpdate(progress))
@@ -228,7 +230,7 @@ class VisionRoutes:
         source = self._replay_frames = ReplayFrameSource()
         index = self._vision_index = VisionIndex(replay.path)
         if index.missing:
-            self.notify(index.missing, title="replay", severity="warning", timeout=10)
+            self.notify(shown(index.missing), title="replay", severity="warning", timeout=10)
         # An older recording: a simulator session's camera looked at the board the robot config describes.
         roi = SimulatedView(None, self.robot.config).board_roi_rc() if replay.index.simulated else None
         bus = self.session.bus
@@ -311,8 +313,8 @@ class VisionRoutes:
             return
         self.query_one(VisionPane).show_problem(text)
         failed = text.startswith("no camera") or self.camera is None or not self.camera.running
-        self.log_line(f"camera: {text}", "warning")
-        self.notify(text, title="camera", severity="error" if failed else "warning", timeout=8)
+        self.log_line(f"camera: {shown(text)}", "warning")  # it names the --camera source
+        self.notify(shown(text), title="camera", severity="error" if failed else "warning", timeout=8)
 
     def on_vision_control(self, message: VisionControl) -> None:
         if self.camera is None:
