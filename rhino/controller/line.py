@@ -5,6 +5,11 @@ port failures to `DeviceLost`, and counts the characters that crossed the
 line: `line_time_s` (characters x character time) is the least time that
 has passed, so a stall judged on it is never judged too early.
 
+Each exchange holds the line's own lock (`SerialLine.lock`, for that exchange
+only, never across a move): a halt sent from another thread (the e-stop) goes
+out between two exchanges of a running move instead of waiting for the move,
+and never splits a command from its reply.
+
 >>> import serial
 >>> port = serial.serial_for_url("loop://", timeout=0.05)
 >>> line = SerialLine(port)
@@ -16,6 +21,8 @@ b'Z\\r'
 
 from __future__ import annotations
 
+import functools
+import threading
 import time
 from collections.abc import Callable
 
@@ -28,6 +35,15 @@ CR = b"\r"
 # late answers are a few bytes; more is noise (a wrong baud rate, a wrong device).
 DRAIN_MAX_BYTES = 1024
 DRAIN_TIMEOUTS = 3
+
+
+def _one_exchange(method):
+    """The method runs under the line's lock: one exchange at a time, whichever thread."""
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self.lock:
+            return method(self, *args, **kwargs)
+    return locked
 
 
 def _char_s(port) -> float:
@@ -64,6 +80,7 @@ class SerialLine:
         self.last_command = b""
         # Told of every command and its reply (b"" for none), e.g. to record them.
         self.on_exchange: Callable[[bytes, bytes], None] | None = None
+        self.lock = threading.RLock()  # held for one exchange (`_one_exchange`), never longer
 
     def _told(self, command: bytes, reply: bytes) -> None:
         if self.on_exchange is not None:
@@ -110,6 +127,7 @@ class SerialLine:
             raw = self.read(min(int(waiting), DRAIN_MAX_BYTES))
             raise ProtocolError(f"unexpected bytes from the controller before {command!r}", raw)
 
+    @_one_exchange
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
         """Send a command; read exactly `reply_size` bytes or raise Timeout."""
         self.exchanges += 1
@@ -122,6 +140,7 @@ class SerialLine:
             raise Timeout(f"no complete answer to {command!r} within {self.reply_timeout_s:g} s", raw)
         return raw
 
+    @_one_exchange
     def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
         """Send a command; read up to and including CR, or raise Timeout.
 
@@ -149,6 +168,7 @@ class SerialLine:
             raise ProtocolError(f"the answer to {command!r} runs past {max_size} bytes without a CR", bytes(raw))
         raise Timeout(f"no CR-ended answer to {command!r} within {self.reply_timeout_s:g} s", bytes(raw))
 
+    @_one_exchange
     def send(self, command: bytes) -> None:
         """A command that gets no answer (Mark III moves)."""
         self.exchanges += 1
@@ -156,6 +176,7 @@ class SerialLine:
         self.write(command)
         self._told(command, b"")
 
+    @_one_exchange
     def discard_input(self) -> None:
         """Drop the input waiting now, at most `DRAIN_MAX_BYTES` of it.
 
@@ -175,6 +196,7 @@ class SerialLine:
                 return
             dropped += len(chunk)
 
+    @_one_exchange
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.
 

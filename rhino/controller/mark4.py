@@ -153,8 +153,10 @@ class Mark4Controller(Controller):
         for attempt in range(self._tries):
             if attempt:
                 self._take_control()
+            self._stopped_if_asked()
             for c in cmds:
                 self._send(c)
+            self._stopped_if_asked()  # an e-stop's `MA` may have come between: not "did not start"
             if self._status_byte() & SS_BUSY or started():
                 return
             self.note_fault(f"{b' '.join(cmds)!r} did not start anything: sent again")
@@ -248,6 +250,11 @@ class Mark4Controller(Controller):
                 self.stop_requested.clear()
             finally:
                 self.lock.release()
+            return
+        # A move (or a status poll) holds the controller: `MA` goes out now, between two of
+        # its exchanges (the line's lock), not when the move next looks; the move's loop then
+        # halts again, proves nothing moves and ends with Stopped.
+        self._send(command("MA"))
 
     def _halt(self) -> None:
         """`MA` until `SS` says nothing moves (it answers nothing itself)."""
@@ -291,15 +298,21 @@ class Mark4Controller(Controller):
         if reported is not None:
             raise reported
 
+    def _stopped_if_asked(self) -> None:
+        """After `stop()` from another thread: halt, prove it, raise Stopped."""
+        if self.stop_requested.is_set():
+            self._halt()
+            self.stop_requested.clear()
+            raise Stopped("stopped: every motor halted where it was")
+
     def _wait(self, expected_s: float) -> None:
         """Poll `SS` until bit 7 clears; raises Stopped after `stop()`. Bounded by line time."""
         budget_s = self.line.line_time_s + 3 * expected_s + 5.0
         while True:
-            if self.stop_requested.is_set():
-                self._halt()
-                self.stop_requested.clear()
-                raise Stopped("stopped: every motor halted where it was")
+            self._stopped_if_asked()
             if not self._status_byte() & SS_BUSY:
+                # Idle because an e-stop's `MA` came between two polls: a stop, not a stall.
+                self._stopped_if_asked()
                 self.known_moving = ()
                 return
             for m in self._moving():  # keeps `snapshot()` live for a display

@@ -161,3 +161,34 @@ def below_the_table_counts(arm):
     from rhino.model.kinematics import ik_solutions
 
     return arm.counts(ik_solutions(arm.geometry, *arm.world_to_base((30, 11, -4)), 0, 0)[0].angles_deg)
+
+
+def test_mark4_stop_sends_its_halt_between_two_exchanges_of_a_running_move(config):
+    """Issue 25: the e-stop's `MA` does not wait for the move to look at its flag: it goes
+    on the line at once (between two of the move's exchanges), from the stopping thread."""
+    from rhino.sim import create_simulator, forget_simulator
+
+    sim = create_simulator(config, clock="fast")
+    c = open_controller(sim.url("mark4"), "mark4", config)
+    sent: list[tuple[str, bytes]] = []
+    c.line.on_exchange = lambda command, reply: sent.append((threading.current_thread().name, command))
+    original, calls, halted_by_stop = c.line.exchange_line, {"n": 0}, []
+
+    def stop_in_the_middle(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 40:  # mid-move: the move holds the controller's lock
+            stopper = threading.Thread(target=c.stop, name="e-stop")
+            stopper.start()
+            stopper.join(30)  # returns at once: it waits for no move (a hang fails below)
+            halted_by_stop.append(("e-stop", b"MA\r") in sent)
+        return original(*args, **kwargs)
+
+    c.line.exchange_line = stop_in_the_middle
+    with pytest.raises(Stopped, match="every motor halted"):
+        c.move_to({"F": 600, "E": 600})
+    assert halted_by_stop == [True]
+    truth = sim.ground_truth()
+    assert truth.moving == ()
+    assert 0 < truth.true_counts["F"] < 600
+    c.close()
+    forget_simulator(sim.name)
