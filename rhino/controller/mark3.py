@@ -70,6 +70,9 @@ class Mark3Controller(Mark3Homing, Controller):
         speeds = {m: config.motors[m].speed_counts_per_s for m in config.motors}
         speeds[config.gripper.motor] = config.gripper.speed_counts_per_s
         self.speeds = speeds
+        # Steps sent and not yet seen run out (set under the line's lock): a `Q` then would
+        # lose them from the host's counts, so only a stop with none in flight sends one.
+        self.moves_in_flight = False
 
     # ------------------------------------------------------------ queries
     def _query(self, command: bytes, parse: Callable[[bytes], object]):
@@ -152,6 +155,13 @@ class Mark3Controller(Mark3Homing, Controller):
                 self.stop_requested.clear()
             finally:
                 self.lock.release()
+            return
+        # A poll, or an action between two moves, holds the controller: with nothing in
+        # flight `Q` goes out now, between two exchanges. A move in flight is halted by its
+        # own loop at its next slot (counter-moves keep the counts exact), then `Stopped`.
+        with self.line.lock:
+            if not self.moves_in_flight:
+                self.line.send(RESET)
 
     # ------------------------------------------------------------ motion
     def _run(self, deltas: Mapping[str, int], stall_ok: frozenset | set = frozenset()) -> None:
@@ -162,6 +172,7 @@ class Mark3Controller(Mark3Homing, Controller):
         try:
             self._drive(active, stalled_now, stall_ok)
         finally:
+            self.moves_in_flight = False  # every motor done, stalled or halted
             self.known_moving = ()
             self.known_stalled = tuple(sorted(self.stalled | set(stalled_now)))
         if stalled_now:
@@ -267,7 +278,9 @@ class Mark3Controller(Mark3Homing, Controller):
         # The extra CR ends the line even if the first one was spoiled: then the
         # inquiry that follows stands alone and shows the move was not taken.
         # (The UIUC hosts' `m?` + CR shows a Mark III answers nothing to a bare CR.)
-        self.line.send(move_command(m, n) + b"\r")
+        with self.line.lock:
+            self.moves_in_flight = True
+            self.line.send(move_command(m, n) + b"\r")
 
     def _send_top_up(self, m: str, mo: Motion, counts: int, r: int) -> None:
         self._send_move(m, mo.sign * counts)

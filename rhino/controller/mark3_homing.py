@@ -80,6 +80,12 @@ class Mark3Homing:
         mo = Motion.of(counts, self.counts[m])
         active = {m: mo}
         least = self._least_top_up(m, 0.0)
+        try:
+            return self._probe_passes(m, mo, active, least)
+        finally:
+            self.moves_in_flight = False  # done, stalled, on the switch or halted
+
+    def _probe_passes(self, m: str, mo: Motion, active: dict, least: int) -> bool:
         while True:
             if self.stop_requested.is_set():
                 self._halt(active)

@@ -192,3 +192,26 @@ def test_mark4_stop_sends_its_halt_between_two_exchanges_of_a_running_move(confi
     assert 0 < truth.true_counts["F"] < 600
     c.close()
     forget_simulator(sim.name)
+
+
+def test_mark3_stop_while_a_poll_holds_the_controller_sends_q_at_once_but_never_mid_move(config):
+    """Issue 25: an e-stop during a status poll is not lost (Q goes out between two
+    exchanges); with steps in flight it is left to the move's own halt, which keeps the
+    host's counts exact (a Q would lose the steps still to go)."""
+    from rhino.sim import create_simulator, forget_simulator
+
+    sim = create_simulator(config, clock="fast")
+    c = open_controller(sim.url("mark3"), "mark3", config)
+    sent: list[bytes] = []
+    c.line.on_exchange = lambda command, reply: sent.append(command)
+    for in_flight, expected in ((False, [b"Q"]), (True, [])):
+        sent.clear()
+        c.moves_in_flight = in_flight
+        with c.lock:  # as a poll on the service's thread holds it
+            stopper = threading.Thread(target=c.stop, name="e-stop")
+            stopper.start()
+            stopper.join(30)
+            assert not stopper.is_alive()
+            assert [s.strip() for s in sent] == expected
+    c.close()
+    forget_simulator(sim.name)
