@@ -5,10 +5,11 @@ port failures to `DeviceLost`, and counts the characters that crossed the
 line: `line_time_s` (characters x character time) is the least time that
 has passed, so a stall judged on it is never judged too early.
 
-Each exchange holds the line's own lock (`SerialLine.lock`, for that exchange
-only, never across a move): a halt sent from another thread (the e-stop) goes
-out between two exchanges of a running move instead of waiting for the move,
-and never splits a command from its reply.
+Writes are whole under the line's lock (`SerialLine.lock`, held for one
+write, never for a reply or a move): a halt from another thread
+(`interject`, the e-stop) goes out at once, between two commands of a
+running move, never inside one. A halt answers nothing, so it may even come
+between a query and its reply.
 
 >>> import serial
 >>> port = serial.serial_for_url("loop://", timeout=0.05)
@@ -21,7 +22,6 @@ b'Z\\r'
 
 from __future__ import annotations
 
-import functools
 import threading
 import time
 from collections.abc import Callable
@@ -35,15 +35,6 @@ CR = b"\r"
 # late answers are a few bytes; more is noise (a wrong baud rate, a wrong device).
 DRAIN_MAX_BYTES = 1024
 DRAIN_TIMEOUTS = 3
-
-
-def _one_exchange(method):
-    """The method runs under the line's lock: one exchange at a time, whichever thread."""
-    @functools.wraps(method)
-    def locked(self, *args, **kwargs):
-        with self.lock:
-            return method(self, *args, **kwargs)
-    return locked
 
 
 def _char_s(port) -> float:
@@ -80,7 +71,7 @@ class SerialLine:
         self.last_command = b""
         # Told of every command and its reply (b"" for none), e.g. to record them.
         self.on_exchange: Callable[[bytes, bytes], None] | None = None
-        self.lock = threading.RLock()  # held for one exchange (`_one_exchange`), never longer
+        self.lock = threading.RLock()  # one write at a time (never held while waiting for a reply)
 
     def _told(self, command: bytes, reply: bytes) -> None:
         if self.on_exchange is not None:
@@ -101,18 +92,20 @@ class SerialLine:
         return DeviceLost(f"lost the controller on {name}: {exc}")
 
     def write(self, data: bytes) -> None:
-        try:
-            self.port.write(data)
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise self._lost(exc) from None
-        self.chars += len(data)
+        with self.lock:
+            try:
+                self.port.write(data)
+            except (serial.SerialException, OSError, ValueError) as exc:
+                raise self._lost(exc) from None
+            self.chars += len(data)
 
     def read(self, size: int) -> bytes:
         try:
             data = self.port.read(size)
         except (serial.SerialException, OSError, TypeError, ValueError) as exc:
             raise self._lost(exc) from None
-        self.chars += len(data)
+        with self.lock:
+            self.chars += len(data)
         if len(data) < size:
             self.waited_s += float(self.port.timeout or 0.0)
         return data
@@ -127,7 +120,6 @@ class SerialLine:
             raw = self.read(min(int(waiting), DRAIN_MAX_BYTES))
             raise ProtocolError(f"unexpected bytes from the controller before {command!r}", raw)
 
-    @_one_exchange
     def exchange_fixed(self, command: bytes, reply_size: int) -> bytes:
         """Send a command; read exactly `reply_size` bytes or raise Timeout."""
         self.exchanges += 1
@@ -140,7 +132,6 @@ class SerialLine:
             raise Timeout(f"no complete answer to {command!r} within {self.reply_timeout_s:g} s", raw)
         return raw
 
-    @_one_exchange
     def exchange_line(self, command: bytes, max_size: int = 16) -> bytes:
         """Send a command; read up to and including CR, or raise Timeout.
 
@@ -168,7 +159,6 @@ class SerialLine:
             raise ProtocolError(f"the answer to {command!r} runs past {max_size} bytes without a CR", bytes(raw))
         raise Timeout(f"no CR-ended answer to {command!r} within {self.reply_timeout_s:g} s", bytes(raw))
 
-    @_one_exchange
     def send(self, command: bytes) -> None:
         """A command that gets no answer (Mark III moves)."""
         self.exchanges += 1
@@ -176,7 +166,12 @@ class SerialLine:
         self.write(command)
         self._told(command, b"")
 
-    @_one_exchange
+    def interject(self, command: bytes) -> None:
+        """A command that gets no answer (a halt), from another thread: written whole now,
+        whatever exchange runs; it is not that exchange's `last_command`."""
+        self.write(command)
+        self._told(command, b"")
+
     def discard_input(self) -> None:
         """Drop the input waiting now, at most `DRAIN_MAX_BYTES` of it.
 
@@ -196,7 +191,6 @@ class SerialLine:
                 return
             dropped += len(chunk)
 
-    @_one_exchange
     def resync(self) -> None:
         """After a bad exchange: end any half line at the device, drop stray input.
 

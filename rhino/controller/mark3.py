@@ -157,11 +157,11 @@ class Mark3Controller(Mark3Homing, Controller):
                 self.lock.release()
             return
         # A poll, or an action between two moves, holds the controller: with nothing in
-        # flight `Q` goes out now, between two exchanges. A move in flight is halted by its
+        # flight `Q` (which answers nothing) goes out now. A move in flight is halted by its
         # own loop at its next slot (counter-moves keep the counts exact), then `Stopped`.
         with self.line.lock:
             if not self.moves_in_flight:
-                self.line.send(RESET)
+                self.line.interject(RESET)
 
     # ------------------------------------------------------------ motion
     def _run(self, deltas: Mapping[str, int], stall_ok: frozenset | set = frozenset()) -> None:

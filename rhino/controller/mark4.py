@@ -251,10 +251,10 @@ class Mark4Controller(Controller):
             finally:
                 self.lock.release()
             return
-        # A move (or a status poll) holds the controller: `MA` goes out now, between two of
-        # its exchanges (the line's lock), not when the move next looks; the move's loop then
-        # halts again, proves nothing moves and ends with Stopped.
-        self._send(command("MA"))
+        # A move (or a status poll) holds the controller: `MA` goes out now (it answers
+        # nothing, so it may come between any two writes), not when the move next looks;
+        # the move's loop then halts again, proves nothing moves and ends with Stopped.
+        self.line.interject(command("MA"))
 
     def _halt(self) -> None:
         """`MA` until `SS` says nothing moves (it answers nothing itself)."""
