@@ -23,6 +23,7 @@ from rhino.model.encoders import JOINT_MOTORS
 from rhino.tasks.player import PlayerState, ProgramPlayer
 from rhino.tasks.program import Program, Step, load_program, save_program
 from rhino.tasks.service import RobotService
+from rhino.text import visible_name
 
 FINISHED = ("done", "stopped", "failed")
 PROGRAM_SUFFIX = ".toml"
@@ -70,6 +71,8 @@ class ProgramSession:
         self.player_state: PlayerState | None = None
         # A hard home since the last store: enter then stores its zeroed counts, which is said.
         self.homed = False
+        # A file being read on its thread (`begin_load`): the program is not to be changed meanwhile.
+        self.loading: Path | None = None
 
     @property
     def unsaved(self) -> bool:
@@ -153,10 +156,33 @@ class ProgramSession:
     # ------------------------------------------------------------ files
     def load(self, path: Path) -> Program:
         """Replace the program with the file's (RhinoError, and nothing changed, on a bad file)."""
-        program = load_program(path)
+        return self.loaded(path, load_program(path))
+
+    def begin_load(self, path: Path) -> str:
+        """A load starts (the file is read elsewhere): "" or why not (one at a time)."""
+        refusal = self.refusal("loading a program")
+        if not refusal:
+            self.loading = path
+        return refusal
+
+    def loaded(self, path: Path, program: Program) -> Program:
+        """The file's program replaces this one (the load, if any, is over)."""
         self.program = self.saved_program = program
         self.path, self.player, self.player_state = path, None, None
+        self.loading = None
         return program
+
+    def refusal(self, what: str) -> str:
+        """Why `what` (a change to the program, a save, a play) may not be done now, or "".
+
+        >>> s = ProgramSession(); s.refusal("deleting a step")
+        ''
+        >>> _ = s.begin_load(Path("big.toml")); s.refusal("deleting a step")
+        'deleting a step refused: big.toml is still loading (wait for it); nothing changed'
+        """
+        if self.loading is None:
+            return ""
+        return f"{what} refused: {visible_name(self.loading.name)} is still loading (wait for it); nothing changed"
 
     def save(self, path: Path) -> Program:
         """Save atomically (RhinoError on failure); an untitled program takes the file's name."""

@@ -5,6 +5,10 @@ the robot link, the program session, the log) and hands them to
 `MainScreen`, which does the layout, the redraw and the routing. What stays
 here works over every screen: the e-stop and its clearing (priority keys,
 so they work over a dialog too), help, quit and the command palette.
+
+The e-stop key is also taken on the driver's input thread (`app/estop_key.py`):
+its halt reaches the controller whatever the UI loop is doing; the key's
+action on the loop then shows it.
 """
 
 from __future__ import annotations
@@ -15,11 +19,13 @@ from typing import TYPE_CHECKING
 from textual import on
 from textual.app import App
 from textual.binding import Binding
+from textual.driver import Driver
 
 from app import keymap
 from app.activity_log import ActivityLog
 from app.calibration_session import CalibrationSession
 from app.commands import RhinoCommands
+from app.estop_key import EstopTap, tap_estop_key
 from app.program_session import ProgramSession
 from app.robot_link import RobotLink
 from app.screens.help import HelpScreen
@@ -74,6 +80,25 @@ class RhinoLabApp(App[None]):
         self.programs = ProgramSession()
         self.calibration = CalibrationSession(settings.calibration_path, self.session.bus)  # loaded at mount
         self.main_screen = MainScreen(self.robot, self.programs, self.activity, self.calibration)
+        self.estop_tap = EstopTap(self.estop_now)
+
+    def _build_driver(self, headless: bool, inline: bool, mouse: bool, size: tuple[int, int] | None) -> Driver:
+        """Textual's driver, whichever it picks, with the e-stop key taken on its input thread."""
+        driver = super()._build_driver(headless, inline, mouse, size)
+        tap_estop_key(driver, self.estop_tap)
+        return driver
+
+    def estop_now(self) -> bool:
+        """On the input thread: halt the arm now, without the UI loop (plain objects only).
+
+        False when there is no controller here (a replay, a watched station): the key's
+        action on the loop does their e-stop.
+        """
+        if self.robot.watched is not None:
+            return False
+        self.robot.service.estop()  # first: the halt; then no next step of a program
+        self.programs.stop_player()
+        return True
 
     def get_default_screen(self) -> MainScreen:
         """The main screen is the first on the stack (and what `app.query` searches)."""
@@ -94,7 +119,7 @@ class RhinoLabApp(App[None]):
 
     # ------------------------------------------------------------ app-wide actions
     def action_estop(self) -> None:
-        self.main_screen.estop()
+        self.main_screen.estop(sent=self.estop_tap.take_sent())
 
     def action_clear_estop(self) -> None:
         self.main_screen.clear_estop()

@@ -18,8 +18,10 @@ from textual.widgets import DataTable, Static
 
 from app import keymap
 from app.panes.base import Pane
+from app.safe_text import shown_text
 from app.widgets.arm_view import ArmScene, ArmView, BlockDrawing
 from app.widgets.progress import SteadyProgressBar
+from app.widgets.step_window import StepWindowTable
 from rhino.config import MOTOR_LETTERS
 from rhino.model.arm import Arm, WorldPose
 from rhino.tasks.player import PlayerState
@@ -175,8 +177,9 @@ class CartesianMessage(Static):
     """The last Cartesian jog's reach error, inline."""
 
 
-class ProgramList(DataTable):
-    """The program's steps; editing keys act on the selected step."""
+class ProgramList(StepWindowTable):
+    """The program's steps (a window of them: app/widgets/step_window.py); editing keys
+    act on the selected step."""
 
     BINDINGS = [
         Binding("delete", "delete_step", "Delete step"),
@@ -196,28 +199,9 @@ class ProgramList(DataTable):
         index: int
         offset: int = 0
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(cursor_type="row", **kwargs)
-
-    def on_mount(self) -> None:
-        self.add_column("#", key="n", width=3)
-        self.add_column("step", key="step")
-
-    follow_row: int | None = None
-
-    def show(self, program: Program, current: int | None) -> None:
-        row = self.cursor_row if self.follow_row is None else self.follow_row
-        self.follow_row = None
-        self.clear()
-        for i, step in enumerate(program.steps):
-            mark = "▶" if current == i else ""
-            self.add_row(f"{mark}{i + 1}", step.describe())
-        if program.steps:
-            self.move_cursor(row=min(row, len(program.steps) - 1))
-
     def _edit(self, action: str, offset: int = 0) -> None:
         if self.row_count:
-            self.post_message(self.Edit(action, self.cursor_row, offset))
+            self.post_message(self.Edit(action, self.selected_step, offset))
 
     def action_delete_step(self) -> None:
         self._edit("delete")
@@ -225,15 +209,7 @@ class ProgramList(DataTable):
     def action_move_step(self, offset: int) -> None:
         self._edit("move", offset)
         # The selection follows the step it moved.
-        self.follow_row = max(0, min(self.row_count - 1, self.cursor_row + offset))
-
-    def action_first_row(self) -> None:
-        if self.row_count:
-            self.move_cursor(row=0)
-
-    def action_last_row(self) -> None:
-        if self.row_count:
-            self.move_cursor(row=self.row_count - 1)
+        self.follow_row = max(0, min(self.step_count - 1, self.selected_step + offset))
 
     def action_store(self) -> None:
         self.post_message(PendantRequest("store"))
@@ -321,6 +297,10 @@ class PendantPane(Horizontal, Pane):
         self.query_one(ProgramStatus).update(status)
         bar = self.query_one(SteadyProgressBar)
         bar.update(total=max(1, len(program.steps)), progress=player.index if player else 0)
+
+    def show_loading(self, text: str) -> None:
+        """A program file is being read: said where the program's name and state are."""
+        self.query_one(ProgramStatus).update(shown_text(text))
 
     def show_cartesian_error(self, text: str) -> None:
         self.query_one(CartesianMessage).update(text)

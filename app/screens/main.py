@@ -102,6 +102,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         self._last_notice: tuple[str, str] | None = None
         self._last_notice_s = 0.0
         self._listed: RunListing | None = None  # the program listing last published (live)
+        self._listed_program: Program | None = None  # the program it was made of
         # In a replay, the panes show the recorded program and runs (app/replay_feeds.py).
         self._feeds: ReplayFeeds | None = None
         self._replay_program: Program = Program("untitled")
@@ -264,12 +265,15 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.session.bus.publish(PANE_STATE, state)
 
     # ------------------------------------------------------------ e-stop
-    def estop(self) -> None:
-        self.programs.stop_player()
-        if self.robot.remote is not None:
-            self.remote_estop()  # the station is asked (off this thread); its answer is notified
-            return
-        self.robot.service.estop()
+    def estop(self, sent: bool = False) -> None:
+        """Halt every motor; `sent`: the key's input thread halted it already
+        (app/estop_key.py), so it is only shown and recorded here."""
+        if not sent:
+            self.programs.stop_player()
+            if self.robot.remote is not None:
+                self.remote_estop()  # the station is asked (off this thread); its answer is notified
+                return
+            self.robot.service.estop()
         if self.robot.replay is not None:
             self.notify("replay paused (e-stop)")
             return
@@ -326,16 +330,25 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
 
 
     # ------------------------------------------------------------ the pendant and the program (lab 1)
-    def show_program(self) -> None:
+    def show_program(self, listing: RunListing | None = None) -> None:
+        """The program in the pane, and its listing recorded when it changed (`listing`:
+        made already, by the load's thread)."""
         if self.robot.watched is not None:
             self.query_one(PendantPane).show_program(self._replay_program, self._replay_player)
             return
         program = self.programs.program
         self.query_one(PendantPane).show_program(program, self.programs.player_state)
-        listing = program_listing(program)
+        if program is self._listed_program:
+            return  # a player's step, say: the steps are the same (and may be 190,000 long)
+        self._listed_program = program
+        listing = listing or program_listing(program)
         if listing != self._listed:  # recorded, so a replay lists the steps the session listed
             self._listed = listing
             self.session.run_listing(listing)
+
+    def show_loading(self, text: str) -> None:
+        """A program file is being read (app/screens/program_routes.py)."""
+        self.query_one(PendantPane).show_loading(text)
 
     @on(PendantRequest)
     def handle_pendant(self, request: PendantRequest) -> None:
@@ -373,6 +386,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
     def store_step(self) -> None:
         """Enter in learn mode: store what was done last (a gripper action or soft home),
         or else the current counts, once the arm is still."""
+        if self.refused_while_loading("storing a step"):
+            return
         if not self.query_one(PendantPane).learning:
             self.notify("learn mode is off: press l first, then enter to store a step")
             return
@@ -403,6 +418,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
         self.edit_program(message.action, message.index, message.offset)
 
     def edit_program(self, action: str, index: int, offset: int = 0) -> None:
+        if self.refused_while_loading(f"program {action}"):
+            return
         try:
             self.programs.edit(action, index, offset, self.robot.current_counts() or {})
         except RhinoError as exc:
@@ -428,6 +445,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
     def player_control(self, action: str) -> None:
         if self.robot.watched is not None and action in ("play", "step"):
             self.robot.watched.refuse(f"program {action}")  # the recorded program is shown, not played
+            return
+        if action in ("play", "step") and self.refused_while_loading(f"program {action}"):
             return
         busy = self.arm_busy("a program") if action in ("play", "step") else None
         if busy:

@@ -73,6 +73,17 @@ class RecordingFinished(Message):
 
 
 @dataclass
+class ProgramLoaded(Message):
+    """A program file read on its thread (app/screens/program_routes.py): the program and
+    its listing, or (program None) the reason it could not be read."""
+
+    path: Path
+    program: object | None  # a rhino.tasks.program.Program
+    listing: object | None  # its rhino.topics.messages.RunListing
+    problem: str = ""
+
+
+@dataclass
 class PlayerUpdate(Message):
     """The program player's state changed (its thread, or the UI thread for pause)."""
 
