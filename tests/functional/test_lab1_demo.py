@@ -48,6 +48,7 @@ async def test_teach_and_play_the_lab1_stacking_program(make_test_app, wait_for,
         await wait_for(pilot, lambda: app.robot.latest is not None)
         assert block(app, "single1").position_world_cm[:2] == (30.0, -8.0)
         app.main_screen.load_program_file(str(program_file))
+        await wait_for(pilot, lambda: app.programs.loading is None, what="the load (on its thread)")
         await pilot.press("H")
         await wait_for(pilot, lambda: app.robot.latest.busy is None)
         await pilot.press("p")
@@ -75,7 +76,7 @@ async def test_a_malformed_program_file_opens_with_a_message_and_nothing_is_lost
         await wait_for(pilot, lambda: len(app.programs.program.steps) == 1)
         before = app.programs.program
         app.main_screen.load_program_file(str(bad))
-        await pilot.pause()
+        await wait_for(pilot, lambda: app.programs.loading is None, what="the load (on its thread)")
         assert app.programs.program == before
         assert any("step 1: kind: expected one of move, grip, ungrip, soft_home" in n.message
                    for n in app._notifications)
