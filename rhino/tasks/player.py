@@ -47,13 +47,34 @@ def _only(action: Action) -> Callable[[], Sequence[Action]]:
     return lambda: (action,)
 
 
+class ProgramUnits(Sequence[Unit]):
+    """One unit a step, named as the pendant lists it ("step 2 of 5 (move F=40)"), each made
+    when the run comes to it: a list of 97,000 of them took a second on the UI loop at play
+    (issue 25), and a run reads them one at a time.
+
+    >>> units = ProgramUnits(None, Program("two", (Step.move({"F": 40}), Step.move({"E": -30}))))
+    >>> len(units), units[-1].label, [u.label for u in units][0]
+    (2, 'step 2 of 2 (move E=-30)', 'step 1 of 2 (move F=40)')
+    """
+
+    def __init__(self, service: RobotService, program: Program) -> None:
+        self.service, self.steps = service, program.steps
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def __getitem__(self, index):  # an int (a slice gives a list)
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        i = range(len(self.steps))[index]  # IndexError past the end; a negative index counts back
+        step = self.steps[i]
+        return Unit(f"step {i + 1} of {len(self.steps)} ({step.describe()})",
+                    _only(Action("", _submit(self.service, step))))
+
+
 def program_units(service: RobotService, program: Program) -> Sequence[Unit]:
     """One unit a step, named as the pendant lists it ("step 2 of 5 (move F=40)")."""
-    n = len(program.steps)
-    return [
-        Unit(f"step {i} of {n} ({step.describe()})", _only(Action("", _submit(service, step))))
-        for i, step in enumerate(program.steps, start=1)
-    ]
+    return ProgramUnits(service, program)
 
 
 class ProgramPlan(SimplePlan):
