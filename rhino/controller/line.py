@@ -168,7 +168,13 @@ class SerialLine:
 
     def interject(self, command: bytes) -> None:
         """A command that gets no answer (a halt), from another thread: written whole now,
-        whatever exchange runs; it is not that exchange's `last_command`."""
+        whatever exchange runs; it is not that exchange's `last_command`.
+
+        >>> import serial
+        >>> line = SerialLine(serial.serial_for_url("loop://", timeout=0.05))
+        >>> line.send(b"F+20\r"); line.interject(b"Q\r"); line.last_command, line.read(9)
+        (b'F+20\r', b'F+20\rQ\r')
+        """
         self.write(command)
         self._told(command, b"")
 
