@@ -172,8 +172,8 @@ class SerialLine:
 
         >>> import serial
         >>> line = SerialLine(serial.serial_for_url("loop://", timeout=0.05))
-        >>> line.send(b"F+20\r"); line.interject(b"Q\r"); line.last_command, line.read(9)
-        (b'F+20\r', b'F+20\rQ\r')
+        >>> line.send(b"F+20\\r"); line.interject(b"Q\\r"); line.last_command, line.read(9)
+        (b'F+20\\r', b'F+20\\rQ\\r')
         """
         self.write(command)
         self._told(command, b"")
