@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -26,6 +27,8 @@ from rhino.errors import RhinoError
 from rhino.files import format_bytes
 from rhino.tasks.program import load_program
 
+PARSE_SWITCH_INTERVAL_S = 0.001
+
 
 @contextlib.contextmanager
 def long_lived_objects() -> Iterator[None]:
@@ -37,11 +40,15 @@ def long_lived_objects() -> Iterator[None]:
     runs meanwhile, and what was made is frozen (`gc.freeze`: later collections skip
     it; it is freed when unused, as ever, unless it is in a reference cycle).
     """
-    enabled = gc.isenabled()
+    enabled, interval_s = gc.isenabled(), sys.getswitchinterval()
     gc.disable()
+    # The parse is pure Python: every other thread (the e-stop's) waits for it to give up
+    # the interpreter, which it is made to do 5 times as often as the default 5 ms.
+    sys.setswitchinterval(min(interval_s, PARSE_SWITCH_INTERVAL_S))
     try:
         yield
     finally:
+        sys.setswitchinterval(interval_s)
         gc.freeze()
         if enabled:
             gc.enable()
