@@ -5,6 +5,12 @@ port failures to `DeviceLost`, and counts the characters that crossed the
 line: `line_time_s` (characters x character time) is the least time that
 has passed, so a stall judged on it is never judged too early.
 
+Writes are whole under the line's lock (`SerialLine.lock`, held for one
+write, never for a reply or a move): a halt from another thread
+(`interject`, the e-stop) goes out at once, between two commands of a
+running move, never inside one. A halt answers nothing, so it may even come
+between a query and its reply.
+
 >>> import serial
 >>> port = serial.serial_for_url("loop://", timeout=0.05)
 >>> line = SerialLine(port)
@@ -16,6 +22,7 @@ b'Z\\r'
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 
@@ -64,6 +71,7 @@ class SerialLine:
         self.last_command = b""
         # Told of every command and its reply (b"" for none), e.g. to record them.
         self.on_exchange: Callable[[bytes, bytes], None] | None = None
+        self.lock = threading.RLock()  # one write at a time (never held while waiting for a reply)
 
     def _told(self, command: bytes, reply: bytes) -> None:
         if self.on_exchange is not None:
@@ -84,18 +92,20 @@ class SerialLine:
         return DeviceLost(f"lost the controller on {name}: {exc}")
 
     def write(self, data: bytes) -> None:
-        try:
-            self.port.write(data)
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise self._lost(exc) from None
-        self.chars += len(data)
+        with self.lock:
+            try:
+                self.port.write(data)
+            except (serial.SerialException, OSError, ValueError) as exc:
+                raise self._lost(exc) from None
+            self.chars += len(data)
 
     def read(self, size: int) -> bytes:
         try:
             data = self.port.read(size)
         except (serial.SerialException, OSError, TypeError, ValueError) as exc:
             raise self._lost(exc) from None
-        self.chars += len(data)
+        with self.lock:
+            self.chars += len(data)
         if len(data) < size:
             self.waited_s += float(self.port.timeout or 0.0)
         return data
@@ -153,6 +163,18 @@ class SerialLine:
         """A command that gets no answer (Mark III moves)."""
         self.exchanges += 1
         self.last_command = command
+        self.write(command)
+        self._told(command, b"")
+
+    def interject(self, command: bytes) -> None:
+        """A command that gets no answer (a halt), from another thread: written whole now,
+        whatever exchange runs; it is not that exchange's `last_command`.
+
+        >>> import serial
+        >>> line = SerialLine(serial.serial_for_url("loop://", timeout=0.05))
+        >>> line.send(b"F+20\\r"); line.interject(b"Q\\r"); line.last_command, line.read(9)
+        (b'F+20\\r', b'F+20\\rQ\\r')
+        """
         self.write(command)
         self._told(command, b"")
 
