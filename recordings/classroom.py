@@ -41,7 +41,9 @@ from recordings.lab_net import (
     MAX_PAYLOAD_BYTES,
     ROOT,
     STATUS_SUFFIX,
+    NetError,
     NetOptions,
+    check_station_name,
     estop_key,
     lab_secret,
     open_session,
@@ -49,6 +51,7 @@ from recordings.lab_net import (
     topic_key,
     topic_of_key,
 )
+from rhino.text import LineBudget, visible, visible_name
 from rhino.topics.bus import CAMERA_IMAGE, TOPICS
 from rhino.topics.station_status import StationStatus
 
@@ -56,6 +59,40 @@ _log = logging.getLogger(__name__)
 
 LOST_AFTER_S = 2.0  # silent this long (ten heartbeats) is lost: checked every 0.25 s, marked within 3 s
 ESTOP_TIMEOUT_S = 2.0
+DROP_LINES_PER_S = 2
+REPLY_MAX_CHARS = 300
+_TEXT_FIELDS = ("station", "robot", "state", "last_error", "recording", "estop_by")
+
+
+def valid_station(name: object) -> str | None:
+    """`name` if it is a station name (`recordings.lab_net.check_station_name`), else None.
+
+    >>> valid_station("bench1"), valid_station("[red]X"), valid_station(3)
+    ('bench1', None, None)
+    """
+    if not isinstance(name, str):
+        return None
+    try:
+        return check_station_name(name)
+    except NetError:
+        return None
+
+
+def status_problem(status: StationStatus) -> str | None:
+    """What is wrong with a decoded status's types (a peer may send anything), None if nothing.
+
+    >>> status_problem(StationStatus("b1", "sim", {"x": 1}, False, "", "", (), ()))
+    "field 'state' is a dict (expected text)"
+    """
+    for name in _TEXT_FIELDS:
+        value = getattr(status, name)
+        if not isinstance(value, str):
+            return f"field {name!r} is a {type(value).__name__} (expected text)"
+    if not isinstance(status.estopped, bool):
+        return f"field 'estopped' is a {type(status.estopped).__name__} (expected true or false)"
+    if len(status.joint_names) != len(status.angles_deg) or len(status.angles_deg) > 16:
+        return "joint_names and angles_deg differ in length or list more than 16 joints"
+    return None
 
 
 @dataclass(frozen=True)
@@ -95,6 +132,7 @@ class ClassroomWatcher:
         self._session: Any = None
         self._handles: list[Any] = []
         self._secret: bytes | None = None
+        self._drop_budget = LineBudget(lines_per_s=DROP_LINES_PER_S)
 
     # ------------------------------------------------------------------ the model
     def tiles(self) -> tuple[StationTile, ...]:
@@ -164,8 +202,14 @@ class ClassroomWatcher:
         return bool(silent)
 
     def drop(self, key: str, why: str) -> None:
-        self.dropped += 1
-        _log.warning("dropped a payload on %s: %s", key, why)
+        with self._lock:
+            self.dropped += 1
+            source = visible_name(station_of_key(key) or key)
+            if not self._drop_budget.admit(source):
+                return
+            more = self._drop_budget.take_dropped(source)
+        _log.warning("dropped a payload on %s: %s%s", visible_name(key), visible(why),
+                     f" ({more} more from {source} dropped)" if more else "")
 
     # ------------------------------------------------------------------ the network
     @property
@@ -211,15 +255,20 @@ class ClassroomWatcher:
         except RecordingError as exc:
             self.drop(key, str(exc))
             return
-        if status.station != station_of_key(key):
-            self.drop(key, f"a status naming station {status.station!r} on another station's key")
+        problem = status_problem(status)
+        if problem is not None:
+            self.drop(key, problem)
+            return
+        if valid_station(status.station) is None or status.station != station_of_key(key):
+            self.drop(key, f"a status naming station {visible_name(status.station)!r} on another station's key "
+                           "or not a station name")
             return
         self.ingest_status(status)
 
     def _on_thumbnail(self, sample: Any) -> None:
         key = str(sample.key_expr)
         data = self._payload(sample)
-        station = station_of_key(key)
+        station = valid_station(station_of_key(key))
         if data is None or station is None:
             return
         try:
@@ -232,8 +281,8 @@ class ClassroomWatcher:
     def _on_token(self, sample: Any) -> None:
         import zenoh
 
-        station = station_of_key(str(sample.key_expr))
-        if station is not None:
+        station = valid_station(station_of_key(str(sample.key_expr)))
+        if station is not None and str(sample.key_expr) == f"{ROOT}/{station}":
             self.mark_liveliness(station, sample.kind == zenoh.SampleKind.PUT)
 
     def estop(self, station: str | None) -> tuple[EstopReply, ...]:
@@ -246,8 +295,9 @@ class ClassroomWatcher:
         for reply in self._session.get(key, payload=request, timeout=ESTOP_TIMEOUT_S):
             if reply.ok is None:
                 continue
-            name = station_of_key(str(reply.ok.key_expr)) or "?"
-            text = reply.ok.payload.to_bytes().decode("utf-8", "replace")[:300]
+            name = visible_name(station_of_key(str(reply.ok.key_expr)) or "?")
+            text = visible(reply.ok.payload.to_bytes()[:4 * REPLY_MAX_CHARS].decode("utf-8", "replace"),
+                           REPLY_MAX_CHARS)
             replies.append(EstopReply(name, text.startswith("stopped"), text))
         if not replies:
             replies.append(EstopReply(station or "all", False, "no answer (is the station on the network?)"))

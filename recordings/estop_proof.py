@@ -4,7 +4,13 @@ An e-stop request is JSON: who sends it, for which key, when, a nonce, and an
 HMAC-SHA256 of those made with the lab's secret (`recordings.lab_net.lab_secret`,
 the password the router also checks). A station accepts it only if the MAC is
 right for the key it was asked on, the time is within `MAX_AGE_S` of its own
-clock, and the nonce is new (a recorded request cannot be sent again).
+clock and not before the station started (`started_ns`), and the nonce is new.
+A recorded request cannot be sent again: not while the station runs (its nonce is
+remembered) and not after it restarts (the nonces are kept in memory only, so a
+request made before this start is refused, whatever its nonce).
+
+Anything that is not such a request (not JSON, nested too deep, a time of 1e400,
+a field of the wrong type) is refused with a sentence, never an exception.
 
 >>> secret = b"lab-secret"
 >>> request = make_request(secret, "rhino/bench3/station/estop", "ta-laptop", 1_000_000_000_000, "n1")
@@ -15,6 +21,11 @@ clock, and the nonce is new (a recorded request cannot be sent again).
 (False, 'refused: this request was already used (a replayed e-stop)')
 >>> ProofChecker(b"other").check(make_request(secret, "rhino/*/station/estop", "x", 0, "n2"), "rhino/*/station/estop", 0)
 (False, "refused: the proof of the lab's secret does not match (wrong secret in the sender's Zenoh config)")
+>>> restarted = ProofChecker(secret, started_ns=1_000_200_000_000)  # the same station, restarted
+>>> restarted.check(request, "rhino/bench3/station/estop", 1_000_500_000_000)[1]
+'refused: the request was made before this station started (a recorded e-stop sent again)'
+>>> checker.check(b'{"sender": "x", "time_ns": 1e400, "nonce": "n", "mac": "m"}', "k", 0)[1]
+'refused: an e-stop request needs JSON with sender, time_ns, nonce and mac (strings, time_ns whole nanoseconds)'
 """
 
 from __future__ import annotations
@@ -28,6 +39,7 @@ from collections import deque
 
 MAX_AGE_S = 30.0  # a request older (or newer) than this by the station's clock is refused
 MAX_REQUEST_BYTES = 4096
+MAX_FIELD_CHARS = 200  # a sender's name or a nonce
 _SEEN_KEPT = 4096  # nonces remembered (a request older than MAX_AGE_S is refused anyway)
 
 
@@ -45,11 +57,48 @@ def make_request(secret: bytes | None, key: str, sender: str, time_ns: int, nonc
     return json.dumps(body).encode()
 
 
+def _bounded_loads(payload: bytes) -> object:
+    """JSON, or None when it is not (or nests deeper than the flat request it should be)."""
+    depth = 0
+    for byte in payload:  # json.loads recurses: a 4 kB nest of '[' would be a RecursionError
+        if byte in b"[{":
+            depth += 1
+            if depth > 2:
+                return None
+        elif byte in b"]}":
+            depth -= 1
+    try:
+        return json.loads(payload, parse_constant=lambda name: None)  # NaN, Infinity: no numbers
+    except (ValueError, RecursionError):  # UnicodeDecodeError is a ValueError
+        return None
+
+
+def parse_request(payload: bytes) -> tuple[str, int, str, str | None] | None:
+    """(sender, time_ns, nonce, mac or None) of a request, None if it is not one.
+
+    >>> parse_request(b'{"sender": "ta", "time_ns": 5, "nonce": "n1"}')
+    ('ta', 5, 'n1', None)
+    >>> parse_request(b'{"sender": "ta", "time_ns": 5.0, "nonce": "n1"}') is None  # whole ns only
+    True
+    >>> parse_request(b"[" * 4000) is None
+    True
+    """
+    body = _bounded_loads(payload)
+    if not isinstance(body, dict):
+        return None
+    sender, time_ns, nonce, mac = (body.get(k) for k in ("sender", "time_ns", "nonce", "mac"))
+    texts_ok = all(isinstance(t, str) and 0 < len(t) <= MAX_FIELD_CHARS for t in (sender, nonce))
+    if not texts_ok or type(time_ns) is not int or not (mac is None or isinstance(mac, str)):
+        return None  # (bool is an int's subclass: `type(...) is int` keeps true and false out)
+    return sender, time_ns, nonce, mac
+
+
 class ProofChecker:
     """A station's check of e-stop requests (thread-safe: the queryable's callbacks run on Zenoh's threads)."""
 
-    def __init__(self, secret: bytes | None) -> None:
+    def __init__(self, secret: bytes | None, started_ns: int = 0) -> None:
         self.secret = secret
+        self.started_ns = started_ns  # the station's start by its clock: nothing older is taken
         self._seen: deque[str] = deque(maxlen=_SEEN_KEPT)
         self._lock = threading.Lock()
 
@@ -60,19 +109,20 @@ class ProofChecker:
                            "lab's transport.auth.usrpwd user and password)")
         if not payload or len(payload) > MAX_REQUEST_BYTES:
             return False, "refused: an e-stop request needs a JSON body with the proof of the lab's secret"
-        try:
-            body = json.loads(payload)
-            sender, time_ns, nonce = str(body["sender"]), int(body["time_ns"]), str(body["nonce"])
-            mac = body.get("mac")
-        except (ValueError, TypeError, KeyError, AttributeError):
-            return False, "refused: an e-stop request needs JSON with sender, time_ns, nonce and mac"
-        if not isinstance(mac, str):
-            return False, f"refused: no proof of the lab's secret (from {sender[:40]!r}, unauthenticated)"
+        fields = parse_request(payload)
+        if fields is None:
+            return False, ("refused: an e-stop request needs JSON with sender, time_ns, nonce and mac "
+                           "(strings, time_ns whole nanoseconds)")
+        sender, time_ns, nonce, mac = fields
+        if mac is None:
+            return False, "refused: no proof of the lab's secret (unauthenticated)"
         if not hmac.compare_digest(mac, _mac(self.secret, key, sender, time_ns, nonce)):
             return False, ("refused: the proof of the lab's secret does not match (wrong secret in the "
                            "sender's Zenoh config)")
         if abs(now_ns - time_ns) > MAX_AGE_S * 1e9:
             return False, f"refused: the request's time is more than {MAX_AGE_S:g} s from this station's clock"
+        if time_ns < self.started_ns:
+            return False, "refused: the request was made before this station started (a recorded e-stop sent again)"
         with self._lock:
             if nonce in self._seen:
                 return False, "refused: this request was already used (a replayed e-stop)"

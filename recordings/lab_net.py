@@ -23,6 +23,8 @@ recordings.lab_net.NetError: station name 'bench 3': expected 1-32 letters, digi
 >>> check_endpoint("192.168.1.10:7447")
 Traceback (most recent call last):
 recordings.lab_net.NetError: Zenoh endpoint '192.168.1.10:7447': expected PROTOCOL/HOST:PORT, e.g. tcp/192.168.1.10:7447 (protocols: tcp, udp, tls, quic)
+>>> json5_depth('{a: [1, {b: "[[[["}], // [[\\n c: 2}')
+3
 """
 
 from __future__ import annotations
@@ -39,10 +41,17 @@ ROOT = "rhino"
 STATUS_SUFFIX = "station/status"
 ESTOP_SUFFIX = "station/estop"
 DEFAULT_ROUTER_PORT = 7447  # Zenoh's own default port
+DEFAULT_LISTEN = f"tcp/0.0.0.0:{DEFAULT_ROUTER_PORT}"  # a router given neither --listen nor listen.endpoints
 THUMBNAIL_HZ = 2.0
 THUMBNAIL_WIDTH_PX = 160
 STATUS_HZ = 8.0  # the heartbeat: a tile updates at 5 Hz or more, with a margin
 MAX_PAYLOAD_BYTES = 1_000_000  # larger payloads on a station's key are dropped (a thumbnail is ~5 kB)
+# A Zenoh config is a few kB, nested five or six deep; Zenoh's own parser recurses without a
+# bound (a 200 KB nest of '[' killed the process with SIGSEGV), so a file is checked first.
+MAX_CONFIG_BYTES = 256_000
+MAX_CONFIG_DEPTH = 32
+# The e-stop proof's key when the config has no shared user/password (each member its own).
+ESTOP_SECRET_PATH = "metadata/rhino_lab/estop_secret"
 _NAME = re.compile(r"[A-Za-z0-9_-]{1,32}")
 _ENDPOINT = re.compile(r"(tcp|udp|tls|quic)/\S+:\d{1,5}")
 
@@ -111,6 +120,44 @@ def topic_of_key(key: str) -> str | None:
     return "/" + parts[2]
 
 
+def json5_depth(text: str) -> int:
+    """How deep `text`'s objects and arrays nest (brackets in strings and comments do not count)."""
+    depth = deepest = 0
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch in "\"'":
+            i += 1
+            while i < n and text[i] != ch:
+                i += 2 if text[i] == "\\" else 1
+        elif text.startswith("//", i):
+            i = text.find("\n", i)
+            i = n if i < 0 else i
+        elif text.startswith("/*", i):
+            i = text.find("*/", i + 2)
+            i = n if i < 0 else i + 1
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+        i += 1
+    return deepest
+
+
+def _checked_config_text(path: Path) -> None:
+    """NetError unless `path` is small and shallow enough to hand to Zenoh's parser."""
+    size = path.stat().st_size
+    if size > MAX_CONFIG_BYTES:
+        raise NetError(f"{path}: {size} bytes is too large for a Zenoh config file "
+                       f"(expected at most {MAX_CONFIG_BYTES}; a lab's is a few kB)")
+    text = path.read_bytes().decode("utf-8", "replace")
+    depth = json5_depth(text)
+    if depth > MAX_CONFIG_DEPTH:
+        raise NetError(f"{path}: nested {depth} deep, not a Zenoh config file "
+                       f"(expected objects and arrays at most {MAX_CONFIG_DEPTH} deep)")
+
+
 def _load_config(options: NetOptions) -> Any:
     import zenoh
 
@@ -119,6 +166,10 @@ def _load_config(options: NetOptions) -> Any:
     path = options.config_path
     if not path.is_file():
         raise NetError(f"{path}: no such Zenoh config file (expected a JSON5 file, see docs/ARCHITECTURE.md)")
+    try:
+        _checked_config_text(path)
+    except OSError as exc:
+        raise NetError(f"{path}: cannot read the Zenoh config file: {exc.strerror or exc}") from None
     try:
         return zenoh.Config.from_file(str(path))
     except Exception as exc:  # zenoh raises ZError with the parser's words
@@ -140,11 +191,25 @@ def session_config(options: NetOptions, mode: str) -> Any:
     if options.endpoint is not None:
         key = "listen/endpoints" if mode == "router" else "connect/endpoints"
         config.insert_json5(key, json.dumps([check_endpoint(options.endpoint)]))
+    elif mode == "router" and not listen_endpoints(config):
+        # The file says nothing of where to listen: ours, said aloud (Zenoh's is tcp/[::]:7447).
+        config.insert_json5("listen/endpoints", json.dumps([DEFAULT_LISTEN]))
     if mode == "peer":
         # Never wait for the router: open at once and keep retrying in the background.
         config.insert_json5("connect/timeout_ms", json.dumps({"router": -1, "peer": -1, "client": 0}))
         config.insert_json5("connect/exit_on_failure", json.dumps({"router": False, "peer": False, "client": False}))
     return config
+
+
+def listen_endpoints(config: Any) -> list[str]:
+    """The endpoints a config listens on as it says them ([] when it leaves them to Zenoh)."""
+    try:
+        endpoints = json.loads(config.get_json("listen/endpoints"))
+    except Exception:
+        return []
+    if not isinstance(endpoints, list):  # Zenoh's default, per mode: the file set none
+        return []
+    return [e for e in endpoints if isinstance(e, str)] if isinstance(endpoints, list) else []
 
 
 def open_session(options: NetOptions, mode: str) -> Any:
@@ -162,16 +227,20 @@ def open_session(options: NetOptions, mode: str) -> Any:
 
 
 def lab_secret(options: NetOptions) -> bytes | None:
-    """The lab's secret: the password of the config file's `transport.auth.usrpwd` (None without one).
+    """The key of the e-stop proof (`recordings.estop_proof`); None without one.
 
-    The router checks it when a session joins (Zenoh's user/password authentication);
-    a station also checks that an e-stop carries a proof made with it (`recordings.estop_proof`).
+    `metadata.rhino_lab.estop_secret` of the config file when it has one (a room where each
+    member has its own user/password, docs/lab-room/); otherwise the password of its
+    `transport.auth.usrpwd` (a room that shares one user/password).
     """
     if options.config_path is None:
         return None
     config = _load_config(options)
-    try:
-        password = json.loads(config.get_json("transport/auth/usrpwd/password"))
-    except Exception:
-        return None
-    return password.encode() if isinstance(password, str) and password else None
+    for path in (ESTOP_SECRET_PATH, "transport/auth/usrpwd/password"):
+        try:
+            secret = json.loads(config.get_json(path))
+        except Exception:
+            continue
+        if isinstance(secret, str) and secret:
+            return secret.encode()
+    return None

@@ -14,9 +14,15 @@ topic nobody subscribes to is not even encoded.
 
 The one command a station takes from the network is the e-stop (stopping is
 the safe direction), and only with a proof of the lab's secret
-(`recordings.estop_proof`); a refusal is logged on the station's `/log`. No
-motion, program or gripper command is ever taken from the network: the only
+(`recordings.estop_proof`) made after this station started; a refusal is logged
+on the station's `/log`, at most `ESTOP_LINES_PER_S` lines a second a sender
+(every refusal counts as one sender: its name is unproven), the rest counted.
+No motion, program or gripper command is ever taken from the network: the only
 subscriber-like thing a station declares is that queryable.
+
+A station name is one station's: `start()` asks the router whether
+`rhino/<station>`'s liveliness token is already held, and refuses to start
+(NetError, with the reason) if it is.
 
 >>> from rhino.topics.messages import ProgramRun
 >>> tracker = StatusTracker("bench3", "simulator")
@@ -40,6 +46,7 @@ from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.estop_proof import ProofChecker
 from recordings.lab_net import (
     STATUS_HZ,
+    NetError,
     NetOptions,
     estop_key,
     lab_secret,
@@ -49,6 +56,7 @@ from recordings.lab_net import (
     topic_key,
 )
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
+from rhino.text import LineBudget, visible, visible_name
 from rhino.topics.bus import (
     CAMERA_IMAGE,
     ENCODERS,
@@ -70,6 +78,9 @@ _RUNNING_EVENTS = ("start", "step", "pause")
 # What the status is made of (taken on the publishing thread, whoever listens).
 TRACKED_TOPICS = frozenset({JOINT_STATES, ENCODERS, PROGRAM, PICK_PLACE_REQUEST, PICK_PLACE_OUTCOME, LOG})
 LOG_NAME = "station"
+ESTOP_LINES_PER_S = 2  # a flood of e-stop queries costs the station's log two lines a second a sender
+REFUSED_SOURCE = "refused"  # every refused request is one source: the sender it names is unproven
+LIVE_CHECK_TIMEOUT_S = 5.0  # the router answers at once; only a hang takes this long
 
 
 class StatusTracker:
@@ -142,7 +153,9 @@ class StationPublisher:
         self._log = log  # log(text, level): None puts the line on the bus's /log
         self._estop = estop
         self.clock_ns = clock_ns
-        self._checker = ProofChecker(lab_secret(options))
+        self._checker = ProofChecker(lab_secret(options), started_ns=clock_ns())
+        self._budget = LineBudget(lines_per_s=ESTOP_LINES_PER_S)
+        self._budget_lock = threading.Lock()  # the queryable's callbacks run on Zenoh's threads
         self._queue: queue.Queue = queue.Queue(maxsize=queue_limit)
         self._publishers: dict[str, Any] = {}
         self._matching: dict[str, bool] = {}
@@ -161,6 +174,14 @@ class StationPublisher:
         import zenoh
 
         self._session = open_session(self.options, "peer")
+        try:
+            self._refuse_a_live_name()
+        except NetError:
+            self._session.close()
+            self._session = None
+            raise
+        # Requests made before now are refused: the nonces of the last run are gone with it.
+        self._checker.started_ns = self.clock_ns()
         self._handles = [
             self._session.liveliness().declare_token(station_key(self.station)),
             self._session.declare_queryable(estop_key(self.station), self._on_estop),
@@ -171,6 +192,17 @@ class StationPublisher:
         self._thread = threading.Thread(target=self._run, name=f"station-{self.station}", daemon=True)
         self._thread.start()
         self._sub = self.bus.subscribe_all(self._on_envelope)
+
+    def _refuse_a_live_name(self) -> None:
+        """NetError if another session already holds this station's liveliness token."""
+        holders = []
+        for reply in self._session.liveliness().get(station_key(self.station), timeout=LIVE_CHECK_TIMEOUT_S):
+            if reply.ok is not None:
+                holders.append(str(reply.ok.key_expr))
+        if holders:
+            raise NetError(f"station name {self.station!r} is already live on the lab's network (another "
+                           "process holds it; two would share one tile and one e-stop): end that one, or "
+                           "give this one another --station NAME")
 
     def stop(self) -> None:
         if self._sub is not None:
@@ -266,21 +298,35 @@ class StationPublisher:
 
     # ------------------------------------------------------------------ network -> e-stop
     def _on_estop(self, query: Any) -> None:
-        payload = query.payload.to_bytes() if query.payload is not None else None
-        accepted, text = self._checker.check(payload, str(query.key_expr), self.clock_ns())
+        # On a Zenoh thread: whatever the query holds, it gets an answer and no traceback.
+        try:
+            payload = query.payload.to_bytes() if query.payload is not None else None
+            accepted, text = self._checker.check(payload, str(query.key_expr), self.clock_ns())
+        except Exception as exc:  # a checker's bug must not leave the sender without an answer
+            accepted, text = False, f"refused: the request could not be read ({type(exc).__name__})"
         if accepted:
-            self.tracker.estop_by = text
-            self._estop(text)
-            reply = f"stopped {self.station} (e-stop from {text}; it clears only at the station)"
-            self._log_line("warning", f"e-stop from the network ({text}): the arm is stopped; clear it here")
+            sender = visible_name(text)  # proven by the MAC, but still outside text
+            self.tracker.estop_by = sender
+            self._estop(sender)
+            reply = f"stopped {self.station} (e-stop from {sender}; it clears only at the station)"
+            self._log_budgeted(sender, f"e-stop from the network ({sender}): the arm is stopped; clear it here")
         else:
             self.refused += 1
             reply = f"{text} ({self.station})"
-            self._log_line("warning", f"an e-stop from the network was {text}")
+            self._log_budgeted(REFUSED_SOURCE, f"an e-stop from the network was {text}")
         try:
             query.reply(estop_key(self.station), reply.encode())  # its own key: a wildcard query learns who
         except Exception:
-            _log.exception("station: could not answer an e-stop")
+            _log.warning("station: could not answer an e-stop (the sender's query is gone)")
+
+    def _log_budgeted(self, source: str, text: str) -> None:
+        """`text` on the log unless `source` has used its lines this second (then counted)."""
+        with self._budget_lock:
+            if not self._budget.admit(source):
+                return
+            dropped = self._budget.take_dropped(source)
+        more = f" ({dropped} more from {source} dropped)" if dropped else ""
+        self._log_line("warning", visible(text + more))
 
     def _log_line(self, level: str, text: str) -> None:
         try:

@@ -31,8 +31,10 @@ from textual.widgets import Footer, Header, Log, Static
 
 from app import keymap
 from app.classroom.tile import StationTileView
+from app.safe_text import shown
 from app.screens.help import HelpScreen
 from recordings.classroom import ClassroomWatcher, EstopReply, StationTile
+from rhino.text import visible, visible_name
 
 REDRAW_PERIOD_S = 0.1  # at most ten redraws a second, however many stations talk (the heartbeat is 8 Hz)
 CHECK_LOST_PERIOD_S = 0.25
@@ -51,14 +53,17 @@ def title_text(tiles: tuple[StationTile, ...]) -> str:
 
 
 def reply_text(reply: EstopReply) -> str:
-    """A station's answer to an e-stop, as the log shows it.
+    """A station's answer to an e-stop, as the log shows it (the station's words made visible).
 
+    >>> reply_text(EstopReply("b1", False, "refused\x1b]2;PWNED\x07"))
+    'b1: refused␛]2;PWNED␇'
     >>> reply_text(EstopReply("bench3", True, "stopped bench3"))
     'bench3 stopped'
     >>> reply_text(EstopReply("bench4", False, "refused: no proof of the lab's secret"))
     "bench4: refused: no proof of the lab's secret"
     """
-    return f"{reply.station} stopped" if reply.accepted else f"{reply.station}: {reply.text}"
+    station = visible_name(reply.station)
+    return f"{station} stopped" if reply.accepted else f"{station}: {visible(reply.text)}"
 
 
 class StationsChanged(Message):
@@ -230,7 +235,7 @@ class ClassroomApp(App[str | None]):
         self._send_estop(None)
 
     def _send_estop(self, station: str | None) -> None:
-        self.log_line(f"E-STOP sent to {station or 'every station'} ...")
+        self.log_line(f"E-STOP sent to {visible_name(station or 'every station')} ...")
         self.run_worker(partial(self._estop_worker, station), thread=True, group="estop",
                         exit_on_error=False)
 
@@ -239,7 +244,7 @@ class ClassroomApp(App[str | None]):
         try:
             replies = self.watcher.estop(station)
         except Exception as exc:  # the network failed under us: say so, do not crash the room's view
-            replies = (EstopReply(station or "all", False, f"e-stop not sent: {exc}"),)
+            replies = (EstopReply(station or "all", False, f"e-stop not sent: {visible(exc)}"),)
         self.post_message(EstopAnswered(station, replies))
 
     @on(EstopAnswered)
@@ -247,7 +252,7 @@ class ClassroomApp(App[str | None]):
         for reply in message.replies:
             text = reply_text(reply)
             self.log_line(text)
-            self.notify(text, title="E-STOP", severity="information" if reply.accepted else "error")
+            self.notify(shown(text), title="E-STOP", severity="information" if reply.accepted else "error")
 
     def log_line(self, text: str) -> None:
         self.query_one("#estop-log", Log).write_line(f"{self.stamp()}  {text}")

@@ -22,8 +22,10 @@ from textual.binding import Binding
 from textual.message import Message
 from textual.widget import Widget
 
+from app.safe_text import shown_name
 from app.widgets.image_view import ImageView
 from recordings.classroom import StationTile
+from rhino.text import NAME_MAX_CHARS, visible
 
 ESTOP_MARK = "■ E-STOP"
 
@@ -49,18 +51,27 @@ def estop_text(estopped: bool, estop_by: str) -> str:
 
 
 def field_texts(tile: StationTile) -> dict[str, str]:
-    """The text of each field of a tile, by field id (before its first heartbeat: waiting)."""
+    """The text of each field of a tile, by field id (before its first heartbeat: waiting).
+
+    Every text came from the station: its control characters are shown, never obeyed
+    (a state of "moving\\x1b[2J" would wipe the screen), and it is cut to a length.
+
+    >>> from rhino.topics.station_status import StationStatus
+    >>> s = StationStatus("b1", "sim", "moving\x1b[2J", False, "", "", (), ())
+    >>> field_texts(StationTile("b1", s, None, 0, False, 1))["state"]
+    'moving␛[2J'
+    """
     status = tile.status
     if status is None:
         return {"robot": "waiting for its first status", "state": "", "estop": "", "error": "",
                 "recording": "", "angles": ""}
     return {
-        "robot": f"robot: {status.robot}",
-        "state": status.state,
-        "estop": estop_text(status.estopped, status.estop_by),
-        "error": f"error: {status.last_error}" if status.last_error else "no error",
-        "recording": f"rec: {status.recording}" if status.recording else "not recording",
-        "angles": status.angles_text(),
+        "robot": f"robot: {visible(status.robot, NAME_MAX_CHARS)}",
+        "state": visible(status.state, NAME_MAX_CHARS),
+        "estop": estop_text(status.estopped, visible(status.estop_by, NAME_MAX_CHARS)),
+        "error": f"error: {visible(status.last_error, 200)}" if status.last_error else "no error",
+        "recording": f"rec: {visible(status.recording, NAME_MAX_CHARS)}" if status.recording else "not recording",
+        "angles": visible(status.angles_text()),
     }
 
 
@@ -130,7 +141,7 @@ class StationTileView(Widget, can_focus=True):
     def __init__(self, name: str) -> None:
         super().__init__(classes="station-tile")
         self.station = name
-        self.border_title = name
+        self.border_title = shown_name(name)  # a border title is markup
         self.renders = 0  # the show() calls that changed the tile (the benchmark reads it)
         self.tile: StationTile | None = None  # the newest given
         self._drawn: StationTile | None = None  # the one on screen

@@ -18,13 +18,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError, add_command, number_in_range
+from recordings.lab_net import DEFAULT_LISTEN  # plain Python: zenoh is imported only by a session
 
 if TYPE_CHECKING:
     from recordings.lab_net import NetOptions
     from recordings.station import StationPublisher
     from rhino.topics.bus import Bus
 
-DEFAULT_LISTEN = "tcp/0.0.0.0:7447"  # recordings.lab_net.DEFAULT_ROUTER_PORT on every interface
 
 
 def camera_hz(text: str) -> float:
@@ -145,8 +145,9 @@ COMMANDS = (
      "Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and the classroom "
      "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's user/password "
      "dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
-     (("--listen", {"metavar": "ENDPOINT", "default": DEFAULT_LISTEN,
-                    "help": f"where the router listens (default {DEFAULT_LISTEN}: every interface)"}),)),
+     (("--listen", {"metavar": "ENDPOINT",
+                    "help": "where the router listens (default: the --zenoh-config file's listen.endpoints, "
+                            f"else {DEFAULT_LISTEN}: every interface)"}),)),
     ("classroom", "run_classroom", "watch every station of the lab room; e-stop any of them",
      "One tile a station seen on the lab's network: its robot, state, e-stop, last error, recording and camera. "
      "Enter opens a station's panes read-only and live. The e-stop is the only remote command, and a station "
@@ -168,15 +169,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
-    from recordings.lab_net import NetError, NetOptions, check_endpoint, open_session
+    from recordings.lab_net import (
+        NetError,
+        NetOptions,
+        check_endpoint,
+        listen_endpoints,
+        open_session,
+        session_config,
+    )
 
     config = getattr(args, "zenoh_config", None)
     try:
-        options = NetOptions(endpoint=check_endpoint(args.listen), config_path=Path(config) if config else None)
+        endpoint = check_endpoint(args.listen) if args.listen is not None else None
+        options = NetOptions(endpoint=endpoint, config_path=Path(config) if config else None)
+        where = ", ".join(listen_endpoints(session_config(options, "router")))  # the ones Zenoh is given
         session = open_session(options, "router")
     except NetError as exc:
         raise CliError(f"router: {exc}") from None
-    print(f"rhino-lab: the lab's router listens on {args.listen} (Ctrl-C ends it)", file=sys.stderr, flush=True)
+    print(f"rhino-lab: the lab's router listens on {where} (Ctrl-C ends it)", file=sys.stderr, flush=True)
     stop = threading.Event()
     from app.cli.signals import SignalStop
 

@@ -22,6 +22,7 @@ from textual.widgets import Static, TabbedContent
 from app.panes.vision import VisionPane
 from app.remote import estop_notice
 from app.replay_feeds import ReplayFeeds
+from app.safe_text import shown, shown_name
 from app.screens.messages import CameraProblem, CameraUpdate, ReplayFeed
 from app.widgets.header import SessionHeader
 from rhino.topics.bus import CAMERA_IMAGE
@@ -51,7 +52,7 @@ class RemoteRoutes:
     def remote_estop(self) -> None:
         """Ask the station to e-stop, off the UI thread; its answers come back as notices."""
         remote = self.robot.remote
-        self.notify(f"E-STOP: asking {remote.name} to stop...", severity="warning", timeout=3)
+        self.notify(f"E-STOP: asking {shown_name(remote.name)} to stop...", severity="warning", timeout=3)
 
         def ask() -> None:
             try:
@@ -66,7 +67,7 @@ class RemoteRoutes:
 
     def on_remote_estop_answered(self, message: RemoteEstopAnswered) -> None:
         for severity, text in message.notices:
-            self.notify(text, title="E-STOP", severity=severity, timeout=8)
+            self.notify(shown(text), title="E-STOP", severity=severity, timeout=8)  # the station's words
 
     def remote_clear_estop(self) -> None:
         name = self.robot.remote.name
