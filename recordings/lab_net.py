@@ -50,8 +50,6 @@ MAX_PAYLOAD_BYTES = 1_000_000  # larger payloads on a station's key are dropped 
 # bound (a 200 KB nest of '[' killed the process with SIGSEGV), so a file is checked first.
 MAX_CONFIG_BYTES = 256_000
 MAX_CONFIG_DEPTH = 32
-# The e-stop proof's key when the config has no shared user/password (each member its own).
-ESTOP_SECRET_PATH = "metadata/rhino_lab/estop_secret"
 _NAME = re.compile(r"[A-Za-z0-9_-]{1,32}")
 _ENDPOINT = re.compile(r"(tcp|udp|tls|quic)/\S+:\d{1,5}")
 
@@ -236,11 +234,18 @@ def lab_secret(options: NetOptions) -> bytes | None:
     if options.config_path is None:
         return None
     config = _load_config(options)
-    for path in (ESTOP_SECRET_PATH, "transport/auth/usrpwd/password"):
-        try:
-            secret = json.loads(config.get_json(path))
-        except Exception:
-            continue
+    candidates = []
+    try:  # Zenoh reads no deeper into the free-form `metadata` than the section itself
+        metadata = json.loads(config.get_json("metadata"))
+        ours = metadata.get("rhino_lab") if isinstance(metadata, dict) else None
+        candidates.append(ours.get("estop_secret") if isinstance(ours, dict) else None)
+    except Exception:
+        pass
+    try:
+        candidates.append(json.loads(config.get_json("transport/auth/usrpwd/password")))
+    except Exception:
+        pass
+    for secret in candidates:
         if isinstance(secret, str) and secret:
             return secret.encode()
     return None

@@ -173,13 +173,8 @@ class StationPublisher:
         """Open the session (NetError if the options are wrong; an absent router is retried)."""
         import zenoh
 
+        self._refuse_a_live_name()
         self._session = open_session(self.options, "peer")
-        try:
-            self._refuse_a_live_name()
-        except NetError:
-            self._session.close()
-            self._session = None
-            raise
         # Requests made before now are refused: the nonces of the last run are gone with it.
         self._checker.started_ns = self.clock_ns()
         self._handles = [
@@ -194,11 +189,21 @@ class StationPublisher:
         self._sub = self.bus.subscribe_all(self._on_envelope)
 
     def _refuse_a_live_name(self) -> None:
-        """NetError if another session already holds this station's liveliness token."""
-        holders = []
-        for reply in self._session.liveliness().get(station_key(self.station), timeout=LIVE_CHECK_TIMEOUT_S):
-            if reply.ok is not None:
-                holders.append(str(reply.ok.key_expr))
+        """NetError if another session already holds this station's liveliness token.
+
+        Asked on a short client session: a peer's liveliness query (Zenoh 1.10) is not
+        answered with the tokens the router knows, a client's is. No router now: nobody
+        can be live on it, and the station starts (it joins when the router comes).
+        """
+        try:
+            probe = open_session(self.options, "client")
+        except NetError:
+            return
+        try:
+            replies = probe.liveliness().get(station_key(self.station), timeout=LIVE_CHECK_TIMEOUT_S)
+            holders = [str(reply.ok.key_expr) for reply in replies if reply.ok is not None]
+        finally:
+            probe.close()
         if holders:
             raise NetError(f"station name {self.station!r} is already live on the lab's network (another "
                            "process holds it; two would share one tile and one e-stop): end that one, or "
