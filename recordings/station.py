@@ -145,7 +145,8 @@ class StationPublisher:
     def __init__(self, bus: Bus, options: NetOptions, *, robot: str, estop: Callable[[str], None],
                  recording: Callable[[], str] = lambda: "", log: Callable[[str, str], None] | None = None,
                  queue_limit: int = 1024,
-                 clock_ns: Callable[[], int] = time.time_ns) -> None:
+                 clock_ns: Callable[[], int] = time.time_ns,
+                 log_clock_s: Callable[[], float] = time.monotonic) -> None:
         assert options.station is not None
         self.bus, self.options, self.station = bus, options, options.station
         self.tracker = StatusTracker(self.station, robot)
@@ -154,7 +155,7 @@ class StationPublisher:
         self._estop = estop
         self.clock_ns = clock_ns
         self._checker = ProofChecker(lab_secret(options), started_ns=clock_ns())
-        self._budget = LineBudget(lines_per_s=ESTOP_LINES_PER_S)
+        self._budget = LineBudget(lines_per_s=ESTOP_LINES_PER_S, clock=log_clock_s)
         self._budget_lock = threading.Lock()  # the queryable's callbacks run on Zenoh's threads
         self._queue: queue.Queue = queue.Queue(maxsize=queue_limit)
         self._publishers: dict[str, Any] = {}

@@ -268,3 +268,42 @@ async def test_quitting_while_an_estop_waits_for_its_answers_does_not_hang(monke
     finally:
         answered.set()
     assert app.return_value is None and time.monotonic() - started < 4.0
+
+
+async def test_a_station_s_texts_are_shown_never_obeyed():
+    """Issue 25: a state "moving ESC[2J" wiped the screen, an OSC set the terminal's title, a
+    name "[red]X" was markup. Each is shown as its characters; the texts the screen renders
+    hold no control character, and a station that is no station name on its key is dropped."""
+    clock = FakeClock()
+    watcher = make_watcher(clock)
+    watcher.ingest_status(status("bench1", state="moving\x1b[2J", estopped=True,
+                                 estop_by="\x1b]2;PWNED-TITLE\x07", last_error="[bold red]fake[/] " + "e" * 500))
+    watcher.ingest_status(status("[red]X", state="[blink]idle"))  # by hand: the network's path drops it
+    async with opened(watcher, 2) as (app, pilot):
+        await pilot.pause(0.05)
+        one = fields(app, "bench1")
+        assert one["state"] == "moving␛[2J" and one["estop"] == "■ E-STOP by ␛]2;PWNED-TITLE␇"
+        assert one["error"].startswith("error: [bold red]fake[/] e") and len(one["error"]) <= 210
+        text = screen_text(app)
+        assert "moving␛[2J" in text and "[red]X" in text and "[blink]idle" in text
+        update = app.screen._compositor.render_update(full=True)  # the cells sent to the terminal
+        rendered = "".join(segment.text for line in update.strips for segment in line)
+        assert not any(ch in rendered for ch in "\x1b\x07"), "a control character reached the terminal"
+        app._estop_answered(type("M", (), {"replies": (EstopReply("bench1", False, "refused\x1b[2J [b]x"),)})())
+        await pilot.pause(0.05)
+        assert "bench1: refused␛[2J [b]x" in log_text(app)
+        assert any("refused␛[2J \\[b]x" in n for n in notices(app)), notices(app)
+    # The network's path: a status on a key whose station is no station name is dropped.
+    from recordings.codec import encode
+
+    sample = type("S", (), {"key_expr": "rhino/[red]Y/station/status",
+                            "payload": type("P", (), {"to_bytes": lambda self: encode(
+                                "rhino.StationStatus", status("[red]Y"), 0)})()})()
+    dropped = watcher.dropped
+    watcher._on_status(sample)
+    assert watcher.dropped == dropped + 1 and watcher.tile("[red]Y") is None
+    bad_type = type("S", (), {"key_expr": "rhino/bench9/station/status",
+                              "payload": type("P", (), {"to_bytes": lambda self: encode(
+                                  "rhino.StationStatus", status("bench9", state={"x": 1}), 0)})()})()
+    watcher._on_status(bad_type)
+    assert watcher.dropped == dropped + 2 and watcher.tile("bench9") is None

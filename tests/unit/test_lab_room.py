@@ -188,14 +188,15 @@ def test_names_and_endpoints_are_checked():
         check_endpoint("localhost")
 
 
-@pytest.mark.parametrize("name", ["router-usrpwd.json5", "lab-usrpwd.json5", "router-tls.json5", "lab-tls.json5"])
+@pytest.mark.parametrize("name", ["router-usrpwd.json5", "lab-usrpwd.json5", "router-tls.json5", "lab-tls.json5",
+                                  "router-acl.json5", "bench1.json5", "bench2.json5", "classroom.json5"])
 def test_the_documented_lab_configs_are_zenoh_configs(name):
     from recordings.lab_net import lab_secret, session_config
 
     path = Path(__file__).resolve().parents[2] / "docs" / "lab-room" / name
     options = NetOptions(config_path=path)
     session_config(options, "router" if name.startswith("router") else "peer")  # parses, or NetError
-    assert (lab_secret(options) is not None) == name.startswith("lab")
+    assert (lab_secret(options) is not None) == (not name.startswith("router"))
 
 
 def test_a_config_file_that_is_not_one_says_so(tmp_path):
