@@ -105,8 +105,8 @@ class ProofChecker:
     def check(self, payload: bytes | None, key: str, now_ns: int) -> tuple[bool, str]:
         """(True, sender) or (False, why it is refused)."""
         if self.secret is None:
-            return False, ("refused: this station has no lab secret (give it --zenoh-config with the "
-                           "lab's transport.auth.usrpwd user and password)")
+            return False, ("refused: this station has no lab secret (give it --zenoh-config with "
+                           "metadata.rhino_lab.estop_secret, docs/lab-room/bench1.json5)")
         if not payload or len(payload) > MAX_REQUEST_BYTES:
             return False, "refused: an e-stop request needs a JSON body with the proof of the lab's secret"
         fields = parse_request(payload)

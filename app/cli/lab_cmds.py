@@ -143,8 +143,9 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
 COMMANDS = (
     ("router", "run_router", "run the lab room's Zenoh router (the stations and the classroom connect to it)",
      "Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and the classroom "
-     "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's user/password "
-     "dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
+     "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for its users' dictionary, "
+     "access control and listen endpoints (docs/lab-room/router-acl.json5: one user/password a bench, a bench "
+     "publishes only under its own name, only the classroom may e-stop; docs/lab-room/README.md).",
      (("--listen", {"metavar": "ENDPOINT",
                     "help": "where the router listens (default: the --zenoh-config file's listen.endpoints, "
                             f"else {DEFAULT_LISTEN}: every interface)"}),)),
