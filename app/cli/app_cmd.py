@@ -81,9 +81,11 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
         From Zenoh's thread: call_from_thread waits for the UI, so a thread of its own."""
         import threading
 
+        from app.safe_text import shown  # the sender's name came over the network
+
         def show() -> None:
             app.main_screen.log_line(text, level)
-            app.main_screen.notify(text, title="lab room", severity="error" if "e-stop from" in text else "warning")
+            app.main_screen.notify(shown(text), title="lab room", severity="error" if "e-stop from" in text else "warning")
 
         threading.Thread(target=lambda: app.call_from_thread(show), daemon=True, name="station-log").start()
 

@@ -78,17 +78,21 @@ def test_the_shipped_access_control_on_a_real_router(room):
         fake = StationStatus("bench2", "simulator", "E-STOP by ta-laptop", True, "", "", (), (), "ta-laptop")
         own_key = topic_key("bench1", "/probe")
 
+        ghost = StationStatus("ghost", "simulator", "idle", False, "", "", (), ())
+        ghost_token = intruder.liveliness().declare_token("rhino/ghost")  # a station nobody runs
+
         def own_arrived() -> bool:
             # The fake first, then its own on the same link: once its own arrived, the fake
             # would have arrived before it (one link, one priority, reliable: in order).
             intruder.put(status_key("bench2"), encode("rhino.StationStatus", fake, time.time_ns()))
             intruder.put(topic_key("bench2", "/robot/joint_states"), b"{}")
+            intruder.put(status_key("ghost"), encode("rhino.StationStatus", ghost, time.time_ns()))
             intruder.put(own_key, b"mine")
             return any(key == own_key for key, _ in seen)
 
         wait_until(own_arrived, what="bench1's own key published")
         assert not [key for key, data in seen if key.startswith("rhino/bench2/") and b"E-STOP" in data
-                    or key == topic_key("bench2", "/robot/joint_states")]
+                    or key == topic_key("bench2", "/robot/joint_states") or key.startswith("rhino/ghost")]
         assert not watcher.tile("bench2").status.estopped and watcher.dropped == 0
 
         # bench1 holds the e-stop proof's key (every member does) but may not ask: no station answers.
@@ -107,7 +111,8 @@ def test_the_shipped_access_control_on_a_real_router(room):
         assert reply.accepted and reply.station == "bench2", reply
         wait_until(lambda: watcher.tile("bench2").status.estopped, what="bench2's e-stop shown")
         assert watcher.tile("bench2").status.estop_by == "ta-laptop"
-        assert {t.name for t in watcher.tiles()} == {"bench1", "bench2"}
+        assert {t.name for t in watcher.tiles()} == {"bench1", "bench2"}  # no ghost: its token never passed
+        ghost_token.undeclare()
         assert not watcher.tile("bench1").status.estopped
         # bench2's log: the classroom's e-stop, and nothing of bench1's (not even a refusal).
         wait_until(lambda: any("e-stop from the network (ta-laptop)" in line for line in lines),
