@@ -139,6 +139,29 @@ def thumbnail(frame: CameraFrame, width_px: int) -> CameraFrame:
     return CameraFrame(cv2.resize(frame.image_bgr, size, interpolation=cv2.INTER_AREA), frame.frame_id)
 
 
+def refuse_a_live_name(options: NetOptions) -> None:
+    """NetError if another session already holds `options.station`'s liveliness token.
+
+    Asked on a short client session: a peer's liveliness query (Zenoh 1.10) is not
+    answered with the tokens the router knows, a client's is. No router now: nobody
+    can be live on it, and the station starts (it joins when the router comes).
+    """
+    assert options.station is not None
+    try:
+        probe = open_session(options, "client")
+    except NetError:
+        return
+    try:
+        replies = probe.liveliness().get(station_key(options.station), timeout=LIVE_CHECK_TIMEOUT_S)
+        holders = [str(reply.ok.key_expr) for reply in replies if reply.ok is not None]
+    finally:
+        probe.close()
+    if holders:
+        raise NetError(f"station name {options.station!r} is already live on the lab's network (another "
+                       "process holds it; two would share one tile and one e-stop): end that one, or "
+                       "give this one another --station NAME")
+
+
 class StationPublisher:
     """Publishes `bus` as station `options.station` until `stop()`; `estop(sender)` stops the arm."""
 
@@ -190,25 +213,7 @@ class StationPublisher:
         self._sub = self.bus.subscribe_all(self._on_envelope)
 
     def _refuse_a_live_name(self) -> None:
-        """NetError if another session already holds this station's liveliness token.
-
-        Asked on a short client session: a peer's liveliness query (Zenoh 1.10) is not
-        answered with the tokens the router knows, a client's is. No router now: nobody
-        can be live on it, and the station starts (it joins when the router comes).
-        """
-        try:
-            probe = open_session(self.options, "client")
-        except NetError:
-            return
-        try:
-            replies = probe.liveliness().get(station_key(self.station), timeout=LIVE_CHECK_TIMEOUT_S)
-            holders = [str(reply.ok.key_expr) for reply in replies if reply.ok is not None]
-        finally:
-            probe.close()
-        if holders:
-            raise NetError(f"station name {self.station!r} is already live on the lab's network (another "
-                           "process holds it; two would share one tile and one e-stop): end that one, or "
-                           "give this one another --station NAME")
+        refuse_a_live_name(self.options)
 
     def stop(self) -> None:
         if self._sub is not None:

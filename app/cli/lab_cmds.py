@@ -82,15 +82,19 @@ def net_options(ctx: CliContext, *, station: bool) -> NetOptions | None:
                       **({"thumbnail_hz": hz} if hz else {}))
 
 
-def check_station_options(ctx: CliContext) -> NetOptions | None:
-    """The station's options, checked whole (the config file parsed) before anything is opened,
-    recorded or moved; CliError says what is wrong."""
+def check_station_options(ctx: CliContext, *, live_name: bool = True) -> NetOptions | None:
+    """The station's options, checked whole (the config file parsed; with `live_name`, the name
+    not already live on the router) before anything is opened, recorded or moved; CliError says
+    what is wrong."""
     options = net_options(ctx, station=True)
     if options is not None:
         from recordings.lab_net import NetError, session_config
+        from recordings.station import refuse_a_live_name
 
         try:
             session_config(options, "peer")
+            if live_name:
+                refuse_a_live_name(options)
         except NetError as exc:
             raise CliError(str(exc)) from None
     return options
@@ -102,7 +106,7 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
     """The station of `--station`, publishing `bus` (None without it); CliError if it cannot start.
     `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged);
     `log(text, level)` tells the station's user of a remote e-stop (None: on the bus's /log)."""
-    options = check_station_options(ctx)
+    options = check_station_options(ctx, live_name=False)  # the publisher's start asks again, at once
     if options is None:
         return None
     from recordings.lab_net import NetError

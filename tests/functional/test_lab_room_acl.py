@@ -59,10 +59,12 @@ def test_the_shipped_access_control_on_a_real_router(room):
                    what=lambda: f"both tiles (router: {room.log('router')[-400:]}; bench1: {room.log('bench1')[-400:]})")
 
         # A second bench1 is refused, with the reason, and the first one's tile stays.
-        second = room.start_station("bench1", demo="idle", extra=("--camera", "off", "--no-record"),
-                                    process_name="bench1-again")
+        # (It would record: refused before anything is, the recordings' folder stays empty.)
+        second = room.start_station("bench1", demo="idle", extra=("--camera", "off"), process_name="bench1-again")
         assert second.wait(timeout=120) == 2
         assert "already live" in room.log("bench1-again"), room.log("bench1-again")
+        recordings = room.folder / "recordings"
+        assert not recordings.exists() or not any(recordings.iterdir()), list(recordings.iterdir())
         assert not watcher.tile("bench1").lost
 
         # bench2's log, as the classroom sees it: what reached its e-stop queryable.
