@@ -38,8 +38,8 @@ from rhino.text import visible, visible_name
 
 REDRAW_PERIOD_S = 0.1  # at most ten redraws a second, however many stations talk (the heartbeat is 8 Hz)
 CHECK_LOST_PERIOD_S = 0.25
-NO_SECRET_TEXT = ("⚠ no lab secret: the stations will refuse this classroom's e-stops "
-                  "(give --zenoh-config with the lab's e-stop secret: docs/lab-room/classroom.json5)")
+NO_SECRET_TEXT = ("⚠ no e-stop secret: the stations will refuse this classroom's e-stops "
+                  "(--zenoh-config: docs/lab-room/classroom.json5)")
 
 
 def title_text(tiles: tuple[StationTile, ...]) -> str:
