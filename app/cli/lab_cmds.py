@@ -18,13 +18,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError, add_command, number_in_range, printable
+from recordings.lab_net import DEFAULT_LISTEN  # plain Python: zenoh is imported only by a session
 
 if TYPE_CHECKING:
     from recordings.lab_net import NetOptions
     from recordings.station import StationPublisher
     from rhino.topics.bus import Bus
 
-DEFAULT_LISTEN = "tcp/0.0.0.0:7447"  # recordings.lab_net.DEFAULT_ROUTER_PORT on every interface
 
 
 def camera_hz(text: str) -> float:
@@ -82,15 +82,19 @@ def net_options(ctx: CliContext, *, station: bool) -> NetOptions | None:
                       **({"thumbnail_hz": hz} if hz else {}))
 
 
-def check_station_options(ctx: CliContext) -> NetOptions | None:
-    """The station's options, checked whole (the config file parsed) before anything is opened,
-    recorded or moved; CliError says what is wrong."""
+def check_station_options(ctx: CliContext, *, live_name: bool = True) -> NetOptions | None:
+    """The station's options, checked whole (the config file parsed; with `live_name`, the name
+    not already live on the router) before anything is opened, recorded or moved; CliError says
+    what is wrong."""
     options = net_options(ctx, station=True)
     if options is not None:
         from recordings.lab_net import NetError, session_config
+        from recordings.station import refuse_a_live_name
 
         try:
             session_config(options, "peer")
+            if live_name:
+                refuse_a_live_name(options)
         except NetError as exc:
             raise CliError(str(exc)) from None
     return options
@@ -102,7 +106,7 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
     """The station of `--station`, publishing `bus` (None without it); CliError if it cannot start.
     `estop(sender)` stops the arm (None: a command with no arm, whose e-stops are only logged);
     `log(text, level)` tells the station's user of a remote e-stop (None: on the bus's /log)."""
-    options = check_station_options(ctx)
+    options = check_station_options(ctx, live_name=False)  # the publisher's start asks again, at once
     if options is None:
         return None
     from recordings.lab_net import NetError
@@ -143,10 +147,12 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
 COMMANDS = (
     ("router", "run_router", "run the lab room's Zenoh router (the stations and the classroom connect to it)",
      "Runs a Zenoh router until Ctrl-C. The stations (`--station NAME --zenoh tcp/HOST:7447`) and the classroom "
-     "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for the lab's user/password "
-     "dictionary or TLS certificates (docs/ARCHITECTURE.md, \"A lab room\").",
-     (("--listen", {"metavar": "ENDPOINT", "default": DEFAULT_LISTEN,
-                    "help": f"where the router listens (default {DEFAULT_LISTEN}: every interface)"}),)),
+     "(`classroom --zenoh tcp/HOST:7447`) connect to it. Give --zenoh-config FILE for its users' dictionary, "
+     "access control and listen endpoints (docs/lab-room/router-acl.json5: one user/password a bench, a bench "
+     "publishes only under its own name, only the classroom may e-stop; docs/lab-room/README.md).",
+     (("--listen", {"metavar": "ENDPOINT",
+                    "help": "where the router listens (default: the --zenoh-config file's listen.endpoints, "
+                            f"else {DEFAULT_LISTEN}: every interface)"}),)),
     ("classroom", "run_classroom", "watch every station of the lab room; e-stop any of them",
      "One tile a station seen on the lab's network: its robot, state, e-stop, last error, recording and camera. "
      "Enter opens a station's panes read-only and live. The e-stop is the only remote command, and a station "
@@ -168,16 +174,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
-    from recordings.lab_net import NetError, NetOptions, check_endpoint, open_session
+    from recordings.lab_net import (
+        NetError,
+        NetOptions,
+        check_endpoint,
+        listen_endpoints,
+        open_session,
+        session_config,
+    )
 
     config = getattr(args, "zenoh_config", None)
     try:
-        options = NetOptions(endpoint=check_endpoint(args.listen), config_path=Path(config) if config else None)
+        endpoint = check_endpoint(args.listen) if args.listen is not None else None
+        options = NetOptions(endpoint=endpoint, config_path=Path(config) if config else None)
+        where = ", ".join(listen_endpoints(session_config(options, "router")))  # the ones Zenoh is given
         session = open_session(options, "router")
     except NetError as exc:
         raise CliError(f"router: {exc}") from None
-    print(f"rhino-lab: the lab's router listens on {printable(args.listen)} (Ctrl-C ends it)", file=sys.stderr,
-          flush=True)
+    print(f"rhino-lab: the lab's router listens on {printable(where)} (Ctrl-C ends it)", file=sys.stderr, flush=True)
     stop = threading.Event()
     from app.cli.signals import SignalStop
 
