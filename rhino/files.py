@@ -261,8 +261,19 @@ def write_text_atomically(path: str | Path, text: str) -> None:
 
 
 def save_text_file(path: str | Path, text: str, what: str, error: type[Exception]) -> None:
-    """`write_text_atomically`, with a missing folder or a failed write raised as `error`."""
-    save_bytes_file(path, text.encode("utf-8"), what, error)
+    """`write_text_atomically`, with a missing folder or a failed write raised as `error`;
+    a text larger than `read_text_file` takes back is refused before anything is written.
+
+    >>> save_text_file("/tmp/big.toml", "#" * (5 * MIB), "the program", ValueError)
+    Traceback (most recent call last):
+    ValueError: /tmp/big.toml: the program would be 5 MiB, more than the 4 MiB a file of it may be (it could not be read back); nothing was written
+    """
+    data = text.encode("utf-8")
+    if len(data) > TEXT_FILE_MAX_BYTES:
+        raise error(f"{path}: {what} would be {format_bytes(len(data))}, more than the "
+                    f"{format_bytes(TEXT_FILE_MAX_BYTES)} a file of it may be (it could not be read back); "
+                    "nothing was written")
+    save_bytes_file(path, data, what, error)
 
 
 def save_bytes_file(path: str | Path, data: bytes, what: str, error: type[Exception]) -> None:
@@ -339,6 +350,26 @@ def value_depth(value: object) -> int:
         deepest = max(deepest, depth)
         stack.extend((child, depth + 1) for child in children)
     return deepest
+
+
+def toml_string(text: str) -> str:
+    r"""`text` as a TOML basic string that `parse_toml` reads back as the same text: quotes,
+    backslashes and every control character (DEL too) escaped, the rest kept as it is.
+
+    >>> print(toml_string('say "hi"'), toml_string("esc\x1b é"))
+    "say \"hi\"" "esc\u001b é"
+    >>> parse_toml("name = " + toml_string("a\tb\x7f\\[/]"), "x", "a name", ValueError)["name"]
+    'a\tb\x7f\\[/]'
+    """
+    out = []
+    for ch in text:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif ch < " " or ch == "\x7f":
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def parse_toml(text: str, source: str, expected: str, error: type[Exception]) -> dict:

@@ -25,7 +25,7 @@ from app.screens.messages import ProgramLoaded
 from app.screens.prompt import PromptScreen
 from rhino.errors import RhinoError
 from rhino.files import format_bytes
-from rhino.tasks.program import load_program
+from rhino.tasks.program import load_program, program_to_toml
 
 PARSE_SWITCH_INTERVAL_S = 0.001
 
@@ -114,6 +114,7 @@ class ProgramFileRoutes:
             with long_lived_objects():
                 program = load_program(path)
                 listing = program_listing(program)
+                program_to_toml(program)  # each step's text made here, so a save on the loop is quick
         except RhinoError as exc:
             self.post_message(ProgramLoaded(path, None, None, str(exc)))
         except Exception as exc:  # noqa: BLE001 - MemoryError and the like: said, and the load ends

@@ -22,11 +22,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 from rhino.config.motors import JOINT_MOTORS
 from rhino.errors import RhinoError
-from rhino.files import parse_toml, read_text_file, save_text_file
+from rhino.files import parse_toml, read_text_file, save_text_file, toml_string
 
 STEP_KINDS = ("move", "grip", "ungrip", "soft_home")
 
@@ -63,6 +64,21 @@ class Step:
         return dict(self.counts)
 
     def describe(self) -> str:
+        """The step in words, as the program list and the run listing show it (made once:
+        a 97,000-step program's listing is remade at each edit)."""
+        return self._description
+
+    @cached_property
+    def toml_text(self) -> str:
+        """The step's `[[step]]` table in a program file, with the blank line before it (made
+        once, like `describe`: the load's thread makes them, so a save does not)."""
+        text = f'\n[[step]]\nkind = "{self.kind}"'
+        if self.kind == "move":
+            text += "\ncounts = { " + ", ".join(f"{m} = {n}" for m, n in self.counts) + " }"
+        return text
+
+    @cached_property
+    def _description(self) -> str:
         if self.kind == "move":
             return "move " + " ".join(f"{m}={n}" for m, n in self.counts)
         return {"grip": "close gripper", "ungrip": "open gripper", "soft_home": "soft home"}[self.kind]
@@ -106,21 +122,13 @@ class Program:
         return replace(self, steps=tuple(steps))
 
 
-def _toml_string(text: str) -> str:
-    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-    return f'"{escaped}"'
-
-
 def program_to_toml(program: Program) -> str:
     lines = [
         "# A rhino-lab teach-pendant program: steps run in order.",
         "# kind = move (absolute encoder counts B..F), grip, ungrip or soft_home.",
-        f"name = {_toml_string(program.name)}",
+        f"name = {toml_string(program.name)}",
     ]
-    for step in program.steps:
-        lines += ["", "[[step]]", f'kind = "{step.kind}"']
-        if step.kind == "move":
-            lines.append("counts = { " + ", ".join(f"{m} = {n}" for m, n in step.counts) + " }")
+    lines += (step.toml_text for step in program.steps)
     return "\n".join(lines) + "\n"
 
 

@@ -24,7 +24,6 @@ vision.calibration.errors.CalibrationError: ...calibration.toml: a calibration f
 from __future__ import annotations
 
 import datetime as dt
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,7 @@ import numpy as np
 
 from rhino.config.reader import TomlReader
 from rhino.errors import ConfigError
-from rhino.files import parse_toml, read_text_file, save_text_file
+from rhino.files import parse_toml, read_text_file, save_text_file, toml_string
 from rhino.numbers import ANGLE_DEG, LENGTH_CM, LENGTH_LIMIT_CM, Range
 from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGRAPHY
 from rhino.topics.messages import TableCalibration, TableHomography
@@ -144,7 +143,7 @@ def _value(v: Any) -> str:
     if isinstance(v, float):
         return repr(v + 0.0)  # shortest round trip; -0.0 as 0.0
     if isinstance(v, str):
-        return json.dumps(v)  # JSON's escapes are TOML basic-string escapes
+        return toml_string(v)
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     raise TypeError(f"no TOML form for {type(v).__name__}")
