@@ -8,7 +8,7 @@ import pytest
 from rich.text import Text
 from textual.widgets import Input
 
-from app.panes.hanoi import HanoiPane
+from tests.functional.test_hanoi_pane import open_pane
 
 DEEP = "x = " + "[" * 5000 + "]" * 5000 + "\n"
 
@@ -18,17 +18,20 @@ def logged(app, words):
     return any(words in Text.from_markup(line).plain for line in app.activity.lines)
 
 
-@pytest.mark.parametrize("text, words", [
-    (DEEP, "nested 5000 levels deep, deeper than 32; expected tower bases"),
-    ('[base1]\nbottom = "[/]"\nmiddle = "[/]"\ntop = "[/]"\n', "got '[/]'"),
-], ids=["nested 5000 deep", "a closing tag in the reason"])
+def hostile_files(expected: str, closing_tag_text: str, closing_tag_words: str):
+    """Parametrize `text, words`: a file nested 5000 deep (refused as not `expected`), and one whose
+    refusal's reason holds a closing tag (`closing_tag_words`)."""
+    return pytest.mark.parametrize("text, words", [
+        (DEEP, f"nested 5000 levels deep, deeper than 32; expected {expected}"),
+        (closing_tag_text, closing_tag_words),
+    ], ids=["nested 5000 deep", "a closing tag in the reason"])
+
+
+@hostile_files("tower bases", '[base1]\nbottom = "[/]"\nmiddle = "[/]"\ntop = "[/]"\n', "got '[/]'")
 async def test_bad_bases_files_are_refused_as_plain_text(make_test_app, wait_for, tmp_path, text, words):
     app = make_test_app()
     async with app.run_test(size=(150, 45)) as pilot:
-        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
-        app.main_screen.action_show_pane("hanoi")
-        pane = app.query_one(HanoiPane)
-        await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
+        pane = await open_pane(app, pilot, wait_for)
         before = pane.bases
         path = tmp_path / "bases.toml"
         path.write_text(text)
@@ -41,10 +44,7 @@ async def test_bad_bases_files_are_refused_as_plain_text(make_test_app, wait_for
         await wait_for(pilot, lambda: logged(app, words), what="the log line")
 
 
-@pytest.mark.parametrize("text, words", [
-    (DEEP, "nested 5000 levels deep, deeper than 32; expected a program"),
-    ('name = ["[/]"]\n', "name: expected a string, got ['[/]']"),
-], ids=["nested 5000 deep", "a closing tag in the reason"])
+@hostile_files("a program", 'name = ["[/]"]\n', "name: expected a string, got ['[/]']")
 async def test_bad_program_files_are_refused_and_nothing_changes(make_test_app, wait_for, tmp_path, text, words):
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:

@@ -7,7 +7,7 @@ placed, and block 2 collided with it at the next place.
 import pytest
 from textual.widgets import Input
 
-from app.panes.hanoi import HanoiPane
+from tests.functional.test_hanoi_pane import open_pane
 
 
 def _bases_file(tmp_path, base2_xy):
@@ -25,10 +25,7 @@ def _bases_file(tmp_path, base2_xy):
 async def test_bad_bases_are_refused_at_run_and_nothing_moves(make_test_app, wait_for, tmp_path, base2_xy, words):
     app = make_test_app()
     async with app.run_test(size=(150, 45)) as pilot:
-        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
-        app.main_screen.action_show_pane("hanoi")
-        pane = app.query_one(HanoiPane)
-        await wait_for(pilot, lambda: pane.sim_towers is not None, what="towers from the simulator")
+        pane = await open_pane(app, pilot, wait_for)
         app.query_one("#hanoi-bases-path", Input).value = str(_bases_file(tmp_path, base2_xy))
         await pilot.click("#hanoi-load")
         await wait_for(pilot, lambda: pane.bases.source != "the simulator's scene, through IK", what="bases loaded")

@@ -1,19 +1,33 @@
 """A full disk while the app records (issue 25): said at once, the session goes on, quitting ends cleanly."""
 
+import pytest
+
 from tests.full_disk import install
 from tests.pilot_waits import tap
 
 
+@pytest.fixture
+def disk_and_app(make_test_app, tmp_path, monkeypatch):
+    """A disk that fills when the test says so (tests.full_disk), and an app recording into `tmp_path` on it."""
+    disk = install(monkeypatch)
+    return disk, make_test_app(record=True, record_dir=tmp_path)
+
+
+async def first_flush(app, pilot, wait_for):
+    """Wait for the first snapshot and the recorder's first flush; the recorder."""
+    await wait_for(pilot, lambda: app.robot.latest is not None)
+    recorder = app.session.recording.recorder
+    await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
+    return recorder
+
+
 async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes_the_file(
-        make_test_app, wait_for, tmp_path, monkeypatch):
+        disk_and_app, wait_for, tmp_path):
     from recordings.reader import Recording
 
-    disk = install(monkeypatch)
-    app = make_test_app(record=True, record_dir=tmp_path)
+    disk, app = disk_and_app
     async with app.run_test(size=(160, 40)) as pilot:
-        await wait_for(pilot, lambda: app.robot.latest is not None)
-        recorder = app.session.recording.recorder
-        await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
+        await first_flush(app, pilot, wait_for)
         disk.room_bytes, disk.freed_bytes = 0, 100  # the cut back gives room for the seal
         header = app.query_one("#session-header")
         await wait_for(pilot, lambda: "stopped, disk full" in str(header.render()), what="the header says it")
@@ -39,15 +53,12 @@ async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes
 
 
 async def test_a_disk_that_stays_full_still_quits_cleanly_and_keeps_a_readable_part(
-        make_test_app, wait_for, tmp_path, monkeypatch):
+        disk_and_app, wait_for, tmp_path):
     from recordings.reader import Recording
 
-    disk = install(monkeypatch)
-    app = make_test_app(record=True, record_dir=tmp_path)
+    disk, app = disk_and_app
     async with app.run_test(size=(160, 40)) as pilot:
-        await wait_for(pilot, lambda: app.robot.latest is not None)
-        recorder = app.session.recording.recorder
-        await wait_for(pilot, lambda: recorder.flushes >= 1, what="a first flush")
+        recorder = await first_flush(app, pilot, wait_for)
         disk.room_bytes = 0  # and nothing is freed: not even the seal fits
         await wait_for(pilot, lambda: bool(recorder.error), what="the failed write")
         await pilot.press("ctrl+q")

@@ -29,6 +29,7 @@ import struct
 import subprocess
 import sys
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -304,19 +305,35 @@ def contract_problems(
     return problems
 
 
-def check_case(argv: list[str], workdir: Path) -> list[str]:
-    """Build a fresh hostile folder in `workdir`, run the case, return what it broke."""
+def run_in_hostile_folder(argv: list[str], workdir: Path,
+                          add_files: Callable[[Path], None] | None = None) -> tuple[Outcome, Path, list[str]]:
+    """Build a fresh hostile folder in `workdir` (with `add_files(folder)`'s files too), run the case.
+
+    Returns the outcome, the folder and what the case broke of the contract.
+    """
     folder = make_hostile_folder(workdir / "files")
+    if add_files is not None:
+        add_files(folder)
     record_dir = workdir / "recordings"
     record_dir.mkdir()
     before, kinds_before = snapshot(folder), kinds(folder)
     out = run_case(argv, folder, record_dir)
     after, kinds_after = snapshot(folder), kinds(folder)
     recorded = sorted(p.name for p in record_dir.iterdir())
-    problems = contract_problems(out, before, after, recorded, kinds_before, kinds_after)
+    return out, folder, contract_problems(out, before, after, recorded, kinds_before, kinds_after)
+
+
+def with_the_run(problems: list[str], out: Outcome) -> list[str]:
+    """`problems`, and if there are any, the command, its exit status and its output's ends after them."""
     if problems:
         problems.append(
             f"(rhino-lab {' '.join(out.argv)} -> {out.returncode}; stdout {out.stdout[-300:]!r}; "
             f"stderr {out.stderr[-600:]!r})"
         )
     return problems
+
+
+def check_case(argv: list[str], workdir: Path) -> list[str]:
+    """Build a fresh hostile folder in `workdir`, run the case, return what it broke."""
+    out, _folder, problems = run_in_hostile_folder(argv, workdir)
+    return with_the_run(problems, out)

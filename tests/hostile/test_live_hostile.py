@@ -18,15 +18,13 @@ import pytest
 from websockets.exceptions import InvalidStatus
 
 from app.cli import main
-from app.session import recorded_service
 from recordings.live import CONTROL_OFF, TARGET_POINT, TOKEN_NEEDED, LiveControls, LiveServer
 from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX
-from rhino.controller import open_controller
-from rhino.sim import create_simulator, forget_simulator
 from rhino.tasks.target_point import point_counts
 from rhino.text import LINE_MAX_CHARS, LineBudget
 from rhino.topics.bus import JOINT_STATES, LOG, Bus
 from rhino.topics.messages import JointStates
+from tests.live_robot import started_robot
 from tests.unit.foxglove_client import FoxgloveClient
 
 HANG_S = 30.0
@@ -44,17 +42,11 @@ def _wait(predicate, what: str) -> None:
 @pytest.fixture
 def robot(config):
     """A started robot service on the fast (virtual, holdable) simulator, with its bus's log lines."""
-    sim = create_simulator(config, clock="fast")
-    session, service = recorded_service(open_controller(sim.url("mark4"), "mark4", config), config, "mark4", "test")
-    service.start()
-    logs: list[str] = []
-    session.bus.subscribe(LOG, lambda env: logs.append(env.message.text))
-    try:
-        yield sim, session.bus, service, logs
-    finally:
-        sim.clock.release()
-        service.close()
-        forget_simulator(sim.name)
+    with started_robot(config) as (sim, session, service, logs):
+        try:
+            yield sim, session.bus, service, logs
+        finally:
+            sim.clock.release()
 
 
 @pytest.fixture
@@ -117,6 +109,12 @@ def _at_rest(service) -> dict[str, int]:
     return dict(service.snapshot().status.counts)
 
 
+def _assert_nothing_moved(server, service, before: dict[str, int]) -> None:
+    """No target reached the server's mailbox, no move started, and the arm is still at `before`."""
+    assert server.targets.received == 0 and server.moves_started == 0
+    assert _at_rest(service) == before
+
+
 # ----------------------------------------------------------------------------- origins
 def test_a_cross_origin_page_is_refused_at_the_handshake_and_cannot_move_the_arm(robot, serve):
     _sim, _bus, service, logs = robot
@@ -131,8 +129,7 @@ def test_a_cross_origin_page_is_refused_at_the_handshake_and_cannot_move_the_arm
         FoxgloveClient(server.url, origin="null")  # a sandboxed page or a file: no origin we know
     _wait(lambda: sum("refused a connection (HTTP 403)" in line for line in logs) == 2, "the refusals' lines")
     assert sum(EVIL in line for line in logs) == 1
-    assert server.targets.received == 0 and server.moves_started == 0
-    assert _at_rest(service) == before
+    _assert_nothing_moved(server, service, before)
 
 
 def test_an_origin_with_control_characters_is_refused_and_logged_visibly(robot, serve):
@@ -194,8 +191,7 @@ def test_without_live_control_a_target_point_moves_nothing_and_says_so_once(robo
         client.ws.send(json.dumps({"op": "getParameters", "parameterNames": [], "id": "sync"}))
         client._next_json("parameterValues")
     assert sum(CONTROL_OFF in line for line in logs) == 1
-    assert server.targets.received == 0 and server.moves_started == 0
-    assert _at_rest(service) == before
+    _assert_nothing_moved(server, service, before)
 
 
 def test_with_live_control_a_local_foxglove_client_moves_the_arm(robot, serve):

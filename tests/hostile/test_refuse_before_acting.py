@@ -13,7 +13,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from cli_contract import contract_problems, kinds, make_hostile_folder, run_case, snapshot
+from cli_contract import make_hostile_folder, run_in_hostile_folder, with_the_run
 
 FAST = ["--sim-clock", "fast"]
 DEEP = "x = " + "[" * 5000 + "]" * 5000 + "\n"
@@ -108,25 +108,14 @@ def _pick_level_cases(folder: Path) -> list[tuple[list[str], str, list[str], str
 
 
 def _check(argv: list[str], words: list[str], absent: str | None, workdir: Path) -> list[str]:
-    folder = make_hostile_folder(workdir / "files")
-    _extra_files(folder)
-    record_dir = workdir / "recordings"
-    record_dir.mkdir()
-    before, kinds_before = snapshot(folder), kinds(folder)
-    out = run_case(argv, folder, record_dir)
-    after, kinds_after = snapshot(folder), kinds(folder)
-    recorded = sorted(p.name for p in record_dir.iterdir())
-    problems = contract_problems(out, before, after, recorded, kinds_before, kinds_after)
+    out, folder, problems = run_in_hostile_folder(argv, workdir, _extra_files)
     if out.returncode != 2:
         problems.append(f"exit status {out.returncode}: expected 2 (refused)")
     said = out.stdout + out.stderr
     problems += [f"the message does not say {w!r}" for w in words if w not in said]
     if absent is not None and (folder / absent).exists():
         problems.append(f"{absent} was written")
-    if problems:
-        problems.append(f"(rhino-lab {' '.join(out.argv)} -> {out.returncode}; stdout {out.stdout[-300:]!r}; "
-                        f"stderr {out.stderr[-600:]!r})")
-    return problems
+    return with_the_run(problems, out)
 
 
 def test_every_case_refuses_before_anything_moves_or_is_written(tmp_path):

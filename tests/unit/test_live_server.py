@@ -15,14 +15,12 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.session import recorded_service
 from recordings.codec import decode
 from recordings.live import ESTOP_SERVICE, ROBOT_DESCRIPTION, TARGET_POINT, LiveError, LiveServer
-from rhino.controller import open_controller
-from rhino.sim import create_simulator, forget_simulator
 from rhino.tasks.target_point import point_counts
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, TF
 from rhino.topics.messages import CameraFrame, JointStates
+from tests.live_robot import started_robot
 from tests.unit.foxglove_client import FoxgloveClient
 
 
@@ -31,18 +29,12 @@ def live(config):
     """A session bus with a started robot service (mark4, fast simulator) and a live server on it."""
     from app.cli.live_cmds import service_controls
 
-    sim = create_simulator(config, clock="fast")
-    session, service = recorded_service(open_controller(sim.url("mark4"), "mark4", config), config, "mark4", "test")
-    service.start()
-    logs: list[str] = []
-    session.bus.subscribe(LOG, lambda env: logs.append(env.message.text))
-    server = LiveServer(session.bus, config, port=0, controls=service_controls(service), control=True).start()
-    try:
-        yield session.bus, service, server, logs
-    finally:
-        server.stop()
-        service.close()
-        forget_simulator(sim.name)
+    with started_robot(config) as (_sim, session, service, logs):
+        server = LiveServer(session.bus, config, port=0, controls=service_controls(service), control=True).start()
+        try:
+            yield session.bus, service, server, logs
+        finally:
+            server.stop()
 
 
 def _wait(predicate, timeout_s: float = 10.0, what: str = "the condition") -> None:
