@@ -12,25 +12,30 @@ watcher's tiles once and hands each tile view its `StationTile`, which
 redraws only the fields that changed. Every CHECK_LOST_PERIOD_S the app asks
 the watcher which stations went silent.
 
-The e-stop (`watcher.estop`) blocks up to two seconds: it runs in a thread
-worker, which posts the stations' answers back; each is a notification and a
-line of the log at the bottom.
+The e-stop (`watcher.estop`) blocks up to two seconds: it runs on a thread of
+its own, which posts the stations' answers back; each is a notification and a
+line of the log at the bottom. The e-stop keys start that thread from Textual's
+input thread (app/estop_key.py), so a busy UI loop never delays the query; the
+key's action on the loop then only logs it. The station the per-station key
+stops is `chosen_station`, a plain attribute the loop keeps to the focused tile.
 """
 
 from __future__ import annotations
 
+import threading
 import time
-from functools import partial
 
 from textual import on
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import VerticalScroll
+from textual.driver import Driver
 from textual.message import Message
 from textual.widgets import Footer, Header, Log, Static
 
 from app import keymap
 from app.classroom.tile import StationTileView
+from app.estop_key import EstopTap, tap_estop_key
 from app.safe_text import shown
 from app.screens.help import HelpScreen
 from recordings.classroom import ClassroomWatcher, EstopReply, StationTile
@@ -102,6 +107,29 @@ class ClassroomApp(App[str | None]):
         self._redraw_timer = None
         self._grid: VerticalScroll | None = None
         self.stamp = lambda: time.strftime("%H:%M:%S")  # the log's times (a test pins them)
+        # The focused tile's station, for the input thread's e-stop (it never reads widgets).
+        self.chosen_station: str | None = None
+        self.estop_taps = {keymap.ESTOP_KEY: EstopTap(self._estop_chosen_now, keymap.ESTOP_KEY),
+                           keymap.ESTOP_ALL_KEY: EstopTap(self._estop_all_now, keymap.ESTOP_ALL_KEY)}
+
+    def _build_driver(self, headless: bool, inline: bool, mouse: bool, size: tuple[int, int] | None) -> Driver:
+        """Textual's driver, with the e-stop keys taken on its input thread."""
+        driver = super()._build_driver(headless, inline, mouse, size)
+        for tap in self.estop_taps.values():
+            tap_estop_key(driver, tap)
+        return driver
+
+    def _estop_chosen_now(self) -> bool:
+        """On the input thread: the chosen station's e-stop query, started now (False: none chosen)."""
+        station = self.chosen_station
+        if station is None:
+            return False  # the loop's action says how to choose one
+        self._start_estop(station)
+        return True
+
+    def _estop_all_now(self) -> bool:
+        self._start_estop(None)
+        return True
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -223,7 +251,18 @@ class ClassroomApp(App[str | None]):
         self.push_screen(HelpScreen(keymap.CLASSROOM_MARKDOWN))
 
     # ------------------------------------------------------------------ e-stop
+    def on_descendant_focus(self, event) -> None:
+        widget = event.widget
+        self.chosen_station = widget.station if isinstance(widget, StationTileView) else None
+
+    def on_descendant_blur(self, event) -> None:
+        if isinstance(event.widget, StationTileView) and self.chosen_station == event.widget.station:
+            self.chosen_station = None
+
     def action_estop(self) -> None:
+        if self.estop_taps[keymap.ESTOP_KEY].take_sent():
+            self.log_line(f"E-STOP sent to {visible_name(self.chosen_station or 'the chosen station')} ...")
+            return
         view = self.selected_view()
         if view is None:
             self.notify(f"no station chosen: choose one with the arrows ({keymap.ESTOP_ALL_KEY} stops every station)",
@@ -232,15 +271,21 @@ class ClassroomApp(App[str | None]):
         self._send_estop(view.station)
 
     def action_estop_all(self) -> None:
+        if self.estop_taps[keymap.ESTOP_ALL_KEY].take_sent():
+            self.log_line("E-STOP sent to every station ...")
+            return
         self._send_estop(None)
 
     def _send_estop(self, station: str | None) -> None:
         self.log_line(f"E-STOP sent to {visible_name(station or 'every station')} ...")
-        self.run_worker(partial(self._estop_worker, station), thread=True, group="estop",
-                        exit_on_error=False)
+        self._start_estop(station)
+
+    def _start_estop(self, station: str | None) -> None:
+        """The query on a thread of its own (from the loop or from the input thread)."""
+        threading.Thread(target=self._estop_worker, args=(station,), name="classroom-estop", daemon=True).start()
 
     def _estop_worker(self, station: str | None) -> None:
-        """On a worker thread: the watcher's query blocks up to two seconds."""
+        """On its own thread: the watcher's query blocks up to two seconds."""
         try:
             replies = self.watcher.estop(station)
         except Exception as exc:  # the network failed under us: say so, do not crash the room's view

@@ -50,6 +50,7 @@ from rhino.tasks.hanoi_bases import (
     save_bases,
 )
 from rhino.tasks.hanoi_runner import HanoiRunState
+from rhino.text import visible
 from rhino.topics.messages import PaneState
 
 BASE_OPTIONS = [(f"base {n}", n) for n in (1, 2, 3)]
@@ -179,7 +180,7 @@ class HanoiPane(Vertical, Pane):
         self._mark_current()
         self._show_towers()
         if state.state == "failed":
-            self.show_message(shown(state.message))
+            self.show_message(state.message)
 
     # -------------------------------------------------- replay (issue 15): the recorded runs
     def show_recorded_run(self, listing, state: HanoiRunState) -> None:
@@ -353,7 +354,7 @@ class HanoiPane(Vertical, Pane):
                 n = sum(map(len, towers))
             positions = resolve_positions(self.bases, self.config, n)
         except (RhinoError, ValueError) as exc:
-            self.refuse(f"not started: {shown(exc)}")
+            self.refuse(f"not started: {exc}")
             return
         self._run_note = "" if towers is None else (
             f"from the towers as they stand ({describe_towers(towers)}), not a fresh tower at base {start}")
@@ -406,7 +407,7 @@ class HanoiPane(Vertical, Pane):
             if n > PANE_MAX_BLOCKS:
                 raise ValueError(f"at most {PANE_MAX_BLOCKS} blocks here")
         except (RhinoError, ValueError):
-            self.refuse(f"reset scene: blocks '{shown(text, 40)}' is not a block count from 1 to {PANE_MAX_BLOCKS}; "
+            self.refuse(f"reset scene: blocks '{visible(text, 40)}' is not a block count from 1 to {PANE_MAX_BLOCKS}; "
                         "nothing changed")
             return
         self.post_message(self.ResetScene(start, n))
@@ -422,7 +423,7 @@ class HanoiPane(Vertical, Pane):
         try:
             self.bases = load_bases(path)
         except RhinoError as exc:
-            self.refuse(f"{shown(exc)}. The bases are unchanged.", about_path=True)
+            self.refuse(f"{exc}. The bases are unchanged.", about_path=True)
             return
         self.show_message("")
         self.query_one("#hanoi-bases", Static).update(self._bases_text())
@@ -437,7 +438,7 @@ class HanoiPane(Vertical, Pane):
         try:
             save_bases(self.bases, Path(text).expanduser())
         except RhinoError as exc:
-            self.refuse(shown(exc), about_path=True)
+            self.refuse(str(exc), about_path=True)
             return
         self.show_message("")
         self.notify(f"tower bases saved: {shown(text)}")

@@ -292,7 +292,7 @@ async def test_a_station_s_texts_are_shown_never_obeyed():
         app._estop_answered(type("M", (), {"replies": (EstopReply("bench1", False, "refused\x1b[2J [b]x"),)})())
         await pilot.pause(0.05)
         assert "bench1: refused␛[2J [b]x" in log_text(app)
-        assert any("refused␛[2J \\[b]x" in n for n in notices(app)), notices(app)
+        assert any("refused␛\\[2J \\[b]x" in n for n in notices(app)), notices(app)  # markup escaped
     # The network's path: a status on a key whose station is no station name is dropped.
     from recordings.codec import encode
 
@@ -307,3 +307,29 @@ async def test_a_station_s_texts_are_shown_never_obeyed():
                                   "rhino.StationStatus", status("bench9", state={"x": 1}), 0)})()})()
     watcher._on_status(bad_type)
     assert watcher.dropped == dropped + 2 and watcher.tile("bench9") is None
+
+
+async def test_the_estop_keys_are_sent_from_the_input_thread_while_the_loop_is_held(monkeypatch):
+    """Issue 25: nothing delays the e-stop; the classroom's keys start the query on the input
+    thread, so a held UI loop does not hold them, and the loop then logs each once."""
+    from app import keymap
+    from tests.functional.test_estop_never_late import press_on_the_input_thread
+
+    watcher = room(FakeClock(), 2)
+    asked = threading.Event()
+    fake = FakeEstop(lambda station: [EstopReply(station or "bench2", True, "stopped")])
+    monkeypatch.setattr(watcher, "estop", lambda station: (asked.set(), fake(station))[1])
+    async with opened(watcher, 2) as (app, pilot):
+        await wait_until(pilot, lambda: app.chosen_station == "bench1", what="the chosen tile's station")
+        press_on_the_input_thread(app, keymap.ESTOP_KEY)
+        # This coroutine holds the UI loop (it does not yield) until the query was made.
+        assert asked.wait(30), "the classroom's e-stop waited for the UI loop"
+        await wait_until(pilot, lambda: "bench1 stopped" in log_text(app), what="the answer")
+        assert fake.asked == ["bench1"]
+        assert log_text(app).count("E-STOP sent to bench1") == 1
+        asked.clear()
+        press_on_the_input_thread(app, keymap.ESTOP_ALL_KEY)
+        assert asked.wait(30), "the classroom's e-stop all waited for the UI loop"
+        await wait_until(pilot, lambda: "bench2 stopped" in log_text(app), what="the answers")
+        assert fake.asked == ["bench1", None]
+        assert log_text(app).count("E-STOP sent to every station") == 1
