@@ -8,8 +8,8 @@ not a finite, sensible number is refused when it is read, never computed with.
 (True, False)
 >>> LENGTH_CM.describe()
 'a length from -1000 to 1000 cm'
->>> short(1e300), short(22.86), short(-0.0)
-('1e+300', '22.86', '0')
+>>> short(1e300), short(22.86), short(-0.0), short(-(10**400) * 3)
+('1e+300', '22.86', '0', '-3.00000e+400')
 >>> fixed(942.3412), fixed(1e300)
 ('942.34', '1e+300')
 >>> parse_decimal("-12.5", "theta2")
@@ -39,6 +39,9 @@ def short(value: float) -> str:
         return repr(value)
     if isinstance(value, int) and abs(value) < 10**15:
         return str(value)
+    if isinstance(value, int) and abs(value) > 10**300:  # beyond a float (a 401-digit integer from a file)
+        digits = str(abs(value))
+        return f"{'-' if value < 0 else ''}{digits[0]}.{digits[1:6]}e+{len(digits) - 1}"
     return f"{float(value) + 0.0:.6g}"
 
 
