@@ -79,7 +79,7 @@ async def settled(min_sleep: float = 0.0, max_sleep: float = 1.0, whole_screen: 
         if app._exit:
             return
     if whole_screen:
-        await Pilot(app)._wait_for_screen()
+        await Pilot(app)._wait_for_screen(timeout=HANG_S)  # its 30 s was seen on a 6-fold loaded machine
     loop = asyncio.get_running_loop()
     deadline = loop.time() + HANG_S
     while app._batch_count > 0 and not app._exit:

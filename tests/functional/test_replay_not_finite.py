@@ -12,13 +12,18 @@ async def test_a_nan_world_is_said_and_skipped_and_the_replay_goes_on(wait_for, 
     path = tmp_path / "nan_world.mcap"
     nan_world_session(path)
     app = make_app(config, AppSettings(record=False, camera="off"), replay=path)
+    # Every notice kept: a notice leaves the screen after 8 s, which a loaded machine can spend
+    # before the replay's end is seen.
+    notices: list[str] = []
+    notify = app.notify
+    app.notify = lambda message, **kwargs: (notices.append(str(message)), notify(message, **kwargs))[1]
     async with app.run_test(size=(160, 45)) as pilot:
         replay = app.robot.replay
         await wait_for(pilot, lambda: replay.clock.finished, what="the replay reached its end")
-        await wait_for(pilot, lambda: any("not finite values in this message" in str(n.message)
-                                          for n in app._notifications), what="the notice")
-        notice = next(n for n in app._notifications if "not finite" in str(n.message))
-        assert "/sim/world at 0.500 s: skipped" in str(notice.message)
+        await wait_for(pilot, lambda: any("not finite values in this message" in n for n in notices),
+                       what="the notice")
+        notice = next(n for n in notices if "not finite" in n)
+        assert "/sim/world at 0.500 s: skipped" in notice
         assert replay.clock.skipped == 1 and replay.clock.published == 8
         truth = app.robot.latest.truth
         assert truth is not None and all(math.isfinite(a) for a in truth.true_angles_deg)
