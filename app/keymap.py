@@ -119,7 +119,8 @@ KEYMAP_MARKDOWN = f"""
 {chr(10).join(f"| `{p}` / `{m}` | jog motor {motor} + / - |" for motor, (p, m) in JOG_KEYS.items())}
 | `{GRIP_OPEN_KEY}` / `{GRIP_CLOSE_KEY}` | gripper open / close |
 | `{SLOW_KEY}` | slow mode on/off: 1 count a press instead of 10 (SHIFT + Slow) |
-| hold a key | jogs continuously (key repeat), one jog at a time; at a joint limit it stops there and says so |
+| quick presses | add up: 5 presses move 50 counts (merged into one motion); at a joint limit the arm stops there and says so |
+| hold a key | jogs continuously (key repeat) and stops within half a second of letting go |
 | `{HARD_HOME_KEY}` (shift+h) | Go Hard Home: limit switches, counts zeroed |
 | `{SOFT_HOME_KEY}` (shift+s) | Go Soft Home: every encoder back to 0 |
 | `{LEARN_KEY}` | learn mode on/off |

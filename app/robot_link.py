@@ -12,21 +12,28 @@ must not move anything).
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.jog_presses import (
+    JOG_BACKLOG_S,
+    backlog_room,
+    jog_within_limits,
+    merge_press,
+    move_time_s,
+    offset_pose,
+)
 from app.keymap import HARD_HOME_KEY
 from app.session import SessionBus
 from app.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
-from rhino.controller.base import limit_problems
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
-from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
+from rhino.model.encoders import angles_to_counts
 from rhino.tasks.hanoi import Towers
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
@@ -69,47 +76,6 @@ def failure_notice(event: ActionEvent) -> tuple[str, str]:
     return ERROR_TITLES.get(kind, kind), text
 
 
-def jog_within_limits(config: RobotConfig, current: Mapping[str, int], motor: str, counts: int) -> tuple[int, str]:
-    """The part of a jog that stays inside the joint limits, and what stopped it ("" if nothing).
-
-    A jog that would cross a limit goes to the limit instead of being refused whole (a held key
-    near a limit). From outside the limits the jog is left as asked: the controller allows a
-    move back in.
-
-    >>> from rhino.config import load_default_config
-    >>> cfg = load_default_config()
-    >>> near = dict.fromkeys("ABCDEF", 0) | {"F": 650}  # theta1 = 148 deg
-    >>> jog_within_limits(cfg, near, "F", 10)
-    (10, '')
-    >>> allowed, note = jog_within_limits(cfg, near, "F", 360); allowed, note
-    (54, 'jog F +360: stopped at theta1 limit 160 deg')
-    >>> jog_within_limits(cfg, near | {"F": near["F"] + allowed}, "F", 10)
-    (0, 'jog F +10: at theta1 limit 160 deg, nothing sent')
-    """
-    if not limit_problems(config, current, {motor: current[motor] + counts}):
-        return counts, ""
-    if limit_problems(config, current, {motor: current[motor]}):
-        return counts, ""  # already outside: the controller decides (a move back in is allowed)
-    sign, inside, outside = (1 if counts > 0 else -1), 0, abs(counts)
-    while outside - inside > 1:  # the counts inside the limits are an interval: bisect its end
-        mid = (inside + outside) // 2
-        if limit_problems(config, current, {motor: current[motor] + sign * mid}):
-            outside = mid
-        else:
-            inside = mid
-    allowed = sign * inside
-    where = f"the end of motor {motor}'s travel"
-    if motor in JOINT_MOTORS and config.limits_deg is not None:
-        target = {m: current[m] for m in JOINT_MOTORS} | {motor: current[motor] + counts}
-        breaches = limit_breaches(config.limits_deg, counts_to_angles(config, target))
-        if breaches:
-            b = breaches[0]
-            where = f"theta{b.joint} limit {b.high_deg if b.angle_deg > b.high_deg else b.low_deg:g} deg"
-    if allowed == 0:
-        return 0, f"jog {motor} {counts:+d}: at {where}, nothing sent"
-    return allowed, f"jog {motor} {counts:+d}: stopped at {where}"
-
-
 class RobotLink:
     """One robot connection: its service, the newest snapshot, the Hanoi run on it."""
 
@@ -132,11 +98,20 @@ class RobotLink:
         # What `open_pick_place` was given, so a new connection gets its own PickPlace.
         self._pick_place_hooks: tuple | None = None
         self._listeners: list[Listener] = []
-        # Jogs: one sent at a time, at most one waiting (the newest press replaces it).
+        # Jogs: one sent at a time; the presses meanwhile wait, summed (`merge_press`), up to
+        # JOG_BACKLOG_S of motion still to do (`backlog_room`).
         self._jog_lock = threading.RLock()  # a refused jog's callback runs at once, inside submit
         self._jog_sent: Future | None = None
-        self._jog_sent_target: tuple[str, int] | None = None
-        self._jog_waiting: tuple[str, int] | None = None
+        self._jog_sent_target: tuple[str, int, int] | None = None  # motor, target, counts sent
+        self._jog_waiting: list[tuple[str, int]] = []
+        self.jog_trimmed_counts = 0  # presses beyond the backlog (a held key outrunning the arm)
+        self.cartesian_trimmed_presses = 0  # the same, of Cartesian jogs
+        self._jog_trim_note = ""  # what `take_jog_trim_note` says next; said once a hold
+        self._jog_trim_said = False
+        # Cartesian jogs, the same way: the move running (its pose and angles), the one waiting.
+        self._cart_sent: Future | None = None
+        self._cart_sent_pose: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
+        self._cart_waiting: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
     def _open_service(self, controller: Controller | None, replay_path: Path | None,
                       remote: RemoteStation | None = None) -> RobotService | BusRobot:
@@ -201,7 +176,8 @@ class RobotLink:
         self.close()
         self.settings, self.controller, self.latest, self.hanoi = settings, controller, None, None
         with self._jog_lock:
-            self._jog_sent = self._jog_sent_target = self._jog_waiting = None
+            self._jog_sent = self._jog_sent_target = self._cart_sent = self._cart_waiting = None
+            self._jog_waiting = []
         self.replay = None  # a replay is left for the live robot
         self.service = self._open_service(controller, None)
         for listener in self._listeners:
@@ -222,74 +198,139 @@ class RobotLink:
 
     @property
     def jogging(self) -> bool:
-        """A jog is running or waiting to run (a press now would replace the waiting one)."""
+        """A jog is running or presses wait to run (a press now is added to them)."""
         with self._jog_lock:
-            return self._jog_sent is not None or self._jog_waiting is not None
+            return self._jog_sent is not None or bool(self._jog_waiting) or self._cart_sent is not None
 
     # ------------------------------------------------------------ acting
     def jog(self, motor: str, counts: int) -> str:
         """Jog `motor` by `counts`, up to the joint limit; returns what stopped it ("" if nothing).
 
-        One jog is sent at a time; a press while it runs waits, replacing any press already
-        waiting (a held key does not pile up moves that go on after it is let go)."""
+        One jog is sent at a time; presses while it runs wait and are summed, so a burst moves
+        by the sum of its presses. The motion still to do is kept to JOG_BACKLOG_S of the arm's
+        time: a held key, repeating faster than the arm moves, keeps it moving and does not
+        pile up motion that goes on long after it is let go (`jog_trimmed_counts` counts what
+        was left out)."""
         if self.watched is not None:
             self.service.jog(motor, counts)  # refused, as every action in a replay or a station watched
             return ""
         with self._jog_lock:
             current = dict(self.service.snapshot().status.counts)
-            if self._jog_sent is not None:
-                sent_motor, sent_target = self._jog_sent_target or (motor, current[motor])
-                current[sent_motor] = sent_target  # where the jog running will leave it
+            if self._jog_sent is None and not self._jog_waiting:
+                self._jog_trim_said = False  # a new press or hold
                 allowed, note = jog_within_limits(self.config, current, motor, counts)
-                self._jog_waiting = (motor, allowed) if allowed else None
+                if allowed:
+                    self._send_jog(motor, allowed, current[motor])
                 return note
+            outstanding: dict[str, int] = {}
+            if self._jog_sent_target is not None:
+                sent_motor, sent_target, sent_counts = self._jog_sent_target
+                # Its rest; at most its size (queued behind another action, the arm is elsewhere).
+                outstanding[sent_motor] = min(abs(sent_target - current[sent_motor]), abs(sent_counts))
+                current[sent_motor] = sent_target  # where the jog running will leave it
+            for m, n in self._jog_waiting:
+                outstanding[m] = outstanding.get(m, 0) + abs(n)
+                current[m] += n  # where the presses waiting will leave it
             allowed, note = jog_within_limits(self.config, current, motor, counts)
-            if allowed:
-                self._send_jog(motor, allowed, current[motor])
+            last = self._jog_waiting[-1] if self._jog_waiting else None
+            undo = 0  # a press back against the presses waiting always counts: it shortens them
+            if last is not None and last[0] == motor and last[1] * allowed < 0:
+                undo = allowed if abs(allowed) <= abs(last[1]) else -last[1]
+                outstanding[motor] -= abs(undo)
+            room = undo + backlog_room(self.config, outstanding, motor, allowed - undo)
+            self.jog_trimmed_counts += abs(allowed - room)
+            if room != allowed:
+                self._say_trimmed(f"jog {motor}")
+            if room:
+                self._jog_waiting = merge_press(self._jog_waiting, motor, room)
+            return note if room == allowed else ""  # cut short of the limit: not at it yet
+
+    def _say_trimmed(self, what: str) -> None:
+        if not self._jog_trim_said:
+            self._jog_trim_said = True
+            self._jog_trim_note = (f"{what}: the key repeats faster than the arm moves: presses beyond "
+                                   f"{JOG_BACKLOG_S:g} s of motion are left out, so the arm stops soon "
+                                   "after the key is let go")
+
+    def take_jog_trim_note(self) -> str:
+        """Once a hold: a held key outran the arm and presses were left out ("" otherwise)."""
+        with self._jog_lock:
+            note, self._jog_trim_note = self._jog_trim_note, ""
             return note
 
     def _send_jog(self, motor: str, counts: int, now: int) -> None:
         future = self.service.jog(motor, counts)
-        self._jog_sent, self._jog_sent_target = future, (motor, now + counts)
+        self._jog_sent, self._jog_sent_target = future, (motor, now + counts, counts)
         future.add_done_callback(self._jog_done)
 
     def _jog_done(self, future: Future) -> None:
-        """On the service's thread: the jog ended; send the one waiting (none after a failure)."""
+        """On the service's thread: the jog ended; send the presses waiting, in order, each cut
+        again at the limit from where the arm is (none after a failure: a stall, the e-stop)."""
         with self._jog_lock:
             if future is not self._jog_sent:
                 return
             self._jog_sent = self._jog_sent_target = None
-            waiting, self._jog_waiting = self._jog_waiting, None
-            if waiting is None or future.exception() is not None:
+            if future.exception() is not None:
+                self._jog_waiting = []
                 return
-            motor, counts = waiting
-            current = self.service.snapshot().status.counts
-            allowed, _ = jog_within_limits(self.config, current, motor, counts)
-            if allowed:
-                self._send_jog(motor, allowed, current[motor])
+            while self._jog_waiting:
+                motor, counts = self._jog_waiting.pop(0)
+                current = self.service.snapshot().status.counts
+                allowed, _ = jog_within_limits(self.config, current, motor, counts)
+                if allowed:
+                    self._send_jog(motor, allowed, current[motor])
+                    return
 
     def cartesian_jog(self, axis: str, amount: float) -> str:
         """Move the tool `amount` cm along world `axis` (x, y, z), or pitch it `amount` deg.
-        Returns why nothing was sent, or "" when the move was sent."""
-        snap = self.latest
-        if snap is None or snap.pose is None:
-            return "no pose yet"
-        x, y, z = snap.pose.position_world_cm
-        pitch, roll = snap.pose.pitch_deg, snap.pose.roll_deg
-        if axis == "x":
-            x += amount
-        elif axis == "y":
-            y += amount
-        elif axis == "z":
-            z += amount
-        else:
-            pitch += amount
-        try:
-            result = self.arm.ik(x, y, z, pitch, roll)
-        except RhinoError as exc:
-            return f"cartesian {axis} {amount:+g}: not sent: {exc}"
-        self.service.move_to_angles(result.solution.angles_deg)
-        return ""
+        Returns why nothing was sent, or "" when the move was sent (or added to the one waiting).
+
+        As the motor jogs: one move is sent at a time; presses meanwhile add to the pose the
+        next one goes to (5 presses of pagedown: 5 cm down), up to JOG_BACKLOG_S of motion
+        from the pose the move running goes to."""
+        with self._jog_lock:
+            if self._cart_sent is not None:
+                base = (self._cart_waiting or self._cart_sent_pose)[0]
+            else:
+                snap = self.latest
+                if snap is None or snap.pose is None:
+                    return "no pose yet"
+                base = (*snap.pose.position_world_cm, snap.pose.pitch_deg, snap.pose.roll_deg)
+            pose = offset_pose(base, axis, amount)
+            try:
+                angles = self.arm.ik(*pose).solution.angles_deg
+            except RhinoError as exc:
+                return f"cartesian {axis} {amount:+g}: not sent: {exc}"
+            if self.watched is not None:
+                self.service.move_to_angles(angles)  # refused, as every action in a replay or a station watched
+                return ""
+            if self._cart_sent is None:
+                self._jog_trim_said = False  # a new press or hold
+                self._send_cartesian(pose, angles)
+                return ""
+            running = angles_to_counts(self.config, self._cart_sent_pose[1])
+            if move_time_s(self.config, running, angles_to_counts(self.config, angles)) > JOG_BACKLOG_S:
+                self.cartesian_trimmed_presses += 1
+                self._say_trimmed(f"cartesian {axis}")
+                return ""
+            self._cart_waiting = (pose, tuple(angles))
+            return ""
+
+    def _send_cartesian(self, pose: tuple[float, ...], angles: Sequence[float]) -> None:
+        future = self.service.move_to_angles(angles)
+        self._cart_sent, self._cart_sent_pose = future, (pose, tuple(angles))
+        future.add_done_callback(self._cartesian_done)
+
+    def _cartesian_done(self, future: Future) -> None:
+        """On the service's thread: the move ended; send the one the presses waiting add up to
+        (none after a failure: a stall, the e-stop)."""
+        with self._jog_lock:
+            if future is not self._cart_sent:
+                return
+            self._cart_sent = None
+            waiting, self._cart_waiting = self._cart_waiting, None
+            if waiting is not None and future.exception() is None:
+                self._send_cartesian(*waiting)
 
     def move_to_angles(self, angles_deg: Sequence[float]) -> None:
         self.service.move_to_angles(angles_deg)

@@ -127,8 +127,9 @@ async def wait_until(pilot, predicate: Callable[[], bool], what: str = "conditio
 
 async def tap(pilot, *keys: str) -> None:
     """Press each key once the arm has finished what the key before it asked, as a student
-    taps a jog key: a press while a jog runs waits, and replaces a press already waiting
-    (app/robot_link.py), so keys pressed faster than the arm jogs would be merged by design."""
+    taps a jog key (a test that wants the arm still after each key). Presses in a burst are
+    summed too (app/robot_link.py; tests/functional/test_jog_burst.py), up to the backlog a
+    held key may leave."""
     robot = pilot.app.robot
     for key in keys:
         await pilot.press(key)
@@ -166,3 +167,8 @@ class WorldHold:
 
     def release(self) -> None:
         self.clock.release()
+
+    def release_until(self, condition: Callable[[], bool]) -> None:
+        """Let the world run on until `condition` holds at one of its waits, and hold it there
+        (`arrived` waits for that)."""
+        self.clock.release_until(condition)

@@ -398,6 +398,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.query_one(PendantPane).show_cartesian_error(problem)
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
+        if trimmed := self.robot.take_jog_trim_note():  # a held jog key outran the arm: once a hold
+            self.log_line(f"[dim]{shown(trimmed)}[/]")
 
     def show_jog_note(self, note: str) -> None:
         """A jog stopped at a limit: said once (a held key repeats it many times a second)."""

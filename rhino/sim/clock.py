@@ -115,6 +115,14 @@ class VirtualClock:
         with self._changed:
             self._hold_when, self._hold_when_by = condition, threading.get_ident()
 
+    def release_until(self, condition: Callable[[], bool]) -> None:
+        """`release()` and `hold_when(condition)` in one step: the world cannot run past the
+        condition between the two."""
+        with self._changed:
+            self._held_by = None
+            self._hold_when, self._hold_when_by = condition, threading.get_ident()
+            self._changed.notify_all()
+
     def release(self) -> None:
         """Let time run again (a pending `hold_when` is dropped too)."""
         with self._changed:

@@ -1,5 +1,7 @@
-"""Issue 15: a held jog key near a joint limit goes to the limit and says so; at most one jog waits."""
+"""Issue 15: a held jog key near a joint limit goes to the limit and says so; issue 26: the presses
+waiting are summed, up to a bounded backlog (tests/functional/test_jog_burst.py has the bursts)."""
 
+from app.jog_presses import jog_backlog_counts
 from app.panes.pendant import PendantRequest
 
 
@@ -25,14 +27,20 @@ async def test_a_held_key_stops_at_the_limit_and_says_so_once(make_test_app, wai
         assert failures == []  # nothing refused by the controller
 
 
-async def test_presses_while_a_jog_runs_replace_the_waiting_one(make_test_app, wait_for):
+async def test_presses_while_a_jog_runs_are_summed_up_to_the_backlog(make_test_app, wait_for, world_hold):
+    """Issue 26 (before: the newest press replaced the one waiting, so 80 presses moved 20):
+    presses while a jog runs are summed, up to JOG_BACKLOG_S of motion still to do."""
     app = make_test_app()
     async with app.run_test(size=(120, 40)) as pilot:
         await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
-        for _ in range(80):  # a burst: all before the first jog ends
+        world = world_hold(app)
+        world.hold()
+        await world.arrived(pilot)
+        for _ in range(80):  # a flood, all before the first jog ends: the world stands still
             app.main_screen.handle_pendant(PendantRequest("jog", motor="F", counts=10))
-        await wait_for(pilot, lambda: app.robot.latest.busy is None and app.robot._jog_sent is None,
-                       timeout_s=10, what="the jogs to end")
-        await pilot.pause(0.2)
-        # One sent and one waiting (plus any sent after the first ended mid-burst), never 80 merged.
-        assert 20 <= f_counts(app) <= 100 and f_counts(app) % 10 == 0
+        world.release()
+        await wait_for(pilot, lambda: not app.robot.jogging and app.robot.latest.busy is None
+                       and f_counts(app) == app.robot.service.snapshot().status.counts["F"],
+                       what="the jogs to end")
+        assert f_counts(app) == jog_backlog_counts(app.robot.config, "F") == 65  # not 800, nor 20
+        assert app.robot.jog_trimmed_counts == 800 - 65
