@@ -71,6 +71,7 @@ WIZARD_ADD_POINT_KEY = "i"
 WIZARD_RULER_KEY = "r"
 WIZARD_MODEL_KEY = "o"
 WIZARD_AUTO_KEY = "A"
+WIZARD_SET_OUT_KEY = "L"  # the simulator's blocks set out for the lab's steps (rhino.sim.lab6)
 CAPTURE_KEY = "space"
 CALIBRATE_KEY = "k"
 DROP_VIEW_KEY = "x"

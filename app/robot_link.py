@@ -340,21 +340,43 @@ class RobotLink:
         """Restack the simulator's tower (`block_count` blocks at `start_base`) and open the
         gripper; returns why not (nothing changed), or "" when done. Refused on a real robot
         and in a replay."""
+        return self._reset_world(
+            "reset scene", start_base, block_count, None,
+            f"on the real robot, stack the blocks by hand ({block_count} at base {start_base}, 1 on top)")
+
+    def set_out_lab6(self) -> str:
+        """The simulator's blocks set out for lab 6's steps (`rhino.sim.lab6`: two single blocks
+        on a line parallel to the world y axis, the tower restacked as the scene has it) and the
+        gripper opened; returns why not (nothing changed), or "" when done."""
+        from rhino.sim.lab6 import lab6_single_blocks
+
+        scene = self.config.scene
+        singles = lab6_single_blocks(scene)
+        if isinstance(singles, str):
+            return f"set out the blocks: {singles}; nothing changed"
+        return self._reset_world(
+            "set out the blocks", scene.tower_start_base, scene.tower_block_count, singles,
+            "on the real robot, set two blocks on a line parallel to the world y axis (the same x_w, "
+            "as measured from the base), with the arm or by hand, then take a new frame (u)")
+
+    def _reset_world(self, what: str, start_base: int, block_count: int, singles, by_hand: str) -> str:
+        """The simulator's world rebuilt (the Hanoi pane's reset and the wizard's set-out share it)."""
         if self.replay is not None:
-            return "reset scene: a replay shows the recorded scene; nothing can be reset"
+            return f"{what}: a replay shows the recorded scene; nothing can be changed"
         if self.remote is not None:
-            return f"reset scene: {self.remote.name} is watched read-only from the classroom; nothing was reset"
+            return f"{what}: {self.remote.name} is watched read-only from the classroom; nothing was changed"
         simulator = getattr(self.controller, "simulator", None)
         if simulator is None:
-            return ("reset scene works on the simulator only: on the real robot, stack the blocks "
-                    f"by hand ({block_count} at base {start_base}, 1 on top)")
+            return f"{what} works on the simulator only: {by_hand}"
         if self.hanoi_running:
-            return "reset scene: a Hanoi run is on: stop it first; nothing changed"
+            return f"{what}: a Hanoi run is on: stop it first; nothing changed"
+        if self.pick_place_running:
+            return f"{what}: a pick and place is running: stop it first; nothing changed"
         if self.moving:
-            return "reset scene: the arm is moving: wait for it to stop; nothing changed"
-        problem = simulator.reset_scene(start_base, block_count)
+            return f"{what}: the arm is moving: wait for it to stop; nothing changed"
+        problem = simulator.reset_scene(start_base, block_count, singles)
         if problem:
-            return f"reset scene: {problem}; nothing changed"
+            return f"{what}: {problem}; nothing changed"
         self.service.ungrip()  # the fingers open, as at start-up (a stopped run may have left them shut)
         return ""
 

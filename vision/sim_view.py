@@ -268,8 +268,7 @@ class SimulatedView:
         self._base_xy = tuple(config.base_origin_cm[:2])
         self._peg_cm = config.scene.peg_diameter_cm
         camera_config = getattr(config, "camera", CameraConfig())
-        theta = camera_config.theta_deg if theta_deg is None else theta_deg
-        self.camera = table_camera(config.scene, rows_px, cols_px, theta_deg=theta)
+        self.camera = simulated_camera(config, rows_px, cols_px, theta_deg)
         self.projection = Projection(self.camera, table_lens(camera_config))
         self.base = table_clutter(
             camera_config,
@@ -294,6 +293,19 @@ class SimulatedView:
     def board_roi_rc(self) -> tuple[int, int, int, int]:
         """The image rectangle inside the pegboard (rows, cols, inclusive)."""
         return board_roi_rc(self.base)
+
+
+def simulated_camera(config, rows_px: int = 480, cols_px: int = 640, theta_deg: float | None = None) -> CameraModel:
+    """The lab model (appendix C.3) of the simulator's camera for `config` (theta: the config's
+    [camera] one unless given): what a world calibration on the simulator should find.
+
+    >>> from rhino.config import load_default_config
+    >>> simulated_camera(load_default_config()).theta_deg
+    2.0
+    """
+    camera_config = getattr(config, "camera", CameraConfig())
+    theta = camera_config.theta_deg if theta_deg is None else theta_deg
+    return table_camera(config.scene, rows_px, cols_px, theta_deg=theta)
 
 
 def board_roi_rc(scene: Scene) -> tuple[int, int, int, int]:

@@ -1,4 +1,4 @@
-"""`rhino-lab sim scene [--json]`: the simulated world's truth, to check a calibration against.
+"""`rhino-lab sim scene [--lab6] [--json]`: the simulated world's truth, to check a calibration against.
 
 Prints every block of a fresh simulator (its id and the centre of its bottom
 face, world cm) and the synthetic camera's six parameters (appendix C.3) and
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.context import CliContext
+from app.cli.context import CliContext, CliError
 
 FRAME_SEED = 0  # the one frame's sensor noise: the same every run
 
@@ -28,6 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "point, the image size), so a calibration can be checked against the truth; also what the config's "
         "[camera] section adds to the picture (arm_shadow, cable, light_corner_gain, glare, jpeg_quality).",
     )
+    p.add_argument("--lab6", action="store_true",
+                   help="the blocks as the world wizard's set-out (L) places them for lab 6's steps: "
+                   "the second single block on the first's line parallel to the world y axis")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=run_scene)
 
@@ -106,11 +109,26 @@ def scene_payload(truth, camera, camera_config=None) -> dict:
     }
 
 
+def set_out_lab6(sim, scene) -> str:
+    """The fresh simulator's blocks set out for lab 6 (`rhino.sim.lab6`), as the wizard's L does;
+    why not, or ""."""
+    from rhino.sim.lab6 import lab6_single_blocks
+
+    singles = lab6_single_blocks(scene)
+    if isinstance(singles, str):
+        return singles
+    return sim.reset_scene(scene.tower_start_base, scene.tower_block_count, singles) or ""
+
+
 def run_scene(args: argparse.Namespace, ctx: CliContext) -> int:
     from rhino.sim import create_simulator, forget_simulator
 
     sim = create_simulator(ctx.config, clock="fast")
     try:
+        if args.lab6:
+            problem = set_out_lab6(sim, ctx.config.scene)
+            if problem:
+                raise CliError(f"sim scene --lab6: {problem}")
         payload = scene_payload(sim.ground_truth(), simulated_view(ctx.config, sim).camera, ctx.config.camera)
     finally:
         forget_simulator(sim.name)

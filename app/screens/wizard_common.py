@@ -57,6 +57,7 @@ class FrameFeed:
         self._wake = wake
         self._lock = threading.Lock()
         self._newest: HeldFrame | None = None
+        self.count = 0  # frames arrived: the second one after a change was read wholly after it
         self._subscription = bus.subscribe(VISION_OBJECTS, self._on_objects, with_latest=True)
 
     def _on_objects(self, envelope: Envelope) -> None:
@@ -69,6 +70,7 @@ class FrameFeed:
             return
         with self._lock:
             self._newest = HeldFrame(frame_env.message.image_bgr, objects.objects)
+            self.count += 1
         self._wake()
 
     def take(self) -> HeldFrame | None:

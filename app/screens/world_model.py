@@ -5,6 +5,7 @@ No widgets here: the screen (`world_wizard.py`) shows what these compute.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from vision.calibration.errors import CalibrationError
@@ -62,6 +63,30 @@ class Fits:
     homography_problem: str = ""
     verdict: str = ""
     chosen: list[str] = field(default_factory=list)
+
+
+def block_under(pick: Pick, blocks, camera, size_cm: float) -> tuple[float, float] | None:
+    """The world (x, y) cm of the simulator's block the pick shows: the nearest one where the
+    true camera puts it, within a block's size in the image (None: no block there).
+
+    >>> from vision.scene import CameraModel
+    >>> from rhino.sim.world import BlockState
+    >>> cam = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=10.0)
+    >>> r, c = cam.world_to_image(30.0, 8.0)
+    >>> blocks = [BlockState("a", (30.0, 8.0, 0.0), "red", False, None, 3.8, False)]
+    >>> block_under(Pick(1, r + 3, c), blocks, cam, 3.8)
+    (30.0, 8.0)
+    >>> block_under(Pick(1, r + 90, c), blocks, cam, 3.8) is None
+    True
+    """
+    best, best_px = None, camera.beta_px_per_cm * size_cm
+    for block in blocks:
+        x, y = block.position_world_cm[:2]
+        r, c = camera.world_to_image(x, y)
+        d = math.hypot(r - pick.row, c - pick.col)
+        if d <= best_px:
+            best, best_px = (float(x), float(y)), d
+    return best
 
 
 def fit_points(points: list[Point], rows_px: int, cols_px: int) -> Fits:

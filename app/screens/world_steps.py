@@ -7,11 +7,18 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.widgets import DataTable, Input, Static
 
 from app import keymap
-from app.screens.world_model import Pick
+from app.safe_text import shown
+from app.screens.world_model import Pick, block_under
 from app.widgets.field import Field
 from rhino.numbers import parse_decimal
 from vision.calibration.errors import CalibrationError
-from vision.calibration.lab_steps import beta_step, theta_step, translation_step
+from vision.calibration.lab_steps import (
+    beta_step,
+    theta_line_problem,
+    theta_step,
+    translation_problem,
+    translation_step,
+)
 
 
 def compose_steps() -> ComposeResult:
@@ -28,11 +35,15 @@ def compose_steps() -> ComposeResult:
         yield Static("", id="beta-equation", classes="equation")
     with Vertical(id="step-theta"):
         yield Static(
-            "Two blocks on a line parallel to the world y axis (figure 6.1). The camera's "
+            "Two blocks on a line parallel to the world y axis (figure 6.1): the same x_w. The camera's "
             "axes are turned by θ, so the line runs slanted across the image (figure 6.2). "
-            "Choose them in the table (1 and 2).", classes="step-help")
+            "Choose them in the table (1 and 2). On the simulator "
+            f"{keymap.WIZARD_SET_OUT_KEY} sets the blocks out so (single2 moves onto single1's line; "
+            "`rhino-lab sim scene --lab6` lists them); on the robot, place them with the arm.",
+            classes="step-help")
         yield Static("", id="theta-pair", classes="pair")
         yield Static("", id="theta-equation", classes="equation")
+        yield Static("", id="theta-warning", classes="equation")
     with Vertical(id="step-translation"):
         yield Static(
             "Measure the world coordinates of two blocks' centres (from the robot's base "
@@ -45,6 +56,7 @@ def compose_steps() -> ComposeResult:
             yield Field(placeholder="x_w 2 (cm)", id="t-x2")
             yield Field(placeholder="y_w 2 (cm)", id="t-y2")
         yield Static("", id="translation-equation", classes="equation")
+        yield Static("", id="translation-warning", classes="equation")
     with VerticalScroll(id="step-inverse"):
         yield Static("", id="inverse-text")
     with Vertical(id="step-fit"):
@@ -133,3 +145,45 @@ class LabSteps:
         except CalibrationError as exc:
             return str(exc)
 
+
+    # ------------------------------------------------------------ the steps' assumptions
+    def _world_of(self, pick: Pick) -> tuple[float, float] | None:
+        """A chosen block's world point where it is known: the simulator's world (through its
+        true camera), else the x_w, y_w typed for the same block in step 4."""
+        robot = self.main.robot
+        truth = robot.latest.truth if robot.latest is not None else None
+        if truth is not None and getattr(robot.controller, "simulator", None) is not None and self.frame is not None:
+            from vision.sim_view import simulated_camera
+
+            camera = simulated_camera(robot.config, self.frame.rows_px, self.frame.cols_px)
+            return block_under(pick, [b for b in truth.blocks if not b.held], camera,
+                               robot.config.scene.block_size_cm)
+        for slot, chosen in enumerate(self.pairs["translation"], start=1):
+            if chosen is not None and (chosen.row, chosen.col) == (pick.row, pick.col):
+                x = self._number(f"t-x{slot}", "x")
+                y = self._number(f"t-y{slot}", "y")
+                if not isinstance(x, str) and not isinstance(y, str):
+                    return x, y
+        return None
+
+    def theta_warning(self) -> str:
+        """Step 3's warning when the chosen blocks are known not to be on a line parallel to y."""
+        pair = self._pair("theta")
+        if isinstance(pair, str) or "theta" not in self.results:
+            return ""
+        world = [self._world_of(p) for p in pair]
+        if None in world:
+            return ""
+        problem = theta_line_problem(*world)
+        if problem and getattr(self.main.robot.controller, "simulator", None) is not None:
+            problem += f"; {keymap.WIZARD_SET_OUT_KEY} sets the simulator's blocks out so"
+        return problem
+
+    def translation_warning(self) -> str:
+        """Step 4's warning when its two blocks disagree about T (so beta or theta is off)."""
+        step = self.results.get("translation")
+        return translation_problem(step) if step is not None else ""
+
+    def show_warnings(self) -> None:
+        for step, text in (("theta", self.theta_warning()), ("translation", self.translation_warning())):
+            self.query_one(f"#{step}-warning", Static).update(f"[yellow]warning: {shown(text)}[/]" if text else "")

@@ -50,7 +50,9 @@ from app.screens.world_model import (
 )
 from app.screens.world_steps import LabSteps, compose_steps
 from app.widgets.image_view import ImageView
+from rhino.errors import RhinoError
 from rhino.numbers import fixed
+from rhino.sim.lab6 import lab6_single_blocks
 from vision.calibration.lab_steps import (
     inverse_equations,
     lab_model_from_steps,
@@ -78,6 +80,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         Binding("delete", "remove_point", "Remove point", show=False),
         Binding(keymap.WIZARD_MODEL_KEY, "toggle_model", "Model to save", show=False),
         Binding(keymap.WIZARD_AUTO_KEY, "auto", "Auto calibration", show=False),
+        Binding(keymap.WIZARD_SET_OUT_KEY, "set_out", "Set out blocks", show=False),
         Binding(keymap.WIZARD_SAVE_KEY, "save", "Save"),
         Binding("escape", "close", "Close / stop"),
         *PENDANT_BINDINGS,
@@ -145,15 +148,51 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
     def on_world_wizard_frame_arrived(self, message: FrameArrived) -> None:
         if self.feed is None:
             return
+        if self.feed.count < self._fresh_from:
+            return  # read before the blocks were set out: wait for one read after
         held = self.feed.take()
         if held is not None and (self.frame is None or self._want_frame):
             self.hold_frame(held)
 
     _want_frame = False
+    _fresh_from = 0  # the feed's count from which a frame shows the blocks as set out
+
+    def action_set_out(self) -> None:
+        """The simulator's blocks set out for the lab's steps (refused on a robot, with what to do)."""
+        problem = self.main.robot.set_out_lab6()
+        if problem:
+            self.notify(shown(problem), severity="warning", timeout=10)
+            self.main.log_line(problem, "warning")
+            return
+        colour = self._colour_on()
+        self.pairs = {s: [None, None] for s in PAIR_STEPS}  # the blocks chosen were where they stood
+        self.next_slot = dict.fromkeys(PAIR_STEPS, 0)
+        if self.feed is not None:
+            self._fresh_from = self.feed.count + 2  # the second frame after now was read wholly after
+        self._want_frame = True
+        singles = ", ".join(f"single{i} ({x:.2f}, {y:.2f})"
+                            for i, (x, y) in enumerate(lab6_single_blocks(self.main.robot.config.scene), start=1))
+        text = (f"the blocks are set out for lab 6: {singles} cm, on a line parallel to the world y axis; "
+                f"the tower restacked{colour}; taking a new frame")
+        self.query_one("#wizard-status", Static).update(shown(text))
+        self.main.log_line(text)
+        self.recompute()
 
     def action_new_frame(self) -> None:
         self._want_frame = True
         self.query_one("#wizard-status", Static).update("taking a new frame...")
+
+    def _colour_on(self) -> str:
+        """Colour mode on (the Vision pane's c): the yellow single1 is lost against the white
+        board in grey; what was done, for the status line."""
+        camera = self.main.camera
+        if camera is None or camera.params().color_mode:
+            return ""
+        try:
+            camera.set_params(color_mode=True)
+        except RhinoError as exc:
+            return f"; colour mode could not be turned on ({exc})"
+        return "; colour mode on (the Vision pane's c) so the light blocks are found"
 
     def hold_frame(self, held: HeldFrame) -> None:
         """Work on this frame (the camera's newest, or one a test gives)."""
@@ -259,6 +298,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         self._show_result("translation", self._translation())
         self._update_inverse()
         self._update_fit()
+        self.show_warnings()
 
     def _show_result(self, step: str, outcome) -> None:
         widget = self.query_one(f"#{step}-equation", Static)

@@ -462,12 +462,16 @@ class SimulatedRhino:
                 },
             )
 
-    def reset_scene(self, start_base: int, block_count: int) -> str | None:
+    def reset_scene(self, start_base: int, block_count: int,
+                    single_blocks_world_cm: tuple[tuple[float, float], ...] | None = None) -> str | None:
         """Restack the tower: `block_count` blocks at `start_base`, the single blocks where the
-        scene has them, nothing held. Returns why not (nothing changed), or None. The arm stays."""
+        scene has them (or at `single_blocks_world_cm`), nothing held. Returns why not (nothing
+        changed), or None. The arm stays."""
         with self.lock:
             self._sync()
             scene = replace(self.config.scene, tower_start_base=start_base, tower_block_count=block_count)
+            if single_blocks_world_cm is not None:
+                scene = replace(scene, single_blocks_world_cm=tuple(single_blocks_world_cm))
             world = World.from_scene(scene)
             true = {k: m.true for k, m in self.motors.items()}
             (x, y, z), _, _ = self._tool(true)

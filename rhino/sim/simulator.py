@@ -65,9 +65,11 @@ class Simulator:
     def stop_hanoi(self) -> None:
         self.rhino.stop_hanoi()
 
-    def reset_scene(self, start_base: int, block_count: int) -> str | None:
-        """The tower restacked at `start_base` (`block_count` blocks); why not, or None."""
-        return self.rhino.reset_scene(start_base, block_count)
+    def reset_scene(self, start_base: int, block_count: int,
+                    single_blocks_world_cm: tuple[tuple[float, float], ...] | None = None) -> str | None:
+        """The tower restacked at `start_base` (`block_count` blocks), the single blocks at
+        `single_blocks_world_cm` (default: the scene's); why not, or None."""
+        return self.rhino.reset_scene(start_base, block_count, single_blocks_world_cm)
 
     def hanoi_violations(self) -> tuple[HanoiViolation, ...]:
         return self.ground_truth().violations

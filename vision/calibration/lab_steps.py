@@ -129,6 +129,50 @@ def theta_step(p1_rc: Sequence[float], p2_rc: Sequence[float]) -> LabStep:
     )
 
 
+# Step 5's line may turn off the world y axis by this much before theta is called off (the
+# done-when of issue 26: theta within 0.2 deg of the truth), and step 6's blocks may give T this
+# far apart (centroids to a few tenths of a pixel agree to about 0.1 cm).
+THETA_LINE_TOLERANCE_DEG = 0.2
+T_SPREAD_TOLERANCE_CM = 0.3
+
+
+def theta_line_problem(world1_cm: Sequence[float], world2_cm: Sequence[float],
+                       tolerance_deg: float = THETA_LINE_TOLERANCE_DEG) -> str:
+    """Why two blocks' world points break step 5's assumption (a line parallel to the world y
+    axis), or "". The line's turn off y, atan(dx_w / dy_w), goes straight into theta.
+
+    >>> theta_line_problem((30.0, -8.0), (30.0, 30.0))
+    ''
+    >>> print(theta_line_problem((30.0, -8.0), (28.0, 30.0)))
+    the blocks are at x_w 30.00 and 28.00 cm: 2.00 cm apart over 38.00 cm of y_w, so theta is off by about 3.01 deg; step 3 expects two blocks on a line parallel to the world y axis (the same x_w, within 0.13 cm at this distance)
+    """
+    (x1, y1), (x2, y2) = _point(world1_cm, "block 1's world point"), _point(world2_cm, "block 2's world point")
+    dx, dy = abs(x2 - x1), abs(y2 - y1)
+    turn_deg = math.degrees(math.atan2(dx, dy))
+    if turn_deg <= tolerance_deg:
+        return ""
+    allowed_cm = dy * math.tan(math.radians(tolerance_deg))
+    return (f"the blocks are at x_w {x1:.2f} and {x2:.2f} cm: {dx:.2f} cm apart over {dy:.2f} cm of y_w, "
+            f"so theta is off by about {turn_deg:.2f} deg; step 3 expects two blocks on a line parallel "
+            f"to the world y axis (the same x_w, within {allowed_cm:.2f} cm at this distance)")
+
+
+def translation_problem(step: LabStep, tolerance_cm: float = T_SPREAD_TOLERANCE_CM) -> str:
+    """Why the blocks of step 6 disagree about T, or "" (one block, or they agree).
+
+    >>> t = translation_step(11.5, 2.0, (240.0, 320.0), [(160.0, 100.0), (190.0, 300.0)],
+    ...                      [(30.0, -8.0), (30.0, 10.0)])
+    >>> print(translation_problem(t))
+    the two blocks give T 4.39 cm apart (each block's T_x, T_y above); with beta and theta right they agree to about 0.1 cm: check that step 3's blocks are on a line parallel to the world y axis (the same x_w), step 2's ruler distance and the world points typed here
+    """
+    spread = step.values.get("spread_cm", 0.0)
+    if spread <= tolerance_cm:
+        return ""
+    return (f"the two blocks give T {spread:.2f} cm apart (each block's T_x, T_y above); with beta and theta "
+            "right they agree to about 0.1 cm: check that step 3's blocks are on a line parallel to the "
+            "world y axis (the same x_w), step 2's ruler distance and the world points typed here")
+
+
 def translation_step(
     beta: float,
     theta_deg: float,
