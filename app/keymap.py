@@ -214,6 +214,7 @@ and start with `--calibration FILE`.
 
 In the world wizard: `{WIZARD_BACK_KEY}` / `{WIZARD_NEXT_KEY}` step back / on; `1` / `2` choose the
 table's block as block 1 / 2 (enter or a click fills the next); `{WIZARD_NEW_FRAME_KEY}` a new camera frame;
+`{WIZARD_SET_OUT_KEY}` sets the simulator's blocks out for steps 2 to 4 (two on a line parallel to the world y axis);
 in step 6 `{WIZARD_ADD_POINT_KEY}` (or enter in y_w) adds the typed point, `{WIZARD_RULER_KEY}` the robot as the ruler (the
 gripper's x, y from FK), `delete` removes a point, `{WIZARD_MODEL_KEY}` the model to save, `{WIZARD_AUTO_KEY}` the automatic
 calibration (escape stops it); `{WIZARD_SAVE_KEY}` saves; escape closes. The pendant's jog, grip and slow

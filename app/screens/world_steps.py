@@ -29,7 +29,9 @@ def compose_steps() -> ComposeResult:
         yield Static(
             "Two blocks on the table, a measured distance apart. Choose them in the table "
             "(1 and 2, or enter / click on a row), then type the distance between their "
-            "centres as the ruler gives it.", classes="step-help")
+            "centres as the ruler gives it. On the simulator, "
+            f"{keymap.WIZARD_SET_OUT_KEY} first sets out two blocks that serve steps 2 to 4 (see step 3).",
+            classes="step-help")
         yield Static("", id="beta-pair", classes="pair")
         yield Field(placeholder="ruler distance between the centres, cm", id="beta-distance")
         yield Static("", id="beta-equation", classes="equation")

@@ -48,11 +48,10 @@ from app.screens.world_model import (
     fit_text,
     model_text,
 )
+from app.screens.world_set_out import LabSetOut
 from app.screens.world_steps import LabSteps, compose_steps
 from app.widgets.image_view import ImageView
-from rhino.errors import RhinoError
 from rhino.numbers import fixed
-from rhino.sim.lab6 import lab6_single_blocks
 from vision.calibration.lab_steps import (
     inverse_equations,
     lab_model_from_steps,
@@ -65,7 +64,7 @@ from vision.scene import CameraModel
 if TYPE_CHECKING:
     from app.screens.main import MainScreen
 
-class WorldWizard(LabSteps, PendantKeys, Screen[None]):
+class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
     """See the module docstring."""
 
     CSS_PATH = "world_wizard.tcss"
@@ -155,44 +154,17 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
             self.hold_frame(held)
 
     _want_frame = False
-    _fresh_from = 0  # the feed's count from which a frame shows the blocks as set out
+    _fresh_from = 0  # the feed's count from which a frame was read wholly after the last request
 
-    def action_set_out(self) -> None:
-        """The simulator's blocks set out for the lab's steps (refused on a robot, with what to do)."""
-        problem = self.main.robot.set_out_lab6()
-        if problem:
-            self.notify(shown(problem), severity="warning", timeout=10)
-            self.main.log_line(problem, "warning")
-            return
-        colour = self._colour_on()
-        self.pairs = {s: [None, None] for s in PAIR_STEPS}  # the blocks chosen were where they stood
-        self.next_slot = dict.fromkeys(PAIR_STEPS, 0)
+    _frame_note = ""  # said with the next frame held (what the set-out did)
+
+    def action_new_frame(self, note: str = "") -> None:
+        """Hold the next frame read wholly after now (the second to arrive: see `FrameFeed.count`)."""
         if self.feed is not None:
-            self._fresh_from = self.feed.count + 2  # the second frame after now was read wholly after
+            self._fresh_from = self.feed.count + 2
         self._want_frame = True
-        singles = ", ".join(f"single{i} ({x:.2f}, {y:.2f})"
-                            for i, (x, y) in enumerate(lab6_single_blocks(self.main.robot.config.scene), start=1))
-        text = (f"the blocks are set out for lab 6: {singles} cm, on a line parallel to the world y axis; "
-                f"the tower restacked{colour}; taking a new frame")
-        self.query_one("#wizard-status", Static).update(shown(text))
-        self.main.log_line(text)
-        self.recompute()
-
-    def action_new_frame(self) -> None:
-        self._want_frame = True
-        self.query_one("#wizard-status", Static).update("taking a new frame...")
-
-    def _colour_on(self) -> str:
-        """Colour mode on (the Vision pane's c): the yellow single1 is lost against the white
-        board in grey; what was done, for the status line."""
-        camera = self.main.camera
-        if camera is None or camera.params().color_mode:
-            return ""
-        try:
-            camera.set_params(color_mode=True)
-        except RhinoError as exc:
-            return f"; colour mode could not be turned on ({exc})"
-        return "; colour mode on (the Vision pane's c) so the light blocks are found"
+        self._frame_note = note
+        self.query_one("#wizard-status", Static).update(shown(f"{note}; " if note else "") + "taking a new frame...")
 
     def hold_frame(self, held: HeldFrame) -> None:
         """Work on this frame (the camera's newest, or one a test gives)."""
@@ -203,8 +175,10 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         for obj in held.objects:
             table.add_row(str(obj.label), fixed(obj.centroid_row, 1), fixed(obj.centroid_col, 1),
                           str(obj.area_px), "", key=str(obj.label))
+        note, self._frame_note = self._frame_note, ""
         self.query_one("#wizard-status", Static).update(
-            f"{len(held.objects)} objects in the held frame ({held.cols_px}x{held.rows_px}); u takes a new one")
+            f"{len(held.objects)} objects in the held frame ({held.cols_px}x{held.rows_px}); u takes a new one"
+            + (f"\n{shown(note)}" if note else ""))
         self.query_one("#model-text", Static).update(model_text(held.rows_px, held.cols_px, self.block_top_cm))
         self.recompute()
 

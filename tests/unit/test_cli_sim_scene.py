@@ -53,3 +53,14 @@ def test_pick_place_without_a_calibration_says_how_to_make_one(capsys, tmp_path,
     assert code == 2 and out == ""
     assert f"no calibration at {tmp_path / 'calibration.toml'}: make one with `rhino-lab calibrate world" in err
     assert not (tmp_path / "calibration.toml").exists()
+
+
+def test_sim_scene_lab6_lists_the_blocks_as_the_world_wizard_sets_them_out(capsys, config):
+    """Issue 26: the README's worked example uses these blocks; two of them share x_w (step 3)."""
+    code, out, _ = run(capsys, "sim", "scene", "--lab6", "--json")
+    assert code == 0
+    blocks = {b["id"]: b["world_cm"] for b in json.loads(out)["blocks"]}
+    assert blocks["single1"] == [30.0, -8.0, 0.0] and blocks["single2"] == [30.0, 30.0, 0.0]
+    assert blocks["tower1"] == [41.0, -4.0, 7.6]
+    code, out, _ = run(capsys, "sim", "scene")  # the default scene is unchanged
+    assert code == 0 and "single2    (  28.00,   30.00" in out

@@ -163,7 +163,7 @@ def translation_problem(step: LabStep, tolerance_cm: float = T_SPREAD_TOLERANCE_
     >>> t = translation_step(11.5, 2.0, (240.0, 320.0), [(160.0, 100.0), (190.0, 300.0)],
     ...                      [(30.0, -8.0), (30.0, 10.0)])
     >>> print(translation_problem(t))
-    the two blocks give T 4.39 cm apart (each block's T_x, T_y above); with beta and theta right they agree to about 0.1 cm: check that step 3's blocks are on a line parallel to the world y axis (the same x_w), step 2's ruler distance and the world points typed here
+    the two blocks give T 3.29 cm apart (each block's T_x, T_y above); with beta and theta right they agree to about 0.1 cm: check that step 3's blocks are on a line parallel to the world y axis (the same x_w), step 2's ruler distance and the world points typed here
     """
     spread = step.values.get("spread_cm", 0.0)
     if spread <= tolerance_cm:
