@@ -188,4 +188,6 @@ class LabSteps:
 
     def show_warnings(self) -> None:
         for step, text in (("theta", self.theta_warning()), ("translation", self.translation_warning())):
-            self.query_one(f"#{step}-warning", Static).update(f"[yellow]warning: {shown(text)}[/]" if text else "")
+            widget = self.query_one(f"#{step}-warning", Static)
+            widget.update(f"[yellow]warning: {shown(text)}[/]" if text else "")
+            widget.display = bool(text)  # no blank line under the equation when all is well
