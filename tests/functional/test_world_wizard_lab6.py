@@ -143,3 +143,36 @@ async def test_setting_out_the_blocks_is_refused_on_a_real_robot_with_what_to_do
         assert any("simulator only" in line for line in app.activity.lines)
         assert app.robot.latest.truth.blocks == before  # nothing moved
         assert app.screen is wizard
+
+
+async def test_on_a_real_robot_step_3_checks_the_blocks_by_the_points_typed_in_step_4(make_test_app, wait_for):
+    """No simulator's world to look at: the x_w typed for the same blocks in step 4 is what step 3 checks."""
+    from app.screens.world_wizard import WorldWizard
+    from tests.functional.wizard_frames import BLOCKS_WORLD_CM, fixed_frame
+
+    app = make_test_app(camera="off", poll_s=POLL_S)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="the first snapshot")
+        await pilot.press("ctrl+l")
+        await wait_for(pilot, lambda: isinstance(app.screen, WorldWizard), what="the wizard")
+        wizard = app.screen
+        wizard.hold_frame(fixed_frame())
+        controller, app.robot.controller = app.robot.controller, None  # as on a real robot: no simulator
+        try:
+            wizard.show_step(1)
+            await choose(pilot, wizard, 0, 2)  # (30, -8) and (42, 2): not on a line parallel to y
+            await type_into(pilot, wizard, "beta-distance", "15.62")
+            wizard.show_step(2)
+            await choose(pilot, wizard, 0, 2)
+            assert text_of(wizard, "theta-warning") == ""  # nothing known yet about their x_w
+            wizard.show_step(3)
+            await choose(pilot, wizard, 0, 2)
+            for field, value in zip(("t-x1", "t-y1", "t-x2", "t-y2"), (*BLOCKS_WORLD_CM[0], *BLOCKS_WORLD_CM[2]),
+                                    strict=True):
+                await type_into(pilot, wizard, field, str(value))
+            warning = " ".join(text_of(wizard, "theta-warning").split())
+            assert "x_w 30.00 and 42.00 cm: 12.00 cm apart over 10.00 cm of y_w" in warning
+            assert "L sets" not in warning  # no simulator to set out
+            assert "the two blocks give T" in text_of(wizard, "translation-warning")
+        finally:
+            app.robot.controller = controller
