@@ -48,6 +48,7 @@ from app.screens.world_model import (
     fit_text,
     model_text,
 )
+from app.screens.world_set_out import LabSetOut
 from app.screens.world_steps import LabSteps, compose_steps
 from app.widgets.image_view import ImageView
 from rhino.numbers import fixed
@@ -63,7 +64,7 @@ from vision.scene import CameraModel
 if TYPE_CHECKING:
     from app.screens.main import MainScreen
 
-class WorldWizard(LabSteps, PendantKeys, Screen[None]):
+class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
     """See the module docstring."""
 
     CSS_PATH = "world_wizard.tcss"
@@ -78,6 +79,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         Binding("delete", "remove_point", "Remove point", show=False),
         Binding(keymap.WIZARD_MODEL_KEY, "toggle_model", "Model to save", show=False),
         Binding(keymap.WIZARD_AUTO_KEY, "auto", "Auto calibration", show=False),
+        Binding(keymap.WIZARD_SET_OUT_KEY, "set_out", "Set out blocks", show=False),
         Binding(keymap.WIZARD_SAVE_KEY, "save", "Save"),
         Binding("escape", "close", "Close / stop"),
         *PENDANT_BINDINGS,
@@ -145,15 +147,24 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
     def on_world_wizard_frame_arrived(self, message: FrameArrived) -> None:
         if self.feed is None:
             return
+        if self.feed.count < self._fresh_from:
+            return  # read before the blocks were set out: wait for one read after
         held = self.feed.take()
         if held is not None and (self.frame is None or self._want_frame):
             self.hold_frame(held)
 
     _want_frame = False
+    _fresh_from = 0  # the feed's count from which a frame was read wholly after the last request
 
-    def action_new_frame(self) -> None:
+    _frame_note = ""  # said with the next frame held (what the set-out did)
+
+    def action_new_frame(self, note: str = "") -> None:
+        """Hold the next frame read wholly after now (the second to arrive: see `FrameFeed.count`)."""
+        if self.feed is not None:
+            self._fresh_from = self.feed.count + 2
         self._want_frame = True
-        self.query_one("#wizard-status", Static).update("taking a new frame...")
+        self._frame_note = note
+        self.query_one("#wizard-status", Static).update(shown(f"{note}; " if note else "") + "taking a new frame...")
 
     def hold_frame(self, held: HeldFrame) -> None:
         """Work on this frame (the camera's newest, or one a test gives)."""
@@ -164,8 +175,10 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         for obj in held.objects:
             table.add_row(str(obj.label), fixed(obj.centroid_row, 1), fixed(obj.centroid_col, 1),
                           str(obj.area_px), "", key=str(obj.label))
+        note, self._frame_note = self._frame_note, ""
         self.query_one("#wizard-status", Static).update(
-            f"{len(held.objects)} objects in the held frame ({held.cols_px}x{held.rows_px}); u takes a new one")
+            f"{len(held.objects)} objects in the held frame ({held.cols_px}x{held.rows_px}); u takes a new one"
+            + (f"\n{shown(note)}" if note else ""))
         self.query_one("#model-text", Static).update(model_text(held.rows_px, held.cols_px, self.block_top_cm))
         self.recompute()
 
@@ -259,6 +272,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
         self._show_result("translation", self._translation())
         self._update_inverse()
         self._update_fit()
+        self.show_warnings()
 
     def _show_result(self, step: str, outcome) -> None:
         widget = self.query_one(f"#{step}-equation", Static)
