@@ -16,6 +16,8 @@ GRIP_OPEN_KEY = "h"
 GRIP_CLOSE_KEY = "n"
 SLOW_KEY = "t"
 HARD_HOME_KEY = "H"
+# A slip's warning stays on the pendant until a hard home, or until this key says it was seen.
+SLIP_ACK_KEY = "K"
 SOFT_HOME_KEY = "S"
 LEARN_KEY = "l"
 STORE_KEY = "enter"
@@ -120,7 +122,8 @@ KEYMAP_MARKDOWN = f"""
 | `{GRIP_OPEN_KEY}` / `{GRIP_CLOSE_KEY}` | gripper open / close |
 | `{SLOW_KEY}` | slow mode on/off: 1 count a press instead of 10 (SHIFT + Slow) |
 | hold a key | jogs continuously (key repeat), one jog at a time; at a joint limit it stops there and says so |
-| `{HARD_HOME_KEY}` (shift+h) | Go Hard Home: limit switches, counts zeroed |
+| `{HARD_HOME_KEY}` (shift+h) | Go Hard Home: limit switches, counts zeroed (clears a slip's warning) |
+| `{SLIP_ACK_KEY}` (shift+k) | acknowledge a slip's warning without a hard home (the counts stay off the arm) |
 | `{SOFT_HOME_KEY}` (shift+s) | Go Soft Home: every encoder back to 0 |
 | `{LEARN_KEY}` | learn mode on/off |
 | `enter` | in learn mode: store the current counts as a step |

@@ -73,6 +73,9 @@ class ProgramSession:
         self.homed = False
         # A file being read on its thread (`begin_load`): the program is not to be changed meanwhile.
         self.loading: Path | None = None
+        # The student's choice (palette): a grip step that closes on nothing fails the play (the
+        # default), or is noted in the Log and the play goes on.
+        self.go_on_after_missed_grip = False
 
     @property
     def unsaved(self) -> bool:
@@ -198,10 +201,12 @@ class ProgramSession:
         self.path, self.player, self.player_state = None, None, None
 
     # ------------------------------------------------------------ playing
-    def control(self, action: str, service: RobotService, on_state: Callable[[PlayerState], None]) -> str:
-        """play | pause | step | stop; returns a notice when nothing could be done, else ""."""
+    def control(self, action: str, service: RobotService, on_state: Callable[[PlayerState], None],
+                on_note: Callable[[str], None] | None = None) -> str:
+        """play | pause | step | stop; returns a notice when nothing could be done, else "".
+        `on_note` (the player's thread) gets each grip that closed on nothing when the play goes on."""
         def new_player() -> ProgramPlayer:
-            self.player = ProgramPlayer(service, self.program, on_state)
+            self.player = ProgramPlayer(service, self.program, on_state, self.go_on_after_missed_grip, on_note)
             return self.player
 
         player = self.player

@@ -18,12 +18,12 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.keymap import HARD_HOME_KEY
 from app.session import SessionBus
 from app.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 from rhino.controller.base import limit_problems
+from rhino.controller.slips import HARD_HOME_HINT
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 Listener = Callable[[object], None]
 # Notification titles a student can read (the log keeps the error's type).
 ERROR_TITLES = {
-    "MotorStalled": "Motor stalled",
+    "MotorStalled": "Motor slipped",
     "LimitRefused": "Refused: joint limit",
     "DeviceLost": "Controller lost",
     "ProtocolError": "Garbled reply",
@@ -59,13 +59,13 @@ def failure_notice(event: ActionEvent) -> tuple[str, str]:
 
     >>> failure_notice(ActionEvent("jog F +10", "failed", "refused while the e-stop is on", "EStopActive"))
     ('E-stop is on', 'jog F +10: refused while the e-stop is on')
-    >>> failure_notice(ActionEvent("move", "failed", "E stalled", "MotorStalled"))[1][:45]
-    'move: E stalled. The counts may now be off: G'
+    >>> failure_notice(ActionEvent("move", "failed", "motor E stalled (code 104)", "MotorStalled"))[1]
+    'move: motor E stalled (code 104): the counts no longer match the arm; hard home (H) to re-zero'
     """
     kind = event.error_type or "error"
     text = f"{event.name}: {event.error}"
-    if kind == "MotorStalled":
-        text += f". The counts may now be off: Go Hard Home ({HARD_HOME_KEY}) to recalibrate (lab 1, step 7)."
+    if kind == "MotorStalled" and HARD_HOME_HINT not in text:
+        text += f": {HARD_HOME_HINT}"  # a stall the driver did not word as a slip (a failed hard home)
     return ERROR_TITLES.get(kind, kind), text
 
 

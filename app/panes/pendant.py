@@ -178,6 +178,10 @@ class CartesianMessage(Static):
     """The last Cartesian jog's reach error, inline."""
 
 
+class SlipWarning(Static):
+    """A motor slipped (its counts no longer match the arm): shown until a hard home or `K`."""
+
+
 class ProgramList(StepWindowTable):
     """The program's steps (a window of them: app/widgets/step_window.py); editing keys
     act on the selected step."""
@@ -246,6 +250,7 @@ class PendantPane(Horizontal, Pane):
         Binding(keymap.GRIP_CLOSE_KEY, "request('grip')", "Close", show=False),
         Binding(keymap.SLOW_KEY, "toggle_slow", "Slow", show=False),
         Binding(keymap.HARD_HOME_KEY, "request('hard_home')", "Hard home"),
+        Binding(keymap.SLIP_ACK_KEY, "request('acknowledge_slip')", "Ack slip", show=False),
         Binding(keymap.SOFT_HOME_KEY, "request('soft_home')", "Soft home", show=False),
         Binding(keymap.LEARN_KEY, "toggle_learn", "Learn"),
         Binding(keymap.STORE_KEY, "request('store')", "Store step", show=False),
@@ -270,6 +275,7 @@ class PendantPane(Horizontal, Pane):
             yield JointReadout(id="joint-readout")
             yield ToolReadout(id="tool-readout")
             yield ModeLine(id="mode-line")
+            yield SlipWarning("", id="slip-warning", classes="error")
             yield CartesianMessage("", id="cartesian-message", classes="error")
             yield KeyHints(id="key-hints")
             yield ProgramStatus("program: (empty)  learn with l, then enter", id="program-status")
@@ -307,6 +313,20 @@ class PendantPane(Horizontal, Pane):
         self.query_one(CartesianMessage).update(text)
         self.state_changed()
 
+    @property
+    def slip_text(self) -> str:
+        """The slip's warning shown ("" when none)."""
+        widget = self.query_one(SlipWarning)
+        return str(widget.content) if widget.display else ""
+
+    def show_slip(self, text: str) -> None:
+        """`text`: plain (escaped here). "" clears it (a hard home, or the key)."""
+        widget = self.query_one(SlipWarning)
+        if text:
+            widget.update(f"[b]SLIPPED[/]: {shown(text)}  ({keymap.SLIP_ACK_KEY}: acknowledge)")
+        widget.display = bool(text)
+        self.state_changed()
+
     def watch_slow(self, slow: bool) -> None:
         self.query_one(ModeLine).slow = slow
         self.state_changed()
@@ -319,7 +339,7 @@ class PendantPane(Horizontal, Pane):
     def shown_states(self) -> tuple[PaneState, ...]:
         cartesian = str(self.query_one(CartesianMessage).content)
         flags = (("slow", "1" if self.slow else ""), ("learning", "1" if self.learning else ""))
-        return (PaneState(STATE_KEY, (*flags, ("cartesian", cartesian))),)
+        return (PaneState(STATE_KEY, (*flags, ("cartesian", cartesian), ("slip", self.slip_text))),)
 
     def restore_state(self, state: PaneState) -> None:
         """The recorded modes and message (an empty state: as the pane opened). What the
@@ -327,6 +347,9 @@ class PendantPane(Horizontal, Pane):
         if state.pane == STATE_KEY:
             self.slow, self.learning = bool(state.get("slow")), bool(state.get("learning"))
             self.query_one(CartesianMessage).update(recorded_line(state.get("cartesian")))
+            slip = self.query_one(SlipWarning)
+            slip.update(recorded_line(state.get("slip")))
+            slip.display = bool(state.get("slip"))
 
     # -------------------------------------------------- actions -> messages up
     def action_jog(self, motor: str, sign: int) -> None:

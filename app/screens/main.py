@@ -237,8 +237,13 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.log_line(f"[red]{shown(event.name)} failed ({shown_name(event.error_type or 'error')}): "
                           f"{shown(event.error)}[/]")
             self.notify_once(shown(text), title=visible_name(title), severity="error", timeout=8)  # a title is no markup
+            if event.error_type == "MotorStalled" and self.robot.watched is None:
+                self.query_one(PendantPane).show_slip(f"{event.name}: {event.error}")
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{shown(event.name)}: done")
+            if event.name == "hard home" and self.query_one(PendantPane).slip_text:
+                self.query_one(PendantPane).show_slip("")
+                self.log_line("the slip's warning is cleared: the hard home re-zeroed the counts")
 
     # ------------------------------------------------------------ notices and the log
     def notify_once(self, text: str, title: str, severity: str = "information", timeout: float = 5) -> None:
@@ -390,6 +395,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             service.hard_home()
             if self.query_one(PendantPane).learning:
                 self.notify("hard home is not a program step (as on the pendant); soft home is")
+        elif action == "acknowledge_slip":
+            self.acknowledge_slip()
         elif action == "store":
             self.store_step()
         elif action == "cartesian":
@@ -398,6 +405,28 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.query_one(PendantPane).show_cartesian_error(problem)
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
+
+    def acknowledge_slip(self) -> None:
+        """The slip's warning was seen: it goes; the counts stay off the arm until a hard home."""
+        pendant = self.query_one(PendantPane)
+        if not pendant.slip_text:
+            self.notify("no slip to acknowledge")
+            return
+        pendant.show_slip("")
+        text = (f"slip acknowledged: the counts may still be off the arm; hard home "
+                f"({keymap.HARD_HOME_KEY}) re-zeroes them")
+        self.log_line(f"[yellow]{text}[/]")
+        self.notify(text, severity="warning")
+
+    def toggle_go_on_after_missed_grip(self) -> None:
+        """The palette's choice: a grip step that closes on nothing stops the play, or is noted."""
+        programs = self.programs
+        programs.go_on_after_missed_grip = not programs.go_on_after_missed_grip
+        text = ("a grip step that closes on nothing is now noted in the Log and the play goes on"
+                if programs.go_on_after_missed_grip else
+                "a grip step that closes on nothing now stops the play (the default)")
+        self.log_line(f"program: {text}")
+        self.notify(text)
 
     def show_jog_note(self, note: str) -> None:
         """A jog stopped at a limit: said once (a held key repeats it many times a second)."""
@@ -481,7 +510,11 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             """From the player's thread, or the UI thread (pause): a message, safe from both."""
             self.post_message(PlayerUpdate(state))
 
-        notice = self.programs.control(action, self.robot.service, changed)
+        def noted(text: str) -> None:
+            """A grip that closed on nothing, the play going on (the student chose so): the Log says it."""
+            self.post_message(PaneLog(f"[yellow]program: {shown(text)}[/]"))
+
+        notice = self.programs.control(action, self.robot.service, changed, noted)
         if notice:
             self.notify(notice)
 

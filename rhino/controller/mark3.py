@@ -45,6 +45,7 @@ from rhino.controller.mark3_protocol import (
     steps_query,
     switch_query,
 )
+from rhino.controller.slips import slip_message
 
 # The UIUC code's warm-up: it asks these motors after opening and is connected when C answers.
 _WARM_UP = ("A", "B", "C")
@@ -166,6 +167,7 @@ class Mark3Controller(Mark3Homing, Controller):
     # ------------------------------------------------------------ motion
     def _run(self, deltas: Mapping[str, int], stall_ok: frozenset | set = frozenset()) -> None:
         active = {m: Motion.of(d, self.counts[m]) for m, d in deltas.items() if d}
+        targets = {m: self.counts[m] + d for m, d in deltas.items()}
         for m in active:
             self.stalled.discard(m)
         stalled_now: list[str] = []
@@ -177,8 +179,7 @@ class Mark3Controller(Mark3Homing, Controller):
             self.known_stalled = tuple(sorted(self.stalled | set(stalled_now)))
         if stalled_now:
             self.stalled.update(stalled_now)
-            names = ", ".join(f"{m} at {self.counts[m]}" for m in stalled_now)
-            message = f"motor {names} counts stalled short of the target (a collision?)"
+            message = slip_message({m: self.counts[m] for m in stalled_now}, targets)
             raise self.failed(MotorStalled(tuple(stalled_now), message))
 
     def _drive(self, active: dict[str, Motion], stalled_now: list[str], stall_ok) -> None:

@@ -42,6 +42,7 @@ from rhino.controller.mark4_protocol import (
     per_motor,
     stalled_motors,
 )
+from rhino.controller.slips import slip_message
 
 # Line time allowed for homing (the arm may have far to go at a few hundred counts/s).
 _HOMING_LINE_S = 120.0
@@ -290,12 +291,15 @@ class Mark4Controller(Controller):
         reached = self.read_counts()
         short = tuple(m for m, t in targets.items() if abs(reached[m] - t) > 1)
         self.known_stalled = tuple(sorted(self.stalled | set(short)))
+        said = f" (the controller reports {str(reported).removeprefix('move: ')})" if reported else ""
         if short:
             self.stalled.update(short)
-            names = ", ".join(f"{m} at {reached[m]} (target {targets[m]})" for m in short)
-            said = f"; the controller reports {str(reported).removeprefix('move: ')}" if reported else ""
-            raise MotorStalled(short, f"motor {names} counts stalled short of the target (a collision?){said}")
+            raise MotorStalled(short, slip_message({m: reached[m] for m in short}, targets) + said)
         if reported is not None:
+            # Reported stalled yet at the target (it slipped its last counts): still off the arm.
+            slipped = {m: reached[m] for m in reported.motors if m in reached}
+            if slipped:
+                raise MotorStalled(tuple(slipped), slip_message(slipped, targets) + said)
             raise reported
 
     def _stopped_if_asked(self) -> None:

@@ -25,12 +25,14 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 
+from rhino.controller.slips import grip_missed
 from rhino.tasks.program import Program, Step
 from rhino.tasks.run import Action, Runner, RunProgress, SimplePlan, Unit
 from rhino.tasks.service import RobotService
 
 # A program run's state is the engine's; `program_name` is its `name`.
 PlayerState = RunProgress
+GRIP_PHASE = "grip"
 
 
 def _submit(service: RobotService, step: Step) -> Callable[[], Future]:
@@ -68,8 +70,9 @@ class ProgramUnits(Sequence[Unit]):
             return [self[i] for i in range(*index.indices(len(self)))]
         i = range(len(self.steps))[index]  # IndexError past the end; a negative index counts back
         step = self.steps[i]
+        # A grip is named, so its check (did it close on something?) knows which action it follows.
         return Unit(f"step {i + 1} of {len(self.steps)} ({step.describe()})",
-                    _only(Action("", _submit(self.service, step))))
+                    _only(Action(GRIP_PHASE if step.kind == "grip" else "", _submit(self.service, step))))
 
 
 def program_units(service: RobotService, program: Program) -> Sequence[Unit]:
@@ -78,10 +81,43 @@ def program_units(service: RobotService, program: Program) -> Sequence[Unit]:
 
 
 class ProgramPlan(SimplePlan):
+    """A program's steps; a grip step that closes on nothing fails the run, unless
+    `go_on_after_missed_grip` (the student's choice): then it is noted and said at the end.
+
+    How it knows: the gripper's counts when it stopped (what a real host reads; on a peg
+    the fingers stop short of closed, on nothing they close fully, `grip_missed`).
+    """
+
+    def __init__(self, name: str, units: Sequence[Unit], service=None, config=None,
+                 go_on_after_missed_grip: bool = False,
+                 on_note: Callable[[str], None] | None = None) -> None:
+        super().__init__(name, units)
+        self.service, self.config = service, config
+        self.go_on_after_missed_grip = go_on_after_missed_grip
+        self.on_note = on_note
+        self.missed_grips: list[str] = []
+
     def start_message(self) -> str:
         return f"playing {self.name}: {len(self.units)} steps"
 
+    def check(self, unit: int, phase: str) -> str | None:
+        if phase != GRIP_PHASE or self.service is None or self.config is None:
+            return None
+        gripper = self.config.gripper
+        problem = grip_missed(gripper, self.service.snapshot().status.counts[gripper.motor])
+        if problem is None or not self.go_on_after_missed_grip:
+            return problem
+        note = f"{self.units[unit].label} failed: {problem} (going on, as chosen)"
+        self.missed_grips.append(note)
+        if self.on_note is not None:
+            self.on_note(note)
+        return None
+
     def done_message(self) -> str:
+        if self.missed_grips:
+            n = len(self.missed_grips)
+            return (f"played all {len(self.units)} steps, but {n} grip{'s' * (n > 1)} closed on nothing: "
+                    + "; ".join(self.missed_grips))
         return f"done: all {len(self.units)} steps played"
 
 
@@ -93,10 +129,13 @@ class ProgramPlayer(Runner):
         service: RobotService,
         program: Program,
         on_state: Callable[[PlayerState], None] | None = None,
+        go_on_after_missed_grip: bool = False,
+        on_note: Callable[[str], None] | None = None,
     ) -> None:
         self.program = program
-        super().__init__(service, ProgramPlan(program.name, program_units(service, program)), on_state,
-                         ready_message="not running: p plays, . steps")
+        plan = ProgramPlan(program.name, program_units(service, program), service,
+                           getattr(service, "config", None), go_on_after_missed_grip, on_note)
+        super().__init__(service, plan, on_state, ready_message="not running: p plays, . steps")
 
     @property
     def state(self) -> PlayerState:

@@ -116,12 +116,14 @@ async def test_a_stall_shows_a_notification_and_the_app_keeps_running(make_test_
         cfg = app.config
         app.robot.service.move_to(angles_to_counts(cfg, [0, 40, -110, 70, 0]))
         app.robot.service.move_to(angles_to_counts(cfg, [0, 10, -110, 100, 0]))  # into the table
-        await wait_for(pilot, lambda: any("stalled" in n.message for n in app._notifications), what="stall notice")
+        await wait_for(pilot, lambda: any("slipped" in n.message for n in app._notifications), what="slip notice")
         assert app.is_running
-        assert any(n.title == "Motor stalled" and n.severity == "error" and "Go Hard Home" in n.message
-                   for n in app._notifications)
+        # Issue 26: the notice says which motor, where, and what follows (it said "stalled ... Go Hard Home").
+        assert any(n.title == "Motor slipped" and n.severity == "error" and "slipped against an obstacle" in n.message
+                   and "hard home (H) to re-zero" in n.message for n in app._notifications)
         log_text = "\n".join(app.activity.lines)
-        assert "stalled" in log_text
+        assert "slipped against an obstacle" in log_text
+        assert "slipped against an obstacle" in app.query_one(PendantPane).slip_text
         # Still usable: a jog works.
         before = counts(app)["F"]
         await pilot.press("a")
