@@ -238,7 +238,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
                           f"{shown(event.error)}[/]")
             self.notify_once(shown(text), title=visible_name(title), severity="error", timeout=8)  # a title is no markup
             if event.error_type == "MotorStalled" and self.robot.watched is None:
-                self.query_one(PendantPane).show_slip(f"{event.name}: {event.error}")
+                self.query_one(PendantPane).show_slip(event.error)  # the Log names the action (a long move)
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{shown(event.name)}: done")
             if event.name == "hard home" and self.query_one(PendantPane).slip_text:

@@ -10,7 +10,7 @@ peg they stop short); the simulator speaks the same protocol.
 >>> slip_message({"D": 0}, {"D": -40})
 'motor D slipped against an obstacle at 0 counts (target -40): the counts no longer match the arm; hard home (H) to re-zero'
 >>> slip_message({"E": 730, "D": -372}, {})
-'motors E, D slipped against an obstacle (E at 730, D at -372 counts): the counts no longer match the arm; hard home (H) to re-zero'
+'motors E, D slipped against an obstacle (E at 730 counts; D at -372 counts): the counts no longer match the arm; hard home (H) to re-zero'
 """
 
 from __future__ import annotations
@@ -32,10 +32,10 @@ def slip_message(reached: Mapping[str, int], targets: Mapping[str, int]) -> str:
         m = motors[0]
         aim = f" (target {targets[m]})" if m in targets else ""
         return f"motor {m} slipped against an obstacle at {reached[m]} counts{aim}: {HARD_HOME_HINT}"
-    where = ", ".join(
-        f"{m} at {reached[m]}" + (f" (target {targets[m]})" if m in targets else "") for m in motors
+    where = "; ".join(
+        f"{m} at {reached[m]} counts" + (f", target {targets[m]}" if m in targets else "") for m in motors
     )
-    return f"motors {', '.join(motors)} slipped against an obstacle ({where} counts): {HARD_HOME_HINT}"
+    return f"motors {', '.join(motors)} slipped against an obstacle ({where}): {HARD_HOME_HINT}"
 
 
 def grip_missed(gripper: GripperConfig, counts: int) -> str | None:

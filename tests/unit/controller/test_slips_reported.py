@@ -37,7 +37,7 @@ def test_a_slip_message_names_each_motor_where_it_stopped_and_its_target():
     assert one == ("motor D slipped against an obstacle at -12 counts (target -40): "
                    "the counts no longer match the arm; hard home (H) to re-zero")
     two = slip_message({"E": 730, "D": -372}, {"E": 760})
-    assert two.startswith("motors E, D slipped against an obstacle (E at 730 (target 760), D at -372 counts)")
+    assert two.startswith("motors E, D slipped against an obstacle (E at 730 counts, target 760; D at -372 counts)")
 
 
 def test_a_grip_is_judged_by_where_the_fingers_stopped(config):
@@ -57,6 +57,5 @@ def test_a_move_into_the_table_raises_the_slip_and_every_collision_is_reported(c
     assert truth.collisions, "the move was meant to hit the table"
     # Ground truth, for the test only: every motor that hit something was named.
     assert {c.motor for c in truth.collisions} <= set(info.value.motors)
-    for m in info.value.motors:
-        assert f"{m} at {controller.read_counts()[m]}" in str(info.value) or \
-            f"at {controller.read_counts()[m]} counts" in str(info.value)
+    for m in info.value.motors:  # where each stopped, in the counts the host has
+        assert f"at {controller.read_counts()[m]} counts" in str(info.value)
