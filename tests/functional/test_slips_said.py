@@ -82,3 +82,22 @@ async def test_a_program_grip_on_nothing_shows_the_failed_step_in_the_pane_and_t
         assert failed in str(app.query_one(ProgramStatus).content)
         assert any(failed in line for line in app.activity.lines)
         assert app.robot.latest.status.counts["F"] == 30  # step 3 never ran
+
+
+async def test_the_palettes_choice_lets_a_play_go_on_after_a_missed_grip_and_the_log_says_so(make_test_app, wait_for):
+    app = make_test_app()
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.robot.latest is not None, what="first snapshot")
+        app.main_screen.toggle_go_on_after_missed_grip()
+        assert app.programs.go_on_after_missed_grip
+        assert any("the play goes on" in line for line in app.activity.lines)
+        app.programs.program = Program("grip nothing", (Step.grip(), Step.move({"F": 60})))
+        app.main_screen.show_program()
+        await pilot.press(keymap.PLAY_KEY)
+        await wait_for(pilot, lambda: app.programs.player_state is not None
+                       and app.programs.player_state.state == "done", what="the play to end")
+        failed = "step 1 of 2 (close gripper) failed: the grip closed on nothing"
+        await wait_for(pilot, lambda: any(failed in line and "going on, as chosen" in line
+                                          for line in app.activity.lines), what="the Log's note")
+        assert "1 grip closed on nothing" in app.programs.player_state.message
+        assert app.robot.latest.status.counts["F"] == 60
