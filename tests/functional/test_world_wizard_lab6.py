@@ -5,8 +5,8 @@ has none: L sets them out (the simulator only), and blocks off the line are warn
 """
 
 import pytest
-from textual.widgets import DataTable, Input
 
+from tests.functional.test_world_wizard import choose, text_of, type_into
 from tests.functional.wizard_frames import POLL_S
 
 
@@ -30,10 +30,6 @@ def row_of(wizard, x_cm: float, y_cm: float):
     return None
 
 
-def text_of(wizard, widget_id: str) -> str:
-    return str(wizard.query_one(f"#{widget_id}").render())
-
-
 async def open_wizard(pilot, wait_for):
     from app.screens.world_wizard import WorldWizard
 
@@ -43,21 +39,6 @@ async def open_wizard(pilot, wait_for):
     wizard = pilot.app.screen
     await wait_for(pilot, lambda: wizard.frame is not None, what="a camera frame")
     return wizard
-
-
-async def choose(pilot, wizard, first: int, second: int) -> None:
-    table = wizard.query_one("#wizard-objects", DataTable)
-    table.focus()
-    table.move_cursor(row=first)
-    await pilot.press("1")
-    table.move_cursor(row=second)
-    await pilot.press("2")
-    await pilot.pause()
-
-
-async def type_into(pilot, wizard, field_id: str, text: str) -> None:
-    wizard.query_one(f"#{field_id}", Input).value = text
-    await pilot.pause()
 
 
 async def test_following_the_wizard_on_the_default_simulator_gives_the_true_theta(make_test_app, wait_for):
