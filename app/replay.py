@@ -18,6 +18,7 @@ from app.replay_feeds import ReplayIndex, ReplayState
 from recordings.reader import Recording
 from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
 from rhino.config import RobotConfig
+from rhino.numbers import duration_text
 from rhino.topics.bus import Bus, Envelope
 
 RATES = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
@@ -120,9 +121,12 @@ class ReplayService(BusRobot):
         total_s = (c.end_ns - c.start_ns) / 1e9
         state = "playing" if c.playing else ("at the end" if c.finished else "paused")
         # Paused, to the millisecond: a step moves the playhead by a few ms at most.
-        done = f"{done_s:6.1f}" if c.playing else f"{done_s:8.3f}"
+        decimals = 1 if c.playing else 3
+        # As wide as the end's time reads: the header does not jump as the playhead passes 10:00.
+        done = duration_text(done_s, decimals).rjust(len(duration_text(total_s, decimals)))
         # The clock and the state first, the file's name last: a narrow header cuts the name.
-        text = f"replay {done} / {total_s:.1f} s  {c.rate:g}x  {state}"
+        # m:ss (rhino.numbers.duration_text): "/ 2026.0 s" read as a year.
+        text = f"replay {done} / {duration_text(total_s)}  {c.rate:g}x  {state}"
         if not c.playing and self.last_step is not None and self.last_step.log_time_ns == c.position_ns:
             text += f"  (stepped: {self.last_step.topic})"
         return f"{text}  {self.path.name}"

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from app.safe_text import shown
 from app.screens.prompt import PromptScreen
+from rhino.numbers import duration_text
 
 if TYPE_CHECKING:
     from app.screens.main import MainScreen
@@ -33,17 +34,26 @@ def default_folder(recording: Path, start_s: float, end_s: float) -> str:
     return f"{recording.stem}-export-{start_s:.1f}-{end_s:.1f}s"
 
 
+def span_text(start_s: float, end_s: float) -> str:
+    """A window of the recording as the timeline shows it (m:ss.s, rhino.numbers.duration_text).
+
+    >>> span_text(0.2, 125.0)
+    '0:00.2-2:05.0'
+    """
+    return f"{duration_text(start_s, 1)}-{duration_text(end_s, 1)}"
+
+
 def summary_text(name: str, start_s: float, end_s: float, folder: Path, csvs: list, frames) -> str:
     """One log line: the window, the folder, each file with its rows.
 
     >>> from types import SimpleNamespace as NS
     >>> summary_text("a.mcap", 0, 2.5, Path("out"), [NS(path=Path("out/log.csv"), rows=3)], NS(count=4))
-    'exported 0.0-2.5 s of a.mcap to out: log.csv (3 rows), frames/ (4 PNG + index.csv)'
+    'exported 0:00.0-0:02.5 of a.mcap to out: log.csv (3 rows), frames/ (4 PNG + index.csv)'
     """
     parts = [f"{r.path.name} ({r.rows} rows)" for r in csvs]
     if frames is not None:
         parts.append(f"frames/ ({frames.count} PNG + index.csv)")
-    return f"exported {start_s:.1f}-{end_s:.1f} s of {name} to {folder}: {', '.join(parts) or 'nothing'}"
+    return f"exported {span_text(start_s, end_s)} of {name} to {folder}: {', '.join(parts) or 'nothing'}"
 
 
 def ask_export_window(screen: MainScreen) -> None:
@@ -57,7 +67,7 @@ def ask_export_window(screen: MainScreen) -> None:
     t0 = replay.clock.start_ns
     start_s, end_s = (start_ns - t0) / 1e9, (end_ns - t0) / 1e9
     default = default_folder(replay.path, start_s, end_s)
-    title = (f"Export {start_s:.1f}-{end_s:.1f} s of {replay.path.name} (the timeline's window): a CSV for each "
+    title = (f"Export {span_text(start_s, end_s)} of {replay.path.name} (the timeline's window): a CSV for each "
              f"main topic and the camera frames as PNG, into a new folder (relative paths are in {Path.cwd()})")
     screen.app.push_screen(
         PromptScreen(title, [("folder", default)], "Export"),
@@ -74,7 +84,7 @@ def export_in_background(screen: MainScreen, folder_text: str, path: Path, start
         return
     folder = Path(folder_text).expanduser()
     span = ((start_ns - t0) / 1e9, (end_ns - t0) / 1e9)
-    screen.log_line(f"exporting {span[0]:.1f}-{span[1]:.1f} s of {shown(path.name)} to {shown(folder)} ...")
+    screen.log_line(f"exporting {span_text(*span)} of {shown(path.name)} to {shown(folder)} ...")
 
     def work() -> None:
         from recordings.errors import RecordingError

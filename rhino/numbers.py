@@ -49,6 +49,27 @@ def fixed(value: float, decimals: int = 2) -> str:
     return f"{value + 0.0:.{decimals}f}"
 
 
+def duration_text(seconds: float, decimals: int = 0) -> str:
+    """A duration as a clock reads it: `m:ss` (`h:mm:ss` from an hour), never a bare number
+    of seconds ("2026.0 s" reads as a year). Truncated, not rounded: a playhead never shows a
+    time it has not reached. The one formatter of durations on the screen.
+
+    >>> duration_text(2026.0), duration_text(83.25, 1), duration_text(5.0123, 3)
+    ('33:46', '1:23.2', '0:05.012')
+    >>> duration_text(3725.0), duration_text(-3.0), duration_text(float("nan"))
+    ('1:02:05', '0:00', '-:--')
+    """
+    if not math.isfinite(seconds):
+        return "-:--"
+    scale = 10**decimals
+    units = int(max(0.0, seconds) * scale + 1e-6)  # + 1e-6: 83.3 s is 833 tenths, not 832
+    whole, fraction = divmod(units, scale)
+    hours, rest = divmod(whole, 3600)
+    minutes, secs = divmod(rest, 60)
+    text = f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
+    return f"{text}.{fraction:0{decimals}d}" if decimals else text
+
+
 _DIGIT_RUN = re.compile(r"\d{13,}")
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError, printable
+from rhino.numbers import duration_text
 
 if TYPE_CHECKING:
     from recordings.live import LiveControls
@@ -199,7 +200,7 @@ def info_text(path: str, s: RecordingSummary, live: bool = False, attachments: S
         f"file:        {path}",
         f"library:     {s.library or '(none)'}",
         f"messages:    {s.message_count}",
-        f"duration:    {s.duration_s:.3f} s",
+        f"duration:    {s.duration_s:.3f} s ({duration_text(s.duration_s, 3)})",
     ]
     if s.message_count:
         lines += [f"start:       {_time_text(s.start_ns)}", f"end:         {_time_text(s.end_ns)}"]

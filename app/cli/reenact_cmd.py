@@ -24,6 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError, printable
+from rhino.numbers import duration_text
 
 # A re-enactment that differs is a failed check: the CLI contract's status 2, its report on stdout.
 EXIT_DIFFERS = 2
@@ -86,7 +87,7 @@ def _config(ctx: CliContext, toml: bytes | None):
 def _confirm(ctx: CliContext, port: str, protocol: str, n_commands: int, duration_s: float) -> None:
     if ctx.args.yes:
         return
-    question = (f"re-enact: send {n_commands} recorded {protocol} commands ({duration_s:.1f} s) to the robot "
+    question = (f"re-enact: send {n_commands} recorded {protocol} commands ({duration_text(duration_s, 1)}) to the robot "
                 f"on {port}? "
                 "It will move as it moved in the recording. Type yes to go on: ")
     if not sys.stdin.isatty():

@@ -19,12 +19,15 @@ from pathlib import Path
 
 from textual import on
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
+from app import keymap
 from app.panes.base import Pane, PaneLog
 from app.panes.hanoi_art import TowersArt, describe_towers, move_text
+from app.panes.pendant import PendantRequest
 from app.safe_text import recorded_line, shown
 from app.widgets.field import Field
 from app.widgets.progress import SteadyProgressBar
@@ -61,6 +64,9 @@ STATE_KEY = "hanoi"  # its `/app/pane_state`: the message under the buttons
 
 class HanoiPane(Vertical, Pane):
     """Start/destination, blocks, Run/Pause/Resume/Stop, progress, towers, moves, bases."""
+
+    # H hard homes here as on the pendant (a student re-zeroes before a run), or says why not.
+    BINDINGS = [Binding(keymap.HARD_HOME_KEY, "hard_home", "Hard home")]
 
     @dataclass
     class Run(Message):
@@ -338,6 +344,14 @@ class HanoiPane(Vertical, Pane):
     @property
     def running(self) -> bool:
         return self.run_state is not None and not self.run_state.finished
+
+    def action_hard_home(self) -> None:
+        """H: the pendant's hard home (to the limit switches, counts zeroed); never under a run."""
+        if self.running:
+            self.refuse(f"hard home: {RUN_IS_ON}")
+            return
+        self.show_message("hard home: to the limit switches, counts zeroed (the pendant shows it)")
+        self.post_message(PendantRequest("hard_home"))
 
     @on(Button.Pressed, "#hanoi-run")
     def run(self) -> None:

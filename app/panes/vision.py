@@ -63,6 +63,7 @@ VIEWS = (("color", "colour"), ("gray", "grayscale"), ("thresholded", "thresholde
 # is an object, and a table of hundreds of rows redrawn at 10 Hz starves the UI.
 MAX_TABLE_ROWS = 30
 HISTOGRAM_WIDTH = 36  # columns, where the side column has them
+HISTOGRAM_ROWS = 6  # the bars and the axis line (#vision-histogram's height)
 
 
 class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionReplay, VisionPicking):
@@ -133,18 +134,22 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
                         yield ImageView(view, title, id=f"view-{view}", classes="image-view")
                 yield VerticalScroll(Static("", id="vision-walk-text"), id="vision-walk")
         with Vertical(id="vision-right"):
-            yield Static("camera: starting...", id="vision-status")
-            yield Static("", id="vision-problem", classes="error")
-            yield Static(self.background_line, id="vision-background")
-            yield Static("", id="vision-histogram")
-            with Horizontal(id="vision-min-area-row"):
-                yield Label("noise px", id="vision-min-area-label")
-                yield Field(placeholder="auto", id="vision-min-area")
-            yield Static("", id="vision-calibration")
-            yield Static("click a view: (row, col) and the object there", id="vision-click")
-            yield Static("", id="vision-pick")
+            # The texts scroll above the objects table, which keeps its rows on screen: long
+            # texts (no calibration, a refusal) pushed it off at 120x40, and at 80x24 it was a
+            # scroll away.
+            with VerticalScroll(id="vision-info", can_focus=False):  # tab: the noise field, the table
+                yield Static("camera: starting...", id="vision-status")
+                yield Static("", id="vision-problem", classes="error")
+                yield Static("", id="vision-histogram")
+                with Horizontal(id="vision-min-area-row"):
+                    yield Label("noise px", id="vision-min-area-label")
+                    yield Field(placeholder="auto", id="vision-min-area")
+                yield Static(self.background_line, id="vision-background")
+                yield Static("", id="vision-calibration")
+                yield Static("click a view: (row, col) and the object there", id="vision-click")
+                yield Static("", id="vision-pick")
+                yield Static("", id="vision-stats")
             yield DataTable(id="vision-objects", cursor_type="row", zebra_stripes=True, cell_padding=0)
-            yield Static("", id="vision-stats")
 
     def on_mount(self) -> None:
         table = self.query_one("#vision-objects", DataTable)
@@ -194,8 +199,9 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self._update_status()
         histogram = self.query_one("#vision-histogram", Static)
         width = min(HISTOGRAM_WIDTH, histogram.content_size.width or HISTOGRAM_WIDTH)  # 80 columns: narrower
+        bars = max(2, (histogram.content_size.height or HISTOGRAM_ROWS) - 1)  # 80x24: a row less
         histogram.update(  # a fixed height: no layout
-            histogram_text(self.shown_histogram(result), self._shown_numbers(result)[0], width, 5), layout=False)
+            histogram_text(self.shown_histogram(result), self._shown_numbers(result)[0], width, bars), layout=False)
         field = self.query_one("#vision-min-area", Input)
         if not field.has_focus:
             field.value = "auto" if result.min_area_auto else str(self._shown_numbers(result)[2])
@@ -275,6 +281,7 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         elif self.undistort_on:
             self.post_message(VisionControl({"undistort": calibration.intrinsics}))
         self._show_calibration_text()
+        self.mapping_fixed()  # no stale "pick and place needs a calibration" once there is one
         self._send_block_edge()
         self._update_status()
         if self.result is not None:

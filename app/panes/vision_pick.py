@@ -150,30 +150,43 @@ class VisionPicking:
     only here). Uses the pane's `result`, `calibration`, `_mapping_problem()` and
     `world_of()`."""
 
+    pick_refusal_is_mapping = False  # the pick line is "needs a calibration" (or a size mismatch)
+
     def _others_rc(self, obj) -> tuple[tuple[float, float], ...]:
         objects = () if self.result is None else self.result.objects
         return tuple(tuple(map(float, o.centroid_rc)) for o in objects if o is not obj)
 
     def ask_pick(self, obj, row: int, col: int) -> None:
-        """Ask to pick `obj` (the object under the click or cursor; None: there is none)."""
-        problem = self._mapping_problem()
+        """Ask to pick `obj` (the object under the click or cursor; None: there is none).
+        The keys go to the views after (the arrows move the cursor to the place spot)."""
+        self.focus()
         if obj is None:
-            problem = NO_OBJECT.format(row=row, col=col)
+            self.show_pick_message(NO_OBJECT.format(row=row, col=col))
+            return
+        problem = self._mapping_problem()
         if problem:
-            self.show_pick_message(problem)
+            self.show_pick_message(problem, about_mapping=True)
             return
         r, c = (float(v) for v in obj.centroid_rc)
         self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._others_rc(obj)))
 
     def ask_place(self, row: int, col: int) -> None:
+        self.focus()
         problem = self._mapping_problem()
         if problem:
-            self.show_pick_message(problem)
+            self.show_pick_message(problem, about_mapping=True)
             return
         self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._others_rc(None)))
 
-    def show_pick_message(self, text: str) -> None:
-        """A refusal or a note about pick and place (nothing moved)."""
+    def mapping_fixed(self) -> None:
+        """A calibration now maps pixels to world: its refusal ("needs a calibration") goes."""
+        if self.pick_refusal_is_mapping and not self._mapping_problem():
+            self.show_pick_message("")
+
+    def show_pick_message(self, text: str, about_mapping: bool = False) -> None:
+        """A refusal or a note about pick and place (nothing moved); `about_mapping`: it is
+        that pixels cannot become world points (it goes once a calibration maps them)."""
+        self.pick_refusal_is_mapping = about_mapping
         self.pick_line = text
         self.query_one("#vision-pick", Static).update(f"[red]{shown(text)}[/]" if text else "")
         self.state_changed()
@@ -183,6 +196,7 @@ class VisionPicking:
         if not self.is_mounted:
             return
         self.pick_progress, self.holding = progress, holding
+        self.pick_refusal_is_mapping = False
         self.pick_line = progress_text(progress)
         if progress.finished and holding:
             self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"

@@ -8,10 +8,14 @@ from textual.widgets import DataTable, Input, Static
 
 from app import keymap
 from app.screens.world_model import Pick
-from app.widgets.field import Field
+from app.widgets.field import NumberField
 from rhino.numbers import parse_decimal
 from vision.calibration.errors import CalibrationError
 from vision.calibration.lab_steps import beta_step, theta_step, translation_step
+
+# The wizard's letter keys a number field hands on (a key meant as a command is never eaten
+# by a field); not the jog keys (a mistyped letter must not move the arm) nor A (it does).
+COMMANDS = keymap.WIZARD_MODEL_KEY + keymap.WIZARD_NEW_FRAME_KEY + keymap.WIZARD_RULER_KEY + keymap.WIZARD_ADD_POINT_KEY
 
 
 def compose_steps() -> ComposeResult:
@@ -24,7 +28,7 @@ def compose_steps() -> ComposeResult:
             "(1 and 2, or enter / click on a row), then type the distance between their "
             "centres as the ruler gives it.", classes="step-help")
         yield Static("", id="beta-pair", classes="pair")
-        yield Field(placeholder="ruler distance between the centres, cm", id="beta-distance")
+        yield NumberField(placeholder="ruler distance between the centres, cm", id="beta-distance", commands=COMMANDS)
         yield Static("", id="beta-equation", classes="equation")
     with Vertical(id="step-theta"):
         yield Static(
@@ -40,10 +44,10 @@ def compose_steps() -> ComposeResult:
             "equations, with β and θ known, give T_x and T_y.", classes="step-help")
         yield Static("", id="translation-pair", classes="pair")
         with Horizontal(classes="inputs"):
-            yield Field(placeholder="x_w 1 (cm)", id="t-x1")
-            yield Field(placeholder="y_w 1 (cm)", id="t-y1")
-            yield Field(placeholder="x_w 2 (cm)", id="t-x2")
-            yield Field(placeholder="y_w 2 (cm)", id="t-y2")
+            yield NumberField(placeholder="x_w 1 (cm)", id="t-x1", commands=COMMANDS)
+            yield NumberField(placeholder="y_w 1 (cm)", id="t-y1", commands=COMMANDS)
+            yield NumberField(placeholder="x_w 2 (cm)", id="t-x2", commands=COMMANDS)
+            yield NumberField(placeholder="y_w 2 (cm)", id="t-y2", commands=COMMANDS)
         yield Static("", id="translation-equation", classes="equation")
     with VerticalScroll(id="step-inverse"):
         yield Static("", id="inverse-text")
@@ -55,8 +59,8 @@ def compose_steps() -> ComposeResult:
             f"delete removes a point; {keymap.WIZARD_AUTO_KEY} calibrates automatically "
             "on the robot (escape stops).", classes="step-help")
         with Horizontal(classes="inputs"):
-            yield Field(placeholder="x_w (cm)", id="fit-x")
-            yield Field(placeholder="y_w (cm)", id="fit-y")
+            yield NumberField(placeholder="x_w (cm)", id="fit-x", commands=COMMANDS)
+            yield NumberField(placeholder="y_w (cm)", id="fit-y", commands=COMMANDS)
         yield DataTable(id="fit-points", cursor_type="row", zebra_stripes=True)
         yield Static("", id="fit-result", classes="equation")
 

@@ -49,6 +49,7 @@ from app.screens.world_model import (
     model_text,
 )
 from app.screens.world_steps import LabSteps, compose_steps
+from app.widgets.click_table import ChoosingTable
 from app.widgets.image_view import ImageView
 from rhino.numbers import fixed
 from vision.calibration.lab_steps import (
@@ -118,7 +119,7 @@ class WorldWizard(LabSteps, PendantKeys, Screen[None]):
                     yield Button("Save (ctrl+s)", id="wizard-save-button", variant="success")
             with Vertical(id="wizard-right"):
                 yield ImageView("wizard", "held frame (u: new frame)", id="wizard-image")
-                yield DataTable(id="wizard-objects", cursor_type="row", zebra_stripes=True)
+                yield ChoosingTable(id="wizard-objects", cursor_type="row", zebra_stripes=True)
                 yield Static("", id="wizard-status")
         yield Footer()
 

@@ -26,6 +26,7 @@ from textual.widget import Widget
 
 from app.keymap import TIMELINE_SYMBOLS
 from recordings.markers import KINDS, Marker
+from rhino.numbers import duration_text
 
 # The colour of each kind's symbol (the symbols are app/keymap.py's TIMELINE_SYMBOLS).
 _STYLES = {"program": "bold cyan", "hanoi": "bold magenta", "pick_place": "bold green",
@@ -59,10 +60,8 @@ def zoomed_window(window_ns: tuple[int, int], position_ns: int, whole_ns: tuple[
 
 
 def clock_text(seconds: float) -> str:
-    """`m:ss.s` (seconds into the recording)."""
-    minutes, rest = divmod(max(0.0, seconds), 60.0)
-    tenths = int(rest * 10)  # truncated: the clock never shows a time not yet reached
-    return f"{int(minutes)}:{tenths // 10:02d}.{tenths % 10}"
+    """`m:ss.s` (seconds into the recording; rhino.numbers.duration_text, truncated)."""
+    return duration_text(seconds, 1)
 
 
 @dataclass(frozen=True)

@@ -44,11 +44,11 @@ async def test_the_replay_window_is_exported_to_the_folder_named(wait_for, tmp_p
         app.robot.replay.set_window_ns(T0 + 2 * 10**8, T0 + 6 * 10**8)
         await pilot.press(keymap.EXPORT_WINDOW_KEY)
         await wait_for(pilot, lambda: app.screen.query("#prompt-0"), what="the folder prompt")
-        assert "0.2-0.6 s" in str(app.screen.query_one("#prompt-title").render())
+        assert "0:00.2-0:00.6" in str(app.screen.query_one("#prompt-title").render())  # m:ss.s (issue 26)
         app.screen.query_one("#prompt-0").value = str(out)
         await pilot.press("enter")
         await wait_for(pilot, lambda: (out / "frames" / "index.csv").exists()
-                       and any("exported 0.2-0.6 s" in n.message for n in app._notifications),
+                       and any("exported 0:00.2-0:00.6" in n.message for n in app._notifications),
                        timeout_s=10, what="the export")
     with open(out / "robot_joint_states.csv", newline="") as f:
         rows = list(csv.DictReader(f))

@@ -51,7 +51,7 @@ async def test_the_joint_plot_at_80x24_has_rows_for_its_lines_and_labels_apart(m
         assert all(b - a >= 2 for a, b in zip(rows[:-1], rows[1:], strict=True)), labels  # a row between labels
 
 
-async def test_the_vision_pane_at_80x24_shows_status_histogram_and_noise_field_the_rest_a_scroll_away(
+async def test_the_vision_pane_at_80x24_shows_status_histogram_noise_field_and_objects_the_rest_a_scroll_away(
         make_test_app, wait_for):
     from textual.geometry import Region
 
@@ -65,14 +65,15 @@ async def test_the_vision_pane_at_80x24_shows_status_histogram_and_noise_field_t
         screen = Region(0, 0, *app.size)
         histogram = app.query_one("#vision-histogram")
         lines = str(histogram.render()).splitlines()
-        assert len(lines) == 6 and max(map(len, lines)) <= histogram.content_size.width  # not wrapped
+        # At 80x24 the histogram is 4 rows (3 bars and the axis), so the objects table fits too.
+        assert len(lines) == histogram.content_size.height == 4
+        assert max(map(len, lines)) <= histogram.content_size.width  # not wrapped
         for selector in ("#vision-status", "#vision-histogram", "#vision-min-area"):
             assert screen.contains_region(app.query_one(selector).region), selector
         assert "objects" in screen_text(app) and "t=" in screen_text(app)
+        # Issue 26: the objects table on screen without a scroll (it was a scroll away), its rows drawn.
         table = app.query_one("#vision-objects")
-        app.query_one("#vision-right").scroll_to_widget(table, animate=False)
-        await pilot.pause(0.1)
-        assert table.region.height >= 2 and screen.contains_region(table.region)  # reachable
+        assert table.region.height >= 4 and screen.contains_region(table.region)
 
 
 async def test_at_80_columns_every_panes_footer_shows_the_estop_and_help_keys(make_test_app, wait_for):
