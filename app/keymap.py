@@ -243,6 +243,7 @@ choose), then the buttons (tab to one, enter presses it; or the command palette)
 | Load / Save | the tower bases (TOML) in the path field |
 | Teach here | the arm's counts now become the chosen base's level (lab 2 step 4) |
 
+`{HARD_HOME_KEY}` (outside a field) goes hard home here too, as on the pendant (refused while a run is on).
 A refusal says why and what to do, under the buttons and in the Log pane.
 After a Stop with a block in the gripper, Run says so: press Reset scene (or put the
 block on a base with the pendant). The CLI runs more blocks: `rhino-lab hanoi --blocks N`.
