@@ -29,6 +29,7 @@ from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.model.encoders import JOINT_MOTORS, encoder_model
 from rhino.model.kinematics import ArmGeometry, fk
 from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
+from rhino.sim.fingers import Fingers
 from rhino.sim.world import BlockState, HanoiViolation, World, _Block
 
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
@@ -97,6 +98,7 @@ class SimulatedRhino:
         self.clock = clock
         self.lock = threading.RLock()
         self.geometry = ArmGeometry.from_table(config.dh)
+        self.fingers = Fingers.of(config)
         model = encoder_model(config)
         self._inverse = [list(map(float, row)) for row in model.inverse]
         self._gain = [float(g) for g in model.gain]
@@ -127,10 +129,7 @@ class SimulatedRhino:
         return [sum(a * c for a, c in zip(row, scaled, strict=True)) for row in self._inverse]
 
     def _opening_cm(self, gripper_counts: float) -> float:
-        g = self.config.gripper
-        span = g.closed_counts - g.open_counts
-        frac = 1.0 - (gripper_counts - g.open_counts) / span if span else 1.0
-        return max(0.0, min(1.0, frac)) * self.config.sim.gripper_max_opening_cm
+        return self.fingers.opening_cm(gripper_counts)
 
     def _tool(self, pos: dict[str, float]) -> tuple[tuple[float, float, float], float, float]:
         pose = fk(self.geometry, self._angles(pos))
@@ -314,8 +313,14 @@ class SimulatedRhino:
         gripper = self.config.gripper.motor
         if gripper in deltas:
             deltas = self._gripper_step(deltas, current)
+        fingers_meet = gripper in deltas and self._beyond_closed(current[gripper] + deltas[gripper])
+        if fingers_meet and self.fingers.short_of_closed(current[gripper]):
+            # Short of closed: the fingers meet exactly at the closed counts this step (wherever
+            # the step boundary falls); pushing on from there slips, in the steps after.
+            deltas[gripper] = self.config.gripper.closed_counts - current[gripper]
+            fingers_meet = False
         blocked = self._blocked(deltas, current)
-        if gripper in deltas and self._beyond_closed(current[gripper] + deltas[gripper]):
+        if fingers_meet:
             blocked.setdefault(gripper, GRIPPER_STOP)
         self._step_accessories(dt_s)
         for letter, delta in deltas.items():
@@ -339,9 +344,7 @@ class SimulatedRhino:
             self._homing_step()
 
     def _beyond_closed(self, gripper_counts: float) -> bool:
-        g = self.config.gripper
-        closing = 1.0 if g.closed_counts > g.open_counts else -1.0
-        return (gripper_counts - g.closed_counts) * closing > 1e-9
+        return self.fingers.beyond_closed(gripper_counts)
 
     def _step_accessories(self, dt_s: float) -> None:
         for m in self.accessories.values():
@@ -394,25 +397,38 @@ class SimulatedRhino:
             self.collisions.append(CollisionEvent(self.time_ns, m.letter, obstacle, tool))
 
     def _gripper_step(self, deltas: dict[str, float], current: dict[str, float]) -> dict[str, float]:
-        """Close on a peg (grasp and stop), or open and drop what is held."""
+        """Close on a peg (grasp and stop), or open and drop what is held.
+
+        The fingers stop exactly where they touch the peg (its diameter apart), not at
+        the last integration step before it: where a step boundary falls depends on
+        when the simulator was read, and the grip must not.
+        """
         letter = self.config.gripper.motor
         m = self.motors[letter]
-        peg_cm = self.config.scene.peg_diameter_cm
-        new_opening = self._opening_cm(m.true + deltas[letter])
-        if self.held is None and new_opening < peg_cm:
-            (x, y, z), _, _ = self._tool(current)
-            block = self.world.block_at_tool(x, y, z)
-            if block is not None:
-                block.held = True
-                self.held = block
-                # Closing fingers centre the peg between them: the block slides under the tool.
-                # (Keeping the offset let it wander a little further with every carry.)
-                self._held_offset = (0.0, 0.0, block.z_cm - z)
-                block.x_cm, block.y_cm = x, y
+        fingers = self.fingers
+        new_opening = fingers.opening_cm(m.true + deltas[letter])
+        if new_opening < fingers.peg_cm and fingers.closes(deltas[letter]):
+            if self.held is None:
+                (x, y, z), _, _ = self._tool(current)
+                block = self.world.block_at_tool(x, y, z)
+                if block is not None:
+                    block.held = True
+                    self.held = block
+                    # Closing fingers centre the peg between them: the block slides under the tool.
+                    # (Keeping the offset let it wander a little further with every carry.)
+                    self._held_offset = (0.0, 0.0, block.z_cm - z)
+                    block.x_cm, block.y_cm = x, y
+            if self.held is not None:
+                # On the peg (just gripped, or closing again on the one held): stop there.
+                contact = fingers.counts_at(fingers.peg_cm)
+                if (contact - m.true) * deltas[letter] > 0:
+                    m.encoder += contact - m.true
+                    m.true = contact
+                    current[letter] = contact
                 m.moving = False
                 m.stalled = True  # the fingers stop on the peg; not an error
                 return {k: v for k, v in deltas.items() if k != letter}
-        if self.held is not None and new_opening > peg_cm + 0.1:
+        if self.held is not None and new_opening > fingers.release_opening_cm:
             block, self.held = self.held, None
             self.world.drop(block, self.time_ns)
         return deltas
