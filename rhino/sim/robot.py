@@ -190,6 +190,10 @@ class SimulatedRhino:
                 m = self.motor(letter)
                 m.target = m.encoder
                 m.moving = False
+                if letter == self.config.gripper.motor and self.held is not None:
+                    # The fingers rest on the held peg, no longer pushing: no stall to report
+                    # (a Mark IV pushed "motor A stalled" on the next ungrip after an e-stop).
+                    m.stalled = False
 
     def reset(self) -> None:
         """Mark III `Q`: stop everything and forget steps to go and errors."""
