@@ -31,6 +31,9 @@ _AT_CLOSED_COUNTS = 1e-9
 
 @dataclass(frozen=True)
 class Fingers:
+    """The gripper's geometry in motor A's counts: where it is open and closed, how wide it
+    opens, and the peg it closes on (`Fingers.of(config)`)."""
+
     open_counts: float
     closed_counts: float
     max_opening_cm: float

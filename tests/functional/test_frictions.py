@@ -132,11 +132,16 @@ async def open_wizard(pilot, wait_for):
     return wizard
 
 
-async def test_one_click_on_a_row_of_the_world_wizard_fills_block_1_then_block_2(
-        make_test_app, wait_for, tmp_path, monkeypatch):
-    """'a table row click in the world wizard does not fill "block 1" as the README says'."""
+@pytest.fixture
+def wizard_app(make_test_app, tmp_path, monkeypatch):
+    """The app for a world-wizard test: no camera thread, the user's config in tmp."""
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    app = make_test_app(camera="off", poll_s=POLL_S)
+    return make_test_app(camera="off", poll_s=POLL_S)
+
+
+async def test_one_click_on_a_row_of_the_world_wizard_fills_block_1_then_block_2(wizard_app, wait_for):
+    """'a table row click in the world wizard does not fill "block 1" as the README says'."""
+    app = wizard_app
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         await pilot.press("pagedown")  # step 2, beta
@@ -155,11 +160,9 @@ async def test_one_click_on_a_row_of_the_world_wizard_fills_block_1_then_block_2
 
 
 # -------------------------------------------------- 5. o in step 6 is a command, not text
-async def test_o_in_the_wizards_number_field_chooses_the_model_and_types_nothing(
-        make_test_app, wait_for, tmp_path, monkeypatch):
+async def test_o_in_the_wizards_number_field_chooses_the_model_and_types_nothing(wizard_app, wait_for):
     """'`o` in step 6 types into the x_w field (a key meant as a command is eaten by the input)'."""
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    app = make_test_app(camera="off", poll_s=POLL_S)
+    app = wizard_app
     async with app.run_test(size=(120, 40)) as pilot:
         wizard = await open_wizard(pilot, wait_for)
         wizard.show_step(5)
