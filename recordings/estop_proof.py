@@ -37,6 +37,8 @@ import secrets
 import threading
 from collections import deque
 
+from rhino.files import json5_depth
+
 MAX_AGE_S = 30.0  # a request older (or newer) than this by the station's clock is refused
 MAX_REQUEST_BYTES = 4096
 MAX_FIELD_CHARS = 200  # a sender's name or a nonce
@@ -59,14 +61,9 @@ def make_request(secret: bytes | None, key: str, sender: str, time_ns: int, nonc
 
 def _bounded_loads(payload: bytes) -> object:
     """JSON, or None when it is not (or nests deeper than the flat request it should be)."""
-    depth = 0
-    for byte in payload:  # json.loads recurses: a 4 kB nest of '[' would be a RecursionError
-        if byte in b"[{":
-            depth += 1
-            if depth > 2:
-                return None
-        elif byte in b"]}":
-            depth -= 1
+    # json.loads recurses: a 4 kB nest of '[' would be a RecursionError.
+    if json5_depth(payload.decode("utf-8", "replace")) > 2:
+        return None
     try:
         return json.loads(payload, parse_constant=lambda name: None)  # NaN, Infinity: no numbers
     except (ValueError, RecursionError):  # UnicodeDecodeError is a ValueError

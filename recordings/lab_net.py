@@ -23,8 +23,6 @@ recordings.lab_net.NetError: station name 'bench 3': expected 1-32 letters, digi
 >>> check_endpoint("192.168.1.10:7447")
 Traceback (most recent call last):
 recordings.lab_net.NetError: Zenoh endpoint '192.168.1.10:7447': expected PROTOCOL/HOST:PORT, e.g. tcp/192.168.1.10:7447 (protocols: tcp, udp, tls, quic)
->>> json5_depth('{a: [1, {b: "[[[["}], // [[\\n c: 2}')
-3
 """
 
 from __future__ import annotations
@@ -36,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from recordings.errors import RecordingError
+from rhino.files import json5_depth
 
 ROOT = "rhino"
 STATUS_SUFFIX = "station/status"
@@ -116,31 +115,6 @@ def topic_of_key(key: str) -> str | None:
     if len(parts) < 3 or parts[0] != ROOT or parts[2].startswith("station/"):
         return None
     return "/" + parts[2]
-
-
-def json5_depth(text: str) -> int:
-    """How deep `text`'s objects and arrays nest (brackets in strings and comments do not count)."""
-    depth = deepest = 0
-    i, n = 0, len(text)
-    while i < n:
-        ch = text[i]
-        if ch in "\"'":
-            i += 1
-            while i < n and text[i] != ch:
-                i += 2 if text[i] == "\\" else 1
-        elif text.startswith("//", i):
-            i = text.find("\n", i)
-            i = n if i < 0 else i
-        elif text.startswith("/*", i):
-            i = text.find("*/", i + 2)
-            i = n if i < 0 else i + 1
-        elif ch in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif ch in "]}":
-            depth -= 1
-        i += 1
-    return deepest
 
 
 def _checked_config_text(path: Path) -> None:

@@ -329,6 +329,36 @@ def toml_bracket_depth(text: str) -> int:
     return deepest
 
 
+def json5_depth(text: str) -> int:
+    """How deep a JSON or JSON5 text's objects and arrays nest (brackets in strings and comments
+    do not count): a scan without recursion, to check before a parser that recurses.
+
+    >>> json5_depth('{a: [1, {b: "[[[["}], // [[\\n c: 2}')
+    3
+    """
+    depth = deepest = 0
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch in "\"'":
+            i += 1
+            while i < n and text[i] != ch:
+                i += 2 if text[i] == "\\" else 1
+        elif text.startswith("//", i):
+            i = text.find("\n", i)
+            i = n if i < 0 else i
+        elif text.startswith("/*", i):
+            i = text.find("*/", i + 2)
+            i = n if i < 0 else i + 1
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+        i += 1
+    return deepest
+
+
 def value_depth(value: object) -> int:
     """How deeply tables and arrays nest in parsed TOML (dotted keys `a.b.c = 1` nest too).
 
