@@ -40,10 +40,9 @@ import json
 import math
 import threading
 
-from rhino.numbers import LENGTH_CM, short
+from rhino.numbers import CM_PER_M, LENGTH_CM, short
 from rhino.text import visible
 
-CM_PER_M = 100.0
 MAX_MESSAGE_BYTES = 4096  # a PointStamped is about 100 bytes
 _EXPECTED = ("a target point needs x, y and z as JSON numbers in metres (a geometry_msgs/PointStamped or a "
              'foxglove.Point3 in JSON), e.g. {"point": {"x": 0.3, "y": 0.05, "z": 0.1}}')

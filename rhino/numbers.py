@@ -29,6 +29,8 @@ from dataclasses import dataclass
 # (Python's float() takes all of those).
 _DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 
+CM_PER_M = 100.0  # the lab works in cm, ROS and Foxglove in m; divide by it (22.86 cm is 0.2286 m exactly)
+
 # The most blocks a Tower of Hanoi run takes (2^20 - 1 moves is already days of arm time).
 MAX_BLOCKS = 20
 

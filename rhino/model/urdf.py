@@ -35,9 +35,9 @@ from dataclasses import dataclass
 from rhino.config import RobotConfig
 from rhino.model.dh import DHRow
 from rhino.model.frames import WORLD_FRAME
+from rhino.numbers import CM_PER_M
 from rhino.topics.messages import JOINT_NAMES
 
-CM_PER_M = 100.0  # division keeps 22.86 cm as 0.2286 m (a product by 0.01 would not)
 URDF_PREFIX = "xr4_"
 BASE_LINK = URDF_PREFIX + "base"
 TOOL_LINK = URDF_PREFIX + "tool"
