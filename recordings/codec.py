@@ -24,6 +24,7 @@ from typing import Any
 
 from recordings.errors import RecordingError
 from recordings.finite_json import NOT_FINITE, loads_finite
+from recordings.foxglove_values import floats, int_or_none, quat, rgba, stamp, unquat, vec_cm, vec_m
 from recordings.images import RecentFrames, decode_image, encode_image
 from rhino.topics.messages import (
     LOG_LEVELS,
@@ -57,8 +58,6 @@ from rhino.topics.station_status import StationStatus
 from vision.scene import Pegboard
 from vision.sim_view import colour_bgr
 
-CM_PER_M = 100.0
-
 
 class DecodeError(RecordingError):
     """A message's bytes do not match its schema (another writer's file, or damage)."""
@@ -73,36 +72,6 @@ class ImageOptions:
 
 
 DEFAULT_IMAGES = ImageOptions()
-
-
-def stamp(log_time_ns: int) -> dict[str, int]:
-    """ns -> Foxglove's `{sec, nsec}`.
-
-    >>> stamp(1_500_000_001)
-    {'sec': 1, 'nsec': 500000001}
-    """
-    sec, nsec = divmod(int(log_time_ns), 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
-
-
-def _m(v_cm: tuple[float, ...]) -> dict[str, float]:
-    return {"x": v_cm[0] / CM_PER_M, "y": v_cm[1] / CM_PER_M, "z": v_cm[2] / CM_PER_M}
-
-
-def _cm(v: dict[str, float]) -> tuple[float, float, float]:
-    return (float(v["x"]) * CM_PER_M, float(v["y"]) * CM_PER_M, float(v["z"]) * CM_PER_M)
-
-
-def _q(q: tuple[float, ...]) -> dict[str, float]:
-    return {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}
-
-
-def _unq(q: dict[str, float]) -> tuple[float, float, float, float]:
-    return (float(q["x"]), float(q["y"]), float(q["z"]), float(q["w"]))
-
-
-def _floats(v: Any) -> tuple[float, ...]:
-    return tuple(float(x) for x in v)
 
 
 # --------------------------------------------------------------- per schema
@@ -136,8 +105,8 @@ def _tf(m: FrameTransforms, t: dict) -> dict:
                 "timestamp": t,
                 "parent_frame_id": f.parent_frame,
                 "child_frame_id": f.child_frame,
-                "translation": _m(f.translation_cm),
-                "rotation": _q(f.rotation_xyzw),
+                "translation": vec_m(f.translation_cm),
+                "rotation": quat(f.rotation_xyzw),
             }
             for f in m.transforms
         ]
@@ -148,7 +117,7 @@ def _tf_back(d: dict) -> FrameTransforms:
     return FrameTransforms(
         tuple(
             FrameTransform(
-                str(f["parent_frame_id"]), str(f["child_frame_id"]), _cm(f["translation"]), _unq(f["rotation"])
+                str(f["parent_frame_id"]), str(f["child_frame_id"]), vec_cm(f["translation"]), unquat(f["rotation"])
             )
             for f in d["transforms"]
         )
@@ -159,7 +128,7 @@ def _pose(m: ToolPose, t: dict) -> dict:
     return {
         "timestamp": t,
         "frame_id": m.frame,
-        "pose": {"position": _m(m.position_cm), "orientation": _q(m.rotation_xyzw)},
+        "pose": {"position": vec_m(m.position_cm), "orientation": quat(m.rotation_xyzw)},
         "pitch_rad": math.radians(m.pitch_deg),
         "roll_rad": math.radians(m.roll_deg),
     }
@@ -167,8 +136,8 @@ def _pose(m: ToolPose, t: dict) -> dict:
 
 def _pose_back(d: dict) -> ToolPose:
     return ToolPose(
-        _cm(d["pose"]["position"]),
-        _unq(d["pose"]["orientation"]),
+        vec_cm(d["pose"]["position"]),
+        unquat(d["pose"]["orientation"]),
         math.degrees(float(d.get("pitch_rad", 0.0))),
         math.degrees(float(d.get("roll_rad", 0.0))),
         str(d.get("frame_id", "")),
@@ -201,8 +170,8 @@ def _intrinsics(m: CameraIntrinsics, t: dict) -> dict:
 
 def _intrinsics_back(d: dict) -> CameraIntrinsics:
     return CameraIntrinsics(
-        int(d["width"]), int(d["height"]), _floats(d["K"]), _floats(d.get("D", ())),
-        str(d.get("distortion_model", "")), _floats(d.get("R", ())), _floats(d.get("P", ())),
+        int(d["width"]), int(d["height"]), floats(d["K"]), floats(d.get("D", ())),
+        str(d.get("distortion_model", "")), floats(d.get("R", ())), floats(d.get("P", ())),
         str(d.get("frame_id", "")),
     )
 
@@ -212,7 +181,7 @@ def _homography(m: TableHomography, t: dict) -> dict:
 
 
 def _homography_back(d: dict) -> TableHomography:
-    return TableHomography(_floats(d["h"]), float(d.get("rms_cm", 0.0)), float(d.get("block_top_cm", 0.0)))
+    return TableHomography(floats(d["h"]), float(d.get("rms_cm", 0.0)), float(d.get("block_top_cm", 0.0)))
 
 
 def _encoders(m: EncoderState, t: dict) -> dict:
@@ -253,14 +222,14 @@ def _sim(m: SimWorld, t: dict) -> dict:
 
 def _sim_back(d: dict) -> SimWorld:
     return SimWorld(
-        _floats(d["true_angles_deg"]),
-        _floats(d["tool_position_cm"]),  # type: ignore[arg-type]
+        floats(d["true_angles_deg"]),
+        floats(d["tool_position_cm"]),  # type: ignore[arg-type]
         float(d["tool_pitch_deg"]),
         float(d["tool_roll_deg"]),
         float(d["gripper_opening_cm"]),
         str(d["held_block"]),
         tuple(
-            SimBlock(str(b["block_id"]), _floats(b["position_cm"]), str(b["colour"]),  # type: ignore[arg-type]
+            SimBlock(str(b["block_id"]), floats(b["position_cm"]), str(b["colour"]),  # type: ignore[arg-type]
                      float(b["size_cm"]), bool(b["held"]))
             for b in d["blocks"]
         ),
@@ -288,7 +257,7 @@ def _vision_back(d: dict) -> VisionObjects:
         objs.append(
             DetectedObject(
                 int(o["label"]), float(o["centroid_row"]), float(o["centroid_col"]), int(o["area_px"]),
-                str(o.get("colour", "")), _floats(xy) if xy is not None else None,  # type: ignore[arg-type]
+                str(o.get("colour", "")), floats(xy) if xy is not None else None,  # type: ignore[arg-type]
             )
         )
     roi = d.get("roi_rc")
@@ -296,23 +265,19 @@ def _vision_back(d: dict) -> VisionObjects:
     return VisionObjects(
         tuple(objs), d.get("threshold"),
         source=str(d.get("source", "")),
-        min_area_px=_int_or_none(d.get("min_area_px")),
+        min_area_px=int_or_none(d.get("min_area_px")),
         min_area_auto=bool(d.get("min_area_auto", True)),
-        noise_count=_int_or_none(d.get("noise_count")),
+        noise_count=int_or_none(d.get("noise_count")),
         threshold_mode=str(d.get("threshold_mode", "otsu")),
         objects_filter=str(d.get("objects_filter", "any")),
         color_mode=bool(d.get("color_mode", False)),
         roi_rc=None if roi is None else tuple(int(v) for v in roi),  # type: ignore[arg-type]
         undistort=bool(d.get("undistort", False)),
-        fixed_threshold=_int_or_none(d.get("fixed_threshold")),
-        max_area_px=_int_or_none(d.get("max_area_px")),
+        fixed_threshold=int_or_none(d.get("fixed_threshold")),
+        max_area_px=int_or_none(d.get("max_area_px")),
         block_edge_px=None if d.get("block_edge_px") is None else float(d["block_edge_px"]),
         histogram=tuple(int(v) for v in d.get("histogram", ())),
     )
-
-
-def _int_or_none(v: Any) -> int | None:
-    return None if v is None else int(v)
 
 
 def _pick_place(m: PickPlaceRequest, t: dict) -> dict:
@@ -324,7 +289,7 @@ def _pick_place_back(d: dict) -> PickPlaceRequest:
     return PickPlaceRequest(
         str(d["kind"]), float(d["x_cm"]), float(d["y_cm"]), float(d["row"]), float(d["col"]),
         None if oid is None else int(oid),
-        tuple(_floats(p) for p in d.get("occupied_world_cm", ())),  # type: ignore[misc]
+        tuple(floats(p) for p in d.get("occupied_world_cm", ())),  # type: ignore[misc]
         int(d.get("level", 1)),
     )
 
@@ -337,7 +302,7 @@ def _outcome(m: PickPlaceOutcome, t: dict) -> dict:
 def _outcome_back(d: dict) -> PickPlaceOutcome:
     final = d.get("final_world_cm")
     return PickPlaceOutcome(str(d["kind"]), bool(d["accepted"]), str(d["message"]),
-                            _floats(final) if final is not None else None,  # type: ignore[arg-type]
+                            floats(final) if final is not None else None,  # type: ignore[arg-type]
                             str(d.get("state", "")))
 
 
@@ -355,11 +320,7 @@ _ZERO_TIME = {"sec": 0, "nsec": 0}  # a lifetime of 0: the entity stays until de
 def _station_status_back(d: dict) -> StationStatus:
     fields = {k: v for k, v in d.items() if k != "timestamp"}
     return StationStatus(**fields | {"joint_names": tuple(str(n) for n in d["joint_names"]),
-                                     "angles_deg": _floats(d["angles_deg"])})
-
-
-def _rgba(bgr: tuple[int, int, int]) -> dict[str, float]:
-    return {"r": bgr[2] / 255, "g": bgr[1] / 255, "b": bgr[0] / 255, "a": 1.0}
+                                     "angles_deg": floats(d["angles_deg"])})
 
 
 def _entity(t: dict, entity_id: str, frame: str, centre_cm, rotation, size_cm, bgr, colour: str) -> dict:
@@ -367,8 +328,8 @@ def _entity(t: dict, entity_id: str, frame: str, centre_cm, rotation, size_cm, b
         "timestamp": t, "frame_id": frame, "id": entity_id, "lifetime": _ZERO_TIME,
         "frame_locked": frame != "world",  # a held block rides with the tool frame
         "metadata": [{"key": "colour", "value": colour}],
-        "arrows": [], "cubes": [{"pose": {"position": _m(centre_cm), "orientation": _q(rotation)},
-                                 "size": _m(size_cm), "color": _rgba(bgr)}],
+        "arrows": [], "cubes": [{"pose": {"position": vec_m(centre_cm), "orientation": quat(rotation)},
+                                 "size": vec_m(size_cm), "color": rgba(bgr)}],
         "spheres": [], "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [],
     }
 
@@ -395,8 +356,8 @@ def _scene_back(d: dict) -> SimScene:
             continue
         cube = e["cubes"][0]
         colour = next((kv["value"] for kv in e.get("metadata", ()) if kv["key"] == "colour"), "")
-        blocks.append(SceneBlock(str(e["id"]), str(e["frame_id"]), _cm(cube["pose"]["position"]),
-                                 _unq(cube["pose"]["orientation"]), _cm(cube["size"])[0], str(colour)))
+        blocks.append(SceneBlock(str(e["id"]), str(e["frame_id"]), vec_cm(cube["pose"]["position"]),
+                                 unquat(cube["pose"]["orientation"]), vec_cm(cube["size"])[0], str(colour)))
     return SimScene(tuple(blocks))
 
 

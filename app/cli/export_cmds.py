@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def csv_targets(out: Path, topics: list[str]) -> dict[str, Path]:
     """Where each topic's CSV goes: OUT itself for one topic (unless OUT is a folder), else OUT/NAME.csv."""
-    from recordings.export import csv_file_names
+    from recordings.export_rows import csv_file_names
 
     names = csv_file_names(topics)
     if len(topics) == 1 and not out.is_dir():

@@ -127,14 +127,8 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.session import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
-    from rhino.tasks.pick_place import (
-        PickPlace,
-        check_pick_level,
-        check_place,
-        check_reach,
-        check_request,
-        level_under,
-    )
+    from rhino.tasks.pick_checks import check_pick_level, check_place, check_request, level_under
+    from rhino.tasks.pick_place import PickPlace, check_reach
     from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_REQUEST, VISION_OBJECTS
     from rhino.topics.messages import CameraFrame, DetectedObject, PickPlaceRequest, VisionObjects
     from vision.pipeline import VisionParams, analyze

@@ -40,14 +40,13 @@ from app.safe_text import shown, shown_name
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
     PlayerUpdate,
-    RecordingFailed,
-    RecordingFinished,
     ReplayFeed,
     ReplayRebuild,
     RobotEvent,
     RobotUpdate,
 )
 from app.screens.program_routes import ProgramFileRoutes
+from app.screens.recording_routes import RecordingRoutes
 from app.screens.remote_routes import RemoteRoutes
 from app.screens.replay_routes import ReplayRoutes
 from app.screens.timeline_routes import TimelineRoutes
@@ -67,8 +66,8 @@ from rhino.topics.messages import PaneState, RunListing
 REFRESH_S = 0.02
 NOTICE_REPEAT_S = 3.0
 
-class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, TimelineRoutes, VisionRoutes,
-                 Screen[None]):
+class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, ReplayRoutes, TimelineRoutes,
+                 VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
         Binding("ctrl+t", "replay('toggle')", "Replay play/pause", show=False),
@@ -299,50 +298,6 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RemoteRoutes, ReplayRoutes, Tim
             self.robot.service.clear_estop()
             self.log_line("e-stop cleared")
             self.notify("e-stop cleared")
-
-    # ------------------------------------------------------------ recording
-    def start_recording(self) -> None:
-        if self.robot.remote is not None:
-            self.notify(f"{shown_name(self.robot.remote.name)} records its own session at the station: nothing is recorded here")
-            return
-        if self.session.recording_path is not None:
-            problem = self.session.recording.problem if self.session.recording else ""
-            self.notify(shown(f"the recording stopped ({problem}): Stop recording finishes it, then start anew")
-                        if problem else f"already recording into {shown(self.session.recording_path)}")
-            return
-        settings = self.robot.settings
-        notes = self.session.start_recording(settings.record_dir, settings.port_url or "simulator",
-                                             on_error=lambda text: self.post_message(RecordingFailed(text)))
-        for note in notes:
-            self.log_line(shown(note))  # a sentence with a path in it: no markup of ours
-            self.notify(shown(note), severity="warning" if note.startswith(("not", "could")) else "information")
-        path = self.session.recording_path
-        self.query_one(SessionHeader).recording = str(path) if path else "not recording"
-        if path:
-            self.log_line(f"recording this session into {shown(path)}")
-
-    @on(RecordingFailed)
-    def _recording_failed(self, message: RecordingFailed) -> None:
-        """A write failed (a full disk): said at once; the session goes on, the file is finished at stop."""
-        self.query_one(SessionHeader).recording = f"stopped, {message.text.split(' (', 1)[0]}"
-        text = (f"recording stopped: {message.text}; what was written before is kept and finished when "
-                "the recording is stopped (or at quit)")
-        self.log_line(f"[red]{shown(text)}[/]", "error")
-        self.notify(shown(text), title="recording", severity="error", timeout=15)
-
-    def stop_recording(self) -> None:
-        path, problem = self.session.finish_recording()
-        if problem:
-            self.log_line(f"[red]{shown(problem)}[/]", "error")
-            self.notify(shown(problem), title="recording", severity="error", timeout=15)
-        if path is not None:
-            self.post_message(RecordingFinished(path))
-            if not problem:
-                self.log_line(f"recording finished: {shown(path)}")
-                self.notify(f"recording saved: {shown(path)}")
-            self.query_one(SessionHeader).recording = f"stopped ({path.name})"
-        elif problem:
-            self.query_one(SessionHeader).recording = "stopped, not finished"
 
     # ------------------------------------------------------------ connection
     def connect_port(self, url: str, protocol: str) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import rhino.sim.urlhandlers  # noqa: E402, F401 - registers rhinosim:// with pyserial
 from rhino.sim.faults import FaultInjector, InjectedFault
-from rhino.sim.robot import CollisionEvent, GroundTruth, SimulatedRhino
+from rhino.sim.robot import SimulatedRhino
 from rhino.sim.simulator import (
     Simulator,
     create_simulator,
@@ -25,6 +25,7 @@ from rhino.sim.simulator import (
     get_simulator,
     running_simulators,
 )
+from rhino.sim.truth import CollisionEvent, GroundTruth
 from rhino.sim.world import BlockState, HanoiViolation
 
 __all__ = [

@@ -30,7 +30,8 @@ from rhino.model.encoders import JOINT_MOTORS, encoder_model
 from rhino.model.kinematics import ArmGeometry, fk
 from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
 from rhino.sim.fingers import Fingers
-from rhino.sim.world import BlockState, HanoiViolation, World, _Block
+from rhino.sim.truth import CollisionEvent, GroundTruth
+from rhino.sim.world import World, _Block
 
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
 ACCESSORY_MOTORS = ("G", "H")
@@ -39,37 +40,6 @@ ACCESSORY_SPEED_COUNTS_PER_S = 200.0
 GRIPPER_STOP = "the gripper's closed fingers"
 # Steps of a hard home besides the motors' letters: the gripper closes or opens (Mark IV `HH`).
 CLOSE_GRIPPER, OPEN_GRIPPER = "close gripper", "open gripper"
-
-
-@dataclass(frozen=True)
-class CollisionEvent:
-    time_ns: int
-    motor: str
-    obstacle: str
-    tool_position_world_cm: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class GroundTruth:
-    """What the simulated arm really does, apart from what any controller reports."""
-
-    time_ns: int
-    true_angles_deg: tuple[float, ...]
-    true_counts: dict[str, int]
-    encoder_counts: dict[str, int]
-    slip_counts: dict[str, int]
-    tool_position_world_cm: tuple[float, float, float]
-    pitch_deg: float
-    roll_deg: float
-    gripper_opening_cm: float
-    held_block: str | None
-    blocks: tuple[BlockState, ...]
-    collisions: tuple[CollisionEvent, ...]
-    violations: tuple[HanoiViolation, ...]
-    hanoi_active: bool
-    moving: tuple[str, ...]
-    stalled: tuple[str, ...]
-    limit_switch_closed: dict[str, bool]
 
 
 @dataclass

@@ -23,7 +23,8 @@ from rhino.config import RobotConfig, load_default_config
 from rhino.sim.clock import NS_PER_S, make_clock
 from rhino.sim.faults import FaultInjector
 from rhino.sim.link import SimLink
-from rhino.sim.robot import GroundTruth, SimulatedRhino
+from rhino.sim.robot import SimulatedRhino
+from rhino.sim.truth import GroundTruth
 from rhino.sim.world import HanoiViolation
 
 _REGISTRY: dict[str, Simulator] = {}

@@ -17,24 +17,18 @@ Heights are Hanoi's (`rhino.tasks.hanoi_bases`): the same grip, release and
 clearance rules, over the tallest stack the scene can hold. IK is front
 elbow-up with the gripper pointing down (pitch 0 in this project). Every
 target is solved before anything moves, so an unreachable point is refused
-with nothing sent. The checks are pure functions: `check_request`,
-`check_pick`, `check_place`, `check_reach`; each returns the reason or None.
+with nothing sent. The checks are pure functions, each returning the reason
+or None: `check_request`, `check_pick`, `check_place` in
+`rhino.tasks.pick_checks`, and `check_reach` (IK) here.
 
 >>> from rhino.config import load_default_config
 >>> cfg = load_default_config()
->>> pick = PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=None)
->>> check_pick(pick, holding=False, busy=None, estopped=False)
-'pick refused: no object at pixel (250.0, 180.0): click on a block'
->>> place = PickPlaceRequest("place", 34.0, 3.0, 0.0, 0.0, occupied_world_cm=((39.0, 3.0),))
->>> check_place(place, holding=True, busy=None, estopped=False, block_size_cm=3.8)
-'place refused: (34.00, 3.00) cm is 5.00 cm from the block at (39.00, 3.00) cm: a place spot must be at least 7.60 cm (two block widths) from every other block'
 >>> check_reach(cfg, PickPlaceRequest("place", 90.0, 0.0, 0.0, 0.0))
 'place refused: the arm cannot reach (90.00, 0.00) cm above the spot (z = 19.20 cm): target (90.00, 0.00, 19.20) cm (world) at pitch 0 deg is 33.72 cm beyond reach'
 """
 
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -46,143 +40,24 @@ from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
 from rhino.numbers import fixed
 from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
+from rhino.tasks.pick_checks import (
+    check_pick,
+    check_pick_level,
+    check_place,
+    check_request,
+    level_under,
+    xy_text,
+)
 from rhino.tasks.run import Action, Runner, RunProgress, RunState, Unit
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, PROGRAM, Bus, Envelope
-from rhino.topics.messages import PICK_PLACE_KINDS, PickPlaceOutcome, PickPlaceRequest
+from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
 
 PITCH_DOWN_DEG = 0.0  # this project's pitch: 0 = gripper pointing down (ARCHITECTURE.md)
 ROLL_DEG = 0.0
-PLACE_SPACING_BLOCKS = 2.0  # centre to centre: the gap between two blocks is at least a block width
-MAX_LEVEL = 20
 
 
 class PickPlaceError(RhinoError):
     """A pick or place that cannot be done; the message says why (nothing moved)."""
-
-
-def _xy(x_cm: float, y_cm: float) -> str:
-    return f"({fixed(x_cm)}, {fixed(y_cm)}) cm"
-
-
-# ---------------------------------------------------------------- the checks (pure)
-def check_request(req: PickPlaceRequest) -> str | None:
-    """What is malformed in a request (kind, numbers, level), or None.
-
-    >>> check_request(PickPlaceRequest("throw", 1.0, 2.0, 0.0, 0.0))
-    "refused: kind 'throw': expected pick or place"
-    >>> check_request(PickPlaceRequest("pick", float("nan"), 2.0, 0.0, 0.0, object_id=1))
-    'pick refused: x_cm = nan is not a finite number'
-    """
-    if req.kind not in PICK_PLACE_KINDS:
-        return f"refused: kind {req.kind!r}: expected pick or place"
-    for name in ("x_cm", "y_cm", "row", "col"):
-        value = getattr(req, name)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            return f"{req.kind} refused: {name} = {value!r} is not a finite number"
-    for x, y in req.occupied_world_cm:
-        if not (math.isfinite(x) and math.isfinite(y)):
-            return f"{req.kind} refused: an occupied spot ({x!r}, {y!r}) is not a finite point"
-    if isinstance(req.level, bool) or not isinstance(req.level, int) or not 1 <= req.level <= MAX_LEVEL:
-        return f"{req.kind} refused: level {req.level!r}: expected a whole number 1..{MAX_LEVEL} (1 = on the table)"
-    return None
-
-
-def _common(kind: str, busy: str | None, estopped: bool) -> str | None:
-    if estopped:
-        return f"{kind} refused: the e-stop is on (clear it first); nothing moved"
-    if busy:
-        return f"{kind} refused: {busy} is running on the arm (stop it or let it finish); nothing moved"
-    return None
-
-
-def check_pick(req: PickPlaceRequest, *, holding: bool, busy: str | None, estopped: bool) -> str | None:
-    """Why this pick must not start, or None. `busy` names another run on the arm.
-
-    >>> req = PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=2)
-    >>> check_pick(req, holding=True, busy=None, estopped=False)
-    'pick refused: the gripper already holds a block: place it first (right click a free spot)'
-    >>> check_pick(req, holding=False, busy="Hanoi", estopped=False)
-    'pick refused: Hanoi is running on the arm (stop it or let it finish); nothing moved'
-    >>> check_pick(req, holding=False, busy=None, estopped=False) is None
-    True
-    """
-    if (problem := _common("pick", busy, estopped)) is not None:
-        return problem
-    if holding:
-        return "pick refused: the gripper already holds a block: place it first (right click a free spot)"
-    if req.object_id is None:
-        return f"pick refused: no object at pixel ({fixed(req.row, 1)}, {fixed(req.col, 1)}): click on a block"
-    return None
-
-
-def level_under(blocks: Sequence, x_cm: float, y_cm: float, block_size_cm: float) -> int | None:
-    """The level (1 = on the table) of the top resting block whose footprint holds (x, y), or None.
-
-    `blocks` are the simulator's truth (`position_world_cm` of the block's bottom, `held`).
-
-    >>> from types import SimpleNamespace as B
-    >>> tower = [B(position_world_cm=(41.0, -4.0, k * 3.8), held=False) for k in range(3)]
-    >>> level_under(tower, 41.3, -4.2, 3.8), level_under(tower, 30.0, 0.0, 3.8)
-    (3, None)
-    """
-    half = block_size_cm / 2
-    tops = [round(b.position_world_cm[2] / block_size_cm) + 1 for b in blocks
-            if not b.held and abs(b.position_world_cm[0] - x_cm) <= half and abs(b.position_world_cm[1] - y_cm) <= half]
-    return max(tops) if tops else None
-
-
-def check_pick_level(req: PickPlaceRequest, top_level: int | None) -> str | None:
-    """Why a pick's level is not the top of the stack there (`level_under`), or None.
-
-    The gripper can take only a stack's top block: it grips at the request's level,
-    and a lower or higher level closes on a block's side or on air.
-
-    >>> check_pick_level(PickPlaceRequest("pick", 30.0, -8.0, 250.0, 180.0, object_id=2, level=3), 1)
-    'pick refused: level 3: the block at (30.00, -8.00) cm is at level 1 (1 = on the table); expected level 1'
-    """
-    if top_level is None or req.kind != "pick" or req.level == top_level:
-        return None
-    return (f"pick refused: level {req.level}: the block at {_xy(req.x_cm, req.y_cm)} is at level {top_level} "
-            f"(1 = on the table); expected level {top_level}")
-
-
-def place_conflict(x_cm: float, y_cm: float, occupied_world_cm: Sequence[tuple[float, float]],
-                   block_size_cm: float) -> tuple[float, tuple[float, float]] | None:
-    """The nearest other block too close to a place spot: (distance cm, its centre), or None.
-
-    >>> place_conflict(30.0, 0.0, [(40.0, 0.0), (33.0, 0.0)], 3.8)
-    (3.0, (33.0, 0.0))
-    >>> place_conflict(30.0, 0.0, [(40.0, 0.0)], 3.8) is None
-    True
-    """
-    keep = PLACE_SPACING_BLOCKS * block_size_cm
-    near = [(math.hypot(x_cm - ox, y_cm - oy), (ox, oy)) for ox, oy in occupied_world_cm]
-    near = [n for n in near if n[0] < keep]
-    return min(near) if near else None
-
-
-def check_place(req: PickPlaceRequest, *, holding: bool, busy: str | None, estopped: bool,
-                block_size_cm: float) -> str | None:
-    """Why this place must not start, or None: nothing held, or the spot on or beside a block.
-
-    >>> req = PickPlaceRequest("place", 34.0, 3.0, 0.0, 0.0)
-    >>> check_place(req, holding=False, busy=None, estopped=False, block_size_cm=3.8)
-    'place refused: no block is held: pick one first (left click on a block)'
-    >>> check_place(req, holding=True, busy=None, estopped=True, block_size_cm=3.8)
-    'place refused: the e-stop is on (clear it first); nothing moved'
-    """
-    if (problem := _common("place", busy, estopped)) is not None:
-        return problem
-    if not holding:
-        return "place refused: no block is held: pick one first (left click on a block)"
-    conflict = place_conflict(req.x_cm, req.y_cm, req.occupied_world_cm, block_size_cm)
-    if conflict is not None:
-        distance, (ox, oy) = conflict
-        what = "on" if distance < block_size_cm else f"{fixed(distance)} cm from"
-        return (f"place refused: {_xy(req.x_cm, req.y_cm)} is {what} the block at {_xy(ox, oy)}: a place spot "
-                f"must be at least {fixed(PLACE_SPACING_BLOCKS * block_size_cm)} cm (two block widths) "
-                "from every other block")
-    return None
 
 
 # ---------------------------------------------------------------- the targets
@@ -222,7 +97,7 @@ def targets_for(config: RobotConfig, req: PickPlaceRequest, block_top_cm: float 
             angles = arm.ik(req.x_cm, req.y_cm, z, PITCH_DOWN_DEG, ROLL_DEG).solution.angles_deg
         except RhinoError as exc:
             raise PickPlaceError(
-                f"{req.kind} refused: the arm cannot reach {_xy(req.x_cm, req.y_cm)} {what} (z = {fixed(z)} cm): {exc}"
+                f"{req.kind} refused: the arm cannot reach {xy_text(req.x_cm, req.y_cm)} {what} (z = {fixed(z)} cm): {exc}"
             ) from None
         c = arm.counts(angles)
         counts.append({m: c[m] for m in JOINT_MOTORS})
@@ -261,7 +136,7 @@ class PickPlacePlan:
         self.simulator = getattr(service.controller, "simulator", None)
         self._on_phase = on_phase
         self._collisions_seen = 0
-        where = _xy(req.x_cm, req.y_cm)
+        where = xy_text(req.x_cm, req.y_cm)
         label = (f"pick object {req.object_id} at {where}" if req.kind == "pick" else f"place at {where}")
         self.units: Sequence[Unit] = [Unit(label, self._actions)]
 
@@ -305,7 +180,7 @@ class PickPlacePlan:
         if truth is None:
             return None
         if phase == "grip" and truth.held_block is None:
-            return f"the grip closed on nothing: no block is held at {_xy(self.req.x_cm, self.req.y_cm)}"
+            return f"the grip closed on nothing: no block is held at {xy_text(self.req.x_cm, self.req.y_cm)}"
         if phase == "release" and truth.held_block is not None:
             return f"the gripper opened but still holds {truth.held_block}"
         if len(truth.collisions) > self._collisions_seen:
@@ -327,7 +202,7 @@ class PickPlacePlan:
     def done_message(self) -> str:
         if self.req.kind == "pick":
             return f"picked object {self.req.object_id}: holding it at the intermediate position"
-        return f"placed at {_xy(self.req.x_cm, self.req.y_cm)}; soft home"
+        return f"placed at {xy_text(self.req.x_cm, self.req.y_cm)}; soft home"
 
     def close(self) -> None:
         pass
@@ -498,6 +373,6 @@ def _final_position(truth, req: PickPlaceRequest, block_id: str | None) -> tuple
 
 
 __all__ = [
-    "HOME_POSE", "PITCH_DOWN_DEG", "PickPlace", "PickPlaceError", "PickPlacePlan", "Targets", "check_pick",
-    "check_place", "check_reach", "check_request", "place_conflict", "targets_for",
+    "HOME_POSE", "PITCH_DOWN_DEG", "PickPlace", "PickPlaceError", "PickPlacePlan", "Targets", "check_reach",
+    "targets_for",
 ]

@@ -5,18 +5,15 @@ import math
 import pytest
 
 from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
-from rhino.tasks.pick_place import (
-    HOME_POSE,
-    PickPlace,
+from rhino.tasks.pick_checks import (
     check_pick,
     check_pick_level,
     check_place,
-    check_reach,
     check_request,
     level_under,
     place_conflict,
-    targets_for,
 )
+from rhino.tasks.pick_place import HOME_POSE, PickPlace, check_reach, targets_for
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, PROGRAM, Bus
 from rhino.topics.messages import PickPlaceRequest
 

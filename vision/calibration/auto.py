@@ -236,7 +236,7 @@ class AutoCalibration:
 
 
 def _conflict_text(p: Point, occupied: Sequence[Point], size: float) -> str | None:
-    from rhino.tasks.pick_place import place_conflict
+    from rhino.tasks.pick_checks import place_conflict
 
     conflict = place_conflict(*p, occupied, size)
     if conflict is None:
