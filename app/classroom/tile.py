@@ -9,7 +9,7 @@ little. `renders` counts the `show` calls that changed something (the
 benchmark's per-tile update rate).
 
 A lost station keeps its last data, dimmed, with a red border and
-"LOST · silent 4 s" on it (`show_silence` keeps the seconds current); a
+"LOST · silent 0:04" on it (`show_silence` keeps the seconds current); a
 heartbeat again brings it back.
 """
 
@@ -25,6 +25,7 @@ from textual.widget import Widget
 from app.safe_text import shown_name
 from app.widgets.image_view import ImageView
 from recordings.classroom import StationTile
+from rhino.numbers import duration_text
 from rhino.text import NAME_MAX_CHARS, visible
 
 ESTOP_MARK = "■ E-STOP"
@@ -33,10 +34,10 @@ ESTOP_MARK = "■ E-STOP"
 def lost_text(silent_s: float) -> str:
     """The lost tile's mark.
 
-    >>> lost_text(4.4)
-    'LOST · silent 4 s'
+    >>> lost_text(4.4), lost_text(75.0)
+    ('LOST · silent 0:04', 'LOST · silent 1:15')
     """
-    return f"LOST · silent {silent_s:.0f} s"
+    return f"LOST · silent {duration_text(silent_s)}"
 
 
 def estop_text(estopped: bool, estop_by: str) -> str:
@@ -188,7 +189,7 @@ class StationTileView(Widget, can_focus=True):
         return True
 
     def show_silence(self, now_ns: int) -> None:
-        """A lost tile's "silent N s", as the seconds go by (the watcher's clock)."""
+        """A lost tile's "silent m:ss", as the seconds go by (the watcher's clock)."""
         if self.tile is None or not self.tile.lost:
             return
         text = lost_text(max(0.0, (now_ns - self.tile.last_seen_ns) / 1e9))

@@ -74,12 +74,12 @@ async def test_a_silent_station_is_marked_lost_and_comes_back():
         clock.now_ns = int(2.5 * S)
         tile = app.views["bench1"]
         await wait_until(pilot, lambda: tile.has_class("-lost"), what="bench1 lost")
-        assert tile.border_subtitle == "LOST · silent 2 s"
+        assert tile.border_subtitle == "LOST · silent 0:02"
         assert not app.views["bench2"].has_class("-lost")
         assert app.title == "classroom: 2 stations, 1 lost"
         clock.now_ns = int(4.2 * S)
         watcher.ingest_status(status("bench2"))
-        await wait_until(pilot, lambda: tile.border_subtitle == "LOST · silent 4 s", what="the silence counted")
+        await wait_until(pilot, lambda: tile.border_subtitle == "LOST · silent 0:04", what="the silence counted")
         assert fields(app, "bench1")["state"] == "idle"  # the last data stays, dimmed
         watcher.ingest_status(status("bench1", state="moving"))
         await wait_until(pilot, lambda: not tile.has_class("-lost"), what="bench1 back")
