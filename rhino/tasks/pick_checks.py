@@ -23,6 +23,8 @@ from rhino.topics.messages import PICK_PLACE_KINDS, PickPlaceRequest
 
 PLACE_SPACING_BLOCKS = 2.0  # centre to centre: the gap between two blocks is at least a block width
 MAX_LEVEL = 20
+# A place is done only when the block stands within this of the target (centre to the clicked point).
+PLACE_TOLERANCE_CM = 0.5
 
 
 def xy_text(x_cm: float, y_cm: float) -> str:
@@ -154,7 +156,25 @@ def check_place(req: PickPlaceRequest, *, holding: bool, busy: str | None, estop
     return None
 
 
+def place_miss(target_xy_cm: tuple[float, float], block_xy_cm: tuple[float, float], seen_by: str,
+               tolerance_cm: float = PLACE_TOLERANCE_CM) -> str | None:
+    """Why a placed block is not at its target (how far off, where it is), or None within `tolerance_cm`.
+
+    `seen_by` names what saw the block ("the simulator's world", "the camera").
+
+    >>> place_miss((33.5, 14.12), (32.11, 13.95), "the simulator's world")
+    "placed 1.40 cm from the target (33.50, 14.12) cm: the block is at (32.11, 13.95) cm (the simulator's world; at most 0.50 cm allowed)"
+    >>> place_miss((33.5, 14.12), (33.6, 14.0), "the camera") is None
+    True
+    """
+    off_cm = math.dist(target_xy_cm, block_xy_cm)
+    if off_cm <= tolerance_cm:
+        return None
+    return (f"placed {fixed(off_cm)} cm from the target {xy_text(*target_xy_cm)}: the block is at "
+            f"{xy_text(*block_xy_cm)} ({seen_by}; at most {fixed(tolerance_cm)} cm allowed)")
+
+
 __all__ = [
-    "MAX_LEVEL", "PLACE_SPACING_BLOCKS", "check_pick", "check_pick_level", "check_place", "check_request",
+    "MAX_LEVEL", "PLACE_SPACING_BLOCKS", "PLACE_TOLERANCE_CM", "place_miss", "check_pick", "check_pick_level", "check_place", "check_request",
     "level_under", "place_conflict", "xy_text",
 ]

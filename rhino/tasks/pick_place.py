@@ -29,12 +29,14 @@ or None: `check_request`, `check_pick`, `check_place` in
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from rhino.config import RobotConfig
 from rhino.config.sections import SceneConfig
+from rhino.controller.slips import grip_missed
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
@@ -46,6 +48,7 @@ from rhino.tasks.pick_checks import (
     check_place,
     check_request,
     level_under,
+    place_miss,
     xy_text,
 )
 from rhino.tasks.run import Action, Runner, RunProgress, RunState, Unit
@@ -58,6 +61,15 @@ ROLL_DEG = 0.0
 
 class PickPlaceError(RhinoError):
     """A pick or place that cannot be done; the message says why (nothing moved)."""
+
+
+class NoCameraView(RhinoError):
+    """A place verifier had no view of the table (no frame since the place, no calibration); why."""
+
+
+# Where the camera sees the placed block near a target (x, y) cm: its world (x, y) cm, or None when
+# no block is seen there; NoCameraView when it cannot look.
+PlaceVerifier = Callable[[float, float], "tuple[float, float] | None"]
 
 
 # ---------------------------------------------------------------- the targets
@@ -126,16 +138,27 @@ HOME_POSE: Mapping[str, int] = {m: 0 for m in JOINT_MOTORS}  # every joint motor
 
 # ---------------------------------------------------------------- the plan
 class PickPlacePlan:
-    """One request as a run-engine plan: one unit, its phases the actions; checked on the simulator."""
+    """One request as a run-engine plan: one unit, its phases the actions; its outcome checked.
 
-    def __init__(self, service, req: PickPlaceRequest, targets: Targets, on_phase: Callable[[str], None]) -> None:
+    A grip is checked by the gripper's counts (`grip_missed`, what a real host knows) and,
+    on the simulator, by its truth. A place is done only when the block is within
+    `PLACE_TOLERANCE_CM` of the target: in the simulator's world (the block the gripper
+    held), else where `verifier` (the camera) sees it; with neither it is "placed, not
+    verified". `simulator`: whose truth is checked (None: a real robot, or checked as one).
+    """
+
+    def __init__(self, service, req: PickPlaceRequest, targets: Targets, on_phase: Callable[[str], None],
+                 simulator=None, verifier: PlaceVerifier | None = None) -> None:
         self.service = service
         self.req = req
         self.targets = targets
         self.name = req.kind
-        self.simulator = getattr(service.controller, "simulator", None)
+        self.simulator = simulator
+        self.verifier = verifier
         self._on_phase = on_phase
         self._collisions_seen = 0
+        self._placed_id: str | None = None  # the simulator's block held when the place started
+        self._verified = ""  # what the end's check found, for the done message
         where = xy_text(req.x_cm, req.y_cm)
         label = (f"pick object {req.object_id} at {where}" if req.kind == "pick" else f"place at {where}")
         self.units: Sequence[Unit] = [Unit(label, self._actions)]
@@ -147,6 +170,7 @@ class PickPlacePlan:
         truth = self._truth()
         if truth is not None:
             self._collisions_seen = len(truth.collisions)
+            self._placed_id = truth.held_block
         return None
 
     def start_message(self) -> str:
@@ -174,13 +198,29 @@ class PickPlacePlan:
             Action("lift", lambda: svc.move_to(t.above)),
         ]
 
+    def _grip_missed(self) -> str | None:
+        """What the gripper's counts say of the grip (the host's check), or None: it stopped on something."""
+        config = getattr(self.service, "config", None)
+        if config is None:
+            return None
+        gripper = config.gripper
+        return grip_missed(gripper, self.service.snapshot().status.counts[gripper.motor])
+
     def check(self, unit: int, phase: str) -> str | None:
-        self._on_phase(phase)
+        """What went wrong in this phase, or None (then `on_phase` hears that it is done)."""
+        problem = self._problem(phase)
+        if problem is None:
+            self._on_phase(phase)
+        return problem
+
+    def _problem(self, phase: str) -> str | None:
         truth = self._truth()
         if truth is None:
-            return None
+            return self._grip_missed() if phase == "grip" else None
         if phase == "grip" and truth.held_block is None:
             return f"the grip closed on nothing: no block is held at {xy_text(self.req.x_cm, self.req.y_cm)}"
+        if phase == "grip" and (missed := self._grip_missed()) is not None:
+            return missed
         if phase == "release" and truth.held_block is not None:
             return f"the gripper opened but still holds {truth.held_block}"
         if len(truth.collisions) > self._collisions_seen:
@@ -197,12 +237,44 @@ class PickPlacePlan:
         return ()
 
     def check_end(self) -> str | None:
-        return None
+        """A pick: the block still held. A place: the block at the target (within the tolerance), or None."""
+        truth = self._truth()
+        if self.req.kind == "pick":
+            if truth is not None and truth.held_block is None:
+                return f"the block of object {self.req.object_id} was lost: the gripper holds nothing after the lift"
+            return None
+        target = (self.req.x_cm, self.req.y_cm)
+        if truth is not None:
+            block = next((b for b in truth.blocks if b.block_id == self._placed_id), None)
+            if block is None:
+                self._verified = "not verified (the simulator's world has no block that was held)"
+                return None
+            at, seen_by = tuple(block.position_world_cm[:2]), "the simulator's world"
+        elif self.verifier is not None:
+            try:
+                at = self.verifier(*target)
+            except NoCameraView as exc:
+                self._verified = f"not verified (no camera view: {exc})"
+                return None
+            if at is None:
+                return f"the block is not seen at the target {xy_text(*target)} (the camera sees no block near it)"
+            seen_by = "the camera"
+        else:
+            self._verified = "not verified (no camera view)"
+            return None
+        problem = place_miss(target, at, seen_by)
+        if problem is None:
+            off = math.dist(target, at)
+            self._verified = f"the block is {fixed(off)} cm from it ({seen_by})"
+        return problem
 
     def done_message(self) -> str:
         if self.req.kind == "pick":
             return f"picked object {self.req.object_id}: holding it at the intermediate position"
-        return f"placed at {xy_text(self.req.x_cm, self.req.y_cm)}; soft home"
+        where = xy_text(self.req.x_cm, self.req.y_cm)
+        if self._verified.startswith("not verified"):
+            return f"placed, {self._verified}: at {where}; soft home"
+        return f"placed at {where}: {self._verified}; soft home"
 
     def close(self) -> None:
         pass
@@ -231,6 +303,7 @@ class PickPlace:
         busy: Callable[[], str | None] | None = None,
         on_progress: Callable[[RunProgress], None] | None = None,
         subscribe: bool = True,
+        place_verifier: PlaceVerifier | None = None,
     ) -> None:
         self.service = service
         self.config = config
@@ -239,6 +312,10 @@ class PickPlace:
         self.busy = busy
         self.on_progress = on_progress
         self.arm = Arm(config)
+        # Whose truth checks the runs: the controller's simulator (None: a real robot; a test may
+        # set None to check as a real host would). `place_verifier`: the camera's view of a place.
+        self.simulator = getattr(service.controller, "simulator", None)
+        self.place_verifier = place_verifier
         self.runner: Runner | None = None
         self.last_outcome: PickPlaceOutcome | None = None
         self.release_world_cm: tuple[float, float, float] | None = None  # FK of the counts at the last release
@@ -247,14 +324,14 @@ class PickPlace:
         self._lock = threading.Lock()
         self._done = threading.Event()
         self._done.set()
-        simulator = getattr(service.controller, "simulator", None)
-        self._holding = bool(simulator is not None and simulator.ground_truth().held_block)
+        held = self.simulator.ground_truth().held_block if self.simulator is not None else None
+        self._holding, self._held_id = held is not None, held
         self._subscription = bus.subscribe(PICK_PLACE_REQUEST, self._on_request) if bus and subscribe else None
 
     # ------------------------------------------------------------ state
     @property
     def holding(self) -> bool:
-        """Whether the gripper holds a block (the simulator's truth; else what the runs did)."""
+        """Whether the gripper holds a block (the simulator's truth; else what the runs found)."""
         return self._holding
 
     @property
@@ -276,9 +353,8 @@ class PickPlace:
         estopped = bool(self.service.estopped)
         if req.kind == "pick":
             problem = check_pick(req, holding=self.holding, busy=busy, estopped=estopped)
-            simulator = getattr(self.service.controller, "simulator", None)
-            if problem is None and simulator is not None:  # the blocks actually there
-                truth = simulator.ground_truth()
+            if problem is None and self.simulator is not None:  # the blocks actually there
+                truth = self.simulator.ground_truth()
                 problem = check_pick_level(req, level_under(truth.blocks, req.x_cm, req.y_cm,
                                                             self.config.scene.block_size_cm))
         else:
@@ -299,7 +375,7 @@ class PickPlace:
             targets = targets_for(self.config, req, self.block_top_cm, self.arm)
             self._request = req
             self._done.clear()
-            plan = PickPlacePlan(self.service, req, targets, self._phase_done)
+            plan = PickPlacePlan(self.service, req, targets, self._phase_done, self.simulator, self.place_verifier)
             self.runner = Runner(self.service, plan, self._progressed, ready_message=f"ready: {plan.units[0].label}")
             started = self._publish(PickPlaceOutcome(req.kind, True, plan.start_message(), state="started"))
             self.runner.play()
@@ -347,9 +423,8 @@ class PickPlace:
         if progress.finished and self._request is not None:
             req = self._request
             final = None
-            simulator = getattr(self.service.controller, "simulator", None)
-            if simulator is not None:
-                truth = simulator.ground_truth()
+            if self.simulator is not None:
+                truth = self.simulator.ground_truth()
                 self._holding = truth.held_block is not None
                 if req.kind == "pick":
                     self._held_id = truth.held_block
