@@ -5,9 +5,14 @@ approach above the source, descend, grip, lift, carry above the destination,
 descend, release, lift; the gripper opened first and soft home at the end.
 Pause (after the current motion), resume and stop (halts the motion now;
 nothing more is sent) are the engine's. Progress goes to a callback as
-`HanoiRunState` ("move k of 2^n - 1"), on the runner's thread. On the simulator the ground truth is checked as it goes: a
-grip that holds no block (or the wrong one), or a broken rule, ends the run
-with a message naming the move and why.
+`HanoiRunState` ("move k of 2^n - 1"), on the runner's thread. Every grip is
+checked by the gripper's counts (`grip_missed`: fingers closed fully met
+nothing), what a real host knows; on the simulator the ground truth is
+checked too, as it goes: a grip that holds no block (or the wrong one), or a
+broken rule, ends the run with a message naming the move and why. A run is
+"done" with the tower standing only when the simulator's towers are
+complete; without a simulator its done message says the towers were not
+verified.
 
 >>> from rhino.config import load_default_config
 >>> from rhino.controller import open_controller
@@ -27,6 +32,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from rhino.controller.slips import grip_missed
 from rhino.tasks.hanoi import (
     HanoiMove,
     Towers,
@@ -169,11 +175,16 @@ class HanoiPlan:
             Action("lift away", lambda: svc.move_to(p.clear[dst])),
         ]
 
+    def _grip_missed(self) -> str | None:
+        """What the gripper's counts say of the grip (the host's check), or None: it stopped on a peg."""
+        gripper = self.service.config.gripper
+        return grip_missed(gripper, self.service.snapshot().status.counts[gripper.motor])
+
     def check(self, unit: int, phase: str) -> str | None:
-        """On the simulator: what went wrong in this phase of move `unit`, or None."""
+        """What went wrong in this phase of move `unit` (the gripper's counts; the simulator's truth), or None."""
         truth = self._truth()
         if truth is None:
-            return None
+            return self._grip_missed() if phase == "grip" else None
         move = self.moves[unit]
         if phase == "grip":
             held = next((b for b in truth.blocks if b.held), None)
@@ -181,6 +192,8 @@ class HanoiPlan:
                 return "the grip closed on nothing: no block is held"
             if held.lab_number != move.block:
                 return f"the gripper holds {held.block_id}, not block {move.block}"
+            if (missed := self._grip_missed()) is not None:
+                return missed
         if phase == "release" and truth.held_block is not None:
             return f"the gripper opened but still holds {truth.held_block}"
         seen, self._violations_seen = self._violations_seen, len(truth.violations)
@@ -204,6 +217,10 @@ class HanoiPlan:
         return None
 
     def done_message(self) -> str:
+        """Said only after `check_end`: the tower stands only where the simulator's world was checked."""
+        if self.simulator is None:
+            return (f"done: {len(self.moves)} moves made to base {self.destination_base}; "
+                    "the towers are not verified (no simulator, and no camera check)")
         return f"done: {len(self.moves)} moves, the tower stands at base {self.destination_base}"
 
     def close(self) -> None:
