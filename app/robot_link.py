@@ -37,7 +37,7 @@ from rhino.model.encoders import angles_to_counts
 from rhino.tasks.hanoi import Towers
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
-from rhino.tasks.pick_place import PickPlace
+from rhino.tasks.pick_place import PickPlace, PlaceVerifier
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 
@@ -338,17 +338,18 @@ class RobotLink:
     # ------------------------------------------------------------ pick and place (lab 6.4.3)
     def open_pick_place(
         self, block_top_cm: float | None, busy: Callable[[], str | None],
-        on_progress: Callable[[RunProgress], None],
+        on_progress: Callable[[RunProgress], None], place_verifier: PlaceVerifier | None = None,
     ) -> PickPlace | None:
         """The motion side on this connection, subscribed to the bus's click requests (None in a
-        replay or a station watched). `busy()` names another run on the arm; `on_progress` is called on the run's thread."""
-        self._pick_place_hooks = (block_top_cm, busy, on_progress)
+        replay or a station watched). `busy()` names another run on the arm; `on_progress` is called on the run's thread;
+        `place_verifier` is the camera's check of a place (where there is no simulator)."""
+        self._pick_place_hooks = (block_top_cm, busy, on_progress, place_verifier)
         if self.pick_place is not None:
             self.pick_place.close()
         self.pick_place = None
         if self.watched is None:
             self.pick_place = PickPlace(self.service, self.config, self.session.bus, block_top_cm,
-                                        busy=busy, on_progress=on_progress)
+                                        busy=busy, on_progress=on_progress, place_verifier=place_verifier)
         return self.pick_place
 
     def set_block_top(self, block_top_cm: float | None) -> None:

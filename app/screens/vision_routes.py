@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 from textual.widgets import TabbedContent
 
 from app.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
+from app.place_camera import CameraPlaceView
 from app.safe_text import shown, shown_name
 from app.screens.messages import (
     CalibrationChanged,
@@ -38,6 +40,7 @@ from app.screens.messages import (
     PickPlaceUpdate,
 )
 from rhino.errors import RhinoError
+from rhino.tasks.pick_checks import level_under
 from rhino.text import visible_name
 from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, VISION_OBJECTS
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest
@@ -97,7 +100,11 @@ class VisionRoutes:
         elif cal.calibration is not None:
             self.log_line(f"calibration: {shown(cal.path)}")
         cal.publish()
-        self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread)
+        # Where there is no simulator, the camera checks a place (on the simulator its world does).
+        self._place_view = CameraPlaceView(self.session.bus, self.robot.config.scene.block_size_cm,
+                                           self._camera_cannot_look)
+        self.robot.open_pick_place(cal.block_top_cm, self._arm_busy, self._pick_progress_from_thread,
+                                   self._place_view)
         self._outcomes = self.session.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome_from_bus)
         self._show_calibration()
 
@@ -129,6 +136,17 @@ class VisionRoutes:
             self.query_one(TabbedContent).active))
 
     # ------------------------------------------------------------ pick and place
+    def _camera_cannot_look(self) -> str | None:
+        """Why the camera cannot check a place now (on the run's thread), or None."""
+        camera = self.camera
+        if camera is None or not camera.running:
+            return "the camera is off"
+        if camera.to_world is None:
+            return "no calibration maps the camera's pixels to the table"
+        if not camera.active:
+            return "the camera rests while the Vision pane is hidden"
+        return None
+
     def _arm_busy(self) -> str | None:
         """Another run on the arm, by name (the motion side refuses a request meanwhile)."""
         return self.run_on_arm("a pick and place")
@@ -146,11 +164,22 @@ class VisionRoutes:
         if self.robot.pick_place.holding and self.robot.latest is not None and self.robot.latest.pose:
             carried = tuple(self.robot.latest.pose.position_world_cm[:2])
         request = pick_place_request(message, cal.image_to_world, carried, self.robot.pick_place.block_size_cm)
+        if request.kind == "pick":
+            request = replace(request, level=self._level_at(request.x_cm, request.y_cm))
         pane.show_pick_message("")
         self.log_line(f"{request.kind} at pixel ({request.row:.1f}, {request.col:.1f}) = world "
                       f"({request.x_cm:.2f}, {request.y_cm:.2f}) cm")
         # Lab 6.4.3: the world point goes out on a topic; the motion side subscribes.
         self.session.bus.publish(PICK_PLACE_REQUEST, request)
+
+    def _level_at(self, x_cm: float, y_cm: float) -> int:
+        """The level of the block at (x, y): the top of the simulator's stack there (a camera
+        sees every block top on one plane), else 1 (on the table)."""
+        simulator = getattr(self.robot.controller, "simulator", None)
+        if simulator is None:
+            return 1
+        level = level_under(simulator.ground_truth().blocks, x_cm, y_cm, self.robot.config.scene.block_size_cm)
+        return level or 1
 
     def _pick_outcome_from_bus(self, envelope) -> None:
         """On the publisher's thread: hand the outcome to the UI thread."""
