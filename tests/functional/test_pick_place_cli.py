@@ -15,11 +15,10 @@ import pytest
 
 from app.cli import main
 from rhino.sim import create_simulator, forget_simulator
+from rhino.tasks.pick_checks import PLACE_TOLERANCE_CM
 from vision.calibration.file import new_calibration, save_calibration
 from vision.calibration.world import fit_lab_model
 from vision.scene import CameraModel
-
-TOLERANCE_CM = 0.5
 
 
 def run(capsys, *argv):
@@ -87,7 +86,7 @@ def test_every_block_of_the_default_scene_lands_within_half_a_cm_of_the_click(ca
     finally:
         forget_simulator(sim.name)
     print("placement errors (cm):", {k: round(v, 3) for k, v in errors.items()})
-    assert max(errors.values()) < TOLERANCE_CM, errors
+    assert max(errors.values()) <= PLACE_TOLERANCE_CM, errors
 
 
 def test_refusals_name_the_problem_and_move_nothing(capsys, config, calibration_file):

@@ -21,6 +21,7 @@ from textual.widgets import DataTable, Static
 
 from app.panes.vision import VisionPane
 from app.widgets.image_view import RIGHT_BUTTON, ImageView, cell_to_pixel, pixel_to_cell
+from rhino.tasks.pick_checks import PLACE_TOLERANCE_CM
 from rhino.tasks.pick_place import check_reach
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from rhino.topics.messages import PickPlaceRequest
@@ -30,7 +31,6 @@ from vision.pipeline import VisionParams, analyze
 from vision.sim_view import SimulatedView
 from vision.sources import SyntheticCamera
 
-PLACE_TOLERANCE_CM = 0.5
 RUN_TIMEOUT_S = 30.0
 # The robot's status every 0.1 s (the app's default): polled every 0.02 s it keeps the process
 # too busy for Pilot to see it idle, and each key or click waits a second.
