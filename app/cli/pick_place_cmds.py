@@ -227,6 +227,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
                    "world_cm": [round(v, 4) for v in pick_xy]},
         "placed": {"pixel_rc": list(args.place), "world_cm": [round(v, 4) for v in place_xy]},
         "block_final_world_cm": [round(v, 4) for v in final_xyz] if final_xyz is not None else None,
+        "place_outcome": getattr(placed, "message", None),
     }
     ok = placed is not None and placed.state == "done"
     if not ok:
@@ -247,7 +248,8 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         f"picked object {p['object_id']} at pixel ({p['pixel_rc'][0]:.1f}, {p['pixel_rc'][1]:.1f}) = "
         f"({p['world_cm'][0]:.2f}, {p['world_cm'][1]:.2f}) cm (world, on the block-top plane)",
         f"placed at pixel ({q['pixel_rc'][0]:g}, {q['pixel_rc'][1]:g}) = ({q['world_cm'][0]:.2f}, "
-        f"{q['world_cm'][1]:.2f}) cm; soft home",
+        f"{q['world_cm'][1]:.2f}) cm",
+        f"place done: {printable(placed.message)}",  # what was checked: "within ..." or "not verified"
     ]
     if final_xyz is not None:
         text.append("the block now stands at ({:.2f}, {:.2f}, {:.2f}) cm (the simulator's truth)".format(*final_xyz))

@@ -195,7 +195,7 @@ class VisionRoutes:
             self.log_line(f"[yellow]{shown(outcome.message)}[/]", "warning")
         elif outcome.state in ("done", "failed", "stopped"):
             final = outcome.final_world_cm
-            where = "" if final is None else (
+            where = "" if final is None or outcome.kind != "pick" else (  # a place's message says where
                 f"; the block is at ({final[0]:.2f}, {final[1]:.2f}, {final[2]:.2f}) cm (the simulator's truth)")
             self.log_line(f"{shown_name(outcome.kind)} {shown_name(outcome.state)}: {shown(outcome.message)}{where}")
             if outcome.state == "failed":

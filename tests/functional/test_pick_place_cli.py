@@ -81,6 +81,7 @@ def test_every_block_of_the_default_scene_lands_within_half_a_cm_of_the_click(ca
             final = result["block_final_world_cm"]
             errors[block_id] = math.dist(final[:2], under_click)
             assert final[2] == 0.0
+            assert "cm from it (the simulator's world)" in result["place_outcome"], result  # checked, not assumed
             truth = next(b for b in sim.ground_truth().blocks if b.block_id == block_id)
             assert truth.position_world_cm == pytest.approx(final, abs=1e-3)
     finally:
