@@ -12,13 +12,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.lab.settings import AppSettings, open_robot
 from app.rhino_app import RhinoLabApp
-from app.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 
 if TYPE_CHECKING:
-    from app.remote import RemoteStation
+    from app.lab.remote import RemoteStation
 
 
 def make_app(
@@ -31,7 +31,7 @@ def make_app(
     """The app for a robot config; opens the controller unless one is given.
 
     With `replay`, the app shows that recording instead of a robot; with `remote`, a station
-    of the lab room watched from the classroom, live and read-only (app/remote.py): no
+    of the lab room watched from the classroom, live and read-only (app/lab/remote.py): no
     controller is opened and nothing is recorded here.
     """
     settings = settings or AppSettings()

@@ -22,23 +22,23 @@ from textual.binding import Binding
 from textual.driver import Driver
 
 from app import keymap
-from app.activity_log import ActivityLog
-from app.calibration_session import CalibrationSession
 from app.commands import RhinoCommands
 from app.estop_key import EstopTap, tap_estop_key
-from app.program_session import ProgramSession
-from app.robot_link import RobotLink
+from app.lab.activity_log import ActivityLog
+from app.lab.calibration_session import CalibrationSession
+from app.lab.program_session import ProgramSession
+from app.lab.robot_link import RobotLink
+from app.lab.session_bus import SessionBus
+from app.lab.settings import AppSettings
 from app.safe_text import markup_plain
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.messages import RecordingFinished
-from app.session import SessionBus
-from app.settings import AppSettings
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 
 if TYPE_CHECKING:
-    from app.remote import RemoteStation
+    from app.lab.remote import RemoteStation
 
 
 def exit_text(path: Path) -> str:

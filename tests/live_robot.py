@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from app.session import recorded_service
+from app.lab.session_bus import recorded_service
 from rhino.controller import open_controller
 from rhino.sim import create_simulator, forget_simulator
 from rhino.topics.bus import LOG

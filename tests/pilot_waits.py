@@ -128,7 +128,7 @@ async def wait_until(pilot, predicate: Callable[[], bool], what: str = "conditio
 async def tap(pilot, *keys: str) -> None:
     """Press each key once the arm has finished what the key before it asked, as a student
     taps a jog key (a test that wants the arm still after each key). Presses in a burst are
-    summed too (app/robot_link.py; tests/functional/test_jog_burst.py), up to the backlog a
+    summed too (app/lab/robot_link.py; tests/functional/test_jog_burst.py), up to the backlog a
     held key may leave."""
     robot = pilot.app.robot
     for key in keys:

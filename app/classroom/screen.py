@@ -36,9 +36,9 @@ from textual.widgets import Footer, Header, Log, Static
 from app import keymap
 from app.classroom.tile import StationTileView
 from app.estop_key import EstopTap, tap_estop_key
+from app.network.classroom import ClassroomWatcher, EstopReply, StationTile
 from app.safe_text import shown
 from app.screens.help import HelpScreen
-from recordings.classroom import ClassroomWatcher, EstopReply, StationTile
 from rhino.text import visible, visible_name
 
 REDRAW_PERIOD_S = 0.1  # at most ten redraws a second, however many stations talk (the heartbeat is 8 Hz)

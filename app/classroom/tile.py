@@ -22,9 +22,9 @@ from textual.binding import Binding
 from textual.message import Message
 from textual.widget import Widget
 
+from app.network.classroom import StationTile
 from app.safe_text import shown_name
 from app.widgets.image_view import ImageView
-from recordings.classroom import StationTile
 from rhino.numbers import duration_text
 from rhino.text import NAME_MAX_CHARS, visible
 

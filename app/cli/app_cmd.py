@@ -12,7 +12,7 @@ import contextlib
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError, printable
-from app.settings import AppSettings
+from app.lab.settings import AppSettings
 
 
 def add_calibration_option(parser: argparse.ArgumentParser, suppress: bool = False) -> None:

@@ -79,7 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _port_url(args: argparse.Namespace) -> str:
     """The port to open; a bad `--port` is refused here, before anything is recorded or opened."""
-    from app.settings import robot_url
+    from app.lab.settings import robot_url
     from rhino.controller import check_port_url
 
     if args.port is not None:
@@ -97,7 +97,7 @@ def _act(ctx: CliContext, what: str, action) -> int:
     """
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop
-    from recordings.live import LiveControls
+    from app.network.live import LiveControls
     from rhino.controller import Stopped, open_controller
     from rhino.topics.bus import COMMAND, LOG, Bus
     from rhino.topics.messages import ControllerCommand, LogLine

@@ -67,7 +67,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
-    from app.session import recorded_service
+    from app.lab.session_bus import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions

@@ -2,7 +2,7 @@
 on the app and every robot command, and the commands `router` and `classroom`.
 
 A station publishes its session's bus under `rhino/<station>/...` for as long
-as the command (or the app) runs; see recordings/station.py for what crosses
+as the command (or the app) runs; see app/network/station.py for what crosses
 the network and docs/ARCHITECTURE.md ("A lab room") for the key layout and
 how to run the router.
 """
@@ -18,11 +18,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError, add_command, number_in_range, printable
-from recordings.lab_net import DEFAULT_LISTEN  # plain Python: zenoh is imported only by a session
+from app.network.lab_net import DEFAULT_LISTEN  # plain Python: zenoh is imported only by a session
 
 if TYPE_CHECKING:
-    from recordings.lab_net import NetOptions
-    from recordings.station import StationPublisher
+    from app.network.lab_net import NetOptions
+    from app.network.station import StationPublisher
     from rhino.topics.bus import Bus
 
 
@@ -53,7 +53,7 @@ def add_global_options(parser) -> None:
 def net_options(ctx: CliContext, *, station: bool) -> NetOptions | None:
     """The lab-room options of the command line (None: no --station for a station; CliError if
     they do not fit together). Imports no zenoh."""
-    from recordings.lab_net import NetError, NetOptions, check_endpoint, check_station_name
+    from app.network.lab_net import NetError, NetOptions, check_endpoint, check_station_name
 
     args = ctx.args
     name = getattr(args, "station", None)
@@ -88,8 +88,8 @@ def check_station_options(ctx: CliContext, *, live_name: bool = True) -> NetOpti
     what is wrong."""
     options = net_options(ctx, station=True)
     if options is not None:
-        from recordings.lab_net import NetError, session_config
-        from recordings.station import refuse_a_live_name
+        from app.network.lab_net import NetError, session_config
+        from app.network.station import refuse_a_live_name
 
         try:
             session_config(options, "peer")
@@ -109,8 +109,8 @@ def start_station(ctx: CliContext, bus: Bus, *, robot: str, estop: Callable[[str
     options = check_station_options(ctx, live_name=False)  # the publisher's start asks again, at once
     if options is None:
         return None
-    from recordings.lab_net import NetError
-    from recordings.station import StationPublisher
+    from app.network.lab_net import NetError
+    from app.network.station import StationPublisher
 
     publisher = StationPublisher(bus, options, robot=robot, estop=estop or (lambda sender: None),
                                  recording=recording, log=log)
@@ -174,7 +174,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
-    from recordings.lab_net import (
+    from app.network.lab_net import (
         NetError,
         NetOptions,
         check_endpoint,
@@ -205,8 +205,8 @@ def run_router(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_classroom(args: argparse.Namespace, ctx: CliContext) -> int:
-    from recordings.classroom import ClassroomWatcher
-    from recordings.lab_net import NetError
+    from app.network.classroom import ClassroomWatcher
+    from app.network.lab_net import NetError
 
     options = net_options(ctx, station=False)
     if options is None or not options.enabled:

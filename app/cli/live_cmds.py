@@ -21,10 +21,10 @@ from typing import TYPE_CHECKING
 from app.cli.context import CliContext, CliError, number_in_range, printable
 
 if TYPE_CHECKING:
-    from recordings.live import LiveControls, LiveServer
+    from app.network.live import LiveControls, LiveServer
     from rhino.topics.bus import Bus
 
-DEFAULT_PORT = 8765  # recordings.live.DEFAULT_PORT (not imported: the CLI loads no SDK to parse)
+DEFAULT_PORT = 8765  # app.network.live.DEFAULT_PORT (not imported: the CLI loads no SDK to parse)
 LIVE_OPTION = "--live"
 
 
@@ -94,7 +94,7 @@ def live_origin(text: str) -> str:
     """
     import argparse
 
-    from recordings.live_door import parse_origin  # a small module: no SDK loaded to parse
+    from app.network.live_door import parse_origin  # a small module: no SDK loaded to parse
 
     try:
         return parse_origin(text)
@@ -132,7 +132,7 @@ def start_live(ctx: CliContext, bus: Bus, controls: LiveControls | None = None) 
     port = getattr(ctx.args, "live", None)
     if port is None:
         return None
-    from recordings.live import DEFAULT_HOST, LiveControls, LiveError, LiveServer, control_mode
+    from app.network.live import DEFAULT_HOST, LiveControls, LiveError, LiveServer, control_mode
 
     host = getattr(ctx.args, "live_host", None) or DEFAULT_HOST
     control = bool(getattr(ctx.args, "live_control", False))
@@ -161,7 +161,7 @@ def live_session(ctx: CliContext, bus: Bus, controls: LiveControls | None = None
 
 def service_controls(service, busy=None) -> LiveControls:
     """A client's target point, its move's stop and the e-stop on a `RobotService` (headless commands)."""
-    from recordings.live import LiveControls
+    from app.network.live import LiveControls
     from rhino.tasks.target_point import start_move_to_point
 
     return LiveControls(target_point=lambda x, y, z: start_move_to_point(service, x, y, z, busy),
@@ -174,7 +174,7 @@ def app_controls(app) -> LiveControls:
     timeline's marker, the banner)."""
     import threading
 
-    from recordings.live import LiveControls
+    from app.network.live import LiveControls
     from rhino.tasks.target_point import start_move_to_point
 
     def estop() -> None:

@@ -124,7 +124,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.recording_cmds import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.cli.sim_cmds import synthetic_frame
-    from app.session import recorded_service
+    from app.lab.session_bus import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.pick_checks import check_pick_level, check_place, check_request, level_under

@@ -24,7 +24,7 @@ from app.cli.context import CliContext, CliError, printable
 from rhino.numbers import duration_text
 
 if TYPE_CHECKING:
-    from recordings.live import LiveControls
+    from app.network.live import LiveControls
     from recordings.reader import RawMessage, Recording, RecordingSummary
     from recordings.session import SessionRecording
     from rhino.topics.bus import Bus
@@ -155,7 +155,7 @@ def record_session(
             print(f"rhino-lab: {printable(exc)}", file=sys.stderr)
         else:
             if path is not None and session.problem:
-                from app.session import stopped_early_text
+                from app.lab.session_bus import stopped_early_text
 
                 print(f"rhino-lab: {printable(stopped_early_text(path, session.problem))}", file=sys.stderr)
             elif path is not None:

@@ -48,7 +48,7 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.live_cmds import service_controls
     from app.cli.recording_cmds import record_session
     from app.cli.signals import SignalStop, exit_status, say
-    from app.session import recorded_service
+    from app.lab.session_bus import recorded_service
     from rhino.controller import open_controller
     from rhino.sim import create_simulator, forget_simulator
     from rhino.tasks.hanoi_bases import default_bases, resolve_positions
@@ -98,7 +98,7 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
                                    command=f"station --demo {args.demo}", controls=controls):
             service.start()
             if controller.simulator is not None and getattr(args, "camera", None) != "off":
-                from recordings.lab_net import THUMBNAIL_HZ
+                from app.network.lab_net import THUMBNAIL_HZ
                 from vision.sim_view import SimulatedView
                 from vision.sources import SyntheticCamera
 

@@ -14,7 +14,7 @@ from textual.message import Message
 from textual.widget import Widget
 from textual.widgets import RichLog
 
-from app.activity_log import stamp_text
+from app.lab.activity_log import stamp_text
 from app.safe_text import log_text, shown_text
 from rhino.tasks.service import RobotSnapshot
 from rhino.topics.messages import PaneState
@@ -71,6 +71,6 @@ class LogPane(RichLog, Pane):
 
     def write_recorded(self, text: str, log_time_ns: int) -> None:
         """A replayed `/log` line, as the pane showed it live (time first): the recorded text
-        is the line's characters (`app.session.SessionBus.log`), so it is shown as they are,
+        is the line's characters (`app.lab.session_bus.SessionBus.log`), so it is shown as they are,
         never read as markup, its control characters visible, whatever the file holds."""
         self.write(Text.assemble((stamp_text(log_time_ns), "dim"), " ", shown_text(text)))

@@ -1,6 +1,6 @@
 """The Vision pane (labs 5 and 6): the lab's four windows, the histogram, the objects.
 
-The camera thread (app/camera.py) does the work; results come down through
+The camera thread (app/lab/camera.py) does the work; results come down through
 `show_result()` on the UI thread, and the pane's controls go back up as
 `VisionControl` messages for the app to pass to the camera. Changing the
 noise threshold redraws the shown frame at once (`with_min_area`, no

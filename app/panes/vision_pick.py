@@ -17,7 +17,7 @@ from textual.message import Message
 from textual.widgets import Static
 
 from app import keymap
-from app.calibration_session import CALIBRATE_CLI
+from app.lab.calibration_session import CALIBRATE_CLI
 from app.safe_text import shown
 from app.widgets.image_view import ImageView
 

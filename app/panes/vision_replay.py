@@ -1,6 +1,6 @@
 """The Vision pane in a replay: what the live pane showed (a mixin of VisionPane).
 
-The replay's camera (app/replay_camera.py) hands the pane each recorded frame's
+The replay's camera (app/lab/replay_camera.py) hands the pane each recorded frame's
 `/vision/objects` beside the frame's result (`show_result(result, recorded)`):
 the object table lists the recorded objects with the world points the live
 calibration gave them, the status the recorded threshold and noise numbers

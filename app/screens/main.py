@@ -23,19 +23,19 @@ from textual.timer import Timer
 from textual.widgets import Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
-from app.activity_log import ActivityLog
-from app.calibration_session import CalibrationSession
-from app.camera import CameraWorker
+from app.lab.activity_log import ActivityLog
+from app.lab.calibration_session import CalibrationSession
+from app.lab.camera import CameraWorker
+from app.lab.program_session import ProgramSession
+from app.lab.replay_feeds import (
+    ReplayFeeds,
+    program_listing,
+)
+from app.lab.robot_link import RobotLink, failure_notice
 from app.panes.base import LogPane, Pane, PaneLog, PaneStateChanged
 from app.panes.kinematics_fk import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
-from app.program_session import ProgramSession
-from app.replay_feeds import (
-    ReplayFeeds,
-    program_listing,
-)
-from app.robot_link import RobotLink, failure_notice
 from app.safe_text import shown, shown_name
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
@@ -105,7 +105,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self._last_notice_s = 0.0
         self._listed: RunListing | None = None  # the program listing last published (live)
         self._listed_program: Program | None = None  # the program it was made of
-        # In a replay, the panes show the recorded program and runs (app/replay_feeds.py).
+        # In a replay, the panes show the recorded program and runs (app/lab/replay_feeds.py).
         self._feeds: ReplayFeeds | None = None
         self._replay_program: Program = Program("untitled")
         self._replay_player: RunProgress | None = None
@@ -267,7 +267,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
 
     @on(PaneStateChanged)
     def _pane_state(self, message: PaneStateChanged) -> None:
-        """Live, recorded when it changed, so a replay shows it (app/replay_feeds.py)."""
+        """Live, recorded when it changed, so a replay shows it (app/lab/replay_feeds.py)."""
         state = message.state
         if self.robot.watched is None and self._pane_states.get(state.pane) != state:
             self._pane_states[state.pane] = state

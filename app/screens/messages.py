@@ -26,7 +26,7 @@ class RobotUpdate(Message):
 
 @dataclass
 class ReplayFeed(Message):
-    """A replayed message a pane follows (`app/replay_feeds.py`), from the replay's thread."""
+    """A replayed message a pane follows (`app/lab/replay_feeds.py`), from the replay's thread."""
 
     envelope: Envelope
 
@@ -34,7 +34,7 @@ class ReplayFeed(Message):
 @dataclass
 class ReplayRebuild(Message):
     """A replay seeked: the panes are rebuilt from the state at the new playhead
-    (an `app.replay_feeds.ReplayState`)."""
+    (an `app.lab.replay_feeds.ReplayState`)."""
 
     state: object
 

@@ -17,8 +17,8 @@ import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from app.program_session import PROGRAM_SUFFIX, program_file
-from app.replay_feeds import program_listing
+from app.lab.program_session import PROGRAM_SUFFIX, program_file
+from app.lab.replay_feeds import program_listing
 from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import ProgramLoaded

@@ -17,7 +17,7 @@ from textual.screen import ModalScreen
 from textual.suggester import Suggester
 from textual.widgets import Button, Input, Label
 
-from app.program_session import program_files
+from app.lab.program_session import program_files
 from app.safe_text import shown, shown_name
 
 LISTED_FILES = 12  # more would push the buttons off a small terminal

@@ -1,7 +1,7 @@
 """The main screen watching a station from the classroom: live, read-only (a mixin; issue 17).
 
 The station's messages come onto the session bus from the network
-(`RemoteService`, app/remote.py) and the panes follow them as they follow a
+(`RemoteService`, app/lab/remote.py) and the panes follow them as they follow a
 replay's (`ReplayFeeds` -> `ReplayFeed`, app/screens/replay_routes.py): the
 Log pane's lines, the program and Hanoi progress, the panes' own states, and
 the camera's thumbnails in the Vision pane (`ReplayFrameSource`, the replay's
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 from textual.message import Message
 from textual.widgets import Static, TabbedContent
 
+from app.lab.remote import estop_notice
+from app.lab.replay_feeds import ReplayFeeds
 from app.panes.vision import VisionPane
-from app.remote import estop_notice
-from app.replay_feeds import ReplayFeeds
 from app.safe_text import shown, shown_name
 from app.screens.messages import CameraProblem, CameraUpdate, ReplayFeed
 from app.widgets.header import SessionHeader
@@ -79,7 +79,7 @@ class RemoteRoutes:
 
     def start_remote_camera(self, pane: VisionPane) -> None:
         """The station's thumbnails (2 Hz JPEG) through the replay's camera path, as they arrive."""
-        from app.replay_camera import ReplayCameraWorker, ReplayFrameSource
+        from app.lab.replay_camera import ReplayCameraWorker, ReplayFrameSource
 
         source = self._replay_frames = ReplayFrameSource()
         self._vision_index = None  # no recording to index: no recorded calibration or objects

@@ -6,14 +6,14 @@ messages through the same `ReplayFeed` path; it has no seek, so no rebuild.
 In a replay the panes follow the recorded log lines, program listings and runs,
 and their own recorded states (`/app/pane_state`: fields typed, modes, refusals)
 (`ReplayFeed`, posted by the replay's thread), and after a seek every pane is
-rebuilt from the state at the new playhead (`ReplayRebuild`, app/replay_feeds.py).
+rebuilt from the state at the new playhead (`ReplayRebuild`, app/lab/replay_feeds.py).
 """
 
 from __future__ import annotations
 
+from app.lab.replay_feeds import ReplayState, hanoi_state, program_from_listing, progress_from_run
 from app.panes.base import LogPane
 from app.panes.hanoi import HanoiPane
-from app.replay_feeds import ReplayState, hanoi_state, program_from_listing, progress_from_run
 from app.safe_text import shown, shown_name
 from app.screens.messages import ReplayBadMessage, ReplayFeed, ReplayRebuild
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME

@@ -27,10 +27,10 @@ from dataclasses import replace
 
 from textual.widgets import TabbedContent
 
-from app.camera import NO_CAMERA, CameraWorker, camera_plan
+from app.lab.camera import NO_CAMERA, CameraWorker, camera_plan
+from app.lab.place_camera import CameraPlaceView
 from app.panes.vision import VisionControl, VisionPane
 from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
-from app.place_camera import CameraPlaceView
 from app.safe_text import shown, shown_name
 from app.screens.messages import (
     CalibrationChanged,
@@ -251,8 +251,8 @@ class VisionRoutes:
 
     def _start_replay_camera(self, pane: VisionPane) -> None:
         """In a replay: the recorded frames with the recorded objects, settings and calibration
-        (app/replay_camera.py), never a live camera."""
-        from app.replay_camera import ReplayCameraWorker, ReplayFrameSource, VisionIndex
+        (app/lab/replay_camera.py), never a live camera."""
+        from app.lab.replay_camera import ReplayCameraWorker, ReplayFrameSource, VisionIndex
         from vision.sim_view import SimulatedView
 
         replay = self.robot.replay

@@ -147,7 +147,7 @@ class RobotService:
         """Jog one motor; jogs of a motor not yet started merge into one motion (their sum).
 
         The merge is not bounded here: the app sends one jog at a time and bounds what a held
-        key leaves to do (app/robot_link.py, app/jog_presses.py)."""
+        key leaves to do (app/lab/robot_link.py, app/lab/jog_presses.py)."""
         if motor not in MOTOR_LETTERS:
             future: Future = Future()
             future.set_exception(RhinoError(f'unknown motor "{motor}": expected one of A..F'))

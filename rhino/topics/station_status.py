@@ -1,6 +1,6 @@
 """What a station of a lab room tells the room, eight times a second (issue 17).
 
-Not a bus topic: the station derives it from its bus (`recordings.station`)
+Not a bus topic: the station derives it from its bus (`app.network.station`)
 and publishes it on the network only, encoded by the recording's codec
 (`recordings.codec`, schema "rhino.StationStatus"). It is the station's
 heartbeat and everything a classroom tile shows but the camera thumbnail.

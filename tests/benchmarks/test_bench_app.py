@@ -17,8 +17,8 @@ from textual import events
 from textual.app import App
 from textual.widgets import Static
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 
 
 def _cpu_s() -> float:
@@ -66,7 +66,7 @@ START_SCRIPT = textwrap.dedent(
     t0 = time.perf_counter()
     import asyncio
     from app.main import make_app
-    from app.settings import AppSettings
+    from app.lab.settings import AppSettings
     from rhino.config import load_default_config
 
     async def main():

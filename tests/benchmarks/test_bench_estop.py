@@ -22,8 +22,8 @@ import pytest
 from textual import events
 
 from app import keymap
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.heavy_program import write_heaviest_program
 from tests.pilot_waits import HANG_S
 

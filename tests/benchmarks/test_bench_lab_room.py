@@ -19,8 +19,8 @@ import asyncio
 import os
 import time
 
-from recordings.classroom import ClassroomWatcher
-from recordings.lab_net import NetOptions
+from app.network.classroom import ClassroomWatcher
+from app.network.lab_net import NetOptions
 from tests.lab_room import LabRoom, wait_until
 
 TICKS_S = os.sysconf("SC_CLK_TCK")

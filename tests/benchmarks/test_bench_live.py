@@ -19,7 +19,7 @@ from pathlib import Path
 
 from recording_samples import scene_image
 
-from recordings.live import LiveServer
+from app.network.live import LiveServer
 from recordings.session import SessionInfo, start_session_recording
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, Bus
 from rhino.topics.messages import CameraFrame, JointStates
@@ -113,7 +113,7 @@ def test_serving_costs_at_most_5_percent_of_a_core(benchmark, tmp_path, config, 
 
 
 def test_the_origin_door_costs_at_most_1_percent_of_a_core(benchmark, tmp_path, config, report):
-    """Issue 25's front door (recordings/live_door.py) relays every byte in Python threads:
+    """Issue 25's front door (app/network/live_door.py) relays every byte in Python threads:
     the same session served to a client through it and on the SDK's own port."""
     seconds = 1 if benchmark.disabled else 10
     results = {}

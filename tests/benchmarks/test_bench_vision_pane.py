@@ -81,9 +81,9 @@ def test_one_frame_fits_the_10hz_period(benchmark, report, live_camera, terminal
 
 
 async def _run_app_for(config, seconds: float, out: dict) -> None:
+    from app.lab.settings import AppSettings
     from app.main import make_app
     from app.panes.vision import VisionPane
-    from app.settings import AppSettings
 
     app = make_app(config, AppSettings(sim_clock="fast", record=False, poll_s=0.05))
     async with app.run_test(size=(120, 40)) as pilot:

@@ -6,8 +6,8 @@ import contextlib
 
 import numpy as np
 
-from recordings.classroom import ClassroomWatcher, EstopReply
-from recordings.lab_net import NetOptions
+from app.network.classroom import ClassroomWatcher, EstopReply
+from app.network.lab_net import NetOptions
 from rhino.topics.station_status import StationStatus
 from tests.functional.conftest import _wait_for
 

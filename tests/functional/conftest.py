@@ -7,8 +7,8 @@ something moves holds the simulated world still (`world_hold`).
 
 import pytest
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.pilot_waits import HANG_S, WorldHold, patch_pilot_idle, wait_until
 
 

@@ -8,8 +8,8 @@ import time
 from app.classroom import ClassroomApp
 from app.classroom.screen import NO_SECRET_TEXT
 from app.classroom.tile import StationTileView, TileField
+from app.network.classroom import ClassroomWatcher, EstopReply
 from app.widgets.image_view import ImageView
-from recordings.classroom import ClassroomWatcher, EstopReply
 from tests.functional.classroom_fakes import (
     FakeClock,
     FakeEstop,

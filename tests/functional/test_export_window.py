@@ -7,8 +7,8 @@ from recording_samples import sample_messages, scene_image
 
 from app import keymap
 from app.commands import _actions
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from recordings.recorder import Recorder
 from rhino.topics.bus import CAMERA_IMAGE, ENCODERS, JOINT_STATES, LOG, SIM_WORLD, Bus
 from rhino.topics.messages import CameraFrame, JointStates

@@ -262,8 +262,8 @@ async def test_the_replay_header_shows_the_length_as_minutes_and_seconds(make_te
     """'the replay header's "/ 2026.0 s" reads as a year': m:ss, as rhino.numbers.duration_text."""
     import re
 
+    from app.lab.settings import AppSettings
     from app.main import make_app
-    from app.settings import AppSettings
 
     live = make_test_app(record=True, record_dir=tmp_path, camera="off")
     async with live.run_test(size=(120, 40)) as pilot:

@@ -6,7 +6,7 @@ The deterministic form: the world held while the keys arrive (nothing moves, wha
 machine's speed), then let go, then the arm's stop waited for, then the sum asserted.
 """
 
-from app.jog_presses import JOG_BACKLOG_S, jog_backlog_counts
+from app.lab.jog_presses import JOG_BACKLOG_S, jog_backlog_counts
 
 NEAR_THETA1_LIMIT_F = 680  # theta1 = 154.5 deg; its limit, 160 deg, is at F = 704
 

@@ -1,7 +1,7 @@
 """Issue 15: a held jog key near a joint limit goes to the limit and says so; issue 26: the presses
 waiting are summed, up to a bounded backlog (tests/functional/test_jog_burst.py has the bursts)."""
 
-from app.jog_presses import jog_backlog_counts
+from app.lab.jog_presses import jog_backlog_counts
 from app.panes.pendant import PendantRequest
 
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from recordings.classroom import ClassroomWatcher
+from app.network.classroom import ClassroomWatcher
+from app.network.estop_proof import make_request
+from app.network.lab_net import NetOptions, lab_secret, open_session, status_key, topic_key
 from recordings.codec import encode
-from recordings.estop_proof import make_request
-from recordings.lab_net import NetOptions, lab_secret, open_session, status_key, topic_key
 from rhino.topics.bus import LOG
 from rhino.topics.station_status import StationStatus
 from tests.lab_room import LabRoom, wait_until

@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from recordings.classroom import ClassroomWatcher
-from recordings.lab_net import NetError, NetOptions, open_session
+from app.network.classroom import ClassroomWatcher
+from app.network.lab_net import NetError, NetOptions, open_session
 from rhino.topics.bus import LOG, SIM_WORLD
 from tests.lab_room import LabRoom, wait_until
 

@@ -12,7 +12,7 @@ import asyncio
 from websockets.exceptions import InvalidStatus
 
 from app.cli.live_cmds import app_controls
-from recordings.live import CONTROL_OFF, TARGET_POINT, LiveServer
+from app.network.live import CONTROL_OFF, TARGET_POINT, LiveServer
 from rhino.tasks.target_point import point_counts
 from rhino.topics.bus import LOG
 from tests.unit.foxglove_client import FoxgloveClient

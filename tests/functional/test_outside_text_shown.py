@@ -11,10 +11,10 @@ from __future__ import annotations
 from textual.widgets import Static
 from textual.widgets._toast import Toast
 
-from app.activity_log import LOG_PANE_NAME
+from app.lab.activity_log import LOG_PANE_NAME
+from app.lab.settings import AppSettings
 from app.main import make_app
 from app.panes.base import LogPane
-from app.settings import AppSettings
 from rhino.topics.bus import LOG, PANE_STATE, RUN_LISTING
 from rhino.topics.messages import LogLine, PaneState, RunListing
 from tests.functional.screen_text import screen_text

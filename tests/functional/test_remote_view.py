@@ -1,6 +1,6 @@
 """Issue 17: a station watched from the classroom opens in the app, live and read-only.
 
-The classroom hands the app a `RemoteStation` (app/remote.py): a feed that
+The classroom hands the app a `RemoteStation` (app/lab/remote.py): a feed that
 publishes the station's bus messages from another thread, and an e-stop. Here
 the feed is a fake that publishes a scripted sequence: the encoder state, joint
 states and world that a live robot service publishes (taken from a real
@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 
 from app import keymap
-from app.activity_log import LOG_PANE_NAME
+from app.lab.activity_log import LOG_PANE_NAME
+from app.lab.remote import RemoteStation
+from app.lab.session_bus import recorded_service
+from app.lab.settings import AppSettings, open_robot
 from app.main import make_app
+from app.network.classroom import EstopReply
 from app.panes.base import LogPane
-from app.remote import RemoteStation
-from app.session import recorded_service
-from app.settings import AppSettings, open_robot
-from recordings.classroom import EstopReply
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.topics import bus as topics
 from rhino.topics.messages import CameraFrame, LogLine, PaneState, ProgramRun, RunListing

@@ -27,10 +27,10 @@ import io
 from rich.console import Console
 
 from app import keymap
+from app.lab.settings import AppSettings
 from app.main import make_app
 from app.panes.kinematics_fk import FKPanel
 from app.panes.registry import PANES
-from app.settings import AppSettings
 from tests.pilot_waits import tap
 
 VISION, LOG = "vision", "log"

@@ -1,7 +1,7 @@
 """A recorded session opens in the app and plays back into the same views."""
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.pilot_waits import tap
 
 

@@ -3,8 +3,8 @@ skipped, the arm views never draw it, the replay goes on to the end."""
 
 import math
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.recording_samples import nan_world_session
 
 

@@ -5,8 +5,8 @@ from textual.widgets import Footer
 from textual.widgets._footer import FooterKey
 from textual_plot import PlotWidget
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from app.widgets.joint_plot import JointPlot
 from app.widgets.replay_footer import ReplayFooter
 from app.widgets.timeline import Timeline

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from textual.widgets import DataTable, Static
 
-from app.camera import CameraWorker
+from app.lab.camera import CameraWorker
 from app.panes.vision import VisionPane
 from app.widgets.image_view import ImageView, pixel_to_cell
 from vision.background import default_background_path

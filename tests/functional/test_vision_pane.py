@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from textual.widgets import ContentSwitcher, DataTable, Static
 
-from app.camera import camera_plan
+from app.lab.camera import camera_plan
 from app.panes.vision import VisionPane
 from app.widgets.image_view import ImageView, cell_to_pixel, pixel_to_cell
 from recordings.reader import open_recording

@@ -8,9 +8,9 @@ object table (with the world points) and its calibration line are the live
 ones, not recomputed from the JPEG frames nor mapped with today's calibration.
 """
 
+from app.lab.settings import AppSettings
 from app.main import make_app
 from app.panes.vision import VisionPane
-from app.settings import AppSettings
 from vision.calibration.file import new_calibration, save_calibration
 from vision.calibration.world import fit_lab_model
 from vision.sim_view import table_camera

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from recordings.estop_proof import make_request
-from recordings.lab_net import NetOptions, open_session
-from recordings.station import ESTOP_LINES_PER_S, StationPublisher
+from app.network.estop_proof import make_request
+from app.network.lab_net import NetOptions, open_session
+from app.network.station import ESTOP_LINES_PER_S, StationPublisher
 from rhino.topics.bus import Bus
 from tests.lab_room import free_port
 
@@ -44,7 +44,7 @@ def test_a_deeply_nested_zenoh_config_is_refused_not_a_segfault(argv, deep_confi
 
 
 def test_an_oversized_zenoh_config_is_refused(tmp_path):
-    from recordings.lab_net import NetError, session_config
+    from app.network.lab_net import NetError, session_config
 
     big = tmp_path / "big.json5"
     big.write_text("{ metadata: { x: \"" + "a" * 300_000 + "\" } }")

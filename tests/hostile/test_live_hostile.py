@@ -18,8 +18,8 @@ import pytest
 from websockets.exceptions import InvalidStatus
 
 from app.cli import main
-from recordings.live import CONTROL_OFF, TARGET_POINT, TOKEN_NEEDED, LiveControls, LiveServer
-from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX
+from app.network.live import CONTROL_OFF, TARGET_POINT, TOKEN_NEEDED, LiveControls, LiveServer
+from app.network.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX
 from rhino.tasks.target_point import point_counts
 from rhino.text import LINE_MAX_CHARS, LineBudget
 from rhino.topics.bus import JOINT_STATES, LOG, Bus

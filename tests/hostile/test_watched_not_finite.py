@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from recordings.classroom import ClassroomWatcher
+from app.network.classroom import ClassroomWatcher
+from app.network.lab_net import NetOptions, topic_key
 from recordings.codec import encode
-from recordings.lab_net import NetOptions, topic_key
 from rhino.topics.bus import SIM_WORLD
 from tests.recording_samples import NAN_WORLD, WORLD
 

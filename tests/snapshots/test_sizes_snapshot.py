@@ -4,8 +4,8 @@
 
 import pytest
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.snapshots.test_snapshots import _settle
 
 SIZES = [(80, 24), (200, 50)]

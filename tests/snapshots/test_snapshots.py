@@ -6,8 +6,8 @@ and review the SVGs in tests/snapshots/__snapshots__/.
 
 import pytest
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.functional.wizard_frames import POLL_S
 from tests.pilot_waits import HANG_S, tap, wait_until
 

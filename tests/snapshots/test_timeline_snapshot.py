@@ -6,8 +6,8 @@ change of look, and review the SVG in tests/snapshots/__snapshots__/.
 
 import asyncio
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from tests.functional.timeline_recording import MARKERS_S, T0, S, write_timeline_recording
 
 

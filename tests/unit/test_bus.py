@@ -183,7 +183,7 @@ def test_a_failing_robot_listener_is_logged_and_counted_like_a_bus_subscriber(ca
 def test_the_live_service_and_the_replay_both_satisfy_the_robot_link():
     import inspect
 
-    from app.replay import ReplayService
+    from app.lab.replay import ReplayService
     from rhino.tasks.service import RobotService
     from rhino.tasks.snapshots import RobotLink
 

@@ -5,7 +5,7 @@ from pathlib import Path
 from app.cli import build_parser
 from app.cli.app_cmd import settings_from_args
 from app.cli.context import CliContext
-from app.settings import AppSettings
+from app.lab.settings import AppSettings
 
 
 def settings(argv):

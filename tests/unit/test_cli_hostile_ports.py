@@ -69,7 +69,7 @@ def test_a_bad_port_url_says_what_a_valid_one_looks_like(url, message):
 
 
 def test_the_app_uses_the_same_check(config):
-    from app.settings import AppSettings, open_robot
+    from app.lab.settings import AppSettings, open_robot
     from rhino.controller import PortUrlError
 
     with pytest.raises(PortUrlError, match="port must be 1-65535"):

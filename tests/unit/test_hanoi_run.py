@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from app.session import SessionBus
+from app.lab.session_bus import SessionBus
 from recordings.reader import Recording
 from recordings.session import SessionInfo, start_session_recording
 from rhino.controller import open_controller

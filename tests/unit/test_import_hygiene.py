@@ -1,4 +1,5 @@
-"""Only app/ may import textual or rich: the domain packages stay plain Python."""
+"""Only app/'s UI may import textual or rich: the domain packages, the lab session (app/lab/) and the
+network (app/network/) stay plain Python."""
 
 import json
 import subprocess
@@ -8,8 +9,8 @@ import sys
 def test_domain_packages_do_not_import_textual_or_rich():
     code = (
         "import json, sys, pkgutil, importlib\n"
-        "import rhino, vision, recordings\n"
-        "for pkg in (rhino, vision, recordings):\n"
+        "import rhino, vision, recordings, app.lab, app.network\n"
+        "for pkg in (rhino, vision, recordings, app.lab, app.network):\n"
         "    for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + '.'):\n"
         "        if m.name in ('rhino.model.symbolic',):\n"
         "            continue\n"

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from recordings.classroom import ClassroomWatcher
-from recordings.lab_net import NetError, NetOptions, open_session, topic_key
-from recordings.station import StationPublisher
+from app.network.classroom import ClassroomWatcher
+from app.network.lab_net import NetError, NetOptions, open_session, topic_key
+from app.network.station import StationPublisher
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus
 from rhino.topics.messages import CameraFrame, JointStates
 
@@ -180,7 +180,7 @@ def test_a_station_starts_without_the_network_and_publishes_when_it_returns(tmp_
 
 
 def test_names_and_endpoints_are_checked():
-    from recordings.lab_net import check_endpoint, check_station_name
+    from app.network.lab_net import check_endpoint, check_station_name
 
     with pytest.raises(NetError, match="expected 1-32 letters"):
         check_station_name("a/b")
@@ -191,7 +191,7 @@ def test_names_and_endpoints_are_checked():
 @pytest.mark.parametrize("name", ["router-usrpwd.json5", "lab-usrpwd.json5", "router-tls.json5", "lab-tls.json5",
                                   "router-acl.json5", "bench1.json5", "bench2.json5", "classroom.json5"])
 def test_the_documented_lab_configs_are_zenoh_configs(name):
-    from recordings.lab_net import lab_secret, session_config
+    from app.network.lab_net import lab_secret, session_config
 
     path = Path(__file__).resolve().parents[2] / "docs" / "lab-room" / name
     options = NetOptions(config_path=path)
@@ -200,7 +200,7 @@ def test_the_documented_lab_configs_are_zenoh_configs(name):
 
 
 def test_a_config_file_that_is_not_one_says_so(tmp_path):
-    from recordings.lab_net import session_config
+    from app.network.lab_net import session_config
 
     bad = tmp_path / "bad.json5"
     bad.write_text("{ transport: { nonsense: 1 } }")
@@ -212,8 +212,8 @@ def test_a_config_file_that_is_not_one_says_so(tmp_path):
 
 def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
     """Malformed, oversized or misnamed payloads: dropped and counted, the tiles untouched."""
+    from app.network.lab_net import MAX_PAYLOAD_BYTES, status_key
     from recordings.codec import encode
-    from recordings.lab_net import MAX_PAYLOAD_BYTES, status_key
     from rhino.topics.station_status import StationStatus
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"
@@ -223,7 +223,7 @@ def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
     sender = open_session(NetOptions(endpoint=endpoint), "client")
     try:
         received = []
-        stop_feed = watcher.feed("bench4", lambda topic, message: received.append(topic))
+        stop_feed = watcher.feed("bench4", lambda topic, message: received.append((topic, message)))
         good = StationStatus("bench4", "simulator", "idle", False, "", "", (), ())
         probe = StationStatus("probe", "simulator", "idle", False, "", "", (), ())
         joints = encode("foxglove.JointStates", JointStates.from_angles_deg([1, 2, 3, 4, 5]), 0)
@@ -231,11 +231,10 @@ def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
         def routes_ready() -> bool:  # a new session's puts go nowhere until it knows the subscribers
             sender.put(status_key("probe"), encode("rhino.StationStatus", probe, 0))
             sender.put(topic_key("bench4", "/robot/joint_states"), joints)
-            return watcher.tile("probe") is not None and JOINT_STATES in received
+            return watcher.tile("probe") is not None and any(topic == JOINT_STATES for topic, _ in received)
 
         wait_until(routes_ready, what="the subscribers known to the sender")
-        time.sleep(0.1)
-        received.clear()
+        probe_joints = received[0][1]
         dropped = watcher.dropped
         sender.put(status_key("bench4"), b"{not json")
         sender.put(status_key("bench4"), b'{"station": "bench4"}')  # fields missing
@@ -245,8 +244,10 @@ def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
         sender.put(status_key("bench5"), encode("rhino.StationStatus", good, 0))  # another station's name
         sender.put(topic_key("bench4", "/camera/image/compressed"), b'{"data": "not base64!", "format": "jpeg"}')
         sender.put(topic_key("bench4", "/robot/joint_states"), b'{"joints": 5}')
-        wait_until(lambda: watcher.dropped - dropped >= 7, timeout_s=15, what="seven drops")
-        assert [t.name for t in watcher.tiles()] == ["probe"] and received == []
+        wait_until(lambda: watcher.dropped - dropped >= 7, timeout_s=60, what="seven drops")
+        # Only the probe's own joints got through (a late one of the probing may still arrive).
+        assert [t.name for t in watcher.tiles()] == ["probe"]
+        assert all(topic == JOINT_STATES and message == probe_joints for topic, message in received), received
         sender.put(status_key("bench4"), encode("rhino.StationStatus", good, 0))
         wait_until(lambda: watcher.tile("bench4") is not None, what="the good status after the garbage")
         stop_feed()
@@ -257,7 +258,7 @@ def test_garbage_on_a_station_s_keys_is_dropped_never_a_crash(tmp_path):
 
 
 def test_an_e_stop_request_that_is_not_one_is_refused():
-    from recordings.estop_proof import MAX_REQUEST_BYTES, ProofChecker
+    from app.network.estop_proof import MAX_REQUEST_BYTES, ProofChecker
 
     checker = ProofChecker(b"secret")
     key = "rhino/b/station/estop"

@@ -1,4 +1,4 @@
-"""`rhino-lab --live`: the bus served to a Foxglove WebSocket client (recordings.live).
+"""`rhino-lab --live`: the bus served to a Foxglove WebSocket client (app.network.live).
 
 A client of our own (tests/unit/foxglove_client.py, over `websockets`) speaks the
 Foxglove protocol to a live server on a free port, on a bus fed by a robot
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from app.network.live import ESTOP_SERVICE, ROBOT_DESCRIPTION, TARGET_POINT, LiveError, LiveServer
 from recordings.codec import decode
-from recordings.live import ESTOP_SERVICE, ROBOT_DESCRIPTION, TARGET_POINT, LiveError, LiveServer
 from rhino.tasks.target_point import point_counts
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, TF
 from rhino.topics.messages import CameraFrame, JointStates
@@ -175,7 +175,7 @@ def test_the_layout_names_only_what_the_server_serves():
     import re
     from pathlib import Path
 
-    from recordings.live import URDF_ASSET
+    from app.network.live import URDF_ASSET
     from rhino.topics.bus import TOPICS
     from rhino.topics.messages import JOINT_NAMES
 

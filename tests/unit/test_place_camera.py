@@ -5,7 +5,7 @@ import threading
 
 import pytest
 
-from app.place_camera import FRESH_FRAMES, CameraPlaceView
+from app.lab.place_camera import FRESH_FRAMES, CameraPlaceView
 from rhino.tasks.pick_place import NoCameraView
 from rhino.topics.bus import VISION_OBJECTS, Bus
 from rhino.topics.messages import DetectedObject, VisionObjects

@@ -1,10 +1,10 @@
-"""The classroom's read-only view of a station, without the app: `RemoteService` (app/remote.py)."""
+"""The classroom's read-only view of a station, without the app: `RemoteService` (app/lab/remote.py)."""
 
 import inspect
 
-from app.activity_log import LOG_PANE_NAME
-from app.remote import RemoteService, RemoteStation, estop_notice
-from recordings.classroom import EstopReply
+from app.lab.activity_log import LOG_PANE_NAME
+from app.lab.remote import RemoteService, RemoteStation, estop_notice
+from app.network.classroom import EstopReply
 from rhino.tasks.snapshots import ActionEvent, RobotLink
 from rhino.topics.bus import ENCODERS, LOG, Bus, Envelope
 from rhino.topics.messages import EncoderState, LogLine, MotorStatus
@@ -70,7 +70,7 @@ def test_estop_answers_read_as_notices():
 
 
 def test_the_shared_read_only_base_refuses_with_its_own_error(config):
-    from app.bus_robot import BusRobot, ReadOnlyError
+    from app.lab.bus_robot import BusRobot, ReadOnlyError
 
     robot = BusRobot(config, Bus())
     events = []

@@ -1,7 +1,7 @@
 """The replay's state at a time: what the panes rebuild from after a seek."""
 
-from app.activity_log import LOG_PANE_NAME
-from app.replay_feeds import ReplayIndex, hanoi_state, program_from_listing
+from app.lab.activity_log import LOG_PANE_NAME
+from app.lab.replay_feeds import ReplayIndex, hanoi_state, program_from_listing
 from recordings.recorder import Recorder
 from rhino.topics.bus import LOG, PROGRAM, RUN_LISTING, Bus
 from rhino.topics.messages import LogLine, ProgramRun, RunListing

@@ -6,7 +6,7 @@ import json
 import jsonschema
 import pytest
 
-from app.replay_feeds import ReplayIndex
+from app.lab.replay_feeds import ReplayIndex
 from recordings.codec import decode, encode
 from recordings.recorder import Recorder
 from recordings.schemas import SCHEMAS

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.camera import CameraWorker, camera_plan, vision_message
+from app.lab.camera import CameraWorker, camera_plan, vision_message
 from app.panes.vision_noise import parse_min_area, stepped_min_area
 from app.widgets.image_view import (
     HALF_BLOCK,

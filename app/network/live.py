@@ -14,12 +14,12 @@ client publish is refused and logged on `/log` (once per advertised channel,
 with a count); nothing of it reaches the bus.
 
 Who may connect, who may move the arm (issue 25): the handshake's Origin is
-checked by `recordings.live_door.Door` before the SDK sees it (any web page may
+checked by `app.network.live_door.Door` before the SDK sees it (any web page may
 open a WebSocket to localhost). Moving the arm is off unless the user turns it
 on (`control=True`, `--live-control`, or `token`, `--live-token TOKEN`: only a
 client whose URL has ?token=TOKEN): watching stays open; a client that did not
 come through the door never moves the arm. A target point is read
-strictly (`recordings.live_targets`) and only the latest waits (a one-slot
+strictly (`app.network.live_targets`) and only the latest waits (a one-slot
 mailbox, one thread moving the arm, a move at a time); when the client that sent
 it leaves, its waiting target is dropped and its move under way is stopped
 (`LiveControls.stop_motion`: the motion halts, not an e-stop), as a robotics
@@ -50,10 +50,10 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
+from app.network.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX, Door, parse_origin
+from app.network.live_targets import TargetMailbox, parse_target_point
 from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from recordings.errors import RecordingError
-from recordings.live_door import DOOR_CHANNEL_ID, DOOR_TOPIC_PREFIX, Door, parse_origin
-from recordings.live_targets import TargetMailbox, parse_target_point
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.config import RobotConfig
 from rhino.text import LINE_MAX_CHARS, LineBudget, visible, visible_name

@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.activity_log import LOG_PANE_NAME
+from app.lab.activity_log import LOG_PANE_NAME
 from recordings.codec import DecodeError, decode, known_schema
 from recordings.reader import RawMessage, Recording
 from rhino.errors import RhinoError

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.camera import CameraWorker
+from app.lab.camera import CameraWorker
 from recordings.codec import DecodeError, decode, known_schema
 from recordings.reader import RawMessage, Recording
 from rhino.errors import RhinoError

@@ -1,6 +1,6 @@
 """Jog presses: how far each may go (the joint limits) and how the presses in a burst add up.
 
-Plain functions (no textual). The pendant sends one jog at a time (app/robot_link.py); the
+Plain functions (no textual). The pendant sends one jog at a time (app/lab/robot_link.py); the
 presses meanwhile wait, summed (`merge_press`), up to `JOG_BACKLOG_S` of motion still to do
 (`backlog_room`), and each is cut at a joint limit (`jog_within_limits`).
 """

@@ -19,10 +19,10 @@ is a client of the router. `zenoh` is imported only when a session opens.
 ('bench3', '/camera/image/compressed')
 >>> check_station_name("bench 3")
 Traceback (most recent call last):
-recordings.lab_net.NetError: station name 'bench 3': expected 1-32 letters, digits, '-' or '_' (e.g. bench3)
+app.network.lab_net.NetError: station name 'bench 3': expected 1-32 letters, digits, '-' or '_' (e.g. bench3)
 >>> check_endpoint("192.168.1.10:7447")
 Traceback (most recent call last):
-recordings.lab_net.NetError: Zenoh endpoint '192.168.1.10:7447': expected PROTOCOL/HOST:PORT, e.g. tcp/192.168.1.10:7447 (protocols: tcp, udp, tls, quic)
+app.network.lab_net.NetError: Zenoh endpoint '192.168.1.10:7447': expected PROTOCOL/HOST:PORT, e.g. tcp/192.168.1.10:7447 (protocols: tcp, udp, tls, quic)
 """
 
 from __future__ import annotations
@@ -199,7 +199,7 @@ def open_session(options: NetOptions, mode: str) -> Any:
 
 
 def lab_secret(options: NetOptions) -> bytes | None:
-    """The key of the e-stop proof (`recordings.estop_proof`); None without one.
+    """The key of the e-stop proof (`app.network.estop_proof`); None without one.
 
     `metadata.rhino_lab.estop_secret` of the config file when it has one (a room where each
     member has its own user/password, docs/lab-room/); otherwise the password of its

@@ -66,7 +66,7 @@ class CameraResult:
 
     frame: Frame
     result: VisionResult
-    recorded: VisionObjects | None = None  # in a replay: what the live pipeline found (app/replay_camera.py)
+    recorded: VisionObjects | None = None  # in a replay: what the live pipeline found (app/lab/replay_camera.py)
 
 
 def vision_message(result: VisionResult, to_world: ToWorld | None = None, source: str = "camera") -> VisionObjects:
@@ -310,7 +310,7 @@ class CameraWorker:
             self._pipeline.last = result
         return result
 
-    # A replay's worker (app/replay_camera.py) redoes each frame with its recorded settings.
+    # A replay's worker (app/lab/replay_camera.py) redoes each frame with its recorded settings.
     def _frame_params(self, frame: Frame, params: VisionParams) -> VisionParams:
         return params
 

@@ -20,7 +20,7 @@ import re
 import time
 from collections.abc import Callable
 
-from app.session import SessionBus
+from app.lab.session_bus import SessionBus
 
 # The `/log` name of the Log pane's lines (other publishers' lines, e.g. the robot
 # service's failures, which the pane words its own way, keep "rhino-lab").

@@ -34,10 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from recordings.codec import IMAGE_SCHEMA, decode
-from recordings.errors import RecordingError
-from recordings.estop_proof import make_request
-from recordings.lab_net import (
+from app.network.estop_proof import make_request
+from app.network.lab_net import (
     MAX_PAYLOAD_BYTES,
     ROOT,
     STATUS_SUFFIX,
@@ -51,6 +49,8 @@ from recordings.lab_net import (
     topic_key,
     topic_of_key,
 )
+from recordings.codec import IMAGE_SCHEMA, decode
+from recordings.errors import RecordingError
 from rhino.text import LineBudget, visible, visible_name
 from rhino.topics.bus import CAMERA_IMAGE, TOPICS
 from rhino.topics.station_status import StationStatus
@@ -65,7 +65,7 @@ _TEXT_FIELDS = ("station", "robot", "state", "last_error", "recording", "estop_b
 
 
 def valid_station(name: object) -> str | None:
-    """`name` if it is a station name (`recordings.lab_net.check_station_name`), else None.
+    """`name` if it is a station name (`app.network.lab_net.check_station_name`), else None.
 
     >>> valid_station("bench1"), valid_station("[red]X"), valid_station(3)
     ('bench1', None, None)

@@ -6,11 +6,11 @@ network, handed to `publish(topic, message)` on the network's thread; it
 returns the function that stops it) and the function that asks the station
 to e-stop (it blocks up to about 2 s: call it off the UI thread). The app
 never touches the network itself: it gets only these callables (in
-production `recordings.classroom.ClassroomWatcher.feed` and `.estop`).
+production `app.network.classroom.ClassroomWatcher.feed` and `.estop`).
 
 `RemoteService` stands where the `RobotService` stands in a live session, as
 `ReplayService` does in a replay (the shared part is `BusRobot`,
-app/bus_robot.py): the station's messages go onto the app's own session bus,
+app/lab/bus_robot.py): the station's messages go onto the app's own session bus,
 the snapshots are rebuilt from `/rhino/encoders` and `/sim/world`, and every
 robot action is refused, since a station never takes motion from the network.
 
@@ -33,13 +33,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from app.activity_log import LOG_PANE_NAME
-from app.bus_robot import BusRobot, ReadOnlyError
+from app.lab.activity_log import LOG_PANE_NAME
+from app.lab.bus_robot import BusRobot, ReadOnlyError
 from rhino.config import RobotConfig
 from rhino.topics.bus import Bus, BusError, Envelope
 
 if TYPE_CHECKING:
-    from recordings.classroom import EstopReply
+    from app.network.classroom import EstopReply
 
 _log = logging.getLogger(__name__)
 
@@ -62,7 +62,7 @@ class RemoteStation:
 def estop_notice(reply: EstopReply) -> tuple[str, str]:
     """The notice's severity and text for a station's answer to the e-stop.
 
-    >>> from recordings.classroom import EstopReply
+    >>> from app.network.classroom import EstopReply
     >>> estop_notice(EstopReply("bench3", True, "stopped bench3"))
     ('warning', 'bench3: stopped bench3')
     >>> estop_notice(EstopReply("bench3", False, "refused: no proof of the lab's secret"))

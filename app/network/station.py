@@ -14,7 +14,7 @@ topic nobody subscribes to is not even encoded.
 
 The one command a station takes from the network is the e-stop (stopping is
 the safe direction), and only with a proof of the lab's secret
-(`recordings.estop_proof`) made after this station started; a refusal is logged
+(`app.network.estop_proof`) made after this station started; a refusal is logged
 on the station's `/log`, at most `ESTOP_LINES_PER_S` lines a second a sender
 (every refusal counts as one sender: its name is unproven), the rest counted.
 No motion, program or gripper command is ever taken from the network: the only
@@ -42,9 +42,8 @@ from typing import Any
 
 import cv2
 
-from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
-from recordings.estop_proof import ProofChecker
-from recordings.lab_net import (
+from app.network.estop_proof import ProofChecker
+from app.network.lab_net import (
     STATUS_HZ,
     NetError,
     NetOptions,
@@ -55,6 +54,7 @@ from recordings.lab_net import (
     status_key,
     topic_key,
 )
+from recordings.codec import DEFAULT_IMAGES, ImageOptions, encode
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.text import LineBudget, visible, visible_name
 from rhino.topics.bus import (

@@ -18,7 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.jog_presses import (
+from app.lab.jog_presses import (
     JOG_BACKLOG_S,
     backlog_room,
     jog_within_limits,
@@ -26,8 +26,8 @@ from app.jog_presses import (
     move_time_s,
     offset_pose,
 )
-from app.session import SessionBus
-from app.settings import AppSettings, open_robot
+from app.lab.session_bus import SessionBus
+from app.lab.settings import AppSettings, open_robot
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 from rhino.controller.slips import HARD_HOME_HINT
@@ -42,9 +42,9 @@ from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotService, RobotSnapshot
 
 if TYPE_CHECKING:
-    from app.bus_robot import BusRobot
-    from app.remote import RemoteService, RemoteStation
-    from app.replay import ReplayService
+    from app.lab.bus_robot import BusRobot
+    from app.lab.remote import RemoteService, RemoteStation
+    from app.lab.replay import ReplayService
 
 Listener = Callable[[object], None]
 # Notification titles a student can read (the log keeps the error's type).
@@ -90,7 +90,7 @@ class RobotLink:
         self.session = session
         self.controller = controller
         self.replay: ReplayService | None = None
-        self.remote: RemoteService | None = None  # a station watched from the classroom (app/remote.py)
+        self.remote: RemoteService | None = None  # a station watched from the classroom (app/lab/remote.py)
         self.service: RobotService | BusRobot = self._open_service(controller, replay_path, remote)
         self.latest: RobotSnapshot | None = None
         self.hanoi: HanoiRunner | None = None
@@ -118,12 +118,12 @@ class RobotLink:
         """A recording replayed in the robot's place (RecordingError on a bad file), a station
         watched from the classroom, or the controller."""
         if remote is not None:
-            from app.remote import RemoteService
+            from app.lab.remote import RemoteService
 
             self.remote = RemoteService(remote, self.config, self.session.bus)
             return self.remote
         if replay_path is not None:
-            from app.replay import ReplayService
+            from app.lab.replay import ReplayService
 
             # No session listener: the snapshots come from the bus already.
             self.replay = ReplayService(replay_path, self.config, self.session.bus)

@@ -1,8 +1,8 @@
 """A robot seen only through the bus: the snapshots rebuilt from its topics, every action refused.
 
 `BusRobot` stands where the `RobotService` stands in a live session, for the
-two read-only views: a replay (`app/replay.py`, the bus fed by the replay
-clock) and a station watched from the classroom (`app/remote.py`, the bus fed
+two read-only views: a replay (`app/lab/replay.py`, the bus fed by the replay
+clock) and a station watched from the classroom (`app/lab/remote.py`, the bus fed
 from the network). The views get the same `RobotSnapshot`s, rebuilt from
 `/rhino/encoders` and `/sim/world`, so a view cannot tell them from live.
 Nothing is ever sent to a robot: each action is refused with the subclass's

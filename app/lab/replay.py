@@ -4,7 +4,7 @@
 app's views get the same `RobotSnapshot`s, rebuilt from what the replay clock
 publishes on the bus (`/rhino/encoders`, `/sim/world`), so a view cannot tell
 replay from live. Robot actions are refused: nothing is sent to a robot (the
-bus-to-snapshot code and the refusals are `BusRobot`'s, app/bus_robot.py, which
+bus-to-snapshot code and the refusals are `BusRobot`'s, app/lab/bus_robot.py, which
 the classroom's live view of a station shares).
 """
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from app.bus_robot import BusRobot, ReadOnlyError, ReplayTruth
-from app.replay_feeds import ReplayIndex, ReplayState
+from app.lab.bus_robot import BusRobot, ReadOnlyError, ReplayTruth
+from app.lab.replay_feeds import ReplayIndex, ReplayState
 from recordings.reader import Recording
 from recordings.replay import MAX_RATE, MIN_RATE, ReplayClock
 from rhino.config import RobotConfig

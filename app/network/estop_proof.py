@@ -1,7 +1,7 @@
 """The proof a classroom's e-stop carries that it holds the lab's secret (issue 17).
 
 An e-stop request is JSON: who sends it, for which key, when, a nonce, and an
-HMAC-SHA256 of those made with the lab's secret (`recordings.lab_net.lab_secret`,
+HMAC-SHA256 of those made with the lab's secret (`app.network.lab_net.lab_secret`,
 the password the router also checks). A station accepts it only if the MAC is
 right for the key it was asked on, the time is within `MAX_AGE_S` of its own
 clock and not before the station started (`started_ns`), and the nonce is new.
