@@ -8,6 +8,12 @@ offset between counts and true joint angles that soft home keeps and hard
 home clears (manual, lab 1, step 7). All positions are config counts
 (Mark III counts); a Mark IV server scales them.
 
+Time moves in whole steps on a fixed grid (`rhino.sim.grid`, the step in
+`rhino.sim.physics`): a read sees the world at the grid's last point at or
+before now and changes nothing, and a command first brings the world up to
+its own time, so for a given sequence of commands and their times the world
+is the same however often, and whenever, it is read.
+
 Worked example (virtual time): the waist at 130 counts/s needs 0.5 s for 65.
 
 >>> from rhino.config import load_default_config
@@ -21,46 +27,43 @@ Worked example (virtual time): the waist at 130 counts/s needs 0.5 s for 65.
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import replace
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.model.encoders import JOINT_MOTORS, encoder_model
 from rhino.model.kinematics import ArmGeometry, fk
-from rhino.sim.clock import NS_PER_S, RealClock, VirtualClock
+from rhino.sim.clock import RealClock, VirtualClock
 from rhino.sim.fingers import Fingers
+from rhino.sim.grid import TimeGrid
+from rhino.sim.physics import StepPhysics, _Motor
 from rhino.sim.truth import CollisionEvent, GroundTruth
 from rhino.sim.world import World, _Block
 
 HARD_HOME_ORDER = ("E", "D", "B", "C", "F", "A")
 ACCESSORY_MOTORS = ("G", "H")
 ACCESSORY_SPEED_COUNTS_PER_S = 200.0
-# The gripper's fingers meet at its closed counts: closing further pushes on them (and stalls).
-GRIPPER_STOP = "the gripper's closed fingers"
 # Steps of a hard home besides the motors' letters: the gripper closes or opens (Mark IV `HH`).
 CLOSE_GRIPPER, OPEN_GRIPPER = "close gripper", "open gripper"
 
 
-@dataclass
-class _Motor:
-    letter: str
-    speed_counts_per_s: float
-    encoder: float = 0.0
-    true: float = 0.0
-    target: float = 0.0
-    moving: bool = False
-    stalled: bool = False
-    slip_run: float = 0.0
-    blocked_by: str | None = field(default=None)
-    # The fraction of its speed the motor runs at (the Mark IV's speed percentages, MC's coordination).
-    speed_fraction: float = 1.0
-    # Counts moved freely since the last slip: the slip is forgiven only once the motor is clear
-    # (a tool pushed into the table while another motor slides it along keeps slipping).
-    free_run: float = 0.0
+def _command(method: Callable[..., None]) -> Callable[..., None]:
+    """A command: the world first catches up with now (bytes in flight act first), so the
+    command acts from the next grid step on, whenever the body was last read."""
+
+    @functools.wraps(method)
+    def run(self: SimulatedRhino, *args, **kwargs) -> None:
+        with self.lock:
+            self._sync()
+            method(self, *args, **kwargs)
+
+    return run
 
 
-class SimulatedRhino:
+class SimulatedRhino(StepPhysics):
     """Motors and world, advanced in time by `advance_to_ns`; thread-safe."""
 
     def __init__(self, config: RobotConfig, clock: RealClock | VirtualClock) -> None:
@@ -79,7 +82,11 @@ class SimulatedRhino:
         # The controllers' accessory ports G and H: motors with nothing on them (no switch, no link).
         self.accessories = {m: _Motor(m, ACCESSORY_SPEED_COUNTS_PER_S) for m in ACCESSORY_MOTORS}
         self.world = World.from_scene(config.scene)
-        self.time_ns = clock.now_ns()
+        self.grid = TimeGrid.of(config)
+        # The grid point the world stands at: commands act from the next step on.
+        self.time_ns = self.grid.at_or_before_ns(clock.now_ns())
+        # The time it was last advanced to (off the grid): what a command that starts a motor is timed by.
+        self.now_ns = clock.now_ns()
         self.collisions: list[CollisionEvent] = []
         self.held: _Block | None = None
         self._held_offset = (0.0, 0.0, 0.0)
@@ -132,8 +139,11 @@ class SimulatedRhino:
         # slip_run is kept: pushing again into the same obstacle slips no further.
         m.stalled = False
         m.blocked_by = None
+        if not m.moving:
+            m.start_ns = self.now_ns  # from rest: it runs from the command's time on
         m.moving = abs(m.target - m.encoder) > 1e-9
 
+    @_command
     def add_relative(self, letter: str, counts: float) -> None:
         """Mark III style: add to the motor's steps to go and run at once."""
         with self.lock:
@@ -142,16 +152,19 @@ class SimulatedRhino:
             m.target = base + counts
             self._begin(m)
 
+    @_command
     def set_target(self, letter: str, counts: float) -> None:
         """Mark IV style: set the target; the motor runs when started."""
         with self.lock:
             self.motor(letter).target = counts
 
+    @_command
     def start(self, letters: tuple[str, ...] | None = None) -> None:
         with self.lock:
             for letter in letters or MOTOR_LETTERS:
                 self._begin(self.motor(letter))
 
+    @_command
     def stop(self, letters: tuple[str, ...] | None = None) -> None:
         """Halt now: each target becomes where the motor is."""
         with self.lock:
@@ -165,6 +178,7 @@ class SimulatedRhino:
                     # (a Mark IV pushed "motor A stalled" on the next ungrip after an e-stop).
                     m.stalled = False
 
+    @_command
     def reset(self) -> None:
         """Mark III `Q`: stop everything and forget steps to go and errors."""
         with self.lock:
@@ -172,6 +186,7 @@ class SimulatedRhino:
             for m in self.motors.values():
                 m.stalled = False
 
+    @_command
     def begin_hard_home(self, order: tuple[str, ...] = HARD_HOME_ORDER, gripper: bool = False) -> None:
         """Mark IV `HH`: find each limit switch in `order` and zero there; with `gripper`
         the gripper closes first and opens at the end (and when a motor fails)."""
@@ -182,11 +197,13 @@ class SimulatedRhino:
             self._homing = [CLOSE_GRIPPER, *steps, OPEN_GRIPPER] if gripper else steps
             self._next_homing_motor()
 
+    @_command
     def set_speed_fraction(self, letter: str, fraction: float) -> None:
         """Run the motor at this fraction of its configured speed from now on."""
         with self.lock:
             self.motors[letter].speed_fraction = max(0.0, fraction)
 
+    @_command
     def set_encoder(self, letter: str, counts: float) -> None:
         """Mark IV `AC`: the encoder reads `counts` here (the link does not move)."""
         with self.lock:
@@ -194,6 +211,7 @@ class SimulatedRhino:
             m.target += counts - m.encoder
             m.encoder = counts
 
+    @_command
     def soft_home(self) -> None:
         """Mark IV `HG`: every motor to encoder 0 (wherever that really is)."""
         with self.lock:
@@ -264,148 +282,18 @@ class SimulatedRhino:
 
     # ------------------------------------------------------------ physics
     def advance_to_ns(self, t_ns: int) -> None:
-        """Integrate motion up to time t (steps of at most `sim.step_s`)."""
+        """Integrate motion up to the time grid's last point at or before t (see `rhino.sim.grid`)."""
         with self.lock:
-            step_ns = int(self.config.sim.step_s * NS_PER_S)
-            while self.time_ns < t_ns:
+            end_ns = self.grid.at_or_before_ns(t_ns)
+            while self.time_ns < end_ns:
                 motors = (*self.motors.values(), *self.accessories.values())
                 if not any(m.moving for m in motors) and not self._homing:
-                    self.time_ns = t_ns
-                    return
-                dt_ns = min(step_ns, t_ns - self.time_ns)
-                self.time_ns += dt_ns
-                self._step(dt_ns / NS_PER_S)
-
-    def _step(self, dt_s: float) -> None:
-        deltas = {}
-        for m in self.motors.values():
-            if m.moving:
-                d = m.target - m.encoder
-                limit = m.speed_counts_per_s * m.speed_fraction * dt_s
-                deltas[m.letter] = max(-limit, min(limit, d))
-        current = {k: m.true for k, m in self.motors.items()}
-        gripper = self.config.gripper.motor
-        if gripper in deltas:
-            deltas = self._gripper_step(deltas, current)
-        fingers_meet = gripper in deltas and self._beyond_closed(current[gripper] + deltas[gripper])
-        if fingers_meet and self.fingers.short_of_closed(current[gripper]):
-            # Short of closed: the fingers meet exactly at the closed counts this step (wherever
-            # the step boundary falls); pushing on from there slips, in the steps after.
-            deltas[gripper] = self.config.gripper.closed_counts - current[gripper]
-            fingers_meet = False
-        blocked = self._blocked(deltas, current)
-        if fingers_meet:
-            blocked.setdefault(gripper, GRIPPER_STOP)
-        self._step_accessories(dt_s)
-        for letter, delta in deltas.items():
-            m = self.motors[letter]
-            if letter in blocked:
-                self._slip(m, delta, blocked[letter])
-            else:
-                m.encoder += delta
-                m.true += delta
-                m.free_run += abs(delta)
-                if m.free_run >= self.config.sim.slip_counts:
-                    m.slip_run = 0.0
-            if m.moving and abs(m.target - m.encoder) <= 1e-9:
-                m.encoder = m.target
-                m.moving = False
-        if self.held is not None:
-            (x, y, z), _, _ = self._tool({k: m.true for k, m in self.motors.items()})
-            ox, oy, oz = self._held_offset
-            self.held.x_cm, self.held.y_cm, self.held.z_cm = x + ox, y + oy, z + oz
-        if self._homing:
-            self._homing_step()
-
-    def _beyond_closed(self, gripper_counts: float) -> bool:
-        return self.fingers.beyond_closed(gripper_counts)
-
-    def _step_accessories(self, dt_s: float) -> None:
-        for m in self.accessories.values():
-            if m.moving:
-                limit = m.speed_counts_per_s * dt_s
-                m.encoder += max(-limit, min(limit, m.target - m.encoder))
-                m.true = m.encoder
-                if abs(m.target - m.encoder) <= 1e-9:
-                    m.moving = False
-
-    def _blocked(self, deltas: dict[str, float], current: dict[str, float]) -> dict[str, str]:
-        trial = dict(current)
-        for letter, delta in deltas.items():
-            trial[letter] += delta
-        if not deltas or self._obstacle(trial) is None:
-            return {}
-        blocked = {}
-        for letter, delta in deltas.items():
-            alone = dict(current)
-            alone[letter] += delta
-            hit = self._obstacle(alone)
-            if hit is not None:
-                blocked[letter] = hit
-        if not blocked:
-            hit = self._obstacle(trial) or "an obstacle"
-            return {letter: hit for letter in deltas}
-        rest = dict(current)
-        for letter, delta in deltas.items():
-            if letter not in blocked:
-                rest[letter] += delta
-        hit = self._obstacle(rest)
-        if hit is not None:
-            return {letter: hit for letter in deltas}
-        return blocked
-
-    def _slip(self, m: _Motor, delta: float, obstacle: str) -> None:
-        m.blocked_by = obstacle
-        m.free_run = 0.0
-        slip_left = self.config.sim.slip_counts - m.slip_run
-        if slip_left > 1e-9:
-            used = max(-slip_left, min(slip_left, delta))
-            m.encoder += used
-            m.slip_run += abs(used)
-        if m.slip_run >= self.config.sim.slip_counts - 1e-9:
-            m.moving = False
-            m.stalled = True
-            if obstacle == GRIPPER_STOP:
-                return  # the fingers closed on nothing: a stall, but no collision
-            tool, _, _ = self._tool({k: mm.true for k, mm in self.motors.items()})
-            self.collisions.append(CollisionEvent(self.time_ns, m.letter, obstacle, tool))
-
-    def _gripper_step(self, deltas: dict[str, float], current: dict[str, float]) -> dict[str, float]:
-        """Close on a peg (grasp and stop), or open and drop what is held.
-
-        The fingers stop exactly where they touch the peg (its diameter apart), not at
-        the last integration step before it: where a step boundary falls depends on
-        when the simulator was read, and the grip must not.
-        """
-        letter = self.config.gripper.motor
-        m = self.motors[letter]
-        fingers = self.fingers
-        new_opening = fingers.opening_cm(m.true + deltas[letter])
-        if new_opening < fingers.peg_cm and fingers.closes(deltas[letter]):
-            if self.held is None:
-                (x, y, z), _, _ = self._tool(current)
-                block = self.world.block_at_tool(x, y, z)
-                if block is not None:
-                    block.held = True
-                    self.held = block
-                    # Closing fingers centre the peg between them: the block slides under the tool.
-                    # (Keeping the offset let it wander a little further with every carry.)
-                    self._held_offset = (0.0, 0.0, block.z_cm - z)
-                    block.x_cm, block.y_cm = x, y
-            if self.held is not None:
-                # On the peg (just gripped, or closing again on the one held): stop there.
-                contact = fingers.counts_at(fingers.peg_cm)
-                if (contact - m.true) * deltas[letter] > 0:
-                    m.encoder += contact - m.true
-                    m.true = contact
-                    current[letter] = contact
-                m.moving = False
-                m.stalled = True  # the fingers stop on the peg; not an error
-                return {k: v for k, v in deltas.items() if k != letter}
-        if self.held is not None and new_opening > fingers.release_opening_cm:
-            block, self.held = self.held, None
-            self.world.drop(block, self.time_ns)
-        return deltas
+                    self.time_ns = end_ns  # nothing moves: the world is the same at every point
+                    break
+                start_ns = self.time_ns
+                self.time_ns = self.now_ns = start_ns + self.grid.step_ns
+                self._step(start_ns)
+            self.now_ns = max(self.now_ns, t_ns, self.time_ns)
 
     def _homing_step(self) -> None:
         step = self._homing[0]
