@@ -48,6 +48,8 @@ ACCESSORY_MOTORS = ("G", "H")
 ACCESSORY_SPEED_COUNTS_PER_S = 200.0
 # Steps of a hard home besides the motors' letters: the gripper closes or opens (Mark IV `HH`).
 CLOSE_GRIPPER, OPEN_GRIPPER = "close gripper", "open gripper"
+# Closer than this to a switch's edge is on it (float sums of a motion's steps).
+_ON_EDGE_COUNTS = 1e-9
 
 
 def _command(method: Callable[..., None]) -> Callable[..., None]:
@@ -278,7 +280,12 @@ class SimulatedRhino(StepPhysics):
             self._sync()
             if letter not in self.motors or letter in self.broken_switches:
                 return False  # an accessory port has no switch; a broken one never closes
-            return abs(self.motors[letter].true) <= self.config.sim.switch_halfwidth_counts
+            return self._on_switch(self.motors[letter])
+
+    def _on_switch(self, m: _Motor) -> bool:
+        """The link is within the switch's half-width of its true 0 (edges included: a true
+        position is a float sum of steps, and an edge must not be in or out by its rounding)."""
+        return abs(m.true) <= self.config.sim.switch_halfwidth_counts + _ON_EDGE_COUNTS
 
     # ------------------------------------------------------------ physics
     def advance_to_ns(self, t_ns: int) -> None:
@@ -336,7 +343,7 @@ class SimulatedRhino(StepPhysics):
                 moving=tuple(k for k, m in self.motors.items() if m.moving),
                 stalled=tuple(k for k, m in self.motors.items() if m.stalled),
                 limit_switch_closed={
-                    k: abs(m.true) <= self.config.sim.switch_halfwidth_counts for k, m in self.motors.items()
+                    k: self._on_switch(m) for k, m in self.motors.items()
                 },
             )
 

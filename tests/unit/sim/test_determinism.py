@@ -244,3 +244,24 @@ def test_the_world_and_the_replies_do_not_depend_on_when_the_line_is_read(config
         replies[pattern] = bytes(extra["replies"])
     _same_worlds(seed, runs)
     assert len(set(replies.values())) == 1, f"seed {seed}: the replies differ with the read pattern"
+
+
+@pytest.mark.parametrize("slip_counts", [37, 60, 61])
+def test_a_mark3_hard_home_centres_on_the_switch_whatever_the_float_noise(slip_counts):
+    """A switch's edge is on it, at any rounding of the true position: the centre found is true 0
+    (with 61 counts the edge at +12 read open by float noise, so the host settled a count off)."""
+    import serial
+
+    from rhino.config import load_default_config
+    from rhino.controller.mark3 import Mark3Controller
+
+    port = serial.serial_for_url("rhinosim://?protocol=mark3&clock=fast", timeout=0.5)
+    arm = Mark3Controller(port, load_default_config())
+    arm.connect()
+    try:
+        port.simulator.rhino.add_relative("E", slip_counts)  # the host's counts still say 0
+        port.simulator.run_for(1.0)
+        arm.hard_home()
+        assert arm.read_counts()["E"] == port.simulator.ground_truth().true_counts["E"] == 0
+    finally:
+        arm.close()
