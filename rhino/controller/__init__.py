@@ -38,6 +38,8 @@ try:  # pyserial lets a refused tcsetattr through as termios.error
     _TERMIOS_ERRORS: tuple[type[Exception], ...] = (termios.error,)
 except ImportError:  # pragma: no cover - not POSIX
     _TERMIOS_ERRORS = ()
+# What opening a port can raise: each is told as the port being lost.
+_OPEN_ERRORS: tuple[type[Exception], ...] = (serial.SerialException, OSError, ValueError, KeyError, *_TERMIOS_ERRORS)
 
 
 
@@ -71,7 +73,7 @@ def open_port(url: str, protocol: str, config: RobotConfig):
             timeout=config.controller.reply_timeout_s,
             write_timeout=2.0,
         )
-    except (serial.SerialException, OSError, ValueError, KeyError, *_TERMIOS_ERRORS) as exc:
+    except _OPEN_ERRORS as exc:
         raise DeviceLost(describe_open_error(url, exc)) from None
 
 

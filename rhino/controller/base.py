@@ -18,14 +18,18 @@ import contextlib
 import threading
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller.errors import ProtocolError, Timeout
 from rhino.errors import RhinoError
 from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 
+if TYPE_CHECKING:
+    from rhino.controller.line import SerialLine
+
 T = TypeVar("T")
+E = TypeVar("E", bound=Exception)
 
 # No Rhino motor travels this far (the XR-4's waist: ~1200 counts a turn). A target
 # or a reading beyond it is a typo or a garbled line, not a place to go.
@@ -110,6 +114,8 @@ class Controller(abc.ABC):
     # Whether the controller reports positions (Mark IV) or the host counts the
     # steps it sent since it connected (Mark III: no read-back of positions).
     reports_counts: bool = True
+    # The line to the controller: each subclass opens its own on the port.
+    line: SerialLine
 
     def __init__(self, port, config: RobotConfig) -> None:
         self.port = port
@@ -147,7 +153,7 @@ class Controller(abc.ABC):
         assert last is not None
         raise last
 
-    def failed(self, exc: Exception) -> Exception:
+    def failed(self, exc: E) -> E:
         """An action failed: its reason is the status's error until an action succeeds."""
         self.last_error = str(exc)
         return exc

@@ -26,11 +26,12 @@ Worked example against the simulator on its virtual clock:
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Mapping
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
-from rhino.controller.base import Controller, ControllerStatus
+from rhino.controller.base import ControllerStatus, T
 from rhino.controller.errors import ControllerError, MotorStalled, ProtocolError, Stopped
 from rhino.controller.line import SerialLine
 from rhino.controller.mark3_homing import Mark3Homing
@@ -57,7 +58,7 @@ _PROOF_MARGIN = 3.0
 _STALL_POLLS = 8
 
 
-class Mark3Controller(Mark3Homing, Controller):
+class Mark3Controller(Mark3Homing):
     protocol = "mark3"
     reports_counts = False
 
@@ -76,7 +77,7 @@ class Mark3Controller(Mark3Homing, Controller):
         self.moves_in_flight = False
 
     # ------------------------------------------------------------ queries
-    def _query(self, command: bytes, parse: Callable[[bytes], object]):
+    def _query(self, command: bytes, parse: Callable[[bytes], T]) -> T:
         return self.exchange_with_retries(
             lambda: parse(self.line.exchange_fixed(command, 1)), self.config.controller.query_retries + 1
         )
@@ -88,7 +89,7 @@ class Mark3Controller(Mark3Homing, Controller):
         """Open (True) or closed for A..F."""
         out: dict[str, bool] = {}
         for group in SWITCH_GROUPS:
-            out.update(self._query(switch_query(group), lambda raw, g=group: parse_switches(raw, g)))
+            out.update(self._query(switch_query(group), functools.partial(parse_switches, group=group)))
         return {m: out[m] for m in MOTOR_LETTERS}
 
     def _switch_open(self, motor: str) -> bool:
@@ -165,7 +166,7 @@ class Mark3Controller(Mark3Homing, Controller):
                 self.line.interject(RESET)
 
     # ------------------------------------------------------------ motion
-    def _run(self, deltas: Mapping[str, int], stall_ok: frozenset | set = frozenset()) -> None:
+    def _run(self, deltas: Mapping[str, int], stall_ok: frozenset[str] | set[str] = frozenset()) -> None:
         active = {m: Motion.of(d, self.counts[m]) for m, d in deltas.items() if d}
         targets = {m: self.counts[m] + d for m, d in deltas.items()}
         for m in active:
@@ -229,7 +230,7 @@ class Mark3Controller(Mark3Homing, Controller):
             self._send_top_up(m, mo, counts, r)
         return "moving"
 
-    def _read(self, m: str, mo: Motion, active: dict[str, Motion], halting: bool = False) -> int:
+    def _read(self, m: str, mo: Motion, active: Mapping[str, Motion], halting: bool = False) -> int:
         """Steps to go of `m`, with the last top-up judged and the host's counts updated."""
         r = self._steps(m)
         if r > mo.most_steps_possible():
@@ -250,7 +251,7 @@ class Mark3Controller(Mark3Homing, Controller):
         mo.last = r
         return r
 
-    def _judge(self, m: str, mo: Motion, r: int, active: dict[str, Motion], halting: bool) -> None:
+    def _judge(self, m: str, mo: Motion, r: int, active: Mapping[str, Motion], halting: bool) -> None:
         """Was the last top-up taken? Its steps to go rose, or it could have run by now: yes."""
         if r > mo.pending_from:
             mo.take()

@@ -26,6 +26,10 @@ finds its switch again and the counts and the true pose agree.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+from rhino.controller.base import Controller
 from rhino.controller.errors import ControllerError, MotorStalled, Stopped
 from rhino.controller.mark3_motion import Motion
 
@@ -36,8 +40,20 @@ PROBE_COUNTS = 20
 GRIPPER_HOME_CLOSE_COUNTS = 200
 
 
-class Mark3Homing:
+class Mark3Homing(Controller):
     """Hard home for `Mark3Controller` (a mixin: it uses the controller's motion and switches)."""
+
+    # What it uses of Mark3Controller, which defines them (declared for the type checker).
+    counts: dict[str, int]
+    stalled: set[str]
+    moves_in_flight: bool
+    if TYPE_CHECKING:
+
+        def _run(self, deltas: Mapping[str, int], stall_ok: frozenset[str] | set[str] = ...) -> None: ...
+        def _switch_open(self, motor: str) -> bool: ...
+        def _least_top_up(self, m: str, pass_s: float) -> int: ...
+        def _pass(self, m: str, mo: Motion, active: dict[str, Motion], least: int) -> str: ...
+        def _halt(self, active: Mapping[str, Motion]) -> None: ...
 
     def hard_home(self) -> None:
         with self.action():
@@ -85,7 +101,7 @@ class Mark3Homing:
         finally:
             self.moves_in_flight = False  # done, stalled, on the switch or halted
 
-    def _probe_passes(self, m: str, mo: Motion, active: dict, least: int) -> bool:
+    def _probe_passes(self, m: str, mo: Motion, active: dict[str, Motion], least: int) -> bool:
         while True:
             if self.stop_requested.is_set():
                 self._halt(active)

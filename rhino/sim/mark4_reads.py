@@ -15,6 +15,8 @@ changes anything but `SE`, which pops the error stack.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from rhino.config import MOTOR_LETTERS
 from rhino.controller.mark4_protocol import (
     MARK4_MOTORS,
@@ -31,11 +33,42 @@ from rhino.controller.mark4_protocol import (
     SS_WAIT,
 )
 
+if TYPE_CHECKING:
+    from rhino.sim.robot import SimulatedRhino
+
 VERSION = b"Rhino Mark IV (rhino-lab simulator) V 1.0 SN 0000"
 
 
 class Mark4Reads:
     """`_ss`, `_pa`, `_rl` ...: the answers of the read commands."""
+
+    # The body and the registers they read, which Mark4Server sets (declared for the type checker).
+    rhino: SimulatedRhino
+    errors: list[int]
+    host_mode: bool
+    pendant_present: bool
+    gripper_enabled: bool
+    robot_type: int
+    xyz_mode: bool
+    gripper_closed: bool
+    system_speed_pct: int
+    accel_pct: int
+    motor_speed_pct: dict[str, int]
+    motor_mode: dict[str, int]
+    gains: dict[str, dict[str, int]]
+    dest: dict[str, int]
+    soft_home: dict[str, int]
+    outputs: int
+    inputs: int
+    waiting_for: tuple[int, int] | None
+    delay_until_ns: int
+    if TYPE_CHECKING:
+
+        def _motor(self, text: str, allowed: str = ...) -> str: ...
+        @staticmethod
+        def _int(text: str, low: int, high: int) -> int: ...
+        def _actual(self, m: str) -> int: ...
+        def _moving(self) -> list[str]: ...
 
     def _ss(self, args: list[str]) -> int:
         r = self.rhino
