@@ -32,7 +32,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from rhino.config.sections import SceneConfig
-from rhino.controller.errors import ControllerError
+from rhino.controller.errors import ControllerError, ProtocolError, Timeout
+from rhino.controller.line import SerialLine
 from rhino.controller.mark3_protocol import SWITCH_GROUPS
 from rhino.controller.mark4_protocol import READ_COMMANDS
 from rhino.tasks.hanoi import towers_from_blocks
@@ -212,7 +213,7 @@ class Reenactor:
     MAX_DIFFERENCES = 10
     SYNC_STEP_S = 0.005
 
-    def __init__(self, line: Any, clock: Any, protocol: str, truth: Callable[[], SimWorld] | None,
+    def __init__(self, line: SerialLine, clock: Any, protocol: str, truth: Callable[[], SimWorld] | None,
                  scene: SceneConfig, tolerances: Tolerances = Tolerances(), sync_s: float = 2.0,
                  stop_event: threading.Event | None = None) -> None:
         self.line = line
@@ -242,7 +243,7 @@ class Reenactor:
                 raw = self.line.exchange_line(command)
             else:
                 raw = self.line.exchange_fixed(command, 1)
-        except ControllerError as exc:
+        except (ProtocolError, Timeout) as exc:  # garbled or late: what came is the reply; a lost line raises
             raw = exc.raw
             try:
                 self.line.resync()  # a late answer must not be read as the next one's

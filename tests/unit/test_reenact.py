@@ -168,3 +168,29 @@ def test_a_stop_ends_the_run_between_two_commands():
     commands = [RecordedCommand(i * 10**6, f"F+{i + 1}", "") for i in range(5)]
     report = Reenactor(line, VirtualClock(), "mark3", None, None, stop_event=stop).run(commands, [])
     assert line.sent == [b"F+1\r"] and report.stopped == "stopped after 1 of 5 commands" and not report.matches
+
+
+def test_a_line_lost_during_a_query_is_told_as_lost_not_as_a_missing_attribute():
+    """A lost port raises DeviceLost, which has no `raw`: it once became an AttributeError (found by mypy)."""
+    from rhino.controller.errors import DeviceLost, Timeout
+    from rhino.sim.clock import VirtualClock
+    from rhino.tasks.reenact import RecordedCommand, Reenactor
+
+    class Line:
+        resyncs = 0
+
+        def __init__(self, error):
+            self.error = error
+
+        def exchange_fixed(self, command, size):
+            raise self.error
+
+        def resync(self):
+            self.resyncs += 1
+
+    late = Line(Timeout("no answer", b"5"))
+    report = Reenactor(late, VirtualClock(), "mark3", None, None).run([RecordedCommand(0, "A?", "5")], [], False)
+    assert report.matches and late.resyncs == 1  # a late answer is the reply; the line resynchronised
+    lost = Line(DeviceLost("lost the controller on /dev/ttyUSB0: unplugged"))
+    with pytest.raises(DeviceLost, match="unplugged"):
+        Reenactor(lost, VirtualClock(), "mark3", None, None).run([RecordedCommand(0, "A?", "5")], [], False)
