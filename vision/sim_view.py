@@ -151,11 +151,12 @@ def table_lens(camera: CameraConfig) -> Lens:
     >>> table_lens(CameraConfig()).ideal
     True
     """
+    k1, k2, p1, p2, k3 = map(float, camera.distortion)
     return Lens(
         height_cm=camera.height_cm,
         tilt_deg=camera.tilt_deg,
         tilt_axis_deg=camera.tilt_axis_deg,
-        distortion=tuple(float(v) for v in camera.distortion),
+        distortion=(k1, k2, p1, p2, k3),
     )
 
 

@@ -32,11 +32,12 @@ class TomlReader:
             shown = "nothing (the key is missing)"
         return ConfigError(f"{self.file_name}: {key}: expected {expected}, got {shown}")
 
-    def get(self, table: dict, key: str, path: str) -> Any:
+    def get(self, table: dict, key: str | int, path: str) -> Any:
+        """`table[key]`; a list is read as a table of its indices (`dict(enumerate(items))`)."""
         if not isinstance(table, dict):
             raise self.fail(path.rsplit(".", 1)[0], "a table", table)
         if key not in table:
-            raise self.fail(path, EXPECTED.get(key, "a value"), MISSING)
+            raise self.fail(path, EXPECTED.get(key, "a value") if isinstance(key, str) else "a value", MISSING)
         return table[key]
 
     def only(self, table: Any, path: str, allowed: tuple[str, ...]) -> None:
@@ -49,7 +50,7 @@ class TomlReader:
                 f"{self.file_name}: {path}.{unknown[0]}: unknown key; expected one of {', '.join(allowed)}"
             )
 
-    def number(self, table: dict, key: str, path: str, bounds: Range | None = None) -> float:
+    def number(self, table: dict, key: str | int, path: str, bounds: Range | None = None) -> float:
         """A finite number (TOML allows nan and inf), within `bounds` if given."""
         value = self.get(table, key, path)
         if isinstance(value, bool) or not isinstance(value, int | float):

@@ -256,7 +256,8 @@ def parse_camera(r: TomlReader, data: dict) -> CameraConfig:
     t = _table(r, data, "camera", tuple(d.__dataclass_fields__))
     distortion = d.distortion
     if "distortion" in t:
-        distortion = r.numbers(t, "distortion", "camera.distortion", 5, _DISTORTION)
+        k1, k2, p1, p2, k3 = r.numbers(t, "distortion", "camera.distortion", 5, _DISTORTION)
+        distortion = (k1, k2, p1, p2, k3)
     return CameraConfig(
         height_cm=_positive(r, t, "height_cm", "camera.height_cm", d.height_cm, _CAMERA_HEIGHT_CM),
         theta_deg=_positive(r, t, "theta_deg", "camera.theta_deg", d.theta_deg, _TURN_DEG),

@@ -81,7 +81,7 @@ def encoder_model(config: RobotConfig) -> EncoderModel:
     return EncoderModel(
         gain=np.array([config.motors[x].counts_per_deg for x in JOINT_MOTORS]),
         coupling=m,
-        inverse=np.linalg.inv(m),
+        inverse=np.linalg.inv(m).astype(np.float64, copy=False),
         home_deg=home,
         home_sums_deg=m @ home,
     )
@@ -185,7 +185,7 @@ def within_limits(limits_deg: Sequence[tuple[float, float]] | None, angles_deg: 
 
 def limit_breaches(limits_deg: Sequence[tuple[float, float]] | None, angles_deg: Sequence[float]) -> list[LimitBreach]:
     """Every joint outside its limits (empty if none, or no limits)."""
-    if within_limits(limits_deg, angles_deg):
+    if limits_deg is None or within_limits(limits_deg, angles_deg):
         return []
     return [
         LimitBreach(i, value, low, high)

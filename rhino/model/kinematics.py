@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -61,18 +62,15 @@ class ArmGeometry:
     offsets_rad: tuple[float, float, float, float, float]
     offsets_deg: tuple[float, float, float, float, float]
 
-    @property
+    @cached_property
     def constants(self) -> tuple[float, ...]:
-        """The IK's numbers in one tuple (one attribute access on the hot path)."""
-        return self._constants
-
-    def __post_init__(self) -> None:
+        """The IK's numbers in one tuple, made once (one attribute access on the hot path)."""
         a2, a3 = self.a2_cm, self.a3_cm
         o = self.offsets_deg
-        object.__setattr__(self, "_constants", (
+        return (
             self.s1, self.s4, self.a1_cm, self.d1_cm, a2, a3, self.a4_cm, self.d5_cm,
             a2 * a2 + a3 * a3, 2.0 * a2 * a3, o[0], o[1], o[2], o[3],
-        ))
+        )
 
     @staticmethod
     def from_table(table: DHTable) -> ArmGeometry:
@@ -124,6 +122,7 @@ class ArmGeometry:
                     f"{where}: cannot solve in closed form: a{i} = {short(r[i - 1].a_cm)} cm; "
                     "the upper arm and forearm need positive lengths"
                 )
+        o1, o2, o3, o4, o5 = (row.theta_offset_deg for row in r)
         return ArmGeometry(
             s1=s1,
             s4=s4,
@@ -133,8 +132,8 @@ class ArmGeometry:
             a3_cm=r[2].a_cm,
             a4_cm=r[3].a_cm,
             d5_cm=r[4].d_cm,
-            offsets_rad=tuple(row.theta_offset_deg * _DEG for row in r),  # type: ignore[arg-type]
-            offsets_deg=tuple(row.theta_offset_deg for row in r),  # type: ignore[arg-type]
+            offsets_rad=(o1 * _DEG, o2 * _DEG, o3 * _DEG, o4 * _DEG, o5 * _DEG),
+            offsets_deg=(o1, o2, o3, o4, o5),
         )
 
 

@@ -197,7 +197,7 @@ def urdf_text(config: RobotConfig, shapes: LinkShapes = LinkShapes()) -> str:
         limit = {"effort": "0", "velocity": _num(_joint_velocity_rad_s(config, i))}
         if low is not None and high is not None:
             limit |= {"lower": _num(low), "upper": _num(high)}
-        ET.SubElement(joint, "limit", **limit)
+        ET.SubElement(joint, "limit", limit)
         parent, parent_origin = link_name, _constant_part(row)
     _fixed_joint(robot, "tool", parent, TOOL_LINK, *parent_origin)
     ET.SubElement(robot, "link", name=TOOL_LINK)

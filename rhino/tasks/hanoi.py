@@ -139,11 +139,17 @@ def solve_from(towers: Towers, destination_base: int) -> tuple[HanoiMove, ...]:
     return tuple(HanoiMove(i, block, src, dst) for i, (block, src, dst) in enumerate(plan, start=1))
 
 
+def _three(towers: Sequence[tuple[int, ...]]) -> Towers:
+    """The three bases' towers as a `Towers` (a tuple of exactly three)."""
+    first, second, third = towers
+    return first, second, third
+
+
 def initial_towers(block_count: int, start_base: int) -> Towers:
     """The tower at its start, bottom to top: n .. 1."""
-    towers = [(), (), ()]
+    towers: list[tuple[int, ...]] = [(), (), ()]
     towers[start_base - 1] = tuple(range(block_count, 0, -1))
-    return tuple(towers)  # type: ignore[return-value]
+    return _three(towers)
 
 
 def apply_move(towers: Towers, move: HanoiMove) -> Towers:
@@ -169,7 +175,7 @@ def apply_move(towers: Towers, move: HanoiMove) -> Towers:
     out = list(towers)
     out[move.from_base - 1] = src[:-1]
     out[move.to_base - 1] = (*dst, move.block)
-    return tuple(out)  # type: ignore[return-value]
+    return _three(out)
 
 
 def towers_after(block_count: int, start_base: int, moves: Iterable[HanoiMove]) -> Towers:
@@ -211,5 +217,5 @@ def towers_from_blocks(
             astray.append(b.lab_number)
         else:
             stacks[nearest].append((z, b.lab_number))
-    towers = tuple(tuple(n for _, n in sorted(s)) for s in stacks)
-    return towers, tuple(sorted(astray))  # type: ignore[return-value]
+    towers = _three([tuple(n for _, n in sorted(s)) for s in stacks])
+    return towers, tuple(sorted(astray))
