@@ -27,6 +27,7 @@ from rhino.model.encoders import JOINT_MOTORS, counts_to_angles, limit_breaches
 
 if TYPE_CHECKING:
     from rhino.controller.line import SerialLine
+    from rhino.sim.simulator import Simulator
 
 T = TypeVar("T")
 E = TypeVar("E", bound=Exception)
@@ -130,7 +131,7 @@ class Controller(abc.ABC):
         self.known_stalled: tuple[str, ...] = ()
 
     @property
-    def simulator(self):
+    def simulator(self) -> Simulator | None:
         """The `rhino.sim.Simulator` behind a `rhinosim://` port, else None."""
         return getattr(self.port, "simulator", None)
 

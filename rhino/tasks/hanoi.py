@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 from rhino.errors import RhinoError
 from rhino.numbers import MAX_BLOCKS
@@ -25,6 +26,7 @@ from rhino.numbers import MAX_BLOCKS
 BASES = (1, 2, 3)
 # 2^20 - 1 moves is already days of robot time; more is surely a typo.
 
+T = TypeVar("T")
 Towers = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]
 
 
@@ -139,9 +141,13 @@ def solve_from(towers: Towers, destination_base: int) -> tuple[HanoiMove, ...]:
     return tuple(HanoiMove(i, block, src, dst) for i, (block, src, dst) in enumerate(plan, start=1))
 
 
-def _three(towers: Sequence[tuple[int, ...]]) -> Towers:
-    """The three bases' towers as a `Towers` (a tuple of exactly three)."""
-    first, second, third = towers
+def three(items: Sequence[T]) -> tuple[T, T, T]:
+    """One thing per base, as a tuple of exactly three (ValueError for any other count).
+
+    >>> three([(), (2, 1), ()])
+    ((), (2, 1), ())
+    """
+    first, second, third = items
     return first, second, third
 
 
@@ -149,7 +155,7 @@ def initial_towers(block_count: int, start_base: int) -> Towers:
     """The tower at its start, bottom to top: n .. 1."""
     towers: list[tuple[int, ...]] = [(), (), ()]
     towers[start_base - 1] = tuple(range(block_count, 0, -1))
-    return _three(towers)
+    return three(towers)
 
 
 def apply_move(towers: Towers, move: HanoiMove) -> Towers:
@@ -175,7 +181,7 @@ def apply_move(towers: Towers, move: HanoiMove) -> Towers:
     out = list(towers)
     out[move.from_base - 1] = src[:-1]
     out[move.to_base - 1] = (*dst, move.block)
-    return _three(out)
+    return three(out)
 
 
 def towers_after(block_count: int, start_base: int, moves: Iterable[HanoiMove]) -> Towers:
@@ -217,5 +223,5 @@ def towers_from_blocks(
             astray.append(b.lab_number)
         else:
             stacks[nearest].append((z, b.lab_number))
-    towers = _three([tuple(n for _, n in sorted(s)) for s in stacks])
+    towers = three([tuple(n for _, n in sorted(s)) for s in stacks])
     return towers, tuple(sorted(astray))

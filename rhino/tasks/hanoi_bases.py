@@ -50,7 +50,7 @@ from rhino.files import parse_toml, read_text_file, save_text_file
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
 from rhino.model.urdf import LinkShapes
-from rhino.tasks.hanoi import HanoiError
+from rhino.tasks.hanoi import HanoiError, three
 
 LEVEL_NAMES = ("bottom", "middle", "top")
 RELEASE_LIFT_CM = 0.5
@@ -111,12 +111,12 @@ class TowerBases:
         above = old.above if isinstance(old, TaughtBase) else None
         out = list(self.bases)
         out[base - 1] = TaughtBase(tuple(levels), above)
-        return TowerBases(tuple(out), self.pitch_deg, self.roll_deg, self.source)  # type: ignore[arg-type]
+        return TowerBases(three(out), self.pitch_deg, self.roll_deg, self.source)
 
 
 def default_bases(scene: SceneConfig) -> TowerBases:
     """The simulator's bases (the scene's world coordinates), computed through IK."""
-    return TowerBases(tuple(ComputedBase(x, y) for x, y in scene.tower_bases_world_cm))  # type: ignore[arg-type]
+    return TowerBases(three([ComputedBase(x, y) for x, y in scene.tower_bases_world_cm]))
 
 
 @dataclass(frozen=True)
@@ -346,7 +346,7 @@ def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
     if unknown:
         raise HanoiError(f"{source}: unknown key {', '.join(unknown)}: expected [base1], [base2], [base3], "
                          "pitch_deg, roll_deg")
-    bases = []
+    bases: list[TaughtBase | ComputedBase] = []
     for number in (1, 2, 3):
         key = f"base{number}"
         where = f"{source}: {key}"
@@ -372,7 +372,7 @@ def parse_bases(text: str, source: str = "<bases>") -> TowerBases:
         levels = tuple(_parse_counts(table[name], f"{where}.{name}") for name in LEVEL_NAMES)
         above = _parse_counts(table["above"], f"{where}.above") if "above" in table else None
         bases.append(TaughtBase(levels, above))
-    return TowerBases(tuple(bases), pitch, roll, source)  # type: ignore[arg-type]
+    return TowerBases(three(bases), pitch, roll, source)
 
 
 def load_bases(path: str | Path) -> TowerBases:

@@ -17,18 +17,23 @@ halts every motor and refuses further actions until `clear_estop()`.
 
 from __future__ import annotations
 
+import operator
 import queue
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
 from rhino.controller import Controller, ControllerStatus, LimitRefused
 from rhino.errors import RhinoError
 from rhino.model.encoders import angles_to_counts
 from rhino.tasks.snapshots import ActionEvent, RobotSnapshot, SnapshotPublisher
+
+if TYPE_CHECKING:
+    from rhino.sim.truth import GroundTruth
 
 
 class EStopActive(RhinoError):
@@ -208,7 +213,7 @@ class RobotService:
         assert self._snapshot is not None
         return self._snapshot
 
-    def _truth(self):
+    def _truth(self) -> GroundTruth | None:
         sim = self.controller.simulator
         return sim.ground_truth() if sim is not None else None
 
@@ -250,7 +255,7 @@ class RobotService:
                     if self._pending_jogs.get(action.jog[0]) is action:
                         del self._pending_jogs[action.jog[0]]
                 motor, counts = action.jog
-                action.run = lambda c, m=motor, n=counts: c.jog(m, n)
+                action.run = operator.methodcaller("jog", motor, counts)
                 base = self._snapshot.status.counts[motor] if self._snapshot else 0
                 action.targets = {motor: base + counts}
             self._execute(action)

@@ -32,6 +32,21 @@ from rhino.model.encoders import JOINT_MOTORS, counts_to_angles
 from rhino.topics.bus import deliver
 
 
+class WorldTruth(Protocol):
+    """A snapshot's truth: `rhino.sim.GroundTruth` on the simulator, a stand-in from `/sim/world` in a replay."""
+
+    @property
+    def true_angles_deg(self) -> tuple[float, ...]: ...
+    @property
+    def blocks(self) -> Sequence[object]: ...
+    @property
+    def held_block(self) -> str | None: ...
+    @property
+    def collisions(self) -> Sequence[object]: ...
+    @property
+    def violations(self) -> Sequence[object]: ...
+
+
 @dataclass(frozen=True)
 class RobotSnapshot:
     """The robot as the app shows it: reported status, derived pose, targets, truth."""
@@ -43,7 +58,7 @@ class RobotSnapshot:
     pose: WorldPose | None
     estopped: bool
     busy: str | None
-    truth: object | None = None  # rhino.sim.GroundTruth on the simulator
+    truth: WorldTruth | None = None  # on the simulator
 
     def same_state(self, other: RobotSnapshot | None) -> bool:
         """Equal but for the time: nothing a view shows has changed."""
@@ -103,7 +118,7 @@ class SnapshotPublisher:
         estopped: bool,
         targets: Mapping[str, int] | None = None,
         busy: str | None = None,
-        truth: object | None = None,
+        truth: WorldTruth | None = None,
     ) -> RobotSnapshot:
         """The snapshot of `status` (targets default to the counts); listeners hear of changes."""
         angles = tuple(counts_to_angles(self.config, {m: status.counts.get(m, 0) for m in JOINT_MOTORS}))

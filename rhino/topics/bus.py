@@ -110,7 +110,7 @@ TOPICS: tuple[Topic, ...] = (
 )
 
 
-def deliver(callbacks: Sequence[Callable[[Any], None]], event: Any, what: str) -> int:
+def deliver(callbacks: Sequence[Callable[[Any], object]], event: Any, what: str) -> int:
     """Call each callback with `event`; one that raises is logged and the rest still run.
 
     The one policy for listeners and subscribers: returns how many failed.

@@ -114,14 +114,14 @@ class Serial(SerialBase):
     def open(self) -> None:
         if self.is_open:
             raise SerialException("Port is already open.")
-        if self._port is None:
+        if self.port is None:
             raise SerialException("Port must be configured before it can be used.")
         self.simulator, protocol = self._from_url(self.port)
         self.link = self.simulator.attach(protocol, self._char_s())
         self.is_open = True
 
     def _char_s(self) -> float:
-        return char_time_s(self._baudrate, self._bytesize, _PARITY.get(self._parity, "E"), self._stopbits)
+        return char_time_s(self.baudrate, self.bytesize, _PARITY.get(self.parity, "E"), self.stopbits)
 
     def _reconfigure_port(self, *args, **kwargs) -> None:
         if self.link is not None:
@@ -161,7 +161,7 @@ class Serial(SerialBase):
 
     def read(self, size: int = 1) -> bytes:
         try:
-            return self._link().read(size, self._timeout)
+            return self._link().read(size, self.timeout)
         except LineDisconnected as exc:
             raise SerialException(str(exc)) from None
 
