@@ -317,10 +317,11 @@ _TABLE_THICKNESS_CM = 1.0
 _ZERO_TIME = {"sec": 0, "nsec": 0}  # a lifetime of 0: the entity stays until deleted
 
 
-def _station_status_back(d: dict) -> StationStatus:
-    fields = {k: v for k, v in d.items() if k != "timestamp"}
-    return StationStatus(**fields | {"joint_names": tuple(str(n) for n in d["joint_names"]),
-                                     "angles_deg": floats(d["angles_deg"])})
+def _station_status_back(d: dict[str, Any]) -> StationStatus:
+    fields: dict[str, Any] = {k: v for k, v in d.items() if k != "timestamp"}
+    fields["joint_names"] = tuple(str(n) for n in d["joint_names"])
+    fields["angles_deg"] = floats(d["angles_deg"])
+    return StationStatus(**fields)
 
 
 def _entity(t: dict, entity_id: str, frame: str, centre_cm, rotation, size_cm, bgr, colour: str) -> dict:

@@ -84,8 +84,10 @@ def parse_request(payload: bytes) -> tuple[str, int, str, str | None] | None:
     if not isinstance(body, dict):
         return None
     sender, time_ns, nonce, mac = (body.get(k) for k in ("sender", "time_ns", "nonce", "mac"))
-    texts_ok = all(isinstance(t, str) and 0 < len(t) <= MAX_FIELD_CHARS for t in (sender, nonce))
-    if not texts_ok or type(time_ns) is not int or not (mac is None or isinstance(mac, str)):
+    if not (isinstance(sender, str) and 0 < len(sender) <= MAX_FIELD_CHARS
+            and isinstance(nonce, str) and 0 < len(nonce) <= MAX_FIELD_CHARS):
+        return None
+    if type(time_ns) is not int or not (mac is None or isinstance(mac, str)):
         return None  # (bool is an int's subclass: `type(...) is int` keeps true and false out)
     return sender, time_ns, nonce, mac
 

@@ -241,7 +241,8 @@ def write_frames(rec: Any, folder: str | Path, *, start_ns: int | None = None, e
     tmp: Path | None = None
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".export", dir=folder.parent))
-        index_rows, skipped = [], []
+        index_rows: list[dict[str, Any]] = []
+        skipped: list[str] = []
         stop = None if end_ns is None else end_ns + 1
         for m in rec.iter_messages([topic], start_ns, stop):
             rel = m.log_time_ns - rec.summary.start_ns

@@ -473,3 +473,20 @@ class _Listener:
         names = ", ".join(visible_name(p.name) for p in parameters[:10])
         self.server.client_log(client.id, f"refused setting parameters {names}: they are read-only", "warning")
         return self.server.parameters([])
+
+    # The rest of the SDK's ServerListener, as its defaults do: nothing. The parameters never change
+    # (no updates to subscribe to); the connection graph and playback are capabilities not offered.
+    def on_parameters_subscribe(self, param_names) -> None:
+        return None
+
+    def on_parameters_unsubscribe(self, param_names) -> None:
+        return None
+
+    def on_connection_graph_subscribe(self) -> None:
+        return None
+
+    def on_connection_graph_unsubscribe(self) -> None:
+        return None
+
+    def on_playback_control_request(self, playback_control_request) -> None:
+        return None

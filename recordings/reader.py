@@ -33,7 +33,20 @@ from pathlib import Path
 from typing import IO, Any
 
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Footer, Message, Schema, Statistics
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    Footer,
+    Header,
+    Message,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+)
 
 from recordings.errors import RecordingError
 from recordings.paths import open_recording_file
@@ -48,6 +61,7 @@ from recordings.scan import (
     chunk_prefix_records,
     chunk_records,
     opname,
+    parse_as,
     parse_record,
 )
 from recordings.summary import RawMessage, RecordingSummary, TopicSummary
@@ -128,7 +142,7 @@ class Recording:
         if len(raws) != 1 or raws[0].opcode != Opcode.FOOTER:
             return None
         try:
-            footer: Footer = parse_record(Opcode.FOOTER, raws[0].body)
+            footer = parse_as(Footer, Opcode.FOOTER, raws[0].body)
         except BadRecord:
             return None
         if not (len(MAGIC) < footer.summary_start < footer_at):
@@ -158,10 +172,10 @@ class Recording:
                     stats = rec
                 elif isinstance(rec, ChunkIndex):
                     chunk_indexes.append(rec)
-                elif raw.opcode == Opcode.ATTACHMENT_INDEX:
+                elif isinstance(rec, AttachmentIndex):
                     n_attach += 1
                     extra_offsets.append(rec.offset)
-                elif raw.opcode == Opcode.METADATA_INDEX:
+                elif isinstance(rec, MetadataIndex):
                     n_meta += 1
                     extra_offsets.append(rec.offset)
         except BadRecord:
@@ -201,7 +215,7 @@ class Recording:
         for raw in scanner:
             if raw.opcode == Opcode.HEADER:
                 try:
-                    return parse_record(raw.opcode, raw.body).library
+                    return parse_as(Header, raw.opcode, raw.body).library
                 except BadRecord:
                     return ""
             break
@@ -240,7 +254,8 @@ class Recording:
                 break
             if not saw_header:
                 saw_header = True
-                library = rec.library
+                if isinstance(rec, Header):  # it is one: its opcode was checked above
+                    library = rec.library
                 continue
             end_offset = raw.offset + 9 + len(raw.body)
             if isinstance(rec, Message):
@@ -407,7 +422,7 @@ class Recording:
                 if block.partial:
                     records = chunk_prefix_records(chunk_prefix(raw.body))
                 elif raw.opcode == Opcode.CHUNK:
-                    records = chunk_records(parse_record(raw.opcode, raw.body))
+                    records = chunk_records(parse_as(Chunk, raw.opcode, raw.body))
                 else:
                     records = [parse_record(raw.opcode, raw.body)]
                 for rec in records:
@@ -449,10 +464,10 @@ class Recording:
         for raw in self._extra_records():
             try:
                 if raw.opcode == Opcode.METADATA:
-                    rec = parse_record(raw.opcode, raw.body)
+                    rec = parse_as(Metadata, raw.opcode, raw.body)
                     self._metadata.append((rec.name, dict(rec.metadata)))
                 elif raw.opcode == Opcode.ATTACHMENT:
-                    self._attachments.append(parse_record(raw.opcode, raw.body))
+                    self._attachments.append(parse_as(Attachment, raw.opcode, raw.body))
                 elif raw.opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     break
             except BadRecord:

@@ -38,7 +38,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import TYPE_CHECKING
 
 from mcap.opcode import Opcode
 from mcap.writer import CompressionType, Writer
@@ -49,10 +49,13 @@ from recordings.scan import MAGIC
 from recordings.schemas import SCHEMAS, schema_bytes
 from rhino.topics.bus import TOPICS, Bus, Envelope, Subscription
 
+if TYPE_CHECKING:
+    from _typeshed import HasFileno
+
 try:
     import fcntl
 except ImportError:  # pragma: no cover - Windows has no flock; recovery then goes by age
-    fcntl = None  # type: ignore[assignment]
+    fcntl = None  # type: ignore[assignment]  # a module or None: lock_file then locks nothing
 
 _log = logging.getLogger(__name__)
 PART_SUFFIX = ".part"
@@ -131,7 +134,7 @@ def part_path(final: Path) -> Path:
     return final.with_name(final.name + PART_SUFFIX)
 
 
-def lock_file(f: IO[bytes]) -> bool:
+def lock_file(f: HasFileno) -> bool:
     """Take an exclusive, non-blocking lock on an open file; False if another process has it."""
     if fcntl is None:  # pragma: no cover
         return True
@@ -234,8 +237,10 @@ class Recorder:
             self.part_path.unlink(missing_ok=True)
             raise RecordingNameTaken(f"{self.path}: a recording of that name was finished meanwhile")
         self._file = _DiskFile(fd)
-        lock_file(self._file)  # type: ignore[arg-type] - flock needs only fileno()
+        lock_file(self._file)
         try:
+            # mcap types its output as IO; it uses write, tell and close, which _DiskFile has (an io
+            # class would be wrapped in a buffer, the very thing _DiskFile is not).
             self._writer = Writer(self._file, compression=CompressionType.ZSTD)  # type: ignore[arg-type]
             self._writer.start(profile="", library=self.library)
             now_ns = time.time_ns()

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import IO
 
 from mcap.opcode import Opcode
-from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
 from recordings.errors import NotRecoverableError, RecordingError
@@ -44,6 +44,7 @@ from recordings.scan import (
     chunk_prefix,
     chunk_prefix_records,
     chunk_records,
+    parse_as,
     parse_record,
 )
 
@@ -175,7 +176,7 @@ def salvage_stream(src: IO[bytes], dst: IO[bytes], name: str = "<stream>") -> Sa
         why = scanner.stop_reason or "the first record is not a Header"
         raise NotRecoverableError(f"{name}: nothing to recover: {why}")
     try:
-        library = parse_record(first.opcode, first.body).library
+        library = parse_as(Header, first.opcode, first.body).library
     except BadRecord as exc:
         raise NotRecoverableError(f"{name}: nothing to recover: {exc}") from None
     writer = Writer(dst, compression=CompressionType.ZSTD)
@@ -413,7 +414,8 @@ def recover_folder(folder: Path) -> tuple[list[RecoveryResult], list[str]]:
     (`.part.kept`, or `.part.unreadable` if nothing in it could be read) so
     that the next start does not recover it again; nothing is removed.
     """
-    results, problems = [], []
+    results: list[RecoveryResult] = []
+    problems: list[str] = []
     if not folder.is_dir():
         return results, problems
     for p in stale_parts(folder):

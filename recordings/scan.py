@@ -18,9 +18,9 @@ import io
 import os
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
@@ -33,6 +33,7 @@ from mcap.records import (
     DataEnd,
     Footer,
     Header,
+    McapRecord,
     Message,
     MessageIndex,
     Metadata,
@@ -50,47 +51,55 @@ FOOTER_RECORD = RECORD_HEADER + 8 + 8 + 4
 # A chunk that claims more than this is damage, not data: refuse before allocating.
 MAX_CHUNK_UNCOMPRESSED = 1 << 30
 
-_PARSERS: dict[int, Any] = {
-    Opcode.HEADER: Header,
-    Opcode.FOOTER: Footer,
-    Opcode.SCHEMA: Schema,
-    Opcode.CHANNEL: Channel,
-    Opcode.CHUNK: Chunk,
-    Opcode.MESSAGE_INDEX: MessageIndex,
-    Opcode.CHUNK_INDEX: ChunkIndex,
-    Opcode.ATTACHMENT: Attachment,
-    Opcode.ATTACHMENT_INDEX: AttachmentIndex,
-    Opcode.STATISTICS: Statistics,
-    Opcode.METADATA: Metadata,
-    Opcode.METADATA_INDEX: MetadataIndex,
-    Opcode.SUMMARY_OFFSET: SummaryOffset,
-    Opcode.DATA_END: DataEnd,
+# Each opcode's reader (a Message's needs its length too: parse_record reads those).
+_PARSERS: dict[int, Callable[[ReadDataStream], McapRecord]] = {
+    Opcode.HEADER: Header.read,
+    Opcode.FOOTER: Footer.read,
+    Opcode.SCHEMA: Schema.read,
+    Opcode.CHANNEL: Channel.read,
+    Opcode.CHUNK: Chunk.read,
+    Opcode.MESSAGE_INDEX: MessageIndex.read,
+    Opcode.CHUNK_INDEX: ChunkIndex.read,
+    Opcode.ATTACHMENT: Attachment.read,
+    Opcode.ATTACHMENT_INDEX: AttachmentIndex.read,
+    Opcode.STATISTICS: Statistics.read,
+    Opcode.METADATA: Metadata.read,
+    Opcode.METADATA_INDEX: MetadataIndex.read,
+    Opcode.SUMMARY_OFFSET: SummaryOffset.read,
+    Opcode.DATA_END: DataEnd.read,
 }
+
+
+R = TypeVar("R", bound=McapRecord)
 
 
 class BadRecord(RecordingError):
     """A record body that does not parse."""
 
 
-def parse_record(opcode: int, body: bytes) -> Any | None:
+def parse_record(opcode: int, body: bytes) -> McapRecord | None:
     """The mcap record object for `body`, None for an unknown opcode (skipped, per the spec)."""
-    if opcode == Opcode.MESSAGE:
-        parser = Message
-    else:
-        parser = _PARSERS.get(opcode)
-        if parser is None:
-            return None
+    if opcode != Opcode.MESSAGE and opcode not in _PARSERS:
+        return None
     stream = ReadDataStream(io.BytesIO(body))
     try:
-        if parser is Message:
+        if opcode == Opcode.MESSAGE:
             record = Message.read(stream, len(body))
         else:
-            record = parser.read(stream)
+            record = _PARSERS[opcode](stream)
     except Exception as exc:  # the library raises EndOfFile, struct.error, UnicodeError...
         detail = "its fields run past its end" if type(exc).__name__ in ("EndOfFile", "error") else str(exc)
         raise BadRecord(f"a damaged {Opcode(opcode).name} record ({detail})") from None
     if stream.count > len(body):
         raise BadRecord(f"a damaged {Opcode(opcode).name} record (fields overrun its length)")
+    return record
+
+
+def parse_as(kind: type[R], opcode: int, body: bytes) -> R:
+    """`parse_record` where the caller has checked the opcode is `kind`'s: typed as a `kind`."""
+    record = parse_record(opcode, body)
+    if not isinstance(record, kind):
+        raise BadRecord(f"a {opname(opcode)} record is not a {kind.__name__}")
     return record
 
 

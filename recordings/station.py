@@ -67,6 +67,7 @@ from rhino.topics.bus import (
     PROGRAM,
     Bus,
     Envelope,
+    Subscription,
 )
 from rhino.topics.messages import CameraFrame, LogLine
 from rhino.topics.station_status import StationStatus
@@ -186,7 +187,7 @@ class StationPublisher:
         self._session: Any = None
         self._handles: list[Any] = []
         self._thread: threading.Thread | None = None
-        self._sub = None
+        self._sub: Subscription | None = None
         self._next_thumbnail_ns = 0
         self.sent = 0
         self.dropped = 0
