@@ -1,6 +1,7 @@
 # `make run` and `make test` bootstrap .venv themselves: nothing else to install.
-# `make test`: lint, then one pytest run on both cores: the tests, the docstrings' worked
-# examples, and each benchmark once (--benchmark-disable) so that they keep working.
+# `make test`: lint, type-check (mypy, configured in pyproject.toml's [tool.mypy]), then one
+# pytest run on both cores: the tests, the docstrings' worked examples, and each benchmark once
+# (--benchmark-disable) so that they keep working.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -34,6 +35,7 @@ lint: $(STAMP_DEV)
 
 test: $(STAMP_DEV)
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2 --dist worksteal --doctest-modules app rhino vision recordings tests --ignore=app/cli/__main__.py --benchmark-disable
 
 # The flake finder: the functional tests RUNS times, each in a new random order; names every
@@ -50,4 +52,4 @@ bench: $(STAMP_BENCH)
 	$(BIN)/python -m pytest -q tests/benchmarks --benchmark-only --benchmark-columns=min,median,mean,ops
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info .mypy_cache

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.cv_types import u8
 from vision.errors import VisionError
 from vision.threshold import BgrImage, as_mask, channel_medians, check_image
 
@@ -89,11 +90,11 @@ class Background:
 
 def _as_bgr(frame: np.ndarray) -> BgrImage:
     if frame.ndim == 2:
-        return cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+        return u8(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
     if frame.shape[2] == 1:
-        return cv2.cvtColor(frame[:, :, 0], cv2.COLOR_GRAY2BGR)
+        return u8(cv2.cvtColor(frame[:, :, 0], cv2.COLOR_GRAY2BGR))
     if frame.shape[2] == 4:
-        return cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
+        return u8(cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR))
     return frame
 
 
@@ -133,7 +134,8 @@ def load_background(path: str | Path) -> Background:
     from vision.sources import load_image
 
     image = load_image(path)
-    check_image_side(*image.shape[:2], str(path))
+    rows_px, cols_px = image.shape[:2]
+    check_image_side(rows_px, cols_px, str(path))
     return Background.from_frame(image)
 
 
@@ -175,7 +177,7 @@ def difference_mask(frame_bgr: BgrImage, empty_bgr: BgrImage) -> NDArray[np.bool
     # Any channel over its limit: a single-channel max of the three comparisons.
     rows, cols = diff.shape[:2]
     over = cv2.compare(diff, limit, cv2.CMP_GT).reshape(rows, cols, 3)
-    return as_mask(cv2.max(cv2.max(over[:, :, 0], over[:, :, 1]), over[:, :, 2]))
+    return as_mask(u8(cv2.max(cv2.max(over[:, :, 0], over[:, :, 1]), over[:, :, 2])))
 
 
 def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, int]) -> NDArray[np.bool_]:

@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.background import Background, shadow_pixels
+from vision.cv_types import u8
 from vision.labeling import Components, replace_components
 from vision.objects import (
     ELONGATED,
@@ -118,7 +119,8 @@ def fill_glare(mask: ObjectMask, gray: GrayImage, histogram: NDArray[np.integer]
     level = glare_level(histogram) if histogram is not None else GLARE_LEVELS[1]
     if histogram is not None and histogram[level:].sum() < GLARE_MIN_PX:
         return mask  # from the histogram alone: no glare worth a look
-    glare = cv2.compare(gray, level, cv2.CMP_GE)
+    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
+    glare = u8(cv2.compare(gray, level, cv2.CMP_GE))  # type: ignore[call-overload]
     points = cv2.findNonZero(glare)
     if points is None or len(points) < GLARE_MIN_PX:  # a few noisy pixels split nothing
         return mask
@@ -334,7 +336,7 @@ def _split_touching(
         # A margin of the disc's radius: the opening must not see the crop's border as background.
         pr0, pc0 = max(r0 - radius, 0), max(c0 - radius, 0)
         pixels = (components.labels[pr0 : r1 + radius + 1, pc0 : c1 + radius + 1] == i + 1)
-        opened = _part_wide_necks(cv2.morphologyEx(pixels.view(np.uint8), cv2.MORPH_OPEN, disc))
+        opened = _part_wide_necks(u8(cv2.morphologyEx(pixels.view(np.uint8), cv2.MORPH_OPEN, disc)))
         _, _, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=4)
         pieces = int((stats[1:, cv2.CC_STAT_AREA] >= min_area_px).sum())
         # One piece is a block with a fringe cut off only if its shape was the trouble; a

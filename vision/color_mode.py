@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.cv_types import u8
 from vision.threshold import BgrImage, GrayImage, ObjectMask, channel_medians
 
 # Distance (|dCr| + |dCb|, 8-bit YCrCb units) under which a pixel counts as board
@@ -46,7 +47,7 @@ def luma_chroma(image_bgr: BgrImage) -> tuple[GrayImage, GrayImage, GrayImage]:
     ([[29, 128]], [[107, 128]], [[255, 128]])
     """
     y, cr, cb = cv2.split(cv2.cvtColor(image_bgr, cv2.COLOR_BGR2YCrCb))
-    return y, cr, cb
+    return u8(y), u8(cr), u8(cb)
 
 
 def board_chroma(cr: GrayImage, cb: GrayImage) -> tuple[int, int]:
@@ -80,12 +81,13 @@ def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
     """
     cr0, cb0 = reference if reference is not None else board_chroma(cr, cb)
     # Two buffers for the five steps: a live camera pays for every new frame-sized array.
-    distance = cv2.absdiff(cr, cr0)
-    other = cv2.absdiff(cb, cb0)
+    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
+    distance = u8(cv2.absdiff(cr, cr0))  # type: ignore[call-overload]
+    other = u8(cv2.absdiff(cb, cb0))  # type: ignore[call-overload]
     cv2.add(distance, other, dst=distance)
     # A median, not a mean: it quiets the sensor noise without spreading a saturated
     # block's colour onto the board around it (a mean grows every such block by a pixel).
-    return cv2.medianBlur(distance, 3, dst=other)
+    return u8(cv2.medianBlur(distance, 3, dst=other))
 
 
 def chroma_mask(cr: GrayImage, cb: GrayImage, min_distance: float = MIN_CHROMA_DISTANCE,

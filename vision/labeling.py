@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.cv_types import i32
 from vision.errors import VisionError
 from vision.threshold import ObjectMask
 
@@ -98,7 +99,8 @@ def label_opencv(mask: ObjectMask) -> Components:
         return _empty(mask.shape)
     mask8 = np.ascontiguousarray(mask).view(np.uint8)
     n, labels = cv2.connectedComponents(mask8, connectivity=4, ltype=cv2.CV_32S)
-    return Components(labels, *component_stats(labels, n - 1, mask8))
+    labels32 = i32(labels)
+    return Components(labels32, *component_stats(labels32, n - 1, mask8))
 
 
 def component_stats(
@@ -147,11 +149,11 @@ def opencv_runs(mask8: NDArray[np.uint8]) -> tuple[NDArray[np.int32], NDArray[np
     """
     padded = cv2.copyMakeBorder(mask8, 0, 0, 1, 1, cv2.BORDER_CONSTANT, value=0)
     edges = cv2.compare(padded[:, 1:], padded[:, :-1], cv2.CMP_NE)
-    points = cv2.findNonZero(edges)
-    if points is None:
+    found = cv2.findNonZero(edges)
+    if found is None:
         empty = np.zeros(0, np.int32)
         return empty, empty, empty
-    points = points.reshape(-1, 2)
+    points = i32(found).reshape(-1, 2)
     return points[0::2, 1], points[0::2, 0], points[1::2, 0]
 
 
@@ -362,7 +364,7 @@ def replace_components(
             continue
         # Piece k's new label, for all pieces in one pass over the box: the first keeps i + 1.
         new_labels = np.array([0, i + 1, *range(count + 1, count + n - 1)], np.int32)
-        np.copyto(region, new_labels[pieces], where=old)
+        np.copyto(region, new_labels[i32(pieces)], where=old)
         top, left = stats[1:, cv2.CC_STAT_TOP] + r0, stats[1:, cv2.CC_STAT_LEFT] + c0
         boxes = np.stack([top, left, top + stats[1:, cv2.CC_STAT_HEIGHT] - 1,
                           left + stats[1:, cv2.CC_STAT_WIDTH] - 1], axis=1).astype(np.int32)

@@ -272,7 +272,8 @@ def analyze(
         gray = to_grayscale(image)
     roi = resolve_roi(params.roi_rc, gray.shape)
     gray_roi, color_roi = _crop(gray, roi), _crop(image, roi)
-    check_image_side(*gray_roi.shape[:2], "frame" if gray_roi.shape == gray.shape else "the region of interest")
+    roi_rows_px, roi_cols_px = gray_roi.shape[:2]
+    check_image_side(roi_rows_px, roi_cols_px, "frame" if gray_roi.shape == gray.shape else "the region of interest")
     hist = gray_histogram(gray_roi)
     table = None
     if colour:

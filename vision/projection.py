@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.calibration.intrinsics import Intrinsics
+from vision.cv_types import f64
 from vision.scene import CameraModel, Lens
 
 # Image -> ray: OpenCV's iterative undistortion, run to convergence (its default of 5
@@ -52,7 +53,7 @@ _LAB_TO_CV = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 def _axis_rotation(axis: NDArray[np.float64], angle_rad: float) -> NDArray[np.float64]:
     """Rodrigues' rotation matrix about a unit axis."""
     matrix, _ = cv2.Rodrigues(np.asarray(axis, np.float64) * angle_rad)
-    return matrix
+    return f64(matrix)
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from vision.cv_types import u8
 from vision.labeling import LabelImage
 from vision.objects import DroppedObject, VisionObject
 from vision.threshold import BgrImage
@@ -70,7 +71,7 @@ def objects_image(
         bgra = np.take(lut.view(np.uint32).ravel(), labels).view(np.uint8).reshape(
             labels.shape + (4,)
         )
-        image = cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+        image = u8(cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR))
     for d in dropped:
         if not d.label:
             r0, c0, r1, c1 = d.bbox_rc
@@ -97,7 +98,7 @@ def annotate(color_bgr: BgrImage, objects: Sequence[VisionObject]) -> BgrImage:
     """A copy of the camera frame with each object's box (in its colour), crosshair and id."""
     image = np.array(color_bgr, copy=True)
     if image.ndim == 2:
-        image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+        image = u8(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR))
     scale = max(0.35, image.shape[0] / 1200)
     for obj in objects:
         r0, c0, r1, c1 = obj.bbox_rc

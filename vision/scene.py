@@ -276,7 +276,7 @@ class Scene:
         from vision.projection import Projection  # projection builds on this module
 
         view = Projection(self.camera, self.lens)
-        return [tuple(float(v) for v in view.world_to_image(b.x_cm, b.y_cm)) for b in self.blocks]
+        return [(float(x), float(y)) for x, y in (view.world_to_image(b.x_cm, b.y_cm) for b in self.blocks)]
 
 
 # Light-coloured blocks: their grey value is within a few levels of the board's.

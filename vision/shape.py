@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.cv_types import f32
 from vision.labeling import Components
 from vision.objects import Shape
 from vision.threshold import BgrImage
@@ -54,7 +55,7 @@ def measure_shape(components: Components, index: int, image_bgr: BgrImage) -> Sh
     return Shape(
         fill_ratio=round(fill, 6),
         aspect_ratio=round(long_px / short_px, 6),
-        angle_deg=_long_side_angle_deg(cv2.boxPoints(rect)),
+        angle_deg=_long_side_angle_deg(f32(cv2.boxPoints(rect))),
         touches_edge=r0 == 0 or c0 == 0 or r1 == rows - 1 or c1 == cols - 1,
         mean_bgr=mean,
     )

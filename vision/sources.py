@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from rhino.files import GIB, MIB, check_input_file, open_input_file, read_input_bytes
+from vision.cv_types import u8
 from vision.errors import VisionError
 from vision.image_header import MAX_IMAGE_SIDE_PX, check_image_bytes
 from vision.scene import Scene, default_scene
@@ -125,7 +126,7 @@ def decode_image(data: bytes, name: str) -> BgrImage:
         image = None
     if image is None or image.size == 0:
         raise VisionError(f"{name}: not an image OpenCV can read (PNG, JPEG, BMP, TIFF, ...)")
-    return image
+    return u8(image)  # IMREAD_COLOR: 8-bit BGR
 
 
 def _check_frame_size(width_px: float, height_px: float, name: str) -> None:
@@ -196,7 +197,7 @@ class _CaptureSource:
         if not ok or image is None or image.size == 0:
             return None
         _check_frame_size(image.shape[1], image.shape[0], self.description)
-        return image
+        return u8(image)
 
     def close(self) -> None:
         self._capture.release()

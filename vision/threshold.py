@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.cv_types import u8
 from vision.errors import VisionError
 
 GrayImage = NDArray[np.uint8]
@@ -56,7 +57,7 @@ def to_grayscale(image: np.ndarray) -> GrayImage:
     if image.shape[2] == 1:
         return image[:, :, 0]
     code = cv2.COLOR_BGRA2GRAY if image.shape[2] == 4 else cv2.COLOR_BGR2GRAY
-    return cv2.cvtColor(image, code)
+    return u8(cv2.cvtColor(image, code))
 
 
 def gray_histogram(gray: GrayImage) -> NDArray[np.int64]:
@@ -196,7 +197,8 @@ def binarize(mask: ObjectMask) -> GrayImage:
     array([[  0, 255]], dtype=uint8)
     """
     # cv2.compare writes 255 where the mask is 0 (background) in one SIMD pass.
-    return cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ)
+    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
+    return u8(cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ))  # type: ignore[call-overload]
 
 
 # The local threshold: a pixel is an object when it is this many grey levels darker
@@ -236,4 +238,4 @@ def adaptive_mask(gray: GrayImage, window_px: int | None = None,
         raise VisionError(f"the local threshold's window is an odd number of pixels >= 3, not {side}")
     objects = cv2.adaptiveThreshold(gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
                                     side, offset_levels)
-    return as_mask(objects)
+    return as_mask(u8(objects))

@@ -74,7 +74,7 @@ class TomlReader:
             raise self.fail(path, "a string", value)
         return value
 
-    def numbers(self, table: dict, key: str, path: str, length: int, bounds: Range) -> tuple[float, ...]:
+    def numbers(self, table: dict, key: str | int, path: str, length: int, bounds: Range) -> tuple[float, ...]:
         value = self.get(table, key, path)
         expected = f"a list of {length} numbers"
         if not isinstance(value, list) or len(value) != length:

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.calibration.intrinsics import BoardSpec, Intrinsics
+from vision.cv_types import f64
 from vision.threshold import BgrImage
 
 WHITE = 245.0
@@ -102,7 +103,7 @@ def _pixel_rays(intrinsics: Intrinsics) -> NDArray[np.float64]:
     pixels = np.stack([cols.ravel(), rows.ravel()], axis=1).reshape(-1, 1, 2)
     normalized = cv2.undistortPoints(pixels, intrinsics.matrix, intrinsics.dist_coeffs,
                                      criteria=_RAY_CRITERIA).reshape(intrinsics.rows_px, intrinsics.cols_px, 2)
-    rays = np.concatenate([normalized, np.ones((*normalized.shape[:2], 1))], axis=2)
+    rays = f64(np.concatenate([normalized, np.ones((*normalized.shape[:2], 1))], axis=2))
     rays.setflags(write=False)
     return rays
 

@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from rhino.numbers import clip
 from rhino.topics.messages import CameraIntrinsics
 from vision.calibration.errors import CalibrationError
+from vision.cv_types import u8
 from vision.image_header import MIN_IMAGE_SIDE_PX
 from vision.threshold import BgrImage, check_image, to_grayscale
 
@@ -445,4 +446,4 @@ def undistort(image: np.ndarray, intrinsics: Intrinsics) -> BgrImage:
             f"{intrinsics.cols_px}x{intrinsics.rows_px}; calibrate the camera at the size it streams"
         )
     map1, map2 = _undistort_maps(intrinsics)
-    return cv2.remap(image, map1, map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return u8(cv2.remap(image, map1, map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE))
