@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.cv_types import u8
+from vision.cv_types import f32, u8
 from vision.errors import VisionError
 from vision.threshold import BgrImage, as_mask, channel_medians, check_image
 
@@ -197,7 +197,8 @@ def shadow_pixels(frame_bgr: BgrImage, table_bgr: np.ndarray | tuple[int, int, i
     # low T <= S <= high T and the chromaticity test |c T - t S| <= tol S T per channel.
     channels = cv2.split(frame_bgr.astype(np.float32))
     if isinstance(table_bgr, np.ndarray) and table_bgr.ndim == 3:
-        table = cv2.split(table_bgr.astype(np.float32))
+        table: list[NDArray[np.float32]] | list[np.float32] = [
+            f32(t) for t in cv2.split(table_bgr.astype(np.float32))]
     else:
         table = [np.float32(v) for v in table_bgr]
     s_frame = channels[0] + channels[1] + channels[2]

@@ -243,10 +243,10 @@ def select_blocks(
         candidates = np.flatnonzero(components.area_px >= min_area_px)
         shapes, reasons, _ = _classify(components, candidates, frame, max_area_px, block_edge_px,
                                        block_area, known=_unchanged(shapes, changed))
-    kept = [i for i in candidates.tolist() if reasons[i] is None]
-    keep = np.array(sorted(kept, key=lambda i: -components.area_px[i]), np.int64)
-    rejected = [dropped_component(components, i, reasons[i], offset_rc, shapes.get(i, UNMEASURED))
-                for i in candidates.tolist() if reasons[i] is not None]
+    passed = [i for i in candidates.tolist() if reasons[i] is None]
+    keep = np.array(sorted(passed, key=lambda i: -components.area_px[i]), np.int64)
+    rejected = [dropped_component(components, i, reason, offset_rc, shapes.get(i, UNMEASURED))
+                for i in candidates.tolist() if (reason := reasons[i]) is not None]
     return BlockSelection(components, keep, tuple(shapes.get(i, UNMEASURED) for i in keep.tolist()),
                           tuple(rejected + shadows))
 

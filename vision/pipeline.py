@@ -97,7 +97,7 @@ class VisionResult:
     # (all of them, with the too-small ones, are `dropped`).
     rejected: tuple[DroppedObject, ...] = ()
     # The searched area's mask as the mode made it, before the blocks preset (glare, shadows).
-    source_mask: ObjectMask | None = field(default=None, repr=False)
+    source_mask: ObjectMask = field(kw_only=True, repr=False)
 
     def __repr__(self) -> str:
         rows, cols = self.gray.shape
@@ -330,7 +330,7 @@ def _finish(
         components = filled_components = label_components(np.ascontiguousarray(filled), params.engine)
     min_area = (
         auto_min_area(components.area_px, (r1 - r0 + 1) * (c1 - c0 + 1))
-        if auto
+        if params.min_area_px is None
         else int(params.min_area_px)
     )
     rejected: tuple[DroppedObject, ...] = ()

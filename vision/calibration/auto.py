@@ -31,6 +31,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from vision.calibration.errors import CalibrationError
+from vision.threshold import BgrImage
 
 Point = tuple[float, float]
 
@@ -83,7 +84,7 @@ class MovedBlockLocator:
         return None
 
 
-def vision_centroids(read_image: Callable[[], object], params=None, max_area_px: int = 20_000):
+def vision_centroids(read_image: Callable[[], BgrImage], params=None, max_area_px: int = 20_000):
     """`centroids()` for `MovedBlockLocator`: the pipeline's objects in a fresh frame, big regions left out.
 
     `read_image()` returns a BGR frame; `params` are the pipeline's

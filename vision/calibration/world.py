@@ -31,9 +31,11 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from rhino.numbers import LENGTH_CM, Range, fixed
 from vision.calibration.errors import CalibrationError
+from vision.cv_types import f64
 from vision.image_header import MAX_IMAGE_SIDE_PX
 from vision.scene import CameraModel
 
@@ -72,7 +74,7 @@ LAB_FAILS_GAIN_CM = 0.2
 STANDS_OUT_CM = 0.3
 STANDS_OUT_RATIO = 3.0
 
-Points = Sequence[Sequence[float]]
+Points = Sequence[Sequence[float]] | NDArray[np.floating]
 
 
 @dataclass(frozen=True)
@@ -163,7 +165,7 @@ class ModelComparison:
     verdict: str
 
 
-def homography_problem(homography: Sequence[float]) -> str:
+def homography_problem(homography: Sequence[float] | NDArray[np.floating]) -> str:
     """"" when the 9 numbers are a homography to map with (finite, invertible, well
     conditioned), else what is wrong with them: the one check of a fit and of a file.
 
@@ -412,7 +414,7 @@ def fit_homography(pixels_rc: Points, world_cm: Points, labels: Sequence[str] | 
     # OpenCV's least squares over all points (method 0: no RANSAC), refined by
     # Levenberg-Marquardt on the residuals in world cm, the ones reported.
     h, _ = cv2.findHomography(p, w, 0)
-    if h is None or homography_problem(h.reshape(-1)):
+    if h is None or homography_problem(f64(h).reshape(-1)):
         raise CalibrationError("the points do not fix a homography: spread at least 4 of them over the table")
     if abs(h[2, 2]) > 1e-12 * np.abs(h).max():
         h = h / h[2, 2]
