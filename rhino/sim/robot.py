@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 from rhino.config import MOTOR_LETTERS, RobotConfig
@@ -90,7 +91,7 @@ class SimulatedRhino:
         # Limit switches that never close (a cut wire): a hard home does not find them.
         self.broken_switches: set[str] = set()
         # Called before the body is read or moved, so bytes in flight act first.
-        self.before_access = None
+        self.before_access: Callable[[], None] | None = None
         self.processing = False
 
     # ------------------------------------------------------------ geometry

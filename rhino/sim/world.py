@@ -167,10 +167,9 @@ class World:
         z, below = self.support_below(block)
         block.z_cm = z
         if self.hanoi_active and block.lab_number is not None:
-            self._check_hanoi(block, below, time_ns)
+            self._check_hanoi(block, block.lab_number, below, time_ns)
 
-    def _check_hanoi(self, block: _Block, below: _Block | None, time_ns: int) -> None:
-        n = block.lab_number
+    def _check_hanoi(self, block: _Block, n: int, below: _Block | None, time_ns: int) -> None:
         if below is None:
             d = min(math.hypot(block.x_cm - x, block.y_cm - y) for x, y in self.scene.tower_bases_world_cm)
             if d > self.scene.base_tolerance_cm:

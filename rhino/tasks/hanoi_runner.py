@@ -24,6 +24,7 @@ with a message naming the move and why.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -116,7 +117,7 @@ class HanoiPlan:
         total = len(self.moves)
         self.units: Sequence[Unit] = [
             Unit(f"move {m.number} of {total} (block {m.block} from base {m.from_base} to base {m.to_base})",
-                 lambda m=m: self._actions(m))
+                 functools.partial(self._actions, m))
             for m in self.moves
         ]
 
