@@ -15,9 +15,15 @@ is the command's, not a read's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from rhino.sim.clock import NS_PER_S
 from rhino.sim.truth import CollisionEvent
+
+if TYPE_CHECKING:
+    from rhino.config import RobotConfig
+    from rhino.sim.fingers import Fingers
+    from rhino.sim.world import World, _Block
 
 # The gripper's fingers meet at its closed counts: closing further pushes on them (and stalls).
 GRIPPER_STOP = "the gripper's closed fingers"
@@ -47,6 +53,22 @@ class _Motor:
 
 class StepPhysics:
     """`_step` and its parts; the body's state (motors, world, held block) is `SimulatedRhino`'s."""
+
+    # The body's state and geometry, which SimulatedRhino sets (declared for the type checker).
+    config: RobotConfig
+    fingers: Fingers
+    motors: dict[str, _Motor]
+    accessories: dict[str, _Motor]
+    world: World
+    held: _Block | None
+    collisions: list[CollisionEvent]
+    time_ns: int
+    _homing: list[str]
+
+    if TYPE_CHECKING:
+        def _tool(self, pos: dict[str, float]) -> tuple[tuple[float, float, float], float, float]: ...
+        def _obstacle(self, pos: dict[str, float]) -> str | None: ...
+        def _homing_step(self) -> None: ...
 
     def _run_s(self, m: _Motor, start_ns: int) -> float:
         """How long `m` runs in the step from `start_ns` to `time_ns` (less if it started in it)."""

@@ -99,7 +99,7 @@ class SimulatedRhino(StepPhysics):
         # Limit switches that never close (a cut wire): a hard home does not find them.
         self.broken_switches: set[str] = set()
         # Called before the body is read or moved, so bytes in flight act first.
-        self.before_access = None
+        self.before_access: Callable[[], None] | None = None
         self.processing = False
 
     # ------------------------------------------------------------ geometry

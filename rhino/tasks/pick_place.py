@@ -249,16 +249,18 @@ class PickPlacePlan:
             if block is None:
                 self._verified = "not verified (the simulator's world has no block that was held)"
                 return None
-            at, seen_by = tuple(block.position_world_cm[:2]), "the simulator's world"
+            x_cm, y_cm = block.position_world_cm[:2]
+            at = (float(x_cm), float(y_cm))
+            seen_by = "the simulator's world"
         elif self.verifier is not None:
             try:
-                at = self.verifier(*target)
+                seen = self.verifier(*target)
             except NoCameraView as exc:
                 self._verified = f"not verified (no camera view: {exc})"
                 return None
-            if at is None:
+            if seen is None:
                 return f"the block is not seen at the target {xy_text(*target)} (the camera sees no block near it)"
-            seen_by = "the camera"
+            at, seen_by = seen, "the camera"
         else:
             self._verified = "not verified (no camera view)"
             return None
