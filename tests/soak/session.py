@@ -1,0 +1,100 @@
+"""The soak's state: the app under test, its seeded choices, and what the checks remember.
+
+`SoakRun` is handed to every action and every check. It holds the one source of randomness
+(`rng`, a `random.Random(seed)`), what the app claimed since the last check (`claims`: each a
+function of the ground truth that says what in the world contradicts a "done"), the block the
+gripper must still hold (`expected_held`), and the marks up to which the Log and the
+simulator's collisions have been read.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from rhino.sim.truth import GroundTruth
+from tests.functional.test_jog_burst import arm_still
+from tests.pilot_waits import wait_until
+
+Claim = Callable[[GroundTruth], str | None]
+HISTORY_SHOWN = 10  # the actions a failure lists before it
+
+
+@dataclass
+class SoakRun:
+    """One soak: the app, its pilot, the seeded generator and the checks' memory."""
+
+    app: object
+    pilot: object
+    seed: int
+    rng: random.Random
+    history: list[str] = field(default_factory=list)
+    claims: list[tuple[str, Claim]] = field(default_factory=list)
+    expected_held: str | None = None  # the simulator's block id the gripper must hold now
+    log_mark: int = 0  # the Log's lines read by the slip check
+    collisions_seen: int = 0
+    requests: list = field(default_factory=list)  # PickPlaceRequest, as the bus carried them
+    outcomes: list = field(default_factory=list)  # PickPlaceOutcome
+    counters: dict[str, int] = field(default_factory=dict)  # actions done, by name (and skips)
+    home_encoder: dict[str, int] = field(default_factory=dict)  # the encoder counts at the host's 0
+    known_seen: dict[str, tuple[int, str]] = field(default_factory=dict)  # checks.KNOWN_BROKEN seen
+    frame_blocks: tuple | None = None  # the blocks as they stood when the Vision pane's frame was shown
+
+    @property
+    def simulator(self):
+        return self.app.robot.controller.simulator
+
+    def truth(self) -> GroundTruth:
+        return self.simulator.ground_truth()
+
+    @property
+    def frame_is_fresh(self) -> bool:
+        """The Vision pane's frame is of the world as it stands."""
+        return self.frame_blocks is not None and self.frame_blocks == self.truth().blocks
+
+    def host_counts(self, truth: GroundTruth) -> dict[str, int]:
+        """The encoder counts from the host's zero (the last hard home's): what the app should show."""
+        return {m: n - self.home_encoder.get(m, 0) for m, n in truth.encoder_counts.items()}
+
+    def claim(self, what: str, check: Claim) -> None:
+        """The app said `what` was done: `check(truth)` is checked after the action."""
+        self.claims.append((what, check))
+
+    def count(self, name: str) -> None:
+        self.counters[name] = self.counters.get(name, 0) + 1
+
+    def where(self, index: int) -> str:
+        """Seed, action index and the last actions: what a failure message starts with."""
+        recent = self.history[-HISTORY_SHOWN:]
+        first = len(self.history) - len(recent)
+        listing = "\n".join(f"  #{first + i}: {text}" for i, text in enumerate(recent))
+        return (f"soak SEED={self.seed} failed at action #{index} (reproduce: SEED={self.seed} make soak "
+                f"ACTIONS={index + 1})\nthe last actions:\n{listing}")
+
+    def new_log_lines(self) -> list[str]:
+        """The Log's lines since the slip check last read it."""
+        lines = self.app.activity.lines
+        return lines[self.log_mark:]
+
+    async def wait(self, predicate: Callable[[], bool], what: str) -> None:
+        """Let the app run until `predicate()` holds (a hang fails after HANG_S)."""
+        await wait_until(self.pilot, predicate, what)
+
+    async def wait_still(self, what: str = "the arm to be still") -> None:
+        await self.wait(lambda: still(self.app), what)
+
+    async def show_pane(self, pane_id: str) -> None:
+        """The pane in front (as its F-key does), its keys live."""
+        self.app.main_screen.action_show_pane(pane_id)
+        await self.pilot.pause()
+
+
+def still(app) -> bool:
+    """Nothing runs on the arm or waits to: no jog, no queued action, no program, Hanoi run or
+    pick, and the UI's snapshot is the service's newest (tests/functional/test_jog_burst.py)."""
+    robot = app.robot
+    player = app.programs.player
+    return (arm_still(app) and robot.service._queue.empty() and robot.service._busy is None
+            and not robot.hanoi_running and not robot.pick_place_running
+            and (player is None or player.state.state not in ("running", "paused")))
