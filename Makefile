@@ -8,7 +8,7 @@ STAMP_RUN := $(VENV)/.installed-run
 STAMP_DEV := $(VENV)/.installed-dev
 STAMP_BENCH := $(VENV)/.installed-bench
 
-.PHONY: run test test-repeat test-loaded bench lint clean
+.PHONY: run test test-repeat test-loaded bench soak lint clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,12 @@ test-loaded: $(STAMP_DEV)
 
 bench: $(STAMP_BENCH)
 	$(BIN)/python -m pytest -q tests/benchmarks --benchmark-only --benchmark-columns=min,median,mean,ops
+
+# Issue 26: the long soak, seeded random lab actions on the app with every invariant checked
+# after each (tests/soak); prints its seed and the rate. SEED=N reproduces a run exactly.
+ACTIONS ?= 10000
+soak: $(STAMP_DEV)
+	$(BIN)/python -m tests.soak --actions $(ACTIONS) $(if $(SEED),--seed $(SEED))
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -19,7 +19,14 @@ from app.main import make_app
 from app.settings import AppSettings
 from rhino.config import load_default_config
 from tests.pilot_waits import patch_pilot_idle
-from tests.soak.driver import APP_SIZE, SoakFailure, seed_from_env, soak, soak_settings, write_calibration
+from tests.soak.driver import (
+    APP_SIZE,
+    SoakFailure,
+    seed_from_env,
+    soak,
+    soak_settings,
+    write_calibration,
+)
 
 
 async def _main(actions: int, seed: int, folder: Path) -> None:

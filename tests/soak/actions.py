@@ -22,7 +22,12 @@ from app.widgets.image_view import RIGHT_BUTTON, ImageView, cell_to_pixel
 from rhino.model.arm import Arm
 from rhino.tasks.hanoi import towers_from_blocks
 from rhino.tasks.pick_place import PickPlaceError, PickPlaceRequest, check_reach, targets_for
-from tests.functional.test_vision_pick_place import cell_on, object_of_block, show_frame, true_camera
+from tests.functional.test_vision_pick_place import (
+    cell_on,
+    object_of_block,
+    show_frame,
+    true_camera,
+)
 from tests.pilot_waits import WorldHold, tap
 from tests.soak.session import SoakRun, still
 

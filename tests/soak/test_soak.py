@@ -4,7 +4,7 @@ its length (`make soak` runs 10,000)."""
 
 import os
 
-from tests.soak.driver import APP_SIZE, soak, soak_settings, seed_from_env, write_calibration
+from tests.soak.driver import APP_SIZE, seed_from_env, soak, soak_settings, write_calibration
 
 ACTIONS = int(os.environ.get("SOAK_ACTIONS", "300"))
 
