@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from app.lab.settings import AppSettings
 from app.main import make_app
-from app.settings import AppSettings
 from rhino.config import load_default_config
 from tests.pilot_waits import patch_pilot_idle
 from tests.soak.driver import (
