@@ -29,7 +29,7 @@ class PaneSpec:
 PANES: list[PaneSpec] = [
     PaneSpec("pendant", "Pendant", lambda arm: PendantPane(arm, id="pendant-pane")),
     PaneSpec("kinematics", "Kinematics", lambda arm: KinematicsPane(arm, id="kinematics-pane"), focus="#fk-t1"),
-    PaneSpec("vision", "Vision", lambda arm: VisionPane(id="vision-pane")),
+    PaneSpec("vision", "Vision", lambda arm: VisionPane(arm.config.gripper, id="vision-pane")),
     PaneSpec("hanoi", "Hanoi", lambda arm: HanoiPane(arm.config, id="hanoi-pane"), focus="#hanoi-from"),
     PaneSpec("log", "Log", lambda arm: LogPane(id="log-pane")),
 ]

@@ -53,6 +53,8 @@ from app.widgets import pixel_view
 from app.widgets.field import Field
 from app.widgets.image_view import LEFT_BUTTON, RIGHT_BUTTON, ImageView
 from app.widgets.vision_text import histogram_text
+from rhino.config.robot import GripperConfig
+from rhino.tasks.pick_checks import holding_now
 from rhino.topics.messages import PaneState
 from vision.pipeline import RoiRC, VisionResult
 
@@ -96,8 +98,9 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
 
     can_focus = True
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, gripper: GripperConfig, **kwargs) -> None:
         super().__init__(**kwargs)
+        self.gripper = gripper  # what "holding a block" is read from (`holding_now`)
         self.result: VisionResult | None = None
         self.shown_count = 0
         self.source = "camera"
@@ -119,12 +122,16 @@ class VisionPane(Horizontal, Pane, VisionFilters, VisionWalkthrough, VisionRepla
         self.undistort_on = False
         self.cursor_rc: tuple[int, int] | None = None  # the keyboard cursor over the views
         self.pick_progress = None  # the pick-and-place run's RunProgress, once one ran
-        self.holding = False  # the motion side holds a picked block
+        self.holding = False  # the gripper holds a block (a place is offered, not a pick)
         self.pick_line = ""
         self.noise_problem = ""  # the noise field's error, while the problem line shows it
         self.camera_problem = ""  # the camera's (show_problem), shown again once that error goes
         self._init_filters()
         self.recorded = None  # in a replay: the shown frame's recorded /vision/objects (VisionReplay)
+
+    def show_snapshot(self, snapshot) -> None:
+        """The gripper's hold, as the snapshot tells it (the simulator's world, else its counts)."""
+        self.follow_holding(holding_now(self.gripper, snapshot.status.counts, snapshot.truth))
 
     def compose(self) -> ComposeResult:
         with Vertical(id="vision-left"):

@@ -26,6 +26,7 @@ NO_OBJECT = "pick: no block under the click at (row {row}, col {col}): left clic
 NOT_MAPPED = "pick and place needs a calibration (pixels -> world): " + "{hint}"
 PROGRESS_WIDTH = 12  # cells of the text progress bar
 PICK_STATE_KEY = "vision-pick"  # the pick-and-place line's `/app/pane_state`
+PLACE_HINT = "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"  # after a pick
 
 
 @dataclass
@@ -199,8 +200,19 @@ class VisionPicking:
         self.pick_refusal_is_mapping = False
         self.pick_line = progress_text(progress)
         if progress.finished and holding:
-            self.pick_line += "\n[dim]right click a free spot (or the cursor and enter) to place it[/]"
+            self.pick_line += PLACE_HINT
         self.query_one("#vision-pick", Static).update(self.pick_line)
+        self.state_changed()
+
+    def follow_holding(self, holding: bool) -> None:
+        """Whether the gripper holds a block, from each robot snapshot: a pendant's ungrip or a
+        home lets go of a picked block, and then a click picks again (no place is offered)."""
+        if holding == self.holding:
+            return
+        self.holding = holding
+        if not holding and self.pick_line.endswith(PLACE_HINT):
+            self.pick_line = self.pick_line[: -len(PLACE_HINT)]
+            self.query_one("#vision-pick", Static).update(self.pick_line)
         self.state_changed()
 
     def _set_cursor(self, cursor_rc: tuple[int, int]) -> None:

@@ -53,3 +53,17 @@ def grip_missed(gripper: GripperConfig, counts: int) -> str | None:
         return None
     return (f"the grip closed on nothing: the fingers closed fully "
             f"(motor {gripper.motor} at {counts} counts, closed is {gripper.closed_counts})")
+
+
+def gripper_holds(gripper: GripperConfig, counts: int) -> bool:
+    """Whether a gripper at `counts` holds something: its fingers stopped part-way, neither
+    open nor closed fully (on nothing they meet at the closed counts, `grip_missed`).
+
+    >>> from rhino.config import load_default_config
+    >>> g = load_default_config().gripper  # open 0, closed 50; on a peg it stops near 38
+    >>> gripper_holds(g, 38), gripper_holds(g, 50), gripper_holds(g, 0)
+    (True, False, False)
+    """
+    span = abs(gripper.closed_counts - gripper.open_counts) or 1
+    near_open = abs(counts - gripper.open_counts) <= CLOSED_FRACTION * span
+    return not near_open and grip_missed(gripper, counts) is None

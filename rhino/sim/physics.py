@@ -162,6 +162,12 @@ class StepPhysics:
             m.encoder += used
             m.slip_run += abs(used)
         if m.slip_run >= self.config.sim.slip_counts - 1e-9:
+            if abs(m.target - m.encoder) <= 1e-9:
+                # The slip took the motor just to its target: its move is over, it pushes on
+                # nothing, so no stall (a host sees the move complete). The counts are off the
+                # arm, as after every slip; the next move against the obstacle stalls at once.
+                m.moving = False
+                return
             m.moving = False
             m.stalled = True
             if obstacle == GRIPPER_STOP:

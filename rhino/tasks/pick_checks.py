@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from rhino.config.robot import GripperConfig
+from rhino.controller.slips import gripper_holds
 from rhino.numbers import fixed
 from rhino.topics.messages import PICK_PLACE_KINDS, PickPlaceRequest
 
@@ -25,6 +27,21 @@ PLACE_SPACING_BLOCKS = 2.0  # centre to centre: the gap between two blocks is at
 MAX_LEVEL = 20
 # A place is done only when the block stands within this of the target (centre to the clicked point).
 PLACE_TOLERANCE_CM = 0.5
+
+
+def holding_now(gripper: GripperConfig, counts, truth) -> bool:
+    """Whether the gripper holds a block now, whatever moved it last (a pick, the pendant's
+    ungrip, a home, a reset scene): `truth` (the simulator's world, with its `held_block`)
+    where there is one, else the gripper's `counts` stopped part-way closed (`gripper_holds`).
+
+    >>> from rhino.config import load_default_config
+    >>> g = load_default_config().gripper
+    >>> holding_now(g, {"A": 38}, None), holding_now(g, {"A": 0}, None)
+    (True, False)
+    """
+    if truth is not None:
+        return truth.held_block is not None
+    return gripper_holds(gripper, counts[gripper.motor])
 
 
 def xy_text(x_cm: float, y_cm: float) -> str:

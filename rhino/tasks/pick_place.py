@@ -47,6 +47,7 @@ from rhino.tasks.pick_checks import (
     check_pick_level,
     check_place,
     check_request,
+    holding_now,
     level_under,
     place_miss,
     xy_text,
@@ -326,15 +327,17 @@ class PickPlace:
         self._lock = threading.Lock()
         self._done = threading.Event()
         self._done.set()
-        held = self.simulator.ground_truth().held_block if self.simulator is not None else None
-        self._holding, self._held_id = held is not None, held
+        self._held_id = self.simulator.ground_truth().held_block if self.simulator is not None else None
         self._subscription = bus.subscribe(PICK_PLACE_REQUEST, self._on_request) if bus and subscribe else None
 
     # ------------------------------------------------------------ state
     @property
     def holding(self) -> bool:
-        """Whether the gripper holds a block (the simulator's truth; else what the runs found)."""
-        return self._holding
+        """Whether the gripper holds a block now, whoever moved it last (a pick, the pendant's
+        ungrip, a home, a reset scene): the simulator's truth; else the gripper's counts, stopped
+        part-way closed on something (`gripper_holds`, what a real host can know)."""
+        truth = self.simulator.ground_truth() if self.simulator is not None else None
+        return holding_now(self.config.gripper, self.service.snapshot().status.counts, truth)
 
     @property
     def running(self) -> bool:
@@ -409,13 +412,9 @@ class PickPlace:
 
     # ------------------------------------------------------------ on the runner's thread
     def _phase_done(self, phase: str) -> None:
-        if phase == "grip":
-            self._holding = True
-        elif phase == "descend" and self._request is not None and self._request.kind == "place":
+        if phase == "descend" and self._request is not None and self._request.kind == "place":
             counts = self.service.snapshot().status.counts
             self.release_world_cm = self.arm.fk(self.arm.angles(dict(counts))).position_world_cm
-        elif phase == "release":
-            self._holding = False
 
     def _progressed(self, progress: RunProgress) -> None:
         if self.bus is not None:
@@ -427,7 +426,6 @@ class PickPlace:
             final = None
             if self.simulator is not None:
                 truth = self.simulator.ground_truth()
-                self._holding = truth.held_block is not None
                 if req.kind == "pick":
                     self._held_id = truth.held_block
                 final = _final_position(truth, req, self._held_id)

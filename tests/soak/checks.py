@@ -175,8 +175,6 @@ INVARIANTS: tuple[Callable[[SoakRun], str | None], ...] = (
 # other engineers are changing): noted and counted in the report, not failed, unless
 # SOAK_STRICT=1 is set. Empty once they are fixed.
 KNOWN_BROKEN: dict[str, str] = {
-    "pick_place_holding_agrees": "PickPlace.holding (rhino/tasks/pick_place.py) is set only by its own runs: "
-                                 "after a manual ungrip, a home or a reset scene it still says a block is held",
     "objects_shown": "not yet explained: after jogs into the tower and homes, a block-sized object is listed "
                      "7-19 cm from every block and clear of the arm (SEED=2 action #24, SEED=1 #142)",
 }

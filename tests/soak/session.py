@@ -9,13 +9,14 @@ simulator's collisions have been read.
 
 from __future__ import annotations
 
+import asyncio
 import random
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from rhino.sim.truth import GroundTruth
 from tests.functional.test_jog_burst import arm_still
-from tests.pilot_waits import wait_until
+from tests.pilot_waits import HANG_S, settled
 
 Claim = Callable[[GroundTruth], str | None]
 HISTORY_SHOWN = 10  # the actions a failure lists before it
@@ -78,16 +79,32 @@ class SoakRun:
         return lines[self.log_mark:]
 
     async def wait(self, predicate: Callable[[], bool], what: str) -> None:
-        """Let the app run until `predicate()` holds (a hang fails after HANG_S)."""
-        await wait_until(self.pilot, predicate, what)
+        """Let the app run until `predicate()` holds (a hang fails after HANG_S).
+
+        Lighter than `wait_until`: the key's path settled before and after, not the whole
+        screen (a round of every widget costs 13 ms, and a soak waits some 50 times an action);
+        a click still lays the screen out first (Pilot's click waits for the whole screen)."""
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + HANG_S
+        await settled()
+        while not predicate():
+            if loop.time() > deadline:
+                raise AssertionError(f"timed out after {HANG_S:.0f} s waiting for {what}")
+            await asyncio.sleep(0.005)  # the app's messages and the robot's threads run meanwhile
+        await settled()
 
     async def wait_still(self, what: str = "the arm to be still") -> None:
         await self.wait(lambda: still(self.app), what)
 
     async def show_pane(self, pane_id: str) -> None:
         """The pane in front (as its F-key does), its keys live."""
-        self.app.main_screen.action_show_pane(pane_id)
-        await self.pilot.pause()
+        screen = self.app.main_screen
+        in_front = screen.query_one("#panes").active == pane_id and self.app.screen is screen
+        screen.action_show_pane(pane_id)  # its focus again too (a field of it may have the keys)
+        if in_front:
+            await settled()
+        else:
+            await self.pilot.pause()  # a new pane's layout, whole
 
 
 def still(app) -> bool:
