@@ -29,7 +29,7 @@ from tests.functional.test_vision_pick_place import (
     true_camera,
 )
 from tests.pilot_waits import WorldHold, tap
-from tests.soak.session import SoakRun, still
+from tests.soak.session import SoakRun, framed, still
 
 PLACE_TOLERANCE_CM = 0.5  # a place is done when the block stands this near the spot asked
 FREE_SPOT_BLOCKS = 3.0  # a free spot is this many block sizes from every block and tower base
@@ -61,6 +61,9 @@ async def hard_home(run: SoakRun) -> str:
     run.expected_held = None
     if line.startswith("hard home: done"):
         truth = run.truth()
+        # Its search stalls by design at each joint's end of travel (or on the table, from a low
+        # pose) and turns back; a hard home that ended done re-zeroed the counts: no slip to say.
+        run.collisions_seen = len(truth.collisions)
         shown = run.app.robot.latest.status.counts  # zeroed where the switches are
         run.home_encoder = {m: n - shown[m] for m, n in truth.encoder_counts.items()}
         run.claim("hard home: done", lambda t: None if all(abs(n) <= HOME_TOLERANCE_COUNTS for n in t.true_counts.values())
@@ -357,7 +360,7 @@ def _free_cell(run: SoakRun, view: ImageView) -> tuple[int, int] | None:
 def _new_frame(run: SoakRun) -> None:
     """The camera's next frame (it is off: this stands in for it), of the world as it stands."""
     show_frame(run.app)
-    run.frame_blocks = run.truth().blocks
+    run.frame_world = framed(run.truth())
 
 
 # ------------------------------------------------------------ the catalogue

@@ -174,10 +174,7 @@ INVARIANTS: tuple[Callable[[SoakRun], str | None], ...] = (
 # Invariants the app is known to break, found by this soak and reported (the fix is in files
 # other engineers are changing): noted and counted in the report, not failed, unless
 # SOAK_STRICT=1 is set. Empty once they are fixed.
-KNOWN_BROKEN: dict[str, str] = {
-    "objects_shown": "not yet explained: after jogs into the tower and homes, a block-sized object is listed "
-                     "7-19 cm from every block and clear of the arm (SEED=2 action #24, SEED=1 #142)",
-}
+KNOWN_BROKEN: dict[str, str] = {}
 
 
 def broken_invariants(run: SoakRun) -> list[tuple[str, str]]:

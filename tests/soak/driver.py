@@ -22,7 +22,7 @@ from tests.soak.actions import choose
 from tests.soak.checks import KNOWN_BROKEN, broken_invariants
 from tests.soak.session import SoakRun, still
 
-APP_SIZE = (150, 45)  # the Hanoi pane's buttons and the Vision pane's views all fit
+APP_SIZE = (100, 32)  # the Hanoi pane's buttons and the Vision pane's views fit; fewer cells to draw than 150x45
 
 
 class SoakFailure(AssertionError):

@@ -40,7 +40,7 @@ class SoakRun:
     counters: dict[str, int] = field(default_factory=dict)  # actions done, by name (and skips)
     home_encoder: dict[str, int] = field(default_factory=dict)  # the encoder counts at the host's 0
     known_seen: dict[str, tuple[int, str]] = field(default_factory=dict)  # checks.KNOWN_BROKEN seen
-    frame_blocks: tuple | None = None  # the blocks as they stood when the Vision pane's frame was shown
+    frame_world: tuple | None = None  # the blocks and the gripper as the Vision pane's frame shows them
 
     @property
     def simulator(self):
@@ -51,8 +51,9 @@ class SoakRun:
 
     @property
     def frame_is_fresh(self) -> bool:
-        """The Vision pane's frame is of the world as it stands."""
-        return self.frame_blocks is not None and self.frame_blocks == self.truth().blocks
+        """The Vision pane's frame is of the world as it stands: its blocks and its gripper
+        (a frame from before the arm moved shows the gripper where it was)."""
+        return self.frame_world is not None and self.frame_world == framed(self.truth())
 
     def host_counts(self, truth: GroundTruth) -> dict[str, int]:
         """The encoder counts from the host's zero (the last hard home's): what the app should show."""
@@ -105,6 +106,11 @@ class SoakRun:
             await settled()
         else:
             await self.pilot.pause()  # a new pane's layout, whole
+
+
+def framed(truth: GroundTruth) -> tuple:
+    """What a frame shows of the world: the blocks, and the gripper (where it is, how open)."""
+    return truth.blocks, truth.tool_position_world_cm, truth.roll_deg, truth.gripper_opening_cm
 
 
 def still(app) -> bool:
