@@ -133,7 +133,7 @@ async def grip(run: SoakRun) -> str:
     await run.wait_still("the grip to end")
     held = run.truth().held_block
     if held is not None:
-        run.expected_held = held
+        run.gripped(held)
     return f"grip (holds {held})"
 
 
@@ -295,12 +295,16 @@ async def _pick(run: SoakRun) -> str:
         return "pick: no single block in view"
     block, obj = run.rng.choice(seen)
     view = app.query_one("#view-objects", ImageView)
-    outcome = await _click_and_wait(run, cell_on(view, pane.result, obj))
+    try:
+        cell = cell_on(view, pane.result, obj)
+    except StopIteration:  # no cell's centre falls on it (a block half under the gripper)
+        return f"pick {block.block_id}: no cell of the view lands on it"
+    outcome = await _click_and_wait(run, cell)
     _new_frame(run)
     if outcome is None:
         return f"pick {block.block_id}: refused ({pane.pick_line})"
     if outcome.state == "done":
-        run.expected_held = block.block_id
+        run.gripped(block.block_id)
         run.claim(f"pick {block.block_id}: done", lambda t: None if t.held_block == block.block_id
                   else f"the gripper holds {t.held_block}")
     return f"pick {block.block_id}: {outcome.state} ({outcome.message})"

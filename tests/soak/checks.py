@@ -38,6 +38,9 @@ def held_block_kept(run: SoakRun) -> str | None:
     """A block gripped is held until something released it (an ungrip, a place, a home, a reset)."""
     held = run.truth().held_block
     if run.expected_held is not None and held != run.expected_held:
+        if run.releases > run.releases_at_grip:  # let go by an action that opens the gripper
+            run.expected_held = None
+            return None
         return f"block {run.expected_held} was gripped and not released, but the gripper holds {held}"
     return None
 

@@ -17,10 +17,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from rhino.tasks.service import ActionEvent
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST
 from tests.soak.actions import choose
 from tests.soak.checks import KNOWN_BROKEN, broken_invariants
-from tests.soak.session import SoakRun, still
+from tests.soak.session import RELEASING_ACTIONS, SoakRun, still
 
 APP_SIZE = (100, 32)  # the Hanoi pane's buttons and the Vision pane's views fit; fewer cells to draw than 150x45
 
@@ -77,6 +78,7 @@ async def soak(app, pilot, actions: int, seed: int, say: Callable[[str], None] =
     run = SoakRun(app, pilot, seed, random.Random(seed))
     app.session.bus.subscribe(PICK_PLACE_REQUEST, lambda e: run.requests.append(e.message))
     app.session.bus.subscribe(PICK_PLACE_OUTCOME, lambda e: run.outcomes.append(e.message))
+    app.robot.add_listener(lambda event: _count_release(run, event))
     await run.wait(lambda: app.robot.latest is not None and still(app), "the first snapshot")
     await settle(run)
     start_s = time.monotonic()
@@ -97,6 +99,12 @@ async def soak(app, pilot, actions: int, seed: int, say: Callable[[str], None] =
     for name, (count, first) in sorted(run.known_seen.items()):
         say(f"known broken {name} ({KNOWN_BROKEN[name]}): {count} times, first {first}")
     return report
+
+
+def _count_release(run: SoakRun, event: object) -> None:
+    """On the service's thread: an action that opens the gripper ran (`held_block_kept`)."""
+    if isinstance(event, ActionEvent) and event.phase == "started" and event.name in RELEASING_ACTIONS:
+        run.releases += 1
 
 
 def _known(run: SoakRun, index: int, name: str, problem: str) -> bool:

@@ -33,6 +33,8 @@ class SoakRun:
     history: list[str] = field(default_factory=list)
     claims: list[tuple[str, Claim]] = field(default_factory=list)
     expected_held: str | None = None  # the simulator's block id the gripper must hold now
+    releases: int = 0  # the actions that let go of what the gripper holds, as the service ran them
+    releases_at_grip: int = 0  # `releases` when `expected_held` was gripped
     log_mark: int = 0  # the Log's lines read by the slip check
     collisions_seen: int = 0
     requests: list = field(default_factory=list)  # PickPlaceRequest, as the bus carried them
@@ -62,6 +64,10 @@ class SoakRun:
     def claim(self, what: str, check: Claim) -> None:
         """The app said `what` was done: `check(truth)` is checked after the action."""
         self.claims.append((what, check))
+
+    def gripped(self, block_id: str | None) -> None:
+        """The gripper took `block_id`: it must hold it until an action that opens it runs."""
+        self.expected_held, self.releases_at_grip = block_id, self.releases
 
     def count(self, name: str) -> None:
         self.counters[name] = self.counters.get(name, 0) + 1
@@ -106,6 +112,10 @@ class SoakRun:
             await settled()
         else:
             await self.pilot.pause()  # a new pane's layout, whole
+
+
+# The service's actions that open the gripper (a place's release is its "open gripper" too).
+RELEASING_ACTIONS = ("open gripper", "soft home", "hard home", "e-stop")
 
 
 def framed(truth: GroundTruth) -> tuple:
