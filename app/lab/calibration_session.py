@@ -91,7 +91,14 @@ class CalibrationSession:
 
     def image_to_world(self, row: float, col: float) -> tuple[float, float] | None:
         """World (x_w, y_w) cm of a pixel at the block-top plane, or None without a world model."""
-        if not self.maps_world:
+        if self.calibration is None or self.calibration.world is None:
             return None
         x_cm, y_cm = self.calibration.image_to_world(row, col)
         return float(x_cm), float(y_cm)
+
+    def world_point(self, row: float, col: float) -> tuple[float, float]:
+        """`image_to_world`, for a caller that checked `maps_world` (RhinoError without a world model)."""
+        point = self.image_to_world(row, col)
+        if point is None:
+            raise RhinoError("no calibration maps the camera's pixels to the table")
+        return point

@@ -12,6 +12,7 @@ must not move anything).
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import replace
@@ -244,6 +245,26 @@ class RobotLink:
             if room:
                 self._jog_waiting = merge_press(self._jog_waiting, motor, room)
             return note if room == allowed else ""  # cut short of the limit: not at it yet
+
+    def wait_jogs(self, timeout_s: float | None = None) -> bool:
+        """Wait for the jogs (motor and Cartesian) sent and waiting to end, each the next's; False
+        when they have not within `timeout_s` (a failed one ends the wait: none waits after it)."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            with self._jog_lock:
+                future = self._jog_sent or self._cart_sent
+            if future is None:
+                return True
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            try:
+                future.exception(timeout=left)
+            except TimeoutError:
+                return False
+            while True:  # a future wakes its waiters before its done callback sends the next press
+                with self._jog_lock:
+                    if future is not self._jog_sent and future is not self._cart_sent:
+                        break
+                time.sleep(0)  # the callback's thread runs it now
 
     def _say_trimmed(self, what: str) -> None:
         if not self._jog_trim_said:

@@ -1,0 +1,488 @@
+"""One lab session: the robot, the programs, the calibration, the bus and its recording, the log.
+
+`LabSession` is what the app, a headless command or a student's own program
+holds (textual-free). It is made once from a robot config and the settings,
+with a controller (live), a recording (replay) or a station of the lab room
+(watched); its `mode` (app/lab/modes.py) says which, once. It owns
+
+- the `SessionBus` (`session_bus`, its `bus`) and the recording of it,
+- the `ActivityLog` (`activity`), the `RobotLink` (`robot`), the `ProgramSession`
+  (`programs`), the `CalibrationSession` (`calibration`),
+- the camera's lifetime (`camera`, app/lab/session_camera.py),
+- the one-run-at-a-time arbiter (`run_on_arm`, `arm_busy`),
+
+and offers typed commands: `jog`, `cartesian_jog`, `hard_home`, `soft_home`,
+`grip`, `ungrip`, `store_step`, `program_control` (`play`, `pause`, `stop`),
+`run_hanoi`, `pick_place_world`, `pick_place_pixel`, `estop`, `clear_estop`,
+`close`. A pendant action is recorded (`/rhino/pendant`) inside its command,
+so a key, the palette and a script are recorded alike.
+
+Events go out to the listeners (`listen`), on the thread they happen on: the
+robot's `RobotSnapshot`s and `ActionEvent`s, and `ProgramChanged`,
+`ProgramNote`, `HanoiChanged`, `PickProgress`, `PickAnswer` (below). The app
+turns them into Textual messages; a script waits on them.
+
+>>> from rhino.config import load_default_config
+>>> from app.lab.settings import AppSettings
+>>> lab = LabSession(load_default_config(), AppSettings(sim_clock="fast", record=False))
+>>> lab.mode.kind, lab.mode.may_act, lab.arm_busy("a program")
+('live', True, None)
+>>> lab.close()
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from app.keymap import ESTOP_KEY
+from app.lab.activity_log import ActivityLog, strip_tags
+from app.lab.calibration_session import CalibrationSession
+from app.lab.modes import EstopOutcome, LiveMode, Mode, Notices, Refused, ReplayMode, WatchedMode
+from app.lab.program_session import ProgramSession
+from app.lab.robot_link import RobotLink
+from app.lab.session_bus import SessionBus
+from app.lab.session_camera import SessionCamera
+from app.lab.settings import AppSettings
+from recordings.markers import ESTOP_COMMAND
+from rhino.config import RobotConfig
+from rhino.controller import Controller
+from rhino.tasks.hanoi import Towers
+from rhino.tasks.hanoi_bases import HanoiPositions
+from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
+from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
+from rhino.tasks.pick_checks import level_under
+from rhino.tasks.player import PlayerState
+from rhino.tasks.run import RunProgress
+from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, Envelope
+from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest, RunListing
+from vision.pick_rule import SeenObject, pick_place_request
+
+if TYPE_CHECKING:
+    from app.lab.remote import RemoteStation
+
+Listener = Callable[[object], None]
+PROGRAM_RUN = "a program"
+HANOI_RUN = "the Tower of Hanoi"
+PICK_PLACE_RUN = "a pick and place"
+WORLD_POINT_OBJECT = 0  # the object id of a pick asked for by its world point (no vision object named)
+
+
+# ------------------------------------------------------------ events out
+@dataclass(frozen=True)
+class ProgramChanged:
+    """The program player's state (its thread, or the caller's for pause); recorded already."""
+
+    state: PlayerState
+
+
+@dataclass(frozen=True)
+class ProgramNote:
+    """A grip step closed on nothing and the play goes on (the student chose so)."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class HanoiChanged:
+    """A Hanoi run's state (the runner's thread); recorded already."""
+
+    state: HanoiRunState
+
+
+@dataclass(frozen=True)
+class PickProgress:
+    """A pick or place run's progress (its thread)."""
+
+    progress: RunProgress
+
+
+@dataclass(frozen=True)
+class PickAnswer:
+    """A pick or place request's outcome (refused, started, done, failed, stopped), as on `/rhino/pick_place`."""
+
+    outcome: PickPlaceOutcome
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a command did or why it did nothing, in words: `ok`; `text` for a notice (""
+    none) with its `severity`; `logged`: the Log keeps it too."""
+
+    ok: bool = True
+    text: str = ""
+    severity: str = "information"
+    logged: bool = False
+
+
+def mode_for(robot: RobotLink) -> Mode:
+    """The mode of the robot link as opened (a replay, a station watched, or live)."""
+    if robot.replay is not None:
+        return ReplayMode(robot.replay)
+    if robot.remote is not None:
+        return WatchedMode(robot.remote)
+    return LiveMode(lambda: robot.service)
+
+
+class LabSession:
+    """See the module docstring."""
+
+    def __init__(
+        self, config: RobotConfig, settings: AppSettings, controller: Controller | None = None,
+        replay_path: Path | None = None, remote: RemoteStation | None = None,
+        plain: Callable[[str], str] = strip_tags,
+    ) -> None:
+        if controller is None and replay_path is None and remote is None:
+            from app.lab.settings import open_robot
+
+            controller = open_robot(config, settings)
+        self.config = config
+        self.session_bus = SessionBus(config, settings.protocol)
+        self.bus = self.session_bus.bus
+        self.activity = ActivityLog(self.session_bus, plain=plain)
+        # RecordingError (a bad replay file) or RhinoError here.
+        self.robot = RobotLink(config, settings, self.session_bus, controller, replay_path, remote)
+        self.programs = ProgramSession()
+        self.calibration = CalibrationSession(settings.calibration_path, self.bus)
+        self.mode: Mode = mode_for(self.robot)
+        self.camera = SessionCamera(self)
+        self._listeners: list[Listener] = []
+        self.robot.add_listener(self._emit)
+        self._outcomes = self.bus.subscribe(PICK_PLACE_OUTCOME, self._pick_outcome)
+        self._closed = False
+
+    @property
+    def settings(self) -> AppSettings:
+        return self.robot.settings  # as connected (a connect changes them)
+
+    # ------------------------------------------------------------ events
+    def listen(self, listener: Listener) -> None:
+        """`listener(event)` on the thread the event happens on (see the module docstring)."""
+        self._listeners.append(listener)
+
+    def _emit(self, event: object) -> None:
+        for listener in list(self._listeners):
+            listener(event)
+
+    def _pick_outcome(self, envelope: Envelope) -> None:
+        self._emit(PickAnswer(envelope.message))
+
+    def record_press(self, action: str, command: str) -> None:
+        """A pendant press recorded (`/rhino/pendant`): every command below records its own."""
+        self.session_bus.pendant(action, command)
+
+    # ------------------------------------------------------------ lifetime
+    def start(self, open_pick_place: bool = True) -> None:
+        """The robot's feed starts (a replay's clock plays); the motion side of pick and place is opened."""
+        if open_pick_place:
+            self.open_pick_place()
+        self.robot.start()
+
+    def open_pick_place(self, place_verifier=None) -> None:
+        """Pick and place on this session's robot, with the calibration's block-top height."""
+        self.robot.open_pick_place(self.calibration.block_top_cm, self._pick_busy,
+                                   lambda progress: self._emit(PickProgress(progress)), place_verifier)
+
+    def close(self) -> None:
+        """Stop every run, close the robot and the camera (the recording is `finish_recording`'s)."""
+        if self._closed:
+            return
+        self._closed = True
+        self.programs.stop_player()
+        self.camera.stop()
+        self._outcomes.close()
+        self.robot.close()
+
+    def start_recording(self, on_error: Callable[[str], None] | None = None) -> list[str]:
+        """Record the bus into the settings' folder; returns notices (none in a replay or a station watched)."""
+        settings = self.settings
+        return self.session_bus.start_recording(settings.record_dir, settings.port_url or "simulator",
+                                                on_error=on_error)
+
+    def finish_recording(self) -> tuple[Path | None, str]:
+        return self.session_bus.finish_recording()
+
+    def connect(self, url: str, protocol: str) -> None:
+        """Another controller in this one's place (RhinoError, nothing changed, if it cannot open).
+        A replay left for a live robot is a live session from now on."""
+        self.programs.stop_player()
+        self.robot.connect(url, protocol)
+        self.mode = mode_for(self.robot)
+
+    # ------------------------------------------------------------ the arbiter: one run at a time
+    def run_on_arm(self, asking: str) -> str | None:
+        """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
+        that is on the arm now, by name, or None: one run at a time."""
+        player = self.programs.player
+        runs = ((PROGRAM_RUN, player is not None and player.state.state in ("running", "paused")),
+                (HANOI_RUN, self.robot.hanoi_running),
+                (PICK_PLACE_RUN, self.robot.pick_place_running))
+        return next((name for name, on_arm in runs if on_arm and name != asking), None)
+
+    def arm_busy(self, asking: str) -> str | None:
+        """Why `asking` may not start now (another run is on the arm), or None."""
+        other = self.run_on_arm(asking)
+        return None if other is None else f"{other} is running on the arm: stop it (or let it finish) first; nothing moved"
+
+    def _pick_busy(self) -> str | None:
+        return self.run_on_arm(PICK_PLACE_RUN)
+
+    # ------------------------------------------------------------ the pendant (lab 1)
+    def jog(self, motor: str, counts: int) -> str:
+        """Jog `motor` by `counts`, cut at the joint limit (the one way in: every caller is
+        clamped); returns what stopped it short ("" nothing). `wait_jogs` waits for the motion.
+
+        >>> from rhino.config import load_default_config
+        >>> from app.lab.settings import AppSettings
+        >>> lab = LabSession(load_default_config(), AppSettings(sim_clock="fast", record=False)); lab.start()
+        >>> lab.jog("F", 10_000)
+        'jog F +10000: stopped at theta1 limit 160 deg'
+        >>> lab.wait_jogs(60.0), lab.close()
+        (True, None)
+        """
+        self.record_press("jog", f"jog {motor} {counts:+d}")
+        self.programs.note_action(None)
+        return self.robot.jog(motor, counts)
+
+    def wait_jogs(self, timeout_s: float | None = None) -> bool:
+        """Wait until the jogs sent and waiting are done (False: not within `timeout_s`)."""
+        return self.robot.wait_jogs(timeout_s)
+
+    def cartesian_jog(self, axis: str, amount: float) -> str:
+        """Move the tool `amount` cm along world x, y or z (or pitch it `amount` deg); why not, or ""."""
+        self.record_press("cartesian", f"cartesian {axis} {amount:+g}")
+        self.programs.note_action(None)
+        return self.robot.cartesian_jog(axis, amount)
+
+    def take_jog_trim_note(self) -> str:
+        """Once a hold: a held key outran the arm and presses were left out ("" otherwise)."""
+        return self.robot.take_jog_trim_note()
+
+    def hard_home(self) -> Future:
+        """To the limit switches, counts zeroed; not a program step (as on the pendant)."""
+        self.record_press("hard_home", "hard home")
+        self.programs.note_hard_home()
+        return self.robot.service.hard_home()
+
+    def soft_home(self) -> Future:
+        return self._storable("soft_home")
+
+    def grip(self) -> Future:
+        return self._storable("grip")
+
+    def ungrip(self) -> Future:
+        return self._storable("ungrip")
+
+    def _storable(self, action: str) -> Future:
+        """As on the pendant: the action, then enter stores it as a step of its own."""
+        self.record_press(action, action.replace("_", " "))
+        self.programs.note_action(action)
+        future: Future = getattr(self.robot.service, action)()
+        return future
+
+    def move_to_angles(self, angles_deg: Sequence[float]) -> None:
+        self.robot.move_to_angles(angles_deg)
+
+    def store_step(self) -> Outcome:
+        """Enter in learn mode: store what was done last (a gripper action or soft home), or
+        else the current counts, once the arm is still."""
+        self.record_press("store", "store")
+        refusal = self.programs.refusal("storing a step")
+        if refusal:
+            return Outcome(False, refusal, "warning", logged=True)
+        programs = self.programs
+        if programs.pending_step is None and self.robot.moving:
+            return Outcome(False, "the arm is still moving: wait for it to stop, then press enter (nothing stored)",
+                           "warning")
+        counts = self.robot.current_counts()
+        same = programs.same_as_last(counts)
+        if same is not None:
+            n = len(programs.program.steps) + 1
+            return Outcome(False, f"step {n} would be the same pose as step {same}: not stored "
+                           "(jog the arm elsewhere first, or edit the program list)", "warning", logged=True)
+        homed = programs.homed
+        step = programs.store(counts)
+        programs.homed = False
+        if step is None:
+            return Outcome(False)
+        return Outcome(True, programs.store_note(step, homed), "warning" if homed else "information", logged=True)
+
+    # ------------------------------------------------------------ the program (lab 1)
+    def program_control(self, action: str) -> Outcome:
+        """play | pause | step | stop the program; the player's states come as `ProgramChanged`."""
+        self.record_press(action, action)
+        if action in ("play", "step"):
+            if not self.mode.may_act and self.robot.watched is not None:
+                self.robot.watched.refuse(f"program {action}")  # the recorded program is shown, not played
+                return Outcome(False)
+            refusal = self.programs.refusal(f"program {action}")
+            if refusal:
+                return Outcome(False, refusal, "warning", logged=True)
+            busy = self.arm_busy(PROGRAM_RUN)
+            if busy:
+                return Outcome(False, busy, "warning")
+        service = self.robot.service
+        notice = self.programs.control(action, service, self._program_changed,  # type: ignore[arg-type]
+                                       lambda text: self._emit(ProgramNote(text)))
+        return Outcome(not notice, notice)
+
+    def play(self) -> Outcome:
+        return self.program_control("play")
+
+    def pause(self) -> Outcome:
+        return self.program_control("pause")
+
+    def stop(self) -> Outcome:
+        return self.program_control("stop")
+
+    def _program_changed(self, state: PlayerState) -> None:
+        self.programs.player_state = state
+        self.session_bus.program(state)  # recorded here, for every caller
+        self._emit(ProgramChanged(state))
+
+    # ------------------------------------------------------------ Hanoi (lab 2)
+    def prepare_hanoi(self, positions: HanoiPositions, blocks: int, start: int, dest: int,
+                      towers: Towers | None = None) -> HanoiRunner:
+        """A Hanoi run made and its listing recorded, not started (`runner.start()`); Refused when
+        another run is on the arm or this session may not act."""
+        refusal = self.mode.refusal("hanoi")
+        if refusal:
+            raise Refused(refusal)
+        if self.robot.hanoi_running:
+            raise Refused("a Hanoi run is on: stop it first")
+        busy = self.arm_busy(HANOI_RUN)
+        if busy:
+            raise Refused(busy)
+        runner = self.robot.start_hanoi(positions, blocks, start, dest, self._hanoi_changed, towers=towers)
+        self.session_bus.run_listing(RunListing("hanoi", HANOI_NAME, (), blocks, start, dest))
+        return runner
+
+    def run_hanoi(self, positions: HanoiPositions, blocks: int, start: int, dest: int,
+                  towers: Towers | None = None) -> HanoiRunner:
+        """`prepare_hanoi`, started: its states come as `HanoiChanged`."""
+        runner = self.prepare_hanoi(positions, blocks, start, dest, towers)
+        runner.start()
+        return runner
+
+    def _hanoi_changed(self, state: HanoiRunState) -> None:
+        self.session_bus.program(state)
+        self._emit(HanoiChanged(state))
+
+    def reset_scene(self, start_base: int, block_count: int) -> str:
+        """Restack the simulator's tower; why not ("" when done)."""
+        busy = self.arm_busy("the scene reset")
+        return f"reset scene: {busy}" if busy else self.robot.reset_scene(start_base, block_count)
+
+    # ------------------------------------------------------------ pick and place (lab 6.4.3)
+    def level_at(self, x_cm: float, y_cm: float) -> int:
+        """The level of the block at (x, y): the top of the simulator's stack there (a camera
+        sees every block top on one plane), else 1 (on the table)."""
+        simulator = getattr(self.robot.controller, "simulator", None)
+        if simulator is None:
+            return 1
+        level = level_under(simulator.ground_truth().blocks, x_cm, y_cm, self.config.scene.block_size_cm)
+        return level or 1
+
+    def carried_xy_cm(self) -> tuple[float, float] | None:
+        """The tool's world x, y while the gripper holds a block, else None."""
+        pick_place, snap = self.robot.pick_place, self.robot.latest or self.robot.service.snapshot()
+        if pick_place is None or not pick_place.holding or snap is None or snap.pose is None:
+            return None
+        x_cm, y_cm = snap.pose.position_world_cm[:2]
+        return float(x_cm), float(y_cm)
+
+    def pick_request_at_pixel(self, kind: str, row: float, col: float, objects: Sequence[SeenObject],
+                              object_id: int | None = None) -> PickPlaceRequest:
+        """The request for a pixel by the one rule (vision/pick_rule.py); Refused without a world
+        calibration or in a session that may not act, NotABlock for a pick of no block."""
+        if not self.mode.may_act or self.robot.pick_place is None:
+            raise Refused(self.pick_refusal(kind))
+        if not self.calibration.maps_world:
+            raise Refused(f"{kind} refused: no calibration maps the camera's pixels to the table")
+        block_size_cm = self.robot.pick_place.block_size_cm
+        request = pick_place_request(kind, row, col, objects, self.calibration.world_point, block_size_cm,
+                                     object_id=object_id, carried_xy_cm=self.carried_xy_cm())
+        if request.kind == "pick":
+            request = replace(request, level=self.level_at(request.x_cm, request.y_cm))
+        return request
+
+    def pick_refusal(self, kind: str) -> str:
+        """Why this session does not pick or place (a replay, a station watched)."""
+        remote = self.mode.remote
+        if remote is not None:
+            return f"{kind} refused: {remote.refusal()}"
+        return f"{kind} refused: this is a replay, there is no robot to move (nothing sent)"
+
+    def submit_pick_place(self, request: PickPlaceRequest) -> PickPlaceOutcome | None:
+        """Publish the request on `/vision/pick_place` (lab 6.4.3: the motion side, subscribed,
+        checks and runs it); its first outcome (refused or started), None where nothing runs it."""
+        if not self.mode.may_act or self.robot.pick_place is None:
+            raise Refused(self.pick_refusal(request.kind))
+        self.bus.publish(PICK_PLACE_REQUEST, request)
+        return self.robot.pick_place.last_outcome
+
+    def pick_place_world(self, kind: str, x_cm: float, y_cm: float, *, level: int | None = None,
+                         occupied_world_cm: Sequence[tuple[float, float]] = ()) -> PickPlaceOutcome | None:
+        """Pick the block at world (x, y) cm (its level: the simulator's stack there unless given),
+        or place the held block there; the first outcome (the final one: `wait_pick_place`).
+
+        A world point asked for directly has no pixel and names no vision object: pixel (0, 0)
+        and object 0 stand for them (the checks want numbers, and a pick an object)."""
+        if kind == "pick" and level is None:
+            level = self.level_at(x_cm, y_cm)
+        request = PickPlaceRequest(kind, float(x_cm), float(y_cm), 0.0, 0.0, WORLD_POINT_OBJECT if kind == "pick"
+                                   else None, tuple(occupied_world_cm), level or 1)
+        return self.submit_pick_place(request)
+
+    def pick_place_pixel(self, kind: str, row: float, col: float, objects: Sequence[SeenObject],
+                         object_id: int | None = None) -> PickPlaceOutcome | None:
+        """`pick_request_at_pixel`, submitted."""
+        return self.submit_pick_place(self.pick_request_at_pixel(kind, row, col, objects, object_id))
+
+    def wait_pick_place(self, timeout_s: float | None = None) -> PickPlaceOutcome | None:
+        """The last request's final outcome (None if it has not ended within `timeout_s`)."""
+        pick_place = self.robot.pick_place
+        return None if pick_place is None else pick_place.wait(timeout_s)
+
+    def pick_place_control(self, action: str) -> str:
+        """pause | resume | stop the pick or place running; why not ("" when done)."""
+        pick_place = self.robot.pick_place
+        if pick_place is None or not pick_place.running:
+            return f"nothing to {action}: no pick or place is running"
+        getattr(pick_place, action)()
+        return ""
+
+    # ------------------------------------------------------------ e-stop
+    def estop(self, already_halted: bool = False,
+              on_answers: Callable[[Notices], None] | None = None) -> EstopOutcome:
+        """Halt every motor (the program stops first); `already_halted`: the key's input thread
+        halted it (app/estop_key.py), so it is only recorded. A watched station is asked, and
+        its answers go to `on_answers` (from another thread)."""
+        if already_halted:
+            outcome = EstopOutcome(True, "E-STOP: every motor halted")
+        else:
+            self.programs.stop_player()
+            outcome = self.mode.estop(on_answers)
+        if outcome.halted_here:
+            self.record_press(ESTOP_KEY, ESTOP_COMMAND)  # the timeline's e-stop marker (issue 15)
+        return outcome
+
+    def estop_now(self) -> bool:
+        """On the e-stop key's input thread: halt now (plain objects only); False where this
+        mode halts nothing here (a replay, a station watched: the key's action does theirs)."""
+        if not self.mode.halts_here:
+            return False
+        self.robot.service.estop()  # first: the halt; then no next step of a program
+        self.programs.stop_player()
+        return True
+
+    def clear_estop(self) -> str:
+        """Clear the e-stop; what to say ("" nothing was on)."""
+        return self.mode.clear_estop()
+
+
+__all__ = ["HanoiChanged", "LabSession", "Outcome", "PickAnswer", "PickProgress", "ProgramChanged",
+           "ProgramNote", "Refused"]
