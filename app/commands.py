@@ -1,7 +1,9 @@
 """The command palette: every action of the app by name.
 
-The actions are the main screen's (and its robot link's); the palette works
-over any screen, so the provider finds the main screen through the app.
+The actions are the main screen's and its lab session's (the same commands
+the keys call: a hard home from here is recorded as the pendant's); the
+palette works over any screen, so the provider finds the main screen
+through the app.
 """
 
 from __future__ import annotations
@@ -52,14 +54,15 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
             lambda v: v and screen.connect_port(v[0].strip(), v[1].strip()),
         )
 
-    # The service is looked up when the command runs: a connect replaces it.
+    # The session's commands, as the keys call them (recorded as the pendant's presses).
+    lab = screen.lab
     return [
         ("E-stop: halt every motor", "ctrl+e", screen.estop),
         ("Clear the e-stop", "ctrl+r", screen.clear_estop),
-        ("Go hard home", "limit switches, counts zeroed", lambda: robot.service.hard_home()),
-        ("Go soft home", "every encoder to 0", lambda: robot.service.soft_home()),
-        ("Close the gripper (grip)", "", lambda: robot.service.grip()),
-        ("Open the gripper (ungrip)", "", lambda: robot.service.ungrip()),
+        ("Go hard home", "limit switches, counts zeroed", lab.hard_home),
+        ("Go soft home", "every encoder to 0", lab.soft_home),
+        ("Close the gripper (grip)", "", lab.grip),
+        ("Open the gripper (ungrip)", "", lab.ungrip),
         ("Load a program", "TOML file", ask_load),
         ("Save the program", "TOML file, atomic", ask_save),
         ("New program", "forget the steps", screen.new_program),
@@ -70,7 +73,7 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
         ("Acknowledge a slip's warning", f"{keymap.SLIP_ACK_KEY}; the counts stay off until a hard home",
          screen.acknowledge_slip),
         ("Connect to a port", "serial device, socket:// or rhinosim://", ask_connect),
-        ("Reconnect to the controller", "after a lost port", lambda: robot.service.reconnect()),
+        ("Reconnect to the controller", "after a lost port", lab.reconnect),
         ("Start recording", "a new MCAP file", screen.start_recording),
         ("Stop recording", "finish the MCAP file", screen.stop_recording),
         ("Calibrate the camera to the table (world wizard, lab 6.4.2)", keymap.WORLD_WIZARD_KEY,

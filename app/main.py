@@ -1,7 +1,8 @@
 """Starting the terminal app: one `make_app()` for the CLI and the tests.
 
-Everything the app drives is made here and passed in: the robot config, the
-controller (the simulator unless a port is given) and the settings. The
+The lab session (app/lab/session.py) the app drives is made here, from the
+robot config, the controller (the simulator unless a port is given) and the
+settings, and handed to the app. The
 command line's side (`rhino-lab`, `rhino-lab replay FILE`) is in
 `app/cli/app_cmd.py`.
 """
@@ -12,8 +13,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.lab.session import LabSession
 from app.lab.settings import AppSettings, open_robot
 from app.rhino_app import RhinoLabApp
+from app.safe_text import markup_plain
 from rhino.config import RobotConfig
 from rhino.controller import Controller
 
@@ -39,4 +42,6 @@ def make_app(
         settings = replace(settings, record=False)  # the station records itself
     elif replay is None:
         controller = controller or open_robot(config, settings)
-    return RhinoLabApp(config=config, settings=settings, controller=controller, replay_path=replay, remote=remote)
+    # RecordingError (a bad replay file) or RhinoError here, before the app runs.
+    lab = LabSession(config, settings, controller, replay, remote, plain=markup_plain)  # outside text escaped
+    return RhinoLabApp(lab)

@@ -58,7 +58,7 @@ def summary_text(name: str, start_s: float, end_s: float, folder: Path, csvs: li
 
 def ask_export_window(screen: MainScreen) -> None:
     """The palette command and the replay key."""
-    replay = screen.robot.replay
+    replay = screen.lab.mode.replay
     if replay is None:
         screen.log_line(LIVE_REFUSAL, "warning")
         screen.notify(LIVE_REFUSAL, severity="warning", timeout=8)

@@ -1,8 +1,9 @@
-"""The rhino-lab app: makes the plain objects, opens on the main screen, owns what is app-wide.
+"""The rhino-lab app over one lab session: opens on the main screen, owns what is app-wide.
 
-The App holds the session's plain objects (the session bus and its recording,
-the robot link, the program session, the log) and hands them to
-`MainScreen`, which does the layout, the redraw and the routing. What stays
+The App holds the `LabSession` (app/lab/session.py: the session bus and its
+recording, the robot link, the program session, the calibration, the log; its
+mode) and hands it to `MainScreen`, which does the layout, the redraw and
+translates keys and clicks into the session's commands. What stays
 here works over every screen: the e-stop and its clearing (priority keys,
 so they work over a dialog too), help, quit and the command palette.
 
@@ -14,7 +15,6 @@ action on the loop then shows it.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from textual import on
 from textual.app import App
@@ -24,21 +24,10 @@ from textual.driver import Driver
 from app import keymap
 from app.commands import RhinoCommands
 from app.estop_key import EstopTap, tap_estop_key
-from app.lab.activity_log import ActivityLog
-from app.lab.calibration_session import CalibrationSession
-from app.lab.program_session import ProgramSession
-from app.lab.robot_link import RobotLink
-from app.lab.session_bus import SessionBus
-from app.lab.settings import AppSettings
-from app.safe_text import markup_plain
+from app.lab.session import LabSession
 from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.messages import RecordingFinished
-from rhino.config import RobotConfig
-from rhino.controller import Controller
-
-if TYPE_CHECKING:
-    from app.lab.remote import RemoteStation
 
 
 def exit_text(path: Path) -> str:
@@ -67,20 +56,18 @@ class RhinoLabApp(App[None]):
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
-    def __init__(
-        self, config: RobotConfig, settings: AppSettings, controller: Controller | None,
-        replay_path: Path | None = None, remote: RemoteStation | None = None,
-    ) -> None:
+    def __init__(self, lab: LabSession) -> None:
         super().__init__()
-        self.config = config
+        self.lab = lab
+        self.config = lab.config
         self.exit_message = ""
-        self.session = SessionBus(config, settings.protocol)
-        self.activity = ActivityLog(self.session, plain=markup_plain)  # outside text in it is escaped
-        # RecordingError (a bad replay file) or RhinoError here, before the app runs.
-        self.robot = RobotLink(config, settings, self.session, controller, replay_path, remote)
-        self.programs = ProgramSession()
-        self.calibration = CalibrationSession(settings.calibration_path, self.session.bus)  # loaded at mount
-        self.main_screen = MainScreen(self.robot, self.programs, self.activity, self.calibration)
+        # The session's parts, by the names the screens and the tests use.
+        self.session = lab.session_bus
+        self.activity = lab.activity
+        self.robot = lab.robot
+        self.programs = lab.programs
+        self.calibration = lab.calibration  # loaded at mount
+        self.main_screen = MainScreen(lab)
         self.estop_tap = EstopTap(self.estop_now)
 
     def _build_driver(self, headless: bool, inline: bool, mouse: bool, size: tuple[int, int] | None) -> Driver:
@@ -95,11 +82,7 @@ class RhinoLabApp(App[None]):
         False when there is no controller here (a replay, a watched station): the key's
         action on the loop does their e-stop.
         """
-        if self.robot.watched is not None:
-            return False
-        self.robot.service.estop()  # first: the halt; then no next step of a program
-        self.programs.stop_player()
-        return True
+        return self.lab.estop_now()
 
     def get_default_screen(self) -> MainScreen:
         """The main screen is the first on the stack (and what `app.query` searches)."""
@@ -107,10 +90,9 @@ class RhinoLabApp(App[None]):
 
     def on_unmount(self) -> None:
         # The screens are gone by now (the camera stopped with the main screen).
-        self.programs.stop_player()
-        self.robot.close()
+        self.lab.close()
         # A failed write (a full disk) was told when it happened: quitting still ends cleanly.
-        path, problem = self.session.finish_recording()
+        path, problem = self.lab.finish_recording()
         if problem:
             self.exit_message = f"rhino-lab: {problem}"
             self.activity.add(problem, "error")

@@ -186,7 +186,7 @@ def app_controls(app) -> LiveControls:
     def target_point(x_cm: float, y_cm: float, z_cm: float):
         if app.robot.replay is not None:
             return "target point refused: this is a replay (nothing is sent to a robot)", None
-        return start_move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.main_screen.run_on_arm(""))
+        return start_move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.lab.run_on_arm(""))
 
     def stop_motion() -> None:
         if app.robot.replay is None:

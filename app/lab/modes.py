@@ -56,6 +56,7 @@ class EstopOutcome:
     halted_here: bool
     text: str
     severity: str = "error"
+    timeout_s: float = 5.0  # how long its notice stays up
 
 
 class Mode(Protocol):
@@ -68,6 +69,7 @@ class Mode(Protocol):
     remote: RemoteService | None
 
     def refusal(self, what: str) -> str: ...
+    def refuse(self, what: str) -> None: ...
     def label(self, robot_label: str) -> str: ...
     def estop(self, on_answers: Callable[[Notices], None] | None = None) -> EstopOutcome: ...
     def clear_estop(self) -> str: ...
@@ -89,6 +91,9 @@ class LiveMode:
 
     def refusal(self, what: str) -> str:
         return ""
+
+    def refuse(self, what: str) -> None:
+        """Nothing is refused live."""
 
     def label(self, robot_label: str) -> str:
         return robot_label
@@ -124,6 +129,10 @@ class ReplayMode:
     def refusal(self, what: str) -> str:
         return f"{what}: a replay shows the recorded scene; nothing can be changed"
 
+    def refuse(self, what: str) -> None:
+        """`what` refused as a robot action is (a failed `ActionEvent` the app notifies)."""
+        self._replay.refuse(what)
+
     def label(self, robot_label: str) -> str:
         return self._replay.position_text()
 
@@ -156,6 +165,10 @@ class WatchedMode:
     def refusal(self, what: str) -> str:
         return f"{what}: {self._remote.name} is watched read-only from the classroom; nothing was changed"
 
+    def refuse(self, what: str) -> None:
+        """`what` refused as a robot action is (a failed `ActionEvent` the app notifies)."""
+        self._remote.refuse(what)
+
     def label(self, robot_label: str) -> str:
         return self._remote.position_text()
 
@@ -177,7 +190,7 @@ class WatchedMode:
                 on_answers(notices)
 
         threading.Thread(target=ask, name=f"estop {remote.name}", daemon=True).start()
-        return EstopOutcome(False, f"E-STOP: asking {remote.name} to stop...", "warning")
+        return EstopOutcome(False, f"E-STOP: asking {remote.name} to stop...", "warning", timeout_s=3.0)
 
     def clear_estop(self) -> str:
         return (f"the e-stop clears only at the station: press the clear key on {self._remote.name}'s "

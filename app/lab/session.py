@@ -158,6 +158,11 @@ class LabSession:
     def settings(self) -> AppSettings:
         return self.robot.settings  # as connected (a connect changes them)
 
+    @property
+    def label(self) -> str:
+        """What the header says: the robot, the replay's position, or the station watched."""
+        return self.mode.label(self.settings.robot_label)
+
     # ------------------------------------------------------------ events
     def listen(self, listener: Listener) -> None:
         """`listener(event)` on the thread the event happens on (see the module docstring)."""
@@ -286,6 +291,10 @@ class LabSession:
     def move_to_angles(self, angles_deg: Sequence[float]) -> None:
         self.robot.move_to_angles(angles_deg)
 
+    def reconnect(self) -> Future:
+        """Open the controller's port again (after a lost one)."""
+        return self.robot.service.reconnect()
+
     def store_step(self) -> Outcome:
         """Enter in learn mode: store what was done last (a gripper action or soft home), or
         else the current counts, once the arm is still."""
@@ -315,8 +324,8 @@ class LabSession:
         """play | pause | step | stop the program; the player's states come as `ProgramChanged`."""
         self.record_press(action, action)
         if action in ("play", "step"):
-            if not self.mode.may_act and self.robot.watched is not None:
-                self.robot.watched.refuse(f"program {action}")  # the recorded program is shown, not played
+            if not self.mode.may_act:
+                self.mode.refuse(f"program {action}")  # the recorded program is shown, not played
                 return Outcome(False)
             refusal = self.programs.refusal(f"program {action}")
             if refusal:
@@ -348,9 +357,6 @@ class LabSession:
                       towers: Towers | None = None) -> HanoiRunner:
         """A Hanoi run made and its listing recorded, not started (`runner.start()`); Refused when
         another run is on the arm or this session may not act."""
-        refusal = self.mode.refusal("hanoi")
-        if refusal:
-            raise Refused(refusal)
         if self.robot.hanoi_running:
             raise Refused("a Hanoi run is on: stop it first")
         busy = self.arm_busy(HANOI_RUN)

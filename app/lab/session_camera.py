@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from vision.calibration.file import Calibration
 
 Roi = tuple[int, int, int, int]
+Rebuilt = Callable[[int, bool], None]  # (log_time_ns, a recorded frame is there)
 
 
 @dataclass(frozen=True)
@@ -53,9 +54,9 @@ class SessionCamera:
 
     # ------------------------------------------------------------ start and stop
     def start(self, deliver: Callable[[], None], problem: Callable[[str], None],
-              on_rebuild: Callable[[int], None] | None = None) -> CameraStarted:
-        """Start the mode's camera (not yet reading: `follow(pane_is_vision)`); `on_rebuild(log_time_ns)`
-        is told after a replay's seek, once the frame there (if any) is in place."""
+              on_rebuild: Rebuilt | None = None) -> CameraStarted:
+        """Make the mode's camera (its thread starts with `run()`); `on_rebuild(log_time_ns, has_frame)`
+        is told of a replay's seek (on the seeking thread) before the frame there is put in place."""
         lab = self.lab
         replay, remote = lab.mode.replay, lab.mode.remote
         if replay is not None:
@@ -72,14 +73,14 @@ class SessionCamera:
         return CameraStarted(plan.description, plan.board_roi_rc, roi_on)
 
     def _start_replay(self, deliver: Callable[[], None], problem: Callable[[str], None],
-                      on_rebuild: Callable[[int], None] | None) -> CameraStarted:
+                      on_rebuild: Rebuilt | None) -> CameraStarted:
         """The recorded frames with the recorded objects, settings and calibration
         (app/lab/replay_camera.py), never a live camera."""
         from app.lab.replay_camera import ReplayCameraWorker, ReplayFrameSource, VisionIndex
         from vision.sim_view import SimulatedView
 
         lab = self.lab
-        replay = lab.robot.replay
+        replay = lab.mode.replay
         assert replay is not None
         source = self.frames = ReplayFrameSource()
         index = self.index = VisionIndex(replay.path)
@@ -96,11 +97,11 @@ class SessionCamera:
 
         def rebuild(state: ReplayState) -> None:  # on the seeking thread
             recorded = index.at(state.log_time_ns)
+            if on_rebuild is not None:  # first: the calibration there (the frame's undistortion)
+                on_rebuild(state.log_time_ns, recorded is not None)
             source.take()  # a frame held from the old position is not the new one's
             if recorded is not None:
                 source.put(recorded.image_bgr, recorded.log_time_ns, recorded.objects)
-            if on_rebuild is not None:
-                on_rebuild(state.log_time_ns)
 
         replay.add_rebuild_listener(rebuild)
         self.worker = ReplayCameraWorker(source, deliver=deliver, problem=problem, params=VisionParams(roi_rc=roi))
@@ -150,16 +151,12 @@ class SessionCamera:
             cal = self.lab.calibration
             self.worker.to_world = cal.image_to_world if calibration_maps_world else None
 
-    def replay_calibration_at(self, log_time_ns: int, shape: tuple[int, int] | None) -> Calibration | None:
-        """In a replay: the calibration the session used then (recorded), not the user's; it is
-        the session's calibration from now on (shown, never published: the bus is the recording's)."""
-        if self.index is None:
-            return None
-        calibration = self.index.calibration_at(log_time_ns, shape)
+    def use_recorded_calibration(self, calibration: Calibration | None) -> None:
+        """In a replay: the calibration the session used then (`index.calibration_at`), not the
+        user's, is the session's from now on (shown, never published: the bus is the recording's)."""
         self.lab.calibration.calibration = calibration
         if self.frames is not None:
             self.frames.intrinsics = None if calibration is None else calibration.intrinsics
-        return calibration
 
     # ------------------------------------------------------------ the camera's check of a place
     def open_place_view(self) -> CameraPlaceView:

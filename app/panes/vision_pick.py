@@ -20,6 +20,7 @@ from app import keymap
 from app.lab.calibration_session import CALIBRATE_CLI
 from app.safe_text import shown
 from app.widgets.image_view import ImageView
+from vision.objects import VisionObject
 
 PLANE_NOTE = "x_w, y_w at the block-top plane (all blocks one height)"
 NO_OBJECT = "pick: no block under the click at (row {row}, col {col}): left click on a block (its peg)"
@@ -32,14 +33,15 @@ PICK_STATE_KEY = "vision-pick"  # the pick-and-place line's `/app/pane_state`
 class PickPlaceAsk(Message):
     """Pick the object at (row, col) (its centroid), or place the held block at (row, col).
 
-    `others_rc` are the centroids of the other objects in the frame, for the
-    place check (no block set down on or beside another)."""
+    `objects` are the frame's vision objects, which the one pick rule
+    (vision/pick_rule.py) reads: the object picked, and the blocks a place
+    keeps clear of (no block set down on or beside another)."""
 
     kind: str  # "pick" or "place"
     row: float
     col: float
     object_id: int | None = None
-    others_rc: tuple[tuple[float, float], ...] = field(default_factory=tuple)
+    objects: tuple[VisionObject, ...] = field(default_factory=tuple)
 
 
 @dataclass
@@ -152,9 +154,8 @@ class VisionPicking:
 
     pick_refusal_is_mapping = False  # the pick line is "needs a calibration" (or a size mismatch)
 
-    def _others_rc(self, obj) -> tuple[tuple[float, float], ...]:
-        objects = () if self.result is None else self.result.objects
-        return tuple(tuple(map(float, o.centroid_rc)) for o in objects if o is not obj)
+    def _objects(self) -> tuple[VisionObject, ...]:
+        return () if self.result is None else tuple(self.result.objects)
 
     def ask_pick(self, obj, row: int, col: int) -> None:
         """Ask to pick `obj` (the object under the click or cursor; None: there is none).
@@ -168,7 +169,7 @@ class VisionPicking:
             self.show_pick_message(problem, about_mapping=True)
             return
         r, c = (float(v) for v in obj.centroid_rc)
-        self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._others_rc(obj)))
+        self.post_message(PickPlaceAsk("pick", r, c, obj.id, self._objects()))
 
     def ask_place(self, row: int, col: int) -> None:
         self.focus()
@@ -176,7 +177,7 @@ class VisionPicking:
         if problem:
             self.show_pick_message(problem, about_mapping=True)
             return
-        self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._others_rc(None)))
+        self.post_message(PickPlaceAsk("place", float(row), float(col), None, self._objects()))
 
     def mapping_fixed(self) -> None:
         """A calibration now maps pixels to world: its refusal ("needs a calibration") goes."""

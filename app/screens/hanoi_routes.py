@@ -6,29 +6,35 @@ runner on its thread and show its progress (`HanoiStateChanged`, posted from the
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from app.lab.session import Refused
 from app.panes.hanoi import RUN_IS_ON, HanoiPane
 from app.panes.hanoi_art import describe_towers
 from app.screens.messages import HanoiStateChanged
-from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
-from rhino.tasks.hanoi_runner import HanoiRunState
-from rhino.topics.messages import RunListing
+
+if TYPE_CHECKING:
+    from app.lab.robot_link import RobotLink
+    from app.lab.session import LabSession
 
 
 class HanoiRoutes:
-    """For `MainScreen`: uses its robot link, session, `arm_busy` and `log_line`."""
+    """For `MainScreen`: the session's Hanoi commands; its `log_line` and `query_one`."""
+
+    lab: LabSession
+    robot: RobotLink
 
     def on_hanoi_pane_run(self, message: HanoiPane.Run) -> None:
         pane = self.query_one(HanoiPane)
         if self.robot.hanoi_running:
             pane.refuse(RUN_IS_ON)
             return
-        busy = self.arm_busy("the Tower of Hanoi")
-        if busy:
-            pane.refuse(busy)
+        try:  # the session records the run's listing, and each state as it comes (HanoiStateChanged)
+            runner = self.lab.prepare_hanoi(message.positions, message.blocks, message.start, message.dest,
+                                            towers=message.towers)
+        except Refused as exc:
+            pane.refuse(str(exc))
             return
-        runner = self.robot.start_hanoi(message.positions, message.blocks, message.start, message.dest,
-                                        self._hanoi_state_from_thread, towers=message.towers)
-        self.session.run_listing(RunListing("hanoi", HANOI_NAME, (), message.blocks, message.start, message.dest))
         pane.show_run(runner.plan, runner.state)
         origin = (f"from the towers as they stand ({describe_towers(message.towers)})"
                   if message.towers is not None else f"from base {message.start}")
@@ -38,20 +44,12 @@ class HanoiRoutes:
 
     def on_hanoi_pane_reset_scene(self, message: HanoiPane.ResetScene) -> None:
         pane = self.query_one(HanoiPane)
-        busy = self.arm_busy("the scene reset")
-        problem = f"reset scene: {busy}" if busy else self.robot.reset_scene(message.start, message.blocks)
+        problem = self.lab.reset_scene(message.start, message.blocks)
         if problem:
             pane.refuse(problem)
             return
         self.log_line(f"hanoi: scene reset: {message.blocks} blocks at base {message.start}")
         pane.scene_was_reset(message.start, message.blocks)
-
-    def _hanoi_state_from_thread(self, state: HanoiRunState) -> None:
-        """On the runner's thread: record it, then hand over to the UI thread."""
-        self.session.program(state)
-        # A message, not call_from_thread: pause() calls back on the UI thread itself.
-        # (After the screen closed it is dropped: nothing left to show it on.)
-        self.post_message(HanoiStateChanged(state))
 
     def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
         state = message.state

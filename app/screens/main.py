@@ -1,14 +1,15 @@
 """The main screen: the header, the panes, the footer; redraw and routing.
 
-Attributes go down, messages come up. The screen holds the plain objects the
-app made (the robot link, the program session, the log) and hands the panes
-what they show (`show_snapshot`, `show_program`, ...). Panes post requests
-(`PendantRequest`, `MoveToAngles`, `HanoiPane.Run`, ...); the handlers here do
-the work through the robot link and the program session.
+Attributes go down, messages come up. The screen holds the lab session the
+app made (app/lab/session.py) and hands the panes what they show
+(`show_snapshot`, `show_program`, ...). Panes post requests (`PendantRequest`,
+`MoveToAngles`, `HanoiPane.Run`, ...); the handlers here turn them into the
+session's commands and show what they did.
 
-Threads never touch widgets: the robot service, the program player, the
-Hanoi runner and the camera post messages to this screen
-(`app/screens/messages.py`), and the handlers run on the UI thread.
+Threads never touch widgets: the session's events (the robot service, the
+program player, the Hanoi runner, pick and place) and the camera are turned
+into messages to this screen (`app/screens/messages.py`, `_lab_event`), and
+the handlers run on the UI thread.
 """
 
 from __future__ import annotations
@@ -23,15 +24,21 @@ from textual.timer import Timer
 from textual.widgets import Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
-from app.lab.activity_log import ActivityLog
-from app.lab.calibration_session import CalibrationSession
 from app.lab.camera import CameraWorker
-from app.lab.program_session import ProgramSession
 from app.lab.replay_feeds import (
     ReplayFeeds,
     program_listing,
 )
-from app.lab.robot_link import RobotLink, failure_notice
+from app.lab.robot_link import failure_notice
+from app.lab.session import (
+    HanoiChanged,
+    LabSession,
+    Outcome,
+    PickAnswer,
+    PickProgress,
+    ProgramChanged,
+    ProgramNote,
+)
 from app.panes.base import LogPane, Pane, PaneLog, PaneStateChanged
 from app.panes.kinematics_fk import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
@@ -39,6 +46,9 @@ from app.panes.registry import PANES
 from app.safe_text import shown, shown_name
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
+    HanoiStateChanged,
+    PickPlaceAnswer,
+    PickPlaceUpdate,
     PlayerUpdate,
     ReplayFeed,
     ReplayRebuild,
@@ -47,14 +57,12 @@ from app.screens.messages import (
 )
 from app.screens.program_routes import ProgramFileRoutes
 from app.screens.recording_routes import RecordingRoutes
-from app.screens.remote_routes import RemoteRoutes
+from app.screens.remote_routes import RemoteEstopAnswered, RemoteRoutes
 from app.screens.replay_routes import ReplayRoutes
 from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
-from recordings.markers import ESTOP_COMMAND
 from rhino.errors import RhinoError
-from rhino.tasks.player import PlayerState
 from rhino.tasks.program import Program
 from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
@@ -87,17 +95,16 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         Binding(keymap.PLOT_KEY, "toggle_plot", "Joint plot", show=False),
     ]
 
-    def __init__(self, robot: RobotLink, programs: ProgramSession, activity: ActivityLog,
-                 calibration: CalibrationSession | None = None) -> None:
+    def __init__(self, lab: LabSession) -> None:
         super().__init__()
-        self.robot = robot
-        self.programs = programs
-        self.activity = activity
-        self.session = robot.session
-        # Lab 6 (the handlers are in app/screens/vision_routes.py).
-        self.calibration = calibration or CalibrationSession(robot.settings.calibration_path, robot.session.bus)
+        self.lab = lab
+        # The session's parts, by name (the routes and the tests use them).
+        self.robot = lab.robot
+        self.programs = lab.programs
+        self.activity = lab.activity
+        self.session = lab.session_bus
+        self.calibration = lab.calibration  # lab 6 (the handlers are in app/screens/vision_routes.py)
         self.panes: list[Pane] = []  # in tab order, as composed
-        self.camera: CameraWorker | None = None
         self._refresh_timer: Timer | None = None
         self._last_refresh_s = 0.0
         self._shown: RobotSnapshot | None = None
@@ -113,6 +120,11 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self._last_jog_note = ""
         self._pane_states: dict[str, PaneState] = {}  # the newest published of each pane (live)
 
+    @property
+    def camera(self) -> CameraWorker | None:
+        """The session's camera worker (None: none runs)."""
+        return self.lab.camera.worker
+
     # ------------------------------------------------------------ layout
     @property
     def active_bindings(self):
@@ -123,7 +135,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         return {**app_keys, **{key: b for key, b in bindings.items() if key not in app_keys}}
 
     def compose(self) -> ComposeResult:
-        yield SessionHeader(self.robot.label, id="session-header")
+        yield SessionHeader(self.lab.label, id="session-header")
         yield Static(
             f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
             id="estop-banner",
@@ -141,12 +153,12 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         # The tab bar takes no focus: F-keys switch panes, and Tab stays inside a pane.
         self.query_one(TabbedContent).query_one(Tabs).can_focus = False
         self.query_one(PendantPane).focus()
-        settings = self.robot.settings
-        if settings.record and self.robot.watched is None:
+        settings, mode = self.robot.settings, self.lab.mode
+        if settings.record and mode.records:
             self.start_recording()
         for pane in self.panes:  # each pane's own state from the start (a replay's seek back to it)
             pane.state_changed()
-        replay = self.robot.replay
+        replay = mode.replay
         if replay is not None:
             self.set_interval(0.25, self._show_robot_label)
             # Before the clock starts: the panes follow every replayed message they show.
@@ -155,14 +167,14 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
             self.watch_bad_messages(replay)
             if replay.index.missing:
                 self.notify(shown(replay.index.missing), title="replay", severity="warning", timeout=10)
-        if self.robot.remote is not None:
+        if mode.remote is not None:
             self.start_remote_view()  # a station watched from the classroom (app/screens/remote_routes.py)
-        self.robot.add_listener(self._robot_listener)
+        self.lab.listen(self._lab_event)
         self.start_camera()  # in a replay: the recorded frames, before the clock publishes them
-        self.robot.start()
+        self.lab.start(open_pick_place=False)
         self.start_vision()  # after the recording started: it keeps the calibration
         self.show_program()
-        if replay is None:  # a replay's Log pane shows the recorded lines, nothing live
+        if mode.kind != "replay":  # a replay's Log pane shows the recorded lines, nothing live
             self.log_line(f"connected to {shown(settings.robot_label)}")
         self.start_timeline()
 
@@ -173,7 +185,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self.stop_camera()
 
     def _show_robot_label(self) -> None:
-        self.query_one(SessionHeader).robot_label = self.robot.label
+        self.query_one(SessionHeader).robot_label = self.lab.label
 
     # ------------------------------------------------------------ panes
     def action_show_pane(self, pane: str) -> None:
@@ -199,12 +211,23 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
             target.focus()
 
     # ------------------------------------------------------------ the robot's thread -> redraw
-    def _robot_listener(self, event: object) -> None:
-        """Runs on the service thread: turn events into messages."""
+    def _lab_event(self, event: object) -> None:
+        """Runs on the thread the event happened on (the service's, a run's): a message for the UI
+        thread. (After the screen closed it is dropped: nothing left to show it on.)"""
         if isinstance(event, RobotSnapshot):
             self.post_message(RobotUpdate(event))  # the service sends only changes
         elif isinstance(event, ActionEvent):
             self.post_message(RobotEvent(event))
+        elif isinstance(event, ProgramChanged):
+            self.post_message(PlayerUpdate(event.state))
+        elif isinstance(event, ProgramNote):  # a grip that closed on nothing, the play going on
+            self.post_message(PaneLog(f"[yellow]program: {shown(event.text)}[/]"))
+        elif isinstance(event, HanoiChanged):
+            self.post_message(HanoiStateChanged(event.state))
+        elif isinstance(event, PickProgress):
+            self.post_message(PickPlaceUpdate(event.progress))
+        elif isinstance(event, PickAnswer):
+            self.post_message(PickPlaceAnswer(event.outcome))
 
     def on_robot_update(self, message: RobotUpdate) -> None:
         """Keep the newest snapshot; redraw at most every REFRESH_S (they come faster)."""
@@ -236,7 +259,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
             self.log_line(f"[red]{shown(event.name)} failed ({shown_name(event.error_type or 'error')}): "
                           f"{shown(event.error)}[/]")
             self.notify_once(shown(text), title=visible_name(title), severity="error", timeout=8)  # a title is no markup
-            if event.error_type == "MotorStalled" and self.robot.watched is None:
+            if event.error_type == "MotorStalled" and self.lab.mode.may_act:
                 self.query_one(PendantPane).show_slip(event.error)  # the Log names the action (a long move)
         elif event.phase == "done" and not event.name.startswith("jog"):
             self.log_line(f"{shown(event.name)}: done")
@@ -255,7 +278,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self.notify(text, title=title, severity=severity, timeout=timeout)
 
     def log_line(self, text: str, level: str = "info") -> None:
-        if self.robot.watched is not None:
+        if self.lab.mode.follows_bus:
             return  # the Log pane shows the recorded (or the station's) lines (notices still say what happened now)
         line = self.activity.add(text, level)
         if self.is_running:  # not while the app shuts down
@@ -269,41 +292,34 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     def _pane_state(self, message: PaneStateChanged) -> None:
         """Live, recorded when it changed, so a replay shows it (app/lab/replay_feeds.py)."""
         state = message.state
-        if self.robot.watched is None and self._pane_states.get(state.pane) != state:
+        if not self.lab.mode.follows_bus and self._pane_states.get(state.pane) != state:
             self._pane_states[state.pane] = state
             self.session.bus.publish(PANE_STATE, state)
 
     # ------------------------------------------------------------ e-stop
     def estop(self, sent: bool = False) -> None:
         """Halt every motor; `sent`: the key's input thread halted it already
-        (app/estop_key.py), so it is only shown and recorded here."""
-        if not sent:
-            self.programs.stop_player()
-            if self.robot.remote is not None:
-                self.remote_estop()  # the station is asked (off this thread); its answer is notified
-                return
-            self.robot.service.estop()
-        if self.robot.replay is not None:
-            self.notify("replay paused (e-stop)")
-            return
-        self.session.pendant(keymap.ESTOP_KEY, ESTOP_COMMAND)  # the timeline's e-stop marker (issue 15)
-        self.log_line("[b red]E-STOP[/]: every motor halted")
-        self.notify("E-STOP: every motor halted", severity="error", timeout=5)
+        (app/estop_key.py), so it is only shown here (the session records it). A station
+        watched is asked, off this thread; its answers are notified."""
+        outcome = self.lab.estop(sent, on_answers=lambda notices: self.post_message(RemoteEstopAnswered(notices)))
+        if outcome.halted_here:
+            self.log_line("[b red]E-STOP[/]: every motor halted")
+            self.notify("E-STOP: every motor halted", severity="error", timeout=5)
+        else:
+            self.notify(shown(outcome.text), severity=outcome.severity, timeout=outcome.timeout_s)
 
     def clear_estop(self) -> None:
-        if self.robot.remote is not None:
-            self.remote_clear_estop()
-            return
-        if self.robot.service.estopped:
-            self.robot.service.clear_estop()
-            self.log_line("e-stop cleared")
-            self.notify("e-stop cleared")
+        text = self.lab.clear_estop()
+        if text and self.lab.mode.follows_bus:  # a station's e-stop clears there only
+            self.notify(shown(text), title="E-STOP", severity="warning")
+        elif text:
+            self.log_line(text)
+            self.notify(text)
 
     # ------------------------------------------------------------ connection
     def connect_port(self, url: str, protocol: str) -> None:
-        self.programs.stop_player()
         try:
-            self.robot.connect(url, protocol)
+            self.lab.connect(url, protocol)
         except RhinoError as exc:
             self.notify(f"cannot connect to {shown(url)}: {shown(exc)}", severity="error", timeout=10)
             self.log_line(f"[red]connect to {shown(url)} failed: {shown(exc)}[/]")
@@ -317,7 +333,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     def show_program(self, listing: RunListing | None = None) -> None:
         """The program in the pane, and its listing recorded when it changed (`listing`:
         made already, by the load's thread)."""
-        if self.robot.watched is not None:
+        if self.lab.mode.follows_bus:
             self.query_one(PendantPane).show_program(self._replay_program, self._replay_player)
             return
         program = self.programs.program
@@ -336,32 +352,37 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
 
     @on(PendantRequest)
     def handle_pendant(self, request: PendantRequest) -> None:
-        action, service = request.action, self.robot.service
-        self.session.pendant(action, request.describe())
+        """A pendant key: the session's command (which records the press), then what it says."""
+        action, lab = request.action, self.lab
         if action == "jog":
-            self.programs.note_action(None)
-            self.show_jog_note(self.robot.jog(request.motor, request.counts))
+            self.show_jog_note(lab.jog(request.motor, request.counts))
         elif action in ("grip", "ungrip", "soft_home"):
-            # As on the pendant: the action, then ENTER stores it as a step of its own.
-            self.programs.note_action(action)
-            getattr(service, action)()
+            getattr(lab, action)()
         elif action == "hard_home":
-            self.programs.note_hard_home()
-            service.hard_home()
+            lab.hard_home()
             if self.query_one(PendantPane).learning:
                 self.notify("hard home is not a program step (as on the pendant); soft home is")
-        elif action == "acknowledge_slip":
-            self.acknowledge_slip()
         elif action == "store":
             self.store_step()
         elif action == "cartesian":
-            self.programs.note_action(None)
-            problem = self.robot.cartesian_jog(request.axis, request.amount)
-            self.query_one(PendantPane).show_cartesian_error(problem)
+            self.query_one(PendantPane).show_cartesian_error(lab.cartesian_jog(request.axis, request.amount))
         elif action in ("play", "pause", "step", "stop"):
             self.player_control(action)
-        if trimmed := self.robot.take_jog_trim_note():  # a held jog key outran the arm: once a hold
+        else:
+            lab.record_press(action, request.describe())
+            if action == "acknowledge_slip":
+                self.acknowledge_slip()
+        if trimmed := lab.take_jog_trim_note():  # a held jog key outran the arm: once a hold
             self.log_line(f"[dim]{shown(trimmed)}[/]")
+
+    def say(self, outcome: Outcome) -> None:
+        """A command's words: a notice, and a Log line when it is to be kept (a refusal in yellow)."""
+        if not outcome.text:
+            return
+        text = shown(outcome.text)
+        if outcome.logged:
+            self.log_line(text if outcome.ok else f"[yellow]{text}[/]")
+        self.notify(text, severity=outcome.severity)  # type: ignore[arg-type]
 
     def acknowledge_slip(self) -> None:
         """The slip's warning was seen: it goes; the counts stay off the arm until a hard home."""
@@ -394,33 +415,14 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self._last_jog_note = note
 
     def store_step(self) -> None:
-        """Enter in learn mode: store what was done last (a gripper action or soft home),
-        or else the current counts, once the arm is still."""
-        if self.refused_while_loading("storing a step"):
-            return
-        if not self.query_one(PendantPane).learning:
+        """Enter in learn mode: the session stores what was done last, or the counts."""
+        if self.programs.loading is None and not self.query_one(PendantPane).learning:
+            self.lab.record_press("store", "store")
             self.notify("learn mode is off: press l first, then enter to store a step")
             return
-        if self.programs.pending_step is None and self.robot.moving:
-            self.notify("the arm is still moving: wait for it to stop, then press enter (nothing stored)",
-                        severity="warning")
-            return
-        counts = self.robot.current_counts()
-        same = self.programs.same_as_last(counts)
-        if same is not None:
-            n = len(self.programs.program.steps) + 1
-            text = (f"step {n} would be the same pose as step {same}: not stored "
-                    "(jog the arm elsewhere first, or edit the program list)")
-            self.log_line(f"[yellow]{text}[/]")
-            self.notify(text, severity="warning")
-            return
-        homed = self.programs.homed
-        step = self.programs.store(counts)
-        self.programs.homed = False
-        if step is not None:
-            note = self.programs.store_note(step, homed)
-            self.log_line(note)
-            self.notify(note, severity="warning" if homed else "information")
+        outcome = self.lab.store_step()
+        self.say(outcome)
+        if outcome.ok:
             self.show_program()
 
     @on(ProgramList.Edit)
@@ -438,48 +440,17 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self.log_line(f"program: {action} step {index + 1}")
         self.show_program()
 
-    def run_on_arm(self, asking: str) -> str | None:
-        """The run other than `asking` ("a program", "the Tower of Hanoi", "a pick and place")
-        that is on the arm now, by name, or None: one run at a time."""
-        player = self.programs.player
-        runs = (("a program", player is not None and player.state.state in ("running", "paused")),
-                ("the Tower of Hanoi", self.robot.hanoi_running),
-                ("a pick and place", self.robot.pick_place_running))
-        return next((name for name, on_arm in runs if on_arm and name != asking), None)
-
     def arm_busy(self, asking: str) -> str | None:
-        """Why `asking` may not start now (another run is on the arm), or None."""
-        other = self.run_on_arm(asking)
-        return None if other is None else f"{other} is running on the arm: stop it (or let it finish) first; nothing moved"
+        """Why `asking` may not start now (the session's arbiter: one run at a time), or None."""
+        return self.lab.arm_busy(asking)
 
     def player_control(self, action: str) -> None:
-        if self.robot.watched is not None and action in ("play", "step"):
-            self.robot.watched.refuse(f"program {action}")  # the recorded program is shown, not played
-            return
-        if action in ("play", "step") and self.refused_while_loading(f"program {action}"):
-            return
-        busy = self.arm_busy("a program") if action in ("play", "step") else None
-        if busy:
-            self.notify(busy, severity="warning")
-            return
-
-        def changed(state: PlayerState) -> None:
-            """From the player's thread, or the UI thread (pause): a message, safe from both."""
-            self.post_message(PlayerUpdate(state))
-
-        def noted(text: str) -> None:
-            """A grip that closed on nothing, the play going on (the student chose so): the Log says it."""
-            self.post_message(PaneLog(f"[yellow]program: {shown(text)}[/]"))
-
-        notice = self.programs.control(action, self.robot.service, changed, noted)
-        if notice:
-            self.notify(notice)
+        """play | pause | step | stop the program (the pendant's keys and the palette)."""
+        self.say(self.lab.program_control(action))
 
     @on(PlayerUpdate)
     def show_player_state(self, message: PlayerUpdate) -> None:
-        state = message.state
-        self.programs.player_state = state
-        self.session.program(state)
+        state = message.state  # kept and recorded by the session already
         self.show_program()
         if state.state in ("done", "stopped", "failed"):
             self.log_line(f"program {shown_name(state.name)}: {shown(state.message)}")
@@ -491,6 +462,4 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     def _move_to_angles(self, message: MoveToAngles) -> None:
         angles = ", ".join(f"{a:.2f}" for a in message.angles_deg)
         self.log_line(f"{message.source}: move to theta = ({angles})")
-        self.robot.move_to_angles(message.angles_deg)
-
-    # ------------------------------------------------------------ Hanoi (lab 2)
+        self.lab.move_to_angles(message.angles_deg)

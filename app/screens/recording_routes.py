@@ -7,26 +7,34 @@ recorder's thread, a full disk say) is said at once; the header shows which.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from app.safe_text import shown, shown_name
 from app.screens.messages import RecordingFailed, RecordingFinished
 from app.widgets.header import SessionHeader
 
+if TYPE_CHECKING:
+    from app.lab.session import LabSession
+    from app.lab.session_bus import SessionBus
+
 
 class RecordingRoutes:
-    """For `MainScreen`: uses its robot link, session, `log_line` and `notify`."""
+    """For `MainScreen`: the session's recording (`LabSession.start_recording`), `log_line` and `notify`."""
+
+    lab: LabSession
+    session: SessionBus
 
     def start_recording(self) -> None:
-        if self.robot.remote is not None:
-            self.notify(f"{shown_name(self.robot.remote.name)} records its own session at the station: nothing is recorded here")
+        remote = self.lab.mode.remote
+        if remote is not None:
+            self.notify(f"{shown_name(remote.name)} records its own session at the station: nothing is recorded here")
             return
         if self.session.recording_path is not None:
             problem = self.session.recording.problem if self.session.recording else ""
             self.notify(shown(f"the recording stopped ({problem}): Stop recording finishes it, then start anew")
                         if problem else f"already recording into {shown(self.session.recording_path)}")
             return
-        settings = self.robot.settings
-        notes = self.session.start_recording(settings.record_dir, settings.port_url or "simulator",
-                                             on_error=lambda text: self.post_message(RecordingFailed(text)))
+        notes = self.lab.start_recording(on_error=lambda text: self.post_message(RecordingFailed(text)))
         for note in notes:
             self.log_line(shown(note))  # a sentence with a path in it: no markup of ours
             self.notify(shown(note), severity="warning" if note.startswith(("not", "could")) else "information")

@@ -11,6 +11,8 @@ rebuilt from the state at the new playhead (`ReplayRebuild`, app/lab/replay_feed
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from app.lab.replay_feeds import ReplayState, hanoi_state, program_from_listing, progress_from_run
 from app.panes.base import LogPane
 from app.panes.hanoi import HanoiPane
@@ -22,15 +24,27 @@ from rhino.text import LineBudget
 from rhino.topics.bus import LOG, PANE_STATE, PROGRAM, RUN_LISTING, Envelope
 from rhino.topics.messages import PaneState, RunListing
 
+if TYPE_CHECKING:
+    from app.lab.session import LabSession
+    from app.panes.base import Pane
+    from rhino.tasks.run import RunProgress
+
 
 class ReplayRoutes:
-    """For `MainScreen`: uses its robot link, panes and `show_program`."""
+    """For `MainScreen`: the replay's controls (the session's `ReplayMode`), what the panes follow."""
+
+    lab: LabSession
+    panes: list[Pane]
+    _replay_program: Program
+    _replay_player: RunProgress | None
+    _replay_hanoi: RunListing | None
+    _bad_budget: LineBudget
 
     def action_replay(self, what: str) -> None:
         """Replay controls; in a live session they say how to replay."""
-        replay = self.robot.replay
-        if self.robot.remote is not None:
-            self.notify(f"{shown_name(self.robot.remote.name)} is watched live: there is nothing to pause or seek "
+        replay, remote = self.lab.mode.replay, self.lab.mode.remote
+        if remote is not None:
+            self.notify(f"{shown_name(remote.name)} is watched live: there is nothing to pause or seek "
                         "(its recording replays with: rhino-lab replay FILE)")
             return
         if replay is None:
@@ -70,7 +84,8 @@ class ReplayRoutes:
             self._apply_replayed(message.envelope)
 
     def _apply_replayed(self, env: Envelope) -> None:
-        shows = self.robot.replay.index if self.robot.replay is not None else self.robot.remote
+        mode = self.lab.mode
+        shows = mode.replay.index if mode.replay is not None else mode.remote
         if env.topic == LOG:
             if shows is not None and shows.shows_log_line(env):
                 self.query_one(LogPane).write_recorded(env.message.text, env.log_time_ns)

@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from textual.app import ComposeResult
 from textual.message import Message
@@ -31,6 +32,10 @@ from recordings.errors import RecordingError
 from recordings.markers import Marker, next_marker, recording_markers
 from recordings.reader import Recording
 from recordings.series import JointSeries, joint_series
+
+if TYPE_CHECKING:
+    from app.lab.session import LabSession
+    from app.lab.session_bus import SessionBus
 
 TICK_S = 0.2  # the timeline's playhead and the plot follow at this period
 PLOT_POINTS = 200  # the plot thins its data to about this many samples: a draw then takes tens of ms
@@ -65,8 +70,10 @@ def extended_to(series: JointSeries, time_ns: int) -> JointSeries:
 
 
 class TimelineRoutes:
-    """Mixed into MainScreen: it has `robot`, `session`, `query_one`, `set_interval`, ..."""
+    """Mixed into MainScreen: it has `lab`, `session`, `query_one`, `set_interval`, ..."""
 
+    lab: LabSession
+    session: SessionBus
     _timeline_markers: Sequence[Marker] = ()
     _replay_series: JointSeries | None = None
     _joint_history: JointHistory | None = None
@@ -78,7 +85,7 @@ class TimelineRoutes:
         plot = JointPlot(id="joint-plot")
         plot.display = False
         yield plot
-        if self.robot.replay is not None:
+        if self.lab.mode.replay is not None:
             yield Timeline(id="timeline")
             yield ReplayFooter()
         else:
@@ -86,7 +93,7 @@ class TimelineRoutes:
 
     def start_timeline(self) -> None:
         """On mount: the timeline's feed and its markers (replay), the plot's data (live)."""
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             self._joint_history = JointHistory(self.session.bus)
             return
@@ -109,7 +116,7 @@ class TimelineRoutes:
 
     # ------------------------------------------------------------ the playhead
     def _timeline_view(self) -> TimelineView | None:
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             return None
         clock = replay.clock
@@ -124,7 +131,7 @@ class TimelineRoutes:
         self._seek_replay(message.time_ns)
 
     def _seek_replay(self, time_ns: int) -> None:
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             return
         replay.seek_to(time_ns)
@@ -137,7 +144,7 @@ class TimelineRoutes:
 
     def action_timeline_zoom(self, factor: float) -> None:
         """The timeline's window (what it shows, the plot plots and an export writes) `factor` times as long."""
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             self.notify("the timeline is a replay's: rhino-lab replay FILE")
             return
@@ -150,7 +157,7 @@ class TimelineRoutes:
 
     def action_timeline_marker(self, direction: int) -> None:
         """Jump to the next (+1) or previous (-1) marker of the timeline."""
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             self.notify("markers are on the replay's timeline: rhino-lab replay FILE")
             return
@@ -183,7 +190,7 @@ class TimelineRoutes:
         plot = self.query_one(JointPlot)
         if not plot.display:
             return
-        replay = self.robot.replay
+        replay = self.lab.mode.replay
         if replay is None:
             history = self._joint_history
             if history is None:

@@ -72,10 +72,11 @@ class AutoRun:
         main = self.wizard.main
         if self.running:
             return "the automatic calibration is already running (escape stops it)"
-        if main.robot.replay is not None:
+        mode = main.lab.mode
+        if mode.kind == "replay":
             return "a replay cannot move the arm: the automatic calibration needs the robot"
-        if main.robot.remote is not None:
-            return f"{main.robot.remote.refusal()}: the automatic calibration needs the robot here"
+        if mode.remote is not None:
+            return f"{mode.remote.refusal()}: the automatic calibration needs the robot here"
         if main.robot.service.estopped:
             return "the e-stop is on: clear it (ctrl+r) first"
         if main.robot.hanoi_running:
