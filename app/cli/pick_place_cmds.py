@@ -16,8 +16,9 @@ arm and exit 128 + the signal number, as the other robot commands do.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+from dataclasses import replace
+from functools import partial
 
 from app.cli.context import CliContext, CliError, printable
 from rhino.errors import RhinoError
@@ -88,34 +89,13 @@ def _inside(what: str, rc: tuple[float, float], shape) -> None:
                        f"rows 0..{rows - 1}, cols 0..{cols - 1}); nothing was moved")
 
 
-def _object_under(result, rc: tuple[float, float]):
-    """The object under a pixel; a click on a block's peg (a light hole in its mask) counts as the block."""
-    r, c = int(round(rc[0])), int(round(rc[1]))
-    obj = result.object_at(r, c)
-    if obj is not None:
-        return obj
-    inside = [o for o in result.objects
-              if o.bbox_rc[0] <= r <= o.bbox_rc[2] and o.bbox_rc[1] <= c <= o.bbox_rc[3]]
-    return min(inside, key=lambda o: math.hypot(o.centroid_rc[0] - r, o.centroid_rc[1] - c)) if inside else None
-
-
-def _footprint_cm2(cal, obj) -> float:
-    """An object's area on the block-top plane (cm^2), through the calibration's local scale."""
-    r, c = obj.centroid_rc
-    x0, y0 = _world(cal, (r, c))
-    x1, y1 = _world(cal, (r + 1.0, c))
-    x2, y2 = _world(cal, (r, c + 1.0))
-    return obj.area_px * abs((x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0))
-
-
-def _is_block(cal, obj) -> bool:
-    """A block's top, not the gripper seen from above or a speck: at least half a block's face."""
-    return _footprint_cm2(cal, obj) >= 0.5 * cal.block_top_cm ** 2
-
-
 def _world(cal, rc) -> tuple[float, float]:
     x, y = cal.image_to_world(float(rc[0]), float(rc[1]))
     return (float(x), float(y))
+
+
+def _world_rc(cal, row: float, col: float) -> tuple[float, float]:
+    return _world(cal, (row, col))
 
 
 def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
@@ -130,7 +110,8 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from rhino.tasks.pick_checks import check_pick_level, check_place, check_request, level_under
     from rhino.tasks.pick_place import PickPlace, check_reach
     from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_REQUEST, VISION_OBJECTS
-    from rhino.topics.messages import CameraFrame, DetectedObject, PickPlaceRequest, VisionObjects
+    from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
+    from vision.pick_rule import NotABlock, pick_place_request
     from vision.pipeline import VisionParams, analyze
 
     cal = _load_calibration(args.calibration)
@@ -153,20 +134,19 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         result = analyze(image, VisionParams(roi_rc=view.board_roi_rc(), color_mode=True))
         _inside("the --pick", args.pick, image.shape)
         _inside("the --place", args.place, image.shape)
-        target = _object_under(result, args.pick)
-        blocks = [o for o in result.objects if _is_block(cal, o)]
-        if target is not None and not _is_block(cal, target):
-            raise CliError(f"pick-place: pick refused: the object at pixel ({args.pick[0]:g}, {args.pick[1]:g}) is "
-                           f"not a block ({_footprint_cm2(cal, target):.1f} cm^2 seen from above; a block's top is "
-                           f"{cal.block_top_cm ** 2:.1f} cm^2; the gripper shows too); nothing was moved")
-        others = [o for o in blocks if target is None or o.id != target.id]
-        occupied = tuple(_world(cal, o.centroid_rc) for o in others)
-        pick_rc = target.centroid_rc if target is not None else args.pick
-        pick_xy = _world(cal, pick_rc)
-        place_xy = _world(cal, args.place)
-        pick = PickPlaceRequest("pick", *pick_xy, *pick_rc, target.id if target is not None else None,
-                                occupied, args.pick_level)
-        place = PickPlaceRequest("place", *place_xy, *args.place, None, occupied)
+        # The one rule by which a pixel becomes a request (vision/pick_rule.py), as in the app.
+        to_world = partial(_world_rc, cal)
+        try:
+            pick = pick_place_request("pick", *args.pick, result.objects, to_world, cal.block_top_cm,
+                                      object_at=result.object_at, level=args.pick_level)
+        except NotABlock as exc:
+            raise CliError(f"pick-place: {exc}; nothing was moved") from None
+        target = next((o for o in result.objects if o.id == pick.object_id), None)
+        pick_rc = (pick.row, pick.col)
+        pick_xy = (pick.x_cm, pick.y_cm)
+        place = replace(pick_place_request("place", *args.place, result.objects, to_world, cal.block_top_cm),
+                        occupied_world_cm=pick.occupied_world_cm)  # the place keeps clear of the same blocks
+        place_xy = (place.x_cm, place.y_cm)
         # Every check before anything moves (the place as if the block were held).
         problem = (check_request(pick) or check_request(place)
                    or (None if target is not None else
