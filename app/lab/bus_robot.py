@@ -128,6 +128,18 @@ class BusRobot:
     def add_listener(self, callback: Listener) -> None:
         self.publisher.add_listener(callback)
 
+    def start(self) -> None:
+        """The feed starts (a replay's clock, a station's messages): the subclass's."""
+
+    def estop(self) -> None:
+        """No e-stop here (the subclass says what its key does)."""
+
+    def clear_estop(self) -> None:
+        pass
+
+    def stop_motion(self) -> None:
+        pass
+
     def close(self) -> None:
         for sub in self._subscriptions:
             sub.close()

@@ -106,13 +106,18 @@ def vision_message(result: VisionResult, to_world: ToWorld | None = None, source
         threshold_mode=p.threshold_mode,
         objects_filter=p.objects,
         color_mode=p.color_mode,
-        roi_rc=None if p.roi_rc is None else tuple(int(v) for v in result.roi_rc),
+        roi_rc=None if p.roi_rc is None else _roi(result.roi_rc),
         undistort=p.undistort is not None,
         fixed_threshold=p.fixed_threshold,
         max_area_px=p.max_area_px,
         block_edge_px=p.block_edge_px,
         histogram=tuple(int(v) for v in result.histogram),
     )
+
+
+def _roi(roi_rc: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    r0, c0, r1, c1 = (int(v) for v in roi_rc)
+    return r0, c0, r1, c1
 
 
 class CameraWorker:

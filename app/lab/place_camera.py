@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 from rhino.tasks.pick_place import NoCameraView
 from rhino.topics.bus import VISION_OBJECTS, Bus
+from rhino.topics.messages import VisionObjects
 from vision.place_view import nearest_seen
 
 FRESH_FRAMES = 2  # the first frame published after the call may have been captured before it
@@ -33,7 +34,7 @@ class CameraPlaceView:
         self.wait_s = wait_s
         self._seen = threading.Condition()
         self._count = 0
-        self._latest = None
+        self._latest: VisionObjects | None = None
         self._subscription = bus.subscribe(VISION_OBJECTS, self._on_objects)
 
     def _on_objects(self, envelope) -> None:
@@ -49,7 +50,8 @@ class CameraPlaceView:
                 raise NoCameraView(why)
             if not self._seen.wait_for(lambda: self._count >= start + FRESH_FRAMES, self.wait_s):
                 raise NoCameraView(f"no camera frame within {self.wait_s:g} s of the place")
-            objects = self._latest.objects
+            latest = self._latest
+            objects = latest.objects if latest is not None else ()
         points = [o.world_xy_cm for o in objects if o.world_xy_cm is not None]
         if not points and objects:
             raise NoCameraView("the camera's objects have no world points (no calibration)")

@@ -35,6 +35,7 @@ import bisect
 import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -51,8 +52,11 @@ from rhino.topics.bus import (
 )
 from rhino.topics.messages import VisionObjects
 from vision.errors import VisionError
-from vision.params import VisionParams
+from vision.params import ThresholdMode, VisionParams
 from vision.sources import Frame
+
+if TYPE_CHECKING:
+    from vision.calibration.intrinsics import Intrinsics
 
 DESCRIPTION = "camera"  # the source line until a recorded frame names the live one
 CALIBRATION_TOPICS = (TABLE_CALIBRATION, TABLE_HOMOGRAPHY, CAMERA_CALIBRATION)
@@ -109,7 +113,8 @@ def shown_params(recorded: VisionObjects | None, used: VisionParams) -> VisionPa
         return used
     return replace(used, fixed_threshold=recorded.fixed_threshold,
                    min_area_px=None if recorded.min_area_auto else recorded.min_area_px,
-                   threshold_mode=recorded.threshold_mode if recorded.settings_recorded else used.threshold_mode)
+                   threshold_mode=cast(ThresholdMode, recorded.threshold_mode) if recorded.settings_recorded
+                   else used.threshold_mode)
 
 
 @dataclass(frozen=True)
@@ -134,7 +139,7 @@ class ReplayFrameSource:
         self._recorded: dict[int, VisionObjects | None] = {}
         self._count = 0
         self._closed = False
-        self.intrinsics = None  # the recorded camera intrinsics, for a frame recorded undistorted
+        self.intrinsics: Intrinsics | None = None  # the recorded intrinsics, for a frame recorded undistorted
 
     def hold(self, image_bgr: np.ndarray, log_time_ns: int) -> None:
         """A recorded frame reached the playhead: shown once its objects follow (`put_held`)."""
@@ -250,7 +255,7 @@ class VisionIndex:
             frame_before = objects_t + 1  # the frame published just before its objects
         frame_t = self._newest_time(CAMERA_IMAGE, frame_before)
         frame = None if frame_t is None else self._message(CAMERA_IMAGE, frame_t)
-        if frame is None:
+        if frame is None or frame_t is None:
             return None
         return RecordedFrame(frame.image_bgr, frame_t, objects)
 
@@ -258,7 +263,7 @@ class VisionIndex:
         """The recorded calibration in use just before `t` (a vision.calibration.file.Calibration), or None."""
         from vision.calibration.file import calibration_from_messages
 
-        def newest(topic: str) -> tuple[int, object] | None:
+        def newest(topic: str) -> tuple[int, Any] | None:
             entries = self._calibrations[topic]
             i = bisect.bisect_left([e[0] for e in entries], t) - 1
             return entries[i] if i >= 0 else None

@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 from app.lab.jog_presses import (
     JOG_BACKLOG_S,
@@ -129,6 +129,8 @@ class RobotLink:
             # No session listener: the snapshots come from the bus already.
             self.replay = ReplayService(replay_path, self.config, self.session.bus)
             return self.replay
+        if controller is None:
+            raise RhinoError("no controller to drive: give a port, the simulator, a replay or a station")
         service = RobotService(controller, self.config, poll_s=self.settings.poll_s)
         service.add_listener(self.session.robot_event)
         line = getattr(controller, "line", None)
@@ -188,6 +190,13 @@ class RobotLink:
         self.start()
 
     # ------------------------------------------------------------ reading
+    def _counts_now(self) -> dict[str, int]:
+        """The service's counts now (live: it has a snapshot from its first poll on)."""
+        snap = self.service.snapshot()
+        if snap is None:
+            raise RhinoError("no counts from the controller yet")
+        return dict(snap.status.counts)
+
     def current_counts(self) -> dict[str, int] | None:
         snap = self.latest or self.service.snapshot()
         return dict(snap.status.counts) if snap else None
@@ -216,7 +225,7 @@ class RobotLink:
             self.service.jog(motor, counts)  # refused, as every action in a replay or a station watched
             return ""
         with self._jog_lock:
-            current = dict(self.service.snapshot().status.counts)
+            current = self._counts_now()
             if self._jog_sent is None and not self._jog_waiting:
                 self._jog_trim_said = False  # a new press or hold
                 allowed, note = jog_within_limits(self.config, current, motor, counts)
@@ -296,7 +305,7 @@ class RobotLink:
                 return
             while self._jog_waiting:
                 motor, counts = self._jog_waiting.pop(0)
-                current = self.service.snapshot().status.counts
+                current = self._counts_now()
                 allowed, _ = jog_within_limits(self.config, current, motor, counts)
                 if allowed:
                     self._send_jog(motor, allowed, current[motor])
@@ -396,7 +405,9 @@ class RobotLink:
         """A new run (not yet started: the caller shows its plan, then starts it).
         `on_state` is called on the runner's thread, or on the caller's for pause;
         with `towers` it starts from the blocks as they stand."""
-        self.hanoi = HanoiRunner(self.service, positions, blocks, start, dest, on_state, towers=towers)
+        # A read-only view's runner fails on its first refused action (the notice says why).
+        service = cast(RobotService, self.service)
+        self.hanoi = HanoiRunner(service, positions, blocks, start, dest, on_state, towers=towers)
         return self.hanoi
 
     def reset_scene(self, start_base: int, block_count: int) -> str:

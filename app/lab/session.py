@@ -36,7 +36,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 from app.keymap import ESTOP_KEY
 from app.lab.activity_log import ActivityLog, strip_tags
@@ -57,6 +57,7 @@ from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
 from rhino.tasks.pick_checks import level_under
 from rhino.tasks.player import PlayerState
 from rhino.tasks.run import RunProgress
+from rhino.tasks.service import RobotService
 from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, Envelope
 from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest, RunListing
 from vision.pick_rule import SeenObject, pick_place_request
@@ -333,8 +334,9 @@ class LabSession:
             busy = self.arm_busy(PROGRAM_RUN)
             if busy:
                 return Outcome(False, busy, "warning")
-        service = self.robot.service
-        notice = self.programs.control(action, service, self._program_changed,  # type: ignore[arg-type]
+        # Live here: a read-only view's play and step were refused above (its pause and stop find no player).
+        service = cast(RobotService, self.robot.service)
+        notice = self.programs.control(action, service, self._program_changed,
                                        lambda text: self._emit(ProgramNote(text)))
         return Outcome(not notice, notice)
 

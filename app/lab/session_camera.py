@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 from app.lab.camera import NO_CAMERA, CameraWorker, camera_plan
 from app.lab.place_camera import CameraPlaceView
@@ -19,14 +19,31 @@ from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS
 from vision.pipeline import VisionParams
 
 if TYPE_CHECKING:
+    from app.lab.calibration_session import CalibrationSession
+    from app.lab.modes import Mode
     from app.lab.replay_camera import ReplayFrameSource, VisionIndex
     from app.lab.replay_feeds import ReplayState
-    from app.lab.session import LabSession
-    from rhino.topics.bus import Subscription
+    from app.lab.robot_link import RobotLink
+    from app.lab.settings import AppSettings
+    from rhino.config import RobotConfig
+    from rhino.topics.bus import Bus, Subscription
     from vision.calibration.file import Calibration
 
 Roi = tuple[int, int, int, int]
 Rebuilt = Callable[[int, bool], None]  # (log_time_ns, a recorded frame is there)
+
+
+class CameraHost(Protocol):
+    """What the camera reads of its session (`LabSession` has it)."""
+
+    mode: Mode
+    config: RobotConfig
+    bus: Bus
+    calibration: CalibrationSession
+    robot: RobotLink
+
+    @property
+    def settings(self) -> AppSettings: ...
 
 
 @dataclass(frozen=True)
@@ -44,7 +61,7 @@ class CameraStarted:
 class SessionCamera:
     """The camera of one `LabSession` (see the module docstring)."""
 
-    def __init__(self, lab: LabSession) -> None:
+    def __init__(self, lab: CameraHost) -> None:
         self.lab = lab
         self.worker: CameraWorker | None = None
         self.frames: ReplayFrameSource | None = None  # a replay's or a station's frames, fed from the bus
