@@ -17,7 +17,7 @@ import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from app.lab.program_session import PROGRAM_SUFFIX, program_file
+from app.lab.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
 from app.lab.replay_feeds import program_listing
 from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
@@ -56,6 +56,8 @@ def long_lived_objects() -> Iterator[None]:
 
 class ProgramFileRoutes:
     """For `MainScreen`: uses its program session (`programs`), `show_program`, `log_line`."""
+
+    programs: ProgramSession
 
     def unless_unsaved(self, then: Callable[[], object], what: str) -> None:
         """Run `then()` now, or after the user agrees to lose the unsaved steps."""
