@@ -15,8 +15,6 @@ the Mark IV with RTS/CTS) and returns a connected `Controller`. Importing this p
 
 from __future__ import annotations
 
-import serial
-
 import rhino.sim.urlhandlers  # noqa: E402, F401 - registers rhinosim:// with pyserial
 from rhino.config import RobotConfig
 from rhino.config.sections import PROTOCOLS
@@ -30,17 +28,7 @@ from rhino.controller.errors import (
     Stopped,
     Timeout,
 )
-from rhino.controller.ports import PortUrlError, check_port_url, describe_open_error
-
-try:  # pyserial lets a refused tcsetattr through as termios.error
-    import termios
-
-    _TERMIOS_ERRORS: tuple[type[Exception], ...] = (termios.error,)
-except ImportError:  # pragma: no cover - not POSIX
-    _TERMIOS_ERRORS = ()
-# What opening a port can raise: each is told as the port being lost.
-_OPEN_ERRORS: tuple[type[Exception], ...] = (serial.SerialException, OSError, ValueError, KeyError, *_TERMIOS_ERRORS)
-
+from rhino.controller.ports import PortUrlError, check_port_url, open_port
 
 
 def controller_class(protocol: str) -> type[Controller]:
@@ -55,28 +43,6 @@ def controller_class(protocol: str) -> type[Controller]:
     raise ControllerError(f'unknown controller protocol "{protocol}": expected {" or ".join(PROTOCOLS)}')
 
 
-def open_port(url: str, protocol: str, config: RobotConfig):
-    """The pyserial port with the line settings of `protocol` (`config.controller.line`).
-
-    The URL is checked first (`rhino.controller.ports`): a bad one raises
-    PortUrlError saying what a valid one looks like, and nothing is opened.
-    """
-    check_port_url(url, protocol)
-    if url.startswith("rhinosim://"):
-        from rhino.sim.urlhandlers.protocol_rhinosim import with_options
-
-        url = _ensure_simulator(with_options(url, protocol=protocol), config)
-    try:
-        return serial.serial_for_url(
-            url,
-            **config.controller.line(protocol).pyserial_options(),
-            timeout=config.controller.reply_timeout_s,
-            write_timeout=2.0,
-        )
-    except _OPEN_ERRORS as exc:
-        raise DeviceLost(describe_open_error(url, exc)) from None
-
-
 def open_controller(url: str, protocol: str, config: RobotConfig) -> Controller:
     """Open the port and connect; the caller closes it (or reconnects by calling again)."""
     cls = controller_class(protocol)
@@ -88,19 +54,6 @@ def open_controller(url: str, protocol: str, config: RobotConfig) -> Controller:
         controller.close()
         raise
     return controller
-
-
-def _ensure_simulator(url: str, config: RobotConfig) -> str:
-    """The URL of a simulator running this config (made now if the URL names none yet)."""
-    from rhino.sim import create_simulator, get_simulator
-    from rhino.sim.urlhandlers.protocol_rhinosim import parse_url
-
-    options = parse_url(url)  # checked already by check_port_url
-    if options.name and get_simulator(options.name) is not None:
-        return url
-    sim = create_simulator(config, name=options.name, clock=options.clock)
-    _, _, query = url.partition("?")
-    return f"rhinosim://{sim.name}" + (f"?{query}" if query else "")
 
 
 __all__ = [

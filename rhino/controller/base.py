@@ -181,7 +181,7 @@ class Controller(abc.ABC):
         A Mark III host keeps its counts; if the line was lost mid-move they may
         be off, so hard home before trusting them.
         """
-        from rhino.controller import open_port
+        from rhino.controller.ports import open_port
         from rhino.controller.line import SerialLine
 
         url = getattr(self.port, "port", None)

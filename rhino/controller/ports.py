@@ -1,4 +1,7 @@
-"""The one check of a controller port URL, before anything is opened (the CLI and the app).
+"""A controller port: its URL checked before anything is opened (the CLI and the app), then opened.
+
+`open_port` opens a checked URL with the line settings of its protocol; a
+controller's reconnect opens its port again through it.
 
 pyserial's own messages for a bad URL are its internals (`'<=' not supported
 between 'int' and 'NoneType'` for `socket://`); these say what is wrong and
@@ -20,9 +23,16 @@ import math
 import os
 import stat
 import sys
+from typing import TYPE_CHECKING
 from urllib.parse import parse_qs, urlsplit
 
-from rhino.controller.errors import ControllerError
+import serial
+
+from rhino.controller.errors import ControllerError, DeviceLost
+
+if TYPE_CHECKING:
+    from rhino.config import RobotConfig
+
 
 ACCEPTED = (
     "a device path (e.g. /dev/ttyUSB0), socket://HOST:PORT, rfc2217://HOST:PORT, loop://, "
@@ -36,6 +46,15 @@ _OPTIONS = {
     "rfc2217": ("logging", "timeout", "ign_set_control", "poll_modem"),
 }
 _EXAMPLES = {"socket": "socket://localhost:7777", "rfc2217": "rfc2217://localhost:2217"}
+
+try:  # pyserial lets a refused tcsetattr through as termios.error
+    import termios
+
+    _TERMIOS_ERRORS: tuple[type[Exception], ...] = (termios.error,)
+except ImportError:  # pragma: no cover - not POSIX
+    _TERMIOS_ERRORS = ()
+# What opening a port can raise: each is told as the port being lost.
+_OPEN_ERRORS: tuple[type[Exception], ...] = (serial.SerialException, OSError, ValueError, KeyError, *_TERMIOS_ERRORS)
 
 
 class PortUrlError(ControllerError):
@@ -155,3 +174,38 @@ def describe_open_error(url: str, exc: BaseException) -> str:
     if code == errno.ENOENT:
         return f"{url}: no such device (is the controller plugged in?)"
     return f"cannot open the controller port {url}: {text}"
+
+
+def open_port(url: str, protocol: str, config: RobotConfig):
+    """The pyserial port with the line settings of `protocol` (`config.controller.line`).
+
+    The URL is checked first (`check_port_url`): a bad one raises
+    PortUrlError saying what a valid one looks like, and nothing is opened.
+    """
+    check_port_url(url, protocol)
+    if url.startswith("rhinosim://"):
+        from rhino.sim.urlhandlers.protocol_rhinosim import with_options
+
+        url = _ensure_simulator(with_options(url, protocol=protocol), config)
+    try:
+        return serial.serial_for_url(
+            url,
+            **config.controller.line(protocol).pyserial_options(),
+            timeout=config.controller.reply_timeout_s,
+            write_timeout=2.0,
+        )
+    except _OPEN_ERRORS as exc:
+        raise DeviceLost(describe_open_error(url, exc)) from None
+
+
+def _ensure_simulator(url: str, config: RobotConfig) -> str:
+    """The URL of a simulator running this config (made now if the URL names none yet)."""
+    from rhino.sim import create_simulator, get_simulator
+    from rhino.sim.urlhandlers.protocol_rhinosim import parse_url
+
+    options = parse_url(url)  # checked already by check_port_url
+    if options.name and get_simulator(options.name) is not None:
+        return url
+    sim = create_simulator(config, name=options.name, clock=options.clock)
+    _, _, query = url.partition("?")
+    return f"rhinosim://{sim.name}" + (f"?{query}" if query else "")
