@@ -13,9 +13,13 @@ A `RobotConfig` is loaded from TOML; the XR-4 file ships with the package.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
 
 from rhino.config.motors import GRIPPER_MOTORS, JOINT_COUNT, JOINT_MOTORS
 from rhino.config.reader import TomlReader
@@ -46,6 +50,26 @@ class MotorConfig:
     follows: tuple[int, ...]
     counts_per_deg: float
     speed_counts_per_s: float
+
+
+def coupling_matrix(motors: Mapping[str, MotorConfig]) -> npt.NDArray[np.float64]:
+    """Rows B..F, columns joints 1..5: 1 where the encoder follows that joint (lab 3, step 6).
+
+    The encoder model (rhino.model.encoders) solves counts back to angles through it; a
+    config whose `follows` lists leave it singular is refused when it loads.
+
+    Raises ValueError if the encoders cannot be solved back into joint angles.
+    """
+    m = np.zeros((5, 5))
+    for row, letter in enumerate(JOINT_MOTORS):
+        for joint in motors[letter].follows:
+            m[row, joint - 1] = 1.0
+    if abs(np.linalg.det(m)) < 1e-9:
+        raise ValueError(
+            "the `follows` lists do not determine every joint angle "
+            "(each joint must be recoverable from the five encoders)"
+        )
+    return m
 
 
 @dataclass(frozen=True)
@@ -264,7 +288,6 @@ def parse_config(text: str, file_name: str = "<config>") -> RobotConfig:
     motors = _parse_motors(r, data)
 
     from rhino.config.sections import parse_camera, parse_controller, parse_scene, parse_sim
-    from rhino.model.encoders import coupling_matrix  # the check lives with the maths
 
     try:
         coupling_matrix(motors)

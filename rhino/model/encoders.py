@@ -28,11 +28,12 @@ import numpy as np
 import numpy.typing as npt
 
 from rhino.config.motors import JOINT_MOTORS
+from rhino.config.robot import coupling_matrix
 from rhino.errors import AngleRangeError, JointLimitError
 from rhino.numbers import ANGLE_LIMIT_DEG, fixed, short
 
 if TYPE_CHECKING:
-    from rhino.config import MotorConfig, RobotConfig
+    from rhino.config import RobotConfig
 
 
 # The lab's input ranges (lab 3, 3.3.1). theta5 (the roll) is free, within the
@@ -44,23 +45,6 @@ LAB_RANGES_DEG: tuple[tuple[float, float], ...] = (
     (-90.0, 270.0),
     (-ANGLE_LIMIT_DEG, ANGLE_LIMIT_DEG),
 )
-
-
-def coupling_matrix(motors: Mapping[str, MotorConfig]) -> npt.NDArray[np.float64]:
-    """Rows B..F, columns joints 1..5: 1 where the encoder follows that joint.
-
-    Raises ValueError if the encoders cannot be solved back into joint angles.
-    """
-    m = np.zeros((5, 5))
-    for row, letter in enumerate(JOINT_MOTORS):
-        for joint in motors[letter].follows:
-            m[row, joint - 1] = 1.0
-    if abs(np.linalg.det(m)) < 1e-9:
-        raise ValueError(
-            "the `follows` lists do not determine every joint angle "
-            "(each joint must be recoverable from the five encoders)"
-        )
-    return m
 
 
 @dataclass(frozen=True)
