@@ -28,12 +28,13 @@ Example:
 
 # First, before any module imports cv2: it sets OpenCV's image size limits.
 import vision.image_header  # noqa: F401
+from vision.camera_model import CameraModel
 from vision.colors import ColorMemory
 from vision.errors import VisionError
 from vision.labeling import Components, label_components, same_partition
 from vision.objects import VisionObject
 from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
-from vision.scene import Block, CameraModel, Gripper, Pegboard, Scene, default_scene
+from vision.scene import Block, Gripper, Pegboard, Scene, default_scene
 from vision.sim_view import SimulatedView, board_roi_rc, scene_from_truth, table_camera
 from vision.sources import (
     DeviceCamera,

@@ -6,7 +6,7 @@ None of them moves a block's pixels: the shadow and the light multiply the
 colour that is there (the same chromaticity, darker), the glare recolours
 pixels inside a block, and the cable lies on the table under the blocks.
 
->>> from vision.scene import CameraModel
+>>> from vision.camera_model import CameraModel
 >>> gain = spot_gain(CameraModel(), Spotlight((0.0, 0.0), 0.5))
 >>> float(gain[0, 0]), round(float(gain[-1, -1]), 2)
 (1.0, 0.5)
@@ -21,8 +21,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.camera_model import CameraModel
 from vision.projection import Projection, pixel_world_cm
-from vision.scene import ArmShadow, Block, Cable, CameraModel, Spotlight
+from vision.scene import ArmShadow, Block, Cable, Spotlight
 
 # Specular glare saturates the sensor: near white whatever the lamp's spot or the block's colour.
 GLARE_BGR = (250, 251, 252)

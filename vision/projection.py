@@ -1,6 +1,6 @@
 """The simulated camera as a real one: a pinhole with lens distortion, possibly tilted.
 
-The lab model (vision.scene.CameraModel, appendix C.3) is what a camera
+The lab model (vision.camera_model.CameraModel, appendix C.3) is what a camera
 looking straight down through an ideal lens sees. A `Lens` says how the
 simulated camera differs: `Projection` combines the two and maps both ways,
 
@@ -18,7 +18,7 @@ rows x_c, and Z looks down into the table.
 With the ideal lens the map is the lab model's own arithmetic, so the
 synthetic images are those of the lab model to the last pixel.
 
->>> from vision.scene import CameraModel, Lens
+>>> from vision.camera_model import CameraModel, Lens
 >>> cam = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=10.0)
 >>> Projection(cam).world_to_image(31.0, 0.0)
 (250.0, 320.0)
@@ -40,8 +40,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.calibration.intrinsics import Intrinsics
+from vision.camera_model import CameraModel, Lens
 from vision.cv_types import f64
-from vision.scene import CameraModel, Lens
 
 # Image -> ray: OpenCV's iterative undistortion, run to convergence (its default of 5
 # iterations leaves tenths of a pixel at the corners of a strongly distorted image).

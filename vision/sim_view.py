@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 
 from rhino.config.sections import CameraConfig, SceneConfig
 from vision.calibration.intrinsics import Intrinsics
+from vision.camera_model import CameraModel, Lens
 from vision.projection import Projection
 from vision.scene import (
     LIGHT_PINK_BGR,
@@ -44,9 +45,7 @@ from vision.scene import (
     Bgr,
     Block,
     Cable,
-    CameraModel,
     Gripper,
-    Lens,
     Pegboard,
     Scene,
     Spotlight,

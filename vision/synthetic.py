@@ -24,6 +24,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from vision.camera_model import CameraModel
 from vision.clutter import (
     GLARE_BGR,
     apply_shadow,
@@ -33,7 +34,7 @@ from vision.clutter import (
     spot_gain,
 )
 from vision.projection import Projection, pixel_world_cm
-from vision.scene import PEG_BGR, Block, Cable, CameraModel, Gripper, Pegboard, Scene, Spotlight
+from vision.scene import PEG_BGR, Block, Cable, Gripper, Pegboard, Scene, Spotlight
 from vision.threshold import BgrImage
 
 

@@ -69,7 +69,7 @@ def block_under(pick: Pick, blocks, camera, size_cm: float) -> tuple[float, floa
     """The world (x, y) cm of the simulator's block the pick shows: the nearest one where the
     true camera puts it, within a block's size in the image (None: no block there).
 
-    >>> from vision.scene import CameraModel
+    >>> from vision.camera_model import CameraModel
     >>> from rhino.sim.world import BlockState
     >>> cam = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=10.0)
     >>> r, c = cam.world_to_image(30.0, 8.0)

@@ -60,7 +60,7 @@ from vision.calibration.lab_steps import (
 from vision.calibration.world import (
     WorldFit,
 )
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 if TYPE_CHECKING:
     from app.screens.main import MainScreen

@@ -91,7 +91,7 @@ class SceneConfig:
 
 @dataclass(frozen=True)
 class CameraConfig:
-    """The simulated overhead camera beyond its lab model (vision.scene.Lens draws it).
+    """The simulated overhead camera beyond its lab model (vision.camera_model.Lens draws it).
 
     By default it looks straight down through an ideal lens, as appendix C.3
     assumes. `theta_deg` turns it about the vertical (the lab model's theta);

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from vision.calibration.world import fit_homography, fit_lab_model
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 GOAL_S = 1e-3
 N_OBJECTS = 30

@@ -18,7 +18,7 @@ from rhino.sim import create_simulator, forget_simulator
 from rhino.tasks.pick_checks import PLACE_TOLERANCE_CM
 from vision.calibration.file import new_calibration, save_calibration
 from vision.calibration.world import fit_lab_model
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 
 def run(capsys, *argv):

@@ -12,7 +12,8 @@ from vision.calibration.file import load_calibration, new_calibration, save_cali
 from vision.calibration.intrinsics import Intrinsics
 from vision.calibration.pairs import pairs_to_csv
 from vision.calibration.world import fit_lab_model
-from vision.scene import CameraModel, default_scene
+from vision.camera_model import CameraModel
+from vision.scene import default_scene
 from vision.synthetic import render_scene
 
 CAM = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=14.0, theta_deg=18.0)

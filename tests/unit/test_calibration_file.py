@@ -20,7 +20,7 @@ from vision.calibration.file import (
 from vision.calibration.intrinsics import Intrinsics
 from vision.calibration.pairs import pairs_to_csv, parse_pairs_csv, read_pairs_csv
 from vision.calibration.world import fit_homography, fit_lab_model
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 WORLD = [(x, y) for x in (20.0, 30.0, 40.0) for y in (-10.0, 0.0, 10.0)]
 CAM = CameraModel.looking_at(30.0, 1.0, beta_px_per_cm=13.5, theta_deg=14.0)

@@ -14,7 +14,7 @@ from vision.calibration.lab_steps import (
     translation_step,
 )
 from vision.calibration.world import fit_lab_model
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 
 def _camera(theta_deg: float) -> CameraModel:

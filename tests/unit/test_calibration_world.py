@@ -7,7 +7,7 @@ import pytest
 
 from vision.calibration.errors import CalibrationError
 from vision.calibration.world import compare_models, fit_homography, fit_lab_model
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 GRID = [(x, y) for x in (20.0, 28.0, 36.0) for y in (-12.0, 0.0, 12.0)]
 

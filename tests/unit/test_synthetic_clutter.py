@@ -16,9 +16,10 @@ import pytest
 import vision.synthetic as synthetic
 from rhino.config import default_config_text, parse_config
 from rhino.errors import ConfigError
+from vision.camera_model import Lens
 from vision.clutter import GLARE_ANGLE_DEG, cable_points_cm, shadow_gain
 from vision.projection import Projection, pixel_world_cm
-from vision.scene import ArmShadow, Lens, cluttered_scene, default_scene
+from vision.scene import ArmShadow, cluttered_scene, default_scene
 from vision.sim_view import SimulatedView, board_roi_rc
 from vision.synthetic import render_scene, render_static
 

@@ -12,9 +12,10 @@ from rhino.errors import ConfigError
 from rhino.sim import create_simulator, forget_simulator
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import Intrinsics
+from vision.camera_model import CameraModel, Lens
 from vision.pipeline import VisionParams, VisionPipeline, analyze
 from vision.projection import Projection, pixel_world_cm
-from vision.scene import CameraModel, Lens, default_scene
+from vision.scene import default_scene
 from vision.sim_view import SimulatedView
 from vision.synthetic import render_static
 

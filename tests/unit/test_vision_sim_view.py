@@ -7,8 +7,8 @@ import pytest
 
 from rhino.controller import open_controller
 from rhino.sim import create_simulator, forget_simulator
+from vision.camera_model import CameraModel
 from vision.pipeline import VisionParams, analyze
-from vision.scene import CameraModel
 from vision.sim_view import (
     SimulatedView,
     board_roi_rc,

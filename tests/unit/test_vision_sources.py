@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from vision.camera_model import CameraModel
 from vision.errors import VisionError
-from vision.scene import Block, CameraModel, Pegboard, Scene, default_scene
+from vision.scene import Block, Pegboard, Scene, default_scene
 from vision.sources import (
     DeviceCamera,
     ImageFolderSource,

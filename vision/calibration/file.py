@@ -39,8 +39,8 @@ from rhino.topics.messages import TableCalibration, TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import Intrinsics
 from vision.calibration.world import PIXEL_RC, WorldFit, check_image_size, homography_problem
+from vision.camera_model import CameraModel
 from vision.image_header import MAX_IMAGE_SIDE_PX
-from vision.scene import CameraModel
 
 FORMAT_VERSION = 1
 FILE_NAME = "calibration.toml"

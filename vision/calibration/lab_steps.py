@@ -10,7 +10,7 @@ A line parallel to the world y axis runs along Rz(theta) [0, 1] = (-sin theta,
 cos theta) in (row, col): between two blocks on it dr = -beta sin(theta) dy_w and
 dc = beta cos(theta) dy_w, so theta = atan(-dr / dc).
 
->>> from vision.scene import CameraModel
+>>> from vision.camera_model import CameraModel
 >>> cam = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=14.0, theta_deg=7.0)
 >>> a, b = cam.world_to_image(25.0, -5.0), cam.world_to_image(25.0, 5.0)
 >>> beta = beta_step(a, b, 10.0); round(beta.values["beta_px_per_cm"], 6)
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from rhino.numbers import POSITIVE_LENGTH_CM
 from vision.calibration.errors import CalibrationError
 from vision.calibration.world import check_image_size
-from vision.scene import CameraModel
+from vision.camera_model import CameraModel
 
 
 @dataclass(frozen=True)

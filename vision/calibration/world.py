@@ -1,6 +1,6 @@
 """Pixels to the table: the lab's model (appendix C.3) or a homography, fitted to correspondences.
 
-The lab's model is `vision.scene.CameraModel` (its `world_to_image` and
+The lab's model is `vision.camera_model.CameraModel` (its `world_to_image` and
 `image_to_world` are the appendix C.3 equations, with O the image centre);
 this module only finds its beta, theta, T_x, T_y by least squares from N >= 2
 points whose pixel (row, col) and world (x_w, y_w) are both known. Every point
@@ -12,7 +12,7 @@ both and says whether the lab's assumptions hold for these points.
 
 Both map the plane the points were measured on: the blocks' top (assumption 2).
 
->>> from vision.scene import CameraModel
+>>> from vision.camera_model import CameraModel
 >>> truth = CameraModel.looking_at(30.0, 0.0, beta_px_per_cm=14.0, theta_deg=20.0)
 >>> world = [(25.0, -8.0), (35.0, -8.0), (25.0, 8.0), (35.0, 8.0)]
 >>> pixels = [truth.world_to_image(x, y) for x, y in world]
@@ -35,9 +35,9 @@ from numpy.typing import NDArray
 
 from rhino.numbers import LENGTH_CM, Range, fixed
 from vision.calibration.errors import CalibrationError
+from vision.camera_model import CameraModel
 from vision.cv_types import f64
 from vision.image_header import MAX_IMAGE_SIDE_PX
-from vision.scene import CameraModel
 
 __all__ = [
     "CalibrationError",
@@ -431,7 +431,7 @@ def compare_models(
     The lab's assumptions fail when the homography fits much better: its RMS
     below half the lab's and at least 0.2 cm lower.
 
-    >>> from vision.scene import CameraModel
+    >>> from vision.camera_model import CameraModel
     >>> cam = CameraModel.looking_at(30.0, 0.0, theta_deg=10.0)
     >>> world = [(x, y) for x in (24, 30, 36) for y in (-10, 0, 10)]
     >>> pixels = [cam.world_to_image(x, y) for x, y in world]
