@@ -9,18 +9,21 @@ The watcher stays joined to the network all along.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from app.cli.context import CliContext
+    from textual.app import App
+
+    from app.lab.remote import RemoteStation
     from app.network.classroom import ClassroomWatcher
 
 
-def run_classroom_loop(ctx: CliContext, watcher: ClassroomWatcher) -> None:
+def run_classroom_loop(watcher: ClassroomWatcher, station_app: Callable[[RemoteStation], App]) -> None:
+    """`station_app(station)` is the rhino-lab app watching `station` (the command line's
+    config and settings: app/cli/lab_cmds.py), run until its ctrl+q."""
     from app.classroom.screen import ClassroomApp
-    from app.cli.app_cmd import settings_from_args
     from app.lab.remote import RemoteStation
-    from app.main import make_app
     from app.widgets import pixel_view
 
     pixel_view.detect()  # the thumbnails in true pixels where the terminal has them
@@ -32,4 +35,4 @@ def run_classroom_loop(ctx: CliContext, watcher: ClassroomWatcher) -> None:
         name = chosen
         station = RemoteStation(name, lambda publish, name=name: watcher.feed(name, publish),
                                 lambda name=name: watcher.estop(name))
-        make_app(ctx.config, settings_from_args(ctx), remote=station).run()
+        station_app(station).run()

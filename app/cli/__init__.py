@@ -25,7 +25,9 @@ from app.cli import (
     model_cmds,
     pick_place_cmds,
     recording_cmds,
+    recording_session,
     sim_cmds,
+    station_session,
     vision_cmds,
 )
 from app.cli.context import EXIT_FAILED, CliContext, CliError, printable
@@ -81,11 +83,11 @@ def add_global_options(parser: argparse.ArgumentParser | _SuppressedDefaults) ->
         metavar="FILE",
         help="a Robotica DH file to use in place of the config's table (no joint limits then)",
     )
-    recording_cmds.add_global_options(parser)
+    recording_session.add_global_options(parser)
     controller_cmds.add_global_options(parser)
     vision_cmds.add_global_options(parser)
     live_cmds.add_global_options(parser)
-    lab_cmds.add_global_options(parser)
+    station_session.add_global_options(parser)
 
 
 class _SuppressedDefaults:

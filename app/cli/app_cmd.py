@@ -51,7 +51,7 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     if replay is not None and getattr(ctx.args, "station", None):
         raise CliError("--station: a replay is not a station (it drives no robot); give --station to the app "
                        "or a robot command")
-    from app.cli.lab_cmds import check_station_options
+    from app.cli.station_session import check_station_options
 
     check_station_options(ctx)  # before the app opens the robot or records anything
     try:
@@ -67,7 +67,7 @@ def run_app(ctx: CliContext, replay: Path | None = None) -> int:
     from app.widgets import pixel_view
 
     pixel_view.detect()  # asks the terminal for image support: before Textual reads stdin
-    from app.cli.lab_cmds import station_session
+    from app.cli.station_session import station_session
 
     controls = app_controls(app)
 

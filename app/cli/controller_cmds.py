@@ -95,7 +95,7 @@ def _act(ctx: CliContext, what: str, action) -> int:
 
     SIGINT, SIGTERM and SIGHUP stop the arm and finish the recording (app.cli.signals).
     """
-    from app.cli.recording_cmds import record_session
+    from app.cli.recording_session import record_session
     from app.cli.signals import Interrupted, SignalStop
     from app.network.live import LiveControls
     from rhino.controller import Stopped, open_controller

@@ -55,7 +55,7 @@ def csv_targets(out: Path, topics: list[str]) -> dict[str, Path]:
 
 
 def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
-    from app.cli.recording_cmds import _open
+    from app.cli.recording_files import open_recording
     from recordings.errors import RecordingError
     from recordings.export import (
         INDEX_NAME,
@@ -75,7 +75,7 @@ def run_export(args: argparse.Namespace, ctx: CliContext) -> int:
         raise CliError("export: --topic needs --csv OUT (the file, or the folder with several --topic)")
     if not args.csv and not args.frames:
         raise CliError("export: nothing to write: give --csv OUT with --topic T, or --frames DIR (or both)")
-    with _open(args.FILE) as rec:
+    with open_recording(args.FILE) as rec:
         have = ", ".join(rec.summary.topics) or "no topics"
         if args.csv and not topics:
             raise CliError(f"export: --csv needs --topic T (the topics of {args.FILE}: {have})")

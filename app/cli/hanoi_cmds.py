@@ -65,7 +65,7 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
     except RhinoError as exc:
         raise CliError(f"hanoi: {exc}") from None
     from app.cli.controller_cmds import _port_url
-    from app.cli.recording_cmds import record_session
+    from app.cli.recording_session import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.lab.session_bus import recorded_service
     from rhino.controller import open_controller

@@ -121,7 +121,7 @@ def _world(cal, rc) -> tuple[float, float]:
 def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.live_cmds import service_controls
-    from app.cli.recording_cmds import record_session
+    from app.cli.recording_session import record_session
     from app.cli.signals import Interrupted, SignalStop, exit_status, say
     from app.cli.sim_cmds import synthetic_frame
     from app.lab.session_bus import recorded_service

@@ -1,11 +1,11 @@
-"""`rhino-lab info|cat|recover FILE`, and session recording for robot commands.
+"""`rhino-lab info|cat|recover|replay FILE`.
 
 `info` prints what `mcap info` does (duration, topics with counts and
 schemas, compression, chunks); `cat` prints messages as JSON lines in
 log-time order; `recover` turns an unfinished recording into an indexed
-file. All three work on any MCAP file. `record_session` is what a command
-that talks to a robot wraps itself in: it honours `--record-dir` and
-`--no-record` and prints the path on exit.
+file. All three work on any MCAP file. `replay` opens the app on a recording
+(or, with `--reenact`, app/cli/reenact_cmd.py). Recording a robot command's
+session is app/cli/recording_session.py.
 """
 
 from __future__ import annotations
@@ -15,31 +15,17 @@ import base64
 import contextlib
 import json
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError, printable
+from app.cli.recording_files import open_recording, replay_refusal
 from rhino.numbers import duration_text
 
 if TYPE_CHECKING:
-    from app.network.live import LiveControls
     from recordings.reader import RawMessage, Recording, RecordingSummary
-    from recordings.session import SessionRecording
-    from rhino.topics.bus import Bus
-
-
-def add_global_options(parser: argparse.ArgumentParser) -> None:
-    """`--record-dir DIR` and `--no-record`, given before the command like `--robot`."""
-    parser.add_argument(
-        "--record-dir",
-        metavar="DIR",
-        help="where session recordings go (default: the user data folder, see `info --help`)",
-    )
-    parser.add_argument(
-        "--no-record", action="store_true", help="do not record this session"
-    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -90,89 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     replay.set_defaults(handler=run_replay)
 
 
-# ---------------------------------------------------------------- recording
-def record_dir_from_args(args: argparse.Namespace) -> Path | None:
-    """The folder to record into, or None with `--no-record`."""
-    from recordings.session import default_record_dir
-
-    if getattr(args, "no_record", False):
-        return None
-    given = getattr(args, "record_dir", None)
-    return Path(given).expanduser() if given else default_record_dir()
-
-
-@contextlib.contextmanager
-def record_session(
-    ctx: CliContext, bus: Bus, *, protocol: str, port: str, command: str = "",
-    controls: LiveControls | None = None,
-) -> Iterator[SessionRecording]:
-    """Record `bus` for the duration of a `with` block; print the path when it ends.
-
-    The path goes to stderr so that a command's JSON on stdout stays clean. With
-    `--live`, the bus is served to Foxglove for as long (`controls`: what a client may do).
-    """
-    from app.cli.lab_cmds import check_station_options, start_station
-    from app.cli.live_cmds import start_live
-    from recordings.errors import RecordingError
-    from recordings.session import SessionInfo, start_session_recording
-
-    check_station_options(ctx)  # a bad --station / --zenoh is refused before anything is recorded
-    live = start_live(ctx, bus, controls)  # a taken port is refused before anything is recorded
-    try:
-        session = start_session_recording(
-            record_dir_from_args(ctx.args), bus, ctx.config, SessionInfo(protocol, port, command),
-            # A full disk ends the recording, not the command: said at once (the recorder's thread).
-            on_error=lambda text: print(f"rhino-lab: recording stopped: {text}; the command goes on",
-                                        file=sys.stderr),
-        )
-    except RecordingError as exc:
-        if live is not None:
-            live.stop()
-        raise CliError(str(exc)) from None
-    for result in session.recovered:
-        print(f"rhino-lab: {printable(result.describe())}", file=sys.stderr)
-    for problem in session.problems:
-        print(f"rhino-lab: could not recover: {printable(problem)}", file=sys.stderr)
-    estop = controls.estop if controls is not None else None
-    try:
-        station = start_station(ctx, bus, robot=port, estop=(lambda sender: estop()) if estop else None,
-                                recording=lambda: session.label)
-    except CliError:
-        if live is not None:
-            live.stop()
-        session.stop()
-        raise
-    try:
-        yield session
-    finally:
-        if station is not None:
-            station.stop()
-        if live is not None:
-            live.stop()
-        try:
-            path = session.stop()
-        except RecordingError as exc:
-            print(f"rhino-lab: {printable(exc)}", file=sys.stderr)
-        else:
-            if path is not None and session.problem:
-                from app.lab.session_bus import stopped_early_text
-
-                print(f"rhino-lab: {printable(stopped_early_text(path, session.problem))}", file=sys.stderr)
-            elif path is not None:
-                print(f"rhino-lab: recorded this session in {printable(path)}", file=sys.stderr)
-
-
 # --------------------------------------------------------------------- info
-def _open(path: str) -> Recording:
-    from recordings.errors import RecordingError
-    from recordings.reader import Recording
-
-    try:
-        return Recording.open(path)
-    except RecordingError as exc:
-        raise CliError(str(exc)) from None
-
-
 def _time_text(ns: int) -> str:
     when = datetime.fromtimestamp(ns / 1e9, tz=UTC)
     return f"{when.isoformat(timespec='milliseconds')} ({ns / 1e9:.9f})"
@@ -235,7 +139,7 @@ def info_text(path: str, s: RecordingSummary, live: bool = False, attachments: S
 def run_info(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.recorder import is_being_recorded
 
-    with _open(args.FILE) as rec:
+    with open_recording(args.FILE) as rec:
         live = is_being_recorded(args.FILE)
         attachments = attachment_rows(rec)
         return ctx.emit({**info_payload(rec.summary), "attachments": attachments, "being_recorded": live},
@@ -267,7 +171,7 @@ def run_cat(args: argparse.Namespace, ctx: CliContext) -> int:
     from recordings.errors import RecordingError
     from recordings.recorder import is_being_recorded
 
-    with _open(args.FILE) as rec:
+    with open_recording(args.FILE) as rec:
         if args.topic:
             unknown = sorted(set(args.topic) - set(rec.summary.topics))
             if unknown:
@@ -320,27 +224,6 @@ def run_recover(args: argparse.Namespace, ctx: CliContext) -> int:
     return ctx.emit(payload, result.describe())
 
 
-def replay_refusal(path: str, s: RecordingSummary) -> str:
-    """Why `path` cannot be replayed ("" if it can).
-
-    An unfinished file is refused even if part of it reads: `recover` makes
-    it whole (and indexed, so seeking is quick) without losing its source.
-    """
-    from recordings.reader import NO_FOOTER
-    from recordings.recorder import is_being_recorded
-
-    if is_being_recorded(path):
-        return f"{path}: a running session is still recording it; replay it once that session has ended"
-    if s.message_count == 0:
-        what = "only an MCAP header" if not s.topics and not s.chunk_count else "no readable message"
-        damage = f"; {s.problem}" if s.problem and s.problem != NO_FOOTER else ""
-        return f"{path}: holds no messages ({what}{damage}); nothing to replay"
-    if not s.finished:
-        return (f"{path}: unfinished recording ({s.message_count} readable messages; {s.problem}); "
-                f"`rhino-lab recover {path}` makes it whole, then replay the recovered file")
-    return ""
-
-
 def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.app_cmd import run_app
 
@@ -352,7 +235,7 @@ def run_replay(args: argparse.Namespace, ctx: CliContext) -> int:
     if alone:
         raise CliError(f"replay: {', '.join(alone)} goes with --reenact (the app replays without them)")
 
-    with _open(args.FILE) as rec:  # a FIFO, a device or a broken file is refused here
+    with open_recording(args.FILE) as rec:  # a FIFO, a device or a broken file is refused here
         refusal = replay_refusal(args.FILE, rec.summary)
     if refusal:
         raise CliError(refusal)

@@ -24,6 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from app.cli.context import CliContext, CliError, printable
+from app.cli.recording_files import open_recording, replay_refusal
 from rhino.numbers import duration_text
 
 # A re-enactment that differs is a failed check: the CLI contract's status 2, its report on stdout.
@@ -102,7 +103,6 @@ def _confirm(ctx: CliContext, port: str, protocol: str, n_commands: int, duratio
 
 
 def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
-    from app.cli.recording_cmds import _open
     from app.cli.signals import SignalStop, exit_status
     from rhino.controller import controller_class, open_port
     from rhino.errors import RhinoError
@@ -114,9 +114,7 @@ def run_reenact(args: argparse.Namespace, ctx: CliContext) -> int:
         value = getattr(args, name)
         if not (value >= 0 and value < float("inf")):
             raise CliError(f"replay: --{name.replace('_', '-')} {value:g}: expected a number 0 or more")
-    with _open(args.FILE) as rec:
-        from app.cli.recording_cmds import replay_refusal
-
+    with open_recording(args.FILE) as rec:
         refusal = replay_refusal(args.FILE, rec.summary)
         if refusal:
             raise CliError(refusal)

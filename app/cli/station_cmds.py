@@ -46,7 +46,7 @@ def camera_thread(source, bus, rate_hz: float, ended: threading.Event) -> thread
 def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.controller_cmds import _port_url
     from app.cli.live_cmds import service_controls
-    from app.cli.recording_cmds import record_session
+    from app.cli.recording_session import record_session
     from app.cli.signals import SignalStop, exit_status, say
     from app.lab.session_bus import recorded_service
     from rhino.controller import open_controller

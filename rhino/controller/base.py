@@ -181,8 +181,8 @@ class Controller(abc.ABC):
         A Mark III host keeps its counts; if the line was lost mid-move they may
         be off, so hard home before trusting them.
         """
-        from rhino.controller.ports import open_port
         from rhino.controller.line import SerialLine
+        from rhino.controller.ports import open_port
 
         url = getattr(self.port, "port", None)
         if not url:

@@ -47,7 +47,7 @@ async def test_a_full_disk_is_said_at_once_the_session_goes_on_and_quit_finishes
     with Recording.open(path) as rec:  # what was written before the disk filled, finished
         assert rec.summary.finished and not rec.summary.problem and rec.summary.message_count >= 1
         assert rec.summary.topics["/rhino/encoders"].count >= 1
-        from app.cli.recording_cmds import replay_refusal
+        from app.cli.recording_files import replay_refusal
 
         assert replay_refusal(str(path), rec.summary) == ""  # `rhino-lab replay` takes it
 

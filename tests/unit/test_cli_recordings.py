@@ -8,7 +8,7 @@ from recording_samples import sample_messages
 
 from app.cli import build_parser, main
 from app.cli.context import CliContext
-from app.cli.recording_cmds import record_dir_from_args, record_session
+from app.cli.recording_session import record_dir_from_args, record_session
 from recordings.recorder import Recorder
 from recordings.session import default_record_dir
 from rhino.topics.bus import JOINT_STATES, LOG, Bus
