@@ -1,21 +1,41 @@
-"""No module-level import circle between the project's modules (TYPE_CHECKING imports count).
+"""No import circle between the project's modules, and the packages' layers point one way.
 
-Imports inside functions are not edges: they run when called, after every
-module has loaded.
+Every import counts as an edge: at module level, under `if TYPE_CHECKING`, in
+`try`, and inside functions and methods. A function-local import runs later
+than a module-level one, but a circle made of them is still two modules that
+each need the other: one of them holds something that belongs to neither.
+The CLI's lazy imports (a subcommand's heavy imports happen when it runs)
+stay function-local; they only may not close a circle.
+
+An edge is from a module to the module it names (`from a.b import c` is an
+edge to `a.b.c` when that is a module, else to `a.b`). Importing a submodule
+also runs its package's `__init__`; that implicit edge is not drawn, or every
+package that re-exports its submodules would be a circle with them.
 """
 
 from __future__ import annotations
 
 import ast
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-PACKAGES = ("app", "rhino", "vision", "recordings")
+# The layers, top to bottom: an import may only point down this list.
+LAYERS = ("app", "recordings", "vision", "rhino")
+
+# Edges left while app/screens/main.py's MainScreen is rewritten (its own worktree): each wizard,
+# and the replay export, names MainScreen for its annotations while MainScreen (through its route
+# mixins) imports them. The rewrite removes them; then this list goes (the test below says when).
+KNOWN_UNTIL_THE_MAINSCREEN_REWRITE = frozenset({
+    ("app.screens.world_wizard", "app.screens.main"),
+    ("app.screens.intrinsics_wizard", "app.screens.main"),
+    ("app.replay_export", "app.screens.main"),
+})
 
 
 def _modules() -> dict[str, Path]:
     out = {}
-    for pkg in PACKAGES:
+    for pkg in LAYERS:
         for path in (REPO / pkg).rglob("*.py"):
             parts = list(path.relative_to(REPO).with_suffix("").parts)
             if parts[-1] == "__init__":
@@ -24,44 +44,44 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _module_level_imports(tree: ast.Module):
-    """Import nodes at module level, including those under `if` (TYPE_CHECKING) and `try`."""
-    todo = list(tree.body)
-    while todo:
-        node = todo.pop()
+def _imports(tree: ast.Module) -> Iterator[ast.Import | ast.ImportFrom]:
+    """Every import node of the module, wherever it stands (functions and methods too)."""
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import | ast.ImportFrom):
             yield node
-        elif isinstance(node, ast.If | ast.Try):
-            todo += node.body + node.orelse + getattr(node, "finalbody", [])
-            for handler in getattr(node, "handlers", []):
-                todo += handler.body
 
 
-def import_graph() -> dict[str, set[str]]:
-    modules = _modules()
-    graph: dict[str, set[str]] = {m: set() for m in modules}
-    for name, path in modules.items():
-        is_package = path.name == "__init__.py"
-        for node in _module_level_imports(ast.parse(path.read_text(), str(path))):
+def graph_of(sources: Mapping[str, str], packages: frozenset[str] = frozenset()) -> dict[str, set[str]]:
+    """The import edges between `sources` (module name -> its text); the names in `packages` are
+    `__init__` modules (a relative import starts from the package itself)."""
+    graph: dict[str, set[str]] = {m: set() for m in sources}
+    for name, text in sources.items():
+        for node in _imports(ast.parse(text, name)):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:
                 if node.level:
-                    base = name.split(".") if is_package else name.split(".")[:-1]
+                    base = name.split(".") if name in packages else name.split(".")[:-1]
                     base = base[: len(base) - node.level + 1]
                     source = ".".join(base + ([node.module] if node.module else []))
                 else:
                     source = node.module or ""
-                targets = [f"{source}.{a.name}" if f"{source}.{a.name}" in modules else source for a in node.names]
+                targets = [f"{source}.{a.name}" if f"{source}.{a.name}" in sources else source for a in node.names]
             for target in targets:
-                while target and target not in modules:
+                while target and target not in sources:
                     target = target.rpartition(".")[0]
                 if target and target != name:
                     graph[name].add(target)
     return graph
 
 
-def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+def import_graph() -> dict[str, set[str]]:
+    modules = _modules()
+    return graph_of({m: p.read_text() for m, p in modules.items()},
+                    frozenset(m for m, p in modules.items() if p.name == "__init__.py"))
+
+
+def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
     """The strongly connected components with more than one module (Tarjan)."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
@@ -73,7 +93,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         index[v] = low[v] = len(index)
         stack.append(v)
         on_stack.add(v)
-        for w in graph[v]:
+        for w in sorted(graph[v]):
             if w not in index:
                 visit(w)
                 low[v] = min(low[v], low[w])
@@ -96,11 +116,66 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
+def circle_text(graph: Mapping[str, set[str]], component: list[str]) -> str:
+    """A circle's modules and the edges between them, for the failure message."""
+    inside = set(component)
+    edges = [f"{a} -> {b}" for a in component for b in sorted(graph[a] & inside)]
+    return f"{' <-> '.join(component)} (edges: {', '.join(edges)})"
+
+
+def layer_violations(graph: Mapping[str, set[str]]) -> list[tuple[str, str]]:
+    """The edges that point up `LAYERS` (rhino importing vision, vision importing app, ...)."""
+    rank = {layer: i for i, layer in enumerate(LAYERS)}
+    return sorted((a, b) for a, targets in graph.items() for b in targets
+                  if rank[b.split(".")[0]] < rank[a.split(".")[0]])
+
+
 def test_the_cycle_finder_finds_a_circle_and_ignores_a_chain():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-def test_no_module_level_import_circle_in_the_project():
-    found = cycles(import_graph())
-    assert not found, "import circles: " + "; ".join(" <-> ".join(c) for c in found)
+def test_a_function_local_import_makes_an_edge():
+    sources = {
+        "pkg": "",
+        "pkg.a": "from pkg.b import helper\n",
+        "pkg.b": "def helper():\n    pass\n\n"
+                 "class Thing:\n    def method(self):\n        from pkg.a import something  # local, late\n",
+    }
+    graph = graph_of(sources, frozenset({"pkg"}))
+    assert graph["pkg.b"] == {"pkg.a"}
+    assert cycles(graph) == [["pkg.a", "pkg.b"]]
+
+
+def test_type_checking_and_relative_imports_make_edges():
+    sources = {
+        "pkg": "from . import a\n",
+        "pkg.a": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .b import B\n",
+        "pkg.b": "",
+    }
+    assert graph_of(sources, frozenset({"pkg"})) == {"pkg": {"pkg.a"}, "pkg.a": {"pkg.b"}, "pkg.b": set()}
+
+
+def test_the_layer_check_finds_an_import_that_points_up():
+    assert layer_violations({"rhino.x": {"vision.y"}, "vision.y": {"rhino.x"}, "app.z": {"rhino.x"}}) == [
+        ("rhino.x", "vision.y")]
+
+
+def test_no_import_circle_in_the_project():
+    graph = import_graph()
+    for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE:
+        graph[a].discard(b)
+    found = cycles(graph)
+    assert not found, "import circles: " + "; ".join(circle_text(graph, c) for c in found)
+
+
+def test_the_known_edges_are_still_there():
+    """An edge of the list that is gone comes off the list (so that it cannot come back unseen)."""
+    graph = import_graph()
+    gone = sorted((a, b) for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE if b not in graph.get(a, set()))
+    assert not gone, f"no longer imported, remove from KNOWN_UNTIL_THE_MAINSCREEN_REWRITE: {gone}"
+
+
+def test_imports_point_down_the_layers():
+    """app -> recordings -> vision -> rhino: rhino, vision and recordings never import app."""
+    assert layer_violations(import_graph()) == []
