@@ -81,6 +81,14 @@ def import_graph() -> dict[str, set[str]]:
                     frozenset(m for m, p in modules.items() if p.name == "__init__.py"))
 
 
+def checked_graph() -> dict[str, set[str]]:
+    """The project's graph less the edges listed in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE: no circle may be in it."""
+    graph = import_graph()
+    for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE:
+        graph[a].discard(b)
+    return graph
+
+
 def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
     """The strongly connected components with more than one module (Tarjan)."""
     index: dict[str, int] = {}
@@ -162,9 +170,7 @@ def test_the_layer_check_finds_an_import_that_points_up():
 
 
 def test_no_import_circle_in_the_project():
-    graph = import_graph()
-    for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE:
-        graph[a].discard(b)
+    graph = checked_graph()
     found = cycles(graph)
     assert not found, "import circles: " + "; ".join(circle_text(graph, c) for c in found)
 
