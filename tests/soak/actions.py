@@ -192,8 +192,14 @@ async def estop_and_clear(run: SoakRun) -> str:
         for _ in range(5):
             await run.pilot.press(key)
         true_motor = run.simulator.rhino.motors[motor]
-        start = true_motor.true
-        world.release_until(lambda: abs(true_motor.true - start) >= 20)
+        start, start_encoder = true_motor.true, true_motor.encoder
+
+        def mid_burst() -> bool:  # 20 counts on; or slipping (the encoder runs, the link does not);
+            # or the burst is over (stalled against something, or cut at a joint limit)
+            return (abs(true_motor.true - start) >= 20 or abs(true_motor.encoder - start_encoder) >= 20
+                    or not (true_motor.moving or app.robot.jogging))
+
+        world.release_until(mid_burst)
         await world.arrived(run.pilot, "the arm in the middle of the burst")
     await run.pilot.press(keymap.ESTOP_KEY)
     if moving:
