@@ -16,9 +16,15 @@ from textual.widgets import Button
 
 from app import keymap
 from app.panes.registry import PANES
-from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.prompt import PromptScreen
+
+
+def help_screen():
+    """The key map's screen; imported when first opened (its Markdown widget is not needed at start)."""
+    from app.screens.help import HelpScreen
+
+    return HelpScreen()
 
 
 def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
@@ -77,7 +83,7 @@ def _actions(screen: MainScreen) -> list[tuple[str, str, Callable[[], object]]]:
          partial(screen.action_open_wizard, "world")),
         ("Calibrate the lens (intrinsics wizard, chessboard)", keymap.INTRINSICS_WIZARD_KEY,
          partial(screen.action_open_wizard, "intrinsics")),
-        ("Help: the key map", "?", lambda: app.push_screen(HelpScreen())),
+        ("Help: the key map", "?", lambda: app.push_screen(help_screen())),
         # The timeline and the plot (issue 15, part B).
         ("Show / hide the joint-angle plot", keymap.PLOT_KEY, screen.action_toggle_plot),
         ("Replay: next marker on the timeline", keymap.TIMELINE_NEXT_KEY, partial(screen.action_timeline_marker, 1)),

@@ -29,7 +29,6 @@ from app.estop_key import EstopTap, tap_estop_key
 from app.program_session import ProgramSession
 from app.robot_link import RobotLink
 from app.safe_text import markup_plain
-from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.messages import RecordingFinished
 from app.session import SessionBus
@@ -130,6 +129,9 @@ class RhinoLabApp(App[None]):
         self.main_screen.clear_estop()
 
     def action_help(self) -> None:
+        # Imported when first asked for: its Markdown widget (markdown-it) is not needed at start.
+        from app.screens.help import HelpScreen
+
         if isinstance(self.screen, HelpScreen):
             self.screen.dismiss()  # `?` again closes it
             return

@@ -28,26 +28,41 @@ Example:
 
 # First, before any module imports cv2: it sets OpenCV's image size limits.
 import vision.image_header  # noqa: F401
-from vision.colors import ColorMemory
-from vision.errors import VisionError
-from vision.labeling import Components, label_components, same_partition
-from vision.objects import VisionObject
-from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
-from vision.scene import Block, CameraModel, Gripper, Pegboard, Scene, default_scene
-from vision.sim_view import SimulatedView, board_roi_rc, scene_from_truth, table_camera
-from vision.sources import (
-    DeviceCamera,
-    Frame,
-    FrameSource,
-    ImageFolderSource,
-    RecordedFrameSource,
-    SyntheticCamera,
-    VideoFileSource,
-    load_image,
-    open_source,
-)
-from vision.synthetic import render_scene
-from vision.teaching import LabelingTrace, labeling_walkthrough
+
+# The names below load with their module on first use (PEP 562): `import vision.scene` (the
+# recordings' codec, at the app's start) then costs the scene alone, not OpenCV and the pipeline.
+_MODULE_OF = {
+    "ColorMemory": "colors",
+    "VisionError": "errors",
+    "Components": "labeling", "label_components": "labeling", "same_partition": "labeling",
+    "VisionObject": "objects",
+    "VisionParams": "pipeline", "VisionPipeline": "pipeline", "VisionResult": "pipeline", "analyze": "pipeline",
+    "Block": "scene", "CameraModel": "scene", "Gripper": "scene", "Pegboard": "scene", "Scene": "scene",
+    "default_scene": "scene",
+    "SimulatedView": "sim_view", "board_roi_rc": "sim_view", "scene_from_truth": "sim_view",
+    "table_camera": "sim_view",
+    "DeviceCamera": "sources", "Frame": "sources", "FrameSource": "sources", "ImageFolderSource": "sources",
+    "RecordedFrameSource": "sources", "SyntheticCamera": "sources", "VideoFileSource": "sources",
+    "load_image": "sources", "open_source": "sources",
+    "render_scene": "synthetic",
+    "LabelingTrace": "teaching", "labeling_walkthrough": "teaching",
+}
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'vision' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"vision.{module}"), name)
+    globals()[name] = value  # found once: later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "Block",
