@@ -123,6 +123,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         return {**app_keys, **{key: b for key, b in bindings.items() if key not in app_keys}}
 
     def compose(self) -> ComposeResult:
+        self._take_width_class()
         yield SessionHeader(self.robot.label, id="session-header")
         yield Static(
             f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
@@ -135,6 +136,16 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
                     self.panes.append(pane)
                     yield pane
         yield from self.compose_timeline()
+
+    def _take_width_class(self) -> None:
+        """The width's class (-narrow, -normal, -wide) before the panes are composed: Textual would
+        add it on the first resize and so restyle every widget once more (about 0.1 s of start)."""
+        width = self.app.size.width
+        if width <= 0:
+            return  # no size yet: the first resize gives the class
+        names = [name for _, name in self.app.HORIZONTAL_BREAKPOINTS or []]
+        chosen = [name for at, name in sorted(self.app.HORIZONTAL_BREAKPOINTS or []) if width >= at][-1:]
+        self.update_classes({name: name in chosen for name in names}, animate=False)
 
     def on_mount(self) -> None:
         self.query_one("#estop-banner").display = False
