@@ -1,8 +1,9 @@
 """The app's responsiveness: keypress to readout, start to first screen, idle CPU.
 
-Goals: keypress to updated readout <= 50 ms; start to first screen <= 1.5 s;
-CPU while idle on the simulator <= 10% of a core. Each beside its peer in the
-same run: an empty Textual app (start, idle CPU) and the goal itself.
+Goals (issue 27): keypress to updated readout <= 50 ms at the 90th percentile (the median
+reported beside it); start to first screen <= 0.8 s; CPU while idle on the simulator <= 10%
+of a core. Each beside its peer in the same run: an empty Textual app (start, idle CPU)
+and the motion itself (keypress).
 """
 
 import asyncio
@@ -19,6 +20,9 @@ from textual.widgets import Static
 
 from app.main import make_app
 from app.settings import AppSettings
+
+START_GOAL_S = 0.8
+KEYPRESS_P90_GOAL_S = 0.050
 
 
 def _cpu_s() -> float:
@@ -113,8 +117,8 @@ def test_start_to_first_screen(benchmark, report):
         return
     empty = min(_start_s(EMPTY_START_SCRIPT) for _ in range(3))
     best = benchmark.stats.stats.min
-    report(f"start to first screen {best:.2f} s (goal 1.5 s) | empty Textual app {empty:.2f} s")
-    assert best <= 1.5
+    report(f"start to first screen {best:.2f} s (goal {START_GOAL_S} s) | empty Textual app {empty:.2f} s")
+    assert best <= START_GOAL_S
 
 
 def test_keypress_to_readout(benchmark, report):
@@ -132,9 +136,10 @@ def test_keypress_to_readout(benchmark, report):
     # The peer of the motion itself: 10 counts at the waist's speed, plus the line time.
     motion_s = 10 / _config().motors["F"].speed_counts_per_s
     report(f"keypress to readout: median {median * 1e3:.1f} ms, p90 {p90 * 1e3:.1f} ms over {len(shown)} jogs "
-           f"(goal 50 ms) | to the final count: median {arrived[len(arrived) // 2] * 1e3:.0f} ms "
+           f"(goal: p90 {KEYPRESS_P90_GOAL_S * 1e3:.0f} ms) | "
+           f"to the final count: median {arrived[len(arrived) // 2] * 1e3:.0f} ms "
            f"(the 10-count motion alone takes {motion_s * 1e3:.0f} ms on the real-time simulator)")
-    assert median <= 0.050
+    assert p90 <= KEYPRESS_P90_GOAL_S
 
 
 def test_idle_cpu(benchmark, report):

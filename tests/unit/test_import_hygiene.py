@@ -24,3 +24,23 @@ def test_sympy_is_not_loaded_by_the_kinematics():
     code = "import sys, rhino.model.arm, rhino.model.kinematics, rhino.model.robotica; print('sympy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_start_loads_no_feature_used_later():
+    """Issue 27: the first screen's imports (`app.main`, the `rhino-lab` command's module) leave the
+    Foxglove SDK, Zenoh, sympy and the help screen's Markdown to the features that use them."""
+    code = (
+        "import json, sys\n"
+        "import app.main, app.cli\n"
+        "heavy = ('foxglove', 'zenoh', 'sympy', 'markdown_it')\n"
+        "print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in heavy)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == []
+
+
+def test_the_recordings_codec_loads_no_vision_pipeline():
+    """`import vision.scene` (the codec's) loads the scene, not the package's pipeline and OpenCV."""
+    code = "import sys, vision.scene; print(json.dumps(['vision.pipeline' in sys.modules]))"
+    out = subprocess.run([sys.executable, "-c", "import json; " + code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == [False]
