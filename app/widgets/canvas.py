@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from rich.text import Text
+from rich.control import strip_control_codes
+from rich.text import Span, Text
 
 # Bit of each dot (col, row) inside a cell, per the Unicode Braille block.
 _DOT_BITS = ((0x01, 0x02, 0x04, 0x40), (0x08, 0x10, 0x20, 0x80))
@@ -53,15 +54,24 @@ class BrailleCanvas:
                 self._labels[(row, col + i)] = (ch, style)
 
     def to_text(self) -> Text:
-        out = Text()
+        # One string and its spans, as appending cell by cell made them (a span a styled cell):
+        # the arm views redraw at every snapshot, and Text.append per cell was most of that.
+        chars: list[str] = []
+        spans: list[Span] = []
+        labels = self._labels
         for row in range(self.rows):
+            bits_row, styles_row = self._bits[row], self._styles[row]
             for col in range(self.cols):
-                if (row, col) in self._labels:
-                    ch, style = self._labels[(row, col)]
-                    out.append(ch, style=style)
-                    continue
-                bits = self._bits[row][col]
-                out.append(chr(0x2800 + bits) if bits else " ", style=self._styles[row][col] or "")
+                label = labels.get((row, col))
+                if label is not None:
+                    ch, style = strip_control_codes(label[0]), label[1]
+                else:
+                    bits = bits_row[col]
+                    ch, style = (chr(0x2800 + bits) if bits else " "), styles_row[col]
+                if style:  # a control character of a label leaves its span, empty, as append did
+                    spans.append(Span(len(chars), len(chars) + len(ch), style))
+                if ch:
+                    chars.append(ch)
             if row < self.rows - 1:
-                out.append("\n")
-        return out
+                chars.append("\n")
+        return Text("".join(chars), spans=spans)
