@@ -25,7 +25,6 @@ from app import keymap
 from app.commands import RhinoCommands
 from app.estop_key import EstopTap, tap_estop_key
 from app.lab.session import LabSession
-from app.screens.help import HelpScreen
 from app.screens.main import MainScreen
 from app.screens.messages import RecordingFinished
 
@@ -112,6 +111,9 @@ class RhinoLabApp(App[None]):
         self.main_screen.clear_estop()
 
     def action_help(self) -> None:
+        # Imported when first asked for: its Markdown widget (markdown-it) is not needed at start.
+        from app.screens.help import HelpScreen
+
         if isinstance(self.screen, HelpScreen):
             self.screen.dismiss()  # `?` again closes it
             return
