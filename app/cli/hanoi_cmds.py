@@ -50,8 +50,9 @@ def _payload(state, truth, scene) -> dict:
 def _wait_interruptibly(runner):
     """The runner's final state. Waited for in short steps: a signal the kernel hands to
     another thread runs its Python handler only when the main thread wakes."""
+    from app.lab.headless import WAIT_STEP_S
 
-    while not (state := runner.wait(timeout=0.1)).finished:
+    while not (state := runner.wait(timeout=WAIT_STEP_S)).finished:
         pass
     return state
 
@@ -64,76 +65,54 @@ def run_hanoi(args: argparse.Namespace, ctx: CliContext) -> int:
         check_request(args.blocks, args.start, args.destination)
     except RhinoError as exc:
         raise CliError(f"hanoi: {exc}") from None
-    from app.cli.controller_cmds import _port_url
-    from app.cli.recording_session import record_session
-    from app.cli.signals import Interrupted, SignalStop, exit_status, say
-    from app.lab.session_bus import recorded_service
-    from rhino.controller import open_controller
-    from rhino.sim import create_simulator, forget_simulator
+    from app.cli.lab_session import cli_session, port_url
+    from app.cli.signals import Interrupted, exit_status, say
+    from app.lab.session import HanoiChanged
     from rhino.tasks.hanoi_bases import default_bases, load_bases, resolve_positions
-    from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
-    from rhino.tasks.hanoi_runner import HanoiRunner
-    from rhino.topics.messages import RunListing
 
     config = ctx.config
-    own_sim = None
     if args.port is None:
         # A fresh simulator whose tower stands where this run starts.
         scene = replace(config.scene, tower_start_base=args.start, tower_block_count=args.blocks)
         config = replace(config, scene=scene)
-        own_sim = create_simulator(config, clock=args.sim_clock)
-        url = own_sim.url(args.protocol)
     elif not args.port.startswith("rhinosim://") and args.bases is None:
         raise CliError("hanoi: on a real robot give --bases FILE (tower bases taught with the pendant, or their "
                        "world x, y); the default bases are the simulator's scene")
     else:
-        url = _port_url(args)  # a bad --port is refused before anything is opened
+        port_url(args)  # a bad --port is refused before anything is opened
     try:
         bases = load_bases(args.bases) if args.bases else default_bases(config.scene)
         positions = resolve_positions(bases, config, args.blocks)
-        controller = open_controller(url, args.protocol, config)
     except RhinoError as exc:
-        if own_sim is not None:
-            forget_simulator(own_sim.name)
         raise CliError(f"hanoi: {exc}; nothing was moved") from None
-    session, service = recorded_service(controller, config, args.protocol, "hanoi")
-    from rhino.topics.bus import PROGRAM
 
-    def on_state(state) -> None:
-        session.bus.publish(PROGRAM, state.program_run())
-        if not ctx.json and state.state == "running" and state.phase in ("start", "approach", "soft home"):
+    def on_event(event: object) -> None:
+        if not isinstance(event, HanoiChanged) or ctx.json:
+            return
+        state = event.state
+        if state.state == "running" and state.phase in ("start", "approach", "soft home"):
             try:
                 print(f"hanoi: {printable(state.message)}", file=sys.stderr, flush=True)
             except (OSError, ValueError):  # the terminal went away (SIGHUP): the run stops on its own
                 pass
 
-    from app.cli.live_cmds import service_controls
-
     command = f"hanoi --from {args.start} --to {args.destination} --blocks {args.blocks}"
-    runners: list = []
-    watch = SignalStop(lambda: [r.stop() for r in runners])
-    try:
-        with watch, record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
-                                   command=command, controls=service_controls(service, lambda: "the Tower of Hanoi")):
-            service.start()
-            runner = HanoiRunner(service, positions, args.blocks, args.start, args.destination, on_state)
-            runners.append(runner)
-            if watch.signum is None:
-                # Listed as the app lists a run: a replay's (and a watching classroom's) Hanoi pane shows it.
-                session.run_listing(RunListing("hanoi", HANOI_NAME, (), args.blocks, args.start, args.destination))
-                runner.start()
-                try:
-                    state = _wait_interruptibly(runner)
-                except Interrupted:
-                    runner.stop()
-                    state = runner.wait(timeout=10)
-            else:
-                state = runner.state
-            truth = controller.simulator.ground_truth() if controller.simulator is not None else None
-    finally:
-        service.close()
-        if own_sim is not None:
-            forget_simulator(own_sim.name)
+    with cli_session(ctx, config, command=command, source="hanoi", busy="the Tower of Hanoi",
+                     failed=lambda exc: f"hanoi: {exc}; nothing was moved") as opened:
+        lab, watch = opened.lab, opened.watch
+        lab.listen(on_event)
+        if watch.signum is None:
+            # Listed as the app lists a run: a replay's (and a watching classroom's) Hanoi pane shows it.
+            runner = lab.run_hanoi(positions, args.blocks, args.start, args.destination)
+            try:
+                state = _wait_interruptibly(runner)
+            except Interrupted:
+                runner.stop()
+                state = runner.wait(timeout=10)
+        else:
+            runner = lab.prepare_hanoi(positions, args.blocks, args.start, args.destination)
+            state = runner.state
+        truth = opened.simulator.ground_truth() if opened.simulator is not None else None
     payload = _payload(state, truth, config.scene)
     if watch.signum is not None and state.state != "done":
         # A finished run sends nothing more, and its motion was halted by the stop.

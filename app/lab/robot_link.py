@@ -105,6 +105,7 @@ class RobotLink:
         self._jog_sent: Future | None = None
         self._jog_sent_target: tuple[str, int, int] | None = None  # motor, target, counts sent
         self._jog_waiting: list[tuple[str, int]] = []
+        self.jog_error: BaseException | None = None  # why the last press or hold's jogs ended short
         self.jog_trimmed_counts = 0  # presses beyond the backlog (a held key outrunning the arm)
         self.cartesian_trimmed_presses = 0  # the same, of Cartesian jogs
         self._jog_trim_note = ""  # what `take_jog_trim_note` says next; said once a hold
@@ -228,6 +229,7 @@ class RobotLink:
             current = self._counts_now()
             if self._jog_sent is None and not self._jog_waiting:
                 self._jog_trim_said = False  # a new press or hold
+                self.jog_error = None
                 allowed, note = jog_within_limits(self.config, current, motor, counts)
                 if allowed:
                     self._send_jog(motor, allowed, current[motor])
@@ -301,6 +303,7 @@ class RobotLink:
                 return
             self._jog_sent = self._jog_sent_target = None
             if future.exception() is not None:
+                self.jog_error = future.exception()
                 self._jog_waiting = []
                 return
             while self._jog_waiting:

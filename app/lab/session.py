@@ -12,10 +12,11 @@ with a controller (live), a recording (replay) or a station of the lab room
 - the one-run-at-a-time arbiter (`run_on_arm`, `arm_busy`),
 
 and offers typed commands: `jog`, `cartesian_jog`, `hard_home`, `soft_home`,
-`grip`, `ungrip`, `store_step`, `program_control` (`play`, `pause`, `stop`),
-`run_hanoi`, `pick_place_world`, `pick_place_pixel`, `estop`, `clear_estop`,
-`close`. A pendant action is recorded (`/rhino/pendant`) inside its command,
-so a key, the palette and a script are recorded alike.
+`grip`, `ungrip`, `move_to_counts`, `store_step`, `program_control` (`play`, `pause`, `stop`),
+`run_hanoi`, `pick_place_world`, `pick_place_pixel` (app/lab/session_pick.py), `stop_runs`,
+`estop`, `clear_estop`, `close` (app/lab/headless.py's `open_session` opens one for a
+command or a script, and cleans up). A pendant action is recorded (`/rhino/pendant`)
+inside its command, so a key, the palette and a script are recorded alike.
 
 Events go out to the listeners (`listen`), on the thread they happen on: the
 robot's `RobotSnapshot`s and `ActionEvent`s, and `ProgramChanged`,
@@ -32,9 +33,9 @@ turns them into Textual messages; a script waits on them.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
@@ -46,6 +47,7 @@ from app.lab.program_session import ProgramSession
 from app.lab.robot_link import RobotLink
 from app.lab.session_bus import SessionBus
 from app.lab.session_camera import SessionCamera
+from app.lab.session_pick import PICK_PLACE_RUN, PickAnswer, PickPlaceCommands, PickProgress
 from app.lab.settings import AppSettings
 from recordings.markers import ESTOP_COMMAND
 from rhino.config import RobotConfig
@@ -54,13 +56,10 @@ from rhino.tasks.hanoi import Towers
 from rhino.tasks.hanoi_bases import HanoiPositions
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
-from rhino.tasks.pick_checks import level_under
 from rhino.tasks.player import PlayerState
-from rhino.tasks.run import RunProgress
 from rhino.tasks.service import RobotService
-from rhino.topics.bus import PICK_PLACE_OUTCOME, PICK_PLACE_REQUEST, Envelope
-from rhino.topics.messages import PickPlaceOutcome, PickPlaceRequest, RunListing
-from vision.pick_rule import SeenObject, pick_place_request
+from rhino.topics.bus import PICK_PLACE_OUTCOME, Envelope
+from rhino.topics.messages import RunListing
 
 if TYPE_CHECKING:
     from app.lab.remote import RemoteStation
@@ -68,8 +67,6 @@ if TYPE_CHECKING:
 Listener = Callable[[object], None]
 PROGRAM_RUN = "a program"
 HANOI_RUN = "the Tower of Hanoi"
-PICK_PLACE_RUN = "a pick and place"
-WORLD_POINT_OBJECT = 0  # the object id of a pick asked for by its world point (no vision object named)
 
 
 # ------------------------------------------------------------ events out
@@ -95,20 +92,6 @@ class HanoiChanged:
 
 
 @dataclass(frozen=True)
-class PickProgress:
-    """A pick or place run's progress (its thread)."""
-
-    progress: RunProgress
-
-
-@dataclass(frozen=True)
-class PickAnswer:
-    """A pick or place request's outcome (refused, started, done, failed, stopped), as on `/rhino/pick_place`."""
-
-    outcome: PickPlaceOutcome
-
-
-@dataclass(frozen=True)
 class Outcome:
     """What a command did or why it did nothing, in words: `ok`; `text` for a notice (""
     none) with its `severity`; `logged`: the Log keeps it too."""
@@ -128,7 +111,7 @@ def mode_for(robot: RobotLink) -> Mode:
     return LiveMode(lambda: robot.service)
 
 
-class LabSession:
+class LabSession(PickPlaceCommands):
     """See the module docstring."""
 
     def __init__(
@@ -201,6 +184,18 @@ class LabSession:
         self.camera.stop()
         self._outcomes.close()
         self.robot.close()
+
+    def stop_runs(self) -> None:
+        """Stop whatever runs on the arm (a program, a Hanoi run, a pick and place) and halt the
+        motion: not an e-stop, later commands still run (a signal's stop, a client's stop)."""
+        self.programs.stop_player()
+        robot = self.robot
+        if robot.hanoi_running and robot.hanoi is not None:
+            robot.hanoi.stop()
+        if robot.pick_place is not None and robot.pick_place.running:
+            robot.pick_place.stop()
+        if self.mode.may_act:
+            self.robot.service.stop_motion()
 
     def start_recording(self, on_error: Callable[[str], None] | None = None) -> list[str]:
         """Record the bus into the settings' folder; returns notices (none in a replay or a station watched)."""
@@ -291,6 +286,11 @@ class LabSession:
 
     def move_to_angles(self, angles_deg: Sequence[float]) -> None:
         self.robot.move_to_angles(angles_deg)
+
+    def move_to_counts(self, counts: Mapping[str, int]) -> Future:
+        """Motors to absolute counts (the controller refuses a target past a joint limit: nothing sent)."""
+        self.programs.note_action(None)  # no pendant key moves to counts: nothing pressed to record
+        return self.robot.service.move_to(counts)
 
     def reconnect(self) -> Future:
         """Open the controller's port again (after a lost one)."""
@@ -383,85 +383,6 @@ class LabSession:
         """Restack the simulator's tower; why not ("" when done)."""
         busy = self.arm_busy("the scene reset")
         return f"reset scene: {busy}" if busy else self.robot.reset_scene(start_base, block_count)
-
-    # ------------------------------------------------------------ pick and place (lab 6.4.3)
-    def level_at(self, x_cm: float, y_cm: float) -> int:
-        """The level of the block at (x, y): the top of the simulator's stack there (a camera
-        sees every block top on one plane), else 1 (on the table)."""
-        simulator = getattr(self.robot.controller, "simulator", None)
-        if simulator is None:
-            return 1
-        level = level_under(simulator.ground_truth().blocks, x_cm, y_cm, self.config.scene.block_size_cm)
-        return level or 1
-
-    def carried_xy_cm(self) -> tuple[float, float] | None:
-        """The tool's world x, y while the gripper holds a block, else None."""
-        pick_place, snap = self.robot.pick_place, self.robot.latest or self.robot.service.snapshot()
-        if pick_place is None or not pick_place.holding or snap is None or snap.pose is None:
-            return None
-        x_cm, y_cm = snap.pose.position_world_cm[:2]
-        return float(x_cm), float(y_cm)
-
-    def pick_request_at_pixel(self, kind: str, row: float, col: float, objects: Sequence[SeenObject],
-                              object_id: int | None = None) -> PickPlaceRequest:
-        """The request for a pixel by the one rule (vision/pick_rule.py); Refused without a world
-        calibration or in a session that may not act, NotABlock for a pick of no block."""
-        if not self.mode.may_act or self.robot.pick_place is None:
-            raise Refused(self.pick_refusal(kind))
-        if not self.calibration.maps_world:
-            raise Refused(f"{kind} refused: no calibration maps the camera's pixels to the table")
-        block_size_cm = self.robot.pick_place.block_size_cm
-        request = pick_place_request(kind, row, col, objects, self.calibration.world_point, block_size_cm,
-                                     object_id=object_id, carried_xy_cm=self.carried_xy_cm())
-        if request.kind == "pick":
-            request = replace(request, level=self.level_at(request.x_cm, request.y_cm))
-        return request
-
-    def pick_refusal(self, kind: str) -> str:
-        """Why this session does not pick or place (a replay, a station watched)."""
-        remote = self.mode.remote
-        if remote is not None:
-            return f"{kind} refused: {remote.refusal()}"
-        return f"{kind} refused: this is a replay, there is no robot to move (nothing sent)"
-
-    def submit_pick_place(self, request: PickPlaceRequest) -> PickPlaceOutcome | None:
-        """Publish the request on `/vision/pick_place` (lab 6.4.3: the motion side, subscribed,
-        checks and runs it); its first outcome (refused or started), None where nothing runs it."""
-        if not self.mode.may_act or self.robot.pick_place is None:
-            raise Refused(self.pick_refusal(request.kind))
-        self.bus.publish(PICK_PLACE_REQUEST, request)
-        return self.robot.pick_place.last_outcome
-
-    def pick_place_world(self, kind: str, x_cm: float, y_cm: float, *, level: int | None = None,
-                         occupied_world_cm: Sequence[tuple[float, float]] = ()) -> PickPlaceOutcome | None:
-        """Pick the block at world (x, y) cm (its level: the simulator's stack there unless given),
-        or place the held block there; the first outcome (the final one: `wait_pick_place`).
-
-        A world point asked for directly has no pixel and names no vision object: pixel (0, 0)
-        and object 0 stand for them (the checks want numbers, and a pick an object)."""
-        if kind == "pick" and level is None:
-            level = self.level_at(x_cm, y_cm)
-        request = PickPlaceRequest(kind, float(x_cm), float(y_cm), 0.0, 0.0, WORLD_POINT_OBJECT if kind == "pick"
-                                   else None, tuple(occupied_world_cm), level or 1)
-        return self.submit_pick_place(request)
-
-    def pick_place_pixel(self, kind: str, row: float, col: float, objects: Sequence[SeenObject],
-                         object_id: int | None = None) -> PickPlaceOutcome | None:
-        """`pick_request_at_pixel`, submitted."""
-        return self.submit_pick_place(self.pick_request_at_pixel(kind, row, col, objects, object_id))
-
-    def wait_pick_place(self, timeout_s: float | None = None) -> PickPlaceOutcome | None:
-        """The last request's final outcome (None if it has not ended within `timeout_s`)."""
-        pick_place = self.robot.pick_place
-        return None if pick_place is None else pick_place.wait(timeout_s)
-
-    def pick_place_control(self, action: str) -> str:
-        """pause | resume | stop the pick or place running; why not ("" when done)."""
-        pick_place = self.robot.pick_place
-        if pick_place is None or not pick_place.running:
-            return f"nothing to {action}: no pick or place is running"
-        getattr(pick_place, action)()
-        return ""
 
     # ------------------------------------------------------------ e-stop
     def estop(self, already_halted: bool = False,
