@@ -99,17 +99,14 @@ def _world_rc(cal, row: float, col: float) -> tuple[float, float]:
 
 
 def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
-    from app.cli.controller_cmds import _port_url
-    from app.cli.live_cmds import service_controls
-    from app.cli.recording_session import record_session
-    from app.cli.signals import Interrupted, SignalStop, exit_status, say
+    from app.cli.lab_session import cli_session, cli_settings, port_url
+    from app.cli.signals import Interrupted, exit_status, say
     from app.cli.sim_cmds import synthetic_frame
-    from app.lab.session_bus import recorded_service
-    from rhino.controller import open_controller
-    from rhino.sim import create_simulator, forget_simulator
+    from app.lab.headless import WAIT_STEP_S, own_simulator
+    from rhino.sim import forget_simulator
     from rhino.tasks.pick_checks import check_pick_level, check_place, check_request, level_under
-    from rhino.tasks.pick_place import PickPlace, check_reach
-    from rhino.topics.bus import CAMERA_IMAGE, PICK_PLACE_REQUEST, VISION_OBJECTS
+    from rhino.tasks.pick_place import check_reach
+    from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS
     from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
     from vision.pick_rule import NotABlock, pick_place_request
     from vision.pipeline import VisionParams, analyze
@@ -122,8 +119,8 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     if args.port is not None and not args.port.startswith("rhinosim://"):
         raise CliError("pick-place: on a real robot the camera frame comes from the app's Vision pane; "
                        "headless pick-place runs on the simulator (leave out --port)")
-    url = _port_url(args)
-    own_sim = create_simulator(config, clock=args.sim_clock) if args.port is None else None
+    url = port_url(args)
+    own_sim = own_simulator(config, cli_settings(args))  # the session's own: forgotten when it ends
     try:
         sim = own_sim
         if sim is None:
@@ -160,7 +157,6 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
                    or check_reach(config, place, cal.block_top_cm))
         if problem is not None:
             raise CliError(f"pick-place: {problem}; nothing was moved")
-        controller = open_controller(url, args.protocol, config)
     except RhinoError as exc:
         if own_sim is not None:
             forget_simulator(own_sim.name)
@@ -169,37 +165,29 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
         if own_sim is not None:
             forget_simulator(own_sim.name)
         raise
-    session, service = recorded_service(controller, config, args.protocol, "pick_place")
-    mover = PickPlace(service, config, session.bus, cal.block_top_cm)
-    watch = SignalStop(mover.stop)
     outcomes: dict[str, object] = {}
     command = f"pick-place --pick {args.pick[0]:g},{args.pick[1]:g} --place {args.place[0]:g},{args.place[1]:g}"
-    try:
-        with watch, record_session(ctx, session.bus, protocol=args.protocol, port=args.port or "simulator",
-                                   command=command, controls=service_controls(service, lambda: "a pick and place")):
-            service.start()
-            session.bus.publish(CAMERA_IMAGE, CameraFrame(image, captured=True))
-            session.bus.publish(VISION_OBJECTS, VisionObjects(tuple(
-                DetectedObject(o.id, *o.centroid_rc, o.area_px, world_xy_cm=_world(cal, o.centroid_rc))
-                for o in result.objects), result.threshold))
-            for req in (pick, place):
-                if watch.signum is not None:
-                    break
-                session.bus.publish(PICK_PLACE_REQUEST, req)  # PickPlace runs it (lab 6.4.3 step 2)
-                try:
-                    while (final := mover.wait(timeout=0.1)) is None:
-                        pass
-                except Interrupted:
-                    mover.stop()
-                    final = mover.wait(timeout=10)
-                outcomes[req.kind] = final
-                if final is None or final.state != "done":
-                    break
-    finally:
-        mover.close()
-        service.close()
-        if own_sim is not None:
-            forget_simulator(own_sim.name)
+    with cli_session(ctx, config, command=command, source="pick_place", busy="a pick and place",
+                     failed=lambda exc: f"pick-place: {exc}; nothing was moved", simulator=own_sim,
+                     pick_place=True, calibration=cal) as opened:
+        lab, watch = opened.lab, opened.watch
+        lab.bus.publish(CAMERA_IMAGE, CameraFrame(image, captured=True))
+        lab.bus.publish(VISION_OBJECTS, VisionObjects(tuple(
+            DetectedObject(o.id, *o.centroid_rc, o.area_px, world_xy_cm=_world(cal, o.centroid_rc))
+            for o in result.objects), result.threshold))
+        for req in (pick, place):
+            if watch.signum is not None:
+                break
+            lab.submit_pick_place(req)  # on /vision/pick_place: the session's PickPlace runs it (lab 6.4.3 step 2)
+            try:
+                while (final := lab.wait_pick_place(WAIT_STEP_S)) is None:
+                    pass
+            except Interrupted:
+                lab.pick_place_control("stop")
+                final = lab.wait_pick_place(10)
+            outcomes[req.kind] = final
+            if final is None or final.state != "done":
+                break
     placed = outcomes.get("place")
     final_xyz = getattr(placed, "final_world_cm", None) if placed is not None else None
     payload = {
