@@ -9,12 +9,15 @@ Rhino is the robot (a fresh one for each command: use `sim --pty` and
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from app.cli.context import CliContext, CliError
 from rhino.config import JOINT_MOTORS, MOTOR_LETTERS, PROTOCOLS
-from rhino.errors import RhinoError
+
+if TYPE_CHECKING:
+    from app.lab.session import LabSession
 
 
 def add_global_options(parser: argparse.ArgumentParser) -> None:
@@ -77,129 +80,73 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run_sim)
 
 
-def _port_url(args: argparse.Namespace) -> str:
-    """The port to open; a bad `--port` is refused here, before anything is recorded or opened."""
-    from app.lab.settings import robot_url
-    from rhino.controller import check_port_url
-
-    if args.port is not None:
-        try:
-            check_port_url(args.port, args.protocol)
-        except RhinoError as exc:
-            raise CliError(str(exc)) from None
-    return robot_url(args.port, args.sim_clock)
-
-
-def _act(ctx: CliContext, what: str, action) -> int:
-    """Open the controller, do `action`, print the status; the session is recorded.
+def _act(ctx: CliContext, what: str, action: Callable[[LabSession], BaseException | None] | None) -> int:
+    """Open the session (app/cli/lab_session.py), do `action` (one session command, waited for:
+    its failure or None), print the controller's status; the session is recorded.
 
     SIGINT, SIGTERM and SIGHUP stop the arm and finish the recording (app.cli.signals).
     """
-    from app.cli.recording_session import record_session
-    from app.cli.signals import Interrupted, SignalStop
+    from app.cli.lab_session import cli_session, port_url
+    from app.cli.signals import Interrupted
+    from app.lab.headless import wait_for
     from app.network.live import LiveControls
-    from rhino.controller import Stopped, open_controller
-    from rhino.topics.bus import COMMAND, LOG, Bus
-    from rhino.topics.messages import ControllerCommand, LogLine
+    from rhino.controller import Stopped
+    from rhino.topics.bus import LOG
+    from rhino.topics.messages import LogLine
 
     args = ctx.args
-    url = _port_url(args)
-    bus = Bus()
-    opened: list = []
-    watch = SignalStop(lambda: [c.stop_requested.set() for c in opened])
-    # A Foxglove client's e-stop stops the action as a signal does; no target point (one action only).
-    controls = LiveControls(estop=lambda: [c.stop_requested.set() for c in opened])
-    with watch, record_session(ctx, bus, protocol=args.protocol, port=url, command=what, controls=controls):
-        try:
-            controller = open_controller(url, args.protocol, ctx.config)
-        except RhinoError as exc:
-            bus.publish(LOG, LogLine(f"cannot open {url}: {exc}", "error"))
-            raise CliError(str(exc) + _protocol_hint(exc, args.protocol)) from None
-        except Interrupted as exc:
-            return _signalled(ctx, bus, what, exc.signum, "before anything moved")
-        opened.append(controller)
-
-        def on_exchange(command: bytes, reply: bytes) -> None:
-            bus.publish(COMMAND, ControllerCommand.from_exchange(command, reply, "cli", args.protocol))
-
-        controller.line.on_exchange = on_exchange
-        states = _StateRecorder(bus, ctx.config, controller)
-        try:
-            if watch.signum is not None:
-                return _signalled(ctx, bus, what, watch.signum, "before anything moved")
-            if action is not None:
-                states.record(controller.snapshot())
-                try:
-                    with states.while_moving():
-                        action(controller)
-                except Interrupted as exc:
-                    _stop_quietly(controller)
-                    return _signalled(ctx, bus, what, exc.signum, "a stop was sent; the arm may not have halted")
-                except RhinoError as exc:
-                    if watch.signum is not None:
-                        how = "every motor halted where it was" if isinstance(exc, Stopped) else str(exc)
-                        return _signalled(ctx, bus, what, watch.signum, f"stopped the arm ({how})")
-                    bus.publish(LOG, LogLine(f"{what}: {exc}", "error"))
-                    raise CliError(f"{what}: {exc}") from None
-                if watch.signum is not None:
-                    return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
+    url = port_url(args)
+    with cli_session(ctx, ctx.config, command=what, source="cli", port_label=url,
+                     # A Foxglove client's e-stop stops the action as a signal does; no target point (one action only).
+                     controls=lambda lab: LiveControls(estop=lab.stop_runs),
+                     failed=lambda exc: str(exc) + _protocol_hint(exc, args.protocol)) as opened:
+        lab, watch = opened.lab, opened.watch
+        bus = lab.bus
+        if watch.signum is not None:
+            return _signalled(ctx, bus, what, watch.signum, "before anything moved")
+        if action is not None:
             try:
-                status = controller.status()
-            except RhinoError as exc:
-                raise CliError(f"status: {exc}{_protocol_hint(exc, args.protocol)}") from None
-            states.record(status)
-            bus.publish(LOG, LogLine(f"{what}: done"))
-            if watch.signum is not None:  # it came during the status read: the action was done
+                failure = action(lab)
+            except Interrupted as exc:
+                lab.stop_runs()
+                return _signalled(ctx, bus, what, exc.signum, "a stop was sent; the arm may not have halted")
+            if failure is not None:
+                if watch.signum is not None:
+                    how = "every motor halted where it was" if isinstance(failure, Stopped) else str(failure)
+                    return _signalled(ctx, bus, what, watch.signum, f"stopped the arm ({how})")
+                bus.publish(LOG, LogLine(f"{what}: {failure}", "error"))
+                raise CliError(f"{what}: {failure}")
+            if watch.signum is not None:
                 return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
-        finally:
-            controller.close()
+        read: list = []  # the status read on the service's thread, after the action, as any action
+        failure = wait_for(lab.robot.service.submit("status", lambda controller: read.append(controller.status())))
+        if failure is not None:
+            raise CliError(f"status: {failure}{_protocol_hint(failure, args.protocol)}")
+        status = read[0]
+        bus.publish(LOG, LogLine(f"{what}: done"))
+        if watch.signum is not None:  # it came during the status read: the action was done
+            return _signalled(ctx, bus, what, watch.signum, "it had finished; the arm is still")
+        reports_counts = lab.robot.controller.reports_counts
     payload = status.to_json()
-    payload["counts_source"] = "controller" if controller.reports_counts else "host"
+    payload["counts_source"] = "controller" if reports_counts else "host"
     text = _status_text(status, what)
-    if not controller.reports_counts:
+    if not reports_counts:
         text += "\n" + HOST_COUNTS_NOTE
     return ctx.emit(payload, text)
 
 
-class _StateRecorder:
-    """Records the arm as the app does: encoders, joint states, /tf, tool pose (and the
-    simulator's world), from the controller's status; during a motion at 10 Hz."""
+def _jogged(lab: LabSession, motor: str, counts: int) -> BaseException | None:
+    """The session's jog (cut at the joint limit, as for every caller; what cut it is said),
+    waited for: its failure or None."""
+    from app.cli.signals import say
+    from app.lab.headless import WAIT_STEP_S
 
-    PERIOD_S = 0.1
-
-    def __init__(self, bus, config, controller) -> None:
-        from rhino.tasks.snapshots import RobotSnapshot, SnapshotPublisher
-        from rhino.topics.robot_state import publish_robot_state
-
-        self.bus, self.controller = bus, controller
-        self.publisher = SnapshotPublisher(config)
-        self.publisher.add_listener(
-            lambda snap: publish_robot_state(bus, config, snap) if isinstance(snap, RobotSnapshot) else None
-        )
-
-    def record(self, status) -> None:
-        sim = getattr(self.controller, "simulator", None)
-        truth = sim.ground_truth() if sim is not None else None
-        self.publisher.publish(self.bus.clock_ns(), status, estopped=False, truth=truth)
-
-    @contextlib.contextmanager
-    def while_moving(self):
-        """The controller's last-seen status (no line traffic) every PERIOD_S until the block ends."""
-        import threading
-
-        done = threading.Event()
-
-        def watch() -> None:
-            while not done.wait(self.PERIOD_S):
-                self.record(self.controller.snapshot())
-
-        thread = threading.Thread(target=watch, name="cli-state-recorder", daemon=True)
-        thread.start()
-        try:
-            yield
-        finally:
-            done.set()
-            thread.join()
+    note = lab.jog(motor, counts)
+    if note:
+        say(note)
+    while not lab.wait_jogs(WAIT_STEP_S):
+        pass
+    return lab.robot.jog_error
 
 
 def _signalled(ctx: CliContext, bus, what: str, signum: int, outcome: str) -> int:
@@ -215,13 +162,6 @@ def _signalled(ctx: CliContext, bus, what: str, signum: int, outcome: str) -> in
     else:
         say(message)
     return exit_status(signum)
-
-
-def _stop_quietly(controller) -> None:
-    try:
-        controller.stop()
-    except RhinoError:
-        pass
 
 
 def _protocol_hint(exc: Exception, protocol: str) -> str:
@@ -262,29 +202,37 @@ def run_status(args: argparse.Namespace, ctx: CliContext) -> int:
 
 
 def run_move(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.lab.headless import wait_for
+
     targets = {m: getattr(args, m) for m in JOINT_MOTORS}
-    return _act(ctx, "move", lambda c: c.move_to(targets))
+    return _act(ctx, "move", lambda lab: wait_for(lab.move_to_counts(targets)))
 
 
 def run_jog(args: argparse.Namespace, ctx: CliContext) -> int:
     motor = args.MOTOR.upper()
     if motor not in MOTOR_LETTERS:
         raise CliError(f'jog: unknown motor "{args.MOTOR}": expected one of A, B, C, D, E, F')
-    return _act(ctx, f"jog {motor} {args.N:+d}", lambda c: c.jog(motor, args.N))
+    return _act(ctx, f"jog {motor} {args.N:+d}", lambda lab: _jogged(lab, motor, args.N))
 
 
 def run_grip(args: argparse.Namespace, ctx: CliContext) -> int:
-    return _act(ctx, "grip", lambda c: c.grip())
+    from app.lab.headless import wait_for
+
+    return _act(ctx, "grip", lambda lab: wait_for(lab.grip()))
 
 
 def run_ungrip(args: argparse.Namespace, ctx: CliContext) -> int:
-    return _act(ctx, "ungrip", lambda c: c.ungrip())
+    from app.lab.headless import wait_for
+
+    return _act(ctx, "ungrip", lambda lab: wait_for(lab.ungrip()))
 
 
 def run_home(args: argparse.Namespace, ctx: CliContext) -> int:
+    from app.lab.headless import wait_for
+
     if args.hard:
-        return _act(ctx, "hard home", lambda c: c.hard_home())
-    return _act(ctx, "soft home", lambda c: c.soft_home())
+        return _act(ctx, "hard home", lambda lab: wait_for(lab.hard_home()))
+    return _act(ctx, "soft home", lambda lab: wait_for(lab.soft_home()))
 
 
 def run_sim(args: argparse.Namespace, ctx: CliContext) -> int:
