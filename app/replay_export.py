@@ -14,12 +14,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.lab.notes import note
 from app.safe_text import shown
 from app.screens.prompt import PromptScreen
 from rhino.numbers import duration_text
 
 if TYPE_CHECKING:
-    from app.screens.main import MainScreen
+    from textual.screen import Screen
+
+    from app.lab.session import LabSession
 
 LIVE_REFUSAL = ("export of the replay window: works in replay (rhino-lab replay FILE); "
                 "for a recording on disk: rhino-lab export FILE --topic T --csv OUT")
@@ -56,11 +59,11 @@ def summary_text(name: str, start_s: float, end_s: float, folder: Path, csvs: li
     return f"exported {span_text(start_s, end_s)} of {name} to {folder}: {', '.join(parts) or 'nothing'}"
 
 
-def ask_export_window(screen: MainScreen) -> None:
-    """The palette command and the replay key."""
-    replay = screen.lab.mode.replay
+def ask_export_window(screen: Screen, lab: LabSession) -> None:
+    """The palette command and the replay key (`screen` asks and notifies; the Log is the session's)."""
+    replay = lab.mode.replay
     if replay is None:
-        screen.log_line(LIVE_REFUSAL, "warning")
+        note(lab, LIVE_REFUSAL, "warning")
         screen.notify(LIVE_REFUSAL, severity="warning", timeout=8)
         return
     start_ns, end_ns = replay.window_ns()
@@ -71,20 +74,20 @@ def ask_export_window(screen: MainScreen) -> None:
              f"main topic and the camera frames as PNG, into a new folder (relative paths are in {Path.cwd()})")
     screen.app.push_screen(
         PromptScreen(title, [("folder", default)], "Export"),
-        lambda values: values and export_in_background(screen, values[0], replay.path, start_ns, end_ns, t0),
+        lambda values: values and export_in_background(screen, lab, values[0], replay.path, start_ns, end_ns, t0),
     )
 
 
-def export_in_background(screen: MainScreen, folder_text: str, path: Path, start_ns: int, end_ns: int,
+def export_in_background(screen: Screen, lab: LabSession, folder_text: str, path: Path, start_ns: int, end_ns: int,
                          t0: int) -> None:
     """Write the export in a worker thread; the outcome goes to the Log pane."""
     folder_text = folder_text.strip()
     if not folder_text:
-        screen.log_line("export of the replay window: no folder given; nothing written", "warning")
+        note(lab, "export of the replay window: no folder given; nothing written", "warning")
         return
     folder = Path(folder_text).expanduser()
     span = ((start_ns - t0) / 1e9, (end_ns - t0) / 1e9)
-    screen.log_line(f"exporting {span_text(*span)} of {shown(path.name)} to {shown(folder)} ...")
+    note(lab, f"exporting {span_text(*span)} of {shown(path.name)} to {shown(folder)} ...")
 
     def work() -> None:
         from recordings.errors import RecordingError
@@ -100,12 +103,12 @@ def export_in_background(screen: MainScreen, folder_text: str, path: Path, start
             text, level = f"export of the replay window failed: {folder}: {exc.strerror or exc}", "error"
         else:
             text, level = summary_text(path.name, *span, folder, csvs, frames), "info"
-        screen.app.call_from_thread(_report, screen, text, level)
+        screen.app.call_from_thread(_report, screen, lab, text, level)
 
     screen.run_worker(work, thread=True, name="export-window", group="export")
 
 
-def _report(screen: MainScreen, text: str, level: str) -> None:
+def _report(screen: Screen, lab: LabSession, text: str, level: str) -> None:
     text = shown(text)  # file and folder names, a recording's error: no markup of ours in it
-    screen.log_line(text, level)
+    note(lab, text, level)
     screen.notify(text, severity="error" if level == "error" else "information", timeout=8)

@@ -1,7 +1,7 @@
 """The session's log: every action, refusal and error, kept, stamped and published.
 
-A plain object (no textual): the main screen writes each stamped line to the
-Log pane; the same text goes onto the bus (`/log`, named `LOG_PANE_NAME`) for
+A plain object (no textual): its listeners (`listen`; the main screen's Log
+pane) get each stamped line; the same text goes onto the bus (`/log`, named `LOG_PANE_NAME`) for
 the recording, stamped with the time the bus gave it, so a replay shows the
 line as the Log pane showed it.
 
@@ -57,10 +57,19 @@ class ActivityLog:
         self.lines: list[str] = []  # as written, with their markup
         # None: the time the bus stamped the line with (tests set a fixed one).
         self.stamp: Callable[[], str] | None = None
+        self._listeners: list[Callable[[str, str], None]] = []
+
+    def listen(self, listener: Callable[[str, str], None]) -> None:
+        """`listener(line, level)` for each line added, on the thread that added it (the
+        Log pane follows the log so: a wizard, which has the session only, logs too)."""
+        self._listeners.append(listener)
 
     def add(self, text: str, level: str = "info") -> str:
         """Keep and publish `text`; returns the line for the Log pane (time first)."""
         self.lines.append(text)
         envelope = self.session.log(self.plain(text), level, name=LOG_PANE_NAME)
         stamp = self.stamp() if self.stamp is not None else stamp_text(envelope.log_time_ns)
-        return f"[dim]{stamp}[/] {text}"
+        line = f"[dim]{stamp}[/] {text}"
+        for listener in list(self._listeners):
+            listener(line, level)
+        return line

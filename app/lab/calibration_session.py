@@ -4,7 +4,8 @@ A plain object (no textual). `load()` reads the file the settings name, or
 the default one in the user config folder; a missing default file is simply
 "no calibration", and a file that does not load is not fatal: `problem` keeps
 the reason (which file, which key) for the Vision pane to show. `use()` puts a
-new calibration in place (a wizard saved one). Each calibration in use is
+new calibration in place (a wizard saved one) and tells the listeners (`listen`:
+the main screen shows it, a wizard has only the session). Each calibration in use is
 published on the bus (`calibration_messages`), so the recording keeps what the
 session used.
 
@@ -18,6 +19,7 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -39,6 +41,11 @@ class CalibrationSession:
         self.path: Path | None = None  # the file the calibration in use came from
         self.calibration: Calibration | None = None
         self.problem = ""  # why the file did not load ("" when it did, or there is none)
+        self._listeners: list[Callable[[Calibration, Path | None], None]] = []
+
+    def listen(self, listener: Callable[[Calibration, Path | None], None]) -> None:
+        """`listener(calibration, path)` after each `use()`, on the thread that called it."""
+        self._listeners.append(listener)
 
     def load(self) -> None:
         """Read the calibration file (not fatal: a problem is kept in `problem`)."""
@@ -66,6 +73,8 @@ class CalibrationSession:
         """A new calibration from now on (a wizard made or saved it); published at once."""
         self.calibration, self.path, self.problem = calibration, path, ""
         self.publish()
+        for listener in list(self._listeners):
+            listener(calibration, path)
 
     def publish(self) -> None:
         """The calibration in use onto the bus (the recorder keeps it)."""

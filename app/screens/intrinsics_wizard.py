@@ -13,6 +13,10 @@ On the simulator (`--camera synthetic`) the camera shows a simulated
 chessboard through a lens with known distortion, one pose of a fixed tour at
 a time: `m` shows the next pose, and each capture moves to the next by itself.
 Elsewhere the live camera's frames (from the bus) are used.
+
+The wizard holds the session, never the screen: a saved calibration is put in
+use through it (the main screen listens), and `dismiss` returns the file last
+saved (None: nothing saved).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Input, Static
 
 from app import keymap
+from app.lab.notes import note
 from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.wizard_common import FrameFeed, draw_marks, save_calibration_flow
@@ -52,7 +57,7 @@ from vision.calibration.intrinsics import (
 )
 
 if TYPE_CHECKING:
-    from app.screens.main import MainScreen
+    from app.lab.session import LabSession
 
 LIVE_DETECT_S = 0.3  # corner search on live frames at most this often (tens of ms each, fast check)
 SHADES = " ░▒▓█"
@@ -66,12 +71,12 @@ class View:
     path: Path | None
 
 
-def capture_folder(main: MainScreen) -> Path:
+def capture_folder(lab: LabSession) -> Path:
     """Where captured frames go: beside the session's recording, or the user data folder.
 
     The recording `rhino-20260101-120000.mcap` gets `rhino-20260101-120000-captures/`.
     """
-    recording = main.session.recording_path
+    recording = lab.session_bus.recording_path
     if recording is not None:
         return recording.with_name(recording.stem + "-captures")
     from recordings.session import default_record_dir
@@ -97,21 +102,21 @@ def coverage_text(grid: np.ndarray) -> str:
     return "\n".join(lines)
 
 
-def simulated_board(main: MainScreen, board: BoardSpec):
+def simulated_board(lab: LabSession, board: BoardSpec):
     """The chessboard the simulated camera shows (None when the camera is not the simulator's)."""
-    if main.robot.settings.camera != "synthetic":
+    if lab.settings.camera != "synthetic":
         return None
     from vision.calibration.chessboard import ChessboardScene
     from vision.sim_view import SimulatedView
 
-    simulator = getattr(main.robot.controller, "simulator", None)
+    simulator = getattr(lab.robot.controller, "simulator", None)
     if simulator is None:
         return None
-    view = SimulatedView(simulator, main.robot.config)
+    view = SimulatedView(simulator, lab.robot.config)
     return ChessboardScene(view.intrinsics, board)
 
 
-class IntrinsicsWizard(Screen[None]):
+class IntrinsicsWizard(Screen[Path | None]):
     """See the module docstring."""
 
     CSS_PATH = "intrinsics_wizard.tcss"
@@ -127,9 +132,10 @@ class IntrinsicsWizard(Screen[None]):
     class FrameArrived(Message):
         """A live camera frame is waiting in the feed."""
 
-    def __init__(self, main: MainScreen) -> None:
+    def __init__(self, lab: LabSession) -> None:
         super().__init__()
-        self.main = main
+        self.lab = lab
+        self.saved: Path | None = None  # the calibration file last saved (what `dismiss` returns)
         self.board = BoardSpec()
         self.image: np.ndarray | None = None
         self.corners: np.ndarray | None = None
@@ -137,7 +143,7 @@ class IntrinsicsWizard(Screen[None]):
         self.dropped: set[int] = set()
         self.fit = None  # IntrinsicsFit
         self.fit_problem = ""
-        self.board_scene = simulated_board(main, self.board)
+        self.board_scene = simulated_board(lab, self.board)
         self.feed: FrameFeed | None = None
         self._last_detect_s = 0.0
         self.folder: Path | None = None
@@ -173,15 +179,14 @@ class IntrinsicsWizard(Screen[None]):
             # The wizard draws the board itself and never reads the camera's frames: the
             # camera rests (rendering and analysing the table at 10 Hz costs about a core
             # here); closing the wizard hands the camera back to the pane shown.
-            if self.main.camera is not None:
-                self.main.camera.pause()
+            self.lab.camera.follow(False)
             self.query_one("#lens-source", Static).update(
                 f"simulated chessboard, pose 1 of {len(self.board_scene.poses)} "
                 f"({keymap.NEXT_POSE_KEY}: next pose; each capture moves on)")
             self.show_frame(self._render_pose())
         else:
             self.query_one("#lens-source", Static).update("live camera: hold the board in view")
-            self.feed = FrameFeed(self.main.session.bus, lambda: self.post_message(self.FrameArrived()))
+            self.feed = FrameFeed(self.lab.bus, lambda: self.post_message(self.FrameArrived()))
         self._show_board()
         self.refresh_views()
         table.focus()
@@ -267,7 +272,7 @@ class IntrinsicsWizard(Screen[None]):
             self.dropped.clear()
             self.fit, self.fit_problem = None, ""
             if self.board_scene is not None:
-                self.board_scene = simulated_board(self.main, board)
+                self.board_scene = simulated_board(self.lab, board)
             self._show_board()
             self.refresh_views()
             if self.image is not None:
@@ -297,9 +302,9 @@ class IntrinsicsWizard(Screen[None]):
                         severity="warning")
             return
         path = self._save_png(self.image, len(self.views) + 1)
-        self.main.session.bus.publish(CAMERA_IMAGE, CameraFrame(np.ascontiguousarray(self.image), captured=True))
+        self.lab.bus.publish(CAMERA_IMAGE, CameraFrame(np.ascontiguousarray(self.image), captured=True))
         self.views.append(View(self.corners, path))
-        self.main.log_line(f"lens calibration: captured view {len(self.views)}" + (f" ({shown(path)})" if path else ""))
+        note(self.lab, f"lens calibration: captured view {len(self.views)}" + (f" ({shown(path)})" if path else ""))
         self.refresh_views()
         if self.board_scene is not None:
             self.action_next_pose()
@@ -308,7 +313,7 @@ class IntrinsicsWizard(Screen[None]):
         from rhino.files import save_bytes_file
 
         if self.folder is None:
-            self.folder = capture_folder(self.main)  # one folder for the wizard's captures
+            self.folder = capture_folder(self.lab)  # one folder for the wizard's captures
         folder = self.folder
         path = folder / f"chessboard-{number:02d}.png"
         ok, data = cv2.imencode(".png", image)
@@ -400,7 +405,7 @@ class IntrinsicsWizard(Screen[None]):
             return
         cam = self.fit.intrinsics
         save_calibration_flow(self, intrinsics=cam, rows_px=cam.rows_px, cols_px=cam.cols_px,
-                              block_top_cm=self.main.robot.config.scene.block_size_cm)
+                              block_top_cm=self.lab.robot.config.scene.block_size_cm)
 
     def action_close(self) -> None:
-        self.dismiss(None)
+        self.dismiss(self.saved)

@@ -9,11 +9,20 @@ session's commands and show what they did.
 Threads never touch widgets: the session's events (the robot service, the
 program player, the Hanoi runner, pick and place) and the camera are turned
 into messages to this screen (`app/screens/messages.py`, `_lab_event`), and
-the handlers run on the UI thread.
+the handlers run on the UI thread. The Log pane follows the session's activity
+log (`_activity_line`), so a wizard, which holds the session only, logs too.
+
+State lives where it is used: the timeline and the plot own theirs
+(app/widgets/timeline.py, joint_plot.py), the panes following a replay or a
+station are driven by `followed` (app/screens/followed_panes.py), what was
+published last is `published` (app/lab/published.py), the notices said once
+`said` (app/screens/notices.py). The route mixins (app/screens/*_routes.py)
+read only the members they declare, and textual's `Screen`.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 
 from textual import on
@@ -25,10 +34,8 @@ from textual.widgets import Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.lab.camera import CameraWorker
-from app.lab.replay_feeds import (
-    ReplayFeeds,
-    program_listing,
-)
+from app.lab.notes import note
+from app.lab.published import PublishedStates
 from app.lab.robot_link import failure_notice
 from app.lab.session import (
     HanoiChanged,
@@ -40,21 +47,23 @@ from app.lab.session import (
     ProgramNote,
 )
 from app.panes.base import LogPane, Pane, PaneLog, PaneStateChanged
+from app.panes.hanoi import HanoiPane
 from app.panes.kinematics_fk import MoveToAngles
 from app.panes.pendant import PendantPane, PendantRequest, ProgramList
 from app.panes.registry import PANES
 from app.safe_text import shown, shown_name
+from app.screens.followed_panes import FollowedPanes
 from app.screens.hanoi_routes import HanoiRoutes
 from app.screens.messages import (
     HanoiStateChanged,
+    LogLineAdded,
     PickPlaceAnswer,
     PickPlaceUpdate,
     PlayerUpdate,
-    ReplayFeed,
-    ReplayRebuild,
     RobotEvent,
     RobotUpdate,
 )
+from app.screens.notices import SaidOnce
 from app.screens.program_routes import ProgramFileRoutes
 from app.screens.recording_routes import RecordingRoutes
 from app.screens.remote_routes import RemoteEstopAnswered, RemoteRoutes
@@ -63,16 +72,12 @@ from app.screens.timeline_routes import TimelineRoutes
 from app.screens.vision_routes import VisionRoutes
 from app.widgets.header import SessionHeader
 from rhino.errors import RhinoError
-from rhino.tasks.program import Program
-from rhino.tasks.run import RunProgress
 from rhino.tasks.service import ActionEvent, RobotSnapshot
 from rhino.text import visible_name
-from rhino.topics.bus import PANE_STATE
-from rhino.topics.messages import PaneState, RunListing
+from rhino.topics.messages import RunListing
 
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
-NOTICE_REPEAT_S = 3.0
 
 class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, ReplayRoutes, TimelineRoutes,
                  VisionRoutes, Screen[None]):
@@ -105,20 +110,14 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self.session = lab.session_bus
         self.calibration = lab.calibration  # lab 6 (the handlers are in app/screens/vision_routes.py)
         self.panes: list[Pane] = []  # in tab order, as composed
+        self.followed: FollowedPanes | None = None  # a replay's or a station's panes, made at mount
+        self.published = PublishedStates(lab.session_bus)  # live: the listing and panes' states recorded
+        self.said = SaidOnce()
+        # The redraw's throttle (`on_robot_update`): this screen's own, read by no mixin.
         self._refresh_timer: Timer | None = None
         self._last_refresh_s = 0.0
         self._shown: RobotSnapshot | None = None
-        self._last_notice: tuple[str, str] | None = None
-        self._last_notice_s = 0.0
-        self._listed: RunListing | None = None  # the program listing last published (live)
-        self._listed_program: Program | None = None  # the program it was made of
-        # In a replay, the panes show the recorded program and runs (app/lab/replay_feeds.py).
-        self._feeds: ReplayFeeds | None = None
-        self._replay_program: Program = Program("untitled")
-        self._replay_player: RunProgress | None = None
-        self._replay_hanoi: RunListing | None = None
-        self._last_jog_note = ""
-        self._pane_states: dict[str, PaneState] = {}  # the newest published of each pane (live)
+        self._ui_thread = threading.get_ident()  # the activity log's lines off it come as messages
 
     @property
     def camera(self) -> CameraWorker | None:
@@ -158,13 +157,17 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
             self.start_recording()
         for pane in self.panes:  # each pane's own state from the start (a replay's seek back to it)
             pane.state_changed()
+        self._ui_thread = threading.get_ident()
+        self.activity.listen(self._activity_line)
+        self.calibration.listen(self.calibration_in_use)
+        if mode.follows_bus:  # before the clock (or the station's feed) starts: every message shown
+            self.followed = FollowedPanes(mode, self.session.bus, self.post_message, log=self.query_one(LogPane),
+                                          hanoi=self.query_one(HanoiPane), pendant=self.query_one(PendantPane),
+                                          panes=self.panes)
         replay = mode.replay
         if replay is not None:
-            self.set_interval(0.25, self._show_robot_label)
-            # Before the clock starts: the panes follow every replayed message they show.
-            self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
-            replay.add_rebuild_listener(lambda state: self.post_message(ReplayRebuild(state)))
-            self.watch_bad_messages(replay)
+            self.set_interval(0.25, self.show_robot_label)
+            self.watch_replay(replay)
             if replay.index.missing:
                 self.notify(shown(replay.index.missing), title="replay", severity="warning", timeout=10)
         if mode.remote is not None:
@@ -176,15 +179,13 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
         self.show_program()
         if mode.kind != "replay":  # a replay's Log pane shows the recorded lines, nothing live
             self.log_line(f"connected to {shown(settings.robot_label)}")
-        self.start_timeline()
 
     def on_unmount(self) -> None:
-        self.stop_timeline()
-        if self._feeds is not None:
-            self._feeds.close()
+        if self.followed is not None:
+            self.followed.close()
         self.stop_camera()
 
-    def _show_robot_label(self) -> None:
+    def show_robot_label(self) -> None:
         self.query_one(SessionHeader).robot_label = self.lab.label
 
     # ------------------------------------------------------------ panes
@@ -199,7 +200,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     @on(TabbedContent.TabActivated)
     def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
         self.focus_pane(event.pane.id or "")
-        self._follow_camera_to_pane(event.pane.id or "")
+        self.follow_camera_to_pane(event.pane.id or "")
 
     def focus_pane(self, pane: str) -> None:
         """Give the pane the keys: its chosen field, or the pane itself."""
@@ -271,18 +272,25 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     def notify_once(self, text: str, title: str, severity: str = "information", timeout: float = 5) -> None:
         """A notice, unless the same one went up in the last few seconds (a held key
         refused while the e-stop is on would otherwise stack a pile of them)."""
-        now = time.monotonic()
-        if self._last_notice == (text, title) and now - self._last_notice_s < NOTICE_REPEAT_S:
-            return
-        self._last_notice, self._last_notice_s = (text, title), now
-        self.notify(text, title=title, severity=severity, timeout=timeout)
+        if self.said.notice_due(text, title):
+            self.notify(text, title=title, severity=severity, timeout=timeout)
 
     def log_line(self, text: str, level: str = "info") -> None:
-        if self.lab.mode.follows_bus:
-            return  # the Log pane shows the recorded (or the station's) lines (notices still say what happened now)
-        line = self.activity.add(text, level)
-        if self.is_running:  # not while the app shuts down
+        """A line for the session's Log (app/lab/notes.py: none kept in a replay or a station watched,
+        whose Log pane shows the recorded or the station's lines; notices still say what happened now)."""
+        note(self.lab, text, level)
+
+    def _activity_line(self, line: str, level: str) -> None:
+        """The activity log's listener: the Log pane writes each line (one added off the UI thread
+        comes as a message: threads never touch widgets)."""
+        if threading.get_ident() != self._ui_thread:
+            self.post_message(LogLineAdded(line))
+        elif self.is_running:  # not while the app shuts down
             self.query_one(LogPane).write_line(line)
+
+    def on_log_line_added(self, message: LogLineAdded) -> None:
+        if self.is_running:
+            self.query_one(LogPane).write_line(message.line)
 
     @on(PaneLog)
     def _pane_log(self, message: PaneLog) -> None:
@@ -291,10 +299,8 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     @on(PaneStateChanged)
     def _pane_state(self, message: PaneStateChanged) -> None:
         """Live, recorded when it changed, so a replay shows it (app/lab/replay_feeds.py)."""
-        state = message.state
-        if not self.lab.mode.follows_bus and self._pane_states.get(state.pane) != state:
-            self._pane_states[state.pane] = state
-            self.session.bus.publish(PANE_STATE, state)
+        if not self.lab.mode.follows_bus:
+            self.published.pane_state(message.state)
 
     # ------------------------------------------------------------ e-stop
     def estop(self, sent: bool = False) -> None:
@@ -324,7 +330,7 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
             self.notify(f"cannot connect to {shown(url)}: {shown(exc)}", severity="error", timeout=10)
             self.log_line(f"[red]connect to {shown(url)} failed: {shown(exc)}[/]")
             return
-        self._show_robot_label()
+        self.show_robot_label()
         self.show_program()
         self.log_line(f"connected to {shown(self.robot.settings.robot_label)}")
 
@@ -333,18 +339,13 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
     def show_program(self, listing: RunListing | None = None) -> None:
         """The program in the pane, and its listing recorded when it changed (`listing`:
         made already, by the load's thread)."""
-        if self.lab.mode.follows_bus:
-            self.query_one(PendantPane).show_program(self._replay_program, self._replay_player)
+        if self.followed is not None:
+            self.followed.show_program()
             return
         program = self.programs.program
         self.query_one(PendantPane).show_program(program, self.programs.player_state)
-        if program is self._listed_program:
-            return  # a player's step, say: the steps are the same (and may be 190,000 long)
-        self._listed_program = program
-        listing = listing or program_listing(program)
-        if listing != self._listed:  # recorded, so a replay lists the steps the session listed
-            self._listed = listing
-            self.session.run_listing(listing)
+        if not self.lab.mode.follows_bus:  # recorded, so a replay lists the steps the session listed
+            self.published.program(program, listing)
 
     def show_loading(self, text: str) -> None:
         """A program file is being read (app/screens/program_routes.py)."""
@@ -408,11 +409,10 @@ class MainScreen(HanoiRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, 
 
     def show_jog_note(self, note: str) -> None:
         """A jog stopped at a limit: said once (a held key repeats it many times a second)."""
-        if note and note != self._last_jog_note:
+        if self.said.new_jog_note(note):
             self.log_line(f"[yellow]{note}[/]")
         if note:
             self.notify_once(note.split(": ", 1)[1], title="Joint limit", severity="warning")
-        self._last_jog_note = note
 
     def store_step(self) -> None:
         """Enter in learn mode: the session stores what was done last, or the counts."""

@@ -107,14 +107,29 @@ class PlayerUpdate(Message):
 
 @dataclass
 class CalibrationChanged(Message):
-    """A new calibration is in use (a wizard made or saved it): record it, show it, map with it.
+    """Put a new calibration in use: record it, show it, map with it.
 
     Post it to the main screen (`app.main_screen.post_message(...)`); `calibration`
     is a `vision.calibration.file.Calibration`, `path` the file it was saved to (or None).
+    (A wizard, which has the session only, calls `CalibrationSession.use` itself.)
     """
 
     calibration: object
     path: Path | None = None
+
+
+@dataclass
+class CalibrationInUse(Message):
+    """The session's calibration changed (`CalibrationSession.use`, heard by the main screen): show it."""
+
+    path: Path | None = None
+
+
+@dataclass
+class LogLineAdded(Message):
+    """A line of the activity log added off the UI thread: the Log pane writes it there."""
+
+    line: str
 
 
 @dataclass

@@ -20,14 +20,11 @@ from typing import TYPE_CHECKING
 from textual.message import Message
 from textual.widgets import Static
 
-from app.lab.replay_feeds import ReplayFeeds
 from app.safe_text import shown, shown_name
-from app.screens.messages import ReplayFeed
 from app.widgets.header import SessionHeader
 
 if TYPE_CHECKING:
     from app.lab.session import LabSession
-    from app.lab.session_bus import SessionBus
 
 NOT_RECORDED = "not here (the station records its own session)"
 SEVERITIES = ("information", "warning", "error")
@@ -42,17 +39,16 @@ class RemoteEstopAnswered(Message):
 
 class RemoteRoutes:
     """For `MainScreen`: the panes follow a station watched (the session's `WatchedMode`); its
-    e-stop is the session's (`LabSession.estop`), whose answers come back here."""
+    e-stop is the session's (`LabSession.estop`), whose answers come back here. Reads only `lab`,
+    and textual's `Screen` (`query_one`, `notify`); the panes follow the station through the
+    screen's `followed` (app/screens/followed_panes.py), made at mount."""
 
     lab: LabSession
-    session: SessionBus
-    _feeds: ReplayFeeds | None
 
     def start_remote_view(self) -> None:
-        """On mount, before the feed starts: the panes follow the station's messages."""
+        """On mount: the header and the e-stop banner name the station."""
         remote = self.lab.mode.remote
         assert remote is not None
-        self._feeds = ReplayFeeds(self.session.bus, lambda env: self.post_message(ReplayFeed(env)))
         self.query_one(SessionHeader).recording = NOT_RECORDED
         self.query_one("#estop-banner", Static).update(
             f"E-STOP at {shown_name(remote.name)}: every motor halted. It clears only at the station.")

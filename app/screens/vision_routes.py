@@ -11,7 +11,10 @@ the screen's own module stays small. What it routes:
   the recording, shown in the pane and given to the camera (world points in
   `/vision/objects`); the motion side (`PickPlace`, in the robot link) is
   opened on the bus.
-- `CalibrationChanged` (a wizard made one): the same again with the new one.
+- `CalibrationChanged` (posted to the screen) puts a new calibration in use;
+  a wizard (which holds the session, not the screen) does it with
+  `CalibrationSession.use`; either way the session's calibration listener
+  posts `CalibrationInUse`, and it is shown and mapped with as at start.
 - `PickPlaceAsk` from the pane (pixels): the pixel becomes a world point
   with the calibration and is published as a `PickPlaceRequest` on
   `/vision/pick_place` (lab 6.4.3 step 1); the motion side, subscribed,
@@ -21,6 +24,8 @@ the screen's own module stays small. What it routes:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from textual.widgets import TabbedContent
@@ -31,6 +36,7 @@ from app.panes.vision_pick import PickPlaceAsk, PickPlaceControl
 from app.safe_text import shown, shown_name
 from app.screens.messages import (
     CalibrationChanged,
+    CalibrationInUse,
     CameraProblem,
     CameraUpdate,
     PickPlaceAnswer,
@@ -43,6 +49,7 @@ from vision.pick_rule import NotABlock
 
 if TYPE_CHECKING:
     from app.lab.calibration_session import CalibrationSession
+    from app.lab.camera import CameraWorker
     from app.lab.robot_link import RobotLink
     from app.lab.session import LabSession
 
@@ -53,11 +60,15 @@ REPLAY_SETTINGS_NOTE = ("this is a replay: the Vision pane shows the settings th
 
 
 class VisionRoutes:
-    """Lab 6's handlers of `MainScreen`; see the module docstring."""
+    """Lab 6's handlers of `MainScreen`; see the module docstring. Reads only what it declares,
+    and textual's `Screen` (`query_one`, `notify`, `post_message`, `app`, `is_running`)."""
 
     lab: LabSession
     robot: RobotLink
     calibration: CalibrationSession
+    camera: CameraWorker | None
+    log_line: Callable[..., None]
+    notify_once: Callable[..., None]
 
     # ------------------------------------------------------------ the calibration
     def start_vision(self) -> None:
@@ -85,21 +96,33 @@ class VisionRoutes:
         self.robot.set_block_top(cal.block_top_cm)
 
     def on_calibration_changed(self, message: CalibrationChanged) -> None:
-        self.calibration.use(message.calibration, message.path)
+        self.calibration.use(message.calibration, message.path)  # type: ignore[arg-type]
+
+    def calibration_in_use(self, calibration: object, path: Path | None) -> None:
+        """The session's calibration listener (on the thread that put it in use): a message."""
+        self.post_message(CalibrationInUse(path))
+
+    def on_calibration_in_use(self, message: CalibrationInUse) -> None:
         where = f" ({shown(message.path)})" if message.path else ""
         self.log_line(f"calibration: a new one is in use{where}")
         self._show_calibration()
 
     # ------------------------------------------------------------ the calibration wizards (lab 6)
     def action_open_wizard(self, which: str) -> None:
-        """Push a wizard over this screen; the camera runs while it is open."""
+        """Push a wizard over this screen, handing it the session; the camera runs while it is open.
+
+        A wizard's save puts the calibration in use at once (the wizard stays open for another
+        try); its `dismiss` returns the file it last saved, or None."""
         if which == "world":
             from app.screens.world_wizard import WorldWizard as wizard
         else:
             from app.screens.intrinsics_wizard import IntrinsicsWizard as wizard
         self.lab.camera.follow(True)
-        self.app.push_screen(wizard(self), lambda _: self._follow_camera_to_pane(
-            self.query_one(TabbedContent).active))
+        self.app.push_screen(wizard(self.lab), self._wizard_closed)
+
+    def _wizard_closed(self, saved: Path | None) -> None:
+        """The camera back to the pane shown (it rests unless that is the Vision pane)."""
+        self.follow_camera_to_pane(self.query_one(TabbedContent).active)
 
     # ------------------------------------------------------------ pick and place
     def on_pick_place_ask(self, message: PickPlaceAsk) -> None:
@@ -168,7 +191,7 @@ class VisionRoutes:
         replay = self.lab.mode.replay
         if replay is not None:
             self._show_replay_calibration(replay.clock.position_ns)
-        self._follow_camera_to_pane(self.query_one(TabbedContent).active)
+        self.follow_camera_to_pane(self.query_one(TabbedContent).active)
         self.lab.camera.run()
 
     def _replay_camera_rebuilt(self, log_time_ns: int, has_frame: bool) -> None:
@@ -193,7 +216,7 @@ class VisionRoutes:
     def stop_camera(self) -> None:
         self.lab.camera.stop()
 
-    def _follow_camera_to_pane(self, pane_id: str) -> None:
+    def follow_camera_to_pane(self, pane_id: str) -> None:
         """The camera runs while the Vision pane is shown, and rests otherwise."""
         self.lab.camera.follow(pane_id == "vision")
 

@@ -18,13 +18,18 @@ import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from app.lab.notes import note
 from app.safe_text import shown
 from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus, Envelope
 from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
+
+if TYPE_CHECKING:
+    from app.lab.session import LabSession
 
 Bgr = tuple[int, int, int]
 MARK_COLOURS_BGR: tuple[Bgr, ...] = ((255, 0, 255), (0, 255, 255), (0, 255, 0), (255, 255, 0))
@@ -159,26 +164,32 @@ PENDANT_BINDINGS = _pendant_bindings()
 
 
 class PendantKeys:
-    """The pendant's jog, grip and slow keys on a wizard: they call the Pendant pane's own actions
-    (its slow mode, its messages to the main screen), so a jog here is a jog there."""
+    """The pendant's jog, grip and slow keys on a wizard: the session's own commands (each press
+    recorded as the pendant's), at the pendant's steps; the slow key is the wizard's own (it
+    starts at normal). A joint limit is said as the pendant says it (app/screens/main.py)."""
 
-    main: object  # the MainScreen
-
-    def _pendant(self):
-        from app.panes.pendant import PendantPane
-
-        return self.main.query_one(PendantPane)
+    lab: LabSession
+    jog_slow = False
+    _last_jog_note = ""  # a held key repeats the limit's note many times a second: logged once
 
     def action_jog(self, motor: str, sign: int) -> None:
-        self._pendant().action_jog(motor, sign)
+        from app.panes.pendant import NORMAL_JOG_COUNTS, SLOW_JOG_COUNTS
+
+        limit = self.lab.jog(motor, sign * (SLOW_JOG_COUNTS if self.jog_slow else NORMAL_JOG_COUNTS))
+        if limit and limit != self._last_jog_note:
+            note(self.lab, f"[yellow]{shown(limit)}[/]")
+            self.notify(shown(limit.split(": ", 1)[-1]), title="Joint limit", severity="warning")
+        self._last_jog_note = limit
+        if trimmed := self.lab.take_jog_trim_note():
+            note(self.lab, f"[dim]{shown(trimmed)}[/]")
 
     def action_pendant(self, action: str) -> None:
-        self._pendant().action_request(action)
+        """grip | ungrip: the session's command (its failure comes back as the robot's event)."""
+        getattr(self.lab, action)()
 
     def action_slow(self) -> None:
-        pendant = self._pendant()
-        pendant.action_toggle_slow()
-        self.notify(f"jog {'slow: 1 count' if pendant.slow else 'normal: 10 counts'} a press")
+        self.jog_slow = not self.jog_slow
+        self.notify(f"jog {'slow: 1 count' if self.jog_slow else 'normal: 10 counts'} a press")
 
 
 # ---------------------------------------------------------------- saving
@@ -188,14 +199,15 @@ def save_calibration_flow(screen, *, rows_px: int, cols_px: int, block_top_cm: f
 
     An existing file is replaced only after the user says yes (`ConfirmScreen`);
     one that does not load is named with its reason in the question. On
-    success `CalibrationChanged` goes to the main screen, which puts it in use.
+    success it is the session's calibration at once (`CalibrationSession.use`: the main screen,
+    listening, shows it; the wizard stays open) and `screen.saved` names the file, which the
+    wizard's `dismiss` returns.
     """
     from app.screens.confirm import ConfirmScreen
-    from app.screens.messages import CalibrationChanged
     from rhino.errors import RhinoError
     from vision.calibration.file import default_calibration_path, new_calibration, save_calibration
 
-    path = calibration_path(screen.main.robot.settings)
+    path = calibration_path(screen.lab.settings)
     old, problem = existing_calibration(path)
     if old is not None:
         # The other wizard's part stays, if it was made at this image size.
@@ -222,7 +234,8 @@ def save_calibration_flow(screen, *, rows_px: int, cols_px: int, block_top_cm: f
             screen.notify(f"not saved: {shown(exc)}", severity="error", timeout=10)
             return
         screen.notify(f"saved {shown(path)}")
-        screen.main.post_message(CalibrationChanged(cal, path))
+        screen.saved = path
+        screen.lab.calibration.use(cal, path)
 
     if not path.exists():
         write()

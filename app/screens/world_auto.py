@@ -69,21 +69,21 @@ class AutoRun:
 
     def problem(self) -> str | None:
         """Why it cannot start now, or None."""
-        main = self.wizard.main
+        lab = self.wizard.lab
         if self.running:
             return "the automatic calibration is already running (escape stops it)"
-        mode = main.lab.mode
+        mode = lab.mode
         if mode.kind == "replay":
             return "a replay cannot move the arm: the automatic calibration needs the robot"
         if mode.remote is not None:
             return f"{mode.remote.refusal()}: the automatic calibration needs the robot here"
-        if main.robot.service.estopped:
+        if lab.robot.service.estopped:
             return "the e-stop is on: clear it (ctrl+r) first"
-        if main.robot.hanoi_running:
+        if lab.robot.hanoi_running:
             return "the Tower of Hanoi is running: stop it first"
-        if main.programs.player_state is not None and main.programs.player_state.state in ("running", "paused"):
+        if lab.programs.player_state is not None and lab.programs.player_state.state in ("running", "paused"):
             return "a program is running: stop it first (escape on the Pendant pane)"
-        if main.camera is None:
+        if lab.camera.worker is None:
             return "the camera is off (--camera off): the automatic calibration needs it"
         if self.wizard.frame is None:
             return "no camera frame yet"
@@ -113,12 +113,12 @@ class AutoRun:
         )
 
         wizard = self.wizard
-        main = wizard.main
-        scene = main.robot.config.scene
-        bus = main.session.bus
+        lab = wizard.lab
+        scene = lab.robot.config.scene
+        bus = lab.bus
         start = tuple(scene.single_blocks_world_cm[0])
         # The other blocks, where the simulator knows them (the spots must keep clear of them).
-        truth = main.robot.latest.truth if main.robot.latest is not None else None
+        truth = lab.robot.latest.truth if lab.robot.latest is not None else None
         occupied = [tuple(b.position_world_cm[:2]) for b in getattr(truth, "blocks", ())
                     if math.dist(b.position_world_cm[:2], start) > 1.0]
         pick_place, own = self._pick_place()
@@ -142,13 +142,13 @@ class AutoRun:
 
     def _pick_place(self):
         """(the session's pick and place, False), or one of its own that hears no clicks (True)."""
-        main = self.wizard.main
+        lab = self.wizard.lab
         # The session's (app.robot_link): a click in the Vision pane meanwhile is refused as
         # "already running" instead of starting a second run on the arm.
-        shared = main.robot.pick_place
+        shared = lab.robot.pick_place
         if shared is not None:
             return shared, False
         from rhino.tasks.pick_place import PickPlace
 
-        robot = main.robot
-        return PickPlace(robot.service, robot.config, main.session.bus, subscribe=False), True
+        robot = lab.robot
+        return PickPlace(robot.service, robot.config, lab.bus, subscribe=False), True

@@ -9,20 +9,21 @@ wholly after the change.
 
 from __future__ import annotations
 
+from app.lab.notes import note
 from app.safe_text import shown
 from rhino.errors import RhinoError
 from rhino.sim.lab6 import lab6_single_blocks
 
 
 class LabSetOut:
-    """The set-out action of the world wizard (a mixin: `main`, `feed`, `pairs` are the wizard's)."""
+    """The set-out action of the world wizard (a mixin: `lab`, `feed`, `pairs` are the wizard's)."""
 
     def action_set_out(self) -> None:
         """The simulator's blocks set out for the lab's steps (refused on a robot, with what to do)."""
-        problem = self.main.robot.set_out_lab6()
+        problem = self.lab.robot.set_out_lab6()
         if problem:
             self.notify(shown(problem), severity="warning", timeout=10)
-            self.main.log_line(problem, "warning")
+            note(self.lab, problem, "warning")
             return
         colour = self._colour_on()
         # Steps 3 and 4 choose blocks for where they stand, and some moved; step 2's pixels and
@@ -30,17 +31,17 @@ class LabSetOut:
         for step in ("theta", "translation"):
             self.pairs[step], self.next_slot[step] = [None, None], 0
         singles = ", ".join(f"single{i} ({x:.2f}, {y:.2f})"
-                            for i, (x, y) in enumerate(lab6_single_blocks(self.main.robot.config.scene), start=1))
+                            for i, (x, y) in enumerate(lab6_single_blocks(self.lab.robot.config.scene), start=1))
         text = (f"the blocks are set out for lab 6: {singles} cm, on a line parallel to the world y axis; "
                 f"the tower restacked{colour}; choose the blocks of steps 3 and 4 in the new frame")
-        self.main.log_line(text)
+        note(self.lab, text)
         self.action_new_frame(text)
         self.recompute()
 
     def _colour_on(self) -> str:
         """Colour mode on (the Vision pane's c): the yellow single1 is lost against the white
         board in grey; what was done, for the status line."""
-        camera = self.main.camera
+        camera = self.lab.camera.worker
         if camera is None or camera.params.color_mode:
             return ""
         try:

@@ -157,7 +157,7 @@ class LabSteps:
     def _world_of(self, pick: Pick) -> tuple[float, float] | None:
         """A chosen block's world point where it is known: the simulator's world (through its
         true camera), else the x_w, y_w typed for the same block in step 4."""
-        robot = self.main.robot
+        robot = self.lab.robot
         truth = robot.latest.truth if robot.latest is not None else None
         if truth is not None and getattr(robot.controller, "simulator", None) is not None and self.frame is not None:
             from vision.sim_view import simulated_camera
@@ -182,7 +182,7 @@ class LabSteps:
         if None in world:
             return ""
         problem = theta_line_problem(*world)
-        if problem and getattr(self.main.robot.controller, "simulator", None) is not None:
+        if problem and getattr(self.lab.robot.controller, "simulator", None) is not None:
             problem += f"; {keymap.WIZARD_SET_OUT_KEY} sets the simulator's blocks out so"
         return problem
 

@@ -12,11 +12,14 @@ The wizard works on one held camera frame (`u` takes a new one): the table of
 objects does not move while blocks are chosen, and the gripper held over a
 block (the robot as the ruler) does not hide it. The pendant's jog keys work
 here too (they call the Pendant pane's own actions). Save (ctrl+s) writes the
-calibration file and posts `CalibrationChanged` to the main screen.
+calibration file and puts it in use through the session (`CalibrationSession.use`: the main
+screen listens); the wizard holds the session, never the screen, and its `dismiss` returns
+the file last saved (None: nothing saved).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from textual import on
@@ -28,6 +31,7 @@ from textual.screen import Screen
 from textual.widgets import Button, ContentSwitcher, DataTable, Footer, Input, Static
 
 from app import keymap
+from app.lab.notes import note
 from app.safe_text import shown
 from app.screens.wizard_common import (
     PENDANT_BINDINGS,
@@ -63,9 +67,9 @@ from vision.calibration.world import (
 from vision.camera_model import CameraModel
 
 if TYPE_CHECKING:
-    from app.screens.main import MainScreen
+    from app.lab.session import LabSession
 
-class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
+class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[Path | None]):
     """See the module docstring."""
 
     CSS_PATH = "world_wizard.tcss"
@@ -89,10 +93,11 @@ class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
     class FrameArrived(Message):
         """The camera thread has a new frame for the wizard (take it from the feed)."""
 
-    def __init__(self, main: MainScreen) -> None:
+    def __init__(self, lab: LabSession) -> None:
         super().__init__()
-        self.main = main
-        self.block_top_cm = main.robot.config.scene.block_size_cm
+        self.lab = lab
+        self.saved: Path | None = None  # the calibration file last saved (what `dismiss` returns)
+        self.block_top_cm = lab.robot.config.scene.block_size_cm
         self.frame: HeldFrame | None = None
         self.feed: FrameFeed | None = None
         self.step_index = 0
@@ -134,7 +139,7 @@ class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
         for key, label in (("n", "#"), ("obj", "obj"), ("rc", "row, col"), ("xy", "x_w, y_w cm"),
                            ("src", "from"), ("lab", "lab res cm"), ("hom", "H res cm")):
             points.add_column(label, key=key)
-        self.feed = FrameFeed(self.main.session.bus, lambda: self.post_message(self.FrameArrived()))
+        self.feed = FrameFeed(self.lab.bus, lambda: self.post_message(self.FrameArrived()))
         self.show_step(0)
         self.query_one("#wizard-status", Static).update("waiting for a camera frame...")
         objects.focus()
@@ -217,7 +222,7 @@ class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
         if self.auto.running:
             self.auto.stop()
             return
-        self.dismiss(None)
+        self.dismiss(self.saved)
 
     # ------------------------------------------------------------ choosing blocks
     def selected_object(self):
@@ -348,11 +353,11 @@ class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
         """The robot as the ruler: the tool's world (x, y) from FK of the current counts."""
         if self.step != "fit":
             self.show_step(len(STEPS) - 1)
-        snap = self.main.robot.latest
+        snap = self.lab.robot.latest
         if snap is None or snap.pose is None:
             self.notify("the robot as ruler: no counts from the controller yet", severity="warning")
             return
-        if self.main.robot.moving:
+        if self.lab.robot.moving:
             self.notify("the arm is still moving: wait for it to stop, then press r (nothing added)",
                         severity="warning")
             return
@@ -475,16 +480,16 @@ class WorldWizard(LabSteps, LabSetOut, PendantKeys, Screen[None]):
 
     def on_auto_progress(self, message: AutoProgress) -> None:
         self.query_one("#fit-result", Static).update(message.text)
-        self.main.log_line(message.text)
+        note(self.lab, message.text)
 
     def on_auto_done(self, message: AutoDone) -> None:
         if message.fit is None:
             text = f"automatic calibration: {shown(message.problem)}"
             self.query_one("#fit-result", Static).update(f"[red]{text}[/]")
-            self.main.log_line(text, "warning")
+            note(self.lab, text, "warning")
             return
         self.use_auto_fit(message.fit)
-        self.main.log_line(f"automatic calibration: RMS {message.fit.rms_cm:.3f} cm")
+        note(self.lab, f"automatic calibration: RMS {message.fit.rms_cm:.3f} cm")
 
     def use_auto_fit(self, fit: WorldFit) -> None:
         """The automatic calibration's fit becomes the points (from 'auto') and the model to save."""

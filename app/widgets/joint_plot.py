@@ -1,9 +1,13 @@
 """The joint-angle plot: the five joint angles over time (live: the last minute; replay: the window).
 
-A panel the user shows and hides (`ctrl+g`), drawn with textual-plot's
-`PlotWidget` (Braille lines). The screen hands it a `JointSeries` and the
-times to show (`show_series`); it redraws at most every `MIN_REDRAW_S` and
-only while shown, so a hidden plot costs nothing and a shown one little.
+A panel the user shows and hides (`ctrl+g`: `toggle`), drawn with textual-plot's
+`PlotWidget` (Braille lines). It owns what it plots and its timer: live the last
+minute off the bus (`history`, a `JointHistory`), in a replay the recording's
+joint angles (`replay_series`, handed down once the timeline read them) in the
+replay's window with the playhead. `draw` (every `TICK_S` while shown, and at
+once, forced, after a seek or a new window) hands `show_series` a `JointSeries`
+and the times to show; it redraws at most every `MIN_REDRAW_S` and only while
+shown, so a hidden plot costs nothing and a shown one little.
 
 `JointHistory` (plain, thread-safe) keeps the live joint states off the bus.
 
@@ -21,6 +25,7 @@ import math
 import threading
 import time
 from collections import deque
+from typing import TYPE_CHECKING
 
 import numpy as np
 from rich.text import Text
@@ -33,10 +38,17 @@ from recordings.series import JointSeries
 from rhino.topics.bus import JOINT_STATES, Bus, Envelope
 from rhino.topics.messages import joint_label
 
+if TYPE_CHECKING:
+    from textual.timer import Timer
+
+    from app.lab.replay import ReplayService
+
 LIVE_SPAN_S = 60.0  # the live plot shows the last minute
 MIN_REDRAW_S = 0.5  # at most two redraws a second: the plot never holds up the panes
 JOINT_STYLES = ("bright_red", "bright_green", "bright_yellow", "bright_cyan", "bright_white")
 Y_MARGIN_DEG = 10.0
+TICK_S = 0.2  # a shown plot follows the arm (or the playhead) at this period
+PLOT_POINTS = 200  # the plot thins its data to about this many samples: a draw then takes tens of ms
 
 
 TICK_STEPS_DEG = (5, 10, 15, 30, 45, 90, 180)  # steps a reader counts in, in degrees
@@ -93,6 +105,14 @@ class JointHistory:
         self._subscription.close()
 
 
+def extended_to(series: JointSeries, time_ns: int) -> JointSeries:
+    """`series` with its last angles held until `time_ns` (the arm stood still since)."""
+    if not len(series) or series.times_ns[-1] >= time_ns:
+        return series
+    return JointSeries(series.names, np.append(series.times_ns, time_ns),
+                       np.vstack([series.angles_deg, series.angles_deg[-1:]]))
+
+
 class _BatchedPlot(PlotWidget):
     """`PlotWidget` with one canvas refresh a draw, not one a pixel (a draw took ~0.5 s without)."""
 
@@ -123,8 +143,13 @@ class JointPlot(Vertical):
     }
     """
 
-    def __init__(self, *, id: str | None = None) -> None:
+    def __init__(self, bus: Bus, replay: ReplayService | None = None, *, id: str | None = None) -> None:
         super().__init__(id=id)
+        self.bus = bus
+        self.replay = replay
+        self.history: JointHistory | None = None  # live: made at mount
+        self.replay_series: JointSeries | None = None  # a replay's, once read (`use_replay_series`)
+        self._timer: Timer | None = None  # runs only while the plot is shown
         self._last_draw_s = 0.0
         self.min_redraw_s = MIN_REDRAW_S  # per plot: a test sets it long to see a draw held back
         self._drawn_key: object = None
@@ -142,6 +167,54 @@ class JointPlot(Vertical):
         plot.margin_bottom = 2
         plot.margin_top = 0
         plot.set_xlabel("s")
+        if self.replay is None:
+            self.history = JointHistory(self.bus)
+
+    def on_unmount(self) -> None:
+        if self.history is not None:
+            self.history.close()
+
+    def use_replay_series(self, series: JointSeries | None) -> None:
+        """The recording's joint angles (read with the timeline's markers), plotted from now."""
+        self.replay_series = series.without_repeats() if series is not None else None
+        self.draw(force=True)
+
+    def toggle(self) -> None:
+        """Shown or hidden; its timer runs only while it is shown."""
+        self.display = not self.display
+        if self.display:
+            if self._timer is None:
+                self._timer = self.set_interval(TICK_S, self.draw)
+            else:
+                self._timer.resume()
+            self.call_after_refresh(self.draw, True)  # once it has its size
+        elif self._timer is not None:
+            self._timer.pause()
+
+    def draw(self, force: bool = False) -> None:
+        """Live: the last minute, up to now; replay: the window, with the playhead."""
+        if not self.is_mounted or not self.display:
+            return
+        replay = self.replay
+        if replay is None:
+            history = self.history
+            if history is None:
+                return
+            now_ns = self.bus.clock_ns()
+            series = extended_to(history.series().without_repeats(), now_ns)
+            series = series.window(int(series.times_ns[0]) if len(series) else 0, now_ns, max_points=PLOT_POINTS)
+            self.show_series(series, now_ns, (-LIVE_SPAN_S, 0.0), title="joint angles (deg), last 60 s",
+                             key=(history.version, now_ns // 1_000_000_000), force=force)
+            return
+        if self.replay_series is None:
+            return
+        clock = replay.clock
+        w0, w1 = replay.window_ns()
+        series = self.replay_series.window(w0, w1, max_points=PLOT_POINTS)
+        step_ns = max(1, (w1 - w0) // PLOT_POINTS)
+        self.show_series(series, clock.start_ns, ((w0 - clock.start_ns) / 1e9, (w1 - clock.start_ns) / 1e9),
+                         playhead_ns=clock.position_ns, title="joint angles (deg), the window",
+                         key=(w0, w1, clock.position_ns // step_ns), force=force)
 
     def show_series(self, series: JointSeries, zero_ns: int, x_range_s: tuple[float, float],
                     playhead_ns: int | None = None, title: str = "", key: object = None,

@@ -3,8 +3,15 @@
 Two lines across the screen (replay only): the markers, one symbol each, above
 a bar from the window's start to its end (`ReplayService.window_ns()`: the whole
 recording unless set), with the playhead on it, its time on the left and the
-length on the right. The screen hands it what to show (`show(...)`) and gets
-`Timeline.Seek` back from a click.
+length on the right.
+
+The widget owns the timeline's state: the replay it follows (handed down at
+construction), its playhead tick (every `TICK_S`), and the markers and joint
+angles read from the file once, on a thread of its own (`read_timeline`:
+`TimelineLoaded`, which the widget keeps and which then bubbles up to the
+screen for the plot). A click seeks, the wheel zooms, the screen's keys call
+`zoom` and `jump`; after each the widget posts `Timeline.Moved` up (the
+screen redraws what follows the playhead).
 
 >>> bar_column(5, 0, 10, 11), bar_column(-1, 0, 10, 11), bar_column(99, 0, 10, 11)
 (5, 0, 10)
@@ -18,6 +25,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.text import Text
 from textual import events
@@ -25,8 +34,17 @@ from textual.message import Message
 from textual.widget import Widget
 
 from app.keymap import TIMELINE_SYMBOLS
-from recordings.markers import KINDS, Marker
+from app.safe_text import shown
+from recordings.errors import RecordingError
+from recordings.markers import KINDS, Marker, next_marker, recording_markers
+from recordings.reader import Recording
+from recordings.series import JointSeries, joint_series
 from rhino.numbers import duration_text
+
+if TYPE_CHECKING:
+    from app.lab.replay import ReplayService
+
+TICK_S = 0.2  # the playhead (and the plot) follow at this period
 
 # The colour of each kind's symbol (the symbols are app/keymap.py's TIMELINE_SYMBOLS).
 _STYLES = {"program": "bold cyan", "hanoi": "bold magenta", "pick_place": "bold green",
@@ -64,6 +82,24 @@ def clock_text(seconds: float) -> str:
     return duration_text(seconds, 1)
 
 
+@dataclass
+class TimelineLoaded(Message):
+    """The recording's markers and joint angles, read on a thread."""
+
+    markers: Sequence[Marker]
+    series: JointSeries | None
+    problem: str = ""
+
+
+def read_timeline(path: Path) -> TimelineLoaded:
+    """Markers and joint angles of the recording at `path` (its own reader: one a thread)."""
+    try:
+        with Recording.open(path) as recording:
+            return TimelineLoaded(recording_markers(recording), joint_series(recording))
+    except RecordingError as exc:
+        return TimelineLoaded((), None, f"timeline: {exc}")
+
+
 @dataclass(frozen=True)
 class TimelineView:
     """What the timeline shows: the recording's span, the window on it, the playhead (log times, ns)."""
@@ -84,27 +120,60 @@ class Timeline(Widget):
     }
     """
 
-    @dataclass
-    class Seek(Message):
-        """A click on the bar: replay from `time_ns` (log time)."""
+    class Moved(Message):
+        """The playhead or the window changed here (a seek, a zoom): what follows them redraws."""
 
-        time_ns: int
-
-    @dataclass
-    class Zoom(Message):
-        """The mouse wheel over the timeline: the window `factor` times as long."""
-
-        factor: float
-
-    def __init__(self, *, id: str | None = None) -> None:
+    def __init__(self, replay: ReplayService, *, id: str | None = None) -> None:
         super().__init__(id=id)
+        self.replay = replay
         self.view: TimelineView | None = None
         self.markers: Sequence[Marker] = ()
+
+    def on_mount(self) -> None:
+        self.set_interval(TICK_S, self.tick)
+        self.tick()
+        path = self.replay.path
+        self.run_worker(lambda: self.post_message(read_timeline(path)), thread=True, name="timeline")
+
+    def on_timeline_loaded(self, message: TimelineLoaded) -> None:
+        """Kept here; the message goes on up (the screen hands the plot the joint angles)."""
+        self.show_markers(message.markers)
+
+    def tick(self) -> None:
+        """Follow the replay's clock and window."""
+        replay, clock = self.replay, self.replay.clock
+        self.show(TimelineView(clock.start_ns, clock.end_ns, replay.window_ns(), clock.position_ns))
 
     def show(self, view: TimelineView) -> None:
         if view != self.view:
             self.view = view
             self.refresh()
+
+    # ------------------------------------------------------------ what the user does with it
+    def seek(self, time_ns: int) -> None:
+        self.replay.seek_to(time_ns)
+        self.tick()
+        self.post_message(self.Moved())
+
+    def zoom(self, factor: float) -> None:
+        """The window (what it shows, the plot plots and an export writes) `factor` times as long."""
+        replay, clock = self.replay, self.replay.clock
+        start, end = zoomed_window(replay.window_ns(), clock.position_ns, (clock.start_ns, clock.end_ns), factor)
+        replay.set_window_ns(start, end)
+        self.tick()
+        self.post_message(self.Moved())
+
+    def jump(self, direction: int) -> None:
+        """To the next (+1) or previous (-1) marker; a notice says which (or that there is none)."""
+        marker = next_marker(self.markers, self.replay.clock.position_ns, direction)
+        if marker is None:
+            where = "after" if direction > 0 else "before"
+            self.notify(f"no marker {where} the playhead" if self.markers
+                        else "this recording has no markers (program runs, Hanoi moves, e-stops, errors, ...)")
+            return
+        self.seek(marker.time_ns + 1)  # just after its message: the panes show what it did
+        symbol = MARKER_SYMBOLS[marker.kind][0]
+        self.notify(f"{symbol}  {shown(marker.label)}", title="marker", timeout=4)  # the recording's words
 
     def show_markers(self, markers: Sequence[Marker]) -> None:
         self.markers = tuple(markers)
@@ -172,13 +241,13 @@ class Timeline(Widget):
 
     def on_mouse_scroll_up(self, event: events.MouseScrollUp) -> None:
         event.stop()
-        self.post_message(self.Zoom(0.5))
+        self.zoom(0.5)
 
     def on_mouse_scroll_down(self, event: events.MouseScrollDown) -> None:
         event.stop()
-        self.post_message(self.Zoom(2.0))
+        self.zoom(2.0)
 
     def on_click(self, event: events.Click) -> None:
         time_ns = self.time_at(event.x)
         if time_ns is not None:
-            self.post_message(self.Seek(time_ns))
+            self.seek(time_ns)

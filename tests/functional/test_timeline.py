@@ -30,15 +30,16 @@ async def test_the_timeline_shows_the_markers_jumps_between_them_and_the_replay_
     app = replay_app(config, tmp_path)
     async with app.run_test(size=(120, 40)) as pilot:
         screen = app.main_screen
-        await wait_for(pilot, lambda: len(screen._timeline_markers) == len(MARKERS_S), what="the markers read")
-        assert [(round((m.time_ns - T0) / S, 2), m.kind) for m in screen._timeline_markers] == MARKERS_S
+        timeline = app.query_one(Timeline)
+        await wait_for(pilot, lambda: len(timeline.markers) == len(MARKERS_S), what="the markers read")
+        assert [(round((m.time_ns - T0) / S, 2), m.kind) for m in timeline.markers] == MARKERS_S
         await pilot.press("ctrl+t")  # pause
         app.robot.replay.seek_to(T0)
         await pilot.press("m")
         assert offset_s(app) == 2.0
         # Just after the marker's message: the panes show what it did (the program started).
-        await wait_for(pilot, lambda: screen._replay_player is not None
-                       and screen._replay_player.state.value == "running", what="the run started")
+        await wait_for(pilot, lambda: screen.followed.player is not None
+                       and screen.followed.player.state.value == "running", what="the run started")
         await pilot.press("m", "m")
         assert offset_s(app) == 5.0  # the e-stop's key and its log line: one marker
         assert any("E-STOP" in str(n.message) for n in app._notifications)
@@ -77,9 +78,8 @@ async def test_the_timeline_shows_the_markers_jumps_between_them_and_the_replay_
 async def test_the_window_zooms_and_the_plot_in_replay_shows_it_and_the_playhead(config, tmp_path, wait_for):
     app = replay_app(config, tmp_path)
     async with app.run_test(size=(120, 40)) as pilot:
-        screen = app.main_screen
-        await wait_for(pilot, lambda: screen._replay_series is not None, what="the joint angles read")
         plot = app.query_one(JointPlot)
+        await wait_for(pilot, lambda: plot.replay_series is not None, what="the joint angles read")
         assert not plot.display
         await pilot.press("ctrl+t")
         # The window zooms around the playhead: `}`, `{` and the mouse wheel.
@@ -112,12 +112,12 @@ async def test_the_window_zooms_and_the_plot_in_replay_shows_it_and_the_playhead
         # Redraws are throttled: a new playhead right after a draw waits (a throttle
         # longer than any stall of a loaded machine, so the check does not race it).
         plot.min_redraw_s = 3600.0
-        screen._draw_plot(force=True)  # a draw now, whatever the timer did
+        plot.draw(force=True)  # a draw now, whatever the timer did
         draws = plot.draws
         app.robot.replay.seek_to(T0 + 3 * S)
-        screen._draw_plot()
+        plot.draw()
         assert plot.draws == draws
-        screen._draw_plot(force=True)  # forced (a seek, a new window) it draws at once
+        plot.draw(force=True)  # forced (a seek, a new window) it draws at once
         assert plot.draws == draws + 1
         await pilot.press("ctrl+g")
         assert not plot.display
@@ -133,7 +133,7 @@ async def test_live_there_is_no_timeline_and_the_plot_follows_the_arm(make_test_
         await pilot.press("ctrl+g")
         assert plot.display
         await tap(pilot, "a", "a")
-        history = app.main_screen._joint_history
+        history = plot.history
         await wait_for(pilot, lambda: len(history.series()) >= 2 and plot.draws >= 2, what="the jogs plotted")
         widget = plot.query_one(PlotWidget)
         assert widget._datasets[0].x.max() <= 0.0  # seconds before now

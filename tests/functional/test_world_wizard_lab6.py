@@ -21,7 +21,7 @@ def row_of(wizard, x_cm: float, y_cm: float):
 
     if wizard.frame is None:
         return None
-    camera = simulated_camera(wizard.main.robot.config, wizard.frame.rows_px, wizard.frame.cols_px)
+    camera = simulated_camera(wizard.lab.robot.config, wizard.frame.rows_px, wizard.frame.cols_px)
     r, c = camera.world_to_image(x_cm, y_cm)
     near = 0.5 * camera.beta_px_per_cm
     for i, obj in enumerate(wizard.frame.objects):

@@ -8,6 +8,7 @@ import asyncio
 
 from app.lab.settings import AppSettings
 from app.main import make_app
+from app.widgets.timeline import Timeline
 from tests.functional.timeline_recording import MARKERS_S, T0, S, write_timeline_recording
 
 
@@ -18,10 +19,10 @@ def test_replay_screen_with_the_timeline(snap_compare, config, tmp_path):
 
     async def run_before(pilot):
         await pilot.press("ctrl+t")  # paused: the picture holds still
-        screen = app.main_screen
+        timeline = app.query_one(Timeline)
         loop = asyncio.get_running_loop()
         deadline = loop.time() + 20.0
-        while loop.time() < deadline and (len(screen._timeline_markers) < len(MARKERS_S)
+        while loop.time() < deadline and (len(timeline.markers) < len(MARKERS_S)
                                           or app.robot.latest is None):
             await pilot.pause(0.05)
         app.robot.replay.seek_to(T0 + 45 * S // 10)
