@@ -6,6 +6,7 @@ runner on its thread and show its progress (`HanoiStateChanged`, posted from the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from app.lab.session import Refused
@@ -19,10 +20,11 @@ if TYPE_CHECKING:
 
 
 class HanoiRoutes:
-    """For `MainScreen`: the session's Hanoi commands; its `log_line` and `query_one`."""
+    """For `MainScreen`: the session's Hanoi commands. Reads only what it declares, and textual's `Screen`."""
 
     lab: LabSession
     robot: RobotLink
+    log_line: Callable[..., None]
 
     def on_hanoi_pane_run(self, message: HanoiPane.Run) -> None:
         pane = self.query_one(HanoiPane)

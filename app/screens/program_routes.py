@@ -16,9 +16,11 @@ import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.lab.program_session import PROGRAM_SUFFIX, ProgramSession, program_file
 from app.lab.replay_feeds import program_listing
+from app.panes.pendant import ProgramList
 from app.safe_text import shown
 from app.screens.confirm import ConfirmScreen
 from app.screens.messages import ProgramLoaded
@@ -26,6 +28,9 @@ from app.screens.prompt import PromptScreen
 from rhino.errors import RhinoError
 from rhino.files import format_bytes
 from rhino.tasks.program import load_program, program_to_toml
+
+if TYPE_CHECKING:
+    from app.lab.robot_link import RobotLink
 
 PARSE_SWITCH_INTERVAL_S = 0.001
 
@@ -55,9 +60,14 @@ def long_lived_objects() -> Iterator[None]:
 
 
 class ProgramFileRoutes:
-    """For `MainScreen`: uses its program session (`programs`), `show_program`, `log_line`."""
+    """For `MainScreen`: the program's files and edits. Reads only what it declares, and textual's
+    `Screen` (`app`, `notify`, `post_message`). (Plain `on_` handlers: `@on` is not seen on a mixin.)"""
 
     programs: ProgramSession
+    robot: RobotLink
+    log_line: Callable[..., None]
+    show_program: Callable[..., None]
+    show_loading: Callable[[str], None]
 
     def unless_unsaved(self, then: Callable[[], object], what: str) -> None:
         """Run `then()` now, or after the user agrees to lose the unsaved steps."""
@@ -163,3 +173,17 @@ class ProgramFileRoutes:
             self.show_program()
 
         self.unless_unsaved(forget, "Start a new program")
+
+    def on_program_list_edit(self, message: ProgramList.Edit) -> None:
+        self.edit_program(message.action, message.index, message.offset)
+
+    def edit_program(self, action: str, index: int, offset: int = 0) -> None:
+        if self.refused_while_loading(f"program {action}"):
+            return
+        try:
+            self.programs.edit(action, index, offset, self.robot.current_counts() or {})
+        except RhinoError as exc:
+            self.notify(shown(exc), severity="warning")
+            return
+        self.log_line(f"program: {action} step {index + 1}")
+        self.show_program()

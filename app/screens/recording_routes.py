@@ -7,6 +7,7 @@ recorder's thread, a full disk say) is said at once; the header shows which.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from app.safe_text import shown, shown_name
@@ -19,10 +20,12 @@ if TYPE_CHECKING:
 
 
 class RecordingRoutes:
-    """For `MainScreen`: the session's recording (`LabSession.start_recording`), `log_line` and `notify`."""
+    """For `MainScreen`: the session's recording (`LabSession.start_recording`). Reads only what it
+    declares, and textual's `Screen` (`query_one`, `notify`, `post_message`)."""
 
     lab: LabSession
     session: SessionBus
+    log_line: Callable[..., None]
 
     def start_recording(self) -> None:
         remote = self.lab.mode.remote

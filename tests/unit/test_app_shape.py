@@ -7,13 +7,13 @@ import json
 import subprocess
 import sys
 
-from test_import_cycles import checked_graph, cycles
+from test_import_cycles import cycles, import_graph
 
 PLAIN = ["app.keymap"]  # beside app.lab and app.network, walked whole by tests/unit/test_import_hygiene.py
 
 
 def test_the_app_shell_is_app_then_main_screen_and_a_circle_there_would_be_found():
-    graph = checked_graph()
+    graph = import_graph()
     assert "app.rhino_app" in graph["app.main"] and "app.screens.main" in graph["app.rhino_app"]
     assert not [c for c in cycles(graph) if any(m.startswith("app.") for m in c)]
     graph["app.lab.settings"] = graph["app.lab.settings"] | {"app.main"}  # as app.main once imported the app back

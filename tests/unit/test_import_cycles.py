@@ -23,15 +23,6 @@ REPO = Path(__file__).resolve().parents[2]
 # The layers, top to bottom: an import may only point down this list.
 LAYERS = ("app", "recordings", "vision", "rhino")
 
-# Edges left while app/screens/main.py's MainScreen is rewritten (its own worktree): each wizard,
-# and the replay export, names MainScreen for its annotations while MainScreen (through its route
-# mixins) imports them. The rewrite removes them; then this list goes (the test below says when).
-KNOWN_UNTIL_THE_MAINSCREEN_REWRITE = frozenset({
-    ("app.screens.world_wizard", "app.screens.main"),
-    ("app.screens.intrinsics_wizard", "app.screens.main"),
-    ("app.replay_export", "app.screens.main"),
-})
-
 
 def _modules() -> dict[str, Path]:
     out = {}
@@ -79,14 +70,6 @@ def import_graph() -> dict[str, set[str]]:
     modules = _modules()
     return graph_of({m: p.read_text() for m, p in modules.items()},
                     frozenset(m for m, p in modules.items() if p.name == "__init__.py"))
-
-
-def checked_graph() -> dict[str, set[str]]:
-    """The project's graph less the edges listed in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE: no circle may be in it."""
-    graph = import_graph()
-    for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE:
-        graph[a].discard(b)
-    return graph
 
 
 def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
@@ -170,16 +153,9 @@ def test_the_layer_check_finds_an_import_that_points_up():
 
 
 def test_no_import_circle_in_the_project():
-    graph = checked_graph()
+    graph = import_graph()
     found = cycles(graph)
     assert not found, "import circles: " + "; ".join(circle_text(graph, c) for c in found)
-
-
-def test_the_known_edges_are_still_there():
-    """An edge of the list that is gone comes off the list (so that it cannot come back unseen)."""
-    graph = import_graph()
-    gone = sorted((a, b) for a, b in KNOWN_UNTIL_THE_MAINSCREEN_REWRITE if b not in graph.get(a, set()))
-    assert not gone, f"no longer imported, remove from KNOWN_UNTIL_THE_MAINSCREEN_REWRITE: {gone}"
 
 
 def test_imports_point_down_the_layers():
