@@ -11,10 +11,9 @@ the homography (N >= 4), both compared; the automatic calibration on the robot.
 The wizard works on one held camera frame (`u` takes a new one): the table of
 objects does not move while blocks are chosen, and the gripper held over a
 block (the robot as the ruler) does not hide it. The pendant's jog keys work
-here too (they call the Pendant pane's own actions). Save (ctrl+s) writes the
-calibration file and puts it in use through the session (`CalibrationSession.use`: the main
-screen listens); the wizard holds the session, never the screen, and its `dismiss` returns
-the file last saved (None: nothing saved).
+here too (the session's jog and grip). It holds the session, never the screen:
+save (ctrl+s) writes the calibration file and puts it in use (`CalibrationSession.use`,
+which the main screen hears); `dismiss` returns the file last saved, or None.
 """
 
 from __future__ import annotations
