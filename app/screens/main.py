@@ -148,6 +148,10 @@ class MainScreen(HanoiRoutes, PendantRoutes, ProgramFileRoutes, RecordingRoutes,
         yield from self.compose_timeline()
 
     def on_mount(self) -> None:
+        # First: the Log pane shows every line logged from here on (the recording's, the connection's).
+        self._ui_thread = threading.get_ident()
+        self.activity.listen(self._activity_line)
+        self.calibration.listen(self.calibration_in_use)
         self.query_one("#estop-banner").display = False
         # The tab bar takes no focus: F-keys switch panes, and Tab stays inside a pane.
         self.query_one(TabbedContent).query_one(Tabs).can_focus = False
@@ -157,9 +161,6 @@ class MainScreen(HanoiRoutes, PendantRoutes, ProgramFileRoutes, RecordingRoutes,
             self.start_recording()
         for pane in self.panes:  # each pane's own state from the start (a replay's seek back to it)
             pane.state_changed()
-        self._ui_thread = threading.get_ident()
-        self.activity.listen(self._activity_line)
-        self.calibration.listen(self.calibration_in_use)
         if mode.follows_bus:  # before the clock (or the station's feed) starts: every message shown
             self.followed = FollowedPanes(mode, self.session.bus, self.post_message, log=self.query_one(LogPane),
                                           hanoi=self.query_one(HanoiPane), pendant=self.query_one(PendantPane),

@@ -96,7 +96,7 @@ class VisionRoutes:
         self.robot.set_block_top(cal.block_top_cm)
 
     def on_calibration_changed(self, message: CalibrationChanged) -> None:
-        self.calibration.use(message.calibration, message.path)  # type: ignore[arg-type]
+        self.calibration.use(message.calibration, message.path)
 
     def calibration_in_use(self, calibration: object, path: Path | None) -> None:
         """The session's calibration listener (on the thread that put it in use): a message."""
