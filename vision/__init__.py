@@ -16,6 +16,13 @@ Modules, in pipeline order:
 - scene, synthetic: what the overhead camera sees, and drawing it
 - sim_view: the simulator's ground truth as a scene (the live synthetic camera)
 - sources: synthetic camera, real camera, image folder, video file, recording
+- camera_model, projection: the overhead camera (lab model, lens) and pixel <-> world maps
+- pick_rule: a click's pixel as a pick or place request (the one rule, app and CLI)
+- place_view: where the camera sees a placed block
+- params, modes: how to process a frame, and each threshold mode's object mask
+- background: the empty table's model (shadow rejection, background difference)
+- shape, blocks: what a component looks like, and which components are blocks
+- clutter: what a real table adds to the synthetic picture (shadow, cable, light, glare)
 
 Example:
 

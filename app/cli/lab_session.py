@@ -57,9 +57,9 @@ def cli_session(
 ) -> Iterator[OpenedSession]:
     """One session for the command `command` (as the recording names it; `source` names its
     line exchanges). A robot that cannot be opened is CliError(`failed(exc)`). `controls`: what a
-    Foxglove client may do (default: the session's service, `busy` naming the run);
+    Foxglove client may do (default: the session's commands, `busy` naming the run);
     `also_stop`: called too when a stop signal comes (before the arm is stopped)."""
-    from app.cli.live_cmds import service_controls
+    from app.cli.live_cmds import session_controls
     from app.cli.recording_session import record_session
     from app.cli.signals import SignalStop
 
@@ -67,7 +67,7 @@ def cli_session(
     label = port_label or args.port or "simulator"
 
     def recorder(lab: LabSession):
-        live = controls(lab) if controls is not None else service_controls(lab.robot.service, lambda: busy)
+        live = controls(lab) if controls is not None else session_controls(lab, (lambda: busy) if busy else None)
         return record_session(ctx, lab.bus, protocol=args.protocol, port=label, command=command, controls=live)
 
     def watcher(stop: Callable[[], None]) -> SignalStop:

@@ -160,12 +160,30 @@ def live_session(ctx: CliContext, bus: Bus, controls: LiveControls | None = None
 
 
 def service_controls(service, busy=None) -> LiveControls:
-    """A client's target point, its move's stop and the e-stop on a `RobotService` (headless commands)."""
+    """A client's target point, its move's stop and the e-stop on a bare `RobotService` (a
+    server with no lab session: the live server's own tests)."""
     from app.network.live import LiveControls
     from rhino.tasks.target_point import start_move_to_point
 
     return LiveControls(target_point=lambda x, y, z: start_move_to_point(service, x, y, z, busy),
                         stop_motion=service.stop_motion, estop=service.estop)
+
+
+def session_controls(lab, busy=None, after_estop=None) -> LiveControls:
+    """A client's target point, its move's stop and the e-stop through the lab session's commands
+    (the headless commands and the app): refused as the session's mode says (a replay moves
+    nothing). `busy` names a run the caller has on the arm; `after_estop` runs after the halt
+    (the app's UI follow-up)."""
+    from app.network.live import LiveControls
+
+    def estop() -> None:
+        if not lab.estop_now():  # a replay or a station watched: nothing to halt here
+            return
+        if after_estop is not None:
+            after_estop()
+
+    return LiveControls(target_point=lambda x, y, z: lab.move_to_point(x, y, z, busy),
+                        stop_motion=lab.stop_motion, estop=estop)
 
 
 def app_controls(app) -> LiveControls:
@@ -174,22 +192,9 @@ def app_controls(app) -> LiveControls:
     timeline's marker, the banner)."""
     import threading
 
-    from app.network.live import LiveControls
-    from rhino.tasks.target_point import start_move_to_point
-
-    def estop() -> None:
-        app.robot.service.estop()
+    def on_the_ui() -> None:
         # call_from_thread waits for the UI: never in the server's callback thread.
         threading.Thread(target=lambda: app.call_from_thread(app.main_screen.estop), daemon=True,
                          name="live-estop").start()
 
-    def target_point(x_cm: float, y_cm: float, z_cm: float):
-        if app.robot.replay is not None:
-            return "target point refused: this is a replay (nothing is sent to a robot)", None
-        return start_move_to_point(app.robot.service, x_cm, y_cm, z_cm, lambda: app.lab.run_on_arm(""))
-
-    def stop_motion() -> None:
-        if app.robot.replay is None:
-            app.robot.service.stop_motion()
-
-    return LiveControls(target_point=target_point, stop_motion=stop_motion, estop=estop)
+    return session_controls(app.lab, after_estop=on_the_ui)

@@ -45,7 +45,7 @@ def camera_thread(source, bus, rate_hz: float, ended: threading.Event) -> thread
 
 def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
     from app.cli.lab_session import cli_session, port_url
-    from app.cli.live_cmds import service_controls
+    from app.cli.live_cmds import session_controls
     from app.cli.signals import exit_status, say
     from app.lab.headless import WAIT_STEP_S
     from rhino.tasks.hanoi_bases import default_bases, resolve_positions
@@ -70,7 +70,7 @@ def run_station(args: argparse.Namespace, ctx: CliContext) -> int:
             lab.estop()
             lab.robot.hanoi_control("stop")
 
-        return replace(service_controls(lab.robot.service, lambda: "the station's demo"), estop=estop)
+        return replace(session_controls(lab, lambda: "the station's demo"), estop=estop)
 
     with cli_session(ctx, config, command=f"station --demo {args.demo}", source="station", controls=controls,
                      also_stop=ended.set, failed=lambda exc: f"station: {exc}; nothing was moved") as opened:

@@ -4,10 +4,10 @@
         failure = wait_for(opened.lab.hard_home())
 
 It opens the robot (a simulated Rhino of its own when the settings name no port, or the
-port they name), makes the `LabSession` over it, starts the recording (the caller's
-`recorder`, or the session's own when the settings say to record), enters the caller's
-signal `watcher` (given the session's `stop_runs`: a stop signal halts the arm; the CLI's is
-app/cli/signals.py's `SignalStop`), and starts the robot's feed. On the way out, a failure
+port they name), makes the `LabSession` over it, enters the caller's signal `watcher`
+(given the session's `stop_runs`: a stop signal halts the arm; the CLI's is
+app/cli/signals.py's `SignalStop`), starts the recording (the caller's `recorder`, or the
+session's own when the settings say to record), and starts the robot's feed. On the way out, a failure
 inside the `with` block too, it stops every run and closes the service (and the
 controller), finishes the recording, puts the signal handlers back and forgets its own
 simulator, in that order.

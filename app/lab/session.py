@@ -58,6 +58,7 @@ from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.tasks.hanoi_runner import HanoiRunner, HanoiRunState
 from rhino.tasks.player import PlayerState
 from rhino.tasks.service import RobotService
+from rhino.tasks.target_point import start_move_to_point
 from rhino.topics.bus import PICK_PLACE_OUTCOME, Envelope
 from rhino.topics.messages import RunListing
 
@@ -291,6 +292,23 @@ class LabSession(PickPlaceCommands):
         """Motors to absolute counts (the controller refuses a target past a joint limit: nothing sent)."""
         self.programs.note_action(None)  # no pendant key moves to counts: nothing pressed to record
         return self.robot.service.move_to(counts)
+
+    def move_to_point(self, x_cm: float, y_cm: float, z_cm: float,
+                      busy: Callable[[], str | None] | None = None) -> tuple[str, Future | None]:
+        """The tool to a world point (a Foxglove client's target point): what was done or why
+        not, and the move's Future (None when refused: a replay, a station watched, the e-stop,
+        another run on the arm, a point out of reach). `busy` names a run the caller has on the
+        arm (a station's demo); by default the session's own (`run_on_arm`)."""
+        if not self.mode.may_act:
+            return f"target point refused: {self.mode.refusal('a move to a point')}", None
+        self.programs.note_action(None)
+        return start_move_to_point(self.robot.service, x_cm, y_cm, z_cm, busy or (lambda: self.run_on_arm("")))
+
+    def stop_motion(self) -> None:
+        """Halt the motion now (not an e-stop: later commands still run); nothing where this
+        session moves no arm."""
+        if self.mode.may_act:
+            self.robot.service.stop_motion()
 
     def reconnect(self) -> Future:
         """Open the controller's port again (after a lost one)."""

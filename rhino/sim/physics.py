@@ -89,7 +89,7 @@ class StepPhysics:
         fingers_meet = gripper in deltas and self._beyond_closed(current[gripper] + deltas[gripper])
         if fingers_meet and self.fingers.short_of_closed(current[gripper]):
             # Short of closed: the fingers meet exactly at the closed counts this step (wherever
-            # the step boundary falls); pushing on from there slips, in the steps after.
+            # in the step that falls); pushing on from there slips, in the steps after.
             deltas[gripper] = self.config.gripper.closed_counts - current[gripper]
             fingers_meet = False
         blocked = self._blocked(deltas, current)
@@ -179,8 +179,8 @@ class StepPhysics:
         """Close on a peg (grasp and stop), or open and drop what is held.
 
         The fingers stop exactly where they touch the peg (its diameter apart), not at
-        the last integration step before it: where a step boundary falls depends on
-        when the simulator was read, and the grip must not.
+        the last integration step before it: the grip depends on the peg, not on the
+        time grid's step length.
         """
         letter = self.config.gripper.motor
         m = self.motors[letter]

@@ -197,12 +197,16 @@ def test_the_layout_names_only_what_the_server_serves():
     assert set(re.findall(r'"(/[a-z_/]+)', text)) - {ESTOP_SERVICE, ROBOT_DESCRIPTION} <= catalog
 
 
-def test_the_apps_estop_halts_at_once_then_does_what_ctrl_e_does():
-    """In the app a client's e-stop halts the arm in the caller's thread and hands the rest
-    (program stop, marker, banner) to the UI thread; a target point in a replay is refused."""
+def test_the_apps_estop_halts_at_once_then_does_what_ctrl_e_does(config, tmp_path):
+    """In the app a client's e-stop halts the arm in the caller's thread (the session's
+    `estop_now`) and hands the rest (program stop, marker, banner) to the UI thread; a target
+    point in a replay is refused by the session's mode, and its e-stop halts nothing here."""
     from types import SimpleNamespace
 
     from app.cli.live_cmds import app_controls
+    from app.lab.session import LabSession
+    from app.lab.settings import AppSettings
+    from tests.recording_samples import camera_session
 
     calls: list[str] = []
     done = threading.Event()
@@ -211,13 +215,25 @@ def test_the_apps_estop_halts_at_once_then_does_what_ctrl_e_does():
         fn()
         done.set()
 
-    service = SimpleNamespace(estop=lambda: calls.append("service.estop"))
-    app = SimpleNamespace(robot=SimpleNamespace(service=service, replay=object()),
-                          main_screen=SimpleNamespace(estop=lambda: calls.append("screen.estop")),
-                          call_from_thread=on_ui)
-    controls = app_controls(app)
-    controls.estop()
-    assert calls[0] == "service.estop"
-    assert done.wait(5) and calls == ["service.estop", "screen.estop"]
-    outcome, move = controls.target_point(30.0, 0.0, 10.0)
-    assert outcome.startswith("target point refused: this is a replay") and move is None
+    live = LabSession(config, AppSettings(record=False, camera="off", sim_clock="fast"))
+    try:
+        halt = live.robot.service.estop
+        live.robot.service.estop = lambda: (calls.append("service.estop"), halt())[1]
+        app = SimpleNamespace(lab=live, main_screen=SimpleNamespace(estop=lambda: calls.append("screen.estop")),
+                              call_from_thread=on_ui)
+        app_controls(app).estop()
+        assert calls[0] == "service.estop"
+        assert done.wait(5) and calls == ["service.estop", "screen.estop"]
+    finally:
+        live.close()
+    camera_session(tmp_path / "replayed.mcap")
+    replay = LabSession(config, AppSettings(record=False, camera="off"), replay_path=tmp_path / "replayed.mcap")
+    try:
+        calls.clear()
+        controls = app_controls(SimpleNamespace(lab=replay, main_screen=None, call_from_thread=on_ui))
+        controls.estop()
+        assert calls == []  # nothing to halt in a replay (the key's action pauses it)
+        outcome, move = controls.target_point(30.0, 0.0, 10.0)
+        assert outcome.startswith("target point refused: a move to a point: a replay") and move is None
+    finally:
+        replay.close()
