@@ -112,29 +112,36 @@ class LiveMode:
         return ""
 
 
-class ReplayMode:
-    """A recording shown in the robot's place: nothing is sent, nothing recorded; the e-stop pauses it."""
+class _ReadOnly:
+    """What a replay and a station watched share: nothing moves here, nothing is recorded here,
+    the panes follow the bus, and the read-only service refuses and labels (`_watched`)."""
 
-    kind: ModeKind = "replay"
     may_act = False
     records = False
     follows_bus = True
     halts_here = False
+    _watched: ReplayService | RemoteService
+
+    def refuse(self, what: str) -> None:
+        """`what` refused as a robot action is (a failed `ActionEvent` the app notifies)."""
+        self._watched.refuse(what)
+
+    def label(self, robot_label: str) -> str:
+        return self._watched.position_text()
+
+
+class ReplayMode(_ReadOnly):
+    """A recording shown in the robot's place: nothing is sent, nothing recorded; the e-stop pauses it."""
+
+    kind: ModeKind = "replay"
     remote: RemoteService | None = None
 
     def __init__(self, replay: ReplayService) -> None:
         self.replay: ReplayService | None = replay
-        self._replay = replay
+        self._replay = self._watched = replay
 
     def refusal(self, what: str) -> str:
         return f"{what}: a replay shows the recorded scene; nothing can be changed"
-
-    def refuse(self, what: str) -> None:
-        """`what` refused as a robot action is (a failed `ActionEvent` the app notifies)."""
-        self._replay.refuse(what)
-
-    def label(self, robot_label: str) -> str:
-        return self._replay.position_text()
 
     def estop(self, on_answers: Callable[[Notices], None] | None = None) -> EstopOutcome:
         self._replay.estop()  # a replay's e-stop pauses it (nothing moves anyway)
@@ -144,19 +151,15 @@ class ReplayMode:
         return ""
 
 
-class WatchedMode:
+class WatchedMode(_ReadOnly):
     """A station of the lab room watched from the classroom: live, read-only; its e-stop asks the station."""
 
     kind: ModeKind = "watched"
-    may_act = False
-    records = False
-    follows_bus = True
-    halts_here = False
     replay: ReplayService | None = None
 
     def __init__(self, remote: RemoteService) -> None:
         self.remote: RemoteService | None = remote
-        self._remote = remote
+        self._remote = self._watched = remote
 
     @property
     def name(self) -> str:
@@ -164,13 +167,6 @@ class WatchedMode:
 
     def refusal(self, what: str) -> str:
         return f"{what}: {self._remote.name} is watched read-only from the classroom; nothing was changed"
-
-    def refuse(self, what: str) -> None:
-        """`what` refused as a robot action is (a failed `ActionEvent` the app notifies)."""
-        self._remote.refuse(what)
-
-    def label(self, robot_label: str) -> str:
-        return self._remote.position_text()
 
     def estop(self, on_answers: Callable[[Notices], None] | None = None) -> EstopOutcome:
         """Ask the station to stop, off this thread (up to about 2 s); `on_answers` gets its answers."""

@@ -52,13 +52,20 @@ def run_is_still(run: SoakRun) -> bool:
     return still(run.app)
 
 
-async def hard_home(run: SoakRun) -> str:
-    """H: to the limit switches, every count zeroed (the gripper opens: nothing is held)."""
+async def _home(run: SoakRun, key: str, name: str) -> str:
+    """The home key pressed on the pendant; the Log's "done" or "failed" line of it (the gripper
+    opens either way: nothing is held)."""
     await run.show_pane("pendant")
     mark = len(run.app.activity.lines)
-    await run.pilot.press(keymap.HARD_HOME_KEY)
-    line = await _done_line(run, "hard home", mark)
+    await run.pilot.press(key)
+    line = await _done_line(run, name, mark)
     run.expected_held = None
+    return line
+
+
+async def hard_home(run: SoakRun) -> str:
+    """H: to the limit switches, every count zeroed (the gripper opens: nothing is held)."""
+    line = await _home(run, keymap.HARD_HOME_KEY, "hard home")
     if line.startswith("hard home: done"):
         truth = run.truth()
         # Its search stalls by design at each joint's end of travel (or on the table, from a low
@@ -73,11 +80,7 @@ async def hard_home(run: SoakRun) -> str:
 
 async def soft_home(run: SoakRun) -> str:
     """S: every encoder back to 0 (the gripper's 0 is open)."""
-    await run.show_pane("pendant")
-    mark = len(run.app.activity.lines)
-    await run.pilot.press(keymap.SOFT_HOME_KEY)
-    line = await _done_line(run, "soft home", mark)
-    run.expected_held = None
+    line = await _home(run, keymap.SOFT_HOME_KEY, "soft home")
     if line.startswith("soft home: done"):
         run.claim("soft home: done", lambda t: None if set(run.host_counts(t).values()) == {0}
                   else f"the counts from the host's zero are {run.host_counts(t)}")

@@ -6,6 +6,14 @@ import subprocess
 import sys
 
 
+def loaded_after(imports: str, packages: tuple[str, ...]) -> list[str]:
+    """The modules of `packages` loaded in a fresh interpreter once `imports` (statements) ran."""
+    code = (f"import json, sys\n{imports}\n"
+            f"print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in {packages!r})))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
 def test_domain_packages_do_not_import_textual_or_rich():
     code = (
         "import json, sys, pkgutil, importlib\n"
@@ -30,14 +38,7 @@ def test_sympy_is_not_loaded_by_the_kinematics():
 def test_the_start_loads_no_feature_used_later():
     """Issue 27: the first screen's imports (`app.main`, the `rhino-lab` command's module) leave the
     Foxglove SDK, Zenoh, sympy and the help screen's Markdown to the features that use them."""
-    code = (
-        "import json, sys\n"
-        "import app.main, app.cli\n"
-        "heavy = ('foxglove', 'zenoh', 'sympy', 'markdown_it')\n"
-        "print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in heavy)))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert json.loads(out.stdout) == []
+    assert loaded_after("import app.main, app.cli", ("foxglove", "zenoh", "sympy", "markdown_it")) == []
 
 
 def test_the_recordings_codec_loads_no_vision_pipeline():
