@@ -79,4 +79,4 @@ def tap_estop_key(driver: Driver, tap: EstopTap) -> None:
         finally:  # the key still reaches the app, which shows the e-stop
             post_on(message)
 
-    driver.process_message = process_message  # type: ignore[method-assign]
+    driver.process_message = process_message  # type: ignore[method-assign]  # on purpose: this driver's calls pass the tap, then its own method

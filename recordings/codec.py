@@ -223,13 +223,13 @@ def _sim(m: SimWorld, t: dict) -> dict:
 def _sim_back(d: dict) -> SimWorld:
     return SimWorld(
         floats(d["true_angles_deg"]),
-        floats(d["tool_position_cm"]),  # type: ignore[arg-type]
+        floats(d["tool_position_cm"]),  # type: ignore[arg-type]  # the recorder wrote 3 numbers; the length goes unchecked, as before
         float(d["tool_pitch_deg"]),
         float(d["tool_roll_deg"]),
         float(d["gripper_opening_cm"]),
         str(d["held_block"]),
         tuple(
-            SimBlock(str(b["block_id"]), floats(b["position_cm"]), str(b["colour"]),  # type: ignore[arg-type]
+            SimBlock(str(b["block_id"]), floats(b["position_cm"]), str(b["colour"]),  # type: ignore[arg-type]  # 3 numbers, length unchecked
                      float(b["size_cm"]), bool(b["held"]))
             for b in d["blocks"]
         ),
@@ -257,7 +257,7 @@ def _vision_back(d: dict) -> VisionObjects:
         objs.append(
             DetectedObject(
                 int(o["label"]), float(o["centroid_row"]), float(o["centroid_col"]), int(o["area_px"]),
-                str(o.get("colour", "")), floats(xy) if xy is not None else None,  # type: ignore[arg-type]
+                str(o.get("colour", "")), floats(xy) if xy is not None else None,  # type: ignore[arg-type]  # 2 numbers, length unchecked
             )
         )
     roi = d.get("roi_rc")
@@ -271,7 +271,7 @@ def _vision_back(d: dict) -> VisionObjects:
         threshold_mode=str(d.get("threshold_mode", "otsu")),
         objects_filter=str(d.get("objects_filter", "any")),
         color_mode=bool(d.get("color_mode", False)),
-        roi_rc=None if roi is None else tuple(int(v) for v in roi),  # type: ignore[arg-type]
+        roi_rc=None if roi is None else tuple(int(v) for v in roi),  # type: ignore[arg-type]  # 4 numbers, length unchecked
         undistort=bool(d.get("undistort", False)),
         fixed_threshold=int_or_none(d.get("fixed_threshold")),
         max_area_px=int_or_none(d.get("max_area_px")),
@@ -289,7 +289,7 @@ def _pick_place_back(d: dict) -> PickPlaceRequest:
     return PickPlaceRequest(
         str(d["kind"]), float(d["x_cm"]), float(d["y_cm"]), float(d["row"]), float(d["col"]),
         None if oid is None else int(oid),
-        tuple(floats(p) for p in d.get("occupied_world_cm", ())),  # type: ignore[misc]
+        tuple(floats(p) for p in d.get("occupied_world_cm", ())),  # type: ignore[misc]  # pairs, length unchecked
         int(d.get("level", 1)),
     )
 
@@ -302,7 +302,7 @@ def _outcome(m: PickPlaceOutcome, t: dict) -> dict:
 def _outcome_back(d: dict) -> PickPlaceOutcome:
     final = d.get("final_world_cm")
     return PickPlaceOutcome(str(d["kind"]), bool(d["accepted"]), str(d["message"]),
-                            floats(final) if final is not None else None,  # type: ignore[arg-type]
+                            floats(final) if final is not None else None,  # type: ignore[arg-type]  # 3 numbers, length unchecked
                             str(d.get("state", "")))
 
 

@@ -55,7 +55,7 @@ if TYPE_CHECKING:
 try:
     import fcntl
 except ImportError:  # pragma: no cover - Windows has no flock; recovery then goes by age
-    fcntl = None  # type: ignore[assignment]  # a module or None: lock_file then locks nothing
+    fcntl = None  # type: ignore[assignment]  # mypy types the name as the module; None here means lock_file locks nothing
 
 _log = logging.getLogger(__name__)
 PART_SUFFIX = ".part"
@@ -241,7 +241,7 @@ class Recorder:
         try:
             # mcap types its output as IO; it uses write, tell and close, which _DiskFile has (an io
             # class would be wrapped in a buffer, the very thing _DiskFile is not).
-            self._writer = Writer(self._file, compression=CompressionType.ZSTD)  # type: ignore[arg-type]
+            self._writer = Writer(self._file, compression=CompressionType.ZSTD)  # type: ignore[arg-type]  # _DiskFile has what mcap uses (above)
             self._writer.start(profile="", library=self.library)
             now_ns = time.time_ns()
             if self.metadata:

@@ -210,7 +210,8 @@ class ReplayClock:
                     self._position_ns = max(self._position_ns, due)
                     wake_at = self._anchor_wall_s + (nxt.log_time_ns - self._anchor_log_ns) / (self._rate * 1e9)
                     return batch, wake_at, False
-                batch.append(self._take())  # type: ignore[arg-type]
+                self._take()  # nxt, the message just peeked
+                batch.append(nxt)
                 self._position_ns = nxt.log_time_ns
             return batch, None, True
 

@@ -105,7 +105,8 @@ def dominant_color(image_bgr: BgrImage) -> tuple[int, int, int]:
     >>> dominant_color(img)
     (240, 240, 240)
     """
-    return channel_medians(image_bgr, (0, 1, 2))  # type: ignore[return-value]
+    b, g, r = channel_medians(image_bgr, (0, 1, 2))
+    return b, g, r
 
 
 def default_background_path() -> Path:

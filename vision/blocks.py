@@ -119,8 +119,7 @@ def fill_glare(mask: ObjectMask, gray: GrayImage, histogram: NDArray[np.integer]
     level = glare_level(histogram) if histogram is not None else GLARE_LEVELS[1]
     if histogram is not None and histogram[level:].sum() < GLARE_MIN_PX:
         return mask  # from the histogram alone: no glare worth a look
-    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
-    glare = u8(cv2.compare(gray, level, cv2.CMP_GE))  # type: ignore[call-overload]
+    glare = u8(cv2.compare(gray, level, cv2.CMP_GE))  # type: ignore[call-overload]  # OpenCV takes a scalar src2; its stubs name arrays only
     points = cv2.findNonZero(glare)
     if points is None or len(points) < GLARE_MIN_PX:  # a few noisy pixels split nothing
         return mask

@@ -68,7 +68,8 @@ def board_bgr(luma: int, chroma: tuple[int, int]) -> tuple[int, int, int]:
     (240, 240, 240)
     """
     pixel = np.array([[[luma, chroma[0], chroma[1]]]], np.uint8)
-    return tuple(int(v) for v in cv2.cvtColor(pixel, cv2.COLOR_YCrCb2BGR)[0, 0])  # type: ignore[return-value]
+    b, g, r = cv2.cvtColor(pixel, cv2.COLOR_YCrCb2BGR)[0, 0]
+    return int(b), int(g), int(r)
 
 
 def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
@@ -81,9 +82,8 @@ def chroma_distance_planes(cr: GrayImage, cb: GrayImage,
     """
     cr0, cb0 = reference if reference is not None else board_chroma(cr, cb)
     # Two buffers for the five steps: a live camera pays for every new frame-sized array.
-    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
-    distance = u8(cv2.absdiff(cr, cr0))  # type: ignore[call-overload]
-    other = u8(cv2.absdiff(cb, cb0))  # type: ignore[call-overload]
+    distance = u8(cv2.absdiff(cr, cr0))  # type: ignore[call-overload]  # OpenCV takes a scalar src2; its stubs name arrays only
+    other = u8(cv2.absdiff(cb, cb0))  # type: ignore[call-overload]  # the same scalar src2
     cv2.add(distance, other, dst=distance)
     # A median, not a mean: it quiets the sensor noise without spreading a saturated
     # block's colour onto the board around it (a mean grows every such block by a pixel).

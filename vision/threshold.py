@@ -197,8 +197,7 @@ def binarize(mask: ObjectMask) -> GrayImage:
     array([[  0, 255]], dtype=uint8)
     """
     # cv2.compare writes 255 where the mask is 0 (background) in one SIMD pass.
-    # (OpenCV takes a scalar as src2; its stubs name arrays only.)
-    return u8(cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ))  # type: ignore[call-overload]
+    return u8(cv2.compare(mask.view(np.uint8), 0, cv2.CMP_EQ))  # type: ignore[call-overload]  # OpenCV takes a scalar src2; its stubs name arrays only
 
 
 # The local threshold: a pixel is an object when it is this many grey levels darker

@@ -42,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "[-180, 180], theta4 in [-90, 270], theta5 free (within +-3600). Any 5-joint DH table "
         "works; pitch and roll need a Rhino-shaped one.",
     )
-    fk._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
+    fk._negative_number_matcher = _NEGATIVE_VALUE
     for name in _JOINTS:
         fk.add_argument(name, help=f"theta{name[1]} (deg)")
     fk.add_argument("--matrices", action="store_true", help="also print each A_i and T_0^5")
@@ -57,7 +57,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(deg). Pitch: 0 = gripper down, 180 = up, positive = tilted away from the base. "
         "Prints the front elbow-up solution; --all lists every solution.",
     )
-    ik._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
+    ik._negative_number_matcher = _NEGATIVE_VALUE
     for name, text in _TARGET:
         ik.add_argument(name, help=text)
     ik.add_argument("--all", action="store_true", help="list every solution with its labels")

@@ -33,7 +33,7 @@ def _roi(text: str) -> tuple[int, int, int, int]:
             f"{text!r}: expected R0,C0,R1,C1 with R0 <= R1 and C0 <= C1 "
             "(first row, first col, last row, last col; inclusive)"
         )
-    return values  # type: ignore[return-value]
+    return r0, c0, r1, c1
 
 
 def _positive(text: str) -> int:

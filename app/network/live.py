@@ -415,7 +415,9 @@ class LiveServer:
         while (got := self.targets.take()) is not None:
             client_id, (x_cm, y_cm, z_cm) = got
             try:
-                outcome, move = self.controls.target_point(x_cm, y_cm, z_cm)  # type: ignore[misc]
+                target_point = self.controls.target_point
+                assert target_point is not None  # a target is put only when there is one (frozen controls)
+                outcome, move = target_point(x_cm, y_cm, z_cm)
             except Exception as exc:  # the robot closed under it: this thread must go on
                 _log.exception("live: a target point failed")
                 outcome, move = f"target point refused: {visible(exc, 120)}; nothing moved", None

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from textual.message import Message
 
@@ -15,6 +16,9 @@ from rhino.tasks.hanoi_runner import HanoiRunState
 from rhino.tasks.player import PlayerState
 from rhino.tasks.service import ActionEvent, RobotSnapshot
 from rhino.topics.bus import Envelope
+
+if TYPE_CHECKING:
+    from app.lab.replay_feeds import ReplayState
 
 
 @dataclass
@@ -36,7 +40,7 @@ class ReplayRebuild(Message):
     """A replay seeked: the panes are rebuilt from the state at the new playhead
     (an `app.lab.replay_feeds.ReplayState`)."""
 
-    state: object
+    state: ReplayState
 
 
 @dataclass

@@ -67,7 +67,7 @@ class PendantRoutes:
         text = shown(outcome.text)
         if outcome.logged:
             self.log_line(text if outcome.ok else f"[yellow]{text}[/]")
-        self.notify(text, severity=outcome.severity)  # type: ignore[arg-type]
+        self.notify(text, severity=outcome.severity)
 
     def acknowledge_slip(self) -> None:
         """The slip's warning was seen: it goes; the counts stay off the arm until a hard home."""

@@ -77,7 +77,7 @@ class ReplayRoutes:
         """After a seek: every pane from the state at the new playhead, not accumulated."""
         if not self.is_running or self.followed is None:
             return
-        state: ReplayState = message.state  # type: ignore[assignment]
+        state: ReplayState = message.state
         self.followed.rebuild(state)
         self.show_robot_label()
 

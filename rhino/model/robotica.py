@@ -117,7 +117,9 @@ class _ValueParser:
             if m is None or m.end() == pos:
                 break
             if m.group(1) is not None:
-                self.tokens.append(("num", _NUMBER.match(stripped, m.start(1)).group(0)))  # type: ignore[union-attr]
+                number = _NUMBER.match(stripped, m.start(1))
+                assert number is not None  # _TOKEN's group 1 is a number starting there
+                self.tokens.append(("num", number.group(0)))
             elif m.group(2) is not None:
                 self.tokens.append(("name", m.group(2)))
             elif m.group(3).strip():

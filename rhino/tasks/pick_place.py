@@ -41,6 +41,7 @@ from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
 from rhino.numbers import fixed
+from rhino.tasks.hanoi import three
 from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
 from rhino.tasks.pick_checks import (
     check_pick,
@@ -444,7 +445,7 @@ def _final_position(truth, req: PickPlaceRequest, block_id: str | None) -> tuple
     """Where the simulator's block that this request moved is: the held one after a pick, else `block_id`."""
     wanted = truth.held_block if req.kind == "pick" else block_id
     block = next((b for b in truth.blocks if b.block_id == wanted), None) if wanted else None
-    return tuple(float(v) for v in block.position_world_cm) if block else None  # type: ignore[return-value]
+    return three([float(v) for v in block.position_world_cm]) if block else None
 
 
 __all__ = [

@@ -227,6 +227,16 @@ class ToolPose:
 
 
 # ----------------------------------------------------------------- simulator
+def _xyz(v: Any) -> tuple[float, float, float]:
+    """A point of the simulator's truth (three numbers) as three floats.
+
+    >>> _xyz((30, 0, 3.8))
+    (30.0, 0.0, 3.8)
+    """
+    x, y, z = v
+    return float(x), float(y), float(z)
+
+
 @dataclass(frozen=True)
 class SimBlock:
     """A block on the simulated table: centre (cm, world frame), colour name, size, held or not."""
@@ -267,13 +277,13 @@ class SimWorld:
         """
         return cls(
             tuple(float(a) for a in truth.true_angles_deg),
-            tuple(float(v) for v in truth.tool_position_world_cm),  # type: ignore[arg-type]
+            _xyz(truth.tool_position_world_cm),
             float(truth.pitch_deg),
             float(truth.roll_deg),
             float(truth.gripper_opening_cm),
             truth.held_block or "",
             tuple(
-                SimBlock(b.block_id, tuple(float(v) for v in b.position_world_cm), b.colour,  # type: ignore[arg-type]
+                SimBlock(b.block_id, _xyz(b.position_world_cm), b.colour,
                          float(b.size_cm), bool(b.held))
                 for b in truth.blocks
             ),
@@ -330,7 +340,7 @@ class CameraFrame:
             and bool(np.array_equal(self.image_bgr, other.image_bgr))
         )
 
-    __hash__ = None  # type: ignore[assignment]
+    __hash__ = None  # type: ignore[assignment]  # unhashable, as __eq__ by pixels wants; mypy types __hash__ as a method only
 
 
 @dataclass(frozen=True)

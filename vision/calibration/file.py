@@ -235,11 +235,15 @@ def calibration_from_dict(data: dict, file_name: str) -> Calibration:
     return Calibration(rows, cols, top, created, world, intr)
 
 
-def _points(r: TomlReader, t: dict, key: str, bounds: Range) -> list[tuple[float, ...]]:
+def _points(r: TomlReader, t: dict, key: str, bounds: Range) -> list[tuple[float, float]]:
     value = r.get(t, key, f"world.{key}")
     if not isinstance(value, list):
         raise r.fail(f"world.{key}", "a list of [a, b] number pairs", value)
-    return [r.numbers(dict(enumerate(value)), i, f"world.{key}[{i}]", 2, bounds) for i in range(len(value))]
+    points = []
+    for i in range(len(value)):
+        a, b = r.numbers(dict(enumerate(value)), i, f"world.{key}[{i}]", 2, bounds)  # two: numbers checks
+        points.append((a, b))
+    return points
 
 
 def _world(r: TomlReader, t: Any, rows: int, cols: int) -> WorldFit:
@@ -269,7 +273,7 @@ def _world(r: TomlReader, t: Any, rows: int, cols: int) -> WorldFit:
         if problem:
             raise ConfigError(f"{r.file_name}: world.homography: {problem}; expected the homography "
                               "rhino-lab calibrate world --model homography fits to spread points")
-    fit = WorldFit(model, camera, hom, tuple(pixels), tuple(world), (), 0.0, 0)  # type: ignore[arg-type]
+    fit = WorldFit(model, camera, hom, tuple(pixels), tuple(world), (), 0.0, 0)
     return fit.with_residuals()
 
 
