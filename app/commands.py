@@ -109,11 +109,18 @@ def _press(screen: MainScreen, pane: str, button: str) -> Callable[[], None]:
     """Show the pane, then press its button (a disabled one says so: the pane tells why)."""
     def press() -> None:
         screen.action_show_pane(pane)
-        widget = screen.query_one(button, Button)
-        if widget.disabled:
-            screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
-        widget.press()
+        if screen.pane_ready(pane):
+            _press_now(screen, pane, button)
+        else:  # composed when first shown, before the screen's next message (app/screens/pane_routes.py)
+            screen.call_later(_press_now, screen, pane, button)
     return press
+
+
+def _press_now(screen: MainScreen, pane: str, button: str) -> None:
+    widget = screen.query_one(button, Button)
+    if widget.disabled:
+        screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
+    widget.press()
 
 
 def _pane_action(screen: MainScreen, pane_id: str, pane: Widget, action: str) -> Callable[[], object]:
