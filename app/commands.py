@@ -148,9 +148,9 @@ def _every_pane_action(screen: MainScreen) -> list[tuple[str, str, Callable[[], 
          _press(screen, "kinematics", "#fk-export")),
     ]
     for spec in PANES:
-        pane = screen.query_one(f"#{spec.pane_id}").children[0] if screen.is_mounted else None
-        if spec.pane_id not in ("vision", "pendant") or pane is None:
-            continue
+        if spec.pane_id not in ("vision", "pendant") or not screen.is_mounted:
+            continue  # (both composed at start: app/panes/registry.py)
+        pane = screen.query_one(f"#{spec.pane_id}").children[0]
         for binding in type(pane).BINDINGS:
             action = binding.action
             if action.split("(")[0] in _PENDANT_SKIP or "cursor" in action or not binding.description:
