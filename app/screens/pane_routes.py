@@ -1,6 +1,6 @@
 """The main screen's panes: composed at start, or when first shown (a mixin).
 
-Kinematics and Hanoi are 92 of the first screen's 164 widgets, and neither is
+Kinematics and Hanoi are 92 of the first screen's 163 widgets, and neither is
 shown at start: composing them cost about half of the first screen's mount. A
 pane whose spec says `built_at_start=False` (app/panes/registry.py) gets an
 empty tab; it is composed when its tab is first shown, or at the first idle
@@ -104,8 +104,8 @@ class PaneRoutes:
                                                                 for p in self.panes))
 
     def build_hidden_panes(self) -> None:
-        """The first idle moment after the first screen: the panes not composed yet, one after
-        the other (each before the screen's next message: a key waits at most for one pane)."""
+        """After the first screen (`call_after_refresh` from the screen's mount): the panes not
+        composed yet, so a pane shown later is there at once; a key pressed meanwhile waits for them."""
         for spec in PANES:
             if not spec.built_at_start and self.is_running:
                 self.build_pane(spec.pane_id)
