@@ -28,10 +28,7 @@ from recordings.foxglove_values import floats, int_or_none, quat, rgba, stamp, u
 from recordings.images import RecentFrames, decode_image, encode_image
 from rhino.topics.messages import (
     LOG_LEVELS,
-    CameraFrame,
-    CameraIntrinsics,
     ControllerCommand,
-    DetectedObject,
     EncoderState,
     FrameTransform,
     FrameTransforms,
@@ -49,12 +46,17 @@ from rhino.topics.messages import (
     SimBlock,
     SimScene,
     SimWorld,
-    TableCalibration,
-    TableHomography,
     ToolPose,
-    VisionObjects,
 )
 from rhino.topics.station_status import StationStatus
+from rhino.topics.vision_messages import (
+    CameraFrame,
+    CameraIntrinsics,
+    DetectedObject,
+    TableCalibration,
+    TableHomography,
+    VisionObjects,
+)
 from vision.scene import Pegboard
 from vision.sim_view import colour_bgr
 

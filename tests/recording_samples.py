@@ -30,10 +30,7 @@ from rhino.topics.bus import (
     VISION_OBJECTS,
 )
 from rhino.topics.messages import (
-    CameraFrame,
-    CameraIntrinsics,
     ControllerCommand,
-    DetectedObject,
     EncoderState,
     JointState,
     JointStates,
@@ -47,12 +44,17 @@ from rhino.topics.messages import (
     RunListing,
     SimBlock,
     SimWorld,
-    TableCalibration,
-    TableHomography,
-    VisionObjects,
     as_plain,
 )
 from rhino.topics.robot_state import sim_scene
+from rhino.topics.vision_messages import (
+    CameraFrame,
+    CameraIntrinsics,
+    DetectedObject,
+    TableCalibration,
+    TableHomography,
+    VisionObjects,
+)
 
 ANGLES_DEG = [10.0, 90.0, -90.0, 30.0, 45.0]
 

@@ -3,7 +3,7 @@
 Every source hands out `Frame`s through `read()`, which returns None at the
 end of a finite source. A missing camera or an unreadable file raises
 `VisionError` with a message naming it, so the caller shows the message and
-keeps running. (Frames go on the bus as `rhino.topics.messages.CameraFrame`; the
+keeps running. (Frames go on the bus as `rhino.topics.vision_messages.CameraFrame`; the
 recording encodes them as foxglove.CompressedImage.)
 """
 

@@ -107,7 +107,7 @@ def run_pick_place(args: argparse.Namespace, ctx: CliContext) -> int:
     from rhino.tasks.pick_checks import check_pick_level, check_place, check_request, level_under
     from rhino.tasks.pick_place import check_reach
     from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS
-    from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
+    from rhino.topics.vision_messages import CameraFrame, DetectedObject, VisionObjects
     from vision.pick_rule import NotABlock, pick_place_request
     from vision.pipeline import VisionParams, analyze
 

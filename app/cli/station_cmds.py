@@ -27,7 +27,7 @@ def camera_thread(source, bus, rate_hz: float, ended: threading.Event) -> thread
     """Frames of `source` on `bus` at `rate_hz` until `ended` (a headless station's camera: the
     network's thumbnails and the recording's frames; the app's own camera runs at 10 Hz)."""
     from rhino.topics.bus import CAMERA_IMAGE
-    from rhino.topics.messages import CameraFrame
+    from rhino.topics.vision_messages import CameraFrame
 
     def run() -> None:
         try:

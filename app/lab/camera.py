@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 
 from rhino.errors import RhinoError
 from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus
-from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
+from rhino.topics.vision_messages import CameraFrame, DetectedObject, VisionObjects
 from vision.pipeline import VisionParams, VisionPipeline, VisionResult, analyze
 from vision.sources import SYNTHETIC_RATE_HZ, Frame, FrameSource, ImageFolderSource
 

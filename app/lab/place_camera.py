@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 from rhino.tasks.pick_place import NoCameraView
 from rhino.topics.bus import VISION_OBJECTS, Bus
-from rhino.topics.messages import VisionObjects
+from rhino.topics.vision_messages import VisionObjects
 from vision.place_view import nearest_seen
 
 FRESH_FRAMES = 2  # the first frame published after the call may have been captured before it

@@ -50,7 +50,7 @@ from rhino.topics.bus import (
     TABLE_HOMOGRAPHY,
     VISION_OBJECTS,
 )
-from rhino.topics.messages import VisionObjects
+from rhino.topics.vision_messages import VisionObjects
 from vision.errors import VisionError
 from vision.params import ThresholdMode, VisionParams
 from vision.sources import Frame

@@ -69,8 +69,9 @@ from rhino.topics.bus import (
     Envelope,
     Subscription,
 )
-from rhino.topics.messages import CameraFrame, LogLine
+from rhino.topics.messages import LogLine
 from rhino.topics.station_status import StationStatus
+from rhino.topics.vision_messages import CameraFrame
 
 _log = logging.getLogger(__name__)
 _STOP = object()

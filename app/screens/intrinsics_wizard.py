@@ -46,7 +46,7 @@ from app.widgets.image_view import ImageView
 from rhino.errors import RhinoError
 from rhino.numbers import parse_decimal
 from rhino.topics.bus import CAMERA_IMAGE
-from rhino.topics.messages import CameraFrame
+from rhino.topics.vision_messages import CameraFrame
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import (
     BoardSpec,

@@ -26,7 +26,7 @@ import numpy as np
 from app.lab.notes import note
 from app.safe_text import shown
 from rhino.topics.bus import CAMERA_IMAGE, VISION_OBJECTS, Bus, Envelope
-from rhino.topics.messages import CameraFrame, DetectedObject, VisionObjects
+from rhino.topics.vision_messages import CameraFrame, DetectedObject, VisionObjects
 
 if TYPE_CHECKING:
     from app.lab.session import LabSession

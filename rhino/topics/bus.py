@@ -26,8 +26,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from rhino.topics.messages import (
-    CameraFrame,
-    CameraIntrinsics,
     ControllerCommand,
     EncoderState,
     FrameTransforms,
@@ -41,9 +39,13 @@ from rhino.topics.messages import (
     RunListing,
     SimScene,
     SimWorld,
+    ToolPose,
+)
+from rhino.topics.vision_messages import (
+    CameraFrame,
+    CameraIntrinsics,
     TableCalibration,
     TableHomography,
-    ToolPose,
     VisionObjects,
 )
 

@@ -22,7 +22,8 @@ from recording_samples import scene_image
 from app.network.live import LiveServer
 from recordings.session import SessionInfo, start_session_recording
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, Bus
-from rhino.topics.messages import CameraFrame, JointStates
+from rhino.topics.messages import JointStates
+from rhino.topics.vision_messages import CameraFrame
 
 CAMERA_HZ, JOINTS_HZ = 10, 100
 REPO = Path(__file__).resolve().parents[2]

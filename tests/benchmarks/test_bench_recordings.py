@@ -25,7 +25,8 @@ from recordings.recorder import Recorder
 from recordings.replay import ReplayClock
 from recordings.schemas import schema_bytes
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus, Envelope
-from rhino.topics.messages import CameraFrame, JointStates, LogLine
+from rhino.topics.messages import JointStates, LogLine
+from rhino.topics.vision_messages import CameraFrame
 
 S = 1_000_000_000
 T0 = 1_765_000_000 * S

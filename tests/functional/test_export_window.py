@@ -11,7 +11,8 @@ from app.lab.settings import AppSettings
 from app.main import make_app
 from recordings.recorder import Recorder
 from rhino.topics.bus import CAMERA_IMAGE, ENCODERS, JOINT_STATES, LOG, SIM_WORLD, Bus
-from rhino.topics.messages import CameraFrame, JointStates
+from rhino.topics.messages import JointStates
+from rhino.topics.vision_messages import CameraFrame
 
 T0 = 10**9
 

@@ -25,7 +25,8 @@ from app.network.classroom import EstopReply
 from app.panes.base import LogPane
 from rhino.tasks.hanoi_runner import PROGRAM_NAME as HANOI_NAME
 from rhino.topics import bus as topics
-from rhino.topics.messages import CameraFrame, LogLine, PaneState, ProgramRun, RunListing
+from rhino.topics.messages import LogLine, PaneState, ProgramRun, RunListing
+from rhino.topics.vision_messages import CameraFrame
 
 SIZE = (120, 40)
 REFUSAL = "bench3 is watched read-only from the classroom: nothing is sent to it"

@@ -148,7 +148,7 @@ async def test_least_squares_marks_a_mistyped_point_and_compares_the_homography(
 
 async def test_a_homography_through_collinear_points_is_refused(make_test_app, wait_for):
     from app.screens.wizard_common import HeldFrame
-    from rhino.topics.messages import DetectedObject
+    from rhino.topics.vision_messages import DetectedObject
 
     camera = true_camera()
     line = [(26.0 + 4 * i, 0.0) for i in range(4)]

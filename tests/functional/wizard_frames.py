@@ -7,7 +7,7 @@ same picture every run; the objects are where the true camera puts the blocks.
 from __future__ import annotations
 
 from rhino.config import load_default_config
-from rhino.topics.messages import DetectedObject
+from rhino.topics.vision_messages import DetectedObject
 from vision.scene import Block, Scene
 from vision.sim_view import table_board, table_camera
 from vision.synthetic import render_scene

@@ -6,7 +6,7 @@ import tomllib
 import pytest
 
 from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGRAPHY, TOPICS, Bus
-from rhino.topics.messages import CameraIntrinsics, TableCalibration, TableHomography
+from rhino.topics.vision_messages import CameraIntrinsics, TableCalibration, TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.file import (
     Calibration,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import vision.calibration.intrinsics as intrinsics_module
-from rhino.topics.messages import CameraIntrinsics
+from rhino.topics.vision_messages import CameraIntrinsics
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import (
     BoardSpec,

@@ -9,7 +9,7 @@ import dataclasses
 
 import pytest
 
-from rhino.topics.messages import TableHomography
+from rhino.topics.vision_messages import TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.file import (
     calibration_from_messages,

@@ -16,7 +16,8 @@ from recordings.export import export_window
 from recordings.reader import Recording
 from recordings.recorder import Recorder
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, SIM_WORLD, Bus
-from rhino.topics.messages import CameraFrame, JointStates
+from rhino.topics.messages import JointStates
+from rhino.topics.vision_messages import CameraFrame
 
 T0 = 10**9
 

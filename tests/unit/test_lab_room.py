@@ -14,7 +14,8 @@ from app.network.classroom import ClassroomWatcher
 from app.network.lab_net import NetError, NetOptions, open_session, topic_key
 from app.network.station import StationPublisher
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, Bus
-from rhino.topics.messages import CameraFrame, JointStates
+from rhino.topics.messages import JointStates
+from rhino.topics.vision_messages import CameraFrame
 
 SECRET = "lab-s3cret"
 

@@ -19,7 +19,8 @@ from app.network.live import ESTOP_SERVICE, ROBOT_DESCRIPTION, TARGET_POINT, Liv
 from recordings.codec import decode
 from rhino.tasks.target_point import point_counts
 from rhino.topics.bus import CAMERA_IMAGE, JOINT_STATES, LOG, TF
-from rhino.topics.messages import CameraFrame, JointStates
+from rhino.topics.messages import JointStates
+from rhino.topics.vision_messages import CameraFrame
 from tests.live_robot import started_robot
 from tests.unit.foxglove_client import FoxgloveClient
 

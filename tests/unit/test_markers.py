@@ -15,15 +15,8 @@ from rhino.topics.bus import (
     PROGRAM,
     TABLE_CALIBRATION,
 )
-from rhino.topics.messages import (
-    CameraFrame,
-    JointStates,
-    LogLine,
-    PendantEvent,
-    PickPlaceOutcome,
-    ProgramRun,
-    TableCalibration,
-)
+from rhino.topics.messages import JointStates, LogLine, PendantEvent, PickPlaceOutcome, ProgramRun
+from rhino.topics.vision_messages import CameraFrame, TableCalibration
 from tests.functional.timeline_recording import T0, S, write_messages
 
 

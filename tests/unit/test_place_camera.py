@@ -8,7 +8,7 @@ import pytest
 from app.lab.place_camera import FRESH_FRAMES, CameraPlaceView
 from rhino.tasks.pick_place import NoCameraView
 from rhino.topics.bus import VISION_OBJECTS, Bus
-from rhino.topics.messages import DetectedObject, VisionObjects
+from rhino.topics.vision_messages import DetectedObject, VisionObjects
 
 
 def objects(*world_points):

@@ -225,7 +225,7 @@ def test_queued_camera_pixels_are_bounded(tmp_path):
     import numpy as np
 
     from rhino.topics.bus import CAMERA_IMAGE, Envelope
-    from rhino.topics.messages import CameraFrame
+    from rhino.topics.vision_messages import CameraFrame
 
     frame = CameraFrame(np.zeros((100, 100, 3), np.uint8))  # 30 000 bytes
     rec = Recorder(tmp_path / "a.mcap", queue_bytes_limit=100_000)

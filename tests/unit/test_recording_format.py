@@ -19,7 +19,8 @@ from rhino.config import load_default_config
 from rhino.model.frames import link_frames, rotation_to_quaternion_xyzw
 from rhino.tasks.run import RunState
 from rhino.topics.bus import TOPICS, Bus
-from rhino.topics.messages import CameraFrame, JointStates, LogLine
+from rhino.topics.messages import JointStates, LogLine
+from rhino.topics.vision_messages import CameraFrame
 
 T0 = 1_765_000_000_123_456_789
 SCHEMA_OF = {t.name: t.schema_name for t in TOPICS}

@@ -9,7 +9,7 @@ from app.lab.camera import vision_message
 from app.lab.replay_camera import ReplayFrameSource, VisionIndex, replay_params, shown_params
 from recordings.codec import decode, encode
 from rhino.topics.bus import CAMERA_IMAGE, TABLE_CALIBRATION, TABLE_HOMOGRAPHY, VISION_OBJECTS
-from rhino.topics.messages import (
+from rhino.topics.vision_messages import (
     CameraFrame,
     DetectedObject,
     TableCalibration,

@@ -22,7 +22,7 @@ CONTROLLER_AND_SIM = [
     "rhino.sim.world", "rhino.sim.urlhandlers.protocol_rhinosim",
 ]
 BUS_AND_RECORDINGS = [
-    "rhino.topics.bus", "rhino.topics.messages", "rhino.model.frames", "rhino.topics.robot_state",
+    "rhino.topics.bus", "rhino.topics.messages", "rhino.topics.vision_messages", "rhino.model.frames", "rhino.topics.robot_state",
     "recordings.schemas", "recordings.codec", "recordings.images", "recordings.scan",
     "recordings.reader", "recordings.recorder", "recordings.recovery", "recordings.session",
     "recordings.replay",

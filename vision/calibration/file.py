@@ -35,7 +35,7 @@ from rhino.errors import ConfigError
 from rhino.files import parse_toml, read_text_file, save_text_file, toml_string
 from rhino.numbers import ANGLE_DEG, LENGTH_CM, LENGTH_LIMIT_CM, Range
 from rhino.topics.bus import CAMERA_CALIBRATION, TABLE_CALIBRATION, TABLE_HOMOGRAPHY
-from rhino.topics.messages import TableCalibration, TableHomography
+from rhino.topics.vision_messages import TableCalibration, TableHomography
 from vision.calibration.errors import CalibrationError
 from vision.calibration.intrinsics import Intrinsics
 from vision.calibration.world import PIXEL_RC, WorldFit, check_image_size, homography_problem

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rhino.numbers import clip
-from rhino.topics.messages import CameraIntrinsics
+from rhino.topics.vision_messages import CameraIntrinsics
 from vision.calibration.errors import CalibrationError
 from vision.cv_types import u8
 from vision.image_header import MIN_IMAGE_SIDE_PX
