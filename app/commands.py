@@ -109,18 +109,11 @@ def _press(screen: MainScreen, pane: str, button: str) -> Callable[[], None]:
     """Show the pane, then press its button (a disabled one says so: the pane tells why)."""
     def press() -> None:
         screen.action_show_pane(pane)
-        if screen.pane_ready(pane):
-            _press_now(screen, pane, button)
-        else:  # composed when first shown, before the screen's next message (app/screens/pane_routes.py)
-            screen.call_later(_press_now, screen, pane, button)
+        widget = screen.query_one(button, Button)
+        if widget.disabled:
+            screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
+        widget.press()
     return press
-
-
-def _press_now(screen: MainScreen, pane: str, button: str) -> None:
-    widget = screen.query_one(button, Button)
-    if widget.disabled:
-        screen.notify(f"{widget.label} is not available now: see the {pane} pane", severity="warning")
-    widget.press()
 
 
 def _pane_action(screen: MainScreen, pane_id: str, pane: Widget, action: str) -> Callable[[], object]:
@@ -148,9 +141,9 @@ def _every_pane_action(screen: MainScreen) -> list[tuple[str, str, Callable[[], 
          _press(screen, "kinematics", "#fk-export")),
     ]
     for spec in PANES:
-        if spec.pane_id not in ("vision", "pendant") or not screen.is_mounted:
-            continue  # (both composed at start: app/panes/registry.py)
-        pane = screen.query_one(f"#{spec.pane_id}").children[0]
+        pane = screen.query_one(f"#{spec.pane_id}").children[0] if screen.is_mounted else None
+        if spec.pane_id not in ("vision", "pendant") or pane is None:
+            continue
         for binding in type(pane).BINDINGS:
             action = binding.action
             if action.split("(")[0] in _PENDANT_SKIP or "cursor" in action or not binding.description:

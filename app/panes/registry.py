@@ -24,16 +24,12 @@ class PaneSpec:
     title: str
     factory: Callable[[Arm], Pane]
     focus: str | None = None  # a selector to focus when the pane is shown; None: the pane
-    # False: composed when its tab is first shown, or once the first screen is up (app/screens/pane_routes.py)
-    built_at_start: bool = True
 
 
 PANES: list[PaneSpec] = [
     PaneSpec("pendant", "Pendant", lambda arm: PendantPane(arm, id="pendant-pane")),
-    PaneSpec("kinematics", "Kinematics", lambda arm: KinematicsPane(arm, id="kinematics-pane"), focus="#fk-t1",
-             built_at_start=False),
+    PaneSpec("kinematics", "Kinematics", lambda arm: KinematicsPane(arm, id="kinematics-pane"), focus="#fk-t1"),
     PaneSpec("vision", "Vision", lambda arm: VisionPane(arm.config.gripper, id="vision-pane")),
-    PaneSpec("hanoi", "Hanoi", lambda arm: HanoiPane(arm.config, id="hanoi-pane"), focus="#hanoi-from",
-             built_at_start=False),
+    PaneSpec("hanoi", "Hanoi", lambda arm: HanoiPane(arm.config, id="hanoi-pane"), focus="#hanoi-from"),
     PaneSpec("log", "Log", lambda arm: LogPane(id="log-pane")),
 ]

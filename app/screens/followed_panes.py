@@ -37,23 +37,18 @@ if TYPE_CHECKING:
     from app.panes.hanoi import HanoiPane
     from app.panes.pendant import PendantPane
     from rhino.tasks.run import RunProgress
-    from rhino.topics.messages import ProgramRun
 
 
 class FollowedPanes:
     """See the module docstring."""
 
     def __init__(self, mode: Mode, bus: Bus, post: Callable[[Message], object], *, log: LogPane,
-                 hanoi: Callable[[], HanoiPane | None], pendant: PendantPane, panes: Sequence[Pane]) -> None:
+                 hanoi: HanoiPane, pendant: PendantPane, panes: Sequence[Pane]) -> None:
         self.mode = mode
-        # `hanoi`: the Hanoi pane once composed (app/screens/pane_routes.py); `panes`: those composed.
         self.log, self.hanoi, self.pendant, self.panes = log, hanoi, pendant, panes
         self.program: Program = Program("untitled")  # the recorded program (its listing)
         self.player: RunProgress | None = None  # its recorded run, at the playhead
         self.hanoi_listing: RunListing | None = None
-        self.hanoi_run: ProgramRun | None = None  # the Hanoi run's newest message, at the playhead
-        # The newest recorded state of each pane, by key: a pane composed later is shown it.
-        self.pane_states: dict[str, PaneState] = {}
         # A file may hold thousands of messages that do not decode: one notice a second a topic.
         self.bad_budget = LineBudget(lines_per_s=1)
         self.feeds = ReplayFeeds(bus, lambda env: post(ReplayFeed(env)))
@@ -86,8 +81,8 @@ class FollowedPanes:
                 self.program = program_from_listing(listing)
                 self.show_program()
             elif listing.kind == "hanoi":
-                self.hanoi_listing, self.hanoi_run = listing, None
-                self._show_hanoi()
+                self.hanoi_listing = listing
+                self.hanoi.show_recorded_run(listing, hanoi_state(listing, None))
         elif env.topic == PANE_STATE:
             self.restore(env.message)
         elif env.topic == PROGRAM:
@@ -96,10 +91,7 @@ class FollowedPanes:
                 self.player = progress_from_run(run)
                 self.show_program()
             elif self.hanoi_listing is not None and run.program == HANOI_NAME:
-                self.hanoi_run = run
-                hanoi = self.hanoi()
-                if hanoi is not None:
-                    hanoi.show_state(hanoi_state(self.hanoi_listing, run))
+                self.hanoi.show_state(hanoi_state(self.hanoi_listing, run))
 
     def rebuild(self, state: ReplayState) -> None:
         """After a seek: every pane from the state at the new playhead."""
@@ -109,33 +101,17 @@ class FollowedPanes:
         self.program = program_from_listing(state.program) if state.program else Program("untitled")
         self.player = progress_from_run(state.program_run) if state.program_run else None
         self.show_program()
-        self.hanoi_listing, self.hanoi_run = state.hanoi, state.hanoi_run
-        hanoi = self.hanoi()
-        if state.hanoi is None and hanoi is not None:
-            hanoi.reset_recorded_run()
-        self._show_hanoi()
-        self.pane_states = {}
+        self.hanoi_listing = state.hanoi
+        if state.hanoi is None:
+            self.hanoi.reset_recorded_run()
+        else:
+            self.hanoi.show_recorded_run(state.hanoi, hanoi_state(state.hanoi, None))
+            if state.hanoi_run is not None:
+                self.hanoi.show_state(hanoi_state(state.hanoi, state.hanoi_run))
         for pane_state in state.panes:  # last: over what the rebuild above showed
             self.restore(pane_state)
 
-    def _show_hanoi(self) -> None:
-        """The recorded Hanoi run at the playhead, in the Hanoi pane if it is composed."""
-        hanoi, listing = self.hanoi(), self.hanoi_listing
-        if hanoi is None or listing is None:
-            return
-        hanoi.show_recorded_run(listing, hanoi_state(listing, None))
-        if self.hanoi_run is not None:
-            hanoi.show_state(hanoi_state(listing, self.hanoi_run))
-
     def restore(self, state: PaneState) -> None:
-        """A recorded `/app/pane_state`: the pane it names shows it (one composed later, then)."""
-        self.pane_states[state.pane] = state
+        """A recorded `/app/pane_state`: the pane it names shows it."""
         for pane in self.panes:
-            pane.restore_state(state)
-
-    def pane_built(self, pane: Pane) -> None:
-        """A pane composed after start (its tab shown): what the bus said of it up to the playhead."""
-        if pane is self.hanoi():
-            self._show_hanoi()
-        for state in self.pane_states.values():
             pane.restore_state(state)

@@ -25,9 +25,6 @@ class HanoiRoutes:
     lab: LabSession
     robot: RobotLink
     log_line: Callable[..., None]
-    built_pane: Callable[..., HanoiPane | None]
-
-    # The pane's own messages (Run, ResetScene, Control, Teach) come from it, composed: query_one finds it.
 
     def on_hanoi_pane_run(self, message: HanoiPane.Run) -> None:
         pane = self.query_one(HanoiPane)
@@ -58,9 +55,7 @@ class HanoiRoutes:
 
     def on_hanoi_state_changed(self, message: HanoiStateChanged) -> None:
         state = message.state
-        pane = self.built_pane(HanoiPane)  # a run starts from the pane, but a pane not composed shows nothing
-        if pane is not None:
-            pane.show_state(state)
+        self.query_one(HanoiPane).show_state(state)
         if state.finished:
             self.log_line(f"hanoi: {state.message}")
 

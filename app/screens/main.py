@@ -30,8 +30,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.screen import Screen
 from textual.timer import Timer
-from textual.widget import AwaitMount
-from textual.widgets import Static, TabbedContent, Tabs
+from textual.widgets import Static, TabbedContent, TabPane, Tabs
 
 from app import keymap
 from app.lab.camera import CameraWorker
@@ -64,7 +63,6 @@ from app.screens.messages import (
     RobotUpdate,
 )
 from app.screens.notices import SaidOnce
-from app.screens.pane_routes import PaneRoutes, pane_spec
 from app.screens.pendant_routes import PendantRoutes
 from app.screens.program_routes import ProgramFileRoutes
 from app.screens.recording_routes import RecordingRoutes
@@ -81,7 +79,7 @@ from rhino.topics.messages import RunListing
 # Snapshots arrive at the poll rate; the screen is redrawn at most this often.
 REFRESH_S = 0.02
 
-class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, ReplayRoutes,
+class MainScreen(HanoiRoutes, PendantRoutes, ProgramFileRoutes, RecordingRoutes, RemoteRoutes, ReplayRoutes,
                  TimelineRoutes, VisionRoutes, Screen[None]):
     BINDINGS = [
         *(Binding(f"f{n}", f"show_pane_number({n})", f"pane {n}", show=False) for n in range(1, 10)),
@@ -111,8 +109,7 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
         self.activity = lab.activity
         self.session = lab.session_bus
         self.calibration = lab.calibration  # lab 6 (the handlers are in app/screens/vision_routes.py)
-        self.panes: list[Pane] = []  # in tab order, those composed (app/screens/pane_routes.py)
-        self.pane_mounts: dict[str, AwaitMount] = {}  # the panes composed after start, by tab
+        self.panes: list[Pane] = []  # in tab order, as composed
         self.followed: FollowedPanes | None = None  # a replay's or a station's panes, made at mount
         self.published = PublishedStates(lab.session_bus)  # live: the listing and panes' states recorded
         self.said = SaidOnce()
@@ -143,7 +140,12 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
             f"E-STOP: every motor halted. Press {keymap.ESTOP_CLEAR_KEY} to clear.",
             id="estop-banner",
         )
-        yield from self.compose_panes()  # some panes only when first shown (app/screens/pane_routes.py)
+        with TabbedContent(id="panes", initial=PANES[0].pane_id):
+            for number, spec in enumerate(PANES, start=1):
+                with TabPane(f"{spec.title} (F{number})", id=spec.pane_id):
+                    pane = spec.factory(self.robot.arm)
+                    self.panes.append(pane)
+                    yield pane
         yield from self.compose_timeline()
 
     def _take_width_class(self) -> None:
@@ -172,7 +174,7 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
             pane.state_changed()
         if mode.follows_bus:  # before the clock (or the station's feed) starts: every message shown
             self.followed = FollowedPanes(mode, self.session.bus, self.post_message, log=self.query_one(LogPane),
-                                          hanoi=lambda: self.built_pane(HanoiPane), pendant=self.query_one(PendantPane),
+                                          hanoi=self.query_one(HanoiPane), pendant=self.query_one(PendantPane),
                                           panes=self.panes)
         replay = mode.replay
         if replay is not None:
@@ -189,7 +191,6 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
         self.show_program()
         if mode.kind != "replay":  # a replay's Log pane shows the recorded lines, nothing live
             self.log_line(f"connected to {shown(settings.robot_label)}")
-        self.call_after_refresh(self.build_hidden_panes)
 
     def on_unmount(self) -> None:
         if self.followed is not None:
@@ -202,10 +203,7 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
     # ------------------------------------------------------------ panes
     def action_show_pane(self, pane: str) -> None:
         self.query_one(TabbedContent).active = pane
-        if self.pane_ready(pane):
-            self.focus_pane(pane)
-        else:
-            self.build_pane(pane, focus=True)
+        self.focus_pane(pane)
 
     def action_show_pane_number(self, number: int) -> None:
         if 1 <= number <= len(PANES):
@@ -213,16 +211,12 @@ class MainScreen(HanoiRoutes, PaneRoutes, PendantRoutes, ProgramFileRoutes, Reco
 
     @on(TabbedContent.TabActivated)
     def _tab_activated(self, event: TabbedContent.TabActivated) -> None:
-        pane = event.pane.id or ""
-        if self.pane_ready(pane):
-            self.focus_pane(pane)
-        else:
-            self.build_pane(pane, focus=True)
-        self.follow_camera_to_pane(pane)
+        self.focus_pane(event.pane.id or "")
+        self.follow_camera_to_pane(event.pane.id or "")
 
     def focus_pane(self, pane: str) -> None:
         """Give the pane the keys: its chosen field, or the pane itself."""
-        spec = pane_spec(pane)
+        spec = next((p for p in PANES if p.pane_id == pane), None)
         if spec is None:
             return
         target = self.query_one(spec.focus) if spec.focus else self.query_one(f"#{pane}").children[0]
