@@ -19,7 +19,7 @@ settings were recorded still replays (the objects and threshold are there):
 `VisionIndex.missing` says what is not.
 
 >>> import numpy as np
->>> from rhino.topics.messages import VisionObjects
+>>> from rhino.topics.vision_messages import VisionObjects
 >>> source = ReplayFrameSource()
 >>> source.hold(np.zeros((4, 6, 3), np.uint8), 5_000)
 >>> source.put_held(VisionObjects((), 120, source="synthetic camera (simulator)"))

@@ -9,7 +9,7 @@ and the source line and the toggles are the ones the live pane had. Frames
 of an older recording, whose objects carry no settings, keep the replay's
 noise numbers and modes.
 
->>> from rhino.topics.messages import DetectedObject, VisionObjects
+>>> from rhino.topics.vision_messages import DetectedObject, VisionObjects
 >>> pane = VisionReplay(); pane.recorded = VisionObjects(
 ...     (DetectedObject(1, 100.0, 200.5, 1500, "#ff0000", (30.0, 2.5)),), 146, source="cam",
 ...     min_area_px=157, noise_count=179)
