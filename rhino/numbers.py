@@ -181,3 +181,14 @@ def parse_decimal(text: str, name: str) -> float:
     if not math.isfinite(value):
         raise ValueError(f"{name}: '{stripped}' is too large to be a number here; {expected}")
     return value + 0.0
+
+
+def xyz_floats(point) -> tuple[float, float, float]:
+    """A point of three numbers (a list, a tuple, an array) as three floats; ValueError for
+    any other count.
+
+    >>> xyz_floats((30, 0, 3.8))
+    (30.0, 0.0, 3.8)
+    """
+    x, y, z = point
+    return float(x), float(y), float(z)

@@ -40,8 +40,7 @@ from rhino.controller.slips import grip_missed
 from rhino.errors import RhinoError
 from rhino.model.arm import Arm
 from rhino.model.encoders import JOINT_MOTORS
-from rhino.numbers import fixed
-from rhino.tasks.hanoi import three
+from rhino.numbers import fixed, xyz_floats
 from rhino.tasks.hanoi_bases import clear_height_cm, grip_height_cm, place_height_cm
 from rhino.tasks.pick_checks import (
     check_pick,
@@ -445,7 +444,7 @@ def _final_position(truth, req: PickPlaceRequest, block_id: str | None) -> tuple
     """Where the simulator's block that this request moved is: the held one after a pick, else `block_id`."""
     wanted = truth.held_block if req.kind == "pick" else block_id
     block = next((b for b in truth.blocks if b.block_id == wanted), None) if wanted else None
-    return three([float(v) for v in block.position_world_cm]) if block else None
+    return xyz_floats(block.position_world_cm) if block else None
 
 
 __all__ = [

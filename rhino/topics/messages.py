@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from rhino.config.motors import MOTOR_LETTERS
+from rhino.numbers import xyz_floats
 
 JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5")
 
@@ -227,16 +228,6 @@ class ToolPose:
 
 
 # ----------------------------------------------------------------- simulator
-def _xyz(v: Any) -> tuple[float, float, float]:
-    """A point of the simulator's truth (three numbers) as three floats.
-
-    >>> _xyz((30, 0, 3.8))
-    (30.0, 0.0, 3.8)
-    """
-    x, y, z = v
-    return float(x), float(y), float(z)
-
-
 @dataclass(frozen=True)
 class SimBlock:
     """A block on the simulated table: centre (cm, world frame), colour name, size, held or not."""
@@ -277,13 +268,13 @@ class SimWorld:
         """
         return cls(
             tuple(float(a) for a in truth.true_angles_deg),
-            _xyz(truth.tool_position_world_cm),
+            xyz_floats(truth.tool_position_world_cm),
             float(truth.pitch_deg),
             float(truth.roll_deg),
             float(truth.gripper_opening_cm),
             truth.held_block or "",
             tuple(
-                SimBlock(b.block_id, _xyz(b.position_world_cm), b.colour,
+                SimBlock(b.block_id, xyz_floats(b.position_world_cm), b.colour,
                          float(b.size_cm), bool(b.held))
                 for b in truth.blocks
             ),
